@@ -1,0 +1,53 @@
+cmake_minimum_required(VERSION 3.25)
+project(rehab_rig VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Self-service lower-limb rehabilitation rig: arm-driven exoskeleton gait")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(REHAB_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(REHAB_BUILD_TESTS "Build the test suite" ON)
+
+# Every dependency is a Debian 12 package; the list lives in tools/rig.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+
+add_library(rehab_warnings INTERFACE)
+target_compile_options(rehab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion-null
+                                                $<$<BOOL:${REHAB_WERROR}>:-Werror>)
+
+# Version and source location reach the code through one generated header.
+set(REHAB_SOURCE_DIR ${PROJECT_SOURCE_DIR})
+configure_file(tools/version.hpp.in ${PROJECT_BINARY_DIR}/generated/rehab/version.hpp @ONLY)
+
+if(REHAB_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED CONFIG)
+  include(GoogleTest)
+  # rehab_add_unit_test(NAME SOURCES... LIBS...): one gtest executable, its cases registered with label 'unit'.
+  function(rehab_add_test name label)
+    cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+    add_executable(${name} ${ARG_SOURCES})
+    target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main rehab_warnings)
+    target_compile_definitions(${name} PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+                                               REHAB_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+    set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+    gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  endfunction()
+endif()
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(calibration)
+add_subdirectory(tools)
+if(REHAB_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

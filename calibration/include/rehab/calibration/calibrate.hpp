@@ -1,0 +1,40 @@
+// Calibration: from healthy walking trials to a model (rate bounds, y = T x + b, k-means references).
+//
+//   std::vector<rehab::Trial> trials = ...;   // loaded with rehab::io::load_trial
+//   rehab::calibration::Result r = rehab::calibration::calibrate(trials, rehab::MethodParams{});
+//   print(r.model.map.T, r.model.map.residual_std);    // Table I
+//
+// Pure: no files, no clock. The caller fills model.provenance (paths, hashes, date, command).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "rehab/core/model.hpp"
+
+namespace rehab::calibration {
+
+struct TrialSummary {
+  std::string name;
+  int cycles_used = 0;
+  std::array<int, kCycleRejectCount> rejected{};
+};
+
+struct Result {
+  Model model;
+  std::vector<TrialSummary> trials;
+  std::vector<std::string> warnings;  // e.g. k reduced for lack of cycles
+};
+
+// Throws InputError when the trials disagree on side or rate, or when there are too few usable cycles.
+Result calibrate(const std::vector<Trial>& trials, const MethodParams& params);
+
+// The documented rule for the reference clusters: among clusters with at least min_cluster_size members,
+// the `count`-subset whose reference matrix [ybar_1 ... ybar_count] has the smallest 2-norm condition
+// number (ties: more members). Returns cluster indices in ascending order; *condition gets its condition.
+// Throws InputError when fewer than `count` clusters exist or every subset is singular.
+std::vector<int> select_representatives(const Eigen::MatrixXd& cluster_leg_means, const std::vector<int>& sizes,
+                                        const ReferenceParams& params, double* condition);
+
+}  // namespace rehab::calibration

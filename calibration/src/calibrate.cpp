@@ -1,0 +1,198 @@
+#include "rehab/calibration/calibrate.hpp"
+
+#include <Eigen/SVD>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "rehab/core/cycles.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/core/kmeans.hpp"
+
+namespace rehab::calibration {
+
+namespace {
+
+double condition_of(const Eigen::Matrix4d& m) {
+  const Eigen::Vector4d sv = Eigen::JacobiSVD<Eigen::Matrix4d>(m).singularValues();
+  return sv[3] > 0.0 ? sv[0] / sv[3] : std::numeric_limits<double>::infinity();
+}
+
+// Visits every `count`-subset of `items` in lexicographic order.
+template <typename F>
+void for_each_subset(const std::vector<int>& items, int count, F&& visit) {
+  std::vector<int> idx(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) idx[i] = i;
+  const int n = static_cast<int>(items.size());
+  while (true) {
+    std::vector<int> subset(idx.size());
+    for (std::size_t i = 0; i < idx.size(); ++i) subset[i] = items[idx[i]];
+    visit(subset);
+    int i = count - 1;
+    while (i >= 0 && idx[i] == n - count + i) --i;
+    if (i < 0) return;
+    ++idx[i];
+    for (int j = i + 1; j < count; ++j) idx[j] = idx[j - 1] + 1;
+  }
+}
+
+std::array<RateBounds, kChannelCount> learn_bounds(const std::vector<Trial>& trials, const RateFilterParams& p) {
+  std::array<RateBounds, kChannelCount> bounds;
+  for (std::size_t c = 0; c < kChannelCount; ++c) {
+    std::vector<double> pool;
+    for (const Trial& t : trials) {
+      const auto r = backward_rates(t.angles_deg[c], t.rate_hz);
+      pool.insert(pool.end(), r.begin(), r.end());
+    }
+    bounds[c] = learn_rate_bounds(pool, p);
+  }
+  return bounds;
+}
+
+Eigen::VectorXd mean_of(const std::vector<const Eigen::VectorXd*>& curves) {
+  Eigen::VectorXd m = Eigen::VectorXd::Zero(curves.front()->size());
+  for (const auto* c : curves) m += *c;
+  return m / static_cast<double>(curves.size());
+}
+
+}  // namespace
+
+std::vector<int> select_representatives(const Eigen::MatrixXd& leg_means, const std::vector<int>& sizes,
+                                        const ReferenceParams& params, double* condition) {
+  const int count = params.count;
+  const int k = static_cast<int>(leg_means.rows());
+  require(leg_means.cols() == count, "reference selection: cluster leg means must have " +
+                                         std::to_string(count) + " columns");
+  require(k >= count, "reference selection: " + std::to_string(k) + " clusters, at least " +
+                          std::to_string(count) + " are needed for the reference vectors");
+  std::vector<int> candidates;
+  for (int c = 0; c < k; ++c)
+    if (sizes[c] >= params.min_cluster_size) candidates.push_back(c);
+  if (static_cast<int>(candidates.size()) < count) {
+    candidates.clear();  // too few large clusters: any non-empty cluster may serve
+    for (int c = 0; c < k; ++c)
+      if (sizes[c] >= 1) candidates.push_back(c);
+  }
+  require(static_cast<int>(candidates.size()) >= count, "reference selection: fewer than " +
+                                                            std::to_string(count) + " non-empty clusters");
+  std::vector<int> best;
+  double best_cond = std::numeric_limits<double>::infinity();
+  int best_members = -1;
+  for_each_subset(candidates, count, [&](const std::vector<int>& subset) {
+    Eigen::Matrix4d m;
+    int members = 0;
+    for (int j = 0; j < count; ++j) {
+      m.col(j) = leg_means.row(subset[j]).transpose();
+      members += sizes[subset[j]];
+    }
+    const double cond = condition_of(m);
+    if (cond < best_cond || (cond == best_cond && members > best_members)) {
+      best = subset;
+      best_cond = cond;
+      best_members = members;
+    }
+  });
+  require(std::isfinite(best_cond) && best_cond < 1e12,
+          "reference selection: every choice of reference vectors is singular (condition " +
+              std::to_string(best_cond) + "); the calibration cycles are too alike");
+  if (condition) *condition = best_cond;
+  return best;
+}
+
+Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
+  validate(params);
+  require(!trials.empty(), "calibration: no trials given");
+  for (const Trial& t : trials) {
+    validate(t);
+    require(t.side == trials.front().side, "calibration: trial '" + t.name + "' is " +
+                                               std::string(to_string(t.side)) + " but '" + trials.front().name +
+                                               "' is " + std::string(to_string(trials.front().side)));
+    require(std::abs(t.rate_hz - trials.front().rate_hz) < 1e-9,
+            "calibration: trial '" + t.name + "' is at " + std::to_string(t.rate_hz) + " Hz but '" +
+                trials.front().name + "' is at " + std::to_string(trials.front().rate_hz) + " Hz");
+  }
+
+  Result result;
+  Model& model = result.model;
+  model.side = trials.front().side;
+  model.rate_hz = trials.front().rate_hz;
+  model.params = params;
+  model.rate_bounds = learn_bounds(trials, params.rate_filter);
+
+  std::vector<CycleRecord> used;
+  for (const Trial& t : trials) {
+    TrialSummary ts;
+    ts.name = t.name;
+    for (CycleRecord& rec : extract_cycles(t, params, model.rate_bounds, /*with_leg=*/true)) {
+      if (rec.span.reject == CycleReject::kNone) {
+        ++ts.cycles_used;
+        used.push_back(std::move(rec));
+      } else {
+        ++ts.rejected[static_cast<std::size_t>(rec.span.reject)];
+      }
+    }
+    for (std::size_t c = 0; c < kCycleRejectCount; ++c) model.calibration_rejected[c] += ts.rejected[c];
+    result.trials.push_back(ts);
+  }
+
+  const auto m = static_cast<Eigen::Index>(used.size());
+  require(m >= params.calibration.min_cycles,
+          "calibration: " + std::to_string(m) + " usable cycles in " + std::to_string(trials.size()) +
+              " trials, at least " + std::to_string(params.calibration.min_cycles) +
+              " are needed (see the rejected counts per trial)");
+  Eigen::MatrixXd X(m, 4), Y(m, 4);
+  std::vector<double> durations;
+  for (Eigen::Index i = 0; i < m; ++i) {
+    X.row(i) = used[i].arm.value.transpose();
+    Y.row(i) = used[i].leg.value.transpose();
+    durations.push_back(used[i].span.duration());
+  }
+  model.map = fit_linear_map(X, Y, params.calibration.min_cycles);
+
+  Eigen::MatrixXd Z(m, 8);
+  Z << X, Y;
+  const KMeansResult km = kmeans(Z, params.kmeans);
+  if (!km.warning.empty()) result.warnings.push_back(km.warning);
+  model.cluster_centroids = km.centroids;
+  model.cluster_sizes = km.sizes;
+  model.calibration_features = Z;
+  model.calibration_labels = km.labels;
+
+  // A centroid's leg half is the mean y of its members: the paper's reference vector ybar.
+  const Eigen::MatrixXd leg_means = km.centroids.rightCols(4);
+  model.representatives =
+      select_representatives(leg_means, km.sizes, params.reference, &model.reference_condition);
+  const int order = params.reference.fourier_order;
+  for (std::size_t j = 0; j < model.representatives.size(); ++j) {
+    const int cluster = model.representatives[j];
+    model.reference_vectors.col(static_cast<Eigen::Index>(j)) = leg_means.row(cluster).transpose();
+    std::vector<const Eigen::VectorXd*> hips, knees;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      if (km.labels[i] != cluster) continue;
+      hips.push_back(&used[i].hip_curve);
+      knees.push_back(&used[i].knee_curve);
+    }
+    model.reference_curves.push_back(
+        LegCurve{FourierSeries::fit(mean_of(hips), order), FourierSeries::fit(mean_of(knees), order)});
+  }
+  std::vector<const Eigen::VectorXd*> all_hips, all_knees;
+  for (const auto& rec : used) {
+    all_hips.push_back(&rec.hip_curve);
+    all_knees.push_back(&rec.knee_curve);
+  }
+  model.mean_curve = LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
+
+  double sum = 0.0, ss = 0.0;
+  for (double d : durations) sum += d;
+  model.mean_cycle_s = sum / static_cast<double>(durations.size());
+  for (double d : durations) ss += (d - model.mean_cycle_s) * (d - model.mean_cycle_s);
+  model.std_cycle_s = durations.size() > 1 ? std::sqrt(ss / static_cast<double>(durations.size() - 1)) : 0.0;
+  if (model.reference_condition > 100.0) {
+    result.warnings.push_back("reference vectors are ill-conditioned (condition " +
+                              std::to_string(model.reference_condition) +
+                              "): paper-mode weights amplify feature noise");
+  }
+  return result;
+}
+
+}  // namespace rehab::calibration

@@ -1,0 +1,28 @@
+# rehab::core: the method as pure numerics. No DDS, no file I/O, no clocks: every function is a function
+# of its inputs, so the offline evaluator and the DDS mapper compute the same thing.
+add_library(rehab_core
+  src/trial.cpp
+  src/resample.cpp
+  src/kinematics.cpp
+  src/params.cpp
+  src/rate_filter.cpp
+  src/segmentation.cpp
+  src/features.cpp
+  src/fourier.cpp
+  src/linear_map.cpp
+  src/kmeans.cpp
+  src/cycles.cpp
+  src/restoration.cpp
+  src/online_mapper.cpp
+  src/evaluation.cpp
+  src/model.cpp
+)
+add_library(rehab::core ALIAS rehab_core)
+target_include_directories(rehab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rehab_core PUBLIC Eigen3::Eigen PRIVATE rehab_warnings)
+
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_core_tests unit
+    SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp
+    LIBS rehab::core)
+endif()

@@ -1,0 +1,89 @@
+// Scoring a mapper run against the real leg, as the paper's Tables I-III (docs/METRICS.md).
+//
+//   rehab::TrialRun run = rehab::run_online(model, rehab::MapperMode::kPaper, trial);  // causal replay
+//   rehab::Scorer scorer(model);
+//   scorer.add(trial, run);            // any number of trials, pooled
+//   rehab::Summary s = scorer.summary();
+//
+// Comparison, per accepted arm cycle i (start s_i, end e_i, duration D_i): the curve restored from cycle i
+// is played from e_i; it is "translated back by one cycle" and compared with the real leg of cycle i:
+//   amplitude error(tau) = out(e_i + tau) - real(s_i + tau), for played setpoints with 0 <= tau < D_i;
+//   phase error_i = tau_out(knee peak) - tau_real(knee peak) wrapped into (-D_i/2, D_i/2], s and % of D_i;
+//   Table I: y'_i - y_i with y'_i = T x_i + b (the linear model, whatever the mode);
+//   Table III original: t(real hip peak) - t(shoulder peak) in cycle i; output: t(played hip peak) -
+//   t(shoulder peak of the arm cycle it is played in), both wrapped into (-D/2, D/2].
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "rehab/core/model.hpp"
+#include "rehab/core/online_mapper.hpp"
+
+namespace rehab {
+
+struct TrialRun {
+  std::vector<LegSetpoint> setpoints;  // one per arm sample
+  std::vector<MappedCycle> mapped;     // accepted cycles with their restorations
+  std::vector<CycleSpan> closed;       // every closed cycle
+  std::array<int, kCycleRejectCount> rejected{};
+};
+
+// Feeds the trial's arm channels through an OnlineMapper one sample at a time.
+TrialRun run_online(std::shared_ptr<const Model> model, MapperMode mode, const Trial& trial);
+
+struct Stat {
+  double mean = 0.0;
+  double std = 0.0;  // sample standard deviation
+  std::size_t count = 0;
+};
+
+struct JointError {
+  double mean_deg = 0.0;
+  double std_deg = 0.0;
+  double rmse_deg = 0.0;
+  std::size_t samples = 0;
+};
+
+struct CycleScore {
+  std::string trial;
+  long cycle = 0;
+  double t_begin_s = 0.0;
+  double duration_s = 0.0;
+  double hip_rmse_deg = 0.0;
+  double knee_rmse_deg = 0.0;
+  double phase_error_s = 0.0;
+  double phase_error_pct = 0.0;
+  double arm_leg_original_s = 0.0;
+  double arm_leg_output_s = 0.0;  // NaN when the next arm cycle did not close
+  std::size_t samples = 0;
+};
+
+struct Summary {
+  int cycles_used = 0;
+  std::array<int, kCycleRejectCount> rejected{};
+  Eigen::Vector4d table1_mean = Eigen::Vector4d::Zero();
+  Eigen::Vector4d table1_std = Eigen::Vector4d::Zero();
+  Stat phase_error_s, phase_error_pct;
+  JointError hip, knee;
+  Stat table3_original, table3_output;
+  Stat cycle_original_s, cycle_output_s;  // durations: real arm cycles, and played output periods
+  std::vector<CycleScore> cycles;
+};
+
+class Scorer final {
+ public:
+  explicit Scorer(std::shared_ptr<const Model> model) : model_(std::move(model)) {}
+  // Scores one trial's run; the trial must be the one the run was made from.
+  void add(const Trial& trial, const TrialRun& run);
+  Summary summary() const;
+
+ private:
+  std::shared_ptr<const Model> model_;
+  Summary partial_;
+  std::vector<double> hip_err_, knee_err_, phase_s_, phase_pct_, t3_orig_, t3_out_, dur_orig_, dur_out_;
+  std::vector<Eigen::Vector4d> table1_;
+};
+
+}  // namespace rehab

@@ -1,0 +1,73 @@
+// Everything calibration learns, and everything the online mapper needs: the model file's content.
+//
+//   rehab::Model m = rehab::calibration::calibrate(inputs, params).model;
+//   rehab::io::save_model(m, "model.yaml");            // versioned YAML, round-trips exactly
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "rehab/core/fourier.hpp"
+#include "rehab/core/linear_map.hpp"
+#include "rehab/core/params.hpp"
+#include "rehab/core/rate_filter.hpp"
+#include "rehab/core/segmentation.hpp"
+#include "rehab/core/trial.hpp"
+
+namespace rehab {
+
+struct LegCurve {
+  FourierSeries hip;
+  FourierSeries knee;
+};
+
+struct InputProvenance {
+  std::string path;
+  std::string format;
+  std::string sha256;
+  int cycles_used = 0;
+  int cycles_rejected = 0;
+};
+
+struct Provenance {
+  std::string software_version;
+  std::string created_utc;  // ISO 8601
+  std::string command;      // the command line that made the model
+  std::vector<InputProvenance> inputs;
+};
+
+struct Model {
+  static constexpr int kFormatVersion = 1;
+
+  Side side = Side::kRightArmLeftLeg;
+  double rate_hz = 100.0;
+  MethodParams params;
+  std::array<RateBounds, kChannelCount> rate_bounds{};
+  LinearMap map;
+
+  // k-means over the merged [x; y] calibration vectors.
+  Eigen::MatrixXd cluster_centroids;  // k x 8
+  std::vector<int> cluster_sizes;
+  std::vector<int> representatives;   // cluster indices chosen as references
+  Eigen::Matrix4d reference_vectors = Eigen::Matrix4d::Zero();  // column j = mean y of representative j
+  double reference_condition = 0.0;   // 2-norm condition number of reference_vectors
+  std::vector<LegCurve> reference_curves;  // one per representative
+  LegCurve mean_curve;                // mean of all calibration cycles: the baseline's curve
+
+  double mean_cycle_s = 0.0;
+  double std_cycle_s = 0.0;
+
+  // The calibration cycles themselves, for reports: [x y] per row, and the cluster of each.
+  Eigen::MatrixXd calibration_features;  // cycles x 8
+  std::vector<int> calibration_labels;
+  std::array<int, kCycleRejectCount> calibration_rejected{};
+
+  Provenance provenance;
+};
+
+// Throws InputError naming the first field that is inconsistent (sizes, non-finite numbers, counts).
+void validate(const Model& model);
+
+}  // namespace rehab

@@ -1,0 +1,90 @@
+// The online mapper: arm samples in, one at a time; leg setpoints out, one per arm sample.
+// The one class behind both `rehab evaluate` (offline, from files) and the DDS mapper component.
+//
+//   rehab::OnlineMapper mapper(model, rehab::MapperMode::kPaper);
+//   for (const auto& s : arm_stream) {
+//     rehab::MapperStep step = mapper.push(s);
+//     if (step.setpoint.valid) send(step.setpoint);        // 100 Hz leg setpoints
+//     if (step.mapped) publish(*step.mapped);              // a restored cycle, once per arm cycle
+//   }
+//
+// Timing (the paper's): the features of arm cycle i are known when it closes, at t_end(i); the restored
+// curve then plays from t_end(i) until the next accepted cycle closes, wrapping periodically if the arm
+// cycle outlasts it. A rejected cycle changes nothing: the current curve keeps playing. Before the first
+// accepted cycle there is no setpoint (valid = false) and an actuator holds.
+// push() never throws; it allocates only when a cycle closes (the restored curve), never per sample.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "rehab/core/cycles.hpp"
+#include "rehab/core/model.hpp"
+#include "rehab/core/restoration.hpp"
+
+namespace rehab {
+
+struct ArmSample {
+  double t = 0.0;  // seconds, increasing
+  double shoulder_deg = 0.0;
+  double elbow_deg = 0.0;
+};
+
+struct LegSetpoint {
+  double t = 0.0;
+  double hip_deg = 0.0;
+  double knee_deg = 0.0;
+  bool valid = false;
+  long source_cycle = -1;  // id of the arm cycle whose restoration this is
+  double phase = 0.0;      // (t - start) / period, before wrapping
+};
+
+struct MappedCycle {
+  long id = 0;  // counts closed cycles from 0, accepted or not
+  CycleSpan span;
+  Extremes arm;
+  RestoredCycle restored;
+  double start_t = 0.0;  // when its curve starts playing (= span.t_end)
+};
+
+struct MapperStep {
+  LegSetpoint setpoint;
+  std::optional<CycleSpan> closed;   // a cycle closed at this sample (accepted or rejected)
+  std::optional<MappedCycle> mapped; // ... and its restoration, when accepted
+};
+
+class OnlineMapper final {
+ public:
+  OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode);
+
+  MapperStep push(const ArmSample& sample);
+  void reset();
+
+  MapperMode mode() const { return mode_; }
+  const std::array<int, kCycleRejectCount>& rejected() const { return rejected_; }
+  int accepted() const { return accepted_; }
+
+ private:
+  LegSetpoint setpoint_at(double t) const;
+
+  std::shared_ptr<const Model> model_;
+  MapperMode mode_;
+  RateGate shoulder_gate_;
+  RateGate elbow_gate_;
+  CycleSegmenter segmenter_;
+  // Ring buffer of the last capacity_ samples, indexed by push count: a closed cycle is copied out of it.
+  std::size_t capacity_ = 0;
+  std::size_t pushed_ = 0;
+  std::vector<double> shoulder_, elbow_;
+  std::vector<unsigned char> shoulder_ok_, elbow_ok_;
+  std::vector<double> scratch_sh_, scratch_el_;
+  std::vector<unsigned char> scratch_sh_ok_, scratch_el_ok_;
+  std::optional<MappedCycle> playing_;
+  long next_cycle_id_ = 0;
+  std::array<int, kCycleRejectCount> rejected_{};
+  int accepted_ = 0;
+};
+
+}  // namespace rehab

@@ -1,0 +1,110 @@
+// Parameters of the method, grouped by step. Defaults are the documented choices (docs/METHOD.md);
+// every value is saved in the model file, so a model always knows how it was made.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <optional>
+
+namespace rehab {
+
+// How the restored leg cycle is produced (issue: `paper` is the reference, `baseline` the honest floor).
+enum class MapperMode {
+  kPaper,     // y' = T x + b, weights of 4 reference vectors, weighted reference curves, fixed period
+  kBaseline,  // mean calibration leg curve, time-scaled to the last arm cycle; ignores arm amplitude
+};
+std::string_view to_string(MapperMode mode);
+std::optional<MapperMode> parse_mapper_mode(std::string_view text);
+
+struct RateFilterParams {
+  // Bounds per channel on the backward-difference rate (deg/s): [P_lo - m*R, P_hi + m*R] over all
+  // calibration samples, with R = P_hi - P_lo. Percentiles, not mean +- k sd: rates of a swinging limb
+  // are far from normal, and a handful of spikes must not widen the band.
+  double lower_percentile = 0.5;
+  double upper_percentile = 99.5;
+  double margin_fraction = 0.25;
+  // A run of rejected samples longer than this is a real step, not a spike: the filter re-anchors.
+  double max_hold_s = 0.10;
+};
+
+struct SegmentationParams {
+  // A cycle starts when the driving shoulder's flexion rises through centre + h after having been below
+  // centre - h; centre and amplitude come from the min/max of the last `window_s` of valid samples and
+  // h = hysteresis_fraction * amplitude.
+  double window_s = 2.0;
+  double hysteresis_fraction = 0.15;
+  double min_amplitude_deg = 3.0;   // below this the arm is treated as held still: no cycles
+  double warmup_s = 0.6;            // history needed before the first boundary
+  double min_cycle_s = 0.5;         // a crossing sooner than this after a boundary is a wiggle
+  double max_cycle_s = 2.5;         // a longer cycle is rejected (pause, stop, lost tracking)
+  double max_disturbed_fraction = 0.2;  // a cycle with more rate-rejected samples is rejected
+};
+
+struct FeatureParams {
+  int smoothing_samples = 5;  // centred moving average before taking troughs and peaks (odd)
+};
+
+struct KMeansParams {
+  int clusters = 9;
+  int restarts = 10;
+  int max_iterations = 300;
+  std::uint64_t seed = 20190701;
+};
+
+struct ReferenceParams {
+  int count = 4;              // reference vectors / curves (the paper: 4)
+  int min_cluster_size = 2;   // smaller clusters are never representatives
+  int fourier_order = 6;      // harmonics in each reference curve
+  int curve_samples = 100;    // points of a time-normalised cycle
+};
+
+struct CalibrationParams {
+  int min_cycles = 10;  // least squares with 5 unknowns per row needs clearly more rows than that
+};
+
+struct MethodParams {
+  RateFilterParams rate_filter;
+  SegmentationParams segmentation;
+  FeatureParams features;
+  KMeansParams kmeans;
+  ReferenceParams reference;
+  CalibrationParams calibration;
+  MapperMode mode = MapperMode::kPaper;
+};
+
+// Throws InputError naming the first parameter out of range.
+void validate(const MethodParams& params);
+
+// The one list of numeric parameters by dotted name ("kmeans.clusters"), for the model file, --set and
+// params files. `visit(name, field)` is called with double&, int& or std::uint64_t& fields, in file order.
+template <typename Params, typename Visitor>
+void visit_params(Params& p, Visitor&& visit) {
+  visit("rate_filter.lower_percentile", p.rate_filter.lower_percentile);
+  visit("rate_filter.upper_percentile", p.rate_filter.upper_percentile);
+  visit("rate_filter.margin_fraction", p.rate_filter.margin_fraction);
+  visit("rate_filter.max_hold_s", p.rate_filter.max_hold_s);
+  visit("segmentation.window_s", p.segmentation.window_s);
+  visit("segmentation.hysteresis_fraction", p.segmentation.hysteresis_fraction);
+  visit("segmentation.min_amplitude_deg", p.segmentation.min_amplitude_deg);
+  visit("segmentation.warmup_s", p.segmentation.warmup_s);
+  visit("segmentation.min_cycle_s", p.segmentation.min_cycle_s);
+  visit("segmentation.max_cycle_s", p.segmentation.max_cycle_s);
+  visit("segmentation.max_disturbed_fraction", p.segmentation.max_disturbed_fraction);
+  visit("features.smoothing_samples", p.features.smoothing_samples);
+  visit("kmeans.clusters", p.kmeans.clusters);
+  visit("kmeans.restarts", p.kmeans.restarts);
+  visit("kmeans.max_iterations", p.kmeans.max_iterations);
+  visit("kmeans.seed", p.kmeans.seed);
+  visit("reference.count", p.reference.count);
+  visit("reference.min_cluster_size", p.reference.min_cluster_size);
+  visit("reference.fourier_order", p.reference.fourier_order);
+  visit("reference.curve_samples", p.reference.curve_samples);
+  visit("calibration.min_cycles", p.calibration.min_cycles);
+}
+
+// Sets one parameter from text ("kmeans.clusters", "5"); "mode" takes a MapperMode name.
+// Throws InputError for an unknown name or a value that does not parse as the field's type.
+void set_param(MethodParams& params, const std::string& name, const std::string& value);
+
+}  // namespace rehab

@@ -1,0 +1,53 @@
+#include "rehab/core/model.hpp"
+
+#include <cmath>
+#include <string>
+
+#include "rehab/core/error.hpp"
+
+namespace rehab {
+
+namespace {
+
+void require_curve(const LegCurve& c, int order, const std::string& field) {
+  require(c.hip.order() == order && c.knee.order() == order,
+          "model field " + field + ": Fourier order must be " + std::to_string(order));
+  require(c.hip.coefficients().allFinite() && c.knee.coefficients().allFinite(),
+          "model field " + field + ": coefficients must be finite");
+}
+
+}  // namespace
+
+void validate(const Model& m) {
+  validate(m.params);
+  require(std::isfinite(m.rate_hz) && m.rate_hz > 0.0, "model field rate_hz must be > 0");
+  for (std::size_t c = 0; c < kChannelCount; ++c) {
+    const auto& b = m.rate_bounds[c];
+    require(std::isfinite(b.lower_deg_s) && std::isfinite(b.upper_deg_s) && b.lower_deg_s < b.upper_deg_s,
+            std::string("model field rate_bounds.") + kChannelNames[c] + ": need finite lower < upper");
+  }
+  require(m.map.T.allFinite() && m.map.b.allFinite(), "model field linear_map: T and b must be finite");
+  const auto k = m.cluster_centroids.rows();
+  require(k >= 1 && m.cluster_centroids.cols() == 8, "model field clusters.centroids must be k x 8, k >= 1");
+  require(static_cast<Eigen::Index>(m.cluster_sizes.size()) == k,
+          "model field clusters.sizes must have one entry per centroid");
+  const int count = m.params.reference.count;
+  require(static_cast<int>(m.representatives.size()) == count,
+          "model field references.clusters must list " + std::to_string(count) + " clusters");
+  for (int r : m.representatives)
+    require(r >= 0 && r < k, "model field references.clusters: cluster index " + std::to_string(r) + " out of range");
+  require(static_cast<int>(m.reference_curves.size()) == count,
+          "model field references.curves must have " + std::to_string(count) + " curves");
+  const int order = m.params.reference.fourier_order;
+  for (std::size_t i = 0; i < m.reference_curves.size(); ++i)
+    require_curve(m.reference_curves[i], order, "references.curves[" + std::to_string(i) + "]");
+  require_curve(m.mean_curve, order, "baseline.mean_curve");
+  require(m.reference_vectors.allFinite(), "model field references.vectors must be finite");
+  require(std::isfinite(m.mean_cycle_s) && m.mean_cycle_s > 0.0, "model field cycles.mean_s must be > 0");
+  require(m.calibration_features.cols() == 8 || m.calibration_features.size() == 0,
+          "model field calibration.features must have 8 columns");
+  require(static_cast<Eigen::Index>(m.calibration_labels.size()) == m.calibration_features.rows(),
+          "model field calibration.labels must have one label per feature row");
+}
+
+}  // namespace rehab

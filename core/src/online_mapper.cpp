@@ -1,0 +1,103 @@
+#include "rehab/core/online_mapper.hpp"
+
+#include <cmath>
+
+namespace rehab {
+
+OnlineMapper::OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode)
+    : model_(std::move(model)),
+      mode_(mode),
+      shoulder_gate_(model_->rate_bounds[0], model_->params.rate_filter.max_hold_s),
+      elbow_gate_(model_->rate_bounds[1], model_->params.rate_filter.max_hold_s),
+      segmenter_(model_->params.segmentation) {
+  // Room for the longest acceptable cycle at twice the calibration rate; longer cycles are rejected anyway.
+  capacity_ = static_cast<std::size_t>(std::ceil(2.0 * (model_->params.segmentation.max_cycle_s + 0.5) *
+                                                 model_->rate_hz)) + 4;
+  shoulder_.resize(capacity_);
+  elbow_.resize(capacity_);
+  shoulder_ok_.resize(capacity_);
+  elbow_ok_.resize(capacity_);
+  scratch_sh_.resize(capacity_);
+  scratch_el_.resize(capacity_);
+  scratch_sh_ok_.resize(capacity_);
+  scratch_el_ok_.resize(capacity_);
+}
+
+void OnlineMapper::reset() {
+  shoulder_gate_.reset();
+  elbow_gate_.reset();
+  segmenter_.reset();
+  playing_.reset();
+  pushed_ = 0;
+  next_cycle_id_ = 0;
+  rejected_.fill(0);
+  accepted_ = 0;
+}
+
+LegSetpoint OnlineMapper::setpoint_at(double t) const {
+  LegSetpoint sp;
+  sp.t = t;
+  if (!playing_ || !(playing_->restored.period_s > 0.0)) return sp;
+  sp.phase = (t - playing_->start_t) / playing_->restored.period_s;
+  sp.hip_deg = playing_->restored.curve.hip.evaluate(sp.phase);
+  sp.knee_deg = playing_->restored.curve.knee.evaluate(sp.phase);
+  sp.valid = std::isfinite(sp.hip_deg) && std::isfinite(sp.knee_deg);
+  sp.source_cycle = playing_->id;
+  return sp;
+}
+
+MapperStep OnlineMapper::push(const ArmSample& s) {
+  MapperStep step;
+  const bool sh_ok = shoulder_gate_.accept(s.t, s.shoulder_deg);
+  const bool el_ok = elbow_gate_.accept(s.t, s.elbow_deg);
+  const std::size_t slot = pushed_ % capacity_;
+  shoulder_[slot] = s.shoulder_deg;
+  elbow_[slot] = s.elbow_deg;
+  shoulder_ok_[slot] = sh_ok;
+  elbow_ok_[slot] = el_ok;
+  ++pushed_;
+
+  const std::size_t wiggles_before = segmenter_.wiggles();
+  step.closed = segmenter_.push(s.t, s.shoulder_deg, sh_ok && el_ok);
+  rejected_[static_cast<std::size_t>(CycleReject::kTooShort)] +=
+      static_cast<int>(segmenter_.wiggles() - wiggles_before);
+
+  if (step.closed) {
+    CycleSpan span = *step.closed;
+    const long id = next_cycle_id_++;
+    const std::size_t n = span.end - span.begin;
+    if (span.reject == CycleReject::kNone && n > capacity_) span.reject = CycleReject::kTooLong;
+    if (span.reject == CycleReject::kNone) {
+      bool sh_any = false, el_any = false;
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::size_t src = (span.begin + k) % capacity_;
+        scratch_sh_[k] = shoulder_[src];
+        scratch_el_[k] = elbow_[src];
+        scratch_sh_ok_[k] = shoulder_ok_[src];
+        scratch_el_ok_[k] = elbow_ok_[src];
+        sh_any = sh_any || shoulder_ok_[src];
+        el_any = el_any || elbow_ok_[src];
+      }
+      if (!sh_any || !el_any) span.reject = CycleReject::kDisturbed;
+    }
+    step.closed->reject = span.reject;
+    if (span.reject != CycleReject::kNone) {
+      ++rejected_[static_cast<std::size_t>(span.reject)];
+    } else {
+      ++accepted_;
+      MappedCycle mapped;
+      mapped.id = id;
+      mapped.span = span;
+      mapped.arm = arm_extremes(scratch_sh_.data(), scratch_sh_ok_.data(), scratch_el_.data(),
+                                scratch_el_ok_.data(), n, model_->params.features.smoothing_samples);
+      mapped.restored = restore(*model_, mode_, mapped.arm.value, span.duration());
+      mapped.start_t = span.t_end;
+      playing_ = mapped;
+      step.mapped = std::move(mapped);
+    }
+  }
+  step.setpoint = setpoint_at(s.t);
+  return step;
+}
+
+}  // namespace rehab

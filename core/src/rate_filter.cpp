@@ -1,0 +1,60 @@
+#include "rehab/core/rate_filter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "rehab/core/error.hpp"
+
+namespace rehab {
+
+std::vector<double> backward_rates(const std::vector<double>& values, double rate_hz) {
+  std::vector<double> rates(values.size(), std::nan(""));
+  for (std::size_t i = 1; i < values.size(); ++i) rates[i] = (values[i] - values[i - 1]) * rate_hz;
+  return rates;  // NaN propagates through the subtraction
+}
+
+namespace {
+
+// Linear-interpolated percentile of sorted data, p in [0, 100].
+double percentile(const std::vector<double>& sorted, double p) {
+  const double pos = p / 100.0 * static_cast<double>(sorted.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+  return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+}
+
+}  // namespace
+
+RateBounds learn_rate_bounds(const std::vector<double>& rates, const RateFilterParams& params) {
+  std::vector<double> finite;
+  finite.reserve(rates.size());
+  for (double r : rates)
+    if (std::isfinite(r)) finite.push_back(r);
+  require(finite.size() >= 20, "rate filter: need at least 20 finite rate samples to learn bounds, got " +
+                                   std::to_string(finite.size()));
+  std::sort(finite.begin(), finite.end());
+  const double lo = percentile(finite, params.lower_percentile);
+  const double hi = percentile(finite, params.upper_percentile);
+  const double margin = params.margin_fraction * (hi - lo);
+  return RateBounds{lo - margin, hi + margin};
+}
+
+bool RateGate::accept(double t, double value) {
+  if (!std::isfinite(value)) return false;
+  if (!has_anchor_) {
+    has_anchor_ = true;
+    anchor_t_ = t;
+    anchor_value_ = value;
+    return true;
+  }
+  const double dt = t - anchor_t_;
+  const bool in_band = dt > 0.0 && bounds_.contains((value - anchor_value_) / dt);
+  if (in_band || dt > max_hold_s_) {
+    anchor_t_ = t;
+    anchor_value_ = value;
+  }
+  return in_band;
+}
+
+}  // namespace rehab

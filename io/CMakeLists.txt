@@ -1,0 +1,19 @@
+add_library(rehab_io
+  src/load.cpp
+  src/csv.cpp
+  src/c3d.cpp
+  src/bvh.cpp
+  src/asf_amc.cpp
+  src/sha256.cpp
+  src/model_yaml.cpp
+)
+add_library(rehab::io ALIAS rehab_io)
+target_include_directories(rehab_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rehab_io PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
+
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_io_tests unit
+    SOURCES test/csv_test.cpp test/c3d_test.cpp test/bvh_test.cpp test/asf_amc_test.cpp
+            test/sha256_test.cpp test/model_yaml_test.cpp
+    LIBS rehab::io)
+endif()

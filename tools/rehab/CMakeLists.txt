@@ -1,0 +1,15 @@
+# The `rehab` command-line tool: build/bin/rehab.
+add_library(rehab_cli_lib STATIC
+  cli_common.cpp
+  report_text.cpp
+  summary_json.cpp
+  cmd_import.cpp
+  cmd_calibrate.cpp
+  cmd_evaluate.cpp
+)
+target_include_directories(rehab_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(rehab_cli_lib PUBLIC rehab::core rehab::io rehab::calibration CLI11::CLI11
+                                           nlohmann_json::nlohmann_json PRIVATE rehab_warnings)
+
+add_executable(rehab main.cpp)
+target_link_libraries(rehab PRIVATE rehab_cli_lib rehab_warnings)

@@ -1,0 +1,123 @@
+#include "cli_common.hpp"
+
+#include <algorithm>
+#include <ctime>
+#include <filesystem>
+
+#include "rehab/core/error.hpp"
+
+namespace rehab::cli {
+
+namespace fs = std::filesystem;
+
+void InputOptions::add_to(CLI::App& app) {
+  app.add_option("--side", side, "Which arm drives which leg: right-arm-left-leg (default) or left-arm-right-leg");
+  app.add_option("--rate", rate_hz, "Resample every input to this rate in Hz (0 keeps the file's rate)");
+  app.add_option("--amc-rate", amc_rate_hz, "Capture rate of .amc files, which do not record it (CMU: 120)");
+  app.add_option("--asf", asf_path, "Skeleton (.asf) for .amc inputs; default: found next to each .amc");
+  app.add_option("--joint-map", joint_map,
+                 "Joint/bone names for BVH and ASF skeletons: role=name,... (roles: pelvis, thorax, left_hip, "
+                 "right_hip, shoulder, elbow, wrist, hip, knee, ankle)");
+}
+
+io::LoadOptions InputOptions::load_options() const {
+  io::LoadOptions o;
+  const auto s = parse_side(side);
+  require(s.has_value(), "--side: '" + side + "' is not right-arm-left-leg or left-arm-right-leg");
+  o.side = *s;
+  require(rate_hz >= 0.0 && rate_hz <= 10000.0, "--rate: must be in [0, 10000] Hz");
+  o.rate_hz = rate_hz;
+  require(amc_rate_hz > 0.0 && amc_rate_hz <= 10000.0, "--amc-rate: must be in (0, 10000] Hz");
+  o.amc_rate_hz = amc_rate_hz;
+  o.asf_path = asf_path;
+  std::size_t start = 0;
+  while (start < joint_map.size()) {
+    const std::size_t end = std::min(joint_map.find(',', start), joint_map.size());
+    const std::string item = joint_map.substr(start, end - start);
+    const std::size_t eq = item.find('=');
+    require(eq != std::string::npos && eq > 0 && eq + 1 < item.size(),
+            "--joint-map: '" + item + "' is not role=name");
+    o.joint_map[item.substr(0, eq)] = item.substr(eq + 1);
+    start = end + 1;
+  }
+  return o;
+}
+
+namespace {
+
+bool supported(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  const auto& exts = io::supported_extensions();
+  return std::find(exts.begin(), exts.end(), ext) != exts.end();
+}
+
+}  // namespace
+
+std::vector<std::string> expand_inputs(const std::vector<std::string>& paths) {
+  std::vector<std::string> files;
+  for (const std::string& p : paths) {
+    std::error_code ec;
+    if (fs::is_directory(p, ec)) {
+      std::vector<std::string> found;
+      for (const auto& e : fs::recursive_directory_iterator(p, ec))
+        if (e.is_regular_file() && supported(e.path())) found.push_back(e.path().string());
+      require(!ec, p + ": cannot list the folder: " + ec.message());
+      require(!found.empty(), p + ": the folder holds no .c3d, .bvh, .amc or .csv file");
+      std::sort(found.begin(), found.end());
+      files.insert(files.end(), found.begin(), found.end());
+    } else {
+      require(fs::exists(p, ec), p + ": no such file or folder");
+      files.push_back(p);
+    }
+  }
+  require(!files.empty(), "no input files given");
+  return files;
+}
+
+std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, const io::LoadOptions& options) {
+  std::vector<LoadedTrial> out;
+  for (const std::string& f : expand_inputs(paths)) {
+    LoadedTrial lt;
+    lt.trial = io::load_trial(f, options);
+    lt.path = f;
+    lt.sha256 = io::sha256_file(f);
+    out.push_back(std::move(lt));
+  }
+  return out;
+}
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string command_line(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) s += (i ? " " : "") + std::string(argv[i]);
+  return s;
+}
+
+void ensure_parent_dir(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  if (parent.empty()) return;
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  require(!ec, path + ": cannot create folder " + parent.string() + ": " + ec.message());
+}
+
+namespace {
+std::string& invocation_storage() {
+  static std::string s;
+  return s;
+}
+}  // namespace
+
+void set_invocation(std::string command) { invocation_storage() = std::move(command); }
+const std::string& invocation() { return invocation_storage(); }
+
+}  // namespace rehab::cli

@@ -1,0 +1,44 @@
+// What every `rehab` command shares: loading inputs (files or folders of any supported format), the
+// options that say how to read them, and provenance.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+#include <vector>
+
+#include "rehab/core/model.hpp"
+#include "rehab/io/load.hpp"
+
+namespace rehab::cli {
+
+// --side, --rate, --amc-rate, --asf, --joint-map: how input files are read.
+struct InputOptions {
+  std::string side = "right-arm-left-leg";
+  double rate_hz = 100.0;
+  double amc_rate_hz = 120.0;
+  std::string asf_path;
+  std::string joint_map;  // role=name,role=name
+  void add_to(CLI::App& app);
+  io::LoadOptions load_options() const;  // throws InputError for a bad --side or --joint-map
+};
+
+struct LoadedTrial {
+  Trial trial;
+  std::string path;
+  std::string sha256;
+};
+
+// Files are taken as given; folders are searched recursively for supported extensions, in sorted order.
+// Throws InputError when a path does not exist or a folder holds no supported file.
+std::vector<std::string> expand_inputs(const std::vector<std::string>& paths);
+std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, const io::LoadOptions& options);
+
+std::string utc_now_iso8601();
+std::string command_line(int argc, char** argv);
+void ensure_parent_dir(const std::string& path);
+
+// The command line of this process, set once by main() for provenance.
+void set_invocation(std::string command);
+const std::string& invocation();
+
+}  // namespace rehab::cli

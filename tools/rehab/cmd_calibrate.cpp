@@ -1,0 +1,78 @@
+#include <iostream>
+
+#include "commands.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "report_text.hpp"
+#include "rehab/version.hpp"
+
+namespace rehab::cli {
+
+MethodParams params_from_overrides(const std::vector<std::string>& overrides) {
+  MethodParams p;
+  for (const std::string& o : overrides) {
+    const auto eq = o.find('=');
+    require(eq != std::string::npos && eq > 0, "--set: '" + o + "' is not name=value");
+    set_param(p, o.substr(0, eq), o.substr(eq + 1));
+  }
+  validate(p);
+  return p;
+}
+
+calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& loaded, const MethodParams& params) {
+  std::vector<Trial> trials;
+  trials.reserve(loaded.size());
+  for (const LoadedTrial* lt : loaded) trials.push_back(lt->trial);
+  calibration::Result r = calibration::calibrate(trials, params);
+  Provenance& p = r.model.provenance;
+  p.software_version = kSoftwareVersion;
+  p.created_utc = utc_now_iso8601();
+  p.command = invocation();
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
+    InputProvenance in;
+    in.path = loaded[i]->path;
+    in.format = loaded[i]->trial.source_format;
+    in.sha256 = loaded[i]->sha256;
+    in.cycles_used = r.trials[i].cycles_used;
+    for (int n : r.trials[i].rejected) in.cycles_rejected += n;
+    p.inputs.push_back(in);
+  }
+  return r;
+}
+
+void add_calibrate_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("calibrate", "Fit the model (rate bounds, y = T x + b, references) on healthy walking");
+  auto inputs = std::make_shared<std::vector<std::string>>();
+  auto out = std::make_shared<std::string>();
+  auto sets = std::make_shared<std::vector<std::string>>();
+  auto opts = std::make_shared<InputOptions>();
+  cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
+  cmd->add_option("-o,--output", *out, "Model file to write (YAML)")->required();
+  cmd->add_option("--set", *sets, "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
+  opts->add_to(*cmd);
+  cmd->callback([=] {
+    const MethodParams params = params_from_overrides(*sets);
+    const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
+    std::vector<const LoadedTrial*> refs;
+    for (const auto& lt : loaded) refs.push_back(&lt);
+    const calibration::Result r = calibrate_trials(refs, params);
+    ensure_parent_dir(*out);
+    io::save_model(r.model, *out);
+
+    std::cout << "Calibrated on " << loaded.size() << " trials, " << r.model.map.cycles << " cycles ("
+              << to_string(r.model.side) << ", " << r.model.rate_hz << " Hz)\n";
+    for (const auto& t : r.trials) {
+      int rejected = 0;
+      for (int n : t.rejected) rejected += n;
+      if (t.cycles_used == 0 || rejected > 0)
+        std::cout << "  " << t.name << ": " << t.cycles_used << " cycles used, " << rejected << " rejected\n";
+    }
+    for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
+    print_model_summary(std::cout, r.model);
+    print_table1(std::cout, r.model.map.residual_mean, r.model.map.residual_std,
+                 "Table I  - residuals y - (T x + b) of the least-squares fit");
+    std::cout << "Model written to " << *out << "\n";
+  });
+}
+
+}  // namespace rehab::cli

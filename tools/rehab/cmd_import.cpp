@@ -1,0 +1,42 @@
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/version.hpp"
+
+namespace rehab::cli {
+
+void add_import_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("import", "Convert recordings (.c3d .bvh .amc .csv) to canonical CSV trials");
+  auto inputs = std::make_shared<std::vector<std::string>>();
+  auto out_dir = std::make_shared<std::string>();
+  auto opts = std::make_shared<InputOptions>();
+  cmd->add_option("inputs", *inputs, "Files or folders to import")->required();
+  cmd->add_option("-o,--output", *out_dir, "Folder for the .csv files")->required();
+  opts->add_to(*cmd);
+  cmd->callback([=] {
+    const io::LoadOptions load = opts->load_options();
+    std::filesystem::create_directories(*out_dir);
+    for (const std::string& path : expand_inputs(*inputs)) {
+      const Trial trial = io::load_trial(path, load);
+      const std::string out = (std::filesystem::path(*out_dir) / std::filesystem::path(path).stem()).string() + ".csv";
+      require(!std::filesystem::equivalent(std::filesystem::absolute(path).parent_path(), std::filesystem::absolute(*out_dir)) ||
+                  std::filesystem::path(path).extension() != ".csv",
+              out + ": would overwrite its own input");
+      io::write_canonical_csv(trial, out,
+                              {{"source", std::filesystem::path(path).filename().string()},
+                               {"source_sha256", io::sha256_file(path)},
+                               {"source_format", trial.source_format},
+                               {"converted_by", std::string("rehab import ") + kSoftwareVersion}});
+      int gaps = 0;
+      for (const auto& ch : trial.angles_deg)
+        for (double v : ch) gaps += std::isnan(v) ? 1 : 0;
+      std::cout << path << " -> " << out << ": " << trial.size() << " samples at " << trial.rate_hz << " Hz, "
+                << trial.foot_strikes_s.size() << " foot strikes" << (gaps ? ", " + std::to_string(gaps) + " missing values" : "")
+                << "\n";
+    }
+  });
+}
+
+}  // namespace rehab::cli

@@ -1,0 +1,71 @@
+#include "summary_json.hpp"
+
+#include <cmath>
+#include <fstream>
+
+#include "cli_common.hpp"
+#include "rehab/core/error.hpp"
+
+namespace rehab::cli {
+
+namespace {
+
+// JSON has no NaN: a figure that could not be computed is null.
+nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json stat_s(const Stat& s) { return {{"mean_s", number(s.mean)}, {"std_s", number(s.std)}, {"count", s.count}}; }
+nlohmann::json stat_plain(const Stat& s) { return {{"mean", number(s.mean)}, {"std", number(s.std)}, {"count", s.count}}; }
+nlohmann::json joint(const JointError& j) {
+  return {{"mean_deg", number(j.mean_deg)}, {"std_deg", number(j.std_deg)}, {"rmse_deg", number(j.rmse_deg)},
+          {"samples", j.samples}};
+}
+
+}  // namespace
+
+nlohmann::json to_json(const Summary& s, bool with_cycles) {
+  nlohmann::json rejected = nlohmann::json::object();
+  for (std::size_t r = 1; r < kCycleRejectCount; ++r) rejected[std::string(to_string(static_cast<CycleReject>(r)))] = s.rejected[r];
+  nlohmann::json j;
+  j["cycles"] = {{"used", s.cycles_used}, {"rejected", rejected}};
+  j["table1"] = {{"mean_deg", {number(s.table1_mean[0]), number(s.table1_mean[1]), number(s.table1_mean[2]), number(s.table1_mean[3])}},
+                 {"std_deg", {number(s.table1_std[0]), number(s.table1_std[1]), number(s.table1_std[2]), number(s.table1_std[3])}}};
+  j["table2"] = {{"phase_error_s", stat_plain(s.phase_error_s)},
+                 {"phase_error_pct", stat_plain(s.phase_error_pct)},
+                 {"hip", joint(s.hip)},
+                 {"knee", joint(s.knee)}};
+  j["table3"] = {{"original", stat_s(s.table3_original)}, {"output", stat_s(s.table3_output)}};
+  j["cycle_duration"] = {{"original", stat_s(s.cycle_original_s)}, {"output", stat_s(s.cycle_output_s)}};
+  if (with_cycles) {
+    nlohmann::json cycles = nlohmann::json::array();
+    for (const CycleScore& c : s.cycles) {
+      cycles.push_back({{"trial", c.trial}, {"cycle", c.cycle}, {"t_begin_s", number(c.t_begin_s)},
+                        {"duration_s", number(c.duration_s)}, {"hip_rmse_deg", number(c.hip_rmse_deg)},
+                        {"knee_rmse_deg", number(c.knee_rmse_deg)}, {"phase_error_s", number(c.phase_error_s)},
+                        {"phase_error_pct", number(c.phase_error_pct)},
+                        {"arm_leg_original_s", number(c.arm_leg_original_s)},
+                        {"arm_leg_output_s", number(c.arm_leg_output_s)}, {"samples", c.samples}});
+    }
+    j["per_cycle"] = cycles;
+  }
+  return j;
+}
+
+nlohmann::json evaluation_json(const std::map<MapperMode, Summary>& by_mode, MapperMode primary) {
+  nlohmann::json j = to_json(by_mode.at(primary), /*with_cycles=*/true);
+  j["mode"] = std::string(to_string(primary));
+  nlohmann::json modes = nlohmann::json::object();
+  for (const auto& [mode, s] : by_mode) modes[std::string(to_string(mode))] = to_json(s, false);
+  j["modes"] = modes;
+  return j;
+}
+
+void write_json(const nlohmann::json& j, const std::string& path) {
+  ensure_parent_dir(path);
+  std::ofstream out(path);
+  require(static_cast<bool>(out), path + ": cannot open for writing");
+  out << j.dump(2) << "\n";
+  out.flush();
+  require(static_cast<bool>(out), path + ": write failed");
+}
+
+}  // namespace rehab::cli
