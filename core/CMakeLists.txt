@@ -23,6 +23,8 @@ target_link_libraries(rehab_core PUBLIC Eigen3::Eigen PRIVATE rehab_warnings)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_core_tests unit
-    SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp
+    SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp test/rate_filter_test.cpp
+            test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
+            test/kmeans_test.cpp
     LIBS rehab::core)
 endif()

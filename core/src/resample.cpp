@@ -49,9 +49,9 @@ std::size_t output_size(std::size_t input_size, double input_rate, double output
 }  // namespace
 
 Trial resample(const Trial& trial, double rate_hz) {
-  require(std::isfinite(rate_hz) && rate_hz > 0.0, (trial.name.empty() ? "unnamed trial" : trial.name) +
-                                                       ": resample rate_hz must be a finite number > 0, got " +
-                                                       std::to_string(rate_hz));
+  require(std::isfinite(rate_hz) && rate_hz > 0.0,
+          (trial.name.empty() ? "unnamed trial" : trial.name) +
+              ": resample rate_hz must be a finite number > 0, got " + std::to_string(rate_hz));
   validate(trial);
   if (same_rate(trial.rate_hz, rate_hz)) return trial;
 

@@ -51,7 +51,8 @@ void check_time_grid(const Trial& trial) {
     require(std::isfinite(t), where + " is not a finite number");
     if (i > 0) require(t > trial.time_s[i - 1], where + " does not increase strictly");
     const double expected = static_cast<double>(i) * period;
-    const double tolerance = 1e-6 * period + 8.0 * std::numeric_limits<double>::epsilon() * std::abs(expected);
+    const double tolerance =
+        1e-6 * period + 8.0 * std::numeric_limits<double>::epsilon() * std::abs(expected);
     require(std::abs(t - expected) <= tolerance,
             where + (i == 0 ? " must be 0 (time is trial-relative)"
                             : " is off the uniform grid at " + format_number(trial.rate_hz) +
@@ -72,8 +73,8 @@ void check_values(const Trial& trial) {
 
 void check_events(const Trial& trial, const std::vector<double>& events, const char* field) {
   for (std::size_t i = 0; i < events.size(); ++i) {
-    require(std::isfinite(events[i]), prefix(trial) + field + "[" + std::to_string(i) + "] = " +
-                                          format_number(events[i]) + " is not a finite number");
+    require(std::isfinite(events[i]), prefix(trial) + field + "[" + std::to_string(i) +
+                                          "] = " + format_number(events[i]) + " is not a finite number");
   }
 }
 

@@ -75,8 +75,8 @@ TEST(TrialValidate, ToleratesRoundingInTime) {
 }
 
 TEST(TrialValidate, RejectsBadRate) {
-  for (double rate : {0.0, -100.0, std::numeric_limits<double>::infinity(),
-                      std::numeric_limits<double>::quiet_NaN()}) {
+  for (double rate :
+       {0.0, -100.0, std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN()}) {
     Trial t = make_trial(10, 100.0);
     t.rate_hz = rate;
     const std::string message = validation_error(t);

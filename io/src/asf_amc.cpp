@@ -646,9 +646,9 @@ class AmcReader {
     if (!in_frame_) fail_at(file_, line, "expected a frame number, got " + quote_text(fields[0]));
     const std::optional<std::size_t> index = skeleton_.find(std::string(fields[0]));
     if (!index) {
-      fail_at(
-          file_, line,
-          frame_label() + ": bone " + quote_text(fields[0]) + " is not in the skeleton " + skeleton_.path);
+      fail_at(file_, line,
+              frame_label() + ": bone " + quote_text(fields[0]) + " is not in the skeleton " +
+                  skeleton_.path + detail::truncation_hint(file_, line));
     }
     const AsfBone& bone = skeleton_.bones[*index];
     if (seen_[*index]) fail_at(file_, line, frame_label() + ": bone '" + bone.name + "' appears twice");
@@ -657,14 +657,15 @@ class AmcReader {
       fail_at(file_, line,
               frame_label() + ": bone '" + bone.name + "' has " + std::to_string(fields.size() - 1) +
                   " values, its dof in the skeleton lists " + std::to_string(bone.dofs.size()) + " (" +
-                  dof_list(bone) + ")");
+                  dof_list(bone) + ")" + detail::truncation_hint(file_, line));
     }
     for (std::size_t d = 0; d < bone.dofs.size(); ++d) {
       double value = 0.0;
       if (!detail::parse_finite_double(fields[d + 1], &value)) {
         fail_at(file_, line,
                 frame_label() + ", bone '" + bone.name + "' " + dof_name(bone.dofs[d]) + ": " +
-                    quote_text(fields[d + 1]) + " is not a finite number");
+                    quote_text(fields[d + 1]) + " is not a finite number" +
+                    detail::truncation_hint(file_, line));
       }
       values_[*index][d] = is_rotation(bone.dofs[d]) ? value * angle_to_rad_ : value;
     }

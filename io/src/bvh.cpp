@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <unordered_set>
 #include <vector>
 
 #include "rehab/io/formats.hpp"
@@ -238,9 +239,8 @@ class HierarchyParser {
     if (depth > kMaxJointDepth) fail_at(file_, tokens_.last().line, "joints nested too deeply");
     const Token name = tokens_.next("a joint name");
     if (name.text == "{" || name.text == "}") fail_at(file_, name.line, "joint has no name");
-    for (const BvhJoint& j : joints_) {
-      if (j.name == name.text)
-        fail_at(file_, name.line, "joint name " + quote_text(name.text) + " appears twice");
+    if (!names_.insert(std::string(name.text)).second) {
+      fail_at(file_, name.line, "joint name " + quote_text(name.text) + " appears twice");
     }
     const int index = static_cast<int>(joints_.size());
     BvhJoint joint;
@@ -322,6 +322,7 @@ class HierarchyParser {
   const TextFile& file_;
   TokenReader& tokens_;
   std::vector<BvhJoint> joints_;
+  std::unordered_set<std::string> names_;  // a set, so a hostile file with many joints stays linear
   std::size_t columns_ = 0;
 };
 
@@ -333,7 +334,7 @@ BvhMotionHeader parse_motion_header(const TextFile& file, TokenReader* tokens) {
   tokens->expect("Frame", "(of 'Frame Time:') after Frames:");
   tokens->expect("Time:", "(of 'Frame Time:') after Frames:");
   header.frame_time_s = tokens->next_number("Frame Time:");
-  if (!(header.frame_time_s > 0.0)) {
+  if (!(header.frame_time_s > 0.0) || !std::isfinite(1.0 / header.frame_time_s)) {
     fail_at(file, tokens->last().line,
             "Frame Time: must be > 0 seconds, got " + std::string(tokens->last().text));
   }
@@ -504,7 +505,8 @@ void parse_frame_line(const TextFile& file, std::size_t line, std::size_t frame,
   if (fields.size() != columns) {
     fail_at(file, line,
             "frame " + std::to_string(frame + 1) + " has " + std::to_string(fields.size()) +
-                " values, the HIERARCHY declares " + std::to_string(columns) + " channels");
+                " values, the HIERARCHY declares " + std::to_string(columns) + " channels" +
+                detail::truncation_hint(file, line));
   }
   for (std::size_t c = 0; c < columns; ++c) {
     if (!detail::parse_finite_double(fields[c], &(*values)[c])) {

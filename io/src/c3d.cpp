@@ -85,7 +85,8 @@ double dec_to_double(const std::array<std::uint8_t, 4>& b) {
 // The file's bytes with bounds-checked, processor-aware reads. Every failure names the file.
 class C3dBytes {
  public:
-  C3dBytes(std::string path, std::vector<std::uint8_t> bytes) : path_(std::move(path)), bytes_(std::move(bytes)) {}
+  C3dBytes(std::string path, std::vector<std::uint8_t> bytes)
+      : path_(std::move(path)), bytes_(std::move(bytes)) {}
 
   [[noreturn]] void fail(const std::string& message) const { throw InputError(path_ + ": " + message); }
 
@@ -96,7 +97,8 @@ class C3dBytes {
   void need(std::size_t offset, std::size_t count, const std::string& what) const {
     if (offset > bytes_.size() || count > bytes_.size() - offset) {
       fail("truncated file: " + what + " needs bytes " + std::to_string(offset) + ".." +
-           std::to_string(offset + count) + " but the file has only " + std::to_string(bytes_.size()) + " bytes");
+           std::to_string(offset + count) + " but the file has only " + std::to_string(bytes_.size()) +
+           " bytes");
     }
   }
 
@@ -160,9 +162,11 @@ class ParameterSection {
  public:
   explicit ParameterSection(const C3dBytes& file) : file_(file) {}
 
-  // Parses the records starting at `offset`. A record's "next" offset is relative to its own position,
-  // so each step must move forward: a corrupt offset cannot make the loop revisit a record.
-  void parse(std::size_t offset) {
+  // Parses the records from `offset` up to `end` (the end of the section's blocks). A record's "next"
+  // offset is relative to its own position, so each step must move forward: a corrupt offset cannot make
+  // the loop revisit a record. Stopping at `end` keeps a last record without a 0 terminator from reading
+  // frame data as parameters.
+  void parse(std::size_t offset, std::size_t end) {
     std::map<int, std::string> group_names;
     struct Pending {
       int group_id;
@@ -171,12 +175,13 @@ class ParameterSection {
     };
     std::vector<Pending> pending;
     std::size_t position = offset;
-    while (true) {
+    while (position < end) {
       const std::string at = "parameter record at byte offset " + std::to_string(position);
       const int name_length = std::abs(static_cast<int>(file_.i8(position, at)));  // negative: locked
       const int id = file_.i8(position + 1, at);
       if (name_length == 0 || id == 0) break;  // end of the parameter section
-      const std::string name = upper(trim(file_.chars(position + 2, static_cast<std::size_t>(name_length), at)));
+      const std::string name =
+          upper(trim(file_.chars(position + 2, static_cast<std::size_t>(name_length), at)));
       const std::size_t next_field = position + 2 + static_cast<std::size_t>(name_length);
       const int next = file_.i16(next_field, at + " ('" + name + "')");
       if (id < 0) {
@@ -193,7 +198,8 @@ class ParameterSection {
     }
     for (Pending& p : pending) {
       const auto group = group_names.find(p.group_id);
-      const std::string group_name = group != group_names.end() ? group->second : "GROUP" + std::to_string(p.group_id);
+      const std::string group_name =
+          group != group_names.end() ? group->second : "GROUP" + std::to_string(p.group_id);
       p.parameter.name = group_name + ":" + p.name;
       parameters_.emplace(p.parameter.name, std::move(p.parameter));  // a repeated name keeps the first
     }
@@ -308,7 +314,10 @@ class C3dReader {
 
   Trial read() {
     const std::size_t parameter_offset = read_header_and_processor();
-    parameters_.parse(parameter_offset + 4);
+    // Byte 2 of the section counts its 512-byte blocks; 0 (some writers) means "up to the end of the file".
+    const std::size_t blocks = file_.u8(parameter_offset + 2, "parameter section header");
+    parameters_.parse(parameter_offset + 4,
+                      blocks > 0 ? parameter_offset + blocks * kBlockSize : file_.size());
     read_layout();
     Trial trial;
     trial.name = path_;
@@ -317,7 +326,8 @@ class C3dReader {
     trial.rate_hz = layout_.rate_hz;
     // C3D frame 1 is at t = 0 of the capture, so the first stored frame starts (first_frame - 1) periods in.
     trial.start_time_s = static_cast<double>(layout_.first_frame - 1) / layout_.rate_hz;
-    for (std::size_t f = 0; f < layout_.frames; ++f) trial.time_s.push_back(static_cast<double>(f) / trial.rate_hz);
+    for (std::size_t f = 0; f < layout_.frames; ++f)
+      trial.time_s.push_back(static_cast<double>(f) / trial.rate_hz);
     read_angles(trial);
     read_events(trial);
     return trial;
@@ -350,13 +360,20 @@ class C3dReader {
     file_.need(offset, 4, section + " header");
     const std::uint8_t processor = file_.u8(offset + 3, section);
     switch (processor) {
-      case 84: file_.set_processor(Processor::kIntel); break;
-      case 85: file_.set_processor(Processor::kDec); break;
-      case 86: file_.set_processor(Processor::kMips); break;
+      case 84:
+        file_.set_processor(Processor::kIntel);
+        break;
+      case 85:
+        file_.set_processor(Processor::kDec);
+        break;
+      case 86:
+        file_.set_processor(Processor::kMips);
+        break;
       default:
-        file_.fail(section + ": processor type " + std::to_string(processor) + " at byte offset " +
-                   std::to_string(offset + 3) +
-                   " is not 84 (Intel), 85 (DEC) or 86 (MIPS); is the parameter block in header byte 0 right?");
+        file_.fail(
+            section + ": processor type " + std::to_string(processor) + " at byte offset " +
+            std::to_string(offset + 3) +
+            " is not 84 (Intel), 85 (DEC) or 86 (MIPS); is the parameter block in header byte 0 right?");
     }
     return offset;
   }
@@ -385,8 +402,10 @@ class C3dReader {
     if (layout_.points == 0) file_.fail("POINT:USED is 0: the file holds no points");
     read_first_frame_and_count();
     read_analog_layout();
-    const std::size_t data_block = static_cast<std::size_t>(count_or_header("POINT:DATA_START", header_word(9)));
-    if (data_block < 2) file_.fail("POINT:DATA_START: block " + std::to_string(data_block) + " is out of range");
+    const std::size_t data_block =
+        static_cast<std::size_t>(count_or_header("POINT:DATA_START", header_word(9)));
+    if (data_block < 2)
+      file_.fail("POINT:DATA_START: block " + std::to_string(data_block) + " is out of range");
     layout_.data_offset = (data_block - 1) * kBlockSize;
     check_data_size();
   }
@@ -431,7 +450,8 @@ class C3dReader {
 
   void read_analog_layout() {
     const Parameter* used = parameters_.find("ANALOG:USED");
-    const std::size_t channels = used != nullptr ? static_cast<std::size_t>(parameters_.count_value(*used)) : 0;
+    const std::size_t channels =
+        used != nullptr ? static_cast<std::size_t>(parameters_.count_value(*used)) : 0;
     if (used == nullptr || channels == 0) {
       layout_.analog_per_frame = header_word(3);  // 0 for a file without analog data
       return;
@@ -500,16 +520,20 @@ class C3dReader {
       }
     }
     const auto wanted_labels = labels_for(options_.side);
-    std::string message = "POINT:LABELS has no '" + wanted + "' (side " + std::string(to_string(options_.side)) +
-                          " needs the Plug-in Gait outputs " +
-                          join(std::vector<std::string>(wanted_labels.begin(), wanted_labels.end()), ", ") + "); ";
+    std::string message = "POINT:LABELS has no '" + wanted + "' (side " +
+                          std::string(to_string(options_.side)) + " needs the Plug-in Gait outputs " +
+                          join(std::vector<std::string>(wanted_labels.begin(), wanted_labels.end()), ", ") +
+                          "); ";
     if (similar.empty()) {
-      std::vector<std::string> first(labels.begin(), labels.begin() + static_cast<std::ptrdiff_t>(
-                                                                          std::min<std::size_t>(labels.size(), 12)));
-      return message + "no label contains 'Angles' or '" + wanted.substr(1, joint.size()) + "', so the model outputs were not exported. Labels: " +
-             join(first, ", ") + (labels.size() > first.size() ? ", ..." : "");
+      std::vector<std::string> first(
+          labels.begin(),
+          labels.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(labels.size(), 12)));
+      return message + "no label contains 'Angles' or '" + wanted.substr(1, joint.size()) +
+             "', so the model outputs were not exported. Labels: " + join(first, ", ") +
+             (labels.size() > first.size() ? ", ..." : "");
     }
-    return message + "labels containing 'Angles' or '" + wanted.substr(1, joint.size()) + "': " + join(similar, ", ");
+    return message + "labels containing 'Angles' or '" + wanted.substr(1, joint.size()) +
+           "': " + join(similar, ", ");
   }
 
   // X (flexion) of each needed point; a negative residual word marks a gap.
@@ -521,7 +545,8 @@ class C3dReader {
       const std::size_t point = find_point(labels, wanted[c]);
       std::vector<double>& values = trial.angles_deg[c];
       values.reserve(layout_.frames);
-      for (std::size_t f = 0; f < layout_.frames; ++f) values.push_back(unit_factor * read_x(point, f, wanted[c]));
+      for (std::size_t f = 0; f < layout_.frames; ++f)
+        values.push_back(unit_factor * read_x(point, f, wanted[c]));
     }
   }
 
@@ -532,7 +557,8 @@ class C3dReader {
     if (word == 4) {
       if (file_.real(offset + 12, what) < 0) return std::numeric_limits<double>::quiet_NaN();
       const double x = file_.real(offset, what);
-      if (!std::isfinite(x)) file_.fail(what + ": X at byte offset " + std::to_string(offset) + " is not finite");
+      if (!std::isfinite(x))
+        file_.fail(what + ": X at byte offset " + std::to_string(offset) + " is not finite");
       return x;
     }
     if (file_.i16(offset + 6, what) < 0) return std::numeric_limits<double>::quiet_NaN();
@@ -559,9 +585,9 @@ class C3dReader {
     // TIMES is (minutes, seconds) pairs; some writers store it as [2, n], others flat as [2n].
     const std::vector<double> times = parameters_.numbers(parameters_.get("EVENT:TIMES"));
     if (labels.size() < count || contexts.size() < count || times.size() < 2 * count) {
-      file_.fail("EVENT:USED = " + std::to_string(count) + " but EVENT:LABELS has " + std::to_string(labels.size()) +
-                 ", EVENT:CONTEXTS " + std::to_string(contexts.size()) + " and EVENT:TIMES " +
-                 std::to_string(times.size()) + " values (2 per event)");
+      file_.fail("EVENT:USED = " + std::to_string(count) + " but EVENT:LABELS has " +
+                 std::to_string(labels.size()) + ", EVENT:CONTEXTS " + std::to_string(contexts.size()) +
+                 " and EVENT:TIMES " + std::to_string(times.size()) + " values (2 per event)");
     }
     const std::string leg = options_.side == Side::kRightArmLeftLeg ? "LEFT" : "RIGHT";
     const double duration = static_cast<double>(layout_.frames - 1) / layout_.rate_hz;
@@ -570,10 +596,12 @@ class C3dReader {
       const std::string label = upper(labels[e]);
       if (upper(contexts[e]) != leg || (label != "FOOT STRIKE" && label != "FOOT OFF")) continue;
       const double t = 60.0 * times[2 * e] + times[2 * e + 1] - trial.start_time_s;
-      if (!std::isfinite(t)) file_.fail("EVENT:TIMES: event " + std::to_string(e + 1) + " time is not finite");
+      if (!std::isfinite(t))
+        file_.fail("EVENT:TIMES: event " + std::to_string(e + 1) + " time is not finite");
       // Events outside the stored frames belong to the uncropped capture; they are not in this trial.
       if (t < -kSlack || t > duration + kSlack) continue;
-      (label == "FOOT STRIKE" ? trial.foot_strikes_s : trial.foot_offs_s).push_back(std::clamp(t, 0.0, duration));
+      (label == "FOOT STRIKE" ? trial.foot_strikes_s : trial.foot_offs_s)
+          .push_back(std::clamp(t, 0.0, duration));
     }
     std::sort(trial.foot_strikes_s.begin(), trial.foot_strikes_s.end());
     std::sort(trial.foot_offs_s.begin(), trial.foot_offs_s.end());
@@ -588,6 +616,8 @@ class C3dReader {
 
 }  // namespace
 
-Trial read_c3d(const std::string& path, const LoadOptions& options) { return C3dReader(path, options).read(); }
+Trial read_c3d(const std::string& path, const LoadOptions& options) {
+  return C3dReader(path, options).read();
+}
 
 }  // namespace rehab::io

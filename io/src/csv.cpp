@@ -77,7 +77,8 @@ std::optional<double> parse_finite(std::string_view text) {
   if (!text.empty() && text.front() == '+') text.remove_prefix(1);
   double value = 0.0;
   const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || result.ec != std::errc() || result.ptr != text.data() + text.size()) return std::nullopt;
+  if (text.empty() || result.ec != std::errc() || result.ptr != text.data() + text.size())
+    return std::nullopt;
   if (!std::isfinite(value)) return std::nullopt;
   return value;
 }
@@ -132,8 +133,8 @@ class CsvReader {
     require(next < lines.size(), path_ + ": no header line '" + expected_header() + "' after the metadata");
     check_header(lines[next++]);
     for (; next < lines.size(); ++next) read_row(lines[next], trial);
-    require(trial.size() >= 2, path_ + ": " + std::to_string(trial.size()) +
-                                   " data rows, at least 2 are needed for a trial");
+    require(trial.size() >= 2,
+            path_ + ": " + std::to_string(trial.size()) + " data rows, at least 2 are needed for a trial");
     validate(trial);
     return trial;
   }
@@ -160,10 +161,11 @@ class CsvReader {
       const std::string key(trim(body.substr(0, colon)));
       if (key.empty()) continue;
       const bool known = is_reserved(key);
-      const auto [it, inserted] = metadata_.emplace(key, MetadataEntry{std::string(trim(body.substr(colon + 1))),
-                                                                       lines[i].number});
+      const auto [it, inserted] =
+          metadata_.emplace(key, MetadataEntry{std::string(trim(body.substr(colon + 1))), lines[i].number});
       require(inserted || !known, at_line(lines[i].number) + "metadata key '" + key +
-                                      "' given twice (first on line " + std::to_string(it->second.line) + ")");
+                                      "' given twice (first on line " + std::to_string(it->second.line) +
+                                      ")");
     }
     return i;
   }
@@ -171,14 +173,16 @@ class CsvReader {
   void check_header(const Line& line) {
     const std::vector<std::string_view> cells = split(line.text, ',');
     for (std::size_t c = 0; c < kColumns.size(); ++c) {
-      require(c < cells.size(), at_line(line.number) + "header is missing column '" + std::string(kColumns[c]) +
-                                    "'; expected exactly '" + expected_header() + "'");
+      require(c < cells.size(), at_line(line.number) + "header is missing column '" +
+                                    std::string(kColumns[c]) + "'; expected exactly '" + expected_header() +
+                                    "'");
       require(trim(cells[c]) == kColumns[c], at_line(line.number) + "header column " + std::to_string(c + 1) +
                                                  " is " + quoted(trim(cells[c])) + ", expected '" +
                                                  std::string(kColumns[c]) + "' (header must be exactly '" +
                                                  expected_header() + "')");
     }
-    require(cells.size() == kColumns.size(), at_line(line.number) + "header has " + std::to_string(cells.size()) +
+    require(cells.size() == kColumns.size(), at_line(line.number) + "header has " +
+                                                 std::to_string(cells.size()) +
                                                  " columns, expected exactly '" + expected_header() + "'");
   }
 
@@ -218,10 +222,10 @@ class CsvReader {
     const std::optional<Side> parsed_side = parse_side(side.value);
     require(parsed_side.has_value(), at_line(side.line) + "side: " + quoted(side.value) +
                                          " is not 'right-arm-left-leg' or 'left-arm-right-leg'");
-    require(*parsed_side == options_.side,
-            at_line(side.line) + "side: the file holds " + std::string(to_string(*parsed_side)) +
-                " data but " + std::string(to_string(options_.side)) +
-                " was asked for; its columns are the other arm and leg");
+    require(*parsed_side == options_.side, at_line(side.line) + "side: the file holds " +
+                                               std::string(to_string(*parsed_side)) + " data but " +
+                                               std::string(to_string(options_.side)) +
+                                               " was asked for; its columns are the other arm and leg");
     trial.side = *parsed_side;
 
     const MetadataEntry& rate = required_key("rate_hz");
@@ -236,9 +240,9 @@ class CsvReader {
 
   void read_row(const Line& line, Trial& trial) const {
     const std::vector<std::string_view> cells = split(line.text, ',');
-    require(cells.size() == kColumns.size(), at_line(line.number) + "row has " + std::to_string(cells.size()) +
-                                                 " cells, expected " + std::to_string(kColumns.size()) +
-                                                 " (one per header column)");
+    require(cells.size() == kColumns.size(),
+            at_line(line.number) + "row has " + std::to_string(cells.size()) + " cells, expected " +
+                std::to_string(kColumns.size()) + " (one per header column)");
     trial.time_s.push_back(parse_time(line, trim(cells[0]), trial));
     for (std::size_t c = 0; c < kChannelCount; ++c) {
       trial.angles_deg[c].push_back(parse_angle(line, trim(cells[c + 1]), kColumns[c + 1]));
@@ -248,7 +252,8 @@ class CsvReader {
   double parse_angle(const Line& line, std::string_view cell, std::string_view column) const {
     if (cell.empty()) return std::numeric_limits<double>::quiet_NaN();  // the documented gap marker
     const std::optional<double> value = parse_finite(cell);
-    require(value.has_value(), at_line(line.number) + "column '" + std::string(column) + "': " + quoted(cell) +
+    require(value.has_value(), at_line(line.number) + "column '" + std::string(column) +
+                                   "': " + quoted(cell) +
                                    " is not a finite number (leave the cell empty for a missing sample)");
     return *value;
   }
@@ -287,7 +292,8 @@ std::string join_times(const std::vector<double>& times) {
 void check_provenance(const std::string& path, const std::string& key, const std::string& value) {
   const std::string where = path + ": provenance key " + quoted(key) + ": ";
   require(!key.empty() && trim(key) == key, where + "must be non-empty without surrounding spaces");
-  require(key.find_first_of(":#\r\n") == std::string::npos, where + "must not contain ':', '#' or a line break");
+  require(key.find_first_of(":#\r\n") == std::string::npos,
+          where + "must not contain ':', '#' or a line break");
   require(!is_reserved(key), where + "is written from the trial itself and cannot be overridden");
   require(value.find_first_of("\r\n") == std::string::npos, where + "value must not contain a line break");
 }

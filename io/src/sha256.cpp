@@ -64,8 +64,10 @@ class Sha256 {
   void compress() {
     std::array<std::uint32_t, 64> w{};
     for (std::size_t t = 0; t < 16; ++t) {
-      w[t] = static_cast<std::uint32_t>(block_[4 * t]) << 24 | static_cast<std::uint32_t>(block_[4 * t + 1]) << 16 |
-             static_cast<std::uint32_t>(block_[4 * t + 2]) << 8 | static_cast<std::uint32_t>(block_[4 * t + 3]);
+      w[t] = static_cast<std::uint32_t>(block_[4 * t]) << 24 |
+             static_cast<std::uint32_t>(block_[4 * t + 1]) << 16 |
+             static_cast<std::uint32_t>(block_[4 * t + 2]) << 8 |
+             static_cast<std::uint32_t>(block_[4 * t + 3]);
     }
     for (std::size_t t = 16; t < 64; ++t) {
       const std::uint32_t s0 = rotr(w[t - 15], 7) ^ rotr(w[t - 15], 18) ^ (w[t - 15] >> 3);

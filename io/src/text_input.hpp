@@ -108,6 +108,11 @@ inline std::string quote_text(std::string_view text) {
   return "'" + std::string(text) + "'";
 }
 
+// Appended to a bad-line message when the line is the file's last: a cut-off file is the likely cause.
+inline std::string truncation_hint(const TextFile& file, std::size_t line_index) {
+  return line_index + 1 >= file.lines.size() ? " (last line of the file: truncated?)" : "";
+}
+
 inline std::string join(const std::vector<std::string>& items, const std::string& separator = ", ") {
   std::string out;
   for (std::size_t i = 0; i < items.size(); ++i) {

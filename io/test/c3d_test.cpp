@@ -65,7 +65,8 @@ std::string read_error(const std::string& path, Side side = Side::kRightArmLeftL
 }
 
 std::size_t nan_count(const std::vector<double>& values) {
-  return static_cast<std::size_t>(std::count_if(values.begin(), values.end(), [](double v) { return std::isnan(v); }));
+  return static_cast<std::size_t>(
+      std::count_if(values.begin(), values.end(), [](double v) { return std::isnan(v); }));
 }
 
 std::pair<double, double> finite_range(const std::vector<double>& values) {
@@ -176,7 +177,7 @@ TEST(C3dRealFiles, GapBecomesNaN) {
   EXPECT_TRUE(std::isnan(t.angle(Channel::kShoulder)[275]));
   EXPECT_TRUE(std::isnan(t.angle(Channel::kElbow)[296]));
   EXPECT_NEAR(t.angle(Channel::kShoulder)[100], -16.9567356, 1e-6);  // python
-  EXPECT_NEAR(t.angle(Channel::kKnee)[100], 8.88798237, 1e-6);        // python
+  EXPECT_NEAR(t.angle(Channel::kKnee)[100], 8.88798237, 1e-6);       // python
   // SOURCE.md range -30..-16 / 40..53 / -5..49 / 1..69
   const std::pair<double, double> table[] = {{-30, -16}, {40, 53}, {-5, 49}, {1, 69}};
   for (std::size_t c = 0; c < kChannelCount; ++c) {
@@ -257,8 +258,9 @@ class C3dWriter {
     const std::size_t data_start_field = params.size();
     parameter_numbers(params, 1, "DATA_START", 2, {}, {0});  // patched below
     for (std::size_t first = 0, n = 1; first < labels.size(); first += 255, ++n) {
-      const std::vector<std::string> chunk(labels.begin() + static_cast<std::ptrdiff_t>(first),
-                                           labels.begin() + static_cast<std::ptrdiff_t>(std::min(first + 255, labels.size())));
+      const std::vector<std::string> chunk(
+          labels.begin() + static_cast<std::ptrdiff_t>(first),
+          labels.begin() + static_cast<std::ptrdiff_t>(std::min(first + 255, labels.size())));
       parameter_strings(params, 1, n == 1 ? "LABELS" : "LABELS" + std::to_string(n), chunk);
     }
     group(params, 2, "ANALOG");
@@ -374,8 +376,8 @@ class C3dWriter {
     bytes.push_back(static_cast<std::uint8_t>(dims.size()));
     bytes.insert(bytes.end(), dims.begin(), dims.end());
   }
-  void parameter_numbers(Bytes& bytes, int id, const std::string& name, int type, const std::vector<std::uint8_t>& dims,
-                         const std::vector<double>& values) const {
+  void parameter_numbers(Bytes& bytes, int id, const std::string& name, int type,
+                         const std::vector<std::uint8_t>& dims, const std::vector<double>& values) const {
     parameter_header(bytes, id, name, type, dims, values.size() * static_cast<std::size_t>(type));
     for (double v : values) {
       if (type == 2) put_u16(bytes, static_cast<std::uint16_t>(static_cast<std::int16_t>(v)));
@@ -383,10 +385,12 @@ class C3dWriter {
     }
     bytes.push_back(0);
   }
-  void parameter_strings(Bytes& bytes, int id, const std::string& name, const std::vector<std::string>& values) const {
+  void parameter_strings(Bytes& bytes, int id, const std::string& name,
+                         const std::vector<std::string>& values) const {
     std::size_t width = 1;
     for (const std::string& v : values) width = std::max(width, v.size() + 2);  // padded, like Nexus
-    parameter_header(bytes, id, name, -1, {static_cast<std::uint8_t>(width), static_cast<std::uint8_t>(values.size())},
+    parameter_header(bytes, id, name, -1,
+                     {static_cast<std::uint8_t>(width), static_cast<std::uint8_t>(values.size())},
                      width * values.size());
     for (const std::string& v : values) {
       std::string padded = v;
@@ -408,7 +412,8 @@ void expect_synthetic_trial(const Trial& t, const C3dWriter& w, const std::vecto
       } else {
         // Float words hold these quarter-degree values exactly; int16 words carry the float32 scale 0.01f.
         const double tolerance = w.float_data ? 0.0 : 1e-5;
-        EXPECT_NEAR(t.angles_deg[c][f], C3dWriter::x_value(points[c], f), tolerance) << "channel " << c << " frame " << f;
+        EXPECT_NEAR(t.angles_deg[c][f], C3dWriter::x_value(points[c], f), tolerance)
+            << "channel " << c << " frame " << f;
       }
     }
   }
@@ -449,7 +454,8 @@ TEST(C3dSynthetic, LabelsInLabels2AndSideSelection) {
   C3dWriter w;
   w.labels.clear();
   for (int i = 0; i < 258; ++i) w.labels.push_back("M" + std::to_string(i));
-  for (const char* name : {"RHipAngles", "RKneeAngles", "LShoulderAngles", "LElbowAngles"}) w.labels.push_back(name);
+  for (const char* name : {"RHipAngles", "RKneeAngles", "LShoulderAngles", "LElbowAngles"})
+    w.labels.push_back(name);
   w.events = {{"Foot Strike", "Right", 0.15}, {"Foot Strike", "Left", 0.16}, {"Foot Strike", "Right", 3.0}};
   const Trial t = read_c3d(write_temp("labels2.c3d", w.build()), side_options(Side::kLeftArmRightLeg));
   expect_synthetic_trial(t, w, {260, 261, 258, 259});
@@ -504,7 +510,8 @@ TEST(C3dSynthetic, RandomCorruptionNeverCrashes) {
 // ---------------------------------------------------------------------------------------------------
 // Corrupt variants of a real file
 
-// Byte offset of the parameter record GROUP:NAME in an Intel file (a minimal walk, independent of the reader).
+// Byte offset of the parameter record GROUP:NAME in an Intel file (a minimal walk, independent of the
+// reader).
 std::size_t record_offset(const Bytes& b, const std::string& group, const std::string& name) {
   std::size_t position = (static_cast<std::size_t>(b[0]) - 1) * 512 + 4;
   int group_id = 0;
@@ -531,7 +538,8 @@ std::size_t record_offset(const Bytes& b, const std::string& group, const std::s
 
 // Offset of the first data byte of a parameter record.
 std::size_t data_offset(const Bytes& b, std::size_t record) {
-  const std::size_t length = static_cast<std::size_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b[record]))));
+  const std::size_t length =
+      static_cast<std::size_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b[record]))));
   const std::size_t type_field = record + 2 + length + 2;
   return type_field + 2 + b[type_field + 1];
 }
@@ -546,6 +554,7 @@ class C3dCorrupt : public ::testing::Test {
   std::string error_of(const std::string& name, const Bytes& bytes) {
     const std::string path = write_temp(name, bytes);
     const std::string message = read_error(path);
+    std::filesystem::remove(path);  // copies of a 1.4 MB file: do not leave them in the temp dir
     EXPECT_FALSE(message.empty()) << name << " was read without error";
     EXPECT_EQ(message.rfind(path + ": ", 0), 0u) << message;
     return message;
@@ -622,7 +631,8 @@ TEST_F(C3dCorrupt, MissingLabelNamesItAndSimilarOnes) {
   Bytes bad = good_;
   const std::size_t labels = data_offset(bad, record_offset(bad, "POINT", "LABELS"));
   const std::string needle = "RShoulderAngles";
-  const auto it = std::search(bad.begin() + static_cast<std::ptrdiff_t>(labels), bad.end(), needle.begin(), needle.end());
+  const auto it =
+      std::search(bad.begin() + static_cast<std::ptrdiff_t>(labels), bad.end(), needle.begin(), needle.end());
   ASSERT_NE(it, bad.end());
   *(it + 14) = 'z';  // "RShoulderAnglez"
   const std::string message = error_of("label.c3d", bad);
@@ -631,6 +641,7 @@ TEST_F(C3dCorrupt, MissingLabelNamesItAndSimilarOnes) {
   EXPECT_NE(message.find("LShoulderAngles"), std::string::npos) << message;
   // The other side does not need that label.
   EXPECT_EQ(read_error(write_temp("label.c3d", bad), Side::kLeftArmRightLeg), "");
+  std::filesystem::remove(write_temp("label.c3d", {}));
 }
 
 TEST_F(C3dCorrupt, MissingPointRate) {
@@ -686,7 +697,8 @@ TEST_F(C3dCorrupt, DataStartPastTheEnd) {
 TEST_F(C3dCorrupt, PointCountDisagreesWithHeader) {
   Bytes bad = good_;
   bad[2] = static_cast<std::uint8_t>(bad[2] + 1);  // header word 2
-  EXPECT_NE(error_of("points.c3d", bad).find("POINT:USED = 193 but header word 2 says 194"), std::string::npos);
+  EXPECT_NE(error_of("points.c3d", bad).find("POINT:USED = 193 but header word 2 says 194"),
+            std::string::npos);
 }
 
 TEST_F(C3dCorrupt, NegativeRecordOffset) {
@@ -744,6 +756,7 @@ TEST(C3dLoad, UnknownExtensionAndMissingFile) {
 TEST(C3dLoad, UpperCaseExtension) {
   const std::string path = write_temp("UPPER.C3D", read_bytes(kOne));
   EXPECT_EQ(load_trial(path, {}).size(), 255u);
+  std::filesystem::remove(path);
 }
 
 }  // namespace

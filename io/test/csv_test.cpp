@@ -14,7 +14,8 @@
 namespace rehab::io {
 namespace {
 
-const std::string kHeader = "time_s,shoulder_flexion_deg,elbow_flexion_deg,hip_flexion_deg,knee_flexion_deg\n";
+const std::string kHeader =
+    "time_s,shoulder_flexion_deg,elbow_flexion_deg,hip_flexion_deg,knee_flexion_deg\n";
 const std::string kMetadata =
     "# format: rehab-rig canonical trial v1\n"
     "# side: right-arm-left-leg\n"
@@ -60,7 +61,8 @@ Trial sample_trial() {
     t.time_s.push_back(static_cast<double>(i) / t.rate_hz);
     for (std::size_t c = 0; c < kChannelCount; ++c) {
       // Values with full 53-bit mantissas, so lost digits would show.
-      t.angles_deg[c].push_back(30.0 * std::sin(0.05 * static_cast<double>(i) + static_cast<double>(c)) + 1e-13);
+      t.angles_deg[c].push_back(30.0 * std::sin(0.05 * static_cast<double>(i) + static_cast<double>(c)) +
+                                1e-13);
     }
   }
   t.angle(Channel::kElbow)[7] = std::numeric_limits<double>::quiet_NaN();
@@ -147,8 +149,8 @@ TEST(CsvRead, MinimalFile) {
 
 TEST(CsvRead, ToleratesCommentsCrlfBomAndUnknownKeys) {
   std::string text = "\xEF\xBB\xBF# a free comment without a key\n" + kMetadata +
-                     "# source: somewhere\n# operator: J. Doe\n#foot_strikes_s:  0.01   0.02 \n\n" + kHeader + kRows +
-                     "\n\n";
+                     "# source: somewhere\n# operator: J. Doe\n#foot_strikes_s:  0.01   0.02 \n\n" + kHeader +
+                     kRows + "\n\n";
   std::string crlf;
   for (char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
   const Trial t = read_canonical_csv(write_text("lenient.csv", crlf), {});
@@ -183,24 +185,31 @@ TEST(CsvBadInput, NaNText) {
 }
 
 TEST(CsvBadInput, InfAndTextValues) {
-  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,inf,2,3,4\n").find(":6: column 'shoulder_flexion_deg'"),
+  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,inf,2,3,4\n")
+                .find(":6: column 'shoulder_flexion_deg'"),
             std::string::npos);
-  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,-Infinity\n0.01,1,2,3,4\n").find(":5: column 'knee_flexion_deg'"),
+  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,-Infinity\n0.01,1,2,3,4\n")
+                .find(":5: column 'knee_flexion_deg'"),
             std::string::npos);
-  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,1,2,12deg,4\n").find("'12deg' is not a finite number"),
+  EXPECT_NE(
+      csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,1,2,12deg,4\n").find("'12deg' is not a finite number"),
+      std::string::npos);
+  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,1,2,1e999,4\n").find("'1e999'"),
             std::string::npos);
-  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,1,2,1e999,4\n").find("'1e999'"), std::string::npos);
 }
 
 TEST(CsvBadInput, NonMonotonicTime) {
   const std::string message = csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,1,2,3,4\n0.01,1,2,3,4\n");
-  EXPECT_NE(message.find(":7: column 'time_s': '0.01' does not increase strictly"), std::string::npos) << message;
+  EXPECT_NE(message.find(":7: column 'time_s': '0.01' does not increase strictly"), std::string::npos)
+      << message;
 }
 
 TEST(CsvBadInput, NonUniformTime) {
   const std::string message = csv_error(kMetadata + kHeader + "0,1,2,3,4\n0.01,1,2,3,4\n0.025,1,2,3,4\n");
-  EXPECT_NE(message.find(":7: column 'time_s': '0.025' is off the uniform grid"), std::string::npos) << message;
-  EXPECT_NE(csv_error(kMetadata + kHeader + "0.5,1,2,3,4\n0.51,1,2,3,4\n").find(":5: column 'time_s': '0.5' must be 0"),
+  EXPECT_NE(message.find(":7: column 'time_s': '0.025' is off the uniform grid"), std::string::npos)
+      << message;
+  EXPECT_NE(csv_error(kMetadata + kHeader + "0.5,1,2,3,4\n0.51,1,2,3,4\n")
+                .find(":5: column 'time_s': '0.5' must be 0"),
             std::string::npos);
   EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n,1,2,3,4\n").find(":6: column 'time_s': '' is not"),
             std::string::npos);
@@ -213,21 +222,24 @@ TEST(CsvBadInput, MissingColumn) {
 }
 
 TEST(CsvBadInput, WrongOrExtraColumn) {
-  const std::string swapped = "time_s,elbow_flexion_deg,shoulder_flexion_deg,hip_flexion_deg,knee_flexion_deg\n";
+  const std::string swapped =
+      "time_s,elbow_flexion_deg,shoulder_flexion_deg,hip_flexion_deg,knee_flexion_deg\n";
   EXPECT_NE(csv_error(kMetadata + swapped + kRows).find(":4: header column 2 is 'elbow_flexion_deg'"),
             std::string::npos);
-  const std::string extra = "time_s,shoulder_flexion_deg,elbow_flexion_deg,hip_flexion_deg,knee_flexion_deg,ankle\n";
+  const std::string extra =
+      "time_s,shoulder_flexion_deg,elbow_flexion_deg,hip_flexion_deg,knee_flexion_deg,ankle\n";
   EXPECT_NE(csv_error(kMetadata + extra + kRows).find(":4: header has 6 columns"), std::string::npos);
   EXPECT_NE(csv_error(kMetadata).find("no header line"), std::string::npos);
 }
 
 TEST(CsvBadInput, WrongSide) {
   const std::string message = csv_error(kMetadata + kHeader + kRows, left_arm());
-  EXPECT_NE(message.find(":2: side: the file holds right-arm-left-leg data but left-arm-right-leg was asked for"),
-            std::string::npos)
+  EXPECT_NE(
+      message.find(":2: side: the file holds right-arm-left-leg data but left-arm-right-leg was asked for"),
+      std::string::npos)
       << message;
-  const std::string unknown = csv_error(
-      "# format: rehab-rig canonical trial v1\n# side: both\n# rate_hz: 100\n" + kHeader + kRows);
+  const std::string unknown =
+      csv_error("# format: rehab-rig canonical trial v1\n# side: both\n# rate_hz: 100\n" + kHeader + kRows);
   EXPECT_NE(unknown.find(":2: side: 'both' is not"), std::string::npos) << unknown;
 }
 
@@ -241,31 +253,36 @@ TEST(CsvBadInput, RaggedRow) {
 }
 
 TEST(CsvBadInput, TooShort) {
-  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n").find("1 data rows, at least 2"), std::string::npos);
+  EXPECT_NE(csv_error(kMetadata + kHeader + "0,1,2,3,4\n").find("1 data rows, at least 2"),
+            std::string::npos);
   EXPECT_NE(csv_error(kMetadata + kHeader).find("0 data rows, at least 2"), std::string::npos);
 }
 
 TEST(CsvBadInput, MissingFormatLine) {
   const std::string message = csv_error("# side: right-arm-left-leg\n# rate_hz: 100\n" + kHeader + kRows);
   EXPECT_NE(message.find("missing metadata line '# format: ...'"), std::string::npos) << message;
-  EXPECT_NE(csv_error("# format: rehab-rig canonical trial v2\n# side: right\n# rate_hz: 100\n" + kHeader + kRows)
-                .find(":1: format: 'rehab-rig canonical trial v2' is not"),
-            std::string::npos);
+  EXPECT_NE(
+      csv_error("# format: rehab-rig canonical trial v2\n# side: right\n# rate_hz: 100\n" + kHeader + kRows)
+          .find(":1: format: 'rehab-rig canonical trial v2' is not"),
+      std::string::npos);
   EXPECT_NE(csv_error(kHeader + kRows).find("missing metadata line '# format"), std::string::npos);
 }
 
 TEST(CsvBadInput, BadMetadataValues) {
   const std::string base = "# format: rehab-rig canonical trial v1\n# side: right-arm-left-leg\n";
   EXPECT_NE(csv_error(base + kHeader + kRows).find("missing metadata line '# rate_hz"), std::string::npos);
-  EXPECT_NE(csv_error(base + "# rate_hz: fast\n" + kHeader + kRows).find(":3: rate_hz: 'fast' is not a finite"),
-            std::string::npos);
+  EXPECT_NE(
+      csv_error(base + "# rate_hz: fast\n" + kHeader + kRows).find(":3: rate_hz: 'fast' is not a finite"),
+      std::string::npos);
   EXPECT_NE(csv_error(base + "# rate_hz: -100\n" + kHeader + kRows).find(":3: rate_hz: -100 must be > 0"),
             std::string::npos);
-  EXPECT_NE(csv_error(kMetadata + "# foot_strikes_s: 0.1 x\n" + kHeader + kRows).find(":4: foot_strikes_s: 'x'"),
-            std::string::npos);
+  EXPECT_NE(
+      csv_error(kMetadata + "# foot_strikes_s: 0.1 x\n" + kHeader + kRows).find(":4: foot_strikes_s: 'x'"),
+      std::string::npos);
   EXPECT_NE(csv_error(kMetadata + "# start_time_s: nan\n" + kHeader + kRows).find(":4: start_time_s: 'nan'"),
             std::string::npos);
-  EXPECT_NE(csv_error(kMetadata + "# rate_hz: 50\n" + kHeader + kRows).find(":4: metadata key 'rate_hz' given twice"),
+  EXPECT_NE(csv_error(kMetadata + "# rate_hz: 50\n" + kHeader + kRows)
+                .find(":4: metadata key 'rate_hz' given twice"),
             std::string::npos);
 }
 
@@ -288,7 +305,8 @@ TEST(CsvWrite, RejectsBadProvenanceAndUnwritablePath) {
     write_canonical_csv(t, "/nonexistent/dir/out.csv", {});
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/dir/out.csv: cannot open for writing", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/dir/out.csv: cannot open for writing", 0), 0u)
+        << e.what();
   }
 }
 

@@ -1,1 +1,99 @@
-// placeholder: being written
+#include "rehab/io/model_yaml.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/io/load.hpp"
+
+namespace rehab::io {
+namespace {
+
+// A real model: calibrated on the bundled Bandai "normal" walking trials.
+const Model& real_model() {
+  static const Model model = [] {
+    std::vector<Trial> trials;
+    for (int i = 1; i <= 8; ++i) {
+      trials.push_back(load_trial(std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" +
+                                      std::to_string(i) + ".bvh",
+                                  LoadOptions{}));
+    }
+    Model m = calibration::calibrate(trials, MethodParams{}).model;
+    m.provenance.software_version = "test";
+    m.provenance.created_utc = "2026-12-14T00:00:00Z";
+    m.provenance.command = "rehab calibrate \"quoted\" \\ path";
+    m.provenance.inputs.push_back({"data/x.bvh", "bvh", std::string(64, 'a'), 7, 1});
+    return m;
+  }();
+  return model;
+}
+
+TEST(ModelYaml, RoundTripIsExact) {
+  const Model& m = real_model();
+  const std::string text = model_to_yaml(m);
+  const Model back = model_from_yaml(text, "mem");
+  EXPECT_EQ(model_to_yaml(back), text);  // a second write is byte-identical
+  EXPECT_EQ(back.map.T, m.map.T);        // and the numbers are bit-identical
+  EXPECT_EQ(back.map.b, m.map.b);
+  EXPECT_EQ(back.reference_vectors, m.reference_vectors);
+  EXPECT_EQ(back.reference_curves[2].knee.coefficients(), m.reference_curves[2].knee.coefficients());
+  EXPECT_EQ(back.mean_curve.hip.coefficients(), m.mean_curve.hip.coefficients());
+  EXPECT_EQ(back.calibration_features, m.calibration_features);
+  EXPECT_EQ(back.rate_bounds[3].upper_deg_s, m.rate_bounds[3].upper_deg_s);
+  EXPECT_EQ(back.params.kmeans.seed, m.params.kmeans.seed);
+  EXPECT_EQ(back.provenance.command, m.provenance.command);
+  EXPECT_EQ(back.provenance.inputs.at(0).cycles_rejected, 1);
+}
+
+TEST(ModelYaml, SaveAndLoadThroughAFile) {
+  const auto dir = std::filesystem::temp_directory_path() / "rehab_model_yaml_test";
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "model.yaml").string();
+  save_model(real_model(), path);
+  EXPECT_EQ(model_to_yaml(load_model(path)), model_to_yaml(real_model()));
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  std::filesystem::remove_all(dir);
+}
+
+void expect_error(const std::string& text, const std::string& needle) {
+  try {
+    model_from_yaml(text, "bad.yaml");
+    FAIL() << "expected an InputError mentioning '" << needle << "'";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("bad.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find(needle), std::string::npos) << what;
+  }
+}
+
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  return text.replace(pos, from.size(), to);
+}
+
+TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
+  const std::string good = model_to_yaml(real_model());
+  expect_error(replaced(good, "version: 1", "version: 2"), "version 2");
+  expect_error(replaced(good, "format: \"rehab-rig model\"", "format: \"other\""), "format");
+  expect_error(good.substr(0, good.find("\nclusters:") + 1), "field clusters: missing");  // cut at a line
+  expect_error(good.substr(0, good.find("  b: [") + 12), "not valid YAML");               // cut mid-list
+  expect_error(replaced(good, "fourier_order: 6", "fourier_order: six"), "params.reference.fourier_order");
+  expect_error(replaced(good, "side: right-arm-left-leg", "side: both"), "side");
+  expect_error(replaced(good, "  b: [", "  b: [1, "), "linear_map.b");  // 5 numbers instead of 4
+  expect_error("{ [ unbalanced", "not valid YAML");
+  expect_error("just a string", "mapping");
+  std::string binary(256, '\0');
+  for (int i = 0; i < 256; ++i) binary[i] = static_cast<char>(i);
+  EXPECT_THROW(model_from_yaml(binary, "bad.yaml"), InputError);
+}
+
+TEST(ModelYaml, MissingFileIsAnError) {
+  EXPECT_THROW(load_model("/nonexistent/model.yaml"), InputError);
+}
+
+}  // namespace
+}  // namespace rehab::io

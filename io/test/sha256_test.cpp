@@ -23,9 +23,11 @@ TEST(Sha256, TwoBlockMessage) {
   // 448 bits: the padding no longer fits the first block.
   EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
             "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
-  EXPECT_EQ(sha256_hex("abcdefghbcdefghicdefghijdefghijkefghijklfghijklmghijklmnhijklmnoijklmnopjklmnopqklmnopqrlmnopqrs"
-                       "mnopqrstnopqrstu"),
-            "cf5b16a778af8380036ce59e7b0492370b249b11e8f07a51afac45037afee9d1");
+  EXPECT_EQ(
+      sha256_hex(
+          "abcdefghbcdefghicdefghijdefghijkefghijklfghijklmghijklmnhijklmnoijklmnopjklmnopqklmnopqrlmnopqrs"
+          "mnopqrstnopqrstu"),
+      "cf5b16a778af8380036ce59e7b0492370b249b11e8f07a51afac45037afee9d1");
 }
 
 TEST(Sha256, MillionA) {
@@ -39,7 +41,8 @@ TEST(Sha256, BinaryBytesAcrossChunks) {
   for (int repeat = 0; repeat < 300; ++repeat) {
     for (int b = 0; b < 256; ++b) bytes += static_cast<char>(b);
   }
-  const std::string expected = "f8b0585eb91f58c007a5634362c9f90d8543822c113f702523bc7b73408a9392";  // python hashlib
+  const std::string expected =
+      "f8b0585eb91f58c007a5634362c9f90d8543822c113f702523bc7b73408a9392";  // python hashlib
   EXPECT_EQ(sha256_hex(bytes), expected);
 
   const std::filesystem::path path = std::filesystem::path(::testing::TempDir()) / "sha256_binary.bin";

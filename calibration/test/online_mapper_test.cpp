@@ -1,0 +1,127 @@
+// The online mapper against the batch computation, and the arm-only segmentation against the foot-strike
+// events recorded in the bundled real trials.
+#include "rehab/core/online_mapper.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/core/cycles.hpp"
+#include "rehab/core/evaluation.hpp"
+#include "rehab/io/load.hpp"
+
+namespace rehab {
+namespace {
+
+std::string bandai(int i) {
+  return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) + ".bvh";
+}
+
+std::shared_ptr<const Model> model_on_normal_1_to_7() {
+  static const auto model = [] {
+    std::vector<Trial> trials;
+    for (int i = 1; i <= 7; ++i) trials.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+    return std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  }();
+  return model;
+}
+
+class OnlineEqualsBatch : public ::testing::TestWithParam<MapperMode> {};
+
+TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
+  const MapperMode mode = GetParam();
+  const auto model = model_on_normal_1_to_7();
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});  // not used for calibration
+
+  // Batch: segment the whole trial at once, then restore every accepted cycle.
+  std::vector<CycleRecord> batch;
+  for (auto& c : extract_cycles(trial, model->params, model->rate_bounds, /*with_leg=*/false))
+    if (c.span.reject == CycleReject::kNone) batch.push_back(std::move(c));
+  ASSERT_GE(batch.size(), 5u);
+
+  const TrialRun online = run_online(model, mode, trial);
+  ASSERT_EQ(online.mapped.size(), batch.size());
+  for (std::size_t k = 0; k < batch.size(); ++k) {
+    const MappedCycle& m = online.mapped[k];
+    EXPECT_EQ(m.span.begin, batch[k].span.begin);
+    EXPECT_EQ(m.span.end, batch[k].span.end);
+    EXPECT_EQ(m.arm.value, batch[k].arm.value);
+    const RestoredCycle r = restore(*model, mode, batch[k].arm.value, batch[k].span.duration());
+    EXPECT_EQ(m.restored.curve.hip.coefficients(), r.curve.hip.coefficients());
+    EXPECT_EQ(m.restored.curve.knee.coefficients(), r.curve.knee.coefficients());
+    EXPECT_EQ(m.restored.period_s, r.period_s);
+  }
+  // Setpoint at sample i plays the latest cycle closed at or before i, from that cycle's end.
+  std::size_t next = 0;
+  const RestoredCycle* playing = nullptr;
+  double start = 0.0;
+  std::vector<RestoredCycle> restored;
+  for (const auto& c : batch) restored.push_back(restore(*model, mode, c.arm.value, c.span.duration()));
+  int valid = 0;
+  for (std::size_t i = 0; i < trial.size(); ++i) {
+    while (next < batch.size() && batch[next].span.end <= i) {
+      playing = &restored[next];
+      start = batch[next].span.t_end;
+      ++next;
+    }
+    const LegSetpoint& sp = online.setpoints[i];
+    ASSERT_EQ(sp.valid, playing != nullptr) << "sample " << i;
+    if (!playing) continue;
+    ++valid;
+    const double phase = (trial.time_s[i] - start) / playing->period_s;
+    EXPECT_DOUBLE_EQ(sp.hip_deg, playing->curve.hip.evaluate(phase)) << "sample " << i;
+    EXPECT_DOUBLE_EQ(sp.knee_deg, playing->curve.knee.evaluate(phase)) << "sample " << i;
+  }
+  EXPECT_GT(valid, static_cast<int>(trial.size()) / 2);
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::Values(MapperMode::kPaper, MapperMode::kBaseline),
+                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
+
+TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
+  const auto model = model_on_normal_1_to_7();
+  OnlineMapper mapper(model, MapperMode::kPaper);
+  EXPECT_FALSE(mapper.push({0.0, 10.0, 20.0}).setpoint.valid);
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  const TrialRun a = run_online(model, MapperMode::kPaper, trial);
+  mapper.reset();
+  for (std::size_t i = 0; i < trial.size(); ++i) {
+    const MapperStep step = mapper.push({trial.time_s[i], trial.angle(Channel::kShoulder)[i], trial.angle(Channel::kElbow)[i]});
+    ASSERT_EQ(step.setpoint.valid, a.setpoints[i].valid);
+    if (step.setpoint.valid) {
+      ASSERT_EQ(step.setpoint.hip_deg, a.setpoints[i].hip_deg);
+    }
+  }
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+// The rig segments cycles from the arm alone; where the lab marked the driven leg's foot strikes, the arm
+// cycles must last as long as the strides.
+TEST(ArmSegmentation, CycleDurationsMatchFootStrikeIntervals) {
+  // Segmentation alone: the rate gate is opened wide (the filter has its own tests).
+  std::array<RateBounds, kChannelCount> open_gate;
+  open_gate.fill(RateBounds{-1e9, 1e9});
+  const std::string dir = REHAB_DATA_DIR;
+  const char* files[] = {"/btkdata-pig/PiG_Motion-FlatFoot-Full.c3d", "/btkdata-pig/PiG_Motion-FlatFoot-One.c3d",
+                         "/btkdata-pig/PiG_Motion-FlatFoot-Hole.c3d"};
+  // The biomechzoo trials are too short (about one stride after the segmenter's warm-up) or, in the turns,
+  // the arm stops swinging regularly: they have no two arm cycles to compare with their strides.
+  for (const char* f : files) {
+    const Trial t = io::load_trial(dir + f, io::LoadOptions{});
+    ASSERT_GE(t.foot_strikes_s.size(), 3u) << f;
+    std::vector<double> strides, cycles;
+    for (std::size_t i = 1; i < t.foot_strikes_s.size(); ++i) strides.push_back(t.foot_strikes_s[i] - t.foot_strikes_s[i - 1]);
+    for (const auto& c : extract_cycles(t, MethodParams{}, open_gate, false))
+      if (c.span.reject == CycleReject::kNone) cycles.push_back(c.span.duration());
+    ASSERT_FALSE(cycles.empty()) << f;
+    EXPECT_NEAR(median(cycles), median(strides), 0.1 * median(strides)) << f;
+  }
+}
+
+}  // namespace
+}  // namespace rehab

@@ -1,0 +1,66 @@
+#include "rehab/core/rate_filter.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rehab/core/error.hpp"
+
+namespace rehab {
+namespace {
+
+std::vector<double> sine(std::size_t n, double rate_hz, double amp, double period_s) {
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = amp * std::sin(6.283185307179586 * static_cast<double>(i) / rate_hz / period_s);
+  return v;
+}
+
+TEST(RateFilter, BoundsCoverTheSineRateWithMargin) {
+  const auto v = sine(2000, 100.0, 20.0, 1.0);
+  const RateBounds b = learn_rate_bounds(backward_rates(v, 100.0), RateFilterParams{});
+  const double peak_rate = 20.0 * 6.283185307179586;  // amp * omega
+  EXPECT_LT(b.lower_deg_s, -peak_rate);
+  EXPECT_GT(b.upper_deg_s, peak_rate);
+  EXPECT_LT(b.upper_deg_s, 1.6 * peak_rate);  // margin 25 % of the band, not more
+}
+
+TEST(RateFilter, SpikeIsRejectedAndOnlyTheSpike) {
+  auto v = sine(1000, 100.0, 20.0, 1.0);
+  const RateBounds b = learn_rate_bounds(backward_rates(v, 100.0), RateFilterParams{});
+  v[500] += 30.0;  // a marker swap: one sample 30 deg off
+  RateGate gate(b, 0.1);
+  int rejected = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const bool ok = gate.accept(static_cast<double>(i) / 100.0, v[i]);
+    if (!ok) {
+      ++rejected;
+      EXPECT_EQ(i, 500u);
+    }
+  }
+  EXPECT_EQ(rejected, 1);
+}
+
+TEST(RateFilter, StepReanchorsAfterMaxHold) {
+  auto v = sine(1000, 100.0, 20.0, 1.0);
+  const RateBounds b = learn_rate_bounds(backward_rates(v, 100.0), RateFilterParams{});
+  for (std::size_t i = 500; i < v.size(); ++i) v[i] += 40.0;  // a real offset change (re-placed sensor)
+  RateGate gate(b, 0.1);
+  int rejected = 0;
+  for (std::size_t i = 0; i < v.size(); ++i) rejected += gate.accept(static_cast<double>(i) / 100.0, v[i]) ? 0 : 1;
+  EXPECT_GT(rejected, 5);
+  EXPECT_LE(rejected, 12);  // ~0.1 s of hold, then the gate follows the signal again
+}
+
+TEST(RateFilter, NanIsNeverAccepted) {
+  RateGate gate(RateBounds{-100, 100}, 0.1);
+  EXPECT_TRUE(gate.accept(0.0, 1.0));
+  EXPECT_FALSE(gate.accept(0.01, std::nan("")));
+  EXPECT_TRUE(gate.accept(0.02, 1.5));
+}
+
+TEST(RateFilter, TooFewRatesIsAnError) {
+  EXPECT_THROW(learn_rate_bounds({1.0, 2.0, std::nan("")}, RateFilterParams{}), InputError);
+}
+
+}  // namespace
+}  // namespace rehab
