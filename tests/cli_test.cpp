@@ -1,2 +1,583 @@
+// End-to-end tests of the real `rehab` binary on the bundled recordings in data/.
+//
+// Every test runs the built executable (REHAB_BIN_DIR "/rehab") as a child process in its own fresh
+// temporary folder, captures stdout, stderr and the exit status, and checks the files it writes.
+// Malformed inputs are made here by copying and editing the real files.
 #include <gtest/gtest.h>
-TEST(Placeholder, X) {}
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <initializer_list>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rehab/core/trial.hpp"
+#include "rehab/io/load.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBin = std::string(REHAB_BIN_DIR) + "/rehab";
+const std::string kData = REHAB_DATA_DIR;
+const std::string kBandaiDir = kData + "/bandai-namco-2";
+const std::string kC3d = kData + "/btkdata-pig/PiG_Motion-FlatFoot-Full.c3d";
+const std::string kAmc = kData + "/cmu-gpmat/35_01.amc";
+
+std::string bandai(const std::string& style, int take) {
+  char name[64];
+  std::snprintf(name, sizeof name, "/dataset-2_walk_%s_%03d.bvh", style.c_str(), take);
+  return kBandaiDir + name;
+}
+
+std::vector<std::string> bandai_normal() {
+  std::vector<std::string> files;
+  for (int i = 1; i <= 8; ++i) files.push_back(bandai("normal", i));
+  return files;
+}
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << bytes;
+  ASSERT_TRUE(static_cast<bool>(out)) << path;
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+struct CliRun {
+  int exit_code = -1;  // WEXITSTATUS, or -1 if the shell did not exit normally
+  std::string out;     // stdout
+  std::string err;     // stderr
+  std::string all() const { return out + err; }
+};
+
+std::ostream& operator<<(std::ostream& os, const CliRun& r) {
+  return os << "exit " << r.exit_code << "\n--- stdout:\n" << r.out << "--- stderr:\n" << r.err;
+}
+
+// A fresh mkdtemp folder, removed with everything in it when the test ends.
+class TempDir {
+ public:
+  TempDir() {
+    const char* base = std::getenv("TMPDIR");
+    std::string templ = std::string(base && *base ? base : "/tmp") + "/rehab_cli_XXXXXX";
+    std::vector<char> buf(templ.begin(), templ.end());
+    buf.push_back('\0');
+    const char* made = ::mkdtemp(buf.data());
+    if (made == nullptr) throw std::runtime_error("mkdtemp failed for " + templ);
+    path_ = made;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return (fs::path(path_) / name).string(); }
+
+  // Runs `rehab args...` with this folder as the working directory. A hung child is killed after 20 s.
+  CliRun rehab(const std::vector<std::string>& args) const {
+    const std::string err_file = *this / ".stderr";
+    std::string cmd = "cd " + shell_quote(path_) + " && timeout 20 " + shell_quote(kBin);
+    for (const std::string& a : args) cmd += " " + shell_quote(a);
+    cmd += " 2>" + shell_quote(err_file);
+    CliRun r;
+    FILE* pipe = ::popen(cmd.c_str(), "r");
+    if (pipe == nullptr) {
+      r.err = "popen failed";
+      return r;
+    }
+    char buf[4096];
+    std::size_t n = 0;
+    while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+    const int status = ::pclose(pipe);
+    r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+    r.err = read_bytes(err_file);
+    fs::remove(err_file);
+    return r;
+  }
+
+ private:
+  std::string path_;
+};
+
+std::vector<std::string> concat(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+// The documented failure: exit code 2, one "rehab: error:" line naming what was wrong.
+void expect_input_error(const CliRun& r, std::initializer_list<std::string> must_name) {
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "rehab: error:")) << r;
+  for (const std::string& s : must_name)
+    EXPECT_TRUE(contains(r.err, s)) << "message should name '" << s << "'\n" << r;
+}
+
+std::vector<std::string> files_in(const std::string& dir) {
+  std::vector<std::string> names;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return names;
+  for (const auto& e : fs::directory_iterator(dir, ec)) names.push_back(e.path().filename().string());
+  return names;
+}
+
+// A model calibrated on the eight "normal" bandai takes (fast), written to dir/name.
+std::string make_model(const TempDir& dir, const std::string& name,
+                       const std::vector<std::string>& extra = {}) {
+  const std::string path = dir / name;
+  const CliRun r = dir.rehab(concat(concat({"calibrate"}, bandai_normal()), concat({"-o", path}, extra)));
+  EXPECT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(fs::exists(path)) << r;
+  return path;
+}
+
+// A canonical CSV written by `rehab import` from a bandai take: the base for the malformed CSV cases.
+std::string make_csv(const TempDir& dir) {
+  const std::string out_dir = dir / "imported";
+  const CliRun r = dir.rehab({"import", bandai("normal", 1), "-o", out_dir});
+  EXPECT_EQ(r.exit_code, 0) << r;
+  const std::string csv = out_dir + "/dataset-2_walk_normal_001.csv";
+  EXPECT_TRUE(fs::exists(csv)) << r;
+  return csv;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::string join_lines(const std::vector<std::string>& lines) {
+  std::string out;
+  for (const std::string& l : lines) out += l + "\n";
+  return out;
+}
+
+std::size_t header_index(const std::vector<std::string>& lines) {
+  for (std::size_t i = 0; i < lines.size(); ++i)
+    if (lines[i].rfind("time_s,", 0) == 0) return i;
+  ADD_FAILURE() << "no CSV header line";
+  return 0;
+}
+
+std::vector<std::string> split_cells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::istringstream in(line);
+  for (std::string c; std::getline(in, c, ',');) cells.push_back(c);
+  return cells;
+}
+
+std::string join_cells(const std::vector<std::string>& cells) {
+  std::string out;
+  for (std::size_t i = 0; i < cells.size(); ++i) out += (i ? "," : "") + cells[i];
+  return out;
+}
+
+// Checks that a file given to import and to calibrate is rejected with its path, that import writes no
+// CSV and that calibrate leaves an existing model exactly as it was.
+void expect_file_rejected(const TempDir& dir, const std::string& bad,
+                          std::initializer_list<std::string> also_name) {
+  SCOPED_TRACE(bad);
+  const std::string out_dir = dir / "import_out";
+  const CliRun imp = dir.rehab({"import", bad, "-o", out_dir});
+  expect_input_error(imp, {bad});
+  for (const std::string& s : also_name)
+    EXPECT_TRUE(contains(imp.err, s)) << "should name '" << s << "'\n" << imp;
+  EXPECT_TRUE(files_in(out_dir).empty()) << "import wrote output for a bad input\n" << imp;
+
+  const std::string model = dir / "M.yaml";
+  const std::string before = "# an existing model that a failed calibrate must not touch\nformat: x\n";
+  write_bytes(model, before);
+  const CliRun cal = dir.rehab({"calibrate", bandai("normal", 2), bad, "-o", model});
+  expect_input_error(cal, {bad});
+  EXPECT_EQ(read_bytes(model), before) << "calibrate changed the existing model\n" << cal;
+}
+
+void expect_same_trial(const rehab::Trial& a, const rehab::Trial& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_DOUBLE_EQ(a.rate_hz, b.rate_hz);
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a.time_s[i], b.time_s[i], 1e-9) << "sample " << i;
+  for (std::size_t c = 0; c < rehab::kChannelCount; ++c) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double x = a.angles_deg[c][i], y = b.angles_deg[c][i];
+      ASSERT_EQ(std::isnan(x), std::isnan(y)) << rehab::kChannelNames[c] << " sample " << i;
+      if (!std::isnan(x)) {
+        ASSERT_NEAR(x, y, 1e-9) << rehab::kChannelNames[c] << " sample " << i;
+      }
+    }
+  }
+  ASSERT_EQ(a.foot_strikes_s.size(), b.foot_strikes_s.size());
+  for (std::size_t i = 0; i < a.foot_strikes_s.size(); ++i)
+    EXPECT_NEAR(a.foot_strikes_s[i], b.foot_strikes_s[i], 1e-9);
+  ASSERT_EQ(a.foot_offs_s.size(), b.foot_offs_s.size());
+  for (std::size_t i = 0; i < a.foot_offs_s.size(); ++i)
+    EXPECT_NEAR(a.foot_offs_s[i], b.foot_offs_s[i], 1e-9);
+}
+
+// The number at a JSON pointer such as "/table2/hip/rmse_deg"; fails the test when missing or not a number.
+double json_number(const nlohmann::json& j, const std::string& pointer) {
+  const nlohmann::json::json_pointer p(pointer);
+  if (!j.contains(p)) {
+    ADD_FAILURE() << "JSON has no " << pointer;
+    return std::nan("");
+  }
+  const nlohmann::json& v = j.at(p);
+  if (!v.is_number()) {
+    ADD_FAILURE() << "JSON " << pointer << " is not a number: " << v.dump();
+    return std::nan("");
+  }
+  return v.get<double>();
+}
+
+void expect_table2(const nlohmann::json& j, const std::string& prefix) {
+  for (const char* stat : {"phase_error_s", "phase_error_pct"}) {
+    json_number(j, prefix + "/table2/" + stat + "/mean");
+    json_number(j, prefix + "/table2/" + stat + "/std");
+  }
+  for (const char* jointname : {"hip", "knee"}) {
+    for (const char* field : {"mean_deg", "std_deg", "rmse_deg"})
+      json_number(j, prefix + "/table2/" + jointname + "/" + field);
+  }
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  EXPECT_TRUE(in.is_open()) << path;
+  return nlohmann::json::parse(in);  // throws (failing the test) on malformed JSON
+}
+
+// ---------------------------------------------------------------------------------------------------------
+
+TEST(RehabCli, ImportWritesCsvsThatReadBackAsTheOriginals) {
+  TempDir dir;
+  const std::string out_dir = dir / "csv";
+  const std::string bvh = bandai("normal", 3);
+  const CliRun r = dir.rehab({"import", kC3d, bvh, kAmc, "-o", out_dir});
+  ASSERT_EQ(r.exit_code, 0) << r;
+
+  const rehab::io::LoadOptions opt;  // 100 Hz, right arm drives left leg
+  for (const std::string& original : {kC3d, bvh, kAmc}) {
+    SCOPED_TRACE(original);
+    const std::string csv = out_dir + "/" + fs::path(original).stem().string() + ".csv";
+    ASSERT_TRUE(fs::exists(csv)) << r;
+    EXPECT_TRUE(contains(read_bytes(csv), "# source_sha256: " + rehab::io::sha256_file(original)));
+    const rehab::Trial direct = rehab::io::load_trial(original, opt);
+    const rehab::Trial back = rehab::io::load_trial(csv, opt);
+    EXPECT_DOUBLE_EQ(back.rate_hz, 100.0);
+    EXPECT_GT(back.size(), 100u);
+    expect_same_trial(back, direct);
+  }
+}
+
+TEST(RehabCli, CalibrateWritesAModelWithTheInputsHashes) {
+  TempDir dir;
+  const CliRun r = dir.rehab({"calibrate", kBandaiDir, "-o", "M.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "Table I")) << r;
+  EXPECT_TRUE(contains(r.out, "T[0]")) << r;
+  ASSERT_TRUE(fs::exists(dir / "M.yaml")) << r;
+  const std::string model = read_bytes(dir / "M.yaml");
+  EXPECT_TRUE(contains(model, "format: \"rehab-rig model\"")) << model.substr(0, 300);
+  EXPECT_TRUE(contains(model, "version: 1\n"));
+
+  int inputs = 0;
+  for (const auto& e : fs::directory_iterator(kBandaiDir)) {
+    if (e.path().extension() != ".bvh") continue;
+    ++inputs;
+    const std::string hash = rehab::io::sha256_file(e.path().string());
+    ASSERT_EQ(hash.size(), 64u);
+    EXPECT_TRUE(contains(model, hash)) << e.path() << " sha256 " << hash << " is not in the model";
+  }
+  EXPECT_EQ(inputs, 32);
+  std::size_t listed = 0;
+  for (const std::string& line : split_lines(model)) listed += contains(line, "- {path: ") ? 1 : 0;
+  EXPECT_EQ(listed, static_cast<std::size_t>(inputs));
+}
+
+TEST(RehabCli, EvaluateWritesEveryFigureTheSpecRequires) {
+  TempDir dir;
+  const std::string model = make_model(dir, "M.yaml");
+  const CliRun r =
+      dir.rehab({"evaluate", "--model", model, bandai("normal", 1), bandai("active", 1), "--json", "E.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  ASSERT_TRUE(fs::exists(dir / "E.json")) << r;
+  const nlohmann::json j = read_json(dir / "E.json");
+
+  EXPECT_GT(json_number(j, "/cycles/used"), 0.0);
+  ASSERT_TRUE(j.contains(nlohmann::json::json_pointer("/cycles/rejected")));
+  EXPECT_TRUE(j["cycles"]["rejected"].is_object());
+  for (const char* table1 : {"/table1/mean_deg", "/table1/std_deg"}) {
+    const nlohmann::json::json_pointer p(table1);
+    ASSERT_TRUE(j.contains(p)) << table1;
+    ASSERT_TRUE(j.at(p).is_array()) << table1;
+    ASSERT_EQ(j.at(p).size(), 4u) << table1;
+    for (std::size_t i = 0; i < 4; ++i) EXPECT_TRUE(j.at(p)[i].is_number()) << table1 << "[" << i << "]";
+  }
+  expect_table2(j, "");
+  json_number(j, "/table3/original/mean_s");
+  json_number(j, "/table3/original/std_s");
+  json_number(j, "/table3/output/mean_s");
+  json_number(j, "/table3/output/std_s");
+  expect_table2(j, "/modes/baseline");
+
+  const double hip_rmse = json_number(j, "/table2/hip/rmse_deg");
+  EXPECT_GT(hip_rmse, 0.0);
+  EXPECT_LT(hip_rmse, 30.0);
+  EXPECT_EQ(j.value("protocol", ""), "fixed-model");
+  ASSERT_TRUE(j.contains("per_trial"));
+  EXPECT_EQ(j["per_trial"].size(), 2u);
+}
+
+TEST(RehabCli, LeaveOneOutScoresEveryTrial) {
+  TempDir dir;
+  const CliRun r =
+      dir.rehab(concat(concat({"evaluate", "--leave-one-out"}, bandai_normal()), {"--json", "L.json"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  ASSERT_TRUE(fs::exists(dir / "L.json")) << r;
+  const nlohmann::json j = read_json(dir / "L.json");
+  ASSERT_TRUE(j.contains("per_trial"));
+  ASSERT_TRUE(j["per_trial"].is_array());
+  EXPECT_EQ(j["per_trial"].size(), 8u);
+  EXPECT_EQ(j.value("protocol", ""), "leave-one-trial-out");
+  EXPECT_GT(json_number(j, "/cycles/used"), 0.0);
+}
+
+TEST(RehabCli, LeftArmRightLegCalibratesAndEvaluates) {
+  TempDir dir;
+  const CliRun cal = dir.rehab({"calibrate", kBandaiDir, "--side", "left-arm-right-leg", "-o", "ML.yaml"});
+  ASSERT_EQ(cal.exit_code, 0) << cal;
+  const std::string model = read_bytes(dir / "ML.yaml");
+  EXPECT_TRUE(contains(model, "\nside: left-arm-right-leg\n")) << model.substr(0, 300);
+
+  const CliRun ev = dir.rehab({"evaluate", "--side", "left-arm-right-leg", "--model", "ML.yaml",
+                               bandai("normal", 1), bandai("normal", 2), "--json", "EL.json"});
+  ASSERT_EQ(ev.exit_code, 0) << ev;
+  EXPECT_GT(json_number(read_json(dir / "EL.json"), "/cycles/used"), 0.0);
+
+  // The same inputs read the other way round do not match the model.
+  const CliRun wrong = dir.rehab({"evaluate", "--model", "ML.yaml", bandai("normal", 1), "--json", "W.json"});
+  expect_input_error(wrong, {"ML.yaml", "--side"});
+  EXPECT_FALSE(fs::exists(dir / "W.json"));
+}
+
+// --- bad recordings --------------------------------------------------------------------------------------
+
+TEST(RehabCliBadInput, TruncatedC3d) {
+  TempDir dir;
+  const std::string bad = dir / "truncated.c3d";
+  write_bytes(bad, read_bytes(kC3d).substr(0, 3000));
+  expect_file_rejected(dir, bad, {"truncated"});
+}
+
+TEST(RehabCliBadInput, C3dWithWrongMagicByte) {
+  TempDir dir;
+  std::string bytes = read_bytes(kC3d);
+  ASSERT_EQ(static_cast<unsigned char>(bytes[1]), 0x50u);
+  bytes[1] = '\x51';
+  const std::string bad = dir / "magic.c3d";
+  write_bytes(bad, bytes);
+  expect_file_rejected(dir, bad, {"byte 1"});
+}
+
+TEST(RehabCliBadInput, BvhTruncatedInTheMotionSection) {
+  TempDir dir;
+  const std::string bytes = read_bytes(bandai("normal", 4));
+  const std::size_t motion = bytes.find("\nMOTION");
+  ASSERT_NE(motion, std::string::npos);
+  const std::string bad = dir / "truncated.bvh";
+  write_bytes(bad, bytes.substr(0, motion + (bytes.size() - motion) / 2));
+  expect_file_rejected(dir, bad, {});
+}
+
+TEST(RehabCliBadInput, BvhTruncatedAtALineEndInTheMotionSection) {
+  TempDir dir;
+  const std::string bytes = read_bytes(bandai("normal", 4));
+  const std::size_t motion = bytes.find("\nMOTION");
+  ASSERT_NE(motion, std::string::npos);
+  const std::size_t cut = bytes.find('\n', motion + (bytes.size() - motion) / 2);
+  ASSERT_NE(cut, std::string::npos);
+  const std::string bad = dir / "short_motion.bvh";
+  write_bytes(bad, bytes.substr(0, cut + 1));
+  expect_file_rejected(dir, bad, {"Frames"});
+}
+
+TEST(RehabCliBadInput, CsvWithNanCell) {
+  TempDir dir;
+  const std::string csv = make_csv(dir);
+  ASSERT_NO_THROW(rehab::io::load_trial(csv, {}));  // the unedited file is valid
+  std::vector<std::string> lines = split_lines(read_bytes(csv));
+  const std::size_t row = header_index(lines) + 5;
+  ASSERT_LT(row, lines.size());
+  std::vector<std::string> cells = split_cells(lines[row]);
+  ASSERT_EQ(cells.size(), 5u);
+  cells[1] = "nan";
+  lines[row] = join_cells(cells);
+  const std::string bad = dir / "nan.csv";
+  write_bytes(bad, join_lines(lines));
+  expect_file_rejected(dir, bad, {"shoulder_flexion_deg", "nan"});
+}
+
+TEST(RehabCliBadInput, CsvWithNonMonotonicTime) {
+  TempDir dir;
+  const std::string csv = make_csv(dir);
+  std::vector<std::string> lines = split_lines(read_bytes(csv));
+  const std::size_t h = header_index(lines);
+  ASSERT_LT(h + 7, lines.size());
+  std::vector<std::string> cells = split_cells(lines[h + 7]);
+  cells[0] = split_cells(lines[h + 3])[0];  // time goes back two periods
+  lines[h + 7] = join_cells(cells);
+  const std::string bad = dir / "backwards.csv";
+  write_bytes(bad, join_lines(lines));
+  expect_file_rejected(dir, bad, {"time_s"});
+}
+
+TEST(RehabCliBadInput, CsvTooShort) {
+  TempDir dir;
+  const std::string csv = make_csv(dir);
+  std::vector<std::string> lines = split_lines(read_bytes(csv));
+  lines.resize(header_index(lines) + 2);  // the header and one data row
+  const std::string bad = dir / "short.csv";
+  write_bytes(bad, join_lines(lines));
+  expect_file_rejected(dir, bad, {"rows"});
+}
+
+TEST(RehabCliBadInput, NonexistentPath) {
+  TempDir dir;
+  const std::string bad = dir / "no_such_trial.c3d";
+  expect_file_rejected(dir, bad, {});
+  const std::string model = make_model(dir, "good.yaml");
+  const CliRun ev = dir.rehab({"evaluate", "--model", model, bad, "--json", "E.json"});
+  expect_input_error(ev, {bad});
+  EXPECT_FALSE(fs::exists(dir / "E.json"));
+}
+
+TEST(RehabCliBadInput, UnsupportedExtension) {
+  TempDir dir;
+  const std::string csv = make_csv(dir);
+  const std::string bad = dir / "trial.txt";
+  fs::copy_file(csv, bad);
+  expect_file_rejected(dir, bad, {".txt"});
+}
+
+// --- bad model files -------------------------------------------------------------------------------------
+
+void expect_model_rejected(const TempDir& dir, const std::string& bad_model,
+                           std::initializer_list<std::string> also_name) {
+  SCOPED_TRACE(bad_model);
+  const CliRun r = dir.rehab(
+      {"evaluate", "--model", bad_model, bandai("normal", 1), bandai("normal", 2), "--json", "E.json"});
+  expect_input_error(r, {bad_model});
+  for (const std::string& s : also_name)
+    EXPECT_TRUE(contains(r.err, s)) << "should name '" << s << "'\n" << r;
+  EXPECT_FALSE(fs::exists(dir / "E.json")) << r;
+}
+
+TEST(RehabCliBadModel, TruncatedToHalf) {
+  TempDir dir;
+  const std::string text = read_bytes(make_model(dir, "M.yaml"));
+  ASSERT_GT(text.size(), 1000u);
+  const std::string bad = dir / "half.yaml";
+  write_bytes(bad, text.substr(0, text.size() / 2));
+  expect_model_rejected(dir, bad, {});
+}
+
+TEST(RehabCliBadModel, WrongVersion) {
+  TempDir dir;
+  std::string text = read_bytes(make_model(dir, "M.yaml"));
+  const std::size_t at = text.find("\nversion: 1\n");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 12, "\nversion: 99\n");
+  const std::string bad = dir / "v99.yaml";
+  write_bytes(bad, text);
+  expect_model_rejected(dir, bad, {"version", "99"});
+}
+
+TEST(RehabCliBadModel, BinaryGarbage) {
+  TempDir dir;
+  std::string garbage;
+  unsigned state = 12345u;
+  for (int i = 0; i < 4096; ++i) {
+    state = state * 1103515245u + 12345u;
+    garbage += static_cast<char>((state >> 16) & 0xFF);
+  }
+  garbage[0] = '\x89';  // not text from the first byte on
+  garbage[1] = '\0';
+  const std::string bad = dir / "garbage.yaml";
+  write_bytes(bad, garbage);
+  expect_model_rejected(dir, bad, {});
+}
+
+// --- bad options -----------------------------------------------------------------------------------------
+
+TEST(RehabCliBadOptions, NonNumericParameter) {
+  TempDir dir;
+  const std::string model = make_model(dir, "M.yaml");
+  const std::string before = read_bytes(model);
+  const CliRun r = dir.rehab({"calibrate", kBandaiDir, "-o", model, "--set", "kmeans.clusters=abc"});
+  expect_input_error(r, {"kmeans.clusters", "abc"});
+  EXPECT_EQ(read_bytes(model), before);
+}
+
+TEST(RehabCliBadOptions, UnknownParameter) {
+  TempDir dir;
+  const std::string model = make_model(dir, "M.yaml");
+  const std::string before = read_bytes(model);
+  const CliRun r = dir.rehab({"calibrate", kBandaiDir, "-o", model, "--set", "nosuch.param=1"});
+  expect_input_error(r, {"nosuch.param"});
+  EXPECT_EQ(read_bytes(model), before);
+}
+
+TEST(RehabCliBadOptions, TooFewCyclesToCalibrate) {
+  TempDir dir;
+  const std::string model = make_model(dir, "M.yaml");
+  const std::string before = read_bytes(model);
+  const CliRun r = dir.rehab({"calibrate", kC3d, "-o", model});
+  expect_input_error(r, {"cycles", "at least"});
+  EXPECT_EQ(read_bytes(model), before);
+  const CliRun fresh = dir.rehab({"calibrate", kC3d, "-o", "new.yaml"});
+  expect_input_error(fresh, {"cycles"});
+  EXPECT_FALSE(fs::exists(dir / "new.yaml"));
+}
+
+TEST(RehabCliBadOptions, UnknownSide) {
+  TempDir dir;
+  const std::string model = make_model(dir, "M.yaml");
+  const std::string before = read_bytes(model);
+  const CliRun cal = dir.rehab({"calibrate", kBandaiDir, "--side", "sideways", "-o", model});
+  expect_input_error(cal, {"--side", "sideways"});
+  EXPECT_EQ(read_bytes(model), before);
+  const CliRun ev = dir.rehab(
+      {"evaluate", "--model", model, "--side", "sideways", bandai("normal", 1), "--json", "E.json"});
+  expect_input_error(ev, {"--side", "sideways"});
+  EXPECT_FALSE(fs::exists(dir / "E.json"));
+  const CliRun imp = dir.rehab({"import", bandai("normal", 1), "--side", "sideways", "-o", "csv"});
+  expect_input_error(imp, {"--side", "sideways"});
+  EXPECT_TRUE(files_in(dir / "csv").empty());
+}
+
+}  // namespace
