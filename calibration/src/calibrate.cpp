@@ -136,10 +136,19 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   }
 
   const auto m = static_cast<Eigen::Index>(used.size());
-  require(m >= params.calibration.min_cycles,
-          "calibration: " + std::to_string(m) + " usable cycles in " + std::to_string(trials.size()) +
-              " trials, at least " + std::to_string(params.calibration.min_cycles) +
-              " are needed (see the rejected counts per trial)");
+  if (m < params.calibration.min_cycles) {
+    std::string per_trial;
+    for (std::size_t i = 0; i < result.trials.size() && i < 12; ++i) {
+      const TrialSummary& ts = result.trials[i];
+      per_trial += "; " + ts.name + ": " + std::to_string(ts.cycles_used) + " used";
+      for (std::size_t r = 1; r < kCycleRejectCount; ++r)
+        if (ts.rejected[r] > 0) per_trial += ", " + std::to_string(ts.rejected[r]) + " " + std::string(to_string(static_cast<CycleReject>(r)));
+      per_trial += " (" + std::to_string(trials[i].duration_s()).substr(0, 4) + " s)";
+    }
+    if (result.trials.size() > 12) per_trial += "; ...";
+    throw InputError("calibration: " + std::to_string(m) + " usable cycles in " + std::to_string(trials.size()) +
+                     " trials, at least " + std::to_string(params.calibration.min_cycles) + " are needed" + per_trial);
+  }
   Eigen::MatrixXd X(m, 4), Y(m, 4);
   std::vector<double> durations;
   for (Eigen::Index i = 0; i < m; ++i) {

@@ -64,8 +64,13 @@ void add_calibrate_command(CLI::App& app) {
     for (const auto& t : r.trials) {
       int rejected = 0;
       for (int n : t.rejected) rejected += n;
-      if (t.cycles_used == 0 || rejected > 0)
-        std::cout << "  " << t.name << ": " << t.cycles_used << " cycles used, " << rejected << " rejected\n";
+      if (t.cycles_used == 0 || rejected > 0) {
+        std::cout << "  " << t.name << ": " << t.cycles_used << " cycles used, " << rejected << " rejected";
+        for (std::size_t why = 1; why < kCycleRejectCount; ++why)
+          if (t.rejected[why] > 0) std::cout << " " << to_string(static_cast<CycleReject>(why)) << "=" << t.rejected[why];
+        if (t.cycles_used == 0 && rejected == 0) std::cout << " (no complete arm cycle after the segmenter's warm-up)";
+        std::cout << "\n";
+      }
     }
     for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
     print_model_summary(std::cout, r.model);

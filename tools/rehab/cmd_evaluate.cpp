@@ -1,3 +1,5 @@
+#include <unistd.h>
+
 #include <iostream>
 #include <map>
 
@@ -108,9 +110,14 @@ void add_evaluate_command(CLI::App& app) {
           throw InputError("leave-one-out fold without " + loaded[held].path + ": " + e.what());
         }
         per_trial.push_back(trial_row(loaded[held], score_trial(model, loaded[held].trial, nullptr, pooled)));
-        std::cerr << "\rleave-one-out: " << held + 1 << "/" << loaded.size() << std::flush;
+        // A terminal gets one updating line; a log gets a plain line every 10 folds and at the end.
+        if (isatty(STDERR_FILENO)) {
+          std::cerr << "\rleave-one-out: fold " << held + 1 << "/" << loaded.size() << std::flush;
+        } else if ((held + 1) % 10 == 0 || held + 1 == loaded.size()) {
+          std::cerr << "leave-one-out: fold " << held + 1 << "/" << loaded.size() << "\n";
+        }
       }
-      std::cerr << "\n";
+      if (isatty(STDERR_FILENO)) std::cerr << "\n";
     }
     const auto summaries = pooled.summaries();
     std::cout << (*loo ? "Leave-one-trial-out over " : "Evaluated ") << loaded.size() << " trials"

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <iostream>
 
@@ -17,13 +18,15 @@ void add_import_command(CLI::App& app) {
   opts->add_to(*cmd);
   cmd->callback([=] {
     const io::LoadOptions load = opts->load_options();
-    std::filesystem::create_directories(*out_dir);
-    for (const std::string& path : expand_inputs(*inputs)) {
-      const Trial trial = io::load_trial(path, load);
+    // Read every input before writing anything: a bad file leaves no half-done import behind.
+    std::vector<std::pair<std::string, Trial>> trials;
+    for (const std::string& path : expand_inputs(*inputs)) trials.emplace_back(path, io::load_trial(path, load));
+    std::error_code ec;
+    std::filesystem::create_directories(*out_dir, ec);
+    require(!ec, *out_dir + ": cannot create the output folder: " + ec.message());
+    for (const auto& [path, trial] : trials) {
       const std::string out = (std::filesystem::path(*out_dir) / std::filesystem::path(path).stem()).string() + ".csv";
-      require(!std::filesystem::equivalent(std::filesystem::absolute(path).parent_path(), std::filesystem::absolute(*out_dir)) ||
-                  std::filesystem::path(path).extension() != ".csv",
-              out + ": would overwrite its own input");
+      require(!std::filesystem::exists(out) || !std::filesystem::equivalent(out, path), out + ": would overwrite its own input");
       io::write_canonical_csv(trial, out,
                               {{"source", std::filesystem::path(path).filename().string()},
                                {"source_sha256", io::sha256_file(path)},
@@ -33,8 +36,8 @@ void add_import_command(CLI::App& app) {
       for (const auto& ch : trial.angles_deg)
         for (double v : ch) gaps += std::isnan(v) ? 1 : 0;
       std::cout << path << " -> " << out << ": " << trial.size() << " samples at " << trial.rate_hz << " Hz, "
-                << trial.foot_strikes_s.size() << " foot strikes" << (gaps ? ", " + std::to_string(gaps) + " missing values" : "")
-                << "\n";
+                << trial.foot_strikes_s.size() << " foot strikes"
+                << (gaps ? ", " + std::to_string(gaps) + " missing values" : "") << "\n";
     }
   });
 }
