@@ -36,7 +36,8 @@ void for_each_subset(const std::vector<int>& items, int count, F&& visit) {
   }
 }
 
-std::array<RateBounds, kChannelCount> learn_bounds(const std::vector<Trial>& trials, const RateFilterParams& p) {
+std::array<RateBounds, kChannelCount> learn_bounds(const std::vector<Trial>& trials,
+                                                   const RateFilterParams& p) {
   std::array<RateBounds, kChannelCount> bounds;
   for (std::size_t c = 0; c < kChannelCount; ++c) {
     std::vector<double> pool;
@@ -61,8 +62,8 @@ std::vector<int> select_representatives(const Eigen::MatrixXd& leg_means, const 
                                         const ReferenceParams& params, double* condition) {
   const int count = params.count;
   const int k = static_cast<int>(leg_means.rows());
-  require(leg_means.cols() == count, "reference selection: cluster leg means must have " +
-                                         std::to_string(count) + " columns");
+  require(leg_means.cols() == count,
+          "reference selection: cluster leg means must have " + std::to_string(count) + " columns");
   require(k >= count, "reference selection: " + std::to_string(k) + " clusters, at least " +
                           std::to_string(count) + " are needed for the reference vectors");
   std::vector<int> candidates;
@@ -73,8 +74,8 @@ std::vector<int> select_representatives(const Eigen::MatrixXd& leg_means, const 
     for (int c = 0; c < k; ++c)
       if (sizes[c] >= 1) candidates.push_back(c);
   }
-  require(static_cast<int>(candidates.size()) >= count, "reference selection: fewer than " +
-                                                            std::to_string(count) + " non-empty clusters");
+  require(static_cast<int>(candidates.size()) >= count,
+          "reference selection: fewer than " + std::to_string(count) + " non-empty clusters");
   std::vector<int> best;
   double best_cond = std::numeric_limits<double>::infinity();
   int best_members = -1;
@@ -104,9 +105,9 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   require(!trials.empty(), "calibration: no trials given");
   for (const Trial& t : trials) {
     validate(t);
-    require(t.side == trials.front().side, "calibration: trial '" + t.name + "' is " +
-                                               std::string(to_string(t.side)) + " but '" + trials.front().name +
-                                               "' is " + std::string(to_string(trials.front().side)));
+    require(t.side == trials.front().side,
+            "calibration: trial '" + t.name + "' is " + std::string(to_string(t.side)) + " but '" +
+                trials.front().name + "' is " + std::string(to_string(trials.front().side)));
     require(std::abs(t.rate_hz - trials.front().rate_hz) < 1e-9,
             "calibration: trial '" + t.name + "' is at " + std::to_string(t.rate_hz) + " Hz but '" +
                 trials.front().name + "' is at " + std::to_string(trials.front().rate_hz) + " Hz");
@@ -123,7 +124,8 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   for (const Trial& t : trials) {
     TrialSummary ts;
     ts.name = t.name;
-    for (CycleRecord& rec : extract_cycles(t, params, model.rate_bounds, /*with_leg=*/true)) {
+    std::size_t wiggles = 0;
+    for (CycleRecord& rec : extract_cycles(t, params, model.rate_bounds, /*with_leg=*/true, &wiggles)) {
       if (rec.span.reject == CycleReject::kNone) {
         ++ts.cycles_used;
         used.push_back(std::move(rec));
@@ -131,6 +133,7 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
         ++ts.rejected[static_cast<std::size_t>(rec.span.reject)];
       }
     }
+    ts.rejected[static_cast<std::size_t>(CycleReject::kTooShort)] += static_cast<int>(wiggles);
     for (std::size_t c = 0; c < kCycleRejectCount; ++c) model.calibration_rejected[c] += ts.rejected[c];
     result.trials.push_back(ts);
   }
@@ -142,12 +145,15 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
       const TrialSummary& ts = result.trials[i];
       per_trial += "; " + ts.name + ": " + std::to_string(ts.cycles_used) + " used";
       for (std::size_t r = 1; r < kCycleRejectCount; ++r)
-        if (ts.rejected[r] > 0) per_trial += ", " + std::to_string(ts.rejected[r]) + " " + std::string(to_string(static_cast<CycleReject>(r)));
+        if (ts.rejected[r] > 0)
+          per_trial += ", " + std::to_string(ts.rejected[r]) + " " +
+                       std::string(to_string(static_cast<CycleReject>(r)));
       per_trial += " (" + std::to_string(trials[i].duration_s()).substr(0, 4) + " s)";
     }
     if (result.trials.size() > 12) per_trial += "; ...";
-    throw InputError("calibration: " + std::to_string(m) + " usable cycles in " + std::to_string(trials.size()) +
-                     " trials, at least " + std::to_string(params.calibration.min_cycles) + " are needed" + per_trial);
+    throw InputError("calibration: " + std::to_string(m) + " usable cycles in " +
+                     std::to_string(trials.size()) + " trials, at least " +
+                     std::to_string(params.calibration.min_cycles) + " are needed" + per_trial);
   }
   Eigen::MatrixXd X(m, 4), Y(m, 4);
   std::vector<double> durations;
@@ -189,7 +195,8 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
     all_hips.push_back(&rec.hip_curve);
     all_knees.push_back(&rec.knee_curve);
   }
-  model.mean_curve = LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
+  model.mean_curve =
+      LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
 
   double sum = 0.0, ss = 0.0;
   for (double d : durations) sum += d;

@@ -13,10 +13,10 @@ namespace {
 TEST(SelectRepresentatives, PrefersTheWellConditionedSubset) {
   // Clusters 0-3 are nearly parallel (condition in the thousands); 4 differs; the rule must take it.
   Eigen::MatrixXd leg(5, 4);
-  leg << -4.0, 40.0, 60.0, 2.0,   //
-      -4.1, 40.2, 60.1, 2.05,     //
-      -3.9, 39.8, 60.3, 1.95,     //
-      -4.0, 40.1, 59.8, 2.1,      //
+  leg << -4.0, 40.0, 60.0, 2.0,  //
+      -4.1, 40.2, 60.1, 2.05,    //
+      -3.9, 39.8, 60.3, 1.95,    //
+      -4.0, 40.1, 59.8, 2.1,     //
       10.0, 30.0, 70.0, 15.0;
   double cond = 0.0;
   const auto chosen = select_representatives(leg, {10, 10, 10, 10, 10}, ReferenceParams{}, &cond);

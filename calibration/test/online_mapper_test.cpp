@@ -15,7 +15,8 @@ namespace rehab {
 namespace {
 
 std::string bandai(int i) {
-  return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) + ".bvh";
+  return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) +
+         ".bvh";
 }
 
 std::shared_ptr<const Model> model_on_normal_1_to_7() {
@@ -76,7 +77,8 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   EXPECT_GT(valid, static_cast<int>(trial.size()) / 2);
 }
 
-INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::Values(MapperMode::kPaper, MapperMode::kBaseline),
+INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch,
+                         ::testing::Values(MapperMode::kPaper, MapperMode::kBaseline),
                          [](const auto& param_info) { return std::string(to_string(param_info.param)); });
 
 TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
@@ -87,7 +89,8 @@ TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
   const TrialRun a = run_online(model, MapperMode::kPaper, trial);
   mapper.reset();
   for (std::size_t i = 0; i < trial.size(); ++i) {
-    const MapperStep step = mapper.push({trial.time_s[i], trial.angle(Channel::kShoulder)[i], trial.angle(Channel::kElbow)[i]});
+    const MapperStep step =
+        mapper.push({trial.time_s[i], trial.angle(Channel::kShoulder)[i], trial.angle(Channel::kElbow)[i]});
     ASSERT_EQ(step.setpoint.valid, a.setpoints[i].valid);
     if (step.setpoint.valid) {
       ASSERT_EQ(step.setpoint.hip_deg, a.setpoints[i].hip_deg);
@@ -107,7 +110,8 @@ TEST(ArmSegmentation, CycleDurationsMatchFootStrikeIntervals) {
   std::array<RateBounds, kChannelCount> open_gate;
   open_gate.fill(RateBounds{-1e9, 1e9});
   const std::string dir = REHAB_DATA_DIR;
-  const char* files[] = {"/btkdata-pig/PiG_Motion-FlatFoot-Full.c3d", "/btkdata-pig/PiG_Motion-FlatFoot-One.c3d",
+  const char* files[] = {"/btkdata-pig/PiG_Motion-FlatFoot-Full.c3d",
+                         "/btkdata-pig/PiG_Motion-FlatFoot-One.c3d",
                          "/btkdata-pig/PiG_Motion-FlatFoot-Hole.c3d"};
   // The biomechzoo trials are too short (about one stride after the segmenter's warm-up) or, in the turns,
   // the arm stops swinging regularly: they have no two arm cycles to compare with their strides.
@@ -115,7 +119,8 @@ TEST(ArmSegmentation, CycleDurationsMatchFootStrikeIntervals) {
     const Trial t = io::load_trial(dir + f, io::LoadOptions{});
     ASSERT_GE(t.foot_strikes_s.size(), 3u) << f;
     std::vector<double> strides, cycles;
-    for (std::size_t i = 1; i < t.foot_strikes_s.size(); ++i) strides.push_back(t.foot_strikes_s[i] - t.foot_strikes_s[i - 1]);
+    for (std::size_t i = 1; i < t.foot_strikes_s.size(); ++i)
+      strides.push_back(t.foot_strikes_s[i] - t.foot_strikes_s[i - 1]);
     for (const auto& c : extract_cycles(t, MethodParams{}, open_gate, false))
       if (c.span.reject == CycleReject::kNone) cycles.push_back(c.span.duration());
     ASSERT_FALSE(cycles.empty()) << f;

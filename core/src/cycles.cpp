@@ -10,7 +10,8 @@ std::array<std::vector<unsigned char>, kChannelCount> usable_masks(
   for (std::size_t c = 0; c < kChannelCount; ++c) {
     RateGate gate(bounds[c], params.max_hold_s);
     masks[c].resize(trial.size());
-    for (std::size_t i = 0; i < trial.size(); ++i) masks[c][i] = gate.accept(trial.time_s[i], trial.angles_deg[c][i]);
+    for (std::size_t i = 0; i < trial.size(); ++i)
+      masks[c][i] = gate.accept(trial.time_s[i], trial.angles_deg[c][i]);
   }
   return masks;
 }
@@ -38,7 +39,8 @@ bool all_finite(const double* v, std::size_t size) {
 }  // namespace
 
 std::vector<CycleRecord> extract_cycles(const Trial& trial, const MethodParams& params,
-                                        const std::array<RateBounds, kChannelCount>& bounds, bool with_leg) {
+                                        const std::array<RateBounds, kChannelCount>& bounds, bool with_leg,
+                                        std::size_t* wiggles) {
   const auto masks = usable_masks(trial, bounds, params.rate_filter);
   const auto& sh = trial.angle(Channel::kShoulder);
   const auto& el = trial.angle(Channel::kElbow);
@@ -55,16 +57,15 @@ std::vector<CycleRecord> extract_cycles(const Trial& trial, const MethodParams& 
     CycleRecord rec;
     rec.span = *span;
     const std::size_t b = span->begin, n = span->end - span->begin;
-    if (rec.span.reject == CycleReject::kNone &&
-        (!any_usable(&sh_ok[b], n) || !any_usable(&el_ok[b], n))) {
+    if (rec.span.reject == CycleReject::kNone && (!any_usable(&sh_ok[b], n) || !any_usable(&el_ok[b], n))) {
       rec.span.reject = CycleReject::kDisturbed;
     }
     if (rec.span.reject == CycleReject::kNone) {
       rec.arm = arm_extremes(&sh[b], &sh_ok[b], &el[b], &el_ok[b], n, params.features.smoothing_samples);
       if (with_leg) {
         const int count = params.reference.curve_samples;
-        const bool leg_ok = all_finite(&hip[b], n) && all_finite(&knee[b], n) && any_usable(&masks[2][b], n) &&
-                            any_usable(&masks[3][b], n) &&
+        const bool leg_ok = all_finite(&hip[b], n) && all_finite(&knee[b], n) &&
+                            any_usable(&masks[2][b], n) && any_usable(&masks[3][b], n) &&
                             time_normalise(&hip[b], n, count, rec.hip_curve) &&
                             time_normalise(&knee[b], n, count, rec.knee_curve);
         if (leg_ok) {
@@ -79,6 +80,7 @@ std::vector<CycleRecord> extract_cycles(const Trial& trial, const MethodParams& 
     }
     cycles.push_back(std::move(rec));
   }
+  if (wiggles) *wiggles = segmenter.wiggles();
   return cycles;
 }
 

@@ -69,8 +69,7 @@ double wrap_half(double dt, double period) {
 
 }  // namespace
 
-void Scorer::add(const Trial& trial, const TrialRun& run) {
-  const Model& model = *model_;
+void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
   const auto masks = usable_masks(trial, model.rate_bounds, model.params.rate_filter);
   const auto& hip = trial.angle(Channel::kHip);
   const auto& knee = trial.angle(Channel::kKnee);
@@ -86,8 +85,14 @@ void Scorer::add(const Trial& trial, const TrialRun& run) {
     const MappedCycle& mc = run.mapped[k];
     const std::size_t b = mc.span.begin, n = mc.span.end - mc.span.begin;
     bool leg_ok = true;
-    for (std::size_t i = b; i < mc.span.end && leg_ok; ++i) leg_ok = std::isfinite(hip[i]) && std::isfinite(knee[i]);
-    if (!leg_ok) {
+    for (std::size_t i = b; i < mc.span.end && leg_ok; ++i)
+      leg_ok = std::isfinite(hip[i]) && std::isfinite(knee[i]);
+    bool hip_any = false, knee_any = false;
+    for (std::size_t i = b; i < mc.span.end; ++i) {
+      hip_any = hip_any || masks[2][i];
+      knee_any = knee_any || masks[3][i];
+    }
+    if (!leg_ok || !hip_any || !knee_any) {
       ++partial_.rejected[static_cast<std::size_t>(CycleReject::kLegGap)];
       continue;
     }
@@ -99,8 +104,6 @@ void Scorer::add(const Trial& trial, const TrialRun& run) {
     cs.cycle = mc.id;
     cs.t_begin_s = mc.span.t_begin;
     cs.duration_s = D;
-
-    table1_.push_back(model.map.apply(mc.arm.value) - real.value);
 
     double hip_ss = 0.0, knee_ss = 0.0;
     double out_hip_peak_t = std::nan(""), out_hip_peak = -INFINITY;
@@ -126,6 +129,7 @@ void Scorer::add(const Trial& trial, const TrialRun& run) {
     }
     if (cs.samples == 0) continue;  // the trial ended before this cycle's restoration played
     ++partial_.cycles_used;
+    table1_.push_back(model.map.apply(mc.arm.value) - real.value);
     cs.hip_rmse_deg = std::sqrt(hip_ss / static_cast<double>(cs.samples));
     cs.knee_rmse_deg = std::sqrt(knee_ss / static_cast<double>(cs.samples));
 
@@ -143,7 +147,8 @@ void Scorer::add(const Trial& trial, const TrialRun& run) {
     dur_out_.push_back(mc.restored.period_s);
 
     cs.arm_leg_output_s = std::nan("");
-    if (k + 1 < run.mapped.size() && run.mapped[k + 1].span.begin == mc.span.end && std::isfinite(out_hip_peak_t)) {
+    if (k + 1 < run.mapped.size() && run.mapped[k + 1].span.begin == mc.span.end &&
+        std::isfinite(out_hip_peak_t)) {
       const MappedCycle& next = run.mapped[k + 1];
       const double Dn = next.span.duration();
       const double shoulder_peak_t = next.span.t_begin + next.arm.phase[1] * Dn;

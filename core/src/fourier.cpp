@@ -19,9 +19,9 @@ FourierSeries::FourierSeries(Eigen::VectorXd coefficients) : coefficients_(std::
 
 FourierSeries FourierSeries::fit(const Eigen::VectorXd& samples, int order) {
   const auto n = samples.size();
-  require(order >= 0 && n >= 2 * order + 1, "Fourier fit of order " + std::to_string(order) + " needs at least " +
-                                                std::to_string(2 * order + 1) + " samples, got " +
-                                                std::to_string(n));
+  require(order >= 0 && n >= 2 * order + 1, "Fourier fit of order " + std::to_string(order) +
+                                                " needs at least " + std::to_string(2 * order + 1) +
+                                                " samples, got " + std::to_string(n));
   require(samples.allFinite(), "Fourier fit: samples must be finite");
   Eigen::MatrixXd basis(n, 2 * order + 1);
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -38,7 +38,8 @@ FourierSeries FourierSeries::fit(const Eigen::VectorXd& samples, int order) {
 double FourierSeries::evaluate(double s) const {
   double v = coefficients_[0];
   for (int k = 1; k <= order(); ++k) {
-    v += coefficients_[2 * k - 1] * std::cos(kTwoPi * k * s) + coefficients_[2 * k] * std::sin(kTwoPi * k * s);
+    v +=
+        coefficients_[2 * k - 1] * std::cos(kTwoPi * k * s) + coefficients_[2 * k] * std::sin(kTwoPi * k * s);
   }
   return v;
 }

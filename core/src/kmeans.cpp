@@ -78,7 +78,8 @@ Run lloyd(const Eigen::MatrixXd& pts, Eigen::MatrixXd centroids, int max_iterati
     if (!changed) break;
   }
   run.inertia = 0.0;
-  for (Eigen::Index i = 0; i < n; ++i) run.inertia += (pts.row(i) - centroids.row(run.labels[i])).squaredNorm();
+  for (Eigen::Index i = 0; i < n; ++i)
+    run.inertia += (pts.row(i) - centroids.row(run.labels[i])).squaredNorm();
   run.centroids = std::move(centroids);
   return run;
 }

@@ -35,7 +35,8 @@ void validate(const Model& m) {
   require(static_cast<int>(m.representatives.size()) == count,
           "model field references.clusters must list " + std::to_string(count) + " clusters");
   for (int r : m.representatives)
-    require(r >= 0 && r < k, "model field references.clusters: cluster index " + std::to_string(r) + " out of range");
+    require(r >= 0 && r < k,
+            "model field references.clusters: cluster index " + std::to_string(r) + " out of range");
   require(static_cast<int>(m.reference_curves.size()) == count,
           "model field references.curves must have " + std::to_string(count) + " curves");
   const int order = m.params.reference.fourier_order;

@@ -11,8 +11,9 @@ OnlineMapper::OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode)
       elbow_gate_(model_->rate_bounds[1], model_->params.rate_filter.max_hold_s),
       segmenter_(model_->params.segmentation) {
   // Room for the longest acceptable cycle at twice the calibration rate; longer cycles are rejected anyway.
-  capacity_ = static_cast<std::size_t>(std::ceil(2.0 * (model_->params.segmentation.max_cycle_s + 0.5) *
-                                                 model_->rate_hz)) + 4;
+  capacity_ = static_cast<std::size_t>(
+                  std::ceil(2.0 * (model_->params.segmentation.max_cycle_s + 0.5) * model_->rate_hz)) +
+              4;
   shoulder_.resize(capacity_);
   elbow_.resize(capacity_);
   shoulder_ok_.resize(capacity_);
@@ -66,7 +67,7 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
     CycleSpan span = *step.closed;
     const long id = next_cycle_id_++;
     const std::size_t n = span.end - span.begin;
-    if (span.reject == CycleReject::kNone && n > capacity_) span.reject = CycleReject::kTooLong;
+    if (span.reject == CycleReject::kNone && n >= capacity_) span.reject = CycleReject::kTooLong;
     if (span.reject == CycleReject::kNone) {
       bool sh_any = false, el_any = false;
       for (std::size_t k = 0; k < n; ++k) {

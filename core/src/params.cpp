@@ -50,8 +50,10 @@ void validate(const MethodParams& p) {
               p.features.smoothing_samples <= 101,
           "parameter features.smoothing_samples must be odd and in [1, 101], got " +
               std::to_string(p.features.smoothing_samples));
-  require(p.kmeans.clusters >= 1 && p.kmeans.clusters <= 100, "parameter kmeans.clusters must be in [1, 100]");
-  require(p.kmeans.restarts >= 1 && p.kmeans.restarts <= 1000, "parameter kmeans.restarts must be in [1, 1000]");
+  require(p.kmeans.clusters >= 1 && p.kmeans.clusters <= 100,
+          "parameter kmeans.clusters must be in [1, 100]");
+  require(p.kmeans.restarts >= 1 && p.kmeans.restarts <= 1000,
+          "parameter kmeans.restarts must be in [1, 1000]");
   require(p.kmeans.max_iterations >= 1, "parameter kmeans.max_iterations must be >= 1");
   require(p.reference.count == 4,
           "parameter reference.count must be 4: y' = sum a_k ybar_k is a square 4x4 system");
@@ -60,7 +62,8 @@ void validate(const MethodParams& p) {
           "parameter reference.fourier_order must be in [0, 20]");
   require(p.reference.curve_samples >= 2 * p.reference.fourier_order + 1 && p.reference.curve_samples <= 1000,
           "parameter reference.curve_samples must be in [2 fourier_order + 1, 1000]");
-  require(p.calibration.min_cycles >= 6, "parameter calibration.min_cycles must be >= 6 (5 unknowns per row)");
+  require(p.calibration.min_cycles >= 6,
+          "parameter calibration.min_cycles must be >= 6 (5 unknowns per row)");
 }
 
 namespace {

@@ -80,8 +80,9 @@ std::optional<CycleSpan> CycleSegmenter::push(double t, double shoulder_deg, boo
     span.reject = CycleReject::kTooLong;
   } else if (gap_in_cycle_) {
     span.reject = CycleReject::kGap;
-  } else if (samples_in_cycle_ > 0 && static_cast<double>(disturbed_in_cycle_) >
-                                          params_.max_disturbed_fraction * static_cast<double>(samples_in_cycle_)) {
+  } else if (samples_in_cycle_ > 0 &&
+             static_cast<double>(disturbed_in_cycle_) >
+                 params_.max_disturbed_fraction * static_cast<double>(samples_in_cycle_)) {
     span.reject = CycleReject::kDisturbed;
   }
   boundary_index_ = index;

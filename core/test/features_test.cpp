@@ -13,7 +13,8 @@ constexpr double kTwoPi = 6.283185307179586;
 TEST(Features, MinMaxAndPhaseOfASine) {
   std::vector<double> v(100);
   std::vector<unsigned char> ok(100, 1);
-  for (int i = 0; i < 100; ++i) v[i] = 5.0 + 10.0 * std::sin(kTwoPi * i / 100.0);  // peak at 0.25, trough 0.75
+  for (int i = 0; i < 100; ++i)
+    v[i] = 5.0 + 10.0 * std::sin(kTwoPi * i / 100.0);  // peak at 0.25, trough 0.75
   const MinMax mm = smoothed_min_max({v.data(), ok.data(), v.size()}, 5);
   EXPECT_NEAR(mm.max_value, 15.0, 0.05);  // a 5-sample average shaves a little off a 100-sample sine
   EXPECT_NEAR(mm.min_value, -5.0, 0.05);

@@ -11,7 +11,8 @@ namespace {
 
 std::vector<double> sine(std::size_t n, double rate_hz, double amp, double period_s) {
   std::vector<double> v(n);
-  for (std::size_t i = 0; i < n; ++i) v[i] = amp * std::sin(6.283185307179586 * static_cast<double>(i) / rate_hz / period_s);
+  for (std::size_t i = 0; i < n; ++i)
+    v[i] = amp * std::sin(6.283185307179586 * static_cast<double>(i) / rate_hz / period_s);
   return v;
 }
 
@@ -46,7 +47,8 @@ TEST(RateFilter, StepReanchorsAfterMaxHold) {
   for (std::size_t i = 500; i < v.size(); ++i) v[i] += 40.0;  // a real offset change (re-placed sensor)
   RateGate gate(b, 0.1);
   int rejected = 0;
-  for (std::size_t i = 0; i < v.size(); ++i) rejected += gate.accept(static_cast<double>(i) / 100.0, v[i]) ? 0 : 1;
+  for (std::size_t i = 0; i < v.size(); ++i)
+    rejected += gate.accept(static_cast<double>(i) / 100.0, v[i]) ? 0 : 1;
   EXPECT_GT(rejected, 5);
   EXPECT_LE(rejected, 12);  // ~0.1 s of hold, then the gate follows the signal again
 }

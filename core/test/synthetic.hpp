@@ -17,7 +17,8 @@ struct SyntheticGait {
   double elbow_amp = 8.0, elbow_mid = 30.0;
   double noise_deg = 0.0;
   unsigned seed = 7;
-  // Leg amplitudes follow the arm's, cycle by cycle, when set: hip amplitude = 15 + 0.5 * (shoulder amp - 20).
+  // Leg amplitudes follow the arm's, cycle by cycle, when set: hip amplitude = 15 + 0.5 * (shoulder amp -
+  // 20).
   std::vector<double> shoulder_amp_per_cycle;
 };
 

@@ -63,7 +63,8 @@ void matrix(std::ostringstream& os, const std::string& indent, const Eigen::Matr
     return;
   }
   os << "\n";
-  for (Eigen::Index r = 0; r < m.rows(); ++r) os << indent << "- " << list(Eigen::VectorXd(m.row(r).transpose())) << "\n";
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    os << indent << "- " << list(Eigen::VectorXd(m.row(r).transpose())) << "\n";
 }
 
 std::string curve(const LegCurve& c) {
@@ -94,8 +95,9 @@ std::string model_to_yaml(const Model& m) {
   os << "  command: " << quoted(m.provenance.command) << "\n";
   os << "  inputs:" << (m.provenance.inputs.empty() ? " []" : "") << "\n";
   for (const auto& in : m.provenance.inputs) {
-    os << "    - {path: " << quoted(in.path) << ", format: " << quoted(in.format) << ", sha256: " << quoted(in.sha256)
-       << ", cycles_used: " << in.cycles_used << ", cycles_rejected: " << in.cycles_rejected << "}\n";
+    os << "    - {path: " << quoted(in.path) << ", format: " << quoted(in.format)
+       << ", sha256: " << quoted(in.sha256) << ", cycles_used: " << in.cycles_used
+       << ", cycles_rejected: " << in.cycles_rejected << "}\n";
   }
   os << "params:\n";
   os << "  mode: " << to_string(m.params.mode) << "\n";
@@ -167,7 +169,8 @@ class Reader {
     try {
       return n.as<T>();
     } catch (const YAML::Exception&) {
-      fail(field, "'" + n.Scalar() + "' is not a valid " + (std::is_same_v<T, std::string> ? "string" : "number"));
+      fail(field,
+           "'" + n.Scalar() + "' is not a valid " + (std::is_same_v<T, std::string> ? "string" : "number"));
     }
   }
 
@@ -176,14 +179,16 @@ class Reader {
     if (expected >= 0 && static_cast<long>(n.size()) != expected)
       fail(field, "expected " + std::to_string(expected) + " numbers, got " + std::to_string(n.size()));
     Eigen::VectorXd v(static_cast<Eigen::Index>(n.size()));
-    for (std::size_t i = 0; i < n.size(); ++i) v[static_cast<Eigen::Index>(i)] = scalar<double>(n[i], field + "[" + std::to_string(i) + "]");
+    for (std::size_t i = 0; i < n.size(); ++i)
+      v[static_cast<Eigen::Index>(i)] = scalar<double>(n[i], field + "[" + std::to_string(i) + "]");
     return v;
   }
 
   std::vector<int> ints(const YAML::Node& n, const std::string& field) const {
     if (!n.IsSequence()) fail(field, "expected a list of whole numbers");
     std::vector<int> v;
-    for (std::size_t i = 0; i < n.size(); ++i) v.push_back(scalar<int>(n[i], field + "[" + std::to_string(i) + "]"));
+    for (std::size_t i = 0; i < n.size(); ++i)
+      v.push_back(scalar<int>(n[i], field + "[" + std::to_string(i) + "]"));
     return v;
   }
 
@@ -193,7 +198,8 @@ class Reader {
       fail(field, "expected " + std::to_string(rows) + " rows, got " + std::to_string(n.size()));
     Eigen::MatrixXd m(static_cast<Eigen::Index>(n.size()), cols);
     for (std::size_t r = 0; r < n.size(); ++r)
-      m.row(static_cast<Eigen::Index>(r)) = vector(n[r], field + "[" + std::to_string(r) + "]", cols).transpose();
+      m.row(static_cast<Eigen::Index>(r)) =
+          vector(n[r], field + "[" + std::to_string(r) + "]", cols).transpose();
     return m;
   }
 
@@ -219,8 +225,8 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   try {
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw InputError(source_name + ": not valid YAML at line " + std::to_string(e.mark.line + 1) + ", column " +
-                     std::to_string(e.mark.column + 1) + ": " + e.msg);
+    throw InputError(source_name + ": not valid YAML at line " + std::to_string(e.mark.line + 1) +
+                     ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);
   }
   const Reader r(source_name);
   if (!root.IsMap()) r.fail("(top level)", "expected a mapping; is this a rehab-rig model file?");
@@ -239,10 +245,12 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   m.rate_hz = r.scalar<double>(r.child(root, "rate_hz", "rate_hz"), "rate_hz");
 
   const YAML::Node prov = r.child(root, "provenance", "provenance");
-  m.provenance.software_version =
-      r.scalar<std::string>(r.child(prov, "software_version", "provenance.software_version"), "provenance.software_version");
-  m.provenance.created_utc = r.scalar<std::string>(r.child(prov, "created_utc", "provenance.created_utc"), "provenance.created_utc");
-  m.provenance.command = r.scalar<std::string>(r.child(prov, "command", "provenance.command"), "provenance.command");
+  m.provenance.software_version = r.scalar<std::string>(
+      r.child(prov, "software_version", "provenance.software_version"), "provenance.software_version");
+  m.provenance.created_utc =
+      r.scalar<std::string>(r.child(prov, "created_utc", "provenance.created_utc"), "provenance.created_utc");
+  m.provenance.command =
+      r.scalar<std::string>(r.child(prov, "command", "provenance.command"), "provenance.command");
   const YAML::Node inputs = r.child(prov, "inputs", "provenance.inputs");
   if (!inputs.IsSequence()) r.fail("provenance.inputs", "expected a list");
   for (std::size_t i = 0; i < inputs.size(); ++i) {
@@ -252,7 +260,8 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     in.format = r.scalar<std::string>(r.child(inputs[i], "format", f + ".format"), f + ".format");
     in.sha256 = r.scalar<std::string>(r.child(inputs[i], "sha256", f + ".sha256"), f + ".sha256");
     in.cycles_used = r.scalar<int>(r.child(inputs[i], "cycles_used", f + ".cycles_used"), f + ".cycles_used");
-    in.cycles_rejected = r.scalar<int>(r.child(inputs[i], "cycles_rejected", f + ".cycles_rejected"), f + ".cycles_rejected");
+    in.cycles_rejected =
+        r.scalar<int>(r.child(inputs[i], "cycles_rejected", f + ".cycles_rejected"), f + ".cycles_rejected");
     m.provenance.inputs.push_back(in);
   }
 
@@ -265,7 +274,8 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     const std::string full(name);
     const auto dot = full.find('.');
     const YAML::Node group = r.child(params, full.substr(0, dot), "params." + full.substr(0, dot));
-    slot = r.scalar<std::decay_t<decltype(slot)>>(r.child(group, full.substr(dot + 1), "params." + full), "params." + full);
+    slot = r.scalar<std::decay_t<decltype(slot)>>(r.child(group, full.substr(dot + 1), "params." + full),
+                                                  "params." + full);
   });
 
   const YAML::Node bounds = r.child(root, "rate_bounds_deg_s", "rate_bounds_deg_s");
@@ -278,9 +288,12 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   const YAML::Node lm = r.child(root, "linear_map", "linear_map");
   m.map.T = r.matrix(r.child(lm, "T", "linear_map.T"), "linear_map.T", 4, 4);
   m.map.b = r.vector(r.child(lm, "b", "linear_map.b"), "linear_map.b", 4);
-  m.map.residual_mean = r.vector(r.child(lm, "residual_mean_deg", "linear_map.residual_mean_deg"), "linear_map.residual_mean_deg", 4);
-  m.map.residual_std = r.vector(r.child(lm, "residual_std_deg", "linear_map.residual_std_deg"), "linear_map.residual_std_deg", 4);
-  m.map.condition_number = r.scalar<double>(r.child(lm, "condition_number", "linear_map.condition_number"), "linear_map.condition_number");
+  m.map.residual_mean = r.vector(r.child(lm, "residual_mean_deg", "linear_map.residual_mean_deg"),
+                                 "linear_map.residual_mean_deg", 4);
+  m.map.residual_std = r.vector(r.child(lm, "residual_std_deg", "linear_map.residual_std_deg"),
+                                "linear_map.residual_std_deg", 4);
+  m.map.condition_number = r.scalar<double>(r.child(lm, "condition_number", "linear_map.condition_number"),
+                                            "linear_map.condition_number");
   m.map.cycles = r.scalar<int>(r.child(lm, "cycles", "linear_map.cycles"), "linear_map.cycles");
 
   const YAML::Node cl = r.child(root, "clusters", "clusters");
@@ -289,13 +302,16 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
 
   const YAML::Node ref = r.child(root, "references", "references");
   m.representatives = r.ints(r.child(ref, "clusters", "references.clusters"), "references.clusters");
-  m.reference_vectors = r.matrix(r.child(ref, "vectors", "references.vectors"), "references.vectors", 4, 4).transpose();
-  m.reference_condition = r.scalar<double>(r.child(ref, "condition_number", "references.condition_number"), "references.condition_number");
+  m.reference_vectors =
+      r.matrix(r.child(ref, "vectors", "references.vectors"), "references.vectors", 4, 4).transpose();
+  m.reference_condition = r.scalar<double>(r.child(ref, "condition_number", "references.condition_number"),
+                                           "references.condition_number");
   const YAML::Node curves = r.child(ref, "curves", "references.curves");
   if (!curves.IsSequence()) r.fail("references.curves", "expected a list");
   for (std::size_t i = 0; i < curves.size(); ++i)
     m.reference_curves.push_back(r.curve(curves[i], "references.curves[" + std::to_string(i) + "]"));
-  m.mean_curve = r.curve(r.child(r.child(root, "baseline", "baseline"), "mean_curve", "baseline.mean_curve"), "baseline.mean_curve");
+  m.mean_curve = r.curve(r.child(r.child(root, "baseline", "baseline"), "mean_curve", "baseline.mean_curve"),
+                         "baseline.mean_curve");
 
   const YAML::Node cy = r.child(root, "cycles", "cycles");
   m.mean_cycle_s = r.scalar<double>(r.child(cy, "mean_s", "cycles.mean_s"), "cycles.mean_s");
@@ -303,10 +319,12 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   const YAML::Node rej = r.child(cy, "rejected", "cycles.rejected");
   for (std::size_t k = 1; k < kCycleRejectCount; ++k) {
     const std::string name(to_string(static_cast<CycleReject>(k)));
-    m.calibration_rejected[k] = r.scalar<int>(r.child(rej, name, "cycles.rejected." + name), "cycles.rejected." + name);
+    m.calibration_rejected[k] =
+        r.scalar<int>(r.child(rej, name, "cycles.rejected." + name), "cycles.rejected." + name);
   }
   const YAML::Node cal = r.child(root, "calibration", "calibration");
-  m.calibration_features = r.matrix(r.child(cal, "features", "calibration.features"), "calibration.features", 8);
+  m.calibration_features =
+      r.matrix(r.child(cal, "features", "calibration.features"), "calibration.features", 8);
   m.calibration_labels = r.ints(r.child(cal, "labels", "calibration.labels"), "calibration.labels");
 
   try {

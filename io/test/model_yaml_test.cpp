@@ -91,9 +91,7 @@ TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   EXPECT_THROW(model_from_yaml(binary, "bad.yaml"), InputError);
 }
 
-TEST(ModelYaml, MissingFileIsAnError) {
-  EXPECT_THROW(load_model("/nonexistent/model.yaml"), InputError);
-}
+TEST(ModelYaml, MissingFileIsAnError) { EXPECT_THROW(load_model("/nonexistent/model.yaml"), InputError); }
 
 }  // namespace
 }  // namespace rehab::io

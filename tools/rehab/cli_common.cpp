@@ -11,13 +11,15 @@ namespace rehab::cli {
 namespace fs = std::filesystem;
 
 void InputOptions::add_to(CLI::App& app) {
-  app.add_option("--side", side, "Which arm drives which leg: right-arm-left-leg (default) or left-arm-right-leg");
+  app.add_option("--side", side,
+                 "Which arm drives which leg: right-arm-left-leg (default) or left-arm-right-leg");
   app.add_option("--rate", rate_hz, "Resample every input to this rate in Hz (0 keeps the file's rate)");
   app.add_option("--amc-rate", amc_rate_hz, "Capture rate of .amc files, which do not record it (CMU: 120)");
   app.add_option("--asf", asf_path, "Skeleton (.asf) for .amc inputs; default: found next to each .amc");
-  app.add_option("--joint-map", joint_map,
-                 "Joint/bone names for BVH and ASF skeletons: role=name,... (roles: pelvis, thorax, left_hip, "
-                 "right_hip, shoulder, elbow, wrist, hip, knee, ankle)");
+  app.add_option(
+      "--joint-map", joint_map,
+      "Joint/bone names for BVH and ASF skeletons: role=name,... (roles: pelvis, thorax, left_hip, "
+      "right_hip, shoulder, elbow, wrist, hip, knee, ankle)");
 }
 
 io::LoadOptions InputOptions::load_options() const {

@@ -3,8 +3,8 @@
 #include "commands.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/model_yaml.hpp"
-#include "report_text.hpp"
 #include "rehab/version.hpp"
+#include "report_text.hpp"
 
 namespace rehab::cli {
 
@@ -19,7 +19,8 @@ MethodParams params_from_overrides(const std::vector<std::string>& overrides) {
   return p;
 }
 
-calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& loaded, const MethodParams& params) {
+calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& loaded,
+                                     const MethodParams& params) {
   std::vector<Trial> trials;
   trials.reserve(loaded.size());
   for (const LoadedTrial* lt : loaded) trials.push_back(lt->trial);
@@ -41,14 +42,16 @@ calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& load
 }
 
 void add_calibrate_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("calibrate", "Fit the model (rate bounds, y = T x + b, references) on healthy walking");
+  auto* cmd = app.add_subcommand("calibrate",
+                                 "Fit the model (rate bounds, y = T x + b, references) on healthy walking");
   auto inputs = std::make_shared<std::vector<std::string>>();
   auto out = std::make_shared<std::string>();
   auto sets = std::make_shared<std::vector<std::string>>();
   auto opts = std::make_shared<InputOptions>();
   cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
   cmd->add_option("-o,--output", *out, "Model file to write (YAML)")->required();
-  cmd->add_option("--set", *sets, "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
+  cmd->add_option("--set", *sets,
+                  "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
   opts->add_to(*cmd);
   cmd->callback([=] {
     const MethodParams params = params_from_overrides(*sets);
@@ -67,8 +70,10 @@ void add_calibrate_command(CLI::App& app) {
       if (t.cycles_used == 0 || rejected > 0) {
         std::cout << "  " << t.name << ": " << t.cycles_used << " cycles used, " << rejected << " rejected";
         for (std::size_t why = 1; why < kCycleRejectCount; ++why)
-          if (t.rejected[why] > 0) std::cout << " " << to_string(static_cast<CycleReject>(why)) << "=" << t.rejected[why];
-        if (t.cycles_used == 0 && rejected == 0) std::cout << " (no complete arm cycle after the segmenter's warm-up)";
+          if (t.rejected[why] > 0)
+            std::cout << " " << to_string(static_cast<CycleReject>(why)) << "=" << t.rejected[why];
+        if (t.cycles_used == 0 && rejected == 0)
+          std::cout << " (no complete arm cycle after the segmenter's warm-up)";
         std::cout << "\n";
       }
     }

@@ -27,16 +27,14 @@ struct Scorers {
 
 // Scores `trial` with `model` in every mode into `into`, and returns this trial's own summaries too.
 std::map<MapperMode, Summary> score_trial(const std::shared_ptr<const Model>& model, const Trial& trial,
-                                          std::map<MapperMode, std::vector<std::pair<const Trial*, TrialRun>>>* keep,
                                           Scorers& into) {
   std::map<MapperMode, Summary> own;
   for (MapperMode mode : kAllModes) {
-    TrialRun run = run_online(model, mode, trial);
-    Scorer single(model);
-    single.add(trial, run);
+    const TrialRun run = run_online(model, mode, trial);
+    Scorer single;
+    single.add(*model, trial, run);
     own.emplace(mode, single.summary());
-    into.by_mode.emplace(mode, Scorer(model)).first->second.add(trial, run);
-    if (keep) (*keep)[mode].emplace_back(&trial, std::move(run));
+    into.by_mode[mode].add(*model, trial, run);
   }
   return own;
 }
@@ -56,7 +54,8 @@ nlohmann::json trial_row(const LoadedTrial& lt, const std::map<MapperMode, Summa
 
 void add_evaluate_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
-      "evaluate", "Replay trials' arm streams through the online mapper, sample by sample, and score Tables I-III");
+      "evaluate",
+      "Replay trials' arm streams through the online mapper, sample by sample, and score Tables I-III");
   auto inputs = std::make_shared<std::vector<std::string>>();
   auto model_path = std::make_shared<std::string>();
   auto json_path = std::make_shared<std::string>();
@@ -66,14 +65,17 @@ void add_evaluate_command(CLI::App& app) {
   auto opts = std::make_shared<InputOptions>();
   cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
   cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`");
-  cmd->add_flag("--leave-one-out", *loo, "For each trial: calibrate on all the others, score it; pool the figures");
-  cmd->add_option("--mode", *mode_text, "Mapping mode whose figures lead: paper or baseline (default: the model's)");
+  cmd->add_flag("--leave-one-out", *loo,
+                "For each trial: calibrate on all the others, score it; pool the figures");
+  cmd->add_option("--mode", *mode_text,
+                  "Mapping mode whose figures lead: paper or baseline (default: the model's)");
   cmd->add_option("--json", *json_path, "Write the figures as JSON here");
   cmd->add_option("--set", *sets, "With --leave-one-out: method parameter name=value; repeatable");
   opts->add_to(*cmd);
   cmd->callback([=] {
     require(*loo != !model_path->empty(), "evaluate: give either --model MODEL or --leave-one-out");
-    require(*loo || sets->empty(), "evaluate: --set only applies with --leave-one-out (a model carries its parameters)");
+    require(*loo || sets->empty(),
+            "evaluate: --set only applies with --leave-one-out (a model carries its parameters)");
     const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
     std::optional<MapperMode> chosen;
     if (!mode_text->empty()) {
@@ -87,18 +89,20 @@ void add_evaluate_command(CLI::App& app) {
     if (!*loo) {
       auto model = std::make_shared<const Model>(io::load_model(*model_path));
       require(model->side == loaded.front().trial.side,
-              *model_path + ": the model is " + std::string(to_string(model->side)) + " but the inputs were read as " +
-                  std::string(to_string(loaded.front().trial.side)) + " (use --side)");
+              *model_path + ": the model is " + std::string(to_string(model->side)) +
+                  " but the inputs were read as " + std::string(to_string(loaded.front().trial.side)) +
+                  " (use --side)");
       if (!chosen) primary = model->params.mode;
       for (const auto& lt : loaded) {
         require(std::abs(lt.trial.rate_hz - model->rate_hz) < 1e-9,
                 lt.path + ": trial is at " + std::to_string(lt.trial.rate_hz) + " Hz, the model at " +
                     std::to_string(model->rate_hz) + " Hz (use --rate)");
-        per_trial.push_back(trial_row(lt, score_trial(model, lt.trial, nullptr, pooled)));
+        per_trial.push_back(trial_row(lt, score_trial(model, lt.trial, pooled)));
       }
     } else {
       require(loaded.size() >= 2, "evaluate --leave-one-out needs at least 2 trials");
       const MethodParams params = params_from_overrides(*sets);
+      if (!chosen) primary = params.mode;
       for (std::size_t held = 0; held < loaded.size(); ++held) {
         std::vector<const LoadedTrial*> rest;
         for (std::size_t i = 0; i < loaded.size(); ++i)
@@ -109,7 +113,7 @@ void add_evaluate_command(CLI::App& app) {
         } catch (const InputError& e) {
           throw InputError("leave-one-out fold without " + loaded[held].path + ": " + e.what());
         }
-        per_trial.push_back(trial_row(loaded[held], score_trial(model, loaded[held].trial, nullptr, pooled)));
+        per_trial.push_back(trial_row(loaded[held], score_trial(model, loaded[held].trial, pooled)));
         // A terminal gets one updating line; a log gets a plain line every 10 folds and at the end.
         if (isatty(STDERR_FILENO)) {
           std::cerr << "\rleave-one-out: fold " << held + 1 << "/" << loaded.size() << std::flush;
@@ -121,7 +125,8 @@ void add_evaluate_command(CLI::App& app) {
     }
     const auto summaries = pooled.summaries();
     std::cout << (*loo ? "Leave-one-trial-out over " : "Evaluated ") << loaded.size() << " trials"
-              << (*loo ? " (each scored by a model calibrated on the others)" : " with " + *model_path) << "\n";
+              << (*loo ? " (each scored by a model calibrated on the others)" : " with " + *model_path)
+              << "\n";
     print_evaluation(std::cout, summaries, primary);
     if (!json_path->empty()) {
       nlohmann::json j = evaluation_json(summaries, primary);

@@ -17,6 +17,7 @@ void add_evaluate_command(CLI::App& app);
 MethodParams params_from_overrides(const std::vector<std::string>& overrides);
 
 // Calibration over loaded trials, with provenance filled in (paths, hashes, cycles, date, command).
-calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& trials, const MethodParams& params);
+calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& trials,
+                                     const MethodParams& params);
 
 }  // namespace rehab::cli

@@ -30,17 +30,20 @@ std::string stat(double mean, double std, const char* f = "%8.3f") {
   return fmt(f, mean) + " ± " + fmt("%-7.3f", std);
 }
 
-std::string pad(const std::string& s, std::size_t width) { return s.size() >= width ? s + " " : s + std::string(width - s.size(), ' '); }
+std::string pad(const std::string& s, std::size_t width) {
+  return s.size() >= width ? s + " " : s + std::string(width - s.size(), ' ');
+}
 
 }  // namespace
 
-void print_table1(std::ostream& os, const Eigen::Vector4d& mean, const Eigen::Vector4d& std, const std::string& title) {
+void print_table1(std::ostream& os, const Eigen::Vector4d& mean, const Eigen::Vector4d& std,
+                  const std::string& title) {
   os << title << "\n";
   os << "  component            ours mean ± std (deg)    paper mean ± std (deg)\n";
   static const char* kNames[4] = {"y1 hip trough ", "y2 hip peak   ", "y3 knee peak  ", "y4 knee trough"};
   for (int j = 0; j < 4; ++j) {
-    os << "  " << kNames[j] << "     " << stat(mean[j], std[j]) << "       " << stat(kPaperTable1Mean[j], kPaperTable1Std[j], "%9.1e")
-       << "\n";
+    os << "  " << kNames[j] << "     " << stat(mean[j], std[j]) << "       "
+       << stat(kPaperTable1Mean[j], kPaperTable1Std[j], "%9.1e") << "\n";
   }
 }
 
@@ -51,8 +54,8 @@ void print_model_summary(std::ostream& os, const Model& m) {
     for (int c = 0; c < 4; ++c) os << fmt(" %9.4f", m.map.T(r, c));
     os << "    b[" << r << "] =" << fmt(" %9.4f", m.map.b[r]) << "\n";
   }
-  os << "  cycles: " << m.map.cycles << ", condition number of [X 1] (column-scaled): "
-     << fmt("%.1f", m.map.condition_number) << "\n";
+  os << "  cycles: " << m.map.cycles
+     << ", condition number of [X 1] (column-scaled): " << fmt("%.1f", m.map.condition_number) << "\n";
   os << "Reference vectors (clusters";
   for (int c : m.representatives) os << " " << c;
   os << " of " << m.cluster_centroids.rows() << "), condition number " << fmt("%.1f", m.reference_condition)
@@ -62,7 +65,8 @@ void print_model_summary(std::ostream& os, const Model& m) {
     for (int r = 0; r < 4; ++r) os << fmt(" %9.3f", m.reference_vectors(r, j));
     os << "   (" << m.cluster_sizes[m.representatives[j]] << " cycles)\n";
   }
-  os << "Mean calibration cycle: " << fmt("%.3f", m.mean_cycle_s) << " ± " << fmt("%.3f", m.std_cycle_s) << " s\n";
+  os << "Mean calibration cycle: " << fmt("%.3f", m.mean_cycle_s) << " ± " << fmt("%.3f", m.std_cycle_s)
+     << " s\n";
 }
 
 void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_mode, MapperMode primary) {
@@ -75,11 +79,14 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     any = true;
   }
   os << (any ? "" : " none") << "\n\n";
-  print_table1(os, p.table1_mean, p.table1_std, "Table I  - error of the linear mapping y' - y on these cycles");
+  print_table1(os, p.table1_mean, p.table1_std,
+               "Table I  - error of the linear mapping y' - y on these cycles");
 
-  os << "\nTable II - error of lower-limb restoration (output - original, output translated back one cycle)\n";
+  os << "\nTable II - error of lower-limb restoration (output - original, output translated back one "
+        "cycle)\n";
   os << "  figure                    ";
-  for (const auto& [mode, s] : by_mode) os << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 22);
+  for (const auto& [mode, s] : by_mode)
+    os << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 22);
   os << "paper exp 1 / 2 / 3\n";
   auto row = [&](const char* name, auto get, const std::string& paper) {
     os << "  " << name;
@@ -91,23 +98,34 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     for (int e = 0; e < 3; ++e) out += (e ? " / " : "") + fmt("%.3f", mean[e]) + "±" + fmt("%.3f", std[e]);
     return out;
   };
-  row("phase error (s)           ", [](const Summary& s) { return stat(s.phase_error_s.mean, s.phase_error_s.std, "%7.3f"); },
+  row(
+      "phase error (s)           ",
+      [](const Summary& s) { return stat(s.phase_error_s.mean, s.phase_error_s.std, "%7.3f"); },
       three(kPaperPhaseMean, kPaperPhaseStd));
-  row("phase error (% of cycle)  ", [](const Summary& s) { return stat(s.phase_error_pct.mean, s.phase_error_pct.std, "%7.2f"); },
-      "-");
-  row("hip mean ± std (deg)      ", [](const Summary& s) { return stat(s.hip.mean_deg, s.hip.std_deg, "%7.2f"); },
+  row(
+      "phase error (% of cycle)  ",
+      [](const Summary& s) { return stat(s.phase_error_pct.mean, s.phase_error_pct.std, "%7.2f"); }, "-");
+  row(
+      "hip mean ± std (deg)      ",
+      [](const Summary& s) { return stat(s.hip.mean_deg, s.hip.std_deg, "%7.2f"); },
       three(kPaperHipMean, kPaperHipStd));
-  row("hip RMSE (deg)            ", [](const Summary& s) { return fmt("%7.2f", s.hip.rmse_deg); }, "-");
-  row("knee mean ± std (deg)     ", [](const Summary& s) { return stat(s.knee.mean_deg, s.knee.std_deg, "%7.2f"); },
+  row(
+      "hip RMSE (deg)            ", [](const Summary& s) { return fmt("%7.2f", s.hip.rmse_deg); }, "-");
+  row(
+      "knee mean ± std (deg)     ",
+      [](const Summary& s) { return stat(s.knee.mean_deg, s.knee.std_deg, "%7.2f"); },
       three(kPaperKneeMean, kPaperKneeStd));
-  row("knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee.rmse_deg); }, "-");
+  row(
+      "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee.rmse_deg); }, "-");
 
   os << "\nTable III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)\n";
   os << "  original data              " << stat(p.table3_original.mean, p.table3_original.std) << "    paper "
      << fmt("%.4f", kPaperT3OrigMean) << " ± " << fmt("%.4f", kPaperT3OrigStd) << "\n";
   for (const auto& [mode, s] : by_mode) {
-    os << "  output, " << pad(std::string(to_string(mode)), 19) << stat(s.table3_output.mean, s.table3_output.std);
-    if (mode == MapperMode::kPaper) os << "    paper exp 1 / 2 / 3: " << three(kPaperT3OutMean, kPaperT3OutStd);
+    os << "  output, " << pad(std::string(to_string(mode)), 19)
+       << stat(s.table3_output.mean, s.table3_output.std);
+    if (mode == MapperMode::kPaper)
+      os << "    paper exp 1 / 2 / 3: " << three(kPaperT3OutMean, kPaperT3OutStd);
     os << "\n";
   }
   os << "  cycle duration (s): original " << stat(p.cycle_original_s.mean, p.cycle_original_s.std);
@@ -116,12 +134,15 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
   os << "\n";
   const auto base = by_mode.find(MapperMode::kBaseline);
   if (base != by_mode.end() && primary != MapperMode::kBaseline) {
-    const bool beats = p.hip.rmse_deg < base->second.hip.rmse_deg && p.knee.rmse_deg < base->second.knee.rmse_deg;
-    os << "\n" << (beats ? "The " : "NOTE: the ") << to_string(primary) << " mapping "
-       << (beats ? "beats" : "does NOT beat") << " the baseline (mean calibration curve in phase with the arm) on "
-       << (beats ? "both joints" : "hip and knee RMSE together") << ": hip " << fmt("%.2f", p.hip.rmse_deg) << " vs "
-       << fmt("%.2f", base->second.hip.rmse_deg) << " deg, knee " << fmt("%.2f", p.knee.rmse_deg) << " vs "
-       << fmt("%.2f", base->second.knee.rmse_deg) << " deg.\n";
+    const bool beats =
+        p.hip.rmse_deg < base->second.hip.rmse_deg && p.knee.rmse_deg < base->second.knee.rmse_deg;
+    os << "\n"
+       << (beats ? "The " : "NOTE: the ") << to_string(primary) << " mapping "
+       << (beats ? "beats" : "does NOT beat")
+       << " the baseline (mean calibration curve in phase with the arm) on "
+       << (beats ? "both joints" : "hip and knee RMSE together") << ": hip " << fmt("%.2f", p.hip.rmse_deg)
+       << " vs " << fmt("%.2f", base->second.hip.rmse_deg) << " deg, knee " << fmt("%.2f", p.knee.rmse_deg)
+       << " vs " << fmt("%.2f", base->second.knee.rmse_deg) << " deg.\n";
   }
 }
 

@@ -13,10 +13,16 @@ namespace {
 // JSON has no NaN: a figure that could not be computed is null.
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
-nlohmann::json stat_s(const Stat& s) { return {{"mean_s", number(s.mean)}, {"std_s", number(s.std)}, {"count", s.count}}; }
-nlohmann::json stat_plain(const Stat& s) { return {{"mean", number(s.mean)}, {"std", number(s.std)}, {"count", s.count}}; }
+nlohmann::json stat_s(const Stat& s) {
+  return {{"mean_s", number(s.mean)}, {"std_s", number(s.std)}, {"count", s.count}};
+}
+nlohmann::json stat_plain(const Stat& s) {
+  return {{"mean", number(s.mean)}, {"std", number(s.std)}, {"count", s.count}};
+}
 nlohmann::json joint(const JointError& j) {
-  return {{"mean_deg", number(j.mean_deg)}, {"std_deg", number(j.std_deg)}, {"rmse_deg", number(j.rmse_deg)},
+  return {{"mean_deg", number(j.mean_deg)},
+          {"std_deg", number(j.std_deg)},
+          {"rmse_deg", number(j.rmse_deg)},
           {"samples", j.samples}};
 }
 
@@ -24,11 +30,16 @@ nlohmann::json joint(const JointError& j) {
 
 nlohmann::json to_json(const Summary& s, bool with_cycles) {
   nlohmann::json rejected = nlohmann::json::object();
-  for (std::size_t r = 1; r < kCycleRejectCount; ++r) rejected[std::string(to_string(static_cast<CycleReject>(r)))] = s.rejected[r];
+  for (std::size_t r = 1; r < kCycleRejectCount; ++r)
+    rejected[std::string(to_string(static_cast<CycleReject>(r)))] = s.rejected[r];
   nlohmann::json j;
   j["cycles"] = {{"used", s.cycles_used}, {"rejected", rejected}};
-  j["table1"] = {{"mean_deg", {number(s.table1_mean[0]), number(s.table1_mean[1]), number(s.table1_mean[2]), number(s.table1_mean[3])}},
-                 {"std_deg", {number(s.table1_std[0]), number(s.table1_std[1]), number(s.table1_std[2]), number(s.table1_std[3])}}};
+  j["table1"] = {
+      {"mean_deg",
+       {number(s.table1_mean[0]), number(s.table1_mean[1]), number(s.table1_mean[2]),
+        number(s.table1_mean[3])}},
+      {"std_deg",
+       {number(s.table1_std[0]), number(s.table1_std[1]), number(s.table1_std[2]), number(s.table1_std[3])}}};
   j["table2"] = {{"phase_error_s", stat_plain(s.phase_error_s)},
                  {"phase_error_pct", stat_plain(s.phase_error_pct)},
                  {"hip", joint(s.hip)},
@@ -38,12 +49,17 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
   if (with_cycles) {
     nlohmann::json cycles = nlohmann::json::array();
     for (const CycleScore& c : s.cycles) {
-      cycles.push_back({{"trial", c.trial}, {"cycle", c.cycle}, {"t_begin_s", number(c.t_begin_s)},
-                        {"duration_s", number(c.duration_s)}, {"hip_rmse_deg", number(c.hip_rmse_deg)},
-                        {"knee_rmse_deg", number(c.knee_rmse_deg)}, {"phase_error_s", number(c.phase_error_s)},
+      cycles.push_back({{"trial", c.trial},
+                        {"cycle", c.cycle},
+                        {"t_begin_s", number(c.t_begin_s)},
+                        {"duration_s", number(c.duration_s)},
+                        {"hip_rmse_deg", number(c.hip_rmse_deg)},
+                        {"knee_rmse_deg", number(c.knee_rmse_deg)},
+                        {"phase_error_s", number(c.phase_error_s)},
                         {"phase_error_pct", number(c.phase_error_pct)},
                         {"arm_leg_original_s", number(c.arm_leg_original_s)},
-                        {"arm_leg_output_s", number(c.arm_leg_output_s)}, {"samples", c.samples}});
+                        {"arm_leg_output_s", number(c.arm_leg_output_s)},
+                        {"samples", c.samples}});
     }
     j["per_cycle"] = cycles;
   }

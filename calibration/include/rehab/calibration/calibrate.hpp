@@ -34,7 +34,8 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params);
 // the `count`-subset whose reference matrix [ybar_1 ... ybar_count] has the smallest 2-norm condition
 // number (ties: more members). Returns cluster indices in ascending order; *condition gets its condition.
 // Throws InputError when fewer than `count` clusters exist or every subset is singular.
-std::vector<int> select_representatives(const Eigen::MatrixXd& cluster_leg_means, const std::vector<int>& sizes,
-                                        const ReferenceParams& params, double* condition);
+std::vector<int> select_representatives(const Eigen::MatrixXd& cluster_leg_means,
+                                        const std::vector<int>& sizes, const ReferenceParams& params,
+                                        double* condition);
 
 }  // namespace rehab::calibration

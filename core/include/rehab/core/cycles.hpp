@@ -20,7 +20,7 @@ namespace rehab {
 struct CycleRecord {
   CycleSpan span;
   Extremes arm;
-  Extremes leg;               // valid when leg_valid
+  Extremes leg;  // valid when leg_valid
   bool leg_valid = false;
   Eigen::VectorXd hip_curve;  // time-normalised leg curves (reference.curve_samples points)
   Eigen::VectorXd knee_curve;
@@ -32,8 +32,10 @@ std::array<std::vector<unsigned char>, kChannelCount> usable_masks(
 
 // Every closed cycle, accepted or rejected. With `with_leg`, accepted cycles whose leg has gaps are
 // rejected as kLegGap and the rest get leg features and curves.
+// `wiggles`, when given, gets the number of crossings ignored as too soon (kTooShort).
 std::vector<CycleRecord> extract_cycles(const Trial& trial, const MethodParams& params,
-                                        const std::array<RateBounds, kChannelCount>& bounds, bool with_leg);
+                                        const std::array<RateBounds, kChannelCount>& bounds, bool with_leg,
+                                        std::size_t* wiggles = nullptr);
 
 // Arm features of the samples [begin, end) given their masks (shared by batch and online paths).
 Extremes arm_extremes(const double* shoulder, const unsigned char* shoulder_ok, const double* elbow,

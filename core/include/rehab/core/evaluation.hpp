@@ -1,8 +1,8 @@
 // Scoring a mapper run against the real leg, as the paper's Tables I-III (docs/METRICS.md).
 //
 //   rehab::TrialRun run = rehab::run_online(model, rehab::MapperMode::kPaper, trial);  // causal replay
-//   rehab::Scorer scorer(model);
-//   scorer.add(trial, run);            // any number of trials, pooled
+//   rehab::Scorer scorer;
+//   scorer.add(*model, trial, run);    // any number of trials, pooled; each with the model that ran it
 //   rehab::Summary s = scorer.summary();
 //
 // Comparison, per accepted arm cycle i (start s_i, end e_i, duration D_i): the curve restored from cycle i
@@ -74,13 +74,12 @@ struct Summary {
 
 class Scorer final {
  public:
-  explicit Scorer(std::shared_ptr<const Model> model) : model_(std::move(model)) {}
-  // Scores one trial's run; the trial must be the one the run was made from.
-  void add(const Trial& trial, const TrialRun& run);
+  // Scores one trial's run; the trial and model must be the ones the run was made from (in leave-one-out
+  // every trial has its own model).
+  void add(const Model& model, const Trial& trial, const TrialRun& run);
   Summary summary() const;
 
  private:
-  std::shared_ptr<const Model> model_;
   Summary partial_;
   std::vector<double> hip_err_, knee_err_, phase_s_, phase_pct_, t3_orig_, t3_out_, dur_orig_, dur_out_;
   std::vector<Eigen::Vector4d> table1_;

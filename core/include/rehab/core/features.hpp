@@ -34,7 +34,8 @@ struct MinMax {
 };
 MinMax smoothed_min_max(const ChannelWindow& window, int smoothing_samples);
 
-// Feature order helpers: the arm gives (min,max,min,max); the leg gives (hip min, hip max, knee max, knee min).
+// Feature order helpers: the arm gives (min,max,min,max); the leg gives (hip min, hip max, knee max, knee
+// min).
 Extremes arm_features(const MinMax& shoulder, const MinMax& elbow);
 Extremes leg_features(const MinMax& hip, const MinMax& knee);
 

@@ -22,9 +22,9 @@
 namespace rehab {
 
 struct SkeletonPoints {
-  Eigen::Vector3d pelvis;     // root / mid-hip
-  Eigen::Vector3d thorax;     // upper trunk (chest or neck base)
-  Eigen::Vector3d left_hip;   // hip joint centres: give the lateral axis
+  Eigen::Vector3d pelvis;    // root / mid-hip
+  Eigen::Vector3d thorax;    // upper trunk (chest or neck base)
+  Eigen::Vector3d left_hip;  // hip joint centres: give the lateral axis
   Eigen::Vector3d right_hip;
   Eigen::Vector3d arm_shoulder, arm_elbow, arm_wrist;  // the driving arm
   Eigen::Vector3d leg_hip, leg_knee, leg_ankle;        // the driven leg

@@ -50,11 +50,11 @@ struct Model {
   // k-means over the merged [x; y] calibration vectors.
   Eigen::MatrixXd cluster_centroids;  // k x 8
   std::vector<int> cluster_sizes;
-  std::vector<int> representatives;   // cluster indices chosen as references
+  std::vector<int> representatives;                             // cluster indices chosen as references
   Eigen::Matrix4d reference_vectors = Eigen::Matrix4d::Zero();  // column j = mean y of representative j
-  double reference_condition = 0.0;   // 2-norm condition number of reference_vectors
+  double reference_condition = 0.0;        // 2-norm condition number of reference_vectors
   std::vector<LegCurve> reference_curves;  // one per representative
-  LegCurve mean_curve;                // mean of all calibration cycles: the baseline's curve
+  LegCurve mean_curve;                     // mean of all calibration cycles: the baseline's curve
 
   double mean_cycle_s = 0.0;
   double std_cycle_s = 0.0;

@@ -51,8 +51,8 @@ struct MappedCycle {
 
 struct MapperStep {
   LegSetpoint setpoint;
-  std::optional<CycleSpan> closed;   // a cycle closed at this sample (accepted or rejected)
-  std::optional<MappedCycle> mapped; // ... and its restoration, when accepted
+  std::optional<CycleSpan> closed;    // a cycle closed at this sample (accepted or rejected)
+  std::optional<MappedCycle> mapped;  // ... and its restoration, when accepted
 };
 
 class OnlineMapper final {

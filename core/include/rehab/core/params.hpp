@@ -3,9 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
-#include <optional>
 
 namespace rehab {
 
@@ -34,10 +34,10 @@ struct SegmentationParams {
   // h = hysteresis_fraction * amplitude.
   double window_s = 2.0;
   double hysteresis_fraction = 0.15;
-  double min_amplitude_deg = 3.0;   // below this the arm is treated as held still: no cycles
-  double warmup_s = 0.6;            // history needed before the first boundary
-  double min_cycle_s = 0.5;         // a crossing sooner than this after a boundary is a wiggle
-  double max_cycle_s = 2.5;         // a longer cycle is rejected (pause, stop, lost tracking)
+  double min_amplitude_deg = 3.0;       // below this the arm is treated as held still: no cycles
+  double warmup_s = 0.6;                // history needed before the first boundary
+  double min_cycle_s = 0.5;             // a crossing sooner than this after a boundary is a wiggle
+  double max_cycle_s = 2.5;             // a longer cycle is rejected (pause, stop, lost tracking)
   double max_disturbed_fraction = 0.2;  // a cycle with more rate-rejected samples is rejected
 };
 
@@ -53,10 +53,10 @@ struct KMeansParams {
 };
 
 struct ReferenceParams {
-  int count = 4;              // reference vectors / curves (the paper: 4)
-  int min_cluster_size = 2;   // smaller clusters are never representatives
-  int fourier_order = 6;      // harmonics in each reference curve
-  int curve_samples = 100;    // points of a time-normalised cycle
+  int count = 4;             // reference vectors / curves (the paper: 4)
+  int min_cluster_size = 2;  // smaller clusters are never representatives
+  int fourier_order = 6;     // harmonics in each reference curve
+  int curve_samples = 100;   // points of a time-normalised cycle
 };
 
 struct CalibrationParams {

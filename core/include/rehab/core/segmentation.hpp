@@ -20,11 +20,11 @@ namespace rehab {
 
 enum class CycleReject {
   kNone = 0,
-  kTooShort,     // a crossing too soon after the last boundary (ignored, the cycle goes on)
-  kTooLong,      // longer than max_cycle_s
-  kGap,          // a missing (NaN) sample inside the cycle
-  kDisturbed,    // too many rate-rejected samples inside the cycle
-  kLegGap,       // calibration only: the leg has missing samples in the cycle
+  kTooShort,   // a crossing too soon after the last boundary (ignored, the cycle goes on)
+  kTooLong,    // longer than max_cycle_s
+  kGap,        // a missing (NaN) sample inside the cycle
+  kDisturbed,  // too many rate-rejected samples inside the cycle
+  kLegGap,     // calibration only: the leg has missing samples in the cycle
 };
 inline constexpr std::size_t kCycleRejectCount = 6;
 std::string_view to_string(CycleReject reason);

@@ -19,7 +19,7 @@ namespace rehab {
 // Which arm drives which leg. The paper: right arm drives the left leg.
 enum class Side { kRightArmLeftLeg, kLeftArmRightLeg };
 
-std::string_view to_string(Side side);               // "right-arm-left-leg" / "left-arm-right-leg"
+std::string_view to_string(Side side);                  // "right-arm-left-leg" / "left-arm-right-leg"
 std::optional<Side> parse_side(std::string_view text);  // accepts the above and "right"/"left" (the arm)
 
 // The four channels, in this order everywhere (arrays, CSV columns, model rows).
@@ -31,9 +31,9 @@ struct Trial {
   std::string name;           // path or label, used in every message about this trial
   std::string source_format;  // "c3d", "bvh", "amc", "csv"
   Side side = Side::kRightArmLeftLeg;
-  double rate_hz = 0.0;       // uniform sample rate of time_s
-  double start_time_s = 0.0;  // time of the first sample in the original recording
-  std::vector<double> time_s; // trial-relative, starts at 0, uniform at rate_hz
+  double rate_hz = 0.0;        // uniform sample rate of time_s
+  double start_time_s = 0.0;   // time of the first sample in the original recording
+  std::vector<double> time_s;  // trial-relative, starts at 0, uniform at rate_hz
   std::array<std::vector<double>, kChannelCount> angles_deg;  // NaN marks a missing sample
   std::vector<double> foot_strikes_s;  // driven-leg foot strikes, trial-relative seconds (may be empty)
   std::vector<double> foot_offs_s;     // driven-leg foot offs, trial-relative seconds (may be empty)

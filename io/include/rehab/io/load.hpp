@@ -19,9 +19,9 @@ namespace rehab::io {
 
 struct LoadOptions {
   Side side = Side::kRightArmLeftLeg;
-  double rate_hz = 100.0;       // resample to this rate; 0 keeps the file's own rate
-  double amc_rate_hz = 120.0;   // AMC files do not record their rate; CMU captures at 120 Hz
-  std::string asf_path;         // skeleton for an .amc file; empty: found next to it (see asf_amc.cpp)
+  double rate_hz = 100.0;      // resample to this rate; 0 keeps the file's own rate
+  double amc_rate_hz = 120.0;  // AMC files do not record their rate; CMU captures at 120 Hz
+  std::string asf_path;        // skeleton for an .amc file; empty: found next to it (see asf_amc.cpp)
   // Role -> joint/bone name overrides for BVH and ASF skeletons. Roles: pelvis, thorax, left_hip,
   // right_hip, shoulder, elbow, wrist (driving arm), hip, knee, ankle (driven leg).
   std::map<std::string, std::string> joint_map;
