@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "../../core/test/temp_dir.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/skeleton.hpp"
@@ -38,7 +39,7 @@ void write_file(const fs::path& path, const std::string& content) {
 
 // A fresh folder per test, so the ".asf next to the .amc" rules see only what the test puts there.
 fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("rehab_amc_test_" + name);
+  const fs::path dir = fs::path(rehab::test::process_temp_dir()) / ("rehab_amc_test_" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;

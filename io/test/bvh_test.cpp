@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "../../core/test/temp_dir.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/skeleton.hpp"
@@ -33,7 +34,7 @@ std::string read_all(const std::string& path) {
 }
 
 std::string write_temp(const std::string& name, const std::string& content) {
-  const std::string path = ::testing::TempDir() + "rehab_bvh_test_" + name + ".bvh";
+  const std::string path = rehab::test::process_temp_dir() + "rehab_bvh_test_" + name + ".bvh";
   std::ofstream(path, std::ios::binary) << content;
   return path;
 }

@@ -20,6 +20,7 @@
 #include <utility>
 #include <vector>
 
+#include "../../core/test/temp_dir.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/load.hpp"
@@ -48,7 +49,7 @@ Bytes read_bytes(const std::string& path) {
 }
 
 std::string write_temp(const std::string& name, const Bytes& bytes) {
-  const std::string path = (std::filesystem::path(::testing::TempDir()) / name).string();
+  const std::string path = (std::filesystem::path(rehab::test::process_temp_dir()) / name).string();
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   return path;
@@ -489,7 +490,7 @@ TEST(C3dSynthetic, RandomCorruptionNeverCrashes) {
   std::mt19937 random(12345);
   std::uniform_int_distribution<std::size_t> position(0, good.size() - 1);
   std::uniform_int_distribution<int> byte(0, 255);
-  const std::string path = (std::filesystem::path(::testing::TempDir()) / "fuzz.c3d").string();
+  const std::string path = (std::filesystem::path(rehab::test::process_temp_dir()) / "fuzz.c3d").string();
   int rejected = 0;
   for (int round = 0; round < 400; ++round) {
     Bytes bad = good;
@@ -746,7 +747,7 @@ TEST(C3dLoad, UnknownExtensionAndMissingFile) {
     EXPECT_EQ(std::string(e.what()).rfind("/nonexistent/walk.C3D: cannot open file", 0), 0u) << e.what();
   }
   try {
-    load_trial(::testing::TempDir() + "/", {});
+    load_trial(rehab::test::process_temp_dir() + "/", {});
     FAIL();
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("unknown file extension"), std::string::npos) << e.what();

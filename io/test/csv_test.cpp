@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 
+#include "../../core/test/temp_dir.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/load.hpp"
@@ -26,7 +27,7 @@ const std::string kRows =
     "0.02,-12,40.3,17.5,4.5\n";
 
 std::string temp_path(const std::string& name) {
-  return (std::filesystem::path(::testing::TempDir()) / name).string();
+  return (std::filesystem::path(rehab::test::process_temp_dir()) / name).string();
 }
 
 std::string write_text(const std::string& name, const std::string& text) {

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "../../core/test/temp_dir.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/load.hpp"
@@ -49,7 +50,7 @@ TEST(ModelYaml, RoundTripIsExact) {
 }
 
 TEST(ModelYaml, SaveAndLoadThroughAFile) {
-  const auto dir = std::filesystem::temp_directory_path() / "rehab_model_yaml_test";
+  const auto dir = std::filesystem::path(rehab::test::process_temp_dir()) / "model_yaml";
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "model.yaml").string();
   save_model(real_model(), path);

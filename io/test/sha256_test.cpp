@@ -4,6 +4,7 @@
 #include <fstream>
 #include <string>
 
+#include "../../core/test/temp_dir.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/load.hpp"
 
@@ -45,7 +46,8 @@ TEST(Sha256, BinaryBytesAcrossChunks) {
       "f8b0585eb91f58c007a5634362c9f90d8543822c113f702523bc7b73408a9392";  // python hashlib
   EXPECT_EQ(sha256_hex(bytes), expected);
 
-  const std::filesystem::path path = std::filesystem::path(::testing::TempDir()) / "sha256_binary.bin";
+  const std::filesystem::path path =
+      std::filesystem::path(rehab::test::process_temp_dir()) / "sha256_binary.bin";
   std::ofstream(path, std::ios::binary) << bytes;
   EXPECT_EQ(sha256_file(path.string()), expected);
   std::filesystem::remove(path);
