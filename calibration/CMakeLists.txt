@@ -4,6 +4,6 @@ target_include_directories(rehab_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(rehab_calibration PUBLIC rehab::core PRIVATE rehab_warnings)
 
 if(REHAB_BUILD_TESTS)
-  rehab_add_test(rehab_calibration_tests unit SOURCES test/calibrate_test.cpp test/online_mapper_test.cpp
+  rehab_add_test(rehab_calibration_tests unit SOURCES test/calibrate_test.cpp test/online_mapper_test.cpp test/robustness_test.cpp
                  LIBS rehab::calibration rehab::io)
 endif()

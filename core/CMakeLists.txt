@@ -16,6 +16,7 @@ add_library(rehab_core
   src/online_mapper.cpp
   src/evaluation.cpp
   src/model.cpp
+  src/whole_cycle.cpp
 )
 add_library(rehab::core ALIAS rehab_core)
 target_include_directories(rehab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -8,6 +8,7 @@
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/kmeans.hpp"
+#include "rehab/core/whole_cycle.hpp"
 
 namespace rehab::calibration {
 
@@ -54,6 +55,23 @@ Eigen::VectorXd mean_of(const std::vector<const Eigen::VectorXd*>& curves) {
   Eigen::VectorXd m = Eigen::VectorXd::Zero(curves.front()->size());
   for (const auto* c : curves) m += *c;
   return m / static_cast<double>(curves.size());
+}
+
+WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const std::vector<int>& trial_of_used,
+                                  const MethodParams& params) {
+  const int arm_order = params.whole_cycle.arm_fourier_order;
+  const int leg_order = params.reference.fourier_order;
+  const auto m = static_cast<Eigen::Index>(used.size());
+  Eigen::MatrixXd inputs, targets(m, 2 * (2 * leg_order + 1));
+  for (Eigen::Index i = 0; i < m; ++i) {
+    const CycleRecord& c = used[i];
+    const Eigen::VectorXd u = whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order);
+    if (i == 0) inputs.resize(m, u.size());
+    inputs.row(i) = u.transpose();
+    targets.row(i) << FourierSeries::fit(c.hip_curve, leg_order).coefficients().transpose(),
+        FourierSeries::fit(c.knee_curve, leg_order).coefficients().transpose();
+  }
+  return fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds, arm_order);
 }
 
 }  // namespace
@@ -121,6 +139,7 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   model.rate_bounds = learn_bounds(trials, params.rate_filter);
 
   std::vector<CycleRecord> used;
+  std::vector<int> trial_of_used;  // cross-validation folds never split a trial
   for (const Trial& t : trials) {
     TrialSummary ts;
     ts.name = t.name;
@@ -129,6 +148,7 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
       if (rec.span.reject == CycleReject::kNone) {
         ++ts.cycles_used;
         used.push_back(std::move(rec));
+        trial_of_used.push_back(static_cast<int>(result.trials.size()));
       } else {
         ++ts.rejected[static_cast<std::size_t>(rec.span.reject)];
       }
@@ -197,6 +217,8 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   }
   model.mean_curve =
       LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
+
+  model.whole_cycle = fit_whole_cycle_map(used, trial_of_used, params);
 
   double sum = 0.0, ss = 0.0;
   for (double d : durations) sum += d;

@@ -28,6 +28,10 @@ std::shared_ptr<const Model> model_on_normal_1_to_7() {
   return model;
 }
 
+ArmCycle arm_cycle(const CycleRecord& c) {
+  return ArmCycle{c.arm.value, c.span.duration(), c.shoulder_curve, c.elbow_curve};
+}
+
 class OnlineEqualsBatch : public ::testing::TestWithParam<MapperMode> {};
 
 TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
@@ -48,7 +52,7 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
     EXPECT_EQ(m.span.begin, batch[k].span.begin);
     EXPECT_EQ(m.span.end, batch[k].span.end);
     EXPECT_EQ(m.arm.value, batch[k].arm.value);
-    const RestoredCycle r = restore(*model, mode, batch[k].arm.value, batch[k].span.duration());
+    const RestoredCycle r = restore(*model, mode, arm_cycle(batch[k]));
     EXPECT_EQ(m.restored.curve.hip.coefficients(), r.curve.hip.coefficients());
     EXPECT_EQ(m.restored.curve.knee.coefficients(), r.curve.knee.coefficients());
     EXPECT_EQ(m.restored.period_s, r.period_s);
@@ -58,7 +62,7 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   const RestoredCycle* playing = nullptr;
   double start = 0.0;
   std::vector<RestoredCycle> restored;
-  for (const auto& c : batch) restored.push_back(restore(*model, mode, c.arm.value, c.span.duration()));
+  for (const auto& c : batch) restored.push_back(restore(*model, mode, arm_cycle(c)));
   int valid = 0;
   for (std::size_t i = 0; i < trial.size(); ++i) {
     while (next < batch.size() && batch[next].span.end <= i) {
@@ -67,8 +71,9 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
       ++next;
     }
     const LegSetpoint& sp = online.setpoints[i];
-    ASSERT_EQ(sp.valid, playing != nullptr) << "sample " << i;
-    if (!playing) continue;
+    const bool expect_valid = playing && trial.time_s[i] - start <= model->params.segmentation.max_cycle_s;
+    ASSERT_EQ(sp.valid, expect_valid) << "sample " << i;
+    if (!expect_valid) continue;
     ++valid;
     const double phase = (trial.time_s[i] - start) / playing->period_s;
     EXPECT_DOUBLE_EQ(sp.hip_deg, playing->curve.hip.evaluate(phase)) << "sample " << i;
@@ -78,8 +83,13 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch,
-                         ::testing::Values(MapperMode::kPaper, MapperMode::kBaseline),
-                         [](const auto& param_info) { return std::string(to_string(param_info.param)); });
+                         ::testing::ValuesIn(all_mapper_modes()),
+                         [](const auto& param_info) {
+                           std::string name(to_string(param_info.param));
+                           for (char& c : name)
+                             if (c == '-') c = '_';
+                           return name;
+                         });
 
 TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
   const auto model = model_on_normal_1_to_7();

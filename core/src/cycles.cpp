@@ -60,6 +60,11 @@ std::vector<CycleRecord> extract_cycles(const Trial& trial, const MethodParams& 
     if (rec.span.reject == CycleReject::kNone && (!any_usable(&sh_ok[b], n) || !any_usable(&el_ok[b], n))) {
       rec.span.reject = CycleReject::kDisturbed;
     }
+    if (rec.span.reject == CycleReject::kNone &&
+        (!time_normalise(&sh[b], n, params.reference.curve_samples, rec.shoulder_curve) ||
+         !time_normalise(&el[b], n, params.reference.curve_samples, rec.elbow_curve))) {
+      rec.span.reject = CycleReject::kGap;  // an elbow gap the shoulder-driven segmenter did not see
+    }
     if (rec.span.reject == CycleReject::kNone) {
       rec.arm = arm_extremes(&sh[b], &sh_ok[b], &el[b], &el_ok[b], n, params.features.smoothing_samples);
       if (with_leg) {

@@ -19,6 +19,7 @@ TrialRun run_online(std::shared_ptr<const Model> model, MapperMode mode, const T
     if (step.mapped) run.mapped.push_back(std::move(*step.mapped));
   }
   run.rejected = mapper.rejected();
+  run.out_of_calibration = mapper.out_of_calibration();
   return run;
 }
 
@@ -31,6 +32,9 @@ Stat stat_of(const std::vector<double>& v) {
   double sum = 0.0;
   for (double x : v) sum += x;
   s.mean = sum / static_cast<double>(v.size());
+  double abs_sum = 0.0;
+  for (double x : v) abs_sum += std::abs(x);
+  s.mean_abs = abs_sum / static_cast<double>(v.size());
   double ss = 0.0;
   for (double x : v) ss += (x - s.mean) * (x - s.mean);
   s.std = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
@@ -75,6 +79,7 @@ void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
   const auto& knee = trial.angle(Channel::kKnee);
   const int w = model.params.features.smoothing_samples;
   for (std::size_t c = 0; c < kCycleRejectCount; ++c) partial_.rejected[c] += run.rejected[c];
+  partial_.out_of_calibration += run.out_of_calibration;
 
   // Setpoints grouped by the cycle whose restoration they play.
   std::map<long, std::vector<std::size_t>> played;

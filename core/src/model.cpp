@@ -44,6 +44,12 @@ void validate(const Model& m) {
     require_curve(m.reference_curves[i], order, "references.curves[" + std::to_string(i) + "]");
   require_curve(m.mean_curve, order, "baseline.mean_curve");
   require(m.reference_vectors.allFinite(), "model field references.vectors must be finite");
+  const WholeCycleMap& w = m.whole_cycle;
+  require(w.empty() || (w.input_mean.size() == w.weights.rows() && w.input_scale.size() == w.weights.rows() &&
+                        w.output_mean.size() == w.weights.cols() && w.input_min.size() == w.weights.rows() &&
+                        w.input_max.size() == w.weights.rows() && (w.input_scale.array() > 0).all() &&
+                        w.weights.allFinite() && std::isfinite(w.distance_limit)),
+          "model field whole_cycle: sizes must agree, scales be > 0 and numbers finite");
   require(std::isfinite(m.mean_cycle_s) && m.mean_cycle_s > 0.0, "model field cycles.mean_s must be > 0");
   require(m.calibration_features.cols() == 8 || m.calibration_features.size() == 0,
           "model field calibration.features must have 8 columns");

@@ -33,12 +33,30 @@ void OnlineMapper::reset() {
   next_cycle_id_ = 0;
   rejected_.fill(0);
   accepted_ = 0;
+  out_of_calibration_ = 0;
+}
+
+std::string_view to_string(MapperStatus status) {
+  switch (status) {
+    case MapperStatus::kWarmup:
+      return "warmup";
+    case MapperStatus::kPlaying:
+      return "playing";
+    case MapperStatus::kHoldNoArmCycle:
+      return "hold_no_arm_cycle";
+  }
+  return "unknown";
 }
 
 LegSetpoint OnlineMapper::setpoint_at(double t) const {
   LegSetpoint sp;
   sp.t = t;
   if (!playing_ || !(playing_->restored.period_s > 0.0)) return sp;
+  if (t - playing_->start_t > model_->params.segmentation.max_cycle_s) {
+    sp.status = MapperStatus::kHoldNoArmCycle;
+    return sp;
+  }
+  sp.status = MapperStatus::kPlaying;
   sp.phase = (t - playing_->start_t) / playing_->restored.period_s;
   sp.hip_deg = playing_->restored.curve.hip.evaluate(sp.phase);
   sp.knee_deg = playing_->restored.curve.knee.evaluate(sp.phase);
@@ -91,7 +109,20 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
       mapped.span = span;
       mapped.arm = arm_extremes(scratch_sh_.data(), scratch_sh_ok_.data(), scratch_el_.data(),
                                 scratch_el_ok_.data(), n, model_->params.features.smoothing_samples);
-      mapped.restored = restore(*model_, mode_, mapped.arm.value, span.duration());
+      ArmCycle arm;
+      arm.features = mapped.arm.value;
+      arm.duration_s = span.duration();
+      const int count = model_->params.reference.curve_samples;
+      if (time_normalise(scratch_sh_.data(), n, count, arm.shoulder_curve) &&
+          time_normalise(scratch_el_.data(), n, count, arm.elbow_curve)) {
+        mapped.restored = restore(*model_, mode_, arm);
+        if (mapped.restored.out_of_calibration) ++out_of_calibration_;
+      } else {
+        mapped.restored = restore(*model_, MapperMode::kBaseline, arm);  // an elbow gap: no whole cycle
+        mapped.restored.mode = mode_;
+        mapped.restored.out_of_calibration = mode_ != MapperMode::kBaseline;
+        if (mapped.restored.out_of_calibration) ++out_of_calibration_;
+      }
       mapped.start_t = span.t_end;
       playing_ = mapped;
       step.mapped = std::move(mapped);

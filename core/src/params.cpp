@@ -14,13 +14,31 @@ std::string_view to_string(MapperMode mode) {
       return "paper";
     case MapperMode::kBaseline:
       return "baseline";
+    case MapperMode::kPaperTimed:
+      return "paper-timed";
+    case MapperMode::kWholeCycle:
+      return "whole-cycle";
+    case MapperMode::kShape:
+      return "shape";
   }
   return "unknown";
 }
 
+const std::vector<MapperMode>& all_mapper_modes() {
+  static const std::vector<MapperMode> modes = {MapperMode::kPaper, MapperMode::kBaseline, MapperMode::kPaperTimed,
+                                                MapperMode::kShape, MapperMode::kWholeCycle};
+  return modes;
+}
+
+std::string mapper_mode_names() {
+  std::string names;
+  for (MapperMode m : all_mapper_modes()) names += (names.empty() ? "" : ", ") + std::string(to_string(m));
+  return names;
+}
+
 std::optional<MapperMode> parse_mapper_mode(std::string_view text) {
-  if (text == "paper") return MapperMode::kPaper;
-  if (text == "baseline") return MapperMode::kBaseline;
+  for (MapperMode m : all_mapper_modes())
+    if (text == to_string(m)) return m;
   return std::nullopt;
 }
 
@@ -39,6 +57,7 @@ void validate(const MethodParams& p) {
   require_range(p.rate_filter.upper_percentile, 50.0, 100.0, "rate_filter.upper_percentile");
   require_range(p.rate_filter.margin_fraction, 0.0, 10.0, "rate_filter.margin_fraction");
   require_range(p.rate_filter.max_hold_s, 0.0, 5.0, "rate_filter.max_hold_s");
+  require_range(p.rate_filter.min_half_width_deg_s, 0.0, 1e5, "rate_filter.min_half_width_deg_s");
   require_range(p.segmentation.window_s, 0.2, 30.0, "segmentation.window_s");
   require_range(p.segmentation.hysteresis_fraction, 0.0, 0.49, "segmentation.hysteresis_fraction");
   require_range(p.segmentation.min_amplitude_deg, 0.0, 180.0, "segmentation.min_amplitude_deg");
@@ -62,6 +81,9 @@ void validate(const MethodParams& p) {
           "parameter reference.fourier_order must be in [0, 20]");
   require(p.reference.curve_samples >= 2 * p.reference.fourier_order + 1 && p.reference.curve_samples <= 1000,
           "parameter reference.curve_samples must be in [2 fourier_order + 1, 1000]");
+  require(p.whole_cycle.arm_fourier_order >= 0 && p.whole_cycle.arm_fourier_order <= 10,
+          "parameter whole_cycle.arm_fourier_order must be in [0, 10]");
+  require(p.whole_cycle.cv_folds >= 2 && p.whole_cycle.cv_folds <= 50, "parameter whole_cycle.cv_folds must be in [2, 50]");
   require(p.calibration.min_cycles >= 6,
           "parameter calibration.min_cycles must be >= 6 (5 unknowns per row)");
 }
@@ -97,7 +119,7 @@ T parse_number(const std::string& name, const std::string& text) {
 void set_param(MethodParams& params, const std::string& name, const std::string& value) {
   if (name == "mode") {
     const auto mode = parse_mapper_mode(value);
-    require(mode.has_value(), "parameter mode: '" + value + "' is not one of paper, baseline");
+    require(mode.has_value(), "parameter mode: '" + value + "' is not one of " + mapper_mode_names());
     params.mode = *mode;
     return;
   }

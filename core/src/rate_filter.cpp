@@ -37,7 +37,8 @@ RateBounds learn_rate_bounds(const std::vector<double>& rates, const RateFilterP
   const double lo = percentile(finite, params.lower_percentile);
   const double hi = percentile(finite, params.upper_percentile);
   const double margin = params.margin_fraction * (hi - lo);
-  return RateBounds{lo - margin, hi + margin};
+  return RateBounds{std::min(lo - margin, -params.min_half_width_deg_s),
+                    std::max(hi + margin, params.min_half_width_deg_s)};
 }
 
 bool RateGate::accept(double t, double value) {

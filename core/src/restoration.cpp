@@ -1,6 +1,9 @@
 #include "rehab/core/restoration.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
+
+#include "rehab/core/whole_cycle.hpp"
 
 namespace rehab {
 
@@ -14,23 +17,80 @@ LegCurve combine(const std::vector<LegCurve>& curves, const Eigen::VectorXd& wei
   return LegCurve{FourierSeries(hip), FourierSeries(knee)};
 }
 
-RestoredCycle restore(const Model& model, MapperMode mode, const Eigen::Vector4d& arm_features,
-                      double arm_cycle_s) {
+namespace {
+
+void restore_paper(const Model& model, const ArmCycle& arm, RestoredCycle& r) {
+  r.predicted_features = model.map.apply(arm.features);
+  r.weights = model.reference_vectors.fullPivLu().solve(r.predicted_features);
+  r.curve = combine(model.reference_curves, r.weights);
+}
+
+// The series mapped affinely so that its minimum lands on `lo` and its maximum on `hi`.
+FourierSeries through_extremes(const FourierSeries& f, double lo, double hi) {
+  const double f_max = f.evaluate(f.argmax());
+  const double f_min = -FourierSeries(-f.coefficients()).evaluate(FourierSeries(-f.coefficients()).argmax());
+  const double gain = f_max - f_min > 1e-9 ? (hi - lo) / (f_max - f_min) : 1.0;
+  Eigen::VectorXd c = gain * f.coefficients();
+  c[0] = lo + gain * (f.coefficients()[0] - f_min);
+  return FourierSeries(c);
+}
+
+void restore_shape(const Model& model, const ArmCycle& arm, RestoredCycle& r) {
+  Eigen::Vector4d y = model.map.apply(arm.features);
+  if (model.calibration_features.rows() > 0) {  // never extremes outside what calibration saw
+    const Eigen::MatrixXd leg = model.calibration_features.rightCols(4);
+    y = y.cwiseMax(leg.colwise().minCoeff().transpose()).cwiseMin(leg.colwise().maxCoeff().transpose());
+  }
+  r.predicted_features = y;
+  // y = (hip trough, hip peak, knee peak, knee trough)
+  r.curve = LegCurve{through_extremes(model.mean_curve.hip, y[0], std::max(y[0], y[1])),
+                     through_extremes(model.mean_curve.knee, y[3], std::max(y[3], y[2]))};
+}
+
+LegCurve split_coefficients(const Eigen::VectorXd& c) {
+  const Eigen::Index half = c.size() / 2;
+  return LegCurve{FourierSeries(c.head(half)), FourierSeries(c.tail(half))};
+}
+
+}  // namespace
+
+RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) {
   RestoredCycle r;
   r.mode = mode;
-  switch (mode) {
-    case MapperMode::kPaper: {
-      r.predicted_features = model.map.apply(arm_features);
-      r.weights = model.reference_vectors.fullPivLu().solve(r.predicted_features);
-      r.curve = combine(model.reference_curves, r.weights);
-      r.period_s = model.mean_cycle_s;
-      break;
-    }
-    case MapperMode::kBaseline: {
+  r.period_s = arm.duration_s;
+  if (mode != MapperMode::kPaper && mode != MapperMode::kBaseline && !model.whole_cycle.empty() &&
+      arm.shoulder_curve.size() > 0) {
+    const Eigen::VectorXd u = whole_cycle_inputs(arm.shoulder_curve, arm.elbow_curve, arm.duration_s,
+                                                 model.whole_cycle.arm_order);
+    if (model.whole_cycle.unusual(u)) {
+      // Unusual arm (e.g. two arm swings per stride): play the mean curve at a pace calibration saw.
+      r.out_of_calibration = true;
       r.curve = model.mean_curve;
-      r.period_s = arm_cycle_s;
-      break;
+      r.period_s = std::clamp(arm.duration_s, model.mean_cycle_s - 3.0 * model.std_cycle_s,
+                              model.mean_cycle_s + 3.0 * model.std_cycle_s);
+      return r;
     }
+    if (mode == MapperMode::kWholeCycle) {
+      r.curve = split_coefficients(model.whole_cycle.predict(u));
+      return r;
+    }
+  }
+  switch (mode) {
+    case MapperMode::kPaper:
+      restore_paper(model, arm, r);
+      r.period_s = model.mean_cycle_s;  // the paper's fixed output period
+      break;
+    case MapperMode::kPaperTimed:
+      restore_paper(model, arm, r);
+      break;
+    case MapperMode::kShape:
+      restore_shape(model, arm, r);
+      break;
+    case MapperMode::kBaseline:
+    case MapperMode::kWholeCycle:  // only reached when the model has no whole-cycle map
+      r.curve = model.mean_curve;
+      r.out_of_calibration = mode == MapperMode::kWholeCycle;
+      break;
   }
   return r;
 }

@@ -18,11 +18,22 @@ std::vector<double> sine(std::size_t n, double rate_hz, double amp, double perio
 
 TEST(RateFilter, BoundsCoverTheSineRateWithMargin) {
   const auto v = sine(2000, 100.0, 20.0, 1.0);
-  const RateBounds b = learn_rate_bounds(backward_rates(v, 100.0), RateFilterParams{});
+  RateFilterParams p;
+  p.min_half_width_deg_s = 0.0;  // the percentile statistic alone
+  const RateBounds b = learn_rate_bounds(backward_rates(v, 100.0), p);
   const double peak_rate = 20.0 * 6.283185307179586;  // amp * omega
   EXPECT_LT(b.lower_deg_s, -peak_rate);
   EXPECT_GT(b.upper_deg_s, peak_rate);
   EXPECT_LT(b.upper_deg_s, 1.6 * peak_rate);  // margin 25 % of the band, not more
+}
+
+TEST(RateFilter, BandIsNeverNarrowerThanPlausibleHumanRates) {
+  // Learned on slow walking (peak 63 deg/s), the band still passes a faster patient's 400 deg/s swing.
+  const RateBounds b = learn_rate_bounds(backward_rates(sine(2000, 100.0, 10.0, 1.0), 100.0), RateFilterParams{});
+  EXPECT_LE(b.lower_deg_s, -500.0);
+  EXPECT_GE(b.upper_deg_s, 500.0);
+  EXPECT_TRUE(b.contains(400.0));
+  EXPECT_FALSE(b.contains(3000.0));  // a marker swap: 30 deg in 10 ms
 }
 
 TEST(RateFilter, SpikeIsRejectedAndOnlyTheSpike) {

@@ -135,6 +135,19 @@ std::string model_to_yaml(const Model& m) {
   os << "  curves:\n";
   for (const auto& c : m.reference_curves) os << "    - " << curve(c) << "\n";
   os << "baseline:\n  mean_curve: " << curve(m.mean_curve) << "\n";
+  const WholeCycleMap& w = m.whole_cycle;
+  os << "whole_cycle:\n";
+  os << "  arm_fourier_order: " << w.arm_order << "\n";
+  os << "  lambda: " << num(w.lambda) << "\n";
+  os << "  cv_rmse_deg: " << num(w.cv_rmse_deg) << "\n";
+  os << "  distance_limit: " << num(w.distance_limit) << "\n";
+  os << "  input_mean: " << list(w.input_mean) << "\n";
+  os << "  input_scale: " << list(w.input_scale) << "\n";
+  os << "  input_min: " << list(w.input_min) << "\n";
+  os << "  input_max: " << list(w.input_max) << "\n";
+  os << "  output_mean: " << list(w.output_mean) << "\n";
+  os << "  weights:";  // one row per input
+  matrix(os, "    ", w.weights);
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
   for (std::size_t r = 1; r < kCycleRejectCount; ++r)
@@ -268,7 +281,7 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   const YAML::Node params = r.child(root, "params", "params");
   const auto mode_text = r.scalar<std::string>(r.child(params, "mode", "params.mode"), "params.mode");
   const auto mode = parse_mapper_mode(mode_text);
-  if (!mode) r.fail("params.mode", "'" + mode_text + "' is not one of paper, baseline");
+  if (!mode) r.fail("params.mode", "'" + mode_text + "' is not one of " + mapper_mode_names());
   m.params.mode = *mode;
   visit_params(m.params, [&](const char* name, auto& slot) {
     const std::string full(name);
@@ -312,6 +325,21 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     m.reference_curves.push_back(r.curve(curves[i], "references.curves[" + std::to_string(i) + "]"));
   m.mean_curve = r.curve(r.child(r.child(root, "baseline", "baseline"), "mean_curve", "baseline.mean_curve"),
                          "baseline.mean_curve");
+
+  const YAML::Node wc = r.child(root, "whole_cycle", "whole_cycle");
+  WholeCycleMap& w = m.whole_cycle;
+  w.arm_order = r.scalar<int>(r.child(wc, "arm_fourier_order", "whole_cycle.arm_fourier_order"), "whole_cycle.arm_fourier_order");
+  w.lambda = r.scalar<double>(r.child(wc, "lambda", "whole_cycle.lambda"), "whole_cycle.lambda");
+  w.cv_rmse_deg = r.scalar<double>(r.child(wc, "cv_rmse_deg", "whole_cycle.cv_rmse_deg"), "whole_cycle.cv_rmse_deg");
+  w.distance_limit = r.scalar<double>(r.child(wc, "distance_limit", "whole_cycle.distance_limit"), "whole_cycle.distance_limit");
+  const long n_inputs = 2 * (2 * static_cast<long>(w.arm_order) + 1) + 1;
+  const long n_outputs = 2 * (2 * static_cast<long>(m.params.reference.fourier_order) + 1);
+  w.input_mean = r.vector(r.child(wc, "input_mean", "whole_cycle.input_mean"), "whole_cycle.input_mean", n_inputs);
+  w.input_scale = r.vector(r.child(wc, "input_scale", "whole_cycle.input_scale"), "whole_cycle.input_scale", n_inputs);
+  w.input_min = r.vector(r.child(wc, "input_min", "whole_cycle.input_min"), "whole_cycle.input_min", n_inputs);
+  w.input_max = r.vector(r.child(wc, "input_max", "whole_cycle.input_max"), "whole_cycle.input_max", n_inputs);
+  w.output_mean = r.vector(r.child(wc, "output_mean", "whole_cycle.output_mean"), "whole_cycle.output_mean", n_outputs);
+  w.weights = r.matrix(r.child(wc, "weights", "whole_cycle.weights"), "whole_cycle.weights", n_outputs, n_inputs);
 
   const YAML::Node cy = r.child(root, "cycles", "cycles");
   m.mean_cycle_s = r.scalar<double>(r.child(cy, "mean_s", "cycles.mean_s"), "cycles.mean_s");

@@ -50,6 +50,8 @@ void add_calibrate_command(CLI::App& app) {
   auto opts = std::make_shared<InputOptions>();
   cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
   cmd->add_option("-o,--output", *out, "Model file to write (YAML)")->required();
+  auto report_dir = std::make_shared<std::string>();
+  cmd->add_option("--report", *report_dir, "Also write an HTML report (figures, Tables I-III) into this folder");
   cmd->add_option("--set", *sets,
                   "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
   opts->add_to(*cmd);
@@ -82,6 +84,8 @@ void add_calibrate_command(CLI::App& app) {
     print_table1(std::cout, r.model.map.residual_mean, r.model.map.residual_std,
                  "Table I  - residuals y - (T x + b) of the least-squares fit");
     std::cout << "Model written to " << *out << "\n";
+    if (!report_dir->empty())
+      write_session_report(*report_dir, "Calibration", std::make_shared<const Model>(r.model), *out, loaded, {});
   });
 }
 

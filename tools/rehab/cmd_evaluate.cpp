@@ -1,6 +1,9 @@
 #include <unistd.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <iostream>
+#include <regex>
 #include <map>
 
 #include "commands.hpp"
@@ -14,7 +17,6 @@ namespace rehab::cli {
 
 namespace {
 
-constexpr MapperMode kAllModes[] = {MapperMode::kPaper, MapperMode::kBaseline};
 
 struct Scorers {
   std::map<MapperMode, Scorer> by_mode;
@@ -29,7 +31,7 @@ struct Scorers {
 std::map<MapperMode, Summary> score_trial(const std::shared_ptr<const Model>& model, const Trial& trial,
                                           Scorers& into) {
   std::map<MapperMode, Summary> own;
-  for (MapperMode mode : kAllModes) {
+  for (MapperMode mode : all_mapper_modes()) {
     const TrialRun run = run_online(model, mode, trial);
     Scorer single;
     single.add(*model, trial, run);
@@ -50,6 +52,30 @@ nlohmann::json trial_row(const LoadedTrial& lt, const std::map<MapperMode, Summa
   return row;
 }
 
+// The leave-one-out fold of every trial: its path, or the first capture of `pattern` in its file name.
+std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, const std::string& pattern) {
+  std::vector<std::string> keys;
+  if (pattern.empty()) {
+    for (const auto& lt : loaded) keys.push_back(lt.path);
+    return keys;
+  }
+  std::regex re;
+  try {
+    re = std::regex(pattern);
+  } catch (const std::regex_error& e) {
+    throw InputError("--group: '" + pattern + "' is not a valid regular expression: " + e.what());
+  }
+  require(re.mark_count() >= 1, "--group: '" + pattern + "' needs a capture group ( ) that names the group");
+  for (const auto& lt : loaded) {
+    const std::string name = std::filesystem::path(lt.path).filename().string();
+    std::smatch m;
+    require(std::regex_search(name, m, re) && m[1].length() > 0,
+            lt.path + ": --group '" + pattern + "' does not match this file name");
+    keys.push_back(m[1].str());
+  }
+  return keys;
+}
+
 }  // namespace
 
 void add_evaluate_command(CLI::App& app) {
@@ -62,6 +88,7 @@ void add_evaluate_command(CLI::App& app) {
   auto mode_text = std::make_shared<std::string>();
   auto loo = std::make_shared<bool>(false);
   auto sets = std::make_shared<std::vector<std::string>>();
+  auto group = std::make_shared<std::string>();
   auto opts = std::make_shared<InputOptions>();
   cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
   cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`");
@@ -70,17 +97,23 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_option("--mode", *mode_text,
                   "Mapping mode whose figures lead: paper or baseline (default: the model's)");
   cmd->add_option("--json", *json_path, "Write the figures as JSON here");
+  auto report_dir = std::make_shared<std::string>();
+  cmd->add_option("--report", *report_dir, "Also write an HTML report here (with --model)")->excludes("--leave-one-out");
   cmd->add_option("--set", *sets, "With --leave-one-out: method parameter name=value; repeatable");
+  cmd->add_option("--group", *group,
+                  "With --leave-one-out: leave out a whole group at a time; the group of a file is the first "
+                  "capture of this regular expression in its name (e.g. 'walk_([a-z]+)_' for the walking style)");
   opts->add_to(*cmd);
   cmd->callback([=] {
     require(*loo != !model_path->empty(), "evaluate: give either --model MODEL or --leave-one-out");
+    require(*loo || group->empty(), "evaluate: --group only applies with --leave-one-out");
     require(*loo || sets->empty(),
             "evaluate: --set only applies with --leave-one-out (a model carries its parameters)");
     const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
     std::optional<MapperMode> chosen;
     if (!mode_text->empty()) {
       chosen = parse_mapper_mode(*mode_text);
-      require(chosen.has_value(), "--mode: '" + *mode_text + "' is not one of paper, baseline");
+      require(chosen.has_value(), "--mode: '" + *mode_text + "' is not one of " + mapper_mode_names());
     }
 
     Scorers pooled;
@@ -103,39 +136,56 @@ void add_evaluate_command(CLI::App& app) {
       require(loaded.size() >= 2, "evaluate --leave-one-out needs at least 2 trials");
       const MethodParams params = params_from_overrides(*sets);
       if (!chosen) primary = params.mode;
-      for (std::size_t held = 0; held < loaded.size(); ++held) {
+      const std::vector<std::string> keys = group_keys(loaded, *group);
+      std::vector<std::string> folds;
+      for (const std::string& k : keys)
+        if (std::find(folds.begin(), folds.end(), k) == folds.end()) folds.push_back(k);
+      require(folds.size() >= 2, "evaluate --leave-one-out: the inputs form only one group ('" + folds.front() + "')");
+      for (std::size_t f = 0; f < folds.size(); ++f) {
         std::vector<const LoadedTrial*> rest;
         for (std::size_t i = 0; i < loaded.size(); ++i)
-          if (i != held) rest.push_back(&loaded[i]);
+          if (keys[i] != folds[f]) rest.push_back(&loaded[i]);
         std::shared_ptr<const Model> model;
         try {
           model = std::make_shared<const Model>(calibrate_trials(rest, params).model);
         } catch (const InputError& e) {
-          throw InputError("leave-one-out fold without " + loaded[held].path + ": " + e.what());
+          throw InputError("leave-one-out fold without " + folds[f] + ": " + e.what());
         }
-        per_trial.push_back(trial_row(loaded[held], score_trial(model, loaded[held].trial, pooled)));
+        for (std::size_t i = 0; i < loaded.size(); ++i) {
+          if (keys[i] != folds[f]) continue;
+          nlohmann::json row = trial_row(loaded[i], score_trial(model, loaded[i].trial, pooled));
+          row["fold"] = folds[f];
+          per_trial.push_back(row);
+        }
         // A terminal gets one updating line; a log gets a plain line every 10 folds and at the end.
         if (isatty(STDERR_FILENO)) {
-          std::cerr << "\rleave-one-out: fold " << held + 1 << "/" << loaded.size() << std::flush;
-        } else if ((held + 1) % 10 == 0 || held + 1 == loaded.size()) {
-          std::cerr << "leave-one-out: fold " << held + 1 << "/" << loaded.size() << "\n";
+          std::cerr << "\rleave-one-out: fold " << f + 1 << "/" << folds.size() << std::flush;
+        } else if ((f + 1) % 10 == 0 || f + 1 == folds.size()) {
+          std::cerr << "leave-one-out: fold " << f + 1 << "/" << folds.size() << "\n";
         }
       }
       if (isatty(STDERR_FILENO)) std::cerr << "\n";
     }
     const auto summaries = pooled.summaries();
-    std::cout << (*loo ? "Leave-one-trial-out over " : "Evaluated ") << loaded.size() << " trials"
-              << (*loo ? " (each scored by a model calibrated on the others)" : " with " + *model_path)
+    const std::string protocol =
+        !*loo ? "fixed-model" : (group->empty() ? "leave-one-trial-out" : "leave-one-group-out");
+    std::cout << (*loo ? (group->empty() ? "Leave-one-trial-out over " : "Leave-one-group-out over ") : "Evaluated ")
+              << loaded.size() << " trials"
+              << (*loo ? (group->empty() ? " (each scored by a model calibrated on the others)"
+                                         : " (groups by '" + *group + "'; each scored by a model calibrated on the other groups)")
+                       : " with " + *model_path)
               << "\n";
     print_evaluation(std::cout, summaries, primary);
     if (!json_path->empty()) {
       nlohmann::json j = evaluation_json(summaries, primary);
-      j["protocol"] = *loo ? "leave-one-trial-out" : "fixed-model";
+      j["protocol"] = protocol;
+      if (!group->empty()) j["group"] = *group;
       if (!*loo) j["model"] = *model_path;
       j["per_trial"] = per_trial;
       write_json(j, *json_path);
       std::cout << "Figures written to " << *json_path << "\n";
     }
+    if (!report_dir->empty()) write_session_report(*report_dir, "Evaluation", *model_path, loaded, primary);
   });
 }
 

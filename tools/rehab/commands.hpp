@@ -2,6 +2,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "cli_common.hpp"
@@ -12,6 +15,15 @@ namespace rehab::cli {
 void add_import_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
+void add_report_command(CLI::App& app);
+
+// The report of a session (cmd_report.cpp): replays `loaded` with the model in every mode and writes
+// DIR/index.html, figures and tables; `primary` defaults to the model's mode. Prints where index.html is.
+void write_session_report(const std::string& dir, const std::string& title, std::shared_ptr<const Model> model,
+                          const std::string& model_path, const std::vector<LoadedTrial>& loaded,
+                          std::optional<MapperMode> primary);
+void write_session_report(const std::string& dir, const std::string& title, const std::string& model_path,
+                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary);
 
 // --set name=value overrides on the method's default parameters.
 MethodParams params_from_overrides(const std::vector<std::string>& overrides);

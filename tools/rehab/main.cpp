@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   rehab::cli::add_import_command(app);
   rehab::cli::add_calibrate_command(app);
   rehab::cli::add_evaluate_command(app);
+  rehab::cli::add_report_command(app);
   rehab::cli::set_invocation(rehab::cli::command_line(argc, argv));
   try {
     app.parse(argc, argv);

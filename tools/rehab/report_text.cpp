@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <string>
 
+#include "rehab/core/paper_figures.hpp"
+
 namespace rehab::cli {
 
 namespace {
@@ -12,19 +14,6 @@ std::string fmt(const char* f, double v) {
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
 }
-
-// The paper's published figures (Shao, Li, Yu), for reference next to ours.
-constexpr double kPaperTable1Mean[4] = {-2.6e-4, -2.7e-5, -4.2e-4, -1.5e-3};
-constexpr double kPaperTable1Std[4] = {3.4532, 2.9461, 2.0199, 2.6823};
-constexpr double kPaperPhaseMean[3] = {-0.0378, -0.0300, -0.0456};
-constexpr double kPaperPhaseStd[3] = {0.0383, 0.0141, 0.0113};
-constexpr double kPaperHipMean[3] = {0.1888, -2.1999, -2.6807};
-constexpr double kPaperHipStd[3] = {7.1506, 6.1676, 4.7426};
-constexpr double kPaperKneeMean[3] = {-2.1223, 2.8640, 1.1271};
-constexpr double kPaperKneeStd[3] = {6.1905, 8.8241, 8.1681};
-constexpr double kPaperT3OrigMean = 0.0254, kPaperT3OrigStd = 0.0242;
-constexpr double kPaperT3OutMean[3] = {-0.0611, 0.0433, -0.0089};
-constexpr double kPaperT3OutStd[3] = {0.0348, 0.0250, 0.0093};
 
 std::string stat(double mean, double std, const char* f = "%8.3f") {
   return fmt(f, mean) + " ± " + fmt("%-7.3f", std);
@@ -43,7 +32,7 @@ void print_table1(std::ostream& os, const Eigen::Vector4d& mean, const Eigen::Ve
   static const char* kNames[4] = {"y1 hip trough ", "y2 hip peak   ", "y3 knee peak  ", "y4 knee trough"};
   for (int j = 0; j < 4; ++j) {
     os << "  " << kNames[j] << "     " << stat(mean[j], std[j]) << "       "
-       << stat(kPaperTable1Mean[j], kPaperTable1Std[j], "%9.1e") << "\n";
+       << stat(paper::kTable1Mean[j], paper::kTable1Std[j], "%9.1e") << "\n";
   }
 }
 
@@ -101,31 +90,31 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
   row(
       "phase error (s)           ",
       [](const Summary& s) { return stat(s.phase_error_s.mean, s.phase_error_s.std, "%7.3f"); },
-      three(kPaperPhaseMean, kPaperPhaseStd));
+      three(paper::kPhaseMean, paper::kPhaseStd));
   row(
       "phase error (% of cycle)  ",
       [](const Summary& s) { return stat(s.phase_error_pct.mean, s.phase_error_pct.std, "%7.2f"); }, "-");
   row(
       "hip mean ± std (deg)      ",
       [](const Summary& s) { return stat(s.hip.mean_deg, s.hip.std_deg, "%7.2f"); },
-      three(kPaperHipMean, kPaperHipStd));
+      three(paper::kHipMean, paper::kHipStd));
   row(
       "hip RMSE (deg)            ", [](const Summary& s) { return fmt("%7.2f", s.hip.rmse_deg); }, "-");
   row(
       "knee mean ± std (deg)     ",
       [](const Summary& s) { return stat(s.knee.mean_deg, s.knee.std_deg, "%7.2f"); },
-      three(kPaperKneeMean, kPaperKneeStd));
+      three(paper::kKneeMean, paper::kKneeStd));
   row(
       "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee.rmse_deg); }, "-");
 
   os << "\nTable III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)\n";
   os << "  original data              " << stat(p.table3_original.mean, p.table3_original.std) << "    paper "
-     << fmt("%.4f", kPaperT3OrigMean) << " ± " << fmt("%.4f", kPaperT3OrigStd) << "\n";
+     << fmt("%.4f", paper::kTable3OriginalMean) << " ± " << fmt("%.4f", paper::kTable3OriginalStd) << "\n";
   for (const auto& [mode, s] : by_mode) {
     os << "  output, " << pad(std::string(to_string(mode)), 19)
        << stat(s.table3_output.mean, s.table3_output.std);
     if (mode == MapperMode::kPaper)
-      os << "    paper exp 1 / 2 / 3: " << three(kPaperT3OutMean, kPaperT3OutStd);
+      os << "    paper exp 1 / 2 / 3: " << three(paper::kTable3OutputMean, paper::kTable3OutputStd);
     os << "\n";
   }
   os << "  cycle duration (s): original " << stat(p.cycle_original_s.mean, p.cycle_original_s.std);
@@ -133,16 +122,18 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     os << ", " << to_string(mode) << " output " << stat(s.cycle_output_s.mean, s.cycle_output_s.std, "%.3f");
   os << "\n";
   const auto base = by_mode.find(MapperMode::kBaseline);
-  if (base != by_mode.end() && primary != MapperMode::kBaseline) {
-    const bool beats =
-        p.hip.rmse_deg < base->second.hip.rmse_deg && p.knee.rmse_deg < base->second.knee.rmse_deg;
-    os << "\n"
-       << (beats ? "The " : "NOTE: the ") << to_string(primary) << " mapping "
-       << (beats ? "beats" : "does NOT beat")
-       << " the baseline (mean calibration curve in phase with the arm) on "
-       << (beats ? "both joints" : "hip and knee RMSE together") << ": hip " << fmt("%.2f", p.hip.rmse_deg)
-       << " vs " << fmt("%.2f", base->second.hip.rmse_deg) << " deg, knee " << fmt("%.2f", p.knee.rmse_deg)
-       << " vs " << fmt("%.2f", base->second.knee.rmse_deg) << " deg.\n";
+  if (base == by_mode.end()) return;
+  os << "\nAgainst the baseline (mean calibration curve in phase with the arm), RMSE hip / knee:\n";
+  for (const auto& [mode, s] : by_mode) {
+    if (mode == MapperMode::kBaseline) continue;
+    const double dh = 100.0 * (s.hip.rmse_deg - base->second.hip.rmse_deg) / base->second.hip.rmse_deg;
+    const double dk = 100.0 * (s.knee.rmse_deg - base->second.knee.rmse_deg) / base->second.knee.rmse_deg;
+    const bool beats = dh < 0.0 && dk < 0.0;
+    os << "  " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 14) << fmt("%5.2f", s.hip.rmse_deg)
+       << " / " << fmt("%5.2f", s.knee.rmse_deg) << " deg (" << fmt("%+.0f", dh) << " % / " << fmt("%+.0f", dk)
+       << " %)  " << (beats ? "beats the baseline" : "does NOT beat the baseline on both joints: it adds nothing there");
+    if (s.out_of_calibration > 0) os << "; " << s.out_of_calibration << " cycles flagged out of calibration";
+    os << "\n";
   }
 }
 

@@ -24,6 +24,8 @@ struct CycleRecord {
   bool leg_valid = false;
   Eigen::VectorXd hip_curve;  // time-normalised leg curves (reference.curve_samples points)
   Eigen::VectorXd knee_curve;
+  Eigen::VectorXd shoulder_curve;  // time-normalised arm curves of accepted cycles
+  Eigen::VectorXd elbow_curve;
 };
 
 // Per-sample usable masks of all four channels (rate gate + NaN).

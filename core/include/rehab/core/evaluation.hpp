@@ -28,6 +28,7 @@ struct TrialRun {
   std::vector<MappedCycle> mapped;     // accepted cycles with their restorations
   std::vector<CycleSpan> closed;       // every closed cycle
   std::array<int, kCycleRejectCount> rejected{};
+  int out_of_calibration = 0;  // accepted cycles played as the baseline curve because the arm was unusual
 };
 
 // Feeds the trial's arm channels through an OnlineMapper one sample at a time.
@@ -36,6 +37,7 @@ TrialRun run_online(std::shared_ptr<const Model> model, MapperMode mode, const T
 struct Stat {
   double mean = 0.0;
   double std = 0.0;  // sample standard deviation
+  double mean_abs = 0.0;
   std::size_t count = 0;
 };
 
@@ -63,6 +65,7 @@ struct CycleScore {
 struct Summary {
   int cycles_used = 0;
   std::array<int, kCycleRejectCount> rejected{};
+  int out_of_calibration = 0;
   Eigen::Vector4d table1_mean = Eigen::Vector4d::Zero();
   Eigen::Vector4d table1_std = Eigen::Vector4d::Zero();
   Stat phase_error_s, phase_error_pct;

@@ -15,6 +15,7 @@
 #include "rehab/core/rate_filter.hpp"
 #include "rehab/core/segmentation.hpp"
 #include "rehab/core/trial.hpp"
+#include "rehab/core/whole_cycle.hpp"
 
 namespace rehab {
 
@@ -55,6 +56,7 @@ struct Model {
   double reference_condition = 0.0;        // 2-norm condition number of reference_vectors
   std::vector<LegCurve> reference_curves;  // one per representative
   LegCurve mean_curve;                     // mean of all calibration cycles: the baseline's curve
+  WholeCycleMap whole_cycle;               // arm cycle -> leg Fourier coefficients (whole-cycle mode)
 
   double mean_cycle_s = 0.0;
   double std_cycle_s = 0.0;

@@ -11,7 +11,9 @@
 // Timing (the paper's): the features of arm cycle i are known when it closes, at t_end(i); the restored
 // curve then plays from t_end(i) until the next accepted cycle closes, wrapping periodically if the arm
 // cycle outlasts it. A rejected cycle changes nothing: the current curve keeps playing. Before the first
-// accepted cycle there is no setpoint (valid = false) and an actuator holds.
+// accepted cycle there is no setpoint (valid = false) and an actuator holds. When no cycle has closed for
+// segmentation.max_cycle_s (the arm is held still, or its pattern is not a gait any more) the mapper stops
+// playing: valid = false again, status kHoldNoArmCycle, until the next accepted cycle.
 // push() never throws; it allocates only when a cycle closes (the restored curve), never per sample.
 #pragma once
 
@@ -32,7 +34,15 @@ struct ArmSample {
   double elbow_deg = 0.0;
 };
 
+enum class MapperStatus {
+  kWarmup,          // no accepted cycle yet
+  kPlaying,         // playing the latest restoration
+  kHoldNoArmCycle,  // no arm cycle for max_cycle_s: hold, do not keep walking the leg
+};
+std::string_view to_string(MapperStatus status);
+
 struct LegSetpoint {
+  MapperStatus status = MapperStatus::kWarmup;
   double t = 0.0;
   double hip_deg = 0.0;
   double knee_deg = 0.0;
@@ -65,6 +75,8 @@ class OnlineMapper final {
   MapperMode mode() const { return mode_; }
   const std::array<int, kCycleRejectCount>& rejected() const { return rejected_; }
   int accepted() const { return accepted_; }
+  // Accepted cycles whose arm pattern lay outside calibration: played as the baseline curve instead.
+  int out_of_calibration() const { return out_of_calibration_; }
 
  private:
   LegSetpoint setpoint_at(double t) const;
@@ -85,6 +97,7 @@ class OnlineMapper final {
   long next_cycle_id_ = 0;
   std::array<int, kCycleRejectCount> rejected_{};
   int accepted_ = 0;
+  int out_of_calibration_ = 0;
 };
 
 }  // namespace rehab

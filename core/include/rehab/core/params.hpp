@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 #include <string>
 #include <string_view>
 
@@ -11,11 +12,19 @@ namespace rehab {
 
 // How the restored leg cycle is produced (issue: `paper` is the reference, `baseline` the honest floor).
 enum class MapperMode {
-  kPaper,     // y' = T x + b, weights of 4 reference vectors, weighted reference curves, fixed period
-  kBaseline,  // mean calibration leg curve, time-scaled to the last arm cycle; ignores arm amplitude
+  kPaper,       // y' = T x + b, weights of 4 reference vectors, weighted reference curves, fixed period
+  kBaseline,    // mean calibration leg curve, time-scaled to the last arm cycle; ignores arm amplitude
+  kPaperTimed,  // the paper's curve, but its duration follows the arm (isolates the timing change)
+  kWholeCycle,  // ridge regression from the whole arm cycle (Fourier coefficients + duration) to the
+                // leg's Fourier coefficients, duration following the arm
+  kShape,       // the mean calibration curve scaled through the predicted extremes y' = T x + b (clamped
+                // to the calibration range): well conditioned, no reference weights; duration follows the arm
 };
 std::string_view to_string(MapperMode mode);
 std::optional<MapperMode> parse_mapper_mode(std::string_view text);
+// Every mode, in a fixed order: evaluations and reports list them all.
+const std::vector<MapperMode>& all_mapper_modes();
+std::string mapper_mode_names();  // "paper, baseline, ...": for messages
 
 struct RateFilterParams {
   // Bounds per channel on the backward-difference rate (deg/s): [P_lo - m*R, P_hi + m*R] over all
@@ -26,6 +35,9 @@ struct RateFilterParams {
   double margin_fraction = 0.25;
   // A run of rejected samples longer than this is a real step, not a spike: the filter re-anchors.
   double max_hold_s = 0.10;
+  // The band is never narrower than +-this: rates learned on one pace must not reject a patient's faster
+  // (genuine) walking. Arm and leg swing stay below ~500 deg/s; a marker swap is thousands of deg/s.
+  double min_half_width_deg_s = 500.0;
 };
 
 struct SegmentationParams {
@@ -63,6 +75,11 @@ struct CalibrationParams {
   int min_cycles = 10;  // least squares with 5 unknowns per row needs clearly more rows than that
 };
 
+struct WholeCycleParams {
+  int arm_fourier_order = 4;  // harmonics of each time-normalised arm curve used as inputs
+  int cv_folds = 5;           // ridge strength chosen by k-fold cross-validation over calibration trials
+};
+
 struct MethodParams {
   RateFilterParams rate_filter;
   SegmentationParams segmentation;
@@ -70,7 +87,8 @@ struct MethodParams {
   KMeansParams kmeans;
   ReferenceParams reference;
   CalibrationParams calibration;
-  MapperMode mode = MapperMode::kPaper;
+  WholeCycleParams whole_cycle;
+  MapperMode mode = MapperMode::kWholeCycle;  // the best measured mode (docs/ACCURACY.md)
 };
 
 // Throws InputError naming the first parameter out of range.
@@ -84,6 +102,7 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("rate_filter.upper_percentile", p.rate_filter.upper_percentile);
   visit("rate_filter.margin_fraction", p.rate_filter.margin_fraction);
   visit("rate_filter.max_hold_s", p.rate_filter.max_hold_s);
+  visit("rate_filter.min_half_width_deg_s", p.rate_filter.min_half_width_deg_s);
   visit("segmentation.window_s", p.segmentation.window_s);
   visit("segmentation.hysteresis_fraction", p.segmentation.hysteresis_fraction);
   visit("segmentation.min_amplitude_deg", p.segmentation.min_amplitude_deg);
@@ -101,6 +120,8 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("reference.fourier_order", p.reference.fourier_order);
   visit("reference.curve_samples", p.reference.curve_samples);
   visit("calibration.min_cycles", p.calibration.min_cycles);
+  visit("whole_cycle.arm_fourier_order", p.whole_cycle.arm_fourier_order);
+  visit("whole_cycle.cv_folds", p.whole_cycle.cv_folds);
 }
 
 // Sets one parameter from text ("kmeans.clusters", "5"); "mode" takes a MapperMode name.

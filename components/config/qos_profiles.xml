@@ -1,0 +1,137 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  The one Fast DDS (2.9) XML profiles file of the rehab-rig components (docs/COMPONENTS.md, docs/TOPICS.md).
+  Every component loads it once at start-up (option qos_profiles / -q); participants, writers and readers are
+  created from the profiles below by name, never from QoS written in code.
+
+  Participants (parameter dds.participant_profile):
+    rehab_loopback  UDPv4 restricted to 127.0.0.1, unicast only (no multicast group): all components on one
+                    computer, nothing leaves it (the tests use it).
+    rehab_lan       Fast DDS builtin transports (UDPv4 on every interface + shared memory): a rig whose
+                    components run on several computers of one network.
+  Writers / readers, by topic role:
+    rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
+                      keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.
+    rehab_latched_*   the last value is what matters (restored cycle; the model in phase 2): reliable,
+                      transient local, keep last 1: a late reader gets the current one.
+    rehab_command_*   lifecycle commands: reliable, volatile (an old command is never replayed), keep last 20.
+    rehab_diag_*      diagnostics at 1 Hz: reliable, volatile, keep last 10 (ROS 2 /diagnostics default).
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>rehab_udp_loopback</transport_id>
+        <type>UDPv4</type>
+        <interfaceWhiteList>
+          <address>127.0.0.1</address>
+        </interfaceWhiteList>
+        <!-- Initial peers are probed on the ports of participant ids 0..31 of the domain (default 4). -->
+        <maxInitialPeersRange>32</maxInitialPeersRange>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <participant profile_name="rehab_loopback">
+      <rtps>
+        <!-- Unicast on 127.0.0.1 only: no multicast group is joined, discovery goes to the initial peers. -->
+        <builtin>
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+        <defaultUnicastLocatorList>
+          <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+        </defaultUnicastLocatorList>
+        <userTransports>
+          <transport_id>rehab_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="rehab_lan">
+      <rtps>
+        <useBuiltinTransports>true</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <data_writer profile_name="rehab_stream_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="rehab_stream_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="rehab_latched_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="rehab_latched_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="rehab_command_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>20</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="rehab_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>20</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="rehab_diag_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_writer>
+    <data_reader profile_name="rehab_diag_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>

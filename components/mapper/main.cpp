@@ -1,0 +1,202 @@
+// rehab-mapper: the online mapper/restorer. Subscribes to the arm stream, runs rehab::OnlineMapper (the same
+// class `rehab evaluate` replays offline) one sample at a time, and publishes
+//   rt/rehab/leg/setpoints       one sensor_msgs/JointState per arm sample, same stamp and "seq=<n>" as
+//                                the arm sample; position [hip, knee] in degrees, empty while there is no
+//                                setpoint yet (the actuator bridge holds);
+//   rt/rehab/leg/restored_cycle  one trajectory_msgs/JointTrajectory per accepted arm cycle: the restored
+//                                leg cycle sampled at the model's rate, stamped with the time it starts
+//                                playing, frame_id "cycle=<id>".
+// The model comes from a file (model.file / --model). Phase 2 seam: a model topic (TRANSIENT_LOCAL, from the
+// calibration component) whose new model is taken only at a cycle boundary, see ModelSource below.
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <memory>
+
+#include "rehab/components/messages.hpp"
+#include "rehab/components/node.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/core/online_mapper.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+
+namespace rehab::components {
+namespace {
+
+using JointStateReader = Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>;
+using JointStateWriter = Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>;
+using TrajectoryWriter =
+    Writer<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>;
+
+// Where the model comes from. Phase 1: a file, read on configure. Phase 2 adds the model topic; its
+// candidate model is handed to the mapper only when a cycle closes (MapperStep::closed), never mid-cycle.
+class ModelSource final {
+ public:
+  explicit ModelSource(std::string file) : file_(std::move(file)) {}
+  std::shared_ptr<const Model> load() const {
+    require(!file_.empty(), "no model: give --model FILE (parameter model.file)");
+    auto m = std::make_shared<const Model>(io::load_model(file_));  // validated on load
+    return m;
+  }
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+class Mapper final : public Component {
+ public:
+  Mapper(Node& node, Params& p) : node_(node), source_(p.get_string("model.file", "")) {
+    mode_text_ = p.get_string("mode", "model");
+    require(mode_text_ == "model" || parse_mapper_mode(mode_text_).has_value(),
+            "parameter 'mode': '" + mode_text_ + "' is not model, paper or baseline");
+  }
+
+  void on_configure() override {
+    auto model = source_.load();
+    const MapperMode mode = mode_text_ == "model" ? model->params.mode : *parse_mapper_mode(mode_text_);
+    auto mapper = std::make_unique<OnlineMapper>(model, mode);
+    auto setpoints = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegSetpoints);
+    auto cycles = std::make_unique<TrajectoryWriter>(node_.participant(), topics::kRestoredCycle);
+    auto arm = std::make_unique<JointStateReader>(
+        node_.participant(), topics::kArmJointStates,
+        [this](sensor_msgs::msg::JointState&& m) { node_.post([this, m = std::move(m)] { on_arm(m); }); });
+    model_ = std::move(model);
+    mode_ = mode;
+    mapper_ = std::move(mapper);
+    setpoints_ = std::move(setpoints);
+    cycles_ = std::move(cycles);
+    arm_ = std::move(arm);
+    const bool right_arm = model_->side == Side::kRightArmLeftLeg;
+    arm_names_ = {std::string(right_arm ? "right_" : "left_") + "shoulder_flexion",
+                  std::string(right_arm ? "right_" : "left_") + "elbow_flexion"};
+    leg_names_ = {std::string(right_arm ? "left_" : "right_") + "hip_flexion",
+                  std::string(right_arm ? "left_" : "right_") + "knee_flexion"};
+    std::cerr << "rehab-mapper: model " << source_.file() << " (" << to_string(model_->side) << ", "
+              << model_->rate_hz << " Hz), mode " << to_string(mode_) << "\n";
+  }
+
+  void on_cleanup() override {
+    arm_.reset();  // first: no new samples queued
+    if (setpoints_ && setpoints_->matched() > 0 && !setpoints_->wait_for_acknowledgments(2.0))
+      std::cerr << "rehab-mapper: warning: not every setpoint was acknowledged before cleanup\n";
+    setpoints_.reset();
+    cycles_.reset();
+    mapper_.reset();
+    model_.reset();
+  }
+
+  void diagnose(Diagnosis& d) override {
+    d.add("model", source_.file());
+    d.add("mode", std::string(mapper_ ? to_string(mode_) : "-"));
+    d.add("arm_samples", received_);
+    d.add("arm_sequence_gaps", gaps_);
+    d.add("arm_samples_lost", lost_);
+    d.add("arm_out_of_order", out_of_order_);
+    d.add("arm_samples_rejected", rejected_);
+    d.add("time_resets", time_resets_);
+    d.add("setpoints_valid", valid_);
+    d.add("cycles_accepted", static_cast<std::uint64_t>(mapper_ ? mapper_->accepted() : 0));
+    const std::uint64_t failures =
+        (setpoints_ ? setpoints_->failures() : 0) + (cycles_ ? cycles_->failures() : 0);
+    d.add("write_failures", failures);
+    if (failures > 0) d.raise(2, "writes failed");
+    if (lost_ > 0) d.raise(1, "arm samples lost (sequence gaps)");
+    if (rejected_ > 0) d.raise(1, "arm samples rejected (names, sizes or stamps)");
+  }
+
+ private:
+  void on_arm(const sensor_msgs::msg::JointState& m) {
+    if (!node_.active() || !mapper_) return;  // inactive: samples are dropped, as in ROS 2
+    ++received_;
+    const auto seq = parse_seq_frame_id(m.header().frame_id());
+    if (m.name() != arm_names_ || m.position().size() != 2 || !seq) {
+      if (rejected_++ == 0)
+        std::cerr << "rehab-mapper: rejecting arm samples: expected names [" << arm_names_[0] << ", "
+                  << arm_names_[1] << "], 2 positions and frame_id seq=<n>\n";
+      return;
+    }
+    if (have_seq_) {
+      if (*seq > next_seq_) {
+        ++gaps_;
+        lost_ += *seq - next_seq_;
+      } else if (*seq < next_seq_) {
+        ++out_of_order_;
+      }
+    }
+    have_seq_ = true;
+    next_seq_ = *seq + 1;
+    const double t = to_seconds(m.header().stamp());
+    if (have_t_ && !(t > last_t_)) {
+      // Time went back (a replay restarted): start over rather than feed the mapper a non-increasing clock.
+      mapper_->reset();
+      ++time_resets_;
+    }
+    have_t_ = true;
+    last_t_ = t;
+
+    const MapperStep step = mapper_->push({t, m.position()[0], m.position()[1]});
+    sensor_msgs::msg::JointState sp;
+    sp.header() = m.header();
+    sp.name(leg_names_);
+    if (step.setpoint.valid) {
+      sp.position({step.setpoint.hip_deg, step.setpoint.knee_deg});
+      ++valid_;
+    }
+    (void)setpoints_->write(sp);  // failures counted by the writer, raised on diagnostics
+    if (step.mapped) publish_cycle(*step.mapped);
+  }
+
+  void publish_cycle(const MappedCycle& c) {
+    trajectory_msgs::msg::JointTrajectory traj;
+    const auto stamp = to_stamp(c.start_t);
+    if (stamp) traj.header().stamp(*stamp);
+    traj.header().frame_id("cycle=" + std::to_string(c.id));
+    traj.joint_names(leg_names_);
+    const double period = c.restored.period_s;
+    const auto n = static_cast<std::size_t>(std::max(1.0, std::round(period * model_->rate_hz)));
+    traj.points().reserve(n + 1);
+    for (std::size_t k = 0; k <= n; ++k) {
+      const double phase = static_cast<double>(k) / static_cast<double>(n);
+      trajectory_msgs::msg::JointTrajectoryPoint pt;
+      pt.positions({c.restored.curve.hip.evaluate(phase), c.restored.curve.knee.evaluate(phase)});
+      const auto tfs = to_stamp(phase * period);
+      if (tfs) {
+        pt.time_from_start().sec(tfs->sec());
+        pt.time_from_start().nanosec(tfs->nanosec());
+      }
+      traj.points().push_back(std::move(pt));
+    }
+    (void)cycles_->write(traj);
+  }
+
+  Node& node_;
+  ModelSource source_;
+  std::string mode_text_;
+  std::shared_ptr<const Model> model_;
+  MapperMode mode_ = MapperMode::kPaper;
+  std::unique_ptr<OnlineMapper> mapper_;
+  std::unique_ptr<JointStateWriter> setpoints_;
+  std::unique_ptr<TrajectoryWriter> cycles_;
+  std::unique_ptr<JointStateReader> arm_;
+  std::vector<std::string> arm_names_, leg_names_;
+
+  bool have_seq_ = false, have_t_ = false;
+  std::uint64_t next_seq_ = 0;
+  double last_t_ = 0.0;
+  std::uint64_t received_ = 0, gaps_ = 0, lost_ = 0, out_of_order_ = 0, rejected_ = 0, time_resets_ = 0,
+                valid_ = 0;
+};
+
+}  // namespace
+}  // namespace rehab::components
+
+int main(int argc, char** argv) {
+  using namespace rehab::components;
+  const NodeSpec spec{"mapper",
+                      "rehab-mapper: arm samples in, leg setpoints and restored cycles out",
+                      {{"--model", "model.file", "model file (rehab calibrate -o)", false},
+                       {"--mode", "mode", "paper, baseline, or model (the model's params.mode)", false}}};
+  return run_node(argc, argv, spec, [](Node& n, Params& p) { return std::make_unique<Mapper>(n, p); });
+}

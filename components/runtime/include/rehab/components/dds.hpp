@@ -1,0 +1,162 @@
+// Thin, checked wrappers over Fast DDS 2.9: one participant per process, writers and readers created from the
+// profiles of the one XML file (components/config/qos_profiles.xml). Every create_* and delete_* result is
+// checked; a failure to create is a DdsError naming the entity, topic and profile; a failed write is counted
+// and reported (Writer::write returns false), never a crash.
+//
+//   rehab::components::load_profiles("components/config/qos_profiles.xml");
+//   Participant p(domain_id, "rehab_loopback", "rehab/mapper");
+//   Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> w(p, topics::kLegSetpoints);
+//   Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> r(
+//       p, topics::kArmJointStates, [](sensor_msgs::msg::JointState&& m) { ... });  // DDS listener thread
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <functional>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+#include "rehab/components/topics.hpp"
+
+namespace rehab::components {
+
+class DdsError final : public std::runtime_error {
+ public:
+  explicit DdsError(const std::string& what) : std::runtime_error(what) {}
+};
+
+// Loads the XML profiles file into the participant factory, once per process: a second call with the same
+// path does nothing, with another path it is a DdsError. A missing or invalid file is a DdsError.
+void load_profiles(const std::string& xml_path);
+
+class Participant final {
+ public:
+  // `profile`: a <participant> profile of the loaded XML file; `name`: the participant name seen by tools.
+  Participant(int domain_id, const std::string& profile, const std::string& name);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  // The topic of `spec`, created on first use (registering `type` if its name is new).
+  eprosima::fastdds::dds::Topic* topic(const TopicSpec& spec, eprosima::fastdds::dds::TypeSupport type);
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+  int domain_id() const { return domain_id_; }
+  const std::string& name() const { return name_; }
+
+ private:
+  int domain_id_;
+  std::string name_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+namespace detail {
+eprosima::fastdds::dds::DataWriter* create_writer(Participant& p, const TopicSpec& spec,
+                                                  eprosima::fastdds::dds::TypeSupport type);
+eprosima::fastdds::dds::DataReader* create_reader(Participant& p, const TopicSpec& spec,
+                                                  eprosima::fastdds::dds::TypeSupport type,
+                                                  eprosima::fastdds::dds::DataReaderListener* listener);
+void delete_writer(Participant& p, eprosima::fastdds::dds::DataWriter* w, const TopicSpec& spec);
+void delete_reader(Participant& p, eprosima::fastdds::dds::DataReader* r, const TopicSpec& spec);
+int matched(const eprosima::fastdds::dds::DataWriter* w);
+int matched(const eprosima::fastdds::dds::DataReader* r);
+bool wait_for_acknowledgments(eprosima::fastdds::dds::DataWriter* w, double seconds);
+void report_write_failure(const TopicSpec& spec, std::uint64_t failures);
+}  // namespace detail
+
+template <class Msg, class PubSubType>
+class Writer final {
+ public:
+  Writer(Participant& participant, const TopicSpec& spec)
+      : participant_(participant),
+        spec_(spec),
+        writer_(detail::create_writer(participant, spec,
+                                      eprosima::fastdds::dds::TypeSupport(new PubSubType()))) {}
+  ~Writer() { detail::delete_writer(participant_, writer_, spec_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  // False when Fast DDS refused the sample; counted in failures(), the first one reported on stderr.
+  [[nodiscard]] bool write(Msg& msg) {
+    if (writer_->write(&msg)) {
+      ++written_;
+      return true;
+    }
+    detail::report_write_failure(spec_, ++failures_);
+    return false;
+  }
+  int matched() const { return detail::matched(writer_); }
+  // True when every matched reliable reader acknowledged everything written, within `seconds`.
+  bool wait_for_acknowledgments(double seconds) { return detail::wait_for_acknowledgments(writer_, seconds); }
+  std::uint64_t written() const { return written_; }
+  std::uint64_t failures() const { return failures_; }
+  const TopicSpec& spec() const { return spec_; }
+
+ private:
+  Participant& participant_;
+  TopicSpec spec_;
+  eprosima::fastdds::dds::DataWriter* writer_;
+  std::uint64_t written_ = 0;
+  std::uint64_t failures_ = 0;
+};
+
+// Calls `handler` on the DDS listener thread for every valid sample, in order; the handler must be quick
+// (the component runtime only queues the sample for the node's own thread, see Node::post).
+template <class Msg, class PubSubType>
+class Reader final : private eprosima::fastdds::dds::DataReaderListener {
+ public:
+  using Handler = std::function<void(Msg&&)>;
+  Reader(Participant& participant, const TopicSpec& spec, Handler handler)
+      : participant_(participant), spec_(spec), handler_(std::move(handler)) {
+    reader_ =
+        detail::create_reader(participant, spec, eprosima::fastdds::dds::TypeSupport(new PubSubType()), this);
+  }
+  ~Reader() override { detail::delete_reader(participant_, reader_, spec_); }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  int matched() const { return detail::matched(reader_); }
+  std::uint64_t received() const { return received_.load(); }
+  // Samples the middleware reports as lost (e.g. overwritten in a full KEEP_LAST history).
+  std::uint64_t lost() const { return lost_.load(); }
+  const TopicSpec& spec() const { return spec_; }
+
+ private:
+  void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
+    Msg msg;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) {
+        ++received_;
+        handler_(std::move(msg));
+      }
+      msg = Msg();
+    }
+  }
+  void on_sample_lost(eprosima::fastdds::dds::DataReader*,
+                      const eprosima::fastdds::dds::SampleLostStatus& status) override {
+    lost_.store(static_cast<std::uint64_t>(status.total_count));
+  }
+
+  Participant& participant_;
+  TopicSpec spec_;
+  Handler handler_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  std::atomic<std::uint64_t> received_{0};
+  std::atomic<std::uint64_t> lost_{0};
+};
+
+}  // namespace rehab::components

@@ -1,0 +1,155 @@
+// The component runtime: one process = one node = one DDS participant (docs/COMPONENTS.md).
+//
+//   class Mapper final : public rehab::components::Component { ... };   // hooks below
+//   int main(int argc, char** argv) {
+//     rehab::components::NodeSpec spec{"mapper", "online mapper: arm samples in, leg setpoints out", {...}};
+//     return rehab::components::run_node(argc, argv, spec, [](Node& n, Params& p) {
+//       return std::make_unique<Mapper>(n, p);
+//     });
+//   }
+//
+// run_node parses the command line (--params FILE, --param NAME=VALUE, --domain N, --qos-profiles FILE and
+// the component's own shortcut flags), loads the params file and the QoS profiles file, creates the
+// participant, the lifecycle command reader and the diagnostics writer, builds the component (which reads its
+// parameters in its constructor; an unknown parameter is an error), then runs the node's loop until it is
+// finalized by a SHUTDOWN command, SIGINT or SIGTERM. Everything the component does runs on that one loop
+// thread: DDS reader callbacks only queue work with Node::post.
+//
+// Exit codes: 0 clean shutdown; 2 bad input (params, files, a model); 3 a DDS or internal error;
+// CLI11's own codes (>= 100) for command-line syntax.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <utility>
+#include <vector>
+
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "rehab/components/dds.hpp"
+#include "rehab/components/lifecycle.hpp"
+#include "rehab/components/params.hpp"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+
+namespace rehab::components {
+
+using Clock = std::chrono::steady_clock;
+
+// What a component reports once a second on rt/diagnostics (one DiagnosticStatus per node).
+struct Diagnosis {
+  std::uint8_t level = 0;  // diagnostic_msgs OK=0, WARN=1, ERROR=2
+  std::string message;
+  std::vector<std::pair<std::string, std::string>> values;
+
+  void add(const std::string& key, const std::string& value) { values.emplace_back(key, value); }
+  void add(const std::string& key, std::uint64_t value) { add(key, std::to_string(value)); }
+  // Raises the level (never lowers it) and appends the message.
+  void raise(std::uint8_t new_level, const std::string& why);
+};
+
+// The hooks of a managed node. Each hook either succeeds or throws (InputError for a user's mistake, anything
+// else for a fault); when it throws, it must leave the component as it was before the call, and the node
+// stays in its state (the error is logged and shown on diagnostics). Shutdown calls, in order, on_deactivate
+// (when active) and on_cleanup (when active or inactive) before on_shutdown.
+class Component {
+ public:
+  virtual ~Component() = default;
+  virtual void on_configure() {}
+  virtual void on_activate() {}
+  virtual void on_deactivate() {}
+  virtual void on_cleanup() {}
+  virtual void on_shutdown() {}
+  // Called on the node's thread while active, first right after activation, then at the time it returned
+  // last (Clock::time_point::max(): only when something else wakes the loop).
+  virtual Clock::time_point on_tick(Clock::time_point now) {
+    (void)now;
+    return Clock::time_point::max();
+  }
+  virtual void diagnose(Diagnosis& d) { (void)d; }
+};
+
+// A command-line shortcut for one parameter: `--speed 4` means `--param replay.speed=4`.
+struct ParamFlag {
+  std::string flag;   // "--speed"
+  std::string param;  // "replay.speed"
+  std::string help;
+  bool is_switch = false;  // a flag without value that sets the parameter to true
+};
+
+struct NodeSpec {
+  std::string name;     // node name: params file entry, lifecycle command target, diagnostics name
+  std::string summary;  // one line for --help
+  std::vector<ParamFlag> flags;
+};
+
+class Node;
+using ComponentFactory = std::function<std::unique_ptr<Component>(Node&, Params&)>;
+
+int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory& factory);
+
+class Node final {
+ public:
+  struct Options {
+    std::string name;
+    int domain_id = 0;
+    std::string participant_profile;
+    bool autostart = false;
+    double diagnostics_period_s = 1.0;
+  };
+  explicit Node(Options options);
+  ~Node();
+  Node(const Node&) = delete;
+  Node& operator=(const Node&) = delete;
+
+  // Runs the loop until finalized and returns 0. With autostart, a configure or activate that fails shuts the
+  // node down at once: 2 when the hook threw an InputError, 3 otherwise.
+  int run(Component& component);
+
+  // Queues work for the node's thread; safe from any thread (DDS listeners).
+  void post(std::function<void()> work);
+  // Asks for a transition from the node's own thread or any other (queued).
+  void request(Transition transition, const std::string& reason);
+
+  Participant& participant() { return *participant_; }
+  const std::string& name() const { return options_.name; }
+  LifecycleState state() const { return lifecycle_.state(); }
+  bool active() const { return lifecycle_.state() == LifecycleState::kActive; }
+
+ private:
+  void transition(Transition t, const std::string& reason);
+  void on_command(const rehab_msgs::msg::LifecycleCommand& cmd);
+  void publish_diagnostics();
+  void signal_loop();
+
+  Options options_;
+  Lifecycle lifecycle_;
+  Component* component_ = nullptr;
+  std::unique_ptr<Participant> participant_;
+  std::unique_ptr<
+      Writer<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>>
+      diagnostics_;
+  std::unique_ptr<Reader<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType>>
+      commands_;
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> queue_;
+
+  Clock::time_point next_tick_ = Clock::time_point::max();
+  std::string last_error_;
+  bool last_error_is_input_ = false;
+  std::uint64_t commands_ignored_ = 0;
+  std::string hostname_;
+
+  std::thread signal_thread_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<int> signals_{0};
+};
+
+}  // namespace rehab::components

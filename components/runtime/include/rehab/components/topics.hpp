@@ -1,0 +1,31 @@
+// Every topic of the component set, with the XML profiles its writers and readers use. The table in
+// docs/TOPICS.md is this file in prose; change both together. Names are DDS names: a ROS 2 topic
+// /rehab/arm/joint_states is "rt/rehab/arm/joint_states" on the wire.
+#pragma once
+
+#include <string>
+
+namespace rehab::components {
+
+struct TopicSpec {
+  std::string name;            // DDS topic name, "rt/" + ROS 2 name
+  std::string writer_profile;  // <data_writer> profile in qos_profiles.xml
+  std::string reader_profile;  // <data_reader> profile
+};
+
+namespace topics {
+inline const TopicSpec kArmJointStates{"rt/rehab/arm/joint_states", "rehab_stream_writer",
+                                       "rehab_stream_reader"};
+inline const TopicSpec kLegJointStates{"rt/rehab/leg/joint_states", "rehab_stream_writer",
+                                       "rehab_stream_reader"};
+inline const TopicSpec kLegSetpoints{"rt/rehab/leg/setpoints", "rehab_stream_writer", "rehab_stream_reader"};
+inline const TopicSpec kRestoredCycle{"rt/rehab/leg/restored_cycle", "rehab_latched_writer",
+                                      "rehab_latched_reader"};
+inline const TopicSpec kActuatorJointStates{"rt/rehab/actuator/joint_states", "rehab_stream_writer",
+                                            "rehab_stream_reader"};
+inline const TopicSpec kLifecycleCommand{"rt/rehab/lifecycle/command", "rehab_command_writer",
+                                         "rehab_command_reader"};
+inline const TopicSpec kDiagnostics{"rt/diagnostics", "rehab_diag_writer", "rehab_diag_reader"};
+}  // namespace topics
+
+}  // namespace rehab::components

@@ -1,0 +1,322 @@
+#include "rehab/components/node.hpp"
+
+#include <pthread.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+
+#include "rehab/components/messages.hpp"
+#include "rehab/core/error.hpp"
+
+#ifndef REHAB_COMPONENTS_CONFIG_DIR
+#error "REHAB_COMPONENTS_CONFIG_DIR must be defined (components/config)"
+#endif
+
+namespace rehab::components {
+
+void Diagnosis::raise(std::uint8_t new_level, const std::string& why) {
+  if (new_level > level) level = new_level;
+  message += (message.empty() ? "" : "; ") + why;
+}
+
+namespace {
+
+sigset_t shutdown_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+std::string program_name(const std::string& node) {
+  std::string p = "rehab-" + node;
+  for (char& c : p)
+    if (c == '_') c = '-';
+  return p;
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof(buf) - 1) != 0) return "unknown";
+  return buf;
+}
+
+}  // namespace
+
+Node::Node(Options options) : options_(std::move(options)), hostname_(host_name()) {
+  // SIGINT/SIGTERM are blocked in every thread (DDS threads inherit the mask) and taken by signal_loop.
+  sigset_t set = shutdown_signals();
+  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) throw std::runtime_error("cannot block SIGINT/SIGTERM");
+  signal_thread_ = std::thread([this] { signal_loop(); });
+  try {
+    participant_ = std::make_unique<Participant>(options_.domain_id, options_.participant_profile,
+                                                 "rehab/" + options_.name);
+    diagnostics_ = std::make_unique<std::remove_reference_t<decltype(*diagnostics_)>>(*participant_,
+                                                                                      topics::kDiagnostics);
+    commands_ = std::make_unique<std::remove_reference_t<decltype(*commands_)>>(
+        *participant_, topics::kLifecycleCommand,
+        [this](rehab_msgs::msg::LifecycleCommand&& cmd) { post([this, cmd] { on_command(cmd); }); });
+  } catch (...) {
+    commands_.reset();
+    diagnostics_.reset();
+    participant_.reset();
+    stopping_ = true;
+    pthread_kill(signal_thread_.native_handle(), SIGTERM);
+    signal_thread_.join();
+    throw;
+  }
+}
+
+Node::~Node() {
+  commands_.reset();
+  diagnostics_.reset();
+  participant_.reset();
+  stopping_ = true;
+  pthread_kill(signal_thread_.native_handle(), SIGTERM);
+  signal_thread_.join();
+}
+
+void Node::signal_loop() {
+  const sigset_t set = shutdown_signals();
+  for (;;) {
+    int sig = 0;
+    if (sigwait(&set, &sig) != 0) continue;
+    if (stopping_) return;
+    if (++signals_ > 1) {
+      // A second signal while shutting down: give up on a clean exit.
+      std::_Exit(128 + sig);
+    }
+    request(Transition::kShutdown, sig == SIGINT ? "SIGINT" : "SIGTERM");
+  }
+}
+
+void Node::post(std::function<void()> work) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(work));
+  }
+  cv_.notify_one();
+}
+
+void Node::request(Transition t, const std::string& reason) {
+  post([this, t, reason] { transition(t, reason); });
+}
+
+void Node::on_command(const rehab_msgs::msg::LifecycleCommand& cmd) {
+  if (!cmd.node().empty() && cmd.node() != options_.name) return;
+  const std::optional<Transition> t = transition_from_id(cmd.transition());
+  if (!t) {
+    ++commands_ignored_;
+    std::cerr << program_name(options_.name) << ": ignoring lifecycle command with unknown transition id "
+              << static_cast<int>(cmd.transition()) << "\n";
+    return;
+  }
+  transition(*t, "command");
+}
+
+void Node::transition(Transition t, const std::string& reason) {
+  Component& c = *component_;
+  const LifecycleState from = lifecycle_.state();
+  const TransitionOutcome out = lifecycle_.request(t, [&] {
+    try {
+      switch (t) {
+        case Transition::kConfigure:
+          c.on_configure();
+          break;
+        case Transition::kCleanup:
+          c.on_cleanup();
+          break;
+        case Transition::kActivate:
+          c.on_activate();
+          break;
+        case Transition::kDeactivate:
+          c.on_deactivate();
+          break;
+        case Transition::kShutdown:
+          if (from == LifecycleState::kActive) c.on_deactivate();
+          if (from != LifecycleState::kUnconfigured) c.on_cleanup();
+          c.on_shutdown();
+          break;
+      }
+      return CallbackResult::kSuccess;
+    } catch (const InputError& e) {
+      last_error_ = std::string(to_string(t)) + " failed: " + e.what();
+      last_error_is_input_ = true;
+      return CallbackResult::kFailure;
+    } catch (const std::exception& e) {
+      last_error_ = std::string(to_string(t)) + " failed: " + e.what();
+      last_error_is_input_ = false;
+      return CallbackResult::kFailure;
+    }
+  });
+  if (!out.allowed) {
+    ++commands_ignored_;
+    std::cerr << program_name(options_.name) << ": " << to_string(t) << " (" << reason
+              << ") is not allowed in state " << to_string(from) << "; ignored\n";
+    return;
+  }
+  if (!out.succeeded) {
+    std::cerr << program_name(options_.name) << ": error: " << last_error_ << "\n";
+  } else {
+    std::cerr << program_name(options_.name) << ": " << to_string(from) << " -> " << to_string(out.to) << " ("
+              << reason << ")\n";
+  }
+  if (out.to == LifecycleState::kActive && from != LifecycleState::kActive) next_tick_ = Clock::now();
+  if (out.to != LifecycleState::kActive) next_tick_ = Clock::time_point::max();
+  publish_diagnostics();  // a state change is visible at once, not only at the next period
+}
+
+void Node::publish_diagnostics() {
+  Diagnosis d;
+  if (component_ != nullptr) component_->diagnose(d);
+  if (!last_error_.empty()) d.raise(2, last_error_);
+  diagnostic_msgs::msg::DiagnosticArray msg;
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  msg.header().stamp().sec(
+      static_cast<std::int32_t>(std::chrono::duration_cast<std::chrono::seconds>(now).count()));
+  msg.header().stamp().nanosec(static_cast<std::uint32_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(now).count() % 1000000000LL));
+  diagnostic_msgs::msg::DiagnosticStatus status;
+  status.level(d.level);
+  status.name("rehab/" + options_.name);
+  status.hardware_id(hostname_);
+  status.message(std::string(to_string(lifecycle_.state())) + (d.message.empty() ? "" : ": " + d.message));
+  std::vector<diagnostic_msgs::msg::KeyValue> values;
+  auto kv = [&](const std::string& k, const std::string& v) {
+    diagnostic_msgs::msg::KeyValue x;
+    x.key(k);
+    x.value(v);
+    values.push_back(std::move(x));
+  };
+  kv("state", std::string(to_string(lifecycle_.state())));
+  kv("domain_id", std::to_string(options_.domain_id));
+  kv("commands_ignored", std::to_string(commands_ignored_));
+  kv("diagnostics_write_failures", std::to_string(diagnostics_->failures()));
+  for (const auto& [k, v] : d.values) kv(k, v);
+  status.values(std::move(values));
+  msg.status().push_back(std::move(status));
+  // A failure is counted by the writer and shown in the next status (diagnostics_write_failures).
+  (void)diagnostics_->write(msg);
+}
+
+int Node::run(Component& component) {
+  component_ = &component;
+  if (options_.autostart) {
+    // A component started to run at once that cannot configure or activate is of no use: it exits.
+    transition(Transition::kConfigure, "autostart");
+    if (lifecycle_.state() == LifecycleState::kInactive) transition(Transition::kActivate, "autostart");
+    if (lifecycle_.state() != LifecycleState::kActive) {
+      transition(Transition::kShutdown, "autostart failed");
+      component_ = nullptr;
+      return last_error_is_input_ ? 2 : 3;
+    }
+  }
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(options_.diagnostics_period_s));
+  Clock::time_point next_diag = Clock::now();
+  while (lifecycle_.state() != LifecycleState::kFinalized) {
+    std::deque<std::function<void()>> work;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      const Clock::time_point wake =
+          std::min({next_tick_, next_diag, Clock::now() + std::chrono::milliseconds(200)});
+      cv_.wait_until(lock, wake, [this] { return !queue_.empty(); });
+      work.swap(queue_);
+    }
+    for (auto& w : work) {
+      w();
+      if (lifecycle_.state() == LifecycleState::kFinalized) break;
+    }
+    if (lifecycle_.state() == LifecycleState::kFinalized) break;
+    Clock::time_point now = Clock::now();
+    if (active() && now >= next_tick_) {
+      try {
+        next_tick_ = component.on_tick(now);
+      } catch (const std::exception& e) {
+        last_error_ = std::string("tick failed: ") + e.what();
+        std::cerr << program_name(options_.name) << ": error: " << last_error_ << "; deactivating\n";
+        transition(Transition::kDeactivate, "tick error");
+      }
+    }
+    now = Clock::now();
+    if (now >= next_diag) {
+      publish_diagnostics();
+      next_diag += period;
+      if (next_diag < now) next_diag = now + period;
+    }
+  }
+  component_ = nullptr;
+  return 0;
+}
+
+int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory& factory) {
+  const std::string prog = program_name(spec.name);
+  CLI::App app(spec.summary, prog);
+  const std::string config_dir = REHAB_COMPONENTS_CONFIG_DIR;
+  std::string params_file = config_dir + "/" + spec.name + ".params.yaml";
+  std::string qos_file = config_dir + "/qos_profiles.xml";
+  std::vector<std::string> overrides;
+  int domain = -1;
+  app.add_option("--params", params_file, "ROS 2-style params file (entry '" + spec.name + "' or '/**')")
+      ->capture_default_str();
+  app.add_option("--param", overrides, "override a parameter: NAME=VALUE (repeatable)");
+  app.add_option("--domain", domain, "DDS domain id, 0-232 (default: parameter dds.domain_id)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--qos-profiles", qos_file, "Fast DDS XML profiles file")->capture_default_str();
+  std::vector<std::pair<const ParamFlag*, std::string>> flag_values;
+  std::vector<std::string> flag_storage(spec.flags.size());
+  std::vector<CLI::Option*> flag_options(spec.flags.size());
+  for (std::size_t i = 0; i < spec.flags.size(); ++i) {
+    const ParamFlag& f = spec.flags[i];
+    flag_options[i] = f.is_switch
+                          ? app.add_flag(f.flag)->description(f.help + " (parameter " + f.param + "=true)")
+                          : app.add_option(f.flag, flag_storage[i], f.help + " (parameter " + f.param + ")");
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    Params params = Params::from_yaml_file(params_file, spec.name);
+    for (std::size_t i = 0; i < spec.flags.size(); ++i)
+      if (flag_options[i]->count() > 0)
+        params.set(spec.flags[i].param, spec.flags[i].is_switch ? "true" : flag_storage[i],
+                   spec.flags[i].flag);
+    for (const std::string& o : overrides) params.set_override(o);
+
+    Node::Options opt;
+    opt.name = spec.name;
+    opt.domain_id = static_cast<int>(params.get_int("dds.domain_id", 0, 0, 232));
+    if (domain >= 0) opt.domain_id = domain;
+    opt.participant_profile = params.get_string("dds.participant_profile", "rehab_loopback");
+    opt.autostart = params.get_bool("lifecycle.autostart", false);
+    opt.diagnostics_period_s = params.get_double("diagnostics.period_s", 1.0, 0.05, 60.0);
+
+    load_profiles(qos_file);
+    Node node(opt);
+    std::unique_ptr<Component> component = factory(node, params);
+    params.check_all_declared();
+    std::cerr << prog << ": domain " << opt.domain_id << ", profile " << opt.participant_profile
+              << ", params " << params_file
+              << (opt.autostart ? ", autostart" : ", waiting for lifecycle commands") << "\n";
+    const int rc = node.run(*component);
+    component.reset();
+    return rc;
+  } catch (const InputError& e) {
+    std::cerr << prog << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const DdsError& e) {
+    std::cerr << prog << ": DDS error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << prog << ": internal error: " << e.what() << "\n";
+    return 3;
+  }
+}
+
+}  // namespace rehab::components

@@ -1,0 +1,50 @@
+// Whole-cycle mapping: the information the four extremes throw away. Inputs are the time-normalised shoulder
+// and elbow curves of an arm cycle (their Fourier coefficients) and the cycle's duration; outputs are the leg
+// curve's Fourier coefficients (hip, then knee). Ridge regression on standardised inputs, its strength chosen
+// by cross-validation over calibration trials (folds never split a trial).
+//
+//   Eigen::VectorXd u = rehab::whole_cycle_inputs(shoulder_curve, elbow_curve, duration_s, 4);
+//   rehab::WholeCycleMap map = rehab::fit_whole_cycle(U, Y, trial_of_row, 5, 4);
+//   Eigen::VectorXd leg_coefficients = map.predict(u);
+//   bool unusual = map.unusual(u);       // outside what calibration saw: do not map it
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace rehab {
+
+struct WholeCycleMap {
+  int arm_order = 0;
+  Eigen::VectorXd input_mean;   // per input
+  Eigen::VectorXd input_scale;  // per input (standard deviation; 1 where an input never varied)
+  Eigen::VectorXd output_mean;  // per output
+  Eigen::MatrixXd weights;      // inputs x outputs, on standardised inputs
+  double lambda = 0.0;          // ridge strength chosen by cross-validation
+  double cv_rmse_deg = 0.0;     // cross-validated leg-curve RMSE at lambda (hip and knee pooled)
+  Eigen::VectorXd input_min;    // calibration range of each input: predictions never extrapolate past it
+  Eigen::VectorXd input_max;
+  double distance_limit = 0.0;  // 1.5 x the largest calibration shape distance(); beyond it a cycle is unusual
+
+  bool empty() const { return weights.size() == 0; }
+  // Inputs are first clamped to the calibration range, so a slower or larger swing than calibration saw
+  // gives the nearest calibrated leg shape, never an extrapolated one.
+  Eigen::VectorXd predict(const Eigen::VectorXd& inputs) const;
+  // Root-mean-square of the standardised arm-shape inputs (duration excluded: pace is allowed to change).
+  double distance(const Eigen::VectorXd& inputs) const;
+  // An arm pattern calibration never saw: a shape beyond distance_limit, or a cycle shorter than 0.75 x the
+  // shortest calibration cycle (two arm swings per stride, tremor).
+  bool unusual(const Eigen::VectorXd& inputs) const;
+};
+
+// [shoulder Fourier coefficients, elbow Fourier coefficients, duration_s]; curves sampled at j / n.
+Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const Eigen::VectorXd& elbow_curve,
+                                   double duration_s, int arm_order);
+
+// Rows of `inputs` and `targets` are cycles; `groups[i]` is the trial of row i. Outputs whose columns hold
+// Fourier coefficients of two joints are weighted as the curve RMSE they produce (a0: 1, others: 1/2).
+// Throws InputError with fewer than 4 rows.
+WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
+                              const std::vector<int>& groups, int folds, int arm_order);
+
+}  // namespace rehab

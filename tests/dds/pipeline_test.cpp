@@ -1,0 +1,331 @@
+// The three real components on loopback: sensor bridge -> mapper -> actuator bridge, with a test participant
+// that drives the sensor bridge's lifecycle over the command topic and listens to every stream.
+// Checks: no arm sample lost (sequence audit on the arm stream and on the setpoints, which carry the arm
+// sample's sequence number), and every setpoint equal to rehab::run_online on the same trial.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/components/dds.hpp"
+#include "rehab/components/messages.hpp"
+#include "rehab/core/evaluation.hpp"
+#include "rehab/io/load.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+
+extern char** environ;
+
+namespace rehab::components {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using SteadyClock = std::chrono::steady_clock;
+
+// A child process with its output in a log file; killed (SIGKILL) if still running when destroyed.
+class Child final {
+ public:
+  Child(const std::string& name, std::vector<std::string> args, const fs::path& log)
+      : name_(name), log_(log) {
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_adddup2(&fa, 1, 2);
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    sigset_t none;
+    sigemptyset(&none);
+    posix_spawnattr_setsigmask(&attr, &none);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
+    const int rc = posix_spawn(&pid_, argv[0], &fa, &attr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&fa);
+    posix_spawnattr_destroy(&attr);
+    if (rc != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc));
+  }
+  ~Child() {
+    if (!exited_) {
+      kill(pid_, SIGKILL);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+
+  // Exit status once it has exited (128 + signal when killed by one).
+  std::optional<int> poll() {
+    if (exited_) return status_;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) != pid_) return std::nullopt;
+    exited_ = true;
+    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return status_;
+  }
+  std::optional<int> wait_for_exit(std::chrono::milliseconds timeout) {
+    const auto end = SteadyClock::now() + timeout;
+    while (SteadyClock::now() < end) {
+      if (auto s = poll()) return s;
+      std::this_thread::sleep_for(20ms);
+    }
+    return poll();
+  }
+  std::string log() const {
+    std::ifstream in(log_);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  const std::string& name() const { return name_; }
+  pid_t pid() const { return pid_; }
+
+ private:
+  std::string name_;
+  fs::path log_;
+  pid_t pid_ = -1;
+  bool exited_ = false;
+  int status_ = 0;
+};
+
+// Last resort for a test that hangs in spite of its bounded waits: kills the registered children, then
+// aborts.
+class Watchdog final {
+ public:
+  explicit Watchdog(std::chrono::seconds limit)
+      : thread_([this, limit] {
+          std::unique_lock<std::mutex> lock(mutex_);
+          if (cv_.wait_for(lock, limit, [this] { return done_; })) return;
+          for (pid_t p : pids_) kill(p, SIGKILL);
+          std::fprintf(stderr, "watchdog: test exceeded %lld s; children killed\n",
+                       static_cast<long long>(limit.count()));
+          std::abort();
+        }) {}
+  ~Watchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_one();
+    thread_.join();
+  }
+  void watch(pid_t pid) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    pids_.push_back(pid);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  std::vector<pid_t> pids_;
+  std::thread thread_;
+};
+
+template <class Msg>
+class Collector final {
+ public:
+  void add(Msg&& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    items_.push_back(std::move(m));
+  }
+  std::size_t size() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return items_.size();
+  }
+  std::vector<Msg> items() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return items_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<Msg> items_;
+};
+
+std::string bandai(int i) {
+  return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) +
+         ".bvh";
+}
+
+TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
+  const auto t_start = SteadyClock::now();
+  const int domain = 10 + static_cast<int>(getpid() % 200);
+  const fs::path dir = fs::temp_directory_path() / ("rehab_dds_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+
+  // The model and the reference run, computed here exactly as `rehab evaluate` does.
+  std::vector<Trial> calib;
+  for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+  const auto model = std::make_shared<const Model>(calibration::calibrate(calib, MethodParams{}).model);
+  const fs::path model_file = dir / "model.yaml";
+  io::save_model(*model, model_file.string());
+  const std::string trial_file = bandai(8);
+  const Trial trial = io::load_trial(trial_file, io::LoadOptions{});
+  const TrialRun reference = run_online(model, model->params.mode, trial);
+  const std::size_t n = trial.size();
+  ASSERT_GT(n, 500u);
+  ASSERT_FALSE(reference.mapped.empty());
+  for (std::size_t i = 0; i < n; ++i) {  // the wire's nanosecond stamps carry this trial's times exactly
+    const auto s = to_stamp(trial.time_s[i]);
+    ASSERT_TRUE(s);
+    ASSERT_EQ(to_seconds(*s), trial.time_s[i]) << i;
+  }
+
+  // The test's own participant, on the loopback-only profile like the components.
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Collector<sensor_msgs::msg::JointState> arm, setpoints, actuator;
+  Collector<trajectory_msgs::msg::JointTrajectory> cycles;
+  Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
+  using JS = sensor_msgs::msg::JointState;
+  using JSP = sensor_msgs::msg::JointStatePubSubType;
+  Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
+  Reader<JS, JSP> sp_reader(participant, topics::kLegSetpoints, [&](JS&& m) { setpoints.add(std::move(m)); });
+  Reader<JS, JSP> act_reader(participant, topics::kActuatorJointStates,
+                             [&](JS&& m) { actuator.add(std::move(m)); });
+  Reader<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType> cycle_reader(
+      participant, topics::kRestoredCycle,
+      [&](trajectory_msgs::msg::JointTrajectory&& m) { cycles.add(std::move(m)); });
+  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
+      participant, topics::kDiagnostics,
+      [&](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics.add(std::move(m)); });
+  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
+      participant, topics::kLifecycleCommand);
+
+  const std::string bin = REHAB_BIN_DIR;
+  const std::string dom = std::to_string(domain);
+  Watchdog watchdog(180s);
+  std::vector<std::unique_ptr<Child>> children;
+  children.push_back(std::make_unique<Child>(
+      "mapper",
+      std::vector<std::string>{bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()},
+      dir / "mapper.log"));
+  children.push_back(std::make_unique<Child>(
+      "actuator_bridge", std::vector<std::string>{bin + "/rehab-actuator-bridge", "--domain", dom},
+      dir / "actuator_bridge.log"));
+  children.push_back(std::make_unique<Child>(
+      "sensor_bridge",
+      std::vector<std::string>{bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed",
+                               "4", "--param", "lifecycle.autostart=false", "--param",
+                               "replay.min_subscribers=2"},
+      dir / "sensor_bridge.log"));
+  for (auto& c : children) watchdog.watch(c->pid());
+  auto logs = [&] {
+    std::string s;
+    for (auto& c : children) s += "--- " + c->name() + " ---\n" + c->log();
+    return s;
+  };
+  // Waits for `ready`, failing early when a component exits.
+  auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
+                        const char* what) {
+    const auto end = SteadyClock::now() + timeout;
+    while (SteadyClock::now() < end) {
+      if (ready()) return true;
+      for (auto& c : children)
+        if (auto s = c->poll()) {
+          ADD_FAILURE() << c->name() << " exited with " << *s << " while waiting for " << what << "\n"
+                        << logs();
+          return false;
+        }
+      std::this_thread::sleep_for(10ms);
+    }
+    ADD_FAILURE() << "timed out waiting for " << what << "\n" << logs();
+    return false;
+  };
+  auto send = [&](const std::string& node, std::uint8_t transition) {
+    rehab_msgs::msg::LifecycleCommand c;
+    c.node(node);
+    c.transition(transition);
+    ASSERT_TRUE(command.write(c));
+  };
+
+  ASSERT_TRUE(wait_until(
+      [&] { return command.matched() >= 3 && sp_reader.matched() >= 1 && act_reader.matched() >= 1; }, 30s,
+      "discovery of the three components"));
+  send("sensor_bridge", rehab_msgs::msg::LifecycleCommand_Constants::CONFIGURE);
+  ASSERT_TRUE(
+      wait_until([&] { return arm_reader.matched() >= 1; }, 20s, "the configured sensor bridge's writer"));
+  send("sensor_bridge", rehab_msgs::msg::LifecycleCommand_Constants::ACTIVATE);
+  const auto replay_budget =
+      std::chrono::milliseconds(static_cast<long>(trial.duration_s() / 4.0 * 1000.0)) + 30s;
+  ASSERT_TRUE(wait_until([&] { return setpoints.size() >= n && arm.size() >= n; }, replay_budget,
+                         "one setpoint per arm sample"));
+  std::this_thread::sleep_for(300ms);  // anything extra would arrive now (and fail the counts below)
+  send("", rehab_msgs::msg::LifecycleCommand_Constants::SHUTDOWN);
+  for (auto& c : children) {
+    const auto s = c->wait_for_exit(15s);
+    ASSERT_TRUE(s.has_value()) << c->name() << " did not exit after SHUTDOWN\n" << logs();
+    EXPECT_EQ(*s, 0) << c->name() << "\n" << logs();
+  }
+
+  // Sequence audit: every arm sample, once, in order; one setpoint per arm sample with its number and stamp.
+  const auto arm_msgs = arm.items();
+  const auto sp_msgs = setpoints.items();
+  ASSERT_EQ(arm_msgs.size(), n);
+  ASSERT_EQ(sp_msgs.size(), n);
+  std::size_t exact = 0, valid = 0;
+  double max_diff = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(parse_seq_frame_id(arm_msgs[i].header().frame_id()), i) << "arm sample " << i;
+    ASSERT_EQ(parse_seq_frame_id(sp_msgs[i].header().frame_id()), i) << "setpoint " << i;
+    ASSERT_EQ(to_seconds(sp_msgs[i].header().stamp()), trial.time_s[i]) << i;
+    const LegSetpoint& ref = reference.setpoints[i];
+    const auto& pos = sp_msgs[i].position();
+    ASSERT_EQ(pos.size(), ref.valid ? 2u : 0u) << "setpoint " << i << " validity";
+    if (!ref.valid) continue;
+    ++valid;
+    const double d = std::max(std::abs(pos[0] - ref.hip_deg), std::abs(pos[1] - ref.knee_deg));
+    max_diff = std::max(max_diff, d);
+    exact += pos[0] == ref.hip_deg && pos[1] == ref.knee_deg;
+  }
+  EXPECT_GT(valid, n / 2);
+  EXPECT_LE(max_diff, 1e-9);
+  EXPECT_EQ(exact, valid) << "setpoints not bit-exact (max difference " << max_diff << ")";
+
+  // One restored cycle per accepted arm cycle; the actuator followed within its limits; diagnostics from all.
+  EXPECT_EQ(cycles.size(), reference.mapped.size());
+  const auto act = actuator.items();
+  EXPECT_GT(act.size(), 10u);
+  for (const auto& s : act) {
+    ASSERT_EQ(s.position().size(), 2u);
+    EXPECT_GE(s.position()[0], -30.0);
+    EXPECT_LE(s.position()[0], 60.0);
+    EXPECT_GE(s.position()[1], -5.0);
+    EXPECT_LE(s.position()[1], 80.0);
+  }
+  std::set<std::string> reporting;
+  for (const auto& a : diagnostics.items())
+    for (const auto& st : a.status()) reporting.insert(st.name());
+  EXPECT_EQ(reporting,
+            (std::set<std::string>{"rehab/actuator_bridge", "rehab/mapper", "rehab/sensor_bridge"}));
+
+  const double elapsed = std::chrono::duration<double>(SteadyClock::now() - t_start).count();
+  std::cout << "replayed " << n << " samples (" << trial.duration_s() << " s at x4), " << valid
+            << " valid setpoints, " << exact << " bit-exact, " << cycles.size() << " cycles, " << act.size()
+            << " actuator states, " << elapsed << " s\n";
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rehab::components

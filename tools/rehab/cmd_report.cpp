@@ -1,0 +1,89 @@
+// `rehab report`, and the one call behind `calibrate --report` and `evaluate --report`: load (or take) the
+// trials, replay them in every mode, hand the in-memory session to rehab::report.
+#include <unistd.h>
+
+#include <iostream>
+#include <set>
+
+#include "commands.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "rehab/report/html.hpp"
+
+namespace rehab::cli {
+
+namespace {
+
+// In words, for the page: whether the scores are in-sample, judged by the trials' hashes.
+std::string protocol_of(const Model& model, const std::vector<LoadedTrial>& loaded) {
+  std::set<std::string> calibration;
+  for (const InputProvenance& in : model.provenance.inputs) calibration.insert(in.sha256);
+  std::size_t seen = 0;
+  for (const LoadedTrial& lt : loaded) seen += calibration.count(lt.sha256);
+  if (seen == loaded.size()) return "fixed model, in-sample (the model was calibrated on these trials)";
+  if (seen == 0) return "fixed model, out of sample (the model was calibrated on other trials)";
+  return "fixed model, partly in-sample (" + std::to_string(seen) + " of " + std::to_string(loaded.size()) +
+         " trials were calibration trials)";
+}
+
+// The model's own calibration inputs, when no session is named: they must still be there, unchanged.
+std::vector<std::string> calibration_inputs(const Model& model, const std::string& model_path) {
+  std::vector<std::string> paths;
+  for (const InputProvenance& in : model.provenance.inputs) paths.push_back(in.path);
+  require(!paths.empty(), model_path + ": the model lists no calibration inputs; name the session's trials");
+  return paths;
+}
+
+}  // namespace
+
+void write_session_report(const std::string& dir, const std::string& title,
+                          std::shared_ptr<const Model> model, const std::string& model_path,
+                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary) {
+  const report::Progress progress(std::cerr, isatty(STDERR_FILENO) != 0);
+  std::vector<report::TrialRef> refs;
+  for (const LoadedTrial& lt : loaded) refs.push_back({lt.path, lt.sha256, &lt.trial, model});
+  report::Session session = report::replay(refs, model, primary.value_or(model->params.mode), progress);
+  session.title = title;
+  session.protocol = protocol_of(*model, loaded);
+  session.model_path = model_path;
+  session.command = invocation();
+  session.created_utc = utc_now_iso8601();
+  const report::ReportFiles files = report::write_report(session, dir, progress);
+  std::cout << "Report written to " << files.index_html << " (" << files.figures.size() << " figures)\n";
+}
+
+void write_session_report(const std::string& dir, const std::string& title, const std::string& model_path,
+                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary) {
+  write_session_report(dir, title, std::make_shared<const Model>(io::load_model(model_path)), model_path,
+                       loaded, primary);
+}
+
+void add_report_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "report", "Write an HTML report with the paper's figures and Tables I-III for a model and a session");
+  auto model_path = std::make_shared<std::string>();
+  auto sessions = std::make_shared<std::vector<std::string>>();
+  auto out = std::make_shared<std::string>();
+  auto mode_text = std::make_shared<std::string>();
+  auto opts = std::make_shared<InputOptions>();
+  cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`")->required();
+  cmd->add_option("sessions", *sessions, "Trial files or folders (default: the model's calibration trials)");
+  cmd->add_option("-o,--output", *out, "Folder for index.html, the PNG figures and the tables")->required();
+  cmd->add_option("--mode", *mode_text, "Mapping mode that leads the tables (default: the model's)");
+  opts->add_to(*cmd);
+  cmd->callback([=] {
+    std::optional<MapperMode> primary;
+    if (!mode_text->empty()) {
+      primary = parse_mapper_mode(*mode_text);
+      require(primary.has_value(), "--mode: '" + *mode_text + "' is not one of " + mapper_mode_names());
+    }
+    auto model = std::make_shared<const Model>(io::load_model(*model_path));
+    const std::vector<std::string> inputs =
+        sessions->empty() ? calibration_inputs(*model, *model_path) : *sessions;
+    const std::vector<LoadedTrial> loaded = load_inputs(inputs, opts->load_options());
+    write_session_report(*out, sessions->empty() ? "Calibration trials" : "Session", model, *model_path,
+                         loaded, primary);
+  });
+}
+
+}  // namespace rehab::cli

@@ -1,0 +1,34 @@
+// The report's figures, one function per kind, each built from plot.hpp pieces (docs/REPORT.md shows
+// what each one says). They only read the Session; render() and write_png() turn them into files.
+#pragma once
+
+#include "rehab/report/plot.hpp"
+#include "rehab/report/session.hpp"
+
+namespace rehab::report {
+
+// 1 (paper Fig. 3): each joint's rate of change over one trial, the band-pass bounds, rejected samples.
+Figure rate_filter_figure(const SessionTrial& trial);
+
+// 2 (paper Fig. 4): the calibration feature vectors in four 2-D views, coloured by k-means cluster, the
+// representative clusters' centres marked.
+Figure feature_figure(const Model& model);
+
+// 3: the reference curve of each representative cluster, hip and knee: the cluster's mean time-normalised
+// curve (when `members` holds the calibration cycles) and its Fourier fit; the baseline's mean curve.
+Figure reference_curves_figure(const Model& model, const CalibrationCurves& members);
+
+// 4 (paper Figs. 5-6): the real leg and every mode's output translated back one cycle, hip and knee.
+Figure restoration_figure(const SessionTrial& trial, MapperMode primary);
+
+// 5 (paper Fig. 7): the arm and the leg the rig plays at the same time (no shift), with the shoulder and
+// played hip peaks of each cycle marked (Table III).
+Figure arm_leg_figure(const SessionTrial& trial, MapperMode primary);
+
+// 6a: per-cycle hip and knee RMSE and phase error over the whole session, every mode.
+Figure cycle_error_figure(const Session& session);
+
+// 6b: histograms of the Table I residuals y' - y per component, beside the paper's normal law.
+Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals);
+
+}  // namespace rehab::report

@@ -1,0 +1,41 @@
+// The report on disk: DIR/index.html (self-contained: relative image paths, no scripts, no network, print
+// CSS), the PNG figures it shows, and Tables I-III (plus the model summary) as CSV and Markdown.
+//
+//   rehab::report::write_report(session, "out/demo");   // -> out/demo/index.html
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "rehab/report/session.hpp"
+
+namespace rehab::report {
+
+// A table as text cells, the one form the HTML, CSV and Markdown writers share.
+struct Table {
+  std::string id;     // file stem: "table2" -> table2.csv
+  std::string title;  // "Table II - error of lower-limb restoration"
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::string note;  // shown under the table
+};
+
+// Tables I-III beside the paper's values and the baseline, the model summary, the per-trial figures.
+std::vector<Table> report_tables(const Session& session);
+// One sentence per non-baseline mode: whether it beats the baseline on both hip and knee RMSE, plainly.
+std::vector<std::string> baseline_verdicts(const Session& session);
+
+std::string to_csv(const Table& table);       // RFC 4180 quoting
+std::string to_markdown(const Table& table);  // GitHub pipe table with its title
+
+struct ReportFiles {
+  std::string index_html;
+  std::vector<std::string> figures;  // PNG paths written
+  std::vector<std::string> tables;   // CSV and Markdown paths written
+};
+
+// Creates DIR and writes everything. A figure that cannot be drawn (e.g. no scored cycle) is named on the
+// page with the reason instead of an image. Throws InputError naming the path when a file cannot be written.
+ReportFiles write_report(const Session& session, const std::string& dir, const Progress& progress = {});
+
+}  // namespace rehab::report

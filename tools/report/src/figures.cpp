@@ -1,0 +1,464 @@
+#include "rehab/report/figures.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "rehab/core/cycles.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab/core/paper_figures.hpp"
+#include "rehab/core/rate_filter.hpp"
+
+namespace rehab::report {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kFeatureNames[4] = {"y1 hip trough", "y2 hip peak", "y3 knee peak", "y4 knee trough"};
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string file_name(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// Every mode keeps one colour and dash in every figure; the real (recorded) leg is always black.
+Series mode_series(MapperMode mode, std::string label) {
+  const auto& modes = all_mapper_modes();
+  const auto index = static_cast<std::size_t>(std::find(modes.begin(), modes.end(), mode) - modes.begin());
+  Series s;
+  s.label = std::move(label);
+  s.color = series_color(index);
+  s.line = index % 2 == 0 ? LineStyle::kSolid : LineStyle::kDashed;
+  return s;
+}
+
+void add_point(Series& s, double x, double y) {
+  s.x.push_back(x);
+  s.y.push_back(y);
+}
+
+void add_break(Series& s) { add_point(s, kNaN, kNaN); }
+
+std::string mode_name(MapperMode mode) { return std::string(to_string(mode)); }
+
+// Dotted vertical lines at the start of every accepted arm cycle: where each compared cycle begins.
+std::vector<RefLine> cycle_starts(const TrialRun& run) {
+  std::vector<RefLine> lines;
+  for (const MappedCycle& mc : run.mapped) {
+    RefLine l;
+    l.horizontal = false;
+    l.value = mc.span.t_begin;
+    l.line = LineStyle::kDotted;
+    l.line_width = 1;
+    l.label = lines.empty() ? "start of an accepted arm cycle" : "";
+    lines.push_back(l);
+  }
+  return lines;
+}
+
+Series channel_series(const Trial& t, Channel c, std::string label, Color color, LineStyle style, int width) {
+  Series s;
+  s.label = std::move(label);
+  s.color = color;
+  s.line = style;
+  s.line_width = width;
+  s.x = t.time_s;
+  s.y = t.angle(c);
+  return s;
+}
+
+}  // namespace
+
+Figure rate_filter_figure(const SessionTrial& st) {
+  const Trial& t = *st.ref.trial;
+  const Model& model = *st.ref.model;
+  const auto masks = usable_masks(t, model.rate_bounds, model.params.rate_filter);
+  Figure f;
+  f.title = "1. Rate of change of each joint angle and the band-pass filter - " + file_name(st.ref.path);
+  f.rows = 2;
+  f.cols = 2;
+  f.footnote =
+      "Rate = backward difference of the angle. A sample whose rate (against the last accepted sample) "
+      "lies outside the band is a disturbance: never used as a feature.";
+  for (std::size_t c = 0; c < kChannelCount; ++c) {
+    const std::vector<double> rates = backward_rates(t.angles_deg[c], t.rate_hz);
+    Panel p;
+    p.title = std::string(kChannelNames[c]) + (c < 2 ? " (arm)" : " (leg)");
+    p.x.label = "time (s)";
+    p.y.label = "rate of change (deg/s)";
+    Series rate;
+    rate.label = "rate of change";
+    rate.color = okabe_ito::kBlue;
+    rate.x = t.time_s;
+    rate.y = rates;
+    Series rejected;
+    rejected.color = okabe_ito::kVermillion;
+    rejected.line = LineStyle::kNone;
+    rejected.marker = Marker::kCross;
+    rejected.marker_radius = 5;
+    for (std::size_t i = 0; i < t.size(); ++i)
+      if (!masks[c][i] && std::isfinite(t.angles_deg[c][i]) && std::isfinite(rates[i]))
+        add_point(rejected, t.time_s[i], rates[i]);
+    rejected.label = "rejected sample (" + std::to_string(rejected.x.size()) + ")";
+    p.series = {rate, rejected};
+    const RateBounds& b = model.rate_bounds[c];
+    RefLine lo{true,
+               b.lower_deg_s,
+               "band [" + fmt("%.0f", b.lower_deg_s) + ", " + fmt("%.0f", b.upper_deg_s) + "] deg/s",
+               okabe_ito::kBlack,
+               LineStyle::kDashed,
+               2};
+    RefLine hi{true, b.upper_deg_s, "", okabe_ito::kBlack, LineStyle::kDashed, 2};
+    p.lines = {lo, hi};
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure feature_figure(const Model& m) {
+  require(
+      m.calibration_features.rows() > 0 && m.calibration_features.cols() == 8 &&
+          static_cast<Eigen::Index>(m.calibration_labels.size()) == m.calibration_features.rows(),
+      "model: calibration_features / calibration_labels are missing or inconsistent: cannot draw figure 2");
+  struct View {
+    int x, y;
+    const char *title, *x_label, *y_label;
+  };
+  const View views[4] = {
+      {0, 1, "arm: shoulder", "x1 shoulder trough (deg)", "x2 shoulder peak (deg)"},
+      {2, 3, "arm: elbow", "x3 elbow trough (deg)", "x4 elbow peak (deg)"},
+      {4, 5, "leg: hip", "y1 hip trough (deg)", "y2 hip peak (deg)"},
+      {7, 6, "leg: knee", "y4 knee trough (deg)", "y3 knee peak (deg)"},
+  };
+  const std::size_t k = m.cluster_sizes.size();
+  Figure f;
+  f.title =
+      "2. Feature vectors of the calibration cycles, coloured by k-means cluster (k = " + std::to_string(k) +
+      ", " + std::to_string(m.calibration_features.rows()) + " cycles)";
+  f.rows = 2;
+  f.cols = 2;
+  f.footnote =
+      "Each point is one gait cycle's trough/peak pair. Large outlined diamonds R1-R4: centres of the 4 "
+      "representative clusters, whose mean leg vectors are the reference vectors.";
+  const Marker shapes[4] = {Marker::kCircle, Marker::kSquare, Marker::kTriangle, Marker::kDiamond};
+  for (int v = 0; v < 4; ++v) {
+    Panel p;
+    p.title = views[v].title;
+    p.x.label = views[v].x_label;
+    p.y.label = views[v].y_label;
+    for (std::size_t c = 0; c < k; ++c) {
+      Series s;
+      s.color = series_color(c);
+      s.line = LineStyle::kNone;
+      s.marker = shapes[(c + c / 8) % 4];
+      s.marker_radius = 4;
+      const auto ref = std::find(m.representatives.begin(), m.representatives.end(), static_cast<int>(c));
+      if (v == 0)  // one legend, in the first panel
+        s.label =
+            "cluster " + std::to_string(c + 1) + " (" + std::to_string(m.cluster_sizes[c]) + ")" +
+            (ref != m.representatives.end() ? " = R" + std::to_string(ref - m.representatives.begin() + 1)
+                                            : "");
+      for (Eigen::Index i = 0; i < m.calibration_features.rows(); ++i)
+        if (m.calibration_labels[static_cast<std::size_t>(i)] == static_cast<int>(c))
+          add_point(s, m.calibration_features(i, views[v].x), m.calibration_features(i, views[v].y));
+      p.series.push_back(s);
+    }
+    for (std::size_t j = 0; j < m.representatives.size(); ++j) {
+      const auto c = static_cast<std::size_t>(m.representatives[j]);
+      Series centre;
+      centre.color = series_color(c);
+      centre.line = LineStyle::kNone;
+      centre.marker = Marker::kDiamond;
+      centre.marker_radius = 9;
+      centre.outlined = true;
+      add_point(centre, m.cluster_centroids(static_cast<Eigen::Index>(c), views[v].x),
+                m.cluster_centroids(static_cast<Eigen::Index>(c), views[v].y));
+      p.series.push_back(centre);
+      p.notes.push_back({centre.x[0], centre.y[0], "R" + std::to_string(j + 1), okabe_ito::kBlack});
+    }
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure reference_curves_figure(const Model& m, const CalibrationCurves& members) {
+  require(!m.reference_curves.empty() && m.reference_curves.size() == m.representatives.size(),
+          "model: reference curves missing or not one per representative: cannot draw figure 3");
+  for (int c : m.representatives)
+    require(c >= 0 && static_cast<std::size_t>(c) < m.cluster_sizes.size(),
+            "model: representative cluster " + std::to_string(c) + " does not exist: cannot draw figure 3");
+  require(members.hip.size() == members.knee.size() &&
+              (members.hip.empty() || members.hip.size() == m.calibration_labels.size()),
+          "figure 3: calibration curves do not match the model's calibration cycles");
+  Figure f;
+  f.title = "3. Reference curves of the representative clusters: mean cycle and its Fourier fit";
+  f.cols = 2;
+  f.footnote =
+      "x: % of the arm-defined gait cycle (0 = shoulder swings forward through mid-range, not foot strike). "
+      "Dots: the cluster's mean curve; line: its Fourier fit (order " +
+      std::to_string(m.params.reference.fourier_order) + ").";
+  constexpr int kFine = 200;
+  for (int joint = 0; joint < 2; ++joint) {
+    Panel p;
+    p.title = joint == 0 ? "hip" : "knee";
+    p.x.label = "gait cycle (%)";
+    p.y.label = std::string(joint == 0 ? "hip" : "knee") + " flexion (deg)";
+    p.x.min = 0.0;
+    p.x.max = 100.0;
+    for (std::size_t j = 0; j < m.reference_curves.size(); ++j) {
+      const int cluster = m.representatives[j];
+      const FourierSeries& fs = joint == 0 ? m.reference_curves[j].hip : m.reference_curves[j].knee;
+      Series fit;
+      fit.color = series_color(static_cast<std::size_t>(cluster));
+      fit.label = "R" + std::to_string(j + 1) + " (cluster " + std::to_string(cluster + 1) + ", " +
+                  std::to_string(m.cluster_sizes[static_cast<std::size_t>(cluster)]) + " cycles)";
+      for (int i = 0; i <= kFine; ++i)
+        add_point(fit, 100.0 * i / kFine, fs.evaluate(static_cast<double>(i) / kFine));
+      if (!members.hip.empty()) {
+        Series mean;
+        mean.color = fit.color;
+        mean.line = LineStyle::kNone;
+        mean.marker = Marker::kCircle;
+        mean.marker_radius = 3;
+        const auto& curves = joint == 0 ? members.hip : members.knee;
+        Eigen::VectorXd sum = Eigen::VectorXd::Zero(curves.front().size());
+        int n = 0;
+        for (std::size_t i = 0; i < curves.size(); ++i)
+          if (m.calibration_labels[i] == cluster) {
+            sum += curves[i];
+            ++n;
+          }
+        for (Eigen::Index i = 0; i < sum.size() && n > 0; i += 2)  // every other point: dots stay apart
+          add_point(mean, 100.0 * static_cast<double>(i) / static_cast<double>(sum.size()), sum[i] / n);
+        p.series.push_back(mean);
+      }
+      p.series.push_back(fit);
+    }
+    Series base;
+    base.label = "all cycles (baseline's curve)";
+    base.color = okabe_ito::kBlack;
+    base.line = LineStyle::kDashed;
+    const FourierSeries& mean_fs = joint == 0 ? m.mean_curve.hip : m.mean_curve.knee;
+    for (int i = 0; i <= kFine; ++i)
+      add_point(base, 100.0 * i / kFine, mean_fs.evaluate(static_cast<double>(i) / kFine));
+    p.series.push_back(base);
+    f.panels.push_back(p);
+  }
+  if (members.hip.empty())
+    f.footnote =
+        "x: % of the arm-defined gait cycle. Lines: Fourier fits stored in the model (the calibration "
+        "trials are not in this session, so the mean curves are not shown).";
+  return f;
+}
+
+Figure restoration_figure(const SessionTrial& st, MapperMode primary) {
+  const Trial& t = *st.ref.trial;
+  Figure f;
+  f.title = "4. Restored vs real leg, output translated back one cycle - " + file_name(st.ref.path);
+  f.rows = 2;
+  f.footnote =
+      "The curve restored from arm cycle i plays during cycle i+1; here it is moved back onto cycle i, the "
+      "cycle it was computed from, exactly as Table II scores it.";
+  for (Channel c : {Channel::kHip, Channel::kKnee}) {
+    const bool hip = c == Channel::kHip;
+    Panel p;
+    p.title = hip ? "hip" : "knee";
+    p.x.label = "time (s)";
+    p.y.label = std::string(hip ? "hip" : "knee") + " flexion (deg)";
+    p.series.push_back(channel_series(t, c, "real leg (recorded)", okabe_ito::kBlack, LineStyle::kSolid, 3));
+    for (const auto& [mode, run] : st.runs) {
+      Series s =
+          mode_series(mode, mode_name(mode) + (mode == primary ? " output (leading mode)" : " output"));
+      std::map<long, const MappedCycle*> by_id;
+      for (const MappedCycle& mc : run.mapped) by_id[mc.id] = &mc;
+      long current = -2;
+      for (const LegSetpoint& sp : run.setpoints) {
+        const auto it = by_id.find(sp.source_cycle);
+        if (!sp.valid || it == by_id.end()) continue;
+        const MappedCycle& mc = *it->second;
+        const double tau = sp.t - mc.start_t;
+        if (tau < 0.0 || tau >= mc.span.duration()) continue;  // not scored: not drawn
+        if (sp.source_cycle != current) add_break(s);
+        current = sp.source_cycle;
+        add_point(s, mc.span.t_begin + tau, hip ? sp.hip_deg : sp.knee_deg);
+      }
+      p.series.push_back(s);
+    }
+    p.lines = cycle_starts(st.runs.at(primary));
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
+  const Trial& t = *st.ref.trial;
+  const TrialRun& run = st.runs.at(primary);
+  Figure f;
+  f.title = "5. Arm and the leg the rig plays, in real time (no shift) - " + file_name(st.ref.path);
+  f.rows = 3;
+  f.footnote = "Triangles: shoulder peak of each arm cycle, and peak of the hip curve played (" +
+               mode_name(primary) + ") - Table III output is the time between them within a cycle.";
+  Panel arm;
+  arm.title = "driving arm (recorded)";
+  arm.x.label = "time (s)";
+  arm.y.label = "flexion (deg)";
+  arm.series.push_back(
+      channel_series(t, Channel::kShoulder, "shoulder", okabe_ito::kBlack, LineStyle::kSolid, 2));
+  arm.series.push_back(channel_series(t, Channel::kElbow, "elbow", kGrey, LineStyle::kSolid, 2));
+  Series shoulder_peaks;
+  shoulder_peaks.label = "shoulder peak";
+  shoulder_peaks.color = okabe_ito::kOrange;
+  shoulder_peaks.line = LineStyle::kNone;
+  shoulder_peaks.marker = Marker::kTriangle;
+  shoulder_peaks.marker_radius = 7;
+  shoulder_peaks.outlined = true;
+  for (const MappedCycle& mc : run.mapped)
+    add_point(shoulder_peaks, mc.span.t_begin + mc.arm.phase[1] * mc.span.duration(), mc.arm.value[1]);
+  arm.series.push_back(shoulder_peaks);
+  arm.lines = cycle_starts(run);
+  f.panels.push_back(arm);
+
+  for (Channel c : {Channel::kHip, Channel::kKnee}) {
+    const bool hip = c == Channel::kHip;
+    Panel p;
+    p.title = std::string(hip ? "hip" : "knee") + " as played by the rig";
+    p.x.label = "time (s)";
+    p.y.label = std::string(hip ? "hip" : "knee") + " flexion (deg)";
+    p.series.push_back(
+        channel_series(t, c, "real leg (recorded, for reference)", kGrey, LineStyle::kSolid, 2));
+    for (const auto& [mode, mode_run] : st.runs) {
+      Series s = mode_series(mode, mode_name(mode) + " setpoints");
+      for (const LegSetpoint& sp : mode_run.setpoints) {
+        if (sp.valid)
+          add_point(s, sp.t, hip ? sp.hip_deg : sp.knee_deg);
+        else
+          add_break(s);
+      }
+      p.series.push_back(s);
+    }
+    if (hip) {
+      Series peaks = shoulder_peaks;
+      peaks.label = "played hip peak (" + mode_name(primary) + ")";
+      peaks.x.clear();
+      peaks.y.clear();
+      std::map<long, std::pair<double, double>> best;  // source cycle -> (t, hip)
+      for (const LegSetpoint& sp : run.setpoints) {
+        if (!sp.valid) continue;
+        auto [it, fresh] = best.emplace(sp.source_cycle, std::make_pair(sp.t, sp.hip_deg));
+        if (!fresh && sp.hip_deg > it->second.second) it->second = {sp.t, sp.hip_deg};
+      }
+      for (const auto& [id, pt] : best) add_point(peaks, pt.first, pt.second);
+      p.series.push_back(peaks);
+    }
+    p.lines = cycle_starts(run);
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure cycle_error_figure(const Session& session) {
+  // One x position per scored cycle of any mode, in input order, so the modes line up.
+  std::map<std::pair<std::string, long>, int> index;
+  for (const SessionTrial& st : session.trials) {
+    std::set<long> ids;
+    for (const auto& [mode, s] : session.summaries)
+      for (const CycleScore& c : s.cycles)
+        if (c.trial == st.ref.trial->name) ids.insert(c.cycle);
+    for (long id : ids)
+      index.emplace(std::make_pair(st.ref.trial->name, id), static_cast<int>(index.size()) + 1);
+  }
+  Figure f;
+  f.title = "6a. Error of every scored cycle over the session (" + std::to_string(index.size()) +
+            " cycles, " + std::to_string(session.trials.size()) + " trials)";
+  f.rows = 3;
+  f.footnote =
+      "Cycles of all trials in input order. RMSE: restored (translated back one cycle) minus real leg. "
+      "Phase error: restored minus real knee-peak time, % of the cycle.";
+  struct Row {
+    const char* title;
+    const char* unit;
+    double CycleScore::*field;
+  };
+  const Row rows[3] = {{"hip RMSE per cycle", "hip RMSE (deg)", &CycleScore::hip_rmse_deg},
+                       {"knee RMSE per cycle", "knee RMSE (deg)", &CycleScore::knee_rmse_deg},
+                       {"phase error per cycle", "phase error (% of cycle)", &CycleScore::phase_error_pct}};
+  for (int r = 0; r < 3; ++r) {
+    Panel p;
+    p.title = rows[r].title;
+    p.x.label = "cycle number in the session";
+    p.y.label = rows[r].unit;
+    p.y.include_zero = true;
+    for (const auto& [mode, s] : session.summaries) {
+      std::string overall = r == 0   ? "session RMSE " + fmt("%.2f", s.hip.rmse_deg) + " deg"
+                            : r == 1 ? "session RMSE " + fmt("%.2f", s.knee.rmse_deg) + " deg"
+                                     : "mean " + fmt("%.1f", s.phase_error_pct.mean) + " +/- " +
+                                           fmt("%.1f", s.phase_error_pct.std) + " %";
+      Series line = mode_series(mode, mode_name(mode) + ": " + overall);
+      line.line_width = 1;
+      line.marker = Marker::kCircle;
+      line.marker_radius = 3;
+      std::vector<std::pair<int, double>> pts;
+      for (const CycleScore& c : s.cycles) pts.push_back({index.at({c.trial, c.cycle}), c.*rows[r].field});
+      std::sort(pts.begin(), pts.end());
+      for (const auto& [x, y] : pts) add_point(line, x, y);
+      p.series.push_back(line);
+    }
+    if (r == 2) p.lines.push_back({true, 0.0, "", okabe_ito::kBlack, LineStyle::kSolid, 1});
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals) {
+  require(!residuals.empty(), "figure 6b: no scored cycles, so no Table I residuals to draw");
+  Figure f;
+  f.title = "6b. Table I: residuals y' - y of the linear map over the session's cycles (" +
+            std::to_string(residuals.size()) + " cycles)";
+  f.rows = 2;
+  f.cols = 2;
+  f.footnote =
+      "y' = T x + b from the arm's troughs and peaks, y = the real leg's. Dashed: the paper's Table I spread "
+      "as a normal law, scaled to the same number of cycles.";
+  for (int j = 0; j < 4; ++j) {
+    std::vector<double> v;
+    for (const auto& r : residuals) v.push_back(r[j]);
+    double mean = 0.0, ss = 0.0, reach = 3.0 * paper::kTable1Std[j];
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    for (double x : v) {
+      ss += (x - mean) * (x - mean);
+      reach = std::max(reach, std::abs(x));
+    }
+    const double sd = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
+    const int bins = 24;
+    Series h = histogram(v, bins, "ours: mean " + fmt("%.2f", mean) + ", std " + fmt("%.2f", sd) + " deg",
+                         okabe_ito::kSkyBlue, -reach, reach);
+    Series law;
+    law.label = "paper: std " + fmt("%.2f", paper::kTable1Std[j]) + " deg";
+    law.color = okabe_ito::kBlack;
+    law.line = LineStyle::kDashed;
+    const double width = 2.0 * reach / bins, s = paper::kTable1Std[j], mu = paper::kTable1Mean[j];
+    for (int i = 0; i <= 200; ++i) {
+      const double x = -reach + 2.0 * reach * i / 200.0;
+      add_point(law, x,
+                static_cast<double>(v.size()) * width * std::exp(-0.5 * std::pow((x - mu) / s, 2)) /
+                    (s * std::sqrt(2.0 * M_PI)));
+    }
+    Panel p;
+    p.title = kFeatureNames[j];
+    p.x.label = "residual y' - y (deg)";
+    p.y.label = "cycles";
+    p.series = {h, law};
+    p.lines.push_back({false, 0.0, "", okabe_ito::kBlack, LineStyle::kSolid, 1});
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+}  // namespace rehab::report

@@ -1,0 +1,524 @@
+#include "rehab/report/html.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+#include "rehab/core/error.hpp"
+#include "rehab/core/paper_figures.hpp"
+#include "rehab/report/figures.hpp"
+#include "rehab/version.hpp"
+
+namespace rehab::report {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fmt(const char* f, double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+std::string pm(double mean, double std, const char* f = "%.2f") { return fmt(f, mean) + " ± " + fmt(f, std); }
+
+std::string mode_name(MapperMode m) { return std::string(to_string(m)); }
+
+std::string three(const double* mean, const double* std, const char* f) {
+  std::string out;
+  for (int e = 0; e < paper::kExperiments; ++e) out += (e ? " / " : "") + pm(mean[e], std[e], f);
+  return out;
+}
+
+std::string escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+const char* const kComponents[4] = {"y1 hip trough", "y2 hip peak", "y3 knee peak", "y4 knee trough"};
+
+Table table1(const Session& s) {
+  const Summary& p = s.summaries.at(s.primary);
+  const Model& m = *s.model;
+  Table t{"table1",
+          "Table I - error of the linear mapping, y' - y (deg)",
+          {"component", "this session: mean ± std", "model's calibration fit: std", "paper: mean ± std"},
+          {},
+          {}};
+  for (int j = 0; j < 4; ++j)
+    t.rows.push_back({kComponents[j], pm(p.table1_mean[j], p.table1_std[j]),
+                      fmt("%.2f", m.map.residual_std[j]),
+                      fmt("%.1e", paper::kTable1Mean[j]) + " ± " + fmt("%.2f", paper::kTable1Std[j])});
+  t.note =
+      "y' = T x + b from the arm's troughs and peaks; y = the real leg's. The same in every mode (the linear "
+      "map does not depend on the mode), over " +
+      std::to_string(p.cycles_used) +
+      " cycles. The paper's y3/y4 use the opposite knee sign convention; compare spreads.";
+  return t;
+}
+
+std::vector<std::string> mode_header(const Session& s, const std::string& first) {
+  std::vector<std::string> h{first};
+  for (const auto& [mode, sum] : s.summaries)
+    h.push_back(mode_name(mode) + (mode == s.primary ? " (leading)" : ""));
+  return h;
+}
+
+Table table2(const Session& s) {
+  Table t{"table2",
+          "Table II - error of lower-limb restoration, output - original (output translated back one cycle)",
+          mode_header(s, "figure"),
+          {},
+          {}};
+  t.header.push_back("paper exp. 1 / 2 / 3");
+  auto row = [&](const std::string& name, const std::function<std::string(const Summary&)>& get,
+                 const std::string& paper_value) {
+    std::vector<std::string> r{name};
+    for (const auto& [mode, sum] : s.summaries) r.push_back(get(sum));
+    r.push_back(paper_value);
+    t.rows.push_back(r);
+  };
+  row(
+      "cycles scored", [](const Summary& x) { return std::to_string(x.cycles_used); }, "-");
+  row(
+      "phase error (s)",
+      [](const Summary& x) { return pm(x.phase_error_s.mean, x.phase_error_s.std, "%.3f"); },
+      three(paper::kPhaseMean, paper::kPhaseStd, "%.3f"));
+  row(
+      "phase error (% of cycle)",
+      [](const Summary& x) { return pm(x.phase_error_pct.mean, x.phase_error_pct.std, "%.1f"); }, "-");
+  row(
+      "hip mean ± std (deg)", [](const Summary& x) { return pm(x.hip.mean_deg, x.hip.std_deg); },
+      three(paper::kHipMean, paper::kHipStd, "%.2f"));
+  row(
+      "hip RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.hip.rmse_deg); }, "-");
+  row(
+      "knee mean ± std (deg)", [](const Summary& x) { return pm(x.knee.mean_deg, x.knee.std_deg); },
+      three(paper::kKneeMean, paper::kKneeStd, "%.2f"));
+  row(
+      "knee RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.knee.rmse_deg); }, "-");
+  t.note =
+      "Positive = the output is more flexed (amplitude) or later (phase: knee peak) than the real leg. "
+      "baseline = the mean calibration curve played in phase with the arm; it ignores the arm's amplitude. "
+      "The paper reports no RMSE and no baseline.";
+  return t;
+}
+
+Table table3(const Session& s) {
+  Table t{"table3",
+          "Table III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)",
+          mode_header(s, "figure"),
+          {},
+          {}};
+  t.header.push_back("paper");
+  std::vector<std::string> orig{"original data"}, out{"output"}, dur_o{"cycle duration, original (s)"},
+      dur_p{"cycle duration, output (s)"};
+  for (const auto& [mode, x] : s.summaries) {
+    orig.push_back(pm(x.table3_original.mean, x.table3_original.std, "%.3f"));
+    out.push_back(pm(x.table3_output.mean, x.table3_output.std, "%.3f"));
+    dur_o.push_back(pm(x.cycle_original_s.mean, x.cycle_original_s.std, "%.3f"));
+    dur_p.push_back(pm(x.cycle_output_s.mean, x.cycle_output_s.std, "%.3f"));
+  }
+  orig.push_back(pm(paper::kTable3OriginalMean, paper::kTable3OriginalStd, "%.4f"));
+  out.push_back(three(paper::kTable3OutputMean, paper::kTable3OutputStd, "%.3f") + " (exp. 1 / 2 / 3)");
+  dur_o.push_back("-");
+  dur_p.push_back("-");
+  t.rows = {orig, out, dur_o, dur_p};
+  t.note =
+      "Positive = the hip peak comes after the shoulder peak. Output: the played hip peak against the "
+      "shoulder "
+      "peak of the arm cycle it is played in. Closer to the original = better coordinated.";
+  return t;
+}
+
+Table model_map_table(const Model& m) {
+  Table t{"model_map",
+          "Model - linear map y = T x + b",
+          {"output", "T: x1 sh. trough", "x2 sh. peak", "x3 el. trough", "x4 el. peak", "b (deg)"},
+          {},
+          {}};
+  for (int r = 0; r < 4; ++r) {
+    std::vector<std::string> row{kComponents[r]};
+    for (int c = 0; c < 4; ++c) row.push_back(fmt("%.4f", m.map.T(r, c)));
+    row.push_back(fmt("%.3f", m.map.b[r]));
+    t.rows.push_back(row);
+  }
+  t.note = std::to_string(m.map.cycles) + " calibration cycles; condition number of [X 1] (column-scaled) " +
+           fmt("%.1f", m.map.condition_number) + ".";
+  return t;
+}
+
+Table reference_table(const Model& m) {
+  Table t{
+      "model_references",
+      "Model - reference vectors (mean leg vector of each representative cluster, deg)",
+      {"reference", "cluster", "cycles", "y1 hip trough", "y2 hip peak", "y3 knee peak", "y4 knee trough"},
+      {},
+      {}};
+  for (std::size_t j = 0; j < m.representatives.size(); ++j) {
+    const int c = m.representatives[j];
+    std::vector<std::string> row{"R" + std::to_string(j + 1), std::to_string(c + 1),
+                                 std::to_string(m.cluster_sizes[static_cast<std::size_t>(c)])};
+    for (int r = 0; r < 4; ++r)
+      row.push_back(fmt("%.2f", m.reference_vectors(r, static_cast<Eigen::Index>(j))));
+    t.rows.push_back(row);
+  }
+  t.note = "Condition number of the reference matrix: " + fmt("%.1f", m.reference_condition) +
+           " (the paper's eq. 8 "
+           "vectors: about " +
+           fmt("%.0f", paper::kReferenceCondition) +
+           "; smaller = weights less sensitive to "
+           "feature errors). Mean calibration cycle " +
+           pm(m.mean_cycle_s, m.std_cycle_s, "%.3f") + " s.";
+  return t;
+}
+
+Table rate_bounds_table(const Model& m) {
+  Table t{"model_rate_bounds",
+          "Model - band-pass bounds on the rate of change (deg/s)",
+          {"joint", "lower", "upper"},
+          {},
+          {}};
+  for (std::size_t c = 0; c < kChannelCount; ++c)
+    t.rows.push_back({kChannelNames[c], fmt("%.1f", m.rate_bounds[c].lower_deg_s),
+                      fmt("%.1f", m.rate_bounds[c].upper_deg_s)});
+  return t;
+}
+
+Table per_trial_table(const Session& s) {
+  Table t{"per_trial", "Per trial - cycles scored and RMSE (deg) in each mode", {"trial"}, {}, {}};
+  for (MapperMode mode : all_mapper_modes()) {
+    t.header.push_back(mode_name(mode) + ": cycles");
+    t.header.push_back(mode_name(mode) + ": hip / knee RMSE");
+  }
+  for (const SessionTrial& st : s.trials) {
+    std::vector<std::string> row{st.ref.path};
+    for (MapperMode mode : all_mapper_modes()) {
+      Scorer one;
+      one.add(*st.ref.model, *st.ref.trial, st.runs.at(mode));
+      const Summary x = one.summary();
+      row.push_back(std::to_string(x.cycles_used));
+      row.push_back(x.cycles_used ? fmt("%.2f", x.hip.rmse_deg) + " / " + fmt("%.2f", x.knee.rmse_deg) : "-");
+    }
+    t.rows.push_back(row);
+  }
+  return t;
+}
+
+Table inputs_table(const Session& s) {
+  Table t{"inputs",
+          "Provenance - session inputs",
+          {"trial", "format", "SHA-256", "samples", "rate (Hz)"},
+          {},
+          {}};
+  for (const SessionTrial& st : s.trials)
+    t.rows.push_back({st.ref.path, st.ref.trial->source_format, st.ref.sha256,
+                      std::to_string(st.ref.trial->size()), fmt("%.1f", st.ref.trial->rate_hz)});
+  return t;
+}
+
+Table parameters_table(const Model& m) {
+  Table t{"parameters", "Provenance - the model's method parameters", {"parameter", "value"}, {}, {}};
+  t.rows.push_back({"side", std::string(to_string(m.side))});
+  t.rows.push_back({"rate_hz", fmt("%g", m.rate_hz)});
+  t.rows.push_back({"mode", mode_name(m.params.mode)});
+  MethodParams p = m.params;
+  visit_params(p, [&](const char* name, auto& value) {
+    std::ostringstream v;
+    v << value;
+    t.rows.push_back({name, v.str()});
+  });
+  return t;
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+  out.close();
+  require(static_cast<bool>(out), path + ": cannot write the file");
+}
+
+std::string html_table(const Table& t) {
+  std::string h = "<table id=\"" + t.id + "\">\n<caption>" + escape(t.title) + "</caption>\n<thead><tr>";
+  for (const auto& c : t.header) h += "<th>" + escape(c) + "</th>";
+  h += "</tr></thead>\n<tbody>\n";
+  for (const auto& r : t.rows) {
+    h += "<tr>";
+    for (std::size_t i = 0; i < r.size(); ++i)
+      h += (i == 0 ? "<th scope=\"row\">" : "<td>") + escape(r[i]) + (i == 0 ? "</th>" : "</td>");
+    h += "</tr>\n";
+  }
+  h += "</tbody>\n</table>\n";
+  if (!t.note.empty()) h += "<p class=\"note\">" + escape(t.note) + "</p>\n";
+  h += "<p class=\"files\">Also as <a href=\"" + t.id + ".csv\">CSV</a>.</p>\n";
+  return h;
+}
+
+struct FigureSlot {
+  std::string file;
+  std::string caption;
+  std::function<Figure()> build;
+  std::string error;  // why it could not be drawn, when it could not
+};
+
+std::vector<FigureSlot> figure_slots(const Session& s) {
+  const SessionTrial& featured = featured_trial(s);
+  const std::string trial = featured.ref.path;
+  const MapperMode primary = s.primary;
+  return {
+      {"fig1_rate_filter.png",
+       "Figure 1 (paper Fig. 3). Rate of change of each joint angle in trial " + trial +
+           ", with the band-pass bounds learned at calibration; crosses mark the samples the filter rejects.",
+       [&featured] { return rate_filter_figure(featured); },
+       {}},
+      {"fig2_features.png",
+       "Figure 2 (paper Fig. 4). The calibration cycles' trough/peak features, coloured by k-means cluster; "
+       "R1-R4 mark the centres of the four representative clusters.",
+       [&s] { return feature_figure(*s.model); },
+       {}},
+      {"fig3_reference_curves.png",
+       "Figure 3. Reference curves: for each representative cluster the mean hip and knee cycle and its "
+       "Fourier fit; "
+       "dashed, the mean of all calibration cycles (the baseline's curve).",
+       [&s] { return reference_curves_figure(*s.model, calibration_curves(s)); },
+       {}},
+      {"fig4_restoration.png",
+       "Figure 4 (paper Figs. 5-6). Real leg vs each mode's restored leg in trial " + trial +
+           ", the output translated back one cycle as Table II compares them.",
+       [&featured, primary] { return restoration_figure(featured, primary); },
+       {}},
+      {"fig5_arm_leg.png",
+       "Figure 5 (paper Fig. 7). The arm and the leg setpoints the rig plays at the same moment in trial " +
+           trial + " (Table III).",
+       [&featured, primary] { return arm_leg_figure(featured, primary); },
+       {}},
+      {"fig6a_cycle_errors.png",
+       "Figure 6a. Hip and knee RMSE and phase error of every scored cycle, every mode.",
+       [&s] { return cycle_error_figure(s); },
+       {}},
+      {"fig6b_table1_residuals.png",
+       "Figure 6b. Distribution of the Table I residuals y' - y over the session's cycles, beside the "
+       "paper's spread.",
+       [&s] { return residual_figure(table1_residuals(s)); },
+       {}},
+  };
+}
+
+const char* kStyle =
+    R"(body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,Arial,sans-serif;max-width:1700px;
+margin:0 auto;padding:1em 2em;color:#1e1e1e;line-height:1.45}
+h1{font-size:1.8em;margin-bottom:.2em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em}
+.meta{color:#555}.verdict{font-size:1.15em;padding:.7em 1em;border-left:6px solid #0072b2;background:#eef5fa;margin:.5em 0}
+.verdict.bad{border-left-color:#d55e00;background:#fcefe6;font-weight:bold}
+table{border-collapse:collapse;margin:1em 0 .3em 0;font-size:.95em}caption{text-align:left;font-weight:bold;padding:.3em 0}
+th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right;vertical-align:top}thead th{background:#f2f2f2}
+tbody th{text-align:left;font-weight:normal}td.wrap,th.wrap{word-break:break-all}
+.note{color:#444;font-size:.9em;max-width:70em;margin:.2em 0}.files{font-size:.85em;color:#666;margin:.2em 0 1em 0}
+figure{margin:1.5em 0}figure img{width:100%;max-width:1600px;height:auto;border:1px solid #ddd}
+figcaption{color:#333;max-width:80em}.missing{color:#d55e00;font-weight:bold}
+@media print{body{max-width:none;padding:0;font-size:10pt}figure,table{break-inside:avoid;page-break-inside:avoid}
+h2{break-after:avoid;page-break-after:avoid}figure img{max-width:100%;border:none}a{color:inherit;text-decoration:none}
+.files{display:none}}
+)";
+
+std::string provenance_html(const Session& s) {
+  const Model& m = *s.model;
+  std::string h = "<table id=\"provenance\"><caption>Provenance - report and model</caption><tbody>\n";
+  auto row = [&](const std::string& k, const std::string& v) {
+    h += "<tr><th scope=\"row\">" + escape(k) + "</th><td style=\"text-align:left\" class=\"wrap\">" +
+         escape(v) + "</td></tr>\n";
+  };
+  row("report made by", std::string("rehab ") + kSoftwareVersion);
+  row("report date (UTC)", s.created_utc);
+  row("report command", s.command);
+  row("scores obtained by", s.protocol);
+  row("model file", s.model_path.empty() ? "(not saved)" : s.model_path);
+  row("model made by", "rehab " + m.provenance.software_version);
+  row("model date (UTC)", m.provenance.created_utc);
+  row("model command", m.provenance.command);
+  row("model calibrated on", std::to_string(m.provenance.inputs.size()) + " trials, " +
+                                 std::to_string(m.map.cycles) + " cycles (" + std::string(to_string(m.side)) +
+                                 ", " + fmt("%g", m.rate_hz) + " Hz)");
+  h += "</tbody></table>\n";
+  return h;
+}
+
+std::string page(const Session& s, const std::vector<FigureSlot>& figures, const std::vector<Table>& tables) {
+  const Summary& p = s.summaries.at(s.primary);
+  std::string h =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
+      escape("rehab report - " + s.title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
+  h += "<h1>" + escape("Rehabilitation rig report - " + s.title) + "</h1>\n";
+  h += "<p class=\"meta\">" +
+       escape(std::to_string(s.trials.size()) + " trials, " + std::to_string(p.cycles_used) +
+              " gait cycles scored; scores: " + s.protocol + "; made " + s.created_utc + " by rehab " +
+              kSoftwareVersion) +
+       ".</p>\n";
+  h += "<h2>Does the arm-driven mapping beat the baseline?</h2>\n";
+  for (const std::string& v : baseline_verdicts(s))
+    h += std::string("<p class=\"verdict") + (v.find("does NOT") != std::string::npos ? " bad" : "") + "\">" +
+         escape(v) + "</p>\n";
+  h += "<p class=\"note\">The baseline plays the average calibration leg cycle in step with the arm and "
+       "ignores how "
+       "the arm moves; a mapping worth using must beat it. Lower RMSE = closer to the real leg.</p>\n";
+  h += "<h2>Tables I-III (beside the paper's values and the baseline)</h2>\n";
+  for (std::size_t i = 0; i < 3; ++i) h += html_table(tables[i]);
+  h += "<h2>Figures</h2>\n";
+  for (const FigureSlot& f : figures) {
+    h += "<figure>\n";
+    if (f.error.empty())
+      h += "<img src=\"" + f.file + "\" width=\"1600\" height=\"900\" alt=\"" + escape(f.caption) + "\">\n";
+    else
+      h += "<p class=\"missing\">" + escape(f.file + " could not be drawn: " + f.error) + "</p>\n";
+    h += "<figcaption>" + escape(f.caption) + "</figcaption>\n</figure>\n";
+  }
+  h += "<h2>Model</h2>\n";
+  for (std::size_t i = 3; i < 6; ++i) h += html_table(tables[i]);
+  h += "<h2>Per trial</h2>\n" + html_table(tables[6]);
+  h += "<h2>Provenance</h2>\n" + provenance_html(s);
+  for (std::size_t i = 7; i < tables.size(); ++i) h += html_table(tables[i]);
+  h += "<p class=\"files\">All tables in one file: <a href=\"tables.md\">tables.md</a>. Definitions of every "
+       "figure: "
+       "docs/METRICS.md and docs/REPORT.md in the rehab-rig sources.</p>\n</body>\n</html>\n";
+  return h;
+}
+
+}  // namespace
+
+std::vector<Table> report_tables(const Session& s) {
+  require(s.model != nullptr && s.summaries.count(s.primary),
+          "report: the session has no model or no scores");
+  return {table1(s),
+          table2(s),
+          table3(s),
+          model_map_table(*s.model),
+          reference_table(*s.model),
+          rate_bounds_table(*s.model),
+          per_trial_table(s),
+          inputs_table(s),
+          parameters_table(*s.model)};
+}
+
+std::vector<std::string> baseline_verdicts(const Session& s) {
+  std::vector<std::string> out;
+  const auto base = s.summaries.find(MapperMode::kBaseline);
+  if (base == s.summaries.end())
+    return {"No baseline was scored: the figures below cannot be judged against it."};
+  const Summary& b = base->second;
+  for (const auto& [mode, x] : s.summaries) {
+    if (mode == MapperMode::kBaseline) continue;
+    const bool hip = x.hip.rmse_deg < b.hip.rmse_deg, knee = x.knee.rmse_deg < b.knee.rmse_deg;
+    const std::string numbers = ": hip RMSE " + fmt("%.2f", x.hip.rmse_deg) + " vs " +
+                                fmt("%.2f", b.hip.rmse_deg) + " deg, knee RMSE " +
+                                fmt("%.2f", x.knee.rmse_deg) + " vs " + fmt("%.2f", b.knee.rmse_deg) +
+                                " deg (" + mode_name(mode) + " vs baseline).";
+    if (hip && knee)
+      out.push_back("The " + mode_name(mode) + " mode beats the baseline on both joints" + numbers);
+    else
+      out.push_back("The " + mode_name(mode) + " mode does NOT beat the baseline" +
+                    (hip    ? " on the knee"
+                     : knee ? " on the hip"
+                            : " on either joint") +
+                    numbers);
+  }
+  return out;
+}
+
+std::string to_csv(const Table& t) {
+  auto cell = [](const std::string& c) {
+    if (c.find_first_of(",\"\n") == std::string::npos) return c;
+    std::string q = "\"";
+    for (char ch : c) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    return q + "\"";
+  };
+  std::string out;
+  auto line = [&](const std::vector<std::string>& r) {
+    for (std::size_t i = 0; i < r.size(); ++i) out += (i ? "," : "") + cell(r[i]);
+    out += "\n";
+  };
+  line(t.header);
+  for (const auto& r : t.rows) line(r);
+  return out;
+}
+
+std::string to_markdown(const Table& t) {
+  auto cell = [](std::string c) {
+    for (std::size_t at = c.find('|'); at != std::string::npos; at = c.find('|', at + 2))
+      c.replace(at, 1, "\\|");
+    return c;
+  };
+  std::string out = "**" + t.title + "**\n\n|";
+  for (const auto& h : t.header) out += " " + cell(h) + " |";
+  out += "\n|";
+  for (std::size_t i = 0; i < t.header.size(); ++i) out += " --- |";
+  out += "\n";
+  for (const auto& r : t.rows) {
+    out += "|";
+    for (const auto& c : r) out += " " + cell(c) + " |";
+    out += "\n";
+  }
+  if (!t.note.empty()) out += "\n" + t.note + "\n";
+  return out;
+}
+
+ReportFiles write_report(const Session& s, const std::string& dir, const Progress& progress) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  require(!ec && fs::is_directory(dir),
+          dir + ": cannot create the report folder" + (ec ? ": " + ec.message() : ""));
+  ReportFiles files;
+  const std::vector<Table> tables = report_tables(s);
+  std::string markdown = "# rehab report - " + s.title + "\n\n";
+  for (const std::string& v : baseline_verdicts(s)) markdown += v + "\n\n";
+  for (const Table& t : tables) {
+    const std::string csv = (fs::path(dir) / (t.id + ".csv")).string();
+    write_text(csv, to_csv(t));
+    files.tables.push_back(csv);
+    markdown += to_markdown(t) + "\n";
+  }
+  const std::string md = (fs::path(dir) / "tables.md").string();
+  write_text(md, markdown);
+  files.tables.push_back(md);
+
+  std::vector<FigureSlot> figures = figure_slots(s);
+  for (std::size_t i = 0; i < figures.size(); ++i) {
+    const std::string png = (fs::path(dir) / figures[i].file).string();
+    try {
+      write_png(render(figures[i].build()).image, png);
+      files.figures.push_back(png);
+    } catch (const InputError& e) {
+      // A missing figure is reported on the page; a stale PNG of an older report must not stand in for it.
+      figures[i].error = e.what();
+      fs::remove(png, ec);
+    }
+    progress.step("report: figure", i + 1, figures.size());
+  }
+  files.index_html = (fs::path(dir) / "index.html").string();
+  write_text(files.index_html, page(s, figures, tables));
+  return files;
+}
+
+}  // namespace rehab::report

@@ -1,0 +1,131 @@
+// The report of the bundled data opens in a real browser: headless Chromium loads index.html, every <img>
+// in the DOM it parsed points to a PNG that exists and decodes at the size the page declares, and a
+// screenshot of the page is produced and is not blank. Every child process runs under `timeout`, so the
+// test stops by itself even when Chromium hangs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBin = std::string(REHAB_BIN_DIR) + "/rehab";
+const std::string kData = REHAB_DATA_DIR;
+
+std::string quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += (c == '\'') ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// Runs a shell command with a hard time limit; returns its exit status (124 = timed out).
+int run(const std::string& command, int seconds) {
+  const std::string bounded = "timeout --kill-after=5 " + std::to_string(seconds) + " " + command;
+  const int status = std::system(bounded.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string chromium_command(const fs::path& profile) {
+  // The flags keep a headless run offline and self-contained: no sandbox (root in CI), no GPU, no
+  // background traffic, a fresh profile in the test's own folder.
+  return "chromium --headless --no-sandbox --disable-gpu --disable-dev-shm-usage "
+         "--disable-background-networking "
+         "--disable-component-update --disable-sync --no-first-run --user-data-dir=" +
+         quote(profile.string());
+}
+
+class BrowserTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) / ("rehab_browser_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    std::error_code ec;
+    fs::remove_all(dir_, ec);
+  }
+  fs::path dir_;
+};
+
+TEST_F(BrowserTest, ReportOfBundledDataLoadsInHeadlessChromium) {
+  ASSERT_EQ(run("sh -c 'command -v chromium' >/dev/null", 10), 0)
+      << "chromium is not installed: `tools/rig test` installs it (Debian package chromium)";
+  const fs::path report = dir_ / "report";
+  ASSERT_EQ(run(quote(kBin) + " calibrate " + quote(kData) + " -o " + quote((dir_ / "model.yaml").string()) +
+                    " --report " + quote(report.string()) + " > " + quote((dir_ / "calibrate.log").string()) +
+                    " 2>&1",
+                120),
+            0)
+      << read_file(dir_ / "calibrate.log");
+  const fs::path index = report / "index.html";
+  ASSERT_TRUE(fs::exists(index));
+  const std::string html = read_file(index);
+  EXPECT_EQ(html.find("<script"), std::string::npos) << "the page must work without scripts";
+  EXPECT_EQ(html.find("http://"), std::string::npos) << "the page must not fetch anything";
+  EXPECT_EQ(html.find("https://"), std::string::npos) << "the page must not fetch anything";
+
+  const fs::path dom = dir_ / "dom.html";
+  ASSERT_EQ(run(chromium_command(dir_ / "profile-dom") + " --dump-dom " + quote("file://" + index.string()) +
+                    " > " + quote(dom.string()) + " 2> " + quote((dir_ / "chromium-dom.log").string()),
+                90),
+            0)
+      << read_file(dir_ / "chromium-dom.log");
+  const std::string parsed = read_file(dom);
+  ASSERT_NE(parsed.find("Table I"), std::string::npos) << "Chromium did not render the page:\n"
+                                                       << parsed.substr(0, 500);
+
+  // Every image the browser's DOM holds: a relative path to a PNG that decodes at the declared size.
+  const std::regex img(R"re(<img src="([^"]+)" width="(\d+)" height="(\d+)")re");
+  int images = 0;
+  for (auto it = std::sregex_iterator(parsed.begin(), parsed.end(), img); it != std::sregex_iterator();
+       ++it) {
+    const std::string src = (*it)[1];
+    ++images;
+    EXPECT_EQ(src.find('/'), std::string::npos) << src << ": images must sit beside index.html";
+    const cv::Mat png = cv::imread((report / src).string(), cv::IMREAD_COLOR);
+    ASSERT_FALSE(png.empty()) << src << " is missing or does not decode";
+    EXPECT_EQ(png.cols, std::stoi((*it)[2])) << src;
+    EXPECT_EQ(png.rows, std::stoi((*it)[3])) << src;
+  }
+  EXPECT_EQ(images, 7) << "the bundled data should give all seven figures";
+  EXPECT_EQ(parsed.find("could not be drawn"), std::string::npos);
+
+  const fs::path shot = dir_ / "screenshot.png";
+  ASSERT_EQ(run(chromium_command(dir_ / "profile-shot") +
+                    " --hide-scrollbars --window-size=1400,2400 --screenshot=" + quote(shot.string()) + " " +
+                    quote("file://" + index.string()) + " > " + quote((dir_ / "chromium-shot.log").string()) +
+                    " 2>&1",
+                90),
+            0)
+      << read_file(dir_ / "chromium-shot.log");
+  const cv::Mat screen = cv::imread(shot.string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(screen.empty()) << "no screenshot";
+  EXPECT_EQ(screen.cols, 1400);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(screen, mean, stddev);
+  EXPECT_GT(stddev[0], 10.0) << "the screenshot is blank (uniform)";
+  EXPECT_GT(cv::countNonZero(screen < 128), screen.total() / 200)
+      << "hardly any dark pixel: no text rendered";
+  // Kept for a person to look at when the test is run by hand.
+  if (const char* keep = std::getenv("REHAB_KEEP_SCREENSHOT"))
+    fs::copy_file(shot, keep, fs::copy_options::overwrite_existing);
+}
+
+}  // namespace
