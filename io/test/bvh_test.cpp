@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "../../core/test/temp_dir.hpp"
+#include "signal_checks.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/skeleton.hpp"
@@ -59,24 +60,8 @@ std::string replace_first(std::string text, const std::string& from, const std::
   return text;
 }
 
-std::pair<double, double> range(const std::vector<double>& x) {
-  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
-  return {*lo, *hi};
-}
-
-// Frames that are the maximum of +-`half_window` frames and above `threshold`: one per gait cycle.
-std::vector<std::size_t> peaks(const std::vector<double>& x, double threshold, std::size_t half_window) {
-  std::vector<std::size_t> found;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (!(x[i] > threshold)) continue;
-    const std::size_t lo = i >= half_window ? i - half_window : 0;
-    const std::size_t hi = std::min(x.size() - 1, i + half_window);
-    if (*std::max_element(x.begin() + static_cast<long>(lo), x.begin() + static_cast<long>(hi) + 1) == x[i]) {
-      found.push_back(i);
-    }
-  }
-  return found;
-}
+using rehab::test::peaks;
+using rehab::test::range;
 
 // --- Real files ------------------------------------------------------------------------------------------
 
