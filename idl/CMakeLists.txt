@@ -16,6 +16,7 @@ set(rehab_idl_files
   diagnostic_msgs/msg/DiagnosticStatus.idl
   diagnostic_msgs/msg/DiagnosticArray.idl
   rehab_msgs/msg/LifecycleCommand.idl
+  rehab_msgs/msg/CalibrationModel.idl
 )
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)

@@ -9,5 +9,6 @@ mapper:
     diagnostics:
       period_s: 1.0
     model:
-      file: ""          # required for now: --model (rehab calibrate -o); the model topic is phase 2
+      file: ""          # --model (rehab calibrate -o): loaded on configure; empty: wait for the model topic
+      topic: true       # take models from rt/rehab/calibration/model (at a cycle boundary)
     mode: model         # paper | baseline | model (the model's own params.mode)

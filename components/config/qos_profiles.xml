@@ -12,7 +12,7 @@
   Writers / readers, by topic role:
     rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
                       keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.
-    rehab_latched_*   the last value is what matters (restored cycle; the model in phase 2): reliable,
+    rehab_latched_*   the last value is what matters (restored cycle; the calibration model): reliable,
                       transient local, keep last 1: a late reader gets the current one.
     rehab_command_*   lifecycle commands: reliable, volatile (an old command is never replayed), keep last 20.
     rehab_diag_*      diagnostics at 1 Hz: reliable, volatile, keep last 10 (ROS 2 /diagnostics default).

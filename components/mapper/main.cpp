@@ -6,8 +6,12 @@
 //   rt/rehab/leg/restored_cycle  one trajectory_msgs/JointTrajectory per accepted arm cycle: the restored
 //                                leg cycle sampled at the model's rate, stamped with the time it starts
 //                                playing, frame_id "cycle=<id>".
-// The model comes from a file (model.file / --model). Phase 2 seam: a model topic (TRANSIENT_LOCAL, from the
-// calibration component) whose new model is taken only at a cycle boundary, see ModelSource below.
+// The model comes from a file (model.file / --model, read on configure) and/or from the model topic
+// rt/rehab/calibration/model (model.topic, latched: a mapper started after the model was published still gets
+// it). A model received while a model is in use is kept pending and taken only at a cycle boundary: on the
+// sample whose step closes a cycle (MapperStep::closed) the OnlineMapper is rebuilt with it, so no cycle is
+// ever mapped with two models; the new mapper warms up on the next cycle (setpoints empty until it accepts
+// one, as at start). With no model yet, setpoints are empty.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -17,7 +21,9 @@
 #include "rehab/components/node.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/online_mapper.hpp"
+#include "rehab/io/load.hpp"
 #include "rehab/io/model_yaml.hpp"
+#include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
@@ -29,55 +35,53 @@ using JointStateWriter = Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::
 using TrajectoryWriter =
     Writer<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>;
 
-// Where the model comes from. Phase 1: a file, read on configure. Phase 2 adds the model topic; its
-// candidate model is handed to the mapper only when a cycle closes (MapperStep::closed), never mid-cycle.
-class ModelSource final {
- public:
-  explicit ModelSource(std::string file) : file_(std::move(file)) {}
-  std::shared_ptr<const Model> load() const {
-    require(!file_.empty(), "no model: give --model FILE (parameter model.file)");
-    auto m = std::make_shared<const Model>(io::load_model(file_));  // validated on load
-    return m;
-  }
-  const std::string& file() const { return file_; }
+using ModelReader = Reader<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType>;
 
- private:
-  std::string file_;
-};
+// A model from the topic, checked: format version, sha256 of the YAML text, and the YAML itself (validated
+// by model_from_yaml). Throws InputError naming what is wrong.
+std::shared_ptr<const Model> model_from_message(const rehab_msgs::msg::CalibrationModel& m) {
+  const std::string src = topics::kCalibrationModel.name + " (" + m.header().frame_id() + ")";
+  require(m.format_version() == static_cast<std::uint32_t>(Model::kFormatVersion),
+          src + ": format_version " + std::to_string(m.format_version()) + ", expected " +
+              std::to_string(Model::kFormatVersion));
+  require(io::sha256_hex(m.yaml()) == m.sha256(), src + ": sha256 does not match the YAML text");
+  return std::make_shared<const Model>(io::model_from_yaml(m.yaml(), src));
+}
 
 class Mapper final : public Component {
  public:
-  Mapper(Node& node, Params& p) : node_(node), source_(p.get_string("model.file", "")) {
+  Mapper(Node& node, Params& p) : node_(node) {
+    file_ = p.get_string("model.file", "");
+    use_topic_ = p.get_bool("model.topic", true);
     mode_text_ = p.get_string("mode", "model");
     require(mode_text_ == "model" || parse_mapper_mode(mode_text_).has_value(),
             "parameter 'mode': '" + mode_text_ + "' is not model, paper or baseline");
+    require(use_topic_ || !file_.empty(),
+            "no model: give --model FILE (parameter model.file) or leave model.topic true");
   }
 
   void on_configure() override {
-    auto model = source_.load();
-    const MapperMode mode = mode_text_ == "model" ? model->params.mode : *parse_mapper_mode(mode_text_);
-    auto mapper = std::make_unique<OnlineMapper>(model, mode);
+    std::shared_ptr<const Model> model;
+    if (!file_.empty()) model = std::make_shared<const Model>(io::load_model(file_));  // validated
     auto setpoints = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegSetpoints);
     auto cycles = std::make_unique<TrajectoryWriter>(node_.participant(), topics::kRestoredCycle);
     auto arm = std::make_unique<JointStateReader>(
         node_.participant(), topics::kArmJointStates,
         [this](sensor_msgs::msg::JointState&& m) { node_.post([this, m = std::move(m)] { on_arm(m); }); });
-    model_ = std::move(model);
-    mode_ = mode;
-    mapper_ = std::move(mapper);
     setpoints_ = std::move(setpoints);
     cycles_ = std::move(cycles);
     arm_ = std::move(arm);
-    const bool right_arm = model_->side == Side::kRightArmLeftLeg;
-    arm_names_ = {std::string(right_arm ? "right_" : "left_") + "shoulder_flexion",
-                  std::string(right_arm ? "right_" : "left_") + "elbow_flexion"};
-    leg_names_ = {std::string(right_arm ? "left_" : "right_") + "hip_flexion",
-                  std::string(right_arm ? "left_" : "right_") + "knee_flexion"};
-    std::cerr << "rehab-mapper: model " << source_.file() << " (" << to_string(model_->side) << ", "
-              << model_->rate_hz << " Hz), mode " << to_string(mode_) << "\n";
+    if (model) install(std::move(model), file_);
+    // Last: the latched model may arrive at once, and is then installed (no mapper yet) or kept pending.
+    if (use_topic_)
+      models_ = std::make_unique<ModelReader>(node_.participant(), topics::kCalibrationModel,
+                                              [this](rehab_msgs::msg::CalibrationModel&& m) {
+                                                node_.post([this, m = std::move(m)] { on_model(m); });
+                                              });
   }
 
   void on_cleanup() override {
+    models_.reset();
     arm_.reset();  // first: no new samples queued
     if (setpoints_ && setpoints_->matched() > 0 && !setpoints_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-mapper: warning: not every setpoint was acknowledged before cleanup\n";
@@ -85,10 +89,16 @@ class Mapper final : public Component {
     cycles_.reset();
     mapper_.reset();
     model_.reset();
+    pending_.reset();
+    model_name_.clear();
   }
 
   void diagnose(Diagnosis& d) override {
-    d.add("model", source_.file());
+    d.add("model", model_name_.empty() ? std::string("none") : model_name_);
+    d.add("model_pending", std::string(pending_ ? pending_name_ : "none"));
+    d.add("models_received", models_received_);
+    d.add("models_rejected", models_rejected_);
+    d.add("model_swaps", model_swaps_);
     d.add("mode", std::string(mapper_ ? to_string(mode_) : "-"));
     d.add("arm_samples", received_);
     d.add("arm_sequence_gaps", gaps_);
@@ -104,12 +114,58 @@ class Mapper final : public Component {
     if (failures > 0) d.raise(2, "writes failed");
     if (lost_ > 0) d.raise(1, "arm samples lost (sequence gaps)");
     if (rejected_ > 0) d.raise(1, "arm samples rejected (names, sizes or stamps)");
+    if (!model_error_.empty()) d.raise(1, model_error_);
+    if (!mapper_) d.raise(1, "no model yet: setpoints are empty");
   }
 
  private:
+  // Builds the mapper for `model` (at configure, or at a cycle boundary); resets the time audit.
+  void install(std::shared_ptr<const Model> model, const std::string& name) {
+    const MapperMode mode = mode_text_ == "model" ? model->params.mode : *parse_mapper_mode(mode_text_);
+    auto mapper = std::make_unique<OnlineMapper>(model, mode);
+    model_ = std::move(model);
+    mode_ = mode;
+    mapper_ = std::move(mapper);
+    model_name_ = name;
+    const bool right_arm = model_->side == Side::kRightArmLeftLeg;
+    arm_names_ = {std::string(right_arm ? "right_" : "left_") + "shoulder_flexion",
+                  std::string(right_arm ? "right_" : "left_") + "elbow_flexion"};
+    leg_names_ = {std::string(right_arm ? "left_" : "right_") + "hip_flexion",
+                  std::string(right_arm ? "left_" : "right_") + "knee_flexion"};
+    std::cerr << "rehab-mapper: model " << name << " (" << to_string(model_->side) << ", " << model_->rate_hz
+              << " Hz), mode " << to_string(mode_) << "\n";
+  }
+
+  void on_model(const rehab_msgs::msg::CalibrationModel& m) {
+    if (!setpoints_) return;  // cleaned up meanwhile
+    ++models_received_;
+    try {
+      auto model = model_from_message(m);
+      const std::string name = "topic " + m.header().frame_id() + " sha256=" + m.sha256().substr(0, 12);
+      model_error_.clear();
+      if (!mapper_) {
+        install(std::move(model), name);  // nothing is being mapped: take it now
+      } else {
+        pending_ = std::move(model);  // taken when the current cycle closes (a newer one replaces it)
+        pending_name_ = name;
+        std::cerr << "rehab-mapper: model " << name << " pending until the next cycle boundary\n";
+      }
+    } catch (const std::exception& e) {
+      ++models_rejected_;
+      model_error_ = std::string("model rejected: ") + e.what();
+      std::cerr << "rehab-mapper: " << model_error_ << "; keeping the current model\n";
+    }
+  }
+
   void on_arm(const sensor_msgs::msg::JointState& m) {
-    if (!node_.active() || !mapper_) return;  // inactive: samples are dropped, as in ROS 2
+    if (!node_.active() || !setpoints_) return;  // inactive: samples are dropped, as in ROS 2
     ++received_;
+    if (!mapper_) {  // no model yet: "no setpoint", one per arm sample all the same
+      sensor_msgs::msg::JointState sp;
+      sp.header() = m.header();
+      (void)setpoints_->write(sp);
+      return;
+    }
     const auto seq = parse_seq_frame_id(m.header().frame_id());
     if (m.name() != arm_names_ || m.position().size() != 2 || !seq) {
       if (rejected_++ == 0)
@@ -146,6 +202,12 @@ class Mapper final : public Component {
     }
     (void)setpoints_->write(sp);  // failures counted by the writer, raised on diagnostics
     if (step.mapped) publish_cycle(*step.mapped);
+    if (step.closed && pending_) {  // the cycle boundary: the pending model takes over from the next sample
+      install(std::move(pending_), pending_name_);
+      pending_.reset();
+      ++model_swaps_;
+      have_t_ = false;
+    }
   }
 
   void publish_cycle(const MappedCycle& c) {
@@ -172,8 +234,13 @@ class Mapper final : public Component {
   }
 
   Node& node_;
-  ModelSource source_;
+  std::string file_;
+  bool use_topic_ = true;
   std::string mode_text_;
+  std::string model_name_, pending_name_, model_error_;
+  std::shared_ptr<const Model> pending_;
+  std::unique_ptr<ModelReader> models_;
+  std::uint64_t models_received_ = 0, models_rejected_ = 0, model_swaps_ = 0;
   std::shared_ptr<const Model> model_;
   MapperMode mode_ = MapperMode::kPaper;
   std::unique_ptr<OnlineMapper> mapper_;

@@ -5,6 +5,7 @@
 // (calibration sessions), rt/rehab/leg/joint_states (driven leg: hip, knee): one sensor_msgs/JointState per
 // sample, header.stamp = trial time, header.frame_id = "seq=<n>" (docs/TOPICS.md). Missing samples (mocap
 // gaps) travel as NaN, as the offline evaluator sees them.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <limits>
@@ -68,6 +69,8 @@ class SensorBridge final : public Component {
   void on_cleanup() override {
     if (arm_ && arm_->matched() > 0 && !arm_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-sensor-bridge: warning: not every arm sample was acknowledged before cleanup\n";
+    if (leg_ && leg_->matched() > 0 && !leg_->wait_for_acknowledgments(2.0))
+      std::cerr << "rehab-sensor-bridge: warning: not every leg sample was acknowledged before cleanup\n";
     arm_.reset();
     leg_.reset();
   }
@@ -75,7 +78,8 @@ class SensorBridge final : public Component {
   Clock::time_point on_tick(Clock::time_point now) override {
     if (!started_) {
       // Wait for the expected subscribers so that nothing is replayed into the void.
-      const int matched = arm_->matched();
+      // With the leg stream, both streams: a calibration session must not miss the first leg samples.
+      const int matched = leg_ ? std::min(arm_->matched(), leg_->matched()) : arm_->matched();
       const bool timed_out =
           wait_timeout_s_ > 0.0 && now - activated_at_ > std::chrono::duration<double>(wait_timeout_s_);
       if (matched < min_subscribers_ && !timed_out) return now + std::chrono::milliseconds(10);
@@ -113,6 +117,7 @@ class SensorBridge final : public Component {
     d.add("missing_values", missing_);
     d.add("bad_stamps", bad_stamps_);
     d.add("arm_subscribers", std::to_string(arm_ ? arm_->matched() : 0));
+    if (leg_) d.add("leg_subscribers", std::to_string(leg_->matched()));
     const std::uint64_t failures = (arm_ ? arm_->failures() : 0) + (leg_ ? leg_->failures() : 0);
     d.add("write_failures", failures);
     if (failures > 0) d.raise(2, "writes failed");

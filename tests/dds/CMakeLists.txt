@@ -1,7 +1,12 @@
 # DDS integration tests (label integration): the real component processes on loopback, each test on its own
 # DDS domain id, bounded by timeouts and killing its children on failure.
-rehab_add_test(rehab_dds_tests integration TIMEOUT 240 SOURCES pipeline_test.cpp
+rehab_add_test(rehab_dds_tests integration TIMEOUT 240 SOURCES pipeline_test.cpp calibration_test.cpp
                LIBS rehab::components_runtime rehab::calibration rehab::io)
 target_compile_definitions(rehab_dds_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator-bridge rehab-calibration)
+
+# `rehab launch` and `rehab topic` against the real components (domains 221-225).
+rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_test.cpp
+               LIBS rehab::calibration rehab::io)
+add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)

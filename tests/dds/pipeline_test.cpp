@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "harness.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/messages.hpp"
@@ -32,141 +33,10 @@
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
-extern char** environ;
-
 namespace rehab::components {
 namespace {
 
-namespace fs = std::filesystem;
-using namespace std::chrono_literals;
-using SteadyClock = std::chrono::steady_clock;
-
-// A child process with its output in a log file; killed (SIGKILL) if still running when destroyed.
-class Child final {
- public:
-  Child(const std::string& name, std::vector<std::string> args, const fs::path& log)
-      : name_(name), log_(log) {
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawnattr_t attr;
-    posix_spawnattr_init(&attr);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attr, &none);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
-    const int rc = posix_spawn(&pid_, argv[0], &fa, &attr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&attr);
-    if (rc != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc));
-  }
-  ~Child() {
-    if (!exited_) {
-      kill(pid_, SIGKILL);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  // Exit status once it has exited (128 + signal when killed by one).
-  std::optional<int> poll() {
-    if (exited_) return status_;
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) != pid_) return std::nullopt;
-    exited_ = true;
-    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    return status_;
-  }
-  std::optional<int> wait_for_exit(std::chrono::milliseconds timeout) {
-    const auto end = SteadyClock::now() + timeout;
-    while (SteadyClock::now() < end) {
-      if (auto s = poll()) return s;
-      std::this_thread::sleep_for(20ms);
-    }
-    return poll();
-  }
-  std::string log() const {
-    std::ifstream in(log_);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-  const std::string& name() const { return name_; }
-  pid_t pid() const { return pid_; }
-
- private:
-  std::string name_;
-  fs::path log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
-};
-
-// Last resort for a test that hangs in spite of its bounded waits: kills the registered children, then
-// aborts.
-class Watchdog final {
- public:
-  explicit Watchdog(std::chrono::seconds limit)
-      : thread_([this, limit] {
-          std::unique_lock<std::mutex> lock(mutex_);
-          if (cv_.wait_for(lock, limit, [this] { return done_; })) return;
-          for (pid_t p : pids_) kill(p, SIGKILL);
-          std::fprintf(stderr, "watchdog: test exceeded %lld s; children killed\n",
-                       static_cast<long long>(limit.count()));
-          std::abort();
-        }) {}
-  ~Watchdog() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      done_ = true;
-    }
-    cv_.notify_one();
-    thread_.join();
-  }
-  void watch(pid_t pid) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    pids_.push_back(pid);
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  bool done_ = false;
-  std::vector<pid_t> pids_;
-  std::thread thread_;
-};
-
-template <class Msg>
-class Collector final {
- public:
-  void add(Msg&& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    items_.push_back(std::move(m));
-  }
-  std::size_t size() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return items_.size();
-  }
-  std::vector<Msg> items() {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return items_;
-  }
-
- private:
-  std::mutex mutex_;
-  std::vector<Msg> items_;
-};
-
-std::string bandai(int i) {
-  return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) +
-         ".bvh";
-}
+using namespace dds_test;
 
 TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   const auto t_start = SteadyClock::now();

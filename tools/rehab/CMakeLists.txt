@@ -12,5 +12,7 @@ target_include_directories(rehab_cli_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PR
 target_link_libraries(rehab_cli_lib PUBLIC rehab::core rehab::io rehab::calibration rehab::report CLI11::CLI11
                                            nlohmann_json::nlohmann_json PRIVATE rehab_warnings)
 
+include(${CMAKE_CURRENT_SOURCE_DIR}/rig_commands.cmake)
+
 add_executable(rehab main.cpp)
 target_link_libraries(rehab PRIVATE rehab_cli_lib rehab_warnings)

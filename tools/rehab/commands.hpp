@@ -16,6 +16,7 @@ void add_import_command(CLI::App& app);
 void add_calibrate_command(CLI::App& app);
 void add_evaluate_command(CLI::App& app);
 void add_report_command(CLI::App& app);
+void add_rig_commands(CLI::App& app);  // topic (DDS builds) and launch: cmd_rig.hpp
 
 // The report of a session (cmd_report.cpp): replays `loaded` with the model in every mode and writes
 // DIR/index.html, figures and tables; `primary` defaults to the model's mode. Prints where index.html is.

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   rehab::cli::add_calibrate_command(app);
   rehab::cli::add_evaluate_command(app);
   rehab::cli::add_report_command(app);
+  rehab::cli::add_rig_commands(app);
   rehab::cli::set_invocation(rehab::cli::command_line(argc, argv));
   try {
     app.parse(argc, argv);

@@ -110,6 +110,20 @@ void Node::on_command(const rehab_msgs::msg::LifecycleCommand& cmd) {
   if (!cmd.node().empty() && cmd.node() != options_.name) return;
   const std::optional<Transition> t = transition_from_id(cmd.transition());
   if (!t) {
+    bool taken = false;
+    try {
+      taken = component_ != nullptr && component_->on_command(cmd.transition());
+    } catch (const std::exception& e) {
+      std::cerr << program_name(options_.name) << ": error: command " << static_cast<int>(cmd.transition())
+                << " failed: " << e.what() << "\n";
+      taken = true;
+    }
+    if (taken) {
+      publish_diagnostics();
+      return;
+    }
+    // A session command broadcast to every node is not an error for the nodes without sessions.
+    if (cmd.node().empty() && cmd.transition() >= 10) return;
     ++commands_ignored_;
     std::cerr << program_name(options_.name) << ": ignoring lifecycle command with unknown transition id "
               << static_cast<int>(cmd.transition()) << "\n";

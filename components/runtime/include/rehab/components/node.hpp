@@ -72,6 +72,13 @@ class Component {
     return Clock::time_point::max();
   }
   virtual void diagnose(Diagnosis& d) { (void)d; }
+  // A command on rt/rehab/lifecycle/command that is not a lifecycle transition (rehab_msgs
+  // LifecycleCommand_Constants SESSION_*), on the node's thread. Return false when the component does not
+  // take it (counted in commands_ignored). Diagnostics are published right after a command taken.
+  virtual bool on_command(std::uint8_t command) {
+    (void)command;
+    return false;
+  }
 };
 
 // A command-line shortcut for one parameter: `--speed 4` means `--param replay.speed=4`.

@@ -23,6 +23,8 @@ inline const TopicSpec kRestoredCycle{"rt/rehab/leg/restored_cycle", "rehab_latc
                                       "rehab_latched_reader"};
 inline const TopicSpec kActuatorJointStates{"rt/rehab/actuator/joint_states", "rehab_stream_writer",
                                             "rehab_stream_reader"};
+inline const TopicSpec kCalibrationModel{"rt/rehab/calibration/model", "rehab_latched_writer",
+                                         "rehab_latched_reader"};
 inline const TopicSpec kLifecycleCommand{"rt/rehab/lifecycle/command", "rehab_command_writer",
                                          "rehab_command_reader"};
 inline const TopicSpec kDiagnostics{"rt/diagnostics", "rehab_diag_writer", "rehab_diag_reader"};

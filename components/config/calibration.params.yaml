@@ -1,0 +1,17 @@
+# rehab-calibration parameters (docs/COMPONENTS.md). Override with --param NAME=VALUE.
+calibration:
+  ros__parameters:
+    dds:
+      domain_id: 0
+      participant_profile: rehab_loopback
+    lifecycle:
+      autostart: true
+    diagnostics:
+      period_s: 1.0
+    model:
+      file: ""                  # required: --model; the model file written at the end of each session
+    side: right-arm-left-leg    # as the sensor bridge's replay.side
+    session:
+      rate_hz: 100.0            # the sensor bridge's replay.rate_hz: the streams' sample rate
+      start_on_activate: false  # true: activation starts a session (no SESSION_START needed)
+      max_samples: 1000000      # per stream and session; more fails the session

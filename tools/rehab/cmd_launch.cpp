@@ -1,0 +1,398 @@
+// `rehab launch FILE.yaml`: starts a set of component processes (docs/CLI.md § rehab launch), like ros2
+// launch. Each child runs in a process group of its own (a terminal's Ctrl-C reaches only `rehab launch`,
+// which forwards it once), with stdout and stderr on a pipe whose lines are printed prefixed with "[name] ".
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "cmd_rig.hpp"
+#include "commands.hpp"
+#include "rehab/core/error.hpp"
+
+extern char** environ;
+
+namespace rehab::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using SteadyClock = std::chrono::steady_clock;
+
+struct NodeEntry {
+  std::string name;
+  std::string executable;  // resolved path
+  std::vector<std::string> args;
+};
+
+struct LaunchFile {
+  std::vector<NodeEntry> nodes;
+};
+
+fs::path own_bin_dir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::current_path() : self.parent_path();
+}
+
+std::string scalar(const YAML::Node& n, const std::string& where) {
+  if (!n.IsScalar()) throw InputError(where + ": must be a single value");
+  return n.as<std::string>();
+}
+
+void flatten(const YAML::Node& n, const std::string& prefix, const std::string& where,
+             std::vector<std::string>& out) {
+  if (n.IsMap()) {
+    for (const auto& kv : n) {
+      const std::string key = scalar(kv.first, where);
+      flatten(kv.second, prefix.empty() ? key : prefix + "." + key, where + "." + key, out);
+    }
+    return;
+  }
+  if (!n.IsScalar()) throw InputError(where + ": a parameter value must be a single value");
+  out.push_back(prefix + "=" + n.as<std::string>());
+}
+
+LaunchFile parse_launch_file(const std::string& path, std::optional<int> domain_override) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path + ": cannot read the launch file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(path + ": not valid YAML: " + e.what());
+  }
+  if (!root.IsMap()) throw InputError(path + ": must be a map with a 'nodes' list");
+  const std::set<std::string> top_keys{"nodes", "domain", "qos_profiles"};
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    if (!top_keys.count(key))
+      throw InputError(path + ": unknown field '" + key + "' (known: nodes, domain, qos_profiles)");
+  }
+  std::optional<std::string> domain =
+      domain_override ? std::optional<std::string>(std::to_string(*domain_override)) : std::nullopt;
+  if (!domain && root["domain"]) {
+    const std::string d = scalar(root["domain"], path + ": domain");
+    char* end = nullptr;
+    const long v = std::strtol(d.c_str(), &end, 10);
+    if (d.empty() || *end != '\0' || v < 0 || v > 232)
+      throw InputError(path + ": domain: '" + d + "' is not a DDS domain id 0-232");
+    domain = d;
+  }
+  std::optional<std::string> qos;
+  if (root["qos_profiles"]) qos = scalar(root["qos_profiles"], path + ": qos_profiles");
+
+  const YAML::Node nodes = root["nodes"];
+  if (!nodes) throw InputError(path + ": missing field 'nodes' (a list of nodes to start)");
+  if (!nodes.IsSequence() || nodes.size() == 0)
+    throw InputError(path + ": nodes: must be a non-empty list of nodes");
+
+  const fs::path bin_dir = own_bin_dir();
+  const std::set<std::string> node_keys{"name", "executable", "params", "parameters", "args"};
+  LaunchFile out;
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const YAML::Node n = nodes[i];
+    const std::string where = path + ": nodes[" + std::to_string(i) + "]";
+    if (!n.IsMap()) throw InputError(where + ": must be a map (name, executable, ...)");
+    for (const auto& kv : n) {
+      const std::string key = kv.first.as<std::string>();
+      if (!node_keys.count(key))
+        throw InputError(where + ": unknown field '" + key +
+                         "' (known: name, executable, params, parameters, args)");
+    }
+    NodeEntry e;
+    if (!n["executable"]) throw InputError(where + ": missing field 'executable'");
+    const std::string exe = scalar(n["executable"], where + ".executable");
+    e.name = n["name"] ? scalar(n["name"], where + ".name") : fs::path(exe).filename().string();
+    if (e.name.empty()) throw InputError(where + ".name: must not be empty");
+    if (!names.insert(e.name).second)
+      throw InputError(where + ".name: '" + e.name + "' is the name of an earlier node too");
+    const fs::path exe_path = exe.find('/') == std::string::npos ? bin_dir / exe : fs::path(exe);
+    if (access(exe_path.c_str(), X_OK) != 0)
+      throw InputError(where + ".executable: '" + exe_path.string() + "' is not an executable file" +
+                       (exe.find('/') == std::string::npos
+                            ? " (a name is looked up next to rehab; give a path for others)"
+                            : ""));
+    e.executable = exe_path.string();
+    if (n["params"]) {
+      const std::string params = scalar(n["params"], where + ".params");
+      if (!fs::is_regular_file(params)) throw InputError(where + ".params: '" + params + "' is not a file");
+      e.args.insert(e.args.end(), {"--params", params});
+    }
+    if (domain) e.args.insert(e.args.end(), {"--domain", *domain});
+    if (qos) e.args.insert(e.args.end(), {"--qos-profiles", *qos});
+    if (n["parameters"]) {
+      if (!n["parameters"].IsMap()) throw InputError(where + ".parameters: must be a map of name: value");
+      std::vector<std::string> assignments;
+      flatten(n["parameters"], "", where + ".parameters", assignments);
+      for (const std::string& a : assignments) e.args.insert(e.args.end(), {"--param", a});
+    }
+    if (n["args"]) {
+      if (!n["args"].IsSequence()) throw InputError(where + ".args: must be a list of strings");
+      for (std::size_t k = 0; k < n["args"].size(); ++k)
+        e.args.push_back(scalar(n["args"][k], where + ".args[" + std::to_string(k) + "]"));
+    }
+    out.nodes.push_back(std::move(e));
+  }
+  return out;
+}
+
+// ---- signals: a self-pipe wakes the poll loop ------------------------------------------------------------
+
+int g_signal_pipe[2] = {-1, -1};
+volatile sig_atomic_t g_last_signal = 0;
+void on_signal(int sig) {
+  g_last_signal = sig;
+  const char c = static_cast<char>(sig);
+  [[maybe_unused]] const ssize_t n = write(g_signal_pipe[1], &c, 1);
+}
+
+struct Child {
+  NodeEntry node;
+  pid_t pid = -1;
+  int out_fd = -1;  // read end of the child's stdout+stderr, -1 once closed
+  std::string partial;
+  bool running = false;
+  int status = 0;  // waitpid status once exited
+};
+
+std::string describe(int status) {
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status)) return std::string("was killed by signal ") + strsignal(WTERMSIG(status));
+  return "stopped";
+}
+
+void start(Child& c) {
+  int fds[2];
+  if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  std::vector<std::string> argv_s{c.node.executable};
+  argv_s.insert(argv_s.end(), c.node.args.begin(), c.node.args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
+  posix_spawn_file_actions_adddup2(&fa, fds[1], 2);
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  sigset_t none, defaults;
+  sigemptyset(&none);
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGINT);
+  sigaddset(&defaults, SIGTERM);
+  sigaddset(&defaults, SIGPIPE);
+  posix_spawnattr_setsigmask(&attr, &none);
+  posix_spawnattr_setsigdefault(&attr, &defaults);
+  posix_spawnattr_setpgroup(&attr, 0);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETPGROUP);
+  const int rc = posix_spawn(&c.pid, argv[0], &fa, &attr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  posix_spawnattr_destroy(&attr);
+  close(fds[1]);
+  if (rc != 0) {
+    close(fds[0]);
+    throw std::runtime_error("cannot start " + c.node.name + " (" + c.node.executable +
+                             "): " + std::strerror(rc));
+  }
+  c.out_fd = fds[0];
+  c.running = true;
+  std::cout << "[launch] " << c.node.name << " started (pid " << c.pid << ")\n" << std::flush;
+}
+
+void print_lines(Child& c, bool flush_partial) {
+  std::size_t at;
+  while ((at = c.partial.find('\n')) != std::string::npos) {
+    std::cout << "[" << c.node.name << "] " << c.partial.substr(0, at) << "\n";
+    c.partial.erase(0, at + 1);
+  }
+  if (flush_partial && !c.partial.empty()) {
+    std::cout << "[" << c.node.name << "] " << c.partial << "\n";
+    c.partial.clear();
+  }
+  std::cout.flush();
+}
+
+void read_output(Child& c) {
+  char buf[4096];
+  const ssize_t n = read(c.out_fd, buf, sizeof buf);
+  if (n > 0) {
+    c.partial.append(buf, static_cast<std::size_t>(n));
+    print_lines(c, false);
+  } else if (n == 0 || (errno != EINTR && errno != EAGAIN)) {
+    close(c.out_fd);
+    c.out_fd = -1;
+    print_lines(c, true);
+  }
+}
+
+// Reads what is buffered without blocking, then closes: a grandchild may keep the pipe open.
+void drain_output(Child& c) {
+  if (c.out_fd < 0) return;
+  fcntl(c.out_fd, F_SETFL, fcntl(c.out_fd, F_GETFL) | O_NONBLOCK);
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(c.out_fd, buf, sizeof buf)) > 0) c.partial.append(buf, static_cast<std::size_t>(n));
+  close(c.out_fd);
+  c.out_fd = -1;
+  print_lines(c, true);
+}
+
+int run_launch(const LaunchFile& file, double grace_s) {
+  if (pipe2(g_signal_pipe, O_CLOEXEC | O_NONBLOCK) != 0)
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  struct sigaction sa {
+  }, old_int{}, old_term{};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int);
+  sigaction(SIGTERM, &sa, &old_term);
+
+  std::vector<Child> children(file.nodes.size());
+  std::optional<std::string> failure;  // the first child that died unexpectedly
+  bool stopping = false;               // signals forwarded / the rest told to stop
+  int signals_seen = 0;
+  SteadyClock::time_point kill_at = SteadyClock::time_point::max();
+  auto stop_all = [&](int sig) {
+    for (Child& c : children)
+      if (c.running) kill(-c.pid, sig);  // its process group
+  };
+  auto begin_stop = [&](int sig) {
+    stopping = true;
+    stop_all(sig);
+    kill_at = SteadyClock::now() +
+              std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(grace_s));
+  };
+
+  try {
+    for (std::size_t i = 0; i < children.size(); ++i) {
+      children[i].node = file.nodes[i];
+      start(children[i]);
+    }
+  } catch (const std::exception& e) {
+    failure = e.what();
+    begin_stop(SIGTERM);
+  }
+
+  for (;;) {
+    std::vector<pollfd> fds{{g_signal_pipe[0], POLLIN, 0}};
+    std::vector<Child*> owners{nullptr};
+    for (Child& c : children)
+      if (c.out_fd >= 0) {
+        fds.push_back({c.out_fd, POLLIN, 0});
+        owners.push_back(&c);
+      }
+    const int n = poll(fds.data(), static_cast<nfds_t>(fds.size()), 100);
+    if (n > 0) {
+      if (fds[0].revents & POLLIN) {
+        char buf[16];
+        while (read(g_signal_pipe[0], buf, sizeof buf) > 0) ++signals_seen;
+        if (signals_seen == 1 || !stopping) {
+          std::cout << "[launch] " << strsignal(g_last_signal) << ": stopping every node\n" << std::flush;
+          begin_stop(g_last_signal);
+        } else {
+          std::cout << "[launch] second signal: killing every node\n" << std::flush;
+          stop_all(SIGKILL);
+        }
+      }
+      for (std::size_t k = 1; k < fds.size(); ++k)
+        if (fds[k].revents & (POLLIN | POLLHUP | POLLERR)) read_output(*owners[k]);
+    }
+    for (Child& c : children) {
+      if (!c.running) continue;
+      int status = 0;
+      if (waitpid(c.pid, &status, WNOHANG) != c.pid) continue;
+      c.running = false;
+      c.status = status;
+      drain_output(c);  // the rest of its output first (not waiting for what it left running)
+      const bool clean = WIFEXITED(status) && WEXITSTATUS(status) == 0;
+      const bool told =
+          stopping && WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGTERM);
+      std::cout << "[launch] " << c.node.name << " " << describe(status) << "\n" << std::flush;
+      if (!clean && !told && !failure) {
+        failure = c.node.name + " " + describe(status);
+        if (!stopping) {
+          std::cout << "[launch] stopping the other nodes\n" << std::flush;
+          begin_stop(SIGTERM);
+        }
+      }
+    }
+    bool any_running = false;
+    for (const Child& c : children) any_running = any_running || c.running;
+    if (!any_running) break;
+    if (SteadyClock::now() >= kill_at) {
+      std::cout << "[launch] grace period over: killing the nodes still running\n" << std::flush;
+      for (Child& c : children)
+        if (c.running && !failure)
+          failure = c.node.name + " did not stop within " + std::to_string(grace_s) + " s";
+      stop_all(SIGKILL);
+      kill_at = SteadyClock::time_point::max();
+    }
+  }
+  for (Child& c : children)
+    if (c.out_fd >= 0) close(c.out_fd);
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
+  close(g_signal_pipe[0]);
+  close(g_signal_pipe[1]);
+  if (failure) {
+    std::cerr << "rehab launch: " << *failure << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_launch_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("launch", "Start a set of components from a launch file (as ros2 launch)");
+  auto file = std::make_shared<std::string>();
+  auto domain = std::make_shared<int>(-1);
+  auto grace = std::make_shared<double>(10.0);
+  auto check = std::make_shared<bool>(false);
+  cmd->add_option("file", *file, "launch file (.yaml, docs/CLI.md)")->required();
+  cmd->add_option("--domain", *domain, "DDS domain id for every node (wins over the file's 'domain')")
+      ->check(CLI::Range(0, 232));
+  cmd->add_option("--grace", *grace, "seconds the nodes get to stop before they are killed")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
+  cmd->add_flag("--check", *check, "only check the launch file and print the command lines");
+  cmd->callback([=] {
+    const LaunchFile parsed =
+        parse_launch_file(*file, *domain >= 0 ? std::optional<int>(*domain) : std::nullopt);
+    if (*check) {
+      for (const NodeEntry& n : parsed.nodes) {
+        std::cout << n.name << ": " << n.executable;
+        for (const std::string& a : n.args) std::cout << " " << a;
+        std::cout << "\n";
+      }
+      return;
+    }
+    const int rc = run_launch(parsed, *grace);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+void add_rig_commands(CLI::App& app) {
+#ifdef REHAB_HAVE_DDS
+  add_topic_command(app);
+#endif
+  add_launch_command(app);
+}
+
+}  // namespace rehab::cli

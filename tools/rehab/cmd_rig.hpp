@@ -1,0 +1,12 @@
+// `rehab topic` (cmd_topic.cpp, DDS builds only) and `rehab launch` (cmd_launch.cpp); registered together by
+// add_rig_commands (commands.hpp).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace rehab::cli {
+
+void add_topic_command(CLI::App& app);
+void add_launch_command(CLI::App& app);
+
+}  // namespace rehab::cli

@@ -1,0 +1,558 @@
+// `rehab topic list|echo|hz`: DDS tools on the components' domain (docs/CLI.md), like `ros2 topic`.
+// Participants come from the components' QoS profiles file (loopback-only by default), through their runtime
+// library; `list` uses a participant of its own with a listener for Fast DDS's built-in endpoint discovery.
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cmd_rig.hpp"
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "rehab/components/dds.hpp"
+#include "rehab/components/topics.hpp"
+#include "rehab/core/error.hpp"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
+#if __has_include("rehab_msgs/msg/CalibrationModelPubSubTypes.h")
+#include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
+#define REHAB_HAVE_CALIBRATION_MODEL 1
+#endif
+
+namespace rehab::cli {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+namespace rc = rehab::components;
+using SteadyClock = std::chrono::steady_clock;
+
+// ---- stopping on SIGINT / SIGTERM ----------------------------------------------------------------------
+
+std::atomic<int> g_stop_signals{0};
+void on_stop_signal(int) { g_stop_signals.fetch_add(1); }
+
+class StopOnSignal final {
+ public:
+  StopOnSignal() {
+    g_stop_signals.store(0);
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopOnSignal() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+  bool stopped() const { return g_stop_signals.load() > 0; }
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+// ---- YAML-ish printing, as `ros2 topic echo` ---------------------------------------------------------
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << std::setprecision(15) << v;
+  return s.str();
+}
+
+// Re-indents a block written at column 0 as the body of "key:" (prefix "  ") or of a list item ("- ").
+std::string nest(const std::string& block, const std::string& first, const std::string& rest) {
+  std::ostringstream out;
+  std::istringstream in(block);
+  std::string line;
+  bool is_first = true;
+  while (std::getline(in, line)) {
+    out << (is_first ? first : rest) << line << "\n";
+    is_first = false;
+  }
+  return out.str();
+}
+
+template <class T, class F>
+void put_list(std::ostream& o, const std::string& key, const std::vector<T>& items, F&& item_text) {
+  if (items.empty()) {
+    o << key << ": []\n";
+    return;
+  }
+  o << key << ":\n";
+  for (const T& item : items) o << nest(item_text(item), "- ", "  ");
+}
+
+void put_numbers(std::ostream& o, const std::string& key, const std::vector<double>& v) {
+  put_list(o, key, v, [](double x) { return num(x) + "\n"; });
+}
+void put_strings(std::ostream& o, const std::string& key, const std::vector<std::string>& v) {
+  put_list(o, key, v, [](const std::string& x) { return x + "\n"; });
+}
+
+std::string time_text(std::int32_t sec, std::uint32_t nanosec) {
+  return "sec: " + std::to_string(sec) + "\nnanosec: " + std::to_string(nanosec) + "\n";
+}
+
+std::string header_text(const std_msgs::msg::Header& h) {
+  return "stamp:\n" + nest(time_text(h.stamp().sec(), h.stamp().nanosec()), "  ", "  ") +
+         "frame_id: " + h.frame_id() + "\n";
+}
+
+std::string text(const sensor_msgs::msg::JointState& m) {
+  std::ostringstream o;
+  o << "header:\n" << nest(header_text(m.header()), "  ", "  ");
+  put_strings(o, "name", m.name());
+  put_numbers(o, "position", m.position());
+  put_numbers(o, "velocity", m.velocity());
+  put_numbers(o, "effort", m.effort());
+  return o.str();
+}
+
+std::string text(const trajectory_msgs::msg::JointTrajectory& m) {
+  std::ostringstream o;
+  o << "header:\n" << nest(header_text(m.header()), "  ", "  ");
+  put_strings(o, "joint_names", m.joint_names());
+  put_list(o, "points", m.points(), [](const trajectory_msgs::msg::JointTrajectoryPoint& p) {
+    std::ostringstream s;
+    put_numbers(s, "positions", p.positions());
+    put_numbers(s, "velocities", p.velocities());
+    put_numbers(s, "accelerations", p.accelerations());
+    put_numbers(s, "effort", p.effort());
+    s << "time_from_start:\n"
+      << nest(time_text(p.time_from_start().sec(), p.time_from_start().nanosec()), "  ", "  ");
+    return s.str();
+  });
+  return o.str();
+}
+
+std::string text(const diagnostic_msgs::msg::DiagnosticArray& m) {
+  std::ostringstream o;
+  o << "header:\n" << nest(header_text(m.header()), "  ", "  ");
+  put_list(o, "status", m.status(), [](const diagnostic_msgs::msg::DiagnosticStatus& st) {
+    std::ostringstream s;
+    s << "level: " << static_cast<int>(st.level()) << "\nname: " << st.name() << "\nmessage: " << st.message()
+      << "\nhardware_id: " << st.hardware_id() << "\n";
+    put_list(s, "values", st.values(), [](const diagnostic_msgs::msg::KeyValue& kv) {
+      return "key: " + kv.key() + "\nvalue: " + kv.value() + "\n";
+    });
+    return s.str();
+  });
+  return o.str();
+}
+
+std::string text(const rehab_msgs::msg::LifecycleCommand& m) {
+  std::ostringstream o;
+  o << "header:\n"
+    << nest(header_text(m.header()), "  ", "  ") << "node: " << m.node()
+    << "\ntransition: " << static_cast<int>(m.transition()) << "\n";
+  return o.str();
+}
+
+#ifdef REHAB_HAVE_CALIBRATION_MODEL
+std::string text(const rehab_msgs::msg::CalibrationModel& m) {
+  std::ostringstream o;
+  o << "header:\n"
+    << nest(header_text(m.header()), "  ", "  ") << "format_version: " << m.format_version()
+    << "\ncreated_utc: " << m.created_utc() << "\nsha256: " << m.sha256() << "\nyaml: |\n"
+    << nest(m.yaml(), "  ", "  ");
+  return o.str();
+}
+#endif
+
+// ---- the types `echo` and `hz` can read ----------------------------------------------------------------
+
+struct Subscription {
+  virtual ~Subscription() = default;
+};
+
+template <class Msg, class PubSubType>
+struct TypedSubscription final : Subscription {
+  TypedSubscription(rc::Participant& p, const rc::TopicSpec& spec, bool want_text,
+                    std::function<void(std::string&&)> sink)
+      : reader(p, spec, [want_text, sink = std::move(sink)](Msg&& m) { sink(want_text ? text(m) : ""); }) {}
+  rc::Reader<Msg, PubSubType> reader;
+};
+
+// Called on a DDS listener thread for every sample: its text (empty unless asked for).
+using Subscribe = std::function<std::unique_ptr<Subscription>(rc::Participant&, const rc::TopicSpec&, bool,
+                                                              std::function<void(std::string&&)>)>;
+
+struct KnownType {
+  std::string ros_name;  // sensor_msgs/msg/JointState
+  std::string dds_name;  // sensor_msgs::msg::dds_::JointState_
+  Subscribe subscribe;
+};
+
+template <class Msg, class PubSubType>
+KnownType known(const std::string& ros_name) {
+  PubSubType support;
+  return {ros_name, support.getName(),
+          [](rc::Participant& p, const rc::TopicSpec& spec, bool want_text,
+             std::function<void(std::string &&)> sink) -> std::unique_ptr<Subscription> {
+            return std::make_unique<TypedSubscription<Msg, PubSubType>>(p, spec, want_text, std::move(sink));
+          }};
+}
+
+const std::vector<KnownType>& known_types() {
+  static const std::vector<KnownType> types{
+      known<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>(
+          "sensor_msgs/msg/JointState"),
+      known<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>(
+          "trajectory_msgs/msg/JointTrajectory"),
+      known<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>(
+          "diagnostic_msgs/msg/DiagnosticArray"),
+      known<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType>(
+          "rehab_msgs/msg/LifecycleCommand"),
+#ifdef REHAB_HAVE_CALIBRATION_MODEL
+      known<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType>(
+          "rehab_msgs/msg/CalibrationModel"),
+#endif
+  };
+  return types;
+}
+
+std::string known_type_names() {
+  std::string s;
+  for (const KnownType& t : known_types()) s += (s.empty() ? "" : ", ") + t.ros_name;
+  return s;
+}
+
+// The rig's own topics (components/runtime/include/rehab/components/topics.hpp) and their types.
+struct RigTopic {
+  const rc::TopicSpec* spec;
+  std::string ros_type;
+};
+const std::vector<RigTopic>& rig_topics() {
+  static const std::vector<RigTopic> list{
+      {&rc::topics::kArmJointStates, "sensor_msgs/msg/JointState"},
+      {&rc::topics::kLegJointStates, "sensor_msgs/msg/JointState"},
+      {&rc::topics::kLegSetpoints, "sensor_msgs/msg/JointState"},
+      {&rc::topics::kRestoredCycle, "trajectory_msgs/msg/JointTrajectory"},
+      {&rc::topics::kActuatorJointStates, "sensor_msgs/msg/JointState"},
+      {&rc::topics::kLifecycleCommand, "rehab_msgs/msg/LifecycleCommand"},
+      {&rc::topics::kDiagnostics, "diagnostic_msgs/msg/DiagnosticArray"},
+#ifdef REHAB_HAVE_CALIBRATION_MODEL
+      {&rc::topics::kCalibrationModel, "rehab_msgs/msg/CalibrationModel"},
+#endif
+  };
+  return list;
+}
+
+// "pkg::msg::dds_::Name_" -> "pkg/msg/Name"; anything else unchanged.
+std::string ros_type_name(const std::string& dds_name) {
+  const std::string marker = "::msg::dds_::";
+  const auto at = dds_name.find(marker);
+  if (at == std::string::npos || dds_name.empty() || dds_name.back() != '_') return dds_name;
+  return dds_name.substr(0, at) + "/msg/" +
+         dds_name.substr(at + marker.size(), dds_name.size() - at - marker.size() - 1);
+}
+
+// ---- discovery -----------------------------------------------------------------------------------------
+
+// A participant without endpoints that records every topic (name -> type names) its built-in discovery
+// reports from remote writers and readers.
+class Discovery final : public dds::DomainParticipantListener {
+ public:
+  Discovery(int domain, const std::string& profile) {
+    dds::DomainParticipantFactory* factory = dds::DomainParticipantFactory::get_instance();
+    dds::DomainParticipantQos qos;
+    if (factory->get_participant_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
+      throw rc::DdsError("participant profile '" + profile + "' is not in the loaded QoS profiles file");
+    qos.name("rehab/topic");
+    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos, this);
+    if (participant_ == nullptr)
+      throw rc::DdsError("cannot create the DDS participant 'rehab/topic' on domain " +
+                         std::to_string(domain) + " with profile '" + profile + "' (domain ids 0-232)");
+  }
+  ~Discovery() override {
+    if (dds::DomainParticipantFactory::get_instance()->delete_participant(participant_) !=
+        ReturnCode_t::RETCODE_OK)
+      std::cerr << "rehab topic: warning: deleting the discovery participant failed\n";
+  }
+  Discovery(const Discovery&) = delete;
+  Discovery& operator=(const Discovery&) = delete;
+
+  std::map<std::string, std::set<std::string>> topics() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return topics_;
+  }
+
+ private:
+  void add(const std::string& topic, const std::string& type) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    topics_[topic].insert(type);
+  }
+  void on_publisher_discovery(dds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER)
+      add(info.info.topicName().to_string(), info.info.typeName().to_string());
+  }
+  void on_subscriber_discovery(dds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    if (info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER)
+      add(info.info.topicName().to_string(), info.info.typeName().to_string());
+  }
+
+  dds::DomainParticipant* participant_ = nullptr;
+  std::mutex mutex_;
+  std::map<std::string, std::set<std::string>> topics_;
+};
+
+// ---- options and commands ------------------------------------------------------------------------------
+
+struct DdsOptions {
+  int domain = 0;
+  std::string qos_profiles = std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml";
+  std::string participant_profile = "rehab_loopback";
+  void add_to(CLI::App& cmd) {
+    cmd.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+    cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
+    cmd.add_option("--participant-profile", participant_profile,
+                   "participant profile: rehab_loopback (this computer) or rehab_lan");
+  }
+};
+
+void sleep_a_bit() { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }
+
+bool time_left(SteadyClock::time_point end, double duration_s) {
+  return duration_s <= 0 || SteadyClock::now() < end;
+}
+
+SteadyClock::time_point deadline(double seconds) {
+  return SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(
+                                  std::chrono::duration<double>(std::max(0.0, seconds)));
+}
+
+void run_list(const DdsOptions& o, double duration_s) {
+  rc::load_profiles(o.qos_profiles);
+  StopOnSignal stop;
+  Discovery discovery(o.domain, o.participant_profile);
+  const auto end = deadline(duration_s);
+  while (SteadyClock::now() < end && !stop.stopped()) sleep_a_bit();
+  for (const auto& [topic, types] : discovery.topics()) {
+    std::string names;
+    for (const std::string& t : types) names += (names.empty() ? "" : ", ") + ros_type_name(t);
+    std::cout << topic << " [" << names << "]\n";
+  }
+}
+
+// The topic's spec and type: the rig's table first, else what discovery sees within `wait_s`.
+std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const std::string& topic,
+                                                   double wait_s, const StopOnSignal& stop) {
+  std::string ros_type;
+  rc::TopicSpec spec{topic, "rehab_stream_writer", "rehab_stream_reader"};
+  for (const RigTopic& t : rig_topics())
+    if (t.spec->name == topic) {
+      spec = *t.spec;
+      ros_type = t.ros_type;
+    }
+  if (ros_type.empty()) {
+    Discovery discovery(o.domain, o.participant_profile);
+    const auto end = deadline(wait_s);
+    std::set<std::string> types;
+    while (types.empty() && SteadyClock::now() < end && !stop.stopped()) {
+      const auto all = discovery.topics();
+      const auto it = all.find(topic);
+      if (it != all.end()) types = it->second;
+      if (types.empty()) sleep_a_bit();
+    }
+    if (types.empty()) {
+      std::string rig;
+      for (const RigTopic& t : rig_topics()) rig += (rig.empty() ? "" : ", ") + t.spec->name;
+      throw InputError("topic '" + topic +
+                       "' is not a rehab-rig topic and no writer or reader of it was seen on " + "domain " +
+                       std::to_string(o.domain) + " within " + num(wait_s) +
+                       " s (--wait); rehab-rig topics: " + rig);
+    }
+    ros_type = ros_type_name(*types.begin());
+  }
+  for (const KnownType& k : known_types())
+    if (k.ros_name == ros_type) return {spec, &k};
+  throw InputError("topic '" + topic + "' has type " + ros_type +
+                   ", which rehab topic cannot read; known types: " + known_type_names());
+}
+
+struct Received {
+  std::mutex mutex;
+  std::deque<std::string> texts;
+  std::deque<SteadyClock::time_point> arrivals;
+};
+
+void run_echo(const DdsOptions& o, const std::string& topic, int count, double duration_s, double wait_s) {
+  rc::load_profiles(o.qos_profiles);
+  StopOnSignal stop;
+  const auto [spec, type] = resolve(o, topic, wait_s, stop);
+  rc::Participant participant(o.domain, o.participant_profile, "rehab/topic");
+  auto received = std::make_shared<Received>();
+  auto subscription = type->subscribe(participant, spec, true, [received](std::string&& t) {
+    std::lock_guard<std::mutex> lock(received->mutex);
+    received->texts.push_back(std::move(t));
+  });
+  const auto end = deadline(duration_s);
+  int printed = 0;
+  while ((count <= 0 || printed < count) && time_left(end, duration_s) && !stop.stopped()) {
+    std::deque<std::string> batch;
+    {
+      std::lock_guard<std::mutex> lock(received->mutex);
+      batch.swap(received->texts);
+    }
+    for (const std::string& t : batch) {
+      if (count > 0 && printed >= count) break;
+      std::cout << t << "---\n";
+      ++printed;
+    }
+    std::cout.flush();
+    if (batch.empty()) sleep_a_bit();
+  }
+  subscription.reset();
+  if (count > 0 && printed < count && !stop.stopped())
+    throw InputError("topic '" + topic + "': " + std::to_string(printed) + " of " + std::to_string(count) +
+                     " samples within " + num(duration_s) + " s (--duration)");
+}
+
+// Rate over the arrival times of the last `window` samples; false with fewer than two.
+bool print_rate(const std::deque<SteadyClock::time_point>& arrivals) {
+  if (arrivals.size() < 2) return false;
+  std::vector<double> dt;
+  for (std::size_t i = 1; i < arrivals.size(); ++i)
+    dt.push_back(std::chrono::duration<double>(arrivals[i] - arrivals[i - 1]).count());
+  double sum = 0;
+  for (double d : dt) sum += d;
+  const double mean = sum / static_cast<double>(dt.size());
+  double var = 0;
+  for (double d : dt) var += (d - mean) * (d - mean);
+  const double sd = std::sqrt(var / static_cast<double>(dt.size()));
+  std::cout << std::fixed << std::setprecision(3) << "average rate: " << (mean > 0 ? 1.0 / mean : 0.0) << "\n"
+            << std::setprecision(6) << "\tmin: " << *std::min_element(dt.begin(), dt.end())
+            << "s max: " << *std::max_element(dt.begin(), dt.end()) << "s std dev: " << sd
+            << "s window: " << arrivals.size() << "\n"
+            << std::defaultfloat;
+  std::cout.flush();
+  return true;
+}
+
+void run_hz(const DdsOptions& o, const std::string& topic, int window, double duration_s, double wait_s) {
+  rc::load_profiles(o.qos_profiles);
+  StopOnSignal stop;
+  const auto [spec, type] = resolve(o, topic, wait_s, stop);
+  rc::Participant participant(o.domain, o.participant_profile, "rehab/topic");
+  auto received = std::make_shared<Received>();
+  const auto max_size = static_cast<std::size_t>(window);
+  auto subscription = type->subscribe(participant, spec, false, [received, max_size](std::string&&) {
+    const auto now = SteadyClock::now();
+    std::lock_guard<std::mutex> lock(received->mutex);
+    received->arrivals.push_back(now);
+    while (received->arrivals.size() > max_size) received->arrivals.pop_front();
+  });
+  const auto end = deadline(duration_s);
+  auto next_print = SteadyClock::now() + std::chrono::seconds(1);
+  bool any = false;
+  auto report = [&] {
+    std::deque<SteadyClock::time_point> copy;
+    {
+      std::lock_guard<std::mutex> lock(received->mutex);
+      copy = received->arrivals;
+    }
+    any = print_rate(copy) || any;
+  };
+  while (time_left(end, duration_s) && !stop.stopped()) {
+    sleep_a_bit();
+    if (SteadyClock::now() >= next_print) {
+      report();
+      next_print += std::chrono::seconds(1);
+    }
+  }
+  report();
+  subscription.reset();
+  if (!any) std::cerr << "rehab topic hz: " << topic << ": fewer than two samples received\n";
+}
+
+// DDS failures are exit 3, as in the components (main() would call them internal errors).
+void with_dds_errors(const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const rc::DdsError& e) {
+    std::cerr << "rehab topic: DDS error: " << e.what() << "\n";
+    throw CLI::RuntimeError(3);
+  }
+}
+
+}  // namespace
+
+void add_topic_command(CLI::App& app) {
+  auto* topic = app.add_subcommand("topic", "DDS topics of the components: list, echo, hz (as ros2 topic)");
+  topic->require_subcommand(1);
+
+  auto* list = topic->add_subcommand("list", "Topics seen on the domain (name [type]) within --duration");
+  auto list_opts = std::make_shared<DdsOptions>();
+  auto list_duration = std::make_shared<double>(2.0);
+  list_opts->add_to(*list);
+  list->add_option("--duration", *list_duration, "seconds of discovery")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
+  list->callback([=] { with_dds_errors([&] { run_list(*list_opts, *list_duration); }); });
+
+  struct Common {
+    DdsOptions dds;
+    std::string topic;
+    double duration_s = 0;
+    double wait_s = 5;
+  };
+  auto add_common = [](CLI::App& cmd, Common& c) {
+    c.dds.add_to(cmd);
+    cmd.add_option("topic", c.topic, "DDS topic name, e.g. rt/rehab/arm/joint_states")->required();
+    cmd.add_option("--duration", c.duration_s, "stop after this many seconds (0: at Ctrl-C)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 1e6));
+    cmd.add_option("--wait", c.wait_s, "for a topic not of the rig: seconds to discover its type")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 3600.0));
+  };
+
+  auto* echo = topic->add_subcommand("echo", "Print the samples of a topic (YAML-ish, '---' after each)");
+  auto echo_opts = std::make_shared<Common>();
+  auto count = std::make_shared<int>(0);
+  add_common(*echo, *echo_opts);
+  echo->add_option("--count", *count, "stop after this many samples (0: no limit)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000000));
+  echo->callback([=] {
+    with_dds_errors([&] {
+      run_echo(echo_opts->dds, echo_opts->topic, *count, echo_opts->duration_s, echo_opts->wait_s);
+    });
+  });
+
+  auto* hz = topic->add_subcommand("hz", "Rate of a topic: average, min/max/std dev of the interval");
+  auto hz_opts = std::make_shared<Common>();
+  auto window = std::make_shared<int>(10000);
+  add_common(*hz, *hz_opts);
+  hz->add_option("--window", *window, "samples in the window")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 10000000));
+  hz->callback([=] {
+    with_dds_errors(
+        [&] { run_hz(hz_opts->dds, hz_opts->topic, *window, hz_opts->duration_s, hz_opts->wait_s); });
+  });
+}
+
+}  // namespace rehab::cli
