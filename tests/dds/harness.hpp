@@ -89,6 +89,7 @@ class Child final {
   }
   const std::string& name() const { return name_; }
   pid_t pid() const { return pid_; }
+  void signal(int sig) const { kill(pid_, sig); }
 
  private:
   std::string name_;

@@ -19,13 +19,14 @@
 #include <thread>
 #include <vector>
 
+#include "harness.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/io/load.hpp"
 #include "rehab/io/model_yaml.hpp"
 
-extern char** environ;
-
 namespace {
+
+using rehab::components::dds_test::Child;
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
@@ -39,68 +40,6 @@ fs::path test_dir(const std::string& name) {
   fs::create_directories(d);
   return d;
 }
-
-// A child process with stdout+stderr in a log file; SIGKILLed if still running when destroyed.
-class Child final {
- public:
-  Child(std::vector<std::string> args, fs::path log) : log_(std::move(log)) {
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    posix_spawnattr_t attr;
-    posix_spawnattr_init(&attr);
-    sigset_t none;
-    sigemptyset(&none);
-    posix_spawnattr_setsigmask(&attr, &none);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK);
-    const int rc = posix_spawn(&pid_, argv[0], &fa, &attr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&fa);
-    posix_spawnattr_destroy(&attr);
-    if (rc != 0) throw std::runtime_error("cannot start " + args[0] + ": " + std::strerror(rc));
-  }
-  ~Child() {
-    if (!exited_) {
-      kill(pid_, SIGKILL);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
-  std::optional<int> wait_for_exit(std::chrono::milliseconds timeout) {
-    const auto end = SteadyClock::now() + timeout;
-    for (;;) {
-      if (!exited_) {
-        int status = 0;
-        if (waitpid(pid_, &status, WNOHANG) == pid_) {
-          exited_ = true;
-          status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-        }
-      }
-      if (exited_) return status_;
-      if (SteadyClock::now() >= end) return std::nullopt;
-      std::this_thread::sleep_for(20ms);
-    }
-  }
-  void signal(int sig) { kill(pid_, sig); }
-  std::string log() const {
-    std::ifstream in(log_);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
-
- private:
-  fs::path log_;
-  pid_t pid_ = -1;
-  bool exited_ = false;
-  int status_ = 0;
-};
 
 std::size_t occurrences(const std::string& text, const std::string& what) {
   std::size_t n = 0;
@@ -130,7 +69,7 @@ TEST(RehabLaunch, ChildFailingStopsTheOthersAndIsNamed) {
              "  - name: failer\n"
              "    executable: /bin/sh\n"
              "    args: [-c, 'echo hello; sleep 0.5; exit 3']\n");
-  Child launch({kBin + "/rehab", "launch", file.string(), "--grace", "5"}, dir / "launch.log");
+  Child launch("launch", {kBin + "/rehab", "launch", file.string(), "--grace", "5"}, dir / "launch.log");
   const auto rc = launch.wait_for_exit(20s);
   ASSERT_TRUE(rc) << launch.log();
   EXPECT_EQ(*rc, 1) << launch.log();
@@ -144,7 +83,7 @@ TEST(RehabLaunch, BadFileNamesTheField) {
   const fs::path dir = test_dir("bad");
   const fs::path file = dir / "bad.launch.yaml";
   write_file(file, "nodes:\n  - name: x\n    exe: /bin/true\n");
-  Child launch({kBin + "/rehab", "launch", file.string()}, dir / "launch.log");
+  Child launch("launch", {kBin + "/rehab", "launch", file.string()}, dir / "launch.log");
   const auto rc = launch.wait_for_exit(10s);
   ASSERT_TRUE(rc);
   EXPECT_EQ(*rc, 2);
@@ -177,10 +116,11 @@ TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
                        "    parameters:\n"
                        "      replay: {file: '" +
                        kTrial + "', speed: 20, loop: true}\n");
-  Child launch({kBin + "/rehab", "launch", file.string(), "--grace", "10"}, dir / "launch.log");
+  Child launch("launch", {kBin + "/rehab", "launch", file.string(), "--grace", "10"}, dir / "launch.log");
   std::this_thread::sleep_for(2s);
   ASSERT_FALSE(launch.wait_for_exit(0ms)) << launch.log();
-  Child list({kBin + "/rehab", "topic", "list", "--domain", std::to_string(domain), "--duration", "2"},
+  Child list("list",
+             {kBin + "/rehab", "topic", "list", "--domain", std::to_string(domain), "--duration", "2"},
              dir / "list.log");
   const auto list_rc = list.wait_for_exit(20s);
   ASSERT_TRUE(list_rc);
@@ -206,8 +146,9 @@ TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
 TEST(RehabTopic, HzOfTheArmStreamIsSpeedTimes100) {
   const int domain = 223;
   const fs::path dir = test_dir("hz");
-  Child bridge(sensor_bridge(domain, 2.0), dir / "bridge.log");
-  Child hz({kBin + "/rehab", "topic", "hz", "rt/rehab/arm/joint_states", "--domain", std::to_string(domain),
+  Child bridge("bridge", sensor_bridge(domain, 2.0), dir / "bridge.log");
+  Child hz("hz",
+           {kBin + "/rehab", "topic", "hz", "rt/rehab/arm/joint_states", "--domain", std::to_string(domain),
             "--duration", "5"},
            dir / "hz.log");
   const auto rc = hz.wait_for_exit(30s);
@@ -229,8 +170,9 @@ TEST(RehabTopic, HzOfTheArmStreamIsSpeedTimes100) {
 TEST(RehabTopic, EchoCountPrintsThatManyJointStates) {
   const int domain = 224;
   const fs::path dir = test_dir("echo");
-  Child bridge(sensor_bridge(domain, 1.0), dir / "bridge.log");
-  Child echo({kBin + "/rehab", "topic", "echo", "rt/rehab/arm/joint_states", "--domain",
+  Child bridge("bridge", sensor_bridge(domain, 1.0), dir / "bridge.log");
+  Child echo("echo",
+             {kBin + "/rehab", "topic", "echo", "rt/rehab/arm/joint_states", "--domain",
               std::to_string(domain), "--count", "3", "--duration", "30"},
              dir / "echo.log");
   const auto rc = echo.wait_for_exit(40s);
@@ -249,7 +191,7 @@ TEST(RehabTopic, EchoCountPrintsThatManyJointStates) {
 
 TEST(RehabTopic, UnknownTopicIsAClearError) {
   const fs::path dir = test_dir("unknown");
-  Child echo({kBin + "/rehab", "topic", "echo", "rt/no/such/topic", "--domain", "225", "--wait", "1"},
+  Child echo("echo", {kBin + "/rehab", "topic", "echo", "rt/no/such/topic", "--domain", "225", "--wait", "1"},
              dir / "echo.log");
   const auto rc = echo.wait_for_exit(20s);
   ASSERT_TRUE(rc);
