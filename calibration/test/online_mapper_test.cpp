@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/cycles.hpp"
@@ -82,8 +83,7 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   EXPECT_GT(valid, static_cast<int>(trial.size()) / 2);
 }
 
-INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch,
-                         ::testing::ValuesIn(all_mapper_modes()),
+INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mapper_modes()),
                          [](const auto& param_info) {
                            std::string name(to_string(param_info.param));
                            for (char& c : name)
@@ -106,6 +106,24 @@ TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
       ASSERT_EQ(step.setpoint.hip_deg, a.setpoints[i].hip_deg);
     }
   }
+}
+
+TEST(OnlineMapper, AnElbowGapRejectsTheCycleOnlineAndInBatchAlike) {
+  const auto model = model_on_normal_1_to_7();
+  Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  for (std::size_t i = 400; i < 405; ++i) trial.angle(Channel::kElbow)[i] = std::nan("");
+  std::vector<std::size_t> batch_begins;
+  int batch_gaps = 0;
+  for (const auto& c : extract_cycles(trial, model->params, model->rate_bounds, false)) {
+    if (c.span.reject == CycleReject::kNone) batch_begins.push_back(c.span.begin);
+    batch_gaps += c.span.reject == CycleReject::kGap;
+  }
+  const TrialRun online = run_online(model, MethodParams{}.mode, trial);
+  std::vector<std::size_t> online_begins;
+  for (const auto& m : online.mapped) online_begins.push_back(m.span.begin);
+  EXPECT_EQ(online_begins, batch_begins);
+  EXPECT_EQ(batch_gaps, 1);
+  EXPECT_EQ(online.rejected[static_cast<std::size_t>(CycleReject::kGap)], 1);
 }
 
 double median(std::vector<double> v) {

@@ -99,6 +99,14 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
       }
       if (!sh_any || !el_any) span.reject = CycleReject::kDisturbed;
     }
+    ArmCycle arm;
+    const int count = model_->params.reference.curve_samples;
+    // An elbow gap the shoulder-driven segmenter did not see: rejected, exactly as extract_cycles does.
+    if (span.reject == CycleReject::kNone &&
+        (!time_normalise(scratch_sh_.data(), n, count, arm.shoulder_curve) ||
+         !time_normalise(scratch_el_.data(), n, count, arm.elbow_curve))) {
+      span.reject = CycleReject::kGap;
+    }
     step.closed->reject = span.reject;
     if (span.reject != CycleReject::kNone) {
       ++rejected_[static_cast<std::size_t>(span.reject)];
@@ -109,20 +117,10 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
       mapped.span = span;
       mapped.arm = arm_extremes(scratch_sh_.data(), scratch_sh_ok_.data(), scratch_el_.data(),
                                 scratch_el_ok_.data(), n, model_->params.features.smoothing_samples);
-      ArmCycle arm;
       arm.features = mapped.arm.value;
       arm.duration_s = span.duration();
-      const int count = model_->params.reference.curve_samples;
-      if (time_normalise(scratch_sh_.data(), n, count, arm.shoulder_curve) &&
-          time_normalise(scratch_el_.data(), n, count, arm.elbow_curve)) {
-        mapped.restored = restore(*model_, mode_, arm);
-        if (mapped.restored.out_of_calibration) ++out_of_calibration_;
-      } else {
-        mapped.restored = restore(*model_, MapperMode::kBaseline, arm);  // an elbow gap: no whole cycle
-        mapped.restored.mode = mode_;
-        mapped.restored.out_of_calibration = mode_ != MapperMode::kBaseline;
-        if (mapped.restored.out_of_calibration) ++out_of_calibration_;
-      }
+      mapped.restored = restore(*model_, mode_, arm);
+      if (mapped.restored.out_of_calibration) ++out_of_calibration_;
       mapped.start_t = span.t_end;
       playing_ = mapped;
       step.mapped = std::move(mapped);
