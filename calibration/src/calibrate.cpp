@@ -65,7 +65,8 @@ WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const st
   Eigen::MatrixXd inputs, targets(m, 2 * (2 * leg_order + 1));
   for (Eigen::Index i = 0; i < m; ++i) {
     const CycleRecord& c = used[i];
-    const Eigen::VectorXd u = whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order);
+    const Eigen::VectorXd u =
+        whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order);
     if (i == 0) inputs.resize(m, u.size());
     inputs.row(i) = u.transpose();
     targets.row(i) << FourierSeries::fit(c.hip_curve, leg_order).coefficients().transpose(),

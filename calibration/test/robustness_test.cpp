@@ -52,7 +52,8 @@ Trial change_pace(const Trial& in, double from_s, double speed) {
     const double source = t < from_s ? t : from_s + (t - from_s) * speed;
     if (source > end) break;
     out.time_s.push_back(t);
-    for (std::size_t c = 0; c < kChannelCount; ++c) out.angles_deg[c].push_back(interpolate(in.angles_deg[c], in.rate_hz, source));
+    for (std::size_t c = 0; c < kChannelCount; ++c)
+      out.angles_deg[c].push_back(interpolate(in.angles_deg[c], in.rate_hz, source));
   }
   out.foot_strikes_s.clear();
   return out;

@@ -53,15 +53,6 @@ std::vector<std::pair<std::size_t, std::size_t>> pieces(const std::vector<Sample
   return out;
 }
 
-std::string utc_now() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
-
 std::string vec4(const Eigen::Vector4d& v) {
   char buf[128];
   std::snprintf(buf, sizeof buf, "[%.17g, %.17g, %.17g, %.17g]", v[0], v[1], v[2], v[3]);
@@ -245,7 +236,7 @@ class Calibration final : public Component {
       calibration::Result r = calibration::calibrate(trials, MethodParams{});
       Provenance& p = r.model.provenance;
       p.software_version = kSoftwareVersion;
-      p.created_utc = utc_now();
+      p.created_utc = io::utc_now_iso8601();
       p.command = "rehab-calibration session " + std::to_string(session_);
       int used = 0, rejected = 0;
       for (std::size_t i = 0; i < trials.size(); ++i) {

@@ -25,8 +25,9 @@ std::string_view to_string(MapperMode mode) {
 }
 
 const std::vector<MapperMode>& all_mapper_modes() {
-  static const std::vector<MapperMode> modes = {MapperMode::kPaper, MapperMode::kBaseline, MapperMode::kPaperTimed,
-                                                MapperMode::kShape, MapperMode::kWholeCycle};
+  static const std::vector<MapperMode> modes = {MapperMode::kPaper, MapperMode::kBaseline,
+                                                MapperMode::kPaperTimed, MapperMode::kShape,
+                                                MapperMode::kWholeCycle};
   return modes;
 }
 
@@ -83,7 +84,8 @@ void validate(const MethodParams& p) {
           "parameter reference.curve_samples must be in [2 fourier_order + 1, 1000]");
   require(p.whole_cycle.arm_fourier_order >= 0 && p.whole_cycle.arm_fourier_order <= 10,
           "parameter whole_cycle.arm_fourier_order must be in [0, 10]");
-  require(p.whole_cycle.cv_folds >= 2 && p.whole_cycle.cv_folds <= 50, "parameter whole_cycle.cv_folds must be in [2, 50]");
+  require(p.whole_cycle.cv_folds >= 2 && p.whole_cycle.cv_folds <= 50,
+          "parameter whole_cycle.cv_folds must be in [2, 50]");
   require(p.calibration.min_cycles >= 6,
           "parameter calibration.min_cycles must be >= 6 (5 unknowns per row)");
 }

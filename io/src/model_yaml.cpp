@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 
@@ -328,18 +329,27 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
 
   const YAML::Node wc = r.child(root, "whole_cycle", "whole_cycle");
   WholeCycleMap& w = m.whole_cycle;
-  w.arm_order = r.scalar<int>(r.child(wc, "arm_fourier_order", "whole_cycle.arm_fourier_order"), "whole_cycle.arm_fourier_order");
+  w.arm_order = r.scalar<int>(r.child(wc, "arm_fourier_order", "whole_cycle.arm_fourier_order"),
+                              "whole_cycle.arm_fourier_order");
   w.lambda = r.scalar<double>(r.child(wc, "lambda", "whole_cycle.lambda"), "whole_cycle.lambda");
-  w.cv_rmse_deg = r.scalar<double>(r.child(wc, "cv_rmse_deg", "whole_cycle.cv_rmse_deg"), "whole_cycle.cv_rmse_deg");
-  w.distance_limit = r.scalar<double>(r.child(wc, "distance_limit", "whole_cycle.distance_limit"), "whole_cycle.distance_limit");
+  w.cv_rmse_deg =
+      r.scalar<double>(r.child(wc, "cv_rmse_deg", "whole_cycle.cv_rmse_deg"), "whole_cycle.cv_rmse_deg");
+  w.distance_limit = r.scalar<double>(r.child(wc, "distance_limit", "whole_cycle.distance_limit"),
+                                      "whole_cycle.distance_limit");
   const long n_inputs = 2 * (2 * static_cast<long>(w.arm_order) + 1) + 1;
   const long n_outputs = 2 * (2 * static_cast<long>(m.params.reference.fourier_order) + 1);
-  w.input_mean = r.vector(r.child(wc, "input_mean", "whole_cycle.input_mean"), "whole_cycle.input_mean", n_inputs);
-  w.input_scale = r.vector(r.child(wc, "input_scale", "whole_cycle.input_scale"), "whole_cycle.input_scale", n_inputs);
-  w.input_min = r.vector(r.child(wc, "input_min", "whole_cycle.input_min"), "whole_cycle.input_min", n_inputs);
-  w.input_max = r.vector(r.child(wc, "input_max", "whole_cycle.input_max"), "whole_cycle.input_max", n_inputs);
-  w.output_mean = r.vector(r.child(wc, "output_mean", "whole_cycle.output_mean"), "whole_cycle.output_mean", n_outputs);
-  w.weights = r.matrix(r.child(wc, "weights", "whole_cycle.weights"), "whole_cycle.weights", n_outputs, n_inputs);
+  w.input_mean =
+      r.vector(r.child(wc, "input_mean", "whole_cycle.input_mean"), "whole_cycle.input_mean", n_inputs);
+  w.input_scale =
+      r.vector(r.child(wc, "input_scale", "whole_cycle.input_scale"), "whole_cycle.input_scale", n_inputs);
+  w.input_min =
+      r.vector(r.child(wc, "input_min", "whole_cycle.input_min"), "whole_cycle.input_min", n_inputs);
+  w.input_max =
+      r.vector(r.child(wc, "input_max", "whole_cycle.input_max"), "whole_cycle.input_max", n_inputs);
+  w.output_mean =
+      r.vector(r.child(wc, "output_mean", "whole_cycle.output_mean"), "whole_cycle.output_mean", n_outputs);
+  w.weights =
+      r.matrix(r.child(wc, "weights", "whole_cycle.weights"), "whole_cycle.weights", n_outputs, n_inputs);
 
   const YAML::Node cy = r.child(root, "cycles", "cycles");
   m.mean_cycle_s = r.scalar<double>(r.child(cy, "mean_s", "cycles.mean_s"), "cycles.mean_s");
@@ -375,6 +385,15 @@ void save_model(const Model& model, const std::string& path) {
   }
   // Write-then-rename: a crash never leaves a half-written model where a good one was.
   require(std::rename(tmp.c_str(), path.c_str()) == 0, path + ": cannot replace the file");
+}
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
 }
 
 Model load_model(const std::string& path) {

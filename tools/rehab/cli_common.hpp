@@ -33,7 +33,6 @@ struct LoadedTrial {
 std::vector<std::string> expand_inputs(const std::vector<std::string>& paths);
 std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, const io::LoadOptions& options);
 
-std::string utc_now_iso8601();
 std::string command_line(int argc, char** argv);
 void ensure_parent_dir(const std::string& path);
 

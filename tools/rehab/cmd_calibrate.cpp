@@ -27,7 +27,7 @@ calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& load
   calibration::Result r = calibration::calibrate(trials, params);
   Provenance& p = r.model.provenance;
   p.software_version = kSoftwareVersion;
-  p.created_utc = utc_now_iso8601();
+  p.created_utc = io::utc_now_iso8601();
   p.command = invocation();
   for (std::size_t i = 0; i < loaded.size(); ++i) {
     InputProvenance in;
@@ -51,7 +51,8 @@ void add_calibrate_command(CLI::App& app) {
   cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
   cmd->add_option("-o,--output", *out, "Model file to write (YAML)")->required();
   auto report_dir = std::make_shared<std::string>();
-  cmd->add_option("--report", *report_dir, "Also write an HTML report (figures, Tables I-III) into this folder");
+  cmd->add_option("--report", *report_dir,
+                  "Also write an HTML report (figures, Tables I-III) into this folder");
   cmd->add_option("--set", *sets,
                   "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
   opts->add_to(*cmd);
@@ -85,7 +86,8 @@ void add_calibrate_command(CLI::App& app) {
                  "Table I  - residuals y - (T x + b) of the least-squares fit");
     std::cout << "Model written to " << *out << "\n";
     if (!report_dir->empty())
-      write_session_report(*report_dir, "Calibration", std::make_shared<const Model>(r.model), *out, loaded, {});
+      write_session_report(*report_dir, "Calibration", std::make_shared<const Model>(r.model), *out, loaded,
+                           {});
   });
 }
 

@@ -47,7 +47,7 @@ void write_session_report(const std::string& dir, const std::string& title,
   session.protocol = protocol_of(*model, loaded);
   session.model_path = model_path;
   session.command = invocation();
-  session.created_utc = utc_now_iso8601();
+  session.created_utc = io::utc_now_iso8601();
   const report::ReportFiles files = report::write_report(session, dir, progress);
   std::cout << "Report written to " << files.index_html << " (" << files.figures.size() << " figures)\n";
 }

@@ -24,7 +24,8 @@ struct WholeCycleMap {
   double cv_rmse_deg = 0.0;     // cross-validated leg-curve RMSE at lambda (hip and knee pooled)
   Eigen::VectorXd input_min;    // calibration range of each input: predictions never extrapolate past it
   Eigen::VectorXd input_max;
-  double distance_limit = 0.0;  // 1.5 x the largest calibration shape distance(); beyond it a cycle is unusual
+  double distance_limit =
+      0.0;  // 1.5 x the largest calibration shape distance(); beyond it a cycle is unusual
 
   bool empty() const { return weights.size() == 0; }
   // Inputs are first clamped to the calibration range, so a slower or larger swing than calibration saw

@@ -19,4 +19,7 @@ Model model_from_yaml(const std::string& text, const std::string& source_name);
 void save_model(const Model& model, const std::string& path);
 Model load_model(const std::string& path);
 
+// The current UTC time as ISO 8601 ("2026-12-14T21:00:00Z"): the date in a model's provenance.
+std::string utc_now_iso8601();
+
 }  // namespace rehab::io
