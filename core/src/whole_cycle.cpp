@@ -29,7 +29,8 @@ Eigen::VectorXd WholeCycleMap::predict(const Eigen::VectorXd& inputs) const {
 
 double WholeCycleMap::distance(const Eigen::VectorXd& inputs) const {
   const Eigen::Index shape = inputs.size() - 1;  // the last input is the duration
-  const Eigen::VectorXd z = (inputs.head(shape) - input_mean.head(shape)).cwiseQuotient(input_scale.head(shape));
+  const Eigen::VectorXd z =
+      (inputs.head(shape) - input_mean.head(shape)).cwiseQuotient(input_scale.head(shape));
   return std::sqrt(z.squaredNorm() / static_cast<double>(shape));
 }
 
@@ -60,7 +61,8 @@ Standardised standardise(const Eigen::MatrixXd& x) {
   s.mean = x.colwise().mean().transpose();
   s.scale.resize(x.cols());
   for (Eigen::Index c = 0; c < x.cols(); ++c) {
-    const double var = (x.col(c).array() - s.mean[c]).square().sum() / std::max<double>(1.0, static_cast<double>(x.rows() - 1));
+    const double var = (x.col(c).array() - s.mean[c]).square().sum() /
+                       std::max<double>(1.0, static_cast<double>(x.rows() - 1));
     s.scale[c] = var > 1e-12 ? std::sqrt(var) : 1.0;
   }
   s.z = (x.rowwise() - s.mean.transpose()).array().rowwise() / s.scale.transpose().array();
@@ -96,7 +98,8 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
   const Eigen::Index m = inputs.rows();
   require(m >= 4 && targets.rows() == m && static_cast<Eigen::Index>(groups.size()) == m,
           "whole-cycle mapping: need at least 4 cycles with inputs, targets and groups of equal length");
-  require(inputs.allFinite() && targets.allFinite(), "whole-cycle mapping: inputs and targets must be finite");
+  require(inputs.allFinite() && targets.allFinite(),
+          "whole-cycle mapping: inputs and targets must be finite");
   const Eigen::VectorXd w = parseval_weights(targets.cols());
 
   // Folds by trial (never split one), or by cycle when there are fewer trials than folds.

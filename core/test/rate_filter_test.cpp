@@ -29,7 +29,8 @@ TEST(RateFilter, BoundsCoverTheSineRateWithMargin) {
 
 TEST(RateFilter, BandIsNeverNarrowerThanPlausibleHumanRates) {
   // Learned on slow walking (peak 63 deg/s), the band still passes a faster patient's 400 deg/s swing.
-  const RateBounds b = learn_rate_bounds(backward_rates(sine(2000, 100.0, 10.0, 1.0), 100.0), RateFilterParams{});
+  const RateBounds b =
+      learn_rate_bounds(backward_rates(sine(2000, 100.0, 10.0, 1.0), 100.0), RateFilterParams{});
   EXPECT_LE(b.lower_deg_s, -500.0);
   EXPECT_GE(b.upper_deg_s, 500.0);
   EXPECT_TRUE(b.contains(400.0));

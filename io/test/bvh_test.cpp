@@ -14,10 +14,10 @@
 #include <vector>
 
 #include "../../core/test/temp_dir.hpp"
-#include "signal_checks.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/skeleton.hpp"
+#include "signal_checks.hpp"
 
 namespace rehab::io {
 namespace {

@@ -14,7 +14,8 @@ inline std::pair<double, double> range(const std::vector<double>& x) {
 }
 
 // Frames that are the maximum of +-`half_window` frames and above `threshold`: one per gait cycle.
-inline std::vector<std::size_t> peaks(const std::vector<double>& x, double threshold, std::size_t half_window) {
+inline std::vector<std::size_t> peaks(const std::vector<double>& x, double threshold,
+                                      std::size_t half_window) {
   std::vector<std::size_t> found;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!(x[i] > threshold)) continue;

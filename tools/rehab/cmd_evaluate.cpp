@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
-#include <regex>
 #include <map>
+#include <regex>
 
 #include "commands.hpp"
 #include "rehab/core/error.hpp"
@@ -16,7 +16,6 @@
 namespace rehab::cli {
 
 namespace {
-
 
 struct Scorers {
   std::map<MapperMode, Scorer> by_mode;
@@ -98,11 +97,13 @@ void add_evaluate_command(CLI::App& app) {
                   "Mapping mode whose figures lead: paper or baseline (default: the model's)");
   cmd->add_option("--json", *json_path, "Write the figures as JSON here");
   auto report_dir = std::make_shared<std::string>();
-  cmd->add_option("--report", *report_dir, "Also write an HTML report here (with --model)")->excludes("--leave-one-out");
+  cmd->add_option("--report", *report_dir, "Also write an HTML report here (with --model)")
+      ->excludes("--leave-one-out");
   cmd->add_option("--set", *sets, "With --leave-one-out: method parameter name=value; repeatable");
-  cmd->add_option("--group", *group,
-                  "With --leave-one-out: leave out a whole group at a time; the group of a file is the first "
-                  "capture of this regular expression in its name (e.g. 'walk_([a-z]+)_' for the walking style)");
+  cmd->add_option(
+      "--group", *group,
+      "With --leave-one-out: leave out a whole group at a time; the group of a file is the first "
+      "capture of this regular expression in its name (e.g. 'walk_([a-z]+)_' for the walking style)");
   opts->add_to(*cmd);
   cmd->callback([=] {
     require(*loo != !model_path->empty(), "evaluate: give either --model MODEL or --leave-one-out");
@@ -140,7 +141,8 @@ void add_evaluate_command(CLI::App& app) {
       std::vector<std::string> folds;
       for (const std::string& k : keys)
         if (std::find(folds.begin(), folds.end(), k) == folds.end()) folds.push_back(k);
-      require(folds.size() >= 2, "evaluate --leave-one-out: the inputs form only one group ('" + folds.front() + "')");
+      require(folds.size() >= 2,
+              "evaluate --leave-one-out: the inputs form only one group ('" + folds.front() + "')");
       for (std::size_t f = 0; f < folds.size(); ++f) {
         std::vector<const LoadedTrial*> rest;
         for (std::size_t i = 0; i < loaded.size(); ++i)
@@ -169,10 +171,12 @@ void add_evaluate_command(CLI::App& app) {
     const auto summaries = pooled.summaries();
     const std::string protocol =
         !*loo ? "fixed-model" : (group->empty() ? "leave-one-trial-out" : "leave-one-group-out");
-    std::cout << (*loo ? (group->empty() ? "Leave-one-trial-out over " : "Leave-one-group-out over ") : "Evaluated ")
+    std::cout << (*loo ? (group->empty() ? "Leave-one-trial-out over " : "Leave-one-group-out over ")
+                       : "Evaluated ")
               << loaded.size() << " trials"
               << (*loo ? (group->empty() ? " (each scored by a model calibrated on the others)"
-                                         : " (groups by '" + *group + "'; each scored by a model calibrated on the other groups)")
+                                         : " (groups by '" + *group +
+                                               "'; each scored by a model calibrated on the other groups)")
                        : " with " + *model_path)
               << "\n";
     print_evaluation(std::cout, summaries, primary);

@@ -17,7 +17,8 @@ nlohmann::json stat_s(const Stat& s) {
   return {{"mean_s", number(s.mean)}, {"std_s", number(s.std)}, {"count", s.count}};
 }
 nlohmann::json stat_plain(const Stat& s) {
-  return {{"mean", number(s.mean)}, {"std", number(s.std)}, {"mean_abs", number(s.mean_abs)}, {"count", s.count}};
+  return {
+      {"mean", number(s.mean)}, {"std", number(s.std)}, {"mean_abs", number(s.mean_abs)}, {"count", s.count}};
 }
 nlohmann::json joint(const JointError& j) {
   return {{"mean_deg", number(j.mean_deg)},
@@ -33,7 +34,8 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
   for (std::size_t r = 1; r < kCycleRejectCount; ++r)
     rejected[std::string(to_string(static_cast<CycleReject>(r)))] = s.rejected[r];
   nlohmann::json j;
-  j["cycles"] = {{"used", s.cycles_used}, {"rejected", rejected}, {"out_of_calibration", s.out_of_calibration}};
+  j["cycles"] = {
+      {"used", s.cycles_used}, {"rejected", rejected}, {"out_of_calibration", s.out_of_calibration}};
   j["table1"] = {
       {"mean_deg",
        {number(s.table1_mean[0]), number(s.table1_mean[1]), number(s.table1_mean[2]),
