@@ -49,7 +49,7 @@ std::map<std::string, std::string> latest(Collector<diagnostic_msgs::msg::Diagno
 }
 
 TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
-  // Distinct from the pipeline test's domains (10-209) and the rig tools tests' (221-225).
+  // 210-220, see harness.hpp.
   const int domain = 210 + static_cast<int>(getpid() % 11);
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_calib_test_" + std::to_string(getpid()));
   fs::create_directories(dir);

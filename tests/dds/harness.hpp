@@ -1,5 +1,16 @@
 // Test harness of the DDS integration tests: child processes with logs, a watchdog that kills them, and a
 // thread-safe collector for reader callbacks.
+//
+// DDS domain ids: every multi-process test has its own, so ctest can run them in parallel. Fast DDS derives
+// its ports from the id, which caps it at 232. Ranges by test file:
+//   10-109   pipeline_test.cpp      (10 + pid % 100)
+//   110-129  bag (record/play) tests
+//   130-149  UDP sensor input / actuator output tests
+//   150-159  Cyclone DDS interop test
+//   160-209  spare
+//   210-220  calibration_test.cpp   (210 + pid % 11)
+//   221-225  rig_tools_test.cpp     (fixed per test)
+//   226-232  spare
 #pragma once
 
 #include <fcntl.h>

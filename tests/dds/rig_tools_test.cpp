@@ -1,5 +1,5 @@
 // `rehab launch` and `rehab topic` against the real components on loopback (label integration). Each test has
-// a DDS domain id of its own (221-225, outside the pipeline test's 10-209); every wait is bounded and every
+// a DDS domain id of its own (221-225, see harness.hpp); every wait is bounded and every
 // child is killed if the test fails.
 #include <fcntl.h>
 #include <gtest/gtest.h>
