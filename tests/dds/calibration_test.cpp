@@ -86,34 +86,13 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   const std::string bin = REHAB_BIN_DIR;
   const std::string dom = std::to_string(domain);
   const fs::path model_file = dir / "model.yaml";
-  Watchdog watchdog(200s);
-  std::vector<std::unique_ptr<Child>> children;  // long-running: calibration, later the mapper
+  ChildSet children(dir, 200s);  // long-running: calibration, later the mapper
   auto start = [&](const std::string& name, std::vector<std::string> args) -> Child& {
-    children.push_back(std::make_unique<Child>(name, std::move(args), dir / (name + ".log")));
-    watchdog.watch(children.back()->pid());
-    return *children.back();
+    return children.start(name, std::move(args));
   };
-  auto logs = [&] {
-    std::string s;
-    for (auto& c : children) s += "--- " + c->name() + " ---\n" + c->log();
-    return s;
-  };
+  auto logs = [&] { return children.logs(); };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
-                        const std::string& what) {
-    const auto end = SteadyClock::now() + timeout;
-    while (SteadyClock::now() < end) {
-      if (ready()) return true;
-      for (auto& c : children)
-        if (auto s = c->poll()) {
-          ADD_FAILURE() << c->name() << " exited with " << *s << " while waiting for " << what << "\n"
-                        << logs();
-          return false;
-        }
-      std::this_thread::sleep_for(10ms);
-    }
-    ADD_FAILURE() << "timed out waiting for " << what << "\n" << logs();
-    return false;
-  };
+                        const std::string& what) { return children.wait_until(ready, timeout, what); };
   auto send = [&](const std::string& node, std::uint8_t id) {
     rehab_msgs::msg::LifecycleCommand c;
     c.node(node);
@@ -157,7 +136,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
     const auto rc = bridge.wait_for_exit(15s);
     ASSERT_TRUE(rc.has_value()) << name << " did not exit\n" << logs();
     ASSERT_EQ(*rc, 0) << logs();
-    children.pop_back();  // exited: no longer watched for early exits
+    children.forget_last();  // exited: no longer watched for early exits
   }
   ASSERT_EQ(arm.size(), total);
   ASSERT_EQ(leg.size(), total);
@@ -209,7 +188,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
     const auto rc = bridge.wait_for_exit(15s);
     ASSERT_TRUE(rc.has_value()) << "sensor_bridge_8 did not exit\n" << logs();
     ASSERT_EQ(*rc, 0) << logs();
-    children.pop_back();
+    children.forget_last();
   }
   const auto sp = setpoints.items();
   ASSERT_EQ(sp.size(), n);
@@ -247,7 +226,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
                          "the mapper swapping models"));
   std::this_thread::sleep_for(300ms);
   ASSERT_TRUE(send("", Cmd::SHUTDOWN));
-  for (auto& c : children) {
+  for (auto& c : children.all()) {
     const auto s = c->wait_for_exit(15s);
     ASSERT_TRUE(s.has_value()) << c->name() << " did not exit after SHUTDOWN\n" << logs();
     EXPECT_EQ(*s, 0) << c->name() << "\n" << logs();

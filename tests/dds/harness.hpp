@@ -10,10 +10,12 @@
 //   160-209  spare
 //   210-220  calibration_test.cpp   (210 + pid % 11)
 //   221-225  rig_tools_test.cpp     (fixed per test)
-//   226-232  spare
+//   226      rig_tools_test.cpp     (rehab lifecycle)
+//   227-232  spare
 #pragma once
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -26,6 +28,8 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -142,6 +146,48 @@ class Watchdog final {
   bool done_ = false;
   std::vector<pid_t> pids_;
   std::thread thread_;
+};
+
+// The child processes of one test: logs in `dir`, every child watched by one watchdog, bounded waits that
+// fail early (with every log) when a child exits meanwhile.
+class ChildSet final {
+ public:
+  ChildSet(fs::path dir, std::chrono::seconds limit) : dir_(std::move(dir)), watchdog_(limit) {}
+
+  Child& start(const std::string& name, std::vector<std::string> args) {
+    children_.push_back(std::make_unique<Child>(name, std::move(args), dir_ / (name + ".log")));
+    watchdog_.watch(children_.back()->pid());
+    return *children_.back();
+  }
+  std::string logs() const {
+    std::string s;
+    for (const auto& c : children_) s += "--- " + c->name() + " ---\n" + c->log();
+    return s;
+  }
+  bool wait_until(const std::function<bool()>& ready, std::chrono::milliseconds timeout,
+                  const std::string& what) {
+    const auto end = SteadyClock::now() + timeout;
+    while (SteadyClock::now() < end) {
+      if (ready()) return true;
+      for (auto& c : children_)
+        if (auto s = c->poll()) {
+          ADD_FAILURE() << c->name() << " exited with " << *s << " while waiting for " << what << "\n"
+                        << logs();
+          return false;
+        }
+      std::this_thread::sleep_for(10ms);
+    }
+    ADD_FAILURE() << "timed out waiting for " << what << "\n" << logs();
+    return false;
+  }
+  // The last child started has exited as it should: no longer a reason for wait_until to fail.
+  void forget_last() { children_.pop_back(); }
+  std::vector<std::unique_ptr<Child>>& all() { return children_; }
+
+ private:
+  fs::path dir_;
+  Watchdog watchdog_;
+  std::vector<std::unique_ptr<Child>> children_;
 };
 
 template <class Msg>

@@ -85,44 +85,15 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
 
   const std::string bin = REHAB_BIN_DIR;
   const std::string dom = std::to_string(domain);
-  Watchdog watchdog(180s);
-  std::vector<std::unique_ptr<Child>> children;
-  children.push_back(std::make_unique<Child>(
-      "mapper",
-      std::vector<std::string>{bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()},
-      dir / "mapper.log"));
-  children.push_back(std::make_unique<Child>(
-      "actuator_bridge", std::vector<std::string>{bin + "/rehab-actuator-bridge", "--domain", dom},
-      dir / "actuator_bridge.log"));
-  children.push_back(std::make_unique<Child>(
-      "sensor_bridge",
-      std::vector<std::string>{bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed",
-                               "4", "--param", "lifecycle.autostart=false", "--param",
-                               "replay.min_subscribers=2"},
-      dir / "sensor_bridge.log"));
-  for (auto& c : children) watchdog.watch(c->pid());
-  auto logs = [&] {
-    std::string s;
-    for (auto& c : children) s += "--- " + c->name() + " ---\n" + c->log();
-    return s;
-  };
-  // Waits for `ready`, failing early when a component exits.
+  ChildSet children(dir, 180s);
+  children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()});
+  children.start("actuator_bridge", {bin + "/rehab-actuator-bridge", "--domain", dom});
+  children.start("sensor_bridge",
+                 {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
+                  "--param", "lifecycle.autostart=false", "--param", "replay.min_subscribers=2"});
+  auto logs = [&] { return children.logs(); };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
-                        const char* what) {
-    const auto end = SteadyClock::now() + timeout;
-    while (SteadyClock::now() < end) {
-      if (ready()) return true;
-      for (auto& c : children)
-        if (auto s = c->poll()) {
-          ADD_FAILURE() << c->name() << " exited with " << *s << " while waiting for " << what << "\n"
-                        << logs();
-          return false;
-        }
-      std::this_thread::sleep_for(10ms);
-    }
-    ADD_FAILURE() << "timed out waiting for " << what << "\n" << logs();
-    return false;
-  };
+                        const char* what) { return children.wait_until(ready, timeout, what); };
   auto send = [&](const std::string& node, std::uint8_t transition) {
     rehab_msgs::msg::LifecycleCommand c;
     c.node(node);
@@ -143,7 +114,7 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
                          "one setpoint per arm sample"));
   std::this_thread::sleep_for(300ms);  // anything extra would arrive now (and fail the counts below)
   send("", rehab_msgs::msg::LifecycleCommand_Constants::SHUTDOWN);
-  for (auto& c : children) {
+  for (auto& c : children.all()) {
     const auto s = c->wait_for_exit(15s);
     ASSERT_TRUE(s.has_value()) << c->name() << " did not exit after SHUTDOWN\n" << logs();
     EXPECT_EQ(*s, 0) << c->name() << "\n" << logs();

@@ -1,6 +1,6 @@
-// `rehab launch` and `rehab topic` against the real components on loopback (label integration). Each test has
-// a DDS domain id of its own (221-225, see harness.hpp); every wait is bounded and every
-// child is killed if the test fails.
+// `rehab launch`, `rehab topic` and `rehab lifecycle` against the real components on loopback (label
+// integration). Each test has a DDS domain id of its own (221-226, see harness.hpp); every wait is bounded
+// and every child is killed if the test fails.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -117,20 +118,33 @@ TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
                        "      replay: {file: '" +
                        kTrial + "', speed: 20, loop: true}\n");
   Child launch("launch", {kBin + "/rehab", "launch", file.string(), "--grace", "10"}, dir / "launch.log");
-  std::this_thread::sleep_for(2s);
-  ASSERT_FALSE(launch.wait_for_exit(0ms)) << launch.log();
-  Child list("list",
-             {kBin + "/rehab", "topic", "list", "--domain", std::to_string(domain), "--duration", "2"},
-             dir / "list.log");
-  const auto list_rc = list.wait_for_exit(20s);
-  ASSERT_TRUE(list_rc);
-  EXPECT_EQ(*list_rc, 0) << list.log();
-  EXPECT_NE(list.log().find("rt/rehab/arm/joint_states [sensor_msgs/msg/JointState]"), std::string::npos)
-      << list.log();
-  EXPECT_NE(list.log().find("rt/rehab/leg/setpoints [sensor_msgs/msg/JointState]"), std::string::npos)
-      << list.log();
-  EXPECT_NE(list.log().find("rt/diagnostics [diagnostic_msgs/msg/DiagnosticArray]"), std::string::npos)
-      << list.log();
+  // Every node active first (bounded), then discovery: a loaded machine can need more than one listing.
+  for (const char* node : {"mapper", "actuator_bridge", "sensor_bridge"}) {
+    Child get(std::string("get_") + node,
+              {kBin + "/rehab", "lifecycle", "get", node, "--domain", std::to_string(domain), "--expect",
+               "state=active", "--timeout", "30"},
+              dir / (std::string("get_") + node + ".log"));
+    const auto get_rc = get.wait_for_exit(40s);
+    ASSERT_TRUE(get_rc) << get.log();
+    ASSERT_EQ(*get_rc, 0) << get.log() << launch.log();
+  }
+  const std::vector<std::string> expected = {"rt/rehab/arm/joint_states [sensor_msgs/msg/JointState]",
+                                             "rt/rehab/leg/setpoints [sensor_msgs/msg/JointState]",
+                                             "rt/diagnostics [diagnostic_msgs/msg/DiagnosticArray]"};
+  std::string listed;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    Child list("list",
+               {kBin + "/rehab", "topic", "list", "--domain", std::to_string(domain), "--duration", "2"},
+               dir / "list.log");
+    const auto list_rc = list.wait_for_exit(20s);
+    ASSERT_TRUE(list_rc);
+    ASSERT_EQ(*list_rc, 0) << list.log();
+    listed = list.log();
+    if (std::all_of(expected.begin(), expected.end(),
+                    [&](const std::string& e) { return listed.find(e) != std::string::npos; }))
+      break;
+  }
+  for (const std::string& e : expected) EXPECT_NE(listed.find(e), std::string::npos) << e << "\n" << listed;
   ASSERT_FALSE(launch.wait_for_exit(0ms)) << launch.log();
   launch.signal(SIGINT);
   const auto rc = launch.wait_for_exit(30s);
@@ -197,6 +211,64 @@ TEST(RehabTopic, UnknownTopicIsAClearError) {
   ASSERT_TRUE(rc);
   EXPECT_EQ(*rc, 2) << echo.log();
   EXPECT_NE(echo.log().find("rehab-rig topics: rt/rehab/arm/joint_states"), std::string::npos) << echo.log();
+}
+
+}  // namespace
+
+namespace {
+
+// `rehab lifecycle` against a real calibration component: a session command taken and confirmed on
+// diagnostics, a node that is not there, and a shutdown to every node (domain 226).
+TEST(RehabLifecycle, SessionCommandsAreConfirmedAndShutdownStopsTheNode) {
+  const std::string domain = "226";
+  const fs::path dir = test_dir("lifecycle");
+  Child calibration(
+      "calibration",
+      {kBin + "/rehab-calibration", "--domain", domain, "--model", (dir / "model.yaml").string()},
+      dir / "calibration.log");
+  auto run = [&](const std::string& name, std::vector<std::string> args) {
+    args.insert(args.begin(), {kBin + "/rehab", "lifecycle"});
+    args.insert(args.end(), {"--domain", domain});
+    Child tool(name, std::move(args), dir / (name + ".log"));
+    const auto rc = tool.wait_for_exit(60s);
+    EXPECT_TRUE(rc) << name << " did not finish\n" << tool.log();
+    return std::make_pair(rc.value_or(-1), tool.log());
+  };
+
+  auto [start_rc, start_log] = run(
+      "start", {"set", "calibration", "session_start", "--expect", "session=collecting", "--timeout", "30"});
+  EXPECT_EQ(start_rc, 0) << start_log << calibration.log();
+  EXPECT_NE(start_log.find("sent session_start to 'calibration'"), std::string::npos) << start_log;
+  EXPECT_NE(start_log.find("session_id: 1"), std::string::npos) << start_log;
+
+  // An empty session fails to fit: --expect says what was reported instead, and exits 1.
+  auto [stop_rc, stop_log] =
+      run("stop", {"set", "calibration", "session_stop", "--expect", "sessions_fitted=1", "--timeout", "8"});
+  EXPECT_EQ(stop_rc, 1) << stop_log;
+  EXPECT_NE(stop_log.find("did not report sessions_fitted=1 within 8 s (last: sessions_fitted=0)"),
+            std::string::npos)
+      << stop_log;
+
+  auto [get_rc, get_log] =
+      run("get", {"get", "calibration", "--expect", "sessions_failed=1", "--timeout", "20"});
+  EXPECT_EQ(get_rc, 0) << get_log;
+  EXPECT_NE(get_log.find("calibration: active"), std::string::npos) << get_log;
+
+  auto [absent_rc, absent_log] = run("absent", {"set", "no_such_node", "activate", "--timeout", "3"});
+  EXPECT_EQ(absent_rc, 1) << absent_log;
+  EXPECT_NE(absent_log.find("node 'no_such_node' not seen on domain 226 within 3 s; command not sent"),
+            std::string::npos)
+      << absent_log;
+
+  auto [bad_rc, bad_log] = run("bad", {"set", "calibration", "jump"});
+  EXPECT_GE(bad_rc, 100) << bad_log;  // CLI11's code for a bad argument
+  EXPECT_NE(bad_log.find("'jump' is not one of: configure,"), std::string::npos) << bad_log;
+
+  auto [down_rc, down_log] = run("down", {"set", "all", "shutdown"});
+  EXPECT_EQ(down_rc, 0) << down_log;
+  const auto rc = calibration.wait_for_exit(20s);
+  ASSERT_TRUE(rc) << calibration.log();
+  EXPECT_EQ(*rc, 0) << calibration.log();
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
-// `rehab topic` (cmd_topic.cpp, DDS builds only) and `rehab launch` (cmd_launch.cpp); registered together by
-// add_rig_commands (commands.hpp).
+// `rehab topic` and `rehab lifecycle` (cmd_topic.cpp, cmd_lifecycle.cpp: DDS builds only) and `rehab launch`
+// (cmd_launch.cpp); registered together by add_rig_commands (commands.hpp).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -7,6 +7,7 @@
 namespace rehab::cli {
 
 void add_topic_command(CLI::App& app);
+void add_lifecycle_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
 
 }  // namespace rehab::cli

@@ -1,0 +1,247 @@
+// `rehab lifecycle set|get`: drive and watch the components' lifecycle from a shell (docs/CLI.md), like
+// `ros2 lifecycle`. Commands go on rt/rehab/lifecycle/command; a node's state and values are read from its
+// status on rt/diagnostics ("rehab/<node>"), which every component publishes once a second.
+//
+//   rehab lifecycle set calibration session_start --domain 7
+//   rehab lifecycle set calibration session_stop --domain 7 --expect sessions_fitted=1 --timeout 60
+//   rehab lifecycle get mapper --domain 7 --expect state=active
+#include <algorithm>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cmd_rig.hpp"
+#include "dds_cli.hpp"
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "rehab/components/dds.hpp"
+#include "rehab/components/lifecycle.hpp"
+#include "rehab/components/topics.hpp"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+
+namespace rehab::cli {
+namespace {
+
+namespace rc = rehab::components;
+namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
+
+constexpr const char* kTool = "rehab lifecycle";
+
+// Command names: the lifecycle transitions, then the session commands of rehab_msgs/LifecycleCommand.
+std::optional<std::uint8_t> command_id(const std::string& name) {
+  if (const auto t = rc::parse_transition(name)) return static_cast<std::uint8_t>(*t);
+  if (name == "session_start") return Cmd::SESSION_START;
+  if (name == "session_stop") return Cmd::SESSION_STOP;
+  return std::nullopt;
+}
+
+const char* kCommandNames = "configure, cleanup, activate, deactivate, shutdown, session_start, session_stop";
+
+// KEY=VALUE: a value a node reports on diagnostics ("state" is its lifecycle state).
+struct Expectation {
+  std::string key;
+  std::string value;
+};
+
+Expectation parse_expectation(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw CLI::ValidationError("--expect", "'" + text + "' is not KEY=VALUE (e.g. state=active)");
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+// The latest diagnostics values of every node, by node name.
+class NodeStatuses final {
+ public:
+  explicit NodeStatuses(rc::Participant& participant)
+      : reader_(participant, rc::topics::kDiagnostics,
+                [this](diagnostic_msgs::msg::DiagnosticArray&& m) { take(m); }) {}
+
+  std::optional<std::map<std::string, std::string>> of(const std::string& node) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = latest_.find(node);
+    if (it == latest_.end()) return std::nullopt;
+    return it->second;
+  }
+  std::size_t nodes_seen() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return latest_.size();
+  }
+
+ private:
+  void take(const diagnostic_msgs::msg::DiagnosticArray& m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& status : m.status()) {
+      const std::string prefix = "rehab/";
+      if (status.name().rfind(prefix, 0) != 0) continue;  // not one of the rig's nodes
+      auto& values = latest_[status.name().substr(prefix.size())];
+      values.clear();
+      values["message"] = status.message();
+      values["level"] = std::to_string(static_cast<int>(status.level()));
+      for (const auto& kv : status.values()) values[kv.key()] = kv.value();
+    }
+  }
+
+  std::mutex mutex_;
+  std::map<std::string, std::map<std::string, std::string>> latest_;
+  rc::Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> reader_;
+};
+
+void print_values(const std::string& node, const std::map<std::string, std::string>& values) {
+  const auto state = values.find("state");
+  std::cout << node << ": " << (state == values.end() ? "?" : state->second) << "\n";
+  for (const auto& [k, v] : values)
+    if (k != "state") std::cout << "  " << k << ": " << v << "\n";
+}
+
+// Waits until `node` reports `e` (or, without one, until it reports at all). False at the deadline or Ctrl-C,
+// after saying what was seen last.
+bool wait_for_status(NodeStatuses& statuses, const std::string& node, const std::optional<Expectation>& e,
+                     double timeout_s, const StopOnSignal& stop) {
+  const auto end = deadline(timeout_s);
+  while (!stop.stopped()) {
+    const auto values = statuses.of(node);
+    if (values && (!e || (values->count(e->key) && values->at(e->key) == e->value))) {
+      print_values(node, *values);
+      return true;
+    }
+    if (SteadyClock::now() >= end) {
+      std::cerr << kTool << ": node '" << node << "' ";
+      if (!values) {
+        std::cerr << "not seen on rt/diagnostics within " << timeout_s
+                  << " s (is it running on this domain?)\n";
+      } else {
+        const auto it = values->find(e->key);
+        std::cerr << "did not report " << e->key << "=" << e->value << " within " << timeout_s
+                  << " s (last: " << (it == values->end() ? "no such value" : e->key + "=" + it->second)
+                  << ")\n";
+      }
+      return false;
+    }
+    sleep_a_bit();
+  }
+  std::cerr << kTool << ": interrupted\n";
+  return false;
+}
+
+struct SetOptions {
+  DdsOptions dds;
+  std::string node;
+  std::string command;
+  std::string expect;
+  double timeout_s = 10;
+};
+
+// Sends the command once the target is seen and every node seen has matched the command writer (a
+// volatile command reaches only readers matched when it is written), then waits for the acknowledgments
+// and, with --expect, for the node to report the value.
+bool run_set(const SetOptions& o) {
+  const std::optional<std::uint8_t> id = command_id(o.command);
+  if (!id) throw CLI::ValidationError("command", "'" + o.command + "' is not one of: " + kCommandNames);
+  const std::optional<Expectation> expect =
+      o.expect.empty() ? std::nullopt : std::optional<Expectation>(parse_expectation(o.expect));
+  const bool everyone = o.node == "all";
+
+  rc::load_profiles(o.dds.qos_profiles);
+  StopOnSignal stop;
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/lifecycle");
+  NodeStatuses statuses(participant);
+  rc::Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> writer(
+      participant, rc::topics::kLifecycleCommand);
+
+  const auto end = deadline(o.timeout_s);
+  auto ready = [&] {
+    const std::size_t seen = statuses.nodes_seen();
+    const bool target_seen = everyone ? seen > 0 : statuses.of(o.node).has_value();
+    return target_seen && writer.matched() >= static_cast<int>(seen);
+  };
+  while (!ready()) {
+    if (stop.stopped()) return false;
+    if (SteadyClock::now() >= end) {
+      std::cerr << kTool << ": "
+                << (everyone ? std::string("no node of the rig") : "node '" + o.node + "' not")
+                << " seen on domain " << o.dds.domain << " within " << o.timeout_s
+                << " s; command not sent\n";
+      return false;
+    }
+    sleep_a_bit();
+  }
+  rehab_msgs::msg::LifecycleCommand cmd;
+  cmd.node(everyone ? "" : o.node);
+  cmd.transition(*id);
+  if (!writer.write(cmd)) {
+    std::cerr << kTool << ": the command could not be written\n";
+    return false;
+  }
+  if (!writer.wait_for_acknowledgments(std::max(1.0, o.timeout_s))) {
+    std::cerr << kTool << ": the command was not acknowledged by every node within " << o.timeout_s << " s\n";
+    return false;
+  }
+  std::cout << "sent " << o.command << " to " << (everyone ? "every node" : "'" + o.node + "'") << "\n";
+  if (!expect) return true;
+  if (everyone) {
+    std::cerr << kTool << ": --expect needs one node, not 'all'\n";
+    return false;
+  }
+  return wait_for_status(statuses, o.node, expect, o.timeout_s, stop);
+}
+
+struct GetOptions {
+  DdsOptions dds;
+  std::string node;
+  std::string expect;
+  double timeout_s = 5;
+};
+
+bool run_get(const GetOptions& o) {
+  const std::optional<Expectation> expect =
+      o.expect.empty() ? std::nullopt : std::optional<Expectation>(parse_expectation(o.expect));
+  rc::load_profiles(o.dds.qos_profiles);
+  StopOnSignal stop;
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/lifecycle");
+  NodeStatuses statuses(participant);
+  return wait_for_status(statuses, o.node, expect, o.timeout_s, stop);
+}
+
+void add_timeout(CLI::App& cmd, double& timeout_s, const std::string& what) {
+  cmd.add_option("--timeout", timeout_s, what)->capture_default_str()->check(CLI::Range(0.1, 3600.0));
+}
+
+}  // namespace
+
+void add_lifecycle_command(CLI::App& app) {
+  auto* lifecycle =
+      app.add_subcommand("lifecycle", "Lifecycle and session commands to the components; their state");
+  lifecycle->require_subcommand(1);
+
+  auto* set = lifecycle->add_subcommand("set", "Send a lifecycle transition or session command to a node");
+  auto so = std::make_shared<SetOptions>();
+  so->dds.add_to(*set);
+  set->add_option("node", so->node, "node name (sensor_bridge, mapper, calibration, ...) or 'all'")
+      ->required();
+  set->add_option("command", so->command, std::string("one of: ") + kCommandNames)->required();
+  set->add_option("--expect", so->expect, "then wait until the node reports KEY=VALUE on diagnostics");
+  add_timeout(*set, so->timeout_s, "seconds for each wait: the node, the acknowledgment, --expect");
+  set->callback([so] {
+    bool ok = false;
+    with_dds_errors(kTool, [&] { ok = run_set(*so); });
+    if (!ok) throw CLI::RuntimeError(1);
+  });
+
+  auto* get = lifecycle->add_subcommand("get", "Print a node's state and diagnostics values");
+  auto go = std::make_shared<GetOptions>();
+  go->dds.add_to(*get);
+  get->add_option("node", go->node, "node name")->required();
+  get->add_option("--expect", go->expect, "wait until the node reports KEY=VALUE (e.g. state=active)");
+  add_timeout(*get, go->timeout_s, "seconds to wait for the node (and --expect)");
+  get->callback([go] {
+    bool ok = false;
+    with_dds_errors(kTool, [&] { ok = run_get(*go); });
+    if (!ok) throw CLI::RuntimeError(1);
+  });
+}
+
+}  // namespace rehab::cli

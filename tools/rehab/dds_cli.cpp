@@ -1,0 +1,57 @@
+#include "dds_cli.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <iostream>
+#include <thread>
+
+#include "rehab/components/dds.hpp"
+
+namespace rehab::cli {
+namespace {
+std::atomic<int> g_stop_signals{0};
+void on_stop_signal(int) { g_stop_signals.fetch_add(1); }
+}  // namespace
+
+DdsOptions::DdsOptions() : qos_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml") {}
+
+void DdsOptions::add_to(CLI::App& cmd) {
+  cmd.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
+  cmd.add_option("--participant-profile", participant_profile,
+                 "participant profile: rehab_loopback (this computer) or rehab_lan");
+}
+
+StopOnSignal::StopOnSignal() {
+  g_stop_signals.store(0);
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, &old_int_);
+  sigaction(SIGTERM, &sa, &old_term_);
+}
+
+StopOnSignal::~StopOnSignal() {
+  sigaction(SIGINT, &old_int_, nullptr);
+  sigaction(SIGTERM, &old_term_, nullptr);
+}
+
+bool StopOnSignal::stopped() const { return g_stop_signals.load() > 0; }
+
+SteadyClock::time_point deadline(double seconds) {
+  return SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(
+                                  std::chrono::duration<double>(std::max(0.0, seconds)));
+}
+
+void sleep_a_bit() { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }
+
+void with_dds_errors(const std::string& tool, const std::function<void()>& body) {
+  try {
+    body();
+  } catch (const rehab::components::DdsError& e) {
+    std::cerr << tool << ": DDS error: " << e.what() << "\n";
+    throw CLI::RuntimeError(3);
+  }
+}
+
+}  // namespace rehab::cli

@@ -1,0 +1,50 @@
+// What the DDS subcommands of `rehab` (topic, lifecycle) share: the participant options, Ctrl-C handling,
+// deadlines and the mapping of DDS failures to exit code 3.
+//
+//   DdsOptions dds;
+//   dds.add_to(*cmd);                                   // --domain, --qos-profiles, --participant-profile
+//   cmd->callback([&] { with_dds_errors("rehab topic", [&] { ... }); });
+#pragma once
+
+#include <signal.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <functional>
+#include <string>
+
+namespace rehab::cli {
+
+using SteadyClock = std::chrono::steady_clock;
+
+// The participant a tool joins with: the components' profiles file and, by default, the loopback profile.
+struct DdsOptions {
+  int domain = 0;
+  std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
+  std::string participant_profile = "rehab_loopback";
+  DdsOptions();
+  void add_to(CLI::App& cmd);
+};
+
+// SIGINT / SIGTERM set a flag for as long as this object lives (the previous handlers come back after).
+class StopOnSignal final {
+ public:
+  StopOnSignal();
+  ~StopOnSignal();
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+  bool stopped() const;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+SteadyClock::time_point deadline(double seconds);
+void sleep_a_bit();  // the polling step of the tools' wait loops (20 ms)
+
+// Runs `body`; a rehab::components::DdsError becomes "<tool>: DDS error: ..." and exit code 3, as in the
+// components (CLI11 would otherwise report it as an internal error).
+void with_dds_errors(const std::string& tool, const std::function<void()>& body);
+
+}  // namespace rehab::cli
