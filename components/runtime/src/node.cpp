@@ -157,13 +157,9 @@ void Node::transition(Transition t, const std::string& reason) {
           break;
       }
       return CallbackResult::kSuccess;
-    } catch (const InputError& e) {
-      last_error_ = std::string(to_string(t)) + " failed: " + e.what();
-      last_error_is_input_ = true;
-      return CallbackResult::kFailure;
     } catch (const std::exception& e) {
       last_error_ = std::string(to_string(t)) + " failed: " + e.what();
-      last_error_is_input_ = false;
+      last_error_is_input_ = dynamic_cast<const InputError*>(&e) != nullptr;  // a user's mistake, exit 2
       return CallbackResult::kFailure;
     }
   });
