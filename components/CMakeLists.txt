@@ -26,6 +26,8 @@ function(rehab_add_component name)
   target_link_libraries(rehab-${name} PRIVATE rehab::components_runtime rehab_warnings)
 endfunction()
 
+add_subdirectory(bag)
+
 rehab_add_component(sensor-bridge sensor_bridge/main.cpp)
 target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io)
 rehab_add_component(mapper mapper/main.cpp)

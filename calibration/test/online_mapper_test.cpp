@@ -9,6 +9,7 @@
 
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/cycles.hpp"
+#include "rehab/core/error.hpp"
 #include "rehab/core/evaluation.hpp"
 #include "rehab/io/load.hpp"
 
@@ -106,6 +107,42 @@ TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
       ASSERT_EQ(step.setpoint.hip_deg, a.setpoints[i].hip_deg);
     }
   }
+}
+
+// A recorded output equal to the replay scores as the replay; a changed one is counted and scores otherwise.
+TEST(RecordedOutput, ScoredWithTheReplaysCyclesAndComparedBitForBit) {
+  const auto model = model_on_normal_1_to_7();
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  const TrialRun replay = run_online(model, MapperMode::kPaper, trial);
+  std::vector<LegSetpoint> played;
+  for (const LegSetpoint& sp : replay.setpoints) {
+    LegSetpoint p;  // what a recording carries: time, validity, angles
+    p.t = sp.t;
+    p.valid = sp.valid;
+    p.hip_deg = sp.hip_deg;
+    p.knee_deg = sp.knee_deg;
+    played.push_back(p);
+  }
+  EXPECT_EQ(setpoint_differences(replay.setpoints, played), 0u);
+  Scorer a, b;
+  a.add(*model, trial, replay);
+  b.add(*model, trial, with_played_setpoints(replay, played));
+  EXPECT_EQ(a.summary().hip.rmse_deg, b.summary().hip.rmse_deg);
+  EXPECT_EQ(a.summary().knee.rmse_deg, b.summary().knee.rmse_deg);
+  EXPECT_EQ(a.summary().cycles_used, b.summary().cycles_used);
+  std::size_t changed = 0;
+  for (LegSetpoint& p : played)
+    if (p.valid && changed < 50) {
+      p.hip_deg += 10.0;
+      ++changed;
+    }
+  ASSERT_EQ(changed, 50u);
+  EXPECT_EQ(setpoint_differences(replay.setpoints, played), 50u);
+  Scorer c;
+  c.add(*model, trial, with_played_setpoints(replay, played));
+  EXPECT_NE(c.summary().hip.rmse_deg, a.summary().hip.rmse_deg);
+  played.pop_back();
+  EXPECT_THROW(with_played_setpoints(replay, played), InputError);
 }
 
 TEST(OnlineMapper, AnElbowGapRejectsTheCycleOnlineAndInBatchAlike) {

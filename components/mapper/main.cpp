@@ -108,6 +108,7 @@ class Mapper final : public Component {
     d.add("time_resets", time_resets_);
     d.add("setpoints_valid", valid_);
     d.add("cycles_accepted", static_cast<std::uint64_t>(mapper_ ? mapper_->accepted() : 0));
+    d.add("setpoint_subscribers", std::to_string(setpoints_ ? setpoints_->matched() : 0));
     const std::uint64_t failures =
         (setpoints_ ? setpoints_->failures() : 0) + (cycles_ ? cycles_->failures() : 0);
     d.add("write_failures", failures);

@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <map>
+
+#include "rehab/core/error.hpp"
 
 namespace rehab {
 
@@ -21,6 +24,34 @@ TrialRun run_online(std::shared_ptr<const Model> model, MapperMode mode, const T
   run.rejected = mapper.rejected();
   run.out_of_calibration = mapper.out_of_calibration();
   return run;
+}
+
+TrialRun with_played_setpoints(const TrialRun& replay, const std::vector<LegSetpoint>& played) {
+  require(played.size() == replay.setpoints.size(),
+          "recorded output: " + std::to_string(played.size()) + " setpoints for " +
+              std::to_string(replay.setpoints.size()) + " arm samples");
+  TrialRun run = replay;
+  for (std::size_t i = 0; i < played.size(); ++i) {
+    LegSetpoint& sp = run.setpoints[i];
+    const long cycle = sp.source_cycle;
+    sp = played[i];
+    sp.source_cycle = cycle;
+  }
+  return run;
+}
+
+std::size_t setpoint_differences(const std::vector<LegSetpoint>& a, const std::vector<LegSetpoint>& b) {
+  require(a.size() == b.size(), "setpoint_differences: " + std::to_string(a.size()) + " vs " +
+                                    std::to_string(b.size()) + " setpoints");
+  auto same_bits = [](double x, double y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const bool differ =
+        a[i].valid != b[i].valid ||
+        (a[i].valid && (!same_bits(a[i].hip_deg, b[i].hip_deg) || !same_bits(a[i].knee_deg, b[i].knee_deg)));
+    n += differ ? 1 : 0;
+  }
+  return n;
 }
 
 namespace {

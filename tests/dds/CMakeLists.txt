@@ -10,3 +10,12 @@ add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator
 rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_test.cpp
                LIBS rehab::calibration rehab::io)
 add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+
+# `rehab record|play|bag` and `rehab evaluate|report BAG` against the real components (domains 110-129).
+find_package(SQLite3 REQUIRED)
+rehab_add_test(rehab_bag_dds_tests integration TIMEOUT 240 SOURCES bag_test.cpp
+               LIBS rehab::bag rehab::components_runtime rehab::calibration rehab::io SQLite::SQLite3
+                    nlohmann_json::nlohmann_json)
+target_compile_definitions(rehab_bag_dds_tests PRIVATE
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper)

@@ -5,6 +5,10 @@
 #include <filesystem>
 
 #include "rehab/core/error.hpp"
+#ifdef REHAB_HAVE_DDS
+#include "rehab/bag/bag.hpp"
+#include "rehab/bag/rig_bag.hpp"
+#endif
 
 namespace rehab::cli {
 
@@ -47,6 +51,15 @@ io::LoadOptions InputOptions::load_options() const {
 
 namespace {
 
+bool is_bag(const std::string& path) {
+#ifdef REHAB_HAVE_DDS
+  return bag::is_bag_dir(path);
+#else
+  (void)path;
+  return false;
+#endif
+}
+
 bool supported(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -60,7 +73,9 @@ std::vector<std::string> expand_inputs(const std::vector<std::string>& paths) {
   std::vector<std::string> files;
   for (const std::string& p : paths) {
     std::error_code ec;
-    if (fs::is_directory(p, ec)) {
+    if (is_bag(p)) {
+      files.push_back(p);
+    } else if (fs::is_directory(p, ec)) {
       std::vector<std::string> found;
       for (const auto& e : fs::recursive_directory_iterator(p, ec))
         if (e.is_regular_file() && supported(e.path())) found.push_back(e.path().string());
@@ -81,8 +96,19 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
   std::vector<LoadedTrial> out;
   for (const std::string& f : expand_inputs(paths)) {
     LoadedTrial lt;
-    lt.trial = io::load_trial(f, options);
     lt.path = f;
+#ifdef REHAB_HAVE_DDS
+    if (bag::is_bag_dir(f)) {
+      const bag::BagReader reader(f);
+      bag::SessionTrial session = bag::session_trial(reader);
+      lt.trial = std::move(session.trial);
+      lt.recorded_setpoints = std::move(session.setpoints);
+      lt.sha256 = io::sha256_file(reader.info().db_file);
+      out.push_back(std::move(lt));
+      continue;
+    }
+#endif
+    lt.trial = io::load_trial(f, options);
     lt.sha256 = io::sha256_file(f);
     out.push_back(std::move(lt));
   }

@@ -3,10 +3,12 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "rehab/core/model.hpp"
+#include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
 
 namespace rehab::cli {
@@ -25,10 +27,13 @@ struct InputOptions {
 struct LoadedTrial {
   Trial trial;
   std::string path;
-  std::string sha256;
+  std::string sha256;  // of the file; of the .db3 file for a bag
+  // A bag of a live session (DDS builds): the mapper's recorded setpoints, one per arm sample, if recorded.
+  std::optional<std::vector<LegSetpoint>> recorded_setpoints;
 };
 
-// Files are taken as given; folders are searched recursively for supported extensions, in sorted order.
+// Files are taken as given; a bag folder (metadata.yaml inside, DDS builds) is one input; other folders
+// are searched recursively for supported extensions, in sorted order.
 // Throws InputError when a path does not exist or a folder holds no supported file.
 std::vector<std::string> expand_inputs(const std::vector<std::string>& paths);
 std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, const io::LoadOptions& options);

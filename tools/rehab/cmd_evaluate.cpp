@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <regex>
 
 #include "commands.hpp"
@@ -75,6 +76,61 @@ std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, cons
   return keys;
 }
 
+// The recorded live output of a bag (the mapper's setpoints) against the offline replay of the same arm
+// stream in every mode: which mode it equals bit for bit (the model's own first), and its own scores, pooled
+// into `pool` (keyed by the mode scored).
+nlohmann::json score_recorded_output(const std::shared_ptr<const Model>& model, const LoadedTrial& lt,
+                                     MapperMode primary, std::map<MapperMode, Scorer>& pool, bool& equal) {
+  const std::vector<LegSetpoint>& played = *lt.recorded_setpoints;
+  std::vector<MapperMode> order{primary};
+  for (MapperMode m : all_mapper_modes())
+    if (m != primary) order.push_back(m);
+  std::optional<MapperMode> equal_mode;
+  std::size_t diff_primary = 0;
+  TrialRun scored_replay;
+  for (MapperMode m : order) {
+    TrialRun replay = run_online(model, m, lt.trial);
+    const std::size_t d = setpoint_differences(replay.setpoints, played);
+    if (m == primary) {
+      diff_primary = d;
+      scored_replay = replay;
+    }
+    if (d == 0) {
+      equal_mode = m;
+      scored_replay = std::move(replay);
+      break;
+    }
+  }
+  const MapperMode scored = equal_mode.value_or(primary);
+  const TrialRun run = with_played_setpoints(scored_replay, played);
+  Scorer single;
+  single.add(*model, lt.trial, run);
+  pool[scored].add(*model, lt.trial, run);
+  const Summary s = single.summary();
+  std::size_t valid = 0;
+  for (const LegSetpoint& p : played) valid += p.valid ? 1 : 0;
+  equal = equal_mode.has_value();
+  std::cout << "Recorded live output of " << lt.path << ": " << played.size() << " setpoints (" << valid
+            << " valid), "
+            << (equal ? "equal bit for bit to the offline replay in " + std::string(to_string(*equal_mode)) +
+                            " mode"
+                      : "NOT equal to the offline replay: " + std::to_string(diff_primary) +
+                            " setpoints differ from " + std::string(to_string(primary)) + " mode")
+            << "; hip RMSE " << s.hip.rmse_deg << " deg, knee RMSE " << s.knee.rmse_deg << " deg over "
+            << s.cycles_used << " cycles\n";
+  nlohmann::json j = {{"setpoints", played.size()},
+                      {"valid", valid},
+                      {"equals_offline_replay", equal},
+                      {"differences_from_" + std::string(to_string(primary)), diff_primary},
+                      {"mode_scored", std::string(to_string(scored))},
+                      {"cycles_used", s.cycles_used},
+                      {"hip_rmse_deg", s.hip.rmse_deg},
+                      {"knee_rmse_deg", s.knee.rmse_deg},
+                      {"phase_error_pct_mean", s.phase_error_pct.mean}};
+  j["equal_to_mode"] = equal ? nlohmann::json(std::string(to_string(*equal_mode))) : nlohmann::json(nullptr);
+  return j;
+}
+
 }  // namespace
 
 void add_evaluate_command(CLI::App& app) {
@@ -118,6 +174,9 @@ void add_evaluate_command(CLI::App& app) {
     }
 
     Scorers pooled;
+    std::map<MapperMode, Scorer> recorded_pool;  // bags' recorded live outputs, by the mode scored
+    int recorded_bags = 0;
+    bool all_recorded_equal = true;
     nlohmann::json per_trial = nlohmann::json::array();
     MapperMode primary = chosen.value_or(MapperMode::kPaper);
     if (!*loo) {
@@ -132,6 +191,13 @@ void add_evaluate_command(CLI::App& app) {
                 lt.path + ": trial is at " + std::to_string(lt.trial.rate_hz) + " Hz, the model at " +
                     std::to_string(model->rate_hz) + " Hz (use --rate)");
         per_trial.push_back(trial_row(lt, score_trial(model, lt.trial, pooled)));
+        if (lt.recorded_setpoints) {
+          bool equal = false;
+          per_trial.back()["recorded_output"] =
+              score_recorded_output(model, lt, model->params.mode, recorded_pool, equal);
+          ++recorded_bags;
+          all_recorded_equal = all_recorded_equal && equal;
+        }
       }
     } else {
       require(loaded.size() >= 2, "evaluate --leave-one-out needs at least 2 trials");
@@ -186,6 +252,12 @@ void add_evaluate_command(CLI::App& app) {
       if (!group->empty()) j["group"] = *group;
       if (!*loo) j["model"] = *model_path;
       j["per_trial"] = per_trial;
+      if (recorded_bags > 0) {
+        nlohmann::json rec = {{"bags", recorded_bags}, {"all_equal_offline_replay", all_recorded_equal}};
+        for (const auto& [mode, scorer] : recorded_pool)
+          rec[std::string(to_string(mode))] = to_json(scorer.summary(), false);
+        j["recorded_output"] = rec;
+      }
       write_json(j, *json_path);
       std::cout << "Figures written to " << *json_path << "\n";
     }

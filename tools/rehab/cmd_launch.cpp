@@ -391,6 +391,7 @@ void add_launch_command(CLI::App& app) {
 void add_rig_commands(CLI::App& app) {
 #ifdef REHAB_HAVE_DDS
   add_topic_command(app);
+  add_bag_commands(app);
 #endif
   add_launch_command(app);
 }

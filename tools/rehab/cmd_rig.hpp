@@ -1,5 +1,5 @@
-// `rehab topic` (cmd_topic.cpp, DDS builds only) and `rehab launch` (cmd_launch.cpp); registered together by
-// add_rig_commands (commands.hpp).
+// `rehab topic` (cmd_topic.cpp), `rehab record|play|bag` (cmd_bag.cpp), both DDS builds only, and `rehab
+// launch` (cmd_launch.cpp); registered together by add_rig_commands (commands.hpp).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -8,5 +8,6 @@ namespace rehab::cli {
 
 void add_topic_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
+void add_bag_commands(CLI::App& app);
 
 }  // namespace rehab::cli

@@ -1,8 +1,6 @@
 // `rehab topic list|echo|hz`: DDS tools on the components' domain (docs/CLI.md), like `ros2 topic`.
 // Participants come from the components' QoS profiles file (loopback-only by default), through their runtime
 // library; `list` uses a participant of its own with a listener for Fast DDS's built-in endpoint discovery.
-#include <signal.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -29,6 +27,7 @@
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "rig_cli.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 #if __has_include("rehab_msgs/msg/CalibrationModelPubSubTypes.h")
@@ -42,34 +41,6 @@ namespace {
 namespace dds = eprosima::fastdds::dds;
 namespace rc = rehab::components;
 using SteadyClock = std::chrono::steady_clock;
-
-// ---- stopping on SIGINT / SIGTERM ----------------------------------------------------------------------
-
-std::atomic<int> g_stop_signals{0};
-void on_stop_signal(int) { g_stop_signals.fetch_add(1); }
-
-class StopOnSignal final {
- public:
-  StopOnSignal() {
-    g_stop_signals.store(0);
-    struct sigaction sa {};
-    sa.sa_handler = on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~StopOnSignal() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  StopOnSignal(const StopOnSignal&) = delete;
-  StopOnSignal& operator=(const StopOnSignal&) = delete;
-  bool stopped() const { return g_stop_signals.load() > 0; }
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
 
 // ---- YAML-ish printing, as `ros2 topic echo` ---------------------------------------------------------
 
@@ -237,26 +208,8 @@ std::string known_type_names() {
   return s;
 }
 
-// The rig's own topics (components/runtime/include/rehab/components/topics.hpp) and their types.
-struct RigTopic {
-  const rc::TopicSpec* spec;
-  std::string ros_type;
-};
-const std::vector<RigTopic>& rig_topics() {
-  static const std::vector<RigTopic> list{
-      {&rc::topics::kArmJointStates, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kLegJointStates, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kLegSetpoints, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kRestoredCycle, "trajectory_msgs/msg/JointTrajectory"},
-      {&rc::topics::kActuatorJointStates, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kLifecycleCommand, "rehab_msgs/msg/LifecycleCommand"},
-      {&rc::topics::kDiagnostics, "diagnostic_msgs/msg/DiagnosticArray"},
-#ifdef REHAB_HAVE_CALIBRATION_MODEL
-      {&rc::topics::kCalibrationModel, "rehab_msgs/msg/CalibrationModel"},
-#endif
-  };
-  return list;
-}
+using rc::rig_topics;
+using rc::RigTopic;
 
 // "pkg::msg::dds_::Name_" -> "pkg/msg/Name"; anything else unchanged.
 std::string ros_type_name(const std::string& dds_name) {
@@ -319,18 +272,6 @@ class Discovery final : public dds::DomainParticipantListener {
 };
 
 // ---- options and commands ------------------------------------------------------------------------------
-
-struct DdsOptions {
-  int domain = 0;
-  std::string qos_profiles = std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml";
-  std::string participant_profile = "rehab_loopback";
-  void add_to(CLI::App& cmd) {
-    cmd.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
-    cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
-    cmd.add_option("--participant-profile", participant_profile,
-                   "participant profile: rehab_loopback (this computer) or rehab_lan");
-  }
-};
 
 void sleep_a_bit() { std::this_thread::sleep_for(std::chrono::milliseconds(20)); }
 
@@ -487,16 +428,6 @@ void run_hz(const DdsOptions& o, const std::string& topic, int window, double du
   if (!any) std::cerr << "rehab topic hz: " << topic << ": fewer than two samples received\n";
 }
 
-// DDS failures are exit 3, as in the components (main() would call them internal errors).
-void with_dds_errors(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const rc::DdsError& e) {
-    std::cerr << "rehab topic: DDS error: " << e.what() << "\n";
-    throw CLI::RuntimeError(3);
-  }
-}
-
 }  // namespace
 
 void add_topic_command(CLI::App& app) {
@@ -510,7 +441,7 @@ void add_topic_command(CLI::App& app) {
   list->add_option("--duration", *list_duration, "seconds of discovery")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
-  list->callback([=] { with_dds_errors([&] { run_list(*list_opts, *list_duration); }); });
+  list->callback([=] { with_dds_errors("rehab topic", [&] { run_list(*list_opts, *list_duration); }); });
 
   struct Common {
     DdsOptions dds;
@@ -537,7 +468,7 @@ void add_topic_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000000));
   echo->callback([=] {
-    with_dds_errors([&] {
+    with_dds_errors("rehab topic", [&] {
       run_echo(echo_opts->dds, echo_opts->topic, *count, echo_opts->duration_s, echo_opts->wait_s);
     });
   });
@@ -550,8 +481,9 @@ void add_topic_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(2, 10000000));
   hz->callback([=] {
-    with_dds_errors(
-        [&] { run_hz(hz_opts->dds, hz_opts->topic, *window, hz_opts->duration_s, hz_opts->wait_s); });
+    with_dds_errors("rehab topic", [&] {
+      run_hz(hz_opts->dds, hz_opts->topic, *window, hz_opts->duration_s, hz_opts->wait_s);
+    });
   });
 }
 

@@ -34,6 +34,17 @@ struct TrialRun {
 // Feeds the trial's arm channels through an OnlineMapper one sample at a time.
 TrialRun run_online(std::shared_ptr<const Model> model, MapperMode mode, const Trial& trial);
 
+// A recorded live output (e.g. the mapper's /rehab/leg/setpoints from a bag), one setpoint per arm sample,
+// as a run the Scorer can score: validity, times and angles from `played`; the cycles (closed, mapped,
+// rejections) and each setpoint's source_cycle from `replay`, the offline run_online of the same arm stream,
+// whose cycles the live mapper's are when their outputs agree (setpoint_differences == 0). Throws InputError
+// when the lengths differ.
+TrialRun with_played_setpoints(const TrialRun& replay, const std::vector<LegSetpoint>& played);
+
+// Setpoints of `a` and `b` (same length) that differ: in validity, or, when valid, in the bits of hip or
+// knee.
+std::size_t setpoint_differences(const std::vector<LegSetpoint>& a, const std::vector<LegSetpoint>& b);
+
 struct Stat {
   double mean = 0.0;
   double std = 0.0;  // sample standard deviation

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace rehab::components {
 
@@ -29,5 +30,24 @@ inline const TopicSpec kLifecycleCommand{"rt/rehab/lifecycle/command", "rehab_co
                                          "rehab_command_reader"};
 inline const TopicSpec kDiagnostics{"rt/diagnostics", "rehab_diag_writer", "rehab_diag_reader"};
 }  // namespace topics
+
+// The rig's topics with their ROS 2 type names (docs/TOPICS.md table): for tools that take a topic by name.
+struct RigTopic {
+  const TopicSpec* spec;
+  std::string ros_type;  // sensor_msgs/msg/JointState
+};
+inline const std::vector<RigTopic>& rig_topics() {
+  static const std::vector<RigTopic> list{
+      {&topics::kArmJointStates, "sensor_msgs/msg/JointState"},
+      {&topics::kLegJointStates, "sensor_msgs/msg/JointState"},
+      {&topics::kLegSetpoints, "sensor_msgs/msg/JointState"},
+      {&topics::kRestoredCycle, "trajectory_msgs/msg/JointTrajectory"},
+      {&topics::kActuatorJointStates, "sensor_msgs/msg/JointState"},
+      {&topics::kLifecycleCommand, "rehab_msgs/msg/LifecycleCommand"},
+      {&topics::kDiagnostics, "diagnostic_msgs/msg/DiagnosticArray"},
+      {&topics::kCalibrationModel, "rehab_msgs/msg/CalibrationModel"},
+  };
+  return list;
+}
 
 }  // namespace rehab::components

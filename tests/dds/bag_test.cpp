@@ -1,0 +1,320 @@
+// `rehab record` / `rehab play` / `rehab evaluate BAG` with the real components on loopback (domains 110-129,
+// see harness.hpp): sensor bridge (trial replay, leg on) -> mapper, all recorded; the audit loses nothing;
+// the bag played back and recorded again gives the same messages per topic in the same order; evaluate on
+// the bag gives the figures of evaluate on the trial file, and finds the recorded setpoints equal to the
+// offline replay. Then the failure paths: refusals, Ctrl-C, bad bags.
+#include "rehab/bag/bag.hpp"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <functional>
+#include <iterator>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "harness.hpp"
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/components/dds.hpp"
+#include "rehab/io/load.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+
+namespace rehab::components {
+namespace {
+
+using namespace dds_test;
+const std::string kBin = REHAB_BIN_DIR;
+
+// The recorded data of every topic of a bag, in the bag's order.
+std::map<std::string, std::vector<std::vector<std::uint8_t>>> payloads(const fs::path& dir) {
+  const bag::BagReader r(dir.string());
+  std::map<std::int64_t, std::string> names;
+  for (const auto& t : r.info().topics) names[t.id] = t.name;
+  std::map<std::string, std::vector<std::vector<std::uint8_t>>> out;
+  for (const auto& m : r.messages()) out[names.at(m.topic_id)].push_back(m.data);
+  return out;
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream f(p);
+  return nlohmann::json::parse(f);
+}
+
+// The figures of an evaluation without what names the inputs (paths, hashes, trial names of cycles).
+nlohmann::json figures(nlohmann::json j) {
+  std::function<void(nlohmann::json&)> strip = [&](nlohmann::json& x) {
+    if (x.is_object()) x.erase("trial");
+    if (x.is_object() || x.is_array())
+      for (auto& v : x) strip(v);
+  };
+  j.erase("per_trial");
+  j.erase("model");
+  j.erase("recorded_output");
+  strip(j);
+  return j;
+}
+
+// Runs a `rehab` command to its end; its exit status (nullopt on timeout, then killed) and output.
+std::pair<std::optional<int>, std::string> run_rehab(const std::string& name, std::vector<std::string> args,
+                                                     const fs::path& dir,
+                                                     std::chrono::seconds timeout = 60s) {
+  args.insert(args.begin(), kBin + "/rehab");
+  Child c(name, args, dir / (name + ".log"));
+  const auto rc = c.wait_for_exit(timeout);
+  return {rc, c.log()};
+}
+
+// The latest value of `key` in the diagnostics of `node` ("rehab/<node>"), or -1.
+class DiagnosticValues final {
+ public:
+  void add(const diagnostic_msgs::msg::DiagnosticArray& a) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& st : a.status())
+      for (const auto& kv : st.values()) values_[st.name() + "/" + kv.key()] = kv.value();
+  }
+  long get(const std::string& node, const std::string& key) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = values_.find("rehab/" + node + "/" + key);
+    return it == values_.end() ? -1 : std::atol(it->second.c_str());
+  }
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, std::string> values_;
+};
+
+TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
+  const int domain = 110 + static_cast<int>(getpid() % 10);  // 110-119, see harness.hpp
+  const std::string dom = std::to_string(domain);
+  const fs::path dir = fs::temp_directory_path() / ("rehab_bag_dds_test_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+
+  std::vector<Trial> calib;
+  for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+  const auto model = calibration::calibrate(calib, MethodParams{}).model;
+  const fs::path model_file = dir / "model.yaml";
+  io::save_model(model, model_file.string());
+  const std::string trial_file = bandai(8);
+  const Trial trial = io::load_trial(trial_file, io::LoadOptions{});
+  const std::size_t n = trial.size();
+
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", "rehab/test");
+  DiagnosticValues diag;
+  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
+      participant, topics::kDiagnostics, [&](diagnostic_msgs::msg::DiagnosticArray&& a) { diag.add(a); });
+  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
+      participant, topics::kLifecycleCommand);
+
+  Watchdog watchdog(200s);
+  const std::vector<std::string> streams{"/rehab/arm/joint_states", "rt/rehab/leg/joint_states",
+                                         "/rehab/leg/setpoints", "/rehab/leg/restored_cycle"};
+  auto record_args = [&](const fs::path& out) {
+    std::vector<std::string> a{kBin + "/rehab", "record", "-o",         out.string(), "--domain", dom,
+                               "--idle",        "4",      "--duration", "120"};
+    a.insert(a.end(), streams.begin(), streams.end());
+    return a;
+  };
+  const fs::path live = dir / "live";
+  Child mapper("mapper", {kBin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()},
+               dir / "mapper.log");
+  Child record1("record1", record_args(live), dir / "record1.log");
+  Child bridge("sensor_bridge",
+               {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
+                "--param", "lifecycle.autostart=false", "--param", "replay.publish_leg=true", "--param",
+                "replay.min_subscribers=1"},
+               dir / "sensor_bridge.log");
+  for (pid_t p : {mapper.pid(), record1.pid(), bridge.pid()}) watchdog.watch(p);
+  auto logs = [&] {
+    return "--- mapper ---\n" + mapper.log() + "--- record1 ---\n" + record1.log() +
+           "--- sensor_bridge ---\n" + bridge.log();
+  };
+  auto wait_until = [&](const std::function<bool()>& ready, std::chrono::seconds timeout) {
+    const auto end = SteadyClock::now() + timeout;
+    while (SteadyClock::now() < end && !ready()) std::this_thread::sleep_for(20ms);
+    return ready();
+  };
+  ASSERT_TRUE(wait_until([&] { return command.matched() >= 2; }, 30s)) << logs();
+  rehab_msgs::msg::LifecycleCommand c;
+  c.node("sensor_bridge");
+  c.transition(rehab_msgs::msg::LifecycleCommand_Constants::CONFIGURE);
+  ASSERT_TRUE(command.write(c));
+  // Start only once the recorder and the mapper read the bridge's streams and the recorder the mapper's.
+  ASSERT_TRUE(wait_until(
+      [&] {
+        return diag.get("sensor_bridge", "arm_subscribers") >= 2 &&
+               diag.get("sensor_bridge", "leg_subscribers") >= 1 &&
+               diag.get("mapper", "setpoint_subscribers") >= 1;
+      },
+      30s))
+      << logs();
+  c.transition(rehab_msgs::msg::LifecycleCommand_Constants::ACTIVATE);
+  ASSERT_TRUE(command.write(c));
+  const auto rc1 =
+      record1.wait_for_exit(std::chrono::seconds(static_cast<long>(trial.duration_s() / 4.0) + 60));
+  ASSERT_TRUE(rc1.has_value()) << "record did not stop by --idle\n" << logs();
+  ASSERT_EQ(*rc1, 0) << logs();
+  EXPECT_NE(record1.log().find("Bag written to " + live.string()), std::string::npos) << record1.log();
+  bridge.signal(SIGTERM);
+  mapper.signal(SIGTERM);
+  EXPECT_EQ(bridge.wait_for_exit(15s), 0) << logs();
+  EXPECT_EQ(mapper.wait_for_exit(15s), 0) << logs();
+
+  // Nothing lost: one message per arm sample on each stream, and the audit says so.
+  const auto first = payloads(live);
+  ASSERT_EQ(first.at("/rehab/arm/joint_states").size(), n);
+  ASSERT_EQ(first.at("/rehab/leg/joint_states").size(), n);
+  ASSERT_EQ(first.at("/rehab/leg/setpoints").size(), n);
+  EXPECT_GT(first.at("/rehab/leg/restored_cycle").size(), 0u);
+  std::ifstream audit_file(live / "audit.yaml");
+  const std::string audit((std::istreambuf_iterator<char>(audit_file)), std::istreambuf_iterator<char>());
+  EXPECT_NE(audit.find("lost: false"), std::string::npos) << audit;
+  EXPECT_NE(audit.find("first_seq: 0\n  last_seq: " + std::to_string(n - 1) + "\n  missing: 0"),
+            std::string::npos)
+      << audit;
+  const auto [info_rc, info] = run_rehab("info", {"bag", "info", live.string()}, dir);
+  EXPECT_EQ(info_rc, 0) << info;
+  EXPECT_NE(info.find("Topic: /rehab/arm/joint_states | Type: sensor_msgs/msg/JointState | Count: " +
+                      std::to_string(n)),
+            std::string::npos)
+      << info;
+
+  // Play it back (x4) into a second recorder: the same messages per topic, in the same order.
+  const fs::path replayed = dir / "replayed";
+  Child record2("record2", record_args(replayed), dir / "record2.log");
+  watchdog.watch(record2.pid());
+  Child play("play",
+             {kBin + "/rehab", "play", live.string(), "--domain", dom, "--rate", "4", "--min-subscribers",
+              "1", "--wait-timeout", "30"},
+             dir / "play.log");
+  watchdog.watch(play.pid());
+  const auto play_rc =
+      play.wait_for_exit(std::chrono::seconds(static_cast<long>(trial.duration_s() / 4.0) + 60));
+  ASSERT_TRUE(play_rc.has_value()) << play.log();
+  EXPECT_EQ(*play_rc, 0) << play.log();
+  EXPECT_EQ(play.log().find("warning"), std::string::npos) << play.log();
+  const auto rc2 = record2.wait_for_exit(30s);
+  ASSERT_TRUE(rc2.has_value()) << record2.log();
+  ASSERT_EQ(*rc2, 0) << record2.log();
+  const auto second = payloads(replayed);
+  ASSERT_EQ(second.size(), first.size());
+  for (const auto& [topic, data] : first) {
+    ASSERT_EQ(second.at(topic).size(), data.size()) << topic;
+    for (std::size_t i = 0; i < data.size(); ++i)
+      ASSERT_EQ(second.at(topic)[i], data[i]) << topic << " message " << i;
+  }
+
+  // evaluate on the bag = evaluate on the trial file; the recorded setpoints = the offline replay.
+  const auto [ef_rc, ef_log] = run_rehab(
+      "eval_file",
+      {"evaluate", "--model", model_file.string(), trial_file, "--json", (dir / "file.json").string()}, dir);
+  ASSERT_EQ(ef_rc, 0) << ef_log;
+  for (const fs::path& b : {live, replayed}) {
+    const fs::path json = dir / (b.filename().string() + ".json");
+    const auto [eb_rc, eb_log] =
+        run_rehab("eval_" + b.filename().string(),
+                  {"evaluate", "--model", model_file.string(), b.string(), "--json", json.string()}, dir);
+    ASSERT_EQ(eb_rc, 0) << eb_log;
+    const nlohmann::json from_bag = read_json(json), from_file = read_json(dir / "file.json");
+    EXPECT_EQ(figures(from_bag), figures(from_file)) << b;
+    EXPECT_EQ(from_bag["recorded_output"]["all_equal_offline_replay"], true) << eb_log;
+    EXPECT_EQ(from_bag["per_trial"][0]["recorded_output"]["setpoints"], n);
+    EXPECT_NE(eb_log.find("equal bit for bit to the offline replay"), std::string::npos) << eb_log;
+  }
+  const auto [rp_rc, rp_log] = run_rehab(
+      "report", {"report", "--model", model_file.string(), live.string(), "-o", (dir / "report").string()},
+      dir, 120s);
+  EXPECT_EQ(rp_rc, 0) << rp_log;
+  EXPECT_TRUE(fs::exists(dir / "report" / "index.html")) << rp_log;
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+void corrupt(const fs::path& db, const std::string& statement) {
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(h, statement.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_close(h);
+}
+
+TEST(DdsBag, RefusalsCtrlCAndBadBags) {
+  const int domain = 120 + static_cast<int>(getpid() % 10);  // 120-129, see harness.hpp
+  const std::string dom = std::to_string(domain);
+  const fs::path dir = fs::temp_directory_path() / ("rehab_bag_dds_fail_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  Watchdog watchdog(120s);
+
+  auto [rc, out] = run_rehab("unknown", {"record", "-o", (dir / "x").string(), "/rehab/nothing"}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("topic '/rehab/nothing' is not a rehab-rig topic"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  std::tie(rc, out) = run_rehab("exists", {"record", "-o", dir.string(), "/rehab/arm/joint_states"}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("already exists"), std::string::npos) << out;
+
+  // Ctrl-C: the recorder flushes, writes metadata.yaml and the audit, exits 0.
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Collector<sensor_msgs::msg::JointState> seen;
+  Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> arm(
+      participant, topics::kArmJointStates,
+      [&](sensor_msgs::msg::JointState&& m) { seen.add(std::move(m)); });
+  const fs::path bag = dir / "ctrlc";
+  Child record("record",
+               {kBin + "/rehab", "record", "-o", bag.string(), "--domain", dom, "rt/rehab/arm/joint_states"},
+               dir / "record.log");
+  Child bridge("bridge",
+               {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", bandai(1), "--speed", "4", "--loop",
+                "--param", "replay.min_subscribers=2"},
+               dir / "bridge.log");
+  watchdog.watch(record.pid());
+  watchdog.watch(bridge.pid());
+  const auto end = SteadyClock::now() + 40s;
+  while (seen.size() < 300 && SteadyClock::now() < end) std::this_thread::sleep_for(20ms);
+  ASSERT_GE(seen.size(), 300u) << bridge.log() << record.log();
+  record.signal(SIGINT);
+  const auto rec_rc = record.wait_for_exit(15s);
+  ASSERT_TRUE(rec_rc.has_value()) << record.log();
+  EXPECT_EQ(*rec_rc, 0) << record.log();
+  bridge.signal(SIGTERM);
+  EXPECT_EQ(bridge.wait_for_exit(15s), 0) << bridge.log();
+  const auto recorded = bag::BagReader(bag.string());
+  EXPECT_GE(recorded.info().message_count, 300u);
+  EXPECT_TRUE(fs::exists(bag / "audit.yaml"));
+
+  // Bad bags: a clear error naming the file, exit 2.
+  std::tie(rc, out) = run_rehab("play_missing", {"play", (dir / "nope").string(), "--domain", dom}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("nope: not a bag folder"), std::string::npos) << out;
+  const fs::path truncated = dir / "truncated";
+  fs::copy(bag, truncated);
+  corrupt(truncated / "ctrlc_0.db3", "UPDATE messages SET data = substr(data, 1, 30) WHERE id = 5;");
+  std::tie(rc, out) = run_rehab("play_truncated", {"play", truncated.string(), "--domain", dom}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("ctrlc_0.db3: /rehab/arm/joint_states message at"), std::string::npos) << out;
+  EXPECT_NE(out.find("truncated"), std::string::npos) << out;
+  EXPECT_EQ(out.find("Playing"), std::string::npos) << "nothing is played from a bad bag\n" << out;
+  std::tie(rc, out) =
+      run_rehab("evaluate_no_leg", {"evaluate", "--leave-one-out", bag.string(), bag.string()}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("no /rehab/leg/joint_states samples"), std::string::npos) << out;
+  const fs::path foreign = dir / "foreign";
+  {
+    bag::BagWriter w(foreign.string());
+    const auto id = w.add_topic({"/cmd_vel", "geometry_msgs/msg/Twist", "cdr", "", 0, 0});
+    w.write(id, 1, {0, 1, 0, 0, 1, 2, 3, 4});
+  }
+  std::tie(rc, out) = run_rehab("play_foreign", {"play", foreign.string(), "--domain", dom}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("topic /cmd_vel is not a rehab-rig topic"), std::string::npos) << out;
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace rehab::components

@@ -1,0 +1,406 @@
+// `rehab record`, `rehab play` and `rehab bag info`: rosbag2-compatible SQLite3 bags of the rig's topics
+// (docs/CLI.md, layout in docs/FORMATS.md "Bags"), like `ros2 bag record|play|info`.
+//
+//   rehab record -o out/session --idle 3 /rehab/arm/joint_states /rehab/leg/joint_states /rehab/leg/setpoints
+//   rehab play out/session --rate 2 --min-subscribers 1
+//   rehab bag info out/session
+//
+// record audits the sequence numbers of the sample streams (docs/TOPICS.md) and exits 4 when samples were
+// lost (unless --allow-loss); the bag is complete in every case, also after Ctrl-C.
+#include <algorithm>
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "cmd_rig.hpp"
+#include "rehab/bag/audit.hpp"
+#include "rehab/bag/bag.hpp"
+#include "rehab/bag/rig_bag.hpp"
+#include "rehab/components/messages.hpp"
+#include "rehab/core/error.hpp"
+#include "rig_cli.hpp"
+
+namespace rehab::cli {
+namespace {
+
+namespace fs = std::filesystem;
+namespace rc = rehab::components;
+using SteadyClock = std::chrono::steady_clock;
+
+constexpr int kExitSamplesLost = 4;
+
+std::string rig_topic_names() {
+  std::string s;
+  for (const rc::RigTopic& t : rc::rig_topics())
+    s += (s.empty() ? "" : ", ") + bag::ros_topic_name(t.spec->name);
+  return s;
+}
+
+std::string seconds_text(double s) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(3) << s;
+  return o.str();
+}
+
+std::int64_t wall_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// ---- record ----------------------------------------------------------------------------------------------
+
+struct RecordOptions {
+  DdsOptions dds;
+  std::string output;
+  std::vector<std::string> topics;
+  double duration_s = 0;
+  double idle_s = 0;
+  std::uint64_t count = 0;
+  bool allow_loss = false;
+};
+
+struct Received {
+  std::size_t topic = 0;
+  std::int64_t timestamp_ns = 0;
+  std::vector<std::uint8_t> cdr;
+  std::string frame_id;
+};
+
+class Inbox final {
+ public:
+  void push(Received&& r) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    queue_.push_back(std::move(r));
+  }
+  std::deque<Received> take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::deque<Received> out;
+    out.swap(queue_);
+    return out;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::deque<Received> queue_;
+};
+
+// The rig topics named on the command line, DDS or ROS 2 names, each once, in the given order.
+std::vector<const rc::RigTopic*> resolve_topics(const std::vector<std::string>& names) {
+  std::vector<const rc::RigTopic*> out;
+  for (const std::string& n : names) {
+    const rc::RigTopic* t = bag::find_rig_topic(n);
+    require(t != nullptr, "record: topic '" + n + "' is not a rehab-rig topic; known: " + rig_topic_names() +
+                              " (DDS names rt/... work too)");
+    require(bag::find_cdr_type(t->ros_type) != nullptr,
+            "record: topic '" + n + "' has type " + t->ros_type + ", which cannot be recorded");
+    if (std::find(out.begin(), out.end(), t) == out.end()) out.push_back(t);
+  }
+  require(!out.empty(), "record: name at least one topic");
+  return out;
+}
+
+void write_audit(const std::string& path, const std::vector<bag::SeqAudit>& audits, bool lost) {
+  std::ofstream f(path);
+  f << "# rehab record: sequence audit of every recorded topic (docs/FORMATS.md \"Bags\")\n"
+    << "lost: " << (lost ? "true" : "false") << "\ntopics:\n";
+  for (const bag::SeqAudit& a : audits) f << a.yaml();
+  require(static_cast<bool>(f), path + ": cannot write");
+}
+
+int run_record(const RecordOptions& o) {
+  const std::vector<const rc::RigTopic*> topics = resolve_topics(o.topics);
+  std::error_code ec;
+  require(!fs::exists(o.output, ec),
+          o.output + ": already exists; a bag is never overwritten (choose another -o)");
+  rc::load_profiles(o.dds.qos_profiles);
+  StopOnSignal stop;
+  bag::BagWriter writer(o.output);
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/record");
+  auto inbox = std::make_shared<Inbox>();
+  std::vector<std::int64_t> ids;
+  std::vector<bag::SeqAudit> audits;
+  std::vector<std::unique_ptr<bag::Endpoint>> readers;
+  for (std::size_t i = 0; i < topics.size(); ++i) {
+    const rc::RigTopic& t = *topics[i];
+    const std::string ros_name = bag::ros_topic_name(t.spec->name);
+    ids.push_back(
+        writer.add_topic({ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0}));
+    audits.emplace_back(ros_name);
+  }
+  for (std::size_t i = 0; i < topics.size(); ++i)
+    readers.push_back(bag::find_cdr_type(topics[i]->ros_type)
+                          ->subscribe(participant, *topics[i]->spec,
+                                      [inbox, i](std::vector<std::uint8_t>&& cdr, std::string&& frame_id) {
+                                        inbox->push({i, wall_ns(), std::move(cdr), std::move(frame_id)});
+                                      }));
+  std::cout << "Recording " << topics.size() << " topics on domain " << o.dds.domain << " to " << o.output
+            << "\n"
+            << std::flush;
+
+  const auto start = SteadyClock::now();
+  auto last_arrival = start;
+  auto last_flush = start;
+  bool any = false;
+  std::string why = "Ctrl-C";
+  // --idle watches the sample streams (seq-numbered) once one came, so that periodic topics such as
+  // /diagnostics do not keep a finished session's recording open; else any message.
+  bool any_numbered = false;
+  auto last_numbered = start;
+  auto store = [&](std::deque<Received>&& batch) {
+    for (Received& r : batch) {
+      writer.write(ids[r.topic], r.timestamp_ns, r.cdr);
+      const auto seq = rc::parse_seq_frame_id(r.frame_id);
+      audits[r.topic].add(seq);
+      if (seq) {
+        any_numbered = true;
+        last_numbered = SteadyClock::now();
+      }
+    }
+  };
+  while (!stop.stopped()) {
+    std::deque<Received> batch = inbox->take();
+    const auto now = SteadyClock::now();
+    if (!batch.empty()) {
+      any = true;
+      last_arrival = now;
+      store(std::move(batch));
+    }
+    if (now - last_flush > std::chrono::milliseconds(500)) {
+      writer.flush();
+      last_flush = now;
+    }
+    const double elapsed = std::chrono::duration<double>(now - start).count();
+    if (o.duration_s > 0 && elapsed >= o.duration_s) {
+      why = "--duration " + seconds_text(o.duration_s) + " s";
+      break;
+    }
+    if (o.count > 0 && writer.message_count() >= o.count) {
+      why = "--count " + std::to_string(o.count);
+      break;
+    }
+    const auto quiet_since = any_numbered ? last_numbered : last_arrival;
+    if (o.idle_s > 0 && any && std::chrono::duration<double>(now - quiet_since).count() >= o.idle_s) {
+      why = std::string("--idle: no ") + (any_numbered ? "sample stream message" : "message") + " for " +
+            seconds_text(o.idle_s) + " s";
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (std::size_t i = 0; i < readers.size(); ++i) audits[i].set_middleware_lost(readers[i]->lost());
+  readers.clear();  // no callback after this
+  store(inbox->take());
+  const bag::BagInfo info = writer.close();
+
+  bool lost = false;
+  for (const bag::SeqAudit& a : audits) lost = lost || a.lost_any();
+  write_audit((fs::path(o.output) / "audit.yaml").string(), audits, lost);
+  std::cout << "Stopped (" << why << ") after "
+            << seconds_text(std::chrono::duration<double>(SteadyClock::now() - start).count())
+            << " s. Sequence audit:\n";
+  for (const bag::SeqAudit& a : audits) std::cout << "  " << a.line() << "\n";
+  std::cout << "Bag written to " << o.output << " (" << info.message_count << " messages, "
+            << info.topics.size() << " topics; " << fs::path(info.db_file).filename().string()
+            << ", metadata.yaml, audit.yaml)\n";
+  if (lost) {
+    std::cerr << "rehab record: samples were lost (see " << (fs::path(o.output) / "audit.yaml").string()
+              << ")" << (o.allow_loss ? "; --allow-loss: exit 0" : "") << "\n";
+    return o.allow_loss ? 0 : kExitSamplesLost;
+  }
+  return 0;
+}
+
+// ---- play ------------------------------------------------------------------------------------------------
+
+struct PlayOptions {
+  DdsOptions dds;
+  std::string bag;
+  double rate = 1.0;
+  std::vector<std::string> topics;
+  bool loop = false;
+  int min_subscribers = 0;
+  double wait_timeout_s = 10.0;
+};
+
+struct PlayedTopic {
+  const bag::TopicInfo* info;
+  const rc::RigTopic* rig;
+  const bag::CdrType* type;
+  std::unique_ptr<bag::CdrPublisher> publisher;
+};
+
+std::vector<PlayedTopic> playable_topics(const bag::BagReader& reader,
+                                         const std::vector<std::string>& wanted) {
+  const std::string& db = reader.info().db_file;
+  std::vector<PlayedTopic> out;
+  for (const bag::TopicInfo& t : reader.info().topics) {
+    if (!wanted.empty() && std::none_of(wanted.begin(), wanted.end(), [&](const std::string& w) {
+          return bag::ros_topic_name(w) == t.name;
+        }))
+      continue;
+    const rc::RigTopic* rig = bag::find_rig_topic(t.name);
+    require(rig != nullptr, db + ": topic " + t.name + " is not a rehab-rig topic (" + rig_topic_names() +
+                                "); choose the topics to play with --topics");
+    require(rig->ros_type == t.type,
+            db + ": topic " + t.name + " is recorded as " + t.type + " but the rig's is " + rig->ros_type);
+    const bag::CdrType* type = bag::find_cdr_type(t.type);
+    require(type != nullptr, db + ": topic " + t.name + " has unknown type " + t.type +
+                                 " (known: " + bag::known_cdr_type_names() + ")");
+    out.push_back({&t, rig, type, nullptr});
+  }
+  for (const std::string& w : wanted)
+    require(reader.topic(bag::ros_topic_name(w)) != nullptr, db + ": holds no topic " + w);
+  require(!out.empty(), db + ": no topic to play");
+  return out;
+}
+
+void run_play(const PlayOptions& o) {
+  const bag::BagReader reader(o.bag);
+  std::unique_ptr<rc::Participant> participant;  // outlives the publishers in `topics`
+  std::vector<PlayedTopic> topics = playable_topics(reader, o.topics);
+  std::vector<std::pair<const bag::Message*, PlayedTopic*>> plan;
+  const std::vector<bag::Message> messages = reader.messages();
+  for (const bag::Message& m : messages)
+    for (PlayedTopic& t : topics)
+      if (t.info->id == m.topic_id) plan.emplace_back(&m, &t);
+  // Every sample is decoded once before anything is sent: a bad bag is refused whole, not half played.
+  for (std::size_t i = 0; i < plan.size(); ++i)
+    plan[i].second->type->check(plan[i].first->data, reader.info().db_file + ": " +
+                                                         plan[i].second->info->name + " message at " +
+                                                         std::to_string(plan[i].first->timestamp_ns) + " ns");
+  rc::load_profiles(o.dds.qos_profiles);
+  StopOnSignal stop;
+  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play");
+  for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, *t.rig->spec);
+  std::cout << "Playing " << plan.size() << " messages of " << topics.size() << " topics from " << o.bag
+            << " at x" << o.rate << " on domain " << o.dds.domain << "\n"
+            << std::flush;
+
+  // As the sensor bridge: wait for the expected subscribers on every topic, then start anyway (warning).
+  const auto wait_end = SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(
+                                                 std::chrono::duration<double>(o.wait_timeout_s));
+  auto matched = [&] {
+    int m = 1 << 30;
+    for (const PlayedTopic& t : topics) m = std::min(m, t.publisher->matched());
+    return m;
+  };
+  while (matched() < o.min_subscribers && !stop.stopped() &&
+         (o.wait_timeout_s <= 0 || SteadyClock::now() < wait_end))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (matched() < o.min_subscribers && !stop.stopped())
+    std::cerr << "rehab play: warning: starting with fewer than " << o.min_subscribers
+              << " subscribers on every topic (--wait-timeout)\n";
+
+  std::uint64_t sent = 0, failed = 0;
+  const auto started = SteadyClock::now();
+  do {
+    if (plan.empty()) break;
+    const std::int64_t t0 = plan.front().first->timestamp_ns;
+    const auto anchor = SteadyClock::now();
+    for (const auto& [m, t] : plan) {
+      if (stop.stopped()) break;
+      const auto due =
+          anchor + std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(
+                       static_cast<double>(m->timestamp_ns - t0) * 1e-9 / o.rate));
+      while (SteadyClock::now() < due && !stop.stopped())
+        std::this_thread::sleep_for(
+            std::min<SteadyClock::duration>(due - SteadyClock::now(), std::chrono::milliseconds(20)));
+      if (stop.stopped()) break;
+      if (t->publisher->publish(m->data, reader.info().db_file + ": " + t->info->name))
+        ++sent;
+      else
+        ++failed;
+    }
+  } while (o.loop && !stop.stopped());
+  for (PlayedTopic& t : topics)
+    if (t.publisher->matched() > 0 && !t.publisher->wait_for_acknowledgments(5.0))
+      std::cerr << "rehab play: warning: not every " << t.info->name << " message was acknowledged\n";
+  std::cout << "Played " << sent << " messages in "
+            << seconds_text(std::chrono::duration<double>(SteadyClock::now() - started).count()) << " s"
+            << (stop.stopped() ? " (stopped)" : "") << "\n";
+  if (failed > 0) throw rc::DdsError(std::to_string(failed) + " writes failed");
+}
+
+// ---- bag info --------------------------------------------------------------------------------------------
+
+void run_info(const std::string& dir) {
+  const bag::BagReader reader(dir);
+  const bag::BagInfo& i = reader.info();
+  std::cout << "Files:             " << i.db_file << "\n"
+            << "Storage id:        sqlite3 (schema " << i.schema_version << ", " << i.ros_distro << ")\n"
+            << "Duration:          " << seconds_text(static_cast<double>(i.duration_ns) * 1e-9) << " s\n"
+            << "Start:             " << i.starting_time_ns << " ns since epoch\n"
+            << "Messages:          " << i.message_count << "\n"
+            << "Topic information:\n";
+  for (const bag::TopicInfo& t : i.topics)
+    std::cout << "  Topic: " << t.name << " | Type: " << t.type << " | Count: " << t.message_count
+              << " | Serialization Format: " << t.serialization_format << "\n";
+  const fs::path audit = fs::path(dir) / "audit.yaml";
+  std::error_code ec;
+  if (fs::exists(audit, ec)) {
+    std::ifstream f(audit);
+    std::cout << "Sequence audit (" << audit.string() << "):\n" << f.rdbuf();
+  }
+}
+
+}  // namespace
+
+void add_bag_commands(CLI::App& app) {
+  auto* record = app.add_subcommand(
+      "record", "Record rig topics into a rosbag2-compatible SQLite3 bag, with a sequence audit");
+  auto ro = std::make_shared<RecordOptions>();
+  ro->dds.add_to(*record);
+  record->add_option("-o,--output", ro->output, "Bag folder to create (never overwritten)")->required();
+  record->add_option("topics", ro->topics, "Topics: ROS 2 (/rehab/arm/joint_states) or DDS (rt/...) names")
+      ->required();
+  record->add_option("--duration", ro->duration_s, "Stop after this many seconds (0: no limit)")
+      ->check(CLI::Range(0.0, 1e7));
+  record
+      ->add_option(
+          "--idle", ro->idle_s,
+          "Stop this many seconds after the last sample-stream message (any message if no sample stream "
+          "came), once one came; 0: never")
+      ->check(CLI::Range(0.0, 1e7));
+  record->add_option("--count", ro->count, "Stop after this many messages in all (0: no limit)");
+  record->add_flag("--allow-loss", ro->allow_loss,
+                   "Exit 0 even when the audit finds lost samples (default: exit 4)");
+  record->callback([ro] {
+    int status = 0;
+    with_dds_errors("rehab record", [&] { status = run_record(*ro); });
+    if (status != 0) throw CLI::RuntimeError(status);
+  });
+
+  auto* play = app.add_subcommand("play", "Republish a bag's rig topics with the recorded timing");
+  auto po = std::make_shared<PlayOptions>();
+  po->dds.add_to(*play);
+  play->add_option("bag", po->bag, "Bag folder (from rehab record or ros2 bag record, sqlite3)")->required();
+  play->add_option("--rate", po->rate, "Times the recorded speed")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-3, 1e3));
+  play->add_option("--topics", po->topics, "Only these topics (default: all of the bag)");
+  play->add_flag("--loop", po->loop, "Start over at the end until Ctrl-C");
+  play->add_option("--min-subscribers", po->min_subscribers, "Wait for this many subscribers on every topic")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+  play->add_option("--wait-timeout", po->wait_timeout_s,
+                   "... at most this long (0: forever), then play anyway")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e6));
+  play->callback([po] { with_dds_errors("rehab play", [&] { run_play(*po); }); });
+
+  auto* bagcmd = app.add_subcommand("bag", "Bags: info");
+  bagcmd->require_subcommand(1);
+  auto* info = bagcmd->add_subcommand("info", "What a bag holds: topics, counts, duration, the record audit");
+  auto dir = std::make_shared<std::string>();
+  info->add_option("bag", *dir, "Bag folder")->required();
+  info->callback([dir] { run_info(*dir); });
+}
+
+}  // namespace rehab::cli
