@@ -16,6 +16,7 @@
 #include <iostream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -63,6 +64,7 @@ struct RecordOptions {
   std::vector<std::string> topics;
   double duration_s = 0;
   double idle_s = 0;
+  std::string idle_topic;
   std::uint64_t count = 0;
   bool allow_loss = false;
 };
@@ -117,6 +119,13 @@ void write_audit(const std::string& path, const std::vector<bag::SeqAudit>& audi
 
 int run_record(const RecordOptions& o) {
   const std::vector<const rc::RigTopic*> topics = resolve_topics(o.topics);
+  // --idle watches one topic (--idle-topic; default the arm stream when recorded, which ends with the
+  // session, unlike /diagnostics or the actuator's state that keep coming), else every topic.
+  std::optional<std::size_t> idle_topic;
+  const std::string idle_name = o.idle_topic.empty() ? "/rehab/arm/joint_states" : o.idle_topic;
+  for (std::size_t i = 0; i < topics.size(); ++i)
+    if (topics[i] == bag::find_rig_topic(idle_name)) idle_topic = i;
+  require(idle_topic || o.idle_topic.empty(), "record: --idle-topic " + o.idle_topic + " is not recorded");
   std::error_code ec;
   require(!fs::exists(o.output, ec),
           o.output + ": already exists; a bag is never overwritten (choose another -o)");
@@ -146,33 +155,24 @@ int run_record(const RecordOptions& o) {
             << std::flush;
 
   const auto start = SteadyClock::now();
-  auto last_arrival = start;
   auto last_flush = start;
-  bool any = false;
   std::string why = "Ctrl-C";
-  // --idle watches the sample streams (seq-numbered) once one came, so that periodic topics such as
-  // /diagnostics do not keep a finished session's recording open; else any message.
-  bool any_numbered = false;
-  auto last_numbered = start;
+  bool any_watched = false;
+  auto last_watched = start;
   auto store = [&](std::deque<Received>&& batch) {
     for (Received& r : batch) {
       writer.write(ids[r.topic], r.timestamp_ns, r.cdr);
-      const auto seq = rc::parse_seq_frame_id(r.frame_id);
-      audits[r.topic].add(seq);
-      if (seq) {
-        any_numbered = true;
-        last_numbered = SteadyClock::now();
+      audits[r.topic].add(rc::parse_seq_frame_id(r.frame_id));
+      if (!idle_topic || r.topic == *idle_topic) {
+        any_watched = true;
+        last_watched = SteadyClock::now();
       }
     }
   };
   while (!stop.stopped()) {
     std::deque<Received> batch = inbox->take();
     const auto now = SteadyClock::now();
-    if (!batch.empty()) {
-      any = true;
-      last_arrival = now;
-      store(std::move(batch));
-    }
+    if (!batch.empty()) store(std::move(batch));
     if (now - last_flush > std::chrono::milliseconds(500)) {
       writer.flush();
       last_flush = now;
@@ -186,9 +186,9 @@ int run_record(const RecordOptions& o) {
       why = "--count " + std::to_string(o.count);
       break;
     }
-    const auto quiet_since = any_numbered ? last_numbered : last_arrival;
-    if (o.idle_s > 0 && any && std::chrono::duration<double>(now - quiet_since).count() >= o.idle_s) {
-      why = std::string("--idle: no ") + (any_numbered ? "sample stream message" : "message") + " for " +
+    if (o.idle_s > 0 && any_watched &&
+        std::chrono::duration<double>(now - last_watched).count() >= o.idle_s) {
+      why = "--idle: no " + (idle_topic ? audits[*idle_topic].topic() : std::string("message")) + " for " +
             seconds_text(o.idle_s) + " s";
       break;
     }
@@ -363,11 +363,12 @@ void add_bag_commands(CLI::App& app) {
   record->add_option("--duration", ro->duration_s, "Stop after this many seconds (0: no limit)")
       ->check(CLI::Range(0.0, 1e7));
   record
-      ->add_option(
-          "--idle", ro->idle_s,
-          "Stop this many seconds after the last sample-stream message (any message if no sample stream "
-          "came), once one came; 0: never")
+      ->add_option("--idle", ro->idle_s,
+                   "Stop this many seconds after the last message of --idle-topic, once one came (0: never)")
       ->check(CLI::Range(0.0, 1e7));
+  record->add_option(
+      "--idle-topic", ro->idle_topic,
+      "The topic --idle watches (default: /rehab/arm/joint_states when recorded, else every topic)");
   record->add_option("--count", ro->count, "Stop after this many messages in all (0: no limit)");
   record->add_flag("--allow-loss", ro->allow_loss,
                    "Exit 0 even when the audit finds lost samples (default: exit 4)");
