@@ -1,5 +1,6 @@
-// `rehab topic` and `rehab lifecycle` (cmd_topic.cpp, cmd_lifecycle.cpp: DDS builds only) and `rehab launch`
-// (cmd_launch.cpp); registered together by add_rig_commands (commands.hpp).
+// `rehab topic`, `rehab lifecycle` (cmd_topic.cpp, cmd_lifecycle.cpp), `rehab record|play|bag` (cmd_bag.cpp),
+// all DDS builds only, and `rehab launch` (cmd_launch.cpp); registered together by add_rig_commands
+// (commands.hpp).
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -9,5 +10,6 @@ namespace rehab::cli {
 void add_topic_command(CLI::App& app);
 void add_lifecycle_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
+void add_bag_commands(CLI::App& app);
 
 }  // namespace rehab::cli

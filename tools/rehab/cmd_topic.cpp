@@ -1,7 +1,6 @@
 // `rehab topic list|echo|hz`: DDS tools on the components' domain (docs/CLI.md), like `ros2 topic`.
 // Participants come from the components' QoS profiles file (loopback-only by default), through their runtime
 // library; `list` uses a participant of its own with a listener for Fast DDS's built-in endpoint discovery.
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,6 +27,7 @@
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "dds_cli.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 #if __has_include("rehab_msgs/msg/CalibrationModelPubSubTypes.h")
@@ -207,26 +207,8 @@ std::string known_type_names() {
   return s;
 }
 
-// The rig's own topics (components/runtime/include/rehab/components/topics.hpp) and their types.
-struct RigTopic {
-  const rc::TopicSpec* spec;
-  std::string ros_type;
-};
-const std::vector<RigTopic>& rig_topics() {
-  static const std::vector<RigTopic> list{
-      {&rc::topics::kArmJointStates, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kLegJointStates, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kLegSetpoints, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kRestoredCycle, "trajectory_msgs/msg/JointTrajectory"},
-      {&rc::topics::kActuatorJointStates, "sensor_msgs/msg/JointState"},
-      {&rc::topics::kLifecycleCommand, "rehab_msgs/msg/LifecycleCommand"},
-      {&rc::topics::kDiagnostics, "diagnostic_msgs/msg/DiagnosticArray"},
-#ifdef REHAB_HAVE_CALIBRATION_MODEL
-      {&rc::topics::kCalibrationModel, "rehab_msgs/msg/CalibrationModel"},
-#endif
-  };
-  return list;
-}
+using rc::rig_topics;
+using rc::RigTopic;
 
 // "pkg::msg::dds_::Name_" -> "pkg/msg/Name"; anything else unchanged.
 std::string ros_type_name(const std::string& dds_name) {
