@@ -16,10 +16,24 @@ target_compile_definitions(rehab_components_runtime
 target_link_libraries(rehab_components_runtime PUBLIC rehab::msgs rehab::core fastrtps
                                                PRIVATE yaml-cpp CLI11::CLI11 rehab_warnings)
 
-# The simulated exoskeleton backend of the actuator bridge: pure, unit-tested.
-add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_sim.cpp)
+# The UDP datagram format (docs/UDP.md): pure encode/decode, unit-tested; and the socket that carries it.
+add_library(rehab_udp_datagram STATIC udp/src/udp_datagram.cpp)
+target_include_directories(rehab_udp_datagram PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/udp/include)
+target_link_libraries(rehab_udp_datagram PRIVATE rehab_warnings)
+add_library(rehab_udp_socket STATIC udp/src/udp_socket.cpp)
+target_include_directories(rehab_udp_socket PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/udp/include)
+target_link_libraries(rehab_udp_socket PUBLIC rehab::core PRIVATE rehab_warnings)
+
+# The backends of the actuator bridge (simulated joints, UDP drive) behind one seam: pure, unit-tested.
+add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_backend.cpp actuator_bridge/actuator_sim.cpp
+                                      actuator_bridge/udp_drive.cpp)
 target_include_directories(rehab_actuator_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/actuator_bridge)
-target_link_libraries(rehab_actuator_sim PRIVATE rehab_warnings)
+target_link_libraries(rehab_actuator_sim PUBLIC rehab_udp_datagram PRIVATE rehab_warnings)
+
+# The sensor bridge's sample validator (both sources): pure, unit-tested.
+add_library(rehab_sample_validator STATIC sensor_bridge/sample_validator.cpp)
+target_include_directories(rehab_sample_validator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
+target_link_libraries(rehab_sample_validator PUBLIC rehab_udp_datagram rehab::core PRIVATE rehab_warnings)
 
 function(rehab_add_component name)
   add_executable(rehab-${name} ${ARGN})
@@ -27,18 +41,30 @@ function(rehab_add_component name)
 endfunction()
 
 rehab_add_component(sensor-bridge sensor_bridge/main.cpp)
-target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io)
+target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket)
 rehab_add_component(mapper mapper/main.cpp)
 target_link_libraries(rehab-mapper PRIVATE rehab::io)
 rehab_add_component(calibration calibration/main.cpp)
 target_link_libraries(rehab-calibration PRIVATE rehab::calibration rehab::io)
 target_include_directories(rehab-calibration PRIVATE ${PROJECT_BINARY_DIR}/generated)
 rehab_add_component(actuator-bridge actuator_bridge/main.cpp)
-target_link_libraries(rehab-actuator-bridge PRIVATE rehab_actuator_sim)
+target_link_libraries(rehab-actuator-bridge PRIVATE rehab_actuator_sim rehab_udp_socket)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
-            actuator_bridge/actuator_sim_test.cpp
-    LIBS rehab::components_runtime rehab_actuator_sim)
+            actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp
+            udp/test/udp_datagram_test.cpp sensor_bridge/sample_validator_test.cpp
+    LIBS rehab::components_runtime rehab_actuator_sim rehab_sample_validator)
+endif()
+
+# libFuzzer target of the UDP datagram decoders (docs/UDP.md); needs clang: -DCMAKE_CXX_COMPILER=clang++.
+option(REHAB_FUZZ "Build the libFuzzer target of the UDP datagram decoders (clang only)" OFF)
+if(REHAB_FUZZ)
+  add_executable(rehab_udp_datagram_fuzz udp/test/udp_datagram_fuzz.cpp udp/src/udp_datagram.cpp)
+  target_include_directories(rehab_udp_datagram_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/udp/include)
+  target_compile_options(rehab_udp_datagram_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(rehab_udp_datagram_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(rehab_udp_datagram_fuzz PRIVATE rehab_warnings)
+  set_target_properties(rehab_udp_datagram_fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 endif()

@@ -6,31 +6,11 @@
 
 namespace rehab::components {
 
-GuardVerdict LimitGuard::review(JointVector& reference, const std::array<JointStateSim, kActuatedJoints>&) {
-  GuardVerdict v = GuardVerdict::kPass;
-  for (std::size_t j = 0; j < kActuatedJoints; ++j) {
-    if (!std::isfinite(reference[j])) return GuardVerdict::kStop;
-    const double c = std::clamp(reference[j], limits_[j].min_deg, limits_[j].max_deg);
-    if (c != reference[j]) v = GuardVerdict::kClamped;
-    reference[j] = c;
-  }
-  return v;
-}
-
 ActuatorSim::ActuatorSim(std::array<JointLimits, kActuatedJoints> limits, JointDynamics dynamics,
                          int substeps, JointVector initial_deg)
     : limits_(limits), dynamics_(dynamics), substeps_(substeps) {
-  for (std::size_t j = 0; j < kActuatedJoints; ++j) {
-    const JointLimits& l = limits_[j];
-    if (!(std::isfinite(l.min_deg) && std::isfinite(l.max_deg) && l.min_deg < l.max_deg))
-      throw std::invalid_argument("joint " + std::to_string(j) +
-                                  ": position limits need min < max, both finite");
-    if (!(std::isfinite(l.max_velocity_deg_s) && l.max_velocity_deg_s > 0.0))
-      throw std::invalid_argument("joint " + std::to_string(j) + ": velocity limit must be > 0");
-    if (!(std::isfinite(initial_deg[j]) && initial_deg[j] >= l.min_deg && initial_deg[j] <= l.max_deg))
-      throw std::invalid_argument("joint " + std::to_string(j) + ": initial position outside its limits");
-    state_[j].position_deg = initial_deg[j];
-  }
+  check_limits(limits_, initial_deg);
+  for (std::size_t j = 0; j < kActuatedJoints; ++j) state_[j].position_deg = initial_deg[j];
   if (!(dynamics_.natural_frequency_hz > 0.0 && std::isfinite(dynamics_.natural_frequency_hz)) ||
       !(dynamics_.damping_ratio >= 0.0 && std::isfinite(dynamics_.damping_ratio)))
     throw std::invalid_argument("dynamics: natural frequency must be > 0 and damping ratio >= 0");
@@ -38,31 +18,8 @@ ActuatorSim::ActuatorSim(std::array<JointLimits, kActuatedJoints> limits, JointD
   reference_ = initial_deg;
 }
 
-GuardVerdict ActuatorSim::set_reference(JointVector reference, SetpointGuard& guard) {
-  if (stopped_) return GuardVerdict::kStop;
-  const GuardVerdict v = guard.review(reference, state_);
-  if (v == GuardVerdict::kStop) {
-    protective_stop("setpoint guard");
-    return v;
-  }
-  reference_ = reference;
-  return v;
-}
-
 void ActuatorSim::hold() {
   for (std::size_t j = 0; j < kActuatedJoints; ++j) reference_[j] = state_[j].position_deg;
-}
-
-void ActuatorSim::protective_stop(const std::string& reason) {
-  hold();
-  stopped_ = true;
-  stop_reason_ = reason;
-}
-
-void ActuatorSim::reset_stop() {
-  stopped_ = false;
-  stop_reason_.clear();
-  hold();
 }
 
 void ActuatorSim::step(double dt_s) {

@@ -1,10 +1,19 @@
-// rehab-actuator-bridge: drives the exoskeleton's hip and knee from rt/rehab/leg/setpoints. The backend here
-// is the simulated one (actuator_sim.hpp: second-order joints within position/velocity limits); a hardware
-// backend replaces ActuatorSim behind the same calls. Publishes rt/rehab/actuator/joint_states (position and
-// velocity, degrees) at control.rate_hz while active.
+// rehab-actuator-bridge: drives the exoskeleton's hip and knee from rt/rehab/leg/setpoints. Backends
+// (parameter `backend`, actuator_backend.hpp is the seam): `sim`, the simulated joints (actuator_sim.hpp:
+// second-order joints within position/velocity limits), or `udp`, a real drive sent one command datagram per
+// control tick (udp_drive.hpp, docs/UDP.md). Both get the same guarded, limited references. Publishes
+// rt/rehab/actuator/joint_states (position and velocity, degrees) at control.rate_hz while active: the
+// simulated joints, or with `udp` the commanded state.
+//
+//   rehab-actuator-bridge --param backend=udp --param udp.drive_address=192.168.1.20 --param
+//   udp.drive_port=7312
 //
 // Hold: an empty setpoint (the mapper has no cycle yet), no setpoint for setpoint_timeout_s, deactivation
-// or a protective stop make the joints hold where they are.
+// or a protective stop make the joints hold where they are (the UDP drive gets the HOLD flag; on
+// deactivation one last HOLD datagram).
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -13,9 +22,11 @@
 #include "actuator_sim.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/components/node.hpp"
+#include "rehab/components/udp_socket.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/trial.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "udp_drive.hpp"
 
 namespace rehab::components {
 namespace {
@@ -48,44 +59,77 @@ class ActuatorBridge final : public Component {
     dynamics_.natural_frequency_hz = p.get_double("sim.natural_frequency_hz", 4.0, 1e-3, 1000.0);
     dynamics_.damping_ratio = p.get_double("sim.damping_ratio", 1.0, 0.0, 100.0);
     substeps_ = static_cast<int>(p.get_int("sim.substeps", 10, 1, 1000));
-    initial_ = {p.get_double("sim.initial.hip_deg", 0.0, -360.0, 360.0),
-                p.get_double("sim.initial.knee_deg", 0.0, -360.0, 360.0)};
+    backend_name_ = p.get_string("backend", "sim");
+    require(backend_name_ == "sim" || backend_name_ == "udp",
+            "parameter 'backend': '" + backend_name_ + "' is not sim or udp");
+    const std::string initial = backend_name_ == "udp" ? "udp.initial." : "sim.initial.";
+    const JointVector sim_initial = {p.get_double("sim.initial.hip_deg", 0.0, -360.0, 360.0),
+                                     p.get_double("sim.initial.knee_deg", 0.0, -360.0, 360.0)};
+    const JointVector udp_initial = {p.get_double("udp.initial.hip_deg", 0.0, -360.0, 360.0),
+                                     p.get_double("udp.initial.knee_deg", 0.0, -360.0, 360.0)};
+    initial_ = backend_name_ == "udp" ? udp_initial : sim_initial;
     for (std::size_t j = 0; j < kActuatedJoints; ++j)
       require(initial_[j] >= limits_[j].min_deg && initial_[j] <= limits_[j].max_deg,
-              "parameter sim.initial." + std::string(j == 0 ? "hip" : "knee") + "_deg is outside its limits");
+              "parameter " + initial + std::string(j == 0 ? "hip" : "knee") + "_deg is outside its limits");
+    drive_address_ = p.get_string("udp.drive_address", "127.0.0.1");
+    drive_port_ = static_cast<std::uint16_t>(p.get_int("udp.drive_port", 7312, 1, 65535));
   }
 
   void on_configure() override {
-    auto sim = std::make_unique<ActuatorSim>(limits_, dynamics_, substeps_, initial_);
+    std::unique_ptr<ActuatorBackend> backend;
+    std::unique_ptr<UdpSocket> socket;
+    UdpDrive* drive = nullptr;
+    if (backend_name_ == "udp") {
+      socket = std::make_unique<UdpSocket>(UdpSocket::sender(drive_address_, drive_port_));
+      // A new stream id per run, so that the drive sees a restarted bridge as such (docs/UDP.md).
+      const auto stream_id = static_cast<std::uint32_t>(
+          static_cast<std::uint64_t>(getpid()) * 2654435761u ^
+          static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count()));
+      UdpSocket* out = socket.get();
+      auto d = std::make_unique<UdpDrive>(limits_, initial_, stream_id,
+                                          [out](const std::vector<std::uint8_t>& b) { return out->send(b); });
+      drive = d.get();
+      backend = std::move(d);
+    } else {
+      backend = std::make_unique<ActuatorSim>(limits_, dynamics_, substeps_, initial_);
+    }
     auto guard = std::make_unique<LimitGuard>(limits_);
     auto state = std::make_unique<JointStateWriter>(node_.participant(), topics::kActuatorJointStates);
     auto setpoints = std::make_unique<JointStateReader>(
         node_.participant(), topics::kLegSetpoints, [this](sensor_msgs::msg::JointState&& m) {
           node_.post([this, m = std::move(m)] { on_setpoint(m); });
         });
-    sim_ = std::move(sim);
+    socket_ = std::move(socket);
+    drive_ = drive;
+    backend_ = std::move(backend);
     guard_ = std::move(guard);
+    if (drive_)
+      std::cerr << "rehab-actuator-bridge: UDP drive backend, commands to " << socket_->describe() << " at "
+                << rate_hz_ << " Hz\n";
     state_ = std::move(state);
     setpoints_ = std::move(setpoints);
   }
 
   void on_activate() override {
-    sim_->hold();
+    backend_->hold();
     holding_ = true;
     last_setpoint_ = Clock::now();
     next_step_ = Clock::now();
   }
 
   void on_deactivate() override {
-    sim_->hold();
+    backend_->hold();
     holding_ = true;
+    if (drive_) drive_->step(1.0 / rate_hz_);  // the drive is told to hold before the datagrams stop
   }
 
   void on_cleanup() override {
     setpoints_.reset();
     state_.reset();
     guard_.reset();
-    sim_.reset();
+    drive_ = nullptr;
+    backend_.reset();
+    socket_.reset();
   }
 
   Clock::time_point on_tick(Clock::time_point now) override {
@@ -93,11 +137,11 @@ class ActuatorBridge final : public Component {
         std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz_));
     while (next_step_ <= now) {
       if (!holding_ && now - last_setpoint_ > std::chrono::duration<double>(timeout_s_)) {
-        sim_->hold();
+        backend_->hold();
         holding_ = true;
         ++timeouts_;
       }
-      sim_->step(1.0 / rate_hz_);
+      backend_->step(1.0 / rate_hz_);
       publish_state();
       next_step_ += period;
       if (now - next_step_ > std::chrono::seconds(1)) {  // far behind (suspended): skip, do not race
@@ -116,11 +160,18 @@ class ActuatorBridge final : public Component {
     d.add("setpoint_timeouts", timeouts_);
     d.add("control_overruns", overruns_);
     d.add("holding", std::string(holding_ ? "true" : "false"));
-    if (sim_) {
-      d.add("hip_deg", std::to_string(sim_->state()[0].position_deg));
-      d.add("knee_deg", std::to_string(sim_->state()[1].position_deg));
-      d.add("limit_hits", sim_->limit_hits());
-      if (sim_->stopped()) d.raise(2, "protective stop: " + sim_->stop_reason());
+    d.add("backend", backend_name_);
+    if (drive_) {
+      d.add("drive_destination", socket_->describe());
+      d.add("drive_datagrams_sent", drive_->datagrams_sent());
+      d.add("drive_send_failures", drive_->send_failures());
+      if (drive_->send_failures() > 0) d.raise(1, "datagrams to the drive failed (nothing listening?)");
+    }
+    if (backend_) {
+      d.add("hip_deg", std::to_string(backend_->state()[0].position_deg));
+      d.add("knee_deg", std::to_string(backend_->state()[1].position_deg));
+      d.add("limit_hits", backend_->limit_hits());
+      if (backend_->stopped()) d.raise(2, "protective stop: " + backend_->stop_reason());
     }
     const std::uint64_t failures = state_ ? state_->failures() : 0;
     d.add("write_failures", failures);
@@ -130,7 +181,7 @@ class ActuatorBridge final : public Component {
 
  private:
   void on_setpoint(const sensor_msgs::msg::JointState& m) {
-    if (!node_.active() || !sim_) return;
+    if (!node_.active() || !backend_) return;
     ++received_;
     if (m.name() != names_ || (m.position().size() != 0 && m.position().size() != kActuatedJoints)) {
       if (rejected_++ == 0)
@@ -141,11 +192,11 @@ class ActuatorBridge final : public Component {
     last_setpoint_ = Clock::now();
     if (m.position().empty()) {  // no setpoint yet: hold
       ++empty_;
-      if (!holding_) sim_->hold();
+      if (!holding_) backend_->hold();
       holding_ = true;
       return;
     }
-    const GuardVerdict v = sim_->set_reference({m.position()[0], m.position()[1]}, *guard_);
+    const GuardVerdict v = backend_->set_reference({m.position()[0], m.position()[1]}, *guard_);
     if (v == GuardVerdict::kClamped) ++clamped_;
     holding_ = v == GuardVerdict::kStop;
   }
@@ -157,8 +208,8 @@ class ActuatorBridge final : public Component {
     if (stamp) msg.header().stamp(*stamp);
     msg.header().frame_id(seq_frame_id(seq_++));
     msg.name(names_);
-    msg.position({sim_->state()[0].position_deg, sim_->state()[1].position_deg});
-    msg.velocity({sim_->state()[0].velocity_deg_s, sim_->state()[1].velocity_deg_s});
+    msg.position({backend_->state()[0].position_deg, backend_->state()[1].position_deg});
+    msg.velocity({backend_->state()[0].velocity_deg_s, backend_->state()[1].velocity_deg_s});
     (void)state_->write(msg);  // failures counted by the writer, raised on diagnostics
   }
 
@@ -170,7 +221,13 @@ class ActuatorBridge final : public Component {
   int substeps_ = 10;
   JointVector initial_{};
 
-  std::unique_ptr<ActuatorSim> sim_;
+  std::string backend_name_ = "sim";
+  std::string drive_address_;
+  std::uint16_t drive_port_ = 7312;
+
+  std::unique_ptr<UdpSocket> socket_;
+  UdpDrive* drive_ = nullptr;                 // the backend, when it is the UDP drive (its own counters)
+  std::unique_ptr<ActuatorBackend> backend_;  // the backend: ActuatorSim or UdpDrive
   std::unique_ptr<LimitGuard> guard_;
   std::unique_ptr<JointStateWriter> state_;
   std::unique_ptr<JointStateReader> setpoints_;
@@ -186,7 +243,9 @@ class ActuatorBridge final : public Component {
 int main(int argc, char** argv) {
   using namespace rehab::components;
   const NodeSpec spec{
-      "actuator_bridge", "rehab-actuator-bridge: leg setpoints in, (simulated) exoskeleton joints out", {}};
+      "actuator_bridge",
+      "rehab-actuator-bridge: leg setpoints in, exoskeleton joints (simulated, or a UDP drive) out",
+      {}};
   return run_node(argc, argv, spec,
                   [](Node& n, Params& p) { return std::make_unique<ActuatorBridge>(n, p); });
 }

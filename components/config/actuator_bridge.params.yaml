@@ -10,8 +10,9 @@ actuator_bridge:
       period_s: 1.0
     side: right-arm-left-leg      # the driven leg is the other side's
     control:
-      rate_hz: 100.0              # simulation step and actuator state rate
+      rate_hz: 100.0              # control tick: simulation step / drive datagram, and actuator state rate
     setpoint_timeout_s: 0.1       # no setpoint for this long: hold
+    backend: sim                  # sim (simulated joints) or udp (a real drive, docs/UDP.md)
     limits:
       hip:
         min_deg: -30.0
@@ -26,5 +27,11 @@ actuator_bridge:
       damping_ratio: 1.0          # critically damped
       substeps: 10                # integration steps per control period
       initial:
+        hip_deg: 0.0
+        knee_deg: 0.0
+    udp:                          # backend udp: one drive-command datagram per control tick
+      drive_address: 127.0.0.1    # the drive's IPv4 address
+      drive_port: 7312
+      initial:                    # where the drive is at start: the first command slews from here
         hip_deg: 0.0
         knee_deg: 0.0

@@ -8,12 +8,22 @@ sensor_bridge:
       autostart: true                       # false: wait for configure/activate on the command topic
     diagnostics:
       period_s: 1.0
+    source:
+      kind: file                            # file (replay.*) or udp (live datagrams, docs/UDP.md) (--source)
     replay:
       file: ""                              # required: --file; .c3d .bvh .amc .csv (docs/FORMATS.md)
       speed: 1.0                            # times real time (--speed)
       loop: false                           # start over at the end (--loop)
-      publish_leg: false                    # also rt/rehab/leg/joint_states (calibration sessions)
-      side: right-arm-left-leg
+      publish_leg: false                    # also rt/rehab/leg/joint_states (calibration sessions; also udp)
+      side: right-arm-left-leg              # which arm and leg; names the joints (also udp)
       rate_hz: 100.0                        # resample on load; 0 keeps the file's rate
       min_subscribers: 0                    # on activation, wait for this many arm subscribers ...
       wait_timeout_s: 10.0                  # ... at most this long (0: forever), then start anyway (WARN)
+    udp:                                    # source.kind udp
+      bind_address: 127.0.0.1               # 0.0.0.0: every interface (the mocap computer on the LAN)
+      port: 7311                            # 0: any free port (shown as udp_port on diagnostics)
+    validate:                               # plausible ranges (deg); a value outside travels as NaN, counted
+      shoulder: {min_deg: -180.0, max_deg: 180.0}
+      elbow: {min_deg: -90.0, max_deg: 180.0}
+      hip: {min_deg: -90.0, max_deg: 150.0}
+      knee: {min_deg: -90.0, max_deg: 180.0}

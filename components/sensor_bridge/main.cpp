@@ -1,19 +1,33 @@
-// rehab-sensor-bridge: replays a recorded trial (any importer format: .c3d .bvh .amc .csv) as the rig's
-// sensor stream, in real time or at --speed times real time, optionally --loop'ed.
+// rehab-sensor-bridge: the rig's sensor stream, from one of two sources (parameter source.kind):
+//   file  replays a recorded trial (any importer format: .c3d .bvh .amc .csv) in real time or at --speed
+//         times real time, optionally --loop'ed;
+//   udp   receives live samples from a motion-capture / IMU computer as datagrams (docs/UDP.md) and
+//         publishes each valid one as it arrives, at the source's rate.
+//
+//   rehab-sensor-bridge --file data/bandai-namco-2/dataset-2_walk_normal_008.bvh --speed 4
+//   rehab-sensor-bridge --source udp --param udp.bind_address=0.0.0.0 --param udp.port=7311
 //
 // Publishes rt/rehab/arm/joint_states (driving arm: shoulder, elbow) and, with replay.publish_leg
 // (calibration sessions), rt/rehab/leg/joint_states (driven leg: hip, knee): one sensor_msgs/JointState per
-// sample, header.stamp = trial time, header.frame_id = "seq=<n>" (docs/TOPICS.md). Missing samples (mocap
-// gaps) travel as NaN, as the offline evaluator sees them.
+// sample, header.stamp = time since the source's first sample, header.frame_id = "seq=<n>" (docs/TOPICS.md).
+// Every sample of either source goes through the one SampleValidator (sample_validator.hpp): refusals are
+// counted by reason on rt/diagnostics; missing samples (mocap gaps) travel as NaN, as the offline evaluator
+// sees them, and so do values outside their plausible range.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <set>
+#include <thread>
 
 #include "rehab/components/messages.hpp"
 #include "rehab/components/node.hpp"
+#include "rehab/components/udp_datagram.hpp"
+#include "rehab/components/udp_socket.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/load.hpp"
+#include "sample_validator.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
 namespace rehab::components {
@@ -21,11 +35,30 @@ namespace {
 
 using JointStateWriter = Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>;
 
+// How long the receive thread blocks before it looks at its stop flag: bounds the shutdown delay.
+constexpr double kReceiveTimeoutS = 0.1;
+
 std::string side_prefix(bool right) { return right ? "right_" : "left_"; }
+
+ChannelRanges read_ranges(Params& p) {
+  // Plausible sagittal flexion (docs/ANGLES.md); wide enough for every bundled recording.
+  const ChannelRanges defaults = {{{-180.0, 180.0}, {-90.0, 180.0}, {-90.0, 150.0}, {-90.0, 180.0}}};
+  ChannelRanges r{};
+  for (std::size_t c = 0; c < kChannelCount; ++c) {
+    const std::string base = std::string("validate.") + kChannelNames[c];
+    r[c].min_deg = p.get_double(base + ".min_deg", defaults[c].min_deg, -360.0, 360.0);
+    r[c].max_deg = p.get_double(base + ".max_deg", defaults[c].max_deg, -360.0, 360.0);
+    require(r[c].min_deg < r[c].max_deg, "parameters " + base + ": min_deg must be < max_deg");
+  }
+  return r;
+}
 
 class SensorBridge final : public Component {
  public:
   SensorBridge(Node& node, Params& p) : node_(node) {
+    source_ = p.get_string("source.kind", "file");
+    require(source_ == "file" || source_ == "udp",
+            "parameter 'source.kind': '" + source_ + "' is not file or udp");
     file_ = p.get_string("replay.file", "");
     speed_ = p.get_double("replay.speed", 1.0, 1e-3, 1000.0);
     loop_ = p.get_bool("replay.loop", false);
@@ -38,27 +71,53 @@ class SensorBridge final : public Component {
     load_.rate_hz = p.get_double("replay.rate_hz", 100.0, 0.0, 10000.0);
     min_subscribers_ = static_cast<int>(p.get_int("replay.min_subscribers", 0, 0, 1000));
     wait_timeout_s_ = p.get_double("replay.wait_timeout_s", 10.0, 0.0, 3600.0);
-    require(!file_.empty(), "no trial to replay: give --file FILE (parameter replay.file)");
+    udp_address_ = p.get_string("udp.bind_address", "127.0.0.1");
+    udp_port_ = static_cast<std::uint16_t>(p.get_int("udp.port", 7311, 0, 65535));
+    ranges_ = read_ranges(p);
+    if (source_ == "file")
+      require(!file_.empty(), "no trial to replay: give --file FILE (parameter replay.file)");
+    else
+      require(file_.empty(), "parameter replay.file ('" + file_ +
+                                 "') is set but source.kind is udp: give one source, not both");
   }
 
+  ~SensorBridge() override { stop_receiver(); }
+
   void on_configure() override {
-    Trial trial = io::load_trial(file_, load_);  // validated whole, or an InputError naming the field
-    require(trial.size() >= 2, file_ + ": fewer than 2 samples");
+    Trial trial;
+    std::unique_ptr<UdpSocket> socket;
+    if (source_ == "file") {
+      trial = io::load_trial(file_, load_);  // validated whole, or an InputError naming the field
+      require(trial.size() >= 2, file_ + ": fewer than 2 samples");
+    } else {
+      socket = std::make_unique<UdpSocket>(UdpSocket::bind(udp_address_, udp_port_, kReceiveTimeoutS));
+    }
+    auto validator = std::make_unique<SampleValidator>(ranges_);
     auto arm = std::make_unique<JointStateWriter>(node_.participant(), topics::kArmJointStates);
     std::unique_ptr<JointStateWriter> leg;
     if (publish_leg_) leg = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegJointStates);
     trial_ = std::move(trial);
+    validator_ = std::move(validator);
     arm_ = std::move(arm);
     leg_ = std::move(leg);
-    const bool right_arm = trial_.side == Side::kRightArmLeftLeg;
+    const bool right_arm = load_.side == Side::kRightArmLeftLeg;
     arm_names_ = {side_prefix(right_arm) + "shoulder_flexion", side_prefix(right_arm) + "elbow_flexion"};
     leg_names_ = {side_prefix(!right_arm) + "hip_flexion", side_prefix(!right_arm) + "knee_flexion"};
     next_ = 0;
     loops_ = 0;
     seq_ = 0;
-    missing_ = 0;
-    std::cerr << "rehab-sensor-bridge: " << file_ << ": " << trial_.size() << " samples at " << trial_.rate_hz
-              << " Hz (" << trial_.duration_s() << " s), x" << speed_ << (loop_ ? ", loop" : "") << "\n";
+    has_origin_ = false;
+    logged_.clear();
+    if (socket) {
+      socket_ = std::move(socket);
+      bound_port_ = socket_->local_port();
+      std::cerr << "rehab-sensor-bridge: receiving UDP sample datagrams on " << socket_->describe() << "\n";
+      start_receiver();
+    } else {
+      std::cerr << "rehab-sensor-bridge: " << file_ << ": " << trial_.size() << " samples at "
+                << trial_.rate_hz << " Hz (" << trial_.duration_s() << " s), x" << speed_
+                << (loop_ ? ", loop" : "") << "\n";
+    }
   }
 
   void on_activate() override {
@@ -67,6 +126,8 @@ class SensorBridge final : public Component {
   }
 
   void on_cleanup() override {
+    stop_receiver();
+    socket_.reset();
     if (arm_ && arm_->matched() > 0 && !arm_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-sensor-bridge: warning: not every arm sample was acknowledged before cleanup\n";
     if (leg_ && leg_->matched() > 0 && !leg_->wait_for_acknowledgments(2.0))
@@ -76,6 +137,7 @@ class SensorBridge final : public Component {
   }
 
   Clock::time_point on_tick(Clock::time_point now) override {
+    if (source_ == "udp") return Clock::time_point::max();  // datagrams are published as they arrive
     if (!started_) {
       // Wait for the expected subscribers so that nothing is replayed into the void.
       // With the leg stream, both streams: a calibration session must not miss the first leg samples.
@@ -97,7 +159,7 @@ class SensorBridge final : public Component {
       const auto due = anchor_wall_ + std::chrono::duration_cast<Clock::duration>(
                                           std::chrono::duration<double>((t - anchor_t_) / speed_));
       if (due > now) return due;
-      publish(next_, t);
+      offer(trial_sample(next_, t));
       ++next_;
     }
     done_ = true;
@@ -105,16 +167,32 @@ class SensorBridge final : public Component {
   }
 
   void on_deactivate() override {
-    // Resume from the next sample on re-activation, re-anchored to the wall clock then.
+    // File: resume from the next sample on re-activation, re-anchored to the wall clock then. UDP: datagrams
+    // that arrive while inactive are dropped (counted).
     started_ = false;
   }
 
   void diagnose(Diagnosis& d) override {
-    d.add("file", file_);
+    d.add("source", source_);
+    if (source_ == "file") {
+      d.add("file", file_);
+      d.add("samples_in_trial", static_cast<std::uint64_t>(trial_.size()));
+      d.add("loops_completed", static_cast<std::uint64_t>(loops_));
+    } else {
+      d.add("udp_address", socket_ ? socket_->describe() : udp_address_ + ":" + std::to_string(udp_port_));
+      d.add("udp_port", static_cast<std::uint64_t>(socket_ ? bound_port_ : udp_port_));
+      d.add("datagrams_received", datagrams_received_);
+      d.add("datagrams_while_inactive", datagrams_inactive_);
+      d.add("receive_errors", receive_errors_);
+      if (receive_errors_ > 0) d.raise(2, "UDP receive failed: " + receive_error_);
+    }
     d.add("samples_published", seq_);
-    d.add("samples_in_trial", static_cast<std::uint64_t>(trial_.size()));
-    d.add("loops_completed", static_cast<std::uint64_t>(loops_));
-    d.add("missing_values", missing_);
+    if (validator_) {
+      const SampleCounts& c = validator_->counts();
+      for (const auto& [key, value] : c.named()) d.add(key, value);
+      if (c.refused_total() > 0) d.raise(1, "samples refused (counted by reason)");
+      if (c.values_out_of_range > 0) d.raise(1, "values outside their plausible range sent as NaN");
+    }
     d.add("bad_stamps", bad_stamps_);
     d.add("arm_subscribers", std::to_string(arm_ ? arm_->matched() : 0));
     if (leg_) d.add("leg_subscribers", std::to_string(leg_->matched()));
@@ -133,8 +211,102 @@ class SensorBridge final : public Component {
     return trial_.time_s[i] + static_cast<double>(loops_) * period;
   }
 
-  void publish(std::size_t i, double t) {
-    const auto stamp = to_stamp(t);
+  SourceSample trial_sample(std::size_t i, double t) const {
+    SourceSample s;
+    s.seq = static_cast<std::uint64_t>(loops_) * trial_.size() + i;
+    // As to_stamp rounds: the stamp of a file sample is the one it always had.
+    s.time_ns = std::isfinite(t) && std::abs(t) < 9e9 ? std::llround(t * 1e9) : -1;
+    for (std::size_t c = 0; c < kChannelCount; ++c) s.angles_deg[c] = trial_.angles_deg[c][i];
+    s.has_leg = publish_leg_;
+    return s;
+  }
+
+  // ---- UDP source: a thread blocks in receive (with a timeout, to see stop_) and queues each datagram for
+  // the node's thread, as DDS listeners do.
+  void start_receiver() {
+    stop_ = false;
+    UdpSocket* socket = socket_.get();
+    receiver_ = std::thread([this, socket] {
+      std::vector<std::uint8_t> bytes;
+      while (!stop_) {
+        try {
+          if (!socket->receive(bytes)) continue;
+        } catch (const std::exception& e) {
+          node_.post([this, what = std::string(e.what())] {
+            ++receive_errors_;
+            receive_error_ = what;
+            std::cerr << "rehab-sensor-bridge: error: " << what << "; no more datagrams are received\n";
+          });
+          return;
+        }
+        node_.post([this, b = std::move(bytes)] { on_datagram(b); });
+        bytes = {};
+      }
+    });
+  }
+
+  void stop_receiver() {
+    stop_ = true;
+    if (receiver_.joinable()) receiver_.join();
+  }
+
+  void on_datagram(const std::vector<std::uint8_t>& bytes) {
+    if (!validator_ || !socket_) return;  // queued before a cleanup
+    ++datagrams_received_;
+    if (!node_.active()) {
+      ++datagrams_inactive_;
+      return;
+    }
+    const udp::Decoded<udp::SensorDatagram> d = udp::decode_sensor(bytes.data(), bytes.size());
+    if (!d) {
+      validator_->count_malformed(d.error);
+      log_once(std::string("malformed datagram (") + std::string(udp::to_string(d.error)) + ", " +
+               std::to_string(bytes.size()) + " bytes)");
+      return;
+    }
+    SourceSample s;
+    s.stream_id = d.datagram.stream_id;
+    s.seq = d.datagram.seq;
+    s.time_ns = d.datagram.time_ns;
+    s.angles_deg = {d.datagram.arm_deg[0], d.datagram.arm_deg[1], d.datagram.leg_deg[0],
+                    d.datagram.leg_deg[1]};
+    s.has_leg = d.datagram.has_leg;
+    if (publish_leg_ && !s.has_leg) {  // the leg stream runs: a datagram without the leg is a leg gap
+      s.angles_deg[2] = s.angles_deg[3] = std::numeric_limits<double>::quiet_NaN();
+      s.has_leg = true;
+    }
+    if (!publish_leg_) s.has_leg = false;
+    offer(s);
+  }
+
+  void log_once(const std::string& what) {
+    if (logged_.insert(what.substr(0, what.find(','))).second)
+      std::cerr << "rehab-sensor-bridge: refusing " << what << "; further ones are counted on diagnostics\n";
+  }
+
+  // ---- Both sources: validate, stamp, publish.
+  void offer(SourceSample s) {
+    switch (validator_->review(s)) {
+      case SampleVerdict::kAccept:
+        break;
+      case SampleVerdict::kDuplicate:
+        log_once("duplicate sample, seq " + std::to_string(s.seq));
+        return;
+      case SampleVerdict::kOutOfOrder:
+        log_once("out-of-order sample, seq " + std::to_string(s.seq));
+        return;
+      case SampleVerdict::kTimeNotIncreasing:
+        log_once("sample whose time does not increase, seq " + std::to_string(s.seq));
+        return;
+    }
+    // Stamps count from the stream's first sample; a restarted sender (new stream id) starts them over,
+    // which subscribers take as a new trial (the mapper resets on a stamp that does not increase).
+    if (!has_origin_ || s.stream_id != origin_stream_) {
+      has_origin_ = true;
+      origin_stream_ = s.stream_id;
+      origin_ns_ = s.time_ns;
+    }
+    const auto stamp = s.time_ns < origin_ns_ ? std::nullopt : stamp_from_ns(s.time_ns - origin_ns_);
     if (!stamp) {
       ++bad_stamps_;
       return;
@@ -143,23 +315,20 @@ class SensorBridge final : public Component {
     msg.header().stamp(*stamp);
     msg.header().frame_id(seq_frame_id(seq_));
     msg.name(arm_names_);
-    const double sh = trial_.angle(Channel::kShoulder)[i];
-    const double el = trial_.angle(Channel::kElbow)[i];
-    missing_ +=
-        static_cast<std::uint64_t>(!std::isfinite(sh)) + static_cast<std::uint64_t>(!std::isfinite(el));
-    msg.position({sh, el});
+    msg.position({s.angles_deg[0], s.angles_deg[1]});
     // A failure is counted by the writer and raised on diagnostics; the sequence number still advances so
     // that subscribers see the gap.
     (void)arm_->write(msg);
     if (leg_) {
       msg.name(leg_names_);
-      msg.position({trial_.angle(Channel::kHip)[i], trial_.angle(Channel::kKnee)[i]});
+      msg.position({s.angles_deg[2], s.angles_deg[3]});
       (void)leg_->write(msg);
     }
     ++seq_;
   }
 
   Node& node_;
+  std::string source_;
   std::string file_;
   io::LoadOptions load_;
   double speed_ = 1.0;
@@ -167,20 +336,34 @@ class SensorBridge final : public Component {
   bool publish_leg_ = false;
   int min_subscribers_ = 0;
   double wait_timeout_s_ = 10.0;
+  std::string udp_address_;
+  std::uint16_t udp_port_ = 7311;
+  std::uint16_t bound_port_ = 0;  // the port bound (udp.port 0: the one the kernel picked)
+  ChannelRanges ranges_{};
 
   Trial trial_;
+  std::unique_ptr<SampleValidator> validator_;
   std::unique_ptr<JointStateWriter> arm_, leg_;
   std::vector<std::string> arm_names_, leg_names_;
   std::size_t next_ = 0;
   std::size_t loops_ = 0;
   std::uint64_t seq_ = 0;
-  std::uint64_t missing_ = 0;
   std::uint64_t bad_stamps_ = 0;
+  bool has_origin_ = false;
+  std::uint32_t origin_stream_ = 0;
+  std::int64_t origin_ns_ = 0;
   bool started_ = false;
   bool waited_out_ = false;
   bool done_ = false;
   Clock::time_point activated_at_, anchor_wall_;
   double anchor_t_ = 0.0;
+
+  std::unique_ptr<UdpSocket> socket_;
+  std::thread receiver_;
+  std::atomic<bool> stop_{false};
+  std::uint64_t datagrams_received_ = 0, datagrams_inactive_ = 0, receive_errors_ = 0;
+  std::string receive_error_;
+  std::set<std::string> logged_;
 };
 
 }  // namespace
@@ -190,9 +373,10 @@ int main(int argc, char** argv) {
   using namespace rehab::components;
   const NodeSpec spec{
       "sensor_bridge",
-      "rehab-sensor-bridge: replays a recorded trial as the rig's arm (and leg) sample stream",
+      "rehab-sensor-bridge: the rig's arm (and leg) sample stream, replayed from a file or received over UDP",
       {{"--file", "replay.file", "trial to replay (.c3d .bvh .amc .csv)", false},
        {"--speed", "replay.speed", "replay speed, times real time", false},
-       {"--loop", "replay.loop", "start over at the end", true}}};
+       {"--loop", "replay.loop", "start over at the end", true},
+       {"--source", "source.kind", "file (replay.file) or udp (live datagrams, docs/UDP.md)", false}}};
   return run_node(argc, argv, spec, [](Node& n, Params& p) { return std::make_unique<SensorBridge>(n, p); });
 }

@@ -10,3 +10,11 @@ add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator
 rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_test.cpp
                LIBS rehab::calibration rehab::io)
 add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+
+# The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge
+# (domains 130-149).
+rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 SOURCES udp_test.cpp
+               LIBS rehab::components_runtime rehab::io rehab_udp_datagram rehab_udp_socket)
+target_compile_definitions(rehab_dds_udp_tests PRIVATE
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge)

@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "diagnostics.hpp"
 #include "harness.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
@@ -32,21 +33,6 @@ namespace {
 
 using namespace dds_test;
 namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
-
-// The latest value of every key of a node's diagnostics.
-std::map<std::string, std::string> latest(Collector<diagnostic_msgs::msg::DiagnosticArray>& c,
-                                          const std::string& node, std::uint8_t* level = nullptr) {
-  std::map<std::string, std::string> out;
-  for (const auto& a : c.items())
-    for (const auto& st : a.status())
-      if (st.name() == "rehab/" + node) {
-        out.clear();
-        for (const auto& kv : st.values()) out[kv.key()] = kv.value();
-        out["__message"] = st.message();
-        if (level) *level = st.level();
-      }
-  return out;
-}
 
 TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   // 210-220, see harness.hpp.

@@ -8,7 +8,11 @@ namespace rehab::components {
 
 std::optional<builtin_interfaces::msg::Time> to_stamp(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0.0 || seconds >= 2147483647.0) return std::nullopt;
-  const long long ns = std::llround(seconds * 1e9);
+  return stamp_from_ns(std::llround(seconds * 1e9));
+}
+
+std::optional<builtin_interfaces::msg::Time> stamp_from_ns(std::int64_t ns) {
+  if (ns < 0 || ns >= 2147483647LL * 1000000000LL) return std::nullopt;
   builtin_interfaces::msg::Time t;
   t.sec(static_cast<std::int32_t>(ns / 1000000000LL));
   t.nanosec(static_cast<std::uint32_t>(ns % 1000000000LL));

@@ -33,6 +33,19 @@ TEST(Messages, StampsRefuseWhatTheyCannotHold) {
   EXPECT_FALSE(to_stamp(3e9));
 }
 
+TEST(Messages, StampsFromNanosecondsEqualStampsFromSeconds) {
+  for (long k = 0; k < 400000; k += 7) {
+    const auto a = to_stamp(static_cast<double>(k) / 100.0);
+    const auto b = stamp_from_ns(static_cast<std::int64_t>(k) * 10000000);
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->sec(), b->sec());
+    EXPECT_EQ(a->nanosec(), b->nanosec());
+  }
+  EXPECT_FALSE(stamp_from_ns(-1));
+  EXPECT_FALSE(stamp_from_ns(2147483647LL * 1000000000LL));
+  ASSERT_TRUE(stamp_from_ns(2147483646999999999LL));
+}
+
 TEST(Messages, SequenceInFrameId) {
   EXPECT_EQ(seq_frame_id(0), "seq=0");
   EXPECT_EQ(parse_seq_frame_id(seq_frame_id(123456789012ULL)), 123456789012ULL);

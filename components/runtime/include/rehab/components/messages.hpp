@@ -16,6 +16,8 @@ namespace rehab::components {
 
 // Whole nanoseconds, rounded to nearest. NaN, infinite, negative or beyond 2^31 s: nullopt.
 std::optional<builtin_interfaces::msg::Time> to_stamp(double seconds);
+// The same from whole nanoseconds (a UDP sample's time, docs/UDP.md): negative or beyond 2^31 s: nullopt.
+std::optional<builtin_interfaces::msg::Time> stamp_from_ns(std::int64_t ns);
 // Total nanoseconds / 1e9, one rounding: the stamp of k/rate (rate dividing 1e9 into whole ns, e.g. 100 Hz)
 // reads back as exactly the double k/rate.
 double to_seconds(const builtin_interfaces::msg::Time& stamp);

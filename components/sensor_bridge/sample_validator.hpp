@@ -1,0 +1,88 @@
+// The one check every sensor-bridge sample goes through, whatever its source (file replay or UDP datagrams,
+// docs/UDP.md): each reason a sample or a value is refused is counted by name for the diagnostics. Pure: no
+// clock, no I/O.
+//
+//   rehab::components::SampleValidator v(ranges);
+//   SourceSample s{stream_id, seq, time_ns, {shoulder, elbow, hip, knee}, has_leg};
+//   if (v.review(s) == SampleVerdict::kAccept) publish(s);   // out-of-range values are now NaN
+//   for (auto& [name, count] : v.counts().named()) ...
+//
+// Rules (in this order):
+//   - a new stream_id (the sender restarted) starts over: no seq or time history (counted in
+//   source_restarts);
+//   - seq equal to the last one: duplicate, refused; seq behind it: out of order, refused;
+//   - seq ahead by more than one: the samples between are lost at the source (source_sequence_gaps +1,
+//     source_samples_missing + how many); the sample itself goes on;
+//   - time not after the last accepted sample's time: refused (time_not_increasing); its seq still counts
+//     as seen, so it is not reported missing as well;
+//   - accepted: a NaN value is a missing sample and travels as NaN (values_missing), as file replay and the
+//     offline evaluator treat mocap gaps; a finite value outside its channel's plausible range, or an
+//     infinite one, becomes NaN too (values_out_of_range): a gap, never a made-up number.
+// Malformed datagrams never become samples; the bridge counts them here by decode error (count_malformed).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rehab/components/udp_datagram.hpp"
+#include "rehab/core/trial.hpp"
+
+namespace rehab::components {
+
+struct AngleRange {
+  double min_deg = -180.0;
+  double max_deg = 180.0;
+};
+using ChannelRanges = std::array<AngleRange, kChannelCount>;  // shoulder, elbow, hip, knee
+
+struct SourceSample {
+  std::uint32_t stream_id = 0;
+  std::uint64_t seq = 0;
+  std::int64_t time_ns = 0;
+  std::array<double, kChannelCount> angles_deg{};  // shoulder, elbow, hip, knee; NaN: missing
+  bool has_leg = false;                            // hip and knee present
+};
+
+enum class SampleVerdict : std::uint8_t { kAccept, kDuplicate, kOutOfOrder, kTimeNotIncreasing };
+
+struct SampleCounts {
+  std::uint64_t accepted = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t out_of_order = 0;
+  std::uint64_t time_not_increasing = 0;
+  std::uint64_t source_sequence_gaps = 0;
+  std::uint64_t source_samples_missing = 0;
+  std::uint64_t values_missing = 0;
+  std::uint64_t values_out_of_range = 0;
+  std::uint64_t source_restarts = 0;
+  std::array<std::uint64_t, udp::kDecodeErrorCount> malformed{};  // by udp::DecodeError
+
+  std::uint64_t malformed_total() const;
+  std::uint64_t refused_total() const;  // malformed + duplicates + out of order + time not increasing
+  // Every counter with its diagnostics key ("samples_duplicate", "malformed_bad_magic", ...), fixed order.
+  std::vector<std::pair<std::string, std::uint64_t>> named() const;
+};
+
+class SampleValidator final {
+ public:
+  // Throws InputError when a range is not finite with min < max.
+  explicit SampleValidator(const ChannelRanges& ranges);
+
+  SampleVerdict review(SourceSample& sample);
+  void count_malformed(udp::DecodeError error);
+  const SampleCounts& counts() const { return counts_; }
+
+ private:
+  ChannelRanges ranges_;
+  SampleCounts counts_;
+  bool seen_ = false;  // a sample of the current stream was reviewed
+  std::uint32_t stream_id_ = 0;
+  std::uint64_t last_seq_ = 0;
+  bool have_time_ = false;
+  std::int64_t last_time_ns_ = 0;
+};
+
+}  // namespace rehab::components
