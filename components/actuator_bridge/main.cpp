@@ -80,7 +80,11 @@ class ActuatorBridge final : public Component {
     std::unique_ptr<UdpSocket> socket;
     UdpDrive* drive = nullptr;
     if (backend_name_ == "udp") {
-      socket = std::make_unique<UdpSocket>(UdpSocket::sender(drive_address_, drive_port_));
+      try {
+        socket = std::make_unique<UdpSocket>(UdpSocket::sender(drive_address_, drive_port_));
+      } catch (const InputError& e) {
+        throw InputError(std::string("parameters udp.drive_address, udp.drive_port: ") + e.what());
+      }
       // A new stream id per run, so that the drive sees a restarted bridge as such (docs/UDP.md).
       const auto stream_id = static_cast<std::uint32_t>(
           static_cast<std::uint64_t>(getpid()) * 2654435761u ^

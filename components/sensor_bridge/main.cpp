@@ -90,7 +90,11 @@ class SensorBridge final : public Component {
       trial = io::load_trial(file_, load_);  // validated whole, or an InputError naming the field
       require(trial.size() >= 2, file_ + ": fewer than 2 samples");
     } else {
-      socket = std::make_unique<UdpSocket>(UdpSocket::bind(udp_address_, udp_port_, kReceiveTimeoutS));
+      try {
+        socket = std::make_unique<UdpSocket>(UdpSocket::bind(udp_address_, udp_port_, kReceiveTimeoutS));
+      } catch (const InputError& e) {
+        throw InputError(std::string("parameters udp.bind_address, udp.port: ") + e.what());
+      }
     }
     auto validator = std::make_unique<SampleValidator>(ranges_);
     auto arm = std::make_unique<JointStateWriter>(node_.participant(), topics::kArmJointStates);

@@ -339,6 +339,20 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
     write(100.0, 200.0);
     std::this_thread::sleep_for(10ms);
   }
+  // (b2) empty setpoints ("no setpoint yet"): HOLD at once, though setpoints keep coming (no timeout);
+  // then the limit setpoint again: the hold ends.
+  const auto t_empty = SteadyClock::now();
+  for (int k = 0; k < 30; ++k) {
+    JS empty;
+    empty.name({"left_hip_flexion", "left_knee_flexion"});
+    ASSERT_TRUE(setpoints.write(empty));
+    std::this_thread::sleep_for(10ms);
+  }
+  const auto t_resume = SteadyClock::now();
+  for (int k = 0; k < 30; ++k) {
+    write(100.0, 200.0);
+    std::this_thread::sleep_for(10ms);
+  }
   // (c) setpoints stop: HOLD within the timeout.
   const auto t_c = SteadyClock::now();
   ASSERT_TRUE(wait_until(
@@ -359,7 +373,7 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
   const auto all = log.items();
   EXPECT_EQ(log.malformed_count(), 0u);
   ASSERT_GT(all.size(), 300u);
-  std::size_t in_a = 0, ramp_index = 0, in_b = 0;
+  std::size_t in_a = 0, ramp_index = 0, in_b = 0, held_empty = 0, moving_empty = 0, resumed = 0;
   std::optional<SteadyClock::duration> hold_after;
   for (std::size_t i = 0; i < all.size(); ++i) {
     const udp::DriveDatagram& d = all[i].d;
@@ -394,12 +408,17 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
       ramp_index = k;
       ++in_a;
     }
-    if (all[i].at > t_b && all[i].at < t_c) ++in_b;
+    if (all[i].at > t_b && all[i].at < t_empty) ++in_b;
+    if (all[i].at > t_empty + 100ms && all[i].at < t_resume) (hold ? held_empty : moving_empty)++;
+    if (all[i].at > t_resume + 100ms && all[i].at < t_c && !hold) ++resumed;
     if (!hold_after && all[i].at > t_c && hold) hold_after = all[i].at - t_c;
   }
   EXPECT_GT(in_a, 100u);
   EXPECT_GT(ramp_index, 140u);
   EXPECT_GT(in_b, 100u);
+  EXPECT_GT(held_empty, 10u) << "an empty setpoint holds";
+  EXPECT_EQ(moving_empty, 0u) << "no command without HOLD while the setpoints are empty";
+  EXPECT_GT(resumed, 10u) << "a setpoint after the empty ones ends the hold";
   // (b) ended exactly at the limits, reached at 50 deg/s from 14.9: > 0.9 s of slewing, not a jump.
   std::optional<std::size_t> first_at_limit;
   for (std::size_t i = 0; i < all.size(); ++i)
