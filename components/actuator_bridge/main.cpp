@@ -5,8 +5,7 @@
 // rt/rehab/actuator/joint_states (position and velocity, degrees) at control.rate_hz while active: the
 // simulated joints, or with `udp` the commanded state.
 //
-//   rehab-actuator-bridge --param backend=udp --param udp.drive_address=192.168.1.20 --param
-//   udp.drive_port=7312
+//   rehab-actuator-bridge --param backend=udp --param udp.drive_address=192.168.1.20
 //
 // Hold: an empty setpoint (the mapper has no cycle yet), no setpoint for setpoint_timeout_s, deactivation
 // or a protective stop make the joints hold where they are (the UDP drive gets the HOLD flag; on
