@@ -21,7 +21,8 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(rehab_warnings INTERFACE)
-target_compile_options(rehab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion-null
+target_compile_options(rehab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                                                $<$<COMPILE_LANGUAGE:CXX>:-Wconversion-null>
                                                 $<$<BOOL:${REHAB_WERROR}>:-Werror>)
 
 # Version and source location reach the code through one generated header.
@@ -60,6 +61,11 @@ if(REHAB_BUILD_DDS)
   add_subdirectory(idl)
   add_subdirectory(components)
   if(REHAB_BUILD_TESTS)
+    # A second DDS vendor (Eclipse Cyclone DDS) reads and writes our topics: the wire format is standard.
+    option(REHAB_BUILD_INTEROP "Build the Cyclone DDS interop test (needs cyclonedds-dev cyclonedds-tools)" ON)
+    if(REHAB_BUILD_INTEROP)
+      add_subdirectory(tests/interop)
+    endif()
     add_subdirectory(tests/dds)
   endif()
 endif()

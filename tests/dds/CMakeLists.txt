@@ -10,3 +10,13 @@ add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator
 rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_test.cpp
                LIBS rehab::calibration rehab::io)
 add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+
+# The wire format against a second DDS vendor, Eclipse Cyclone DDS (domains 150-159; tests/interop/).
+if(REHAB_BUILD_INTEROP)
+  rehab_add_test(rehab_interop_tests integration TIMEOUT 180 SOURCES cyclone_interop_test.cpp
+                 LIBS rehab::components_runtime rehab::io)
+  target_compile_definitions(rehab_interop_tests PRIVATE
+                             REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
+                             REHAB_CYCLONE_PEER="$<TARGET_FILE:rehab-cyclone-peer>")
+  add_dependencies(rehab_interop_tests rehab-sensor-bridge rehab-cyclone-peer)
+endif()
