@@ -4,8 +4,9 @@
 // Checks, both directions:
 //   Fast DDS -> Cyclone: every sample equals the trial: seq=<n> from 0 without a gap, stamps, names, and
 //                        positions bit-exact including the NaN of the gap;
-//   Cyclone -> Fast DDS: the bridge obeyed the commands (configured, replayed, exited 0 on SHUTDOWN), and the
-//                        test's Fast DDS reader got each command with the values Cyclone printed.
+//   Cyclone -> Fast DDS: the bridge obeyed the commands (configured, replayed, exited 0 on SHUTDOWN), the
+//                        test's Fast DDS reader got each command with the values Cyclone printed, and every
+//                        sample Cyclone echoed back (written by Cyclone) equals the trial the same way.
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
@@ -20,6 +21,7 @@
 #include "rehab/components/messages.hpp"
 #include "rehab/io/load.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
 namespace rehab::components {
 namespace {
@@ -63,6 +65,9 @@ std::string bits_hex(double v) {
   return text;
 }
 
+// A topic of this test only, with the stream QoS: the Cyclone peer writes back what it read.
+const TopicSpec kEcho{"rt/rehab_test/cyclone_echo", "rehab_stream_writer", "rehab_stream_reader"};
+
 TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
   const int domain = 150 + static_cast<int>(getpid() % 10);  // 150-159, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_cyclone_test_" + std::to_string(getpid()));
@@ -88,6 +93,10 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
       participant, topics::kLifecycleCommand,
       [&](rehab_msgs::msg::LifecycleCommand&& c) { commands.add(std::move(c)); });
 
+  Collector<sensor_msgs::msg::JointState> echoed;
+  Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> echo_reader(
+      participant, kEcho, [&](sensor_msgs::msg::JointState&& m) { echoed.add(std::move(m)); });
+
   const std::string uri = "file://" + std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/cyclonedds_loopback.xml";
   ASSERT_EQ(setenv("CYCLONEDDS_URI", uri.c_str(), 1), 0);  // read by the Cyclone child only
   const std::string dom = std::to_string(domain);
@@ -103,7 +112,7 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
   Child peer("cyclone_peer",
              {REHAB_CYCLONE_PEER, "--domain", dom, "--node", "sensor_bridge", "--topic",
               topics::kArmJointStates.name, "--count", std::to_string(n), "--timeout",
-              std::to_string(budget.count()), "--command-readers", "2"},
+              std::to_string(budget.count()), "--command-readers", "2", "--echo-topic", kEcho.name},
              dir / "cyclone_peer.log");
   watchdog.watch(peer.pid());
   auto logs = [&] {
@@ -117,7 +126,8 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
   ASSERT_TRUE(bridge_status.has_value()) << "the bridge did not exit on Cyclone's SHUTDOWN\n" << logs();
   EXPECT_EQ(*bridge_status, 0) << logs();
   const auto end = SteadyClock::now() + 5s;  // the SHUTDOWN was acknowledged; this is only a bound
-  while (commands.size() < 3 && SteadyClock::now() < end) std::this_thread::sleep_for(10ms);
+  while ((commands.size() < 3 || echoed.size() < n) && SteadyClock::now() < end)
+    std::this_thread::sleep_for(10ms);
 
   // Fast DDS -> Cyclone: the whole trial, in order, bit-exact.
   const std::string log = peer.log();
@@ -141,6 +151,20 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
   }
   EXPECT_EQ(nan_received, gaps);
 
+  // Cyclone -> Fast DDS: the echoed stream, written by Cyclone, equals the trial as well.
+  const auto echo = echoed.items();
+  ASSERT_EQ(echo.size(), n) << logs();
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& m = echo[i];
+    ASSERT_EQ(m.header().frame_id(), seq_frame_id(i)) << "echo " << i;
+    ASSERT_EQ(to_seconds(m.header().stamp()), trial.time_s[i]) << "echo " << i;
+    ASSERT_EQ(m.name(), names) << "echo " << i;
+    ASSERT_EQ(m.position().size(), 2u) << "echo " << i;
+    ASSERT_EQ(bits_hex(m.position()[0]), bits_hex(trial.angle(Channel::kShoulder)[i])) << "echo " << i;
+    ASSERT_EQ(bits_hex(m.position()[1]), bits_hex(trial.angle(Channel::kElbow)[i])) << "echo " << i;
+    ASSERT_TRUE(m.velocity().empty() && m.effort().empty()) << "echo " << i;
+  }
+
   // Cyclone -> Fast DDS: the three commands, with the values Cyclone wrote.
   const auto sent = peer_lines(log, "command");
   ASSERT_EQ(sent.size(), 3u) << logs();
@@ -160,7 +184,8 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
   }
 
   std::cout << "Cyclone read " << samples.size() << " Fast DDS samples (" << gaps
-            << " with NaN) bit-exact; Fast DDS read " << got.size() << " Cyclone commands\n";
+            << " with NaN) bit-exact; Fast DDS read " << echo.size()
+            << " samples echoed by Cyclone, bit-exact, and " << got.size() << " Cyclone commands\n";
   if (!HasFailure()) fs::remove_all(dir);
 }
 

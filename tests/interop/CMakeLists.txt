@@ -9,7 +9,7 @@ if(NOT CycloneDDS_FOUND OR NOT REHAB_IDLC)
           "REHAB_BUILD_INTEROP: the Cyclone DDS interop test needs Eclipse Cyclone DDS 0.10 and its idlc: "
           "install the Debian packages cyclonedds-dev cyclonedds-tools (tools/rig build does), "
           "or configure with -DREHAB_BUILD_INTEROP=OFF to leave the interop test out. "
-          "(CycloneDDS found: ${CycloneDDS_FOUND}, idlc: ${REHAB_IDLC})")
+          "(CycloneDDSConfig.cmake: ${CycloneDDS_DIR}; idlc: ${REHAB_IDLC})")
 endif()
 enable_language(C)
 

@@ -6,10 +6,13 @@
 //   1. waits for --command-readers matched readers of rt/rehab/lifecycle/command, sends CONFIGURE to --node;
 //   2. waits for a matched writer of --topic (created by the configured component), sends ACTIVATE;
 //   3. prints every sample of --topic until --count of them, then sends SHUTDOWN and waits for its acks.
+// With --echo-topic, it also writes every sample it read, unchanged, on that topic (after waiting for one
+// matched reader of it before step 2): the other direction for the same type.
 // Everything is bounded by --timeout seconds in all.
 //
 //   CYCLONEDDS_URI=file://$PWD/components/config/cyclonedds_loopback.xml build/tests/rehab-cyclone-peer
 //       --domain 150 --node sensor_bridge --topic rt/rehab/arm/joint_states --count 1000 --timeout 60
+//       [--command-readers 1] [--echo-topic rt/rehab_test/cyclone_echo]
 //
 // Output, one line per event on stdout (doubles as %.17g and as their IEEE-754 bits, NaN included):
 //   command sec=<s> nanosec=<ns> frame_id=<text> node=<text> transition=<id>
@@ -35,13 +38,14 @@ typedef struct Options {
   long count;
   double timeout_s;
   int command_readers;
+  const char* echo_topic;  // NULL: no echo
 } Options;
 
 static void usage(const char* why) {
   fprintf(stderr,
           "rehab-cyclone-peer: %s\n"
           "usage: rehab-cyclone-peer --domain ID --node NAME --topic TOPIC --count N [--timeout S]"
-          " [--command-readers K]\n",
+          " [--command-readers K] [--echo-topic TOPIC]\n",
           why);
   exit(2);
 }
@@ -57,7 +61,7 @@ static long parse_long(const char* flag, const char* text, long min, long max) {
 }
 
 static Options parse_options(int argc, char** argv) {
-  Options o = {-1, NULL, NULL, -1, 60.0, 1};
+  Options o = {-1, NULL, NULL, -1, 60.0, 1, NULL};
   for (int i = 1; i < argc; i += 2) {
     if (i + 1 >= argc) usage("every option takes a value");
     const char* flag = argv[i];
@@ -72,6 +76,8 @@ static Options parse_options(int argc, char** argv) {
       o.count = parse_long(flag, value, 1, 100000000);
     } else if (strcmp(flag, "--timeout") == 0) {
       o.timeout_s = (double)parse_long(flag, value, 1, 3600);
+    } else if (strcmp(flag, "--echo-topic") == 0) {
+      o.echo_topic = value;
     } else if (strcmp(flag, "--command-readers") == 0) {
       o.command_readers = (int)parse_long(flag, value, 1, 1000);
     } else {
@@ -178,6 +184,11 @@ int main(int argc, char** argv) {
   dds_qset_reliability(reader_qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(reader_qos, DDS_DURABILITY_VOLATILE);
   dds_qset_history(reader_qos, DDS_HISTORY_KEEP_ALL, 0);
+  // The echo writer keeps all too: with the reader's acknowledgements, nothing echoed is dropped.
+  dds_qos_t* echo_qos = dds_create_qos();
+  dds_qset_reliability(echo_qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
+  dds_qset_durability(echo_qos, DDS_DURABILITY_VOLATILE);
+  dds_qset_history(echo_qos, DDS_HISTORY_KEEP_ALL, 0);
   dds_qos_t* writer_qos = dds_create_qos();
   dds_qset_reliability(writer_qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
   dds_qset_durability(writer_qos, DDS_DURABILITY_VOLATILE);
@@ -195,6 +206,14 @@ int main(int argc, char** argv) {
       checked(dds_create_reader(participant, stream_topic, reader_qos, NULL), "dds_create_reader");
   const dds_entity_t writer =
       checked(dds_create_writer(participant, command_topic, writer_qos, NULL), "dds_create_writer");
+  dds_entity_t echo = 0;
+  if (o.echo_topic) {
+    const dds_entity_t echo_topic = checked(
+        dds_create_topic(participant, &sensor_msgs_msg_dds__JointState__desc, o.echo_topic, NULL, NULL),
+        "dds_create_topic (JointState echo)");
+    echo = checked(dds_create_writer(participant, echo_topic, echo_qos, NULL), "dds_create_writer (echo)");
+  }
+  dds_delete_qos(echo_qos);
   dds_delete_qos(reader_qos);
   dds_delete_qos(writer_qos);
   const dds_entity_t waitset = checked(dds_create_waitset(participant), "dds_create_waitset");
@@ -204,6 +223,7 @@ int main(int argc, char** argv) {
   if (attached != DDS_RETCODE_OK) fail("dds_waitset_attach", attached);
 
   wait_matched(writer, true, o.command_readers, deadline, "the lifecycle command readers");
+  if (echo) wait_matched(echo, true, 1, deadline, "a reader of the echo topic");
   send_command(writer, o.node, rehab_msgs_msg_dds__LifecycleCommand_Constants_CONFIGURE);
   wait_matched(reader, false, 1, deadline, "a writer of the stream (the configured component)");
   send_command(writer, o.node, rehab_msgs_msg_dds__LifecycleCommand_Constants_ACTIVATE);
@@ -224,6 +244,10 @@ int main(int argc, char** argv) {
     for (dds_return_t i = 0; i < n; ++i) {
       if (!infos[i].valid_data) continue;
       print_sample((const sensor_msgs_msg_dds__JointState_*)samples[i]);
+      if (echo) {
+        const dds_return_t rc = dds_write(echo, samples[i]);
+        if (rc != DDS_RETCODE_OK) fail("dds_write of an echoed sample", rc);
+      }
       ++received;
     }
     if (n > 0) {
@@ -235,6 +259,10 @@ int main(int argc, char** argv) {
   send_command(writer, o.node, rehab_msgs_msg_dds__LifecycleCommand_Constants_SHUTDOWN);
   const dds_return_t acked = dds_wait_for_acks(writer, DDS_SECS(5));
   if (acked != DDS_RETCODE_OK) fail("dds_wait_for_acks of the SHUTDOWN command", acked);
+  if (echo) {
+    const dds_return_t echo_acked = dds_wait_for_acks(echo, DDS_SECS(5));
+    if (echo_acked != DDS_RETCODE_OK) fail("dds_wait_for_acks of the echoed samples", echo_acked);
+  }
   const dds_return_t deleted = dds_delete(participant);
   if (deleted != DDS_RETCODE_OK) fail("dds_delete", deleted);
   return 0;
