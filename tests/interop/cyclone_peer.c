@@ -148,7 +148,7 @@ static void send_command(dds_entity_t writer, const char* node, uint8_t transiti
          (unsigned)transition);
 }
 
-// Waits until `matched` reports at least `want` matched entities, or exits at `deadline`.
+// Waits until writer or reader `e` has at least `want` matched remote entities, or exits at `deadline`.
 static void wait_matched(dds_entity_t e, bool is_writer, int want, dds_time_t deadline, const char* what) {
   for (;;) {
     uint32_t current = 0;
