@@ -27,3 +27,13 @@ rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 SOURCES udp_test.cpp
 target_compile_definitions(rehab_dds_udp_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge)
+
+# The wire format against a second DDS vendor, Eclipse Cyclone DDS (domains 150-159; tests/interop/).
+if(REHAB_BUILD_INTEROP)
+  rehab_add_test(rehab_interop_tests integration TIMEOUT 180 SOURCES cyclone_interop_test.cpp
+                 LIBS rehab::components_runtime rehab::io)
+  target_compile_definitions(rehab_interop_tests PRIVATE
+                             REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
+                             REHAB_CYCLONE_PEER="$<TARGET_FILE:rehab-cyclone-peer>")
+  add_dependencies(rehab_interop_tests rehab-sensor-bridge rehab-cyclone-peer)
+endif()
