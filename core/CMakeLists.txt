@@ -17,6 +17,7 @@ add_library(rehab_core
   src/evaluation.cpp
   src/model.cpp
   src/whole_cycle.cpp
+  src/phase_estimator.cpp
 )
 add_library(rehab::core ALIAS rehab_core)
 target_include_directories(rehab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -26,6 +27,6 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_core_tests unit
     SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp test/rate_filter_test.cpp
             test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
-            test/kmeans_test.cpp
+            test/kmeans_test.cpp test/phase_estimator_test.cpp
     LIBS rehab::core)
 endif()

@@ -1,6 +1,7 @@
 #include "rehab/calibration/calibrate.hpp"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -8,6 +9,7 @@
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/kmeans.hpp"
+#include "rehab/core/phase_estimator.hpp"
 #include "rehab/core/whole_cycle.hpp"
 
 namespace rehab::calibration {
@@ -73,6 +75,48 @@ WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const st
         FourierSeries::fit(c.knee_curve, leg_order).coefficients().transpose();
   }
   return fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds, arm_order);
+}
+
+// Replays the arm phase lock over a trial as the online mapper runs it (resync at every boundary, normalised
+// by the last accepted cycle) and adds, for every sample of an accepted cycle that follows an accepted one,
+// its portrait progress and the fraction of the cycle elapsed.
+void learn_phase_map(const Trial& trial, const std::vector<CycleRecord>& cycles, const Model& model,
+                     PhaseMapLearner& learner) {
+  // A cycle whose leg has a gap is still an accepted arm cycle for the mapper, which never sees the leg.
+  const auto arm_accepted = [](const CycleRecord& c) {
+    return c.span.reject == CycleReject::kNone || c.span.reject == CycleReject::kLegGap;
+  };
+  const auto first = std::find_if(cycles.begin(), cycles.end(), arm_accepted);
+  if (first == cycles.end()) return;
+  const auto masks = usable_masks(trial, model.rate_bounds, model.params.rate_filter);
+  ArmPhaseLock lock(model.params.phase, first->arm.value[0], first->arm.value[1], first->span.duration());
+  const auto& shoulder = trial.angle(Channel::kShoulder);
+  std::size_t next = 0;
+  bool previous_accepted = false;
+  const CycleRecord* open = nullptr;  // the accepted cycle the current sample lies in, if it follows one
+  for (std::size_t i = 0; i < trial.size(); ++i) {
+    lock.push(trial.time_s[i], shoulder[i], masks[0][i] != 0);
+    for (; next < cycles.size() && cycles[next].span.end == i; ++next) {
+      const CycleRecord& c = cycles[next];
+      const bool accepted = arm_accepted(c);
+      if (accepted)
+        lock.resync(c.arm.value[0], c.arm.value[1], c.span.duration());
+      else
+        lock.resync();
+      previous_accepted = accepted;
+    }
+    if (open && i >= open->span.end) open = nullptr;
+    if (!open && previous_accepted) {
+      for (std::size_t k = next; k < cycles.size(); ++k) {
+        if (cycles[k].span.begin > i) break;
+        if (cycles[k].span.begin == i && arm_accepted(cycles[k])) open = &cycles[k];
+      }
+    }
+    if (open) {
+      const double n = static_cast<double>(open->span.end - open->span.begin);
+      learner.add(lock.estimate(), static_cast<double>(i - open->span.begin) / n);
+    }
+  }
 }
 
 }  // namespace
@@ -141,11 +185,15 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
 
   std::vector<CycleRecord> used;
   std::vector<int> trial_of_used;  // cross-validation folds never split a trial
+  PhaseMapLearner phase_map;
   for (const Trial& t : trials) {
     TrialSummary ts;
     ts.name = t.name;
     std::size_t wiggles = 0;
-    for (CycleRecord& rec : extract_cycles(t, params, model.rate_bounds, /*with_leg=*/true, &wiggles)) {
+    std::vector<CycleRecord> records =
+        extract_cycles(t, params, model.rate_bounds, /*with_leg=*/true, &wiggles);
+    learn_phase_map(t, records, model, phase_map);
+    for (CycleRecord& rec : records) {
       if (rec.span.reject == CycleReject::kNone) {
         ++ts.cycles_used;
         used.push_back(std::move(rec));
@@ -220,6 +268,7 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
       LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
 
   model.whole_cycle = fit_whole_cycle_map(used, trial_of_used, params);
+  model.phase_map = phase_map.map();
 
   double sum = 0.0, ss = 0.0;
   for (double d : durations) sum += d;

@@ -64,6 +64,25 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   double start = 0.0;
   std::vector<RestoredCycle> restored;
   for (const auto& c : batch) restored.push_back(restore(*model, mode, arm_cycle(c)));
+  // whole-cycle-phase plays at the arm's phase: the same lock run over the batch boundaries (every closed
+  // cycle resyncs it, an accepted one also renormalises it).
+  std::vector<double> arm_phase;
+  {
+    const auto masks = usable_masks(trial, model->rate_bounds, model->params.rate_filter);
+    const auto all = extract_cycles(trial, model->params, model->rate_bounds, false);
+    ArmPhaseLock lock = make_phase_lock(*model);
+    std::size_t c = 0;
+    for (std::size_t i = 0; i < trial.size(); ++i) {
+      lock.push(trial.time_s[i], trial.angle(Channel::kShoulder)[i], masks[0][i] != 0);
+      for (; c < all.size() && all[c].span.end == i; ++c) {
+        if (all[c].span.reject == CycleReject::kNone)
+          lock.resync(all[c].arm.value[0], all[c].arm.value[1], all[c].span.duration());
+        else
+          lock.resync();
+      }
+      arm_phase.push_back(lock.phase());
+    }
+  }
   int valid = 0;
   for (std::size_t i = 0; i < trial.size(); ++i) {
     while (next < batch.size() && batch[next].span.end <= i) {
@@ -76,7 +95,9 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
     ASSERT_EQ(sp.valid, expect_valid) << "sample " << i;
     if (!expect_valid) continue;
     ++valid;
-    const double phase = (trial.time_s[i] - start) / playing->period_s;
+    const double phase =
+        mode == MapperMode::kWholeCyclePhase ? arm_phase[i] : (trial.time_s[i] - start) / playing->period_s;
+    EXPECT_DOUBLE_EQ(sp.phase, phase) << "sample " << i;
     EXPECT_DOUBLE_EQ(sp.hip_deg, playing->curve.hip.evaluate(phase)) << "sample " << i;
     EXPECT_DOUBLE_EQ(sp.knee_deg, playing->curve.knee.evaluate(phase)) << "sample " << i;
   }

@@ -91,6 +91,22 @@ TEST_P(PaceChange, OutputFollowsThePaceOrIsFlagged) {
   EXPECT_LT(s.hip.rmse_deg, 2.0 * nominal().hip.rmse_deg + 2.0);
   EXPECT_LT(s.knee.rmse_deg, 2.0 * nominal().knee.rmse_deg + 2.0);
 }
+// The concurrent figures (output at t against the leg at t) are where a pace change shows: the clock-timed
+// whole-cycle output runs at the last cycle's pace through the cycle in which the pace changed, the
+// phase-locked output follows the arm's new pace within the cycle.
+TEST_P(PaceChange, PhaseLockedOutputKeepsTimeWithTheLegWhereTheClockDoesNot) {
+  const Trial t = change_pace(held_out(), 3.0, GetParam());
+  const Summary clock = score(t, MapperMode::kWholeCycle);
+  const Summary locked = score(t, MapperMode::kWholeCyclePhase);
+  ASSERT_GE(locked.phase_concurrent_pct.count, 3u);
+  EXPECT_LT(locked.hip_concurrent.rmse_deg, 0.75 * clock.hip_concurrent.rmse_deg);
+  EXPECT_LT(locked.knee_concurrent.rmse_deg, 0.75 * clock.knee_concurrent.rmse_deg);
+  EXPECT_LT(locked.phase_concurrent_pct.mean_abs, 0.5 * clock.phase_concurrent_pct.mean_abs);
+  // ... and stays close to its own accuracy without the pace change.
+  const Summary steady = score(held_out(), MapperMode::kWholeCyclePhase);
+  EXPECT_LT(locked.hip_concurrent.rmse_deg, 1.5 * steady.hip_concurrent.rmse_deg + 1.0);
+  EXPECT_LT(locked.knee_concurrent.rmse_deg, 1.5 * steady.knee_concurrent.rmse_deg + 1.0);
+}
 INSTANTIATE_TEST_SUITE_P(Speeds, PaceChange, ::testing::Values(0.7, 1.3), [](const auto& p) {
   return p.param < 1.0 ? std::string("Slower30pct") : std::string("Faster30pct");
 });
@@ -107,6 +123,21 @@ TEST_P(ArmAmplitude, ErrorStaysBoundedOrTheCyclesAreFlagged) {
   // Whatever it does, it never plays extremes far outside what calibration saw.
   EXPECT_LT(std::abs(s.hip.mean_deg), 10.0);
   EXPECT_LT(std::abs(s.knee.mean_deg), 10.0);
+}
+// Amplitude adaptation (amplitude.adapt_cycles): learning the arm's scale from the session's first cycles
+// brings a half or one-and-a-half arm swing closer to what calibration saw, so the error does not grow.
+TEST_P(ArmAmplitude, AdaptationFromTheFirstCyclesDoesNotMakeItWorse) {
+  const Trial t = scale_arm(held_out(), GetParam());
+  Model adapted = *model_on_normal_1_to_7();
+  adapted.params.amplitude.adapt_cycles = 3;
+  const auto model = std::make_shared<const Model>(adapted);
+  Scorer scorer;
+  const TrialRun run = run_online(model, MethodParams{}.mode, t);
+  scorer.add(*model, t, run);
+  const Summary with = scorer.summary();
+  const Summary without = score(t);
+  EXPECT_LE(with.knee.rmse_deg, without.knee.rmse_deg);
+  EXPECT_LE(with.hip.rmse_deg, without.hip.rmse_deg);
 }
 INSTANTIATE_TEST_SUITE_P(Factors, ArmAmplitude, ::testing::Values(0.5, 1.5), [](const auto& p) {
   return p.param < 1.0 ? std::string("Half") : std::string("OneAndAHalf");

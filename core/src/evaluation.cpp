@@ -81,6 +81,34 @@ void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
   for (std::size_t c = 0; c < kCycleRejectCount; ++c) partial_.rejected[c] += run.rejected[c];
   partial_.out_of_calibration += run.out_of_calibration;
 
+  // Concurrent: what is played at t against the leg at t.
+  for (std::size_t i = 0; i < run.setpoints.size() && i < trial.size(); ++i) {
+    const LegSetpoint& sp = run.setpoints[i];
+    if (!sp.valid || !std::isfinite(hip[i]) || !std::isfinite(knee[i])) continue;
+    hip_now_.push_back(sp.hip_deg - hip[i]);
+    knee_now_.push_back(sp.knee_deg - knee[i]);
+  }
+  for (const CycleSpan& c : run.closed) {
+    const std::size_t n = c.end - c.begin;
+    if (n < 2 || c.end > trial.size()) continue;
+    bool complete = true, knee_any = false;
+    double out_peak = -INFINITY;
+    std::size_t out_peak_i = c.begin;
+    for (std::size_t i = c.begin; i < c.end && complete; ++i) {
+      complete = run.setpoints[i].valid && std::isfinite(knee[i]);
+      knee_any = knee_any || masks[3][i];
+      if (complete && run.setpoints[i].knee_deg > out_peak) {
+        out_peak = run.setpoints[i].knee_deg;
+        out_peak_i = i;
+      }
+    }
+    if (!complete || !knee_any) continue;
+    const MinMax real_knee = smoothed_min_max({&knee[c.begin], &masks[3][c.begin], n}, w);
+    const double D = c.duration();
+    const double dt = trial.time_s[out_peak_i] - (c.t_begin + real_knee.max_phase * D);
+    phase_now_.push_back(100.0 * wrap_half(dt, D) / D);
+  }
+
   // Setpoints grouped by the cycle whose restoration they play.
   std::map<long, std::vector<std::size_t>> played;
   for (std::size_t i = 0; i < run.setpoints.size(); ++i)
@@ -184,6 +212,9 @@ Summary Scorer::summary() const {
   s.table3_output = stat_of(t3_out_);
   s.cycle_original_s = stat_of(dur_orig_);
   s.cycle_output_s = stat_of(dur_out_);
+  s.hip_concurrent = joint_error_of(hip_now_);
+  s.knee_concurrent = joint_error_of(knee_now_);
+  s.phase_concurrent_pct = stat_of(phase_now_);
   return s;
 }
 

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "rehab/core/error.hpp"
+#include "rehab/core/phase_estimator.hpp"
 
 namespace rehab {
 
@@ -50,6 +51,12 @@ void validate(const Model& m) {
                         w.input_max.size() == w.weights.rows() && (w.input_scale.array() > 0).all() &&
                         w.weights.allFinite() && std::isfinite(w.distance_limit)),
           "model field whole_cycle: sizes must agree, scales be > 0 and numbers finite");
+  bool map_ok = m.phase_map.size() == kPhaseMapPoints && m.phase_map.allFinite() && m.phase_map[0] == 0.0 &&
+                m.phase_map[kPhaseMapPoints - 1] == 1.0;
+  for (Eigen::Index j = 1; map_ok && j < m.phase_map.size(); ++j)
+    map_ok = m.phase_map[j] >= m.phase_map[j - 1];
+  require(map_ok, "model field phase.map must be " + std::to_string(kPhaseMapPoints) +
+                      " non-decreasing numbers from 0 to 1");
   require(std::isfinite(m.mean_cycle_s) && m.mean_cycle_s > 0.0, "model field cycles.mean_s must be > 0");
   require(m.calibration_features.cols() == 8 || m.calibration_features.size() == 0,
           "model field calibration.features must have 8 columns");

@@ -1,15 +1,37 @@
 #include "rehab/core/online_mapper.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace rehab {
+
+namespace {
+
+// Mean over calibration cycles of column hi - column lo of the [x y] features (0 when there are none).
+double mean_range(const Model& m, int lo, int hi) {
+  if (m.calibration_features.rows() == 0) return 0.0;
+  return (m.calibration_features.col(hi) - m.calibration_features.col(lo)).mean();
+}
+
+double mean_of(const Model& m, int col, double fallback) {
+  return m.calibration_features.rows() == 0 ? fallback : m.calibration_features.col(col).mean();
+}
+
+}  // namespace
+
+ArmPhaseLock make_phase_lock(const Model& model) {
+  return ArmPhaseLock(model.params.phase, mean_of(model, 0, -1.0), mean_of(model, 1, 1.0),
+                      model.mean_cycle_s > 0.0 ? model.mean_cycle_s : 1.0, model.phase_map);
+}
 
 OnlineMapper::OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode)
     : model_(std::move(model)),
       mode_(mode),
       shoulder_gate_(model_->rate_bounds[0], model_->params.rate_filter.max_hold_s),
       elbow_gate_(model_->rate_bounds[1], model_->params.rate_filter.max_hold_s),
-      segmenter_(model_->params.segmentation) {
+      segmenter_(model_->params.segmentation),
+      phase_lock_(make_phase_lock(*model_)) {
+  calibration_amplitude_ = {mean_range(*model_, 0, 1), mean_range(*model_, 2, 3)};
   // Room for the longest acceptable cycle at twice the calibration rate; longer cycles are rejected anyway.
   capacity_ = static_cast<std::size_t>(
                   std::ceil(2.0 * (model_->params.segmentation.max_cycle_s + 0.5) * model_->rate_hz)) +
@@ -34,6 +56,36 @@ void OnlineMapper::reset() {
   rejected_.fill(0);
   accepted_ = 0;
   out_of_calibration_ = 0;
+  phase_lock_.reset();
+  session_amplitude_sum_ = {};
+  amplitude_cycles_ = 0;
+  arm_scale_ = {1.0, 1.0};
+}
+
+void OnlineMapper::adapt_amplitude(ArmCycle& arm, Eigen::Vector4d& features) {
+  const AmplitudeParams& p = model_->params.amplitude;
+  if (p.adapt_cycles <= 0) return;
+  if (amplitude_cycles_ < p.adapt_cycles) {
+    session_amplitude_sum_[0] += features[1] - features[0];
+    session_amplitude_sum_[1] += features[3] - features[2];
+    if (++amplitude_cycles_ == p.adapt_cycles) {
+      for (std::size_t c = 0; c < 2; ++c) {
+        const double session = session_amplitude_sum_[c] / p.adapt_cycles;
+        arm_scale_[c] = session > 1e-6 && calibration_amplitude_[c] > 1e-6
+                            ? std::clamp(calibration_amplitude_[c] / session, 1.0 / p.max_scale, p.max_scale)
+                            : 1.0;
+      }
+    }
+  }
+  Eigen::VectorXd* curves[2] = {&arm.shoulder_curve, &arm.elbow_curve};
+  for (std::size_t c = 0; c < 2; ++c) {
+    if (arm_scale_[c] == 1.0 || curves[c]->size() == 0) continue;
+    const double mean = curves[c]->mean();
+    curves[c]->array() = mean + arm_scale_[c] * (curves[c]->array() - mean);
+    const auto j = static_cast<Eigen::Index>(2 * c);
+    features[j] = mean + arm_scale_[c] * (features[j] - mean);
+    features[j + 1] = mean + arm_scale_[c] * (features[j + 1] - mean);
+  }
 }
 
 std::string_view to_string(MapperStatus status) {
@@ -57,7 +109,8 @@ LegSetpoint OnlineMapper::setpoint_at(double t) const {
     return sp;
   }
   sp.status = MapperStatus::kPlaying;
-  sp.phase = (t - playing_->start_t) / playing_->restored.period_s;
+  sp.phase = mode_ == MapperMode::kWholeCyclePhase ? phase_lock_.phase()
+                                                   : (t - playing_->start_t) / playing_->restored.period_s;
   sp.hip_deg = playing_->restored.curve.hip.evaluate(sp.phase);
   sp.knee_deg = playing_->restored.curve.knee.evaluate(sp.phase);
   sp.valid = std::isfinite(sp.hip_deg) && std::isfinite(sp.knee_deg);
@@ -76,6 +129,7 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
   elbow_ok_[slot] = el_ok;
   ++pushed_;
 
+  phase_lock_.push(s.t, s.shoulder_deg, sh_ok);
   const std::size_t wiggles_before = segmenter_.wiggles();
   step.closed = segmenter_.push(s.t, s.shoulder_deg, sh_ok && el_ok);
   rejected_[static_cast<std::size_t>(CycleReject::kTooShort)] +=
@@ -110,6 +164,7 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
     step.closed->reject = span.reject;
     if (span.reject != CycleReject::kNone) {
       ++rejected_[static_cast<std::size_t>(span.reject)];
+      phase_lock_.resync();
     } else {
       ++accepted_;
       MappedCycle mapped;
@@ -119,6 +174,8 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
                                 scratch_el_ok_.data(), n, model_->params.features.smoothing_samples);
       arm.features = mapped.arm.value;
       arm.duration_s = span.duration();
+      phase_lock_.resync(mapped.arm.value[0], mapped.arm.value[1], arm.duration_s);
+      adapt_amplitude(arm, arm.features);
       mapped.restored = restore(*model_, mode_, arm);
       if (mapped.restored.out_of_calibration) ++out_of_calibration_;
       mapped.start_t = span.t_end;

@@ -20,14 +20,16 @@ std::string_view to_string(MapperMode mode) {
       return "whole-cycle";
     case MapperMode::kShape:
       return "shape";
+    case MapperMode::kWholeCyclePhase:
+      return "whole-cycle-phase";
   }
   return "unknown";
 }
 
 const std::vector<MapperMode>& all_mapper_modes() {
-  static const std::vector<MapperMode> modes = {MapperMode::kPaper, MapperMode::kBaseline,
+  static const std::vector<MapperMode> modes = {MapperMode::kPaper,      MapperMode::kBaseline,
                                                 MapperMode::kPaperTimed, MapperMode::kShape,
-                                                MapperMode::kWholeCycle};
+                                                MapperMode::kWholeCycle, MapperMode::kWholeCyclePhase};
   return modes;
 }
 
@@ -86,6 +88,11 @@ void validate(const MethodParams& p) {
           "parameter whole_cycle.arm_fourier_order must be in [0, 10]");
   require(p.whole_cycle.cv_folds >= 2 && p.whole_cycle.cv_folds <= 50,
           "parameter whole_cycle.cv_folds must be in [2, 50]");
+  require_range(p.phase.rate_time_constant_s, 0.0, 1.0, "phase.rate_time_constant_s");
+  require_range(p.phase.max_speed, 1.0, 10.0, "phase.max_speed");
+  require(p.amplitude.adapt_cycles >= 0 && p.amplitude.adapt_cycles <= 100,
+          "parameter amplitude.adapt_cycles must be in [0, 100] (0 = off)");
+  require_range(p.amplitude.max_scale, 1.0, 10.0, "amplitude.max_scale");
   require(p.calibration.min_cycles >= 6,
           "parameter calibration.min_cycles must be >= 6 (5 unknowns per row)");
 }

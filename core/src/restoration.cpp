@@ -70,7 +70,7 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
                               model.mean_cycle_s + 3.0 * model.std_cycle_s);
       return r;
     }
-    if (mode == MapperMode::kWholeCycle) {
+    if (mode == MapperMode::kWholeCycle || mode == MapperMode::kWholeCyclePhase) {
       r.curve = split_coefficients(model.whole_cycle.predict(u));
       return r;
     }
@@ -88,8 +88,9 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
       break;
     case MapperMode::kBaseline:
     case MapperMode::kWholeCycle:  // only reached when the model has no whole-cycle map
+    case MapperMode::kWholeCyclePhase:
       r.curve = model.mean_curve;
-      r.out_of_calibration = mode == MapperMode::kWholeCycle;
+      r.out_of_calibration = mode != MapperMode::kBaseline;
       break;
   }
   return r;

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "rehab/core/error.hpp"
+#include "rehab/core/phase_estimator.hpp"
 
 namespace rehab::io {
 
@@ -149,6 +150,7 @@ std::string model_to_yaml(const Model& m) {
   os << "  output_mean: " << list(w.output_mean) << "\n";
   os << "  weights:";  // one row per input
   matrix(os, "    ", w.weights);
+  os << "phase:\n  map: " << list(m.phase_map) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
   for (std::size_t r = 1; r < kCycleRejectCount; ++r)
@@ -350,6 +352,9 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       r.vector(r.child(wc, "output_mean", "whole_cycle.output_mean"), "whole_cycle.output_mean", n_outputs);
   w.weights =
       r.matrix(r.child(wc, "weights", "whole_cycle.weights"), "whole_cycle.weights", n_outputs, n_inputs);
+
+  m.phase_map =
+      r.vector(r.child(r.child(root, "phase", "phase"), "map", "phase.map"), "phase.map", kPhaseMapPoints);
 
   const YAML::Node cy = r.child(root, "cycles", "cycles");
   m.mean_cycle_s = r.scalar<double>(r.child(cy, "mean_s", "cycles.mean_s"), "cycles.mean_s");

@@ -8,6 +8,7 @@
 #include "../../core/test/temp_dir.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab/core/phase_estimator.hpp"
 #include "rehab/io/load.hpp"
 
 namespace rehab::io {
@@ -45,6 +46,10 @@ TEST(ModelYaml, RoundTripIsExact) {
   EXPECT_EQ(back.calibration_features, m.calibration_features);
   EXPECT_EQ(back.rate_bounds[3].upper_deg_s, m.rate_bounds[3].upper_deg_s);
   EXPECT_EQ(back.params.kmeans.seed, m.params.kmeans.seed);
+  EXPECT_EQ(back.params.phase.max_speed, m.params.phase.max_speed);
+  EXPECT_EQ(back.params.amplitude.adapt_cycles, m.params.amplitude.adapt_cycles);
+  EXPECT_EQ(back.phase_map, m.phase_map);
+  EXPECT_NE(m.phase_map, identity_phase_map());  // learned from the calibration arm, not the default
   EXPECT_EQ(back.provenance.command, m.provenance.command);
   EXPECT_EQ(back.provenance.inputs.at(0).cycles_rejected, 1);
 }
@@ -84,7 +89,9 @@ TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   expect_error(good.substr(0, good.find("  b: [") + 12), "not valid YAML");               // cut mid-list
   expect_error(replaced(good, "fourier_order: 6", "fourier_order: six"), "params.reference.fourier_order");
   expect_error(replaced(good, "side: right-arm-left-leg", "side: both"), "side");
-  expect_error(replaced(good, "  b: [", "  b: [1, "), "linear_map.b");  // 5 numbers instead of 4
+  expect_error(replaced(good, "  b: [", "  b: [1, "), "linear_map.b");        // 5 numbers instead of 4
+  expect_error(replaced(good, "  map: [0, ", "  map: [0.5, "), "phase.map");  // must start at 0
+  expect_error(replaced(good, "adapt_cycles: 0", "adapt_cycles: -1"), "amplitude.adapt_cycles");
   expect_error("{ [ unbalanced", "not valid YAML");
   expect_error("just a string", "mapping");
   std::string binary(256, '\0');

@@ -94,7 +94,7 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_flag("--leave-one-out", *loo,
                 "For each trial: calibrate on all the others, score it; pool the figures");
   cmd->add_option("--mode", *mode_text,
-                  "Mapping mode whose figures lead: paper or baseline (default: the model's)");
+                  "Mapping mode whose figures lead (" + mapper_mode_names() + "; default: the model's)");
   cmd->add_option("--json", *json_path, "Write the figures as JSON here");
   auto report_dir = std::make_shared<std::string>();
   cmd->add_option("--report", *report_dir, "Also write an HTML report here (with --model)")

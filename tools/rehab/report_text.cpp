@@ -107,6 +107,25 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
   row(
       "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee.rmse_deg); }, "-");
 
+  os << "\nConcurrent (not in the paper) - output played at t - real leg at the same t, no lag\n";
+  os << "  figure                    ";
+  for (const auto& [mode, s] : by_mode)
+    os << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 22);
+  os << "\n";
+  row(
+      "hip RMSE (deg)            ", [](const Summary& s) { return fmt("%7.2f", s.hip_concurrent.rmse_deg); },
+      "");
+  row(
+      "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee_concurrent.rmse_deg); },
+      "");
+  row(
+      "knee peak (% of cycle)    ",
+      [](const Summary& s) {
+        return stat(s.phase_concurrent_pct.mean, s.phase_concurrent_pct.std, "%7.2f") +
+               fmt(" |%.2f|", s.phase_concurrent_pct.mean_abs);
+      },
+      "");
+
   os << "\nTable III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)\n";
   os << "  original data              " << stat(p.table3_original.mean, p.table3_original.std) << "    paper "
      << fmt("%.4f", paper::kTable3OriginalMean) << " ± " << fmt("%.4f", paper::kTable3OriginalStd) << "\n";
@@ -123,7 +142,8 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
   os << "\n";
   const auto base = by_mode.find(MapperMode::kBaseline);
   if (base == by_mode.end()) return;
-  os << "\nAgainst the baseline (mean calibration curve in phase with the arm), RMSE hip / knee:\n";
+  os << "\nAgainst the baseline (mean calibration curve in phase with the arm), RMSE hip / knee, lagged "
+        "(Table II) | concurrent:\n";
   for (const auto& [mode, s] : by_mode) {
     if (mode == MapperMode::kBaseline) continue;
     const double dh = 100.0 * (s.hip.rmse_deg - base->second.hip.rmse_deg) / base->second.hip.rmse_deg;
@@ -131,7 +151,13 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     const bool beats = dh < 0.0 && dk < 0.0;
     os << "  " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 14)
        << fmt("%5.2f", s.hip.rmse_deg) << " / " << fmt("%5.2f", s.knee.rmse_deg) << " deg ("
-       << fmt("%+.0f", dh) << " % / " << fmt("%+.0f", dk) << " %)  "
+       << fmt("%+.0f", dh) << " % / " << fmt("%+.0f", dk) << " %) | "
+       << fmt("%5.2f", s.hip_concurrent.rmse_deg) << " / " << fmt("%5.2f", s.knee_concurrent.rmse_deg)
+       << " deg ("
+       << fmt("%+.0f", 100.0 * (s.hip_concurrent.rmse_deg / base->second.hip_concurrent.rmse_deg - 1.0))
+       << " % / "
+       << fmt("%+.0f", 100.0 * (s.knee_concurrent.rmse_deg / base->second.knee_concurrent.rmse_deg - 1.0))
+       << " %)  "
        << (beats ? "beats the baseline" : "does NOT beat the baseline on both joints: it adds nothing there");
     if (s.out_of_calibration > 0) os << "; " << s.out_of_calibration << " cycles flagged out of calibration";
     os << "\n";

@@ -47,6 +47,9 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
                  {"hip", joint(s.hip)},
                  {"knee", joint(s.knee)}};
   j["table3"] = {{"original", stat_s(s.table3_original)}, {"output", stat_s(s.table3_output)}};
+  j["concurrent"] = {{"hip", joint(s.hip_concurrent)},
+                     {"knee", joint(s.knee_concurrent)},
+                     {"phase_error_pct", stat_plain(s.phase_concurrent_pct)}};
   j["cycle_duration"] = {{"original", stat_s(s.cycle_original_s)}, {"output", stat_s(s.cycle_output_s)}};
   if (with_cycles) {
     nlohmann::json cycles = nlohmann::json::array();

@@ -12,6 +12,9 @@
 //   Table I: y'_i - y_i with y'_i = T x_i + b (the linear model, whatever the mode);
 //   Table III original: t(real hip peak) - t(shoulder peak) in cycle i; output: t(played hip peak) -
 //   t(shoulder peak of the arm cycle it is played in), both wrapped into (-D/2, D/2].
+// Concurrent (no lag, what the patient's leg would feel): every played setpoint at time t against the real
+// leg at the same t, error = out(t) - real(t); and per closed arm cycle c whose every sample has a setpoint,
+// the played knee peak's time - the real knee peak's time, wrapped into (-D_c/2, D_c/2], % of D_c.
 #pragma once
 
 #include <array>
@@ -71,7 +74,9 @@ struct Summary {
   Stat phase_error_s, phase_error_pct;
   JointError hip, knee;
   Stat table3_original, table3_output;
-  Stat cycle_original_s, cycle_output_s;  // durations: real arm cycles, and played output periods
+  Stat cycle_original_s, cycle_output_s;       // durations: real arm cycles, and played output periods
+  JointError hip_concurrent, knee_concurrent;  // out(t) - real(t) over every played setpoint
+  Stat phase_concurrent_pct;                   // played knee peak - real knee peak, per closed arm cycle
   std::vector<CycleScore> cycles;
 };
 
@@ -85,6 +90,7 @@ class Scorer final {
  private:
   Summary partial_;
   std::vector<double> hip_err_, knee_err_, phase_s_, phase_pct_, t3_orig_, t3_out_, dur_orig_, dur_out_;
+  std::vector<double> hip_now_, knee_now_, phase_now_;
   std::vector<Eigen::Vector4d> table1_;
 };
 

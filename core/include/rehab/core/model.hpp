@@ -57,6 +57,7 @@ struct Model {
   std::vector<LegCurve> reference_curves;  // one per representative
   LegCurve mean_curve;                     // mean of all calibration cycles: the baseline's curve
   WholeCycleMap whole_cycle;               // arm cycle -> leg Fourier coefficients (whole-cycle mode)
+  Eigen::VectorXd phase_map;  // arm phase portrait progress -> fraction of the cycle (whole-cycle-phase)
 
   double mean_cycle_s = 0.0;
   double std_cycle_s = 0.0;

@@ -14,6 +14,13 @@
 // accepted cycle there is no setpoint (valid = false) and an actuator holds. When no cycle has closed for
 // segmentation.max_cycle_s (the arm is held still, or its pattern is not a gait any more) the mapper stops
 // playing: valid = false again, status kHoldNoArmCycle, until the next accepted cycle.
+// In whole-cycle-phase mode the curve is indexed by a continuous estimate of the arm's phase (ArmPhaseLock,
+// phase 0 = the boundary the segmenter closes the cycle on) instead of (t - start) / period; it never plays
+// backwards, moves by a bounded step, holds at phase 1 if the arm's cycle outlasts its estimate, and
+// resyncs at every boundary.
+// With amplitude.adapt_cycles = N > 0 the arm curves and features of every accepted cycle are scaled about
+// their mean by a per-channel factor learned from the session's first N accepted cycles (calibration mean
+// amplitude / session mean amplitude, bounded); the first N - 1 cycles are mapped unscaled.
 // push() never throws; it allocates only when a cycle closes (the restored curve), never per sample.
 #pragma once
 
@@ -24,6 +31,7 @@
 
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/model.hpp"
+#include "rehab/core/phase_estimator.hpp"
 #include "rehab/core/restoration.hpp"
 
 namespace rehab {
@@ -48,7 +56,7 @@ struct LegSetpoint {
   double knee_deg = 0.0;
   bool valid = false;
   long source_cycle = -1;  // id of the arm cycle whose restoration this is
-  double phase = 0.0;      // (t - start) / period, before wrapping
+  double phase = 0.0;      // (t - start) / period, before wrapping; whole-cycle-phase: the arm's phase
 };
 
 struct MappedCycle {
@@ -65,6 +73,10 @@ struct MapperStep {
   std::optional<MappedCycle> mapped;  // ... and its restoration, when accepted
 };
 
+// The phase lock as the mapper starts it: normalised by the calibration's mean shoulder trough, peak and
+// cycle duration until the first accepted cycle closes.
+ArmPhaseLock make_phase_lock(const Model& model);
+
 class OnlineMapper final {
  public:
   OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode);
@@ -77,9 +89,12 @@ class OnlineMapper final {
   int accepted() const { return accepted_; }
   // Accepted cycles whose arm pattern lay outside calibration: played as the baseline curve instead.
   int out_of_calibration() const { return out_of_calibration_; }
+  // Per-channel arm scale in use (shoulder, elbow); 1 until amplitude adaptation has learned it.
+  const std::array<double, 2>& arm_scale() const { return arm_scale_; }
 
  private:
   LegSetpoint setpoint_at(double t) const;
+  void adapt_amplitude(ArmCycle& arm, Eigen::Vector4d& features);
 
   std::shared_ptr<const Model> model_;
   MapperMode mode_;
@@ -98,6 +113,11 @@ class OnlineMapper final {
   std::array<int, kCycleRejectCount> rejected_{};
   int accepted_ = 0;
   int out_of_calibration_ = 0;
+  ArmPhaseLock phase_lock_;
+  std::array<double, 2> calibration_amplitude_{};  // mean shoulder / elbow peak - trough in calibration
+  std::array<double, 2> session_amplitude_sum_{};
+  int amplitude_cycles_ = 0;
+  std::array<double, 2> arm_scale_{1.0, 1.0};
 };
 
 }  // namespace rehab

@@ -19,6 +19,8 @@ enum class MapperMode {
                 // leg's Fourier coefficients, duration following the arm
   kShape,       // the mean calibration curve scaled through the predicted extremes y' = T x + b (clamped
                 // to the calibration range): well conditioned, no reference weights; duration follows the arm
+  kWholeCyclePhase,  // the whole-cycle curve, played at a continuous estimate of the arm's phase (a phase
+                     // portrait of the shoulder) instead of elapsed time / last cycle's duration
 };
 std::string_view to_string(MapperMode mode);
 std::optional<MapperMode> parse_mapper_mode(std::string_view text);
@@ -80,6 +82,23 @@ struct WholeCycleParams {
   int cv_folds = 5;           // ridge strength chosen by k-fold cross-validation over calibration trials
 };
 
+struct PhaseParams {
+  // Low-pass time constant of the shoulder rate on the phase portrait's velocity axis: smooths sample noise,
+  // short against a ~1 s arm cycle.
+  double rate_time_constant_s = 0.02;
+  // The played phase never advances faster than this x the last cycle's mean rate (1 / duration): a noisy
+  // portrait cannot make the leg jump.
+  double max_speed = 2.0;
+};
+
+struct AmplitudeParams {
+  // 0 = off. Otherwise the shoulder and elbow curves are scaled about their cycle mean toward the calibration
+  // mean amplitude, with a per-channel factor learned from the session's first adapt_cycles accepted cycles
+  // and bounded to [1 / max_scale, max_scale].
+  int adapt_cycles = 0;
+  double max_scale = 2.0;
+};
+
 struct MethodParams {
   RateFilterParams rate_filter;
   SegmentationParams segmentation;
@@ -88,6 +107,8 @@ struct MethodParams {
   ReferenceParams reference;
   CalibrationParams calibration;
   WholeCycleParams whole_cycle;
+  PhaseParams phase;
+  AmplitudeParams amplitude;
   MapperMode mode = MapperMode::kWholeCycle;  // the best measured mode (docs/ACCURACY.md)
 };
 
@@ -122,6 +143,10 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("calibration.min_cycles", p.calibration.min_cycles);
   visit("whole_cycle.arm_fourier_order", p.whole_cycle.arm_fourier_order);
   visit("whole_cycle.cv_folds", p.whole_cycle.cv_folds);
+  visit("phase.rate_time_constant_s", p.phase.rate_time_constant_s);
+  visit("phase.max_speed", p.phase.max_speed);
+  visit("amplitude.adapt_cycles", p.amplitude.adapt_cycles);
+  visit("amplitude.max_scale", p.amplitude.max_scale);
 }
 
 // Sets one parameter from text ("kmeans.clusters", "5"); "mode" takes a MapperMode name.

@@ -33,6 +33,7 @@ struct ArmCycle {
 // baseline:    the mean calibration curve; period = the arm cycle just completed.
 // paper-timed: the paper's curve; period = the arm cycle just completed.
 // whole-cycle: leg Fourier coefficients predicted from the whole arm cycle; period = the arm cycle.
+// whole-cycle-phase: the same curve (the mapper plays it at the arm's estimated phase, not by the clock).
 RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm);
 
 // Linear combination of curves by coefficients (all series must share their order).
