@@ -149,7 +149,7 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     const double dh = 100.0 * (s.hip.rmse_deg - base->second.hip.rmse_deg) / base->second.hip.rmse_deg;
     const double dk = 100.0 * (s.knee.rmse_deg - base->second.knee.rmse_deg) / base->second.knee.rmse_deg;
     const bool beats = dh < 0.0 && dk < 0.0;
-    os << "  " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 14)
+    os << "  " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 19)
        << fmt("%5.2f", s.hip.rmse_deg) << " / " << fmt("%5.2f", s.knee.rmse_deg) << " deg ("
        << fmt("%+.0f", dh) << " % / " << fmt("%+.0f", dk) << " %) | "
        << fmt("%5.2f", s.hip_concurrent.rmse_deg) << " / " << fmt("%5.2f", s.knee_concurrent.rmse_deg)
