@@ -147,6 +147,44 @@ TEST(OnlineMapper, AnElbowGapRejectsTheCycleOnlineAndInBatchAlike) {
   EXPECT_EQ(online.rejected[static_cast<std::size_t>(CycleReject::kGap)], 1);
 }
 
+// Amplitude adaptation learns, from the first N accepted cycles, the factor that brings the session's arm
+// swing back to the calibration's, within its bounds; off, the scale stays 1.
+TEST(OnlineMapper, AmplitudeAdaptationLearnsTheArmScaleFromTheFirstCycles) {
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  auto scaled = [&](double factor) {
+    Trial t = trial;
+    for (Channel c : {Channel::kShoulder, Channel::kElbow}) {
+      double mean = 0.0;
+      for (double x : t.angle(c)) mean += x;
+      mean /= static_cast<double>(t.size());
+      for (double& x : t.angle(c)) x = mean + factor * (x - mean);
+    }
+    return t;
+  };
+  auto scale_after = [&](const Trial& t, int cycles, double max_scale) {
+    Model m = *model_on_normal_1_to_7();
+    m.params.amplitude.adapt_cycles = cycles;
+    m.params.amplitude.max_scale = max_scale;
+    OnlineMapper mapper(std::make_shared<const Model>(m), MapperMode::kWholeCycle);
+    for (std::size_t i = 0; i < t.size(); ++i)
+      mapper.push({t.time_s[i], t.angle(Channel::kShoulder)[i], t.angle(Channel::kElbow)[i]});
+    EXPECT_GE(mapper.accepted(), cycles);
+    return mapper.arm_scale();
+  };
+  const auto nominal = scale_after(trial, 3, 2.0);
+  const auto smaller = scale_after(scaled(0.8), 3, 2.0);
+  for (std::size_t c = 0; c < 2; ++c) {
+    ASSERT_LT(nominal[c] / 0.8, 2.0);
+    EXPECT_NEAR(smaller[c], nominal[c] / 0.8, 0.05 * nominal[c]) << "channel " << c;  // 1.25 x the nominal's
+  }
+  const auto bounded = scale_after(scaled(0.25), 3, 1.5);
+  EXPECT_EQ(bounded[0], 1.5);  // a quarter swing needs ~4x: held at the bound
+  EXPECT_EQ(bounded[1], 1.5);
+  const auto off = scale_after(scaled(0.5), 0, 2.0);
+  EXPECT_EQ(off[0], 1.0);
+  EXPECT_EQ(off[1], 1.0);
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];

@@ -1,10 +1,11 @@
 // A continuous estimate of the driving arm's gait phase, sample by sample, and the phase the leg curve is
 // played at when the output is locked to it (mode whole-cycle-phase).
 //
-//   rehab::ArmPhaseLock lock(params.phase, 0.0, 30.0, 1.1);   // calibration: shoulder range and cycle
+//   rehab::ArmPhaseLock lock(params.phase, shoulder_trough, shoulder_peak, cycle_s, model.phase_map);
 //   for (each arm sample) {
-//     if (boundary) lock.resync(span_or_nullopt...);          // phase 0 = the segmenter's cycle start
-//     double phase = lock.push(t, shoulder_deg, usable);      // in [0, 1], never decreasing in a cycle
+//     double phase = lock.push(t, shoulder_deg, usable);    // in [0, 1], never decreasing in a cycle
+//     if (closed an accepted cycle) lock.resync(trough, peak, duration);   // phase 0 = the cycle start
+//     else if (closed a rejected cycle) lock.resync();
 //   }
 //
 // Phase-portrait phase variable: with the shoulder angle normalised by its last cycle's centre and half
