@@ -66,6 +66,11 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <!-- Heartbeat every 100 ms, not Fast DDS's 3 s: a lost sample is repaired within a cycle's tenth, and a
+           writer waiting for acknowledgments (end of a replay, a command) has them within 0.1 s. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
     </data_writer>
     <data_reader profile_name="rehab_stream_reader">
       <topic>
@@ -104,6 +109,11 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <!-- Heartbeat every 100 ms, not Fast DDS's 3 s: a lost sample is repaired within a cycle's tenth, and a
+           writer waiting for acknowledgments (end of a replay, a command) has them within 0.1 s. -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
     </data_writer>
     <data_reader profile_name="rehab_command_reader">
       <topic>

@@ -18,7 +18,9 @@ sensor_bridge:
       side: right-arm-left-leg              # which arm and leg; names the joints (also udp)
       rate_hz: 100.0                        # resample on load; 0 keeps the file's rate
       min_subscribers: 0                    # on activation, wait for this many arm subscribers ...
+      min_leg_subscribers: -1               # ... and leg subscribers (publish_leg); -1: as min_subscribers
       wait_timeout_s: 10.0                  # ... at most this long (0: forever), then start anyway (WARN)
+      exit_when_done: false                 # shut down (exit 0) once the trial is replayed and acknowledged
     udp:                                    # source.kind udp
       bind_address: 127.0.0.1               # 0.0.0.0: every interface (the mocap computer on the LAN)
       port: 7311                            # 0: any free port (shown as udp_port on diagnostics)

@@ -70,6 +70,10 @@ class SensorBridge final : public Component {
     load_.side = *parsed;
     load_.rate_hz = p.get_double("replay.rate_hz", 100.0, 0.0, 10000.0);
     min_subscribers_ = static_cast<int>(p.get_int("replay.min_subscribers", 0, 0, 1000));
+    // -1: as many as the arm stream (a calibration session listens to both).
+    min_leg_subscribers_ = static_cast<int>(p.get_int("replay.min_leg_subscribers", -1, -1, 1000));
+    if (min_leg_subscribers_ < 0) min_leg_subscribers_ = min_subscribers_;
+    exit_when_done_ = p.get_bool("replay.exit_when_done", false);
     wait_timeout_s_ = p.get_double("replay.wait_timeout_s", 10.0, 0.0, 3600.0);
     udp_address_ = p.get_string("udp.bind_address", "127.0.0.1");
     udp_port_ = static_cast<std::uint16_t>(p.get_int("udp.port", 7311, 0, 65535));
@@ -143,13 +147,14 @@ class SensorBridge final : public Component {
   Clock::time_point on_tick(Clock::time_point now) override {
     if (source_ == "udp") return Clock::time_point::max();  // datagrams are published as they arrive
     if (!started_) {
-      // Wait for the expected subscribers so that nothing is replayed into the void.
-      // With the leg stream, both streams: a calibration session must not miss the first leg samples.
-      const int matched = leg_ ? std::min(arm_->matched(), leg_->matched()) : arm_->matched();
+      // Wait for the expected subscribers so that nothing is replayed into the void; with the leg stream,
+      // on both streams: a calibration session or a recorder must not miss the first leg samples.
+      const bool matched =
+          arm_->matched() >= min_subscribers_ && (!leg_ || leg_->matched() >= min_leg_subscribers_);
       const bool timed_out =
           wait_timeout_s_ > 0.0 && now - activated_at_ > std::chrono::duration<double>(wait_timeout_s_);
-      if (matched < min_subscribers_ && !timed_out) return now + std::chrono::milliseconds(10);
-      if (matched < min_subscribers_) waited_out_ = true;
+      if (!matched && !timed_out) return now + std::chrono::milliseconds(10);
+      if (!matched) waited_out_ = true;
       started_ = true;
       anchor_wall_ = now;
       anchor_t_ = sample_time(next_);
@@ -166,6 +171,8 @@ class SensorBridge final : public Component {
       offer(trial_sample(next_, t));
       ++next_;
     }
+    // Shutdown takes the cleanup path, which waits for every subscriber to acknowledge the last samples.
+    if (!done_ && exit_when_done_) node_.request(Transition::kShutdown, "replay finished");
     done_ = true;
     return Clock::time_point::max();
   }
@@ -339,6 +346,8 @@ class SensorBridge final : public Component {
   bool loop_ = false;
   bool publish_leg_ = false;
   int min_subscribers_ = 0;
+  int min_leg_subscribers_ = 0;
+  bool exit_when_done_ = false;
   double wait_timeout_s_ = 10.0;
   std::string udp_address_;
   std::uint16_t udp_port_ = 7311;

@@ -6,12 +6,12 @@ target_compile_definitions(rehab_dds_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator-bridge rehab-calibration)
 
-# `rehab launch` and `rehab topic` against the real components (domains 221-225).
+# `rehab launch` and `rehab topic` against the real components (domains 90-94).
 rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_test.cpp
                LIBS rehab::calibration rehab::io)
 add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
 
-# `rehab record|play|bag` and `rehab evaluate|report BAG` against the real components (domains 110-129).
+# `rehab record|play|bag` and `rehab evaluate|report BAG` against the real components (domains 30-49).
 find_package(SQLite3 REQUIRED)
 rehab_add_test(rehab_bag_dds_tests integration TIMEOUT 240 SOURCES bag_test.cpp
                LIBS rehab::bag rehab::components_runtime rehab::calibration rehab::io SQLite::SQLite3
@@ -21,14 +21,14 @@ target_compile_definitions(rehab_bag_dds_tests PRIVATE
 add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper)
 
 # The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge
-# (domains 130-149).
+# (domains 50-69).
 rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 SOURCES udp_test.cpp
                LIBS rehab::components_runtime rehab::io rehab_udp_datagram rehab_udp_socket)
 target_compile_definitions(rehab_dds_udp_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge)
 
-# The wire format against a second DDS vendor, Eclipse Cyclone DDS (domains 150-159; tests/interop/).
+# The wire format against a second DDS vendor, Eclipse Cyclone DDS (domains 70-79; tests/interop/).
 if(REHAB_BUILD_INTEROP)
   rehab_add_test(rehab_interop_tests integration TIMEOUT 180 SOURCES cyclone_interop_test.cpp
                  LIBS rehab::components_runtime rehab::io)

@@ -1,4 +1,4 @@
-// `rehab record` / `rehab play` / `rehab evaluate BAG` with the real components on loopback (domains 110-129,
+// `rehab record` / `rehab play` / `rehab evaluate BAG` with the real components on loopback (domains 30-49,
 // see harness.hpp): sensor bridge (trial replay, leg on) -> mapper, all recorded; the audit loses nothing;
 // the bag played back and recorded again gives the same messages per topic in the same order; evaluate on
 // the bag gives the figures of evaluate on the trial file, and finds the recorded setpoints equal to the
@@ -89,7 +89,7 @@ class DiagnosticValues final {
 };
 
 TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
-  const int domain = 110 + static_cast<int>(getpid() % 10);  // 110-119, see harness.hpp
+  const int domain = 30 + static_cast<int>(getpid() % 10);  // 30-39, see harness.hpp
   const std::string dom = std::to_string(domain);
   const fs::path dir = fs::temp_directory_path() / ("rehab_bag_dds_test_" + std::to_string(getpid()));
   fs::remove_all(dir);
@@ -243,7 +243,7 @@ void corrupt(const fs::path& db, const std::string& statement) {
 }
 
 TEST(DdsBag, RefusalsCtrlCAndBadBags) {
-  const int domain = 120 + static_cast<int>(getpid() % 10);  // 120-129, see harness.hpp
+  const int domain = 40 + static_cast<int>(getpid() % 10);  // 40-49, see harness.hpp
   const std::string dom = std::to_string(domain);
   const fs::path dir = fs::temp_directory_path() / ("rehab_bag_dds_fail_" + std::to_string(getpid()));
   fs::remove_all(dir);

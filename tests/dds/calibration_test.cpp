@@ -36,7 +36,7 @@ namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
 
 TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   // 210-220, see harness.hpp.
-  const int domain = 210 + static_cast<int>(getpid() % 11);
+  const int domain = 80 + static_cast<int>(getpid() % 10);
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_calib_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
 

@@ -1,17 +1,18 @@
 // Test harness of the DDS integration tests: child processes with logs, a watchdog that kills them, and a
 // thread-safe collector for reader callbacks.
 //
-// DDS domain ids: every multi-process test has its own, so ctest can run them in parallel. Fast DDS derives
-// its ports from the id, which caps it at 232. Ranges by test file:
-//   10-109   pipeline_test.cpp      (10 + pid % 100)
-//   110-129  bag (record/play) tests
-//   130-149  UDP sensor input / actuator output tests
-//   150-159  Cyclone DDS interop test
-//   160-209  spare
-//   210-220  calibration_test.cpp   (210 + pid % 11)
-//   221-225  rig_tools_test.cpp     (fixed per test)
-//   226      rig_tools_test.cpp     (rehab lifecycle)
-//   227-232  spare
+// DDS domain ids: every multi-process test has its own, so ctest can run them in parallel. Fast DDS (and
+// Cyclone) derive the RTPS ports from the id: 7400 + 250 x id + up to 73 for 32 participants. Ids above 100
+// reach Linux's ephemeral port range (32768 and up), where any process's outgoing socket can hold a port
+// a test needs, so every test stays at 100 or below. Ranges by test file:
+//   0-9      left to users and tools/rig demo (9)
+//   10-29    pipeline_test.cpp        (10 + pid % 20)
+//   30-49    bag_test.cpp             (record/play 30 + pid % 10, refusals 40 + pid % 10)
+//   50-69    udp_test.cpp             (sensor 50 + pid % 10, drive 60 + pid % 10)
+//   70-79    cyclone_interop_test.cpp (70 + pid % 10)
+//   80-89    calibration_test.cpp     (80 + pid % 10)
+//   90-94    rig_tools_test.cpp       (fixed per test)
+//   95-100   spare
 #pragma once
 
 #include <fcntl.h>

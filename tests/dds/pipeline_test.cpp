@@ -40,7 +40,7 @@ using namespace dds_test;
 
 TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   const auto t_start = SteadyClock::now();
-  const int domain = 10 + static_cast<int>(getpid() % 100);  // 10-109, see harness.hpp
+  const int domain = 10 + static_cast<int>(getpid() % 20);  // 10-29, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
 

@@ -1,5 +1,5 @@
 // `rehab launch`, `rehab topic` and `rehab lifecycle` against the real components on loopback (label
-// integration). Each test has a DDS domain id of its own (221-226, see harness.hpp); every wait is bounded
+// integration). Each test has a DDS domain id of its own (90-94, see harness.hpp); every wait is bounded
 // and every child is killed if the test fails.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -92,7 +92,7 @@ TEST(RehabLaunch, BadFileNamesTheField) {
 }
 
 TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
-  const int domain = 222;
+  const int domain = 90;
   const fs::path dir = test_dir("three");
   std::vector<rehab::Trial> calib;
   for (int i = 1; i <= 7; ++i)
@@ -158,7 +158,7 @@ TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
 }
 
 TEST(RehabTopic, HzOfTheArmStreamIsSpeedTimes100) {
-  const int domain = 223;
+  const int domain = 91;
   const fs::path dir = test_dir("hz");
   Child bridge("bridge", sensor_bridge(domain, 2.0), dir / "bridge.log");
   Child hz("hz",
@@ -182,7 +182,7 @@ TEST(RehabTopic, HzOfTheArmStreamIsSpeedTimes100) {
 }
 
 TEST(RehabTopic, EchoCountPrintsThatManyJointStates) {
-  const int domain = 224;
+  const int domain = 92;
   const fs::path dir = test_dir("echo");
   Child bridge("bridge", sensor_bridge(domain, 1.0), dir / "bridge.log");
   Child echo("echo",
@@ -205,7 +205,7 @@ TEST(RehabTopic, EchoCountPrintsThatManyJointStates) {
 
 TEST(RehabTopic, UnknownTopicIsAClearError) {
   const fs::path dir = test_dir("unknown");
-  Child echo("echo", {kBin + "/rehab", "topic", "echo", "rt/no/such/topic", "--domain", "225", "--wait", "1"},
+  Child echo("echo", {kBin + "/rehab", "topic", "echo", "rt/no/such/topic", "--domain", "93", "--wait", "1"},
              dir / "echo.log");
   const auto rc = echo.wait_for_exit(20s);
   ASSERT_TRUE(rc);
@@ -218,9 +218,9 @@ TEST(RehabTopic, UnknownTopicIsAClearError) {
 namespace {
 
 // `rehab lifecycle` against a real calibration component: a session command taken and confirmed on
-// diagnostics, a node that is not there, and a shutdown to every node (domain 226).
+// diagnostics, a node that is not there, and a shutdown to every node (domain 94).
 TEST(RehabLifecycle, SessionCommandsAreConfirmedAndShutdownStopsTheNode) {
-  const std::string domain = "226";
+  const std::string domain = "94";
   const fs::path dir = test_dir("lifecycle");
   Child calibration(
       "calibration",
@@ -256,7 +256,7 @@ TEST(RehabLifecycle, SessionCommandsAreConfirmedAndShutdownStopsTheNode) {
 
   auto [absent_rc, absent_log] = run("absent", {"set", "no_such_node", "activate", "--timeout", "3"});
   EXPECT_EQ(absent_rc, 1) << absent_log;
-  EXPECT_NE(absent_log.find("node 'no_such_node' not seen on domain 226 within 3 s; command not sent"),
+  EXPECT_NE(absent_log.find("node 'no_such_node' not seen on domain 94 within 3 s; command not sent"),
             std::string::npos)
       << absent_log;
 

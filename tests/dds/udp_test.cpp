@@ -1,4 +1,4 @@
-// The UDP edges of the rig with the real programs on loopback (docs/UDP.md), domains 130-149:
+// The UDP edges of the rig with the real programs on loopback (docs/UDP.md), domains 50-69:
 //   (1) a motion-capture computer's stream: this test sends every sample of a bundled trial (arm and leg) as
 //       sensor datagrams to rehab-sensor-bridge (source.kind=udp, port 0: the bridge says which on
 //       diagnostics) with bad datagrams mixed in; every trial sample arrives on rt/rehab/arm|leg/joint_states
@@ -66,7 +66,7 @@ bool wait_until(Child& child, const std::function<bool()>& ready, std::chrono::m
 }
 
 TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
-  const int domain = 130 + static_cast<int>(getpid() % 10);  // 130-139, see harness.hpp
+  const int domain = 50 + static_cast<int>(getpid() % 10);  // 50-59, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_udp_sensor_" + std::to_string(getpid()));
   fs::create_directories(dir);
   const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
@@ -263,7 +263,7 @@ struct DriveLog final {
 };
 
 TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
-  const int domain = 140 + static_cast<int>(getpid() % 10);  // 140-149, see harness.hpp
+  const int domain = 60 + static_cast<int>(getpid() % 10);  // 60-69, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_udp_drive_" + std::to_string(getpid()));
   fs::create_directories(dir);
 
