@@ -303,7 +303,7 @@ TEST(RehabCli, CalibrateWritesAModelWithTheInputsHashes) {
   ASSERT_TRUE(fs::exists(dir / "M.yaml")) << r;
   const std::string model = read_bytes(dir / "M.yaml");
   EXPECT_TRUE(contains(model, "format: \"rehab-rig model\"")) << model.substr(0, 300);
-  EXPECT_TRUE(contains(model, "version: 1\n"));
+  EXPECT_TRUE(contains(model, "version: 2\n"));
 
   int inputs = 0;
   for (const auto& e : fs::directory_iterator(kBandaiDir)) {
@@ -509,7 +509,7 @@ TEST(RehabCliBadModel, TruncatedToHalf) {
 TEST(RehabCliBadModel, WrongVersion) {
   TempDir dir;
   std::string text = read_bytes(make_model(dir, "M.yaml"));
-  const std::size_t at = text.find("\nversion: 1\n");
+  const std::size_t at = text.find("\nversion: 2\n");
   ASSERT_NE(at, std::string::npos);
   text.replace(at, 12, "\nversion: 99\n");
   const std::string bad = dir / "v99.yaml";

@@ -261,7 +261,7 @@ TEST(RehabLifecycle, SessionCommandsAreConfirmedAndShutdownStopsTheNode) {
       << absent_log;
 
   auto [bad_rc, bad_log] = run("bad", {"set", "calibration", "jump"});
-  EXPECT_GE(bad_rc, 100) << bad_log;  // CLI11's code for a bad argument
+  EXPECT_EQ(bad_rc, 2) << bad_log;  // an input error, before anything is sent
   EXPECT_NE(bad_log.find("'jump' is not one of: configure,"), std::string::npos) << bad_log;
 
   auto [down_rc, down_log] = run("down", {"set", "all", "shutdown"});

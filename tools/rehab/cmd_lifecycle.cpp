@@ -20,6 +20,7 @@
 #include "rehab/components/dds.hpp"
 #include "rehab/components/lifecycle.hpp"
 #include "rehab/components/topics.hpp"
+#include "rehab/core/error.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 
 namespace rehab::cli {
@@ -49,7 +50,7 @@ struct Expectation {
 Expectation parse_expectation(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
-    throw CLI::ValidationError("--expect", "'" + text + "' is not KEY=VALUE (e.g. state=active)");
+    throw InputError("--expect: '" + text + "' is not KEY=VALUE (e.g. state=active)");
   return {text.substr(0, eq), text.substr(eq + 1)};
 }
 
@@ -65,6 +66,12 @@ class NodeStatuses final {
     const auto it = latest_.find(node);
     if (it == latest_.end()) return std::nullopt;
     return it->second;
+  }
+  std::vector<std::string> names() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::string> out;
+    for (const auto& [name, values] : latest_) out.push_back(name);
+    return out;
   }
   std::size_t nodes_seen() {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -99,18 +106,26 @@ void print_values(const std::string& node, const std::map<std::string, std::stri
 
 // Waits until `node` reports `e` (or, without one, until it reports at all). False at the deadline or Ctrl-C,
 // after saying what was seen last.
+std::uint64_t commands_received(const std::map<std::string, std::string>& values) {
+  const auto it = values.find("commands_received");
+  return it == values.end() ? 0 : std::strtoull(it->second.c_str(), nullptr, 10);
+}
+
+// With `after`, only a status whose commands_received is above it counts (one sent after our command).
 bool wait_for_status(NodeStatuses& statuses, const std::string& node, const std::optional<Expectation>& e,
-                     double timeout_s, const StopOnSignal& stop) {
+                     double timeout_s, const StopOnSignal& stop,
+                     std::optional<std::uint64_t> after = std::nullopt) {
   const auto end = deadline(timeout_s);
   while (!stop.stopped()) {
     const auto values = statuses.of(node);
-    if (values && (!e || (values->count(e->key) && values->at(e->key) == e->value))) {
+    const bool current = values && (!after || commands_received(*values) > *after);
+    if (current && (!e || (values->count(e->key) && values->at(e->key) == e->value))) {
       print_values(node, *values);
       return true;
     }
     if (SteadyClock::now() >= end) {
       std::cerr << kTool << ": node '" << node << "' ";
-      if (!values) {
+      if (!values || !e) {
         std::cerr << "not seen on rt/diagnostics within " << timeout_s
                   << " s (is it running on this domain?)\n";
       } else {
@@ -135,12 +150,13 @@ struct SetOptions {
   double timeout_s = 10;
 };
 
-// Sends the command once the target is seen and every node seen has matched the command writer (a
-// volatile command reaches only readers matched when it is written), then waits for the acknowledgments
-// and, with --expect, for the node to report the value.
+// Sends the command once the target is seen and every node seen has matched the command writer (a volatile
+// command reaches only readers matched when it is written), waits for the acknowledgments, then for each
+// addressed node to confirm it on diagnostics (its commands_received count goes up: a reader of another
+// tool could have acknowledged in its place). --expect is checked on statuses after that confirmation only,
+// so a value left from an earlier session does not count.
 bool run_set(const SetOptions& o) {
-  const std::optional<std::uint8_t> id = command_id(o.command);
-  if (!id) throw CLI::ValidationError("command", "'" + o.command + "' is not one of: " + kCommandNames);
+  const std::uint8_t id = *command_id(o.command);  // checked before
   const std::optional<Expectation> expect =
       o.expect.empty() ? std::nullopt : std::optional<Expectation>(parse_expectation(o.expect));
   const bool everyone = o.node == "all";
@@ -152,7 +168,7 @@ bool run_set(const SetOptions& o) {
   rc::Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> writer(
       participant, rc::topics::kLifecycleCommand);
 
-  const auto end = deadline(o.timeout_s);
+  auto end = deadline(o.timeout_s);
   auto ready = [&] {
     const std::size_t seen = statuses.nodes_seen();
     const bool target_seen = everyone ? seen > 0 : statuses.of(o.node).has_value();
@@ -169,9 +185,13 @@ bool run_set(const SetOptions& o) {
     }
     sleep_a_bit();
   }
+  std::map<std::string, std::uint64_t> before;  // addressed node -> commands_received before the command
+  for (const std::string& node : everyone ? statuses.names() : std::vector<std::string>{o.node})
+    before[node] = commands_received(*statuses.of(node));
+
   rehab_msgs::msg::LifecycleCommand cmd;
   cmd.node(everyone ? "" : o.node);
-  cmd.transition(*id);
+  cmd.transition(id);
   if (!writer.write(cmd)) {
     std::cerr << kTool << ": the command could not be written\n";
     return false;
@@ -180,13 +200,21 @@ bool run_set(const SetOptions& o) {
     std::cerr << kTool << ": the command was not acknowledged by every node within " << o.timeout_s << " s\n";
     return false;
   }
+  end = deadline(o.timeout_s);
+  for (const auto& [node, count] : before) {
+    while (commands_received(*statuses.of(node)) <= count) {
+      if (stop.stopped()) return false;
+      if (SteadyClock::now() >= end) {
+        std::cerr << kTool << ": node '" << node << "' did not confirm the command within " << o.timeout_s
+                  << " s (its commands_received stayed " << count << ")\n";
+        return false;
+      }
+      sleep_a_bit();
+    }
+  }
   std::cout << "sent " << o.command << " to " << (everyone ? "every node" : "'" + o.node + "'") << "\n";
   if (!expect) return true;
-  if (everyone) {
-    std::cerr << kTool << ": --expect needs one node, not 'all'\n";
-    return false;
-  }
-  return wait_for_status(statuses, o.node, expect, o.timeout_s, stop);
+  return wait_for_status(statuses, o.node, expect, o.timeout_s, stop, before.at(o.node));
 }
 
 struct GetOptions {
@@ -226,6 +254,11 @@ void add_lifecycle_command(CLI::App& app) {
   set->add_option("--expect", so->expect, "then wait until the node reports KEY=VALUE on diagnostics");
   add_timeout(*set, so->timeout_s, "seconds for each wait: the node, the acknowledgment, --expect");
   set->callback([so] {
+    // Every input checked before anything is sent (exit 2).
+    if (!command_id(so->command))
+      throw InputError("command: '" + so->command + "' is not one of: " + kCommandNames);
+    if (!so->expect.empty()) parse_expectation(so->expect);
+    if (!so->expect.empty() && so->node == "all") throw InputError("--expect needs one node, not 'all'");
     bool ok = false;
     with_dds_errors(kTool, [&] { ok = run_set(*so); });
     if (!ok) throw CLI::RuntimeError(1);
@@ -238,6 +271,7 @@ void add_lifecycle_command(CLI::App& app) {
   get->add_option("--expect", go->expect, "wait until the node reports KEY=VALUE (e.g. state=active)");
   add_timeout(*get, go->timeout_s, "seconds to wait for the node (and --expect)");
   get->callback([go] {
+    if (!go->expect.empty()) parse_expectation(go->expect);
     bool ok = false;
     with_dds_errors(kTool, [&] { ok = run_get(*go); });
     if (!ok) throw CLI::RuntimeError(1);

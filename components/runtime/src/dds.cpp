@@ -176,5 +176,11 @@ void report_write_failure(const TopicSpec& spec, std::uint64_t failures) {
               << "' failed; later failures are only counted (diagnostics: write_failures)\n";
 }
 
+void report_handler_failure(const TopicSpec& spec, const char* what, std::uint64_t failures) {
+  if (failures == 1)
+    std::cerr << "error: a sample of '" << spec.name << "' was dropped: " << what
+              << " (later ones are only counted)\n";
+}
+
 }  // namespace detail
 }  // namespace rehab::components

@@ -108,6 +108,12 @@ void Node::request(Transition t, const std::string& reason) {
 
 void Node::on_command(const rehab_msgs::msg::LifecycleCommand& cmd) {
   if (!cmd.node().empty() && cmd.node() != options_.name) return;
+  // Counted and published at once, whatever comes of it: a tool that sent it sees it arrived.
+  ++commands_received_;
+  struct PublishWhenDone {
+    Node& node;
+    ~PublishWhenDone() { node.publish_diagnostics(); }
+  } publish_when_done{*this};
   const std::optional<Transition> t = transition_from_id(cmd.transition());
   if (!t) {
     bool taken = false;
@@ -118,10 +124,7 @@ void Node::on_command(const rehab_msgs::msg::LifecycleCommand& cmd) {
                 << " failed: " << e.what() << "\n";
       taken = true;
     }
-    if (taken) {
-      publish_diagnostics();
-      return;
-    }
+    if (taken) return;
     // A session command broadcast to every node is not an error for the nodes without sessions.
     if (cmd.node().empty() && cmd.transition() >= 10) return;
     ++commands_ignored_;
@@ -204,6 +207,7 @@ void Node::publish_diagnostics() {
   };
   kv("state", std::string(to_string(lifecycle_.state())));
   kv("domain_id", std::to_string(options_.domain_id));
+  kv("commands_received", std::to_string(commands_received_));
   kv("commands_ignored", std::to_string(commands_ignored_));
   kv("diagnostics_write_failures", std::to_string(diagnostics_->failures()));
   for (const auto& [k, v] : d.values) kv(k, v);

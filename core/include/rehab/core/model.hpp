@@ -40,7 +40,8 @@ struct Provenance {
 };
 
 struct Model {
-  static constexpr int kFormatVersion = 1;
+  // 2: the phase lock (phase.map, phase.*, amplitude.* parameters) came in; 1 had none of them.
+  static constexpr int kFormatVersion = 2;
 
   Side side = Side::kRightArmLeftLeg;
   double rate_hz = 100.0;

@@ -75,6 +75,7 @@ int matched(const eprosima::fastdds::dds::DataWriter* w);
 int matched(const eprosima::fastdds::dds::DataReader* r);
 bool wait_for_acknowledgments(eprosima::fastdds::dds::DataWriter* w, double seconds);
 void report_write_failure(const TopicSpec& spec, std::uint64_t failures);
+void report_handler_failure(const TopicSpec& spec, const char* what, std::uint64_t failures);
 }  // namespace detail
 
 template <class Msg, class PubSubType>
@@ -132,6 +133,8 @@ class Reader final : private eprosima::fastdds::dds::DataReaderListener {
   std::uint64_t received() const { return received_.load(); }
   // Samples the middleware reports as lost (e.g. overwritten in a full KEEP_LAST history).
   std::uint64_t lost() const { return lost_.load(); }
+  // Samples whose handler threw (reported on stderr once); the sample is dropped.
+  std::uint64_t handler_failures() const { return handler_failures_.load(); }
   const TopicSpec& spec() const { return spec_; }
 
  private:
@@ -141,7 +144,13 @@ class Reader final : private eprosima::fastdds::dds::DataReaderListener {
     while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) {
         ++received_;
-        handler_(std::move(msg));
+        // An exception must not unwind into Fast DDS's listener thread (std::terminate): count it, say it
+        // once.
+        try {
+          handler_(std::move(msg));
+        } catch (const std::exception& e) {
+          detail::report_handler_failure(spec_, e.what(), ++handler_failures_);
+        }
       }
       msg = Msg();
     }
@@ -156,6 +165,7 @@ class Reader final : private eprosima::fastdds::dds::DataReaderListener {
   Handler handler_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   std::atomic<std::uint64_t> received_{0};
+  std::atomic<std::uint64_t> handler_failures_{0};
   std::atomic<std::uint64_t> lost_{0};
 };
 

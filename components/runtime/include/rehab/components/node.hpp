@@ -151,6 +151,7 @@ class Node final {
   Clock::time_point next_tick_ = Clock::time_point::max();
   std::string last_error_;
   bool last_error_is_input_ = false;
+  std::uint64_t commands_received_ = 0;  // addressed to this node (or to every node)
   std::uint64_t commands_ignored_ = 0;
   std::string hostname_;
 
