@@ -5,26 +5,45 @@
 
 namespace rehab::bag {
 
+void SeqAudit::add_missing(std::uint64_t lo, std::uint64_t hi) {
+  missing_.emplace(lo, hi);
+  missing_count_ += hi - lo + 1;
+}
+
+bool SeqAudit::fill(std::uint64_t seq) {
+  auto it = missing_.upper_bound(seq);
+  if (it == missing_.begin()) return false;
+  --it;
+  const std::uint64_t lo = it->first, hi = it->second;
+  if (seq > hi) return false;
+  missing_.erase(it);
+  --missing_count_;
+  if (lo < seq) missing_.emplace(lo, seq - 1);
+  if (seq < hi) missing_.emplace(seq + 1, hi);
+  return true;
+}
+
 void SeqAudit::add(std::optional<std::uint64_t> seq) {
   ++received_;
   if (!seq) return;
+  const std::uint64_t s = *seq;
   if (numbered_ == 0) {
-    first_ = max_ = *seq;
-  } else if (seen_.count(*seq) != 0) {
+    first_ = max_ = s;
+  } else if (s > max_) {
+    if (s > max_ + 1) add_missing(max_ + 1, s - 1);
+    max_ = s;
+  } else if (s < first_) {
+    // Below everything so far: late (out of order), and what lies between it and the first is missing.
+    ++out_of_order_;
+    if (s + 1 < first_) add_missing(s + 1, first_ - 1);
+    first_ = s;
+  } else if (fill(s)) {
+    ++out_of_order_;
+  } else {
     ++duplicates_;
     return;
-  } else if (*seq < max_) {
-    ++out_of_order_;
   }
   ++numbered_;
-  seen_.insert(*seq);
-  first_ = std::min(first_, *seq);
-  max_ = std::max(max_, *seq);
-}
-
-std::uint64_t SeqAudit::missing() const {
-  if (numbered_ == 0) return 0;
-  return (max_ - first_ + 1) - static_cast<std::uint64_t>(seen_.size());
 }
 
 std::string SeqAudit::yaml() const {

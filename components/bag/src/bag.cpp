@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -26,7 +27,8 @@ class Statement final {
     if (sqlite3_prepare_v2(db.handle(), sql.c_str(), -1, &stmt_, nullptr) != SQLITE_OK)
       db.fail("cannot prepare '" + sql + "'");
   }
-  ~Statement() { sqlite3_finalize(stmt_); }
+  // The statement's error was reported by step(); finalize only releases it.
+  ~Statement() { (void)sqlite3_finalize(stmt_); }
   Statement(const Statement&) = delete;
   Statement& operator=(const Statement&) = delete;
   // True while there is a row; throws on an error.
@@ -46,12 +48,34 @@ class Statement final {
     const int n = sqlite3_column_bytes(stmt_, col);
     return p ? std::vector<std::uint8_t>(p, p + n) : std::vector<std::uint8_t>{};
   }
+  void bind_text(int index, const std::string& value, const std::string& what) {
+    if (sqlite3_bind_text(stmt_, index, value.c_str(), static_cast<int>(value.size()), SQLITE_TRANSIENT) !=
+        SQLITE_OK)
+      db_.fail("cannot bind " + what);
+  }
   sqlite3_stmt* get() const { return stmt_; }
 
  private:
   const Database& db_;
   sqlite3_stmt* stmt_ = nullptr;
 };
+
+// Back to a rollback journal so the finished file is self-contained. When that fails (another process
+// reads the file, say) the bag stays in WAL mode, which SQLite and rosbag2 read too: a warning, not an error,
+// so that metadata.yaml is still written.
+void leave_wal_mode(const Database& db) {
+  std::string mode;
+  try {
+    Statement st(db, "PRAGMA journal_mode=DELETE;");
+    if (st.step()) mode = st.text(0);
+  } catch (const InputError& e) {
+    std::cerr << "rehab bag: warning: " << e.what() << " (the bag keeps its -wal file)\n";
+    return;
+  }
+  if (mode != "delete")
+    std::cerr << "rehab bag: warning: " << db.path() << ": the journal stays '" << mode
+              << "' (the bag keeps its -wal file)\n";
+}
 
 std::string db_name_for(const std::string& dir) {
   std::string stem = fs::path(dir).lexically_normal().filename().string();
@@ -63,18 +87,28 @@ std::string db_name_for(const std::string& dir) {
 
 // ---- Database --------------------------------------------------------------------------------------------
 
-Database::Database(const std::string& path, bool create) : path_(path) {
-  const int flags = create ? (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE) : SQLITE_OPEN_READONLY;
+Database::Database(const std::string& path, Mode mode) : path_(path) {
+  const int flags = mode == Mode::kCreate      ? (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)
+                    : mode == Mode::kReadWrite ? SQLITE_OPEN_READWRITE
+                                               : SQLITE_OPEN_READONLY;
   if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     const std::string why = db_ ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
     throw InputError(path + ": cannot open the SQLite3 database: " + why);
   }
-  sqlite3_extended_result_codes(db_, 1);
+  if (sqlite3_extended_result_codes(db_, 1) != SQLITE_OK) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path + ": cannot enable SQLite's extended result codes");
+  }
 }
 
-Database::~Database() { sqlite3_close(db_); }
+Database::~Database() {
+  // SQLITE_BUSY here means a statement was not finalized: a bug, reported, never thrown from a destructor.
+  if (db_ != nullptr && sqlite3_close(db_) != SQLITE_OK)
+    std::cerr << "rehab bag: " << path_ << ": closing the database failed: " << sqlite3_errmsg(db_) << "\n";
+}
 
 void Database::fail(const std::string& what) const {
   throw InputError(path_ + ": " + what + ": " + sqlite3_errmsg(db_));
@@ -96,7 +130,7 @@ BagWriter::BagWriter(const std::string& dir) : dir_(dir), db_name_(db_name_for(d
   require(!fs::exists(dir, ec), dir + ": already exists; a bag is never overwritten (choose another -o)");
   fs::create_directories(dir, ec);
   require(!ec, dir + ": cannot create the bag folder: " + ec.message());
-  db_ = std::make_unique<Database>((fs::path(dir) / db_name_).string(), true);
+  db_ = std::make_unique<Database>((fs::path(dir) / db_name_).string(), Database::Mode::kCreate);
   // WAL while recording: a committed batch survives the recorder being killed. close() goes back to a
   // plain rollback journal so the finished file is self-contained (no -wal/-shm beside it).
   db_->exec("PRAGMA journal_mode=WAL;");
@@ -121,7 +155,9 @@ BagWriter::~BagWriter() {
   } catch (const std::exception& e) {
     std::cerr << "rehab bag: " << e.what() << "\n";
   }
-  sqlite3_finalize(insert_);
+  if (sqlite3_finalize(insert_) != SQLITE_OK)
+    std::cerr << "rehab bag: " << db_->path()
+              << ": finalizing the message insert failed: " << sqlite3_errmsg(db_->handle()) << "\n";
 }
 
 std::int64_t BagWriter::add_topic(const TopicInfo& topic) {
@@ -131,10 +167,11 @@ std::int64_t BagWriter::add_topic(const TopicInfo& topic) {
   Statement st(
       *db_,
       "INSERT INTO topics (name, type, serialization_format, offered_qos_profiles) VALUES (?, ?, ?, ?);");
-  sqlite3_bind_text(st.get(), 1, topic.name.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st.get(), 2, topic.type.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st.get(), 3, topic.serialization_format.c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_text(st.get(), 4, topic.offered_qos_profiles.c_str(), -1, SQLITE_TRANSIENT);
+  const std::string of = " of topic " + topic.name;
+  st.bind_text(1, topic.name, "the name" + of);
+  st.bind_text(2, topic.type, "the type" + of);
+  st.bind_text(3, topic.serialization_format, "the serialization format" + of);
+  st.bind_text(4, topic.offered_qos_profiles, "the offered QoS profiles" + of);
   st.step();
   TopicInfo t = topic;
   t.id = sqlite3_last_insert_rowid(db_->handle());
@@ -156,14 +193,28 @@ void BagWriter::write(std::int64_t topic_id, std::int64_t timestamp_ns,
   for (TopicInfo& t : topics_)
     if (t.id == topic_id) topic = &t;
   require(topic != nullptr, dir_ + ": no topic with id " + std::to_string(topic_id));
+  const std::int64_t first = message_count_ == 0 ? timestamp_ns : std::min(first_ns_, timestamp_ns);
+  const std::int64_t last = message_count_ == 0 ? timestamp_ns : std::max(last_ns_, timestamp_ns);
+  std::int64_t span = 0;
+  require(!__builtin_sub_overflow(last, first, &span),
+          db_->path() + ": topic " + topic->name + ": timestamp " + std::to_string(timestamp_ns) +
+              " ns is too far from the others: the bag's duration would overflow 64-bit nanoseconds");
   begin_if_needed();
-  sqlite3_reset(insert_);
-  sqlite3_bind_int64(insert_, 1, timestamp_ns);
-  sqlite3_bind_int64(insert_, 2, topic_id);
-  sqlite3_bind_blob(insert_, 3, data.data(), static_cast<int>(data.size()), SQLITE_TRANSIENT);
-  if (sqlite3_step(insert_) != SQLITE_DONE) db_->fail("cannot insert a message of " + topic->name);
-  if (message_count_ == 0 || timestamp_ns < first_ns_) first_ns_ = timestamp_ns;
-  if (message_count_ == 0 || timestamp_ns > last_ns_) last_ns_ = timestamp_ns;
+  const std::string of = " of a message of topic " + topic->name;
+  // reset() returns the error of the previous step, which was thrown then: the statement is reusable.
+  (void)sqlite3_reset(insert_);
+  if (sqlite3_bind_int64(insert_, 1, timestamp_ns) != SQLITE_OK) db_->fail("cannot bind the timestamp" + of);
+  if (sqlite3_bind_int64(insert_, 2, topic_id) != SQLITE_OK) db_->fail("cannot bind the topic id" + of);
+  // data is NOT NULL: an empty message is a zero-length blob (binding an empty vector's null pointer would
+  // bind NULL).
+  const int bound = data.empty()
+                        ? sqlite3_bind_zeroblob(insert_, 3, 0)
+                        : sqlite3_bind_blob64(insert_, 3, data.data(),
+                                              static_cast<sqlite3_uint64>(data.size()), SQLITE_TRANSIENT);
+  if (bound != SQLITE_OK) db_->fail("cannot bind the data" + of);
+  if (sqlite3_step(insert_) != SQLITE_DONE) db_->fail("cannot insert a message of topic " + topic->name);
+  first_ns_ = first;
+  last_ns_ = last;
   ++message_count_;
   ++topic->message_count;
   if (++uncommitted_ >= kCommitEvery) flush();
@@ -187,14 +238,22 @@ BagInfo BagWriter::close() {
   info.message_count = message_count_;
   info.topics = topics_;
   if (closed_) return info;
-  closed_ = true;
+  // closed_ only once metadata.yaml is written: a failure throws and the destructor's close() tries again.
   flush();
-  db_->exec("PRAGMA journal_mode=DELETE;");
-  write_metadata();
+  // Back to a rollback journal; when that fails (another process reads the file, say) the bag stays in WAL
+  // mode, which rosbag2 reads too: warn, and still write metadata.yaml.
+  leave_wal_mode(*db_);
+  write_metadata_file(info, db_name_);
+  closed_ = true;
   return info;
 }
 
-void BagWriter::write_metadata() const {
+void write_metadata_file(const BagInfo& info, const std::string& db_name) {
+  const std::string& dir_ = info.dir;
+  const std::string& db_name_ = db_name;
+  const std::int64_t first_ns_ = info.starting_time_ns, last_ns_ = info.starting_time_ns + info.duration_ns;
+  const std::uint64_t message_count_ = info.message_count;
+  const std::vector<TopicInfo>& topics_ = info.topics;
   auto ns = [](const char* key, std::int64_t v) {
     YAML::Node n;
     n[key] = v;
@@ -251,7 +310,9 @@ YAML::Node field(const YAML::Node& map, const std::string& key, const std::strin
 
 template <class T>
 T scalar(const YAML::Node& map, const std::string& key, const std::string& where) {
+  require(map.IsMap(), where + ": '" + key + "' is not in a map");
   const YAML::Node n = field(map, key, where);
+  require(n.IsScalar(), where + ": field '" + key + "' is not a single value");
   try {
     return n.as<T>();
   } catch (const YAML::Exception&) {
@@ -259,7 +320,103 @@ T scalar(const YAML::Node& map, const std::string& key, const std::string& where
   }
 }
 
+constexpr const char* kReindexHint = "; `rehab bag reindex` rebuilds metadata.yaml from the database";
+
+// What a bag's database holds, for the reader's checks and for reindex.
+struct DatabaseContents {
+  int schema_version = 0;
+  std::string ros_distro;
+  std::vector<TopicInfo> topics;  // with their message counts
+  std::uint64_t message_count = 0;
+  std::int64_t first_ns = 0, last_ns = 0;  // 0, 0 when empty
+};
+
+bool has_table(Database& db, const std::string& table) {
+  Statement st(db, "SELECT name FROM sqlite_master WHERE type='table' AND name=?;");
+  st.bind_text(1, table, "the table name " + table);
+  return st.step();
+}
+
+bool has_column(Database& db, const std::string& table, const std::string& column) {
+  Statement st(db, "PRAGMA table_info(" + table + ");");
+  while (st.step())
+    if (st.text(1) == column) return true;
+  return false;
+}
+
+DatabaseContents read_database(Database& db) {
+  const std::string& dbw = db.path();
+  DatabaseContents out;
+  require(has_table(db, "topics") && has_table(db, "messages"),
+          dbw + ": no 'topics' and 'messages' tables; not a rosbag2 sqlite3 file");
+  // rosbag2's sqlite3 schemas: 3 (Humble from 0.15.4) has a schema table; before it, 2 has
+  // topics.offered_qos_profiles and 1 not (Foxy, early Humble bags).
+  const bool qos_column = has_column(db, "topics", "offered_qos_profiles");
+  if (has_table(db, "schema")) {
+    Statement st(db, "SELECT schema_version, ros_distro FROM schema;");
+    require(st.step(), dbw + ": the schema table is empty");
+    out.schema_version = static_cast<int>(st.integer(0));
+    out.ros_distro = st.text(1);
+    require(out.schema_version == kSchemaVersion,
+            dbw + ": schema version " + std::to_string(out.schema_version) + " is not supported (want " +
+                std::to_string(kSchemaVersion) + ", rosbag2 Humble, or a bag without a schema table)");
+    require(qos_column, dbw + ": schema version 3 but the topics table has no offered_qos_profiles");
+  } else {
+    out.schema_version = qos_column ? 2 : 1;
+  }
+  Statement st(db, std::string("SELECT id, name, type, serialization_format, ") +
+                       (qos_column ? "offered_qos_profiles" : "''") + " FROM topics ORDER BY id;");
+  while (st.step()) {
+    TopicInfo t{st.text(1), st.text(2), st.text(3), st.text(4), st.integer(0), 0};
+    require(t.serialization_format == "cdr", dbw + ": topic " + t.name + " has serialization format '" +
+                                                 t.serialization_format + "', not cdr");
+    for (const TopicInfo& other : out.topics)
+      require(other.name != t.name, dbw + ": topic " + t.name + " is in the topics table twice");
+    Statement count(db, "SELECT COUNT(*) FROM messages WHERE topic_id = " + std::to_string(t.id) + ";");
+    require(count.step(), dbw + ": cannot count the messages of topic " + t.name);
+    t.message_count = static_cast<std::uint64_t>(count.integer(0));
+    out.topics.push_back(t);
+  }
+  Statement total(db, "SELECT COUNT(*), MIN(timestamp), MAX(timestamp) FROM messages;");
+  require(total.step(), dbw + ": cannot count the messages");
+  out.message_count = static_cast<std::uint64_t>(total.integer(0));
+  out.first_ns = total.integer(1);
+  out.last_ns = total.integer(2);
+  std::int64_t span = 0;
+  require(!__builtin_sub_overflow(out.last_ns, out.first_ns, &span),
+          dbw + ": the message timestamps " + std::to_string(out.first_ns) + " .. " +
+              std::to_string(out.last_ns) +
+              " ns are too far apart: their difference overflows 64-bit nanoseconds");
+  return out;
+}
+
 }  // namespace
+
+BagInfo reindex(const std::string& dir) {
+  std::error_code ec;
+  require(fs::is_directory(dir, ec), dir + ": not a bag folder (no such folder)");
+  std::vector<fs::path> dbs;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file() && e.path().extension() == ".db3") dbs.push_back(e.path());
+  require(!ec, dir + ": cannot list the folder: " + ec.message());
+  require(dbs.size() == 1, dir + ": holds " + std::to_string(dbs.size()) +
+                               " .db3 files; reindex needs exactly one (split bags are not supported)");
+  // Read-write: opening checkpoints what a killed recorder left in the -wal file into the database.
+  Database db(dbs[0].string(), Database::Mode::kReadWrite);
+  const DatabaseContents c = read_database(db);
+  leave_wal_mode(db);
+  BagInfo info;
+  info.dir = dir;
+  info.db_file = dbs[0].string();
+  info.ros_distro = c.ros_distro.empty() ? kRosDistro : c.ros_distro;
+  info.schema_version = c.schema_version;
+  info.starting_time_ns = c.first_ns;
+  info.duration_ns = c.last_ns - c.first_ns;
+  info.message_count = c.message_count;
+  info.topics = c.topics;
+  write_metadata_file(info, dbs[0].filename().string());
+  return info;
+}
 
 bool is_bag_dir(const std::string& dir) {
   std::error_code ec;
@@ -296,12 +453,19 @@ BagReader::BagReader(const std::string& dir) {
   const std::string storage = scalar<std::string>(bag, "storage_identifier", where);
   require(storage == "sqlite3", where + ": storage_identifier '" + storage + "' is not sqlite3");
   const YAML::Node compression = bag["compression_format"];
-  require(!compression.IsDefined() || compression.as<std::string>("").empty(),
-          where + ": compressed bags are not supported");
+  require(!compression.IsDefined() || compression.IsNull() ||
+              (compression.IsScalar() && compression.Scalar().empty()),
+          where + ": compression_format must be empty: compressed bags are not supported");
   const YAML::Node files = field(bag, "relative_file_paths", where);
   require(files.IsSequence() && files.size() == 1,
           where + ": relative_file_paths must name exactly one .db3 file (split bags are not supported)");
-  const fs::path db_path = fs::path(dir) / files[0].as<std::string>();
+  require(files[0].IsScalar(), where + ": relative_file_paths[0] is not a file name");
+  const std::string db_name = files[0].Scalar();
+  // A plain name of a file in the bag folder: metadata.yaml must not point anywhere else.
+  require(!db_name.empty() && db_name != "." && db_name != ".." && db_name.find('/') == std::string::npos &&
+              db_name.find('\\') == std::string::npos,
+          where + ": relative_file_paths[0] '" + db_name + "' is not a file name in the bag folder");
+  const fs::path db_path = fs::path(dir) / db_name;
   require(fs::is_regular_file(db_path, ec), db_path.string() + ": missing (named by " + where + ")");
   info_.db_file = db_path.string();
   info_.message_count = scalar<std::uint64_t>(bag, "message_count", where);
@@ -313,51 +477,46 @@ BagReader::BagReader(const std::string& dir) {
   require(topics.IsSequence(), where + ": topics_with_message_count is not a list");
   for (const YAML::Node& t : topics) {
     const YAML::Node tm = field(t, "topic_metadata", where);
-    meta_topics[scalar<std::string>(tm, "name", where)] = {scalar<std::string>(tm, "type", where),
-                                                           scalar<std::uint64_t>(t, "message_count", where)};
+    require(tm.IsMap(), where + ": a topic_metadata is not a map");
+    const std::string name = scalar<std::string>(tm, "name", where);
+    require(meta_topics.count(name) == 0, where + ": topic " + name + " is listed twice");
+    meta_topics[name] = {scalar<std::string>(tm, "type", where),
+                         scalar<std::uint64_t>(t, "message_count", where)};
   }
 
-  db_ = std::make_unique<Database>(info_.db_file, false);
+  db_ = std::make_unique<Database>(info_.db_file, Database::Mode::kReadOnly);
   const std::string& dbw = info_.db_file;
-  {
-    Statement has(*db_, "SELECT name FROM sqlite_master WHERE type='table' AND name='schema';");
-    require(has.step(), dbw + ": no 'schema' table; not a rosbag2 Humble sqlite3 file");
-    Statement st(*db_, "SELECT schema_version, ros_distro FROM schema;");
-    require(st.step(), dbw + ": the schema table is empty");
-    info_.schema_version = static_cast<int>(st.integer(0));
-    info_.ros_distro = st.text(1);
-    require(info_.schema_version == kSchemaVersion,
-            dbw + ": schema version " + std::to_string(info_.schema_version) + " is not supported (want " +
-                std::to_string(kSchemaVersion) + ", rosbag2 Humble)");
+  const DatabaseContents db = read_database(*db_);
+  info_.schema_version = db.schema_version;
+  info_.ros_distro = db.ros_distro;
+  for (const TopicInfo& t : db.topics) {
+    const auto it = meta_topics.find(t.name);
+    require(it != meta_topics.end(), dbw + ": topic " + t.name + " is not in " + where);
+    require(it->second.first == t.type,
+            dbw + ": topic " + t.name + " is " + t.type + " but " + where + " says " + it->second.first);
+    require(it->second.second == t.message_count, dbw + ": topic " + t.name + " holds " +
+                                                      std::to_string(t.message_count) + " messages but " +
+                                                      where + " says " + std::to_string(it->second.second) +
+                                                      " (truncated or unfinished bag?" + kReindexHint + ")");
   }
-  {
-    Statement st(
-        *db_, "SELECT id, name, type, serialization_format, offered_qos_profiles FROM topics ORDER BY id;");
-    while (st.step()) {
-      TopicInfo t{st.text(1), st.text(2), st.text(3), st.text(4), st.integer(0), 0};
-      require(t.serialization_format == "cdr", dbw + ": topic " + t.name + " has serialization format '" +
-                                                   t.serialization_format + "', not cdr");
-      Statement count(*db_, "SELECT COUNT(*) FROM messages WHERE topic_id = " + std::to_string(t.id) + ";");
-      count.step();
-      t.message_count = static_cast<std::uint64_t>(count.integer(0));
-      const auto it = meta_topics.find(t.name);
-      require(it != meta_topics.end(), dbw + ": topic " + t.name + " is not in " + where);
-      require(it->second.first == t.type,
-              dbw + ": topic " + t.name + " is " + t.type + " but " + where + " says " + it->second.first);
-      require(it->second.second == t.message_count,
-              dbw + ": topic " + t.name + " holds " + std::to_string(t.message_count) + " messages but " +
-                  where + " says " + std::to_string(it->second.second) + " (truncated or unfinished bag?)");
-      info_.topics.push_back(t);
-    }
-  }
+  info_.topics = db.topics;
   require(info_.topics.size() == meta_topics.size(), where + ": lists " + std::to_string(meta_topics.size()) +
                                                          " topics, " + dbw + " holds " +
                                                          std::to_string(info_.topics.size()));
-  Statement total(*db_, "SELECT COUNT(*) FROM messages;");
-  total.step();
-  const auto n = static_cast<std::uint64_t>(total.integer(0));
-  require(n == info_.message_count, dbw + ": holds " + std::to_string(n) + " messages but " + where +
-                                        " says " + std::to_string(info_.message_count));
+  require(db.message_count == info_.message_count, dbw + ": holds " + std::to_string(db.message_count) +
+                                                       " messages but " + where + " says " +
+                                                       std::to_string(info_.message_count) + kReindexHint);
+  // rosbag2 writes starting_time = the first message's timestamp and duration = last - first; an empty bag
+  // has no timestamps to check.
+  if (db.message_count > 0) {
+    require(info_.starting_time_ns == db.first_ns, where + ": starting_time " +
+                                                       std::to_string(info_.starting_time_ns) +
+                                                       " ns but the first message of " + dbw + " is at " +
+                                                       std::to_string(db.first_ns) + " ns" + kReindexHint);
+    require(info_.duration_ns == db.last_ns - db.first_ns,
+            where + ": duration " + std::to_string(info_.duration_ns) + " ns but the messages of " + dbw +
+                " span " + std::to_string(db.last_ns - db.first_ns) + " ns" + kReindexHint);
+  }
 }
 
 const TopicInfo* BagReader::topic(const std::string& name) const {

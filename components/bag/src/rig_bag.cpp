@@ -2,15 +2,11 @@
 
 #include <cmath>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <limits>
 #include <map>
 #include <sstream>
 
-#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "rehab/components/messages.hpp"
-#include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
-#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
-#include "sensor_msgs/msg/JointStatePubSubTypes.h"
-#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
 namespace rehab::bag {
 
@@ -63,19 +59,20 @@ CdrType cdr_type_of(const std::string& ros_name) {
           }};
 }
 
+struct CdrTypeTable {
+  std::vector<CdrType> types;
+  template <class Msg, class PubSubType>
+  void add(const std::string& ros_name) {
+    types.push_back(cdr_type_of<Msg, PubSubType>(ros_name));
+  }
+};
+
 const std::vector<CdrType>& cdr_types() {
-  static const std::vector<CdrType> types{
-      cdr_type_of<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>(
-          "sensor_msgs/msg/JointState"),
-      cdr_type_of<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>(
-          "trajectory_msgs/msg/JointTrajectory"),
-      cdr_type_of<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>(
-          "diagnostic_msgs/msg/DiagnosticArray"),
-      cdr_type_of<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType>(
-          "rehab_msgs/msg/LifecycleCommand"),
-      cdr_type_of<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType>(
-          "rehab_msgs/msg/CalibrationModel"),
-  };
+  static const std::vector<CdrType> types = [] {
+    CdrTypeTable table;
+    for_each_rig_type(table);
+    return table.types;
+  }();
   return types;
 }
 
@@ -247,6 +244,23 @@ SessionTrial session_trial(const BagReader& bag) {
   require(span_ns > 0, db + ": the arm samples' stamps do not increase");
   const double period_ns = std::round(static_cast<double>(span_ns) / static_cast<double>(t.size() - 1));
   t.rate_hz = 1e9 / period_ns;
+  // The scorer needs a uniform grid (validate() below, a millionth of a period). The sensor bridge's trial
+  // replay stamps the file's grid; a session fed over UDP carries the sender's clock, which is not on one:
+  // name the first sample off the grid and why, rather than validate()'s trial-relative index.
+  {
+    std::size_t i = 0;
+    for (const auto& [seq, js] : arm.by_seq) {
+      const double expected = static_cast<double>(i) / t.rate_hz, got = t.time_s[i];
+      const double tolerance = 1e-6 / t.rate_hz + 8.0 * std::numeric_limits<double>::epsilon() * expected;
+      require(std::abs(got - expected) <= tolerance,
+              db + ": /rehab/arm/joint_states seq " + std::to_string(seq) + ": stamp " + std::to_string(got) +
+                  " s after the first is off the uniform " + std::to_string(t.rate_hz) +
+                  " Hz grid (expected " + std::to_string(expected) +
+                  " s): evaluate needs the uniform stamps of a trial replay; a session fed over UDP carries "
+                  "the sender's clock (docs/CLI.md \"evaluate BAG\")");
+      ++i;
+    }
+  }
   validate(t);
 
   const Stream sp = read_stream(bag, all, "/rehab/leg/setpoints");

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -11,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "../../../core/test/temp_dir.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
@@ -235,6 +237,205 @@ TEST(Bag, BadBagsAreClearErrors) {
   EXPECT_NE(find_cdr_type("sensor_msgs/msg/JointState"), nullptr);
 }
 
+// A failed switch back to a rollback journal (another connection reads the file) must not cost the bag its
+// metadata.yaml: a warning, the bag stays in WAL mode, and it reads back whole.
+TEST(Bag, CloseWritesMetadataWhenTheJournalSwitchFails) {
+  const fs::path dir = temp_dir("journal_busy");
+  BagWriter w(dir.string());
+  const auto id = w.add_topic(js_topic("/rehab/arm/joint_states"));
+  for (int i = 0; i < 3; ++i)
+    w.write(id, 10 + i,
+            to_cdr<JSP>(joint_state(static_cast<std::uint64_t>(i), i * 0.01, {"a", "b"}, {1, 2})));
+  w.flush();
+  sqlite3* reader = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "journal_busy_0.db3").c_str(), &reader), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(reader, "BEGIN; SELECT COUNT(*) FROM messages;", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  testing::internal::CaptureStderr();
+  EXPECT_NO_THROW(w.close());
+  const std::string warned = testing::internal::GetCapturedStderr();
+  sqlite3_exec(reader, "COMMIT;", nullptr, nullptr, nullptr);
+  sqlite3_close(reader);
+  EXPECT_NE(warned.find("warning"), std::string::npos) << warned;
+  ASSERT_TRUE(fs::exists(dir / "metadata.yaml"));
+  EXPECT_EQ(BagReader(dir.string()).info().message_count, 3u);
+}
+
+TEST(Bag, EmptyMessageIsAZeroLengthBlob) {
+  const fs::path dir = temp_dir("empty_message");
+  {
+    BagWriter w(dir.string());
+    const auto id = w.add_topic(js_topic("/rehab/arm/joint_states"));
+    w.write(id, 1, {});
+  }
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "empty_message_0.db3").c_str(), &h), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(h, "SELECT typeof(data), length(data) FROM messages;", -1, &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)), "blob");
+  EXPECT_EQ(sqlite3_column_int(st, 1), 0);
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+}
+
+// As ros2 bag reindex: metadata.yaml rebuilt from the database gives the bag back.
+TEST(Bag, ReindexRebuildsMetadata) {
+  const fs::path dir = small_bag("reindex", 7);
+  const BagInfo before = BagReader(dir.string()).info();
+  fs::remove(dir / "metadata.yaml");
+  const BagInfo info = reindex(dir.string());
+  EXPECT_EQ(info.message_count, 7u);
+  const BagReader r(dir.string());
+  EXPECT_EQ(r.info().message_count, before.message_count);
+  EXPECT_EQ(r.info().starting_time_ns, before.starting_time_ns);
+  EXPECT_EQ(r.info().duration_ns, before.duration_ns);
+  ASSERT_EQ(r.info().topics.size(), 1u);
+  EXPECT_EQ(r.info().topics[0].message_count, 7u);
+  EXPECT_EQ(r.info().topics[0].offered_qos_profiles, "- depth: 1");
+  EXPECT_EQ(r.messages().size(), 7u);
+  const fs::path none = temp_dir("reindex_none");
+  fs::create_directories(none);
+  const std::string e = error_of([&] { reindex(none.string()); });
+  EXPECT_NE(e.find("holds 0 .db3 files"), std::string::npos) << e;
+}
+
+// A recorder killed after committing 10 messages (3 more uncommitted): reindex gives back the 10.
+TEST(Bag, ReindexRecoversAKilledRecorder) {
+  const fs::path dir = temp_dir("killed");
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    BagWriter w(dir.string());
+    const auto id = w.add_topic(js_topic("/rehab/arm/joint_states"));
+    for (int i = 0; i < 13; ++i) {
+      w.write(id, 100 + i,
+              to_cdr<JSP>(joint_state(static_cast<std::uint64_t>(i), i * 0.01, {"a", "b"}, {1, 2})));
+      if (i == 9) w.flush();
+    }
+    _exit(0);  // no close(), no destructor: as a kill
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_FALSE(fs::exists(dir / "metadata.yaml"));
+  EXPECT_NE(error_of([&] { BagReader r(dir.string()); }).find("metadata.yaml: missing"), std::string::npos);
+  const BagInfo info = reindex(dir.string());
+  EXPECT_EQ(info.message_count, 10u);
+  const BagReader r(dir.string());
+  EXPECT_EQ(r.info().message_count, 10u);
+  EXPECT_EQ(r.info().starting_time_ns, 100);
+  EXPECT_EQ(r.info().duration_ns, 9);
+  EXPECT_FALSE(fs::exists(dir / "killed_0.db3-wal"));
+}
+
+// metadata.yaml is input: every field checked, InputError (exit 2) not a YAML exception.
+TEST(Bag, MetadataIsCheckedAgainstTheDatabase) {
+  auto edit = [](const fs::path& dir, const std::function<void(YAML::Node&)>& f) {
+    YAML::Node root = YAML::LoadFile((dir / "metadata.yaml").string());
+    YAML::Node bag = root["rosbag2_bagfile_information"];
+    f(bag);
+    std::ofstream(dir / "metadata.yaml") << root;
+  };
+  auto refused = [](const fs::path& dir) {
+    try {
+      BagReader r(dir.string());
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  {
+    const fs::path dir = small_bag("files_map", 2);
+    edit(dir, [](YAML::Node& b) { b["relative_file_paths"][0] = YAML::Load("{a: 1}"); });
+    EXPECT_NE(refused(dir).find("relative_file_paths[0] is not a file name"), std::string::npos)
+        << refused(dir);
+  }
+  for (const char* bad : {"../x/files_0.db3", "sub/files_0.db3", ".."}) {
+    const fs::path dir = small_bag("files_path", 2);
+    edit(dir, [&](YAML::Node& b) { b["relative_file_paths"][0] = bad; });
+    EXPECT_NE(refused(dir).find("is not a file name in the bag folder"), std::string::npos) << bad;
+  }
+  {
+    const fs::path dir = small_bag("dup_topic", 2);
+    edit(dir,
+         [](YAML::Node& b) { b["topics_with_message_count"].push_back(b["topics_with_message_count"][0]); });
+    EXPECT_NE(refused(dir).find("topic /rehab/arm/joint_states is listed twice"), std::string::npos)
+        << refused(dir);
+  }
+  {
+    const fs::path dir = small_bag("start", 3);
+    edit(dir, [](YAML::Node& b) { b["starting_time"]["nanoseconds_since_epoch"] = 5; });
+    EXPECT_NE(refused(dir).find("starting_time 5 ns but the first message"), std::string::npos)
+        << refused(dir);
+  }
+  {
+    const fs::path dir = small_bag("duration", 3);
+    edit(dir, [](YAML::Node& b) { b["duration"]["nanoseconds"] = 99; });
+    EXPECT_NE(refused(dir).find("duration 99 ns but the messages"), std::string::npos) << refused(dir);
+  }
+  {
+    const fs::path dir = small_bag("count_map", 3);
+    edit(dir, [](YAML::Node& b) { b["message_count"] = YAML::Load("[1, 2]"); });
+    EXPECT_NE(refused(dir).find("field 'message_count' is not a single value"), std::string::npos)
+        << refused(dir);
+  }
+  {
+    const fs::path dir = small_bag("compressed", 3);
+    edit(dir, [](YAML::Node& b) { b["compression_format"] = YAML::Load("{zstd: 1}"); });
+    EXPECT_NE(refused(dir).find("compressed bags are not supported"), std::string::npos) << refused(dir);
+  }
+}
+
+// rosbag2 Humble before 0.15.4 wrote no schema table (schema 2); Foxy had no offered_qos_profiles (1).
+TEST(Bag, ReadsBagsWithoutASchemaTable) {
+  const fs::path dir = small_bag("schema2", 4);
+  sql(dir / "schema2_0.db3", "DROP TABLE schema;");
+  {
+    const BagReader r(dir.string());
+    EXPECT_EQ(r.info().schema_version, 2);
+    EXPECT_EQ(r.info().topics.at(0).offered_qos_profiles, "- depth: 1");
+    EXPECT_EQ(r.messages().size(), 4u);
+  }
+  sql(dir / "schema2_0.db3", "ALTER TABLE topics DROP COLUMN offered_qos_profiles;");
+  const BagReader r(dir.string());
+  EXPECT_EQ(r.info().schema_version, 1);
+  EXPECT_EQ(r.info().topics.at(0).offered_qos_profiles, "");
+  EXPECT_EQ(r.messages().size(), 4u);
+}
+
+// One list of the rig's types: every rig topic's type can be recorded, played and echoed.
+TEST(Bag, EveryRigTopicTypeIsInTheTypeList) {
+  for (const components::RigTopic& t : components::rig_topics())
+    EXPECT_NE(find_cdr_type(t.ros_type), nullptr) << t.spec->name << " " << t.ros_type;
+}
+
+TEST(Bag, TimestampsWhoseSpanOverflowsAreRefused) {
+  const fs::path dir = temp_dir("span_overflow");
+  BagWriter w(dir.string());
+  const auto id = w.add_topic(js_topic("/rehab/arm/joint_states"));
+  w.write(id, -9'000'000'000'000'000'000, {0, 1, 0, 0});
+  const std::string e = error_of([&] { w.write(id, 9'000'000'000'000'000'000, {0, 1, 0, 0}); });
+  EXPECT_NE(e.find("span_overflow_0.db3: topic /rehab/arm/joint_states: timestamp 9000000000000000000 ns is "
+                   "too far"),
+            std::string::npos)
+      << e;
+  w.close();
+  EXPECT_EQ(BagReader(dir.string()).info().message_count, 1u);
+}
+
+// A crafted sequence length cannot make decoding allocate beyond the blob: it is refused as truncated.
+TEST(Bag, CraftedSequenceLengthIsTruncatedNotAnAllocation) {
+  std::vector<std::uint8_t> cdr = to_cdr<JSP>(joint_state(1, 0.0, {}, {}));
+  // header (4) + stamp (8) + frame_id "seq=1" (4 + 6, padded to 4: 12) -> the name sequence length at 24.
+  ASSERT_GE(cdr.size(), 28u);
+  const std::uint32_t huge = 0xFFFFFFF0u;
+  std::memcpy(cdr.data() + 24, &huge, 4);
+  const std::string e = error_of([&] { from_cdr<JSP, JS>(cdr, "crafted"); });
+  EXPECT_NE(e.find("crafted: the CDR payload"), std::string::npos) << e;
+}
+
 TEST(Bag, TopicNames) {
   EXPECT_EQ(ros_topic_name("rt/rehab/arm/joint_states"), "/rehab/arm/joint_states");
   EXPECT_EQ(dds_topic_name("/rehab/arm/joint_states"), "rt/rehab/arm/joint_states");
@@ -261,6 +462,26 @@ TEST(SeqAudit, CountsGapsDuplicatesAndOrder) {
   ok.set_middleware_lost(1);
   EXPECT_TRUE(ok.lost_any());
   EXPECT_NE(a.yaml().find("missing: 2"), std::string::npos);
+}
+
+// The state is O(gaps): a seq far below the first or far above the last costs one range, not one entry per
+// seq; late samples fill their gaps.
+TEST(SeqAudit, LateSamplesFillGapsWithBoundedState) {
+  SeqAudit a("/x");
+  for (std::uint64_t s : {10, 12, 9, 9, 11, 12}) a.add(s);
+  EXPECT_EQ(a.missing(), 0u);
+  EXPECT_EQ(a.out_of_order(), 2u);  // 9 (below the first), 11 (filled its gap)
+  EXPECT_EQ(a.duplicates(), 2u);    // 9, 12
+  EXPECT_EQ(*a.first(), 9u);
+  EXPECT_EQ(*a.last(), 12u);
+  SeqAudit huge("/y");
+  huge.add(std::uint64_t{1});
+  huge.add(std::uint64_t{1} << 62);
+  huge.add(std::uint64_t{5});
+  huge.add(std::uint64_t{0});
+  EXPECT_EQ(huge.missing(), (std::uint64_t{1} << 62) - 3);  // 2..2^62-1 except 5
+  EXPECT_EQ(huge.out_of_order(), 2u);
+  EXPECT_EQ(huge.duplicates(), 0u);
 }
 
 // A bag of the streams the sensor bridge publishes for a real trial gives back that trial, bit for bit.
@@ -305,6 +526,26 @@ TEST(SessionTrial, EqualsTheReplayedTrial) {
   EXPECT_FALSE((*s.setpoints)[99].valid);
   EXPECT_TRUE((*s.setpoints)[100].valid);
   EXPECT_EQ((*s.setpoints)[100].knee_deg, 2.0 * trial.time_s[100]);
+}
+
+// Stamps off a uniform grid (a session fed over UDP: the sender's clock) name the sample and the reason.
+TEST(SessionTrial, NonUniformStampsNameTheSample) {
+  const fs::path dir = temp_dir("jitter");
+  {
+    BagWriter w(dir.string());
+    const auto arm = w.add_topic(js_topic("/rehab/arm/joint_states"));
+    const auto leg = w.add_topic(js_topic("/rehab/leg/joint_states"));
+    for (std::uint64_t i = 0; i < 50; ++i) {
+      const double t = 100.0 + i * 0.01 + (i == 17 ? 0.0004 : 0.0);
+      w.write(arm, 0,
+              to_cdr<JSP>(joint_state(i, t, {"left_shoulder_flexion", "left_elbow_flexion"}, {1, 2})));
+      w.write(leg, 0, to_cdr<JSP>(joint_state(i, t, {"right_hip_flexion", "right_knee_flexion"}, {1, 2})));
+    }
+  }
+  const std::string e = error_of([&] { session_trial(BagReader(dir.string())); });
+  EXPECT_NE(e.find("jitter_0.db3: /rehab/arm/joint_states seq 17: stamp"), std::string::npos) << e;
+  EXPECT_NE(e.find("off the uniform"), std::string::npos) << e;
+  EXPECT_NE(e.find("the sender's clock"), std::string::npos) << e;
 }
 
 TEST(SessionTrial, LostSamplesAreAnError) {

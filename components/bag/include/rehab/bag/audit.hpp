@@ -7,9 +7,9 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
-#include <unordered_set>
 
 namespace rehab::bag {
 
@@ -28,7 +28,7 @@ class SeqAudit final {
   std::optional<std::uint64_t> first() const { return numbered_ ? std::optional(first_) : std::nullopt; }
   std::optional<std::uint64_t> last() const { return numbered_ ? std::optional(max_) : std::nullopt; }
   // Seqs between the first and the highest received that never arrived.
-  std::uint64_t missing() const;
+  std::uint64_t missing() const { return missing_count_; }
   std::uint64_t duplicates() const { return duplicates_; }
   std::uint64_t out_of_order() const { return out_of_order_; }  // arrived after a higher seq
   std::uint64_t middleware_lost() const { return middleware_lost_; }
@@ -42,7 +42,12 @@ class SeqAudit final {
   std::string topic_;
   std::uint64_t received_ = 0, numbered_ = 0, duplicates_ = 0, out_of_order_ = 0, middleware_lost_ = 0;
   std::uint64_t first_ = 0, max_ = 0;
-  std::unordered_set<std::uint64_t> seen_;
+  // O(gaps) state, not O(samples): the seqs in [first_, max_] not received yet, as disjoint closed ranges
+  // (lo -> hi). A late sample fills (splits) its range; a seq in no range is a duplicate.
+  std::map<std::uint64_t, std::uint64_t> missing_;
+  std::uint64_t missing_count_ = 0;
+  void add_missing(std::uint64_t lo, std::uint64_t hi);  // [lo, hi], lo <= hi
+  bool fill(std::uint64_t seq);                          // true when seq was missing
 };
 
 }  // namespace rehab::bag

@@ -58,7 +58,8 @@ inline constexpr const char* kRosDistro = "humble";
 // One SQLite database handle with checked statements; shared by the writer and the reader.
 class Database final {
  public:
-  Database(const std::string& path, bool create);
+  enum class Mode { kReadOnly, kReadWrite, kCreate };
+  Database(const std::string& path, Mode mode);
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
@@ -96,7 +97,6 @@ class BagWriter final {
 
  private:
   void begin_if_needed();
-  void write_metadata() const;
 
   std::string dir_;
   std::string db_name_;
@@ -124,6 +124,15 @@ class BagReader final {
   BagInfo info_;
   std::unique_ptr<Database> db_;
 };
+
+// Writes `info.dir`/metadata.yaml (atomically: whole or not at all) for the database `db_name` in it.
+void write_metadata_file(const BagInfo& info, const std::string& db_name);
+
+// `rehab bag reindex` (as `ros2 bag reindex`): rebuilds metadata.yaml of the bag folder `dir` from its one
+// .db3 file (topics table, message counts, first and last timestamps), e.g. for the bag of a killed
+// recorder, which keeps what it committed but has no metadata.yaml. An existing metadata.yaml is replaced.
+// InputError naming the file when the folder holds no or several .db3 files or the database is not a bag.
+BagInfo reindex(const std::string& dir);
 
 // Whether `dir` looks like a bag (a folder with metadata.yaml): for inputs that may be trials or bags.
 bool is_bag_dir(const std::string& dir);

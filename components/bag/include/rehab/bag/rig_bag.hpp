@@ -16,14 +16,38 @@
 #include <string>
 #include <vector>
 
+#include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "rehab/bag/bag.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/core/trial.hpp"
+#include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
 
 namespace rehab::bag {
+
+// The ONE list of the rig's message types (every ros_type of components::rig_topics() is here; a unit test
+// checks it): `visitor.template add<Msg, PubSubType>("pkg/msg/Name")` for each. Record/play (cdr types
+// below) and `rehab topic echo|hz` build their tables from it.
+template <class Visitor>
+void for_each_rig_type(Visitor& visitor) {
+  visitor.template add<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>(
+      "sensor_msgs/msg/JointState");
+  visitor
+      .template add<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>(
+          "trajectory_msgs/msg/JointTrajectory");
+  visitor
+      .template add<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>(
+          "diagnostic_msgs/msg/DiagnosticArray");
+  visitor.template add<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType>(
+      "rehab_msgs/msg/LifecycleCommand");
+  visitor.template add<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType>(
+      "rehab_msgs/msg/CalibrationModel");
+}
 
 // Typed sample -> CDR bytes with the encapsulation header (exactly what rosbag2 stores).
 template <class PubSubType, class Msg>
