@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "diagnostics.hpp"
 #include "harness.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
@@ -70,23 +71,12 @@ std::pair<std::optional<int>, std::string> run_rehab(const std::string& name, st
 }
 
 // The latest value of `key` in the diagnostics of `node` ("rehab/<node>"), or -1.
-class DiagnosticValues final {
- public:
-  void add(const diagnostic_msgs::msg::DiagnosticArray& a) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& st : a.status())
-      for (const auto& kv : st.values()) values_[st.name() + "/" + kv.key()] = kv.value();
-  }
-  long get(const std::string& node, const std::string& key) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = values_.find("rehab/" + node + "/" + key);
-    return it == values_.end() ? -1 : std::atol(it->second.c_str());
-  }
-
- private:
-  std::mutex mutex_;
-  std::map<std::string, std::string> values_;
-};
+long diagnostic(Collector<diagnostic_msgs::msg::DiagnosticArray>& c, const std::string& node,
+                const std::string& key) {
+  const auto values = latest(c, node);
+  const auto it = values.find(key);
+  return it == values.end() ? -1 : std::atol(it->second.c_str());
+}
 
 TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
   const int domain = 30 + static_cast<int>(getpid() % 10);  // 30-39, see harness.hpp
@@ -106,13 +96,14 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
 
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
   Participant participant(domain, "rehab_loopback", "rehab/test");
-  DiagnosticValues diag;
+  Collector<diagnostic_msgs::msg::DiagnosticArray> diag;
   Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
-      participant, topics::kDiagnostics, [&](diagnostic_msgs::msg::DiagnosticArray&& a) { diag.add(a); });
+      participant, topics::kDiagnostics,
+      [&](diagnostic_msgs::msg::DiagnosticArray&& a) { diag.add(std::move(a)); });
   Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
       participant, topics::kLifecycleCommand);
 
-  Watchdog watchdog(200s);
+  ChildSet children(dir, 200s);
   const std::vector<std::string> streams{"/rehab/arm/joint_states", "rt/rehab/leg/joint_states",
                                          "/rehab/leg/setpoints", "/rehab/leg/restored_cycle"};
   auto record_args = [&](const fs::path& out) {
@@ -122,38 +113,29 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
     return a;
   };
   const fs::path live = dir / "live";
-  Child mapper("mapper", {kBin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()},
-               dir / "mapper.log");
-  Child record1("record1", record_args(live), dir / "record1.log");
-  Child bridge("sensor_bridge",
-               {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
-                "--param", "lifecycle.autostart=false", "--param", "replay.publish_leg=true", "--param",
-                "replay.min_subscribers=1"},
-               dir / "sensor_bridge.log");
-  for (pid_t p : {mapper.pid(), record1.pid(), bridge.pid()}) watchdog.watch(p);
-  auto logs = [&] {
-    return "--- mapper ---\n" + mapper.log() + "--- record1 ---\n" + record1.log() +
-           "--- sensor_bridge ---\n" + bridge.log();
-  };
-  auto wait_until = [&](const std::function<bool()>& ready, std::chrono::seconds timeout) {
-    const auto end = SteadyClock::now() + timeout;
-    while (SteadyClock::now() < end && !ready()) std::this_thread::sleep_for(20ms);
-    return ready();
-  };
-  ASSERT_TRUE(wait_until([&] { return command.matched() >= 2; }, 30s)) << logs();
+  Child& mapper =
+      children.start("mapper", {kBin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()});
+  Child& record1 = children.start("record1", record_args(live));
+  Child& bridge =
+      children.start("sensor_bridge", {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file,
+                                       "--speed", "4", "--param", "lifecycle.autostart=false", "--param",
+                                       "replay.publish_leg=true", "--param", "replay.min_subscribers=1"});
+  auto logs = [&] { return children.logs(); };
+  ASSERT_TRUE(children.wait_until([&] { return command.matched() >= 2; }, 30s,
+                                  "the bridge's and mapper's "
+                                  "command readers"));
   rehab_msgs::msg::LifecycleCommand c;
   c.node("sensor_bridge");
   c.transition(rehab_msgs::msg::LifecycleCommand_Constants::CONFIGURE);
   ASSERT_TRUE(command.write(c));
   // Start only once the recorder and the mapper read the bridge's streams and the recorder the mapper's.
-  ASSERT_TRUE(wait_until(
+  ASSERT_TRUE(children.wait_until(
       [&] {
-        return diag.get("sensor_bridge", "arm_subscribers") >= 2 &&
-               diag.get("sensor_bridge", "leg_subscribers") >= 1 &&
-               diag.get("mapper", "setpoint_subscribers") >= 1;
+        return diagnostic(diag, "sensor_bridge", "arm_subscribers") >= 2 &&
+               diagnostic(diag, "sensor_bridge", "leg_subscribers") >= 1 &&
+               diagnostic(diag, "mapper", "setpoint_subscribers") >= 1;
       },
-      30s))
-      << logs();
+      30s, "the recorder's and the mapper's subscriptions"));
   c.transition(rehab_msgs::msg::LifecycleCommand_Constants::ACTIVATE);
   ASSERT_TRUE(command.write(c));
   const auto rc1 =
@@ -187,13 +169,9 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
 
   // Play it back (x4) into a second recorder: the same messages per topic, in the same order.
   const fs::path replayed = dir / "replayed";
-  Child record2("record2", record_args(replayed), dir / "record2.log");
-  watchdog.watch(record2.pid());
-  Child play("play",
-             {kBin + "/rehab", "play", live.string(), "--domain", dom, "--rate", "4", "--min-subscribers",
-              "1", "--wait-timeout", "30"},
-             dir / "play.log");
-  watchdog.watch(play.pid());
+  Child& record2 = children.start("record2", record_args(replayed));
+  Child& play = children.start("play", {kBin + "/rehab", "play", live.string(), "--domain", dom, "--rate",
+                                        "4", "--min-subscribers", "1", "--wait-timeout", "30"});
   const auto play_rc =
       play.wait_for_exit(std::chrono::seconds(static_cast<long>(trial.duration_s() / 4.0) + 60));
   ASSERT_TRUE(play_rc.has_value()) << play.log();
@@ -271,13 +249,24 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
                dir / "record.log");
   Child bridge("bridge",
                {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", bandai(1), "--speed", "4", "--loop",
-                "--param", "replay.min_subscribers=2"},
+                "--param", "replay.min_subscribers=3"},
                dir / "bridge.log");
+  // --count stops at exactly N messages; the rest is "after the stop", not recorded.
+  const fs::path counted = dir / "counted";
+  Child record_count("record_count",
+                     {kBin + "/rehab", "record", "-o", counted.string(), "--domain", dom, "--count", "57",
+                      "/rehab/arm/joint_states"},
+                     dir / "record_count.log");
   watchdog.watch(record.pid());
   watchdog.watch(bridge.pid());
+  watchdog.watch(record_count.pid());
   const auto end = SteadyClock::now() + 40s;
   while (seen.size() < 300 && SteadyClock::now() < end) std::this_thread::sleep_for(20ms);
   ASSERT_GE(seen.size(), 300u) << bridge.log() << record.log();
+  const auto count_rc = record_count.wait_for_exit(15s);
+  ASSERT_TRUE(count_rc.has_value()) << record_count.log();
+  EXPECT_EQ(*count_rc, 0) << record_count.log();
+  EXPECT_EQ(bag::BagReader(counted.string()).info().message_count, 57u) << record_count.log();
   record.signal(SIGINT);
   const auto rec_rc = record.wait_for_exit(15s);
   ASSERT_TRUE(rec_rc.has_value()) << record.log();
@@ -304,6 +293,48 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
       run_rehab("evaluate_no_leg", {"evaluate", "--leave-one-out", bag.string(), bag.string()}, dir);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("no /rehab/leg/joint_states samples"), std::string::npos) << out;
+  // A bag inside a folder input is an input of its own, never skipped: evaluate reads it (and refuses it
+  // for what it lacks) instead of finding "no trial file" in the folder.
+  fs::create_directories(dir / "nested");
+  fs::copy(bag, dir / "nested" / "inner");
+  std::tie(rc, out) = run_rehab(
+      "evaluate_nested", {"evaluate", "--leave-one-out", (dir / "nested").string(), bag.string()}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("no /rehab/leg/joint_states samples"), std::string::npos) << out;
+  // A killed recorder's bag (no metadata.yaml) is readable again after `rehab bag reindex`.
+  const fs::path unindexed = dir / "unindexed";
+  fs::copy(bag, unindexed);
+  fs::remove(unindexed / "metadata.yaml");
+  std::tie(rc, out) = run_rehab("info_unindexed", {"bag", "info", unindexed.string()}, dir);
+  EXPECT_EQ(rc, 2) << out;
+  std::tie(rc, out) = run_rehab("reindex", {"bag", "reindex", unindexed.string()}, dir);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("Reindexed " + unindexed.string() + ": " +
+                     std::to_string(recorded.info().message_count) + " messages, 1 topics"),
+            std::string::npos)
+      << out;
+  std::tie(rc, out) = run_rehab("info_reindexed", {"bag", "info", unindexed.string()}, dir);
+  EXPECT_EQ(rc, 0) << out;
+  // Timestamps too far apart to pace (or to subtract in 64 bits) are refused before anything is played.
+  const auto recorded_messages = bag::BagReader(bag.string()).messages();
+  ASSERT_FALSE(recorded_messages.empty());
+  const auto sample = recorded_messages.front().data;
+  for (const std::string name : {"far", "overflow"}) {
+    const fs::path b = dir / name;
+    {
+      bag::BagWriter w(b.string());
+      const auto id = w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "", 0, 0});
+      w.write(id, 0, sample);
+      w.write(id, 9'000'000'000'000'000'000, sample);
+    }
+    // The writer refuses such a span, so the overflowing bag is crafted in the database.
+    if (name == "overflow")
+      corrupt(b / "overflow_0.db3", "UPDATE messages SET timestamp = -9000000000000000000 WHERE id = 1;");
+    std::tie(rc, out) = run_rehab("play_" + name, {"play", b.string(), "--domain", dom}, dir, 20s);
+    EXPECT_EQ(rc, 2) << out;
+    EXPECT_EQ(out.find("Playing"), std::string::npos) << out;
+    EXPECT_NE(out.find(name == "far" ? "too far to play" : "overflow"), std::string::npos) << out;
+  }
   const fs::path foreign = dir / "foreign";
   {
     bag::BagWriter w(foreign.string());

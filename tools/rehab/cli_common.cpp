@@ -77,10 +77,23 @@ std::vector<std::string> expand_inputs(const std::vector<std::string>& paths) {
       files.push_back(p);
     } else if (fs::is_directory(p, ec)) {
       std::vector<std::string> found;
-      for (const auto& e : fs::recursive_directory_iterator(p, ec))
-        if (e.is_regular_file() && supported(e.path())) found.push_back(e.path().string());
+      fs::recursive_directory_iterator it(p, ec), end;
+      for (; !ec && it != end; it.increment(ec)) {
+        const fs::directory_entry& e = *it;
+        std::error_code dir_ec;
+        if (e.is_directory(dir_ec) && fs::is_regular_file(e.path() / "metadata.yaml", dir_ec)) {
+          // A bag among the trials: an input of its own (never walked into, never silently skipped).
+          require(is_bag(e.path().string()), e.path().string() + ": a bag folder (metadata.yaml) inside " +
+                                                 p +
+                                                 "; this rehab is built without DDS and cannot read bags");
+          found.push_back(e.path().string());
+          it.disable_recursion_pending();
+        } else if (e.is_regular_file() && supported(e.path())) {
+          found.push_back(e.path().string());
+        }
+      }
       require(!ec, p + ": cannot list the folder: " + ec.message());
-      require(!found.empty(), p + ": the folder holds no .c3d, .bvh, .amc or .csv file");
+      require(!found.empty(), p + ": the folder holds no .c3d, .bvh, .amc or .csv file and no bag");
       std::sort(found.begin(), found.end());
       files.insert(files.end(), found.begin(), found.end());
     } else {

@@ -1,14 +1,16 @@
-// `rehab record`, `rehab play` and `rehab bag info`: rosbag2-compatible SQLite3 bags of the rig's topics
-// (docs/CLI.md, layout in docs/FORMATS.md "Bags"), like `ros2 bag record|play|info`.
+// `rehab record`, `rehab play`, `rehab bag info` and `rehab bag reindex`: rosbag2-compatible SQLite3 bags of
+// the rig's topics (docs/CLI.md, layout in docs/FORMATS.md "Bags"), like `ros2 bag record|play|info|reindex`.
 //
 //   rehab record -o out/session --idle 3 /rehab/arm/joint_states /rehab/leg/joint_states /rehab/leg/setpoints
 //   rehab play out/session --rate 2 --min-subscribers 1
 //   rehab bag info out/session
+//   rehab bag reindex out/killed       # metadata.yaml again, from the .db3 (a killed recorder)
 //
 // record audits the sequence numbers of the sample streams (docs/TOPICS.md) and exits 4 when samples were
 // lost (unless --allow-loss); the bag is complete in every case, also after Ctrl-C.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -21,12 +23,12 @@
 #include <thread>
 
 #include "cmd_rig.hpp"
+#include "dds_cli.hpp"
 #include "rehab/bag/audit.hpp"
 #include "rehab/bag/bag.hpp"
 #include "rehab/bag/rig_bag.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/core/error.hpp"
-#include "dds_cli.hpp"
 
 namespace rehab::cli {
 namespace {
@@ -159,8 +161,13 @@ int run_record(const RecordOptions& o) {
   std::string why = "Ctrl-C";
   bool any_watched = false;
   auto last_watched = start;
+  std::uint64_t after_count = 0;  // arrived once --count messages were recorded: not recorded
   auto store = [&](std::deque<Received>&& batch) {
     for (Received& r : batch) {
+      if (o.count > 0 && writer.message_count() >= o.count) {
+        ++after_count;
+        continue;
+      }
       writer.write(ids[r.topic], r.timestamp_ns, r.cdr);
       audits[r.topic].add(rc::parse_seq_frame_id(r.frame_id));
       if (!idle_topic || r.topic == *idle_topic) {
@@ -203,8 +210,11 @@ int run_record(const RecordOptions& o) {
   for (const bag::SeqAudit& a : audits) lost = lost || a.lost_any();
   write_audit((fs::path(o.output) / "audit.yaml").string(), audits, lost);
   std::cout << "Stopped (" << why << ") after "
-            << seconds_text(std::chrono::duration<double>(SteadyClock::now() - start).count())
-            << " s. Sequence audit:\n";
+            << seconds_text(std::chrono::duration<double>(SteadyClock::now() - start).count()) << " s"
+            << (after_count > 0
+                    ? " (" + std::to_string(after_count) + " messages after the stop not recorded)"
+                    : "")
+            << ". Sequence audit:\n";
   for (const bag::SeqAudit& a : audits) std::cout << "  " << a.line() << "\n";
   std::cout << "Bag written to " << o.output << " (" << info.message_count << " messages, "
             << info.topics.size() << " topics; " << fs::path(info.db_file).filename().string()
@@ -218,6 +228,33 @@ int run_record(const RecordOptions& o) {
 }
 
 // ---- play ------------------------------------------------------------------------------------------------
+
+constexpr SteadyClock::duration kMinPass = std::chrono::milliseconds(10);  // shortest --loop pass
+constexpr double kMaxOffsetNs = 1e17;  // about 3 years of play: far beyond a session, far below int64
+
+// When each message is due after the start of a pass (timestamps are sorted), overflow-checked: a bag whose
+// timestamps overflow int64 differences, or whose span at `rate` exceeds kMaxOffsetNs, is refused up front.
+template <class Plan>
+std::vector<SteadyClock::duration> play_offsets(const Plan& plan, const std::string& db, double rate) {
+  std::vector<SteadyClock::duration> out;
+  out.reserve(plan.size());
+  if (plan.empty()) return out;
+  const std::int64_t t0 = plan.front().first->timestamp_ns;
+  for (const auto& [m, t] : plan) {
+    std::int64_t d = 0;
+    require(!__builtin_sub_overflow(m->timestamp_ns, t0, &d) && d >= 0,
+            db + ": " + t->info->name + " message at " + std::to_string(m->timestamp_ns) +
+                " ns: its distance from the first message (" + std::to_string(t0) +
+                " ns) is negative or overflows 64-bit nanoseconds");
+    const double scaled = static_cast<double>(d) / rate;
+    require(scaled <= kMaxOffsetNs, db + ": " + t->info->name + " message at " +
+                                        std::to_string(m->timestamp_ns) + " ns is " + std::to_string(d) +
+                                        " ns after the first: too far to play at x" + std::to_string(rate));
+    out.push_back(std::chrono::duration_cast<SteadyClock::duration>(
+        std::chrono::nanoseconds(static_cast<std::int64_t>(std::llround(scaled)))));
+  }
+  return out;
+}
 
 struct PlayOptions {
   DdsOptions dds;
@@ -275,6 +312,12 @@ void run_play(const PlayOptions& o) {
     plan[i].second->type->check(plan[i].first->data, reader.info().db_file + ": " +
                                                          plan[i].second->info->name + " message at " +
                                                          std::to_string(plan[i].first->timestamp_ns) + " ns");
+  const std::vector<SteadyClock::duration> due = play_offsets(plan, reader.info().db_file, o.rate);
+  // One pass lasts the bag's span plus one mean message period, at least kMinPass: --loop over a bag of a
+  // single timestamp paces itself instead of spinning.
+  const SteadyClock::duration span = due.empty() ? SteadyClock::duration::zero() : due.back();
+  const SteadyClock::duration pass = std::max<SteadyClock::duration>(
+      due.size() > 1 ? span + span / static_cast<long>(due.size() - 1) : span, kMinPass);
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
   participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play");
@@ -300,18 +343,24 @@ void run_play(const PlayOptions& o) {
 
   std::uint64_t sent = 0, failed = 0;
   const auto started = SteadyClock::now();
+  auto anchor = SteadyClock::now();
+  auto sleep_until = [&](SteadyClock::time_point when) {
+    while (SteadyClock::now() < when && !stop.stopped())
+      std::this_thread::sleep_for(
+          std::min<SteadyClock::duration>(when - SteadyClock::now(), std::chrono::milliseconds(20)));
+  };
+  bool first_pass = true;
   do {
     if (plan.empty()) break;
-    const std::int64_t t0 = plan.front().first->timestamp_ns;
-    const auto anchor = SteadyClock::now();
-    for (const auto& [m, t] : plan) {
+    if (!first_pass) {
+      anchor += pass;
+      sleep_until(anchor);
+    }
+    first_pass = false;
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      const auto& [m, t] = plan[i];
       if (stop.stopped()) break;
-      const auto due =
-          anchor + std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(
-                       static_cast<double>(m->timestamp_ns - t0) * 1e-9 / o.rate));
-      while (SteadyClock::now() < due && !stop.stopped())
-        std::this_thread::sleep_for(
-            std::min<SteadyClock::duration>(due - SteadyClock::now(), std::chrono::milliseconds(20)));
+      sleep_until(anchor + due[i]);
       if (stop.stopped()) break;
       if (t->publisher->publish(m->data, reader.info().db_file + ": " + t->info->name))
         ++sent;
@@ -396,12 +445,21 @@ void add_bag_commands(CLI::App& app) {
       ->check(CLI::Range(0.0, 1e6));
   play->callback([po] { with_dds_errors("rehab play", [&] { run_play(*po); }); });
 
-  auto* bagcmd = app.add_subcommand("bag", "Bags: info");
+  auto* bagcmd = app.add_subcommand("bag", "Bags: info, reindex");
   bagcmd->require_subcommand(1);
   auto* info = bagcmd->add_subcommand("info", "What a bag holds: topics, counts, duration, the record audit");
   auto dir = std::make_shared<std::string>();
   info->add_option("bag", *dir, "Bag folder")->required();
   info->callback([dir] { run_info(*dir); });
+  auto* reindex = bagcmd->add_subcommand(
+      "reindex", "Rebuild a bag's metadata.yaml from its .db3 file (as ros2 bag reindex; a killed recorder)");
+  auto rdir = std::make_shared<std::string>();
+  reindex->add_option("bag", *rdir, "Bag folder")->required();
+  reindex->callback([rdir] {
+    const bag::BagInfo i = bag::reindex(*rdir);
+    std::cout << "Reindexed " << *rdir << ": " << i.message_count << " messages, " << i.topics.size()
+              << " topics; " << (fs::path(*rdir) / "metadata.yaml").string() << " written\n";
+  });
 }
 
 }  // namespace rehab::cli

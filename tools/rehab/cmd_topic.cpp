@@ -23,17 +23,14 @@
 #include "cmd_rig.hpp"
 #include "dds_cli.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "rehab/bag/rig_bag.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
-#include "dds_cli.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
-#if __has_include("rehab_msgs/msg/CalibrationModelPubSubTypes.h")
-#include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
-#define REHAB_HAVE_CALIBRATION_MODEL 1
-#endif
 
 namespace rehab::cli {
 namespace {
@@ -138,7 +135,6 @@ std::string text(const rehab_msgs::msg::LifecycleCommand& m) {
   return o.str();
 }
 
-#ifdef REHAB_HAVE_CALIBRATION_MODEL
 std::string text(const rehab_msgs::msg::CalibrationModel& m) {
   std::ostringstream o;
   o << "header:\n"
@@ -147,7 +143,6 @@ std::string text(const rehab_msgs::msg::CalibrationModel& m) {
     << nest(m.yaml(), "  ", "  ");
   return o.str();
 }
-#endif
 
 // ---- the types `echo` and `hz` can read ----------------------------------------------------------------
 
@@ -183,21 +178,21 @@ KnownType known(const std::string& ros_name) {
           }};
 }
 
+struct KnownTypeTable {
+  std::vector<KnownType> types;
+  template <class Msg, class PubSubType>
+  void add(const std::string& ros_name) {
+    types.push_back(known<Msg, PubSubType>(ros_name));
+  }
+};
+
+// The rig's types (bag::for_each_rig_type, the one list shared with record and play).
 const std::vector<KnownType>& known_types() {
-  static const std::vector<KnownType> types{
-      known<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>(
-          "sensor_msgs/msg/JointState"),
-      known<trajectory_msgs::msg::JointTrajectory, trajectory_msgs::msg::JointTrajectoryPubSubType>(
-          "trajectory_msgs/msg/JointTrajectory"),
-      known<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>(
-          "diagnostic_msgs/msg/DiagnosticArray"),
-      known<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType>(
-          "rehab_msgs/msg/LifecycleCommand"),
-#ifdef REHAB_HAVE_CALIBRATION_MODEL
-      known<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType>(
-          "rehab_msgs/msg/CalibrationModel"),
-#endif
-  };
+  static const std::vector<KnownType> types = [] {
+    KnownTypeTable table;
+    bag::for_each_rig_type(table);
+    return table.types;
+  }();
   return types;
 }
 

@@ -303,6 +303,7 @@ void write_metadata_file(const BagInfo& info, const std::string& db_name) {
 namespace {
 
 YAML::Node field(const YAML::Node& map, const std::string& key, const std::string& where) {
+  require(map.IsMap(), where + ": '" + key + "' is not in a map");
   const YAML::Node n = map[key];
   require(n.IsDefined() && !n.IsNull(), where + ": missing field '" + key + "'");
   return n;
@@ -310,7 +311,6 @@ YAML::Node field(const YAML::Node& map, const std::string& key, const std::strin
 
 template <class T>
 T scalar(const YAML::Node& map, const std::string& key, const std::string& where) {
-  require(map.IsMap(), where + ": '" + key + "' is not in a map");
   const YAML::Node n = field(map, key, where);
   require(n.IsScalar(), where + ": field '" + key + "' is not a single value");
   try {
@@ -444,6 +444,7 @@ BagReader::BagReader(const std::string& dir) {
   } catch (const YAML::Exception& e) {
     throw InputError(where + ": not valid YAML: " + e.what());
   }
+  require(root.IsMap(), where + ": not a map with 'rosbag2_bagfile_information'");
   const YAML::Node bag = root["rosbag2_bagfile_information"];
   require(bag.IsMap(), where + ": no 'rosbag2_bagfile_information' map");
   const int version = scalar<int>(bag, "version", where);

@@ -382,6 +382,14 @@ TEST(Bag, MetadataIsCheckedAgainstTheDatabase) {
         << refused(dir);
   }
   {
+    const fs::path dir = small_bag("topic_scalar", 3);
+    edit(dir, [](YAML::Node& b) { b["topics_with_message_count"][0] = "oops"; });
+    EXPECT_NE(refused(dir).find("'topic_metadata' is not in a map"), std::string::npos) << refused(dir);
+    std::ofstream(dir / "metadata.yaml") << "just text\n";
+    EXPECT_NE(refused(dir).find("not a map with 'rosbag2_bagfile_information'"), std::string::npos)
+        << refused(dir);
+  }
+  {
     const fs::path dir = small_bag("compressed", 3);
     edit(dir, [](YAML::Node& b) { b["compression_format"] = YAML::Load("{zstd: 1}"); });
     EXPECT_NE(refused(dir).find("compressed bags are not supported"), std::string::npos) << refused(dir);
