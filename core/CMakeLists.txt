@@ -27,6 +27,6 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_core_tests unit
     SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp test/rate_filter_test.cpp
             test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
-            test/kmeans_test.cpp test/phase_estimator_test.cpp
+            test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp
     LIBS rehab::core)
 endif()

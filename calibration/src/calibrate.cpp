@@ -74,7 +74,8 @@ WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const st
     targets.row(i) << FourierSeries::fit(c.hip_curve, leg_order).coefficients().transpose(),
         FourierSeries::fit(c.knee_curve, leg_order).coefficients().transpose();
   }
-  return fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds, arm_order);
+  return fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds, arm_order,
+                         params.whole_cycle.max_neighbours);
 }
 
 // Replays the arm phase lock over a trial as the online mapper runs it (resync at every boundary, normalised

@@ -11,6 +11,8 @@
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/evaluation.hpp"
+#include "rehab/core/restoration.hpp"
+#include "rehab/core/whole_cycle.hpp"
 #include "rehab/io/load.hpp"
 
 namespace rehab {
@@ -112,6 +114,38 @@ INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mappe
                              if (c == '-') c = '_';
                            return name;
                          });
+
+// The default whole-cycle model blends in the nearest calibration cycles (weight chosen by its
+// cross-validation), and an arm it never saw plays those cycles' curve; asked to, it plays the mean curve.
+TEST(WholeCycleFallback, AnUnusualArmPlaysItsNearestCalibrationCycles) {
+  const auto model = model_on_normal_1_to_7();
+  ASSERT_TRUE(model->whole_cycle.has_neighbours());
+  EXPECT_GT(model->whole_cycle.neighbour_weight, 0.0);
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  const auto cycles = extract_cycles(trial, model->params, model->rate_bounds, /*with_leg=*/false);
+  ASSERT_FALSE(cycles.empty());
+  ArmCycle unusual = arm_cycle(cycles.front());
+  const double mean = unusual.shoulder_curve.mean();
+  unusual.shoulder_curve = (unusual.shoulder_curve.array() - mean) * 4.0 + mean;  // 4 x the swing
+  const Eigen::VectorXd u = whole_cycle_inputs(unusual.shoulder_curve, unusual.elbow_curve,
+                                               unusual.duration_s, model->whole_cycle.arm_order);
+  ASSERT_TRUE(model->whole_cycle.unusual(u));
+  const Eigen::VectorXd near = model->whole_cycle.neighbour_prediction(u);
+  const Eigen::Index half = near.size() / 2;
+
+  const RestoredCycle r = restore(*model, MapperMode::kWholeCycle, unusual);
+  EXPECT_TRUE(r.out_of_calibration);
+  EXPECT_EQ(r.curve.hip.coefficients(), near.head(half));
+  EXPECT_EQ(r.curve.knee.coefficients(), near.tail(half));
+  EXPECT_NE(r.curve.hip.coefficients(), model->mean_curve.hip.coefficients());
+
+  Model with_mean = *model;
+  with_mean.params.whole_cycle.neighbour_fallback = 0;
+  const RestoredCycle m = restore(with_mean, MapperMode::kWholeCycle, unusual);
+  EXPECT_TRUE(m.out_of_calibration);
+  EXPECT_EQ(m.curve.hip.coefficients(), model->mean_curve.hip.coefficients());
+  EXPECT_EQ(m.curve.knee.coefficients(), model->mean_curve.knee.coefficients());
+}
 
 TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
   const auto model = model_on_normal_1_to_7();

@@ -168,6 +168,7 @@ void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
     cs.cycle = mc.id;
     cs.t_begin_s = mc.span.t_begin;
     cs.duration_s = D;
+    cs.out_of_calibration = mc.restored.out_of_calibration;
 
     double hip_ss = 0.0, knee_ss = 0.0;
     double out_hip_peak_t = std::nan(""), out_hip_peak = -INFINITY;

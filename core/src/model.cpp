@@ -51,6 +51,19 @@ void validate(const Model& m) {
                         w.input_max.size() == w.weights.rows() && (w.input_scale.array() > 0).all() &&
                         w.weights.allFinite() && std::isfinite(w.distance_limit)),
           "model field whole_cycle: sizes must agree, scales be > 0 and numbers finite");
+  require(
+      w.calibration_z.rows() == w.calibration_targets.rows() &&
+          (w.calibration_z.rows() == 0 ||
+           (w.calibration_z.cols() == w.weights.rows() && w.calibration_targets.cols() == w.weights.cols() &&
+            w.calibration_z.allFinite() && w.calibration_targets.allFinite())),
+      "model field whole_cycle.neighbours: the stored cycles' inputs and targets must agree in number and "
+      "size"
+      " with the map and be finite");
+  require(
+      w.neighbours >= 0 && w.neighbour_weight >= 0.0 && w.neighbour_weight <= 1.0 &&
+          (w.neighbour_weight == 0.0 || w.calibration_z.rows() > 0),
+      "model field whole_cycle: neighbours must be >= 0, neighbour_weight in [0, 1], and a weight > 0 needs"
+      " stored cycles");
   bool map_ok = m.phase_map.size() == kPhaseMapPoints && m.phase_map.allFinite() && m.phase_map[0] == 0.0 &&
                 m.phase_map[kPhaseMapPoints - 1] == 1.0;
   for (Eigen::Index j = 1; map_ok && j < m.phase_map.size(); ++j)

@@ -88,6 +88,10 @@ void validate(const MethodParams& p) {
           "parameter whole_cycle.arm_fourier_order must be in [0, 10]");
   require(p.whole_cycle.cv_folds >= 2 && p.whole_cycle.cv_folds <= 50,
           "parameter whole_cycle.cv_folds must be in [2, 50]");
+  require(p.whole_cycle.max_neighbours >= 0 && p.whole_cycle.max_neighbours <= 32,
+          "parameter whole_cycle.max_neighbours must be in [0, 32]");
+  require(p.whole_cycle.neighbour_fallback == 0 || p.whole_cycle.neighbour_fallback == 1,
+          "parameter whole_cycle.neighbour_fallback must be 0 or 1");
   require_range(p.phase.rate_time_constant_s, 0.0, 1.0, "phase.rate_time_constant_s");
   require_range(p.phase.max_speed, 1.0, 10.0, "phase.max_speed");
   require(p.amplitude.adapt_cycles >= 0 && p.amplitude.adapt_cycles <= 100,

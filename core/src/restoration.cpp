@@ -65,7 +65,11 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
     if (model.whole_cycle.unusual(u)) {
       // Unusual arm (e.g. two arm swings per stride): play the mean curve at a pace calibration saw.
       r.out_of_calibration = true;
-      r.curve = model.mean_curve;
+      // Or, when asked, the calibration cycles whose arm came closest: a style seen in calibration that
+      // resembles this one is nearer than the pooled mean.
+      r.curve = model.params.whole_cycle.neighbour_fallback == 1 && model.whole_cycle.has_neighbours()
+                    ? split_coefficients(model.whole_cycle.neighbour_prediction(u))
+                    : model.mean_curve;
       r.period_s = std::clamp(arm.duration_s, model.mean_cycle_s - 3.0 * model.std_cycle_s,
                               model.mean_cycle_s + 3.0 * model.std_cycle_s);
       return r;

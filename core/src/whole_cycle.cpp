@@ -21,10 +21,43 @@ Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const 
   return u;
 }
 
+Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                             const Eigen::VectorXd& query, int k) {
+  const Eigen::VectorXd d2 = (z.rowwise() - query.transpose()).rowwise().squaredNorm();
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(z.rows()));
+  for (Eigen::Index i = 0; i < z.rows(); ++i) order[static_cast<std::size_t>(i)] = i;
+  const auto count = static_cast<std::size_t>(std::clamp<Eigen::Index>(k, 1, z.rows()));
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count), order.end(),
+                    [&](Eigen::Index a, Eigen::Index b) { return d2[a] < d2[b]; });
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(targets.cols());
+  double total = 0.0;
+  for (std::size_t j = 0; j < count; ++j) {
+    // The floor keeps an exact match finite; it then dominates, as it should.
+    const double w = 1.0 / std::max(std::sqrt(d2[order[j]]), 1e-9);
+    sum += w * targets.row(order[j]).transpose();
+    total += w;
+  }
+  return sum / total;
+}
+
+namespace {
+
+Eigen::VectorXd standardised_clamped(const WholeCycleMap& m, const Eigen::VectorXd& inputs) {
+  const Eigen::VectorXd clamped = inputs.cwiseMax(m.input_min).cwiseMin(m.input_max);
+  return (clamped - m.input_mean).cwiseQuotient(m.input_scale);
+}
+
+}  // namespace
+
+Eigen::VectorXd WholeCycleMap::neighbour_prediction(const Eigen::VectorXd& inputs) const {
+  require(has_neighbours(), "whole-cycle mapping: no calibration cycles stored for the neighbour prediction");
+  return nearest_mean(calibration_z, calibration_targets, standardised_clamped(*this, inputs), neighbours);
+}
+
 Eigen::VectorXd WholeCycleMap::predict(const Eigen::VectorXd& inputs) const {
-  const Eigen::VectorXd clamped = inputs.cwiseMax(input_min).cwiseMin(input_max);
-  const Eigen::VectorXd z = (clamped - input_mean).cwiseQuotient(input_scale);
-  return output_mean + weights.transpose() * z;
+  const Eigen::VectorXd ridge = output_mean + weights.transpose() * standardised_clamped(*this, inputs);
+  if (neighbour_weight <= 0.0 || !has_neighbours()) return ridge;
+  return (1.0 - neighbour_weight) * ridge + neighbour_weight * neighbour_prediction(inputs);
 }
 
 double WholeCycleMap::distance(const Eigen::VectorXd& inputs) const {
@@ -94,7 +127,7 @@ Eigen::MatrixXd rows(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>& 
 }  // namespace
 
 WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
-                              const std::vector<int>& groups, int folds, int arm_order) {
+                              const std::vector<int>& groups, int folds, int arm_order, int max_neighbours) {
   const Eigen::Index m = inputs.rows();
   require(m >= 4 && targets.rows() == m && static_cast<Eigen::Index>(groups.size()) == m,
           "whole-cycle mapping: need at least 4 cycles with inputs, targets and groups of equal length");
@@ -112,7 +145,16 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
 
   std::vector<double> grid;
   for (int e = -12; e <= 16; ++e) grid.push_back(std::pow(10.0, e / 4.0));  // 1e-3 .. 1e4
-  std::vector<double> sse(grid.size(), 0.0);
+  // k for the neighbour blend: roughly geometric, up to max_neighbours; the blend weight in steps of 0.1.
+  std::vector<int> ks;
+  for (int k : {1, 2, 3, 4, 6, 8, 12, 16, 24, 32})
+    if (k <= max_neighbours) ks.push_back(k);
+  std::vector<double> blends{0.0};
+  if (!ks.empty())
+    for (int b = 1; b <= 10; ++b) blends.push_back(b / 10.0);
+  const std::size_t nk = std::max<std::size_t>(ks.size(), 1), nb = blends.size();
+  const auto at = [&](std::size_t l, std::size_t k, std::size_t b) { return (l * nk + k) * nb + b; };
+  std::vector<double> sse(grid.size() * nk * nb, 0.0);
   for (int f = 0; f < folds; ++f) {
     std::vector<Eigen::Index> train, test;
     for (Eigen::Index i = 0; i < m; ++i) (fold_of[i] == f ? test : train).push_back(i);
@@ -124,12 +166,23 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
     const Eigen::MatrixXd zte =
         (rows(inputs, test).rowwise() - s.mean.transpose()).array().rowwise() / s.scale.transpose().array();
     const Eigen::MatrixXd yte = rows(targets, test).rowwise() - ymean.transpose();
+    std::vector<Eigen::MatrixXd> near(ks.size(), Eigen::MatrixXd(zte.rows(), yte.cols()));
+    for (std::size_t k = 0; k < ks.size(); ++k)
+      for (Eigen::Index i = 0; i < zte.rows(); ++i)
+        near[k].row(i) = (nearest_mean(s.z, ytr, zte.row(i).transpose(), ks[k]) - ymean).transpose();
     for (std::size_t l = 0; l < grid.size(); ++l) {
-      const Eigen::MatrixXd err = yte - zte * path.weights(grid[l]);
-      sse[l] += (err.array().square().rowwise() * w.transpose().array()).sum();
+      const Eigen::MatrixXd ridge = zte * path.weights(grid[l]);
+      for (std::size_t k = 0; k < nk; ++k)
+        for (std::size_t b = 0; b < nb; ++b) {
+          const Eigen::MatrixXd err =
+              yte - (b == 0 ? ridge : (1.0 - blends[b]) * ridge + blends[b] * near[k]);
+          sse[at(l, k, b)] += (err.array().square().rowwise() * w.transpose().array()).sum();
+        }
     }
   }
+  // Ties keep the first: the smallest lambda, k and blend weight (ridge alone before any neighbours).
   const auto best = static_cast<std::size_t>(std::min_element(sse.begin(), sse.end()) - sse.begin());
+  const std::size_t best_l = best / (nk * nb), best_k = (best / nb) % nk, best_b = best % nb;
 
   WholeCycleMap map;
   map.arm_order = arm_order;
@@ -139,9 +192,15 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
   map.input_min = inputs.colwise().minCoeff().transpose();
   map.input_max = inputs.colwise().maxCoeff().transpose();
   map.output_mean = targets.colwise().mean().transpose();
-  map.lambda = grid[best];
+  map.lambda = grid[best_l];
   map.cv_rmse_deg = std::sqrt(sse[best] / static_cast<double>(m));
   map.weights = RidgePath(s.z, targets.rowwise() - map.output_mean.transpose()).weights(map.lambda);
+  if (!ks.empty()) {  // stored even at weight 0: the out-of-calibration fallback may use the neighbours
+    map.neighbours = ks[best_k];
+    map.neighbour_weight = blends[best_b];
+    map.calibration_z = s.z;
+    map.calibration_targets = targets;
+  }
   double largest = 0.0;
   for (Eigen::Index i = 0; i < m; ++i) largest = std::max(largest, map.distance(inputs.row(i).transpose()));
   map.distance_limit = 1.5 * largest;

@@ -150,6 +150,12 @@ std::string model_to_yaml(const Model& m) {
   os << "  output_mean: " << list(w.output_mean) << "\n";
   os << "  weights:";  // one row per input
   matrix(os, "    ", w.weights);
+  os << "  neighbours: " << w.neighbours << "\n";
+  os << "  neighbour_weight: " << num(w.neighbour_weight) << "\n";
+  os << "  calibration_inputs:";  // one row per calibration cycle, standardised
+  matrix(os, "    ", w.calibration_z);
+  os << "  calibration_targets:";
+  matrix(os, "    ", w.calibration_targets);
   os << "phase:\n  map: " << list(m.phase_map) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
@@ -352,6 +358,13 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       r.vector(r.child(wc, "output_mean", "whole_cycle.output_mean"), "whole_cycle.output_mean", n_outputs);
   w.weights =
       r.matrix(r.child(wc, "weights", "whole_cycle.weights"), "whole_cycle.weights", n_outputs, n_inputs);
+  w.neighbours = r.scalar<int>(r.child(wc, "neighbours", "whole_cycle.neighbours"), "whole_cycle.neighbours");
+  w.neighbour_weight = r.scalar<double>(r.child(wc, "neighbour_weight", "whole_cycle.neighbour_weight"),
+                                        "whole_cycle.neighbour_weight");
+  w.calibration_z = r.matrix(r.child(wc, "calibration_inputs", "whole_cycle.calibration_inputs"),
+                             "whole_cycle.calibration_inputs", n_inputs);
+  w.calibration_targets = r.matrix(r.child(wc, "calibration_targets", "whole_cycle.calibration_targets"),
+                                   "whole_cycle.calibration_targets", n_outputs, w.calibration_z.rows());
 
   m.phase_map =
       r.vector(r.child(r.child(root, "phase", "phase"), "map", "phase.map"), "phase.map", kPhaseMapPoints);

@@ -49,6 +49,11 @@ TEST(ModelYaml, RoundTripIsExact) {
   EXPECT_EQ(back.params.phase.max_speed, m.params.phase.max_speed);
   EXPECT_EQ(back.params.amplitude.adapt_cycles, m.params.amplitude.adapt_cycles);
   EXPECT_EQ(back.phase_map, m.phase_map);
+  ASSERT_TRUE(m.whole_cycle.has_neighbours());  // the neighbour blend's cycles are part of the model
+  EXPECT_EQ(back.whole_cycle.neighbours, m.whole_cycle.neighbours);
+  EXPECT_EQ(back.whole_cycle.neighbour_weight, m.whole_cycle.neighbour_weight);
+  EXPECT_EQ(back.whole_cycle.calibration_z, m.whole_cycle.calibration_z);
+  EXPECT_EQ(back.whole_cycle.calibration_targets, m.whole_cycle.calibration_targets);
   EXPECT_NE(m.phase_map, identity_phase_map());  // learned from the calibration arm, not the default
   EXPECT_EQ(back.provenance.command, m.provenance.command);
   EXPECT_EQ(back.provenance.inputs.at(0).cycles_rejected, 1);
@@ -92,6 +97,9 @@ TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   expect_error(replaced(good, "  b: [", "  b: [1, "), "linear_map.b");        // 5 numbers instead of 4
   expect_error(replaced(good, "  map: [0, ", "  map: [0.5, "), "phase.map");  // must start at 0
   expect_error(replaced(good, "adapt_cycles: 0", "adapt_cycles: -1"), "amplitude.adapt_cycles");
+  expect_error(replaced(good, "  neighbour_weight: ", "  neighbour_weight: 1"), "whole_cycle");  // > 1
+  expect_error(good.substr(0, good.find("  calibration_targets:")) + "  calibration_targets: []\n",
+               "field whole_cycle.calibration_targets: expected");
   expect_error("{ [ unbalanced", "not valid YAML");
   expect_error("just a string", "mapping");
   std::string binary(256, '\0');

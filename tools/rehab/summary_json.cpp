@@ -64,7 +64,8 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
                         {"phase_error_pct", number(c.phase_error_pct)},
                         {"arm_leg_original_s", number(c.arm_leg_original_s)},
                         {"arm_leg_output_s", number(c.arm_leg_output_s)},
-                        {"samples", c.samples}});
+                        {"samples", c.samples},
+                        {"out_of_calibration", c.out_of_calibration}});
     }
     j["per_cycle"] = cycles;
   }

@@ -74,6 +74,7 @@ struct CycleScore {
   double arm_leg_original_s = 0.0;
   double arm_leg_output_s = 0.0;  // NaN when the next arm cycle did not close
   std::size_t samples = 0;
+  bool out_of_calibration = false;  // its arm was unusual: the fallback curve was played
 };
 
 struct Summary {

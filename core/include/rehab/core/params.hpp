@@ -80,6 +80,11 @@ struct CalibrationParams {
 struct WholeCycleParams {
   int arm_fourier_order = 4;  // harmonics of each time-normalised arm curve used as inputs
   int cv_folds = 5;           // ridge strength chosen by k-fold cross-validation over calibration trials
+  // Largest k tried for blending the ridge with the k nearest calibration cycles (k and the blend weight are
+  // chosen by the same cross-validation; 0 = ridge alone).
+  int max_neighbours = 16;
+  // 1: an out-of-calibration cycle plays the k nearest calibration cycles' curve instead of the mean curve.
+  int neighbour_fallback = 1;
 };
 
 struct PhaseParams {
@@ -143,6 +148,8 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("calibration.min_cycles", p.calibration.min_cycles);
   visit("whole_cycle.arm_fourier_order", p.whole_cycle.arm_fourier_order);
   visit("whole_cycle.cv_folds", p.whole_cycle.cv_folds);
+  visit("whole_cycle.max_neighbours", p.whole_cycle.max_neighbours);
+  visit("whole_cycle.neighbour_fallback", p.whole_cycle.neighbour_fallback);
   visit("phase.rate_time_constant_s", p.phase.rate_time_constant_s);
   visit("phase.max_speed", p.phase.max_speed);
   visit("amplitude.adapt_cycles", p.amplitude.adapt_cycles);

@@ -1,10 +1,13 @@
 // Whole-cycle mapping: the information the four extremes throw away. Inputs are the time-normalised shoulder
 // and elbow curves of an arm cycle (their Fourier coefficients) and the cycle's duration; outputs are the leg
 // curve's Fourier coefficients (hip, then knee). Ridge regression on standardised inputs, its strength chosen
-// by cross-validation over calibration trials (folds never split a trial).
+// by cross-validation over calibration trials (folds never split a trial). The ridge prediction can be
+// blended with the leg curves of the k nearest calibration cycles (inverse-distance weighted, standardised
+// inputs): k and the blend weight are chosen by the same grouped cross-validation, jointly with the ridge
+// strength, so a weight of 0 (ridge alone) is kept unless the neighbours predict held-out trials better.
 //
 //   Eigen::VectorXd u = rehab::whole_cycle_inputs(shoulder_curve, elbow_curve, duration_s, 4);
-//   rehab::WholeCycleMap map = rehab::fit_whole_cycle(U, Y, trial_of_row, 5, 4);
+//   rehab::WholeCycleMap map = rehab::fit_whole_cycle(U, Y, trial_of_row, 5, 4, 16);
 //   Eigen::VectorXd leg_coefficients = map.predict(u);
 //   bool unusual = map.unusual(u);       // outside what calibration saw: do not map it
 #pragma once
@@ -26,11 +29,22 @@ struct WholeCycleMap {
   Eigen::VectorXd input_max;
   double distance_limit =
       0.0;  // 1.5 x the largest calibration shape distance(); beyond it a cycle is unusual
+  // Neighbour blend, chosen by cross-validation: prediction = (1 - neighbour_weight) x ridge +
+  // neighbour_weight x the inverse-distance-weighted mean target of the `neighbours` nearest calibration
+  // cycles. neighbour_weight = 0 (and no stored cycles) is the ridge alone.
+  int neighbours = 0;
+  double neighbour_weight = 0.0;
+  Eigen::MatrixXd calibration_z;        // cycles x inputs: standardised calibration inputs
+  Eigen::MatrixXd calibration_targets;  // cycles x outputs
 
   bool empty() const { return weights.size() == 0; }
   // Inputs are first clamped to the calibration range, so a slower or larger swing than calibration saw
   // gives the nearest calibrated leg shape, never an extrapolated one.
   Eigen::VectorXd predict(const Eigen::VectorXd& inputs) const;
+  // The inverse-distance-weighted mean target of the `neighbours` nearest calibration cycles (clamped,
+  // standardised inputs). Requires stored calibration cycles.
+  Eigen::VectorXd neighbour_prediction(const Eigen::VectorXd& inputs) const;
+  bool has_neighbours() const { return neighbours > 0 && calibration_z.rows() > 0; }
   // Root-mean-square of the standardised arm-shape inputs (duration excluded: pace is allowed to change).
   double distance(const Eigen::VectorXd& inputs) const;
   // An arm pattern calibration never saw: a shape beyond distance_limit, or a cycle shorter than 0.75 x the
@@ -44,8 +58,13 @@ Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const 
 
 // Rows of `inputs` and `targets` are cycles; `groups[i]` is the trial of row i. Outputs whose columns hold
 // Fourier coefficients of two joints are weighted as the curve RMSE they produce (a0: 1, others: 1/2).
+// `max_neighbours` bounds the k tried for the neighbour blend (0: ridge alone, no cycles stored).
 // Throws InputError with fewer than 4 rows.
 WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
-                              const std::vector<int>& groups, int folds, int arm_order);
+                              const std::vector<int>& groups, int folds, int arm_order, int max_neighbours);
+
+// Inverse-distance-weighted mean of the rows of `targets` belonging to the k rows of `z` nearest to `query`.
+Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                             const Eigen::VectorXd& query, int k);
 
 }  // namespace rehab

@@ -1,0 +1,87 @@
+// The whole-cycle map's neighbour blend: chosen by grouped cross-validation, kept out where the ridge is
+// right, taken where the arm-to-leg relation is not linear.
+#include "rehab/core/whole_cycle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace rehab {
+namespace {
+
+// Rows: 4 shape inputs in [-1, 1] and a duration near 1 s; targets: two "joints" of 3 columns each.
+struct Data {
+  Eigen::MatrixXd inputs, targets;
+  std::vector<int> groups;
+};
+
+template <typename F>
+Data planted(int rows, int groups, unsigned seed, F&& target_of) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  Data d{Eigen::MatrixXd(rows, 5), Eigen::MatrixXd(rows, 6), {}};
+  for (int i = 0; i < rows; ++i) {
+    for (int c = 0; c < 4; ++c) d.inputs(i, c) = u(rng);
+    d.inputs(i, 4) = 1.0 + 0.1 * u(rng);
+    const Eigen::VectorXd y = target_of(Eigen::VectorXd(d.inputs.row(i).transpose()));
+    for (int c = 0; c < 6; ++c) d.targets(i, c) = y[c] + noise(rng);
+    d.groups.push_back(i % groups);
+  }
+  return d;
+}
+
+double rmse_on(const WholeCycleMap& map, const Data& d) {
+  double ss = 0.0;
+  for (Eigen::Index i = 0; i < d.inputs.rows(); ++i)
+    ss += (map.predict(d.inputs.row(i).transpose()) - d.targets.row(i).transpose()).squaredNorm();
+  return std::sqrt(ss / static_cast<double>(d.targets.size()));
+}
+
+Eigen::VectorXd linear_target(const Eigen::VectorXd& x) {
+  Eigen::VectorXd y(6);
+  y << 3.0 * x[0] - x[1], 2.0 * x[2], x[3] + x[0], -x[1], 4.0 * x[3], x[2] - x[0];
+  return y;
+}
+
+Eigen::VectorXd folded_target(const Eigen::VectorXd& x) {  // even in every input: no linear trend at all
+  Eigen::VectorXd y(6);
+  y << 5.0 * std::abs(x[0]), 4.0 * x[1] * x[1], 3.0 * std::abs(x[2]), 5.0 * std::abs(x[1]), 2.0 * x[3] * x[3],
+      4.0 * std::abs(x[0] * x[2]);
+  return y;
+}
+
+TEST(WholeCycleMap, NeighboursStayOutWhereTheRelationIsLinear) {
+  const Data train = planted(240, 24, 1, linear_target), test = planted(100, 10, 2, linear_target);
+  const WholeCycleMap map = fit_whole_cycle(train.inputs, train.targets, train.groups, 5, 4, 16);
+  EXPECT_TRUE(map.has_neighbours());
+  EXPECT_LE(map.neighbour_weight, 0.1);
+  EXPECT_LT(rmse_on(map, test), 0.1);  // about the noise
+}
+
+TEST(WholeCycleMap, NeighboursAreTakenWhereTheRelationIsNotLinear) {
+  const Data train = planted(400, 40, 3, folded_target), test = planted(100, 10, 4, folded_target);
+  const WholeCycleMap ridge = fit_whole_cycle(train.inputs, train.targets, train.groups, 5, 4, 0);
+  const WholeCycleMap blend = fit_whole_cycle(train.inputs, train.targets, train.groups, 5, 4, 16);
+  EXPECT_FALSE(ridge.has_neighbours());
+  EXPECT_EQ(ridge.neighbour_weight, 0.0);
+  EXPECT_GE(blend.neighbour_weight, 0.5);
+  EXPECT_LT(blend.cv_rmse_deg, ridge.cv_rmse_deg);
+  EXPECT_LT(rmse_on(blend, test), 0.7 * rmse_on(ridge, test));
+}
+
+TEST(WholeCycleMap, NearestMeanIsInverseDistanceWeighted) {
+  Eigen::MatrixXd z(3, 2), y(3, 2);
+  z << 0, 0, 1, 0, 3, 0;
+  y << 10, 0, 20, 2, 90, 9;
+  const Eigen::Vector2d at_first(0, 0), between(0.25, 0);
+  EXPECT_NEAR(nearest_mean(z, y, at_first, 2)[0], 10.0, 1e-6);  // an exact match dominates
+  // distances 0.25 and 0.75: weights 4 and 4/3, so (4 * 10 + 4/3 * 20) / (16/3) = 12.5
+  EXPECT_NEAR(nearest_mean(z, y, between, 2)[0], 12.5, 1e-12);
+  EXPECT_NEAR(nearest_mean(z, y, between, 1)[1], 0.0, 1e-12);
+  EXPECT_NEAR(nearest_mean(z, y, between, 99)[0], nearest_mean(z, y, between, 3)[0], 1e-12);  // k clamped
+}
+
+}  // namespace
+}  // namespace rehab
