@@ -64,18 +64,26 @@ WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const st
   const int arm_order = params.whole_cycle.arm_fourier_order;
   const int leg_order = params.reference.fourier_order;
   const auto m = static_cast<Eigen::Index>(used.size());
-  Eigen::MatrixXd inputs, targets(m, 2 * (2 * leg_order + 1));
-  for (Eigen::Index i = 0; i < m; ++i) {
-    const CycleRecord& c = used[i];
-    const Eigen::VectorXd u =
-        whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order);
-    if (i == 0) inputs.resize(m, u.size());
-    inputs.row(i) = u.transpose();
-    targets.row(i) << FourierSeries::fit(c.hip_curve, leg_order).coefficients().transpose(),
-        FourierSeries::fit(c.knee_curve, leg_order).coefficients().transpose();
+  Eigen::MatrixXd targets(m, 2 * (2 * leg_order + 1));
+  for (Eigen::Index i = 0; i < m; ++i)
+    targets.row(i) << FourierSeries::fit(used[i].hip_curve, leg_order).coefficients().transpose(),
+        FourierSeries::fit(used[i].knee_curve, leg_order).coefficients().transpose();
+  // Both input forms, raw and range-normalised; the one with the lower cross-validated error is kept.
+  WholeCycleMap best;
+  for (bool range_normalised : {false, true}) {
+    Eigen::MatrixXd inputs(m, whole_cycle_input_count(arm_order, range_normalised));
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const CycleRecord& c = used[i];
+      inputs.row(i) =
+          whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order, range_normalised)
+              .transpose();
+    }
+    WholeCycleMap map = fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds,
+                                        arm_order, params.whole_cycle.max_neighbours);
+    map.range_normalised = range_normalised;
+    if (best.empty() || map.cv_rmse_deg < best.cv_rmse_deg) best = std::move(map);
   }
-  return fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds, arm_order,
-                         params.whole_cycle.max_neighbours);
+  return best;
 }
 
 // Replays the arm phase lock over a trial as the online mapper runs it (resync at every boundary, normalised

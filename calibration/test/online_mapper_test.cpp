@@ -127,8 +127,9 @@ TEST(WholeCycleFallback, AnUnusualArmPlaysItsNearestCalibrationCycles) {
   ArmCycle unusual = arm_cycle(cycles.front());
   const double mean = unusual.shoulder_curve.mean();
   unusual.shoulder_curve = (unusual.shoulder_curve.array() - mean) * 4.0 + mean;  // 4 x the swing
-  const Eigen::VectorXd u = whole_cycle_inputs(unusual.shoulder_curve, unusual.elbow_curve,
-                                               unusual.duration_s, model->whole_cycle.arm_order);
+  const Eigen::VectorXd u =
+      whole_cycle_inputs(unusual.shoulder_curve, unusual.elbow_curve, unusual.duration_s,
+                         model->whole_cycle.arm_order, model->whole_cycle.range_normalised);
   ASSERT_TRUE(model->whole_cycle.unusual(u));
   const Eigen::VectorXd near = model->whole_cycle.neighbour_prediction(u);
   const Eigen::Index half = near.size() / 2;

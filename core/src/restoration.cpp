@@ -61,7 +61,8 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
   if (mode != MapperMode::kPaper && mode != MapperMode::kBaseline && !model.whole_cycle.empty() &&
       arm.shoulder_curve.size() > 0) {
     const Eigen::VectorXd u =
-        whole_cycle_inputs(arm.shoulder_curve, arm.elbow_curve, arm.duration_s, model.whole_cycle.arm_order);
+        whole_cycle_inputs(arm.shoulder_curve, arm.elbow_curve, arm.duration_s, model.whole_cycle.arm_order,
+                           model.whole_cycle.range_normalised);
     if (model.whole_cycle.unusual(u)) {
       // Unusual arm (e.g. two arm swings per stride): play the mean curve at a pace calibration saw.
       r.out_of_calibration = true;

@@ -13,11 +13,21 @@
 namespace rehab {
 
 Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const Eigen::VectorXd& elbow_curve,
-                                   double duration_s, int arm_order) {
-  const Eigen::VectorXd s = FourierSeries::fit(shoulder_curve, arm_order).coefficients();
-  const Eigen::VectorXd e = FourierSeries::fit(elbow_curve, arm_order).coefficients();
-  Eigen::VectorXd u(s.size() + e.size() + 1);
-  u << s, e, duration_s;
+                                   double duration_s, int arm_order, bool range_normalised) {
+  Eigen::VectorXd s = FourierSeries::fit(shoulder_curve, arm_order).coefficients();
+  Eigen::VectorXd e = FourierSeries::fit(elbow_curve, arm_order).coefficients();
+  if (!range_normalised) {
+    Eigen::VectorXd u(s.size() + e.size() + 1);
+    u << s, e, duration_s;
+    return u;
+  }
+  // Shape apart from size: the harmonics over the curve's range, the ranges as inputs of their own.
+  const double rs = std::max(shoulder_curve.maxCoeff() - shoulder_curve.minCoeff(), 1e-6);
+  const double re = std::max(elbow_curve.maxCoeff() - elbow_curve.minCoeff(), 1e-6);
+  s.tail(s.size() - 1) /= rs;
+  e.tail(e.size() - 1) /= re;
+  Eigen::VectorXd u(s.size() + e.size() + 3);
+  u << s, e, rs, re, duration_s;
   return u;
 }
 

@@ -83,5 +83,25 @@ TEST(WholeCycleMap, NearestMeanIsInverseDistanceWeighted) {
   EXPECT_NEAR(nearest_mean(z, y, between, 99)[0], nearest_mean(z, y, between, 3)[0], 1e-12);  // k clamped
 }
 
+TEST(WholeCycleInputs, RangeNormalisedHarmonicsIgnoreTheSwingSize) {
+  Eigen::VectorXd shoulder(100), elbow(100);
+  for (int j = 0; j < 100; ++j) {
+    const double t = 2.0 * M_PI * j / 100.0;
+    shoulder[j] = 10.0 + 20.0 * std::sin(t) + 3.0 * std::cos(2.0 * t);
+    elbow[j] = 40.0 + 15.0 * std::sin(t + 0.5);
+  }
+  const Eigen::VectorXd wider = (shoulder.array() - 10.0) * 2.0 + 10.0;  // twice the swing, same mean
+  const Eigen::VectorXd raw = whole_cycle_inputs(shoulder, elbow, 1.1, 4, false);
+  const Eigen::VectorXd a = whole_cycle_inputs(shoulder, elbow, 1.1, 4, true);
+  const Eigen::VectorXd b = whole_cycle_inputs(wider, elbow, 1.1, 4, true);
+  EXPECT_EQ(raw.size(), whole_cycle_input_count(4, false));
+  ASSERT_EQ(a.size(), whole_cycle_input_count(4, true));
+  EXPECT_NEAR(a[0], 10.0, 1e-9);                                               // the mean level stays
+  EXPECT_LT((a.segment(1, 8) - b.segment(1, 8)).cwiseAbs().maxCoeff(), 1e-9);  // shoulder harmonics
+  EXPECT_NEAR(b[18] / a[18], 2.0, 1e-9);  // the shoulder range is an input of its own
+  EXPECT_EQ(a[19], b[19]);                // elbow range
+  EXPECT_EQ(a[20], 1.1);                  // the duration stays last
+}
+
 }  // namespace
 }  // namespace rehab

@@ -140,6 +140,7 @@ std::string model_to_yaml(const Model& m) {
   const WholeCycleMap& w = m.whole_cycle;
   os << "whole_cycle:\n";
   os << "  arm_fourier_order: " << w.arm_order << "\n";
+  os << "  range_normalised: " << (w.range_normalised ? "true" : "false") << "\n";
   os << "  lambda: " << num(w.lambda) << "\n";
   os << "  cv_rmse_deg: " << num(w.cv_rmse_deg) << "\n";
   os << "  distance_limit: " << num(w.distance_limit) << "\n";
@@ -344,7 +345,9 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       r.scalar<double>(r.child(wc, "cv_rmse_deg", "whole_cycle.cv_rmse_deg"), "whole_cycle.cv_rmse_deg");
   w.distance_limit = r.scalar<double>(r.child(wc, "distance_limit", "whole_cycle.distance_limit"),
                                       "whole_cycle.distance_limit");
-  const long n_inputs = 2 * (2 * static_cast<long>(w.arm_order) + 1) + 1;
+  w.range_normalised = r.scalar<bool>(r.child(wc, "range_normalised", "whole_cycle.range_normalised"),
+                                      "whole_cycle.range_normalised");
+  const long n_inputs = whole_cycle_input_count(w.arm_order, w.range_normalised);
   const long n_outputs = 2 * (2 * static_cast<long>(m.params.reference.fourier_order) + 1);
   w.input_mean =
       r.vector(r.child(wc, "input_mean", "whole_cycle.input_mean"), "whole_cycle.input_mean", n_inputs);

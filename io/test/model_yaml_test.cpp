@@ -50,6 +50,7 @@ TEST(ModelYaml, RoundTripIsExact) {
   EXPECT_EQ(back.params.amplitude.adapt_cycles, m.params.amplitude.adapt_cycles);
   EXPECT_EQ(back.phase_map, m.phase_map);
   ASSERT_TRUE(m.whole_cycle.has_neighbours());  // the neighbour blend's cycles are part of the model
+  EXPECT_EQ(back.whole_cycle.range_normalised, m.whole_cycle.range_normalised);
   EXPECT_EQ(back.whole_cycle.neighbours, m.whole_cycle.neighbours);
   EXPECT_EQ(back.whole_cycle.neighbour_weight, m.whole_cycle.neighbour_weight);
   EXPECT_EQ(back.whole_cycle.calibration_z, m.whole_cycle.calibration_z);
@@ -100,6 +101,8 @@ TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   expect_error(replaced(good, "  neighbour_weight: ", "  neighbour_weight: 1"), "whole_cycle");  // > 1
   expect_error(good.substr(0, good.find("  calibration_targets:")) + "  calibration_targets: []\n",
                "field whole_cycle.calibration_targets: expected");
+  expect_error(replaced(good, "range_normalised: false", "range_normalised: maybe"),
+               "whole_cycle.range_normalised");
   expect_error("{ [ unbalanced", "not valid YAML");
   expect_error("just a string", "mapping");
   std::string binary(256, '\0');

@@ -6,7 +6,7 @@
 // inputs): k and the blend weight are chosen by the same grouped cross-validation, jointly with the ridge
 // strength, so a weight of 0 (ridge alone) is kept unless the neighbours predict held-out trials better.
 //
-//   Eigen::VectorXd u = rehab::whole_cycle_inputs(shoulder_curve, elbow_curve, duration_s, 4);
+//   Eigen::VectorXd u = rehab::whole_cycle_inputs(shoulder_curve, elbow_curve, duration_s, 4, false);
 //   rehab::WholeCycleMap map = rehab::fit_whole_cycle(U, Y, trial_of_row, 5, 4, 16);
 //   Eigen::VectorXd leg_coefficients = map.predict(u);
 //   bool unusual = map.unusual(u);       // outside what calibration saw: do not map it
@@ -19,13 +19,14 @@ namespace rehab {
 
 struct WholeCycleMap {
   int arm_order = 0;
-  Eigen::VectorXd input_mean;   // per input
-  Eigen::VectorXd input_scale;  // per input (standard deviation; 1 where an input never varied)
-  Eigen::VectorXd output_mean;  // per output
-  Eigen::MatrixXd weights;      // inputs x outputs, on standardised inputs
-  double lambda = 0.0;          // ridge strength chosen by cross-validation
-  double cv_rmse_deg = 0.0;     // cross-validated leg-curve RMSE at lambda (hip and knee pooled)
-  Eigen::VectorXd input_min;    // calibration range of each input: predictions never extrapolate past it
+  bool range_normalised = false;  // the input form whole_cycle_inputs was given (chosen by cross-validation)
+  Eigen::VectorXd input_mean;     // per input
+  Eigen::VectorXd input_scale;    // per input (standard deviation; 1 where an input never varied)
+  Eigen::VectorXd output_mean;    // per output
+  Eigen::MatrixXd weights;        // inputs x outputs, on standardised inputs
+  double lambda = 0.0;            // ridge strength chosen by cross-validation
+  double cv_rmse_deg = 0.0;       // cross-validated leg-curve RMSE at lambda (hip and knee pooled)
+  Eigen::VectorXd input_min;      // calibration range of each input: predictions never extrapolate past it
   Eigen::VectorXd input_max;
   double distance_limit =
       0.0;  // 1.5 x the largest calibration shape distance(); beyond it a cycle is unusual
@@ -53,8 +54,15 @@ struct WholeCycleMap {
 };
 
 // [shoulder Fourier coefficients, elbow Fourier coefficients, duration_s]; curves sampled at j / n.
+// Range-normalised: [shoulder a0, shoulder harmonics / shoulder range, elbow a0, elbow harmonics / elbow
+// range, shoulder range, elbow range, duration_s] (calibration picks the form by cross-validation).
 Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const Eigen::VectorXd& elbow_curve,
-                                   double duration_s, int arm_order);
+                                   double duration_s, int arm_order, bool range_normalised);
+
+// Number of inputs whole_cycle_inputs gives.
+inline long whole_cycle_input_count(int arm_order, bool range_normalised) {
+  return 2 * (2 * static_cast<long>(arm_order) + 1) + (range_normalised ? 3 : 1);
+}
 
 // Rows of `inputs` and `targets` are cycles; `groups[i]` is the trial of row i. Outputs whose columns hold
 // Fourier coefficients of two joints are weighted as the curve RMSE they produce (a0: 1, others: 1/2).
