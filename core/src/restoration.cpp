@@ -61,11 +61,16 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
   if (mode != MapperMode::kPaper && mode != MapperMode::kBaseline && !model.whole_cycle.empty() &&
       arm.shoulder_curve.size() > 0) {
     const Eigen::VectorXd u =
-        whole_cycle_inputs(arm.shoulder_curve, arm.elbow_curve, arm.duration_s, model.whole_cycle.arm_order);
+        whole_cycle_inputs(arm.shoulder_curve, arm.elbow_curve, arm.duration_s, model.whole_cycle.arm_order,
+                           model.whole_cycle.range_normalised);
     if (model.whole_cycle.unusual(u)) {
       // Unusual arm (e.g. two arm swings per stride): play the mean curve at a pace calibration saw.
       r.out_of_calibration = true;
-      r.curve = model.mean_curve;
+      // Or, when asked, the calibration cycles whose arm came closest: a style seen in calibration that
+      // resembles this one is nearer than the pooled mean.
+      r.curve = model.params.whole_cycle.neighbour_fallback == 1 && model.whole_cycle.has_neighbours()
+                    ? split_coefficients(model.whole_cycle.neighbour_prediction(u))
+                    : model.mean_curve;
       r.period_s = std::clamp(arm.duration_s, model.mean_cycle_s - 3.0 * model.std_cycle_s,
                               model.mean_cycle_s + 3.0 * model.std_cycle_s);
       return r;

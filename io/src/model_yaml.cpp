@@ -140,6 +140,7 @@ std::string model_to_yaml(const Model& m) {
   const WholeCycleMap& w = m.whole_cycle;
   os << "whole_cycle:\n";
   os << "  arm_fourier_order: " << w.arm_order << "\n";
+  os << "  range_normalised: " << (w.range_normalised ? "true" : "false") << "\n";
   os << "  lambda: " << num(w.lambda) << "\n";
   os << "  cv_rmse_deg: " << num(w.cv_rmse_deg) << "\n";
   os << "  distance_limit: " << num(w.distance_limit) << "\n";
@@ -150,6 +151,12 @@ std::string model_to_yaml(const Model& m) {
   os << "  output_mean: " << list(w.output_mean) << "\n";
   os << "  weights:";  // one row per input
   matrix(os, "    ", w.weights);
+  os << "  neighbours: " << w.neighbours << "\n";
+  os << "  neighbour_weight: " << num(w.neighbour_weight) << "\n";
+  os << "  calibration_inputs:";  // one row per calibration cycle, standardised
+  matrix(os, "    ", w.calibration_z);
+  os << "  calibration_targets:";
+  matrix(os, "    ", w.calibration_targets);
   os << "phase:\n  map: " << list(m.phase_map) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
@@ -342,7 +349,9 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       r.scalar<double>(r.child(wc, "cv_rmse_deg", "whole_cycle.cv_rmse_deg"), "whole_cycle.cv_rmse_deg");
   w.distance_limit = r.scalar<double>(r.child(wc, "distance_limit", "whole_cycle.distance_limit"),
                                       "whole_cycle.distance_limit");
-  const long n_inputs = 2 * (2 * static_cast<long>(w.arm_order) + 1) + 1;
+  w.range_normalised = r.scalar<bool>(r.child(wc, "range_normalised", "whole_cycle.range_normalised"),
+                                      "whole_cycle.range_normalised");
+  const long n_inputs = whole_cycle_input_count(w.arm_order, w.range_normalised);
   const long n_outputs = 2 * (2 * static_cast<long>(m.params.reference.fourier_order) + 1);
   w.input_mean =
       r.vector(r.child(wc, "input_mean", "whole_cycle.input_mean"), "whole_cycle.input_mean", n_inputs);
@@ -356,6 +365,13 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       r.vector(r.child(wc, "output_mean", "whole_cycle.output_mean"), "whole_cycle.output_mean", n_outputs);
   w.weights =
       r.matrix(r.child(wc, "weights", "whole_cycle.weights"), "whole_cycle.weights", n_outputs, n_inputs);
+  w.neighbours = r.scalar<int>(r.child(wc, "neighbours", "whole_cycle.neighbours"), "whole_cycle.neighbours");
+  w.neighbour_weight = r.scalar<double>(r.child(wc, "neighbour_weight", "whole_cycle.neighbour_weight"),
+                                        "whole_cycle.neighbour_weight");
+  w.calibration_z = r.matrix(r.child(wc, "calibration_inputs", "whole_cycle.calibration_inputs"),
+                             "whole_cycle.calibration_inputs", n_inputs);
+  w.calibration_targets = r.matrix(r.child(wc, "calibration_targets", "whole_cycle.calibration_targets"),
+                                   "whole_cycle.calibration_targets", n_outputs, w.calibration_z.rows());
 
   m.phase_map =
       r.vector(r.child(r.child(root, "phase", "phase"), "map", "phase.map"), "phase.map", kPhaseMapPoints);
