@@ -258,7 +258,8 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   const int version = r.scalar<int>(r.child(root, "version", "version"), "version");
   if (version == 1)
     r.fail("version",
-           "file has version 1, from before the phase lock (phase.map); this software reads version " +
+           "file has version 1, from before the phase lock and the nearest-cycle blend; this software reads "
+           "version " +
                std::to_string(Model::kFormatVersion) + ": calibrate again with rehab calibrate");
   if (version != Model::kFormatVersion)
     r.fail("version", "file has version " + std::to_string(version) + ", this software reads version " +

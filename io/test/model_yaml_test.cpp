@@ -90,7 +90,7 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   const std::string good = model_to_yaml(real_model());
   expect_error(replaced(good, "version: 2", "version: 3"), "version 3");
-  expect_error(replaced(good, "version: 2", "version: 1"), "from before the phase lock (phase.map)");
+  expect_error(replaced(good, "version: 2", "version: 1"), "from before the phase lock");
   expect_error(replaced(good, "format: \"rehab-rig model\"", "format: \"other\""), "format");
   expect_error(good.substr(0, good.find("\nclusters:") + 1), "field clusters: missing");  // cut at a line
   expect_error(good.substr(0, good.find("  b: [") + 12), "not valid YAML");               // cut mid-list
