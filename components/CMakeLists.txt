@@ -33,7 +33,8 @@ target_link_libraries(rehab_actuator_sim PUBLIC rehab_udp_datagram PRIVATE rehab
 # The sensor bridge's sample validator (both sources): pure, unit-tested.
 add_library(rehab_sample_validator STATIC sensor_bridge/sample_validator.cpp)
 target_include_directories(rehab_sample_validator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
-target_link_libraries(rehab_sample_validator PUBLIC rehab_udp_datagram rehab::core PRIVATE rehab_warnings)
+target_link_libraries(rehab_sample_validator PUBLIC rehab_udp_datagram rehab::components_runtime rehab::core
+                      PRIVATE rehab_warnings)
 
 function(rehab_add_component name)
   add_executable(rehab-${name} ${ARGN})
@@ -58,6 +59,8 @@ if(REHAB_BUILD_TESTS)
             actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp
             udp/test/udp_datagram_test.cpp sensor_bridge/sample_validator_test.cpp
     LIBS rehab::components_runtime rehab_actuator_sim rehab_sample_validator)
+  target_compile_definitions(rehab_components_tests
+                             PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 endif()
 
 # libFuzzer target of the UDP datagram decoders (docs/UDP.md); needs clang: -DCMAKE_CXX_COMPILER=clang++.

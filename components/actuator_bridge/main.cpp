@@ -9,7 +9,8 @@
 //
 // Hold: an empty setpoint (the mapper has no cycle yet), no setpoint for setpoint_timeout_s, deactivation
 // or a protective stop make the joints hold where they are (the UDP drive gets the HOLD flag; on
-// deactivation one last HOLD datagram).
+// deactivation kDeactivationHoldDatagrams HOLD datagrams at once; the drive holds on its own when the
+// datagrams stop, docs/UDP.md).
 #include <unistd.h>
 
 #include <chrono>
@@ -123,7 +124,8 @@ class ActuatorBridge final : public Component {
   void on_deactivate() override {
     backend_->hold();
     holding_ = true;
-    if (drive_) drive_->step(1.0 / rate_hz_);  // the drive is told to hold before the datagrams stop
+    // The drive is told to hold before the datagrams stop, more than once against a lost datagram.
+    if (drive_) drive_->send_hold(kDeactivationHoldDatagrams, 1.0 / rate_hz_);
   }
 
   void on_cleanup() override {

@@ -26,6 +26,11 @@ void UdpDrive::hold() {
   holding_ = true;
 }
 
+void UdpDrive::send_hold(int datagrams, double dt_s) {
+  hold();
+  for (int k = 0; k < datagrams; ++k) step(dt_s);
+}
+
 void UdpDrive::step(double dt_s) {
   if (!(dt_s > 0.0)) return;
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {

@@ -22,6 +22,10 @@
 
 namespace rehab::components {
 
+// HOLD datagrams sent at once on deactivation: one lost datagram must not leave the drive without the
+// hold (the drive's own watchdog, docs/UDP.md, covers losing them all).
+inline constexpr int kDeactivationHoldDatagrams = 3;
+
 class UdpDrive final : public ActuatorBackend {
  public:
   using Send = std::function<bool(const std::vector<std::uint8_t>&)>;
@@ -30,6 +34,9 @@ class UdpDrive final : public ActuatorBackend {
 
   void hold() override;
   void step(double dt_s) override;
+  // Hold, and send that in `datagrams` consecutive datagrams now (each one control period of dt_s later
+  // in control time): the last thing the drive hears before the datagrams stop.
+  void send_hold(int datagrams, double dt_s);
   const JointStates& state() const override { return command_; }
   const JointVector& reference() const override { return reference_; }
   std::uint64_t limit_hits() const override { return limit_hits_; }

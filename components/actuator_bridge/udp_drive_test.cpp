@@ -44,6 +44,25 @@ TEST(UdpDrive, ReferenceWithinReachIsSentExactly) {
   EXPECT_EQ(drive.state()[0].position_deg, 0.5);  // the commanded state
 }
 
+TEST(UdpDrive, SendHoldStopsAMovingCommandInEveryDatagram) {
+  Captured c;
+  UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink());
+  LimitGuard guard(limits());
+  ASSERT_EQ(drive.set_reference({40.0, 70.0}, guard), GuardVerdict::kPass);
+  drive.step(0.01);  // moving: 1 deg and 0.5 deg per tick
+  drive.send_hold(3, 0.01);
+  ASSERT_EQ(c.sent.size(), 4u);
+  EXPECT_EQ(c.sent[0].flags, 0);
+  for (std::size_t k = 1; k < 4; ++k) {
+    EXPECT_EQ(c.sent[k].flags, udp::kHoldFlag) << k;
+    EXPECT_EQ(c.sent[k].position_deg, c.sent[0].position_deg) << k;
+    EXPECT_EQ(c.sent[k].velocity_deg_s[0], 0.0) << k;
+    EXPECT_EQ(c.sent[k].velocity_deg_s[1], 0.0) << k;
+    EXPECT_EQ(c.sent[k].seq, k);
+  }
+  EXPECT_TRUE(drive.holding());
+}
+
 TEST(UdpDrive, BeyondTheLimitsTheCommandIsClampedAndSlewed) {
   Captured c;
   UdpDrive drive(limits(), {0.0, 10.0}, 1, c.sink());

@@ -24,8 +24,12 @@ sensor_bridge:
     udp:                                    # source.kind udp
       bind_address: 127.0.0.1               # 0.0.0.0: every interface (the mocap computer on the LAN)
       port: 7311                            # 0: any free port (shown as udp_port on diagnostics)
+      receive_buffer_bytes: 1048576         # SO_RCVBUF asked for (the kernel may cap it: WARN, see UDP.md)
+      max_queued_datagrams: 1000            # received, not yet handled; more are dropped (counted)
     validate:                               # plausible ranges (deg); a value outside travels as NaN, counted
       shoulder: {min_deg: -180.0, max_deg: 180.0}
       elbow: {min_deg: -90.0, max_deg: 180.0}
       hip: {min_deg: -90.0, max_deg: 150.0}
       knee: {min_deg: -90.0, max_deg: 180.0}
+      max_seq_gap: 1000                     # a larger seq jump is a source restart, not lost samples
+      resync_after: 50                      # this many ordering/time refusals in a row: restart, resync

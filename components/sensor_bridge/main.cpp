@@ -18,6 +18,8 @@
 #include <cmath>
 #include <iostream>
 #include <limits>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -37,21 +39,10 @@ using JointStateWriter = Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::
 
 // How long the receive thread blocks before it looks at its stop flag: bounds the shutdown delay.
 constexpr double kReceiveTimeoutS = 0.1;
+// After an unexpected receive error, the receive thread waits this long before it tries again.
+constexpr std::chrono::milliseconds kReceiveRetryDelay{100};
 
 std::string side_prefix(bool right) { return right ? "right_" : "left_"; }
-
-ChannelRanges read_ranges(Params& p) {
-  // Plausible sagittal flexion (docs/ANGLES.md); wide enough for every bundled recording.
-  const ChannelRanges defaults = {{{-180.0, 180.0}, {-90.0, 180.0}, {-90.0, 150.0}, {-90.0, 180.0}}};
-  ChannelRanges r{};
-  for (std::size_t c = 0; c < kChannelCount; ++c) {
-    const std::string base = std::string("validate.") + kChannelNames[c];
-    r[c].min_deg = p.get_double(base + ".min_deg", defaults[c].min_deg, -360.0, 360.0);
-    r[c].max_deg = p.get_double(base + ".max_deg", defaults[c].max_deg, -360.0, 360.0);
-    require(r[c].min_deg < r[c].max_deg, "parameters " + base + ": min_deg must be < max_deg");
-  }
-  return r;
-}
 
 class SensorBridge final : public Component {
  public:
@@ -77,7 +68,11 @@ class SensorBridge final : public Component {
     wait_timeout_s_ = p.get_double("replay.wait_timeout_s", 10.0, 0.0, 3600.0);
     udp_address_ = p.get_string("udp.bind_address", "127.0.0.1");
     udp_port_ = static_cast<std::uint16_t>(p.get_int("udp.port", 7311, 0, 65535));
-    ranges_ = read_ranges(p);
+    receive_buffer_bytes_ =
+        static_cast<int>(p.get_int("udp.receive_buffer_bytes", 1 << 20, 0, std::int64_t{1} << 28));
+    max_queued_ = static_cast<std::uint64_t>(p.get_int("udp.max_queued_datagrams", 1000, 1, 1000000));
+    ranges_ = read_channel_ranges(p);
+    limits_ = read_validator_limits(p);
     if (source_ == "file")
       require(!file_.empty(), "no trial to replay: give --file FILE (parameter replay.file)");
     else
@@ -95,12 +90,13 @@ class SensorBridge final : public Component {
       require(trial.size() >= 2, file_ + ": fewer than 2 samples");
     } else {
       try {
-        socket = std::make_unique<UdpSocket>(UdpSocket::bind(udp_address_, udp_port_, kReceiveTimeoutS));
+        socket = std::make_unique<UdpSocket>(
+            UdpSocket::bind(udp_address_, udp_port_, kReceiveTimeoutS, receive_buffer_bytes_));
       } catch (const InputError& e) {
         throw InputError(std::string("parameters udp.bind_address, udp.port: ") + e.what());
       }
     }
-    auto validator = std::make_unique<SampleValidator>(ranges_);
+    auto validator = std::make_unique<SampleValidator>(ranges_, limits_);
     auto arm = std::make_unique<JointStateWriter>(node_.participant(), topics::kArmJointStates);
     std::unique_ptr<JointStateWriter> leg;
     if (publish_leg_) leg = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegJointStates);
@@ -119,7 +115,13 @@ class SensorBridge final : public Component {
     if (socket) {
       socket_ = std::move(socket);
       bound_port_ = socket_->local_port();
-      std::cerr << "rehab-sensor-bridge: receiving UDP sample datagrams on " << socket_->describe() << "\n";
+      granted_buffer_bytes_ = socket_->receive_buffer_bytes();
+      std::cerr << "rehab-sensor-bridge: receiving UDP sample datagrams on " << socket_->describe()
+                << " (receive buffer " << granted_buffer_bytes_ << " bytes)\n";
+      if (granted_buffer_bytes_ < receive_buffer_bytes_)
+        std::cerr << "rehab-sensor-bridge: warning: asked for a " << receive_buffer_bytes_
+                  << "-byte receive buffer (udp.receive_buffer_bytes), got " << granted_buffer_bytes_
+                  << " (raise net.core.rmem_max): a burst may be lost in the kernel\n";
       start_receiver();
     } else {
       std::cerr << "rehab-sensor-bridge: " << file_ << ": " << trial_.size() << " samples at "
@@ -194,8 +196,18 @@ class SensorBridge final : public Component {
       d.add("udp_port", static_cast<std::uint64_t>(socket_ ? bound_port_ : udp_port_));
       d.add("datagrams_received", datagrams_received_);
       d.add("datagrams_while_inactive", datagrams_inactive_);
-      d.add("receive_errors", receive_errors_);
-      if (receive_errors_ > 0) d.raise(2, "UDP receive failed: " + receive_error_);
+      d.add("datagrams_dropped_queue_full", dropped_queue_full_.load());
+      d.add("udp_receive_buffer_bytes", static_cast<std::uint64_t>(std::max(granted_buffer_bytes_, 0)));
+      const std::uint64_t errors = receive_errors_.load();
+      d.add("receive_errors", errors);
+      if (dropped_queue_full_ > 0)
+        d.raise(1, "datagrams dropped: more than udp.max_queued_datagrams waiting to be handled");
+      if (granted_buffer_bytes_ < receive_buffer_bytes_)
+        d.raise(1, "the kernel granted less receive buffer than udp.receive_buffer_bytes");
+      if (errors > 0) {
+        std::lock_guard<std::mutex> lock(receive_error_mutex_);
+        d.raise(2, "UDP receive failed (retrying): " + receive_error_);
+      }
     }
     d.add("samples_published", seq_);
     if (validator_) {
@@ -232,26 +244,45 @@ class SensorBridge final : public Component {
     return s;
   }
 
-  // ---- UDP source: a thread blocks in receive (with a timeout, to see stop_) and queues each datagram for
-  // the node's thread, as DDS listeners do.
+  // ---- UDP source: a thread blocks in receive (with a timeout, to see stop_), decodes each datagram into
+  // one reusable buffer and queues the small decoded result for the node's thread, as DDS listeners do. At
+  // most max_queued_ wait there: a flood is dropped (counted), not buffered without bound.
+  struct Received {
+    udp::Decoded<udp::SensorDatagram> decoded;
+    std::size_t size = 0;
+  };
+
   void start_receiver() {
     stop_ = false;
     UdpSocket* socket = socket_.get();
     receiver_ = std::thread([this, socket] {
-      std::vector<std::uint8_t> bytes;
+      std::vector<std::uint8_t> buffer(UdpSocket::kMaxDatagramBytes);
       while (!stop_) {
+        std::optional<std::size_t> n;
         try {
-          if (!socket->receive(bytes)) continue;
+          n = socket->receive(buffer.data(), buffer.size());
         } catch (const std::exception& e) {
-          node_.post([this, what = std::string(e.what())] {
-            ++receive_errors_;
-            receive_error_ = what;
-            std::cerr << "rehab-sensor-bridge: error: " << what << "; no more datagrams are received\n";
-          });
-          return;
+          // Not fatal: counted, raised as ERROR on diagnostics, and tried again after a pause.
+          if (receive_errors_++ == 0)
+            std::cerr << "rehab-sensor-bridge: error: " << e.what()
+                      << "; retrying (counted on diagnostics)\n";
+          {
+            std::lock_guard<std::mutex> lock(receive_error_mutex_);
+            receive_error_ = e.what();
+          }
+          std::this_thread::sleep_for(kReceiveRetryDelay);
+          continue;
         }
-        node_.post([this, b = std::move(bytes)] { on_datagram(b); });
-        bytes = {};
+        if (!n) continue;
+        if (queued_.load() >= max_queued_) {
+          ++dropped_queue_full_;
+          continue;
+        }
+        ++queued_;
+        node_.post([this, r = Received{udp::decode_sensor(buffer.data(), *n), *n}] {
+          --queued_;
+          on_datagram(r);
+        });
       }
     });
   }
@@ -261,18 +292,18 @@ class SensorBridge final : public Component {
     if (receiver_.joinable()) receiver_.join();
   }
 
-  void on_datagram(const std::vector<std::uint8_t>& bytes) {
+  void on_datagram(const Received& r) {
     if (!validator_ || !socket_) return;  // queued before a cleanup
     ++datagrams_received_;
     if (!node_.active()) {
       ++datagrams_inactive_;
       return;
     }
-    const udp::Decoded<udp::SensorDatagram> d = udp::decode_sensor(bytes.data(), bytes.size());
+    const udp::Decoded<udp::SensorDatagram>& d = r.decoded;
     if (!d) {
       validator_->count_malformed(d.error);
       log_once(std::string("malformed datagram (") + std::string(udp::to_string(d.error)) + ", " +
-               std::to_string(bytes.size()) + " bytes)");
+               std::to_string(r.size) + " bytes)");
       return;
     }
     SourceSample s;
@@ -310,15 +341,19 @@ class SensorBridge final : public Component {
         log_once("sample whose time does not increase, seq " + std::to_string(s.seq));
         return;
     }
-    // Stamps count from the stream's first sample; a restarted sender (new stream id) starts them over,
-    // which subscribers take as a new trial (the mapper resets on a stamp that does not increase).
-    if (!has_origin_ || s.stream_id != origin_stream_) {
+    // Stamps count from the stream's first sample; a restarted sender (new stream id, or a resync:
+    // SampleValidator counts either as a restart) starts them over, which subscribers take as a new trial
+    // (the mapper resets on a stamp that does not increase).
+    const std::uint64_t restarts = validator_->counts().source_restarts;
+    if (!has_origin_ || restarts != origin_restarts_) {
       has_origin_ = true;
-      origin_stream_ = s.stream_id;
+      origin_restarts_ = restarts;
       origin_ns_ = s.time_ns;
     }
-    const auto stamp = s.time_ns < origin_ns_ ? std::nullopt : stamp_from_ns(s.time_ns - origin_ns_);
+    const std::optional<std::int64_t> since_origin = elapsed_ns(s.time_ns, origin_ns_);
+    const auto stamp = since_origin ? stamp_from_ns(*since_origin) : std::nullopt;
     if (!stamp) {
+      log_once("sample whose time cannot be stamped, seq " + std::to_string(s.seq));
       ++bad_stamps_;
       return;
     }
@@ -352,7 +387,10 @@ class SensorBridge final : public Component {
   std::string udp_address_;
   std::uint16_t udp_port_ = 7311;
   std::uint16_t bound_port_ = 0;  // the port bound (udp.port 0: the one the kernel picked)
+  int receive_buffer_bytes_ = 0, granted_buffer_bytes_ = 0;
+  std::uint64_t max_queued_ = 1000;
   ChannelRanges ranges_{};
+  ValidatorLimits limits_;
 
   Trial trial_;
   std::unique_ptr<SampleValidator> validator_;
@@ -363,7 +401,7 @@ class SensorBridge final : public Component {
   std::uint64_t seq_ = 0;
   std::uint64_t bad_stamps_ = 0;
   bool has_origin_ = false;
-  std::uint32_t origin_stream_ = 0;
+  std::uint64_t origin_restarts_ = 0;  // the validator's source_restarts when the origin was taken
   std::int64_t origin_ns_ = 0;
   bool started_ = false;
   bool waited_out_ = false;
@@ -374,8 +412,10 @@ class SensorBridge final : public Component {
   std::unique_ptr<UdpSocket> socket_;
   std::thread receiver_;
   std::atomic<bool> stop_{false};
-  std::uint64_t datagrams_received_ = 0, datagrams_inactive_ = 0, receive_errors_ = 0;
-  std::string receive_error_;
+  std::uint64_t datagrams_received_ = 0, datagrams_inactive_ = 0;
+  std::atomic<std::uint64_t> queued_{0}, dropped_queue_full_{0}, receive_errors_{0};  // receive thread
+  std::mutex receive_error_mutex_;
+  std::string receive_error_;  // the last receive error (receive_error_mutex_)
   std::set<std::string> logged_;
 };
 

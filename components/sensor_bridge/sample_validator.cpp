@@ -1,8 +1,10 @@
 #include "sample_validator.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "rehab/components/params.hpp"
 #include "rehab/core/error.hpp"
 
 namespace rehab::components {
@@ -36,46 +38,76 @@ std::vector<std::pair<std::string, std::uint64_t>> SampleCounts::named() const {
   return v;
 }
 
-SampleValidator::SampleValidator(const ChannelRanges& ranges) : ranges_(ranges) {
+SampleValidator::SampleValidator(const ChannelRanges& ranges, ValidatorLimits limits)
+    : ranges_(ranges), limits_(limits) {
   for (std::size_t c = 0; c < kChannelCount; ++c)
     require(std::isfinite(ranges[c].min_deg) && std::isfinite(ranges[c].max_deg) &&
                 ranges[c].min_deg < ranges[c].max_deg,
             std::string("plausible range of ") + kChannelNames[c] + ": need finite min_deg < max_deg");
+  require(limits.max_seq_gap > 0, "validate.max_seq_gap must be > 0");
+  require(limits.resync_after > 0, "validate.resync_after must be > 0");
 }
 
 void SampleValidator::count_malformed(udp::DecodeError error) {
   ++counts_.malformed[static_cast<std::size_t>(error)];
 }
 
-SampleVerdict SampleValidator::review(SourceSample& s) {
-  if (seen_ && s.stream_id != stream_id_) {
-    ++counts_.source_restarts;
-    seen_ = false;
-    have_time_ = false;
+void SampleValidator::restart() {
+  ++counts_.source_restarts;
+  seen_ = false;
+  have_time_ = false;
+  refusal_streak_ = 0;
+  seen_ahead_ = 0;
+}
+
+// An ordering or time refusal; after limits_.resync_after of them in a row the stream restarts on this
+// sample (kAccept: the caller goes on to accept it).
+SampleVerdict SampleValidator::refuse_for_order(std::uint64_t& counter, SampleVerdict verdict) {
+  if (++refusal_streak_ >= limits_.resync_after) {
+    restart();
+    return SampleVerdict::kAccept;
   }
+  ++counter;
+  return verdict;
+}
+
+SampleVerdict SampleValidator::review(SourceSample& s) {
+  if (seen_ && s.stream_id != stream_id_) restart();
+  std::uint64_t missing = 0;
   if (seen_) {
     if (s.seq == last_seq_) {
       ++counts_.duplicates;
       return SampleVerdict::kDuplicate;
     }
     if (s.seq < last_seq_) {
-      ++counts_.out_of_order;
-      return SampleVerdict::kOutOfOrder;
+      if (refuse_for_order(counts_.out_of_order, SampleVerdict::kOutOfOrder) != SampleVerdict::kAccept)
+        return SampleVerdict::kOutOfOrder;
+    } else if (s.seq - last_seq_ > limits_.max_seq_gap) {
+      restart();
+    } else if (s.seq - last_seq_ > 1) {
+      const std::uint64_t between = s.seq - last_seq_ - 1;
+      missing = between - std::min(between, seen_ahead_);
     }
-    if (s.seq - last_seq_ > 1) {
-      ++counts_.source_sequence_gaps;
-      counts_.source_samples_missing += s.seq - last_seq_ - 1;
+  }
+  if (have_time_ && s.time_ns <= last_time_ns_) {
+    if (refuse_for_order(counts_.time_not_increasing, SampleVerdict::kTimeNotIncreasing) !=
+        SampleVerdict::kAccept) {
+      if (seen_ && s.seq > last_seq_) ++seen_ahead_;
+      return SampleVerdict::kTimeNotIncreasing;
     }
+    missing = 0;
+  }
+  if (missing > 0) {
+    ++counts_.source_sequence_gaps;
+    counts_.source_samples_missing += missing;
   }
   seen_ = true;
   stream_id_ = s.stream_id;
   last_seq_ = s.seq;
-  if (have_time_ && s.time_ns <= last_time_ns_) {
-    ++counts_.time_not_increasing;
-    return SampleVerdict::kTimeNotIncreasing;
-  }
   have_time_ = true;
   last_time_ns_ = s.time_ns;
+  refusal_streak_ = 0;
+  seen_ahead_ = 0;
   const std::size_t channels = s.has_leg ? kChannelCount : 2;
   for (std::size_t c = 0; c < channels; ++c) {
     double& v = s.angles_deg[c];
@@ -88,6 +120,33 @@ SampleVerdict SampleValidator::review(SourceSample& s) {
   }
   ++counts_.accepted;
   return SampleVerdict::kAccept;
+}
+
+std::optional<std::int64_t> elapsed_ns(std::int64_t time_ns, std::int64_t origin_ns) {
+  std::int64_t d = 0;
+  if (__builtin_sub_overflow(time_ns, origin_ns, &d) || d < 0) return std::nullopt;
+  return d;
+}
+
+ChannelRanges read_channel_ranges(Params& p) {
+  ChannelRanges r{};
+  for (std::size_t c = 0; c < kChannelCount; ++c) {
+    const std::string base = std::string("validate.") + kChannelNames[c];
+    r[c].min_deg = p.get_double(base + ".min_deg", kDefaultChannelRanges[c].min_deg, -360.0, 360.0);
+    r[c].max_deg = p.get_double(base + ".max_deg", kDefaultChannelRanges[c].max_deg, -360.0, 360.0);
+    require(r[c].min_deg < r[c].max_deg, "parameters " + base + ": min_deg must be < max_deg");
+  }
+  return r;
+}
+
+ValidatorLimits read_validator_limits(Params& p) {
+  const ValidatorLimits d;
+  ValidatorLimits l;
+  l.max_seq_gap = static_cast<std::uint64_t>(
+      p.get_int("validate.max_seq_gap", static_cast<std::int64_t>(d.max_seq_gap), 1, 1000000000));
+  l.resync_after = static_cast<std::uint64_t>(
+      p.get_int("validate.resync_after", static_cast<std::int64_t>(d.resync_after), 1, 1000000));
+  return l;
 }
 
 }  // namespace rehab::components

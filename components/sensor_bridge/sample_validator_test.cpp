@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 
+#include "rehab/components/params.hpp"
 #include "rehab/core/error.hpp"
 
 namespace rehab::components {
@@ -143,6 +144,156 @@ TEST(SampleValidator, MalformedDatagramsAreCountedByDecodeError) {
   EXPECT_EQ(m.at("datagrams_malformed"), 3u);
   EXPECT_EQ(m.count("malformed_none"), 0u);
   EXPECT_EQ(v.counts().refused_total(), 3u);
+}
+
+TEST(SampleValidator, ATimeRefusedSampleDoesNotMoveTheHistory) {
+  SampleValidator v(kRanges);
+  SourceSample s = sample(5, 100);
+  ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  s = sample(6, 50);  // time goes back: refused
+  EXPECT_EQ(v.review(s), SampleVerdict::kTimeNotIncreasing);
+  s = sample(6, 110);  // the real sample 6: not a duplicate of the refused one
+  EXPECT_EQ(v.review(s), SampleVerdict::kAccept);
+  EXPECT_EQ(v.counts().source_sequence_gaps, 0u);
+}
+
+// Before the fix one well-formed stray datagram with a very high seq refused every later real sample and
+// added ~2^62 to source_samples_missing.
+TEST(SampleValidator, AStrayHighSeqCostsAtMostResyncAfterSamples) {
+  const ValidatorLimits limits{1000, 5};
+  SampleValidator v(kRanges, limits);
+  std::int64_t t = 0;
+  for (std::uint64_t q = 0; q < 10; ++q) {
+    SourceSample s = sample(q, t += 10);
+    ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  }
+  SourceSample stray = sample(std::uint64_t{1} << 62, t += 10);
+  EXPECT_EQ(v.review(stray), SampleVerdict::kAccept);  // a jump beyond max_seq_gap: a restart
+  EXPECT_EQ(v.counts().source_restarts, 1u);
+  std::size_t refused = 0;
+  for (std::uint64_t q = 10; q < 100; ++q) {
+    SourceSample s = sample(q, t += 10);
+    if (v.review(s) != SampleVerdict::kAccept) {
+      ++refused;
+      EXPECT_LT(q, 10 + limits.resync_after) << "the stream did not recover";
+    }
+  }
+  EXPECT_EQ(refused, limits.resync_after - 1);
+  EXPECT_EQ(v.counts().out_of_order, limits.resync_after - 1);
+  EXPECT_EQ(v.counts().source_restarts, 2u);
+  EXPECT_EQ(v.counts().source_samples_missing, 0u);
+  EXPECT_EQ(v.counts().source_sequence_gaps, 0u);
+}
+
+TEST(SampleValidator, AStrayHighTimeCostsAtMostResyncAfterSamples) {
+  const ValidatorLimits limits{1000, 5};
+  SampleValidator v(kRanges, limits);
+  for (std::uint64_t q = 0; q < 10; ++q) {
+    SourceSample s = sample(q, static_cast<std::int64_t>(q) * 10);
+    ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  }
+  SourceSample stray = sample(10, std::int64_t{1} << 62);
+  EXPECT_EQ(v.review(stray), SampleVerdict::kAccept);  // in order, its time cannot be judged yet
+  std::size_t refused = 0;
+  for (std::uint64_t q = 11; q < 100; ++q) {
+    SourceSample s = sample(q, static_cast<std::int64_t>(q) * 10);
+    if (v.review(s) != SampleVerdict::kAccept) ++refused;
+  }
+  EXPECT_EQ(refused, limits.resync_after - 1);
+  EXPECT_EQ(v.counts().time_not_increasing, limits.resync_after - 1);
+  EXPECT_EQ(v.counts().source_restarts, 1u);
+  EXPECT_EQ(v.counts().source_samples_missing, 0u);
+}
+
+TEST(SampleValidator, ASenderRestartedWithTheSameStreamIdIsResynced) {
+  SampleValidator v(kRanges);  // default limits
+  const ValidatorLimits limits;
+  for (std::uint64_t q = 0; q < 200; ++q) {
+    SourceSample s = sample(5000 + q, static_cast<std::int64_t>(q) * 10000000 + 1000000000);
+    ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  }
+  // The same stream_id, seq and clock from 0 again.
+  std::uint64_t accepted = 0;
+  for (std::uint64_t q = 0; q < 500; ++q) {
+    SourceSample s = sample(q, static_cast<std::int64_t>(q) * 10000000);
+    accepted += v.review(s) == SampleVerdict::kAccept;
+  }
+  EXPECT_EQ(accepted, 500 - (limits.resync_after - 1));
+  EXPECT_EQ(v.counts().source_restarts, 1u);
+  EXPECT_EQ(v.counts().source_samples_missing, 0u);
+}
+
+TEST(SampleValidator, ASeqJumpBeyondMaxSeqGapIsARestartNotMissingSamples) {
+  SampleValidator v(kRanges, ValidatorLimits{1000, 50});
+  SourceSample s = sample(0, 0);
+  ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  s = sample(1000, 10);  // 999 lost: within the bound
+  EXPECT_EQ(v.review(s), SampleVerdict::kAccept);
+  EXPECT_EQ(v.counts().source_samples_missing, 999u);
+  s = sample(2001, 20);  // 1000 lost: beyond it
+  EXPECT_EQ(v.review(s), SampleVerdict::kAccept);
+  EXPECT_EQ(v.counts().source_samples_missing, 999u);
+  EXPECT_EQ(v.counts().source_sequence_gaps, 1u);
+  EXPECT_EQ(v.counts().source_restarts, 1u);
+}
+
+TEST(SampleValidator, AnAcceptedSampleEndsARefusalStreak) {
+  SampleValidator v(kRanges, ValidatorLimits{1000, 3});
+  SourceSample s = sample(10, 100);
+  ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  for (std::uint64_t round = 0; round < 5; ++round) {
+    for (int k = 0; k < 2; ++k) {  // two late ones, then the next in order: never three in a row
+      s = sample(1, 1);
+      EXPECT_EQ(v.review(s), SampleVerdict::kOutOfOrder);
+    }
+    s = sample(11 + round, 110 + static_cast<std::int64_t>(round) * 10);
+    EXPECT_EQ(v.review(s), SampleVerdict::kAccept);
+  }
+  EXPECT_EQ(v.counts().source_restarts, 0u);
+  EXPECT_EQ(v.counts().out_of_order, 10u);
+}
+
+TEST(SampleValidator, ElapsedTimeNeverOverflows) {
+  constexpr std::int64_t kMin = std::numeric_limits<std::int64_t>::min();
+  constexpr std::int64_t kMax = std::numeric_limits<std::int64_t>::max();
+  EXPECT_EQ(elapsed_ns(150, 100), std::optional<std::int64_t>(50));
+  EXPECT_EQ(elapsed_ns(100, 100), std::optional<std::int64_t>(0));
+  EXPECT_EQ(elapsed_ns(99, 100), std::nullopt);
+  EXPECT_EQ(elapsed_ns(kMax, kMin), std::nullopt);  // 2^64 - 1: does not fit
+  EXPECT_EQ(elapsed_ns(kMax, -1), std::nullopt);
+  EXPECT_EQ(elapsed_ns(kMin, kMax), std::nullopt);
+  EXPECT_EQ(elapsed_ns(kMax, 0), std::optional<std::int64_t>(kMax));
+  EXPECT_EQ(elapsed_ns(0, kMin + 1), std::optional<std::int64_t>(kMax));
+}
+
+TEST(SampleValidator, TheParamsFileHoldsTheDefaults) {
+  Params p = Params::from_yaml_file(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/sensor_bridge.params.yaml",
+                                    "sensor_bridge");
+  const ChannelRanges r = read_channel_ranges(p);
+  for (std::size_t c = 0; c < kChannelCount; ++c) {
+    EXPECT_EQ(r[c].min_deg, kDefaultChannelRanges[c].min_deg) << kChannelNames[c];
+    EXPECT_EQ(r[c].max_deg, kDefaultChannelRanges[c].max_deg) << kChannelNames[c];
+    EXPECT_TRUE(p.has(std::string("validate.") + kChannelNames[c] + ".min_deg")) << kChannelNames[c];
+  }
+  const ValidatorLimits l = read_validator_limits(p);
+  EXPECT_EQ(l.max_seq_gap, ValidatorLimits{}.max_seq_gap);
+  EXPECT_EQ(l.resync_after, ValidatorLimits{}.resync_after);
+  EXPECT_TRUE(p.has("validate.max_seq_gap") && p.has("validate.resync_after"));
+}
+
+TEST(SampleValidator, BadParamsAreInputErrorsNamingThem) {
+  Params p;
+  p.set("validate.hip.min_deg", "100", "--param");
+  p.set("validate.hip.max_deg", "50", "--param");
+  try {
+    (void)read_channel_ranges(p);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("validate.hip"), std::string::npos) << e.what();
+  }
+  Params q;
+  q.set("validate.resync_after", "0", "--param");
+  EXPECT_THROW((void)read_validator_limits(q), InputError);
 }
 
 TEST(SampleValidator, RejectsInconsistentRanges) {

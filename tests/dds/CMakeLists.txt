@@ -23,7 +23,8 @@ add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper)
 # The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge
 # (domains 50-69).
 rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 SOURCES udp_test.cpp
-               LIBS rehab::components_runtime rehab::io rehab_udp_datagram rehab_udp_socket)
+               LIBS rehab::components_runtime rehab::io rehab_udp_datagram rehab_udp_socket
+                    rehab_sample_validator rehab_actuator_sim)
 target_compile_definitions(rehab_dds_udp_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge)

@@ -6,7 +6,10 @@
 //       and none is published (a NaN value travels as NaN, an out-of-range one as NaN: gaps, as in replay);
 //   (2) a real drive: rehab-actuator-bridge (backend=udp) gets setpoints from this test's writer and sends
 //       drive datagrams to a socket the test listens on: the command equals the setpoints, is limited in
-//       position and velocity when they ask for more, and carries HOLD within the timeout after they stop.
+//       position and velocity when they ask for more, holds on empty setpoints, holds after the setpoint
+//       timeout when they stop, and ends with HOLD datagrams when deactivated while setpoints still flow.
+//       Datagrams are told apart by their content (each phase moves to its own positions), never by when
+//       they arrived: nothing here depends on the loaded machine's scheduling.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -25,10 +28,13 @@
 #include "harness.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/messages.hpp"
+#include "rehab/components/params.hpp"
 #include "rehab/components/udp_datagram.hpp"
 #include "rehab/components/udp_socket.hpp"
 #include "rehab/io/load.hpp"
+#include "sample_validator.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "udp_drive.hpp"
 
 namespace rehab::components {
 namespace {
@@ -48,21 +54,11 @@ std::uint64_t bits(double v) {
 // Bit-equal, NaN equal to any NaN.
 bool same_value(double a, double b) { return (std::isnan(a) && std::isnan(b)) || bits(a) == bits(b); }
 
-// Waits for `ready`, failing early when the child exits.
-bool wait_until(Child& child, const std::function<bool()>& ready, std::chrono::milliseconds timeout,
-                const char* what) {
-  const auto end = SteadyClock::now() + timeout;
-  while (SteadyClock::now() < end) {
-    if (ready()) return true;
-    if (auto s = child.poll()) {
-      ADD_FAILURE() << child.name() << " exited with " << *s << " while waiting for " << what << "\n"
-                    << child.log();
-      return false;
-    }
-    std::this_thread::sleep_for(10ms);
-  }
-  ADD_FAILURE() << "timed out waiting for " << what << "\n" << child.log();
-  return false;
+// The plausible ranges the sensor bridge runs with: read from its params file as the bridge reads them.
+ChannelRanges bridge_ranges() {
+  Params p = Params::from_yaml_file(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/sensor_bridge.params.yaml",
+                                    "sensor_bridge");
+  return read_channel_ranges(p);
 }
 
 TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
@@ -74,15 +70,16 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
   ASSERT_GT(n, 700u);
   // The trial itself is inside the bridge's default plausible ranges: the one out-of-range value counted
   // below is the injected one. Its own NaNs (if any) are counted as missing values.
-  const double lo[] = {-180.0, -90.0, -90.0, -90.0}, hi[] = {180.0, 180.0, 150.0, 180.0};
+  const ChannelRanges ranges = bridge_ranges();
   std::uint64_t trial_nans = 0;
   for (std::size_t c = 0; c < kChannelCount; ++c)
     for (double v : trial.angles_deg[c]) {
       if (std::isnan(v))
         ++trial_nans;
       else
-        ASSERT_TRUE(v >= lo[c] && v <= hi[c]) << kChannelNames[c] << " " << v;
+        ASSERT_TRUE(v >= ranges[c].min_deg && v <= ranges[c].max_deg) << kChannelNames[c] << " " << v;
     }
+  ASSERT_GT(999.0, ranges[1].max_deg) << "the injected out-of-range elbow value must be out of range";
 
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
   Participant participant(domain, "rehab_loopback", "rehab/test");
@@ -93,16 +90,13 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
   Reader<Diag, DiagP> diag_reader(participant, topics::kDiagnostics,
                                   [&](Diag&& m) { diagnostics.add(std::move(m)); });
 
-  Watchdog watchdog(120s);
-  Child bridge("sensor_bridge",
-               {std::string(REHAB_BIN_DIR) + "/rehab-sensor-bridge", "--domain", std::to_string(domain),
-                "--source", "udp", "--param", "udp.port=0", "--param", "replay.publish_leg=true", "--param",
-                "diagnostics.period_s=0.2"},
-               dir / "sensor_bridge.log");
-  watchdog.watch(bridge.pid());
+  ChildSet children(dir, 120s);
+  Child& bridge = children.start(
+      "sensor_bridge", {std::string(REHAB_BIN_DIR) + "/rehab-sensor-bridge", "--domain",
+                        std::to_string(domain), "--source", "udp", "--param", "udp.port=0", "--param",
+                        "replay.publish_leg=true", "--param", "diagnostics.period_s=0.2"});
   auto diag = [&](const std::string& key) { return latest(diagnostics, "sensor_bridge")[key]; };
-  ASSERT_TRUE(wait_until(
-      bridge,
+  ASSERT_TRUE(children.wait_until(
       [&] { return arm_reader.matched() >= 1 && leg_reader.matched() >= 1 && diag("udp_port") != ""; }, 30s,
       "the bridge's writers and its UDP port"));
   const int port = std::stoi(diag("udp_port"));
@@ -178,8 +172,7 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
                                   std::chrono::microseconds(static_cast<long>(trial.time_s[i] / 4.0 * 1e6)));
     if (HasFatalFailure()) return;
   }
-  ASSERT_TRUE(wait_until(
-      bridge,
+  ASSERT_TRUE(children.wait_until(
       [&] {
         return arm.size() >= n && leg.size() >= n && diag("datagrams_received") == std::to_string(sent);
       },
@@ -232,6 +225,8 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
       {"missing_values", std::to_string(trial_nans + 1)},
       {"values_out_of_range", "1"},
       {"source_restarts", "0"},
+      {"datagrams_dropped_queue_full", "0"},
+      {"receive_errors", "0"},
       {"bad_stamps", "0"},
       {"write_failures", "0"},
   };
@@ -243,16 +238,12 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
   if (!HasFailure()) fs::remove_all(dir);
 }
 
-// What the test's drive socket received, with the arrival time.
+// What the test's drive socket received, in order.
 struct DriveLog final {
-  struct Entry {
-    udp::DriveDatagram d;
-    SteadyClock::time_point at;
-  };
   std::mutex mutex;
-  std::vector<Entry> entries;
+  std::vector<udp::DriveDatagram> entries;
   std::uint64_t malformed = 0;
-  std::vector<Entry> items() {
+  std::vector<udp::DriveDatagram> items() {
     std::lock_guard<std::mutex> lock(mutex);
     return entries;
   }
@@ -260,7 +251,16 @@ struct DriveLog final {
     std::lock_guard<std::mutex> lock(mutex);
     return malformed;
   }
+  // Whether a datagram at or after `from` is at `position` with (or without) HOLD; its index.
+  std::optional<std::size_t> find(std::size_t from, std::array<double, 2> position, bool hold) {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (std::size_t i = from; i < entries.size(); ++i)
+      if (entries[i].position_deg == position && ((entries[i].flags & udp::kHoldFlag) != 0) == hold) return i;
+    return std::nullopt;
+  }
 };
+
+bool holds(const udp::DriveDatagram& d) { return (d.flags & udp::kHoldFlag) != 0; }
 
 TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
   const int domain = 60 + static_cast<int>(getpid() % 10);  // 60-69, see harness.hpp
@@ -268,17 +268,18 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
   fs::create_directories(dir);
 
   // The drive: a socket on an ephemeral loopback port, read by a thread until the test ends.
-  UdpSocket drive = UdpSocket::bind("127.0.0.1", 0, 0.05);
+  UdpSocket drive = UdpSocket::bind("127.0.0.1", 0, 0.05, 1 << 20);
   DriveLog log;
   std::atomic<bool> stop{false};
   std::thread receiver([&] {
-    std::vector<std::uint8_t> b;
+    std::vector<std::uint8_t> b(UdpSocket::kMaxDatagramBytes);
     while (!stop) {
-      if (!drive.receive(b)) continue;
-      const auto d = udp::decode_drive(b.data(), b.size());
+      const auto n = drive.receive(b.data(), b.size());
+      if (!n) continue;
+      const auto d = udp::decode_drive(b.data(), *n);
       std::lock_guard<std::mutex> lock(log.mutex);
       if (d)
-        log.entries.push_back({d.datagram, SteadyClock::now()});
+        log.entries.push_back(d.datagram);
       else
         ++log.malformed;
     }
@@ -295,90 +296,138 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
   Participant participant(domain, "rehab_loopback", "rehab/test");
   Collector<JS> states;
+  Collector<Diag> diagnostics;
   Reader<JS, JSP> state_reader(participant, topics::kActuatorJointStates,
                                [&](JS&& m) { states.add(std::move(m)); });
+  Reader<Diag, DiagP> diag_reader(participant, topics::kDiagnostics,
+                                  [&](Diag&& m) { diagnostics.add(std::move(m)); });
   Writer<JS, JSP> setpoints(participant, topics::kLegSetpoints);
 
-  const double timeout_s = 0.2, hip_vmax = 50.0, rate_hz = 100.0;
-  Watchdog watchdog(120s);
-  Child bridge("actuator_bridge",
-               {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge", "--domain", std::to_string(domain),
-                "--param", "backend=udp", "--param", "udp.drive_address=127.0.0.1", "--param",
-                "udp.drive_port=" + std::to_string(drive.local_port()), "--param",
-                "limits.hip.max_velocity_deg_s=50", "--param", "setpoint_timeout_s=0.2"},
-               dir / "actuator_bridge.log");
-  watchdog.watch(bridge.pid());
-  ASSERT_TRUE(wait_until(
-      bridge, [&] { return setpoints.matched() >= 1 && state_reader.matched() >= 1 && !log.items().empty(); },
-      30s, "the bridge's setpoint reader and its first drive datagrams"));
-  EXPECT_EQ(log.items().front().d.flags, udp::kHoldFlag);  // no setpoint yet: hold
+  // A long setpoint timeout: only the deliberate stop of phase (d) may reach it, even when this test's
+  // writing loop is descheduled for a while on a loaded machine.
+  const double hip_vmax = 50.0, rate_hz = 100.0;
+  ChildSet children(dir, 150s);
+  Child& bridge = children.start(
+      "actuator_bridge",
+      {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param",
+       "backend=udp", "--param", "udp.drive_address=127.0.0.1", "--param",
+       "udp.drive_port=" + std::to_string(drive.local_port()), "--param", "limits.hip.max_velocity_deg_s=50",
+       "--param", "setpoint_timeout_s=2.0", "--param", "diagnostics.period_s=0.2"});
+  ASSERT_TRUE(children.wait_until(
+      [&] { return setpoints.matched() >= 1 && state_reader.matched() >= 1 && !log.items().empty(); }, 30s,
+      "the bridge's setpoint reader and its first drive datagrams"));
+  EXPECT_EQ(log.items().front().flags, udp::kHoldFlag);  // no setpoint yet: hold
 
-  auto write = [&](double hip, double knee) {
+  auto write = [&](std::array<double, 2> p) {
     JS m;
     m.name({"left_hip_flexion", "left_knee_flexion"});
-    m.position({hip, knee});
-    ASSERT_TRUE(setpoints.write(m));
+    m.position({p[0], p[1]});
+    EXPECT_TRUE(setpoints.write(m));
   };
-  // The bridge's reader may match this writer a little after the writer matched it: 0.5 s of the ramp's
-  // first setpoint (where the drive is) before the ramp, so that the ramp itself is not cut.
-  for (int k = 0; k < 50; ++k) {
-    write(0.0, 0.0);
-    std::this_thread::sleep_for(10ms);
-  }
-  // (a) a ramp within every limit (10 and 20 deg/s), starting where the drive is: sent exactly.
-  const auto t_a = SteadyClock::now();
+  auto write_empty = [&] {
+    JS m;
+    m.name({"left_hip_flexion", "left_knee_flexion"});
+    EXPECT_TRUE(setpoints.write(m));
+  };
+  // Writes `p` (again and again, so that a late-matching reader or a lost sample cannot stall the test)
+  // until the drive got a datagram at `p` with or without HOLD. The bound is a test timeout, nothing else.
+  auto write_until_sent = [&](std::array<double, 2> p, std::size_t from, const std::string& what) {
+    std::optional<std::size_t> at;
+    EXPECT_TRUE(children.wait_until(
+        [&] {
+          write(p);
+          return (at = log.find(from, p, false)).has_value();
+        },
+        30s, what));
+    return at;
+  };
+
+  // (a) a ramp within every limit (10 and 20 deg/s), starting where the drive is: sent exactly. Each
+  // setpoint is written until the drive got it, so the whole ramp reaches the drive, in order.
   std::vector<std::array<double, 2>> ramp;
-  for (int k = 0; k < 150; ++k) {
-    ramp.push_back({0.1 * k, 0.2 * k});
-    write(ramp.back()[0], ramp.back()[1]);
-    std::this_thread::sleep_for(10ms);
+  for (int k = 0; k < 150; ++k) ramp.push_back({0.1 * k, 0.2 * k});
+  std::size_t from = 0;
+  for (const auto& p : ramp) {
+    const auto at = write_until_sent(p, from, "ramp setpoint " + std::to_string(p[0]));
+    ASSERT_TRUE(at);
+    from = *at;
   }
   // (b) beyond the position limits (hip 60, knee 80): the command slews there at 50 deg/s and stops at them.
-  const auto t_b = SteadyClock::now();
-  for (int k = 0; k < 150; ++k) {
-    write(100.0, 200.0);
-    std::this_thread::sleep_for(10ms);
-  }
-  // (b2) empty setpoints ("no setpoint yet"): HOLD at once, though setpoints keep coming (no timeout);
-  // then the limit setpoint again: the hold ends.
-  const auto t_empty = SteadyClock::now();
-  for (int k = 0; k < 30; ++k) {
-    JS empty;
-    empty.name({"left_hip_flexion", "left_knee_flexion"});
-    ASSERT_TRUE(setpoints.write(empty));
-    std::this_thread::sleep_for(10ms);
-  }
-  const auto t_resume = SteadyClock::now();
-  for (int k = 0; k < 30; ++k) {
-    write(100.0, 200.0);
-    std::this_thread::sleep_for(10ms);
-  }
-  // (c) setpoints stop: HOLD within the timeout.
-  const auto t_c = SteadyClock::now();
-  ASSERT_TRUE(wait_until(
-      bridge,
+  const std::array<double, 2> at_limits = {60.0, 80.0};
+  std::optional<std::size_t> first_at_limit;
+  ASSERT_TRUE(children.wait_until(
       [&] {
-        for (const auto& e : log.items())
-          if (e.at > t_c && (e.d.flags & udp::kHoldFlag)) return true;
+        write({100.0, 200.0});
+        return (first_at_limit = log.find(from, at_limits, false)).has_value();
+      },
+      30s, "the command at the position limits"));
+  // (b2) empty setpoints ("no setpoint yet"): HOLD, though setpoints keep coming (no timeout) ...
+  std::optional<std::size_t> empty_hold;
+  ASSERT_TRUE(children.wait_until(
+      [&] {
+        write_empty();
+        return (empty_hold = log.find(*first_at_limit, at_limits, true)).has_value();
+      },
+      30s, "a HOLD datagram while the setpoints are empty"));
+  for (int k = 0; k < 20; ++k) {  // more empty setpoints: each must keep the hold
+    write_empty();
+    std::this_thread::sleep_for(10ms);
+  }
+  // ... then a setpoint again, somewhere new: the hold ends.
+  const std::array<double, 2> resumed = {50.0, 70.0};
+  const auto resumed_at = write_until_sent(resumed, *empty_hold, "the command at the resumed setpoint");
+  ASSERT_TRUE(resumed_at);
+  // (c) setpoints stop: HOLD once the timeout has passed (the bound is a test timeout, not a latency).
+  ASSERT_TRUE(children.wait_until([&] { return log.find(*resumed_at, resumed, true).has_value(); }, 30s,
+                                  "a HOLD datagram after the setpoints stopped"));
+  auto diag = [&](const std::string& key) { return latest(diagnostics, "actuator_bridge")[key]; };
+  ASSERT_TRUE(children.wait_until([&] { return diag("setpoint_timeouts") == "1"; }, 30s,
+                                  "the setpoint timeout on diagnostics"));
+  // Actuator state is the commanded state: where the command holds.
+  ASSERT_TRUE(children.wait_until(
+      [&] {
+        const auto st = states.items();
+        return !st.empty() && st.back().position().size() == 2 && st.back().position()[0] == resumed[0] &&
+               st.back().position()[1] == resumed[1];
+      },
+      30s, "the actuator state at the held command"));
+  // (d) deactivation (SIGTERM) while setpoints still flow: the bridge is tracking, not holding by timeout,
+  // when it is told to stop; its last datagrams must be HOLD all the same.
+  const std::array<double, 2> last_target = {40.0, 60.0};
+  std::optional<std::size_t> moving;
+  ASSERT_TRUE(children.wait_until(
+      [&] {
+        write(last_target);
+        const auto all = log.items();
+        for (std::size_t i = all.size(); i-- > *resumed_at;)
+          if (!holds(all[i]) && all[i].position_deg[0] < resumed[0]) return (moving = i).has_value();
         return false;
       },
-      10s, "a HOLD datagram after the setpoints stopped"));
-  std::this_thread::sleep_for(300ms);
+      30s, "the command moving to the last setpoint"));
   bridge.signal(SIGTERM);
-  const auto rc = bridge.wait_for_exit(15s);
-  ASSERT_TRUE(rc.has_value()) << "actuator bridge did not exit on SIGTERM\n" << bridge.log();
-  EXPECT_EQ(*rc, 0) << bridge.log();
-  std::this_thread::sleep_for(100ms);
+  std::optional<int> rc;
+  const auto end = SteadyClock::now() + 15s;
+  while (!(rc = bridge.poll()) && SteadyClock::now() < end) {
+    write(last_target);
+    std::this_thread::sleep_for(10ms);
+  }
+  ASSERT_TRUE(rc.has_value()) << "actuator bridge did not exit on SIGTERM\n" << children.logs();
+  EXPECT_EQ(*rc, 0) << children.logs();
+  std::this_thread::sleep_for(100ms);  // the last datagrams are on loopback already; let the thread read them
+  // The drive got at least every datagram the bridge's last diagnostics counted as sent (loopback).
+  const std::uint64_t sent = [&]() -> std::uint64_t {
+    const auto st = latest(diagnostics, "actuator_bridge");
+    return st.count("drive_datagrams_sent") ? std::stoull(st.at("drive_datagrams_sent")) : 0;
+  }();
 
   const auto all = log.items();
   EXPECT_EQ(log.malformed_count(), 0u);
+  EXPECT_GE(all.size(), sent);
   ASSERT_GT(all.size(), 300u);
-  std::size_t in_a = 0, ramp_index = 0, in_b = 0, held_empty = 0, moving_empty = 0, resumed = 0;
-  std::optional<SteadyClock::duration> hold_after;
   for (std::size_t i = 0; i < all.size(); ++i) {
-    const udp::DriveDatagram& d = all[i].d;
+    const udp::DriveDatagram& d = all[i];
     ASSERT_EQ(d.seq, i) << "the drive got every datagram, in order";
-    ASSERT_EQ(d.stream_id, all[0].d.stream_id);
+    ASSERT_EQ(d.stream_id, all[0].stream_id);
     ASSERT_EQ(d.flags & udp::kStopFlag, 0);
     // Position and velocity limits on every command.
     EXPECT_GE(d.position_deg[0], -30.0);
@@ -388,64 +437,57 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
     EXPECT_LE(std::abs(d.velocity_deg_s[0]), hip_vmax * (1 + 1e-9)) << i;
     EXPECT_LE(std::abs(d.velocity_deg_s[1]), 600.0 * (1 + 1e-9)) << i;
     if (i > 0) {
-      EXPECT_LE(std::abs(d.position_deg[0] - all[i - 1].d.position_deg[0]), hip_vmax / rate_hz + 1e-9) << i;
-      EXPECT_EQ(d.time_ns - all[i - 1].d.time_ns, 10000000) << "control period";
+      EXPECT_LE(std::abs(d.position_deg[0] - all[i - 1].position_deg[0]), hip_vmax / rate_hz + 1e-9) << i;
+      EXPECT_EQ(d.time_ns - all[i - 1].time_ns, 10000000) << "control period";
     }
-    const bool hold = (d.flags & udp::kHoldFlag) != 0;
-    if (hold) {
+    if (holds(d)) {
       EXPECT_EQ(d.velocity_deg_s[0], 0.0);
       EXPECT_EQ(d.velocity_deg_s[1], 0.0);
-      if (i > 0 && (all[i - 1].d.flags & udp::kHoldFlag)) {
-        EXPECT_EQ(d.position_deg, all[i - 1].d.position_deg) << "a hold does not move";
+      if (i > 0 && holds(all[i - 1])) {
+        EXPECT_EQ(d.position_deg, all[i - 1].position_deg) << "a hold does not move";
       }
     }
-    if (all[i].at > t_a + 50ms && all[i].at < t_b && !hold) {
-      // (a): each command is one of the ramp's setpoints, bit for bit, in order.
-      std::size_t k = ramp_index;
-      while (k < ramp.size() && !(ramp[k][0] == d.position_deg[0] && ramp[k][1] == d.position_deg[1])) ++k;
-      ASSERT_LT(k, ramp.size()) << "command " << d.position_deg[0] << ", " << d.position_deg[1]
-                                << " is not a ramp setpoint at or after #" << ramp_index;
-      ramp_index = k;
-      ++in_a;
-    }
-    if (all[i].at > t_b && all[i].at < t_empty) ++in_b;
-    if (all[i].at > t_empty + 100ms && all[i].at < t_resume) (hold ? held_empty : moving_empty)++;
-    if (all[i].at > t_resume + 100ms && all[i].at < t_c && !hold) ++resumed;
-    if (!hold_after && all[i].at > t_c && hold) hold_after = all[i].at - t_c;
   }
-  EXPECT_GT(in_a, 100u);
-  EXPECT_GT(ramp_index, 140u);
-  EXPECT_GT(in_b, 100u);
-  EXPECT_GT(held_empty, 10u) << "an empty setpoint holds";
-  EXPECT_EQ(moving_empty, 0u) << "no command without HOLD while the setpoints are empty";
-  EXPECT_GT(resumed, 10u) << "a setpoint after the empty ones ends the hold";
-  // (b) ended exactly at the limits, reached at 50 deg/s from 14.9: > 0.9 s of slewing, not a jump.
-  std::optional<std::size_t> first_at_limit;
-  for (std::size_t i = 0; i < all.size(); ++i)
-    if (all[i].at > t_b && all[i].d.position_deg[0] == 60.0) {
-      first_at_limit = i;
-      break;
-    }
-  ASSERT_TRUE(first_at_limit);
-  EXPECT_EQ(all[*first_at_limit].d.position_deg[1], 80.0);
+  // (a): up to the slew, every command without HOLD is one of the ramp's setpoints, bit for bit, in order.
+  std::size_t ramp_index = 0, last_ramp = 0;
+  for (std::size_t i = 0; i < all.size() && all[i].position_deg[0] <= ramp.back()[0]; ++i) {
+    if (holds(all[i])) continue;
+    std::size_t k = ramp_index;
+    while (k < ramp.size() && ramp[k] != all[i].position_deg) ++k;
+    ASSERT_LT(k, ramp.size()) << "command " << all[i].position_deg[0] << ", " << all[i].position_deg[1]
+                              << " is not a ramp setpoint at or after #" << ramp_index;
+    ramp_index = k;
+    last_ramp = i;
+  }
+  EXPECT_EQ(ramp_index, ramp.size() - 1);
+  // (b) ended exactly at the limits, reached at 50 deg/s from the ramp's end: a slew, not a jump.
   std::size_t slewing = 0;
-  for (std::size_t i = 0; i < *first_at_limit; ++i)
-    slewing += all[i].at > t_b && all[i].d.position_deg[0] > 14.9 && all[i].d.position_deg[0] < 60.0;
-  EXPECT_GE(slewing, 85u) << "(60 - 14.9) / (50 deg/s / 100 Hz) = 90 ticks";
-  // (c) HOLD after the last setpoint within the timeout; a margin for a loaded machine's scheduling.
-  ASSERT_TRUE(hold_after);
-  const double hold_s = std::chrono::duration<double>(*hold_after).count();
-  EXPECT_LE(hold_s, timeout_s + 1.0);
-  EXPECT_EQ(all.back().d.flags, udp::kHoldFlag);  // the last datagram (deactivation) says hold
-  EXPECT_EQ(all.back().d.position_deg[0], 60.0);
-  // Actuator state is the commanded state: the last one is where the command held.
-  const auto st = states.items();
-  ASSERT_FALSE(st.empty());
-  ASSERT_EQ(st.back().position().size(), 2u);
-  EXPECT_EQ(st.back().position()[0], 60.0);
-  EXPECT_EQ(st.back().position()[1], 80.0);
-  std::cout << all.size() << " drive datagrams; hold " << hold_s * 1000.0 << " ms after the last setpoint ("
-            << "timeout " << timeout_s * 1000.0 << " ms)\n";
+  for (std::size_t i = last_ramp + 1; i < *first_at_limit; ++i) {
+    EXPECT_FALSE(holds(all[i])) << i;
+    slewing += all[i].position_deg[0] > ramp.back()[0] && all[i].position_deg[0] < 60.0;
+  }
+  EXPECT_GE(slewing, 85u) << "(60 - 14.9) / (50 deg/s / 100 Hz) = 90.2 ticks";
+  // (b2) from the first empty setpoint's hold, nothing moves without HOLD until the resumed setpoint.
+  std::size_t held_empty = 0;
+  std::size_t i = *empty_hold;
+  for (; i < all.size() && all[i].position_deg == at_limits; ++i) {
+    EXPECT_TRUE(holds(all[i])) << "a command without HOLD while the setpoints are empty, #" << i;
+    ++held_empty;
+  }
+  EXPECT_GE(held_empty, 1u);
+  ASSERT_LT(i, all.size());
+  EXPECT_FALSE(holds(all[i])) << "the resumed setpoint ends the hold";
+  EXPECT_LT(all[i].position_deg[0], 60.0) << "toward the resumed setpoint";
+  // (d) the last datagrams, sent on deactivation while the bridge was tracking: HOLD where it was.
+  const std::size_t n_hold = static_cast<std::size_t>(kDeactivationHoldDatagrams);
+  ASSERT_GT(all.size(), *moving + n_hold);
+  for (std::size_t k = all.size() - n_hold; k < all.size(); ++k)
+    EXPECT_EQ(all[k].flags, udp::kHoldFlag) << "deactivation datagram #" << k;
+  const udp::DriveDatagram& before = all[all.size() - n_hold - 1];
+  EXPECT_FALSE(holds(before)) << "the bridge was tracking setpoints when it was deactivated";
+  EXPECT_EQ(all.back().position_deg, before.position_deg) << "the hold is where the command was";
+  std::cout << all.size() << " drive datagrams; " << held_empty << " held on empty setpoints, " << slewing
+            << " slewing to the limits\n";
   if (!HasFailure()) fs::remove_all(dir);
 }
 

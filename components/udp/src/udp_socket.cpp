@@ -33,7 +33,8 @@ int open_socket(const std::string& describe) {
 
 }  // namespace
 
-UdpSocket UdpSocket::bind(const std::string& address, std::uint16_t port, double receive_timeout_s) {
+UdpSocket UdpSocket::bind(const std::string& address, std::uint16_t port, double receive_timeout_s,
+                          int receive_buffer_bytes) {
   const std::string describe = address + ":" + std::to_string(port);
   const sockaddr_in a = parse_address(address, port, "UDP bind address");
   UdpSocket s(open_socket(describe), describe);
@@ -43,6 +44,9 @@ UdpSocket UdpSocket::bind(const std::string& address, std::uint16_t port, double
   if (tv.tv_sec == 0 && tv.tv_usec == 0) tv.tv_usec = 1000;  // 0 would mean "block forever"
   if (setsockopt(s.fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv) != 0)
     throw std::runtime_error("UDP " + describe + ": setsockopt(SO_RCVTIMEO): " + std::strerror(errno));
+  // A refusal shows as a smaller receive_buffer_bytes(), which the caller reports.
+  if (receive_buffer_bytes > 0)
+    (void)setsockopt(s.fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_bytes, sizeof receive_buffer_bytes);
   if (::bind(s.fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0)
     throw InputError("UDP " + describe + ": cannot bind: " + std::strerror(errno));
   s.describe_ = address + ":" + std::to_string(s.local_port());
@@ -85,18 +89,22 @@ std::uint16_t UdpSocket::local_port() const {
   return ntohs(a.sin_port);
 }
 
-bool UdpSocket::receive(std::vector<std::uint8_t>& out) {
-  out.resize(65536);
-  const ssize_t n = ::recv(fd_, out.data(), out.size(), 0);
+int UdpSocket::receive_buffer_bytes() const {
+  int bytes = 0;
+  socklen_t len = sizeof bytes;
+  if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &bytes, &len) != 0) return -1;
+  return bytes / 2;
+}
+
+std::optional<std::size_t> UdpSocket::receive(std::uint8_t* buffer, std::size_t capacity) {
+  const ssize_t n = ::recv(fd_, buffer, capacity, 0);
   if (n < 0) {
-    out.clear();
-    if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return false;
+    if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return std::nullopt;
     // A datagram to a closed port on a previous send can surface as ECONNREFUSED; nothing was received.
-    if (errno == ECONNREFUSED) return false;
+    if (errno == ECONNREFUSED) return std::nullopt;
     throw std::runtime_error("UDP " + describe_ + ": recv(): " + std::strerror(errno));
   }
-  out.resize(static_cast<std::size_t>(n));
-  return true;
+  return static_cast<std::size_t>(n);
 }
 
 bool UdpSocket::send(const std::vector<std::uint8_t>& bytes) {

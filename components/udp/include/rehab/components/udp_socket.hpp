@@ -1,10 +1,10 @@
 // A UDP/IPv4 socket for the rig's datagrams (docs/UDP.md): bound to receive with a timeout (so that a receive
 // loop can notice a stop request without spinning), or aimed at one destination to send.
 //
-//   auto rx = rehab::components::UdpSocket::bind("127.0.0.1", 0, 0.1);  // port 0: the kernel picks one
+//   auto rx = rehab::components::UdpSocket::bind("127.0.0.1", 0, 0.1, 1 << 20);  // port 0: any free port
 //   std::uint16_t port = rx.local_port();
-//   std::vector<std::uint8_t> buf;
-//   if (rx.receive(buf)) { ... }                                       // false: timed out
+//   std::vector<std::uint8_t> buf(UdpSocket::kMaxDatagramBytes);              // allocated once, reused
+//   if (auto n = rx.receive(buf.data(), buf.size())) { ... first *n bytes ... }  // nullopt: timed out
 //   auto tx = rehab::components::UdpSocket::sender("127.0.0.1", port);
 //   bool sent = tx.send(bytes);                                        // false: counted by the caller
 //
@@ -12,7 +12,9 @@
 // std::runtime_error naming the call and errno's text.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,7 +22,13 @@ namespace rehab::components {
 
 class UdpSocket final {
  public:
-  static UdpSocket bind(const std::string& address, std::uint16_t port, double receive_timeout_s);
+  static constexpr std::size_t kMaxDatagramBytes = 65536;  // above the largest UDP/IPv4 payload
+
+  // receive_buffer_bytes > 0: ask the kernel for that much socket receive buffer (SO_RCVBUF), so that a
+  // burst is not lost while the receiving thread is descheduled. The kernel may grant less (it caps at
+  // net.core.rmem_max) or refuse: see receive_buffer_bytes(); not an error here.
+  static UdpSocket bind(const std::string& address, std::uint16_t port, double receive_timeout_s,
+                        int receive_buffer_bytes = 0);
   static UdpSocket sender(const std::string& address, std::uint16_t port);
   ~UdpSocket();
   UdpSocket(UdpSocket&& other) noexcept;
@@ -29,9 +37,13 @@ class UdpSocket final {
   UdpSocket& operator=(const UdpSocket&) = delete;
 
   std::uint16_t local_port() const;
-  // Waits at most the receive timeout for one datagram; its bytes (whole, up to 64 KiB) go to `out`.
-  // False on timeout or interruption. Other failures throw.
-  bool receive(std::vector<std::uint8_t>& out);
+  // The receive buffer the kernel granted, in the units SO_RCVBUF is asked in (Linux reports twice that,
+  // for its bookkeeping; this is halved back). -1 when it cannot be read.
+  int receive_buffer_bytes() const;
+  // Waits at most the receive timeout for one datagram into buffer[0, capacity): its size, or nullopt on
+  // timeout or interruption. A datagram longer than capacity is cut to it (use kMaxDatagramBytes: never).
+  // No allocation. Other failures throw std::runtime_error.
+  std::optional<std::size_t> receive(std::uint8_t* buffer, std::size_t capacity);
   // One datagram to the sender's destination; false when the kernel refused it.
   bool send(const std::vector<std::uint8_t>& bytes);
   std::string describe() const { return describe_; }  // "127.0.0.1:7311"
