@@ -57,8 +57,8 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
             actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp
-            udp/test/udp_datagram_test.cpp sensor_bridge/sample_validator_test.cpp
-    LIBS rehab::components_runtime rehab_actuator_sim rehab_sample_validator)
+            udp/test/udp_datagram_test.cpp udp/test/udp_socket_test.cpp sensor_bridge/sample_validator_test.cpp
+    LIBS rehab::components_runtime rehab_actuator_sim rehab_sample_validator rehab_udp_socket)
   target_compile_definitions(rehab_components_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 endif()

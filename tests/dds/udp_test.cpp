@@ -480,9 +480,10 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
   EXPECT_LT(all[i].position_deg[0], 60.0) << "toward the resumed setpoint";
   // (d) the last datagrams, sent on deactivation while the bridge was tracking: HOLD where it was.
   const std::size_t n_hold = static_cast<std::size_t>(kDeactivationHoldDatagrams);
-  ASSERT_GT(all.size(), *moving + n_hold);
+  ASSERT_GT(all.size(), n_hold);
   for (std::size_t k = all.size() - n_hold; k < all.size(); ++k)
     EXPECT_EQ(all[k].flags, udp::kHoldFlag) << "deactivation datagram #" << k;
+  EXPECT_GE(all.size() - n_hold - 1, *moving) << "the deactivation came after the tracking was seen";
   const udp::DriveDatagram& before = all[all.size() - n_hold - 1];
   EXPECT_FALSE(holds(before)) << "the bridge was tracking setpoints when it was deactivated";
   EXPECT_EQ(all.back().position_deg, before.position_deg) << "the hold is where the command was";
