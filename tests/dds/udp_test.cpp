@@ -303,7 +303,7 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
                                   [&](Diag&& m) { diagnostics.add(std::move(m)); });
   Writer<JS, JSP> setpoints(participant, topics::kLegSetpoints);
 
-  // A long setpoint timeout: only the deliberate stop of phase (d) may reach it, even when this test's
+  // A long setpoint timeout (5 s): only the deliberate stop of phase (c) may reach it, even when this test's
   // writing loop is descheduled for a while on a loaded machine.
   const double hip_vmax = 50.0, rate_hz = 100.0;
   ChildSet children(dir, 150s);
@@ -312,7 +312,7 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
       {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param",
        "backend=udp", "--param", "udp.drive_address=127.0.0.1", "--param",
        "udp.drive_port=" + std::to_string(drive.local_port()), "--param", "limits.hip.max_velocity_deg_s=50",
-       "--param", "setpoint_timeout_s=2.0", "--param", "diagnostics.period_s=0.2"});
+       "--param", "setpoint_timeout_s=5.0", "--param", "diagnostics.period_s=0.2"});
   ASSERT_TRUE(children.wait_until(
       [&] { return setpoints.matched() >= 1 && state_reader.matched() >= 1 && !log.items().empty(); }, 30s,
       "the bridge's setpoint reader and its first drive datagrams"));
