@@ -263,6 +263,9 @@ int Node::run(Component& component) {
       if (next_diag < now) next_diag = now + period;
     }
   }
+  // The final status (state finalized, the command that ended it) reaches the tools before the participant
+  // goes: `rehab lifecycle set ... shutdown` waits for it.
+  if (diagnostics_->matched() > 0) (void)diagnostics_->wait_for_acknowledgments(1.0);
   component_ = nullptr;
   return 0;
 }
