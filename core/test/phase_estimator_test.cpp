@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 namespace rehab {
@@ -114,6 +116,87 @@ TEST(ArmPhaseLock, HoldsWhenTheArmStopsAndAtOneWhenTheCycleOutlastsIt) {
   EXPECT_EQ(lock.phase(), 1.0);
   lock.resync();
   EXPECT_EQ(lock.phase(), 0.0);
+}
+
+// The learnt map: the mean time fraction per grid point, holes filled from their neighbours, pinned to 0 and
+// 1 at the cycle's ends, never decreasing.
+TEST(PhaseMapLearner, MeansPerPointHolesInterpolatedEndsPinnedNonDecreasing) {
+  const int last = kPhaseMapPoints - 1;
+  auto grid = [&](int j) { return static_cast<double>(j) / last; };
+  PhaseMapLearner learner;
+  for (int j = 0; j <= last; ++j) {
+    if (j >= 5 && j <= 7) continue;  // a hole of three points
+    const double f = grid(j) * grid(j);
+    learner.add(grid(j) + 0.2 / last, f - 0.01);  // rounds to point j; two samples averaging to f
+    learner.add(grid(j) - 0.2 / last, f + 0.01);
+  }
+  learner.add(grid(12), 0.0);  // one outlier: point 12 falls below point 11 and is lifted back to it
+  const Eigen::VectorXd m = learner.map();
+  ASSERT_EQ(m.size(), kPhaseMapPoints);
+  EXPECT_EQ(m[0], 0.0);
+  EXPECT_EQ(m[last], 1.0);
+  for (int j : {1, 4, 8, 11, 15, 19}) EXPECT_NEAR(m[j], grid(j) * grid(j), 1e-12) << j;
+  for (int j = 5; j <= 7; ++j)  // linear between points 4 and 8
+    EXPECT_NEAR(m[j], m[4] + (m[8] - m[4]) * (j - 4) / 4.0, 1e-12) << j;
+  EXPECT_EQ(m[12], m[11]);
+  for (int j = 1; j <= last; ++j) EXPECT_GE(m[j], m[j - 1]) << j;
+  // Nothing learnt at all: the identity.
+  EXPECT_TRUE(PhaseMapLearner().map().isApprox(identity_phase_map()));
+}
+
+// With a non-identity map the played phase is the map at the portrait's progress; resync with a closed
+// cycle's trough, peak and duration renormalises, so a cycle of another range and pace plays the same way.
+TEST(ArmPhaseLock, PlaysTheMapAndFollowsTheClosedCyclesNormalisation) {
+  Eigen::VectorXd map(kPhaseMapPoints);
+  for (int j = 0; j < kPhaseMapPoints; ++j) {
+    const double p = static_cast<double>(j) / (kPhaseMapPoints - 1);
+    map[j] = p * p;  // the second half of the portrait's turn takes three quarters of the time
+  }
+  auto run_cycle = [](ArmPhaseLock& lock, double centre, double half_range, double duration, double t0) {
+    std::vector<std::pair<double, double>> estimate_and_played;
+    for (int i = 1; i <= static_cast<int>(duration * kRate); ++i) {
+      const double t = i / kRate;
+      lock.push(t0 + t, centre + half_range * std::sin(2.0 * kPi * t / duration), true);
+      estimate_and_played.emplace_back(lock.estimate(), lock.phase());
+    }
+    return estimate_and_played;
+  };
+  PhaseParams params;
+  params.max_speed = 100.0;  // the step bound out of the way: this test is about the map
+  ArmPhaseLock identity(params, -10.0, 30.0, 1.0);
+  ArmPhaseLock mapped(params, -10.0, 30.0, 1.0, map);
+  // A first cycle warms the rate filter up (the mapper does not play before its first boundary either).
+  for (ArmPhaseLock* lock : {&identity, &mapped}) {
+    (void)run_cycle(*lock, 10.0, 20.0, 1.0, 0.0);
+    lock->resync();
+  }
+  const auto a = run_cycle(identity, 10.0, 20.0, 1.0, 1.0);
+  const auto b = run_cycle(mapped, 10.0, 20.0, 1.0, 1.0);
+  ASSERT_EQ(a.size(), b.size());
+  int compared = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double e = b[i].first;
+    if (e < 0.1 || e > 0.9) continue;                       // away from the clamps at the ends
+    EXPECT_NEAR(a[i].second, std::min(1.0, e), 0.02) << i;  // identity: played = estimate
+    EXPECT_NEAR(b[i].second, e * e, 0.02) << i;             // the map (linear between its points)
+    ++compared;
+  }
+  EXPECT_GT(compared, 50);
+  // A slower, smaller next cycle after a resync with its normalisation: the same played curve in phase.
+  mapped.resync(0.0, 20.0, 2.0);
+  const auto c = run_cycle(mapped, 10.0, 10.0, 2.0, 2.0);
+  ASSERT_EQ(c.size(), 2 * b.size());
+  // Both cycles against the map at their true phase (the rate filter's lag and the renormalisation's
+  // transient stay within a few per cent of the cycle).
+  double worst_first = 0.0, worst_second = 0.0;
+  for (std::size_t i = 10; i + 10 < b.size(); ++i) {
+    const double p = (i + 1) / kRate;  // true phase of b[i] and of c[2 i + 1]
+    worst_first = std::max(worst_first, std::abs(b[i].second - p * p));
+    worst_second = std::max(worst_second, std::abs(c[2 * i + 1].second - p * p));
+  }
+  std::printf("worst |played - map(true phase)|: first cycle %.4f, second %.4f\n", worst_first, worst_second);
+  EXPECT_LT(worst_first, 0.05);
+  EXPECT_LT(worst_second, 0.05);
 }
 
 }  // namespace
