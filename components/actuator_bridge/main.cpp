@@ -251,6 +251,5 @@ int main(int argc, char** argv) {
       "actuator_bridge",
       "rehab-actuator-bridge: leg setpoints in, exoskeleton joints (simulated, or a UDP drive) out",
       {}};
-  return run_node(argc, argv, spec,
-                  [](Node& n, Params& p) { return std::make_unique<ActuatorBridge>(n, p); });
+  return run_component<ActuatorBridge>(argc, argv, spec);
 }

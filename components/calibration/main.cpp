@@ -312,5 +312,5 @@ int main(int argc, char** argv) {
   const NodeSpec spec{"calibration",
                       "rehab-calibration: calibration sessions: arm and leg samples in, the model out",
                       {{"--model", "model.file", "model file to write at the end of a session", false}}};
-  return run_node(argc, argv, spec, [](Node& n, Params& p) { return std::make_unique<Calibration>(n, p); });
+  return run_component<Calibration>(argc, argv, spec);
 }

@@ -11,4 +11,4 @@ mapper:
     model:
       file: ""          # --model (rehab calibrate -o): loaded on configure; empty: wait for the model topic
       topic: true       # take models from rt/rehab/calibration/model (at a cycle boundary)
-    mode: model         # paper | baseline | model (the model's own params.mode)
+    mode: model         # model (the model's own params.mode) or any mode of rehab evaluate --mode

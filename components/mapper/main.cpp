@@ -55,7 +55,7 @@ class Mapper final : public Component {
     use_topic_ = p.get_bool("model.topic", true);
     mode_text_ = p.get_string("mode", "model");
     require(mode_text_ == "model" || parse_mapper_mode(mode_text_).has_value(),
-            "parameter 'mode': '" + mode_text_ + "' is not model, paper or baseline");
+            "parameter 'mode': '" + mode_text_ + "' is not model or one of " + mapper_mode_names());
     require(use_topic_ || !file_.empty(),
             "no model: give --model FILE (parameter model.file) or leave model.topic true");
   }
@@ -265,6 +265,7 @@ int main(int argc, char** argv) {
   const NodeSpec spec{"mapper",
                       "rehab-mapper: arm samples in, leg setpoints and restored cycles out",
                       {{"--model", "model.file", "model file (rehab calibrate -o)", false},
-                       {"--mode", "mode", "paper, baseline, or model (the model's params.mode)", false}}};
-  return run_node(argc, argv, spec, [](Node& n, Params& p) { return std::make_unique<Mapper>(n, p); });
+                       {"--mode", "mode",
+                        "a mapper mode (rehab evaluate --mode), or model: the model's params.mode", false}}};
+  return run_component<Mapper>(argc, argv, spec);
 }

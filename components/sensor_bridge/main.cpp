@@ -431,5 +431,5 @@ int main(int argc, char** argv) {
        {"--speed", "replay.speed", "replay speed, times real time", false},
        {"--loop", "replay.loop", "start over at the end", true},
        {"--source", "source.kind", "file (replay.file) or udp (live datagrams, docs/UDP.md)", false}}};
-  return run_node(argc, argv, spec, [](Node& n, Params& p) { return std::make_unique<SensorBridge>(n, p); });
+  return run_component<SensorBridge>(argc, argv, spec);
 }

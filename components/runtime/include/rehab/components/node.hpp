@@ -3,9 +3,7 @@
 //   class Mapper final : public rehab::components::Component { ... };   // hooks below
 //   int main(int argc, char** argv) {
 //     rehab::components::NodeSpec spec{"mapper", "online mapper: arm samples in, leg setpoints out", {...}};
-//     return rehab::components::run_node(argc, argv, spec, [](Node& n, Params& p) {
-//       return std::make_unique<Mapper>(n, p);
-//     });
+//     return rehab::components::run_component<Mapper>(argc, argv, spec);  // or run_node with a factory
 //   }
 //
 // run_node parses the command line (--params FILE, --param NAME=VALUE, --domain N, --qos-profiles FILE and
@@ -99,6 +97,12 @@ class Node;
 using ComponentFactory = std::function<std::unique_ptr<Component>(Node&, Params&)>;
 
 int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory& factory);
+
+// run_node for a component built from (Node&, Params&): each component's main() is this one call.
+template <class ComponentType>
+int run_component(int argc, char** argv, const NodeSpec& spec) {
+  return run_node(argc, argv, spec, [](Node& n, Params& p) { return std::make_unique<ComponentType>(n, p); });
+}
 
 class Node final {
  public:
