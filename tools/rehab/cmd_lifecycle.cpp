@@ -104,14 +104,15 @@ void print_values(const std::string& node, const std::map<std::string, std::stri
     if (k != "state") std::cout << "  " << k << ": " << v << "\n";
 }
 
-// Waits until `node` reports `e` (or, without one, until it reports at all). False at the deadline or Ctrl-C,
-// after saying what was seen last.
+// The node's count of the commands addressed to it (0 before it reported one).
 std::uint64_t commands_received(const std::map<std::string, std::string>& values) {
   const auto it = values.find("commands_received");
   return it == values.end() ? 0 : std::strtoull(it->second.c_str(), nullptr, 10);
 }
 
-// With `after`, only a status whose commands_received is above it counts (one sent after our command).
+// Waits until `node` reports `e` (or, without one, until it reports at all). False at the deadline or Ctrl-C,
+// after saying what was seen last. With `after`, only a status whose commands_received is above it counts
+// (one published after our command).
 bool wait_for_status(NodeStatuses& statuses, const std::string& node, const std::optional<Expectation>& e,
                      double timeout_s, const StopOnSignal& stop,
                      std::optional<std::uint64_t> after = std::nullopt) {
