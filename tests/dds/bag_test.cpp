@@ -209,7 +209,14 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
       "report", {"report", "--model", model_file.string(), live.string(), "-o", (dir / "report").string()},
       dir, 120s);
   EXPECT_EQ(rp_rc, 0) << rp_log;
-  EXPECT_TRUE(fs::exists(dir / "report" / "index.html")) << rp_log;
+  ASSERT_TRUE(fs::exists(dir / "report" / "index.html")) << rp_log;
+  {  // the page says how the live output compares with the offline replay
+    std::ifstream page_file(dir / "report" / "index.html");
+    const std::string page((std::istreambuf_iterator<char>(page_file)), std::istreambuf_iterator<char>());
+    EXPECT_NE(page.find("recorded live output"), std::string::npos);
+    EXPECT_NE(page.find(std::to_string(n) + " setpoints"), std::string::npos);
+    EXPECT_NE(page.find("equal bit for bit to the offline replay in whole-cycle mode"), std::string::npos);
+  }
   if (!HasFailure()) fs::remove_all(dir);
 }
 

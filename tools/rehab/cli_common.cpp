@@ -152,4 +152,37 @@ std::string& invocation_storage() {
 void set_invocation(std::string command) { invocation_storage() = std::move(command); }
 const std::string& invocation() { return invocation_storage(); }
 
+LiveOutputMatch match_live_output(const std::vector<LegSetpoint>& played, MapperMode primary,
+                                  const std::function<TrialRun(MapperMode)>& replay_in) {
+  std::vector<MapperMode> order{primary};
+  for (MapperMode m : all_mapper_modes())
+    if (m != primary) order.push_back(m);
+  LiveOutputMatch match;
+  for (MapperMode m : order) {
+    TrialRun replay = replay_in(m);
+    const std::size_t d = setpoint_differences(replay.setpoints, played);
+    if (m == primary) {
+      match.differ_from_primary = d;
+      match.replay = replay;
+    }
+    if (d == 0) {
+      match.equal_mode = m;
+      match.replay = std::move(replay);
+      break;
+    }
+  }
+  return match;
+}
+
+std::string describe_live_output(const std::vector<LegSetpoint>& played, const LiveOutputMatch& match,
+                                 MapperMode primary) {
+  std::size_t valid = 0;
+  for (const LegSetpoint& p : played) valid += p.valid ? 1 : 0;
+  return std::to_string(played.size()) + " setpoints (" + std::to_string(valid) + " valid), " +
+         (match.equal_mode ? "equal bit for bit to the offline replay in " +
+                                 std::string(to_string(*match.equal_mode)) + " mode"
+                           : "NOT equal to the offline replay: " + std::to_string(match.differ_from_primary) +
+                                 " setpoints differ from " + std::string(to_string(primary)) + " mode");
+}
+
 }  // namespace rehab::cli

@@ -3,10 +3,12 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "rehab/core/evaluation.hpp"
 #include "rehab/core/model.hpp"
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
@@ -44,5 +46,20 @@ void ensure_parent_dir(const std::string& path);
 // The command line of this process, set once by main() for provenance.
 void set_invocation(std::string command);
 const std::string& invocation();
+
+// A bag's recorded live output (the mapper's setpoints) against the offline replay of the same arm stream:
+// the first mode, the primary one tried first, whose replay equals it bit for bit, and that replay (the
+// primary mode's when none does). `replay_in` gives the offline run of a mode.
+struct LiveOutputMatch {
+  std::optional<MapperMode> equal_mode;
+  std::size_t differ_from_primary = 0;  // setpoints that differ from the primary mode's replay
+  TrialRun replay;
+};
+LiveOutputMatch match_live_output(const std::vector<LegSetpoint>& played, MapperMode primary,
+                                  const std::function<TrialRun(MapperMode)>& replay_in);
+// "847 setpoints (549 valid), equal bit for bit to the offline replay in whole-cycle mode" (or how many
+// differ).
+std::string describe_live_output(const std::vector<LegSetpoint>& played, const LiveOutputMatch& match,
+                                 MapperMode primary);
 
 }  // namespace rehab::cli

@@ -82,27 +82,12 @@ std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, cons
 nlohmann::json score_recorded_output(const std::shared_ptr<const Model>& model, const LoadedTrial& lt,
                                      MapperMode primary, std::map<MapperMode, Scorer>& pool, bool& equal) {
   const std::vector<LegSetpoint>& played = *lt.recorded_setpoints;
-  std::vector<MapperMode> order{primary};
-  for (MapperMode m : all_mapper_modes())
-    if (m != primary) order.push_back(m);
-  std::optional<MapperMode> equal_mode;
-  std::size_t diff_primary = 0;
-  TrialRun scored_replay;
-  for (MapperMode m : order) {
-    TrialRun replay = run_online(model, m, lt.trial);
-    const std::size_t d = setpoint_differences(replay.setpoints, played);
-    if (m == primary) {
-      diff_primary = d;
-      scored_replay = replay;
-    }
-    if (d == 0) {
-      equal_mode = m;
-      scored_replay = std::move(replay);
-      break;
-    }
-  }
+  const LiveOutputMatch match =
+      match_live_output(played, primary, [&](MapperMode m) { return run_online(model, m, lt.trial); });
+  const std::optional<MapperMode>& equal_mode = match.equal_mode;
+  const std::size_t diff_primary = match.differ_from_primary;
   const MapperMode scored = equal_mode.value_or(primary);
-  const TrialRun run = with_played_setpoints(scored_replay, played);
+  const TrialRun run = with_played_setpoints(match.replay, played);
   Scorer single;
   single.add(*model, lt.trial, run);
   pool[scored].add(*model, lt.trial, run);
@@ -110,12 +95,7 @@ nlohmann::json score_recorded_output(const std::shared_ptr<const Model>& model, 
   std::size_t valid = 0;
   for (const LegSetpoint& p : played) valid += p.valid ? 1 : 0;
   equal = equal_mode.has_value();
-  std::cout << "Recorded live output of " << lt.path << ": " << played.size() << " setpoints (" << valid
-            << " valid), "
-            << (equal ? "equal bit for bit to the offline replay in " + std::string(to_string(*equal_mode)) +
-                            " mode"
-                      : "NOT equal to the offline replay: " + std::to_string(diff_primary) +
-                            " setpoints differ from " + std::string(to_string(primary)) + " mode")
+  std::cout << "Recorded live output of " << lt.path << ": " << describe_live_output(played, match, primary)
             << "; hip RMSE " << s.hip.rmse_deg << " deg, knee RMSE " << s.knee.rmse_deg << " deg over "
             << s.cycles_used << " cycles\n";
   nlohmann::json j = {{"setpoints", played.size()},

@@ -48,6 +48,14 @@ void write_session_report(const std::string& dir, const std::string& title,
   session.model_path = model_path;
   session.command = invocation();
   session.created_utc = io::utc_now_iso8601();
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
+    if (!loaded[i].recorded_setpoints) continue;
+    const auto& runs = session.trials[i].runs;
+    const LiveOutputMatch match = match_live_output(*loaded[i].recorded_setpoints, session.primary,
+                                                    [&](MapperMode m) { return runs.at(m); });
+    session.live_outputs.push_back(
+        loaded[i].path + ": " + describe_live_output(*loaded[i].recorded_setpoints, match, session.primary));
+  }
   const report::ReportFiles files = report::write_report(session, dir, progress);
   std::cout << "Report written to " << files.index_html << " (" << files.figures.size() << " figures)\n";
 }

@@ -354,6 +354,7 @@ std::string provenance_html(const Session& s) {
   row("report date (UTC)", s.created_utc);
   row("report command", s.command);
   row("scores obtained by", s.protocol);
+  for (const std::string& live : s.live_outputs) row("recorded live output", live);
   row("model file", s.model_path.empty() ? "(not saved)" : s.model_path);
   row("model made by", "rehab " + m.provenance.software_version);
   row("model date (UTC)", m.provenance.created_utc);

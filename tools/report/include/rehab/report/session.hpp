@@ -42,6 +42,8 @@ struct Session {
   MapperMode primary = MapperMode::kPaper;  // the mode that leads the tables
   std::string command;                      // the command line that made the report
   std::string created_utc;
+  // Per session bag with the mapper's recorded setpoints: how they compare with the offline replay.
+  std::vector<std::string> live_outputs;
 };
 
 // Progress of long work: on a terminal one line that updates in place; otherwise a plain line every
