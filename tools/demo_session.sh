@@ -74,7 +74,9 @@ start actuator_bridge "$bin/rehab-actuator-bridge" "${dds[@]}"
 "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
 # The mapper holds the model now; the calibration component is done.
 "$rehab" lifecycle set calibration shutdown "${dds[@]}" >/dev/null
-start record "$rehab" record "${dds[@]}" -o "$out/session" \
+# The recorder stops by itself 2 s after the last arm sample (--idle watches the arm stream): the last
+# setpoints and actuator states are in by then.
+start record "$rehab" record "${dds[@]}" -o "$out/session" --idle 2 \
   rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
   rt/rehab/actuator/joint_states rt/diagnostics
 record_pid=$!
@@ -84,8 +86,6 @@ record_pid=$!
 # Arm subscribers: the mapper and the recorder; the leg stream (ground truth) only the recorder.
 replay "$held_out" --speed "$speed" --param replay.publish_leg=true \
   --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
-sleep 1  # the last setpoints and actuator states of the session, then stop the recording
-kill -INT "$record_pid"
 wait "$record_pid"
 "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
 stop_all
