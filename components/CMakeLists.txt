@@ -24,6 +24,12 @@ add_library(rehab_udp_socket STATIC udp/src/udp_socket.cpp)
 target_include_directories(rehab_udp_socket PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/udp/include)
 target_link_libraries(rehab_udp_socket PUBLIC rehab::core PRIVATE rehab_warnings)
 
+# The motion envelope and the joint limits file (docs/SAFETY.md): pure, unit-tested, no DDS.
+add_library(rehab_safety STATIC safety/src/joint_limits.cpp safety/src/motion_envelope.cpp)
+add_library(rehab::safety ALIAS rehab_safety)
+target_include_directories(rehab_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/safety/include)
+target_link_libraries(rehab_safety PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
+
 # The backends of the actuator bridge (simulated joints, UDP drive) behind one seam: pure, unit-tested.
 add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_backend.cpp actuator_bridge/actuator_sim.cpp
                                       actuator_bridge/udp_drive.cpp)
@@ -54,6 +60,10 @@ rehab_add_component(actuator-bridge actuator_bridge/main.cpp)
 target_link_libraries(rehab-actuator-bridge PRIVATE rehab_actuator_sim rehab_udp_socket)
 
 if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_safety_tests unit
+    SOURCES safety/test/joint_limits_test.cpp safety/test/motion_envelope_test.cpp LIBS rehab::safety)
+  target_compile_definitions(rehab_safety_tests
+                             PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
             actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp
