@@ -25,16 +25,16 @@ target_include_directories(rehab_udp_socket PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/u
 target_link_libraries(rehab_udp_socket PUBLIC rehab::core PRIVATE rehab_warnings)
 
 # The motion envelope and the joint limits file (docs/SAFETY.md): pure, unit-tested, no DDS.
-add_library(rehab_safety STATIC safety/src/joint_limits.cpp safety/src/motion_envelope.cpp)
+add_library(rehab_safety STATIC safety/src/joint_limits.cpp safety/src/motion_envelope.cpp
+                               safety/src/safety_supervisor.cpp)
 add_library(rehab::safety ALIAS rehab_safety)
 target_include_directories(rehab_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/safety/include)
 target_link_libraries(rehab_safety PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
 
 # The backends of the actuator bridge (simulated joints, UDP drive) behind one seam: pure, unit-tested.
-add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_backend.cpp actuator_bridge/actuator_sim.cpp
-                                      actuator_bridge/udp_drive.cpp)
+add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_sim.cpp actuator_bridge/udp_drive.cpp)
 target_include_directories(rehab_actuator_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/actuator_bridge)
-target_link_libraries(rehab_actuator_sim PUBLIC rehab_udp_datagram PRIVATE rehab_warnings)
+target_link_libraries(rehab_actuator_sim PUBLIC rehab_udp_datagram rehab::safety PRIVATE rehab_warnings)
 
 # The sensor bridge's sample validator (both sources): pure, unit-tested.
 add_library(rehab_sample_validator STATIC sensor_bridge/sample_validator.cpp)
@@ -61,7 +61,9 @@ target_link_libraries(rehab-actuator-bridge PRIVATE rehab_actuator_sim rehab_udp
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_safety_tests unit
-    SOURCES safety/test/joint_limits_test.cpp safety/test/motion_envelope_test.cpp LIBS rehab::safety)
+    SOURCES safety/test/joint_limits_test.cpp safety/test/motion_envelope_test.cpp
+            safety/test/safety_supervisor_test.cpp
+    LIBS rehab::safety)
   target_compile_definitions(rehab_safety_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_components_tests unit

@@ -17,6 +17,7 @@ set(rehab_idl_files
   diagnostic_msgs/msg/DiagnosticArray.idl
   rehab_msgs/msg/LifecycleCommand.idl
   rehab_msgs/msg/CalibrationModel.idl
+  rehab_msgs/msg/ActuatorSafety.idl
 )
 
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)

@@ -1,22 +1,21 @@
-// The simulated exoskeleton backend of rehab-actuator-bridge: each joint a second-order system tracking its
-// position reference, within position and velocity limits. Pure: no clock, no I/O; the bridge steps it.
+// The simulated exoskeleton backend of rehab-actuator-bridge: each joint a position-controlled drive that
+// follows the envelope's command with velocity feedforward, its error settling as a second-order system.
+// Pure: no clock, no I/O; the bridge steps it.
 //
-// Dynamics per joint (docs/COMPONENTS.md), x position (deg), v velocity (deg/s), r reference (deg):
-//   a = w^2 (r - x) - 2 z w v,      w = 2 pi natural_frequency_hz, z = damping_ratio
-// integrated by semi-implicit Euler with `substeps` steps per control period dt:
-//   v <- clamp(v + a h, -v_max, v_max);   x <- x + v h;   h = dt / substeps
-//   if x leaves [min, max]: x is clamped to the limit and v set to 0 (a hard stop).
-// The reference is itself clamped to [min, max] (counted: the reference asked for more than the joint
-// allows).
+//   ActuatorSim sim(limits, {4.0, 1.0}, 10, {0.0, 0.0});   // hard limits, error dynamics, substeps, posture
+//   sim.command(envelope.command(), flags);
+//   sim.step(0.01);
 //
-// Seam for a safety envelope / protective stop (phase 2+): every reference goes through a SetpointGuard
-// before it reaches the joints (ActuatorBackend, actuator_backend.hpp); the guard may pass it, clamp it, or
-// stop (the joints then hold, latched, until reset_stop()).
+// Per joint, q position (deg), v velocity (deg/s); within a control period the command r(t) is a cubic from
+// the previous commanded position to the new one, its velocity continuous across periods, and the drive
+// follows it with velocity and acceleration feedforward:
+//   a = r'' + w^2 (r - q) + 2 z w (r' - v),      w = 2 pi natural_frequency_hz, z = damping_ratio
+// integrated by semi-implicit Euler with `substeps` steps per period. A joint that reaches a hard position
+// limit stops there (x clamped, v = 0, counted in limit_hits): the envelope keeps commands inside, so a hit
+// means the drive itself overshot.
 #pragma once
 
-#include <array>
 #include <cstdint>
-#include <string>
 
 #include "actuator_backend.hpp"
 
@@ -29,27 +28,24 @@ struct JointDynamics {
 
 class ActuatorSim final : public ActuatorBackend {
  public:
-  // Throws std::invalid_argument for non-finite or inconsistent limits/dynamics (min >= max, v_max <= 0,
-  // ...).
-  ActuatorSim(std::array<JointLimits, kActuatedJoints> limits, JointDynamics dynamics, int substeps,
-              JointVector initial_deg);
+  // Throws InputError for bad limits, dynamics (frequency <= 0, damping < 0), substeps < 1 or a posture
+  // outside the hard limits.
+  ActuatorSim(const safety::JointLimitSet& limits, JointDynamics dynamics, int substeps, JointVector posture_deg);
 
-  // Hold: the reference becomes the current position (the joints decelerate and stay).
-  void hold() override;
+  void command(const safety::LimitedCommand& command, DriveFlags flags) override;
   void step(double dt_s) override;
-
   const JointStates& state() const override { return state_; }
-  const JointVector& reference() const override { return reference_; }
   std::uint64_t limit_hits() const override { return limit_hits_; }
 
  private:
-  void track(const JointVector& reference) override { reference_ = reference; }
-
-  std::array<JointLimits, kActuatedJoints> limits_;
+  safety::JointLimitSet limits_;
   JointDynamics dynamics_;
   int substeps_;
-  std::array<JointStateSim, kActuatedJoints> state_{};
-  JointVector reference_{};
+  JointStates state_{};
+  JointVector from_{};          // the commanded position at the start of this period
+  safety::MotionState to_{};    // the command for its end
+  JointVector end_velocity_{};  // the command's velocity at the end of the last period
+  bool fresh_ = false;          // a command arrived for this period
   std::uint64_t limit_hits_ = 0;
 };
 

@@ -1,16 +1,19 @@
-// rehab-actuator-bridge: drives the exoskeleton's hip and knee from rt/rehab/leg/setpoints. Backends
-// (parameter `backend`, actuator_backend.hpp is the seam): `sim`, the simulated joints (actuator_sim.hpp:
-// second-order joints within position/velocity limits), or `udp`, a real drive sent one command datagram per
-// control tick (udp_drive.hpp, docs/UDP.md). Both get the same guarded, limited references. Publishes
-// rt/rehab/actuator/joint_states (position and velocity, degrees) at control.rate_hz while active: the
-// simulated joints, or with `udp` the commanded state.
+// rehab-actuator-bridge: drives the exoskeleton's hip and knee from rt/rehab/leg/setpoints, inside the motion
+// envelope and under the safety state machine (docs/SAFETY.md). Every control period:
+//   SafetySupervisor::decide   track the setpoint (soft start first) or brake (hold, stop, ramp-out)
+//   MotionEnvelope::track/brake the limited command: position, velocity, acceleration, jerk
+//   ActuatorBackend::command   the simulated joints (actuator_sim.hpp) or a UDP drive (udp_drive.hpp)
+// and publishes rt/rehab/actuator/joint_states (measured position and velocity, degrees) and
+// rt/rehab/actuator/safety (state, latched cause, the envelope's command), at control.rate_hz while active
+// and at once on every stop, E-stop or re-arm.
 //
 //   rehab-actuator-bridge --param backend=udp --param udp.drive_address=192.168.1.20
+//   rehab estop --domain 7            # latched on this side; rehab rearm releases it
 //
-// Hold: an empty setpoint (the mapper has no cycle yet), no setpoint for setpoint_timeout_s, deactivation
-// or a protective stop make the joints hold where they are (the UDP drive gets the HOLD flag; on
-// deactivation kDeactivationHoldDatagrams HOLD datagrams at once; the drive holds on its own when the
-// datagrams stop, docs/UDP.md).
+// A protective stop (setpoint deadline, DDS deadline or liveliness of the setpoint stream, E-stop, a
+// malformed setpoint, repeated clamping, a drive fault) brakes to standstill within the envelope and stays
+// latched through anything upstream, lifecycle transitions included, until a re-arm command that its cause
+// no longer holds against; the motion then restarts with a soft start from where the joint stands.
 #include <unistd.h>
 
 #include <chrono>
@@ -18,6 +21,8 @@
 #include <iostream>
 #include <memory>
 #include <stdexcept>
+#include <thread>
+#include <tuple>
 
 #include "actuator_sim.hpp"
 #include "rehab/components/messages.hpp"
@@ -25,6 +30,9 @@
 #include "rehab/components/udp_socket.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/trial.hpp"
+#include "rehab/safety/safety_supervisor.hpp"
+#include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "udp_drive.hpp"
 
@@ -33,20 +41,58 @@ namespace {
 
 using JointStateReader = Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>;
 using JointStateWriter = Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType>;
+using SafetyWriter = Writer<rehab_msgs::msg::ActuatorSafety, rehab_msgs::msg::ActuatorSafetyPubSubType>;
+using safety::SafetyState;
+using safety::SetpointKind;
+namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
 
-JointLimits read_limits(Params& p, const std::string& joint, JointLimits d) {
-  JointLimits l;
-  l.min_deg = p.get_double("limits." + joint + ".min_deg", d.min_deg, -360.0, 360.0);
-  l.max_deg = p.get_double("limits." + joint + ".max_deg", d.max_deg, -360.0, 360.0);
-  l.max_velocity_deg_s =
-      p.get_double("limits." + joint + ".max_velocity_deg_s", d.max_velocity_deg_s, 1e-3, 1e4);
-  require(l.min_deg < l.max_deg, "parameters limits." + joint + ": min_deg must be < max_deg");
-  return l;
+double steady_seconds(Clock::time_point t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+
+safety::SupervisorConfig read_supervisor_config(Params& p) {
+  safety::SupervisorConfig c;
+  c.setpoint_deadline_s = p.get_double("protective_stop.setpoint_deadline_s", 0.03, 1e-3, 10.0);
+  c.max_limited_in_row =
+      static_cast<int>(p.get_int("protective_stop.max_limited_in_row", 50, 1, 1000000));
+  c.ramp_in_s = p.get_double("soft_start.ramp_in_s", 2.0, 0.01, 60.0);
+  return c;
+}
+
+// A setpoint message as the supervisor takes it: valid, empty (hold) or malformed, with what is wrong.
+struct ClassifiedSetpoint {
+  SetpointKind kind = SetpointKind::kMalformed;
+  JointVector position{};
+  std::string problem;
+};
+
+ClassifiedSetpoint classify(const sensor_msgs::msg::JointState& m, const std::vector<std::string>& names) {
+  ClassifiedSetpoint c;
+  const std::string at = "setpoint " + m.header().frame_id() + ": ";
+  if (m.name() != names) {
+    c.problem = at + "joint names are not [" + names[0] + ", " + names[1] + "]";
+    return c;
+  }
+  if (m.position().empty()) {
+    c.kind = SetpointKind::kEmpty;
+    return c;
+  }
+  if (m.position().size() != kActuatedJoints) {
+    c.problem = at + std::to_string(m.position().size()) + " positions, expected 0 or 2";
+    return c;
+  }
+  for (std::size_t j = 0; j < kActuatedJoints; ++j) {
+    if (!std::isfinite(m.position()[j])) {
+      c.problem = at + safety::kJointNames[j] + " position is not finite";
+      return c;
+    }
+    c.position[j] = m.position()[j];
+  }
+  c.kind = SetpointKind::kValid;
+  return c;
 }
 
 class ActuatorBridge final : public Component {
  public:
-  ActuatorBridge(Node& node, Params& p) : node_(node) {
+  ActuatorBridge(Node& node, Params& p) : node_(node), supervisor_(read_supervisor_config(p)) {
     const std::string side = p.get_string("side", "right-arm-left-leg");
     const auto parsed = parse_side(side);
     require(parsed.has_value(),
@@ -54,25 +100,28 @@ class ActuatorBridge final : public Component {
     const std::string leg = *parsed == Side::kRightArmLeftLeg ? "left_" : "right_";
     names_ = {leg + "hip_flexion", leg + "knee_flexion"};
     rate_hz_ = p.get_double("control.rate_hz", 100.0, 1.0, 10000.0);
-    timeout_s_ = p.get_double("setpoint_timeout_s", 0.1, 1e-3, 60.0);
-    limits_ = {read_limits(p, "hip", {-30.0, 60.0, 400.0}), read_limits(p, "knee", {-5.0, 80.0, 600.0})};
+    limits_file_ = p.get_string("limits_file", "");
+    if (limits_file_.empty()) limits_file_ = config_path("joint_limits.yaml");
+    limits_ = safety::load_joint_limits(limits_file_);
     dynamics_.natural_frequency_hz = p.get_double("sim.natural_frequency_hz", 4.0, 1e-3, 1000.0);
     dynamics_.damping_ratio = p.get_double("sim.damping_ratio", 1.0, 0.0, 100.0);
     substeps_ = static_cast<int>(p.get_int("sim.substeps", 10, 1, 1000));
     backend_name_ = p.get_string("backend", "sim");
     require(backend_name_ == "sim" || backend_name_ == "udp",
             "parameter 'backend': '" + backend_name_ + "' is not sim or udp");
-    const std::string initial = backend_name_ == "udp" ? "udp.initial." : "sim.initial.";
     const JointVector sim_initial = {p.get_double("sim.initial.hip_deg", 0.0, -360.0, 360.0),
                                      p.get_double("sim.initial.knee_deg", 0.0, -360.0, 360.0)};
     const JointVector udp_initial = {p.get_double("udp.initial.hip_deg", 0.0, -360.0, 360.0),
                                      p.get_double("udp.initial.knee_deg", 0.0, -360.0, 360.0)};
     initial_ = backend_name_ == "udp" ? udp_initial : sim_initial;
+    const std::string initial = backend_name_ == "udp" ? "udp.initial." : "sim.initial.";
     for (std::size_t j = 0; j < kActuatedJoints; ++j)
-      require(initial_[j] >= limits_[j].min_deg && initial_[j] <= limits_[j].max_deg,
-              "parameter " + initial + std::string(j == 0 ? "hip" : "knee") + "_deg is outside its limits");
+      require(limits_[j].within(initial_[j]), "parameter " + initial + safety::kJointNames[j] +
+                                                  "_deg is outside the joint limits of " + limits_file_);
     drive_address_ = p.get_string("udp.drive_address", "127.0.0.1");
     drive_port_ = static_cast<std::uint16_t>(p.get_int("udp.drive_port", 7312, 1, 65535));
+    // Up for the node's whole life, not only while configured: an E-stop is confirmed in every state.
+    safety_writer_ = std::make_unique<SafetyWriter>(node_.participant(), topics::kActuatorSafety);
   }
 
   void on_configure() override {
@@ -97,16 +146,33 @@ class ActuatorBridge final : public Component {
     } else {
       backend = std::make_unique<ActuatorSim>(limits_, dynamics_, substeps_, initial_);
     }
-    auto guard = std::make_unique<LimitGuard>(limits_);
+    auto envelope = std::make_unique<safety::MotionEnvelope>(limits_, 1.0 / rate_hz_);
     auto state = std::make_unique<JointStateWriter>(node_.participant(), topics::kActuatorJointStates);
+    ReaderStatusHandlers status;
+    status.deadline_missed = [this](int total) {
+      node_.post([this, total] {
+        supervisor_.on_dds_deadline_missed(steady_seconds(Clock::now()),
+                                           "DDS deadline of " + topics::kLegSetpoints.name + " missed (" +
+                                               std::to_string(total) + " in all)");
+        after_event();
+      });
+    };
+    status.liveliness_changed = [this](int alive, int not_alive) {
+      node_.post([this, alive, not_alive] {
+        // Alive again only when no writer is lost: one lost writer is a lost stream.
+        supervisor_.on_liveliness(not_alive == 0 || alive > 0,
+                                  "setpoint writer liveliness lost (" + std::to_string(not_alive) + " lost)");
+        after_event();
+      });
+    };
     auto setpoints = std::make_unique<JointStateReader>(
-        node_.participant(), topics::kLegSetpoints, [this](sensor_msgs::msg::JointState&& m) {
-          node_.post([this, m = std::move(m)] { on_setpoint(m); });
-        });
+        node_.participant(), topics::kLegSetpoints,
+        [this](sensor_msgs::msg::JointState&& m) { node_.post([this, m = std::move(m)] { on_setpoint(m); }); },
+        std::move(status));
     socket_ = std::move(socket);
     drive_ = drive;
     backend_ = std::move(backend);
-    guard_ = std::move(guard);
+    envelope_ = std::move(envelope);
     if (drive_)
       std::cerr << "rehab-actuator-bridge: UDP drive backend, commands to " << socket_->describe() << " at "
                 << rate_hz_ << " Hz\n";
@@ -115,39 +181,66 @@ class ActuatorBridge final : public Component {
   }
 
   void on_activate() override {
-    backend_->hold();
-    holding_ = true;
-    last_setpoint_ = Clock::now();
+    // The soft start begins where the joints are measured, at rest: never a reset of the joint state.
+    const JointVector posture = positions(backend_->state());
+    if (!envelope_->reset(posture))
+      throw std::runtime_error("the measured posture (hip " + std::to_string(posture[0]) + ", knee " +
+                               std::to_string(posture[1]) + " deg) is outside the joint limits of " +
+                               limits_file_ + ": the joints cannot be commanded");
+    supervisor_.activate(steady_seconds(Clock::now()));
     next_step_ = Clock::now();
+    after_event();
   }
 
   void on_deactivate() override {
-    backend_->hold();
-    holding_ = true;
+    // Ramp-out: brake to standstill within the envelope, period by period, before the node goes inactive.
+    supervisor_.deactivate();
+    const auto period = control_period();
+    auto next = Clock::now();
+    const int max_periods = 10 * safety::envelope_detail::max_braking_periods(limits_[0], 1.0 / rate_hz_) +
+                            10 * safety::envelope_detail::max_braking_periods(limits_[1], 1.0 / rate_hz_);
+    for (int k = 0; k < max_periods && supervisor_.state() == SafetyState::kRampingOut; ++k) {
+      control_step(Clock::now());
+      next += period;
+      std::this_thread::sleep_until(next);
+    }
     // The drive is told to hold before the datagrams stop, more than once against a lost datagram.
-    if (drive_) drive_->send_hold(kDeactivationHoldDatagrams, 1.0 / rate_hz_);
+    if (drive_) drive_->send_hold(kDeactivationHoldDatagrams, 1.0 / rate_hz_, supervisor_.latched());
+    after_event();
   }
 
   void on_cleanup() override {
     setpoints_.reset();
     state_.reset();
-    guard_.reset();
+    envelope_.reset();
     drive_ = nullptr;
     backend_.reset();
     socket_.reset();
   }
 
+  bool on_command(std::uint8_t command) override {
+    if (command == Cmd::ESTOP) {
+      ++estop_commands_;
+      supervisor_.estop("an E-stop command");
+      std::cerr << "rehab-actuator-bridge: E-STOP latched\n";
+      after_event();
+      return true;
+    }
+    if (command == Cmd::REARM) {
+      ++rearm_commands_;
+      last_rearm_ = supervisor_.rearm(steady_seconds(Clock::now()));
+      std::cerr << "rehab-actuator-bridge: re-arm " << (last_rearm_.accepted ? "accepted: " : "refused: ")
+                << last_rearm_.reason << "\n";
+      after_event();
+      return true;
+    }
+    return false;
+  }
+
   Clock::time_point on_tick(Clock::time_point now) override {
-    const auto period =
-        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz_));
+    const auto period = control_period();
     while (next_step_ <= now) {
-      if (!holding_ && now - last_setpoint_ > std::chrono::duration<double>(timeout_s_)) {
-        backend_->hold();
-        holding_ = true;
-        ++timeouts_;
-      }
-      backend_->step(1.0 / rate_hz_);
-      publish_state();
+      control_step(now);
       next_step_ += period;
       if (now - next_step_ > std::chrono::seconds(1)) {  // far behind (suspended): skip, do not race
         next_step_ = now + period;
@@ -158,14 +251,20 @@ class ActuatorBridge final : public Component {
   }
 
   void diagnose(Diagnosis& d) override {
+    d.add("safety_state", std::string(to_string(supervisor_.state())));
+    d.add("stop_cause", std::string(to_string(supervisor_.cause())));
+    d.add("estop_latched", std::string(supervisor_.estop_latched() ? "true" : "false"));
+    d.add("protective_stops", supervisor_.stops());
+    d.add("estop_commands", estop_commands_);
+    d.add("rearm_commands", rearm_commands_);
     d.add("setpoints", received_);
     d.add("setpoints_empty", empty_);
-    d.add("setpoints_rejected", rejected_);
+    d.add("setpoints_malformed", malformed_);
     d.add("setpoints_clamped", clamped_);
-    d.add("setpoint_timeouts", timeouts_);
+    d.add("setpoints_limited", limited_);
     d.add("control_overruns", overruns_);
-    d.add("holding", std::string(holding_ ? "true" : "false"));
     d.add("backend", backend_name_);
+    d.add("limits_file", limits_file_);
     if (drive_) {
       d.add("drive_destination", socket_->describe());
       d.add("drive_datagrams_sent", drive_->datagrams_sent());
@@ -176,52 +275,137 @@ class ActuatorBridge final : public Component {
       d.add("hip_deg", std::to_string(backend_->state()[0].position_deg));
       d.add("knee_deg", std::to_string(backend_->state()[1].position_deg));
       d.add("limit_hits", backend_->limit_hits());
-      if (backend_->stopped()) d.raise(2, "protective stop: " + backend_->stop_reason());
+      if (backend_->limit_hits() > 0) d.raise(2, "a joint hit a hard position limit");
     }
-    const std::uint64_t failures = state_ ? state_->failures() : 0;
+    if (supervisor_.latched())
+      d.raise(2, "protective stop (" + std::string(to_string(supervisor_.cause())) + "): " + supervisor_.detail());
+    if (clamped_ > 0) d.raise(1, "setpoints clamped to the soft position limits");
+    if (limited_ > 0) d.raise(1, "setpoints limited by the envelope (steps, overspeed)");
+    if (malformed_ > 0) d.raise(1, "malformed setpoints (names, sizes, non-finite)");
+    const std::uint64_t failures = (state_ ? state_->failures() : 0) + safety_writer_->failures();
     d.add("write_failures", failures);
     if (failures > 0) d.raise(2, "writes failed");
-    if (rejected_ > 0) d.raise(1, "setpoints rejected (names or sizes)");
   }
 
  private:
+  Clock::duration control_period() const {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate_hz_));
+  }
+
   void on_setpoint(const sensor_msgs::msg::JointState& m) {
     if (!node_.active() || !backend_) return;
     ++received_;
-    if (m.name() != names_ || (m.position().size() != 0 && m.position().size() != kActuatedJoints)) {
-      if (rejected_++ == 0)
-        std::cerr << "rehab-actuator-bridge: rejecting setpoints: expected names [" << names_[0] << ", "
-                  << names_[1] << "] with 0 or 2 positions\n";
-      return;
+    const ClassifiedSetpoint c = classify(m, names_);
+    if (c.kind == SetpointKind::kEmpty) ++empty_;
+    if (c.kind == SetpointKind::kMalformed && malformed_++ == 0)
+      std::cerr << "rehab-actuator-bridge: " << c.problem << "\n";
+    supervisor_.on_setpoint(steady_seconds(Clock::now()), c.kind, c.position, c.problem);
+    after_event();
+  }
+
+  // One control period: decide, limit, command, publish.
+  void control_step(Clock::time_point now) {
+    const safety::Decision d = supervisor_.decide(steady_seconds(now), envelope_->state());
+    if (d.motion == safety::Decision::Motion::kTrack) envelope_->track(d.target);
+    if (d.motion == safety::Decision::Motion::kBrake) envelope_->brake();
+    if (d.motion == safety::Decision::Motion::kTrack && supervisor_.state() == SafetyState::kTracking)
+      for (std::uint8_t f : envelope_->limited()) {
+        if (f & safety::kSoftPosition) ++clamped_;
+        if (f & safety::kDynamics) ++limited_;
+      }
+    supervisor_.after_step(*envelope_);
+    const SafetyState s = supervisor_.state();
+    const bool following = s == SafetyState::kRampingIn || s == SafetyState::kTracking;
+    backend_->command(envelope_->command(), DriveFlags{!following, supervisor_.latched()});
+    backend_->step(1.0 / rate_hz_);
+    const std::string fault = backend_->fault();
+    if (fault != drive_fault_) {
+      drive_fault_ = fault;
+      supervisor_.on_drive_fault(!fault.empty(), fault);
     }
-    last_setpoint_ = Clock::now();
-    if (m.position().empty()) {  // no setpoint yet: hold
-      ++empty_;
-      if (!holding_) backend_->hold();
-      holding_ = true;
-      return;
-    }
-    const GuardVerdict v = backend_->set_reference({m.position()[0], m.position()[1]}, *guard_);
-    if (v == GuardVerdict::kClamped) ++clamped_;
-    holding_ = v == GuardVerdict::kStop;
+    publish_state();
+    after_event(true);
+  }
+
+  // Publishes the safety state each control period (`periodic`) and at once whenever it changed, then on
+  // diagnostics too.
+  void after_event(bool periodic = false) {
+    const auto seen = std::make_tuple(supervisor_.transitions(), supervisor_.stops(), estop_commands_,
+                                      rearm_commands_, supervisor_.cause());
+    const bool changed = seen != last_seen_;
+    if (changed || periodic) publish_safety();
+    if (!changed) return;
+    if (supervisor_.state() != last_state_ || supervisor_.cause() != std::get<4>(last_seen_))
+      std::cerr << "rehab-actuator-bridge: safety " << to_string(last_state_) << " -> "
+                << to_string(supervisor_.state())
+                << (supervisor_.latched() ? " (stop: " + std::string(to_string(supervisor_.cause())) + ": " +
+                                                supervisor_.detail() + ")"
+                                          : "")
+                << "\n";
+    last_seen_ = seen;
+    last_state_ = supervisor_.state();
+    node_.publish_status_now();
   }
 
   void publish_state() {
     sensor_msgs::msg::JointState msg;
-    const auto wall = std::chrono::system_clock::now().time_since_epoch();
-    const auto stamp = to_stamp(std::chrono::duration<double>(wall).count());
-    if (stamp) msg.header().stamp(*stamp);
-    msg.header().frame_id(seq_frame_id(seq_++));
+    stamp_now(msg.header());
+    msg.header().frame_id(seq_frame_id(state_seq_++));
     msg.name(names_);
     msg.position({backend_->state()[0].position_deg, backend_->state()[1].position_deg});
     msg.velocity({backend_->state()[0].velocity_deg_s, backend_->state()[1].velocity_deg_s});
     (void)state_->write(msg);  // failures counted by the writer, raised on diagnostics
   }
 
+  void publish_safety() {
+    rehab_msgs::msg::ActuatorSafety msg;
+    stamp_now(msg.header());
+    msg.header().frame_id(seq_frame_id(safety_seq_++));
+    msg.node(node_.name());
+    msg.hardware_id(hostname());
+    msg.state(static_cast<std::uint8_t>(supervisor_.state()));
+    msg.cause(static_cast<std::uint8_t>(supervisor_.cause()));
+    msg.state_name(std::string(to_string(supervisor_.state())));
+    msg.cause_name(std::string(to_string(supervisor_.cause())));
+    msg.detail(supervisor_.detail());
+    msg.estop_latched(supervisor_.estop_latched());
+    msg.stops(supervisor_.stops());
+    msg.estop_commands(estop_commands_);
+    msg.rearm_commands(rearm_commands_);
+    msg.last_rearm_accepted(last_rearm_.accepted);
+    msg.last_rearm_reason(last_rearm_.reason);
+    msg.deadline_stop_latency_s(supervisor_.last_deadline_stop_latency_s());
+    if (envelope_) {
+      for (const safety::JointMotion& q : envelope_->state()) {
+        msg.command_position().push_back(q.position_deg);
+        msg.command_velocity().push_back(q.velocity_deg_s);
+        msg.command_acceleration().push_back(q.acceleration_deg_s2);
+      }
+      for (std::uint8_t f : envelope_->limited()) msg.limited().push_back(f);
+    }
+    (void)safety_writer_->write(msg);  // failures counted by the writer, raised on diagnostics
+  }
+
+  static void stamp_now(std_msgs::msg::Header& h) {
+    const auto wall = std::chrono::system_clock::now().time_since_epoch();
+    const auto stamp = to_stamp(std::chrono::duration<double>(wall).count());
+    if (stamp) h.stamp(*stamp);
+  }
+
+  static const std::string& hostname() {
+    static const std::string name = [] {
+      char buf[256] = {};
+      return gethostname(buf, sizeof(buf) - 1) == 0 ? std::string(buf) : std::string("unknown");
+    }();
+    return name;
+  }
+
   Node& node_;
+  safety::SafetySupervisor supervisor_;
   std::vector<std::string> names_;
-  double rate_hz_ = 100.0, timeout_s_ = 0.1;
-  std::array<JointLimits, kActuatedJoints> limits_{};
+  double rate_hz_ = 100.0;
+  std::string limits_file_;
+  safety::JointLimitSet limits_{};
   JointDynamics dynamics_;
   int substeps_ = 10;
   JointVector initial_{};
@@ -233,13 +417,17 @@ class ActuatorBridge final : public Component {
   std::unique_ptr<UdpSocket> socket_;
   UdpDrive* drive_ = nullptr;                 // the backend, when it is the UDP drive (its own counters)
   std::unique_ptr<ActuatorBackend> backend_;  // the backend: ActuatorSim or UdpDrive
-  std::unique_ptr<LimitGuard> guard_;
+  std::unique_ptr<safety::MotionEnvelope> envelope_;
+  std::unique_ptr<SafetyWriter> safety_writer_;
   std::unique_ptr<JointStateWriter> state_;
   std::unique_ptr<JointStateReader> setpoints_;
-  bool holding_ = true;
-  Clock::time_point last_setpoint_, next_step_;
-  std::uint64_t seq_ = 0, received_ = 0, empty_ = 0, rejected_ = 0, clamped_ = 0, timeouts_ = 0,
-                overruns_ = 0;
+  Clock::time_point next_step_;
+  std::string drive_fault_;
+  safety::RearmOutcome last_rearm_;
+  SafetyState last_state_ = SafetyState::kInactive;
+  std::tuple<std::uint64_t, std::uint64_t, std::uint64_t, std::uint64_t, safety::StopCause> last_seen_{};
+  std::uint64_t state_seq_ = 0, safety_seq_ = 0, received_ = 0, empty_ = 0, malformed_ = 0, clamped_ = 0,
+                limited_ = 0, overruns_ = 0, estop_commands_ = 0, rearm_commands_ = 0;
 };
 
 }  // namespace
@@ -249,7 +437,8 @@ int main(int argc, char** argv) {
   using namespace rehab::components;
   const NodeSpec spec{
       "actuator_bridge",
-      "rehab-actuator-bridge: leg setpoints in, exoskeleton joints (simulated, or a UDP drive) out",
+      "rehab-actuator-bridge: leg setpoints in, exoskeleton joints (simulated, or a UDP drive) out, inside the "
+      "motion envelope",
       {}};
   return run_component<ActuatorBridge>(argc, argv, spec);
 }

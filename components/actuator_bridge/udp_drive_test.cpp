@@ -1,5 +1,5 @@
-// The UDP drive backend: every tick one datagram with the limited command; position and velocity limits,
-// hold and stop flags, the same guard and latched stop as the simulated joints.
+// The UDP drive backend: every tick one datagram with the envelope's command; HOLD and STOP flags; the hold
+// datagrams of a deactivation; send failures counted.
 #include "udp_drive.hpp"
 
 #include <gtest/gtest.h>
@@ -8,11 +8,17 @@
 #include <stdexcept>
 
 #include "rehab/components/udp_datagram.hpp"
+#include "rehab/core/error.hpp"
 
 namespace rehab::components {
 namespace {
 
-JointLimitSet limits() { return {{{-20.0, 40.0, 100.0}, {0.0, 70.0, 50.0}}}; }
+safety::JointLimitSet limits() {
+  safety::JointLimitSet l;
+  l[0] = {-20.0, 40.0, 1.0, 100.0, 2000.0, 100000.0};
+  l[1] = {0.0, 70.0, 1.0, 50.0, 2000.0, 100000.0};
+  return l;
+}
 
 struct Captured {
   std::vector<udp::DriveDatagram> sent;
@@ -27,102 +33,62 @@ struct Captured {
   }
 };
 
-TEST(UdpDrive, ReferenceWithinReachIsSentExactly) {
+TEST(UdpDrive, SendsTheEnvelopesCommandExactly) {
   Captured c;
   UdpDrive drive(limits(), {0.0, 10.0}, 77, c.sink());
-  LimitGuard guard(limits());
-  EXPECT_EQ(drive.set_reference({0.5, 10.25}, guard), GuardVerdict::kPass);
-  drive.step(0.01);
-  ASSERT_EQ(c.sent.size(), 1u);
-  EXPECT_EQ(c.sent[0].position_deg[0], 0.5);
-  EXPECT_EQ(c.sent[0].position_deg[1], 10.25);
-  EXPECT_NEAR(c.sent[0].velocity_deg_s[0], 50.0, 1e-9);
-  EXPECT_EQ(c.sent[0].flags, 0);
-  EXPECT_EQ(c.sent[0].stream_id, 77u);
-  EXPECT_EQ(c.sent[0].seq, 0u);
-  EXPECT_EQ(c.sent[0].time_ns, 10000000);
-  EXPECT_EQ(drive.state()[0].position_deg, 0.5);  // the commanded state
+  safety::MotionEnvelope env(limits(), 0.01);
+  ASSERT_TRUE(env.reset({0.0, 10.0}));
+  for (int k = 0; k < 30; ++k) {
+    env.track({30.0, 60.0});
+    drive.command(env.command(), {false, false});
+    drive.step(0.01);
+    ASSERT_EQ(c.sent.size(), static_cast<std::size_t>(k + 1));
+    const udp::DriveDatagram& d = c.sent.back();
+    EXPECT_EQ(d.position_deg[0], env.state()[0].position_deg);
+    EXPECT_EQ(d.position_deg[1], env.state()[1].position_deg);
+    EXPECT_EQ(d.velocity_deg_s[0], env.state()[0].velocity_deg_s);
+    EXPECT_LE(std::abs(d.velocity_deg_s[1]), 50.0 + 1e-9) << "the knee's envelope";
+    EXPECT_EQ(d.flags, 0);
+    EXPECT_EQ(d.stream_id, 77u);
+    EXPECT_EQ(d.seq, static_cast<std::uint64_t>(k));
+    EXPECT_EQ(d.time_ns, (k + 1) * 10000000LL);
+  }
+  EXPECT_EQ(drive.state()[0].position_deg, env.state()[0].position_deg) << "the commanded state";
 }
 
-TEST(UdpDrive, SendHoldStopsAMovingCommandInEveryDatagram) {
+TEST(UdpDrive, HoldAndStopFlagsAreSentAsTheBridgeSaysAndStopComesWithHold) {
+  Captured c;
+  UdpDrive drive(limits(), {0.0, 10.0}, 1, c.sink());
+  safety::MotionEnvelope env(limits(), 0.01);
+  ASSERT_TRUE(env.reset({0.0, 10.0}));
+  drive.command(env.command(), {true, false});
+  drive.step(0.01);
+  EXPECT_EQ(c.sent.back().flags, udp::kHoldFlag);
+  drive.command(env.command(), {false, true});
+  drive.step(0.01);
+  EXPECT_EQ(c.sent.back().flags, udp::kHoldFlag | udp::kStopFlag);
+  EXPECT_TRUE(drive.holding() == false);
+}
+
+TEST(UdpDrive, SendHoldSendsZeroVelocityHoldsAtTheLastPosition) {
   Captured c;
   UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink());
-  LimitGuard guard(limits());
-  ASSERT_EQ(drive.set_reference({40.0, 70.0}, guard), GuardVerdict::kPass);
-  drive.step(0.01);  // moving: 1 deg and 0.5 deg per tick
-  drive.send_hold(3, 0.01);
-  ASSERT_EQ(c.sent.size(), 4u);
-  EXPECT_EQ(c.sent[0].flags, 0);
-  for (std::size_t k = 1; k < 4; ++k) {
-    EXPECT_EQ(c.sent[k].flags, udp::kHoldFlag) << k;
-    EXPECT_EQ(c.sent[k].position_deg, c.sent[0].position_deg) << k;
+  safety::MotionEnvelope env(limits(), 0.01);
+  ASSERT_TRUE(env.reset({0.0, 10.0}));
+  for (int k = 0; k < 5; ++k) {
+    env.track({30.0, 60.0});
+    drive.command(env.command(), {false, false});
+    drive.step(0.01);
+  }
+  drive.send_hold(3, 0.01, true);
+  ASSERT_EQ(c.sent.size(), 8u);
+  for (std::size_t k = 5; k < 8; ++k) {
+    EXPECT_EQ(c.sent[k].flags, udp::kHoldFlag | udp::kStopFlag) << k;
+    EXPECT_EQ(c.sent[k].position_deg, c.sent[4].position_deg) << k;
     EXPECT_EQ(c.sent[k].velocity_deg_s[0], 0.0) << k;
-    EXPECT_EQ(c.sent[k].velocity_deg_s[1], 0.0) << k;
     EXPECT_EQ(c.sent[k].seq, k);
   }
   EXPECT_TRUE(drive.holding());
-}
-
-TEST(UdpDrive, BeyondTheLimitsTheCommandIsClampedAndSlewed) {
-  Captured c;
-  UdpDrive drive(limits(), {0.0, 10.0}, 1, c.sink());
-  LimitGuard guard(limits());
-  EXPECT_EQ(drive.set_reference({100.0, -30.0}, guard), GuardVerdict::kClamped);
-  for (int i = 0; i < 100; ++i) drive.step(0.01);
-  ASSERT_EQ(c.sent.size(), 100u);
-  double prev_hip = 0.0, prev_knee = 10.0;
-  for (const auto& d : c.sent) {
-    EXPECT_LE(d.position_deg[0] - prev_hip, 100.0 * 0.01 + 1e-9);
-    EXPECT_LE(prev_knee - d.position_deg[1], 50.0 * 0.01 + 1e-9);
-    EXPECT_LE(std::abs(d.velocity_deg_s[0]), 100.0 + 1e-9);
-    EXPECT_LE(std::abs(d.velocity_deg_s[1]), 50.0 + 1e-9);
-    EXPECT_LE(d.position_deg[0], 40.0);
-    EXPECT_GE(d.position_deg[1], 0.0);
-    prev_hip = d.position_deg[0];
-    prev_knee = d.position_deg[1];
-    EXPECT_EQ(d.seq, static_cast<std::uint64_t>(&d - c.sent.data()));
-  }
-  EXPECT_EQ(c.sent.back().position_deg[0], 40.0);  // reached the limit exactly
-  EXPECT_EQ(c.sent.back().position_deg[1], 0.0);
-  EXPECT_EQ(c.sent.back().velocity_deg_s[0], 0.0);
-  EXPECT_EQ(c.sent[5].position_deg[0], 6.0);  // 1 deg per 10 ms tick at 100 deg/s
-}
-
-TEST(UdpDrive, HoldFreezesTheCommandAndFlagsIt) {
-  Captured c;
-  UdpDrive drive(limits(), {0.0, 10.0}, 1, c.sink());
-  LimitGuard guard(limits());
-  (void)drive.set_reference({30.0, 10.0}, guard);
-  for (int i = 0; i < 5; ++i) drive.step(0.01);
-  drive.hold();
-  EXPECT_TRUE(drive.holding());
-  for (int i = 0; i < 5; ++i) drive.step(0.01);
-  ASSERT_EQ(c.sent.size(), 10u);
-  EXPECT_EQ(c.sent[4].flags, 0);
-  for (std::size_t i = 5; i < 10; ++i) {
-    EXPECT_EQ(c.sent[i].flags, udp::kHoldFlag);
-    EXPECT_EQ(c.sent[i].position_deg[0], c.sent[4].position_deg[0]);
-    EXPECT_EQ(c.sent[i].velocity_deg_s[0], 0.0);
-  }
-  (void)drive.set_reference({31.0, 10.0}, guard);  // a new reference ends the hold
-  drive.step(0.01);
-  EXPECT_EQ(c.sent.back().flags, 0);
-}
-
-TEST(UdpDrive, NonFiniteReferenceLatchesStopAndTheDriveIsTold) {
-  Captured c;
-  UdpDrive drive(limits(), {0.0, 10.0}, 1, c.sink());
-  LimitGuard guard(limits());
-  EXPECT_EQ(drive.set_reference({std::nan(""), 0.0}, guard), GuardVerdict::kStop);
-  EXPECT_TRUE(drive.stopped());
-  EXPECT_EQ(drive.set_reference({10.0, 10.0}, guard), GuardVerdict::kStop);
-  drive.step(0.01);
-  EXPECT_EQ(c.sent.back().flags, udp::kHoldFlag | udp::kStopFlag);
-  EXPECT_EQ(c.sent.back().position_deg[0], 0.0);
-  drive.reset_stop();
-  EXPECT_EQ(drive.set_reference({10.0, 10.0}, guard), GuardVerdict::kPass);
-  drive.step(0.01);
-  EXPECT_EQ(c.sent.back().flags, 0);
 }
 
 TEST(UdpDrive, CountsSendFailuresAndRejectsBadConfiguration) {
@@ -133,7 +99,7 @@ TEST(UdpDrive, CountsSendFailuresAndRejectsBadConfiguration) {
   drive.step(0.01);
   EXPECT_EQ(drive.send_failures(), 2u);
   EXPECT_EQ(drive.datagrams_sent(), 0u);
-  EXPECT_THROW(UdpDrive(limits(), {50.0, 10.0}, 1, c.sink()), std::invalid_argument);
+  EXPECT_THROW(UdpDrive(limits(), {50.0, 10.0}, 1, c.sink()), InputError);
   EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, UdpDrive::Send{}), std::invalid_argument);
 }
 

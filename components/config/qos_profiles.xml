@@ -12,6 +12,10 @@
   Writers / readers, by topic role:
     rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
                       keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.
+    rehab_setpoint_*  the leg setpoints (mapper -> actuator bridge): the stream profile plus a DDS deadline of
+                      30 ms (3 periods at 100 Hz) and an automatic liveliness lease of 500 ms; the actuator
+                      bridge latches a protective stop when either is missed (docs/SAFETY.md). A reader
+                      without a deadline (recorder, topic echo) matches: it requests none.
     rehab_latched_*   the last value is what matters (restored cycle; the calibration model): reliable,
                       transient local, keep last 1: a late reader gets the current one.
     rehab_command_*   lifecycle commands: reliable, volatile (an old command is never replayed), keep last 20.
@@ -79,6 +83,39 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+
+    <data_writer profile_name="rehab_setpoint_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>30000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
+          <announcement_period><sec>0</sec><nanosec>100000000</nanosec></announcement_period>
+        </liveliness>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
+    <data_reader profile_name="rehab_setpoint_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>30000000</nanosec></period></deadline>
+        <liveliness>
+          <kind>AUTOMATIC</kind>
+          <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
+        </liveliness>
       </qos>
     </data_reader>
 

@@ -27,6 +27,7 @@
 #include "rehab/components/dds.hpp"
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
@@ -141,6 +142,25 @@ std::string text(const rehab_msgs::msg::CalibrationModel& m) {
     << nest(header_text(m.header()), "  ", "  ") << "format_version: " << m.format_version()
     << "\ncreated_utc: " << m.created_utc() << "\nsha256: " << m.sha256() << "\nyaml: |\n"
     << nest(m.yaml(), "  ", "  ");
+  return o.str();
+}
+
+std::string text(const rehab_msgs::msg::ActuatorSafety& m) {
+  std::ostringstream o;
+  o << "header:\n"
+    << nest(header_text(m.header()), "  ", "  ") << "node: " << m.node() << "\nhardware_id: " << m.hardware_id()
+    << "\nstate: " << static_cast<int>(m.state()) << " (" << m.state_name() << ")\ncause: "
+    << static_cast<int>(m.cause()) << " (" << m.cause_name() << ")\ndetail: " << m.detail()
+    << "\nestop_latched: " << (m.estop_latched() ? "true" : "false") << "\nstops: " << m.stops()
+    << "\nestop_commands: " << m.estop_commands() << "\nrearm_commands: " << m.rearm_commands()
+    << "\nlast_rearm_accepted: " << (m.last_rearm_accepted() ? "true" : "false")
+    << "\nlast_rearm_reason: " << m.last_rearm_reason()
+    << "\ndeadline_stop_latency_s: " << m.deadline_stop_latency_s() << "\n";
+  put_numbers(o, "command_position", m.command_position());
+  put_numbers(o, "command_velocity", m.command_velocity());
+  put_numbers(o, "command_acceleration", m.command_acceleration());
+  std::vector<double> limited(m.limited().begin(), m.limited().end());
+  put_numbers(o, "limited", limited);
   return o.str();
 }
 

@@ -270,6 +270,10 @@ int Node::run(Component& component) {
   return 0;
 }
 
+std::string config_path(const std::string& file_name) {
+  return std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/" + file_name;
+}
+
 int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory& factory) {
   const std::string prog = program_name(spec.name);
   CLI::App app(spec.summary, prog);

@@ -71,7 +71,8 @@ TEST(MotionEnvelope, PassesAGaitLikeStreamUnchanged) {
   EnvelopeAudit audit(test_limits(), env.state());
   for (int k = 0; k < 500; ++k) {
     const double t = k * kH;
-    const JointVector sp = {10.0 + 20.0 * std::sin(2 * M_PI * t), 20.0 + 25.0 * std::sin(2 * M_PI * t)};
+    // Starts at the posture at rest, as a soft start hands over.
+    const JointVector sp = {10.0 + 20.0 * (1 - std::cos(2 * M_PI * t)), 20.0 + 25.0 * (1 - std::cos(2 * M_PI * t))};
     env.track(sp);
     audit.add(env.state());
     if (k > 0) {  // from the first period on, the joint is on the track: exact
@@ -80,6 +81,26 @@ TEST(MotionEnvelope, PassesAGaitLikeStreamUnchanged) {
       EXPECT_EQ(env.limited()[kHip], 0) << k;
     }
   }
+}
+
+TEST(MotionEnvelope, AMovingTrackItCannotJoinAtOnceIsCaughtUpAndThenFollowedExactly) {
+  MotionEnvelope env(test_limits(), kH);
+  ASSERT_TRUE(env.reset({10.0, 30.0}));
+  EnvelopeAudit audit(test_limits(), env.state());
+  int joined = -1;
+  for (int k = 0; k < 300; ++k) {
+    const double t = k * kH;  // moving at 125 deg/s at t = 0: the joint at rest cannot join in one period
+    const JointVector sp = {10.0 + 20.0 * std::sin(2 * M_PI * t), 30.0 + 25.0 * std::sin(2 * M_PI * t)};
+    env.track(sp);
+    audit.add(env.state());
+    const bool on = env.state()[kHip].position_deg == sp[kHip] && env.state()[kKnee].position_deg == sp[kKnee];
+    if (on && joined < 0 && k > 0) joined = k;  // k = 0 is the posture itself
+    if (joined >= 0 && k > joined + 1) {
+      ASSERT_TRUE(on) << "left the track at " << k;
+    }
+  }
+  ASSERT_GE(joined, 1);
+  EXPECT_LT(joined, 100) << "catching up takes less than a cycle";
 }
 
 TEST(MotionEnvelope, AStepBecomesLimitedMotionThatLandsWithoutOvershoot) {
@@ -134,8 +155,11 @@ TEST(MotionEnvelope, NoSetpointSequenceLeavesTheEnvelope) {
           sp = {wide(rng), wide(rng)};
           break;
         case 3:  // random steps held a random time
-          if (k % 17 == 0) sp = {-30.0 + 90.0 * unit(rng), -5.0 + 85.0 * unit(rng)};
-          else sp = {audit.positions(kHip).back() + (unit(rng) - 0.5) * 80.0, 40.0};
+          if (k % 17 == 0) {
+            sp = {-30.0 + 90.0 * unit(rng), -5.0 + 85.0 * unit(rng)};
+          } else {
+            sp = {audit.positions(kHip).back() + (unit(rng) - 0.5) * 80.0, 40.0};
+          }
           break;
         case 4:  // finite values mixed with NaN and infinities
           sp = {k % 5 == 0 ? nan : (k % 3 ? inf : -inf), k % 4 ? 1e308 : -1e308};

@@ -23,6 +23,7 @@
 #include "rehab/core/error.hpp"
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/core/trial.hpp"
+#include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
@@ -47,6 +48,8 @@ void for_each_rig_type(Visitor& visitor) {
       "rehab_msgs/msg/LifecycleCommand");
   visitor.template add<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType>(
       "rehab_msgs/msg/CalibrationModel");
+  visitor.template add<rehab_msgs::msg::ActuatorSafety, rehab_msgs::msg::ActuatorSafetyPubSubType>(
+      "rehab_msgs/msg/ActuatorSafety");
 }
 
 // Typed sample -> CDR bytes with the encapsulation header (exactly what rosbag2 stores).

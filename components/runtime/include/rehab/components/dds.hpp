@@ -114,14 +114,21 @@ class Writer final {
   std::uint64_t failures_ = 0;
 };
 
+// What a reader may want to hear of its writers besides samples (DDS QoS statuses of the topic's profile),
+// on the DDS listener thread. Totals are the middleware's running counts.
+struct ReaderStatusHandlers {
+  std::function<void(int total_missed)> deadline_missed;  // the profile's <deadline> passed without a sample
+  std::function<void(int alive, int not_alive)> liveliness_changed;  // writers alive / lost their lease
+};
+
 // Calls `handler` on the DDS listener thread for every valid sample, in order; the handler must be quick
 // (the component runtime only queues the sample for the node's own thread, see Node::post).
 template <class Msg, class PubSubType>
 class Reader final : private eprosima::fastdds::dds::DataReaderListener {
  public:
   using Handler = std::function<void(Msg&&)>;
-  Reader(Participant& participant, const TopicSpec& spec, Handler handler)
-      : participant_(participant), spec_(spec), handler_(std::move(handler)) {
+  Reader(Participant& participant, const TopicSpec& spec, Handler handler, ReaderStatusHandlers status = {})
+      : participant_(participant), spec_(spec), handler_(std::move(handler)), status_(std::move(status)) {
     reader_ =
         detail::create_reader(participant, spec, eprosima::fastdds::dds::TypeSupport(new PubSubType()), this);
   }
@@ -159,10 +166,19 @@ class Reader final : private eprosima::fastdds::dds::DataReaderListener {
                       const eprosima::fastdds::dds::SampleLostStatus& status) override {
     lost_.store(static_cast<std::uint64_t>(status.total_count));
   }
+  void on_requested_deadline_missed(eprosima::fastdds::dds::DataReader*,
+                                    const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override {
+    if (status_.deadline_missed) status_.deadline_missed(s.total_count);
+  }
+  void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                             const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+    if (status_.liveliness_changed) status_.liveliness_changed(s.alive_count, s.not_alive_count);
+  }
 
   Participant& participant_;
   TopicSpec spec_;
   Handler handler_;
+  ReaderStatusHandlers status_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
   std::atomic<std::uint64_t> received_{0};
   std::atomic<std::uint64_t> handler_failures_{0};

@@ -98,6 +98,9 @@ using ComponentFactory = std::function<std::unique_ptr<Component>(Node&, Params&
 
 int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory& factory);
 
+// A file of the components' config folder (components/config: params, QoS profiles, joint limits).
+std::string config_path(const std::string& file_name);
+
 // run_node for a component built from (Node&, Params&): each component's main() is this one call.
 template <class ComponentType>
 int run_component(int argc, char** argv, const NodeSpec& spec) {
@@ -126,6 +129,9 @@ class Node final {
   void post(std::function<void()> work);
   // Asks for a transition from the node's own thread or any other (queued).
   void request(Transition transition, const std::string& reason);
+
+  // Publishes the node's status on rt/diagnostics now, not at the next period (a protective stop).
+  void publish_status_now() { publish_diagnostics(); }
 
   Participant& participant() { return *participant_; }
   const std::string& name() const { return options_.name; }

@@ -44,6 +44,20 @@ enum LimitFlag : std::uint8_t {
   kDynamics = 2,      // the step could not land on the setpoint: velocity, acceleration or jerk bound it
 };
 
+class MotionEnvelope;
+
+// The only way to an actuator backend: a command the envelope made. Nothing else can construct one, so a
+// backend cannot be handed a position the limiter did not produce.
+class LimitedCommand final {
+ public:
+  const MotionState& motion() const { return motion_; }
+
+ private:
+  friend class MotionEnvelope;
+  explicit LimitedCommand(const MotionState& motion) : motion_(motion) {}
+  MotionState motion_;
+};
+
 class MotionEnvelope final {
  public:
   // Throws InputError (check_joint_limits) for bad limits, or for a control period that is not > 0.
@@ -59,6 +73,8 @@ class MotionEnvelope final {
   const MotionState& brake();
 
   const MotionState& state() const { return state_; }
+  // The current commanded state, as the backends take it.
+  LimitedCommand command() const { return LimitedCommand(state_); }
   // Limit flags of the last step, per joint.
   const std::array<std::uint8_t, kJoints>& limited() const { return limited_; }
   bool at_rest() const;
