@@ -189,6 +189,7 @@ class ActuatorBridge final : public Component {
                                limits_file_ + ": the joints cannot be commanded");
     supervisor_.activate(steady_seconds(Clock::now()));
     next_step_ = Clock::now();
+    periods_ = 0;
     after_event();
   }
 
@@ -323,6 +324,7 @@ class ActuatorBridge final : public Component {
       drive_fault_ = fault;
       supervisor_.on_drive_fault(!fault.empty(), fault);
     }
+    ++periods_;
     publish_state();
     after_event(true);
   }
@@ -363,6 +365,7 @@ class ActuatorBridge final : public Component {
     msg.header().frame_id(seq_frame_id(safety_seq_++));
     msg.node(node_.name());
     msg.hardware_id(hostname());
+    msg.period(periods_);
     msg.state(static_cast<std::uint8_t>(supervisor_.state()));
     msg.cause(static_cast<std::uint8_t>(supervisor_.cause()));
     msg.state_name(std::string(to_string(supervisor_.state())));
@@ -427,7 +430,7 @@ class ActuatorBridge final : public Component {
   SafetyState last_state_ = SafetyState::kInactive;
   std::tuple<std::uint64_t, std::uint64_t, std::uint64_t, std::uint64_t, safety::StopCause> last_seen_{};
   std::uint64_t state_seq_ = 0, safety_seq_ = 0, received_ = 0, empty_ = 0, malformed_ = 0, clamped_ = 0,
-                limited_ = 0, overruns_ = 0, estop_commands_ = 0, rearm_commands_ = 0;
+                limited_ = 0, overruns_ = 0, estop_commands_ = 0, rearm_commands_ = 0, periods_ = 0;
 };
 
 }  // namespace

@@ -8,20 +8,22 @@
 #   max_velocity_deg_s, max_acceleration_deg_s2, max_jerk_deg_s3
 #                            symmetric limits of the commanded motion
 #
-# Velocities, accelerations and jerks of healthy walking at 100 Hz (the bundled leg curves, docs/SAFETY.md)
-# pass unchanged; a step or a stream alternating between the limits becomes limited motion.
+# The leg curves the mapper plays for the bundled walks (in-sample, 100 Hz, away from cycle hand-overs) peak
+# at hip 327 deg/s, 4,400 deg/s^2, 116,000 deg/s^3 and knee 535 deg/s, 9,800 deg/s^2, 214,000 deg/s^3
+# (docs/SAFETY.md): the limits below pass them unchanged with a margin; a step or a stream alternating
+# between the limits becomes limited motion.
 joint_limits:
   hip:
     min_position_deg: -30.0
     max_position_deg: 60.0
     soft_margin_deg: 2.0
     max_velocity_deg_s: 400.0
-    max_acceleration_deg_s2: 6000.0
-    max_jerk_deg_s3: 400000.0
+    max_acceleration_deg_s2: 8000.0
+    max_jerk_deg_s3: 500000.0
   knee:
     min_position_deg: -5.0
     max_position_deg: 80.0
     soft_margin_deg: 2.0
-    max_velocity_deg_s: 600.0
-    max_acceleration_deg_s2: 10000.0
-    max_jerk_deg_s3: 600000.0
+    max_velocity_deg_s: 700.0
+    max_acceleration_deg_s2: 15000.0
+    max_jerk_deg_s3: 1000000.0

@@ -38,3 +38,11 @@ if(REHAB_BUILD_INTEROP)
                              REHAB_CYCLONE_PEER="$<TARGET_FILE:rehab-cyclone-peer>")
   add_dependencies(rehab_interop_tests rehab-sensor-bridge rehab-cyclone-peer)
 endif()
+
+# Fault tests of the actuator path (label fault, docs/SAFETY.md; domains 95-99): kill -9, SIGSTOP, crafted
+# setpoint streams, the E-stop with the mapper down.
+rehab_add_test(rehab_fault_tests fault TIMEOUT 180 SOURCES safety_fault_test.cpp
+               LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
+target_compile_definitions(rehab_fault_tests PRIVATE
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+add_dependencies(rehab_fault_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)

@@ -12,7 +12,8 @@
 //   70-79    cyclone_interop_test.cpp (70 + pid % 10)
 //   80-89    calibration_test.cpp     (80 + pid % 10)
 //   90-94    rig_tools_test.cpp       (fixed per test)
-//   95-100   spare
+//   95-99    safety_fault_test.cpp    (fixed per test)
+//   100      spare
 #pragma once
 
 #include <fcntl.h>

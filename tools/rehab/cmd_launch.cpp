@@ -393,6 +393,7 @@ void add_rig_commands(CLI::App& app) {
   add_topic_command(app);
   add_lifecycle_command(app);
   add_bag_commands(app);
+  add_safety_commands(app);
 #endif
   add_launch_command(app);
 }

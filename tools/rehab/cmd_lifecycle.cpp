@@ -151,6 +151,60 @@ struct SetOptions {
   double timeout_s = 10;
 };
 
+// A node seen only after the broadcast went out never got it (commands are volatile). For `all`, the tool
+// keeps watching for kLateJoinerWatch_s after the confirmations (longer than a diagnostics period, so a node
+// that is up shows) and sends a lifecycle transition again, addressed, to each node that appears, then
+// waits for that node's confirmation too. A session command is not sent twice (a second session_start is
+// not harmless): a late joiner is reported and the call fails.
+constexpr double kLateJoinerWatch_s = 1.5;
+
+template <class CommandWriter>
+bool confirm_late_joiners(const SetOptions& o, std::uint8_t id, NodeStatuses& statuses, CommandWriter& writer,
+                          std::map<std::string, std::uint64_t>& confirmed, const StopOnSignal& stop) {
+  const bool transition = rc::transition_from_id(id).has_value();
+  std::map<std::string, std::uint64_t> pending;  // late joiner -> commands_received when first seen
+  const auto watch_end = deadline(kLateJoinerWatch_s);
+  const auto end = deadline(kLateJoinerWatch_s + o.timeout_s);
+  while (!stop.stopped()) {
+    for (const std::string& node : statuses.names()) {
+      if (confirmed.count(node) || pending.count(node)) continue;
+      if (!transition) {
+        std::cerr << kTool << ": node '" << node << "' appeared after " << o.command
+                  << " was sent and did not get it (a session command is not sent twice)\n";
+        return false;
+      }
+      pending[node] = commands_received(*statuses.of(node));
+      rehab_msgs::msg::LifecycleCommand cmd;
+      cmd.node(node);
+      cmd.transition(id);
+      if (!writer.write(cmd) || !writer.wait_for_acknowledgments(std::max(1.0, o.timeout_s))) {
+        std::cerr << kTool << ": the command to late node '" << node << "' was not acknowledged\n";
+        return false;
+      }
+      std::cerr << kTool << ": node '" << node << "' appeared after the broadcast; sent it " << o.command
+                << "\n";
+    }
+    for (auto it = pending.begin(); it != pending.end();) {
+      if (commands_received(*statuses.of(it->first)) > it->second) {
+        confirmed[it->first] = it->second;
+        it = pending.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    const auto now = SteadyClock::now();
+    if (pending.empty() && now >= watch_end) return true;
+    if (now >= end) {
+      for (const auto& [node, count] : pending)
+        std::cerr << kTool << ": node '" << node << "' did not confirm the command within " << o.timeout_s
+                  << " s (its commands_received stayed " << count << ")\n";
+      return false;
+    }
+    sleep_a_bit();
+  }
+  return false;
+}
+
 // Sends the command once the target is seen and every node seen has matched the command writer (a volatile
 // command reaches only readers matched when it is written), waits for the acknowledgments, then for each
 // addressed node to confirm it on diagnostics (its commands_received count goes up: a reader of another
@@ -213,6 +267,7 @@ bool run_set(const SetOptions& o) {
       sleep_a_bit();
     }
   }
+  if (everyone && !confirm_late_joiners(o, id, statuses, writer, before, stop)) return false;
   std::cout << "sent " << o.command << " to " << (everyone ? "every node" : "'" + o.node + "'") << "\n";
   if (!expect) return true;
   return wait_for_status(statuses, o.node, expect, o.timeout_s, stop, before.at(o.node));

@@ -11,5 +11,6 @@ void add_topic_command(CLI::App& app);
 void add_lifecycle_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
 void add_bag_commands(CLI::App& app);
+void add_safety_commands(CLI::App& app);  // estop, rearm (cmd_safety.cpp)
 
 }  // namespace rehab::cli

@@ -149,7 +149,7 @@ std::string text(const rehab_msgs::msg::ActuatorSafety& m) {
   std::ostringstream o;
   o << "header:\n"
     << nest(header_text(m.header()), "  ", "  ") << "node: " << m.node() << "\nhardware_id: " << m.hardware_id()
-    << "\nstate: " << static_cast<int>(m.state()) << " (" << m.state_name() << ")\ncause: "
+    << "\nperiod: " << m.period() << "\nstate: " << static_cast<int>(m.state()) << " (" << m.state_name() << ")\ncause: "
     << static_cast<int>(m.cause()) << " (" << m.cause_name() << ")\ndetail: " << m.detail()
     << "\nestop_latched: " << (m.estop_latched() ? "true" : "false") << "\nstops: " << m.stops()
     << "\nestop_commands: " << m.estop_commands() << "\nrearm_commands: " << m.rearm_commands()

@@ -1,0 +1,437 @@
+// Fault tests of the actuator path (label fault, docs/SAFETY.md): the real component processes on loopback,
+// faults made the hard way (kill -9, SIGSTOP, a crafted setpoint stream, an E-stop with the mapper down),
+// and every outcome asserted on what the actuator bridge published, period by period:
+//   the stop is latched with its cause within 30 ms of the missed deadline (the bridge's own measurement,
+//   printed), the motion envelope is never left (the commanded position's finite differences and the
+//   simulated joints' measured state), nothing moves after the stop until a re-arm, the re-arm is refused
+//   while its cause persists, and the motion after it is a soft start.
+// Domains 95-100 (harness.hpp), one per test.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "harness.hpp"
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/components/dds.hpp"
+#include "rehab/io/load.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "rehab/safety/joint_limits.hpp"
+#include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+
+namespace rehab::components {
+namespace {
+
+using namespace dds_test;
+using Safety = rehab_msgs::msg::ActuatorSafety;
+using JS = sensor_msgs::msg::JointState;
+using JSP = sensor_msgs::msg::JointStatePubSubType;
+namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
+
+constexpr double kPeriod = 0.01;  // the bridge's control.rate_hz = 100
+const std::string kBin = REHAB_BIN_DIR;
+
+safety::JointLimitSet rig_limits() {
+  return safety::load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
+}
+
+// Peak figures of a run, printed by each test.
+struct EnvelopeFigures {
+  std::array<double, 2> command_velocity{}, command_acceleration{}, measured_velocity{},
+      measured_acceleration{};
+  std::size_t periods = 0;
+};
+
+// The commanded motion, one entry per control period (a message sent at once on a change repeats the
+// current period's command: the first of each period is kept).
+std::vector<Safety> per_period(const std::vector<Safety>& msgs) {
+  std::vector<Safety> out;
+  for (const Safety& m : msgs)
+    if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period())) out.push_back(m);
+  return out;
+}
+
+// Every limit of the envelope on the commands' own finite differences, and the measured joints within the
+// position limits and near the velocity and acceleration limits (the simulated drive lags the command by a
+// few hundredths of a degree: 10 % on the velocity, 50 % on a finite-difference acceleration).
+void expect_within_envelope(const std::vector<Safety>& msgs, const std::vector<JS>& measured,
+                            EnvelopeFigures& f) {
+  const safety::JointLimitSet lim = rig_limits();
+  const std::vector<Safety> cmd = per_period(msgs);
+  f.periods = cmd.size();
+  for (std::size_t k = 0; k < cmd.size(); ++k) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      const safety::JointLimits& l = lim[j];
+      const auto p = [&](std::size_t i) { return cmd[i].command_position()[j]; };
+      ASSERT_GE(p(k), l.min_position_deg) << safety::kJointNames[j] << " period " << cmd[k].period();
+      ASSERT_LE(p(k), l.max_position_deg) << safety::kJointNames[j] << " period " << cmd[k].period();
+      const bool contiguous1 = k >= 1 && cmd[k].period() == cmd[k - 1].period() + 1;
+      const bool contiguous2 = contiguous1 && k >= 2 && cmd[k - 1].period() == cmd[k - 2].period() + 1;
+      const bool contiguous3 = contiguous2 && k >= 3 && cmd[k - 2].period() == cmd[k - 3].period() + 1;
+      const double tol = 1e-6;
+      if (contiguous1) {
+        const double v = (p(k) - p(k - 1)) / kPeriod;
+        f.command_velocity[j] = std::max(f.command_velocity[j], std::abs(v));
+        ASSERT_LE(std::abs(v), l.max_velocity_deg_s * (1 + tol)) << safety::kJointNames[j] << " at " << k;
+      }
+      if (contiguous2) {
+        const double a = (p(k) - 2 * p(k - 1) + p(k - 2)) / (kPeriod * kPeriod);
+        f.command_acceleration[j] = std::max(f.command_acceleration[j], std::abs(a));
+        ASSERT_LE(std::abs(a), l.max_acceleration_deg_s2 * (1 + tol) + 1e-3) << safety::kJointNames[j] << " at " << k;
+      }
+      if (contiguous3) {
+        const double jerk = (p(k) - 3 * p(k - 1) + 3 * p(k - 2) - p(k - 3)) / (kPeriod * kPeriod * kPeriod);
+        ASSERT_LE(std::abs(jerk), l.max_jerk_deg_s3 * (1 + tol) + 1.0) << safety::kJointNames[j] << " at " << k;
+      }
+    }
+  }
+  for (std::size_t k = 0; k < measured.size(); ++k) {
+    ASSERT_EQ(measured[k].position().size(), 2u);
+    for (std::size_t j = 0; j < 2; ++j) {
+      const safety::JointLimits& l = lim[j];
+      const double p = measured[k].position()[j];
+      ASSERT_GE(p, l.min_position_deg) << "measured " << safety::kJointNames[j] << " at " << k;
+      ASSERT_LE(p, l.max_position_deg) << "measured " << safety::kJointNames[j] << " at " << k;
+      const double v = measured[k].velocity()[j];
+      f.measured_velocity[j] = std::max(f.measured_velocity[j], std::abs(v));
+      EXPECT_LE(std::abs(v), 1.1 * l.max_velocity_deg_s) << "measured " << safety::kJointNames[j] << " at " << k;
+      if (k >= 2) {
+        const double a = (p - 2 * measured[k - 1].position()[j] + measured[k - 2].position()[j]) /
+                         (kPeriod * kPeriod);
+        f.measured_acceleration[j] = std::max(f.measured_acceleration[j], std::abs(a));
+        EXPECT_LE(std::abs(a), 1.5 * l.max_acceleration_deg_s2)
+            << "measured " << safety::kJointNames[j] << " at " << k;
+      }
+    }
+  }
+}
+
+void print(const std::string& test, const EnvelopeFigures& f) {
+  std::printf("[ figures  ] %s: %zu periods; peak commanded hip %.1f deg/s %.0f deg/s^2, knee %.1f deg/s %.0f "
+              "deg/s^2; peak measured hip %.1f deg/s %.0f deg/s^2, knee %.1f deg/s %.0f deg/s^2\n",
+              test.c_str(), f.periods, f.command_velocity[0], f.command_acceleration[0], f.command_velocity[1],
+              f.command_acceleration[1], f.measured_velocity[0], f.measured_acceleration[0],
+              f.measured_velocity[1], f.measured_acceleration[1]);
+}
+
+// One test's rig: its own domain, temp dir, children, and a participant that records the actuator's state.
+class Rig {
+ public:
+  Rig(int domain, const std::string& name)
+      : domain_(domain),
+        dir_(fs::temp_directory_path() / ("rehab_fault_" + name + "_" + std::to_string(getpid()))),
+        children_((fs::create_directories(dir_), dir_), 150s) {
+    load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+    participant_ = std::make_unique<Participant>(domain_, "rehab_loopback", "rehab/fault_test");
+    safety_reader_ = std::make_unique<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>>(
+        *participant_, topics::kActuatorSafety, [this](Safety&& m) { safety_.add(std::move(m)); });
+    joints_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kActuatorJointStates,
+                                                       [this](JS&& m) { joints_.add(std::move(m)); });
+  }
+
+  std::string dom() const { return std::to_string(domain_); }
+  const fs::path& dir() const { return dir_; }
+  ChildSet& children() { return children_; }
+  Participant& participant() { return *participant_; }
+
+  fs::path model() {
+    std::vector<Trial> calib;
+    for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+    const fs::path file = dir_ / "model.yaml";
+    io::save_model(calibration::calibrate(calib, MethodParams{}).model, file.string());
+    return file;
+  }
+  Child& actuator() {
+    return children_.start("actuator_bridge", {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
+                                               "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"});
+  }
+  Child& mapper(const fs::path& model, const std::string& name = "mapper") {
+    return children_.start(name, {kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()});
+  }
+  Child& sensor() {
+    return children_.start("sensor_bridge", {kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
+                                             bandai(8), "--loop"});
+  }
+  // A `rehab` CLI run to its end: its exit status and output.
+  std::pair<int, std::string> cli(const std::string& name, std::vector<std::string> args) {
+    args.insert(args.begin(), kBin + "/rehab");
+    Child c(name, args, dir_ / (name + ".log"));
+    const auto rc = c.wait_for_exit(30s);
+    return {rc.value_or(-1), c.log()};
+  }
+
+  std::vector<Safety> safety() { return safety_.items(); }
+  std::vector<JS> joints() { return joints_.items(); }
+  std::optional<Safety> latest() {
+    const auto all = safety_.items();
+    if (all.empty()) return std::nullopt;
+    return all.back();
+  }
+  bool wait_state(std::uint8_t state, std::chrono::milliseconds timeout, const std::string& what) {
+    return children_.wait_until(
+        [&] {
+          const auto l = latest();
+          return l && l->state() == state;
+        },
+        timeout, what);
+  }
+  // Tracking for at least `periods` control periods in a row.
+  bool wait_tracking(std::size_t periods, std::chrono::milliseconds timeout) {
+    return children_.wait_until(
+        [&] {
+          const auto all = per_period(safety_.items());
+          if (all.size() < periods) return false;
+          for (std::size_t i = all.size() - periods; i < all.size(); ++i)
+            if (all[i].state() != SC::TRACKING) return false;
+          return true;
+        },
+        timeout, "tracking");
+  }
+
+ private:
+  int domain_;
+  fs::path dir_;
+  ChildSet children_;
+  std::unique_ptr<Participant> participant_;
+  Collector<Safety> safety_;
+  Collector<JS> joints_;
+  std::unique_ptr<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>> safety_reader_;
+  std::unique_ptr<Reader<JS, JSP>> joints_reader_;
+};
+
+// After the first message in `state`, the commanded position does not move for as long as the state lasts.
+void expect_still_while(const std::vector<Safety>& msgs, std::uint8_t state, std::size_t& still_periods) {
+  const std::vector<Safety> cmd = per_period(msgs);
+  std::optional<std::array<double, 2>> at;
+  still_periods = 0;
+  for (const Safety& m : cmd) {
+    if (m.state() != state) {
+      if (at) break;
+      continue;
+    }
+    const std::array<double, 2> p = {m.command_position()[0], m.command_position()[1]};
+    if (!at) at = p;
+    EXPECT_EQ(p, *at) << "moved while " << m.state_name() << " at period " << m.period();
+    ++still_periods;
+  }
+}
+
+bool is_stream_cause(std::uint8_t c) {
+  return c == SC::CAUSE_SETPOINT_DEADLINE || c == SC::CAUSE_DDS_DEADLINE || c == SC::CAUSE_LIVELINESS_LOST;
+}
+
+// The mapper killed with SIGKILL mid-session; re-arm refused while no setpoint comes; the mapper restarted,
+// re-arm accepted, and the motion after it is a soft start from the standstill.
+TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
+  Rig rig(95, "kill_mapper");
+  const fs::path model = rig.model();
+  rig.actuator();
+  Child& mapper = rig.mapper(model);
+  rig.sensor();
+  ASSERT_TRUE(rig.wait_tracking(150, 60s));
+  mapper.signal(SIGKILL);
+  ASSERT_TRUE(mapper.wait_for_exit(5s));
+  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
+                                          [&](const auto& c) { return c.get() == &mapper; }));
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill"));
+  const Safety stop = *rig.latest();
+  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
+  std::printf("[ figures  ] kill -9 mapper: stop %.1f ms after the missed deadline (%s: %s)\n",
+              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str(), stop.detail().c_str());
+  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+
+  std::this_thread::sleep_for(500ms);
+  const auto refused = rig.cli("rearm_refused", {"rearm", "--domain", rig.dom(), "--timeout", "10"});
+  EXPECT_EQ(refused.first, 1) << refused.second;
+  EXPECT_NE(refused.second.find("setpoints still missing"), std::string::npos) << refused.second;
+  EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
+
+  rig.mapper(model, "mapper_restarted");
+  // Setpoints flow again, and the joints stay where they stopped: nothing upstream releases the stop.
+  std::this_thread::sleep_for(3s);
+  ASSERT_EQ(rig.latest()->state(), SC::STOPPED) << rig.children().logs();
+  const auto rearmed = rig.cli("rearm", {"rearm", "--domain", rig.dom(), "--timeout", "10"});
+  ASSERT_EQ(rearmed.first, 0) << rearmed.second << rig.children().logs();
+  ASSERT_TRUE(rig.wait_tracking(50, 30s));
+
+  const auto msgs = rig.safety();
+  std::size_t still = 0;
+  expect_still_while(msgs, SC::STOPPED, still);
+  EXPECT_GT(still, 300u) << "stopped for the whole time before the re-arm";
+  // The soft start: the first ramping period moves the joint by less than a degree.
+  const auto cmd = per_period(msgs);
+  const auto first_ramp = std::find_if(cmd.begin(), cmd.end(), [](const Safety& m) {
+    return m.state() == SC::RAMPING_IN && m.stops() == 1;
+  });
+  ASSERT_NE(first_ramp, cmd.end());
+  ASSERT_NE(first_ramp, cmd.begin());
+  for (std::size_t j = 0; j < 2; ++j)
+    EXPECT_LT(std::abs(first_ramp->command_position()[j] - std::prev(first_ramp)->command_position()[j]), 1.0);
+  EnvelopeFigures f;
+  expect_within_envelope(msgs, rig.joints(), f);
+  print("kill -9 mapper", f);
+}
+
+TEST(SafetyFault, KillSensorBridgeStops) {
+  Rig rig(96, "kill_sensor");
+  const fs::path model = rig.model();
+  rig.actuator();
+  rig.mapper(model);
+  Child& sensor = rig.sensor();
+  ASSERT_TRUE(rig.wait_tracking(150, 60s));
+  sensor.signal(SIGKILL);
+  ASSERT_TRUE(sensor.wait_for_exit(5s));
+  rig.children().forget_last();
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill"));
+  const Safety stop = *rig.latest();
+  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
+  std::printf("[ figures  ] kill -9 sensor bridge: stop %.1f ms after the missed deadline (%s)\n",
+              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str());
+  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+  // A new sensor bridge: the mapper publishes again, the actuator stays stopped.
+  rig.sensor();
+  std::this_thread::sleep_for(2s);
+  EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
+  std::size_t still = 0;
+  expect_still_while(rig.safety(), SC::STOPPED, still);
+  EXPECT_GT(still, 150u);
+  EnvelopeFigures f;
+  expect_within_envelope(rig.safety(), rig.joints(), f);
+  print("kill -9 sensor bridge", f);
+}
+
+TEST(SafetyFault, FrozenMapperStopsAndStaysStoppedWhenItThaws) {
+  Rig rig(97, "sigstop");
+  const fs::path model = rig.model();
+  rig.actuator();
+  Child& mapper = rig.mapper(model);
+  rig.sensor();
+  ASSERT_TRUE(rig.wait_tracking(150, 60s));
+  mapper.signal(SIGSTOP);
+  const bool stopped = rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill");
+  mapper.signal(SIGCONT);
+  ASSERT_TRUE(stopped);
+  const Safety stop = *rig.latest();
+  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name();
+  std::printf("[ figures  ] SIGSTOP mapper: stop %.1f ms after the missed deadline (%s)\n",
+              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str());
+  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+  std::this_thread::sleep_for(2s);  // the thawed mapper's backlog and live stream arrive: no motion
+  EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
+  const auto rearmed = rig.cli("rearm", {"rearm", "--domain", rig.dom()});
+  ASSERT_EQ(rearmed.first, 0) << rearmed.second;
+  ASSERT_TRUE(rig.wait_tracking(50, 30s));
+  std::size_t still = 0;
+  expect_still_while(rig.safety(), SC::STOPPED, still);
+  EnvelopeFigures f;
+  expect_within_envelope(rig.safety(), rig.joints(), f);
+  print("SIGSTOP mapper", f);
+}
+
+// A setpoint stream written to breach every limit, straight onto the bridge's topic: steps, overspeed,
+// alternating limits, then NaN, inf and wrong sizes; re-armed between the stops they cause.
+TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
+  Rig rig(98, "crafted");
+  rig.actuator();
+  Writer<JS, JSP> writer(rig.participant(), topics::kLegSetpoints);
+  ASSERT_TRUE(rig.children().wait_until([&] { return writer.matched() >= 1 && rig.latest().has_value(); }, 30s,
+                                        "the actuator bridge"));
+  std::uint64_t seq = 0;
+  const auto send = [&](std::vector<double> position, std::vector<std::string> names = {"left_hip_flexion",
+                                                                                         "left_knee_flexion"}) {
+    JS m;
+    m.header().frame_id("seq=" + std::to_string(seq++));
+    m.name(names);
+    m.position(position);
+    ASSERT_TRUE(writer.write(m));
+  };
+  // 100 Hz for `seconds`, from a generator of the period index.
+  const auto stream = [&](double seconds, const std::function<std::vector<double>(int)>& gen) {
+    auto next = SteadyClock::now();
+    for (int k = 0; k < static_cast<int>(seconds * 100); ++k) {
+      send(gen(k));
+      next += 10ms;
+      std::this_thread::sleep_until(next);
+    }
+  };
+  const auto rearm = [&](const std::string& name) {
+    // Setpoints keep coming while re-arming (a re-arm without them is refused for a stream stop).
+    std::atomic<bool> done{false};
+    std::thread keep([&] {
+      while (!done) {
+        send({10.0, 20.0});
+        std::this_thread::sleep_for(10ms);
+      }
+    });
+    const auto r = rig.cli(name, {"rearm", "--domain", rig.dom()});
+    done = true;
+    keep.join();
+    return r;
+  };
+  stream(1.0, [](int) { return std::vector<double>{10.0, 20.0}; });
+  ASSERT_EQ(rig.latest()->state(), SC::TRACKING) << rig.children().logs();
+  // Steps and overspeed: limited motion, no stop (each settles within max_limited_in_row periods).
+  stream(1.0, [](int k) { return k < 50 ? std::vector<double>{40.0, 70.0} : std::vector<double>{-20.0, 0.0}; });
+  stream(1.0, [](int k) { return std::vector<double>{-20.0 + 0.2 * k * 60.0 / 20.0, 5.0}; });  // 600 deg/s
+  // Alternating between the limits every period: limited every period, then the repeated-clamping stop.
+  stream(1.0, [](int k) { return k % 2 ? std::vector<double>{60.0, 80.0} : std::vector<double>{-30.0, -5.0}; });
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 3s, "the repeated-clamping stop"));
+  EXPECT_EQ(rig.latest()->cause(), SC::CAUSE_REPEATED_CLAMPING) << rig.latest()->detail();
+  // Non-finite and malformed setpoints: each a bad-setpoint stop, re-armed after.
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  const std::vector<std::pair<std::string, std::function<void()>>> bad = {
+      {"nan", [&] { send({nan, 20.0}); }},
+      {"inf", [&] { send({10.0, -inf}); }},
+      {"three_positions", [&] { send({10.0, 20.0, 30.0}); }},
+      {"one_position", [&] { send({10.0}); }},
+      {"wrong_names", [&] { send({10.0, 20.0}, {"right_hip_flexion", "right_knee_flexion"}); }},
+  };
+  for (const auto& [name, inject] : bad) {
+    const auto r = rearm("rearm_before_" + name);
+    ASSERT_EQ(r.first, 0) << name << ": " << r.second;
+    stream(1.0, [](int) { return std::vector<double>{10.0, 20.0}; });
+    ASSERT_EQ(rig.latest()->state(), SC::TRACKING) << name;
+    inject();
+    stream(0.5, [](int) { return std::vector<double>{50.0, 70.0}; });  // not followed after the stop
+    ASSERT_TRUE(rig.wait_state(SC::STOPPED, 3s, "the bad-setpoint stop after " + name));
+    EXPECT_EQ(rig.latest()->cause(), SC::CAUSE_BAD_SETPOINT) << name << ": " << rig.latest()->detail();
+  }
+  EnvelopeFigures f;
+  expect_within_envelope(rig.safety(), rig.joints(), f);
+  print("crafted setpoint streams", f);
+  EXPECT_GT(f.command_velocity[1], 300.0) << "the steps used the envelope";
+}
+
+// The E-stop with no mapper and no sensor bridge: confirmed by the actuator, latched, released by rearm.
+TEST(SafetyFault, EStopWithTheMapperDownIsLatchedAndConfirmed) {
+  Rig rig(99, "estop");
+  rig.actuator();
+  ASSERT_TRUE(rig.wait_state(SC::HOLDING, 30s, "the active bridge"));
+  const auto e = rig.cli("estop", {"estop", "--domain", rig.dom()});
+  ASSERT_EQ(e.first, 0) << e.second << rig.children().logs();
+  EXPECT_NE(e.second.find("E-stop latched: actuator_bridge"), std::string::npos) << e.second;
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 3s, "stopped"));
+  EXPECT_TRUE(rig.latest()->estop_latched());
+  EXPECT_EQ(rig.latest()->cause(), SC::CAUSE_ESTOP);
+  // Still latched after a lifecycle round trip.
+  const auto de = rig.cli("deactivate", {"lifecycle", "set", "actuator_bridge", "deactivate", "--domain", rig.dom()});
+  ASSERT_EQ(de.first, 0) << de.second;
+  const auto ac = rig.cli("activate", {"lifecycle", "set", "actuator_bridge", "activate", "--domain", rig.dom()});
+  ASSERT_EQ(ac.first, 0) << ac.second;
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 3s, "stopped again after activation"));
+  EXPECT_TRUE(rig.latest()->estop_latched());
+  const auto r = rig.cli("rearm", {"rearm", "--domain", rig.dom()});
+  ASSERT_EQ(r.first, 0) << r.second;
+  ASSERT_TRUE(rig.wait_state(SC::HOLDING, 3s, "holding after the re-arm"));
+  EXPECT_FALSE(rig.latest()->estop_latched());
+  // Nothing to confirm: a wrong node name is reported, exit 1.
+  const auto none = rig.cli("estop_none", {"estop", "--domain", rig.dom(), "--node", "no_such", "--timeout", "1"});
+  EXPECT_EQ(none.first, 1);
+  EXPECT_NE(none.second.find("'no_such' not seen"), std::string::npos) << none.second;
+}
+
+}  // namespace
+}  // namespace rehab::components
