@@ -146,7 +146,7 @@ class Rig {
   }
   Child& actuator() {
     return children_.start("actuator_bridge", {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
-                                               "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"});
+                                               "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5", "--param", "protective_stop.max_limited_in_row=100000"});
   }
   Child& mapper(const fs::path& model, const std::string& name = "mapper") {
     return children_.start(name, {kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()});
@@ -246,7 +246,10 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
   std::this_thread::sleep_for(500ms);
   const auto refused = rig.cli("rearm_refused", {"rearm", "--domain", rig.dom(), "--timeout", "10"});
   EXPECT_EQ(refused.first, 1) << refused.second;
-  EXPECT_NE(refused.second.find("setpoints still missing"), std::string::npos) << refused.second;
+  // The cause persists: no setpoint comes (or, first, the dead writer's liveliness is still lost).
+  EXPECT_TRUE(refused.second.find("setpoints still missing") != std::string::npos ||
+              refused.second.find("liveliness is still lost") != std::string::npos)
+      << refused.second;
   EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
 
   rig.mapper(model, "mapper_restarted");

@@ -89,7 +89,9 @@ void SafetySupervisor::on_setpoint(double now_s, SetpointKind kind, const JointV
   have_setpoint_message_ = true;
   last_message_s_ = now_s;
   if (!moving_state()) return;  // stopping / stopped: seen (for rearm), never followed
-  deadline_armed_ = true;
+  // The deadline watches the stream from the first setpoint the joint follows on: before it (after
+  // activation or a re-arm, while the mapper warms up) the joint stands still and a gap moves nothing.
+  if (kind == SetpointKind::kValid) deadline_armed_ = true;
   switch (kind) {
     case SetpointKind::kMalformed:
       latch(StopCause::kBadSetpoint, detail.empty() ? "malformed setpoint" : detail);

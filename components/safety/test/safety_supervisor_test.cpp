@@ -57,6 +57,16 @@ TEST(SafetySupervisor, ActivateHoldsUntilTheFirstSetpointWithoutArmingTheDeadlin
   EXPECT_EQ(r.sup.state(), SafetyState::kHolding);
   for (int k = 0; k < 100; ++k) EXPECT_EQ(r.period().motion, Motion::kBrake);
   EXPECT_EQ(r.sup.state(), SafetyState::kHolding) << "no setpoint yet is no stop";
+  // Empty setpoints (the mapper warming up) with gaps between them do not arm it either.
+  r.sup.on_setpoint(r.now, SetpointKind::kEmpty, {});
+  for (int k = 0; k < 10; ++k) r.period();
+  EXPECT_FALSE(r.sup.latched());
+  // The first valid one does; from then on an empty one must come in time too.
+  r.period_with({1.0, 1.0});
+  r.sup.on_setpoint(r.now, SetpointKind::kEmpty, {});
+  EXPECT_EQ(r.sup.state(), SafetyState::kHolding);
+  for (int k = 0; k < 5; ++k) r.period();
+  EXPECT_EQ(r.sup.cause(), StopCause::kSetpointDeadline);
 }
 
 TEST(SafetySupervisor, HoldingToRampingInToTrackingIsASoftStartFromThePosture) {

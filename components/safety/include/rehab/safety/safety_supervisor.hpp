@@ -11,7 +11,9 @@
 //
 // States:
 //   inactive     lifecycle inactive: no command
-//   holding      active, nothing to follow (no setpoint yet, or an empty one): brake to standstill, stay
+//   holding      active, nothing to follow (no setpoint yet, or an empty one): brake to standstill, stay.
+//                The setpoint deadline is armed by the first valid setpoint after activation or a re-arm,
+//                and stays armed from then on (an empty setpoint still has to come in time)
 //   ramping_in   soft start: the target blends from the posture where it began to the live setpoint over
 //                ramp_in_s (smoothstep), through the envelope
 //   tracking     the envelope follows the live setpoint
