@@ -33,9 +33,10 @@ if(REHAB_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED CONFIG)
   include(GoogleTest)
-  # rehab_add_test(NAME LABEL SOURCES... LIBS... [TIMEOUT s]): one gtest executable, its cases labelled LABEL.
+  # rehab_add_test(NAME LABEL SOURCES... LIBS... [TIMEOUT s] [RUN_SERIAL]): one gtest executable, its cases
+  # labelled LABEL; RUN_SERIAL cases run alone (timing-sensitive multi-process tests).
   function(rehab_add_test name label)
-    cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+    cmake_parse_arguments(ARG "RUN_SERIAL" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
     if(NOT ARG_TIMEOUT)
       set(ARG_TIMEOUT 600)  # seconds per test case; a bounded test passes TIMEOUT lower
     endif()
@@ -44,7 +45,12 @@ if(REHAB_BUILD_TESTS)
     target_compile_definitions(${name} PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                REHAB_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
     set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-    gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT ${ARG_TIMEOUT} DISCOVERY_TIMEOUT 60)
+    set(serial FALSE)
+    if(ARG_RUN_SERIAL)
+      set(serial TRUE)
+    endif()
+    gtest_discover_tests(${name} PROPERTIES LABELS ${label} TIMEOUT ${ARG_TIMEOUT} RUN_SERIAL ${serial}
+                         DISCOVERY_TIMEOUT 60)
   endfunction()
 endif()
 

@@ -13,8 +13,10 @@
     rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
                       keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.
     rehab_setpoint_*  the leg setpoints (mapper -> actuator bridge): the stream profile plus a DDS deadline of
-                      30 ms (3 periods at 100 Hz) and an automatic liveliness lease of 500 ms; the actuator
-                      bridge latches a protective stop when either is missed (docs/SAFETY.md). A reader
+                      100 ms (10 periods at 100 Hz) and an automatic liveliness lease of 500 ms; the actuator
+                      bridge latches a protective stop when either is missed (docs/SAFETY.md). They are the
+                      wire contract and a backstop: a writer offering a longer deadline does not match at
+                      all; the bridge's own steady-clock deadline (30 ms, its parameter) acts first. A reader
                       without a deadline (recorder, topic echo) matches: it requests none.
     rehab_latched_*   the last value is what matters (restored cycle; the calibration model): reliable,
                       transient local, keep last 1: a late reader gets the current one.
@@ -93,7 +95,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>30000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
@@ -111,7 +113,7 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>30000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>

@@ -40,8 +40,9 @@ if(REHAB_BUILD_INTEROP)
 endif()
 
 # Fault tests of the actuator path (label fault, docs/SAFETY.md; domains 95-99): kill -9, SIGSTOP, crafted
-# setpoint streams, the E-stop with the mapper down.
-rehab_add_test(rehab_fault_tests fault TIMEOUT 180 SOURCES safety_fault_test.cpp
+# setpoint streams, the E-stop with the mapper down. Each runs alone: they assert a 30 ms deadline on a
+# 2-core machine, which other tests' processes must not eat.
+rehab_add_test(rehab_fault_tests fault TIMEOUT 180 RUN_SERIAL SOURCES safety_fault_test.cpp
                LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
 target_compile_definitions(rehab_fault_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")

@@ -144,9 +144,11 @@ class Rig {
     io::save_model(calibration::calibrate(calib, MethodParams{}).model, file.string());
     return file;
   }
-  Child& actuator() {
-    return children_.start("actuator_bridge", {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
-                                               "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5", "--param", "protective_stop.max_limited_in_row=100000"});
+  Child& actuator(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
+                                     "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5", "--param", "protective_stop.max_limited_in_row=100000"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return children_.start("actuator_bridge", args);
   }
   Child& mapper(const fs::path& model, const std::string& name = "mapper") {
     return children_.start(name, {kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()});
@@ -338,7 +340,10 @@ TEST(SafetyFault, FrozenMapperStopsAndStaysStoppedWhenItThaws) {
 // alternating limits, then NaN, inf and wrong sizes; re-armed between the stops they cause.
 TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
   Rig rig(98, "crafted");
-  rig.actuator();
+  // This test writes the stream itself: a 0.5 s setpoint deadline, so that its own writing loop being
+  // descheduled on a loaded machine is not taken for a lost stream (the deadline has its own tests).
+  rig.actuator({"--param", "protective_stop.setpoint_deadline_s=0.5", "--param",
+                "protective_stop.max_limited_in_row=50"});
   Writer<JS, JSP> writer(rig.participant(), topics::kLegSetpoints);
   ASSERT_TRUE(rig.children().wait_until([&] { return writer.matched() >= 1 && rig.latest().has_value(); }, 30s,
                                         "the actuator bridge"));
