@@ -66,6 +66,11 @@ if(REHAB_BUILD_TESTS)
     LIBS rehab::safety)
   target_compile_definitions(rehab_safety_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  # The rig's limits against the bundled walks as the mapper plays them (calibrates: integration).
+  rehab_add_test(rehab_played_curves_tests integration SOURCES safety/test/played_curves_test.cpp
+    LIBS rehab::safety rehab::calibration rehab::io)
+  target_compile_definitions(rehab_played_curves_tests
+                             PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
             actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp

@@ -12,14 +12,16 @@
 #      live output checked against the offline replay of the same arm stream).
 #
 # Usage: tools/demo_session.sh BUILD_DIR OUT_DIR   (called by tools/rig demo after the build)
-# Environment: REHAB_DEMO_DOMAIN (DDS domain id, default 9), REHAB_DEMO_SPEED (training replay speed, 2).
+# Environment: REHAB_DEMO_DOMAIN (DDS domain id, default 9), REHAB_DEMO_SPEED (training replay speed, 1:
+# real time, so the simulated leg moves at the walk's own pace; faster replays drive the joints faster than
+# the walk did, and the motion envelope limits them, docs/SAFETY.md).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="$1"/bin
 out="$2"
 domain="${REHAB_DEMO_DOMAIN:-9}"
-speed="${REHAB_DEMO_SPEED:-2}"
+speed="${REHAB_DEMO_SPEED:-1}"
 bandai="$root/data/bandai-namco-2"
 held_out="$bandai/dataset-2_walk_normal_008.bvh"
 rehab="$bin/rehab"
@@ -78,7 +80,7 @@ start actuator_bridge "$bin/rehab-actuator-bridge" "${dds[@]}"
 # setpoints and actuator states are in by then.
 start record "$rehab" record "${dds[@]}" -o "$out/session" --idle 2 \
   rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
-  rt/rehab/actuator/joint_states rt/diagnostics
+  rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
 record_pid=$!
 # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any arm
 # sample is replayed.
@@ -90,6 +92,10 @@ wait "$record_pid"
 "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
 stop_all
 echo "  bag: $out/session (rosbag2, sqlite3)"
+# What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, and the protective
+# stop it must latch when the arm stream (and so the setpoints) ends.
+echo "  actuator safety states:"
+grep -o 'safety .*' "$out/logs/actuator_bridge.log" | sed 's/^/    /' || true
 
 echo
 echo "=== 3. Scoring the recorded session ==="

@@ -8,6 +8,8 @@
 #   max_velocity_deg_s, max_acceleration_deg_s2, max_jerk_deg_s3
 #                            symmetric limits of the commanded motion
 #
+# Positions: the bundled walks span hip -21..53 deg and knee -11..83 deg (the knee's negative values are
+# Plug-in Gait's children's data); the hard limits leave them inside the soft range.
 # The leg curves the mapper plays for the bundled walks (in-sample, 100 Hz, away from cycle hand-overs) peak
 # at hip 327 deg/s, 4,400 deg/s^2, 116,000 deg/s^3 and knee 535 deg/s, 9,800 deg/s^2, 214,000 deg/s^3
 # (docs/SAFETY.md): the limits below pass them unchanged with a margin; a step or a stream alternating
@@ -15,14 +17,14 @@
 joint_limits:
   hip:
     min_position_deg: -30.0
-    max_position_deg: 60.0
+    max_position_deg: 70.0
     soft_margin_deg: 2.0
     max_velocity_deg_s: 400.0
     max_acceleration_deg_s2: 8000.0
     max_jerk_deg_s3: 500000.0
   knee:
-    min_position_deg: -5.0
-    max_position_deg: 80.0
+    min_position_deg: -10.0
+    max_position_deg: 100.0
     soft_margin_deg: 2.0
     max_velocity_deg_s: 700.0
     max_acceleration_deg_s2: 15000.0
