@@ -157,6 +157,21 @@ class Rig {
     return children_.start("sensor_bridge", {kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
                                              bandai(8), "--loop"});
   }
+  // The walking session: actuator bridge, mapper with a fresh model, the sensor bridge replaying a walk in a
+  // loop in real time; returns once the joints have tracked for 1.5 s.
+  struct Session {
+    fs::path model;
+    Child& mapper;
+    Child& sensor;
+  };
+  Session walking() {
+    const fs::path m = model();
+    actuator();
+    Child& map = mapper(m);
+    Child& sen = sensor();
+    EXPECT_TRUE(wait_tracking(150, 60s));
+    return {m, map, sen};
+  }
   // A `rehab` CLI run to its end: its exit status and output.
   std::pair<int, std::string> cli(const std::string& name, std::vector<std::string> args) {
     args.insert(args.begin(), kBin + "/rehab");
@@ -225,25 +240,29 @@ bool is_stream_cause(std::uint8_t c) {
   return c == SC::CAUSE_SETPOINT_DEADLINE || c == SC::CAUSE_DDS_DEADLINE || c == SC::CAUSE_LIVELINESS_LOST;
 }
 
+// After `fault`: the stop at standstill, caused by the lost stream, within 30 ms of the missed deadline (the
+// bridge's own measurement, printed).
+std::optional<Safety> expect_stream_stop(Rig& rig, const std::string& fault) {
+  if (!rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill after " + fault)) return std::nullopt;
+  const Safety stop = *rig.latest();
+  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
+  std::printf("[ figures  ] %s: stop %.1f ms after the missed deadline (%s: %s)\n", fault.c_str(),
+              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str(), stop.detail().c_str());
+  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+  return stop;
+}
+
 // The mapper killed with SIGKILL mid-session; re-arm refused while no setpoint comes; the mapper restarted,
 // re-arm accepted, and the motion after it is a soft start from the standstill.
 TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
   Rig rig(95, "kill_mapper");
-  const fs::path model = rig.model();
-  rig.actuator();
-  Child& mapper = rig.mapper(model);
-  rig.sensor();
-  ASSERT_TRUE(rig.wait_tracking(150, 60s));
-  mapper.signal(SIGKILL);
-  ASSERT_TRUE(mapper.wait_for_exit(5s));
+  const Rig::Session session = rig.walking();
+  ASSERT_FALSE(HasFailure());
+  session.mapper.signal(SIGKILL);
+  ASSERT_TRUE(session.mapper.wait_for_exit(5s));
   rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
-                                          [&](const auto& c) { return c.get() == &mapper; }));
-  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill"));
-  const Safety stop = *rig.latest();
-  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
-  std::printf("[ figures  ] kill -9 mapper: stop %.1f ms after the missed deadline (%s: %s)\n",
-              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str(), stop.detail().c_str());
-  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+                                          [&](const auto& c) { return c.get() == &session.mapper; }));
+  ASSERT_TRUE(expect_stream_stop(rig, "kill -9 mapper"));
 
   std::this_thread::sleep_for(500ms);
   const auto refused = rig.cli("rearm_refused", {"rearm", "--domain", rig.dom(), "--timeout", "10"});
@@ -254,7 +273,7 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
       << refused.second;
   EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
 
-  rig.mapper(model, "mapper_restarted");
+  rig.mapper(session.model, "mapper_restarted");
   // Setpoints flow again, and the joints stay where they stopped: nothing upstream releases the stop.
   std::this_thread::sleep_for(3s);
   ASSERT_EQ(rig.latest()->state(), SC::STOPPED) << rig.children().logs();
@@ -282,20 +301,12 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
 
 TEST(SafetyFault, KillSensorBridgeStops) {
   Rig rig(96, "kill_sensor");
-  const fs::path model = rig.model();
-  rig.actuator();
-  rig.mapper(model);
-  Child& sensor = rig.sensor();
-  ASSERT_TRUE(rig.wait_tracking(150, 60s));
-  sensor.signal(SIGKILL);
-  ASSERT_TRUE(sensor.wait_for_exit(5s));
+  const Rig::Session session = rig.walking();
+  ASSERT_FALSE(HasFailure());
+  session.sensor.signal(SIGKILL);
+  ASSERT_TRUE(session.sensor.wait_for_exit(5s));
   rig.children().forget_last();
-  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill"));
-  const Safety stop = *rig.latest();
-  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
-  std::printf("[ figures  ] kill -9 sensor bridge: stop %.1f ms after the missed deadline (%s)\n",
-              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str());
-  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+  ASSERT_TRUE(expect_stream_stop(rig, "kill -9 sensor bridge"));
   // A new sensor bridge: the mapper publishes again, the actuator stays stopped.
   rig.sensor();
   std::this_thread::sleep_for(2s);
@@ -310,20 +321,12 @@ TEST(SafetyFault, KillSensorBridgeStops) {
 
 TEST(SafetyFault, FrozenMapperStopsAndStaysStoppedWhenItThaws) {
   Rig rig(97, "sigstop");
-  const fs::path model = rig.model();
-  rig.actuator();
-  Child& mapper = rig.mapper(model);
-  rig.sensor();
-  ASSERT_TRUE(rig.wait_tracking(150, 60s));
-  mapper.signal(SIGSTOP);
-  const bool stopped = rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill");
-  mapper.signal(SIGCONT);
-  ASSERT_TRUE(stopped);
-  const Safety stop = *rig.latest();
-  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name();
-  std::printf("[ figures  ] SIGSTOP mapper: stop %.1f ms after the missed deadline (%s)\n",
-              stop.deadline_stop_latency_s() * 1e3, stop.cause_name().c_str());
-  EXPECT_LE(stop.deadline_stop_latency_s(), 0.030);
+  const Rig::Session session = rig.walking();
+  ASSERT_FALSE(HasFailure());
+  session.mapper.signal(SIGSTOP);
+  const auto stop = expect_stream_stop(rig, "SIGSTOP mapper");
+  session.mapper.signal(SIGCONT);
+  ASSERT_TRUE(stop);
   std::this_thread::sleep_for(2s);  // the thawed mapper's backlog and live stream arrive: no motion
   EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
   const auto rearmed = rig.cli("rearm", {"rearm", "--domain", rig.dom()});

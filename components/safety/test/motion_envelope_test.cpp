@@ -10,18 +10,14 @@
 #include <vector>
 
 #include "rehab/core/error.hpp"
+#include "test_limits.hpp"
 
 namespace rehab::safety {
 namespace {
 
 constexpr double kH = 0.01;  // 100 Hz
 
-JointLimitSet test_limits() {
-  JointLimitSet l;
-  l[kHip] = {-30.0, 60.0, 2.0, 400.0, 6000.0, 400000.0};
-  l[kKnee] = {-5.0, 80.0, 2.0, 600.0, 10000.0, 600000.0};
-  return l;
-}
+using test::test_limits;
 
 // Records commanded positions and checks every limit on their finite differences (the velocity the drive
 // sees is (p1 - p0)/h, and so on), as well as on the state the limiter reports.

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "rehab/core/error.hpp"
+#include "test_limits.hpp"
 
 namespace rehab::safety {
 namespace {
@@ -11,17 +12,12 @@ namespace {
 using Motion = Decision::Motion;
 constexpr double kH = 0.01;
 
-JointLimitSet limits() {
-  JointLimitSet l;
-  l[kHip] = {-30.0, 60.0, 2.0, 400.0, 6000.0, 400000.0};
-  l[kKnee] = {-5.0, 80.0, 2.0, 600.0, 10000.0, 600000.0};
-  return l;
-}
+using test::test_limits;
 
 // A supervisor and an envelope stepped together, as the actuator bridge does each control period.
 struct Rig {
   SafetySupervisor sup{SupervisorConfig{0.03, 0.5, 5}};
-  MotionEnvelope env{limits(), kH};
+  MotionEnvelope env{test_limits(), kH};
   double now = 100.0;
   Rig() { EXPECT_TRUE(env.reset({0.0, 0.0})); }
   Decision period() {
