@@ -211,6 +211,9 @@ class ActuatorBridge final : public Component {
   }
 
   void on_cleanup() override {
+    // The simulated leg stays where it is: a configure after this one starts the joints at this posture,
+    // not back at sim.initial (a real joint does not jump home either).
+    if (backend_ && !drive_) initial_ = positions(backend_->state());
     setpoints_.reset();
     state_.reset();
     envelope_.reset();
