@@ -18,6 +18,8 @@ add_library(rehab_core
   src/model.cpp
   src/whole_cycle.cpp
   src/phase_estimator.cpp
+  src/hand_over.cpp
+  src/leg_range.cpp
 )
 add_library(rehab::core ALIAS rehab_core)
 target_include_directories(rehab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -28,5 +30,6 @@ if(REHAB_BUILD_TESTS)
     SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp test/rate_filter_test.cpp
             test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
             test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp
+            test/hand_over_test.cpp test/leg_range_test.cpp
     LIBS rehab::core)
 endif()

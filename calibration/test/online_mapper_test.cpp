@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/evaluation.hpp"
+#include "rehab/core/hand_over.hpp"
 #include "rehab/core/restoration.hpp"
 #include "rehab/core/whole_cycle.hpp"
 #include "rehab/io/load.hpp"
@@ -86,25 +88,63 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
       arm_phase.push_back(lock.phase());
     }
   }
-  int valid = 0;
+  // Hand-overs (docs/METHOD.md §10): the batch curve blended from the previous batch curve played on (its
+  // phase at the sample before, advancing at its own rate), or, after a hold, from the last value played.
+  const double tau = model->params.blend.hand_over_s;
+  ASSERT_GT(tau, 0.0);
+  const RestoredCycle* before = nullptr;
+  double blend_t0 = -1e9, old_phase = 0.0, old_t = 0.0, held_hip = 0.0, held_knee = 0.0;
+  bool from_curve = false, last_valid = false, any_valid = false, blending = false;
+  int valid = 0, hand_overs = 0, resumes = 0;
   for (std::size_t i = 0; i < trial.size(); ++i) {
+    const double t = trial.time_s[i];
+    bool new_curve = false;
     while (next < batch.size() && batch[next].span.end <= i) {
+      before = playing;
       playing = &restored[next];
       start = batch[next].span.t_end;
       ++next;
+      new_curve = true;
     }
     const LegSetpoint& sp = online.setpoints[i];
-    const bool expect_valid = playing && trial.time_s[i] - start <= model->params.segmentation.max_cycle_s;
+    const bool expect_valid = playing && t - start <= model->params.segmentation.max_cycle_s;
     ASSERT_EQ(sp.valid, expect_valid) << "sample " << i;
-    if (!expect_valid) continue;
+    if (!expect_valid) {
+      last_valid = false;
+      blending = false;
+      continue;
+    }
     ++valid;
     const double phase =
-        mode == MapperMode::kWholeCyclePhase ? arm_phase[i] : (trial.time_s[i] - start) / playing->period_s;
+        mode == MapperMode::kWholeCyclePhase ? arm_phase[i] : (t - start) / playing->period_s;
     EXPECT_DOUBLE_EQ(sp.phase, phase) << "sample " << i;
-    EXPECT_DOUBLE_EQ(sp.hip_deg, playing->curve.hip.evaluate(phase)) << "sample " << i;
-    EXPECT_DOUBLE_EQ(sp.knee_deg, playing->curve.knee.evaluate(phase)) << "sample " << i;
+    if ((new_curve || !last_valid) && any_valid) {
+      ASSERT_FALSE(blending) << "sample " << i << ": hand-overs closer than tau";
+      blending = true;
+      blend_t0 = t;
+      from_curve = last_valid;
+      hand_overs += from_curve;
+      resumes += !from_curve;
+      old_phase = online.setpoints[i - 1].phase;
+      old_t = trial.time_s[i - 1];
+      ASSERT_TRUE(!from_curve || before);
+    }
+    if (blending && t - blend_t0 >= tau) blending = false;
+    double hip = playing->curve.hip.evaluate(phase), knee = playing->curve.knee.evaluate(phase);
+    if (blending) {
+      const double p = old_phase + (t - old_t) / (from_curve ? before->period_s : 1.0);
+      hip = hand_over_blend(hip, from_curve ? before->curve.hip.evaluate(p) : held_hip, t, blend_t0, tau);
+      knee = hand_over_blend(knee, from_curve ? before->curve.knee.evaluate(p) : held_knee, t, blend_t0, tau);
+    }
+    EXPECT_NEAR(sp.hip_deg, hip, 1e-9) << "sample " << i;
+    EXPECT_NEAR(sp.knee_deg, knee, 1e-9) << "sample " << i;
+    held_hip = sp.hip_deg;
+    held_knee = sp.knee_deg;
+    last_valid = any_valid = true;
   }
   EXPECT_GT(valid, static_cast<int>(trial.size()) / 2);
+  EXPECT_GE(hand_overs, static_cast<int>(batch.size()) - 2);
+  std::cout << to_string(mode) << ": " << hand_overs << " hand-overs, " << resumes << " resumes after a hold\n";
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mapper_modes()),

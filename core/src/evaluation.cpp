@@ -112,6 +112,17 @@ void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
   for (std::size_t c = 0; c < kCycleRejectCount; ++c) partial_.rejected[c] += run.rejected[c];
   partial_.out_of_calibration += run.out_of_calibration;
 
+  const LegSetpoint* before = nullptr;
+  for (const LegSetpoint& sp : run.setpoints) {
+    if (!sp.valid) continue;
+    if (before) {
+      partial_.max_step_hip_deg = std::max(partial_.max_step_hip_deg, std::abs(sp.hip_deg - before->hip_deg));
+      partial_.max_step_knee_deg =
+          std::max(partial_.max_step_knee_deg, std::abs(sp.knee_deg - before->knee_deg));
+    }
+    before = &sp;
+  }
+
   // Concurrent: what is played at t against the leg at t.
   for (std::size_t i = 0; i < run.setpoints.size() && i < trial.size(); ++i) {
     const LegSetpoint& sp = run.setpoints[i];

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "rehab/core/hand_over.hpp"
+
 namespace rehab {
 
 namespace {
@@ -51,6 +53,11 @@ void OnlineMapper::reset() {
   elbow_gate_.reset();
   segmenter_.reset();
   playing_.reset();
+  previous_.reset();
+  hand_over_ = HandOver{};
+  last_.reset();
+  last_phase_ = 0.0;
+  last_valid_ = false;
   pushed_ = 0;
   next_cycle_id_ = 0;
   rejected_.fill(0);
@@ -60,6 +67,13 @@ void OnlineMapper::reset() {
   session_amplitude_sum_ = {};
   amplitude_cycles_ = 0;
   arm_scale_ = {1.0, 1.0};
+}
+
+void OnlineMapper::seed(const LegOutput& previous) {
+  last_ = previous;
+  last_valid_ = true;
+  hand_over_ = HandOver{};
+  previous_.reset();
 }
 
 void OnlineMapper::adapt_amplitude(ArmCycle& arm, Eigen::Vector4d& features) {
@@ -115,6 +129,60 @@ LegSetpoint OnlineMapper::setpoint_at(double t) const {
   sp.knee_deg = playing_->restored.curve.knee.evaluate(sp.phase);
   sp.valid = std::isfinite(sp.hip_deg) && std::isfinite(sp.knee_deg);
   sp.source_cycle = playing_->id;
+  return sp;
+}
+
+void OnlineMapper::start_hand_over(double t, bool new_curve) {
+  const bool had_blend = hand_over_.from != HandOverFrom::kNone;
+  hand_over_ = HandOver{};
+  hand_over_.t0 = t;
+  if (!last_ || !(model_->params.blend.hand_over_s > 0.0)) return;  // from nothing: the soft start's job
+  hand_over_.carried = *last_;
+  if (!last_valid_) {  // the actuator held the last value: resume from it at rest
+    hand_over_.from = HandOverFrom::kCarried;
+    hand_over_.carried.hip_deg_s = 0.0;
+    hand_over_.carried.knee_deg_s = 0.0;
+  } else if (new_curve && !had_blend && previous_ && previous_->restored.period_s > 0.0) {
+    hand_over_.from = HandOverFrom::kCurve;  // the old curve played on, at its own pace
+    hand_over_.curve_phase = last_phase_;
+    hand_over_.curve_t = last_->t;
+  } else {
+    hand_over_.from = HandOverFrom::kCarried;  // a seed, or a blend cut short: value and slope carried on
+  }
+}
+
+LegSetpoint OnlineMapper::continued(LegSetpoint sp, bool new_curve) {
+  if (!sp.valid) {
+    hand_over_.from = HandOverFrom::kNone;
+    last_valid_ = false;
+    return sp;
+  }
+  if (new_curve || !last_valid_) start_hand_over(sp.t, new_curve);
+  const double tau = model_->params.blend.hand_over_s;
+  if (hand_over_.from != HandOverFrom::kNone && sp.t - hand_over_.t0 >= tau)
+    hand_over_.from = HandOverFrom::kNone;
+  if (hand_over_.from == HandOverFrom::kCurve) {
+    const double phase =
+        hand_over_.curve_phase + (sp.t - hand_over_.curve_t) / previous_->restored.period_s;
+    sp.hip_deg =
+        hand_over_blend(sp.hip_deg, previous_->restored.curve.hip.evaluate(phase), sp.t, hand_over_.t0, tau);
+    sp.knee_deg =
+        hand_over_blend(sp.knee_deg, previous_->restored.curve.knee.evaluate(phase), sp.t, hand_over_.t0, tau);
+  } else if (hand_over_.from == HandOverFrom::kCarried) {
+    const LegOutput& c = hand_over_.carried;
+    sp.hip_deg = hand_over_blend(sp.hip_deg, carried_on(c.hip_deg, c.hip_deg_s, c.t, sp.t), sp.t,
+                                 hand_over_.t0, tau);
+    sp.knee_deg = hand_over_blend(sp.knee_deg, carried_on(c.knee_deg, c.knee_deg_s, c.t, sp.t), sp.t,
+                                  hand_over_.t0, tau);
+  }
+  LegOutput out{sp.t, sp.hip_deg, sp.knee_deg, 0.0, 0.0};
+  if (last_valid_ && last_ && sp.t > last_->t) {
+    out.hip_deg_s = (sp.hip_deg - last_->hip_deg) / (sp.t - last_->t);
+    out.knee_deg_s = (sp.knee_deg - last_->knee_deg) / (sp.t - last_->t);
+  }
+  last_ = out;
+  last_phase_ = sp.phase;
+  last_valid_ = true;
   return sp;
 }
 
@@ -179,11 +247,12 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
       mapped.restored = restore(*model_, mode_, arm);
       if (mapped.restored.out_of_calibration) ++out_of_calibration_;
       mapped.start_t = span.t_end;
+      previous_ = std::move(playing_);
       playing_ = mapped;
       step.mapped = std::move(mapped);
     }
   }
-  step.setpoint = setpoint_at(s.t);
+  step.setpoint = continued(setpoint_at(s.t), step.mapped.has_value());
   return step;
 }
 

@@ -301,6 +301,9 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   visit_params(m.params, [&](const char* name, auto& slot) {
     const std::string full(name);
     const auto dot = full.find('.');
+    // The hand-over blend came in after version 2 was fixed: a version 2 file without it plays the documented
+    // default (it changes no calibrated number, only how the mapper joins one curve to the next).
+    if (full.compare(0, dot, "blend") == 0 && params.IsMap() && !params["blend"]) return;
     const YAML::Node group = r.child(params, full.substr(0, dot), "params." + full.substr(0, dot));
     slot = r.scalar<std::decay_t<decltype(slot)>>(r.child(group, full.substr(dot + 1), "params." + full),
                                                   "params." + full);

@@ -47,7 +47,9 @@ nlohmann::json trial_row(const LoadedTrial& lt, const std::map<MapperMode, Summa
     row[std::string(to_string(mode))] = {{"cycles_used", s.cycles_used},
                                          {"hip_rmse_deg", s.hip.rmse_deg},
                                          {"knee_rmse_deg", s.knee.rmse_deg},
-                                         {"phase_error_pct_mean", s.phase_error_pct.mean}};
+                                         {"phase_error_pct_mean", s.phase_error_pct.mean},
+                                         {"max_step_hip_deg", s.max_step_hip_deg},
+                                         {"max_step_knee_deg", s.max_step_knee_deg}};
   }
   return row;
 }

@@ -125,6 +125,10 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
                fmt(" |%.2f|", s.phase_concurrent_pct.mean_abs);
       },
       "");
+  row(
+      "largest step hip/knee(deg)",
+      [](const Summary& s) { return fmt("%5.2f", s.max_step_hip_deg) + " / " + fmt("%.2f", s.max_step_knee_deg); },
+      "");
 
   os << "\nTable III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)\n";
   os << "  original data              " << stat(p.table3_original.mean, p.table3_original.std) << "    paper "

@@ -12,6 +12,7 @@
 //   Table I: y'_i - y_i with y'_i = T x_i + b (the linear model, whatever the mode);
 //   Table III original: t(real hip peak) - t(shoulder peak) in cycle i; output: t(played hip peak) -
 //   t(shoulder peak of the arm cycle it is played in), both wrapped into (-D/2, D/2].
+// Largest step: max over valid setpoints of |out(t_k) - out(t_prev)|, t_prev the previous valid setpoint's.
 // Concurrent (no lag, what the patient's leg would feel): every played setpoint at time t against the real
 // leg at the same t, error = out(t) - real(t); and per closed arm cycle c whose every sample has a setpoint,
 // the played knee peak's time - the real knee peak's time, wrapped into (-D_c/2, D_c/2], % of D_c.
@@ -89,6 +90,10 @@ struct Summary {
   Stat cycle_original_s, cycle_output_s;       // durations: real arm cycles, and played output periods
   JointError hip_concurrent, knee_concurrent;  // out(t) - real(t) over every played setpoint
   Stat phase_concurrent_pct;                   // played knee peak - real knee peak, per closed arm cycle
+  // Largest |setpoint - previous valid setpoint| of each joint (deg) over every trial: what the actuator is
+  // asked to move in one sample period (across a hold, from the value it held). 0 with fewer than 2.
+  double max_step_hip_deg = 0.0;
+  double max_step_knee_deg = 0.0;
   std::vector<CycleScore> cycles;
 };
 

@@ -21,6 +21,16 @@
 // With amplitude.adapt_cycles = N > 0 the arm curves and features of every accepted cycle are scaled about
 // their mean by a per-channel factor learned from the session's first N accepted cycles (calibration mean
 // amplitude / session mean amplitude, bounded); the first N - 1 cycles are mapped unscaled.
+// Hand-overs (blend.hand_over_s = tau > 0, docs/METHOD.md §10): where the played curve changes the output is
+// blended from the old one continued into the new one over tau, so value and slope stay continuous:
+//   next restored cycle: from the previous curve itself, played on past its hand-over at its own pace;
+//   resume after a hold (or after any invalid setpoint): from the last value emitted, at zero slope (the
+//     actuator held it);
+//   a seeded mapper (seed(): a model swap, the old mapper's last_output()): from that value and slope, carried
+//     on; at zero slope once a setpoint was invalid in between (the new mapper warms up: the actuator held);
+//   a blend still running when the next one starts: from the output's last value and slope, carried on.
+// The very first accepted cycle of an unseeded mapper starts from nothing: the actuator's soft start (ramp-in
+// from the measured posture) joins it.
 // push() never throws; it allocates only when a cycle closes (the restored curve), never per sample.
 #pragma once
 
@@ -77,12 +87,27 @@ struct MapperStep {
 // cycle duration until the first accepted cycle closes.
 ArmPhaseLock make_phase_lock(const Model& model);
 
+// The output as the actuator last received it: value and slope (the backward difference of the last two
+// valid setpoints; 0 when the one before was not valid).
+struct LegOutput {
+  double t = 0.0;
+  double hip_deg = 0.0;
+  double knee_deg = 0.0;
+  double hip_deg_s = 0.0;
+  double knee_deg_s = 0.0;
+};
+
 class OnlineMapper final {
  public:
   OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode);
 
   MapperStep push(const ArmSample& sample);
+  // Starts over as if just built (no seed, no last output).
   void reset();
+  // Start from the output of the mapper this one replaces: its first curve blends from there.
+  void seed(const LegOutput& previous);
+  // The last valid setpoint emitted (after seed(): the seed until a setpoint is emitted).
+  const std::optional<LegOutput>& last_output() const { return last_; }
 
   MapperMode mode() const { return mode_; }
   const std::array<int, kCycleRejectCount>& rejected() const { return rejected_; }
@@ -93,7 +118,19 @@ class OnlineMapper final {
   const std::array<double, 2>& arm_scale() const { return arm_scale_; }
 
  private:
+  enum class HandOverFrom { kNone, kCurve, kCarried };
+  struct HandOver {
+    HandOverFrom from = HandOverFrom::kNone;
+    double t0 = 0.0;
+    LegOutput carried;         // kCarried: this value and slope carried on
+    double curve_phase = 0.0;  // kCurve: previous_'s phase at curve_t, advancing at 1 / its period
+    double curve_t = 0.0;
+  };
+
   LegSetpoint setpoint_at(double t) const;
+  // The setpoint blended with the hand-over in progress (or the one it starts), recorded as the last output.
+  LegSetpoint continued(LegSetpoint sp, bool new_curve);
+  void start_hand_over(double t, bool new_curve);
   void adapt_amplitude(ArmCycle& arm, Eigen::Vector4d& features);
 
   std::shared_ptr<const Model> model_;
@@ -109,6 +146,11 @@ class OnlineMapper final {
   std::vector<double> scratch_sh_, scratch_el_;
   std::vector<unsigned char> scratch_sh_ok_, scratch_el_ok_;
   std::optional<MappedCycle> playing_;
+  std::optional<MappedCycle> previous_;  // the curve playing_ replaced: the old side of a hand-over
+  HandOver hand_over_;
+  std::optional<LegOutput> last_;
+  double last_phase_ = 0.0;
+  bool last_valid_ = false;  // the previous push emitted a valid setpoint (or a seed stands for one)
   long next_cycle_id_ = 0;
   std::array<int, kCycleRejectCount> rejected_{};
   int accepted_ = 0;

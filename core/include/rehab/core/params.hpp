@@ -104,6 +104,13 @@ struct AmplitudeParams {
   double max_scale = 2.0;
 };
 
+struct BlendParams {
+  // Where the played leg curve hands over to the next one (a new restored cycle, the resume after a hold, a
+  // model swap) the output blends from the previous curve continued into the new one over this many seconds,
+  // so its value and slope stay continuous (docs/METHOD.md §10). 0 = off: the output may step.
+  double hand_over_s = 0.2;
+};
+
 struct MethodParams {
   RateFilterParams rate_filter;
   SegmentationParams segmentation;
@@ -114,6 +121,7 @@ struct MethodParams {
   WholeCycleParams whole_cycle;
   PhaseParams phase;
   AmplitudeParams amplitude;
+  BlendParams blend;
   MapperMode mode = MapperMode::kWholeCycle;  // the best measured mode (docs/ACCURACY.md)
 };
 
@@ -154,6 +162,7 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("phase.max_speed", p.phase.max_speed);
   visit("amplitude.adapt_cycles", p.amplitude.adapt_cycles);
   visit("amplitude.max_scale", p.amplitude.max_scale);
+  visit("blend.hand_over_s", p.blend.hand_over_s);
 }
 
 // Sets one parameter from text ("kmeans.clusters", "5"); "mode" takes a MapperMode name.

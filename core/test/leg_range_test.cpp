@@ -1,0 +1,156 @@
+// The leg range bound against brute force: never below what the mode can play, and close to it.
+#include "rehab/core/leg_range.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <random>
+
+#include "rehab/core/restoration.hpp"
+
+namespace rehab {
+namespace {
+
+FourierSeries series(std::initializer_list<double> c) {
+  Eigen::VectorXd v(static_cast<Eigen::Index>(c.size()));
+  Eigen::Index i = 0;
+  for (double x : c) v[i++] = x;
+  return FourierSeries(v);
+}
+
+// A small hand-made model: 4 reference curves of order 2, the paper's map, calibration features spanning a box,
+// and a two-input whole-cycle map of order 0 arm curves (u = [shoulder mean, elbow mean, duration]).
+Model small_model() {
+  Model m;
+  m.reference_curves = {{series({10, 20, 5, 2, 1}), series({30, -25, 10, 3, 0})},
+                        {series({12, 18, -4, 0, 2}), series({35, -20, 5, 0, 4})},
+                        {series({8, 22, 3, -1, 0}), series({28, -30, -6, 2, 1})},
+                        {series({11, 19, 0, 1, -1}), series({33, -22, 0, -2, 2})}};
+  m.reference_vectors << -10, -8, -12, -9, 30, 28, 33, 31, 60, 55, 62, 58, 2, 5, 0, 3;
+  m.map.T << 0.5, 0.2, 0.0, 0.1, 0.1, 0.6, 0.2, 0.0, 0.0, 0.3, 0.5, 0.2, 0.1, 0.0, 0.1, 0.3;
+  m.map.b << -5, 10, 20, 0;
+  m.mean_curve = m.reference_curves[1];
+  m.calibration_features.resize(3, 8);
+  m.calibration_features << -20, 20, 10, 60, -12, 28, 55, 1, -25, 15, 15, 70, -8, 31, 60, 4, -15, 25, 12, 65, -10,
+      33, 62, 2;
+  WholeCycleMap& w = m.whole_cycle;
+  w.arm_order = 0;
+  w.input_mean = Eigen::Vector3d(0.0, 30.0, 1.0);
+  w.input_scale = Eigen::Vector3d(10.0, 5.0, 0.1);
+  w.input_min = Eigen::Vector3d(-15.0, 20.0, 0.8);
+  w.input_max = Eigen::Vector3d(15.0, 40.0, 1.2);
+  w.output_mean = Eigen::VectorXd(10);
+  w.output_mean << 10, 20, 5, 2, 1, 30, -25, 10, 3, 0;
+  w.weights = Eigen::MatrixXd::Zero(3, 10);
+  w.weights.row(0) << 2, 3, -1, 0, 0.5, 1, -2, 1, 0, 0;
+  w.weights.row(1) << -1, 0, 2, 1, 0, 2, 1, 0, -1, 0.5;
+  w.weights.row(2) << 0.5, 1, 0, 0, 0, -1, 0, 0.5, 0, 0;
+  w.distance_limit = 1e9;  // every arm is usual: the ridge is what plays
+  return m;
+}
+
+JointRange sampled(const LegCurve& c, bool hip, JointRange r) {
+  const FourierSeries& f = hip ? c.hip : c.knee;
+  for (int j = 0; j <= 2000; ++j) {
+    const double v = f.evaluate(j / 2000.0);
+    r.min_deg = std::min(r.min_deg, v);
+    r.max_deg = std::max(r.max_deg, v);
+  }
+  return r;
+}
+
+// Brute force over arm inputs drawn in (and at the corners of) the calibration box, through restore() itself.
+void expect_bounds(const Model& m, MapperMode mode, const std::function<ArmCycle(std::mt19937&, int)>& arm) {
+  const LegRange bound = leg_range(m, mode);
+  JointRange hip{INFINITY, -INFINITY}, knee{INFINITY, -INFINITY};
+  std::mt19937 rng(3);
+  for (int k = 0; k < 400; ++k) {
+    const RestoredCycle r = restore(m, mode, arm(rng, k));
+    hip = sampled(r.curve, true, hip);
+    knee = sampled(r.curve, false, knee);
+  }
+  const std::string name(to_string(mode));
+  EXPECT_LE(bound.hip.min_deg, hip.min_deg) << name;
+  EXPECT_GE(bound.hip.max_deg, hip.max_deg) << name;
+  EXPECT_LE(bound.knee.min_deg, knee.min_deg) << name;
+  EXPECT_GE(bound.knee.max_deg, knee.max_deg) << name;
+  // Tight: the box corners are reached, so the bound is within a few percent of the brute force.
+  EXPECT_LT(bound.hip.max_deg - hip.max_deg, 0.05 * (hip.max_deg - hip.min_deg)) << name;
+  EXPECT_LT(hip.min_deg - bound.hip.min_deg, 0.05 * (hip.max_deg - hip.min_deg)) << name;
+  EXPECT_LT(bound.knee.max_deg - knee.max_deg, 0.05 * (knee.max_deg - knee.min_deg)) << name;
+}
+
+TEST(LegRange, PaperBoundsEveryArmInTheCalibrationBoxAndIsTight) {
+  const Model m = small_model();
+  const Eigen::Vector4d lo = m.calibration_features.leftCols(4).colwise().minCoeff().transpose();
+  const Eigen::Vector4d hi = m.calibration_features.leftCols(4).colwise().maxCoeff().transpose();
+  auto arm = [&](std::mt19937& rng, int k) {
+    ArmCycle a;
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < 4; ++i) {
+      const double f = k < 16 ? ((k >> i) & 1) : u(rng);  // the 16 corners first
+      a.features[i] = lo[i] + f * (hi[i] - lo[i]);
+    }
+    a.duration_s = 1.0;
+    return a;
+  };
+  Model paper_only = m;
+  paper_only.whole_cycle = WholeCycleMap{};  // paper-timed then plays the paper curve only
+  expect_bounds(paper_only, MapperMode::kPaper, arm);
+  expect_bounds(paper_only, MapperMode::kPaperTimed, arm);
+}
+
+TEST(LegRange, WholeCycleBoundsEveryArmEvenBeyondCalibration) {
+  const Model m = small_model();
+  auto arm = [&](std::mt19937& rng, int k) {
+    ArmCycle a;
+    // Order-0 arm curves: constant shoulder and elbow; drawn up to twice beyond the calibration range (the
+    // map clamps them), the corners first.
+    std::uniform_real_distribution<double> u(-0.5, 1.5);
+    const double fs = k < 8 ? (k & 1) : u(rng), fe = k < 8 ? ((k >> 1) & 1) : u(rng),
+                 fd = k < 8 ? ((k >> 2) & 1) : u(rng);
+    a.shoulder_curve = Eigen::VectorXd::Constant(10, -15.0 + 30.0 * fs);
+    a.elbow_curve = Eigen::VectorXd::Constant(10, 20.0 + 20.0 * fe);
+    a.duration_s = 0.8 + 0.4 * fd;
+    return a;
+  };
+  expect_bounds(m, MapperMode::kWholeCycle, arm);
+  expect_bounds(m, MapperMode::kWholeCyclePhase, arm);
+}
+
+TEST(LegRange, ShapeAndBaselineStayInTheirCalibrationRange) {
+  Model m = small_model();
+  m.whole_cycle = WholeCycleMap{};
+  const LegRange base = leg_range(m, MapperMode::kBaseline);
+  const JointRange hip = sampled(m.mean_curve, true, {INFINITY, -INFINITY});
+  EXPECT_LE(base.hip.min_deg, hip.min_deg);
+  EXPECT_GE(base.hip.max_deg, hip.max_deg);
+  EXPECT_LT(base.hip.max_deg - hip.max_deg, 0.1);
+  const LegRange shape = leg_range(m, MapperMode::kShape);
+  EXPECT_EQ(shape.hip.min_deg, -12.0);  // hip trough min, hip peak max, knee trough min, knee peak max
+  EXPECT_EQ(shape.hip.max_deg, 33.0);
+  EXPECT_EQ(shape.knee.min_deg, 1.0);
+  EXPECT_EQ(shape.knee.max_deg, 62.0);
+}
+
+TEST(LegRange, AnOffsetDrivesThePaperHipBeyondItsLimitAndIsNamed) {
+  Model m = small_model();
+  m.whole_cycle = WholeCycleMap{};
+  const LegRange before = leg_range(m, MapperMode::kPaper);
+  const JointRange hip_limits{std::floor(before.hip.min_deg) - 1.0, 120.0};
+  const JointRange knee_limits{before.knee.min_deg - 1.0, before.knee.max_deg + 1.0};
+  ASSERT_TRUE(leg_range_violations(before, hip_limits, knee_limits).empty())
+      << before.hip.min_deg << " " << before.hip.max_deg;
+  m.map.b[1] += 200.0;  // the hip peak's offset
+  const LegRange after = leg_range(m, MapperMode::kPaper);
+  const auto why = leg_range_violations(after, hip_limits, knee_limits);
+  ASSERT_FALSE(why.empty());
+  EXPECT_NE(why.front().find("hip reaches"), std::string::npos) << why.front();
+  EXPECT_NE(why.front().find("above its maximum 120.00 deg"), std::string::npos) << why.front();
+  // The baseline ignores the map entirely.
+  EXPECT_TRUE(leg_range_violations(leg_range(m, MapperMode::kBaseline), hip_limits, knee_limits).empty());
+}
+
+}  // namespace
+}  // namespace rehab
