@@ -1,3 +1,10 @@
 # End-to-end tests of the `rehab` binary on the bundled data (label: integration).
 rehab_add_test(rehab_cli_tests integration SOURCES cli_test.cpp LIBS rehab::io nlohmann_json::nlohmann_json)
 add_dependencies(rehab_cli_tests rehab)
+# With the DDS components: the safety cases (the envelope's limits file, the mapper's model check).
+if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
+  target_link_libraries(rehab_cli_tests PRIVATE rehab::safety)
+  target_compile_definitions(rehab_cli_tests PRIVATE REHAB_HAVE_DDS
+                             REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+  add_dependencies(rehab_cli_tests rehab-mapper)
+endif()

@@ -581,3 +581,108 @@ TEST(RehabCliBadOptions, UnknownSide) {
 }
 
 }  // namespace
+
+#ifdef REHAB_HAVE_DDS
+// ---- Safety (docs/SAFETY.md): continuous setpoints, and the model plausibility check on load ----
+#include "rehab/safety/joint_limits.hpp"
+
+namespace {
+
+const std::string kMapperBin = std::string(REHAB_BIN_DIR) + "/rehab-mapper";
+
+// The largest setpoint step of every mode, overall and per trial, below what the envelope's velocity limit
+// allows in one sample period.
+void expect_steps_within_envelope(const nlohmann::json& j, const std::string& what) {
+  const auto limits =
+      rehab::safety::load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
+  const double hip = rehab::safety::max_step_deg(limits[rehab::safety::kHip], 100.0);
+  const double knee = rehab::safety::max_step_deg(limits[rehab::safety::kKnee], 100.0);
+  const std::string mode = j.value("mode", "");
+  ASSERT_FALSE(mode.empty());
+  EXPECT_LT(json_number(j, "/setpoint_step/max_hip_deg"), hip) << what << " " << mode;
+  EXPECT_LT(json_number(j, "/setpoint_step/max_knee_deg"), knee) << what << " " << mode;
+  EXPECT_GT(json_number(j, "/setpoint_step/max_knee_deg"), 0.0) << what;
+  for (const auto& row : j.at("per_trial")) {
+    EXPECT_LT(row.at(mode).at("max_step_hip_deg").get<double>(), hip) << what << " " << row.value("path", "");
+    EXPECT_LT(row.at(mode).at("max_step_knee_deg").get<double>(), knee) << what << " " << row.value("path", "");
+  }
+  for (const auto& [name, m] : j.at("modes").items())  // reported for every mode
+    EXPECT_TRUE(m.contains("setpoint_step")) << name;
+}
+
+TEST(RehabCliSafety, LargestSetpointStepStaysWithinTheEnvelopeOnTheBundledData) {
+  TempDir dir;
+  CliRun r = dir.rehab({"evaluate", "--leave-one-out", kBandaiDir, "--json", "L.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "largest step")) << r;
+  expect_steps_within_envelope(read_json(dir / "L.json"), "bandai leave-one-out");
+  r = dir.rehab({"calibrate", kBandaiDir, "-o", "bandai.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  r = dir.rehab({"evaluate", "--model", "bandai.yaml", kBandaiDir, "--json", "B.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  expect_steps_within_envelope(read_json(dir / "B.json"), "bandai in-sample");
+  // data/ as a whole: its model fits the rig's limits (the steps there: docs/SAFETY.md, one biomechzoo turn's
+  // own curve is faster than the knee's velocity limit, and the envelope limits it).
+  r = dir.rehab({"calibrate", kData, "-o", "all.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_FALSE(contains(r.err, "would refuse")) << r;
+}
+
+// `key: [a, b, ...]` on the first line starting with `key` after `anchor`: item `index` plus `delta`.
+std::string add_to_item(const std::string& text, const std::string& anchor, const std::string& key,
+                        std::size_t index, double delta) {
+  const std::size_t at = text.find(key + ": [", text.find(anchor));
+  EXPECT_NE(at, std::string::npos) << key;
+  std::size_t begin = text.find('[', at) + 1;
+  for (std::size_t i = 0; i < index; ++i) begin = text.find(',', begin) + 1;
+  const std::size_t end = text.find_first_of(",]", begin);
+  const double value = std::stod(text.substr(begin, end - begin));
+  return text.substr(0, begin) + " " + std::to_string(value + delta) + text.substr(end);
+}
+
+// Runs rehab-mapper with `args` in `dir` for at most `seconds` (timeout's exit 124: it was still running).
+CliRun mapper(const TempDir& dir, const std::vector<std::string>& args, int seconds) {
+  const std::string err_file = dir / ".mapper_stderr";
+  std::string cmd = "cd " + shell_quote(dir.path()) + " && timeout " + std::to_string(seconds) + " " +
+                    shell_quote(kMapperBin) + " --domain 96 --param model.topic=false";
+  for (const std::string& a : args) cmd += " " + shell_quote(a);
+  cmd += " 2>" + shell_quote(err_file) + " >/dev/null";
+  CliRun r;
+  const int status = std::system(cmd.c_str());
+  r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+  r.err = read_bytes(err_file);
+  return r;
+}
+
+TEST(RehabCliSafety, TheMapperRefusesAModelThatDrivesTheHipBeyondItsLimit) {
+  TempDir dir;
+  CliRun r = dir.rehab({"calibrate", kBandaiDir, "-o", "good.yaml"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_FALSE(contains(r.err, "would refuse")) << r;
+  const std::string good = read_bytes(dir / "good.yaml");
+  // The paper mode plays y' = T x + b: the hip peak's offset raised by 100 deg.
+  write_bytes(dir / "b.yaml", add_to_item(good, "\nlinear_map:", "  b", 1, 100.0));
+  // The default mode (whole-cycle) never reads linear_map.b: its own offset is the ridge's output mean, whose
+  // first item is the hip curve's mean (a0).
+  write_bytes(dir / "a0.yaml", add_to_item(good, "\nwhole_cycle:", "  output_mean", 0, 100.0));
+
+  // The good model configures in its own mode (the mapper keeps running until the timeout stops it).
+  EXPECT_EQ(mapper(dir, {"--model", "good.yaml"}, 4).exit_code, 124);
+  // The paper mode's weights extrapolate: this model's paper curves already dip just below the hip minimum
+  // over the calibration range (docs/SAFETY.md), never above its maximum; the edited b drives it far above.
+  r = mapper(dir, {"--model", "good.yaml", "--mode", "paper"}, 10);
+  EXPECT_FALSE(contains(r.err, "above its maximum 60.00 deg")) << r;
+  // The edited b matters in paper mode and not in whole-cycle mode (which the model plays by default).
+  r = mapper(dir, {"--model", "b.yaml", "--mode", "paper"}, 10);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  for (const char* part : {"b.yaml", "refused", "in mode paper", "hip reaches", "above its maximum 60.00 deg",
+                           "joint_limits.yaml"})
+    EXPECT_TRUE(contains(r.err, part)) << part << "\n" << r;
+  EXPECT_EQ(mapper(dir, {"--model", "b.yaml"}, 4).exit_code, 124);
+  r = mapper(dir, {"--model", "a0.yaml"}, 10);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "in mode whole-cycle, over its calibration range the hip reaches")) << r;
+}
+
+}  // namespace
+#endif  // REHAB_HAVE_DDS

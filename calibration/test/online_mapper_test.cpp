@@ -72,9 +72,9 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   // whole-cycle-phase plays at the arm's phase: the same lock run over the batch boundaries (every closed
   // cycle resyncs it, an accepted one also renormalises it).
   std::vector<double> arm_phase;
+  const auto all = extract_cycles(trial, model->params, model->rate_bounds, false);
   {
     const auto masks = usable_masks(trial, model->rate_bounds, model->params.rate_filter);
-    const auto all = extract_cycles(trial, model->params, model->rate_bounds, false);
     ArmPhaseLock lock = make_phase_lock(*model);
     std::size_t c = 0;
     for (std::size_t i = 0; i < trial.size(); ++i) {
@@ -99,6 +99,13 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   for (std::size_t i = 0; i < trial.size(); ++i) {
     const double t = trial.time_s[i];
     bool new_curve = false;
+    // whole-cycle-phase: a rejected cycle closing resyncs the phase: the same curve hands over to itself.
+    if (mode == MapperMode::kWholeCyclePhase && playing)
+      for (const auto& c : all)
+        if (c.span.end == i && c.span.reject != CycleReject::kNone) {
+          before = playing;
+          new_curve = true;
+        }
     while (next < batch.size() && batch[next].span.end <= i) {
       before = playing;
       playing = &restored[next];

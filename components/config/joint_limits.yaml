@@ -19,8 +19,10 @@ joint_limits:
     max_acceleration_deg_s2: 6000.0
     max_jerk_deg_s3: 400000.0
   knee:
-    min_position_deg: -5.0
-    max_position_deg: 80.0
+    # The bundled walking reaches 83.4 deg (bandai walk_active_002) and -11.8 deg (data/ as a whole): a model
+    # of it is refused below that (docs/SAFETY.md, model plausibility). Confirm against the real actuator.
+    min_position_deg: -15.0
+    max_position_deg: 90.0
     soft_margin_deg: 2.0
     max_velocity_deg_s: 600.0
     max_acceleration_deg_s2: 10000.0

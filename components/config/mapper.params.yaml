@@ -12,3 +12,5 @@ mapper:
       file: ""          # --model (rehab calibrate -o): loaded on configure; empty: wait for the model topic
       topic: true       # take models from rt/rehab/calibration/model (at a cycle boundary)
     mode: model         # model (the model's own params.mode) or any mode of rehab evaluate --mode
+    limits_file: ""     # actuator position limits a model must fit (rehab::leg_range); empty: joint_limits.yaml in
+                        # the config dir (beside this file's defaults, REHAB_COMPONENTS_CONFIG_DIR)

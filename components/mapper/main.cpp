@@ -11,7 +11,11 @@
 // it). A model received while a model is in use is kept pending and taken only at a cycle boundary: on the
 // sample whose step closes a cycle (MapperStep::closed) the OnlineMapper is rebuilt with it, so no cycle is
 // ever mapped with two models; the new mapper warms up on the next cycle (setpoints empty until it accepts
-// one, as at start). With no model yet, setpoints are empty.
+// one, as at start); it is seeded with the old mapper's last output, so its first curve blends from where the
+// leg was held (docs/METHOD.md §10). With no model yet, setpoints are empty.
+// Every model installed (file or topic) must keep the leg curves it can produce, in the mode played, within
+// the actuator's position limits (parameter limits_file, rehab::leg_range): a file model that does not fails
+// configure; a topic model that does not is rejected (models_rejected, diagnostics WARN), the current one kept.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -20,9 +24,11 @@
 #include "rehab/components/messages.hpp"
 #include "rehab/components/node.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab/core/leg_range.hpp"
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
 #include "rehab/io/model_yaml.hpp"
+#include "rehab/safety/joint_limits.hpp"
 #include "rehab_msgs/msg/CalibrationModelPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
@@ -56,13 +62,19 @@ class Mapper final : public Component {
     mode_text_ = p.get_string("mode", "model");
     require(mode_text_ == "model" || parse_mapper_mode(mode_text_).has_value(),
             "parameter 'mode': '" + mode_text_ + "' is not model or one of " + mapper_mode_names());
+    limits_file_ = p.get_string("limits_file", "");
+    if (limits_file_.empty()) limits_file_ = std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml";
     require(use_topic_ || !file_.empty(),
             "no model: give --model FILE (parameter model.file) or leave model.topic true");
   }
 
   void on_configure() override {
+    limits_ = safety::load_joint_limits(limits_file_);  // checked; InputError names the file and field
     std::shared_ptr<const Model> model;
-    if (!file_.empty()) model = std::make_shared<const Model>(io::load_model(file_));  // validated
+    if (!file_.empty()) {
+      model = std::make_shared<const Model>(io::load_model(file_));  // validated
+      check_plausible(*model, file_);
+    }
     auto setpoints = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegSetpoints);
     auto cycles = std::make_unique<TrajectoryWriter>(node_.participant(), topics::kRestoredCycle);
     auto arm = std::make_unique<JointStateReader>(
@@ -120,10 +132,27 @@ class Mapper final : public Component {
   }
 
  private:
-  // Builds the mapper for `model` (at configure, or at a cycle boundary); resets the time audit.
+  MapperMode mode_for(const Model& model) const {
+    return mode_text_ == "model" ? model.params.mode : *parse_mapper_mode(mode_text_);
+  }
+
+  // Throws InputError unless every leg curve `model` can produce in the mode played fits the actuator's
+  // position limits.
+  void check_plausible(const Model& model, const std::string& source) const {
+    const auto& l = limits_;
+    const std::string why = leg_range_refusal(model, mode_for(model),
+                                              {l[safety::kHip].min_position_deg, l[safety::kHip].max_position_deg},
+                                              {l[safety::kKnee].min_position_deg, l[safety::kKnee].max_position_deg});
+    require(why.empty(), "model " + source + " refused: " + why + " (actuator position limits of " +
+                             limits_file_ + ")");
+  }
+
+  // Builds the mapper for `model` (at configure, or at a cycle boundary), seeded with the last output of the
+  // one it replaces; resets the time audit.
   void install(std::shared_ptr<const Model> model, const std::string& name) {
-    const MapperMode mode = mode_text_ == "model" ? model->params.mode : *parse_mapper_mode(mode_text_);
+    const MapperMode mode = mode_for(*model);
     auto mapper = std::make_unique<OnlineMapper>(model, mode);
+    if (mapper_ && mapper_->last_output()) mapper->seed(*mapper_->last_output());
     model_ = std::move(model);
     mode_ = mode;
     mapper_ = std::move(mapper);
@@ -143,6 +172,7 @@ class Mapper final : public Component {
     try {
       auto model = model_from_message(m);
       const std::string name = "topic " + m.header().frame_id() + " sha256=" + m.sha256().substr(0, 12);
+      check_plausible(*model, name);
       model_error_.clear();
       if (!mapper_) {
         install(std::move(model), name);  // nothing is being mapped: take it now
@@ -186,8 +216,11 @@ class Mapper final : public Component {
     next_seq_ = *seq + 1;
     const double t = to_seconds(m.header().stamp());
     if (have_t_ && !(t > last_t_)) {
-      // Time went back (a replay restarted): start over rather than feed the mapper a non-increasing clock.
+      // Time went back (a replay restarted): start over rather than feed the mapper a non-increasing clock,
+      // from the value the leg was left at.
+      const std::optional<LegOutput> last = mapper_->last_output();
       mapper_->reset();
+      if (last) mapper_->seed(*last);
       ++time_resets_;
     }
     have_t_ = true;
@@ -235,7 +268,8 @@ class Mapper final : public Component {
   }
 
   Node& node_;
-  std::string file_;
+  std::string file_, limits_file_;
+  safety::JointLimitSet limits_{};
   bool use_topic_ = true;
   std::string mode_text_;
   std::string model_name_, pending_name_, model_error_;

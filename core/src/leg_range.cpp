@@ -28,36 +28,42 @@ Eigen::MatrixXd basis(Eigen::Index coefficients) {
   return b;
 }
 
-// Max and min over the box [lo, hi] of w . x, exactly: each term at the corner that makes it largest.
-double box_max(const Eigen::VectorXd& w, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-  return w.cwiseProduct(lo).cwiseMax(w.cwiseProduct(hi)).sum();
+// The inputs a mode can be given: the convex hull of the calibration cycles' inputs (`points`, one per row),
+// or, without them, the box [lo, hi].
+struct Inputs {
+  Eigen::VectorXd lo, hi;
+  Eigen::MatrixXd points;
+};
+
+// Max over the inputs of w . x, exactly: a linear function peaks at a vertex of the hull, or at the corner of
+// the box that makes each term largest.
+double input_max(const Eigen::VectorXd& w, const Inputs& in) {
+  if (in.points.rows() > 0) return (in.points * w).maxCoeff();
+  return w.cwiseProduct(in.lo).cwiseMax(w.cwiseProduct(in.hi)).sum();
 }
-double box_min(const Eigen::VectorXd& w, const Eigen::VectorXd& lo, const Eigen::VectorXd& hi) {
-  return w.cwiseProduct(lo).cwiseMin(w.cwiseProduct(hi)).sum();
-}
+double input_min(const Eigen::VectorXd& w, const Inputs& in) { return -input_max(-w, in); }
 
 JointRange hull(const JointRange& a, const JointRange& b) {
   return {std::min(a.min_deg, b.min_deg), std::max(a.max_deg, b.max_deg)};
 }
 
-// The range over phase and over the box [lo, hi] of the series with coefficients offset + gain x.
-JointRange affine_range(const Eigen::VectorXd& offset, const Eigen::MatrixXd& gain, const Eigen::VectorXd& lo,
-                        const Eigen::VectorXd& hi) {
+// The range over phase and over the inputs x of the series with coefficients offset + gain x.
+JointRange affine_range(const Eigen::VectorXd& offset, const Eigen::MatrixXd& gain, const Inputs& in) {
   const Eigen::MatrixXd b = basis(offset.size());
   const Eigen::VectorXd base = b * offset;
   const Eigen::MatrixXd w = b * gain;  // grid x inputs
   JointRange r{INFINITY, -INFINITY};
   for (Eigen::Index j = 0; j < kGrid; ++j) {
     const Eigen::VectorXd wj = w.row(j).transpose();
-    r.max_deg = std::max(r.max_deg, base[j] + box_max(wj, lo, hi));
-    r.min_deg = std::min(r.min_deg, base[j] - box_max(-wj, lo, hi));
+    r.max_deg = std::max(r.max_deg, base[j] + input_max(wj, in));
+    r.min_deg = std::min(r.min_deg, base[j] + input_min(wj, in));
   }
   // Slope over phase: |d/ds| <= sum over harmonics of 2 pi n |coefficient|, each coefficient at its largest
-  // magnitude over the box.
+  // magnitude over the inputs.
   double slope = 0.0;
   for (Eigen::Index c = 1; c < offset.size(); ++c) {
     const Eigen::VectorXd g = gain.row(c).transpose();
-    const double largest = std::max(std::abs(offset[c] + box_max(g, lo, hi)), std::abs(offset[c] + box_min(g, lo, hi)));
+    const double largest = std::max(std::abs(offset[c] + input_max(g, in)), std::abs(offset[c] + input_min(g, in)));
     slope += kTwoPi * static_cast<double>((c + 1) / 2) * largest;
   }
   const double margin = slope * 0.5 / kGrid;
@@ -65,8 +71,7 @@ JointRange affine_range(const Eigen::VectorXd& offset, const Eigen::MatrixXd& ga
 }
 
 JointRange curve_range(const Eigen::VectorXd& coefficients) {
-  const Eigen::VectorXd none(0);
-  return affine_range(coefficients, Eigen::MatrixXd(coefficients.size(), 0), none, none);
+  return affine_range(coefficients, Eigen::MatrixXd(coefficients.size(), 0), Inputs{});
 }
 
 // Every row of `rows` (one curve's coefficients each): a convex combination of them stays in their hull.
@@ -99,12 +104,19 @@ Ranges fallback(const Model& m) {
 
 Ranges whole_cycle(const Model& m) {
   const WholeCycleMap& w = m.whole_cycle;
-  // coefficients = output_mean + W^T ((u - mean) / scale), u clamped to [input_min, input_max].
-  const Eigen::MatrixXd gain = w.weights.transpose() * w.input_scale.cwiseInverse().asDiagonal();
-  const Eigen::VectorXd offset = w.output_mean - gain * w.input_mean;
-  const Eigen::Index half = offset.size() / 2;
-  Ranges ridge{affine_range(offset.head(half), gain.topRows(half), w.input_min, w.input_max),
-               affine_range(offset.tail(half), gain.bottomRows(half), w.input_min, w.input_max)};
+  // coefficients = output_mean + W^T z, z = (u - mean) / scale the standardised inputs (u clamped to
+  // [input_min, input_max]): over the calibration cycles' z when stored, else over the clamp's box.
+  Inputs in;
+  if (w.calibration_z.rows() > 0) {
+    in.points = w.calibration_z;
+  } else {
+    in.lo = (w.input_min - w.input_mean).cwiseQuotient(w.input_scale);
+    in.hi = (w.input_max - w.input_mean).cwiseQuotient(w.input_scale);
+  }
+  const Eigen::MatrixXd gain = w.weights.transpose();
+  const Eigen::Index half = w.output_mean.size() / 2;
+  Ranges ridge{affine_range(w.output_mean.head(half), gain.topRows(half), in),
+               affine_range(w.output_mean.tail(half), gain.bottomRows(half), in)};
   if (w.neighbour_weight <= 0.0 || !w.has_neighbours()) return ridge;
   const Ranges near = neighbours(w);
   const double a = 1.0 - w.neighbour_weight, b = w.neighbour_weight;
@@ -114,12 +126,6 @@ Ranges whole_cycle(const Model& m) {
   return {mix(ridge.hip, near.hip), mix(ridge.knee, near.knee)};
 }
 
-Eigen::Vector4d column_min(const Eigen::MatrixXd& m, Eigen::Index first) {
-  return m.middleCols(first, 4).colwise().minCoeff().transpose();
-}
-Eigen::Vector4d column_max(const Eigen::MatrixXd& m, Eigen::Index first) {
-  return m.middleCols(first, 4).colwise().maxCoeff().transpose();
-}
 
 Ranges paper(const Model& m) {
   require(m.calibration_features.rows() > 0 && m.calibration_features.cols() == 8,
@@ -128,24 +134,29 @@ Ranges paper(const Model& m) {
   const auto lu = m.reference_vectors.fullPivLu();
   const Eigen::Matrix4d M = lu.solve(m.map.T);
   const Eigen::Vector4d c = lu.solve(m.map.b);
-  const Eigen::VectorXd lo = column_min(m.calibration_features, 0), hi = column_max(m.calibration_features, 0);
+  const Inputs in{{}, {}, m.calibration_features.leftCols(4)};
   auto joint = [&](bool hip) {
     const auto& first = hip ? m.reference_curves.front().hip : m.reference_curves.front().knee;
     Eigen::MatrixXd f(first.coefficients().size(), static_cast<Eigen::Index>(m.reference_curves.size()));
     for (std::size_t k = 0; k < m.reference_curves.size(); ++k)
       f.col(static_cast<Eigen::Index>(k)) =
           (hip ? m.reference_curves[k].hip : m.reference_curves[k].knee).coefficients();
-    return affine_range(f * c, f * M, lo, hi);
+    return affine_range(f * c, f * M, in);
   };
   return {joint(true), joint(false)};
 }
 
 Ranges shape(const Model& m) {
   // y' = T x + b, clamped to the calibration leg range; the mean curve mapped through (trough, peak) of each
-  // joint: y = (hip trough, hip peak, knee peak, knee trough).
+  // joint: y = (hip trough, hip peak, knee peak, knee trough). The clamp is monotone: over the hull of the
+  // calibration arm features each y' is extreme where T x + b is, at a calibration cycle.
   require(m.calibration_features.rows() > 0 && m.calibration_features.cols() == 8,
           "leg range: the model has no calibration features (the shape mode is clamped to their range)");
-  const Eigen::Vector4d lo = column_min(m.calibration_features, 4), hi = column_max(m.calibration_features, 4);
+  const Eigen::MatrixXd leg = m.calibration_features.rightCols(4);
+  const Eigen::RowVector4d leg_lo = leg.colwise().minCoeff(), leg_hi = leg.colwise().maxCoeff();
+  Eigen::MatrixXd y = (m.calibration_features.leftCols(4) * m.map.T.transpose()).rowwise() + m.map.b.transpose();
+  for (Eigen::Index i = 0; i < y.rows(); ++i) y.row(i) = y.row(i).cwiseMax(leg_lo).cwiseMin(leg_hi);
+  const Eigen::Vector4d lo = y.colwise().minCoeff().transpose(), hi = y.colwise().maxCoeff().transpose();
   return {JointRange{lo[0], std::max(hi[0], hi[1])}, JointRange{lo[3], std::max(hi[3], hi[2])}};
 }
 
@@ -194,6 +205,15 @@ std::vector<std::string> leg_range_violations(const LegRange& range, const Joint
   check("hip", range.hip, hip_limits);
   check("knee", range.knee, knee_limits);
   return out;
+}
+
+std::string leg_range_refusal(const Model& model, MapperMode mode, const JointRange& hip_limits,
+                              const JointRange& knee_limits) {
+  const auto why = leg_range_violations(leg_range(model, mode), hip_limits, knee_limits);
+  if (why.empty()) return {};
+  std::string text = "in mode " + std::string(to_string(mode)) + ", over its calibration range the ";
+  for (std::size_t i = 0; i < why.size(); ++i) text += (i ? "; " : "") + why[i];
+  return text;
 }
 
 }  // namespace rehab

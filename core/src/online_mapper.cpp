@@ -132,7 +132,7 @@ LegSetpoint OnlineMapper::setpoint_at(double t) const {
   return sp;
 }
 
-void OnlineMapper::start_hand_over(double t, bool new_curve) {
+void OnlineMapper::start_hand_over(double t, bool new_curve, const MappedCycle* old_curve) {
   const bool had_blend = hand_over_.from != HandOverFrom::kNone;
   hand_over_ = HandOver{};
   hand_over_.t0 = t;
@@ -142,8 +142,9 @@ void OnlineMapper::start_hand_over(double t, bool new_curve) {
     hand_over_.from = HandOverFrom::kCarried;
     hand_over_.carried.hip_deg_s = 0.0;
     hand_over_.carried.knee_deg_s = 0.0;
-  } else if (new_curve && !had_blend && previous_ && previous_->restored.period_s > 0.0) {
+  } else if (new_curve && !had_blend && old_curve && old_curve->restored.period_s > 0.0) {
     hand_over_.from = HandOverFrom::kCurve;  // the old curve played on, at its own pace
+    hand_over_.curve = old_curve;
     hand_over_.curve_phase = last_phase_;
     hand_over_.curve_t = last_->t;
   } else {
@@ -151,29 +152,34 @@ void OnlineMapper::start_hand_over(double t, bool new_curve) {
   }
 }
 
-LegSetpoint OnlineMapper::continued(LegSetpoint sp, bool new_curve) {
+void OnlineMapper::old_side(double t, double& hip, double& knee) const {
+  if (hand_over_.from == HandOverFrom::kCurve) {
+    const RestoredCycle& old = hand_over_.curve->restored;
+    const double phase = hand_over_.curve_phase + (t - hand_over_.curve_t) / old.period_s;
+    hip = old.curve.hip.evaluate(phase);
+    knee = old.curve.knee.evaluate(phase);
+  } else {
+    const LegOutput& c = hand_over_.carried;
+    hip = carried_on(c.hip_deg, c.hip_deg_s, c.t, t);
+    knee = carried_on(c.knee_deg, c.knee_deg_s, c.t, t);
+  }
+}
+
+LegSetpoint OnlineMapper::continued(LegSetpoint sp, const MappedCycle* old_curve, bool new_curve) {
   if (!sp.valid) {
     hand_over_.from = HandOverFrom::kNone;
     last_valid_ = false;
     return sp;
   }
-  if (new_curve || !last_valid_) start_hand_over(sp.t, new_curve);
+  if (new_curve || !last_valid_) start_hand_over(sp.t, new_curve, old_curve);
   const double tau = model_->params.blend.hand_over_s;
   if (hand_over_.from != HandOverFrom::kNone && sp.t - hand_over_.t0 >= tau)
     hand_over_.from = HandOverFrom::kNone;
-  if (hand_over_.from == HandOverFrom::kCurve) {
-    const double phase =
-        hand_over_.curve_phase + (sp.t - hand_over_.curve_t) / previous_->restored.period_s;
-    sp.hip_deg =
-        hand_over_blend(sp.hip_deg, previous_->restored.curve.hip.evaluate(phase), sp.t, hand_over_.t0, tau);
-    sp.knee_deg =
-        hand_over_blend(sp.knee_deg, previous_->restored.curve.knee.evaluate(phase), sp.t, hand_over_.t0, tau);
-  } else if (hand_over_.from == HandOverFrom::kCarried) {
-    const LegOutput& c = hand_over_.carried;
-    sp.hip_deg = hand_over_blend(sp.hip_deg, carried_on(c.hip_deg, c.hip_deg_s, c.t, sp.t), sp.t,
-                                 hand_over_.t0, tau);
-    sp.knee_deg = hand_over_blend(sp.knee_deg, carried_on(c.knee_deg, c.knee_deg_s, c.t, sp.t), sp.t,
-                                  hand_over_.t0, tau);
+  if (hand_over_.from != HandOverFrom::kNone) {
+    double hip = 0.0, knee = 0.0;
+    old_side(sp.t, hip, knee);
+    sp.hip_deg = hand_over_blend(sp.hip_deg, hip, sp.t, hand_over_.t0, tau);
+    sp.knee_deg = hand_over_blend(sp.knee_deg, knee, sp.t, hand_over_.t0, tau);
   }
   LegOutput out{sp.t, sp.hip_deg, sp.knee_deg, 0.0, 0.0};
   if (last_valid_ && last_ && sp.t > last_->t) {
@@ -252,7 +258,11 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
       step.mapped = std::move(mapped);
     }
   }
-  step.setpoint = continued(setpoint_at(s.t), step.mapped.has_value());
+  // A new curve; in whole-cycle-phase any closed cycle (the phase resyncs, the played phase jumps).
+  const bool phase_jump = mode_ == MapperMode::kWholeCyclePhase && step.closed && !step.mapped;
+  const MappedCycle* old_curve = step.mapped ? (previous_ ? &*previous_ : nullptr)
+                                             : (phase_jump && playing_ ? &*playing_ : nullptr);
+  step.setpoint = continued(setpoint_at(s.t), old_curve, step.mapped.has_value() || phase_jump);
   return step;
 }
 

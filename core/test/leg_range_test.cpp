@@ -60,7 +60,7 @@ JointRange sampled(const LegCurve& c, bool hip, JointRange r) {
   return r;
 }
 
-// Brute force over arm inputs drawn in (and at the corners of) the calibration box, through restore() itself.
+// Brute force over arm inputs drawn in the calibration range (and at its vertices), through restore() itself.
 void expect_bounds(const Model& m, MapperMode mode, const std::function<ArmCycle(std::mt19937&, int)>& arm) {
   const LegRange bound = leg_range(m, mode);
   JointRange hip{INFINITY, -INFINITY}, knee{INFINITY, -INFINITY};
@@ -75,30 +75,36 @@ void expect_bounds(const Model& m, MapperMode mode, const std::function<ArmCycle
   EXPECT_GE(bound.hip.max_deg, hip.max_deg) << name;
   EXPECT_LE(bound.knee.min_deg, knee.min_deg) << name;
   EXPECT_GE(bound.knee.max_deg, knee.max_deg) << name;
-  // Tight: the box corners are reached, so the bound is within a few percent of the brute force.
+  // Tight: the vertices are drawn, so the bound is within a few percent of the brute force.
   EXPECT_LT(bound.hip.max_deg - hip.max_deg, 0.05 * (hip.max_deg - hip.min_deg)) << name;
   EXPECT_LT(hip.min_deg - bound.hip.min_deg, 0.05 * (hip.max_deg - hip.min_deg)) << name;
   EXPECT_LT(bound.knee.max_deg - knee.max_deg, 0.05 * (knee.max_deg - knee.min_deg)) << name;
 }
 
-TEST(LegRange, PaperBoundsEveryArmInTheCalibrationBoxAndIsTight) {
-  const Model m = small_model();
-  const Eigen::Vector4d lo = m.calibration_features.leftCols(4).colwise().minCoeff().transpose();
-  const Eigen::Vector4d hi = m.calibration_features.leftCols(4).colwise().maxCoeff().transpose();
-  auto arm = [&](std::mt19937& rng, int k) {
-    ArmCycle a;
-    std::uniform_real_distribution<double> u(0.0, 1.0);
-    for (int i = 0; i < 4; ++i) {
-      const double f = k < 16 ? ((k >> i) & 1) : u(rng);  // the 16 corners first
-      a.features[i] = lo[i] + f * (hi[i] - lo[i]);
-    }
-    a.duration_s = 1.0;
-    return a;
-  };
-  Model paper_only = m;
+// Arm features in the calibration range: the calibration cycles themselves first, then convex combinations.
+ArmCycle calibration_mix(const Model& m, std::mt19937& rng, int k) {
+  const Eigen::Index n = m.calibration_features.rows();
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(n);
+  if (k < n) {
+    w[k] = 1.0;
+  } else {
+    std::exponential_distribution<double> e(1.0);
+    for (Eigen::Index i = 0; i < n; ++i) w[i] = e(rng);
+    w /= w.sum();
+  }
+  ArmCycle a;
+  a.features = m.calibration_features.leftCols(4).transpose() * w;
+  a.duration_s = 1.0;
+  return a;
+}
+
+TEST(LegRange, PaperBoundsEveryArmInTheCalibrationRangeAndIsTight) {
+  Model paper_only = small_model();
   paper_only.whole_cycle = WholeCycleMap{};  // paper-timed then plays the paper curve only
+  auto arm = [&](std::mt19937& rng, int k) { return calibration_mix(paper_only, rng, k); };
   expect_bounds(paper_only, MapperMode::kPaper, arm);
   expect_bounds(paper_only, MapperMode::kPaperTimed, arm);
+  expect_bounds(paper_only, MapperMode::kShape, arm);
 }
 
 TEST(LegRange, WholeCycleBoundsEveryArmEvenBeyondCalibration) {
@@ -127,19 +133,22 @@ TEST(LegRange, ShapeAndBaselineStayInTheirCalibrationRange) {
   EXPECT_LE(base.hip.min_deg, hip.min_deg);
   EXPECT_GE(base.hip.max_deg, hip.max_deg);
   EXPECT_LT(base.hip.max_deg - hip.max_deg, 0.1);
+  // The shape mode never leaves the calibration leg range (its predicted extremes are clamped to it).
   const LegRange shape = leg_range(m, MapperMode::kShape);
-  EXPECT_EQ(shape.hip.min_deg, -12.0);  // hip trough min, hip peak max, knee trough min, knee peak max
-  EXPECT_EQ(shape.hip.max_deg, 33.0);
-  EXPECT_EQ(shape.knee.min_deg, 1.0);
-  EXPECT_EQ(shape.knee.max_deg, 62.0);
+  EXPECT_GE(shape.hip.min_deg, -12.0);  // hip trough min, hip peak max, knee trough min, knee peak max
+  EXPECT_LE(shape.hip.max_deg, 33.0);
+  EXPECT_GE(shape.knee.min_deg, 1.0);
+  EXPECT_LE(shape.knee.max_deg, 62.0);
 }
 
 TEST(LegRange, AnOffsetDrivesThePaperHipBeyondItsLimitAndIsNamed) {
   Model m = small_model();
   m.whole_cycle = WholeCycleMap{};
-  const LegRange before = leg_range(m, MapperMode::kPaper);
-  const JointRange hip_limits{std::floor(before.hip.min_deg) - 1.0, 120.0};
-  const JointRange knee_limits{before.knee.min_deg - 1.0, before.knee.max_deg + 1.0};
+  const LegRange before = leg_range(m, MapperMode::kPaper), base = leg_range(m, MapperMode::kBaseline);
+  ASSERT_LT(std::max(before.hip.max_deg, base.hip.max_deg), 120.0);
+  const JointRange hip_limits{std::min(before.hip.min_deg, base.hip.min_deg) - 1.0, 120.0};
+  const JointRange knee_limits{std::min(before.knee.min_deg, base.knee.min_deg) - 1.0,
+                               std::max(before.knee.max_deg, base.knee.max_deg) + 1.0};
   ASSERT_TRUE(leg_range_violations(before, hip_limits, knee_limits).empty())
       << before.hip.min_deg << " " << before.hip.max_deg;
   m.map.b[1] += 200.0;  // the hip peak's offset

@@ -232,7 +232,11 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   for (std::size_t c : closings) {
     bool ok = true;
     for (std::size_t i = 0; i <= c && ok; ++i) ok = same(all[n + i], reference.setpoints[i]);
-    OnlineMapper fresh(model, model->params.mode);
+    // The swapped-in mapper is seeded with the old one's last output (its first curve blends from there).
+    OnlineMapper old(model, model->params.mode), fresh(model, model->params.mode);
+    for (std::size_t i = 0; i <= c && ok; ++i)
+      old.push({trial.time_s[i], trial.angle(Channel::kShoulder)[i], trial.angle(Channel::kElbow)[i]});
+    if (old.last_output()) fresh.seed(*old.last_output());
     for (std::size_t i = c + 1; i < n && ok; ++i)
       ok = same(
           all[n + i],

@@ -2,7 +2,11 @@
 
 #include "commands.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab/core/leg_range.hpp"
 #include "rehab/io/model_yaml.hpp"
+#ifdef REHAB_HAVE_DDS
+#include "rehab/safety/joint_limits.hpp"
+#endif
 #include "rehab/version.hpp"
 #include "report_text.hpp"
 
@@ -81,6 +85,18 @@ void add_calibrate_command(CLI::App& app) {
       }
     }
     for (const auto& w : r.warnings) std::cerr << "warning: " << w << "\n";
+#ifdef REHAB_HAVE_DDS
+    // The rig's mapper (mode: the model's own) refuses a model whose leg curves can leave the actuator's
+    // position limits; say so now, while the data are at hand. A warning: the model may be meant elsewhere.
+    const std::string limits_file = std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml";
+    const safety::JointLimitSet l = safety::load_joint_limits(limits_file);
+    const std::string why = leg_range_refusal(
+        r.model, r.model.params.mode, {l[safety::kHip].min_position_deg, l[safety::kHip].max_position_deg},
+        {l[safety::kKnee].min_position_deg, l[safety::kKnee].max_position_deg});
+    if (!why.empty())
+      std::cerr << "warning: rehab-mapper would refuse this model with the rig's limits: " << why << " ("
+                << limits_file << ")\n";
+#endif
     print_model_summary(std::cout, r.model);
     print_table1(std::cout, r.model.map.residual_mean, r.model.map.residual_std,
                  "Table I  - residuals y - (T x + b) of the least-squares fit");

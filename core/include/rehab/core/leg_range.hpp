@@ -4,17 +4,20 @@
 //   rehab::LegRange r = rehab::leg_range(model, rehab::MapperMode::kWholeCycle);
 //   for (const std::string& why : rehab::leg_range_violations(r, {-30, 60}, {-5, 80})) refuse(why);
 //
-// What is bounded, mode by mode (core/src/restoration.cpp), for every arm input the mode accepts:
-//   whole-cycle, whole-cycle-phase: the ridge's inputs are clamped to their calibration range, so its
-//     coefficients are an affine image of that box; the neighbour part and the out-of-calibration fallback
-//     are convex combinations of calibration cycles (or the mean curve): a bound over every arm input;
-//   shape: the predicted extremes are clamped to the calibration leg range: a bound over every arm input
-//     (the fallback curves included, as in whole-cycle);
-//   paper, paper-timed: y' = T x + b is not clamped; the bound is over the box of calibration arm features
-//     (outside it the paper's method extrapolates: the actuator's envelope is the last line);
+// Over the calibration range: the convex hull of the calibration cycles' inputs. For the linear parts the bound
+// is exact and cheap (a linear function peaks at a vertex: at a calibration cycle); the box of the inputs'
+// ranges is far looser (its corners combine extremes no cycle showed). Mode by mode (core/src/restoration.cpp):
+//   whole-cycle, whole-cycle-phase: the ridge's coefficients are affine in the standardised inputs (over the
+//     stored calibration inputs; over their clamp box when none are stored); the neighbour part and the
+//     out-of-calibration fallback are convex combinations of calibration cycles (or the mean curve);
+//   shape: y' = T x + b clamped to the calibration leg range (monotone: extreme at a calibration cycle), the
+//     mean curve mapped through it; with the fallback curves, as in whole-cycle;
+//   paper, paper-timed: y' = T x + b, weights a = R^-1 y', curve sum a_k f_k: affine in x;
 //   baseline: the mean calibration curve.
-// A curve's range over phase is taken on a grid, widened by its largest slope over the box times half the
-// grid step: an upper bound, not an estimate. Hand-over blends are convex combinations of played values.
+// Beyond the calibration range the whole-cycle inputs are clamped to their box, the paper's method
+// extrapolates: the actuator's motion envelope is the last line. A curve's range over phase is taken on a
+// grid, widened by its largest slope times half the grid step: a bound, not an estimate. Hand-over blends are
+// convex combinations of played values.
 #pragma once
 
 #include <string>
@@ -41,5 +44,10 @@ LegRange leg_range(const Model& model, MapperMode mode);
 // ("hip reaches 75.20 deg, 15.20 deg above its maximum 60.00 deg"); empty when it fits.
 std::vector<std::string> leg_range_violations(const LegRange& range, const JointRange& hip_limits,
                                               const JointRange& knee_limits);
+
+// Empty when the leg range of `model` in `mode` fits the limits; otherwise what is wrong, in one line:
+// "in mode whole-cycle, over its calibration range the hip reaches 75.20 deg, 15.20 deg above its maximum ...".
+std::string leg_range_refusal(const Model& model, MapperMode mode, const JointRange& hip_limits,
+                              const JointRange& knee_limits);
 
 }  // namespace rehab

@@ -28,6 +28,8 @@
 //     actuator held it);
 //   a seeded mapper (seed(): a model swap, the old mapper's last_output()): from that value and slope, carried
 //     on; at zero slope once a setpoint was invalid in between (the new mapper warms up: the actuator held);
+//   whole-cycle-phase, a rejected cycle closing: the arm's phase resyncs, so the played phase jumps on the
+//     same curve: from that curve played on at its own pace;
 //   a blend still running when the next one starts: from the output's last value and slope, carried on.
 // The very first accepted cycle of an unseeded mapper starts from nothing: the actuator's soft start (ramp-in
 // from the measured posture) joins it.
@@ -123,14 +125,17 @@ class OnlineMapper final {
     HandOverFrom from = HandOverFrom::kNone;
     double t0 = 0.0;
     LegOutput carried;         // kCarried: this value and slope carried on
-    double curve_phase = 0.0;  // kCurve: previous_'s phase at curve_t, advancing at 1 / its period
+    const MappedCycle* curve = nullptr;  // kCurve: previous_, or playing_ itself when only its phase jumps
+    double curve_phase = 0.0;            // kCurve: the curve's phase at curve_t, advancing at 1 / its period
     double curve_t = 0.0;
   };
 
   LegSetpoint setpoint_at(double t) const;
   // The setpoint blended with the hand-over in progress (or the one it starts), recorded as the last output.
-  LegSetpoint continued(LegSetpoint sp, bool new_curve);
-  void start_hand_over(double t, bool new_curve);
+  // `new_curve`: the curve (or, whole-cycle-phase, its phase) changed at this sample; old_curve: what played.
+  LegSetpoint continued(LegSetpoint sp, const MappedCycle* old_curve, bool new_curve);
+  void start_hand_over(double t, bool new_curve, const MappedCycle* old_curve);
+  void old_side(double t, double& hip, double& knee) const;  // the hand-over's old curve continued, at t
   void adapt_amplitude(ArmCycle& arm, Eigen::Vector4d& features);
 
   std::shared_ptr<const Model> model_;

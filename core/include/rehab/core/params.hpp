@@ -108,7 +108,7 @@ struct BlendParams {
   // Where the played leg curve hands over to the next one (a new restored cycle, the resume after a hold, a
   // model swap) the output blends from the previous curve continued into the new one over this many seconds,
   // so its value and slope stay continuous (docs/METHOD.md §10). 0 = off: the output may step.
-  double hand_over_s = 0.2;
+  double hand_over_s = 0.3;
 };
 
 struct MethodParams {
