@@ -12,7 +12,10 @@
 //   70-79    cyclone_interop_test.cpp (70 + pid % 10)
 //   80-89    calibration_test.cpp     (80 + pid % 10)
 //   90-94    rig_tools_test.cpp       (fixed per test)
-//   95-100   spare
+//   95       spare
+//   96       cli_test.cpp RehabCliSafety (rehab-mapper refusing a model file)
+//   97       model_check_test.cpp (rehab-mapper refusing a topic model)
+//   98-100   spare
 #pragma once
 
 #include <fcntl.h>
