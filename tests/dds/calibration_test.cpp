@@ -228,12 +228,30 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
               .closed)
         closings.push_back(i);
   }
+  // The second replay's stamps start over: the mapper resets, re-seeded with the first replay's last output
+  // (the value the leg was left at), so its first curve blends from there.
+  auto sample = [&](std::size_t i) {
+    return ArmSample{trial.time_s[i], trial.angle(Channel::kShoulder)[i], trial.angle(Channel::kElbow)[i]};
+  };
+  std::optional<LegOutput> first_last;
+  {
+    OnlineMapper first(model, model->params.mode);
+    for (std::size_t i = 0; i < n; ++i) first.push(sample(i));
+    first_last = first.last_output();
+  }
+  std::vector<LegSetpoint> second_reference;
+  {
+    OnlineMapper second_run(model, model->params.mode);
+    if (first_last) second_run.seed(*first_last);
+    for (std::size_t i = 0; i < n; ++i) second_reference.push_back(second_run.push(sample(i)).setpoint);
+  }
   std::optional<std::size_t> swap_at;
   for (std::size_t c : closings) {
     bool ok = true;
-    for (std::size_t i = 0; i <= c && ok; ++i) ok = same(all[n + i], reference.setpoints[i]);
+    for (std::size_t i = 0; i <= c && ok; ++i) ok = same(all[n + i], second_reference[i]);
     // The swapped-in mapper is seeded with the old one's last output (its first curve blends from there).
     OnlineMapper old(model, model->params.mode), fresh(model, model->params.mode);
+    if (first_last) old.seed(*first_last);
     for (std::size_t i = 0; i <= c && ok; ++i)
       old.push({trial.time_s[i], trial.angle(Channel::kShoulder)[i], trial.angle(Channel::kElbow)[i]});
     if (old.last_output()) fresh.seed(*old.last_output());
