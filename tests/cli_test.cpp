@@ -604,7 +604,8 @@ void expect_steps_within_envelope(const nlohmann::json& j, const std::string& wh
   EXPECT_GT(json_number(j, "/setpoint_step/max_knee_deg"), 0.0) << what;
   for (const auto& row : j.at("per_trial")) {
     EXPECT_LT(row.at(mode).at("max_step_hip_deg").get<double>(), hip) << what << " " << row.value("path", "");
-    EXPECT_LT(row.at(mode).at("max_step_knee_deg").get<double>(), knee) << what << " " << row.value("path", "");
+    EXPECT_LT(row.at(mode).at("max_step_knee_deg").get<double>(), knee)
+        << what << " " << row.value("path", "");
   }
   for (const auto& [name, m] : j.at("modes").items())  // reported for every mode
     EXPECT_TRUE(m.contains("setpoint_step")) << name;

@@ -151,7 +151,8 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
   }
   EXPECT_GT(valid, static_cast<int>(trial.size()) / 2);
   EXPECT_GE(hand_overs, static_cast<int>(batch.size()) - 2);
-  std::cout << to_string(mode) << ": " << hand_overs << " hand-overs, " << resumes << " resumes after a hold\n";
+  std::cout << to_string(mode) << ": " << hand_overs << " hand-overs, " << resumes
+            << " resumes after a hold\n";
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mapper_modes()),

@@ -15,7 +15,8 @@
 // leg was held (docs/METHOD.md §10). With no model yet, setpoints are empty.
 // Every model installed (file or topic) must keep the leg curves it can produce, in the mode played, within
 // the actuator's position limits (parameter limits_file, rehab::leg_range): a file model that does not fails
-// configure; a topic model that does not is rejected (models_rejected, diagnostics WARN), the current one kept.
+// configure; a topic model that does not is rejected (models_rejected, diagnostics WARN), the current one
+// kept.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -140,11 +141,11 @@ class Mapper final : public Component {
   // position limits.
   void check_plausible(const Model& model, const std::string& source) const {
     const auto& l = limits_;
-    const std::string why = leg_range_refusal(model, mode_for(model),
-                                              {l[safety::kHip].min_position_deg, l[safety::kHip].max_position_deg},
-                                              {l[safety::kKnee].min_position_deg, l[safety::kKnee].max_position_deg});
-    require(why.empty(), "model " + source + " refused: " + why + " (actuator position limits of " +
-                             limits_file_ + ")");
+    const std::string why = leg_range_refusal(
+        model, mode_for(model), {l[safety::kHip].min_position_deg, l[safety::kHip].max_position_deg},
+        {l[safety::kKnee].min_position_deg, l[safety::kKnee].max_position_deg});
+    require(why.empty(),
+            "model " + source + " refused: " + why + " (actuator position limits of " + limits_file_ + ")");
   }
 
   // Builds the mapper for `model` (at configure, or at a cycle boundary), seeded with the last output of the

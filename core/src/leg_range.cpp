@@ -63,7 +63,8 @@ JointRange affine_range(const Eigen::VectorXd& offset, const Eigen::MatrixXd& ga
   double slope = 0.0;
   for (Eigen::Index c = 1; c < offset.size(); ++c) {
     const Eigen::VectorXd g = gain.row(c).transpose();
-    const double largest = std::max(std::abs(offset[c] + input_max(g, in)), std::abs(offset[c] + input_min(g, in)));
+    const double largest =
+        std::max(std::abs(offset[c] + input_max(g, in)), std::abs(offset[c] + input_min(g, in)));
     slope += kTwoPi * static_cast<double>((c + 1) / 2) * largest;
   }
   const double margin = slope * 0.5 / kGrid;
@@ -93,13 +94,15 @@ Ranges hull(const Ranges& a, const Ranges& b) { return {hull(a.hip, b.hip), hull
 
 Ranges neighbours(const WholeCycleMap& w) {
   const Eigen::Index half = w.calibration_targets.cols() / 2;
-  return {rows_range(w.calibration_targets.leftCols(half)), rows_range(w.calibration_targets.rightCols(half))};
+  return {rows_range(w.calibration_targets.leftCols(half)),
+          rows_range(w.calibration_targets.rightCols(half))};
 }
 
 // The out-of-calibration curve of the modes that check for an unusual arm (restore()).
 Ranges fallback(const Model& m) {
-  return m.params.whole_cycle.neighbour_fallback == 1 && m.whole_cycle.has_neighbours() ? neighbours(m.whole_cycle)
-                                                                                        : mean_curve(m);
+  return m.params.whole_cycle.neighbour_fallback == 1 && m.whole_cycle.has_neighbours()
+             ? neighbours(m.whole_cycle)
+             : mean_curve(m);
 }
 
 Ranges whole_cycle(const Model& m) {
@@ -125,7 +128,6 @@ Ranges whole_cycle(const Model& m) {
   };
   return {mix(ridge.hip, near.hip), mix(ridge.knee, near.knee)};
 }
-
 
 Ranges paper(const Model& m) {
   require(m.calibration_features.rows() > 0 && m.calibration_features.cols() == 8,
@@ -154,7 +156,8 @@ Ranges shape(const Model& m) {
           "leg range: the model has no calibration features (the shape mode is clamped to their range)");
   const Eigen::MatrixXd leg = m.calibration_features.rightCols(4);
   const Eigen::RowVector4d leg_lo = leg.colwise().minCoeff(), leg_hi = leg.colwise().maxCoeff();
-  Eigen::MatrixXd y = (m.calibration_features.leftCols(4) * m.map.T.transpose()).rowwise() + m.map.b.transpose();
+  Eigen::MatrixXd y =
+      (m.calibration_features.leftCols(4) * m.map.T.transpose()).rowwise() + m.map.b.transpose();
   for (Eigen::Index i = 0; i < y.rows(); ++i) y.row(i) = y.row(i).cwiseMax(leg_lo).cwiseMin(leg_hi);
   const Eigen::Vector4d lo = y.colwise().minCoeff().transpose(), hi = y.colwise().maxCoeff().transpose();
   return {JointRange{lo[0], std::max(hi[0], hi[1])}, JointRange{lo[3], std::max(hi[3], hi[2])}};
@@ -169,7 +172,8 @@ std::string deg(double v) {
 }  // namespace
 
 LegRange leg_range(const Model& m, MapperMode mode) {
-  const bool checks_unusual = mode != MapperMode::kPaper && mode != MapperMode::kBaseline && !m.whole_cycle.empty();
+  const bool checks_unusual =
+      mode != MapperMode::kPaper && mode != MapperMode::kBaseline && !m.whole_cycle.empty();
   Ranges r;
   switch (mode) {
     case MapperMode::kBaseline:
@@ -196,11 +200,11 @@ std::vector<std::string> leg_range_violations(const LegRange& range, const Joint
   std::vector<std::string> out;
   auto check = [&](const char* joint, const JointRange& r, const JointRange& limit) {
     if (r.max_deg > limit.max_deg)
-      out.push_back(std::string(joint) + " reaches " + deg(r.max_deg) + " deg, " + deg(r.max_deg - limit.max_deg) +
-                    " deg above its maximum " + deg(limit.max_deg) + " deg");
+      out.push_back(std::string(joint) + " reaches " + deg(r.max_deg) + " deg, " +
+                    deg(r.max_deg - limit.max_deg) + " deg above its maximum " + deg(limit.max_deg) + " deg");
     if (r.min_deg < limit.min_deg)
-      out.push_back(std::string(joint) + " reaches " + deg(r.min_deg) + " deg, " + deg(limit.min_deg - r.min_deg) +
-                    " deg below its minimum " + deg(limit.min_deg) + " deg");
+      out.push_back(std::string(joint) + " reaches " + deg(r.min_deg) + " deg, " +
+                    deg(limit.min_deg - r.min_deg) + " deg below its minimum " + deg(limit.min_deg) + " deg");
   };
   check("hip", range.hip, hip_limits);
   check("knee", range.knee, knee_limits);

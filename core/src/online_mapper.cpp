@@ -260,8 +260,8 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
   }
   // A new curve; in whole-cycle-phase any closed cycle (the phase resyncs, the played phase jumps).
   const bool phase_jump = mode_ == MapperMode::kWholeCyclePhase && step.closed && !step.mapped;
-  const MappedCycle* old_curve = step.mapped ? (previous_ ? &*previous_ : nullptr)
-                                             : (phase_jump && playing_ ? &*playing_ : nullptr);
+  const MappedCycle* old_curve =
+      step.mapped ? (previous_ ? &*previous_ : nullptr) : (phase_jump && playing_ ? &*playing_ : nullptr);
   step.setpoint = continued(setpoint_at(s.t), old_curve, step.mapped.has_value() || phase_jump);
   return step;
 }

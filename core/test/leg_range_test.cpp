@@ -19,8 +19,8 @@ FourierSeries series(std::initializer_list<double> c) {
   return FourierSeries(v);
 }
 
-// A small hand-made model: 4 reference curves of order 2, the paper's map, calibration features spanning a box,
-// and a two-input whole-cycle map of order 0 arm curves (u = [shoulder mean, elbow mean, duration]).
+// A small hand-made model: 4 reference curves of order 2, the paper's map, calibration features spanning a
+// box, and a two-input whole-cycle map of order 0 arm curves (u = [shoulder mean, elbow mean, duration]).
 Model small_model() {
   Model m;
   m.reference_curves = {{series({10, 20, 5, 2, 1}), series({30, -25, 10, 3, 0})},
@@ -32,8 +32,8 @@ Model small_model() {
   m.map.b << -5, 10, 20, 0;
   m.mean_curve = m.reference_curves[1];
   m.calibration_features.resize(3, 8);
-  m.calibration_features << -20, 20, 10, 60, -12, 28, 55, 1, -25, 15, 15, 70, -8, 31, 60, 4, -15, 25, 12, 65, -10,
-      33, 62, 2;
+  m.calibration_features << -20, 20, 10, 60, -12, 28, 55, 1, -25, 15, 15, 70, -8, 31, 60, 4, -15, 25, 12, 65,
+      -10, 33, 62, 2;
   WholeCycleMap& w = m.whole_cycle;
   w.arm_order = 0;
   w.input_mean = Eigen::Vector3d(0.0, 30.0, 1.0);
@@ -123,6 +123,41 @@ TEST(LegRange, WholeCycleBoundsEveryArmEvenBeyondCalibration) {
   };
   expect_bounds(m, MapperMode::kWholeCycle, arm);
   expect_bounds(m, MapperMode::kWholeCyclePhase, arm);
+}
+
+TEST(LegRange, WholeCycleWithItsCalibrationCyclesBoundsTheirConvexHull) {
+  Model m = small_model();
+  WholeCycleMap& w = m.whole_cycle;
+  w.calibration_z.resize(4, 3);  // standardised inputs of four calibration cycles, inside the clamp box
+  w.calibration_z << -1.0, 1.5, 0.5, 1.2, -1.0, -1.5, 0.3, 0.4, 1.8, -1.4, -0.6, -0.2;
+  w.calibration_targets = Eigen::MatrixXd::Zero(4, 10);
+  for (Eigen::Index i = 0; i < 4; ++i)
+    w.calibration_targets.row(i) = (w.output_mean + w.weights.transpose() * w.calibration_z.row(i).transpose())
+                                       .transpose();
+  const LegRange hull = leg_range(m, MapperMode::kWholeCycle);
+  auto arm = [&](std::mt19937& rng, int k) {
+    Eigen::Vector4d c = Eigen::Vector4d::Zero();
+    if (k < 4) {
+      c[k] = 1.0;
+    } else {
+      std::exponential_distribution<double> e(1.0);
+      for (int i = 0; i < 4; ++i) c[i] = e(rng);
+      c /= c.sum();
+    }
+    const Eigen::Vector3d z = w.calibration_z.transpose() * c;
+    const Eigen::Vector3d u = w.input_mean + z.cwiseProduct(w.input_scale);
+    ArmCycle a;
+    a.shoulder_curve = Eigen::VectorXd::Constant(10, u[0]);
+    a.elbow_curve = Eigen::VectorXd::Constant(10, u[1]);
+    a.duration_s = u[2];
+    return a;
+  };
+  expect_bounds(m, MapperMode::kWholeCycle, arm);
+  // Tighter than the clamp box, whose corners no calibration cycle reached.
+  Model boxed = m;
+  boxed.whole_cycle.calibration_z.resize(0, 3);
+  const LegRange box = leg_range(boxed, MapperMode::kWholeCycle);
+  EXPECT_GT(box.knee.max_deg - box.knee.min_deg, hull.knee.max_deg - hull.knee.min_deg + 1.0);
 }
 
 TEST(LegRange, ShapeAndBaselineStayInTheirCalibrationRange) {

@@ -70,8 +70,8 @@ TEST(DdsModelCheck, AnImplausibleTopicModelIsRejectedAndTheCurrentOneKept) {
   EXPECT_EQ(d.at("model_pending"), "none");
   EXPECT_EQ(d.at("model").rfind("topic session=good", 0), 0u) << d.at("model");  // the current one kept
   const std::string why = d.at("__message");
-  for (const char* part : {"session=bad", "refused", "in mode whole-cycle", "hip reaches", "above its maximum",
-                           "joint_limits.yaml"})
+  for (const char* part : {"session=bad", "refused", "in mode whole-cycle", "hip reaches",
+                           "above its maximum", "joint_limits.yaml"})
     EXPECT_NE(why.find(part), std::string::npos) << part << " in: " << why;
   EXPECT_EQ(level, 1) << why;  // WARN
   children.all().front()->signal(SIGTERM);

@@ -44,12 +44,10 @@ std::map<MapperMode, Summary> score_trial(const std::shared_ptr<const Model>& mo
 nlohmann::json trial_row(const LoadedTrial& lt, const std::map<MapperMode, Summary>& own) {
   nlohmann::json row = {{"path", lt.path}, {"sha256", lt.sha256}};
   for (const auto& [mode, s] : own) {
-    row[std::string(to_string(mode))] = {{"cycles_used", s.cycles_used},
-                                         {"hip_rmse_deg", s.hip.rmse_deg},
-                                         {"knee_rmse_deg", s.knee.rmse_deg},
-                                         {"phase_error_pct_mean", s.phase_error_pct.mean},
-                                         {"max_step_hip_deg", s.max_step_hip_deg},
-                                         {"max_step_knee_deg", s.max_step_knee_deg}};
+    row[std::string(to_string(mode))] = {
+        {"cycles_used", s.cycles_used},           {"hip_rmse_deg", s.hip.rmse_deg},
+        {"knee_rmse_deg", s.knee.rmse_deg},       {"phase_error_pct_mean", s.phase_error_pct.mean},
+        {"max_step_hip_deg", s.max_step_hip_deg}, {"max_step_knee_deg", s.max_step_knee_deg}};
   }
   return row;
 }

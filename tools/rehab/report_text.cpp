@@ -127,7 +127,9 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
       "");
   row(
       "largest step hip/knee(deg)",
-      [](const Summary& s) { return fmt("%5.2f", s.max_step_hip_deg) + " / " + fmt("%.2f", s.max_step_knee_deg); },
+      [](const Summary& s) {
+        return fmt("%5.2f", s.max_step_hip_deg) + " / " + fmt("%.2f", s.max_step_knee_deg);
+      },
       "");
 
   os << "\nTable III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)\n";

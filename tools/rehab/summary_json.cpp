@@ -51,7 +51,8 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
                      {"knee", joint(s.knee_concurrent)},
                      {"phase_error_pct", stat_plain(s.phase_concurrent_pct)}};
   j["cycle_duration"] = {{"original", stat_s(s.cycle_original_s)}, {"output", stat_s(s.cycle_output_s)}};
-  j["setpoint_step"] = {{"max_hip_deg", number(s.max_step_hip_deg)}, {"max_knee_deg", number(s.max_step_knee_deg)}};
+  j["setpoint_step"] = {{"max_hip_deg", number(s.max_step_hip_deg)},
+                        {"max_knee_deg", number(s.max_step_knee_deg)}};
   if (with_cycles) {
     nlohmann::json cycles = nlohmann::json::array();
     for (const CycleScore& c : s.cycles) {

@@ -26,8 +26,9 @@
 //   next restored cycle: from the previous curve itself, played on past its hand-over at its own pace;
 //   resume after a hold (or after any invalid setpoint): from the last value emitted, at zero slope (the
 //     actuator held it);
-//   a seeded mapper (seed(): a model swap, the old mapper's last_output()): from that value and slope, carried
-//     on; at zero slope once a setpoint was invalid in between (the new mapper warms up: the actuator held);
+//   a seeded mapper (seed(): a model swap, the old mapper's last_output()): from that value and slope,
+//     carried on; at zero slope once a setpoint was invalid in between (the new mapper warms up: the
+//     actuator held);
 //   whole-cycle-phase, a rejected cycle closing: the arm's phase resyncs, so the played phase jumps on the
 //     same curve: from that curve played on at its own pace;
 //   a blend still running when the next one starts: from the output's last value and slope, carried on.
@@ -124,7 +125,7 @@ class OnlineMapper final {
   struct HandOver {
     HandOverFrom from = HandOverFrom::kNone;
     double t0 = 0.0;
-    LegOutput carried;         // kCarried: this value and slope carried on
+    LegOutput carried;                   // kCarried: this value and slope carried on
     const MappedCycle* curve = nullptr;  // kCurve: previous_, or playing_ itself when only its phase jumps
     double curve_phase = 0.0;            // kCurve: the curve's phase at curve_t, advancing at 1 / its period
     double curve_t = 0.0;
