@@ -5,7 +5,7 @@
 //   printed), the motion envelope is never left (the commanded position's finite differences and the
 //   simulated joints' measured state), nothing moves after the stop until a re-arm, the re-arm is refused
 //   while its cause persists, and the motion after it is a soft start.
-// Domains 95-100 (harness.hpp), one per test.
+// Domain 95 (harness.hpp) for every test: they run alone (RUN_SERIAL).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -146,7 +146,7 @@ class Rig {
   }
   Child& actuator(std::vector<std::string> extra = {}) {
     std::vector<std::string> args = {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
-                                     "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5", "--param", "protective_stop.max_limited_in_row=100000"};
+                                     "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"};
     args.insert(args.end(), extra.begin(), extra.end());
     return children_.start("actuator_bridge", args);
   }
@@ -300,7 +300,7 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
 }
 
 TEST(SafetyFault, KillSensorBridgeStops) {
-  Rig rig(96, "kill_sensor");
+  Rig rig(95, "kill_sensor");
   const Rig::Session session = rig.walking();
   ASSERT_FALSE(HasFailure());
   session.sensor.signal(SIGKILL);
@@ -320,7 +320,7 @@ TEST(SafetyFault, KillSensorBridgeStops) {
 }
 
 TEST(SafetyFault, FrozenMapperStopsAndStaysStoppedWhenItThaws) {
-  Rig rig(97, "sigstop");
+  Rig rig(95, "sigstop");
   const Rig::Session session = rig.walking();
   ASSERT_FALSE(HasFailure());
   session.mapper.signal(SIGSTOP);
@@ -342,11 +342,10 @@ TEST(SafetyFault, FrozenMapperStopsAndStaysStoppedWhenItThaws) {
 // A setpoint stream written to breach every limit, straight onto the bridge's topic: steps, overspeed,
 // alternating limits, then NaN, inf and wrong sizes; re-armed between the stops they cause.
 TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
-  Rig rig(98, "crafted");
+  Rig rig(95, "crafted");
   // This test writes the stream itself: a 0.5 s setpoint deadline, so that its own writing loop being
   // descheduled on a loaded machine is not taken for a lost stream (the deadline has its own tests).
-  rig.actuator({"--param", "protective_stop.setpoint_deadline_s=0.5", "--param",
-                "protective_stop.max_limited_in_row=50"});
+  rig.actuator({"--param", "protective_stop.setpoint_deadline_s=0.5"});
   Writer<JS, JSP> writer(rig.participant(), topics::kLegSetpoints);
   ASSERT_TRUE(rig.children().wait_until([&] { return writer.matched() >= 1 && rig.latest().has_value(); }, 30s,
                                         "the actuator bridge"));
@@ -418,7 +417,7 @@ TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
 
 // The E-stop with no mapper and no sensor bridge: confirmed by the actuator, latched, released by rearm.
 TEST(SafetyFault, EStopWithTheMapperDownIsLatchedAndConfirmed) {
-  Rig rig(99, "estop");
+  Rig rig(95, "estop");
   rig.actuator();
   ASSERT_TRUE(rig.wait_state(SC::HOLDING, 30s, "the active bridge"));
   const auto e = rig.cli("estop", {"estop", "--domain", rig.dom()});
