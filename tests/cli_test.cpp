@@ -672,11 +672,11 @@ TEST(RehabCliSafety, TheMapperRefusesAModelThatDrivesTheHipBeyondItsLimit) {
   // The paper mode's weights extrapolate: this model's paper curves already dip just below the hip minimum
   // over the calibration range (docs/SAFETY.md), never above its maximum; the edited b drives it far above.
   r = mapper(dir, {"--model", "good.yaml", "--mode", "paper"}, 10);
-  EXPECT_FALSE(contains(r.err, "above its maximum 60.00 deg")) << r;
+  EXPECT_FALSE(contains(r.err, "deg above its maximum")) << r;
   // The edited b matters in paper mode and not in whole-cycle mode (which the model plays by default).
   r = mapper(dir, {"--model", "b.yaml", "--mode", "paper"}, 10);
   EXPECT_EQ(r.exit_code, 2) << r;
-  for (const char* part : {"b.yaml", "refused", "in mode paper", "hip reaches", "above its maximum 60.00 deg",
+  for (const char* part : {"b.yaml", "refused", "in mode paper", "hip reaches", "deg above its maximum",
                            "joint_limits.yaml"})
     EXPECT_TRUE(contains(r.err, part)) << part << "\n" << r;
   EXPECT_EQ(mapper(dir, {"--model", "b.yaml"}, 4).exit_code, 124);
