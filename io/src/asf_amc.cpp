@@ -708,12 +708,20 @@ class AmcReader {
 
 Trial read_amc(const std::string& path, const LoadOptions& options) {
   detail::check_joint_map_roles(path, options.joint_map);
+  const std::string asf_path = find_asf(path, options);
+  return parse_amc(detail::read_whole_file(path), path, detail::read_whole_file(asf_path), asf_path, options);
+}
+
+Trial parse_amc(std::string_view amc_text, const std::string& amc_name, std::string_view asf_text,
+                const std::string& asf_name, const LoadOptions& options) {
+  const std::string& path = amc_name;
+  detail::check_joint_map_roles(path, options.joint_map);
   if (!(options.amc_rate_hz > 0.0) || !std::isfinite(options.amc_rate_hz)) {
     fail(path, "amc_rate_hz must be > 0 (the AMC format does not record its rate), got " +
                    std::to_string(options.amc_rate_hz));
   }
-  const TextFile amc = detail::read_text_file(path);
-  const TextFile asf = detail::read_text_file(find_asf(path, options));
+  const TextFile amc = detail::text_from_bytes(path, amc_text);
+  const TextFile asf = detail::text_from_bytes(asf_name, asf_text);
   const AsfSkeleton skeleton = AsfParser(asf).parse();
   const std::array<RolePoint, kRoleCount> roles = resolve_roles(path, skeleton, options);
 

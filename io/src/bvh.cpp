@@ -520,8 +520,13 @@ void parse_frame_line(const TextFile& file, std::size_t line, std::size_t frame,
 }  // namespace
 
 Trial read_bvh(const std::string& path, const LoadOptions& options) {
+  return parse_bvh(detail::read_whole_file(path), path, options);
+}
+
+Trial parse_bvh(std::string_view text, const std::string& source_name, const LoadOptions& options) {
+  const std::string& path = source_name;
   detail::check_joint_map_roles(path, options.joint_map);
-  const TextFile file = detail::read_text_file(path);
+  const TextFile file = detail::text_from_bytes(path, text);
   TokenReader tokens(file);
   const std::vector<BvhJoint> joints = HierarchyParser(file, &tokens).parse();
   const BvhMotionHeader header = parse_motion_header(file, &tokens);

@@ -309,8 +309,16 @@ struct Layout {
 
 class C3dReader {
  public:
-  C3dReader(const std::string& path, const LoadOptions& options)
-      : path_(path), options_(options), file_(path, read_bytes(path)), parameters_(file_) {}
+  C3dReader(std::vector<std::uint8_t> bytes, const std::string& path, const LoadOptions& options)
+      : path_(path), options_(options), file_(path, std::move(bytes)), parameters_(file_) {}
+
+  static std::vector<std::uint8_t> read_bytes(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    require(in.is_open(), path + ": cannot open file (" + std::strerror(errno) + ")");
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    require(!in.bad(), path + ": read error");
+    return bytes;
+  }
 
   Trial read() {
     const std::size_t parameter_offset = read_header_and_processor();
@@ -334,13 +342,6 @@ class C3dReader {
   }
 
  private:
-  static std::vector<std::uint8_t> read_bytes(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    require(in.is_open(), path + ": cannot open file (" + std::strerror(errno) + ")");
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    require(!in.bad(), path + ": read error");
-    return bytes;
-  }
 
   // Returns the byte offset of the parameter section; sets the processor for all later reads.
   std::size_t read_header_and_processor() {
@@ -617,7 +618,11 @@ class C3dReader {
 }  // namespace
 
 Trial read_c3d(const std::string& path, const LoadOptions& options) {
-  return C3dReader(path, options).read();
+  return C3dReader(C3dReader::read_bytes(path), path, options).read();
+}
+
+Trial parse_c3d(std::string_view bytes, const std::string& source_name, const LoadOptions& options) {
+  return C3dReader(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), source_name, options).read();
 }
 
 }  // namespace rehab::io

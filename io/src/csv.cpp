@@ -119,11 +119,11 @@ struct MetadataEntry {
 
 class CsvReader {
  public:
-  CsvReader(const std::string& path, const LoadOptions& options) : path_(path), options_(options) {}
+  CsvReader(std::string_view content, const std::string& path, const LoadOptions& options)
+      : content_(content), path_(path), options_(options) {}
 
   Trial read() {
-    const std::string content = read_whole_file(path_);
-    const std::vector<Line> lines = split_lines(content);
+    const std::vector<Line> lines = split_lines(content_);
     std::size_t next = read_metadata(lines);
     Trial trial;
     trial.name = path_;
@@ -278,6 +278,7 @@ class CsvReader {
     return t;
   }
 
+  std::string_view content_;
   const std::string& path_;
   const LoadOptions& options_;
   std::map<std::string, MetadataEntry> metadata_;
@@ -301,11 +302,25 @@ void check_provenance(const std::string& path, const std::string& key, const std
 }  // namespace
 
 Trial read_canonical_csv(const std::string& path, const LoadOptions& options) {
-  return CsvReader(path, options).read();
+  return parse_canonical_csv(read_whole_file(path), path, options);
+}
+
+Trial parse_canonical_csv(std::string_view text, const std::string& source_name, const LoadOptions& options) {
+  return CsvReader(text, source_name, options).read();
 }
 
 void write_canonical_csv(const Trial& trial, const std::string& path,
                          const std::vector<std::pair<std::string, std::string>>& provenance) {
+  const std::string text = canonical_csv_text(trial, path, provenance);
+  std::ofstream file(path, std::ios::binary | std::ios::trunc);
+  require(file.is_open(), path + ": cannot open for writing (" + std::strerror(errno) + ")");
+  file << text;
+  file.close();
+  require(!file.fail(), path + ": write error (disk full?)");
+}
+
+std::string canonical_csv_text(const Trial& trial, const std::string& path,
+                               const std::vector<std::pair<std::string, std::string>>& provenance) {
   validate(trial);
   for (const auto& [key, value] : provenance) check_provenance(path, key, value);
 
@@ -327,12 +342,7 @@ void write_canonical_csv(const Trial& trial, const std::string& path,
     }
     out << '\n';
   }
-
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  require(file.is_open(), path + ": cannot open for writing (" + std::strerror(errno) + ")");
-  file << out.str();
-  file.close();
-  require(!file.fail(), path + ": write error (disk full?)");
+  return out.str();
 }
 
 }  // namespace rehab::io

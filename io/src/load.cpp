@@ -62,7 +62,10 @@ Trial load_trial(const std::string& path, const LoadOptions& options) {
           path + ": unknown file extension '" + extension + "'; supported: " + extension_list());
   require_readable_file(path);
 
-  Trial trial = read_by_extension(path, extension, options);
+  return conform_trial(read_by_extension(path, extension, options), options);
+}
+
+Trial conform_trial(Trial trial, const LoadOptions& options) {
   validate(trial);
   if (options.rate_hz != 0.0 && options.rate_hz != trial.rate_hz) {
     trial = resample(trial, options.rate_hz);

@@ -1,6 +1,7 @@
 // Line-oriented reading of text mocap files (BVH, ASF, AMC) with errors that name the file and line.
 //
 //   TextFile file = read_text_file(path);            // lines without '\n' / "\r\n"
+//   TextFile same = text_from_bytes(path, bytes);    // the same, from bytes in memory
 //   for (std::string_view field : split_fields(file.lines[0])) ...
 //   if (!parse_finite_double(field, &value)) fail_at(file, 1, "'" + std::string(field) + "' is not a
 //   number");
@@ -36,28 +37,33 @@ struct TextFile {
   throw InputError(file.path + ":" + std::to_string(line_index + 1) + ": " + message);
 }
 
-inline TextFile read_text_file(const std::string& path) {
+// The lines of a text file already in memory; `path` names it in messages.
+inline TextFile text_from_bytes(const std::string& path, std::string_view bytes) {
+  // A UTF-8 byte order mark is not part of the first keyword.
+  if (bytes.substr(0, 3) == "\xEF\xBB\xBF") bytes.remove_prefix(3);
+  TextFile file{path, {}};
+  std::size_t start = 0;
+  while (start < bytes.size()) {
+    std::size_t end = bytes.find('\n', start);
+    if (end == std::string_view::npos) end = bytes.size();
+    std::size_t stop = end;
+    if (stop > start && bytes[stop - 1] == '\r') --stop;  // CRLF files (CMU AMC/ASF) read the same as LF
+    file.lines.emplace_back(bytes.substr(start, stop - start));
+    start = end + 1;
+  }
+  return file;
+}
+
+inline std::string read_whole_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open file");
   std::ostringstream buffer;
   buffer << in.rdbuf();
   if (in.bad()) fail(path, "read error");
-  std::string content = buffer.str();
-  // A UTF-8 byte order mark is not part of the first keyword.
-  if (content.compare(0, 3, "\xEF\xBB\xBF") == 0) content.erase(0, 3);
-
-  TextFile file{path, {}};
-  std::size_t start = 0;
-  while (start < content.size()) {
-    std::size_t end = content.find('\n', start);
-    if (end == std::string::npos) end = content.size();
-    std::size_t stop = end;
-    if (stop > start && content[stop - 1] == '\r') --stop;  // CRLF files (CMU AMC/ASF) read the same as LF
-    file.lines.emplace_back(content, start, stop - start);
-    start = end + 1;
-  }
-  return file;
+  return buffer.str();
 }
+
+inline TextFile read_text_file(const std::string& path) { return text_from_bytes(path, read_whole_file(path)); }
 
 inline bool is_field_separator(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';

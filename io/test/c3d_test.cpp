@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "../../core/test/temp_dir.hpp"
+#include "c3d_records.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/formats.hpp"
 #include "rehab/io/load.hpp"
@@ -29,6 +30,8 @@ namespace rehab::io {
 namespace {
 
 using Bytes = std::vector<std::uint8_t>;
+using test::data_offset;
+using test::record_offset;
 
 const std::string kDataDir = REHAB_DATA_DIR;
 const std::string kFull = kDataDir + "/btkdata-pig/PiG_Motion-FlatFoot-Full.c3d";
@@ -510,40 +513,6 @@ TEST(C3dSynthetic, RandomCorruptionNeverCrashes) {
 
 // ---------------------------------------------------------------------------------------------------
 // Corrupt variants of a real file
-
-// Byte offset of the parameter record GROUP:NAME in an Intel file (a minimal walk, independent of the
-// reader).
-std::size_t record_offset(const Bytes& b, const std::string& group, const std::string& name) {
-  std::size_t position = (static_cast<std::size_t>(b[0]) - 1) * 512 + 4;
-  int group_id = 0;
-  std::vector<std::pair<std::size_t, std::pair<int, std::string>>> records;
-  while (true) {
-    const int length = std::abs(static_cast<int>(static_cast<std::int8_t>(b[position])));
-    const int id = static_cast<std::int8_t>(b[position + 1]);
-    if (length == 0) break;
-    const std::string record_name(b.begin() + static_cast<std::ptrdiff_t>(position + 2),
-                                  b.begin() + static_cast<std::ptrdiff_t>(position + 2 + length));
-    if (id < 0 && record_name == group) group_id = -id;
-    records.push_back({position, {id, record_name}});
-    const std::size_t field = position + 2 + static_cast<std::size_t>(length);
-    const int next = static_cast<std::int16_t>(b[field] | b[field + 1] << 8);
-    if (next <= 0) break;
-    position = field + static_cast<std::size_t>(next);
-  }
-  for (const auto& [offset, record] : records) {
-    if (record.first == group_id && record.second == name) return offset;
-  }
-  ADD_FAILURE() << "no record " << group << ":" << name;
-  return 0;
-}
-
-// Offset of the first data byte of a parameter record.
-std::size_t data_offset(const Bytes& b, std::size_t record) {
-  const std::size_t length =
-      static_cast<std::size_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b[record]))));
-  const std::size_t type_field = record + 2 + length + 2;
-  return type_field + 2 + b[type_field + 1];
-}
 
 void put_float(Bytes& b, std::size_t offset, float value) { std::memcpy(&b[offset], &value, 4); }
 
