@@ -1,7 +1,11 @@
 # `rehab launch` (always); `rehab topic`, `lifecycle`, `record`, `play`, `bag` and bag inputs of evaluate/report
 # (with the DDS components, linked with their runtime library).
+# The launch-file parser is a library of its own: its fuzz target (tests/fuzz) links it without the CLI.
+add_library(rehab_launch_file STATIC ${CMAKE_CURRENT_LIST_DIR}/launch_file.cpp)
+target_include_directories(rehab_launch_file PUBLIC ${CMAKE_CURRENT_LIST_DIR})
+target_link_libraries(rehab_launch_file PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
 target_sources(rehab_cli_lib PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_launch.cpp)
-target_link_libraries(rehab_cli_lib PRIVATE yaml-cpp)
+target_link_libraries(rehab_cli_lib PRIVATE rehab_launch_file)
 if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
   target_sources(rehab_cli_lib PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_topic.cpp ${CMAKE_CURRENT_LIST_DIR}/cmd_lifecycle.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/cmd_bag.cpp ${CMAKE_CURRENT_LIST_DIR}/dds_cli.cpp)
