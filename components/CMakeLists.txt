@@ -1,10 +1,14 @@
 # The DDS component set (docs/COMPONENTS.md): each component its own process, build/bin/rehab-<name>.
 find_package(fastrtps 2.9 REQUIRED)
 
+# The params-file parser on its own (no DDS): the runtime links it, and so does its fuzz target (tests/fuzz).
+add_library(rehab_params STATIC runtime/src/params.cpp)
+target_include_directories(rehab_params PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
+target_link_libraries(rehab_params PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
+
 # Shared runtime: XML profiles, params, lifecycle, diagnostics, signals.
 add_library(rehab_components_runtime STATIC
   runtime/src/lifecycle.cpp
-  runtime/src/params.cpp
   runtime/src/messages.cpp
   runtime/src/dds.cpp
   runtime/src/node.cpp
@@ -13,7 +17,7 @@ add_library(rehab::components_runtime ALIAS rehab_components_runtime)
 target_include_directories(rehab_components_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
 target_compile_definitions(rehab_components_runtime
                            PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
-target_link_libraries(rehab_components_runtime PUBLIC rehab::msgs rehab::core fastrtps
+target_link_libraries(rehab_components_runtime PUBLIC rehab_params rehab::msgs rehab::core fastrtps
                                                PRIVATE yaml-cpp CLI11::CLI11 rehab_warnings)
 
 # The UDP datagram format (docs/UDP.md): pure encode/decode, unit-tested; and the socket that carries it.
@@ -61,15 +65,4 @@ if(REHAB_BUILD_TESTS)
     LIBS rehab::components_runtime rehab_actuator_sim rehab_sample_validator rehab_udp_socket)
   target_compile_definitions(rehab_components_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
-endif()
-
-# libFuzzer target of the UDP datagram decoders (docs/UDP.md); needs clang: -DCMAKE_CXX_COMPILER=clang++.
-option(REHAB_FUZZ "Build the libFuzzer target of the UDP datagram decoders (clang only)" OFF)
-if(REHAB_FUZZ)
-  add_executable(rehab_udp_datagram_fuzz udp/test/udp_datagram_fuzz.cpp udp/src/udp_datagram.cpp)
-  target_include_directories(rehab_udp_datagram_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/udp/include)
-  target_compile_options(rehab_udp_datagram_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(rehab_udp_datagram_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(rehab_udp_datagram_fuzz PRIVATE rehab_warnings)
-  set_target_properties(rehab_udp_datagram_fuzz PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 endif()

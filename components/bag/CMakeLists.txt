@@ -2,10 +2,15 @@
 # the rig's topic types as CDR bytes, and the Trial of a session bag.
 find_package(SQLite3 REQUIRED)
 
-add_library(rehab_bag STATIC src/bag.cpp src/audit.cpp src/rig_bag.cpp)
+# The storage (bag.cpp: SQLite + metadata.yaml) needs no DDS: a library of its own for its fuzz targets.
+add_library(rehab_bag_store STATIC src/bag.cpp)
+target_include_directories(rehab_bag_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rehab_bag_store PUBLIC rehab::core PRIVATE SQLite::SQLite3 yaml-cpp rehab_warnings)
+
+add_library(rehab_bag STATIC src/audit.cpp src/rig_bag.cpp)
 add_library(rehab::bag ALIAS rehab_bag)
 target_include_directories(rehab_bag PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rehab_bag PUBLIC rehab::components_runtime rehab::core
+target_link_libraries(rehab_bag PUBLIC rehab_bag_store rehab::components_runtime rehab::core
                                 PRIVATE SQLite::SQLite3 yaml-cpp rehab_warnings)
 
 if(REHAB_BUILD_TESTS)
