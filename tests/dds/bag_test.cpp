@@ -312,8 +312,14 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
   const fs::path unindexed = dir / "unindexed";
   fs::copy(bag, unindexed);
   fs::remove(unindexed / "metadata.yaml");
+  const std::string reindex_advice = "Run `rehab bag reindex " + unindexed.string() + "`";
   std::tie(rc, out) = run_rehab("info_unindexed", {"bag", "info", unindexed.string()}, dir);
   EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find(reindex_advice), std::string::npos) << out;
+  std::tie(rc, out) = run_rehab("play_unindexed", {"play", unindexed.string(), "--domain", dom}, dir, 20s);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find(reindex_advice), std::string::npos) << out;
+  EXPECT_EQ(out.find("Playing"), std::string::npos) << out;
   std::tie(rc, out) = run_rehab("reindex", {"bag", "reindex", unindexed.string()}, dir);
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("Reindexed " + unindexed.string() + ": " +

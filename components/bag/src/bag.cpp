@@ -320,7 +320,20 @@ T scalar(const YAML::Node& map, const std::string& key, const std::string& where
   }
 }
 
-constexpr const char* kReindexHint = "; `rehab bag reindex` rebuilds metadata.yaml from the database";
+// What to do about a killed recorder's folder: the database holds what was committed, metadata.yaml is
+// missing or lags behind it. The command is spelled out so that it can be pasted.
+std::string reindex_hint(const std::string& dir) {
+  return "; a recorder killed or stopped before it finished? Run `rehab bag reindex " + dir +
+         "` to rebuild metadata.yaml from the database";
+}
+
+std::vector<fs::path> db3_files(const std::string& dir, std::error_code& ec) {
+  std::vector<fs::path> dbs;
+  for (const auto& e : fs::directory_iterator(dir, ec))
+    if (e.is_regular_file() && e.path().extension() == ".db3") dbs.push_back(e.path());
+  std::sort(dbs.begin(), dbs.end());
+  return dbs;
+}
 
 // What a bag's database holds, for the reader's checks and for reindex.
 struct DatabaseContents {
@@ -395,9 +408,7 @@ DatabaseContents read_database(Database& db) {
 BagInfo reindex(const std::string& dir) {
   std::error_code ec;
   require(fs::is_directory(dir, ec), dir + ": not a bag folder (no such folder)");
-  std::vector<fs::path> dbs;
-  for (const auto& e : fs::directory_iterator(dir, ec))
-    if (e.is_regular_file() && e.path().extension() == ".db3") dbs.push_back(e.path());
+  const std::vector<fs::path> dbs = db3_files(dir, ec);
   require(!ec, dir + ": cannot list the folder: " + ec.message());
   require(dbs.size() == 1, dir + ": holds " + std::to_string(dbs.size()) +
                                " .db3 files; reindex needs exactly one (split bags are not supported)");
@@ -437,7 +448,12 @@ BagReader::BagReader(const std::string& dir) {
   const std::string where = meta_path.string();
   std::error_code ec;
   require(fs::is_directory(dir, ec), dir + ": not a bag folder (no such folder)");
-  require(fs::is_regular_file(meta_path, ec), where + ": missing; not a rosbag2 bag folder");
+  if (!fs::is_regular_file(meta_path, ec)) {
+    const std::vector<fs::path> dbs = db3_files(dir, ec);
+    require(dbs.empty(), where + ": missing, but the folder holds " + dbs.front().filename().string() +
+                             reindex_hint(dir));
+    throw InputError(where + ": missing; not a rosbag2 bag folder");
+  }
   YAML::Node root;
   try {
     root = YAML::LoadFile(where);
@@ -492,13 +508,13 @@ BagReader::BagReader(const std::string& dir) {
   info_.ros_distro = db.ros_distro;
   for (const TopicInfo& t : db.topics) {
     const auto it = meta_topics.find(t.name);
-    require(it != meta_topics.end(), dbw + ": topic " + t.name + " is not in " + where);
+    require(it != meta_topics.end(), dbw + ": topic " + t.name + " is not in " + where + reindex_hint(dir));
     require(it->second.first == t.type,
             dbw + ": topic " + t.name + " is " + t.type + " but " + where + " says " + it->second.first);
     require(it->second.second == t.message_count, dbw + ": topic " + t.name + " holds " +
                                                       std::to_string(t.message_count) + " messages but " +
                                                       where + " says " + std::to_string(it->second.second) +
-                                                      " (truncated or unfinished bag?" + kReindexHint + ")");
+                                                      reindex_hint(dir));
   }
   info_.topics = db.topics;
   require(info_.topics.size() == meta_topics.size(), where + ": lists " + std::to_string(meta_topics.size()) +
@@ -506,17 +522,17 @@ BagReader::BagReader(const std::string& dir) {
                                                          std::to_string(info_.topics.size()));
   require(db.message_count == info_.message_count, dbw + ": holds " + std::to_string(db.message_count) +
                                                        " messages but " + where + " says " +
-                                                       std::to_string(info_.message_count) + kReindexHint);
+                                                       std::to_string(info_.message_count) + reindex_hint(dir));
   // rosbag2 writes starting_time = the first message's timestamp and duration = last - first; an empty bag
   // has no timestamps to check.
   if (db.message_count > 0) {
     require(info_.starting_time_ns == db.first_ns, where + ": starting_time " +
                                                        std::to_string(info_.starting_time_ns) +
                                                        " ns but the first message of " + dbw + " is at " +
-                                                       std::to_string(db.first_ns) + " ns" + kReindexHint);
+                                                       std::to_string(db.first_ns) + " ns" + reindex_hint(dir));
     require(info_.duration_ns == db.last_ns - db.first_ns,
             where + ": duration " + std::to_string(info_.duration_ns) + " ns but the messages of " + dbw +
-                " span " + std::to_string(db.last_ns - db.first_ns) + " ns" + kReindexHint);
+                " span " + std::to_string(db.last_ns - db.first_ns) + " ns" + reindex_hint(dir));
   }
 }
 

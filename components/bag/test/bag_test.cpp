@@ -320,7 +320,10 @@ TEST(Bag, ReindexRecoversAKilledRecorder) {
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   EXPECT_FALSE(fs::exists(dir / "metadata.yaml"));
-  EXPECT_NE(error_of([&] { BagReader r(dir.string()); }).find("metadata.yaml: missing"), std::string::npos);
+  const std::string unindexed = error_of([&] { BagReader r(dir.string()); });
+  EXPECT_NE(unindexed.find("metadata.yaml: missing, but the folder holds killed_0.db3"), std::string::npos)
+      << unindexed;
+  EXPECT_NE(unindexed.find("Run `rehab bag reindex " + dir.string() + "`"), std::string::npos) << unindexed;
   const BagInfo info = reindex(dir.string());
   EXPECT_EQ(info.message_count, 10u);
   const BagReader r(dir.string());
@@ -387,6 +390,23 @@ TEST(Bag, MetadataIsCheckedAgainstTheDatabase) {
     EXPECT_NE(refused(dir).find("'topic_metadata' is not in a map"), std::string::npos) << refused(dir);
     std::ofstream(dir / "metadata.yaml") << "just text\n";
     EXPECT_NE(refused(dir).find("not a map with 'rosbag2_bagfile_information'"), std::string::npos)
+        << refused(dir);
+  }
+  // A recorder killed after a metadata.yaml of an earlier flush: fewer messages than the database holds.
+  {
+    const fs::path dir = small_bag("count_behind", 3);
+    edit(dir, [](YAML::Node& b) {
+      b["message_count"] = 2;
+      b["topics_with_message_count"][0]["message_count"] = 2;
+    });
+    EXPECT_NE(refused(dir).find("holds 3 messages but"), std::string::npos) << refused(dir);
+    EXPECT_NE(refused(dir).find("Run `rehab bag reindex " + dir.string() + "`"), std::string::npos)
+        << refused(dir);
+    edit(dir, [](YAML::Node& b) { b["topics_with_message_count"][0]["message_count"] = 3; });
+    EXPECT_NE(refused(dir).find("holds 3 messages but " + (dir / "metadata.yaml").string() + " says 2"),
+              std::string::npos)
+        << refused(dir);
+    EXPECT_NE(refused(dir).find("Run `rehab bag reindex " + dir.string() + "`"), std::string::npos)
         << refused(dir);
   }
   {
