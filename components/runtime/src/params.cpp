@@ -16,6 +16,7 @@ namespace {
 void flatten(const YAML::Node& node, const std::string& prefix, const std::string& source, Params& out) {
   if (node.IsMap()) {
     for (const auto& kv : node) {
+      require(kv.first.IsScalar(), source + ": parameter '" + prefix + "': a name is not a single value");
       const std::string key = kv.first.as<std::string>();
       flatten(kv.second, prefix.empty() ? key : prefix + "." + key, source, out);
     }
