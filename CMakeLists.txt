@@ -13,6 +13,18 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(REHAB_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(REHAB_BUILD_TESTS "Build the test suite" ON)
+# libFuzzer targets of every parser (tests/fuzz; `tools/rig fuzz` builds them in build-fuzz/). Everything is
+# compiled with coverage for libFuzzer and ASan + UBSan, so that a finding in any library is seen.
+option(REHAB_FUZZ "Build the libFuzzer targets of every parser (clang only)" OFF)
+if(REHAB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "REHAB_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  enable_testing()
+endif()
 
 # Every dependency is a Debian 12 package; the list lives in tools/rig.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -67,5 +79,8 @@ if(REHAB_BUILD_DDS)
       add_subdirectory(tests/interop)
     endif()
     add_subdirectory(tests/dds)
+  endif()
+  if(REHAB_BUILD_TESTS OR REHAB_FUZZ)
+    add_subdirectory(tests/fuzz)
   endif()
 endif()

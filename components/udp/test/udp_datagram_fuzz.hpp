@@ -1,5 +1,5 @@
 // The fuzz body of the UDP datagram decoders, shared by the unit test (random and mutated bytes) and the
-// libFuzzer target (udp_datagram_fuzz.cpp, CMake option REHAB_FUZZ with clang):
+// libFuzzer target rehab_fuzz_udp_datagram (tests/fuzz, CMake option REHAB_FUZZ with clang):
 //   any bytes decode to a datagram or an error, without a crash or a read past the end (ASan, libFuzzer),
 //   and whatever decodes re-encodes to the very same bytes (no field is silently dropped or altered).
 #pragma once

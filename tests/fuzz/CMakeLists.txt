@@ -1,0 +1,53 @@
+# Fuzzing every parser (docs/RELIABILITY.md § Bad input). The bodies are plain C++, built by every build; the
+# regression test runs each committed finding (regressions/<body>/) through them. With -DREHAB_FUZZ=ON
+# (clang; `tools/rig fuzz`, and `tools/rig test` in build-fuzz/) each body is also a libFuzzer target
+# rehab_fuzz_<body>, and a CTest case fuzz.<body> (label fuzz) runs it briefly over its seeds.
+add_library(rehab_fuzz_bodies STATIC fuzz_bodies.cpp trial_fuzz.cpp config_fuzz.cpp bag_fuzz.cpp)
+target_include_directories(rehab_fuzz_bodies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                             PRIVATE ${PROJECT_SOURCE_DIR}/components/udp/test)
+target_link_libraries(rehab_fuzz_bodies PUBLIC rehab::io rehab_params rehab_launch_file rehab_bag_store
+                                               rehab_udp_datagram PRIVATE rehab_warnings)
+target_compile_definitions(rehab_fuzz_bodies PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+
+set(REHAB_FUZZ_BODIES c3d bvh asf_amc csv model_yaml params_yaml launch_yaml bag_metadata bag_database
+                      udp_datagram)
+
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_fuzz_regression_tests unit SOURCES fuzz_regression_test.cpp LIBS rehab_fuzz_bodies)
+  target_compile_definitions(rehab_fuzz_regression_tests
+                             PRIVATE REHAB_FUZZ_REGRESSIONS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
+endif()
+
+if(REHAB_FUZZ)
+  set(REHAB_FUZZ_CI_SECONDS 5 CACHE STRING "Seconds each fuzz.<body> CTest case fuzzes")
+  set(fuzz_dir ${PROJECT_BINARY_DIR}/fuzz)
+  # The seeds are made from data/ at build time (small cuts of the real files), never committed.
+  add_executable(rehab_fuzz_seeds make_seeds.cpp)
+  target_link_libraries(rehab_fuzz_seeds PRIVATE rehab_fuzz_bodies rehab::calibration rehab_warnings)
+  add_custom_command(OUTPUT ${fuzz_dir}/seeds/stamp
+                     COMMAND ${CMAKE_COMMAND} -E rm -rf ${fuzz_dir}/seeds
+                     COMMAND rehab_fuzz_seeds ${fuzz_dir}/seeds ${PROJECT_SOURCE_DIR}
+                     COMMAND ${CMAKE_COMMAND} -E touch ${fuzz_dir}/seeds/stamp
+                     DEPENDS rehab_fuzz_seeds
+                     COMMENT "Fuzz seeds from data/ into ${fuzz_dir}/seeds")
+  add_custom_target(rehab_fuzz_targets ALL DEPENDS ${fuzz_dir}/seeds/stamp)
+  foreach(body IN LISTS REHAB_FUZZ_BODIES)
+    add_executable(rehab_fuzz_${body} fuzz_main.cpp)
+    target_compile_definitions(rehab_fuzz_${body} PRIVATE REHAB_FUZZ_BODY="${body}")
+    target_link_libraries(rehab_fuzz_${body} PRIVATE rehab_fuzz_bodies rehab_warnings)
+    target_link_options(rehab_fuzz_${body} PRIVATE -fsanitize=fuzzer)
+    set_target_properties(rehab_fuzz_${body} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${fuzz_dir})
+    add_dependencies(rehab_fuzz_targets rehab_fuzz_${body})
+    # The corpus (first folder) takes what the fuzzer finds new; seeds and committed findings are read only.
+    file(MAKE_DIRECTORY ${fuzz_dir}/corpus/${body} ${fuzz_dir}/findings/${body})
+    set(inputs ${fuzz_dir}/corpus/${body} ${fuzz_dir}/seeds/${body})
+    if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${body})
+      list(APPEND inputs ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${body})
+    endif()
+    add_test(NAME fuzz.${body}
+             COMMAND rehab_fuzz_${body} -max_total_time=${REHAB_FUZZ_CI_SECONDS} -timeout=10 -rss_limit_mb=2048
+                     -print_final_stats=1 -artifact_prefix=${fuzz_dir}/findings/${body}/ ${inputs}
+             WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+    set_tests_properties(fuzz.${body} PROPERTIES LABELS fuzz TIMEOUT 120)
+  endforeach()
+endif()
