@@ -342,7 +342,6 @@ class C3dReader {
   }
 
  private:
-
   // Returns the byte offset of the parameter section; sets the processor for all later reads.
   std::size_t read_header_and_processor() {
     file_.need(0, kBlockSize, "the 512-byte header");

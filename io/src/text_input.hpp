@@ -1,7 +1,6 @@
 // Line-oriented reading of text mocap files (BVH, ASF, AMC) with errors that name the file and line.
 //
-//   TextFile file = read_text_file(path);            // lines without '\n' / "\r\n"
-//   TextFile same = text_from_bytes(path, bytes);    // the same, from bytes in memory
+//   TextFile file = text_from_bytes(path, read_whole_file(path));   // lines without '\n' / "\r\n"
 //   for (std::string_view field : split_fields(file.lines[0])) ...
 //   if (!parse_finite_double(field, &value)) fail_at(file, 1, "'" + std::string(field) + "' is not a
 //   number");
@@ -62,8 +61,6 @@ inline std::string read_whole_file(const std::string& path) {
   if (in.bad()) fail(path, "read error");
   return buffer.str();
 }
-
-inline TextFile read_text_file(const std::string& path) { return text_from_bytes(path, read_whole_file(path)); }
 
 inline bool is_field_separator(char c) {
   return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
