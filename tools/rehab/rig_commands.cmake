@@ -13,3 +13,7 @@ if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
   target_compile_definitions(rehab_cli_lib PRIVATE REHAB_HAVE_DDS
                              REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 endif()
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_launch_file_tests unit SOURCES ${CMAKE_CURRENT_LIST_DIR}/test/launch_file_test.cpp
+                 LIBS rehab_launch_file)
+endif()
