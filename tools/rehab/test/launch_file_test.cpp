@@ -1,4 +1,4 @@
-// The launch-file parser of `rehab launch` (launch_file.hpp): the bundled file, and faults named by field.
+// The launch-file parser of `rehab launch` (launch_file.hpp): nodes and their arguments, faults named by field.
 #include "launch_file.hpp"
 
 #include <gtest/gtest.h>
