@@ -36,6 +36,16 @@ add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_sim.cpp actuator_
 target_include_directories(rehab_actuator_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/actuator_bridge)
 target_link_libraries(rehab_actuator_sim PUBLIC rehab_udp_datagram rehab::safety PRIVATE rehab_warnings)
 
+# The reference UDP drive (docs/UDP.md): its pure core, unit-tested, and rehab-drive-sim, a plain program
+# (no DDS: it stands for a drive on the rig's network).
+add_library(rehab_drive_sim STATIC drive_sim/drive_sim.cpp)
+target_include_directories(rehab_drive_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/drive_sim)
+target_link_libraries(rehab_drive_sim PUBLIC rehab_actuator_sim rehab_udp_datagram PRIVATE rehab_warnings)
+add_executable(rehab-drive-sim drive_sim/main.cpp)
+target_link_libraries(rehab-drive-sim PRIVATE rehab_drive_sim rehab_udp_socket rehab::safety CLI11::CLI11
+                                              rehab_warnings)
+target_compile_definitions(rehab-drive-sim PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+
 # The sensor bridge's sample validator (both sources): pure, unit-tested.
 add_library(rehab_sample_validator STATIC sensor_bridge/sample_validator.cpp)
 target_include_directories(rehab_sample_validator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
@@ -68,9 +78,9 @@ if(REHAB_BUILD_TESTS)
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
-            actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp
+            actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp drive_sim/drive_sim_test.cpp
             udp/test/udp_datagram_test.cpp udp/test/udp_socket_test.cpp sensor_bridge/sample_validator_test.cpp
-    LIBS rehab::components_runtime rehab_actuator_sim rehab_sample_validator rehab_udp_socket)
+    LIBS rehab::components_runtime rehab_actuator_sim rehab_drive_sim rehab_sample_validator rehab_udp_socket)
   target_compile_definitions(rehab_components_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 endif()

@@ -1,22 +1,42 @@
 #include "udp_drive.hpp"
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
+#include <thread>
 
 #include "rehab/components/udp_datagram.hpp"
 #include "rehab/core/error.hpp"
 
 namespace rehab::components {
+namespace {
+
+constexpr std::size_t kFeedbackBufferBytes = 65536;  // above the largest UDP/IPv4 payload
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f s", s);
+  return buf;
+}
+
+}  // namespace
 
 UdpDrive::UdpDrive(const safety::JointLimitSet& limits, JointVector posture_deg, std::uint32_t stream_id,
-                   Send send)
-    : stream_id_(stream_id), send_(std::move(send)) {
+                   Send send, std::optional<Feedback> feedback)
+    : stream_id_(stream_id), send_(std::move(send)), feedback_(std::move(feedback)) {
   safety::check_joint_limits(limits, "UDP drive");
   if (!send_) throw std::invalid_argument("UdpDrive: no send function");
+  if (feedback_) {
+    if (!feedback_->receive) throw std::invalid_argument("UdpDrive: no receive function");
+    require(feedback_->timeout_s > 0.0 && std::isfinite(feedback_->timeout_s),
+            "parameter udp.feedback_timeout_s must be > 0");
+    buffer_.resize(kFeedbackBufferBytes);
+  }
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
     require(std::isfinite(posture_deg[j]) && limits[j].within(posture_deg[j]),
             std::string("parameter udp.initial.") + safety::kJointNames[j] + "_deg is outside the joint limits");
-    command_[j].position_deg = posture_deg[j];
+    command_[j].position_deg = measured_[j].position_deg = posture_deg[j];
   }
 }
 
@@ -52,6 +72,68 @@ void UdpDrive::step(double dt_s) {
     ++sent_;
   else
     ++send_failures_;
+  if (feedback_) {
+    feedback_age_s_ += dt_s;
+    take_feedback();
+  }
+}
+
+void UdpDrive::take_feedback() {
+  while (const std::optional<std::size_t> n = feedback_->receive(buffer_.data(), buffer_.size())) {
+    const udp::Decoded<udp::DriveStateDatagram> d = udp::decode_drive_state(buffer_.data(), *n);
+    if (!d) {
+      ++counters_.refused[static_cast<std::size_t>(d.error)];
+      continue;
+    }
+    const udp::DriveStateDatagram& s = d.datagram;
+    if (last_ && s.stream_id == last_->stream_id && s.seq <= last_->seq) {
+      ++counters_.stale;
+      continue;
+    }
+    if (last_ && s.stream_id != last_->stream_id && restarted_.empty())
+      restarted_ = "the drive restarted (its drive-state stream_id changed from " +
+                   std::to_string(last_->stream_id) + " to " + std::to_string(s.stream_id) +
+                   "): its posture is not the bridge's; clean up and configure the bridge again";
+    ++counters_.received;
+    last_ = s;
+    feedback_age_s_ = 0.0;
+    for (std::size_t j = 0; j < kActuatedJoints; ++j) {
+      measured_[j].position_deg = s.position_deg[j];
+      measured_[j].velocity_deg_s = s.velocity_deg_s[j];
+    }
+  }
+}
+
+bool UdpDrive::await_feedback(double timeout_s) {
+  if (!feedback_) return true;
+  take_feedback();
+  const std::uint64_t before = counters_.received;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (counters_.received == before && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    take_feedback();
+  }
+  feedback_age_s_ = 0.0;
+  return counters_.received > before;
+}
+
+std::string UdpDrive::fault() const {
+  if (!feedback_) return {};
+  if (!restarted_.empty()) return restarted_;
+  if (last_ && (last_->flags & udp::kFaultFlag))
+    return "the drive reports FAULT " +
+           std::string(udp::to_string(static_cast<udp::DriveFault>(last_->fault_code))) + " (code " +
+           std::to_string(last_->fault_code) + ")";
+  if (!last_ || feedback_age_s_ > feedback_->timeout_s)
+    return "no drive state from the drive for " + seconds(feedback_age_s_) + " (udp.feedback_timeout_s " +
+           seconds(feedback_->timeout_s) + "): its position is unknown";
+  return {};
+}
+
+std::uint64_t UdpDrive::command_lag() const {
+  if (!last_ || (last_->flags & udp::kNoCommandFlag) || last_->command_stream_id != stream_id_ || seq_ == 0)
+    return 0;
+  return seq_ - 1 >= last_->command_seq ? seq_ - 1 - last_->command_seq : 0;
 }
 
 }  // namespace rehab::components

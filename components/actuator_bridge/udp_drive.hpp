@@ -1,22 +1,28 @@
 // The UDP drive backend of rehab-actuator-bridge: every control tick one drive-command datagram
 // (docs/UDP.md, kind 2) to a real drive, carrying the envelope's hip/knee position and velocity command and
-// the HOLD / STOP flags. Pure: the datagram goes to an injected `send` (the bridge's UdpSocket, a test's
-// vector).
+// the HOLD / STOP flags; and, with a feedback channel, the drive's drive-state datagrams (kind 3) back: then
+// state() is what the drive measures, and fault() reports a drive FAULT, a drive that restarted, or drive
+// states that stopped coming. Pure apart from await_feedback(): datagrams go to an injected `send` and come
+// from an injected non-blocking `receive` (the bridge's UdpSockets, a test's vectors).
 //
-//   UdpDrive drive(limits, {0.0, 0.0}, stream_id, [&](const auto& bytes) { return socket.send(bytes); });
+//   UdpDrive drive(limits, {0.0, 0.0}, stream_id, send, UdpDrive::Feedback{receive, 0.05});
+//   if (!drive.await_feedback(1.0)) ...;         // before activation: the soft start begins where it is
 //   drive.command(envelope.command(), {.hold = false, .stop = false});
-//   drive.step(0.01);                           // sends one datagram
+//   drive.step(0.01);                            // sends one datagram, takes the drive states that came
+//   drive.state();  drive.fault();               // measured; "" or why the drive cannot be trusted
 //
 // The command is the envelope's, so the drive never gets a step it could not follow within the joint
-// limits. There is no feedback channel: state() is the commanded state (documented as such on
-// rt/rehab/actuator/joint_states). time_ns is the bridge's control time: the sum of the control periods
-// stepped so far.
+// limits. Without a feedback channel (udp.feedback_port 0) state() is the commanded state, and the bridge
+// says so on diagnostics. Times are control time: the sum of the control periods stepped so far (time_ns,
+// and the age of the last drive state).
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "actuator_backend.hpp"
+#include "rehab/components/udp_datagram.hpp"
 
 namespace rehab::components {
 
@@ -24,31 +30,68 @@ namespace rehab::components {
 // hold (the drive's own watchdog, docs/UDP.md, covers losing them all).
 inline constexpr int kDeactivationHoldDatagrams = 3;
 
+struct UdpDriveFeedbackCounters {
+  std::uint64_t received = 0;  // valid drive states taken
+  std::uint64_t stale = 0;     // same drive run, seq not ahead of the last: ignored
+  std::array<std::uint64_t, udp::kDecodeErrorCount> refused{};  // by udp::DecodeError
+};
+
 class UdpDrive final : public ActuatorBackend {
  public:
   using Send = std::function<bool(const std::vector<std::uint8_t>&)>;
-  // Throws InputError for bad limits or a posture outside them, std::invalid_argument for an empty `send`.
-  UdpDrive(const safety::JointLimitSet& limits, JointVector posture_deg, std::uint32_t stream_id, Send send);
+  // Non-blocking: the size of one datagram written to buffer[0, capacity), or nullopt when none is waiting.
+  using Receive = std::function<std::optional<std::size_t>(std::uint8_t* buffer, std::size_t capacity)>;
+  struct Feedback {
+    Receive receive;
+    double timeout_s = 0.05;  // no valid drive state for this long (control time): fault
+  };
+
+  // Throws InputError for bad limits, a posture outside them or a timeout <= 0, std::invalid_argument for
+  // an empty `send` or `receive`.
+  UdpDrive(const safety::JointLimitSet& limits, JointVector posture_deg, std::uint32_t stream_id, Send send,
+           std::optional<Feedback> feedback = std::nullopt);
 
   void command(const safety::LimitedCommand& command, DriveFlags flags) override;
   void step(double dt_s) override;
   // HOLD (and STOP when `stop`) at zero velocity in `datagrams` consecutive datagrams now, each one control
   // period of dt_s later in control time: the last thing the drive hears before the datagrams stop.
   void send_hold(int datagrams, double dt_s, bool stop);
-  const JointStates& state() const override { return command_; }
+  // Measured with a feedback channel, else the command.
+  const JointStates& state() const override { return feedback_ ? measured_ : command_; }
+  std::string fault() const override;
 
+  // Takes every drive state waiting, then waits up to timeout_s (steady clock) for one more: the state is
+  // then at most one drive tick old. False when none came (no drive, or it sends elsewhere). Resets the
+  // feedback age. Without a feedback channel: true at once.
+  bool await_feedback(double timeout_s);
+
+  bool has_feedback() const { return feedback_.has_value(); }
   bool holding() const { return flags_.hold; }
   std::uint64_t datagrams_sent() const { return sent_; }
   std::uint64_t send_failures() const { return send_failures_; }
+  const UdpDriveFeedbackCounters& feedback_counters() const { return counters_; }
+  // The last drive state taken (nullopt before the first).
+  const std::optional<udp::DriveStateDatagram>& last_drive_state() const { return last_; }
+  // Datagrams this bridge sent that the drive had not applied yet at its last state (0 before it applied
+  // one of this run's).
+  std::uint64_t command_lag() const;
 
  private:
+  void take_feedback();
+
   std::uint32_t stream_id_;
   Send send_;
-  JointStates command_{};
+  std::optional<Feedback> feedback_;
+  JointStates command_{}, measured_{};
   DriveFlags flags_{};
   std::uint64_t seq_ = 0;
   std::int64_t time_ns_ = 0;
   std::uint64_t sent_ = 0, send_failures_ = 0;
+  UdpDriveFeedbackCounters counters_;
+  std::optional<udp::DriveStateDatagram> last_;
+  double feedback_age_s_ = 0.0;
+  std::string restarted_;  // latched: the drive's run changed under this bridge run
+  std::vector<std::uint8_t> buffer_;
 };
 
 }  // namespace rehab::components

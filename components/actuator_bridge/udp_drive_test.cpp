@@ -1,10 +1,13 @@
 // The UDP drive backend: every tick one datagram with the envelope's command; HOLD and STOP flags; the hold
-// datagrams of a deactivation; send failures counted.
+// datagrams of a deactivation; send failures counted; with feedback, the measured state, and a fault for a
+// drive FAULT, a restarted drive or drive states that stop.
 #include "udp_drive.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <deque>
 #include <stdexcept>
 
 #include "rehab/components/udp_datagram.hpp"
@@ -101,6 +104,156 @@ TEST(UdpDrive, CountsSendFailuresAndRejectsBadConfiguration) {
   EXPECT_EQ(drive.datagrams_sent(), 0u);
   EXPECT_THROW(UdpDrive(limits(), {50.0, 10.0}, 1, c.sink()), InputError);
   EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, UdpDrive::Send{}), std::invalid_argument);
+}
+
+// A drive on the other end of the feedback channel: the states it has sent and the bridge not yet taken.
+struct FakeDrive {
+  std::deque<std::vector<std::uint8_t>> queued;
+  std::uint32_t stream_id = 900;
+  std::uint64_t seq = 0, echo = 0;  // echo: the command seq it says it applied
+  void report(JointVector position, std::uint16_t flags = 0, std::uint16_t fault = 0,
+              JointVector velocity = {0.0, 0.0}) {
+    udp::DriveStateDatagram s;
+    s.stream_id = stream_id;
+    s.seq = seq++;
+    s.flags = flags;
+    s.position_deg = position;
+    s.velocity_deg_s = velocity;
+    s.fault_code = fault;
+    if (!(flags & udp::kNoCommandFlag)) s.command_stream_id = 5, s.command_seq = echo;
+    queued.push_back(udp::encode(s));
+  }
+  std::deque<std::vector<std::uint8_t>> later;  // arrive on the third poll that finds nothing queued
+  int empty_polls = 0;
+  void report_later(JointVector position) {
+    report(position, udp::kHoldingFlag);
+    later.push_back(queued.back());
+    queued.pop_back();
+  }
+  UdpDrive::Feedback feedback(double timeout_s = 0.05) {
+    return {[this](std::uint8_t* buffer, std::size_t capacity) -> std::optional<std::size_t> {
+              if (queued.empty() && !later.empty() && ++empty_polls >= 3) {
+                queued.push_back(later.front());
+                later.pop_front();
+              }
+              if (queued.empty()) return std::nullopt;
+              const std::vector<std::uint8_t> b = queued.front();
+              queued.pop_front();
+              const std::size_t n = std::min(capacity, b.size());
+              std::memcpy(buffer, b.data(), n);
+              return n;
+            },
+            timeout_s};
+  }
+};
+
+TEST(UdpDriveFeedback, StateIsTheMeasuredStateNotTheCommand) {
+  Captured c;
+  FakeDrive fake;
+  UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback());
+  EXPECT_TRUE(drive.has_feedback());
+  fake.report({1.0, 11.0}, udp::kHoldingFlag | udp::kNoCommandFlag);
+  fake.report_later({3.0, 12.0});
+  ASSERT_TRUE(drive.await_feedback(5.0));
+  EXPECT_EQ(drive.state()[0].position_deg, 3.0) << "the posture the soft start begins at";
+  EXPECT_EQ(drive.fault(), "");
+  safety::MotionEnvelope env(limits(), 0.01);
+  ASSERT_TRUE(env.reset(positions(drive.state())));
+  for (int k = 0; k < 10; ++k) {
+    env.track({20.0, 30.0});
+    drive.command(env.command(), {false, false});
+    fake.report({3.0 + 0.1 * k, 12.0}, 0, 0, {10.0, 0.0});
+    drive.step(0.01);
+    EXPECT_EQ(drive.state()[0].position_deg, 3.0 + 0.1 * k);
+    EXPECT_EQ(drive.state()[0].velocity_deg_s, 10.0);
+    EXPECT_NE(drive.state()[0].position_deg, c.sent.back().position_deg[0]);
+  }
+  EXPECT_EQ(drive.feedback_counters().received, 12u);
+  EXPECT_EQ(drive.last_drive_state()->seq, 11u);
+
+  fake.echo = 6;
+  fake.report({4.0, 12.0});
+  drive.step(0.01);  // the bridge's seq 10 out, the drive applied 6
+  EXPECT_EQ(drive.command_lag(), 4u);
+}
+
+TEST(UdpDriveFeedback, AwaitFeedbackFailsWithoutADriveAndWaitsForAFreshState) {
+  Captured c;
+  FakeDrive fake;
+  UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback());
+  EXPECT_FALSE(drive.await_feedback(0.02)) << "nothing came";
+  EXPECT_NE(drive.fault(), "") << "no drive state at all";
+  fake.report({1.0, 11.0});
+  fake.report({2.0, 11.0});
+  EXPECT_FALSE(drive.await_feedback(0.02)) << "only states that were already queued: not fresh";
+  EXPECT_EQ(drive.state()[0].position_deg, 2.0) << "but they are taken, the latest last";
+  UdpDrive without(limits(), {0.0, 10.0}, 5, c.sink());
+  EXPECT_TRUE(without.await_feedback(0.0));
+  EXPECT_EQ(without.fault(), "");
+}
+
+TEST(UdpDriveFeedback, NoDriveStateForTheTimeoutIsAFaultThatClearsWhenItComesBack) {
+  Captured c;
+  FakeDrive fake;
+  UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback(0.05));
+  fake.report({0.0, 10.0});
+  drive.step(0.01);
+  for (int k = 0; k < 5; ++k) {
+    drive.step(0.01);
+    EXPECT_EQ(drive.fault(), "") << k << ": 10 to 50 ms without a state";
+  }
+  drive.step(0.01);
+  EXPECT_NE(drive.fault().find("no drive state from the drive for 0.060 s"), std::string::npos) << drive.fault();
+  fake.report({0.0, 10.0});
+  drive.step(0.01);
+  EXPECT_EQ(drive.fault(), "");
+}
+
+TEST(UdpDriveFeedback, ADriveFaultIsReportedWithItsReason) {
+  Captured c;
+  FakeDrive fake;
+  UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback());
+  fake.report({0.0, 10.0}, udp::kHoldingFlag | udp::kFaultFlag,
+              static_cast<std::uint16_t>(udp::DriveFault::kPositionLimit));
+  drive.step(0.01);
+  EXPECT_EQ(drive.fault(), "the drive reports FAULT position_limit (code 1)");
+  fake.report({0.0, 10.0});
+  drive.step(0.01);
+  EXPECT_EQ(drive.fault(), "") << "the drive's own word: it no longer faults";
+}
+
+TEST(UdpDriveFeedback, ARestartedDriveLatchesAFaultAndStaleOrMalformedStatesAreIgnored) {
+  Captured c;
+  FakeDrive fake;
+  UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback());
+  fake.report({4.0, 10.0});
+  fake.seq = 0;
+  fake.report({9.0, 10.0});              // same run, seq not ahead: stale
+  fake.queued.push_back(udp::encode(udp::DriveDatagram{}));  // a command, not a state
+  fake.queued.push_back({1, 2, 3});
+  drive.step(0.01);
+  EXPECT_EQ(drive.state()[0].position_deg, 4.0);
+  EXPECT_EQ(drive.feedback_counters().stale, 1u);
+  EXPECT_EQ(drive.feedback_counters().refused[static_cast<std::size_t>(udp::DecodeError::kBadKind)], 1u);
+  EXPECT_EQ(drive.feedback_counters().refused[static_cast<std::size_t>(udp::DecodeError::kTooShort)], 1u);
+  EXPECT_EQ(drive.fault(), "");
+  fake.stream_id = 901;
+  fake.report({0.0, 10.0});
+  drive.step(0.01);
+  EXPECT_NE(drive.fault().find("the drive restarted"), std::string::npos) << drive.fault();
+  for (int k = 0; k < 5; ++k) {
+    fake.report({0.0, 10.0});
+    drive.step(0.01);
+  }
+  EXPECT_NE(drive.fault().find("the drive restarted"), std::string::npos) << "latched for this bridge run";
+}
+
+TEST(UdpDriveFeedback, RejectsABadFeedbackConfiguration) {
+  Captured c;
+  FakeDrive fake;
+  EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), fake.feedback(0.0)), InputError);
+  EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), UdpDrive::Feedback{UdpDrive::Receive{}, 0.05}),
+               std::invalid_argument);
 }
 
 }  // namespace

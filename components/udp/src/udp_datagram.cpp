@@ -7,6 +7,8 @@ namespace rehab::components::udp {
 namespace {
 
 constexpr std::uint16_t kDriveFlags = kHoldFlag | kStopFlag;
+constexpr std::uint16_t kDriveStateFlags = kHoldingFlag | kWatchdogFlag | kFaultFlag | kNoCommandFlag;
+constexpr std::size_t kDriveStateSize = kHeaderSize + 8u * 4u + 16u;
 
 class ByteWriter final {
  public:
@@ -111,6 +113,18 @@ std::string_view to_string(DecodeError e) {
   return "unknown";
 }
 
+std::string_view to_string(DriveFault f) {
+  switch (f) {
+    case DriveFault::kNone:
+      return "none";
+    case DriveFault::kPositionLimit:
+      return "position_limit";
+    case DriveFault::kInjected:
+      return "injected";
+  }
+  return "unknown_code";
+}
+
 std::vector<std::uint8_t> encode(const SensorDatagram& d) {
   Header h;
   h.kind = Kind::kSensorSample;
@@ -140,6 +154,26 @@ std::vector<std::uint8_t> encode(const DriveDatagram& d) {
   write_header(w, h);
   for (double v : d.position_deg) w.f64(v);
   for (double v : d.velocity_deg_s) w.f64(v);
+  return w.take();
+}
+
+std::vector<std::uint8_t> encode(const DriveStateDatagram& d) {
+  Header h;
+  h.kind = Kind::kDriveState;
+  h.flags = d.flags;
+  h.stream_id = d.stream_id;
+  h.joint_mask = kLegMask;
+  h.joint_count = 2;
+  h.seq = d.seq;
+  h.time_ns = d.time_ns;
+  ByteWriter w(kDriveStateSize);
+  write_header(w, h);
+  for (double v : d.position_deg) w.f64(v);
+  for (double v : d.velocity_deg_s) w.f64(v);
+  w.uint(d.command_stream_id, 4);
+  w.uint(d.fault_code, 2);
+  w.uint(0, 2);
+  w.uint(d.command_seq, 8);
   return w.take();
 }
 
@@ -201,6 +235,45 @@ Decoded<DriveDatagram> decode_drive(const std::uint8_t* data, std::size_t size) 
       out.error = DecodeError::kBadValue;
       return out;
     }
+  return out;
+}
+
+Decoded<DriveStateDatagram> decode_drive_state(const std::uint8_t* data, std::size_t size) {
+  Decoded<DriveStateDatagram> out;
+  Header h;
+  out.error = read_header(data, size, Kind::kDriveState, h);
+  if (out.error != DecodeError::kNone) return out;
+  const bool holding_implied = (h.flags & (kWatchdogFlag | kFaultFlag)) != 0;
+  if ((h.flags & ~kDriveStateFlags) != 0 || (holding_implied && (h.flags & kHoldingFlag) == 0)) {
+    out.error = DecodeError::kBadFlags;
+    return out;
+  }
+  if (h.joint_mask != kLegMask) {
+    out.error = DecodeError::kBadJoints;
+    return out;
+  }
+  if (size != kDriveStateSize) {
+    out.error = DecodeError::kBadLength;
+    return out;
+  }
+  DriveStateDatagram& d = out.datagram;
+  d.stream_id = h.stream_id;
+  d.seq = h.seq;
+  d.time_ns = h.time_ns;
+  d.flags = h.flags;
+  const std::uint8_t* v = data + kHeaderSize;
+  d.position_deg = {read_f64(v), read_f64(v + 8)};
+  d.velocity_deg_s = {read_f64(v + 16), read_f64(v + 24)};
+  d.command_stream_id = static_cast<std::uint32_t>(read_uint(v + 32, 4));
+  d.fault_code = static_cast<std::uint16_t>(read_uint(v + 36, 2));
+  d.command_seq = read_uint(v + 40, 8);
+  bool ok = read_uint(v + 38, 2) == 0;
+  for (std::size_t j = 0; j < 2; ++j)
+    ok = ok && std::isfinite(d.position_deg[j]) && std::isfinite(d.velocity_deg_s[j]);
+  // FAULT exactly with a reason; no command echo before the first command.
+  ok = ok && ((d.flags & kFaultFlag) != 0) == (d.fault_code != 0);
+  ok = ok && ((d.flags & kNoCommandFlag) == 0 || (d.command_stream_id == 0 && d.command_seq == 0));
+  if (!ok) out.error = DecodeError::kBadValue;
   return out;
 }
 

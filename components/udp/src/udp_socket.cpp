@@ -97,7 +97,15 @@ int UdpSocket::receive_buffer_bytes() const {
 }
 
 std::optional<std::size_t> UdpSocket::receive(std::uint8_t* buffer, std::size_t capacity) {
-  const ssize_t n = ::recv(fd_, buffer, capacity, 0);
+  return receive_with(buffer, capacity, 0);
+}
+
+std::optional<std::size_t> UdpSocket::receive_now(std::uint8_t* buffer, std::size_t capacity) {
+  return receive_with(buffer, capacity, MSG_DONTWAIT);
+}
+
+std::optional<std::size_t> UdpSocket::receive_with(std::uint8_t* buffer, std::size_t capacity, int flags) {
+  const ssize_t n = ::recv(fd_, buffer, capacity, flags);
   if (n < 0) {
     if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return std::nullopt;
     // A datagram to a closed port on a previous send can surface as ECONNREFUSED; nothing was received.

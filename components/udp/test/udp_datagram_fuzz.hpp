@@ -1,4 +1,4 @@
-// The fuzz body of the UDP datagram decoders, shared by the unit test (random and mutated bytes) and the
+// The fuzz body of the UDP datagram decoders (sensor sample, drive command, drive state), shared by the unit test (random and mutated bytes) and the
 // libFuzzer target (udp_datagram_fuzz.cpp, CMake option REHAB_FUZZ with clang):
 //   any bytes decode to a datagram or an error, without a crash or a read past the end (ASan, libFuzzer),
 //   and whatever decodes re-encodes to the very same bytes (no field is silently dropped or altered).
@@ -20,7 +20,9 @@ inline int fuzz_decode(const std::uint8_t* data, std::size_t size) {
   if (s && !same(encode(s.datagram))) std::abort();
   const Decoded<DriveDatagram> d = decode_drive(data, size);
   if (d && !same(encode(d.datagram))) std::abort();
-  if (s && d) std::abort();  // the kind byte tells them apart
+  const Decoded<DriveStateDatagram> f = decode_drive_state(data, size);
+  if (f && !same(encode(f.datagram))) std::abort();
+  if (int(bool(s)) + int(bool(d)) + int(bool(f)) > 1) std::abort();  // the kind byte tells them apart
   return 0;
 }
 

@@ -36,6 +36,20 @@ DriveDatagram drive() {
   return d;
 }
 
+DriveStateDatagram drive_state() {
+  DriveStateDatagram d;
+  d.stream_id = 0xa1b2c3d4u;
+  d.seq = 7;
+  d.time_ns = 5000000;
+  d.flags = kHoldingFlag | kFaultFlag;
+  d.position_deg = {61.5, -2.25};
+  d.velocity_deg_s = {3.0, -0.5};
+  d.command_stream_id = 9;
+  d.command_seq = 41;
+  d.fault_code = static_cast<std::uint16_t>(DriveFault::kPositionLimit);
+  return d;
+}
+
 std::uint64_t bits(double v) {
   std::uint64_t b = 0;
   std::memcpy(&b, &v, sizeof b);
@@ -77,6 +91,83 @@ TEST(UdpDatagram, DriveBytesAreTheDocumentedLayout) {
   std::uint64_t knee = 0;
   for (int i = 0; i < 8; ++i) knee |= static_cast<std::uint64_t>(b[40 + i]) << (8 * i);
   EXPECT_EQ(knee, bits(60.0));  // positions first (hip, knee), then velocities
+}
+
+TEST(UdpDatagram, DriveStateBytesAreTheDocumentedLayout) {
+  const std::vector<std::uint8_t> b = encode(drive_state());
+  ASSERT_EQ(b.size(), 80u);
+  EXPECT_EQ(b[5], 3);     // kind: drive state
+  EXPECT_EQ(b[6], 0x05);  // flags: HOLDING | FAULT
+  EXPECT_EQ(b[12], 0x0c);
+  EXPECT_EQ(b[13], 2);
+  std::uint64_t hip_velocity = 0;
+  for (int i = 0; i < 8; ++i) hip_velocity |= static_cast<std::uint64_t>(b[48 + i]) << (8 * i);
+  EXPECT_EQ(hip_velocity, bits(3.0));
+  const std::vector<std::uint8_t> tail = {9, 0, 0, 0, 1, 0, 0, 0, 41, 0, 0, 0, 0, 0, 0, 0};
+  EXPECT_EQ(std::vector<std::uint8_t>(b.begin() + 64, b.end()), tail);  // echo stream, fault, 0, echo seq
+  EXPECT_EQ(to_string(DriveFault::kPositionLimit), "position_limit");
+  EXPECT_EQ(to_string(static_cast<DriveFault>(77)), "unknown_code");
+}
+
+TEST(UdpDatagram, DriveStateRoundTripsAndKeepsUnknownFaultCodes) {
+  DriveStateDatagram s = drive_state();
+  s.fault_code = 77;
+  const auto b = encode(s);
+  const auto d = decode_drive_state(b.data(), b.size());
+  ASSERT_TRUE(d) << to_string(d.error);
+  EXPECT_EQ(d.datagram.stream_id, s.stream_id);
+  EXPECT_EQ(d.datagram.seq, 7u);
+  EXPECT_EQ(d.datagram.time_ns, 5000000);
+  EXPECT_EQ(d.datagram.flags, s.flags);
+  EXPECT_EQ(d.datagram.position_deg, s.position_deg);
+  EXPECT_EQ(d.datagram.velocity_deg_s, s.velocity_deg_s);
+  EXPECT_EQ(d.datagram.command_stream_id, 9u);
+  EXPECT_EQ(d.datagram.command_seq, 41u);
+  EXPECT_EQ(d.datagram.fault_code, 77);
+}
+
+DecodeError state_error(std::vector<std::uint8_t> b) { return decode_drive_state(b.data(), b.size()).error; }
+
+TEST(UdpDatagram, DriveStateRefusalsKeepTheKindsApart) {
+  const auto good = encode(drive_state());
+  EXPECT_EQ(state_error(encode(drive())), DecodeError::kBadKind);  // a command is not a state
+  EXPECT_EQ(decode_drive(good.data(), good.size()).error, DecodeError::kBadKind);
+  EXPECT_EQ(decode_sensor(good.data(), good.size()).error, DecodeError::kBadKind);
+  auto b = good;
+  b[4] = 2;
+  EXPECT_EQ(state_error(b), DecodeError::kBadVersion);
+  b = good;
+  b[6] = 0x10;  // undefined flag
+  EXPECT_EQ(state_error(b), DecodeError::kBadFlags);
+  b = good;
+  b[6] = kFaultFlag;  // FAULT without HOLDING
+  EXPECT_EQ(state_error(b), DecodeError::kBadFlags);
+  b = good;
+  b[6] = kWatchdogFlag;  // WATCHDOG without HOLDING
+  EXPECT_EQ(state_error(b), DecodeError::kBadFlags);
+  b = good;
+  b[12] = kArmMask;
+  b[13] = 2;
+  EXPECT_EQ(state_error(b), DecodeError::kBadJoints);
+  b = good;
+  b.pop_back();
+  EXPECT_EQ(state_error(b), DecodeError::kBadLength);
+  EXPECT_EQ(state_error({good.begin(), good.begin() + 64}), DecodeError::kBadLength);  // a command's size
+  DriveStateDatagram s = drive_state();
+  s.position_deg[0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(state_error(encode(s)), DecodeError::kBadValue);
+  s = drive_state();
+  s.fault_code = 0;  // FAULT without a reason
+  EXPECT_EQ(state_error(encode(s)), DecodeError::kBadValue);
+  s = drive_state();
+  s.flags = kHoldingFlag;  // a reason without FAULT
+  EXPECT_EQ(state_error(encode(s)), DecodeError::kBadValue);
+  s = drive_state();
+  s.flags |= kNoCommandFlag;  // an echo although no command was applied
+  EXPECT_EQ(state_error(encode(s)), DecodeError::kBadValue);
+  b = good;
+  b[70] = 1;  // reserved after the fault code
+  EXPECT_EQ(state_error(b), DecodeError::kBadValue);
 }
 
 TEST(UdpDatagram, RoundTripsKeepEveryFieldAndNaNBits) {
@@ -155,13 +246,13 @@ TEST(UdpDatagram, ArbitraryBytesNeverCrashAndWhatDecodesRoundTrips) {
   std::mt19937_64 rng(20261214);
   std::uniform_int_distribution<int> byte(0, 255);
   std::size_t decoded = 0;
-  for (int i = 0; i < 20000; ++i) {  // random lengths around the valid sizes, random content
+  for (int i = 0; i < 20000; ++i) {  // random lengths around the valid sizes (48, 64, 80), random content
     std::vector<std::uint8_t> b(static_cast<std::size_t>(rng() % 100));
     for (auto& x : b) x = static_cast<std::uint8_t>(byte(rng));
     ASSERT_EQ(fuzz_decode(b.data(), b.size()), 0);
   }
   const std::vector<std::vector<std::uint8_t>> seeds = {encode(sensor(false)), encode(sensor(true)),
-                                                        encode(drive())};
+                                                        encode(drive()), encode(drive_state())};
   for (int i = 0; i < 60000; ++i) {  // valid datagrams with a few bytes changed, cut or grown
     std::vector<std::uint8_t> b = seeds[static_cast<std::size_t>(i) % seeds.size()];
     const int edits = 1 + static_cast<int>(rng() % 3);
@@ -182,7 +273,8 @@ TEST(UdpDatagram, ArbitraryBytesNeverCrashAndWhatDecodesRoundTrips) {
     }
     ASSERT_EQ(fuzz_decode(b.data(), b.size()), 0);
     decoded += static_cast<bool>(decode_sensor(b.data(), b.size())) ||
-               static_cast<bool>(decode_drive(b.data(), b.size()));
+               static_cast<bool>(decode_drive(b.data(), b.size())) ||
+               static_cast<bool>(decode_drive_state(b.data(), b.size()));
   }
   EXPECT_GT(decoded, 1000u);  // the mutations also reach the decoders' accepting paths
 }

@@ -5,6 +5,7 @@
 //   std::uint16_t port = rx.local_port();
 //   std::vector<std::uint8_t> buf(UdpSocket::kMaxDatagramBytes);              // allocated once, reused
 //   if (auto n = rx.receive(buf.data(), buf.size())) { ... first *n bytes ... }  // nullopt: timed out
+//   while (auto n = rx.receive_now(buf.data(), buf.size())) { ... }            // never waits
 //   auto tx = rehab::components::UdpSocket::sender("127.0.0.1", port);
 //   bool sent = tx.send(bytes);                                        // false: counted by the caller
 //
@@ -44,12 +45,15 @@ class UdpSocket final {
   // timeout or interruption. A datagram longer than capacity is cut to it (use kMaxDatagramBytes: never).
   // No allocation. Other failures throw std::runtime_error.
   std::optional<std::size_t> receive(std::uint8_t* buffer, std::size_t capacity);
+  // As receive(), without waiting: nullopt at once when no datagram is queued (a control loop's poll).
+  std::optional<std::size_t> receive_now(std::uint8_t* buffer, std::size_t capacity);
   // One datagram to the sender's destination; false when the kernel refused it.
   bool send(const std::vector<std::uint8_t>& bytes);
   std::string describe() const { return describe_; }  // "127.0.0.1:7311"
 
  private:
   UdpSocket(int fd, std::string describe) : fd_(fd), describe_(std::move(describe)) {}
+  std::optional<std::size_t> receive_with(std::uint8_t* buffer, std::size_t capacity, int flags);
   int fd_ = -1;
   std::string describe_;
 };
