@@ -20,6 +20,7 @@
 #include <cmath>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 #include <tuple>
@@ -120,13 +121,17 @@ class ActuatorBridge final : public Component {
                                                   "_deg is outside the joint limits of " + limits_file_);
     drive_address_ = p.get_string("udp.drive_address", "127.0.0.1");
     drive_port_ = static_cast<std::uint16_t>(p.get_int("udp.drive_port", 7312, 1, 65535));
+    feedback_address_ = p.get_string("udp.feedback_address", "127.0.0.1");
+    feedback_port_ = static_cast<std::uint16_t>(p.get_int("udp.feedback_port", 7313, 0, 65535));
+    feedback_timeout_s_ = p.get_double("udp.feedback_timeout_s", 0.05, 1e-3, 10.0);
+    feedback_wait_s_ = p.get_double("udp.feedback_wait_s", 1.0, 0.0, 60.0);
     // Up for the node's whole life, not only while configured: an E-stop is confirmed in every state.
     safety_writer_ = std::make_unique<SafetyWriter>(node_.participant(), topics::kActuatorSafety);
   }
 
   void on_configure() override {
     std::unique_ptr<ActuatorBackend> backend;
-    std::unique_ptr<UdpSocket> socket;
+    std::unique_ptr<UdpSocket> socket, feedback_socket;
     UdpDrive* drive = nullptr;
     if (backend_name_ == "udp") {
       try {
@@ -139,8 +144,22 @@ class ActuatorBridge final : public Component {
           static_cast<std::uint64_t>(getpid()) * 2654435761u ^
           static_cast<std::uint64_t>(std::chrono::system_clock::now().time_since_epoch().count()));
       UdpSocket* out = socket.get();
-      auto d = std::make_unique<UdpDrive>(limits_, initial_, stream_id,
-                                          [out](const std::vector<std::uint8_t>& b) { return out->send(b); });
+      // The drive's measured state comes back on its own port (udp.feedback_port 0: none, the state is the
+      // command).
+      std::optional<UdpDrive::Feedback> feedback;
+      if (feedback_port_ != 0) {
+        try {
+          feedback_socket = std::make_unique<UdpSocket>(UdpSocket::bind(feedback_address_, feedback_port_, 0.01));
+        } catch (const InputError& e) {
+          throw InputError(std::string("parameters udp.feedback_address, udp.feedback_port: ") + e.what());
+        }
+        UdpSocket* in = feedback_socket.get();
+        feedback = UdpDrive::Feedback{
+            [in](std::uint8_t* b, std::size_t n) { return in->receive_now(b, n); }, feedback_timeout_s_};
+      }
+      auto d = std::make_unique<UdpDrive>(
+          limits_, initial_, stream_id, [out](const std::vector<std::uint8_t>& b) { return out->send(b); },
+          std::move(feedback));
       drive = d.get();
       backend = std::move(d);
     } else {
@@ -170,17 +189,27 @@ class ActuatorBridge final : public Component {
         [this](sensor_msgs::msg::JointState&& m) { node_.post([this, m = std::move(m)] { on_setpoint(m); }); },
         std::move(status));
     socket_ = std::move(socket);
+    feedback_socket_ = std::move(feedback_socket);
     drive_ = drive;
     backend_ = std::move(backend);
     envelope_ = std::move(envelope);
     if (drive_)
       std::cerr << "rehab-actuator-bridge: UDP drive backend, commands to " << socket_->describe() << " at "
-                << rate_hz_ << " Hz\n";
+                << rate_hz_ << " Hz, "
+                << (feedback_socket_ ? "drive states on " + feedback_socket_->describe()
+                                     : std::string("no drive feedback (udp.feedback_port 0): the state is the command"))
+                << "\n";
     state_ = std::move(state);
     setpoints_ = std::move(setpoints);
   }
 
   void on_activate() override {
+    // A UDP drive's posture is its latest drive state: one taken now, not one from before.
+    if (drive_ && !drive_->await_feedback(feedback_wait_s_))
+      throw std::runtime_error("no drive state from the drive on " + feedback_socket_->describe() + " within " +
+                               std::to_string(feedback_wait_s_) +
+                               " s (udp.feedback_wait_s): is it running and sending to this port? Not activated: "
+                               "the soft start needs the measured posture");
     // The soft start begins where the joints are measured, at rest: never a reset of the joint state.
     const JointVector posture = positions(backend_->state());
     if (!envelope_->reset(posture))
@@ -217,6 +246,7 @@ class ActuatorBridge final : public Component {
     drive_ = nullptr;
     backend_.reset();
     socket_.reset();
+    feedback_socket_.reset();
   }
 
   bool on_command(std::uint8_t command) override {
@@ -271,6 +301,29 @@ class ActuatorBridge final : public Component {
       d.add("drive_datagrams_sent", drive_->datagrams_sent());
       d.add("drive_send_failures", drive_->send_failures());
       if (drive_->send_failures() > 0) d.raise(1, "datagrams to the drive failed (nothing listening?)");
+      if (drive_->has_feedback()) {
+        const UdpDriveFeedbackCounters& f = drive_->feedback_counters();
+        d.add("drive_feedback_from", feedback_socket_->describe());
+        d.add("drive_states", f.received);
+        d.add("drive_states_stale", f.stale);
+        std::uint64_t malformed = 0;
+        for (std::size_t e = 1; e < f.refused.size(); ++e) {
+          if (f.refused[e] == 0) continue;
+          malformed += f.refused[e];
+          d.add("drive_states_malformed_" + std::string(udp::to_string(static_cast<udp::DecodeError>(e))),
+                f.refused[e]);
+        }
+        if (malformed > 0) d.raise(1, "malformed datagrams on the drive feedback port");
+        d.add("drive_command_lag", drive_->command_lag());
+        if (const auto& s = drive_->last_drive_state()) {
+          d.add("drive_holding", std::string(s->flags & udp::kHoldingFlag ? "true" : "false"));
+          d.add("drive_watchdog", std::string(s->flags & udp::kWatchdogFlag ? "true" : "false"));
+        }
+        if (!drive_->fault().empty()) d.raise(2, "drive: " + drive_->fault());
+      } else {
+        d.add("drive_feedback_from", std::string("none"));
+        d.raise(1, "no drive feedback (udp.feedback_port 0): the published joint state is the command");
+      }
     }
     if (backend_) {
       d.add("hip_deg", std::to_string(backend_->state()[0].position_deg));
@@ -416,8 +469,12 @@ class ActuatorBridge final : public Component {
   std::string backend_name_ = "sim";
   std::string drive_address_;
   std::uint16_t drive_port_ = 7312;
+  std::string feedback_address_;
+  std::uint16_t feedback_port_ = 7313;
+  double feedback_timeout_s_ = 0.05, feedback_wait_s_ = 1.0;
 
   std::unique_ptr<UdpSocket> socket_;
+  std::unique_ptr<UdpSocket> feedback_socket_;  // the drive's states, when udp.feedback_port is not 0
   UdpDrive* drive_ = nullptr;                 // the backend, when it is the UDP drive (its own counters)
   std::unique_ptr<ActuatorBackend> backend_;  // the backend: ActuatorSim or UdpDrive
   std::unique_ptr<safety::MotionEnvelope> envelope_;

@@ -20,14 +20,14 @@ target_compile_definitions(rehab_bag_dds_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper)
 
-# The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge
-# (domains 50-69).
+# The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge, and
+# the bridge with the reference drive rehab-drive-sim (domains 50-69).
 rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 SOURCES udp_test.cpp
                LIBS rehab::components_runtime rehab::io rehab_udp_datagram rehab_udp_socket
-                    rehab_sample_validator rehab_actuator_sim)
+                    rehab_sample_validator rehab_actuator_sim rehab::safety)
 target_compile_definitions(rehab_dds_udp_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge)
+add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge rehab-drive-sim)
 
 # The wire format against a second DDS vendor, Eclipse Cyclone DDS (domains 70-79; tests/interop/).
 if(REHAB_BUILD_INTEROP)

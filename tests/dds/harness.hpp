@@ -8,7 +8,7 @@
 //   0-9      left to users and tools/rig demo (9)
 //   10-29    pipeline_test.cpp        (10 + pid % 20)
 //   30-49    bag_test.cpp             (record/play 30 + pid % 10, refusals 40 + pid % 10)
-//   50-69    udp_test.cpp             (sensor 50 + pid % 10, drive 60 + pid % 10)
+//   50-69    udp_test.cpp             (sensor 50 + pid % 10, drive 60 + pid % 5, drive sim 65 + pid % 5)
 //   70-79    cyclone_interop_test.cpp (70 + pid % 10)
 //   80-89    calibration_test.cpp     (80 + pid % 10)
 //   90-94    rig_tools_test.cpp       (fixed per test)

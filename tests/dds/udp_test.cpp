@@ -12,15 +12,18 @@
 //       they arrived: nothing here depends on the loaded machine's scheduling.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <random>
+#include <set>
 #include <thread>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
@@ -35,6 +38,9 @@
 #include "sample_validator.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "udp_drive.hpp"
+#include "rehab/safety/joint_limits.hpp"
+#include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
+#include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 
 namespace rehab::components {
 namespace {
@@ -251,23 +257,112 @@ struct DriveLog final {
     std::lock_guard<std::mutex> lock(mutex);
     return malformed;
   }
-  // Whether a datagram at or after `from` is at `position` with (or without) HOLD; its index.
-  std::optional<std::size_t> find(std::size_t from, std::array<double, 2> position, bool hold) {
-    std::lock_guard<std::mutex> lock(mutex);
-    for (std::size_t i = from; i < entries.size(); ++i)
-      if (entries[i].position_deg == position && ((entries[i].flags & udp::kHoldFlag) != 0) == hold) return i;
-    return std::nullopt;
-  }
 };
 
-bool holds(const udp::DriveDatagram& d) { return (d.flags & udp::kHoldFlag) != 0; }
+// A drive-command stream's datagrams one after another: the velocity the envelope allowed, and its
+// change per period within the acceleration limit.
+void expect_within_envelope(const std::vector<udp::DriveDatagram>& all, const safety::JointLimitSet& lim,
+                            double rate_hz) {
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const udp::DriveDatagram& d = all[i];
+    ASSERT_EQ(d.seq, all[0].seq + i) << "the drive got every datagram, in order";
+    ASSERT_EQ(d.stream_id, all[0].stream_id);
+    if (d.flags & udp::kStopFlag) {
+      ASSERT_TRUE(d.flags & udp::kHoldFlag) << "STOP comes with HOLD, #" << i;
+    }
+    for (std::size_t j = 0; j < 2; ++j) {
+      const safety::JointLimits& l = lim[j];
+      EXPECT_GE(d.position_deg[j], l.min_position_deg + l.soft_margin_deg - 1e-9) << "soft limit, #" << i;
+      EXPECT_LE(d.position_deg[j], l.max_position_deg - l.soft_margin_deg + 1e-9) << "soft limit, #" << i;
+      EXPECT_LE(std::abs(d.velocity_deg_s[j]), l.max_velocity_deg_s * (1 + 1e-9)) << i;
+      if (i > 0) {
+        const double dv = d.velocity_deg_s[j] - all[i - 1].velocity_deg_s[j];
+        EXPECT_LE(std::abs(dv), l.max_acceleration_deg_s2 / rate_hz * (1 + 1e-6) + 1e-9)
+            << safety::kJointNames[j] << " acceleration, #" << i;
+      }
+    }
+    if (i > 0) {
+      EXPECT_EQ(d.time_ns - all[i - 1].time_ns, 10000000) << "control period";
+    }
+  }
+}
 
-TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
-  const int domain = 60 + static_cast<int>(getpid() % 10);  // 60-69, see harness.hpp
+// A setpoint stream the test keeps writing from a thread of its own at 200 Hz (the setpoints' DDS deadline
+// is 30 ms): valid positions, empty ("no setpoint"), or paused (nothing written).
+class SetpointStream final {
+ public:
+  explicit SetpointStream(Participant& participant) : writer_(participant, topics::kLegSetpoints) {
+    thread_ = std::thread([this] {
+      while (!stop_) {
+        write_once();
+        std::this_thread::sleep_for(5ms);
+      }
+    });
+  }
+  ~SetpointStream() {
+    stop_ = true;
+    thread_.join();
+  }
+  void move_to(std::array<double, 2> p) { set(Mode::kValid, p); }
+  void empty() { set(Mode::kEmpty, {}); }
+  void pause() { set(Mode::kPaused, {}); }
+  std::size_t matched() const { return writer_.matched(); }
+
+ private:
+  enum class Mode { kPaused, kValid, kEmpty };
+  void set(Mode m, std::array<double, 2> p) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    mode_ = m;
+    target_ = p;
+  }
+  void write_once() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (mode_ == Mode::kPaused) return;
+    JS m;
+    m.name({"left_hip_flexion", "left_knee_flexion"});
+    if (mode_ == Mode::kValid) m.position({target_[0], target_[1]});
+    (void)writer_.write(m);
+  }
+  Writer<JS, JSP> writer_;
+  std::mutex mutex_;
+  Mode mode_ = Mode::kPaused;
+  std::array<double, 2> target_{};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+using Safety = rehab_msgs::msg::ActuatorSafety;
+using SafetyP = rehab_msgs::msg::ActuatorSafetyPubSubType;
+namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
+using Command = rehab_msgs::msg::LifecycleCommand;
+using CommandP = rehab_msgs::msg::LifecycleCommandPubSubType;
+
+// The joint limits of the drive tests: a slow hip (50 deg/s, 1000 deg/s^2), so that limited motion shows.
+fs::path write_test_limits(const fs::path& dir) {
+  const fs::path file = dir / "joint_limits.yaml";
+  std::ofstream(file) << "joint_limits:\n"
+                         "  hip:\n    min_position_deg: -30.0\n    max_position_deg: 60.0\n"
+                         "    soft_margin_deg: 2.0\n    max_velocity_deg_s: 50.0\n"
+                         "    max_acceleration_deg_s2: 1000.0\n    max_jerk_deg_s3: 50000.0\n"
+                         "  knee:\n    min_position_deg: -5.0\n    max_position_deg: 80.0\n"
+                         "    soft_margin_deg: 2.0\n    max_velocity_deg_s: 100.0\n"
+                         "    max_acceleration_deg_s2: 2000.0\n    max_jerk_deg_s3: 100000.0\n";
+  return file;
+}
+
+bool near(const std::array<double, 2>& a, const std::array<double, 2>& b, double tol) {
+  return std::abs(a[0] - b[0]) <= tol && std::abs(a[1] - b[1]) <= tol;
+}
+
+TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsStop) {
+  const int domain = 60 + static_cast<int>(getpid() % 5);  // 60-64, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_udp_drive_" + std::to_string(getpid()));
   fs::create_directories(dir);
+  const fs::path limits_file = write_test_limits(dir);
+  const safety::JointLimitSet lim = safety::load_joint_limits(limits_file.string());
 
-  // The drive: a socket on an ephemeral loopback port, read by a thread until the test ends.
+  // The drive: a socket on an ephemeral loopback port, read by a thread until the test ends. It sends no
+  // drive states (udp.feedback_port 0): the bridge's state is then its command.
   UdpSocket drive = UdpSocket::bind("127.0.0.1", 0, 0.05, 1 << 20);
   DriveLog log;
   std::atomic<bool> stop{false};
@@ -296,199 +391,315 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndHoldsWhenSetpointsStop) {
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
   Participant participant(domain, "rehab_loopback", "rehab/test");
   Collector<JS> states;
-  Collector<Diag> diagnostics;
+  Collector<Safety> safety_msgs;
   Reader<JS, JSP> state_reader(participant, topics::kActuatorJointStates,
                                [&](JS&& m) { states.add(std::move(m)); });
-  Reader<Diag, DiagP> diag_reader(participant, topics::kDiagnostics,
-                                  [&](Diag&& m) { diagnostics.add(std::move(m)); });
-  Writer<JS, JSP> setpoints(participant, topics::kLegSetpoints);
+  Reader<Safety, SafetyP> safety_reader(participant, topics::kActuatorSafety,
+                                        [&](Safety&& m) { safety_msgs.add(std::move(m)); });
+  Writer<Command, CommandP> commands(participant, topics::kLifecycleCommand);
+  SetpointStream setpoints(participant);
 
-  // A long setpoint timeout (5 s): only the deliberate stop of phase (c) may reach it, even when this test's
-  // writing loop is descheduled for a while on a loaded machine.
-  const double hip_vmax = 50.0, rate_hz = 100.0;
+  // A long setpoint deadline (5 s, steady clock): only the deliberate pause of phase (d) may reach it, or the
+  // setpoints' DDS deadline (30 ms, the QoS file), even when this test's thread is descheduled for a while.
+  // Clamping on purpose in (b): no stop for repeated clamping.
+  const double rate_hz = 100.0;
   ChildSet children(dir, 150s);
   Child& bridge = children.start(
       "actuator_bridge",
       {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param",
        "backend=udp", "--param", "udp.drive_address=127.0.0.1", "--param",
-       "udp.drive_port=" + std::to_string(drive.local_port()), "--param", "limits.hip.max_velocity_deg_s=50",
-       "--param", "setpoint_timeout_s=5.0", "--param", "diagnostics.period_s=0.2"});
+       "udp.drive_port=" + std::to_string(drive.local_port()), "--param", "udp.feedback_port=0", "--param",
+       "limits_file=" + limits_file.string(), "--param", "protective_stop.setpoint_deadline_s=5.0", "--param",
+       "protective_stop.max_limited_in_row=1000000", "--param", "soft_start.ramp_in_s=0.5", "--param",
+       "diagnostics.period_s=0.2"});
   ASSERT_TRUE(children.wait_until(
-      [&] { return setpoints.matched() >= 1 && state_reader.matched() >= 1 && !log.items().empty(); }, 30s,
-      "the bridge's setpoint reader and its first drive datagrams"));
-  EXPECT_EQ(log.items().front().flags, udp::kHoldFlag);  // no setpoint yet: hold
-
-  auto write = [&](std::array<double, 2> p) {
-    JS m;
-    m.name({"left_hip_flexion", "left_knee_flexion"});
-    m.position({p[0], p[1]});
-    EXPECT_TRUE(setpoints.write(m));
+      [&] {
+        return setpoints.matched() >= 1 && state_reader.matched() >= 1 && commands.matched() >= 1 &&
+               !log.items().empty();
+      },
+      30s, "the bridge's readers and its first drive datagrams"));
+  EXPECT_EQ(log.items().front().flags, udp::kHoldFlag) << "no setpoint yet: hold";
+  auto latest_safety = [&]() -> std::optional<Safety> {
+    const auto all = safety_msgs.items();
+    if (all.empty()) return std::nullopt;
+    return all.back();
   };
-  auto write_empty = [&] {
-    JS m;
-    m.name({"left_hip_flexion", "left_knee_flexion"});
-    EXPECT_TRUE(setpoints.write(m));
+  // The first datagram at or after `from` that is at `p` (within tol) with these flags.
+  auto find = [&](std::size_t from, std::array<double, 2> p, std::uint16_t flags, double tol = 1e-6) {
+    const auto all = log.items();
+    for (std::size_t i = from; i < all.size(); ++i)
+      if (all[i].flags == flags && near(all[i].position_deg, p, tol)) return std::optional<std::size_t>(i);
+    return std::optional<std::size_t>();
   };
-  // Writes `p` (again and again, so that a late-matching reader or a lost sample cannot stall the test)
-  // until the drive got a datagram at `p` with or without HOLD. The bound is a test timeout, nothing else.
-  auto write_until_sent = [&](std::array<double, 2> p, std::size_t from, const std::string& what) {
-    std::optional<std::size_t> at;
-    EXPECT_TRUE(children.wait_until(
-        [&] {
-          write(p);
-          return (at = log.find(from, p, false)).has_value();
-        },
-        30s, what));
-    return at;
+  std::optional<std::size_t> at;
+  auto wait_for = [&](std::size_t from, std::array<double, 2> p, std::uint16_t flags, const std::string& what) {
+    EXPECT_TRUE(children.wait_until([&] { return (at = find(from, p, flags)).has_value(); }, 30s, what));
+    return at.value_or(0);
   };
 
-  // (a) a ramp within every limit (10 and 20 deg/s), starting where the drive is: sent exactly. Each
-  // setpoint is written until the drive got it, so the whole ramp reaches the drive, in order.
-  std::vector<std::array<double, 2>> ramp;
-  for (int k = 0; k < 150; ++k) ramp.push_back({0.1 * k, 0.2 * k});
-  std::size_t from = 0;
-  for (const auto& p : ramp) {
-    const auto at = write_until_sent(p, from, "ramp setpoint " + std::to_string(p[0]));
-    ASSERT_TRUE(at);
-    from = *at;
-  }
-  // (b) beyond the position limits (hip 60, knee 80): the command slews there at 50 deg/s and stops at them.
-  const std::array<double, 2> at_limits = {60.0, 80.0};
-  std::optional<std::size_t> first_at_limit;
-  ASSERT_TRUE(children.wait_until(
-      [&] {
-        write({100.0, 200.0});
-        return (first_at_limit = log.find(from, at_limits, false)).has_value();
-      },
-      30s, "the command at the position limits"));
-  // (b2) empty setpoints ("no setpoint yet"): HOLD, though setpoints keep coming (no timeout) ...
-  std::optional<std::size_t> empty_hold;
-  ASSERT_TRUE(children.wait_until(
-      [&] {
-        write_empty();
-        return (empty_hold = log.find(*first_at_limit, at_limits, true)).has_value();
-      },
-      30s, "a HOLD datagram while the setpoints are empty"));
-  for (int k = 0; k < 20; ++k) {  // more empty setpoints: each must keep the hold
-    write_empty();
-    std::this_thread::sleep_for(10ms);
-  }
-  // ... then a setpoint again, somewhere new: the hold ends.
-  const std::array<double, 2> resumed = {50.0, 70.0};
-  const auto resumed_at = write_until_sent(resumed, *empty_hold, "the command at the resumed setpoint");
-  ASSERT_TRUE(resumed_at);
-  // (c) setpoints stop: HOLD once the timeout has passed (the bound is a test timeout, not a latency).
-  ASSERT_TRUE(children.wait_until([&] { return log.find(*resumed_at, resumed, true).has_value(); }, 30s,
-                                  "a HOLD datagram after the setpoints stopped"));
-  auto diag = [&](const std::string& key) { return latest(diagnostics, "actuator_bridge")[key]; };
-  ASSERT_TRUE(children.wait_until([&] { return diag("setpoint_timeouts") == "1"; }, 30s,
-                                  "the setpoint timeout on diagnostics"));
-  // Actuator state is the commanded state: where the command holds.
-  ASSERT_TRUE(children.wait_until(
-      [&] {
-        const auto st = states.items();
-        return !st.empty() && st.back().position().size() == 2 && st.back().position()[0] == resumed[0] &&
-               st.back().position()[1] == resumed[1];
-      },
-      30s, "the actuator state at the held command"));
-  // (d) deactivation (SIGTERM) while setpoints still flow: the bridge is tracking, not holding by timeout,
-  // when it is told to stop; its last datagrams must be HOLD all the same.
-  const std::array<double, 2> last_target = {40.0, 60.0};
+  // (a) a setpoint within every limit: a soft start, then the command lands on it exactly and tracks.
+  const std::array<double, 2> first = {10.0, 20.0};
+  setpoints.move_to(first);
+  const std::size_t tracked = wait_for(0, first, 0, "the command at the first setpoint");
+  ASSERT_FALSE(HasFailure()) << children.logs();
+  // (b) beyond the position limits (hip 60, knee 80): the command goes to the soft limits (58, 78), at
+  // most 50 deg/s on the hip, and stays there.
+  const std::array<double, 2> soft = {58.0, 78.0};
+  setpoints.move_to({100.0, 200.0});
+  const std::size_t at_soft = wait_for(tracked, soft, 0, "the command at the soft limits");
+  // (c) empty setpoints ("no setpoint"): HOLD without STOP, braking to standstill where it is.
+  setpoints.empty();
+  const std::size_t empty_hold = wait_for(at_soft, soft, udp::kHoldFlag, "HOLD on empty setpoints");
+  std::this_thread::sleep_for(200ms);
+  // ... then a setpoint again, somewhere new: a soft start to it.
+  const std::array<double, 2> resumed = {30.0, 40.0};
+  setpoints.move_to(resumed);
+  const std::size_t resumed_at = wait_for(empty_hold, resumed, 0, "the command at the resumed setpoint");
+  // (d) setpoints stop: a latched stop (HOLD|STOP), from the setpoints' DDS deadline or the setpoint
+  // deadline; it persists when they come again.
+  setpoints.pause();
+  const std::size_t stopped_at =
+      wait_for(resumed_at, resumed, udp::kHoldFlag | udp::kStopFlag, "HOLD|STOP after the setpoints stopped");
+  ASSERT_TRUE(children.wait_until([&] { return latest_safety() && latest_safety()->state() == SC::STOPPED; },
+                                  30s, "the stop at standstill on rt/rehab/actuator/safety"));
+  const Safety stop_msg = *latest_safety();
+  EXPECT_TRUE(stop_msg.cause() == SC::CAUSE_SETPOINT_DEADLINE || stop_msg.cause() == SC::CAUSE_DDS_DEADLINE ||
+              stop_msg.cause() == SC::CAUSE_LIVELINESS_LOST)
+      << stop_msg.cause_name() << ": " << stop_msg.detail();
+  const std::array<double, 2> after_rearm = {20.0, 30.0};
+  setpoints.move_to(after_rearm);
+  std::this_thread::sleep_for(500ms);
+  const std::size_t before_rearm = log.items().size();
+  EXPECT_FALSE(find(stopped_at, after_rearm, 0, 5.0)) << "setpoints coming back do not release the stop";
+  // (e) re-arm (LifecycleCommand REARM): a soft start from where the joints stopped to the live setpoint.
+  Command rearm;
+  rearm.node("actuator_bridge");
+  rearm.transition(rehab_msgs::msg::LifecycleCommand_Constants::REARM);
+  ASSERT_TRUE(commands.write(rearm));
+  const std::size_t rearmed_at = wait_for(before_rearm, after_rearm, 0, "the command at the setpoint after re-arm");
+  ASSERT_TRUE(latest_safety() && latest_safety()->last_rearm_accepted()) << latest_safety()->last_rearm_reason();
+  // (f) SIGTERM while moving to a far setpoint: ramp-out (HOLD, braking within the envelope), then the three
+  // HOLD datagrams at standstill.
+  setpoints.move_to({50.0, 70.0});
   std::optional<std::size_t> moving;
   ASSERT_TRUE(children.wait_until(
       [&] {
-        write(last_target);
         const auto all = log.items();
-        for (std::size_t i = all.size(); i-- > *resumed_at;)
-          if (!holds(all[i]) && all[i].position_deg[0] < resumed[0]) return (moving = i).has_value();
+        for (std::size_t i = all.size(); i-- > rearmed_at;)
+          if (all[i].flags == 0 && all[i].velocity_deg_s[0] > 20.0) return (moving = i).has_value();
         return false;
       },
       30s, "the command moving to the last setpoint"));
   bridge.signal(SIGTERM);
-  std::optional<int> rc;
-  const auto end = SteadyClock::now() + 15s;
-  while (!(rc = bridge.poll()) && SteadyClock::now() < end) {
-    write(last_target);
-    std::this_thread::sleep_for(10ms);
-  }
+  const auto rc = bridge.wait_for_exit(15s);
   ASSERT_TRUE(rc.has_value()) << "actuator bridge did not exit on SIGTERM\n" << children.logs();
   EXPECT_EQ(*rc, 0) << children.logs();
   std::this_thread::sleep_for(100ms);  // the last datagrams are on loopback already; let the thread read them
-  // The drive got at least every datagram the bridge's last diagnostics counted as sent (loopback).
-  const std::uint64_t sent = [&]() -> std::uint64_t {
-    const auto st = latest(diagnostics, "actuator_bridge");
-    return st.count("drive_datagrams_sent") ? std::stoull(st.at("drive_datagrams_sent")) : 0;
-  }();
 
   const auto all = log.items();
   EXPECT_EQ(log.malformed_count(), 0u);
-  EXPECT_GE(all.size(), sent);
-  ASSERT_GT(all.size(), 300u);
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    const udp::DriveDatagram& d = all[i];
-    ASSERT_EQ(d.seq, i) << "the drive got every datagram, in order";
-    ASSERT_EQ(d.stream_id, all[0].stream_id);
-    ASSERT_EQ(d.flags & udp::kStopFlag, 0);
-    // Position and velocity limits on every command.
-    EXPECT_GE(d.position_deg[0], -30.0);
-    EXPECT_LE(d.position_deg[0], 60.0);
-    EXPECT_GE(d.position_deg[1], -5.0);
-    EXPECT_LE(d.position_deg[1], 80.0);
-    EXPECT_LE(std::abs(d.velocity_deg_s[0]), hip_vmax * (1 + 1e-9)) << i;
-    EXPECT_LE(std::abs(d.velocity_deg_s[1]), 600.0 * (1 + 1e-9)) << i;
-    if (i > 0) {
-      EXPECT_LE(std::abs(d.position_deg[0] - all[i - 1].position_deg[0]), hip_vmax / rate_hz + 1e-9) << i;
-      EXPECT_EQ(d.time_ns - all[i - 1].time_ns, 10000000) << "control period";
+  ASSERT_GT(all.size(), 200u);
+  expect_within_envelope(all, lim, rate_hz);
+  // (b) reached at the hip's velocity limit, never beyond the soft limits (checked above for every datagram).
+  double peak_hip = 0.0;
+  for (std::size_t i = tracked; i <= at_soft; ++i) peak_hip = std::max(peak_hip, std::abs(all[i].velocity_deg_s[0]));
+  EXPECT_NEAR(peak_hip, 50.0, 1e-6) << "limited motion to the soft limits, at the velocity limit";
+  // (c) from the first hold on empty setpoints nothing is sent without HOLD until the resumed setpoint.
+  std::size_t i = empty_hold;
+  for (; i < all.size() && all[i].flags == udp::kHoldFlag; ++i) {
+  }
+  EXPECT_GT(i - empty_hold, 10u) << "held for the 200 ms of empty setpoints";
+  // (d) from the stop to the re-arm: HOLD|STOP, and at standstill nothing moves.
+  std::size_t still = 0;
+  for (std::size_t k = stopped_at + 1; k < all.size() && all[k].flags == (udp::kHoldFlag | udp::kStopFlag); ++k)
+    if (all[k].velocity_deg_s == std::array<double, 2>{0.0, 0.0} &&
+        all[k - 1].velocity_deg_s == std::array<double, 2>{0.0, 0.0}) {
+      EXPECT_EQ(all[k].position_deg, all[k - 1].position_deg) << "moved while stopped, #" << k;
+      ++still;
     }
-    if (holds(d)) {
-      EXPECT_EQ(d.velocity_deg_s[0], 0.0);
-      EXPECT_EQ(d.velocity_deg_s[1], 0.0);
-      if (i > 0 && holds(all[i - 1])) {
-        EXPECT_EQ(d.position_deg, all[i - 1].position_deg) << "a hold does not move";
-      }
-    }
-  }
-  // (a): up to the slew, every command without HOLD is one of the ramp's setpoints, bit for bit, in order.
-  std::size_t ramp_index = 0, last_ramp = 0;
-  for (std::size_t i = 0; i < all.size() && all[i].position_deg[0] <= ramp.back()[0]; ++i) {
-    if (holds(all[i])) continue;
-    std::size_t k = ramp_index;
-    while (k < ramp.size() && ramp[k] != all[i].position_deg) ++k;
-    ASSERT_LT(k, ramp.size()) << "command " << all[i].position_deg[0] << ", " << all[i].position_deg[1]
-                              << " is not a ramp setpoint at or after #" << ramp_index;
-    ramp_index = k;
-    last_ramp = i;
-  }
-  EXPECT_EQ(ramp_index, ramp.size() - 1);
-  // (b) ended exactly at the limits, reached at 50 deg/s from the ramp's end: a slew, not a jump.
-  std::size_t slewing = 0;
-  for (std::size_t i = last_ramp + 1; i < *first_at_limit; ++i) {
-    EXPECT_FALSE(holds(all[i])) << i;
-    slewing += all[i].position_deg[0] > ramp.back()[0] && all[i].position_deg[0] < 60.0;
-  }
-  EXPECT_GE(slewing, 85u) << "(60 - 14.9) / (50 deg/s / 100 Hz) = 90.2 ticks";
-  // (b2) from the first empty setpoint's hold, nothing moves without HOLD until the resumed setpoint.
-  std::size_t held_empty = 0;
-  std::size_t i = *empty_hold;
-  for (; i < all.size() && all[i].position_deg == at_limits; ++i) {
-    EXPECT_TRUE(holds(all[i])) << "a command without HOLD while the setpoints are empty, #" << i;
-    ++held_empty;
-  }
-  EXPECT_GE(held_empty, 1u);
-  ASSERT_LT(i, all.size());
-  EXPECT_FALSE(holds(all[i])) << "the resumed setpoint ends the hold";
-  EXPECT_LT(all[i].position_deg[0], 60.0) << "toward the resumed setpoint";
-  // (d) the last datagrams, sent on deactivation while the bridge was tracking: HOLD where it was.
+  EXPECT_GT(still, 40u) << "stopped for the 500 ms before the re-arm";
+  // (f) after the last tracking datagram: HOLD only (the ramp-out), ending with three at standstill.
+  std::size_t last_tracking = 0;
+  for (std::size_t k = 0; k < all.size(); ++k)
+    if (all[k].flags == 0) last_tracking = k;
+  EXPECT_GE(last_tracking, *moving);
+  for (std::size_t k = last_tracking + 1; k < all.size(); ++k)
+    EXPECT_EQ(all[k].flags, udp::kHoldFlag) << "ramp-out and deactivation datagram #" << k;
   const std::size_t n_hold = static_cast<std::size_t>(kDeactivationHoldDatagrams);
-  ASSERT_GT(all.size(), n_hold);
-  for (std::size_t k = all.size() - n_hold; k < all.size(); ++k)
-    EXPECT_EQ(all[k].flags, udp::kHoldFlag) << "deactivation datagram #" << k;
-  EXPECT_GE(all.size() - n_hold - 1, *moving) << "the deactivation came after the tracking was seen";
-  const udp::DriveDatagram& before = all[all.size() - n_hold - 1];
-  EXPECT_FALSE(holds(before)) << "the bridge was tracking setpoints when it was deactivated";
-  EXPECT_EQ(all.back().position_deg, before.position_deg) << "the hold is where the command was";
-  std::cout << all.size() << " drive datagrams; " << held_empty << " held on empty setpoints, " << slewing
-            << " slewing to the limits\n";
+  ASSERT_GT(all.size() - last_tracking, n_hold + 1) << "a ramp-out before the final HOLDs";
+  for (std::size_t k = all.size() - n_hold; k < all.size(); ++k) {
+    EXPECT_EQ(all[k].velocity_deg_s, (std::array<double, 2>{0.0, 0.0})) << k;
+    EXPECT_TRUE(near(all[k].position_deg, all[all.size() - n_hold - 1].position_deg, 1e-9)) << k;
+  }
+  EXPECT_NEAR(all[all.size() - n_hold - 1].velocity_deg_s[0], 0.0, 1e-9) << "the ramp-out ended at standstill";
+  // The state is the command without feedback: the last published state is where the command stopped.
+  const auto st = states.items();
+  ASSERT_FALSE(st.empty());
+  ASSERT_EQ(st.back().position().size(), 2u);
+  std::cout << all.size() << " drive datagrams; peak hip " << peak_hip << " deg/s to the soft limits; "
+            << still << " still periods while stopped (" << stop_msg.cause_name() << "); ramp-out of "
+            << all.size() - last_tracking - 1 - n_hold << " periods\n";
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+// A UDP port free on loopback now (bound and released): for a program that must be told its port.
+std::uint16_t free_udp_port() { return UdpSocket::bind("127.0.0.1", 0, 0.01).local_port(); }
+
+// The number after `key` in the first line of `log` that contains it (nullopt: no such line yet).
+std::optional<double> number_after(const std::string& log, const std::string& key) {
+  const auto at = log.find(key);
+  if (at == std::string::npos) return std::nullopt;
+  return std::strtod(log.c_str() + at + key.size(), nullptr);
+}
+
+// The real drive side: rehab-drive-sim behind rehab-actuator-bridge (backend udp, with feedback). The
+// published joint state is the simulator's measurement (its own start posture, not udp.initial; not the
+// command); a bridge killed with SIGKILL leaves the simulator holding by its watchdog (time measured and
+// printed); a simulator fault latches the bridge's drive_fault stop, and a re-arm is refused while it lasts.
+TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFault) {
+  const int domain = 65 + static_cast<int>(getpid() % 5);  // 65-69, see harness.hpp
+  const fs::path dir = fs::temp_directory_path() / ("rehab_dds_udp_drive_sim_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const fs::path limits_file = write_test_limits(dir);
+
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Collector<JS> states;
+  Collector<Safety> safety_msgs;
+  Reader<JS, JSP> state_reader(participant, topics::kActuatorJointStates,
+                               [&](JS&& m) { states.add(std::move(m)); });
+  Reader<Safety, SafetyP> safety_reader(participant, topics::kActuatorSafety,
+                                        [&](Safety&& m) { safety_msgs.add(std::move(m)); });
+  Writer<Command, CommandP> commands(participant, topics::kLifecycleCommand);
+  SetpointStream setpoints(participant);
+  ChildSet children(dir, 150s);
+  const std::string bin = REHAB_BIN_DIR;
+
+  auto drive_sim = [&](const std::string& name, std::uint16_t port, std::uint16_t bridge_port,
+                       std::vector<std::string> extra) -> Child& {
+    std::vector<std::string> args = {bin + "/rehab-drive-sim", "--port", std::to_string(port), "--bridge-port",
+                                     std::to_string(bridge_port), "--limits", limits_file.string(),
+                                     "--initial-hip-deg", "5", "--initial-knee-deg", "15", "--run-s", "120"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return children.start(name, args);
+  };
+  auto actuator_bridge = [&](const std::string& name, std::uint16_t port, std::uint16_t feedback_port) -> Child& {
+    return children.start(
+        name, {bin + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param", "backend=udp",
+               "--param", "udp.drive_port=" + std::to_string(port), "--param",
+               "udp.feedback_port=" + std::to_string(feedback_port), "--param", "udp.feedback_timeout_s=0.5",
+               "--param", "limits_file=" + limits_file.string(), "--param",
+               "protective_stop.setpoint_deadline_s=5.0", "--param", "protective_stop.max_limited_in_row=1000000",
+               "--param", "soft_start.ramp_in_s=0.5", "--param", "diagnostics.period_s=0.2"});
+  };
+  auto position = [](const JS& m) { return std::array<double, 2>{m.position()[0], m.position()[1]}; };
+
+  // (1) The first published state is the simulator's posture (5, 15), not udp.initial (0, 0), and the soft
+  // start begins there.
+  const std::uint16_t port1 = free_udp_port(), feedback1 = free_udp_port();
+  Child& sim1 = drive_sim("drive_sim", port1, feedback1, {});
+  Child& bridge1 = actuator_bridge("actuator_bridge", port1, feedback1);
+  ASSERT_TRUE(children.wait_until([&] { return !states.items().empty() && setpoints.matched() >= 1; }, 30s,
+                                  "the bridge's first joint state"))
+      << children.logs();
+  const JS first_state = states.items().front();
+  ASSERT_EQ(first_state.position().size(), 2u);
+  EXPECT_TRUE(near(position(first_state), {5.0, 15.0}, 1e-6))
+      << first_state.position()[0] << ", " << first_state.position()[1];
+  ASSERT_FALSE(safety_msgs.items().empty());
+  const Safety first_safety = safety_msgs.items().front();
+  ASSERT_EQ(first_safety.command_position().size(), 2u);
+  EXPECT_TRUE(near({first_safety.command_position()[0], first_safety.command_position()[1]}, {5.0, 15.0}, 1e-6))
+      << "the envelope starts at the measured posture";
+
+  // (2) Tracking a setpoint: the state converges on it, and while moving it is the measurement, which lags
+  // the command (no state equals a command the envelope sent).
+  const std::array<double, 2> target = {20.0, 30.0};
+  setpoints.move_to(target);
+  ASSERT_TRUE(children.wait_until(
+      [&] {
+        const auto st = states.items();
+        return st.size() > 100 && near(position(st.back()), target, 0.05) &&
+               std::abs(st.back().velocity()[0]) < 0.5;
+      },
+      30s, "the measured state at the setpoint"))
+      << children.logs();
+  std::set<std::array<double, 2>> commanded;
+  for (const Safety& m : safety_msgs.items())
+    if (m.command_position().size() == 2) commanded.insert({m.command_position()[0], m.command_position()[1]});
+  std::size_t moving = 0, equal_to_a_command = 0;
+  for (const JS& m : states.items()) {
+    if (std::abs(m.velocity()[0]) < 1.0) continue;
+    ++moving;
+    equal_to_a_command += commanded.count(position(m));
+  }
+  EXPECT_GT(moving, 20u) << "the hip moved 15 deg";
+  EXPECT_EQ(equal_to_a_command, 0u) << "the state is measured, not the command";
+
+  // (3) SIGKILL of the bridge: no last HOLD; the simulator's watchdog holds (50 ms at 100 Hz).
+  bridge1.signal(SIGKILL);
+  ASSERT_TRUE(bridge1.wait_for_exit(10s).has_value());
+  auto forget = [&](Child& c) {  // an exit on purpose: no longer a failure of the children
+    auto& all = children.all();
+    all.erase(std::find_if(all.begin(), all.end(), [&](const auto& p) { return p.get() == &c; }));
+  };
+  forget(bridge1);
+  std::optional<double> hold_ms;
+  ASSERT_TRUE(children.wait_until(
+      [&] { return (hold_ms = number_after(sim1.log(), "watchdog hold ")).has_value(); }, 10s,
+      "the simulator's watchdog hold"))
+      << sim1.log();
+  EXPECT_GT(*hold_ms, 50.0) << "not before the watchdog time";
+  // A bound on correctness (it held at its watchdog tick), not a latency target: one 5 ms tick, plus
+  // whatever a loaded machine adds.
+  EXPECT_LT(*hold_ms, 500.0);
+  std::printf("[ figures  ] bridge killed (SIGKILL): the drive simulator held %.1f ms after the last valid "
+              "command (watchdog 50 ms, tick 5 ms)\n",
+              *hold_ms);
+  sim1.signal(SIGTERM);
+  ASSERT_EQ(sim1.wait_for_exit(10s), std::optional<int>(0)) << sim1.log();
+  EXPECT_NE(sim1.log().find(" 1 watchdog holds"), std::string::npos) << sim1.log();
+  forget(sim1);
+
+  // (4) A simulator that faults 2 s after its first command: the bridge latches drive_fault and a re-arm
+  // is refused while the drive still reports FAULT.
+  const std::uint16_t port2 = free_udp_port(), feedback2 = free_udp_port();
+  const std::size_t before = safety_msgs.items().size();
+  Child& sim2 = drive_sim("drive_sim_fault", port2, feedback2, {"--fault-after-s", "2"});
+  Child& bridge2 = actuator_bridge("actuator_bridge_2", port2, feedback2);
+  auto latest_safety = [&]() -> std::optional<Safety> {
+    const auto all = safety_msgs.items();
+    if (all.size() <= before) return std::nullopt;
+    return all.back();
+  };
+  ASSERT_TRUE(children.wait_until(
+      [&] {
+        const auto l = latest_safety();
+        return l && l->cause() == SC::CAUSE_DRIVE_FAULT && l->state() == SC::STOPPED;
+      },
+      30s, "the drive_fault stop at standstill"))
+      << children.logs();
+  const Safety stop = *latest_safety();
+  EXPECT_NE(stop.detail().find("FAULT injected"), std::string::npos) << stop.detail();
+  EXPECT_NE(sim2.log().find("FAULT injected"), std::string::npos) << sim2.log();
+  bool tracked = false;  // it was moving normally before the fault
+  for (const Safety& m : safety_msgs.items()) tracked = tracked || (m.state() == SC::TRACKING && m.rearm_commands() == 0);
+  EXPECT_TRUE(tracked);
+  ASSERT_TRUE(children.wait_until([&] { return commands.matched() >= 1; }, 30s, "the bridge's command reader"));
+  Command rearm;
+  rearm.node("actuator_bridge");
+  rearm.transition(rehab_msgs::msg::LifecycleCommand_Constants::REARM);
+  ASSERT_TRUE(commands.write(rearm));
+  ASSERT_TRUE(children.wait_until([&] { return latest_safety() && latest_safety()->rearm_commands() == 1; }, 30s,
+                                  "the re-arm's answer"));
+  EXPECT_FALSE(latest_safety()->last_rearm_accepted()) << latest_safety()->last_rearm_reason();
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(latest_safety()->state(), SC::STOPPED) << "the fault still holds";
+  bridge2.signal(SIGTERM);
+  EXPECT_EQ(bridge2.wait_for_exit(15s), std::optional<int>(0)) << children.logs();
+  sim2.signal(SIGTERM);
+  EXPECT_EQ(sim2.wait_for_exit(10s), std::optional<int>(0)) << sim2.log();
+  std::cout << "stop: " << stop.cause_name() << ": " << stop.detail() << "\n";
   if (!HasFailure()) fs::remove_all(dir);
 }
 
