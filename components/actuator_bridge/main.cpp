@@ -207,8 +207,8 @@ class ActuatorBridge final : public Component {
     // A UDP drive's posture is its latest drive state: one taken now, not one from before.
     if (drive_ && !drive_->await_feedback(feedback_wait_s_))
       throw std::runtime_error("no drive state from the drive on " + feedback_socket_->describe() + " within " +
-                               std::to_string(feedback_wait_s_) +
-                               " s (udp.feedback_wait_s): is it running and sending to this port? Not activated: "
+                               std::to_string(std::lround(feedback_wait_s_ * 1e3)) +
+                               " ms (udp.feedback_wait_s): is it running and sending to this port? Not activated: "
                                "the soft start needs the measured posture");
     // The soft start begins where the joints are measured, at rest: never a reset of the joint state.
     const JointVector posture = positions(backend_->state());
