@@ -154,8 +154,8 @@ class ActuatorBridge final : public Component {
           throw InputError(std::string("parameters udp.feedback_address, udp.feedback_port: ") + e.what());
         }
         UdpSocket* in = feedback_socket.get();
-        feedback = UdpDrive::Feedback{
-            [in](std::uint8_t* b, std::size_t n) { return in->receive_now(b, n); }, feedback_timeout_s_};
+        feedback = UdpDrive::Feedback{[in](std::uint8_t* b, std::size_t n) { return in->receive_now(b, n); },
+                                      feedback_timeout_s_, [] { return steady_seconds(Clock::now()); }};
       }
       auto d = std::make_unique<UdpDrive>(
           limits_, initial_, stream_id, [out](const std::vector<std::uint8_t>& b) { return out->send(b); },

@@ -29,6 +29,7 @@ UdpDrive::UdpDrive(const safety::JointLimitSet& limits, JointVector posture_deg,
   if (!send_) throw std::invalid_argument("UdpDrive: no send function");
   if (feedback_) {
     if (!feedback_->receive) throw std::invalid_argument("UdpDrive: no receive function");
+    if (!feedback_->now_s) throw std::invalid_argument("UdpDrive: no clock");
     require(feedback_->timeout_s > 0.0 && std::isfinite(feedback_->timeout_s),
             "parameter udp.feedback_timeout_s must be > 0");
     buffer_.resize(kFeedbackBufferBytes);
@@ -72,13 +73,11 @@ void UdpDrive::step(double dt_s) {
     ++sent_;
   else
     ++send_failures_;
-  if (feedback_) {
-    feedback_age_s_ += dt_s;
-    take_feedback();
-  }
+  if (feedback_) take_feedback();
 }
 
 void UdpDrive::take_feedback() {
+  const double now = feedback_->now_s();
   while (const std::optional<std::size_t> n = feedback_->receive(buffer_.data(), buffer_.size())) {
     const udp::Decoded<udp::DriveStateDatagram> d = udp::decode_drive_state(buffer_.data(), *n);
     if (!d) {
@@ -96,12 +95,13 @@ void UdpDrive::take_feedback() {
                    "): its posture is not the bridge's; clean up and configure the bridge again";
     ++counters_.received;
     last_ = s;
-    feedback_age_s_ = 0.0;
+    last_state_s_ = now;
     for (std::size_t j = 0; j < kActuatedJoints; ++j) {
       measured_[j].position_deg = s.position_deg[j];
       measured_[j].velocity_deg_s = s.velocity_deg_s[j];
     }
   }
+  feedback_age_s_ = last_ ? now - last_state_s_ : 0.0;
 }
 
 bool UdpDrive::await_feedback(double timeout_s) {
@@ -113,7 +113,6 @@ bool UdpDrive::await_feedback(double timeout_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
     take_feedback();
   }
-  feedback_age_s_ = 0.0;
   return counters_.received > before;
 }
 

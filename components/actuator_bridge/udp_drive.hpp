@@ -5,7 +5,7 @@
 // states that stopped coming. Pure apart from await_feedback(): datagrams go to an injected `send` and come
 // from an injected non-blocking `receive` (the bridge's UdpSockets, a test's vectors).
 //
-//   UdpDrive drive(limits, {0.0, 0.0}, stream_id, send, UdpDrive::Feedback{receive, 0.05});
+//   UdpDrive drive(limits, {0.0, 0.0}, stream_id, send, UdpDrive::Feedback{receive, 0.05, steady_now_s});
 //   if (!drive.await_feedback(1.0)) ...;         // before activation: the soft start begins where it is
 //   drive.command(envelope.command(), {.hold = false, .stop = false});
 //   drive.step(0.01);                            // sends one datagram, takes the drive states that came
@@ -13,8 +13,9 @@
 //
 // The command is the envelope's, so the drive never gets a step it could not follow within the joint
 // limits. Without a feedback channel (udp.feedback_port 0) state() is the commanded state, and the bridge
-// says so on diagnostics. Times are control time: the sum of the control periods stepped so far (time_ns,
-// and the age of the last drive state).
+// says so on diagnostics. time_ns is control time: the sum of the control periods stepped so far. The age
+// of the last drive state is steady-clock time, read at each step: control periods a late bridge catches
+// up on at once are not time the drive was silent.
 #pragma once
 
 #include <functional>
@@ -43,11 +44,12 @@ class UdpDrive final : public ActuatorBackend {
   using Receive = std::function<std::optional<std::size_t>(std::uint8_t* buffer, std::size_t capacity)>;
   struct Feedback {
     Receive receive;
-    double timeout_s = 0.05;  // no valid drive state for this long (control time): fault
+    double timeout_s = 0.05;        // no valid drive state for this long: fault
+    std::function<double()> now_s;  // steady-clock seconds (the bridge's clock, a test's variable)
   };
 
   // Throws InputError for bad limits, a posture outside them or a timeout <= 0, std::invalid_argument for
-  // an empty `send` or `receive`.
+  // an empty `send`, `receive` or `now_s`.
   UdpDrive(const safety::JointLimitSet& limits, JointVector posture_deg, std::uint32_t stream_id, Send send,
            std::optional<Feedback> feedback = std::nullopt);
 
@@ -60,9 +62,9 @@ class UdpDrive final : public ActuatorBackend {
   const JointStates& state() const override { return feedback_ ? measured_ : command_; }
   std::string fault() const override;
 
-  // Takes every drive state waiting, then waits up to timeout_s (steady clock) for one more: the state is
-  // then at most one drive tick old. False when none came (no drive, or it sends elsewhere). Resets the
-  // feedback age. Without a feedback channel: true at once.
+  // Takes every drive state waiting, then waits up to timeout_s (the real steady clock, sleeping 1 ms
+  // between looks) for one more: the state is then at most one drive tick old. False when none came (no
+  // drive, or it sends elsewhere). Without a feedback channel: true at once.
   bool await_feedback(double timeout_s);
 
   bool has_feedback() const { return feedback_.has_value(); }
@@ -90,6 +92,7 @@ class UdpDrive final : public ActuatorBackend {
   UdpDriveFeedbackCounters counters_;
   std::optional<udp::DriveStateDatagram> last_;
   double feedback_age_s_ = 0.0;
+  double last_state_s_ = 0.0;  // now_s() when the last valid drive state was taken
   std::string restarted_;  // latched: the drive's run changed under this bridge run
   std::vector<std::uint8_t> buffer_;
 };

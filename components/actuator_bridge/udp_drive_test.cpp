@@ -130,6 +130,7 @@ struct FakeDrive {
     later.push_back(queued.back());
     queued.pop_back();
   }
+  double now_s = 100.0;  // the bridge's steady clock
   UdpDrive::Feedback feedback(double timeout_s = 0.05) {
     return {[this](std::uint8_t* buffer, std::size_t capacity) -> std::optional<std::size_t> {
               if (queued.empty() && !later.empty() && ++empty_polls >= 3) {
@@ -143,7 +144,7 @@ struct FakeDrive {
               std::memcpy(buffer, b.data(), n);
               return n;
             },
-            timeout_s};
+            timeout_s, [this] { return now_s; }};
   }
 };
 
@@ -198,12 +199,17 @@ TEST(UdpDriveFeedback, NoDriveStateForTheTimeoutIsAFaultThatClearsWhenItComesBac
   UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback(0.05));
   fake.report({0.0, 10.0});
   drive.step(0.01);
-  for (int k = 0; k < 5; ++k) {
+  const double tick = 1.0 / 128;  // exact in binary: the comparison with the timeout is not rounding's
+  for (int k = 1; k <= 6; ++k) {
+    fake.now_s += tick;
     drive.step(0.01);
-    EXPECT_EQ(drive.fault(), "") << k << ": 10 to 50 ms without a state";
+    EXPECT_EQ(drive.fault(), "") << k << " ticks without a state";
   }
+  for (int k = 0; k < 20; ++k) drive.step(0.01);  // periods caught up on at once are no time without states
+  EXPECT_EQ(drive.fault(), "");
+  fake.now_s += tick;
   drive.step(0.01);
-  EXPECT_NE(drive.fault().find("no drive state from the drive for 0.060 s"), std::string::npos) << drive.fault();
+  EXPECT_NE(drive.fault().find("no drive state from the drive for 0.055 s"), std::string::npos) << drive.fault();
   fake.report({0.0, 10.0});
   drive.step(0.01);
   EXPECT_EQ(drive.fault(), "");
@@ -252,8 +258,11 @@ TEST(UdpDriveFeedback, RejectsABadFeedbackConfiguration) {
   Captured c;
   FakeDrive fake;
   EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), fake.feedback(0.0)), InputError);
-  EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), UdpDrive::Feedback{UdpDrive::Receive{}, 0.05}),
+  EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), UdpDrive::Feedback{UdpDrive::Receive{}, 0.05, {}}),
                std::invalid_argument);
+  UdpDrive::Feedback no_clock = fake.feedback();
+  no_clock.now_s = {};
+  EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), no_clock), std::invalid_argument);
 }
 
 }  // namespace

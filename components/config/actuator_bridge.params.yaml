@@ -32,7 +32,7 @@ actuator_bridge:
       feedback_port: 7313         # their port; the joint state is the drive's measured one. 0: no feedback,
                                   # the state is the command (a WARN on diagnostics): only for a drive that
                                   # cannot report
-      feedback_timeout_s: 0.05    # no drive state for this long (control time): drive fault, latched stop
+      feedback_timeout_s: 0.05    # no drive state for this long (steady clock): drive fault, latched stop
       feedback_wait_s: 1.0        # activation waits this long for a fresh drive state, else it fails
       initial:                    # the commanded posture until the first command; without feedback also
         hip_deg: 0.0              # where the soft start begins (set it to where the drive is)

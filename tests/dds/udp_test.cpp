@@ -337,6 +337,32 @@ namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
 using Command = rehab_msgs::msg::LifecycleCommand;
 using CommandP = rehab_msgs::msg::LifecycleCommandPubSubType;
 
+// A re-arm for the actuator bridge, as `rehab rearm` sends it.
+bool write_rearm(Writer<Command, CommandP>& commands) {
+  Command rearm;
+  rearm.node("actuator_bridge");
+  rearm.transition(rehab_msgs::msg::LifecycleCommand_Constants::REARM);
+  return commands.write(rearm);
+}
+
+// The test's side of the actuator bridge: its joint states and safety states recorded, lifecycle commands
+// and setpoints written.
+int with_profiles(int domain) {
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  return domain;
+}
+struct ActuatorPeer final {
+  explicit ActuatorPeer(int domain) : participant(with_profiles(domain), "rehab_loopback", "rehab/test") {}
+  Participant participant;
+  Collector<JS> states;
+  Collector<Safety> safety;
+  Reader<JS, JSP> state_reader{participant, topics::kActuatorJointStates, [this](JS&& m) { states.add(std::move(m)); }};
+  Reader<Safety, SafetyP> safety_reader{participant, topics::kActuatorSafety,
+                                        [this](Safety&& m) { safety.add(std::move(m)); }};
+  Writer<Command, CommandP> commands{participant, topics::kLifecycleCommand};
+  SetpointStream setpoints{participant};
+};
+
 // The joint limits of the drive tests: a slow hip (50 deg/s, 1000 deg/s^2), so that limited motion shows.
 fs::path write_test_limits(const fs::path& dir) {
   const fs::path file = dir / "joint_limits.yaml";
@@ -388,16 +414,11 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
     }
   } join{stop, receiver};
 
-  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
-  Collector<JS> states;
-  Collector<Safety> safety_msgs;
-  Reader<JS, JSP> state_reader(participant, topics::kActuatorJointStates,
-                               [&](JS&& m) { states.add(std::move(m)); });
-  Reader<Safety, SafetyP> safety_reader(participant, topics::kActuatorSafety,
-                                        [&](Safety&& m) { safety_msgs.add(std::move(m)); });
-  Writer<Command, CommandP> commands(participant, topics::kLifecycleCommand);
-  SetpointStream setpoints(participant);
+  ActuatorPeer peer(domain);
+  Collector<JS>& states = peer.states;
+  Collector<Safety>& safety_msgs = peer.safety;
+  Writer<Command, CommandP>& commands = peer.commands;
+  SetpointStream& setpoints = peer.setpoints;
 
   // A long setpoint deadline (5 s, steady clock): only the deliberate pause of phase (d) may reach it, or the
   // setpoints' DDS deadline (30 ms, the QoS file), even when this test's thread is descheduled for a while.
@@ -414,7 +435,7 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
        "diagnostics.period_s=0.2"});
   ASSERT_TRUE(children.wait_until(
       [&] {
-        return setpoints.matched() >= 1 && state_reader.matched() >= 1 && commands.matched() >= 1 &&
+        return setpoints.matched() >= 1 && peer.state_reader.matched() >= 1 && commands.matched() >= 1 &&
                !log.items().empty();
       },
       30s, "the bridge's readers and its first drive datagrams"));
@@ -472,10 +493,7 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   const std::size_t before_rearm = log.items().size();
   EXPECT_FALSE(find(stopped_at, after_rearm, 0, 5.0)) << "setpoints coming back do not release the stop";
   // (e) re-arm (LifecycleCommand REARM): a soft start from where the joints stopped to the live setpoint.
-  Command rearm;
-  rearm.node("actuator_bridge");
-  rearm.transition(rehab_msgs::msg::LifecycleCommand_Constants::REARM);
-  ASSERT_TRUE(commands.write(rearm));
+  ASSERT_TRUE(write_rearm(commands));
   const std::size_t rearmed_at = wait_for(before_rearm, after_rearm, 0, "the command at the setpoint after re-arm");
   ASSERT_TRUE(latest_safety() && latest_safety()->last_rearm_accepted()) << latest_safety()->last_rearm_reason();
   // (f) SIGTERM while moving to a far setpoint: ramp-out (HOLD, braking within the envelope), then the three
@@ -562,16 +580,11 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   fs::create_directories(dir);
   const fs::path limits_file = write_test_limits(dir);
 
-  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
-  Collector<JS> states;
-  Collector<Safety> safety_msgs;
-  Reader<JS, JSP> state_reader(participant, topics::kActuatorJointStates,
-                               [&](JS&& m) { states.add(std::move(m)); });
-  Reader<Safety, SafetyP> safety_reader(participant, topics::kActuatorSafety,
-                                        [&](Safety&& m) { safety_msgs.add(std::move(m)); });
-  Writer<Command, CommandP> commands(participant, topics::kLifecycleCommand);
-  SetpointStream setpoints(participant);
+  ActuatorPeer peer(domain);
+  Collector<JS>& states = peer.states;
+  Collector<Safety>& safety_msgs = peer.safety;
+  Writer<Command, CommandP>& commands = peer.commands;
+  SetpointStream& setpoints = peer.setpoints;
   ChildSet children(dir, 150s);
   const std::string bin = REHAB_BIN_DIR;
 
@@ -686,10 +699,7 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   for (const Safety& m : safety_msgs.items()) tracked = tracked || (m.state() == SC::TRACKING && m.rearm_commands() == 0);
   EXPECT_TRUE(tracked);
   ASSERT_TRUE(children.wait_until([&] { return commands.matched() >= 1; }, 30s, "the bridge's command reader"));
-  Command rearm;
-  rearm.node("actuator_bridge");
-  rearm.transition(rehab_msgs::msg::LifecycleCommand_Constants::REARM);
-  ASSERT_TRUE(commands.write(rearm));
+  ASSERT_TRUE(write_rearm(commands));
   ASSERT_TRUE(children.wait_until([&] { return latest_safety() && latest_safety()->rearm_commands() == 1; }, 30s,
                                   "the re-arm's answer"));
   EXPECT_FALSE(latest_safety()->last_rearm_accepted()) << latest_safety()->last_rearm_reason();

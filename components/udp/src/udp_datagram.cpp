@@ -8,7 +8,8 @@ namespace {
 
 constexpr std::uint16_t kDriveFlags = kHoldFlag | kStopFlag;
 constexpr std::uint16_t kDriveStateFlags = kHoldingFlag | kWatchdogFlag | kFaultFlag | kNoCommandFlag;
-constexpr std::size_t kDriveStateSize = kHeaderSize + 8u * 4u + 16u;
+constexpr std::size_t kDriveCommandSize = kHeaderSize + 8u * 4u;
+constexpr std::size_t kDriveStateSize = kDriveCommandSize + 16u;
 
 class ByteWriter final {
  public:
@@ -87,6 +88,45 @@ DecodeError read_header(const std::uint8_t* p, std::size_t size, Kind kind, Head
   return DecodeError::kNone;
 }
 
+// Drive commands and drive states: the leg joints' positions then velocities, after the header.
+std::vector<std::uint8_t> encode_leg_motion(Kind kind, std::uint16_t flags, std::uint32_t stream_id,
+                                            std::uint64_t seq, std::int64_t time_ns,
+                                            const std::array<double, 2>& position,
+                                            const std::array<double, 2>& velocity, std::size_t size) {
+  Header h;
+  h.kind = kind;
+  h.flags = flags;
+  h.stream_id = stream_id;
+  h.joint_mask = kLegMask;
+  h.joint_count = 2;
+  h.seq = seq;
+  h.time_ns = time_ns;
+  ByteWriter w(size);
+  write_header(w, h);
+  for (double v : position) w.f64(v);
+  for (double v : velocity) w.f64(v);
+  return w.take();
+}
+
+// The checks after the flags that drive commands and drive states share: the leg mask, the size, finite
+// values. Fills the header fields and the values of `d`.
+template <class D>
+DecodeError read_leg_motion(const std::uint8_t* data, std::size_t size, std::size_t expected_size,
+                            const Header& h, D& d) {
+  if (h.joint_mask != kLegMask) return DecodeError::kBadJoints;
+  if (size != expected_size) return DecodeError::kBadLength;
+  d.stream_id = h.stream_id;
+  d.seq = h.seq;
+  d.time_ns = h.time_ns;
+  d.flags = h.flags;
+  const std::uint8_t* v = data + kHeaderSize;
+  d.position_deg = {read_f64(v), read_f64(v + 8)};
+  d.velocity_deg_s = {read_f64(v + 16), read_f64(v + 24)};
+  for (std::size_t j = 0; j < 2; ++j)
+    if (!std::isfinite(d.position_deg[j]) || !std::isfinite(d.velocity_deg_s[j])) return DecodeError::kBadValue;
+  return DecodeError::kNone;
+}
+
 }  // namespace
 
 std::string_view to_string(DecodeError e) {
@@ -142,39 +182,21 @@ std::vector<std::uint8_t> encode(const SensorDatagram& d) {
 }
 
 std::vector<std::uint8_t> encode(const DriveDatagram& d) {
-  Header h;
-  h.kind = Kind::kDriveCommand;
-  h.flags = d.flags;
-  h.stream_id = d.stream_id;
-  h.joint_mask = kLegMask;
-  h.joint_count = 2;
-  h.seq = d.seq;
-  h.time_ns = d.time_ns;
-  ByteWriter w(kHeaderSize + 8u * 4u);
-  write_header(w, h);
-  for (double v : d.position_deg) w.f64(v);
-  for (double v : d.velocity_deg_s) w.f64(v);
-  return w.take();
+  return encode_leg_motion(Kind::kDriveCommand, d.flags, d.stream_id, d.seq, d.time_ns, d.position_deg,
+                           d.velocity_deg_s, kDriveCommandSize);
 }
 
 std::vector<std::uint8_t> encode(const DriveStateDatagram& d) {
-  Header h;
-  h.kind = Kind::kDriveState;
-  h.flags = d.flags;
-  h.stream_id = d.stream_id;
-  h.joint_mask = kLegMask;
-  h.joint_count = 2;
-  h.seq = d.seq;
-  h.time_ns = d.time_ns;
-  ByteWriter w(kDriveStateSize);
-  write_header(w, h);
-  for (double v : d.position_deg) w.f64(v);
-  for (double v : d.velocity_deg_s) w.f64(v);
+  std::vector<std::uint8_t> b = encode_leg_motion(Kind::kDriveState, d.flags, d.stream_id, d.seq, d.time_ns,
+                                                  d.position_deg, d.velocity_deg_s, kDriveStateSize);
+  ByteWriter w(16);
   w.uint(d.command_stream_id, 4);
   w.uint(d.fault_code, 2);
   w.uint(0, 2);
   w.uint(d.command_seq, 8);
-  return w.take();
+  const std::vector<std::uint8_t> tail = w.take();
+  b.insert(b.end(), tail.begin(), tail.end());
+  return b;
 }
 
 Decoded<SensorDatagram> decode_sensor(const std::uint8_t* data, std::size_t size) {
@@ -214,27 +236,7 @@ Decoded<DriveDatagram> decode_drive(const std::uint8_t* data, std::size_t size) 
     out.error = DecodeError::kBadFlags;
     return out;
   }
-  if (h.joint_mask != kLegMask) {
-    out.error = DecodeError::kBadJoints;
-    return out;
-  }
-  if (size != kHeaderSize + 8u * 2u * h.joint_count) {
-    out.error = DecodeError::kBadLength;
-    return out;
-  }
-  DriveDatagram& d = out.datagram;
-  d.stream_id = h.stream_id;
-  d.seq = h.seq;
-  d.time_ns = h.time_ns;
-  d.flags = h.flags;
-  const std::uint8_t* v = data + kHeaderSize;
-  d.position_deg = {read_f64(v), read_f64(v + 8)};
-  d.velocity_deg_s = {read_f64(v + 16), read_f64(v + 24)};
-  for (std::size_t j = 0; j < 2; ++j)
-    if (!std::isfinite(d.position_deg[j]) || !std::isfinite(d.velocity_deg_s[j])) {
-      out.error = DecodeError::kBadValue;
-      return out;
-    }
+  out.error = read_leg_motion(data, size, kDriveCommandSize, h, out.datagram);
   return out;
 }
 
@@ -248,28 +250,14 @@ Decoded<DriveStateDatagram> decode_drive_state(const std::uint8_t* data, std::si
     out.error = DecodeError::kBadFlags;
     return out;
   }
-  if (h.joint_mask != kLegMask) {
-    out.error = DecodeError::kBadJoints;
-    return out;
-  }
-  if (size != kDriveStateSize) {
-    out.error = DecodeError::kBadLength;
-    return out;
-  }
+  out.error = read_leg_motion(data, size, kDriveStateSize, h, out.datagram);
+  if (out.error != DecodeError::kNone) return out;
   DriveStateDatagram& d = out.datagram;
-  d.stream_id = h.stream_id;
-  d.seq = h.seq;
-  d.time_ns = h.time_ns;
-  d.flags = h.flags;
   const std::uint8_t* v = data + kHeaderSize;
-  d.position_deg = {read_f64(v), read_f64(v + 8)};
-  d.velocity_deg_s = {read_f64(v + 16), read_f64(v + 24)};
   d.command_stream_id = static_cast<std::uint32_t>(read_uint(v + 32, 4));
   d.fault_code = static_cast<std::uint16_t>(read_uint(v + 36, 2));
   d.command_seq = read_uint(v + 40, 8);
   bool ok = read_uint(v + 38, 2) == 0;
-  for (std::size_t j = 0; j < 2; ++j)
-    ok = ok && std::isfinite(d.position_deg[j]) && std::isfinite(d.velocity_deg_s[j]);
   // FAULT exactly with a reason; no command echo before the first command.
   ok = ok && ((d.flags & kFaultFlag) != 0) == (d.fault_code != 0);
   ok = ok && ((d.flags & kNoCommandFlag) == 0 || (d.command_stream_id == 0 && d.command_seq == 0));
