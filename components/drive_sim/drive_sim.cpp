@@ -9,15 +9,16 @@ namespace rehab::components {
 namespace {
 
 constexpr double kMaxSubstepS = 0.0005;  // integration step of the joints
-constexpr long kMaxSubsteps = 200000;    // a long pause (a stopped process) is integrated coarser, not forever
+constexpr long kMaxSubsteps = 200000;  // a long pause (a stopped process) is integrated coarser, not forever
 
 }  // namespace
 
 DriveSimulator::DriveSimulator(const DriveSimConfig& config, double now_s)
     : config_(config), period_s_(0.0), now_s_(now_s), start_s_(now_s) {
   safety::check_joint_limits(config_.limits, "drive simulator");
-  require(config_.dynamics.natural_frequency_hz > 0.0 && std::isfinite(config_.dynamics.natural_frequency_hz) &&
-              config_.dynamics.damping_ratio >= 0.0 && std::isfinite(config_.dynamics.damping_ratio),
+  require(config_.dynamics.natural_frequency_hz > 0.0 &&
+              std::isfinite(config_.dynamics.natural_frequency_hz) && config_.dynamics.damping_ratio >= 0.0 &&
+              std::isfinite(config_.dynamics.damping_ratio),
           "drive simulator: --natural-frequency-hz must be > 0 and --damping-ratio >= 0");
   require(config_.command_rate_hz > 0.0 && std::isfinite(config_.command_rate_hz),
           "drive simulator: --command-rate-hz must be > 0");
@@ -69,12 +70,14 @@ void DriveSimulator::integrate_to(double now_s) {
       if (hold_) {  // the hold's reference brakes to standstill within the joint's acceleration limit
         Reference& b = brake_[j];
         const double dv = config_.limits[j].max_acceleration_deg_s2 * h;
-        b.velocity_deg_s = std::abs(b.velocity_deg_s) <= dv ? 0.0 : b.velocity_deg_s - std::copysign(dv, b.velocity_deg_s);
+        b.velocity_deg_s =
+            std::abs(b.velocity_deg_s) <= dv ? 0.0 : b.velocity_deg_s - std::copysign(dv, b.velocity_deg_s);
         b.position_deg += b.velocity_deg_s * h;
       }
       const Reference r = reference_at(j, t);
       JointReading& q = joints_[j];
-      const double a = w * w * (r.position_deg - q.position_deg) + 2.0 * z * w * (r.velocity_deg_s - q.velocity_deg_s);
+      const double a =
+          w * w * (r.position_deg - q.position_deg) + 2.0 * z * w * (r.velocity_deg_s - q.velocity_deg_s);
       q.velocity_deg_s += a * h;
       q.position_deg += q.velocity_deg_s * h;
       const safety::JointLimits& l = config_.limits[j];
@@ -115,7 +118,7 @@ udp::DecodeError DriveSimulator::receive(const std::uint8_t* data, std::size_t s
   watchdog_tripped_ = false;
   ++counters_.applied;
   if (!first_command_s_) first_command_s_ = now_s_;
-  if (faulted()) return udp::DecodeError::kNone;               // latched: holds whatever comes
+  if (faulted()) return udp::DecodeError::kNone;                            // latched: holds whatever comes
   if (hold_ && (c.flags & udp::kHoldFlag)) return udp::DecodeError::kNone;  // resume only without HOLD
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
     from_[j] = reference_at(j, now_s_).position_deg;
@@ -145,9 +148,9 @@ udp::DriveStateDatagram DriveSimulator::tick(double now_s) {
   s.seq = seq_++;
   s.time_ns = std::llround((now_s_ - start_s_) * 1e9);
   const bool holding = hold_ || (command_flags_ & udp::kHoldFlag) != 0;
-  s.flags = static_cast<std::uint16_t>((holding ? udp::kHoldingFlag : 0) |
-                                       (watchdog_tripped_ ? udp::kWatchdogFlag : 0) |
-                                       (faulted() ? udp::kFaultFlag : 0) | (have_stream_ ? 0 : udp::kNoCommandFlag));
+  s.flags = static_cast<std::uint16_t>(
+      (holding ? udp::kHoldingFlag : 0) | (watchdog_tripped_ ? udp::kWatchdogFlag : 0) |
+      (faulted() ? udp::kFaultFlag : 0) | (have_stream_ ? 0 : udp::kNoCommandFlag));
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
     s.position_deg[j] = joints_[j].position_deg;
     s.velocity_deg_s[j] = joints_[j].velocity_deg_s;

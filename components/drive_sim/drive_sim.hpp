@@ -9,8 +9,8 @@
 //
 // The joints follow each drive command (kind 2) of the current stream: the reference runs linearly from the
 // previous command to this one over one command period (1 / command_rate_hz); when the next command is late
-// it brakes from the command's velocity to standstill at the joint's max_acceleration (never runs on at speed); each
-// joint tracks it like the bridge's simulated joints (actuator_sim.hpp):
+// it brakes from the command's velocity to standstill at the joint's max_acceleration (never runs on at
+// speed). Each joint tracks it like the bridge's simulated joints (actuator_sim.hpp):
 //   a = r'' + w^2 (r - q) + 2 z w (r' - v),   w = 2 pi natural_frequency_hz, z = damping_ratio.
 // The drive holds on its own (its reference brakes to standstill at the joint's max_acceleration, then
 // stays) when: it has not had a command yet; the watchdog trips (no valid command datagram for watchdog_s,
@@ -88,7 +88,7 @@ class DriveSimulator final {
   // velocity there.
   JointVector from_{}, to_{}, to_velocity_{};
   double command_s_ = 0.0;
-  bool hold_ = true;                  // the drive's own hold (no command yet, watchdog, fault)
+  bool hold_ = true;                                // the drive's own hold (no command yet, watchdog, fault)
   std::array<Reference, kActuatedJoints> brake_{};  // its reference while holding
   bool watchdog_tripped_ = false;
   std::optional<double> last_valid_s_, first_command_s_;

@@ -170,7 +170,8 @@ TEST(DriveSimulator, RefusedDatagramsAreCountedAndDoNotFeedTheWatchdog) {
   bridge.send(drive, 0.01, {0.0, 10.0});
   udp::DriveStateDatagram state;  // a drive state sent to a drive: the wrong kind
   const auto wrong = udp::encode(state);
-  for (int k = 0; k < 10; ++k) EXPECT_EQ(drive.receive(wrong.data(), wrong.size(), 0.02 + 0.01 * k), udp::DecodeError::kBadKind);
+  for (int k = 0; k < 10; ++k)
+    EXPECT_EQ(drive.receive(wrong.data(), wrong.size(), 0.02 + 0.01 * k), udp::DecodeError::kBadKind);
   const std::uint8_t junk[3] = {1, 2, 3};
   EXPECT_EQ(drive.receive(junk, sizeof junk, 0.05), udp::DecodeError::kTooShort);
   drive.tick(0.07);

@@ -58,17 +58,20 @@ int main(int argc, char** argv) {
   app.add_option("--command-rate-hz", config.command_rate_hz, "the bridge's control.rate_hz")
       ->check(CLI::Range(1.0, 10000.0))
       ->capture_default_str();
-  app.add_option("--watchdog-s", watchdog_s, "hold after this long without a valid command (default: "
-                                             "3 / command-rate-hz + 0.02, docs/UDP.md)")
+  app.add_option("--watchdog-s", watchdog_s,
+                 "hold after this long without a valid command (default: "
+                 "3 / command-rate-hz + 0.02, docs/UDP.md)")
       ->check(CLI::Range(1e-4, 10.0));
-  app.add_option("--limits", limits_file, "joint limits file: hard position limits (beyond: FAULT), "
-                                          "max acceleration (the hold's brake)")
+  app.add_option("--limits", limits_file,
+                 "joint limits file: hard position limits (beyond: FAULT), "
+                 "max acceleration (the hold's brake)")
       ->capture_default_str();
   app.add_option("--initial-hip-deg", config.initial_deg[0], "hip posture at start")->capture_default_str();
   app.add_option("--initial-knee-deg", config.initial_deg[1], "knee posture at start")->capture_default_str();
   app.add_option("--natural-frequency-hz", config.dynamics.natural_frequency_hz, "joint servo w = 2 pi f")
       ->capture_default_str();
-  app.add_option("--damping-ratio", config.dynamics.damping_ratio, "joint servo damping")->capture_default_str();
+  app.add_option("--damping-ratio", config.dynamics.damping_ratio, "joint servo damping")
+      ->capture_default_str();
   app.add_option("--fault-after-s", fault_after_s, "inject a drive fault this long after the first command");
   app.add_option("--run-s", run_s, "stop by itself after this long (0: until SIGINT / SIGTERM)")
       ->check(CLI::Range(0.0, 1e6))
@@ -102,7 +105,8 @@ int main(int argc, char** argv) {
         const auto error = drive.receive(buf.data(), *n, steady_now_s());
         if (error != rehab::components::udp::DecodeError::kNone &&
             drive.counters().refused[static_cast<std::size_t>(error)] == 1)
-          std::printf("refused a datagram: %s (the first; all counted)\n", std::string(udp::to_string(error)).c_str());
+          std::printf("refused a datagram: %s (the first; all counted)\n",
+                      std::string(udp::to_string(error)).c_str());
       }
       const double now = steady_now_s();
       if (now < next_tick) continue;
@@ -113,7 +117,8 @@ int main(int argc, char** argv) {
         ++send_failures;
       const DriveSimCounters& c = drive.counters();
       if (c.stream_restarts != restarts)
-        std::printf("command stream started (%llu so far)\n", static_cast<unsigned long long>(c.stream_restarts));
+        std::printf("command stream started (%llu so far)\n",
+                    static_cast<unsigned long long>(c.stream_restarts));
       if (c.watchdog_holds != watchdog_holds)
         std::printf("watchdog hold %.1f ms after the last valid command (hip %.3f, knee %.3f deg)\n",
                     drive.last_watchdog_latency_s() * 1e3, drive.state()[0].position_deg,
@@ -130,14 +135,16 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
     const DriveSimCounters& c = drive.counters();
-    std::printf("rehab-drive-sim: stopped: %llu commands applied, %llu stale, %llu streams, %llu watchdog holds, "
-                "%llu states sent, %llu send failures",
-                static_cast<unsigned long long>(c.applied), static_cast<unsigned long long>(c.stale),
-                static_cast<unsigned long long>(c.stream_restarts), static_cast<unsigned long long>(c.watchdog_holds),
-                static_cast<unsigned long long>(sent), static_cast<unsigned long long>(send_failures));
+    std::printf(
+        "rehab-drive-sim: stopped: %llu commands applied, %llu stale, %llu streams, %llu watchdog holds, "
+        "%llu states sent, %llu send failures",
+        static_cast<unsigned long long>(c.applied), static_cast<unsigned long long>(c.stale),
+        static_cast<unsigned long long>(c.stream_restarts), static_cast<unsigned long long>(c.watchdog_holds),
+        static_cast<unsigned long long>(sent), static_cast<unsigned long long>(send_failures));
     for (std::size_t e = 1; e < c.refused.size(); ++e)
       if (c.refused[e] > 0)
-        std::printf(", refused %s %llu", std::string(udp::to_string(static_cast<udp::DecodeError>(e))).c_str(),
+        std::printf(", refused %s %llu",
+                    std::string(udp::to_string(static_cast<udp::DecodeError>(e))).c_str(),
                     static_cast<unsigned long long>(c.refused[e]));
     std::printf("\n");
     return 0;
