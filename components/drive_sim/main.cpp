@@ -11,12 +11,14 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <stdexcept>
+#include <thread>
 
 #include "drive_sim.hpp"
 #include "rehab/components/udp_socket.hpp"
@@ -72,7 +74,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--damping-ratio", config.dynamics.damping_ratio, "joint servo damping")
       ->capture_default_str();
-  app.add_option("--fault-after-s", fault_after_s, "inject a drive fault this long after the first command");
+  app.add_option("--fault-after-s", fault_after_s, "inject a drive fault this long after the first command")
+      ->check(CLI::Range(0.0, 1e6));
   app.add_option("--run-s", run_s, "stop by itself after this long (0: until SIGINT / SIGTERM)")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
@@ -101,7 +104,9 @@ int main(int argc, char** argv) {
     std::uint64_t restarts = 0, sent = 0, send_failures = 0, watchdog_holds = 0;
     bool holding = true, faulted = false;
     while (!g_stop && (run_s <= 0.0 || steady_now_s() - start < run_s)) {
-      if (const auto n = rx.receive(buf.data(), buf.size())) {
+      // Polled every 0.5 ms, not a blocking receive: the kernel rounds a socket timeout up to its tick
+      // (4 ms at HZ=250), which would slow the drive's own tick and its watchdog.
+      while (const auto n = rx.receive_now(buf.data(), buf.size())) {
         const auto error = drive.receive(buf.data(), *n, steady_now_s());
         if (error != rehab::components::udp::DecodeError::kNone &&
             drive.counters().refused[static_cast<std::size_t>(error)] == 1)
@@ -109,8 +114,11 @@ int main(int argc, char** argv) {
                       std::string(udp::to_string(error)).c_str());
       }
       const double now = steady_now_s();
-      if (now < next_tick) continue;
-      next_tick = std::max(next_tick + period, now - period);  // behind (suspended): no burst of ticks
+      if (now < next_tick) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(std::min(next_tick - now, 0.0005)));
+        continue;
+      }
+      next_tick = std::max(next_tick + period, now);  // behind (suspended): one tick now, no burst
       if (tx.send(udp::encode(drive.tick(now))))
         ++sent;
       else

@@ -662,7 +662,7 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
       [&] { return (hold_ms = number_after(sim1.log(), "watchdog hold ")).has_value(); }, 10s,
       "the simulator's watchdog hold"))
       << sim1.log();
-  EXPECT_GT(*hold_ms, 50.0) << "not before the watchdog time";
+  EXPECT_GE(*hold_ms, 50.0 - 0.05) << "not before the watchdog time (printed to 0.1 ms)";
   // A bound on correctness (it held at its watchdog tick), not a latency target: one 5 ms tick, plus
   // whatever a loaded machine adds.
   EXPECT_LT(*hold_ms, 500.0);
