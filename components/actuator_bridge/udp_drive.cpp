@@ -92,7 +92,7 @@ void UdpDrive::take_feedback() {
     if (last_ && s.stream_id != last_->stream_id && restarted_.empty())
       restarted_ = "the drive restarted (its drive-state stream_id changed from " +
                    std::to_string(last_->stream_id) + " to " + std::to_string(s.stream_id) +
-                   "): its posture is not the bridge's; clean up and configure the bridge again";
+                   "): its posture is not the envelope's; deactivate and activate the bridge again";
     ++counters_.received;
     last_ = s;
     last_state_s_ = now;
@@ -107,6 +107,7 @@ void UdpDrive::take_feedback() {
 bool UdpDrive::await_feedback(double timeout_s) {
   if (!feedback_) return true;
   take_feedback();
+  restarted_.clear();  // a drive restarted before now is harmless: its posture is measured afresh here
   const std::uint64_t before = counters_.received;
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
   while (counters_.received == before && std::chrono::steady_clock::now() < until) {

@@ -64,7 +64,8 @@ class UdpDrive final : public ActuatorBackend {
 
   // Takes every drive state waiting, then waits up to timeout_s (the real steady clock, sleeping 1 ms
   // between looks) for one more: the state is then at most one drive tick old. False when none came (no
-  // drive, or it sends elsewhere). Without a feedback channel: true at once.
+  // drive, or it sends elsewhere). Clears a restarted drive's fault: the posture is measured afresh. Without
+  // a feedback channel: true at once.
   bool await_feedback(double timeout_s);
 
   bool has_feedback() const { return feedback_.has_value(); }
@@ -93,7 +94,7 @@ class UdpDrive final : public ActuatorBackend {
   std::optional<udp::DriveStateDatagram> last_;
   double feedback_age_s_ = 0.0;
   double last_state_s_ = 0.0;  // now_s() when the last valid drive state was taken
-  std::string restarted_;  // latched: the drive's run changed under this bridge run
+  std::string restarted_;  // latched: the drive's run changed while active (until the next await_feedback)
   std::vector<std::uint8_t> buffer_;
 };
 

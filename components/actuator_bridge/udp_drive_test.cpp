@@ -251,7 +251,10 @@ TEST(UdpDriveFeedback, ARestartedDriveLatchesAFaultAndStaleOrMalformedStatesAreI
     fake.report({0.0, 10.0});
     drive.step(0.01);
   }
-  EXPECT_NE(drive.fault().find("the drive restarted"), std::string::npos) << "latched for this bridge run";
+  EXPECT_NE(drive.fault().find("the drive restarted"), std::string::npos) << "latched while active";
+  fake.report_later({0.0, 10.0});
+  ASSERT_TRUE(drive.await_feedback(5.0));  // the next activation measures the posture afresh
+  EXPECT_EQ(drive.fault(), "");
 }
 
 TEST(UdpDriveFeedback, RejectsABadFeedbackConfiguration) {
