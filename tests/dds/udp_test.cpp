@@ -4,12 +4,14 @@
 //       diagnostics) with bad datagrams mixed in; every trial sample arrives on rt/rehab/arm|leg/joint_states
 //       once, in order, seq contiguous, same values and stamps; each bad datagram is counted under its reason
 //       and none is published (a NaN value travels as NaN, an out-of-range one as NaN: gaps, as in replay);
-//   (2) a real drive: rehab-actuator-bridge (backend=udp) gets setpoints from this test's writer and sends
-//       drive datagrams to a socket the test listens on: the command equals the setpoints, is limited in
-//       position and velocity when they ask for more, holds on empty setpoints, holds after the setpoint
-//       timeout when they stop, and ends with HOLD datagrams when deactivated while setpoints still flow.
-//       Datagrams are told apart by their content (each phase moves to its own positions), never by when
-//       they arrived: nothing here depends on the loaded machine's scheduling.
+//   (2) a drive socket: rehab-actuator-bridge (backend=udp, no feedback) gets setpoints from this test's
+//       writer thread and sends drive datagrams to a socket the test listens on: within the envelope of a
+//       temporary limits file, the command reaches a setpoint inside the limits, stops at the soft limits
+//       for one beyond them, holds on empty setpoints, latches a stop (HOLD|STOP) when they stop that only
+//       a re-arm releases, and ramps out to three HOLD datagrams on SIGTERM. Phases are told apart by the
+//       datagrams' content, never by when they arrived;
+//   (3) the reference drive: the bridge against rehab-drive-sim (feedback on): the published state is the
+//       measured one, the simulator's watchdog holds when the bridge is killed, its fault stops the bridge.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -570,10 +572,11 @@ std::optional<double> number_after(const std::string& log, const std::string& ke
   return std::strtod(log.c_str() + at + key.size(), nullptr);
 }
 
-// The real drive side: rehab-drive-sim behind rehab-actuator-bridge (backend udp, with feedback). The
-// published joint state is the simulator's measurement (its own start posture, not udp.initial; not the
-// command); a bridge killed with SIGKILL leaves the simulator holding by its watchdog (time measured and
-// printed); a simulator fault latches the bridge's drive_fault stop, and a re-arm is refused while it lasts.
+// The real drive side: rehab-drive-sim behind rehab-actuator-bridge (backend udp, with feedback). Without a drive
+// sending states the bridge does not activate; with one, the published joint state is the simulator's measurement
+// (its own start posture, not udp.initial; not the command); a bridge killed with SIGKILL leaves the simulator
+// holding by its watchdog (time measured and printed); a simulator fault latches the bridge's drive_fault stop, and
+// a re-arm is refused while it lasts.
 TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFault) {
   const int domain = 65 + static_cast<int>(getpid() % 5);  // 65-69, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_udp_drive_sim_" + std::to_string(getpid()));
@@ -606,6 +609,23 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
                "--param", "soft_start.ramp_in_s=0.5", "--param", "diagnostics.period_s=0.2"});
   };
   auto position = [](const JS& m) { return std::array<double, 2>{m.position()[0], m.position()[1]}; };
+
+  // (0) No drive sending states: activation fails, naming the port, and the bridge exits non-zero.
+  {
+    const std::uint16_t silent = free_udp_port();
+    Child& lone = children.start(
+        "actuator_bridge_no_drive",
+        {bin + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param", "backend=udp", "--param",
+         "udp.drive_port=" + std::to_string(free_udp_port()), "--param", "udp.feedback_port=" + std::to_string(silent),
+         "--param", "udp.feedback_wait_s=0.3", "--param", "limits_file=" + limits_file.string()});
+    const auto rc = lone.wait_for_exit(30s);
+    ASSERT_TRUE(rc.has_value()) << lone.log();
+    EXPECT_NE(*rc, 0) << lone.log();
+    EXPECT_NE(lone.log().find("no drive state from the drive on 127.0.0.1:" + std::to_string(silent)),
+              std::string::npos)
+        << lone.log();
+    children.forget_last();
+  }
 
   // (1) The first published state is the simulator's posture (5, 15), not udp.initial (0, 0), and the soft
   // start begins there.
