@@ -62,7 +62,8 @@ add_subdirectory(bag)
 rehab_add_component(sensor-bridge sensor_bridge/main.cpp)
 target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket)
 rehab_add_component(mapper mapper/main.cpp)
-target_link_libraries(rehab-mapper PRIVATE rehab::io)
+target_link_libraries(rehab-mapper PRIVATE rehab::io rehab::safety)
+target_compile_definitions(rehab-mapper PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 rehab_add_component(calibration calibration/main.cpp)
 target_link_libraries(rehab-calibration PRIVATE rehab::calibration rehab::io)
 target_include_directories(rehab-calibration PRIVATE ${PROJECT_BINARY_DIR}/generated)
@@ -75,6 +76,11 @@ if(REHAB_BUILD_TESTS)
             safety/test/safety_supervisor_test.cpp
     LIBS rehab::safety)
   target_compile_definitions(rehab_safety_tests
+                             PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  # The rig's limits against the bundled walks as the mapper plays them (calibrates: integration).
+  rehab_add_test(rehab_played_curves_tests integration SOURCES safety/test/played_curves_test.cpp
+    LIBS rehab::safety rehab::calibration rehab::io)
+  target_compile_definitions(rehab_played_curves_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
