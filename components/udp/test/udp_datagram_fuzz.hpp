@@ -1,5 +1,6 @@
-// The fuzz body of the UDP datagram decoders, shared by the unit test (random and mutated bytes) and the
-// libFuzzer target rehab_fuzz_udp_datagram (tests/fuzz, CMake option REHAB_FUZZ with clang):
+// The fuzz body of the UDP datagram decoders (sensor sample, drive command, drive state), shared by the unit
+// test (random and mutated bytes) and the libFuzzer target rehab_fuzz_udp_datagram (tests/fuzz, CMake option
+// REHAB_FUZZ with clang):
 //   any bytes decode to a datagram or an error, without a crash or a read past the end (ASan, libFuzzer),
 //   and whatever decodes re-encodes to the very same bytes (no field is silently dropped or altered).
 #pragma once
@@ -20,7 +21,9 @@ inline int fuzz_decode(const std::uint8_t* data, std::size_t size) {
   if (s && !same(encode(s.datagram))) std::abort();
   const Decoded<DriveDatagram> d = decode_drive(data, size);
   if (d && !same(encode(d.datagram))) std::abort();
-  if (s && d) std::abort();  // the kind byte tells them apart
+  const Decoded<DriveStateDatagram> f = decode_drive_state(data, size);
+  if (f && !same(encode(f.datagram))) std::abort();
+  if (int(bool(s)) + int(bool(d)) + int(bool(f)) > 1) std::abort();  // the kind byte tells them apart
   return 0;
 }
 
