@@ -143,11 +143,26 @@ const MotionState& MotionEnvelope::track(const JointVector& setpoint_deg) {
     const double x_land = ((r - s.position_deg) / h_ - s.velocity_deg_s) / h_;
     const bool on_track = have_setpoint_ && s.position_deg == previous_setpoint[j];
     last_setpoint_[j] = r;
-    // Catching up, the braking run must stop short of r (a landing tolerance past it).
+    // Catching up, the joint must be able to stop short of the setpoint (a landing tolerance past it) in the
+    // frame that moves with the setpoint's own velocity, so that a moving track is joined, not trailed. A
+    // jump no joint could follow in a period is a new target at rest, not a motion.
+    double track_velocity = 0.0;
+    if (have_setpoint_ && std::isfinite(previous_setpoint[j])) {
+      const double v = (r - previous_setpoint[j]) / h_;
+      if (std::abs(v) <= l.max_velocity_deg_s) track_velocity = v;
+    }
+    JointLimits relative = l;  // relative speeds reach twice the limit; positions are bounded below
+    relative.max_velocity_deg_s = 2.0 * l.max_velocity_deg_s;
     const bool upward = r > s.position_deg;
-    const double stop_lo = upward ? lo : std::max(lo, r - kLandingTolerance);
-    const double stop_hi = upward ? std::min(hi, r + kLandingTolerance) : hi;
-    const bool land = within(x_land) && (on_track ? safe(x_land, lo, hi) : safe(x_land, stop_lo, stop_hi));
+    const auto approaches = [&](double x) {
+      const JointMotion n = advance(s, x, h_);
+      const JointMotion rel{n.position_deg - r, n.velocity_deg_s - track_velocity, n.acceleration_deg_s2};
+      const double inf = std::numeric_limits<double>::infinity();
+      return upward ? can_stop_within(rel, relative, h_, -inf, kLandingTolerance)
+                    : can_stop_within(rel, relative, h_, -kLandingTolerance, inf);
+    };
+    const auto ok = [&](double x) { return approaches(x) && safe(x, lo, hi); };
+    const bool land = within(x_land) && (on_track ? safe(x_land, lo, hi) : ok(x_land));
     if (land) {
       const double v = (r - s.position_deg) / h_;
       s = JointMotion{r, v, x_land};
@@ -157,15 +172,15 @@ const MotionState& MotionEnvelope::track(const JointVector& setpoint_deg) {
     double x = x_brake;
     if (r != s.position_deg) {
       const double x_far = upward ? b.hi : b.lo;
-      if (safe(x_far, stop_lo, stop_hi)) {
+      if (ok(x_far)) {
         x = x_far;
-      } else if (safe(x_brake, stop_lo, stop_hi)) {
-        double ok = x_brake, bad = x_far;  // the fastest approach that can still stop short of r
+      } else if (ok(x_brake)) {
+        double good = x_brake, bad = x_far;  // the fastest approach that can still stop short of r
         for (int i = 0; i < 40; ++i) {
-          const double mid = 0.5 * (ok + bad);
-          (safe(mid, stop_lo, stop_hi) ? ok : bad) = mid;
+          const double mid = 0.5 * (good + bad);
+          (ok(mid) ? good : bad) = mid;
         }
-        x = ok;
+        x = good;
       }
     }
     // The invariant, checked once more: whatever was chosen must still be able to stop inside the limits.

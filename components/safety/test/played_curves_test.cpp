@@ -70,7 +70,7 @@ TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
         EXPECT_LT(share, 0.01) << to_string(mode);
         break;
       case MapperMode::kWholeCyclePhase:
-        EXPECT_LT(share, 0.35) << to_string(mode);
+        EXPECT_LT(share, 0.2) << to_string(mode);
         break;
     }
   }
