@@ -29,6 +29,7 @@
 #include "rehab/core/evaluation.hpp"
 #include "rehab/io/load.hpp"
 #include "rehab/io/model_yaml.hpp"
+#include "rehab/safety/joint_limits.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
@@ -148,12 +149,14 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   EXPECT_EQ(cycles.size(), reference.mapped.size());
   const auto act = actuator.items();
   EXPECT_GT(act.size(), 10u);
+  const safety::JointLimitSet limits =
+      safety::load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
   for (const auto& s : act) {
     ASSERT_EQ(s.position().size(), 2u);
-    EXPECT_GE(s.position()[0], -30.0);
-    EXPECT_LE(s.position()[0], 60.0);
-    EXPECT_GE(s.position()[1], -5.0);
-    EXPECT_LE(s.position()[1], 80.0);
+    for (std::size_t j = 0; j < 2; ++j) {
+      EXPECT_GE(s.position()[j], limits[j].min_position_deg) << safety::kJointNames[j];
+      EXPECT_LE(s.position()[j], limits[j].max_position_deg) << safety::kJointNames[j];
+    }
   }
   std::set<std::string> reporting;
   for (const auto& a : diagnostics.items())

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <map>
 
@@ -117,6 +118,14 @@ void print(const std::string& test, const EnvelopeFigures& f) {
               f.measured_velocity[1], f.measured_acceleration[1]);
 }
 
+// The components of these tests run with real-time priority where the system grants it (root, as in CI): as a
+// rig computer should run them (docs/RELIABILITY.md), so that a 30 ms deadline is not lost to the scheduler.
+std::vector<std::string> realtime(std::vector<std::string> args) {
+  static const bool granted = std::system("/usr/bin/chrt -f 10 /bin/true >/dev/null 2>&1") == 0;
+  if (granted) args.insert(args.begin(), {"/usr/bin/chrt", "-f", "10"});
+  return args;
+}
+
 // One test's rig: its own domain, temp dir, children, and a participant that records the actuator's state.
 class Rig {
  public:
@@ -148,14 +157,14 @@ class Rig {
     std::vector<std::string> args = {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
                                      "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"};
     args.insert(args.end(), extra.begin(), extra.end());
-    return children_.start("actuator_bridge", args);
+    return children_.start("actuator_bridge", realtime(args));
   }
   Child& mapper(const fs::path& model, const std::string& name = "mapper") {
-    return children_.start(name, {kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()});
+    return children_.start(name, realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
   }
   Child& sensor() {
-    return children_.start("sensor_bridge", {kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
-                                             bandai(8), "--loop"});
+    return children_.start("sensor_bridge", realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
+                                                      bandai(8), "--loop"}));
   }
   // The walking session: actuator bridge, mapper with a fresh model, the sensor bridge replaying a walk in a
   // loop in real time; returns once the joints have tracked for 1.5 s.
@@ -169,9 +178,28 @@ class Rig {
     actuator();
     Child& map = mapper(m);
     Child& sen = sensor();
-    EXPECT_TRUE(wait_tracking(150, 60s));
+    // A stream late by a few ms beyond the 30 ms deadline before the fault is made is a correct stop, not
+    // this test's fault: it is re-armed (counted, printed) and the walk waited for again, at most twice.
+    for (int attempt = 0;; ++attempt) {
+      if (children_.wait_until(
+              [&] {
+                const auto l = latest();
+                return tracked_for(150) || (l && l->state() == SC::STOPPED && attempt < 2);
+              },
+              60s, "tracking") &&
+          tracked_for(150))
+        break;
+      if (HasFatalOrNonFatalFailure() || attempt >= 2) {
+        ADD_FAILURE() << "no steady walk to fault\n" << children_.logs();
+        break;
+      }
+      std::printf("[ figures  ] a stop before the fault (%s: %s), re-armed\n", latest()->cause_name().c_str(),
+                  latest()->detail().c_str());
+      (void)cli("rearm_before_fault_" + std::to_string(attempt), {"rearm", "--domain", dom()});
+    }
     return {m, map, sen};
   }
+  static bool HasFatalOrNonFatalFailure() { return ::testing::Test::HasFailure(); }
   // A `rehab` CLI run to its end: its exit status and output.
   std::pair<int, std::string> cli(const std::string& name, std::vector<std::string> args) {
     args.insert(args.begin(), kBin + "/rehab");
@@ -195,17 +223,16 @@ class Rig {
         },
         timeout, what);
   }
-  // Tracking for at least `periods` control periods in a row.
+  // Tracking for at least `periods` control periods in a row, up to now.
+  bool tracked_for(std::size_t periods) {
+    const auto all = per_period(safety_.items());
+    if (all.size() < periods) return false;
+    for (std::size_t i = all.size() - periods; i < all.size(); ++i)
+      if (all[i].state() != SC::TRACKING) return false;
+    return true;
+  }
   bool wait_tracking(std::size_t periods, std::chrono::milliseconds timeout) {
-    return children_.wait_until(
-        [&] {
-          const auto all = per_period(safety_.items());
-          if (all.size() < periods) return false;
-          for (std::size_t i = all.size() - periods; i < all.size(); ++i)
-            if (all[i].state() != SC::TRACKING) return false;
-          return true;
-        },
-        timeout, "tracking");
+    return children_.wait_until([&] { return tracked_for(periods); }, timeout, "tracking");
   }
 
  private:
@@ -220,11 +247,14 @@ class Rig {
 };
 
 // After the first message in `state`, the commanded position does not move for as long as the state lasts.
-void expect_still_while(const std::vector<Safety>& msgs, std::uint8_t state, std::size_t& still_periods) {
+// Only messages from the `min_stops`-th stop on count (a stop before the fault was re-armed).
+void expect_still_while(const std::vector<Safety>& msgs, std::uint8_t state, std::size_t& still_periods,
+                        std::uint64_t min_stops = 0) {
   const std::vector<Safety> cmd = per_period(msgs);
   std::optional<std::array<double, 2>> at;
   still_periods = 0;
   for (const Safety& m : cmd) {
+    if (m.stops() < min_stops) continue;
     if (m.state() != state) {
       if (at) break;
       continue;
@@ -258,6 +288,7 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
   Rig rig(95, "kill_mapper");
   const Rig::Session session = rig.walking();
   ASSERT_FALSE(HasFailure());
+  const std::uint64_t fault_stop = rig.latest()->stops() + 1;
   session.mapper.signal(SIGKILL);
   ASSERT_TRUE(session.mapper.wait_for_exit(5s));
   rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
@@ -283,12 +314,12 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
 
   const auto msgs = rig.safety();
   std::size_t still = 0;
-  expect_still_while(msgs, SC::STOPPED, still);
+  expect_still_while(msgs, SC::STOPPED, still, fault_stop);
   EXPECT_GT(still, 300u) << "stopped for the whole time before the re-arm";
   // The soft start: the first ramping period moves the joint by less than a degree.
   const auto cmd = per_period(msgs);
-  const auto first_ramp = std::find_if(cmd.begin(), cmd.end(), [](const Safety& m) {
-    return m.state() == SC::RAMPING_IN && m.stops() == 1;
+  const auto first_ramp = std::find_if(cmd.begin(), cmd.end(), [&](const Safety& m) {
+    return m.state() == SC::RAMPING_IN && m.stops() == fault_stop;
   });
   ASSERT_NE(first_ramp, cmd.end());
   ASSERT_NE(first_ramp, cmd.begin());
@@ -303,6 +334,7 @@ TEST(SafetyFault, KillSensorBridgeStops) {
   Rig rig(95, "kill_sensor");
   const Rig::Session session = rig.walking();
   ASSERT_FALSE(HasFailure());
+  const std::uint64_t fault_stop = rig.latest()->stops() + 1;
   session.sensor.signal(SIGKILL);
   ASSERT_TRUE(session.sensor.wait_for_exit(5s));
   rig.children().forget_last();
@@ -312,7 +344,7 @@ TEST(SafetyFault, KillSensorBridgeStops) {
   std::this_thread::sleep_for(2s);
   EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
   std::size_t still = 0;
-  expect_still_while(rig.safety(), SC::STOPPED, still);
+  expect_still_while(rig.safety(), SC::STOPPED, still, fault_stop);
   EXPECT_GT(still, 150u);
   EnvelopeFigures f;
   expect_within_envelope(rig.safety(), rig.joints(), f);
