@@ -676,8 +676,8 @@ TEST(RehabCliSafety, TheMapperRefusesAModelThatDrivesTheHipBeyondItsLimit) {
   // The edited b matters in paper mode and not in whole-cycle mode (which the model plays by default).
   r = mapper(dir, {"--model", "b.yaml", "--mode", "paper"}, 10);
   EXPECT_EQ(r.exit_code, 2) << r;
-  for (const char* part : {"b.yaml", "refused", "in mode paper", "hip reaches", "deg above its maximum",
-                           "joint_limits.yaml"})
+  for (const char* part :
+       {"b.yaml", "refused", "in mode paper", "hip reaches", "deg above its maximum", "joint_limits.yaml"})
     EXPECT_TRUE(contains(r.err, part)) << part << "\n" << r;
   EXPECT_EQ(mapper(dir, {"--model", "b.yaml"}, 4).exit_code, 124);
   r = mapper(dir, {"--model", "a0.yaml"}, 10);

@@ -16,8 +16,9 @@ ActuatorSim::ActuatorSim(const safety::JointLimitSet& limits, JointDynamics dyna
           "parameters sim.natural_frequency_hz must be > 0 and sim.damping_ratio >= 0");
   require(substeps_ >= 1, "parameter sim.substeps must be >= 1");
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
-    require(std::isfinite(posture_deg[j]) && limits_[j].within(posture_deg[j]),
-            std::string("parameter sim.initial.") + safety::kJointNames[j] + "_deg is outside the joint limits");
+    require(
+        std::isfinite(posture_deg[j]) && limits_[j].within(posture_deg[j]),
+        std::string("parameter sim.initial.") + safety::kJointNames[j] + "_deg is outside the joint limits");
     state_[j].position_deg = posture_deg[j];
   }
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
@@ -50,7 +51,8 @@ void ActuatorSim::step(double dt_s) {
       const double u = static_cast<double>(k) / substeps_, u2 = u * u, u3 = u2 * u;
       const double r = (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * dt_s * m0 + (3 * u2 - 2 * u3) * p1 +
                        (u3 - u2) * dt_s * m1;
-      const double rv = (6 * u2 - 6 * u) * (p0 - p1) / dt_s + (3 * u2 - 4 * u + 1) * m0 + (3 * u2 - 2 * u) * m1;
+      const double rv =
+          (6 * u2 - 6 * u) * (p0 - p1) / dt_s + (3 * u2 - 4 * u + 1) * m0 + (3 * u2 - 2 * u) * m1;
       const double ra = ((12 * u - 6) * (p0 - p1) / dt_s + (6 * u - 4) * m0 + (6 * u - 2) * m1) / dt_s;
       const double a = ra + w * w * (r - q.position_deg) + 2.0 * z * w * (rv - q.velocity_deg_s);
       q.velocity_deg_s += a * h;

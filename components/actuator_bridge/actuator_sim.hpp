@@ -30,7 +30,8 @@ class ActuatorSim final : public ActuatorBackend {
  public:
   // Throws InputError for bad limits, dynamics (frequency <= 0, damping < 0), substeps < 1 or a posture
   // outside the hard limits.
-  ActuatorSim(const safety::JointLimitSet& limits, JointDynamics dynamics, int substeps, JointVector posture_deg);
+  ActuatorSim(const safety::JointLimitSet& limits, JointDynamics dynamics, int substeps,
+              JointVector posture_deg);
 
   void command(const safety::LimitedCommand& command, DriveFlags flags) override;
   void step(double dt_s) override;

@@ -47,13 +47,14 @@ using safety::SafetyState;
 using safety::SetpointKind;
 namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
 
-double steady_seconds(Clock::time_point t) { return std::chrono::duration<double>(t.time_since_epoch()).count(); }
+double steady_seconds(Clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
 
 safety::SupervisorConfig read_supervisor_config(Params& p) {
   safety::SupervisorConfig c;
   c.setpoint_deadline_s = p.get_double("protective_stop.setpoint_deadline_s", 0.03, 1e-3, 10.0);
-  c.max_limited_in_row =
-      static_cast<int>(p.get_int("protective_stop.max_limited_in_row", 50, 1, 1000000));
+  c.max_limited_in_row = static_cast<int>(p.get_int("protective_stop.max_limited_in_row", 50, 1, 1000000));
   c.ramp_in_s = p.get_double("soft_start.ramp_in_s", 2.0, 0.01, 60.0);
   return c;
 }
@@ -149,7 +150,8 @@ class ActuatorBridge final : public Component {
       std::optional<UdpDrive::Feedback> feedback;
       if (feedback_port_ != 0) {
         try {
-          feedback_socket = std::make_unique<UdpSocket>(UdpSocket::bind(feedback_address_, feedback_port_, 0.01));
+          feedback_socket =
+              std::make_unique<UdpSocket>(UdpSocket::bind(feedback_address_, feedback_port_, 0.01));
         } catch (const InputError& e) {
           throw InputError(std::string("parameters udp.feedback_address, udp.feedback_port: ") + e.what());
         }
@@ -186,7 +188,9 @@ class ActuatorBridge final : public Component {
     };
     auto setpoints = std::make_unique<JointStateReader>(
         node_.participant(), topics::kLegSetpoints,
-        [this](sensor_msgs::msg::JointState&& m) { node_.post([this, m = std::move(m)] { on_setpoint(m); }); },
+        [this](sensor_msgs::msg::JointState&& m) {
+          node_.post([this, m = std::move(m)] { on_setpoint(m); });
+        },
         std::move(status));
     socket_ = std::move(socket);
     feedback_socket_ = std::move(feedback_socket);
@@ -196,8 +200,9 @@ class ActuatorBridge final : public Component {
     if (drive_)
       std::cerr << "rehab-actuator-bridge: UDP drive backend, commands to " << socket_->describe() << " at "
                 << rate_hz_ << " Hz, "
-                << (feedback_socket_ ? "drive states on " + feedback_socket_->describe()
-                                     : std::string("no drive feedback (udp.feedback_port 0): the state is the command"))
+                << (feedback_socket_
+                        ? "drive states on " + feedback_socket_->describe()
+                        : std::string("no drive feedback (udp.feedback_port 0): the state is the command"))
                 << "\n";
     state_ = std::move(state);
     setpoints_ = std::move(setpoints);
@@ -206,10 +211,11 @@ class ActuatorBridge final : public Component {
   void on_activate() override {
     // A UDP drive's posture is its latest drive state: one taken now, not one from before.
     if (drive_ && !drive_->await_feedback(feedback_wait_s_))
-      throw std::runtime_error("no drive state from the drive on " + feedback_socket_->describe() + " within " +
-                               std::to_string(std::lround(feedback_wait_s_ * 1e3)) +
-                               " ms (udp.feedback_wait_s): is it running and sending to this port? Not activated: "
-                               "the soft start needs the measured posture");
+      throw std::runtime_error(
+          "no drive state from the drive on " + feedback_socket_->describe() + " within " +
+          std::to_string(std::lround(feedback_wait_s_ * 1e3)) +
+          " ms (udp.feedback_wait_s): is it running and sending to this port? Not activated: "
+          "the soft start needs the measured posture");
     // The soft start begins where the joints are measured, at rest: never a reset of the joint state.
     const JointVector posture = positions(backend_->state());
     if (!envelope_->reset(posture))
@@ -335,7 +341,8 @@ class ActuatorBridge final : public Component {
       if (backend_->limit_hits() > 0) d.raise(2, "a joint hit a hard position limit");
     }
     if (supervisor_.latched())
-      d.raise(2, "protective stop (" + std::string(to_string(supervisor_.cause())) + "): " + supervisor_.detail());
+      d.raise(2, "protective stop (" + std::string(to_string(supervisor_.cause())) +
+                     "): " + supervisor_.detail());
     if (clamped_ > 0) d.raise(1, "setpoints clamped to the soft position limits");
     if (limited_ > 0) d.raise(1, "setpoints limited by the envelope (steps, overspeed)");
     if (malformed_ > 0) d.raise(1, "malformed setpoints (names, sizes, non-finite)");
@@ -478,8 +485,8 @@ class ActuatorBridge final : public Component {
 
   std::unique_ptr<UdpSocket> socket_;
   std::unique_ptr<UdpSocket> feedback_socket_;  // the drive's states, when udp.feedback_port is not 0
-  UdpDrive* drive_ = nullptr;                 // the backend, when it is the UDP drive (its own counters)
-  std::unique_ptr<ActuatorBackend> backend_;  // the backend: ActuatorSim or UdpDrive
+  UdpDrive* drive_ = nullptr;                   // the backend, when it is the UDP drive (its own counters)
+  std::unique_ptr<ActuatorBackend> backend_;    // the backend: ActuatorSim or UdpDrive
   std::unique_ptr<safety::MotionEnvelope> envelope_;
   std::unique_ptr<SafetyWriter> safety_writer_;
   std::unique_ptr<JointStateWriter> state_;
@@ -498,10 +505,10 @@ class ActuatorBridge final : public Component {
 
 int main(int argc, char** argv) {
   using namespace rehab::components;
-  const NodeSpec spec{
-      "actuator_bridge",
-      "rehab-actuator-bridge: leg setpoints in, exoskeleton joints (simulated, or a UDP drive) out, inside the "
-      "motion envelope",
-      {}};
+  const NodeSpec spec{"actuator_bridge",
+                      "rehab-actuator-bridge: leg setpoints in, exoskeleton joints (simulated, or a UDP "
+                      "drive) out, inside the "
+                      "motion envelope",
+                      {}};
   return run_component<ActuatorBridge>(argc, argv, spec);
 }

@@ -35,8 +35,9 @@ UdpDrive::UdpDrive(const safety::JointLimitSet& limits, JointVector posture_deg,
     buffer_.resize(kFeedbackBufferBytes);
   }
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
-    require(std::isfinite(posture_deg[j]) && limits[j].within(posture_deg[j]),
-            std::string("parameter udp.initial.") + safety::kJointNames[j] + "_deg is outside the joint limits");
+    require(
+        std::isfinite(posture_deg[j]) && limits[j].within(posture_deg[j]),
+        std::string("parameter udp.initial.") + safety::kJointNames[j] + "_deg is outside the joint limits");
     command_[j].position_deg = measured_[j].position_deg = posture_deg[j];
   }
 }

@@ -209,7 +209,8 @@ TEST(UdpDriveFeedback, NoDriveStateForTheTimeoutIsAFaultThatClearsWhenItComesBac
   EXPECT_EQ(drive.fault(), "");
   fake.now_s += tick;
   drive.step(0.01);
-  EXPECT_NE(drive.fault().find("no drive state from the drive for 0.055 s"), std::string::npos) << drive.fault();
+  EXPECT_NE(drive.fault().find("no drive state from the drive for 0.055 s"), std::string::npos)
+      << drive.fault();
   fake.report({0.0, 10.0});
   drive.step(0.01);
   EXPECT_EQ(drive.fault(), "");
@@ -234,7 +235,7 @@ TEST(UdpDriveFeedback, ARestartedDriveLatchesAFaultAndStaleOrMalformedStatesAreI
   UdpDrive drive(limits(), {0.0, 10.0}, 5, c.sink(), fake.feedback());
   fake.report({4.0, 10.0});
   fake.seq = 0;
-  fake.report({9.0, 10.0});              // same run, seq not ahead: stale
+  fake.report({9.0, 10.0});                                  // same run, seq not ahead: stale
   fake.queued.push_back(udp::encode(udp::DriveDatagram{}));  // a command, not a state
   fake.queued.push_back({1, 2, 3});
   drive.step(0.01);
@@ -261,8 +262,9 @@ TEST(UdpDriveFeedback, RejectsABadFeedbackConfiguration) {
   Captured c;
   FakeDrive fake;
   EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), fake.feedback(0.0)), InputError);
-  EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), UdpDrive::Feedback{UdpDrive::Receive{}, 0.05, {}}),
-               std::invalid_argument);
+  EXPECT_THROW(
+      UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), UdpDrive::Feedback{UdpDrive::Receive{}, 0.05, {}}),
+      std::invalid_argument);
   UdpDrive::Feedback no_clock = fake.feedback();
   no_clock.now_s = {};
   EXPECT_THROW(UdpDrive(limits(), {0.0, 10.0}, 1, c.sink(), no_clock), std::invalid_argument);

@@ -132,8 +132,8 @@ TEST(LegRange, WholeCycleWithItsCalibrationCyclesBoundsTheirConvexHull) {
   w.calibration_z << -1.0, 1.5, 0.5, 1.2, -1.0, -1.5, 0.3, 0.4, 1.8, -1.4, -0.6, -0.2;
   w.calibration_targets = Eigen::MatrixXd::Zero(4, 10);
   for (Eigen::Index i = 0; i < 4; ++i)
-    w.calibration_targets.row(i) = (w.output_mean + w.weights.transpose() * w.calibration_z.row(i).transpose())
-                                       .transpose();
+    w.calibration_targets.row(i) =
+        (w.output_mean + w.weights.transpose() * w.calibration_z.row(i).transpose()).transpose();
   const LegRange hull = leg_range(m, MapperMode::kWholeCycle);
   auto arm = [&](std::mt19937& rng, int k) {
     Eigen::Vector4d c = Eigen::Vector4d::Zero();

@@ -15,7 +15,8 @@ namespace rehab::io::test {
 
 // Byte offset of the parameter record GROUP:NAME in an Intel file (a minimal walk, independent of the
 // reader).
-inline std::size_t record_offset(const std::vector<std::uint8_t>& b, const std::string& group, const std::string& name) {
+inline std::size_t record_offset(const std::vector<std::uint8_t>& b, const std::string& group,
+                                 const std::string& name) {
   std::size_t position = (static_cast<std::size_t>(b[0]) - 1) * 512 + 4;
   int group_id = 0;
   std::vector<std::pair<std::size_t, std::pair<int, std::string>>> records;

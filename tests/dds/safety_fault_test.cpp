@@ -51,7 +51,8 @@ struct EnvelopeFigures {
 std::vector<Safety> per_period(const std::vector<Safety>& msgs) {
   std::vector<Safety> out;
   for (const Safety& m : msgs)
-    if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period())) out.push_back(m);
+    if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period()))
+      out.push_back(m);
   return out;
 }
 
@@ -81,11 +82,13 @@ void expect_within_envelope(const std::vector<Safety>& msgs, const std::vector<J
       if (contiguous2) {
         const double a = (p(k) - 2 * p(k - 1) + p(k - 2)) / (kPeriod * kPeriod);
         f.command_acceleration[j] = std::max(f.command_acceleration[j], std::abs(a));
-        ASSERT_LE(std::abs(a), l.max_acceleration_deg_s2 * (1 + tol) + 1e-3) << safety::kJointNames[j] << " at " << k;
+        ASSERT_LE(std::abs(a), l.max_acceleration_deg_s2 * (1 + tol) + 1e-3)
+            << safety::kJointNames[j] << " at " << k;
       }
       if (contiguous3) {
         const double jerk = (p(k) - 3 * p(k - 1) + 3 * p(k - 2) - p(k - 3)) / (kPeriod * kPeriod * kPeriod);
-        ASSERT_LE(std::abs(jerk), l.max_jerk_deg_s3 * (1 + tol) + 1.0) << safety::kJointNames[j] << " at " << k;
+        ASSERT_LE(std::abs(jerk), l.max_jerk_deg_s3 * (1 + tol) + 1.0)
+            << safety::kJointNames[j] << " at " << k;
       }
     }
   }
@@ -98,10 +101,11 @@ void expect_within_envelope(const std::vector<Safety>& msgs, const std::vector<J
       ASSERT_LE(p, l.max_position_deg) << "measured " << safety::kJointNames[j] << " at " << k;
       const double v = measured[k].velocity()[j];
       f.measured_velocity[j] = std::max(f.measured_velocity[j], std::abs(v));
-      EXPECT_LE(std::abs(v), 1.1 * l.max_velocity_deg_s) << "measured " << safety::kJointNames[j] << " at " << k;
+      EXPECT_LE(std::abs(v), 1.1 * l.max_velocity_deg_s)
+          << "measured " << safety::kJointNames[j] << " at " << k;
       if (k >= 2) {
-        const double a = (p - 2 * measured[k - 1].position()[j] + measured[k - 2].position()[j]) /
-                         (kPeriod * kPeriod);
+        const double a =
+            (p - 2 * measured[k - 1].position()[j] + measured[k - 2].position()[j]) / (kPeriod * kPeriod);
         f.measured_acceleration[j] = std::max(f.measured_acceleration[j], std::abs(a));
         EXPECT_LE(std::abs(a), 1.5 * l.max_acceleration_deg_s2)
             << "measured " << safety::kJointNames[j] << " at " << k;
@@ -111,11 +115,12 @@ void expect_within_envelope(const std::vector<Safety>& msgs, const std::vector<J
 }
 
 void print(const std::string& test, const EnvelopeFigures& f) {
-  std::printf("[ figures  ] %s: %zu periods; peak commanded hip %.1f deg/s %.0f deg/s^2, knee %.1f deg/s %.0f "
-              "deg/s^2; peak measured hip %.1f deg/s %.0f deg/s^2, knee %.1f deg/s %.0f deg/s^2\n",
-              test.c_str(), f.periods, f.command_velocity[0], f.command_acceleration[0], f.command_velocity[1],
-              f.command_acceleration[1], f.measured_velocity[0], f.measured_acceleration[0],
-              f.measured_velocity[1], f.measured_acceleration[1]);
+  std::printf(
+      "[ figures  ] %s: %zu periods; peak commanded hip %.1f deg/s %.0f deg/s^2, knee %.1f deg/s %.0f "
+      "deg/s^2; peak measured hip %.1f deg/s %.0f deg/s^2, knee %.1f deg/s %.0f deg/s^2\n",
+      test.c_str(), f.periods, f.command_velocity[0], f.command_acceleration[0], f.command_velocity[1],
+      f.command_acceleration[1], f.measured_velocity[0], f.measured_acceleration[0], f.measured_velocity[1],
+      f.measured_acceleration[1]);
 }
 
 // The components of these tests run with real-time priority where the system grants it (root, as in CI): as a
@@ -154,17 +159,19 @@ class Rig {
     return file;
   }
   Child& actuator(std::vector<std::string> extra = {}) {
-    std::vector<std::string> args = {kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
-                                     "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"};
+    std::vector<std::string> args = {
+        kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param", "soft_start.ramp_in_s=0.5", "--param",
+        "sim.initial.knee_deg=5"};
     args.insert(args.end(), extra.begin(), extra.end());
     return children_.start("actuator_bridge", realtime(args));
   }
   Child& mapper(const fs::path& model, const std::string& name = "mapper") {
-    return children_.start(name, realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
+    return children_.start(name,
+                           realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
   }
   Child& sensor() {
-    return children_.start("sensor_bridge", realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
-                                                      bandai(8), "--loop"}));
+    return children_.start("sensor_bridge", realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(),
+                                                      "--file", bandai(8), "--loop"}));
   }
   // The walking session: actuator bridge, mapper with a fresh model, the sensor bridge replaying a walk in a
   // loop in real time; returns once the joints have tracked for 1.5 s.
@@ -273,7 +280,8 @@ bool is_stream_cause(std::uint8_t c) {
 // After `fault`: the stop at standstill, caused by the lost stream, within 30 ms of the missed deadline (the
 // bridge's own measurement, printed).
 std::optional<Safety> expect_stream_stop(Rig& rig, const std::string& fault) {
-  if (!rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill after " + fault)) return std::nullopt;
+  if (!rig.wait_state(SC::STOPPED, 5s, "the protective stop at standstill after " + fault))
+    return std::nullopt;
   const Safety stop = *rig.latest();
   EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
   std::printf("[ figures  ] %s: stop %.1f ms after the missed deadline (%s: %s)\n", fault.c_str(),
@@ -324,7 +332,8 @@ TEST(SafetyFault, KillMapperStopsAndOnlyRearmAfterRestartMovesAgain) {
   ASSERT_NE(first_ramp, cmd.end());
   ASSERT_NE(first_ramp, cmd.begin());
   for (std::size_t j = 0; j < 2; ++j)
-    EXPECT_LT(std::abs(first_ramp->command_position()[j] - std::prev(first_ramp)->command_position()[j]), 1.0);
+    EXPECT_LT(std::abs(first_ramp->command_position()[j] - std::prev(first_ramp)->command_position()[j]),
+              1.0);
   EnvelopeFigures f;
   expect_within_envelope(msgs, rig.joints(), f);
   print("kill -9 mapper", f);
@@ -379,11 +388,11 @@ TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
   // descheduled on a loaded machine is not taken for a lost stream (the deadline has its own tests).
   rig.actuator({"--param", "protective_stop.setpoint_deadline_s=0.5"});
   Writer<JS, JSP> writer(rig.participant(), topics::kLegSetpoints);
-  ASSERT_TRUE(rig.children().wait_until([&] { return writer.matched() >= 1 && rig.latest().has_value(); }, 30s,
-                                        "the actuator bridge"));
+  ASSERT_TRUE(rig.children().wait_until([&] { return writer.matched() >= 1 && rig.latest().has_value(); },
+                                        30s, "the actuator bridge"));
   std::uint64_t seq = 0;
-  const auto send = [&](std::vector<double> position, std::vector<std::string> names = {"left_hip_flexion",
-                                                                                         "left_knee_flexion"}) {
+  const auto send = [&](std::vector<double> position,
+                        std::vector<std::string> names = {"left_hip_flexion", "left_knee_flexion"}) {
     JS m;
     m.header().frame_id("seq=" + std::to_string(seq++));
     m.name(names);
@@ -416,20 +425,36 @@ TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
   stream(1.0, [](int) { return std::vector<double>{10.0, 20.0}; });
   ASSERT_EQ(rig.latest()->state(), SC::TRACKING) << rig.children().logs();
   // Steps and overspeed: limited motion, no stop (each settles within max_limited_in_row periods).
-  stream(1.0, [](int k) { return k < 50 ? std::vector<double>{40.0, 70.0} : std::vector<double>{-20.0, 0.0}; });
+  stream(1.0, [](int k) {
+    return k < 50 ? std::vector<double>{40.0, 70.0} : std::vector<double>{-20.0, 0.0};
+  });
   stream(1.0, [](int k) { return std::vector<double>{-20.0 + 0.2 * k * 60.0 / 20.0, 5.0}; });  // 600 deg/s
   // Alternating between the limits every period: limited every period, then the repeated-clamping stop.
-  stream(1.0, [](int k) { return k % 2 ? std::vector<double>{60.0, 80.0} : std::vector<double>{-30.0, -5.0}; });
+  stream(1.0, [](int k) {
+    return k % 2 ? std::vector<double>{60.0, 80.0} : std::vector<double>{-30.0, -5.0};
+  });
   ASSERT_TRUE(rig.wait_state(SC::STOPPED, 3s, "the repeated-clamping stop"));
   EXPECT_EQ(rig.latest()->cause(), SC::CAUSE_REPEATED_CLAMPING) << rig.latest()->detail();
   // Non-finite and malformed setpoints: each a bad-setpoint stop, re-armed after.
   const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
   const std::vector<std::pair<std::string, std::function<void()>>> bad = {
-      {"nan", [&] { send({nan, 20.0}); }},
-      {"inf", [&] { send({10.0, -inf}); }},
-      {"three_positions", [&] { send({10.0, 20.0, 30.0}); }},
+      {"nan",
+       [&] {
+         send({nan, 20.0});
+       }},
+      {"inf",
+       [&] {
+         send({10.0, -inf});
+       }},
+      {"three_positions",
+       [&] {
+         send({10.0, 20.0, 30.0});
+       }},
       {"one_position", [&] { send({10.0}); }},
-      {"wrong_names", [&] { send({10.0, 20.0}, {"right_hip_flexion", "right_knee_flexion"}); }},
+      {"wrong_names",
+       [&] {
+         send({10.0, 20.0}, {"right_hip_flexion", "right_knee_flexion"});
+       }},
   };
   for (const auto& [name, inject] : bad) {
     const auto r = rearm("rearm_before_" + name);
@@ -459,9 +484,11 @@ TEST(SafetyFault, EStopWithTheMapperDownIsLatchedAndConfirmed) {
   EXPECT_TRUE(rig.latest()->estop_latched());
   EXPECT_EQ(rig.latest()->cause(), SC::CAUSE_ESTOP);
   // Still latched after a lifecycle round trip.
-  const auto de = rig.cli("deactivate", {"lifecycle", "set", "actuator_bridge", "deactivate", "--domain", rig.dom()});
+  const auto de =
+      rig.cli("deactivate", {"lifecycle", "set", "actuator_bridge", "deactivate", "--domain", rig.dom()});
   ASSERT_EQ(de.first, 0) << de.second;
-  const auto ac = rig.cli("activate", {"lifecycle", "set", "actuator_bridge", "activate", "--domain", rig.dom()});
+  const auto ac =
+      rig.cli("activate", {"lifecycle", "set", "actuator_bridge", "activate", "--domain", rig.dom()});
   ASSERT_EQ(ac.first, 0) << ac.second;
   ASSERT_TRUE(rig.wait_state(SC::STOPPED, 3s, "stopped again after activation"));
   EXPECT_TRUE(rig.latest()->estop_latched());
@@ -470,7 +497,8 @@ TEST(SafetyFault, EStopWithTheMapperDownIsLatchedAndConfirmed) {
   ASSERT_TRUE(rig.wait_state(SC::HOLDING, 3s, "holding after the re-arm"));
   EXPECT_FALSE(rig.latest()->estop_latched());
   // Nothing to confirm: a wrong node name is reported, exit 1.
-  const auto none = rig.cli("estop_none", {"estop", "--domain", rig.dom(), "--node", "no_such", "--timeout", "1"});
+  const auto none =
+      rig.cli("estop_none", {"estop", "--domain", rig.dom(), "--node", "no_such", "--timeout", "1"});
   EXPECT_EQ(none.first, 1);
   EXPECT_NE(none.second.find("'no_such' not seen"), std::string::npos) << none.second;
 }

@@ -37,12 +37,12 @@
 #include "rehab/components/udp_datagram.hpp"
 #include "rehab/components/udp_socket.hpp"
 #include "rehab/io/load.hpp"
-#include "sample_validator.hpp"
-#include "sensor_msgs/msg/JointStatePubSubTypes.h"
-#include "udp_drive.hpp"
 #include "rehab/safety/joint_limits.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
+#include "sample_validator.hpp"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "udp_drive.hpp"
 
 namespace rehab::components {
 namespace {
@@ -358,7 +358,8 @@ struct ActuatorPeer final {
   Participant participant;
   Collector<JS> states;
   Collector<Safety> safety;
-  Reader<JS, JSP> state_reader{participant, topics::kActuatorJointStates, [this](JS&& m) { states.add(std::move(m)); }};
+  Reader<JS, JSP> state_reader{participant, topics::kActuatorJointStates,
+                               [this](JS&& m) { states.add(std::move(m)); }};
   Reader<Safety, SafetyP> safety_reader{participant, topics::kActuatorSafety,
                                         [this](Safety&& m) { safety.add(std::move(m)); }};
   Writer<Command, CommandP> commands{participant, topics::kLifecycleCommand};
@@ -427,14 +428,27 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   // Clamping on purpose in (b): no stop for repeated clamping.
   const double rate_hz = 100.0;
   ChildSet children(dir, 150s);
-  Child& bridge = children.start(
-      "actuator_bridge",
-      {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param",
-       "backend=udp", "--param", "udp.drive_address=127.0.0.1", "--param",
-       "udp.drive_port=" + std::to_string(drive.local_port()), "--param", "udp.feedback_port=0", "--param",
-       "limits_file=" + limits_file.string(), "--param", "protective_stop.setpoint_deadline_s=5.0", "--param",
-       "protective_stop.max_limited_in_row=1000000", "--param", "soft_start.ramp_in_s=0.5", "--param",
-       "diagnostics.period_s=0.2"});
+  Child& bridge = children.start("actuator_bridge", {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge",
+                                                     "--domain",
+                                                     std::to_string(domain),
+                                                     "--param",
+                                                     "backend=udp",
+                                                     "--param",
+                                                     "udp.drive_address=127.0.0.1",
+                                                     "--param",
+                                                     "udp.drive_port=" + std::to_string(drive.local_port()),
+                                                     "--param",
+                                                     "udp.feedback_port=0",
+                                                     "--param",
+                                                     "limits_file=" + limits_file.string(),
+                                                     "--param",
+                                                     "protective_stop.setpoint_deadline_s=5.0",
+                                                     "--param",
+                                                     "protective_stop.max_limited_in_row=1000000",
+                                                     "--param",
+                                                     "soft_start.ramp_in_s=0.5",
+                                                     "--param",
+                                                     "diagnostics.period_s=0.2"});
   ASSERT_TRUE(children.wait_until(
       [&] {
         return setpoints.matched() >= 1 && peer.state_reader.matched() >= 1 && commands.matched() >= 1 &&
@@ -455,7 +469,8 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
     return std::optional<std::size_t>();
   };
   std::optional<std::size_t> at;
-  auto wait_for = [&](std::size_t from, std::array<double, 2> p, std::uint16_t flags, const std::string& what) {
+  auto wait_for = [&](std::size_t from, std::array<double, 2> p, std::uint16_t flags,
+                      const std::string& what) {
     EXPECT_TRUE(children.wait_until([&] { return (at = find(from, p, flags)).has_value(); }, 30s, what));
     return at.value_or(0);
   };
@@ -496,8 +511,10 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   EXPECT_FALSE(find(stopped_at, after_rearm, 0, 5.0)) << "setpoints coming back do not release the stop";
   // (e) re-arm (LifecycleCommand REARM): a soft start from where the joints stopped to the live setpoint.
   ASSERT_TRUE(write_rearm(commands));
-  const std::size_t rearmed_at = wait_for(before_rearm, after_rearm, 0, "the command at the setpoint after re-arm");
-  ASSERT_TRUE(latest_safety() && latest_safety()->last_rearm_accepted()) << latest_safety()->last_rearm_reason();
+  const std::size_t rearmed_at =
+      wait_for(before_rearm, after_rearm, 0, "the command at the setpoint after re-arm");
+  ASSERT_TRUE(latest_safety() && latest_safety()->last_rearm_accepted())
+      << latest_safety()->last_rearm_reason();
   // (f) SIGTERM while moving to a far setpoint: ramp-out (HOLD, braking within the envelope), then the three
   // HOLD datagrams at standstill.
   setpoints.move_to({50.0, 70.0});
@@ -522,7 +539,8 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   expect_within_envelope(all, lim, rate_hz);
   // (b) reached at the hip's velocity limit, never beyond the soft limits (checked above for every datagram).
   double peak_hip = 0.0;
-  for (std::size_t i = tracked; i <= at_soft; ++i) peak_hip = std::max(peak_hip, std::abs(all[i].velocity_deg_s[0]));
+  for (std::size_t i = tracked; i <= at_soft; ++i)
+    peak_hip = std::max(peak_hip, std::abs(all[i].velocity_deg_s[0]));
   EXPECT_NEAR(peak_hip, 50.0, 1e-6) << "limited motion to the soft limits, at the velocity limit";
   // (c) from the first hold on empty setpoints nothing is sent without HOLD until the resumed setpoint.
   std::size_t i = empty_hold;
@@ -531,7 +549,8 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   EXPECT_GT(i - empty_hold, 10u) << "held for the 200 ms of empty setpoints";
   // (d) from the stop to the re-arm: HOLD|STOP, and at standstill nothing moves.
   std::size_t still = 0;
-  for (std::size_t k = stopped_at + 1; k < all.size() && all[k].flags == (udp::kHoldFlag | udp::kStopFlag); ++k)
+  for (std::size_t k = stopped_at + 1; k < all.size() && all[k].flags == (udp::kHoldFlag | udp::kStopFlag);
+       ++k)
     if (all[k].velocity_deg_s == std::array<double, 2>{0.0, 0.0} &&
         all[k - 1].velocity_deg_s == std::array<double, 2>{0.0, 0.0}) {
       EXPECT_EQ(all[k].position_deg, all[k - 1].position_deg) << "moved while stopped, #" << k;
@@ -551,7 +570,8 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
     EXPECT_EQ(all[k].velocity_deg_s, (std::array<double, 2>{0.0, 0.0})) << k;
     EXPECT_TRUE(near(all[k].position_deg, all[all.size() - n_hold - 1].position_deg, 1e-9)) << k;
   }
-  EXPECT_NEAR(all[all.size() - n_hold - 1].velocity_deg_s[0], 0.0, 1e-9) << "the ramp-out ended at standstill";
+  EXPECT_NEAR(all[all.size() - n_hold - 1].velocity_deg_s[0], 0.0, 1e-9)
+      << "the ramp-out ended at standstill";
   // The state is the command without feedback: the last published state is where the command stopped.
   const auto st = states.items();
   ASSERT_FALSE(st.empty());
@@ -572,11 +592,11 @@ std::optional<double> number_after(const std::string& log, const std::string& ke
   return std::strtod(log.c_str() + at + key.size(), nullptr);
 }
 
-// The real drive side: rehab-drive-sim behind rehab-actuator-bridge (backend udp, with feedback). Without a drive
-// sending states the bridge does not activate; with one, the published joint state is the simulator's measurement
-// (its own start posture, not udp.initial; not the command); a bridge killed with SIGKILL leaves the simulator
-// holding by its watchdog (time measured and printed); a simulator fault latches the bridge's drive_fault stop, and
-// a re-arm is refused while it lasts.
+// The real drive side: rehab-drive-sim behind rehab-actuator-bridge (backend udp, with feedback). Without a
+// drive sending states the bridge does not activate; with one, the published joint state is the simulator's
+// measurement (its own start posture, not udp.initial; not the command); a bridge killed with SIGKILL leaves
+// the simulator holding by its watchdog (time measured and printed); a simulator fault latches the bridge's
+// drive_fault stop, and a re-arm is refused while it lasts.
 TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFault) {
   const int domain = 65 + static_cast<int>(getpid() % 5);  // 65-69, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_udp_drive_sim_" + std::to_string(getpid()));
@@ -593,31 +613,57 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
 
   auto drive_sim = [&](const std::string& name, std::uint16_t port, std::uint16_t bridge_port,
                        std::vector<std::string> extra) -> Child& {
-    std::vector<std::string> args = {bin + "/rehab-drive-sim", "--port", std::to_string(port), "--bridge-port",
-                                     std::to_string(bridge_port), "--limits", limits_file.string(),
-                                     "--initial-hip-deg", "5", "--initial-knee-deg", "15", "--run-s", "120"};
+    std::vector<std::string> args = {bin + "/rehab-drive-sim",
+                                     "--port",
+                                     std::to_string(port),
+                                     "--bridge-port",
+                                     std::to_string(bridge_port),
+                                     "--limits",
+                                     limits_file.string(),
+                                     "--initial-hip-deg",
+                                     "5",
+                                     "--initial-knee-deg",
+                                     "15",
+                                     "--run-s",
+                                     "120"};
     args.insert(args.end(), extra.begin(), extra.end());
     return children.start(name, args);
   };
-  auto actuator_bridge = [&](const std::string& name, std::uint16_t port, std::uint16_t feedback_port) -> Child& {
-    return children.start(
-        name, {bin + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param", "backend=udp",
-               "--param", "udp.drive_port=" + std::to_string(port), "--param",
-               "udp.feedback_port=" + std::to_string(feedback_port), "--param", "udp.feedback_timeout_s=0.5",
-               "--param", "limits_file=" + limits_file.string(), "--param",
-               "protective_stop.setpoint_deadline_s=5.0", "--param", "protective_stop.max_limited_in_row=1000000",
-               "--param", "soft_start.ramp_in_s=0.5", "--param", "diagnostics.period_s=0.2"});
+  auto actuator_bridge = [&](const std::string& name, std::uint16_t port,
+                             std::uint16_t feedback_port) -> Child& {
+    return children.start(name, {bin + "/rehab-actuator-bridge",
+                                 "--domain",
+                                 std::to_string(domain),
+                                 "--param",
+                                 "backend=udp",
+                                 "--param",
+                                 "udp.drive_port=" + std::to_string(port),
+                                 "--param",
+                                 "udp.feedback_port=" + std::to_string(feedback_port),
+                                 "--param",
+                                 "udp.feedback_timeout_s=0.5",
+                                 "--param",
+                                 "limits_file=" + limits_file.string(),
+                                 "--param",
+                                 "protective_stop.setpoint_deadline_s=5.0",
+                                 "--param",
+                                 "protective_stop.max_limited_in_row=1000000",
+                                 "--param",
+                                 "soft_start.ramp_in_s=0.5",
+                                 "--param",
+                                 "diagnostics.period_s=0.2"});
   };
   auto position = [](const JS& m) { return std::array<double, 2>{m.position()[0], m.position()[1]}; };
 
   // (0) No drive sending states: activation fails, naming the port, and the bridge exits non-zero.
   {
     const std::uint16_t silent = free_udp_port();
-    Child& lone = children.start(
-        "actuator_bridge_no_drive",
-        {bin + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param", "backend=udp", "--param",
-         "udp.drive_port=" + std::to_string(free_udp_port()), "--param", "udp.feedback_port=" + std::to_string(silent),
-         "--param", "udp.feedback_wait_s=0.3", "--param", "limits_file=" + limits_file.string()});
+    Child& lone =
+        children.start("actuator_bridge_no_drive",
+                       {bin + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param",
+                        "backend=udp", "--param", "udp.drive_port=" + std::to_string(free_udp_port()),
+                        "--param", "udp.feedback_port=" + std::to_string(silent), "--param",
+                        "udp.feedback_wait_s=0.3", "--param", "limits_file=" + limits_file.string()});
     const auto rc = lone.wait_for_exit(30s);
     ASSERT_TRUE(rc.has_value()) << lone.log();
     EXPECT_NE(*rc, 0) << lone.log();
@@ -642,7 +688,8 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   ASSERT_FALSE(safety_msgs.items().empty());
   const Safety first_safety = safety_msgs.items().front();
   ASSERT_EQ(first_safety.command_position().size(), 2u);
-  EXPECT_TRUE(near({first_safety.command_position()[0], first_safety.command_position()[1]}, {5.0, 15.0}, 1e-6))
+  EXPECT_TRUE(
+      near({first_safety.command_position()[0], first_safety.command_position()[1]}, {5.0, 15.0}, 1e-6))
       << "the envelope starts at the measured posture";
 
   // (2) Tracking a setpoint: the state converges on it, and while moving it is the measurement, which lags
@@ -659,7 +706,8 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
       << children.logs();
   std::set<std::array<double, 2>> commanded;
   for (const Safety& m : safety_msgs.items())
-    if (m.command_position().size() == 2) commanded.insert({m.command_position()[0], m.command_position()[1]});
+    if (m.command_position().size() == 2)
+      commanded.insert({m.command_position()[0], m.command_position()[1]});
   std::size_t moving = 0, equal_to_a_command = 0;
   for (const JS& m : states.items()) {
     if (std::abs(m.velocity()[0]) < 1.0) continue;
@@ -678,17 +726,18 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   };
   forget(bridge1);
   std::optional<double> hold_ms;
-  ASSERT_TRUE(children.wait_until(
-      [&] { return (hold_ms = number_after(sim1.log(), "watchdog hold ")).has_value(); }, 10s,
-      "the simulator's watchdog hold"))
+  ASSERT_TRUE(
+      children.wait_until([&] { return (hold_ms = number_after(sim1.log(), "watchdog hold ")).has_value(); },
+                          10s, "the simulator's watchdog hold"))
       << sim1.log();
   EXPECT_GE(*hold_ms, 50.0 - 0.05) << "not before the watchdog time (printed to 0.1 ms)";
   // A bound on correctness (it held at its watchdog tick), not a latency target: one 5 ms tick, plus
   // whatever a loaded machine adds.
   EXPECT_LT(*hold_ms, 500.0);
-  std::printf("[ figures  ] bridge killed (SIGKILL): the drive simulator held %.1f ms after the last valid "
-              "command (watchdog 50 ms, tick 5 ms)\n",
-              *hold_ms);
+  std::printf(
+      "[ figures  ] bridge killed (SIGKILL): the drive simulator held %.1f ms after the last valid "
+      "command (watchdog 50 ms, tick 5 ms)\n",
+      *hold_ms);
   sim1.signal(SIGTERM);
   ASSERT_EQ(sim1.wait_for_exit(10s), std::optional<int>(0)) << sim1.log();
   EXPECT_NE(sim1.log().find(" 1 watchdog holds"), std::string::npos) << sim1.log();
@@ -716,12 +765,14 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   EXPECT_NE(stop.detail().find("FAULT injected"), std::string::npos) << stop.detail();
   EXPECT_NE(sim2.log().find("FAULT injected"), std::string::npos) << sim2.log();
   bool tracked = false;  // it was moving normally before the fault
-  for (const Safety& m : safety_msgs.items()) tracked = tracked || (m.state() == SC::TRACKING && m.rearm_commands() == 0);
+  for (const Safety& m : safety_msgs.items())
+    tracked = tracked || (m.state() == SC::TRACKING && m.rearm_commands() == 0);
   EXPECT_TRUE(tracked);
-  ASSERT_TRUE(children.wait_until([&] { return commands.matched() >= 1; }, 30s, "the bridge's command reader"));
+  ASSERT_TRUE(
+      children.wait_until([&] { return commands.matched() >= 1; }, 30s, "the bridge's command reader"));
   ASSERT_TRUE(write_rearm(commands));
-  ASSERT_TRUE(children.wait_until([&] { return latest_safety() && latest_safety()->rearm_commands() == 1; }, 30s,
-                                  "the re-arm's answer"));
+  ASSERT_TRUE(children.wait_until([&] { return latest_safety() && latest_safety()->rearm_commands() == 1; },
+                                  30s, "the re-arm's answer"));
   EXPECT_FALSE(latest_safety()->last_rearm_accepted()) << latest_safety()->last_rearm_reason();
   std::this_thread::sleep_for(300ms);
   EXPECT_EQ(latest_safety()->state(), SC::STOPPED) << "the fault still holds";

@@ -1,13 +1,14 @@
 // Fuzz bodies of the bag reader (components/bag): its metadata.yaml, over a fixed small database, and its
 // database, read as `rehab bag reindex` then `rehab bag info` / `play` read a killed recorder's folder.
 // Both work in a scratch folder of their own process (the reader takes a folder, as rosbag2's does).
+#include "bag_fuzz.hpp"
+
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 
-#include "bag_fuzz.hpp"
 #include "fuzz_bodies.hpp"
 #include "rehab/bag/bag.hpp"
 #include "rehab/core/error.hpp"
@@ -60,12 +61,13 @@ std::string checked(const std::string& source, Body body) {
 
 void write_sample_bag(const std::string& dir) {
   bag::BagWriter writer(dir);
-  const std::int64_t arm = writer.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr",
-                                             "- history: 1\n  depth: 10\n", 0, 0});
+  const std::int64_t arm = writer.add_topic(
+      {"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- history: 1\n  depth: 10\n", 0, 0});
   const std::int64_t leg =
       writer.add_topic({"/rehab/leg/setpoint", "trajectory_msgs/msg/JointTrajectory", "cdr", "", 0, 0});
   const std::vector<std::uint8_t> payload = {0, 1, 0, 0, 0x2a, 0, 0, 0, 1, 2, 3, 4};
-  for (std::int64_t i = 0; i < 4; ++i) writer.write(i % 2 == 0 ? arm : leg, 1'700'000'000'000'000'000 + i * 10'000'000, payload);
+  for (std::int64_t i = 0; i < 4; ++i)
+    writer.write(i % 2 == 0 ? arm : leg, 1'700'000'000'000'000'000 + i * 10'000'000, payload);
   writer.close();
 }
 

@@ -31,7 +31,8 @@ class FakeBinDir final {
  public:
   FakeBinDir() : dir_(fs::temp_directory_path() / ("rehab-fuzz-bin-" + std::to_string(getpid()))) {
     fs::create_directories(dir_);
-    for (const char* name : {"rehab-mapper", "rehab-actuator-bridge", "rehab-sensor-bridge", "rehab-calibration"}) {
+    for (const char* name :
+         {"rehab-mapper", "rehab-actuator-bridge", "rehab-sensor-bridge", "rehab-calibration"}) {
       const fs::path exe = dir_ / name;
       std::ofstream(exe) << "#!/bin/sh\n";
       fs::permissions(exe, fs::perms::owner_all);
@@ -72,7 +73,8 @@ std::string fuzz_model_yaml(std::string_view bytes) {
 std::string fuzz_params_yaml(std::string_view bytes) {
   const std::string source = "fuzz-input.params.yaml";
   try {
-    components::Params params = components::Params::from_yaml_text(std::string(bytes), source, "sensor_bridge");
+    components::Params params =
+        components::Params::from_yaml_text(std::string(bytes), source, "sensor_bridge");
     // The getters parse the values: each kind once, on names the bundled params files use.
     params.get_string("source", "replay");
     params.get_double("replay.speed", 1.0, 0.01, 100.0);
@@ -91,7 +93,8 @@ std::string fuzz_launch_yaml(std::string_view bytes) {
   static const FakeBinDir bin_dir;
   const std::string source = "fuzz-input.launch.yaml";
   try {
-    const cli::LaunchFile file = cli::parse_launch_text(std::string(bytes), source, std::nullopt, bin_dir.path());
+    const cli::LaunchFile file =
+        cli::parse_launch_text(std::string(bytes), source, std::nullopt, bin_dir.path());
     if (file.nodes.empty()) return "a launch file without nodes parsed";
     std::set<std::string> names;
     for (const cli::NodeEntry& node : file.nodes) {

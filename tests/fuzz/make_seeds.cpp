@@ -70,7 +70,8 @@ std::string shrink_amc(const std::string& text, std::size_t frames) {
   const std::vector<std::string> lines = lines_of(text);
   std::size_t seen = 0;
   for (std::size_t i = 0; i < lines.size(); ++i) {
-    const bool number_line = !lines[i].empty() && lines[i].find_first_not_of("0123456789\r") == std::string::npos;
+    const bool number_line =
+        !lines[i].empty() && lines[i].find_first_not_of("0123456789\r") == std::string::npos;
     if (number_line && seen++ == frames) return join_lines(lines, i);
   }
   return text;
@@ -90,7 +91,8 @@ std::string shrink_c3d(const std::string& text, std::uint16_t frames) {
   std::vector<std::uint8_t> b(text.begin(), text.end());
   set_word(b, 8, static_cast<std::uint16_t>(word(b, 4) + frames - 1));  // header word 5: last frame
   const std::size_t record = rehab::io::test::record_offset(b, "POINT", "FRAMES");
-  const std::size_t length = static_cast<std::size_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b[record]))));
+  const std::size_t length =
+      static_cast<std::size_t>(std::abs(static_cast<int>(static_cast<std::int8_t>(b[record]))));
   const int type = static_cast<std::int8_t>(b[record + 2 + length + 2]);
   if (type != 2) throw std::runtime_error("POINT:FRAMES is not an integer");
   set_word(b, rehab::io::test::data_offset(b, record), frames);
@@ -105,7 +107,9 @@ std::string shrink_c3d(const std::string& text, std::uint16_t frames) {
   throw std::runtime_error("no shrunk C3D parses");
 }
 
-std::string datagram(const std::vector<std::uint8_t>& bytes) { return std::string(bytes.begin(), bytes.end()); }
+std::string datagram(const std::vector<std::uint8_t>& bytes) {
+  return std::string(bytes.begin(), bytes.end());
+}
 
 }  // namespace
 
@@ -116,7 +120,8 @@ int main(int argc, char** argv) {
   }
   const fs::path out = argv[1], source = argv[2], data = source / "data";
   try {
-    for (const char* c3d : {"PiG_Motion-FlatFoot-Full", "PiG_Motion-FlatFoot-Hole", "PiG_Motion-FlatFoot-One"})
+    for (const char* c3d :
+         {"PiG_Motion-FlatFoot-Full", "PiG_Motion-FlatFoot-Hole", "PiG_Motion-FlatFoot-One"})
       write_file(out / "c3d" / (std::string(c3d) + "-10-frames.c3d"),
                  shrink_c3d(read_file(data / "btkdata-pig" / (std::string(c3d) + ".c3d")), 10));
     write_file(out / "c3d" / "header-and-parameters.c3d",
@@ -138,7 +143,8 @@ int main(int argc, char** argv) {
 
     std::vector<rehab::Trial> trials;
     for (const char* bvh : {"dataset-2_walk_normal_001", "dataset-2_walk_normal_002"})
-      trials.push_back(rehab::io::load_trial((data / "bandai-namco-2" / (std::string(bvh) + ".bvh")).string(), {}));
+      trials.push_back(
+          rehab::io::load_trial((data / "bandai-namco-2" / (std::string(bvh) + ".bvh")).string(), {}));
     write_file(out / "model_yaml" / "normal-1-2.model.yaml",
                rehab::io::model_to_yaml(rehab::calibration::calibrate(trials, rehab::MethodParams{}).model));
 
@@ -157,9 +163,11 @@ int main(int argc, char** argv) {
 
     namespace udp = rehab::components::udp;
     write_file(out / "udp_datagram" / "sensor-with-leg.bin",
-               datagram(udp::encode(udp::SensorDatagram{7, 42, 1'700'000'000'000'000'000, {10.5, 45.0}, true, {20.0, 5.0}})));
+               datagram(udp::encode(
+                   udp::SensorDatagram{7, 42, 1'700'000'000'000'000'000, {10.5, 45.0}, true, {20.0, 5.0}})));
     write_file(out / "udp_datagram" / "drive-hold.bin",
-               datagram(udp::encode(udp::DriveDatagram{7, 43, 1'700'000'000'000'000'000, udp::kHoldFlag, {20.0, 5.0}, {1.0, -1.0}})));
+               datagram(udp::encode(udp::DriveDatagram{
+                   7, 43, 1'700'000'000'000'000'000, udp::kHoldFlag, {20.0, 5.0}, {1.0, -1.0}})));
   } catch (const std::exception& e) {
     std::cerr << "rehab_fuzz_seeds: " << e.what() << "\n";
     return 1;

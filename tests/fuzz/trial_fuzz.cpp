@@ -30,7 +30,8 @@ std::string compare(const Trial& trial, const Trial& back) {
   if (back.start_time_s != trial.start_time_s) return "start_time_s differs";
   if (!same_bits(back.time_s, trial.time_s)) return "time_s differs";
   for (std::size_t c = 0; c < kChannelCount; ++c)
-    if (!same_bits(back.angles_deg[c], trial.angles_deg[c])) return std::string(kChannelNames[c]) + " differs";
+    if (!same_bits(back.angles_deg[c], trial.angles_deg[c]))
+      return std::string(kChannelNames[c]) + " differs";
   if (!same_bits(back.foot_strikes_s, trial.foot_strikes_s)) return "foot_strikes_s differs";
   if (!same_bits(back.foot_offs_s, trial.foot_offs_s)) return "foot_offs_s differs";
   return "";
@@ -97,9 +98,8 @@ std::string fuzz_asf_amc(std::string_view bytes) {
     asf = bytes.substr(0, cut);
     amc = bytes.substr(cut + kAsfAmcSeparator.size());
   }
-  return check_trial(
-      [&](const io::LoadOptions& o) { return io::parse_amc(amc, amc_name, asf, asf_name, o); },
-      {amc_name, asf_name});
+  return check_trial([&](const io::LoadOptions& o) { return io::parse_amc(amc, amc_name, asf, asf_name, o); },
+                     {amc_name, asf_name});
 }
 
 std::string fuzz_csv(std::string_view bytes) {

@@ -82,16 +82,18 @@ bool run(const SafetyOptions& o, std::uint8_t command) {
     for (const auto& [node, s] : states.snapshot()) {
       if (!addressed(node)) continue;
       if (!before.count(node)) before[node] = counter(s);
-      if (!confirmed[node] && counter(s) > before[node] && (!estop || s.estop_latched())) confirmed[node] = true;
+      if (!confirmed[node] && counter(s) > before[node] && (!estop || s.estop_latched()))
+        confirmed[node] = true;
     }
     bool all = !before.empty();
     for (const auto& [node, count] : before) all = all && confirmed[node];
     if (all) break;
     if (SteadyClock::now() >= end) {
       if (before.empty()) {
-        std::cerr << tool << ": " << (o.node.empty() ? std::string("no actuator bridge") : "'" + o.node + "' not")
-                  << " seen on " << rc::topics::kActuatorSafety.name << " (domain " << o.dds.domain << ") within "
-                  << o.timeout_s << " s; is it running?\n";
+        std::cerr << tool << ": "
+                  << (o.node.empty() ? std::string("no actuator bridge") : "'" + o.node + "' not")
+                  << " seen on " << rc::topics::kActuatorSafety.name << " (domain " << o.dds.domain
+                  << ") within " << o.timeout_s << " s; is it running?\n";
       } else {
         for (const auto& [node, count] : before)
           if (!confirmed[node])
@@ -123,7 +125,8 @@ bool run(const SafetyOptions& o, std::uint8_t command) {
     } else if (s.last_rearm_accepted()) {
       std::cout << "re-armed: " << describe(s) << " (" << s.last_rearm_reason() << ")\n";
     } else {
-      std::cerr << tool << ": " << node << " refused: " << s.last_rearm_reason() << " (" << describe(s) << ")\n";
+      std::cerr << tool << ": " << node << " refused: " << s.last_rearm_reason() << " (" << describe(s)
+                << ")\n";
       ok = false;
     }
   }
@@ -151,8 +154,7 @@ void add_safety_commands(CLI::App& app) {
   add(app, "estop",
       "E-stop: every actuator bridge (or --node) latches a stop and brakes to standstill; confirmed by each",
       Cmd::ESTOP);
-  add(app, "rearm", "Re-arm after a stop: released unless its cause persists; then a soft start",
-      Cmd::REARM);
+  add(app, "rearm", "Re-arm after a stop: released unless its cause persists; then a soft start", Cmd::REARM);
 }
 
 }  // namespace rehab::cli

@@ -148,9 +148,10 @@ std::string text(const rehab_msgs::msg::CalibrationModel& m) {
 std::string text(const rehab_msgs::msg::ActuatorSafety& m) {
   std::ostringstream o;
   o << "header:\n"
-    << nest(header_text(m.header()), "  ", "  ") << "node: " << m.node() << "\nhardware_id: " << m.hardware_id()
-    << "\nperiod: " << m.period() << "\nstate: " << static_cast<int>(m.state()) << " (" << m.state_name() << ")\ncause: "
-    << static_cast<int>(m.cause()) << " (" << m.cause_name() << ")\ndetail: " << m.detail()
+    << nest(header_text(m.header()), "  ", "  ") << "node: " << m.node()
+    << "\nhardware_id: " << m.hardware_id() << "\nperiod: " << m.period()
+    << "\nstate: " << static_cast<int>(m.state()) << " (" << m.state_name()
+    << ")\ncause: " << static_cast<int>(m.cause()) << " (" << m.cause_name() << ")\ndetail: " << m.detail()
     << "\nestop_latched: " << (m.estop_latched() ? "true" : "false") << "\nstops: " << m.stops()
     << "\nestop_commands: " << m.estop_commands() << "\nrearm_commands: " << m.rearm_commands()
     << "\nlast_rearm_accepted: " << (m.last_rearm_accepted() ? "true" : "false")

@@ -450,8 +450,8 @@ BagReader::BagReader(const std::string& dir) {
   require(fs::is_directory(dir, ec), dir + ": not a bag folder (no such folder)");
   if (!fs::is_regular_file(meta_path, ec)) {
     const std::vector<fs::path> dbs = db3_files(dir, ec);
-    require(dbs.empty(), where + ": missing, but the folder holds " + dbs.front().filename().string() +
-                             reindex_hint(dir));
+    require(dbs.empty(),
+            where + ": missing, but the folder holds " + dbs.front().filename().string() + reindex_hint(dir));
     throw InputError(where + ": missing; not a rosbag2 bag folder");
   }
   YAML::Node root;
@@ -511,25 +511,24 @@ BagReader::BagReader(const std::string& dir) {
     require(it != meta_topics.end(), dbw + ": topic " + t.name + " is not in " + where + reindex_hint(dir));
     require(it->second.first == t.type,
             dbw + ": topic " + t.name + " is " + t.type + " but " + where + " says " + it->second.first);
-    require(it->second.second == t.message_count, dbw + ": topic " + t.name + " holds " +
-                                                      std::to_string(t.message_count) + " messages but " +
-                                                      where + " says " + std::to_string(it->second.second) +
-                                                      reindex_hint(dir));
+    require(it->second.second == t.message_count,
+            dbw + ": topic " + t.name + " holds " + std::to_string(t.message_count) + " messages but " +
+                where + " says " + std::to_string(it->second.second) + reindex_hint(dir));
   }
   info_.topics = db.topics;
   require(info_.topics.size() == meta_topics.size(), where + ": lists " + std::to_string(meta_topics.size()) +
                                                          " topics, " + dbw + " holds " +
                                                          std::to_string(info_.topics.size()));
-  require(db.message_count == info_.message_count, dbw + ": holds " + std::to_string(db.message_count) +
-                                                       " messages but " + where + " says " +
-                                                       std::to_string(info_.message_count) + reindex_hint(dir));
+  require(db.message_count == info_.message_count,
+          dbw + ": holds " + std::to_string(db.message_count) + " messages but " + where + " says " +
+              std::to_string(info_.message_count) + reindex_hint(dir));
   // rosbag2 writes starting_time = the first message's timestamp and duration = last - first; an empty bag
   // has no timestamps to check.
   if (db.message_count > 0) {
-    require(info_.starting_time_ns == db.first_ns, where + ": starting_time " +
-                                                       std::to_string(info_.starting_time_ns) +
-                                                       " ns but the first message of " + dbw + " is at " +
-                                                       std::to_string(db.first_ns) + " ns" + reindex_hint(dir));
+    require(info_.starting_time_ns == db.first_ns,
+            where + ": starting_time " + std::to_string(info_.starting_time_ns) +
+                " ns but the first message of " + dbw + " is at " + std::to_string(db.first_ns) + " ns" +
+                reindex_hint(dir));
     require(info_.duration_ns == db.last_ns - db.first_ns,
             where + ": duration " + std::to_string(info_.duration_ns) + " ns but the messages of " + dbw +
                 " span " + std::to_string(db.last_ns - db.first_ns) + " ns" + reindex_hint(dir));

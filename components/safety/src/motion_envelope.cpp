@@ -57,8 +57,8 @@ double brake_choice(const JointMotion& s, const JointLimits& l, double h) {
 }
 
 int max_braking_periods(const JointLimits& l, double h) {
-  const double worst_s = l.max_velocity_deg_s / l.max_acceleration_deg_s2 +
-                         3.0 * l.max_acceleration_deg_s2 / l.max_jerk_deg_s3;
+  const double worst_s =
+      l.max_velocity_deg_s / l.max_acceleration_deg_s2 + 3.0 * l.max_acceleration_deg_s2 / l.max_jerk_deg_s3;
   return 2 * static_cast<int>(std::ceil(worst_s / h)) + 20;
 }
 
@@ -129,7 +129,9 @@ const MotionState& MotionEnvelope::track(const JointVector& setpoint_deg) {
     const Interval b = dynamic_bounds(s, l, h_);
     const double x_brake = std::clamp(brake_choice(s, l, h_), b.lo, b.hi);
     const auto within = [&](double x) { return x >= b.lo && x <= b.hi; };
-    const auto safe = [&](double x, double lo, double hi) { return can_stop_within(advance(s, x, h_), l, h_, lo, hi); };
+    const auto safe = [&](double x, double lo, double hi) {
+      return can_stop_within(advance(s, x, h_), l, h_, lo, hi);
+    };
     const double lo = l.min_position_deg, hi = l.max_position_deg;
     last_setpoint_[j] = std::numeric_limits<double>::quiet_NaN();
     if (!std::isfinite(setpoint_deg[j])) {

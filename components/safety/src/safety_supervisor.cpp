@@ -9,27 +9,42 @@ namespace rehab::safety {
 
 std::string_view to_string(SafetyState state) {
   switch (state) {
-    case SafetyState::kInactive: return "inactive";
-    case SafetyState::kHolding: return "holding";
-    case SafetyState::kRampingIn: return "ramping_in";
-    case SafetyState::kTracking: return "tracking";
-    case SafetyState::kStopping: return "stopping";
-    case SafetyState::kStopped: return "stopped";
-    case SafetyState::kRampingOut: return "ramping_out";
+    case SafetyState::kInactive:
+      return "inactive";
+    case SafetyState::kHolding:
+      return "holding";
+    case SafetyState::kRampingIn:
+      return "ramping_in";
+    case SafetyState::kTracking:
+      return "tracking";
+    case SafetyState::kStopping:
+      return "stopping";
+    case SafetyState::kStopped:
+      return "stopped";
+    case SafetyState::kRampingOut:
+      return "ramping_out";
   }
   return "?";
 }
 
 std::string_view to_string(StopCause cause) {
   switch (cause) {
-    case StopCause::kNone: return "none";
-    case StopCause::kSetpointDeadline: return "setpoint_deadline";
-    case StopCause::kDdsDeadline: return "dds_deadline";
-    case StopCause::kLivelinessLost: return "liveliness_lost";
-    case StopCause::kEStop: return "estop";
-    case StopCause::kBadSetpoint: return "bad_setpoint";
-    case StopCause::kRepeatedClamping: return "repeated_clamping";
-    case StopCause::kDriveFault: return "drive_fault";
+    case StopCause::kNone:
+      return "none";
+    case StopCause::kSetpointDeadline:
+      return "setpoint_deadline";
+    case StopCause::kDdsDeadline:
+      return "dds_deadline";
+    case StopCause::kLivelinessLost:
+      return "liveliness_lost";
+    case StopCause::kEStop:
+      return "estop";
+    case StopCause::kBadSetpoint:
+      return "bad_setpoint";
+    case StopCause::kRepeatedClamping:
+      return "repeated_clamping";
+    case StopCause::kDriveFault:
+      return "drive_fault";
   }
   return "?";
 }
@@ -193,8 +208,9 @@ void SafetySupervisor::after_step(const MotionEnvelope& envelope) {
                                      [](std::uint8_t f) { return f != 0; });
     limited_in_row_ = limited ? limited_in_row_ + 1 : 0;
     if (limited_in_row_ >= config_.max_limited_in_row)
-      latch(StopCause::kRepeatedClamping, std::to_string(limited_in_row_) +
-                                              " setpoints in a row outside the envelope (limited or clamped)");
+      latch(
+          StopCause::kRepeatedClamping,
+          std::to_string(limited_in_row_) + " setpoints in a row outside the envelope (limited or clamped)");
   }
   if (!envelope.at_rest()) return;
   if (state_ == SafetyState::kStopping) enter(SafetyState::kStopped);

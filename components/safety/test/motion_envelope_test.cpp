@@ -68,7 +68,8 @@ TEST(MotionEnvelope, PassesAGaitLikeStreamUnchanged) {
   for (int k = 0; k < 500; ++k) {
     const double t = k * kH;
     // Starts at the posture at rest, as a soft start hands over.
-    const JointVector sp = {10.0 + 20.0 * (1 - std::cos(2 * M_PI * t)), 20.0 + 25.0 * (1 - std::cos(2 * M_PI * t))};
+    const JointVector sp = {10.0 + 20.0 * (1 - std::cos(2 * M_PI * t)),
+                            20.0 + 25.0 * (1 - std::cos(2 * M_PI * t))};
     env.track(sp);
     audit.add(env.state());
     if (k > 0) {  // from the first period on, the joint is on the track: exact
@@ -89,7 +90,8 @@ TEST(MotionEnvelope, AMovingTrackItCannotJoinAtOnceIsCaughtUpAndThenFollowedExac
     const JointVector sp = {10.0 + 20.0 * std::sin(2 * M_PI * t), 30.0 + 25.0 * std::sin(2 * M_PI * t)};
     env.track(sp);
     audit.add(env.state());
-    const bool on = env.state()[kHip].position_deg == sp[kHip] && env.state()[kKnee].position_deg == sp[kKnee];
+    const bool on =
+        env.state()[kHip].position_deg == sp[kHip] && env.state()[kKnee].position_deg == sp[kKnee];
     if (on && joined < 0 && k > 0) joined = k;  // k = 0 is the posture itself
     if (joined >= 0 && k > joined + 1) {
       ASSERT_TRUE(on) << "left the track at " << k;
@@ -223,7 +225,8 @@ TEST(MotionEnvelope, BrakingLawReachesRestFromEveryAllowedMotion) {
   for (double v = -l.max_velocity_deg_s; v <= l.max_velocity_deg_s; v += 37.5) {
     for (double a = -l.max_acceleration_deg_s2; a <= l.max_acceleration_deg_s2; a += 625.0) {
       // Unbounded positions: only whether the law comes to rest within its period bound is asked here.
-      if (envelope_detail::can_stop_within({0.0, v, a}, l, kH, -1e9, 1e9)) ++stopped;
+      if (envelope_detail::can_stop_within({0.0, v, a}, l, kH, -1e9, 1e9))
+        ++stopped;
       else if (std::abs(v) < l.max_velocity_deg_s * 0.5)  // slow states must always be stoppable
         ADD_FAILURE() << "v " << v << " a " << a;
     }

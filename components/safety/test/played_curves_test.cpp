@@ -21,10 +21,12 @@ namespace fs = std::filesystem;
 constexpr std::size_t kJoinPeriods = 100;
 
 TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
-  const JointLimitSet limits = load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
+  const JointLimitSet limits =
+      load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
   std::vector<Trial> trials;
   for (const auto& e : fs::directory_iterator(std::string(REHAB_DATA_DIR) + "/bandai-namco-2"))
-    if (e.path().extension() == ".bvh") trials.push_back(io::load_trial(e.path().string(), io::LoadOptions{}));
+    if (e.path().extension() == ".bvh")
+      trials.push_back(io::load_trial(e.path().string(), io::LoadOptions{}));
   ASSERT_EQ(trials.size(), 32u);
   const auto model = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
   for (const MapperMode mode : all_mapper_modes()) {
@@ -40,14 +42,16 @@ TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
           continue;
         }
         if (!running) {
-          ASSERT_TRUE(env.reset({s.hip_deg, s.knee_deg})) << to_string(mode) << " " << t.name << " hip " << s.hip_deg << " knee " << s.knee_deg;
+          ASSERT_TRUE(env.reset({s.hip_deg, s.knee_deg}))
+              << to_string(mode) << " " << t.name << " hip " << s.hip_deg << " knee " << s.knee_deg;
           running = true;
           since_start = 0;
         }
         env.track({s.hip_deg, s.knee_deg});
         if (++since_start <= kJoinPeriods) continue;
         ++compared;
-        if (env.state()[kHip].position_deg != s.hip_deg || env.state()[kKnee].position_deg != s.knee_deg) ++changed;
+        if (env.state()[kHip].position_deg != s.hip_deg || env.state()[kKnee].position_deg != s.knee_deg)
+          ++changed;
       }
     }
     std::printf("[ figures  ] %s: %zu of %zu setpoints changed by the envelope\n",

@@ -163,8 +163,8 @@ TEST(SafetySupervisor, RearmWhileStillStoppingIsRefused) {
 }
 
 TEST(SafetySupervisor, EStopLatchesInEveryStateAndOnlyRearmReleasesIt) {
-  for (const SafetyState before : {SafetyState::kInactive, SafetyState::kHolding, SafetyState::kRampingIn,
-                                   SafetyState::kTracking}) {
+  for (const SafetyState before :
+       {SafetyState::kInactive, SafetyState::kHolding, SafetyState::kRampingIn, SafetyState::kTracking}) {
     Rig r;
     if (before != SafetyState::kInactive) {
       r.sup.activate(r.now);

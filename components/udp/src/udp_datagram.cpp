@@ -123,7 +123,8 @@ DecodeError read_leg_motion(const std::uint8_t* data, std::size_t size, std::siz
   d.position_deg = {read_f64(v), read_f64(v + 8)};
   d.velocity_deg_s = {read_f64(v + 16), read_f64(v + 24)};
   for (std::size_t j = 0; j < 2; ++j)
-    if (!std::isfinite(d.position_deg[j]) || !std::isfinite(d.velocity_deg_s[j])) return DecodeError::kBadValue;
+    if (!std::isfinite(d.position_deg[j]) || !std::isfinite(d.velocity_deg_s[j]))
+      return DecodeError::kBadValue;
   return DecodeError::kNone;
 }
 

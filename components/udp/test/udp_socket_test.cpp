@@ -1,5 +1,6 @@
 // The UDP socket on loopback: a datagram lands in the caller's buffer with its exact size, a timeout is
-// nullopt, receive_now never waits, and the receive buffer asked for is what the kernel grants up to its cap (net.core.rmem_max).
+// nullopt, receive_now never waits, and the receive buffer asked for is what the kernel grants up to its cap
+// (net.core.rmem_max).
 #include "rehab/components/udp_socket.hpp"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,5 @@
-// The launch-file parser of `rehab launch` (launch_file.hpp): nodes and their arguments, faults named by field.
+// The launch-file parser of `rehab launch` (launch_file.hpp): nodes and their arguments, faults named by
+// field.
 #include "launch_file.hpp"
 
 #include <gtest/gtest.h>
@@ -68,7 +69,8 @@ TEST(LaunchFile, FaultsNameTheField) {
   EXPECT_EQ(error_of("nodes: []\n"), "x.launch.yaml: nodes: must be a non-empty list of nodes");
   EXPECT_EQ(error_of("domain: 300\nnodes: [{executable: rehab-mapper}]\n"),
             "x.launch.yaml: domain: '300' is not a DDS domain id 0-232");
-  EXPECT_NE(error_of("nodes: [{executable: rehab-nothing}]\n").find("nodes[0].executable: "), std::string::npos);
+  EXPECT_NE(error_of("nodes: [{executable: rehab-nothing}]\n").find("nodes[0].executable: "),
+            std::string::npos);
   EXPECT_EQ(error_of("nodes: [{executable: rehab-mapper}, {executable: rehab-mapper}]\n"),
             "x.launch.yaml: nodes[1].name: 'rehab-mapper' is the name of an earlier node too");
 }

@@ -20,12 +20,14 @@ inline const TopicSpec kArmJointStates{"rt/rehab/arm/joint_states", "rehab_strea
 inline const TopicSpec kLegJointStates{"rt/rehab/leg/joint_states", "rehab_stream_writer",
                                        "rehab_stream_reader"};
 // Setpoints: the stream profiles plus a DDS deadline and liveliness lease the actuator bridge watches.
-inline const TopicSpec kLegSetpoints{"rt/rehab/leg/setpoints", "rehab_setpoint_writer", "rehab_setpoint_reader"};
+inline const TopicSpec kLegSetpoints{"rt/rehab/leg/setpoints", "rehab_setpoint_writer",
+                                     "rehab_setpoint_reader"};
 inline const TopicSpec kRestoredCycle{"rt/rehab/leg/restored_cycle", "rehab_latched_writer",
                                       "rehab_latched_reader"};
 inline const TopicSpec kActuatorJointStates{"rt/rehab/actuator/joint_states", "rehab_stream_writer",
                                             "rehab_stream_reader"};
-inline const TopicSpec kActuatorSafety{"rt/rehab/actuator/safety", "rehab_stream_writer", "rehab_stream_reader"};
+inline const TopicSpec kActuatorSafety{"rt/rehab/actuator/safety", "rehab_stream_writer",
+                                       "rehab_stream_reader"};
 inline const TopicSpec kCalibrationModel{"rt/rehab/calibration/model", "rehab_latched_writer",
                                          "rehab_latched_reader"};
 inline const TopicSpec kLifecycleCommand{"rt/rehab/lifecycle/command", "rehab_command_writer",

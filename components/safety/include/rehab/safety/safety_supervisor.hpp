@@ -57,7 +57,7 @@ std::string_view to_string(StopCause cause);
 struct SupervisorConfig {
   double setpoint_deadline_s = 0.03;  // 3 periods at 100 Hz
   double ramp_in_s = 2.0;
-  int max_limited_in_row = 50;        // setpoints the envelope had to change, in a row, while tracking
+  int max_limited_in_row = 50;  // setpoints the envelope had to change, in a row, while tracking
 };
 
 // Throws InputError naming the parameter for a deadline or ramp time that is not > 0 or a count < 1.
@@ -86,7 +86,8 @@ class SafetySupervisor final {
   void activate(double now_s);
   void deactivate();  // -> ramping_out (inactive once at standstill, in after_step)
 
-  void on_setpoint(double now_s, SetpointKind kind, const JointVector& setpoint, const std::string& detail = "");
+  void on_setpoint(double now_s, SetpointKind kind, const JointVector& setpoint,
+                   const std::string& detail = "");
   // DDS status of the setpoint stream: a missed deadline latches a stop; liveliness lost latches one and
   // persists until it is regained.
   void on_dds_deadline_missed(double now_s, const std::string& detail);

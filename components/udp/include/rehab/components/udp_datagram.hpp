@@ -50,14 +50,16 @@ inline constexpr std::uint16_t kHoldFlag = 0x1;  // drive: hold where you are (n
 inline constexpr std::uint16_t kStopFlag = 0x2;  // drive: protective stop latched in the bridge
 
 // Drive state flags (what the drive reports of itself).
-inline constexpr std::uint16_t kHoldingFlag = 0x1;    // holding still: a HOLD command, its watchdog, a fault
-inline constexpr std::uint16_t kWatchdogFlag = 0x2;   // the hold is the watchdog's (commands stopped); HOLDING too
+inline constexpr std::uint16_t kHoldingFlag = 0x1;  // holding still: a HOLD command, its watchdog, a fault
+inline constexpr std::uint16_t kWatchdogFlag =
+    0x2;  // the hold is the watchdog's (commands stopped); HOLDING too
 inline constexpr std::uint16_t kFaultFlag = 0x4;      // faulted (fault_code != 0); HOLDING too
 inline constexpr std::uint16_t kNoCommandFlag = 0x8;  // no command applied since the drive started
 
 // Why a drive faulted (fault_code; 0 = no fault). Codes the receiver does not know are kept as they are.
 enum class DriveFault : std::uint16_t { kNone = 0, kPositionLimit = 1, kInjected = 2 };
-std::string_view to_string(DriveFault f);  // "none", "position_limit", "injected"; another code "unknown_code"
+std::string_view to_string(
+    DriveFault f);  // "none", "position_limit", "injected"; another code "unknown_code"
 
 struct SensorDatagram {
   std::uint32_t stream_id = 0;
