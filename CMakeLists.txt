@@ -78,6 +78,7 @@ option(REHAB_BUILD_DDS "Build the DDS components" ON)
 if(REHAB_BUILD_DDS)
   add_subdirectory(idl)
   add_subdirectory(components)
+  add_subdirectory(tools/bench)
   if(REHAB_BUILD_TESTS)
     # A second DDS vendor (Eclipse Cyclone DDS) reads and writes our topics: the wire format is standard.
     option(REHAB_BUILD_INTEROP "Build the Cyclone DDS interop test (needs cyclonedds-dev cyclonedds-tools)" ON)

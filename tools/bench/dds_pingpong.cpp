@@ -1,0 +1,176 @@
+// rehab-dds-pingpong: the floor a hop of the rig cannot beat. Two processes exchange the rig's setpoint
+// message (sensor_msgs/JointState, two joints) over the rig's own participant profiles and stream QoS: `ping`
+// writes one sample per period on rt/rehab/bench/ping, `echo` writes each back on rt/rehab/bench/pong, and
+// ping takes half of each round trip (its own steady clock: no clock is shared between hosts) as the
+// one-way latency of a hop. Used by tools/bench (docs/BENCHMARKS.md) for the cost of security and of
+// crossing hosts, and as the raw hop of the pipeline latency.
+//
+//   rehab-dds-pingpong --role echo --domain 42 --timeout 60 &
+//   rehab-dds-pingpong --role ping --domain 42 --count 2000 --rate 100 --json out/hop.json
+//
+// Exit codes: 0 done; 2 bad usage; 3 DDS error; 4 no peer matched within --wait (nothing measured).
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "dds_cli.hpp"
+#include "latency_stats.hpp"
+#include "rehab/components/dds.hpp"
+#include "rehab/components/messages.hpp"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+
+namespace rc = rehab::components;
+using rehab::cli::SteadyClock;
+using JointState = sensor_msgs::msg::JointState;
+using Writer = rc::Writer<JointState, sensor_msgs::msg::JointStatePubSubType>;
+using Reader = rc::Reader<JointState, sensor_msgs::msg::JointStatePubSubType>;
+
+namespace {
+
+// Benchmark topics, not rig topics (components/runtime/.../topics.hpp): same profiles as a sample stream.
+const rc::TopicSpec kPing{"rt/rehab/bench/ping", "rehab_stream_writer", "rehab_stream_reader"};
+const rc::TopicSpec kPong{"rt/rehab/bench/pong", "rehab_stream_writer", "rehab_stream_reader"};
+
+struct Options {
+  rehab::cli::DdsOptions dds;
+  std::string role;
+  int count = 1000;
+  int warmup = 50;
+  double rate_hz = 100.0;
+  double wait_s = 20.0;
+  double timeout_s = 120.0;
+  std::string json_path;
+  std::string label;
+};
+
+bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab::cli::StopOnSignal& stop) {
+  const auto until = rehab::cli::deadline(seconds);
+  while (SteadyClock::now() < until && !stop.stopped()) {
+    if (w.matched() > 0 && r.matched() > 0) return true;
+    rehab::cli::sleep_a_bit();
+  }
+  return w.matched() > 0 && r.matched() > 0;
+}
+
+int run_echo(const Options& o) {
+  rehab::cli::StopOnSignal stop;
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/echo");
+  Writer pong(participant, kPong);
+  std::atomic<std::uint64_t> failures{0};
+  Reader ping(participant, kPing, [&](JointState&& m) {
+    if (!pong.write(m)) failures.fetch_add(1);
+  });
+  const auto until = rehab::cli::deadline(o.timeout_s);
+  while (SteadyClock::now() < until && !stop.stopped())
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  std::cerr << "rehab-dds-pingpong echo: " << ping.received() << " echoed, " << failures.load()
+            << " writes refused\n";
+  return failures.load() == 0 ? 0 : 3;
+}
+
+int run_ping(const Options& o) {
+  rehab::cli::StopOnSignal stop;
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/ping");
+  const int total = o.warmup + o.count;
+  std::vector<SteadyClock::time_point> sent_at(static_cast<std::size_t>(total));
+  std::vector<double> one_way_us;
+  one_way_us.reserve(static_cast<std::size_t>(o.count));
+  std::mutex mutex;
+  std::atomic<int> answered{0};
+  Writer ping(participant, kPing);
+  Reader pong(participant, kPong, [&](JointState&& m) {
+    const auto now = SteadyClock::now();
+    const auto seq = rc::parse_seq_frame_id(m.header().frame_id());
+    if (!seq || *seq >= static_cast<std::uint64_t>(total)) return;
+    answered.fetch_add(1);
+    if (*seq < static_cast<std::uint64_t>(o.warmup)) return;
+    const double rtt_us = std::chrono::duration<double, std::micro>(now - sent_at[*seq]).count();
+    std::lock_guard<std::mutex> lock(mutex);
+    one_way_us.push_back(rtt_us / 2.0);
+  });
+  if (!wait_matched(ping, pong, o.wait_s, stop)) {
+    std::cerr << "rehab-dds-pingpong ping: no echo matched on domain " << o.dds.domain << " within "
+              << o.wait_s << " s (is `--role echo` running with the same domain and profile?)\n";
+    return 4;
+  }
+  JointState msg;
+  msg.name({"left_hip", "left_knee"});
+  msg.position({10.0, 20.0});
+  msg.velocity({0.0, 0.0});
+  const auto period =
+      std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
+  auto next = SteadyClock::now();
+  std::uint64_t refused = 0;
+  for (int i = 0; i < total && !stop.stopped(); ++i) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    msg.header().frame_id(rc::seq_frame_id(static_cast<std::uint64_t>(i)));
+    msg.position()[0] = 10.0 + 0.001 * i;
+    sent_at[static_cast<std::size_t>(i)] = SteadyClock::now();
+    if (!ping.write(msg)) ++refused;
+  }
+  const auto until = rehab::cli::deadline(2.0);  // the last answers, repaired or not
+  while (answered.load() < total && SteadyClock::now() < until && !stop.stopped()) rehab::cli::sleep_a_bit();
+  std::vector<double> measured;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    measured = one_way_us;
+  }
+  const rehab::bench::LatencySummary s =
+      rehab::bench::summarize_latencies(measured, static_cast<std::uint64_t>(o.count));
+  std::cout.setf(std::ios::fixed);
+  std::cout.precision(1);
+  std::cout << (o.label.empty() ? "hop" : o.label) << ": one-way us p50 " << s.p50_us << "  p90 " << s.p90_us
+            << "  p99 " << s.p99_us << "  p99.9 " << s.p999_us << "  max " << s.max_us << "  (" << s.received
+            << "/" << s.sent << " at " << o.rate_hz << " Hz, late " << s.late << ", lost " << s.lost
+            << ", refused " << refused << ")\n";
+  if (!o.json_path.empty()) {
+    std::ofstream f(o.json_path);
+    f << "{\"label\":\"" << o.label << "\",\"rate_hz\":" << o.rate_hz << ",\"profile\":\""
+      << o.dds.participant_profile << "\",\"one_way\":" << rehab::bench::to_json(s) << "}\n";
+    if (!f) {
+      std::cerr << "rehab-dds-pingpong: cannot write " << o.json_path << "\n";
+      return 2;
+    }
+  }
+  return refused == 0 ? 0 : 3;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "rehab-dds-pingpong: one-way latency of a DDS hop with the rig's profiles (docs/BENCHMARKS.md)"};
+  Options o;
+  o.dds.add_to(app);
+  app.add_option("--role", o.role, "echo (answers) or ping (measures)")
+      ->required()
+      ->check(CLI::IsMember({"echo", "ping"}));
+  app.add_option("--count", o.count, "ping: measured samples")->check(CLI::Range(1, 10000000));
+  app.add_option("--warmup", o.warmup, "ping: samples sent first and not measured")
+      ->check(CLI::Range(0, 100000));
+  app.add_option("--rate", o.rate_hz, "ping: samples per second")->check(CLI::Range(1.0, 100000.0));
+  app.add_option("--wait", o.wait_s, "ping: seconds to wait for the echo to match")
+      ->check(CLI::Range(0.1, 600.0));
+  app.add_option("--timeout", o.timeout_s, "echo: seconds before it stops by itself")
+      ->check(CLI::Range(0.1, 86400.0));
+  app.add_option("--json", o.json_path, "ping: write the figures as JSON to this file");
+  app.add_option("--label", o.label, "ping: the name of this measurement in the output");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    rc::load_profiles(o.dds.qos_profiles);
+    return o.role == "echo" ? run_echo(o) : run_ping(o);
+  } catch (const rc::DdsError& e) {
+    std::cerr << "rehab-dds-pingpong: DDS error: " << e.what() << "\n";
+    return 3;
+  }
+}

@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# The per-hop latency cost of crossing hosts and of DDS-Security (docs/BENCHMARKS.md "Hop cost"), measured in
+# one run with rehab-dds-pingpong: the same message, rate and QoS, four ways:
+#   loopback         both ends in one network namespace, the loopback profile
+#   hosts            each end in its own network namespace, joined by veth pairs to a bridge (a switch), the
+#                    cross-host profile: what a hop between two of the rig's computers costs, minus the wire
+#   loopback-secure  as loopback, with DDS-Security (PKI-DH, access control, AES-GCM)
+#   hosts-secure     as hosts, with DDS-Security
+# Every figure is the min/median/max over --repeat runs of the p50/p99 of one run.
+#
+#   tools/bench/hop_cost.sh --bin build/bin --out out/bench [--count 2000] [--rate 100] [--repeat 3]
+#
+# Needs root (network namespaces). The namespaces (rr-bench-*) and their addresses (10.215.0.0/24) exist only
+# for the run and are removed at exit, also on failure.
+set -euo pipefail
+
+bin=build/bin
+out=out/bench
+count=2000
+rate=100
+repeat=3
+domain=42
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --bin) bin=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --count) count=$2; shift 2 ;;
+    --rate) rate=$2; shift 2 ;;
+    --repeat) repeat=$2; shift 2 ;;
+    *) echo "hop_cost.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+[ "$(id -u)" -eq 0 ] || { echo "hop_cost.sh: needs root for network namespaces" >&2; exit 2; }
+[ -x "$bin/rehab-dds-pingpong" ] || { echo "hop_cost.sh: no $bin/rehab-dds-pingpong (build first)" >&2; exit 2; }
+bin=$(cd "$bin" && pwd)
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+
+ns_a=rr-bench-a ns_b=rr-bench-b ns_sw=rr-bench-sw
+cleanup() {
+  pkill -f "rehab-dds-pingpong --role echo --domain $domain" 2>/dev/null || true
+  for ns in $ns_a $ns_b $ns_sw; do ip netns del "$ns" 2>/dev/null || true; done
+  [ -n "${keys:-}" ] && rm -rf "$keys"
+}
+trap cleanup EXIT
+cleanup
+
+# Two hosts on a switch: a bridge in its own namespace, a veth pair from each host to it.
+ip netns add $ns_sw
+ip -n $ns_sw link add br0 type bridge
+ip -n $ns_sw link set br0 up
+i=1
+for ns in $ns_a $ns_b; do
+  ip netns add "$ns"
+  ip -n "$ns" link set lo up
+  ip link add "rrb-h$i" netns "$ns" type veth peer name "rrb-s$i" netns $ns_sw
+  ip -n $ns_sw link set "rrb-s$i" master br0 up
+  ip -n "$ns" addr add "10.215.0.$i/24" dev "rrb-h$i"
+  ip -n "$ns" link set "rrb-h$i" up
+  i=$((i + 1))
+done
+
+keys=""
+secure_args=()
+if "$bin/rehab" keys --help >/dev/null 2>&1; then
+  keys=$(mktemp -d)
+  "$bin/rehab" keys init "$keys" >/dev/null
+  "$bin/rehab" keys issue "$keys" bench >/dev/null
+  secure_args=(--secure "$keys" --identity bench)
+fi
+
+# measure LABEL NS_ECHO NS_PING ARGS...: one run, its JSON in $out/hop-LABEL-RUN.json
+measure() {
+  local label=$1 ns_echo=$2 ns_ping=$3 run=$4
+  shift 4
+  ip netns exec "$ns_echo" "$bin/rehab-dds-pingpong" --role echo --domain $domain --timeout 600 "$@" \
+    >/dev/null 2>"$out/hop-$label-$run.echo.log" &
+  local echo_pid=$!
+  ip netns exec "$ns_ping" "$bin/rehab-dds-pingpong" --role ping --domain $domain --count "$count" \
+    --rate "$rate" --label "$label" --json "$out/hop-$label-$run.json" "$@"
+  kill "$echo_pid" 2>/dev/null || true
+  wait "$echo_pid" 2>/dev/null || true
+}
+
+host_args=(--participant-profile rehab_hosts)
+for run in $(seq 1 "$repeat"); do
+  measure loopback $ns_a $ns_a "$run" --participant-profile rehab_loopback
+  measure hosts $ns_a $ns_b "$run" "${host_args[@]}"
+  if [ ${#secure_args[@]} -gt 0 ]; then
+    measure loopback-secure $ns_a $ns_a "$run" --participant-profile rehab_loopback "${secure_args[@]}"
+    measure hosts-secure $ns_a $ns_b "$run" "${host_args[@]}" "${secure_args[@]}"
+  fi
+done
+echo "hop_cost.sh: figures in $out/hop-*.json"
