@@ -20,6 +20,7 @@ add_library(rehab_core
   src/phase_estimator.cpp
   src/hand_over.cpp
   src/leg_range.cpp
+  src/sliding_extrema.cpp
 )
 add_library(rehab::core ALIAS rehab_core)
 target_include_directories(rehab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -31,5 +32,6 @@ if(REHAB_BUILD_TESTS)
             test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
             test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp
             test/hand_over_test.cpp test/leg_range_test.cpp
+            test/sliding_extrema_test.cpp
     LIBS rehab::core)
 endif()

@@ -46,6 +46,8 @@ OnlineMapper::OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode)
   scratch_el_.resize(capacity_);
   scratch_sh_ok_.resize(capacity_);
   scratch_el_ok_.resize(capacity_);
+  segmenter_.reserve_window(
+      static_cast<std::size_t>(std::ceil(2.0 * model_->params.segmentation.window_s * model_->rate_hz)) + 4);
 }
 
 void OnlineMapper::reset() {

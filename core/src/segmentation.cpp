@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace rehab {
 
@@ -23,7 +24,12 @@ std::string_view to_string(CycleReject reason) {
   return "unknown";
 }
 
-void CycleSegmenter::reset() { *this = CycleSegmenter(params_); }
+void CycleSegmenter::reset() {
+  SlidingExtrema window = std::move(window_);  // keeps its grown buffers: no allocation after a reset
+  window.clear();
+  *this = CycleSegmenter(params_);
+  window_ = std::move(window);
+}
 
 std::optional<CycleSpan> CycleSegmenter::push(double t, double shoulder_deg, bool usable) {
   const std::size_t index = index_++;
@@ -39,15 +45,11 @@ std::optional<CycleSpan> CycleSegmenter::push(double t, double shoulder_deg, boo
   }
   if (is_gap || !usable) return std::nullopt;
 
-  window_.push_back({t, shoulder_deg});
-  while (!window_.empty() && window_.front().t < t - params_.window_s) window_.pop_front();
+  window_.push(t, shoulder_deg);
+  window_.expire_before(t - params_.window_s);
   if (t - first_t_ < params_.warmup_s) return std::nullopt;
 
-  double lo = window_.front().value, hi = lo;
-  for (const auto& s : window_) {
-    lo = std::min(lo, s.value);
-    hi = std::max(hi, s.value);
-  }
+  const double lo = window_.min(), hi = window_.max();
   const double amplitude = hi - lo;
   if (amplitude < params_.min_amplitude_deg) {
     armed_ = false;  // an arm held still must swing through the whole band again

@@ -10,11 +10,11 @@
 #pragma once
 
 #include <cstddef>
-#include <deque>
 #include <optional>
 #include <string_view>
 
 #include "rehab/core/params.hpp"
+#include "rehab/core/sliding_extrema.hpp"
 
 namespace rehab {
 
@@ -47,14 +47,13 @@ class CycleSegmenter final {
   std::optional<CycleSpan> push(double t, double shoulder_deg, bool usable);
   std::size_t wiggles() const { return wiggles_; }
   void reset();
+  // Room for `samples` usable samples in the window without allocating (the online mapper: window_s at
+  // twice the calibration rate); reset() keeps it.
+  void reserve_window(std::size_t samples) { window_.reserve(samples); }
 
  private:
-  struct WindowSample {
-    double t;
-    double value;
-  };
   SegmentationParams params_;
-  std::deque<WindowSample> window_;
+  SlidingExtrema window_;  // usable shoulder samples of the last window_s
   std::size_t index_ = 0;
   double first_t_ = 0.0;
   bool started_ = false;

@@ -1,0 +1,77 @@
+// OnlineMapper::push allocates nothing on the samples that close no cycle (its header's promise, the rig's
+// real-time path): every operator new of this test program is counted, and the counter is read around each
+// push of real walks, from the first sample on, in every mode. Its own executable: the counting replaces the
+// global operator new.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/core/online_mapper.hpp"
+#include "rehab/io/load.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace rehab {
+namespace {
+
+std::string bandai(const std::string& style, int i) {
+  return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_" + style + "_00" + std::to_string(i) +
+         ".bvh";
+}
+
+TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
+  std::vector<Trial> trials;
+  for (int i = 1; i <= 7; ++i) trials.push_back(io::load_trial(bandai("normal", i), io::LoadOptions{}));
+  const auto model = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  // Unseen walks of other styles: cycles of other lengths, rejected cycles, out-of-calibration ones.
+  std::vector<Trial> walks{io::load_trial(bandai("normal", 8), io::LoadOptions{}),
+                           io::load_trial(bandai("elderly", 1), io::LoadOptions{}),
+                           io::load_trial(bandai("youthful", 2), io::LoadOptions{})};
+  for (MapperMode mode : all_mapper_modes()) {
+    OnlineMapper mapper(model, mode);
+    long plain_pushes = 0, allocating_plain_pushes = 0, cycles = 0;
+    for (int lap = 0; lap < 2; ++lap) {  // the second lap: after a reset, as a session restart does
+      double t0 = 0.0;
+      for (const Trial& walk : walks) {
+        for (std::size_t i = 0; i < walk.size(); ++i) {
+          const ArmSample s{t0 + walk.time_s[i], walk.angle(Channel::kShoulder)[i],
+                            walk.angle(Channel::kElbow)[i]};
+          const long before = g_allocations.load();
+          const MapperStep step = mapper.push(s);
+          const long allocated = g_allocations.load() - before;
+          if (step.closed) {
+            ++cycles;
+            continue;
+          }
+          ++plain_pushes;
+          if (allocated > 0) ++allocating_plain_pushes;
+        }
+        t0 += walk.duration_s() + 1.0;  // a pause between walks: the segmenter sees a gap in time
+      }
+      mapper.reset();
+    }
+    EXPECT_GT(cycles, 20) << to_string(mode);
+    EXPECT_GT(plain_pushes, 1000) << to_string(mode);
+    EXPECT_EQ(allocating_plain_pushes, 0) << to_string(mode) << ": " << allocating_plain_pushes << " of "
+                                          << plain_pushes << " pushes that closed no cycle allocated";
+  }
+}
+
+}  // namespace
+}  // namespace rehab
