@@ -14,3 +14,16 @@ target_link_libraries(rehab-dds-pingpong PRIVATE rehab_latency_stats rehab::comp
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_latency_stats_tests unit SOURCES test/latency_stats_test.cpp LIBS rehab_latency_stats)
 endif()
+
+# The core's costs with Google Benchmark (Debian's libbenchmark-dev): mapper per sample and per cycle end,
+# calibration at population scale.
+find_package(benchmark REQUIRED)
+add_library(rehab_bench_population STATIC population.cpp)
+target_include_directories(rehab_bench_population PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rehab_bench_population PUBLIC rehab::core PRIVATE rehab_warnings)
+add_executable(rehab-bench-core core_bench.cpp)
+target_compile_definitions(rehab-bench-core PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+target_link_libraries(rehab-bench-core PRIVATE rehab_bench_population rehab_latency_stats rehab::calibration
+                                               rehab::io benchmark::benchmark rehab_warnings)
+add_executable(rehab-bench-report bench_report.cpp)
+target_link_libraries(rehab-bench-report PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json rehab_warnings)

@@ -1,0 +1,260 @@
+// rehab-bench-report: docs/BENCHMARKS.md and one JSON of every raw figure, from what tools/rig bench ran
+// (the files of --in): core.json (Google Benchmark's JSON of rehab-bench-core), hop-<label>-<run>.json
+// (rehab-dds-pingpong, tools/bench/hop_cost.sh), packages.txt (dpkg-query of the libraries measured).
+// Every figure of a repeated run is shown as min / median / max over the repetitions; nothing is asserted:
+// the goals stand beside the figures for the reader.
+//
+//   rehab-bench-report --in out/bench --out docs/BENCHMARKS.md --json out/bench/figures.json
+#include <sys/utsname.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct Spread {
+  double min = NAN, median = NAN, max = NAN;
+};
+
+Spread spread_of(std::vector<double> v) {
+  Spread s;
+  v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !std::isfinite(x); }), v.end());
+  if (v.empty()) return s;
+  std::sort(v.begin(), v.end());
+  s.min = v.front();
+  s.max = v.back();
+  s.median = v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  return s;
+}
+
+std::string num(double v, int precision = 1) {
+  if (!std::isfinite(v)) return "n/a";
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(precision) << v;
+  return o.str();
+}
+
+std::string spread_text(const Spread& s, int precision = 1) {
+  return num(s.min, precision) + " / " + num(s.median, precision) + " / " + num(s.max, precision);
+}
+
+json read_json(const fs::path& p) {
+  std::ifstream f(p);
+  if (!f) throw std::runtime_error(p.string() + ": cannot be read");
+  try {
+    return json::parse(f);
+  } catch (const json::exception& e) {
+    throw std::runtime_error(p.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+std::string cpu_model() {
+  std::ifstream f("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
+std::string machine_section(const fs::path& in, json& figures) {
+  utsname u{};
+  uname(&u);
+  std::ostringstream md;
+  md << "## Machine\n\n"
+     << "- CPU: " << cpu_model() << ", " << std::thread::hardware_concurrency() << " cores\n"
+     << "- kernel: " << u.sysname << " " << u.release << " (" << u.machine << ")\n"
+     << "- compiler: " << __VERSION__ << ", Release build\n";
+  figures["machine"] = {{"cpu", cpu_model()},
+                        {"cores", std::thread::hardware_concurrency()},
+                        {"kernel", std::string(u.release)}};
+  std::ifstream pk(in / "packages.txt");
+  std::string line;
+  std::vector<std::string> packages;
+  while (std::getline(pk, line))
+    if (!line.empty()) packages.push_back(line);
+  if (!packages.empty()) {
+    md << "- libraries (Debian packages):";
+    for (const auto& p : packages) md << " `" << p << "`";
+    md << "\n";
+  }
+  figures["machine"]["packages"] = packages;
+  std::ifstream load("/proc/loadavg");
+  std::string avg;
+  std::getline(load, avg);
+  md << "- load average when the report was written: "
+     << avg.substr(0, avg.find(' ', avg.find(' ', avg.find(' ') + 1) + 1))
+     << " (a shared machine: compare figures of one run, as ratios)\n\n";
+  return md.str();
+}
+
+std::string core_section(const json& core, json& figures) {
+  std::ostringstream md;
+  // Google Benchmark names: BM_MapperPush/<mode>/<model cycles>/iterations:N; labels carry the mode name.
+  std::vector<const json*> push_rows;  // in the program's order: mode by mode
+  std::map<long, std::vector<const json*>> calibrate_runs;
+  const json* state_bytes = nullptr;
+  for (const json& b : core.at("benchmarks")) {
+    const std::string name = b.value("run_name", b.value("name", ""));
+    if (b.value("run_type", "") == "aggregate") continue;
+    if (name.rfind("BM_MapperPush/", 0) == 0) push_rows.push_back(&b);
+    if (name.rfind("BM_Calibrate/", 0) == 0) calibrate_runs[std::stol(name.substr(13))].push_back(&b);
+    if (name.rfind("BM_MapperStateBytes", 0) == 0) state_bytes = &b;
+  }
+  md << "## Core: the mapper per sample and per cycle end\n\n"
+     << "`rehab-bench-core` (Google Benchmark) pushes the arm of the 32 bundled Bandai walks, one after the "
+        "other, through `OnlineMapper`, 200,000 samples per row. A plain push closes no cycle; its time is "
+        "the "
+        "mean with the clock's own cost taken off. Every heap allocation of the program is counted. Goals: "
+        "<= 200 ns per plain push, 0 allocations, <= 50 us per cycle end at p99.\n\n"
+     << "| mode, model | plain push (ns) | allocations per plain push | cycle end p50 (us) | p99 (us) | max "
+        "(us) "
+        "| cycle ends |\n|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const json* r : push_rows) {
+    const std::string label = r->value("label", "");
+    md << "| " << label << " | " << num(r->value("plain_push_ns", NAN), 0) << " | "
+       << num(r->value("allocs_per_plain_push", NAN), 3) << " | " << num(r->value("cycle_end_p50_us", NAN))
+       << " | " << num(r->value("cycle_end_p99_us", NAN)) << " | " << num(r->value("cycle_end_max_us", NAN))
+       << " | " << num(r->value("cycle_ends", NAN), 0) << " |\n";
+    figures["mapper_push"].push_back({{"label", label},
+                                      {"plain_push_ns", r->value("plain_push_ns", NAN)},
+                                      {"allocs_per_plain_push", r->value("allocs_per_plain_push", NAN)},
+                                      {"cycle_end_p50_us", r->value("cycle_end_p50_us", NAN)},
+                                      {"cycle_end_p99_us", r->value("cycle_end_p99_us", NAN)},
+                                      {"cycle_end_max_us", r->value("cycle_end_max_us", NAN)}});
+  }
+  if (state_bytes)
+    md << "\nState of one patient stream (the mapper and the buffers it sizes up front, default mode): "
+       << num(state_bytes->value("bytes_per_stream", NAN) / 1024.0) << " KiB.\n";
+  md << "\n## Calibration at population scale\n\n"
+     << "`calibration::calibrate` of a population made from the 32 bundled walks "
+        "(`tools/bench/population.hpp`: each trial time-stretched by 0.85-1.15 and, per channel, scaled by "
+        "0.9-1.1 and offset by up to 3 deg), one run per repetition. Goal: 10^5 cycles in <= 10 s on one "
+        "core, "
+        "growth no worse than n log n.\n\n"
+     << "| cycles | trials | wall time min / median / max (s) | per cycle (ms, median) | growth exponent "
+        "|\n"
+     << "|---:|---:|---:|---:|---:|\n";
+  double last_cycles = NAN, last_s = NAN;
+  for (const auto& [target, runs] : calibrate_runs) {
+    std::vector<double> seconds;
+    double cycles = NAN, trials = NAN;
+    for (const json* r : runs) {
+      const double t = r->value("real_time", NAN);
+      const std::string unit = r->value("time_unit", "ns");
+      seconds.push_back(unit == "ms" ? t / 1e3 : unit == "us" ? t / 1e6 : unit == "s" ? t : t / 1e9);
+      cycles = r->value("cycles", NAN);
+      trials = r->value("trials", NAN);
+    }
+    const Spread s = spread_of(seconds);
+    const double exponent =
+        std::isfinite(last_s) ? std::log(s.median / last_s) / std::log(cycles / last_cycles) : NAN;
+    md << "| " << num(cycles, 0) << " | " << num(trials, 0) << " | " << spread_text(s, 2) << " | "
+       << num(1e3 * s.median / cycles, 2) << " | " << num(exponent, 2) << " |\n";
+    figures["calibration"].push_back(
+        {{"cycles", cycles}, {"trials", trials}, {"seconds", seconds}, {"growth_exponent", exponent}});
+    last_cycles = cycles;
+    last_s = s.median;
+  }
+  md << "\nThe growth exponent is log(t2/t1)/log(n2/n1) between successive rows: 1 is linear, n log n "
+        "shows "
+        "as slightly above 1, 2 is quadratic.\n\n";
+  return md.str();
+}
+
+std::string hop_section(const fs::path& in, json& figures) {
+  std::map<std::string, std::vector<json>> runs;  // label -> one JSON per repetition
+  for (const auto& e : fs::directory_iterator(in)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("hop-", 0) == 0 && e.path().extension() == ".json") {
+      json j = read_json(e.path());
+      runs[j.value("label", f)].push_back(j);
+    }
+  }
+  if (runs.empty()) return "";
+  std::ostringstream md;
+  md << "## Hop cost: crossing hosts and DDS-Security\n\n"
+     << "`tools/bench/hop_cost.sh`: `rehab-dds-pingpong` sends the rig's setpoint message "
+        "(sensor_msgs/JointState, two joints) with the sample-stream QoS, and takes half of each round "
+        "trip "
+        "as the one-way latency of a hop, in one run for every variant: both ends in one network namespace "
+        "on loopback, or each end in its own namespace joined by veth pairs to a bridge (two hosts on a "
+        "switch, minus the wire), plain or with DDS-Security (authentication, access control, AES-GCM on "
+        "every message). Figures: min / median / max over the repetitions of each run's percentile.\n\n"
+     << "| variant | rate (Hz) | p50 (us) | p99 (us) | max (us) | late > 2 ms | lost | p50 / loopback p50 "
+        "|\n"
+     << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+  double loopback_p50 = NAN;
+  if (runs.count("loopback")) {
+    std::vector<double> v;
+    for (const json& j : runs["loopback"]) v.push_back(j["one_way"].value("p50_us", NAN));
+    loopback_p50 = spread_of(v).median;
+  }
+  for (const std::string label : {"loopback", "hosts", "loopback-secure", "hosts-secure"}) {
+    if (!runs.count(label)) continue;
+    std::vector<double> p50, p99, mx;
+    double late = 0, lost = 0, rate = NAN;
+    for (const json& j : runs[label]) {
+      const json& o = j.at("one_way");
+      p50.push_back(o.value("p50_us", NAN));
+      p99.push_back(o.value("p99_us", NAN));
+      mx.push_back(o.value("max_us", NAN));
+      late += o.value("late", 0.0);
+      lost += o.value("lost", 0.0);
+      rate = j.value("rate_hz", NAN);
+    }
+    const Spread s50 = spread_of(p50);
+    md << "| " << label << " | " << num(rate, 0) << " | " << spread_text(s50) << " | "
+       << spread_text(spread_of(p99)) << " | " << spread_text(spread_of(mx)) << " | " << num(late, 0) << " | "
+       << num(lost, 0) << " | " << num(s50.median / loopback_p50, 2) << " |\n";
+    figures["hop"][label] = runs[label];
+  }
+  md << "\n";
+  return md.str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rehab-bench-report: docs/BENCHMARKS.md from the figures of tools/rig bench"};
+  std::string in_dir, out_md, out_json;
+  app.add_option("--in", in_dir, "folder of the runs' JSON files")->required()->check(CLI::ExistingDirectory);
+  app.add_option("--out", out_md, "the Markdown page to write")->required();
+  app.add_option("--json", out_json, "every raw figure as one JSON file")->required();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    json figures;
+    std::ostringstream md;
+    md << "# Benchmarks\n\nWritten by `tools/rig bench` (`tools/rig bench --quick` for the short run CI "
+          "makes); "
+          "do not edit by hand. What each figure is read against is said beside it; nothing here is asserted "
+          "by a test.\n\n";
+    md << machine_section(in_dir, figures);
+    const fs::path core = fs::path(in_dir) / "core.json";
+    if (fs::exists(core)) md << core_section(read_json(core), figures);
+    md << hop_section(in_dir, figures);
+    std::ofstream(out_md) << md.str();
+    std::ofstream jf(out_json);
+    jf << figures.dump(1) << "\n";
+    if (!jf) throw std::runtime_error(out_json + ": cannot be written");
+  } catch (const std::exception& e) {
+    std::cerr << "rehab-bench-report: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
