@@ -173,6 +173,45 @@ std::string core_section(const json& core, json& figures) {
   return md.str();
 }
 
+// cpu-<rate>-<run>.json of tools/bench/component_cpu.sh: per component, CPU per sample over the repetitions.
+std::string cpu_section(const fs::path& in, json& figures) {
+  std::map<int, std::vector<json>> by_rate;
+  for (const auto& e : fs::directory_iterator(in)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("cpu-", 0) == 0 && e.path().extension() == ".json") {
+      json j = read_json(e.path());
+      by_rate[j.value("rate_hz", 0)].push_back(j);
+    }
+  }
+  if (by_rate.empty()) return "";
+  std::ostringstream md;
+  md << "## Components: CPU per sample\n\n"
+     << "`tools/bench/component_cpu.sh`: the real processes on loopback, the sensor bridge replaying a "
+        "bundled "
+        "walk in a loop (speed 1: 100 samples/s; speed 10: 1,000), the mapper, the actuator bridge with its "
+        "simulated joints (its control tick stays at 100 Hz); user + system CPU from /proc/PID/stat over the "
+        "measured window after a 5 s warm-up, and the context switches of all the process's threads. Goal: "
+        "<= 30 us of CPU per 100 Hz period per component. Figures: min / median / max over the "
+        "repetitions.\n\n"
+     << "| component | samples/s | CPU per sample (us) | CPU (% of a core) | context switches per sample |\n"
+     << "|---|---:|---:|---:|---:|\n";
+  for (const auto& [rate, runs] : by_rate)
+    for (const std::string name : {"sensor_bridge", "mapper", "actuator_bridge"}) {
+      std::vector<double> us, percent, switches;
+      for (const json& j : runs) {
+        const json& c = j.at("components").at(name);
+        us.push_back(c.value("cpu_us_per_sample", NAN));
+        percent.push_back(c.value("cpu_percent", NAN));
+        switches.push_back(c.value("switches_per_sample", NAN));
+      }
+      md << "| " << name << " | " << rate << " | " << spread_text(spread_of(us), 0) << " | "
+         << spread_text(spread_of(percent), 1) << " | " << spread_text(spread_of(switches), 1) << " |\n";
+      figures["components"][std::to_string(rate)] = runs;
+    }
+  md << "\n";
+  return md.str();
+}
+
 std::string hop_section(const fs::path& in, json& figures) {
   std::map<std::string, std::vector<json>> runs;  // label -> one JSON per repetition
   for (const auto& e : fs::directory_iterator(in)) {
@@ -247,6 +286,7 @@ int main(int argc, char** argv) {
     md << machine_section(in_dir, figures);
     const fs::path core = fs::path(in_dir) / "core.json";
     if (fs::exists(core)) md << core_section(read_json(core), figures);
+    md << cpu_section(in_dir, figures);
     md << hop_section(in_dir, figures);
     std::ofstream(out_md) << md.str();
     std::ofstream jf(out_json);

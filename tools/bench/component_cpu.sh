@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# The CPU each component burns per sample (docs/BENCHMARKS.md "Components"): the real processes on loopback
+# (sensor bridge replaying a bundled walk in a loop, mapper, actuator bridge with its simulated joints), their
+# user + system CPU read from /proc/PID/stat over a measured window after a warm-up, at 100 Hz (speed 1)
+# and at 1 kHz (speed 10). One JSON per rate and repetition: cpu-<rate>-<run>.json.
+#
+#   tools/bench/component_cpu.sh --bin build/bin --out out/bench [--seconds 20] [--repeat 3]
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+bin=build/bin
+out=out/bench
+seconds=20
+repeat=3
+domain=43
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --bin) bin=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
+    --repeat) repeat=$2; shift 2 ;;
+    *) echo "component_cpu.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+bin=$(cd "$bin" && pwd)
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+walk="$root/data/bandai-namco-2/dataset-2_walk_normal_008.bvh"
+ticks=$(getconf CLK_TCK)
+
+pids=()
+stop_all() {
+  local p
+  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  pids=()
+}
+trap stop_all EXIT
+
+# cpu_ticks PID: user + system clock ticks of the process so far (fields 14 and 15 of /proc/PID/stat).
+cpu_ticks() { awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$1/stat"; }
+# switches PID: context switches of all its threads so far (voluntary and not): where a sample's cost goes
+# when it crosses threads.
+switches() { cat /proc/"$1"/task/*/status | awk '/ctxt_switches/ { s += $2 } END { print s }'; }
+
+"$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/cpu-model.yaml" >/dev/null
+
+for speed in 1 10; do
+  rate=$((100 * speed))
+  for run in $(seq 1 "$repeat"); do
+    log="$out/cpu-$rate-$run"
+    "$bin/rehab-actuator-bridge" --domain $domain >"$log.actuator_bridge.log" 2>&1 &
+    pids+=($!); pid_actuator=$!
+    "$bin/rehab-mapper" --domain $domain --model "$out/cpu-model.yaml" >"$log.mapper.log" 2>&1 &
+    pids+=($!); pid_mapper=$!
+    "$bin/rehab-sensor-bridge" --domain $domain --file "$walk" --speed "$speed" --loop \
+      --param replay.min_subscribers=1 >"$log.sensor_bridge.log" 2>&1 &
+    pids+=($!); pid_sensor=$!
+    sleep 5  # discovery, the first cycles, the soft start: not the steady state measured
+    declare -A before before_switches
+    for name in sensor_bridge mapper actuator_bridge; do
+      pid_var="pid_${name%%_*}"
+      before[$name]=$(cpu_ticks "${!pid_var}")
+      before_switches[$name]=$(switches "${!pid_var}")
+    done
+    sleep "$seconds"
+    {
+      printf '{"rate_hz":%d,"seconds":%s,"components":{' "$rate" "$seconds"
+      sep=""
+      for name in sensor_bridge mapper actuator_bridge; do
+        pid_var="pid_${name%%_*}"
+        after=$(cpu_ticks "${!pid_var}")
+        after_switches=$(switches "${!pid_var}")
+        awk -v n="$name" -v b="${before[$name]}" -v a="$after" -v hz="$ticks" -v s="$seconds" -v r="$rate" \
+          -v cs="$((after_switches - before_switches[$name]))" -v sep="$sep" 'BEGIN {
+            cpu = (a - b) / hz
+            printf "%s\"%s\":{\"cpu_s\":%.3f,\"cpu_percent\":%.2f,\"cpu_us_per_sample\":%.1f,", sep, n, cpu, 100 * cpu / s, 1e6 * cpu / (s * r)
+            printf "\"switches_per_sample\":%.2f}", cs / (s * r) }'
+        sep=","
+      done
+      printf '}}\n'
+    } >"$log.json"
+    stop_all
+  done
+done
+echo "component_cpu.sh: figures in $out/cpu-*.json"
