@@ -47,16 +47,20 @@ void check_time_grid(const Trial& trial) {
   const double period = 1.0 / trial.rate_hz;
   for (std::size_t i = 0; i < trial.size(); ++i) {
     const double t = trial.time_s[i];
-    const std::string where = prefix(trial) + "time_s[" + std::to_string(i) + "] = " + format_number(t);
-    require(std::isfinite(t), where + " is not a finite number");
-    if (i > 0) require(t > trial.time_s[i - 1], where + " does not increase strictly");
     const double expected = static_cast<double>(i) * period;
     const double tolerance =
         1e-6 * period + 8.0 * std::numeric_limits<double>::epsilon() * std::abs(expected);
-    require(std::abs(t - expected) <= tolerance,
-            where + (i == 0 ? " must be 0 (time is trial-relative)"
-                            : " is off the uniform grid at " + format_number(trial.rate_hz) +
-                                  " Hz (expected " + format_number(expected) + ")"));
+    const bool finite = std::isfinite(t);
+    const bool increasing = i == 0 || t > trial.time_s[i - 1];
+    if (finite && increasing && std::abs(t - expected) <= tolerance) continue;
+    // The message is made only for the sample that fails: validation runs over every sample of every trial
+    // of a calibration, and formatting numbers for each of them cost as much as the calibration's own work.
+    const std::string where = prefix(trial) + "time_s[" + std::to_string(i) + "] = " + format_number(t);
+    if (!finite) throw InputError(where + " is not a finite number");
+    if (!increasing) throw InputError(where + " does not increase strictly");
+    throw InputError(where + (i == 0 ? " must be 0 (time is trial-relative)"
+                                     : " is off the uniform grid at " + format_number(trial.rate_hz) +
+                                           " Hz (expected " + format_number(expected) + ")"));
   }
 }
 
@@ -65,16 +69,18 @@ void check_values(const Trial& trial) {
     const std::vector<double>& values = trial.angles_deg[c];
     for (std::size_t i = 0; i < values.size(); ++i) {
       // NaN is a gap and allowed; only an infinity is a broken value.
-      require(!std::isinf(values[i]), prefix(trial) + "channel '" + kChannelNames[c] + "' sample " +
-                                          std::to_string(i) + " is infinite");
+      if (std::isinf(values[i]))
+        throw InputError(prefix(trial) + "channel '" + kChannelNames[c] + "' sample " + std::to_string(i) +
+                         " is infinite");
     }
   }
 }
 
 void check_events(const Trial& trial, const std::vector<double>& events, const char* field) {
   for (std::size_t i = 0; i < events.size(); ++i) {
-    require(std::isfinite(events[i]), prefix(trial) + field + "[" + std::to_string(i) +
-                                          "] = " + format_number(events[i]) + " is not a finite number");
+    if (!std::isfinite(events[i]))
+      throw InputError(prefix(trial) + field + "[" + std::to_string(i) + "] = " + format_number(events[i]) +
+                       " is not a finite number");
   }
 }
 
