@@ -2,7 +2,9 @@
 
 #include <Eigen/QR>
 #include <cmath>
+#include <map>
 #include <string>
+#include <utility>
 
 #include "rehab/core/error.hpp"
 
@@ -10,7 +12,30 @@ namespace rehab {
 
 namespace {
 constexpr double kTwoPi = 6.283185307179586476925286766559;
+
+// The least-squares projection onto the basis of `order` at n uniform samples (coefficients = P samples),
+// made once per (n, order) and thread: calibration fits tens of thousands of curves of one length, and
+// rebuilding the basis (its cosines and sines) and its QR for each was a tenth of a large calibration. A few
+// lengths at most are in use; the cache is dropped if callers ever use many.
+const Eigen::MatrixXd& projection(Eigen::Index n, int order) {
+  thread_local std::map<std::pair<Eigen::Index, int>, Eigen::MatrixXd> cache;
+  const auto key = std::make_pair(n, order);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+  if (cache.size() >= 16) cache.clear();
+  Eigen::MatrixXd basis(n, 2 * order + 1);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double s = static_cast<double>(j) / static_cast<double>(n);
+    basis(j, 0) = 1.0;
+    for (int k = 1; k <= order; ++k) {
+      basis(j, 2 * k - 1) = std::cos(kTwoPi * k * s);
+      basis(j, 2 * k) = std::sin(kTwoPi * k * s);
+    }
+  }
+  const Eigen::MatrixXd p = basis.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(n, n));
+  return cache.emplace(key, p).first->second;
 }
+}  // namespace
 
 FourierSeries::FourierSeries(Eigen::VectorXd coefficients) : coefficients_(std::move(coefficients)) {
   require(coefficients_.size() >= 1 && coefficients_.size() % 2 == 1,
@@ -23,16 +48,7 @@ FourierSeries FourierSeries::fit(const Eigen::VectorXd& samples, int order) {
                                                 " needs at least " + std::to_string(2 * order + 1) +
                                                 " samples, got " + std::to_string(n));
   require(samples.allFinite(), "Fourier fit: samples must be finite");
-  Eigen::MatrixXd basis(n, 2 * order + 1);
-  for (Eigen::Index j = 0; j < n; ++j) {
-    const double s = static_cast<double>(j) / static_cast<double>(n);
-    basis(j, 0) = 1.0;
-    for (int k = 1; k <= order; ++k) {
-      basis(j, 2 * k - 1) = std::cos(kTwoPi * k * s);
-      basis(j, 2 * k) = std::sin(kTwoPi * k * s);
-    }
-  }
-  return FourierSeries(basis.colPivHouseholderQr().solve(samples));
+  return FourierSeries(projection(n, order) * samples);
 }
 
 double FourierSeries::evaluate(double s) const {

@@ -31,23 +31,38 @@ Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const 
   return u;
 }
 
-Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
-                             const Eigen::VectorXd& query, int k) {
+Eigen::MatrixXd nearest_means(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                              const Eigen::VectorXd& query, const std::vector<int>& ks) {
+  require(!ks.empty() && std::is_sorted(ks.begin(), ks.end()),
+          "nearest_means: ks must be ascending, not empty");
   const Eigen::VectorXd d2 = (z.rowwise() - query.transpose()).rowwise().squaredNorm();
   std::vector<Eigen::Index> order(static_cast<std::size_t>(z.rows()));
   for (Eigen::Index i = 0; i < z.rows(); ++i) order[static_cast<std::size_t>(i)] = i;
-  const auto count = static_cast<std::size_t>(std::clamp<Eigen::Index>(k, 1, z.rows()));
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count), order.end(),
+  const auto clamp_k = [&](int k) {
+    return static_cast<std::size_t>(std::clamp<Eigen::Index>(k, 1, z.rows()));
+  };
+  const std::size_t largest = clamp_k(ks.back());
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(largest), order.end(),
                     [&](Eigen::Index a, Eigen::Index b) { return d2[a] < d2[b]; });
+  Eigen::MatrixXd means(static_cast<Eigen::Index>(ks.size()), targets.cols());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(targets.cols());
   double total = 0.0;
-  for (std::size_t j = 0; j < count; ++j) {
-    // The floor keeps an exact match finite; it then dominates, as it should.
-    const double w = 1.0 / std::max(std::sqrt(d2[order[j]]), 1e-9);
-    sum += w * targets.row(order[j]).transpose();
-    total += w;
+  std::size_t taken = 0;
+  for (std::size_t r = 0; r < ks.size(); ++r) {
+    for (const std::size_t count = clamp_k(ks[r]); taken < count; ++taken) {
+      // The floor keeps an exact match finite; it then dominates, as it should.
+      const double w = 1.0 / std::max(std::sqrt(d2[order[taken]]), 1e-9);
+      sum += w * targets.row(order[taken]).transpose();
+      total += w;
+    }
+    means.row(static_cast<Eigen::Index>(r)) = (sum / total).transpose();
   }
-  return sum / total;
+  return means;
+}
+
+Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                             const Eigen::VectorXd& query, int k) {
+  return nearest_means(z, targets, query, {k}).row(0).transpose();
 }
 
 namespace {
@@ -93,6 +108,9 @@ Eigen::VectorXd parseval_weights(Eigen::Index outputs) {
   if (per_joint > 0 && per_joint < outputs) w[per_joint] = 1.0;
   return w / 2.0;  // mean over the two joints
 }
+
+// Held-out cycles scored per cross-validation fold, at most (see fit_whole_cycle).
+constexpr std::size_t kMaxScoredPerFold = 2000;
 
 struct Standardised {
   Eigen::VectorXd mean, scale;
@@ -166,9 +184,16 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
   const auto at = [&](std::size_t l, std::size_t k, std::size_t b) { return (l * nk + k) * nb + b; };
   std::vector<double> sse(grid.size() * nk * nb, 0.0);
   for (int f = 0; f < folds; ++f) {
-    std::vector<Eigen::Index> train, test;
-    for (Eigen::Index i = 0; i < m; ++i) (fold_of[i] == f ? test : train).push_back(i);
-    if (test.empty() || train.size() < 2) continue;
+    std::vector<Eigen::Index> train, held_out;
+    for (Eigen::Index i = 0; i < m; ++i) (fold_of[i] == f ? held_out : train).push_back(i);
+    if (held_out.empty() || train.size() < 2) continue;
+    // Every held-out cycle is scored up to kMaxScoredPerFold; beyond, an evenly spaced sample of them (in
+    // trial order, so every trial of the fold is in it): the error estimate is then as good, and the
+    // neighbour search, one scan of the training cycles per scored cycle, stays linear in the cycles.
+    std::vector<Eigen::Index> test;
+    const std::size_t stride = (held_out.size() + kMaxScoredPerFold - 1) / kMaxScoredPerFold;
+    for (std::size_t j = 0; j < held_out.size(); j += stride) test.push_back(held_out[j]);
+    const double fold_weight = static_cast<double>(held_out.size()) / static_cast<double>(test.size());
     const Standardised s = standardise(rows(inputs, train));
     const Eigen::MatrixXd ytr = rows(targets, train);
     const Eigen::VectorXd ymean = ytr.colwise().mean().transpose();
@@ -177,17 +202,29 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
         (rows(inputs, test).rowwise() - s.mean.transpose()).array().rowwise() / s.scale.transpose().array();
     const Eigen::MatrixXd yte = rows(targets, test).rowwise() - ymean.transpose();
     std::vector<Eigen::MatrixXd> near(ks.size(), Eigen::MatrixXd(zte.rows(), yte.cols()));
-    for (std::size_t k = 0; k < ks.size(); ++k)
-      for (Eigen::Index i = 0; i < zte.rows(); ++i)
-        near[k].row(i) = (nearest_mean(s.z, ytr, zte.row(i).transpose(), ks[k]) - ymean).transpose();
+    if (!ks.empty())
+      for (Eigen::Index i = 0; i < zte.rows(); ++i) {
+        const Eigen::MatrixXd means = nearest_means(s.z, ytr, zte.row(i).transpose(), ks);
+        for (std::size_t k = 0; k < ks.size(); ++k)
+          near[k].row(i) = means.row(static_cast<Eigen::Index>(k)) - ymean.transpose();
+      }
+    // Weighted inner product over all cells: the curve mean-square error of a coefficient error matrix.
+    const auto dot = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+      return fold_weight * ((a.array() * b.array()).rowwise() * w.transpose().array()).sum();
+    };
     for (std::size_t l = 0; l < grid.size(); ++l) {
-      const Eigen::MatrixXd ridge = zte * path.weights(grid[l]);
-      for (std::size_t k = 0; k < nk; ++k)
-        for (std::size_t b = 0; b < nb; ++b) {
-          const Eigen::MatrixXd err =
-              yte - (b == 0 ? ridge : (1.0 - blends[b]) * ridge + blends[b] * near[k]);
-          sse[at(l, k, b)] += (err.array().square().rowwise() * w.transpose().array()).sum();
-        }
+      // Blend beta of ridge R and neighbours N: the error yte - R - beta (N - R) = A - beta D, so its SSE
+      // is |A|^2 - 2 beta <A, D> + beta^2 |D|^2: three products per (lambda, k) cover every beta.
+      const Eigen::MatrixXd a = yte - zte * path.weights(grid[l]);
+      const double aa = dot(a, a);
+      for (std::size_t k = 0; k < nk; ++k) {
+        sse[at(l, k, 0)] += aa;
+        if (ks.empty()) continue;
+        const Eigen::MatrixXd d = near[k] - (yte - a);
+        const double ad = dot(a, d), dd = dot(d, d);
+        for (std::size_t b = 1; b < nb; ++b)
+          sse[at(l, k, b)] += aa - 2.0 * blends[b] * ad + blends[b] * blends[b] * dd;
+      }
     }
   }
   // Ties keep the first: the smallest lambda, k and blend weight (ridge alone before any neighbours).

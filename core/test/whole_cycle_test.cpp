@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+
+#include "rehab/core/error.hpp"
 
 namespace rehab {
 namespace {
@@ -81,6 +84,32 @@ TEST(WholeCycleMap, NearestMeanIsInverseDistanceWeighted) {
   EXPECT_NEAR(nearest_mean(z, y, between, 2)[0], 12.5, 1e-12);
   EXPECT_NEAR(nearest_mean(z, y, between, 1)[1], 0.0, 1e-12);
   EXPECT_NEAR(nearest_mean(z, y, between, 99)[0], nearest_mean(z, y, between, 3)[0], 1e-12);  // k clamped
+}
+
+// The cross-validation's one-scan form gives, for every k, what a scan per k gives (a brute-force mean of
+// the k nearest, written out here independently).
+TEST(WholeCycleMap, NearestMeansForSeveralKEqualOneScanPerK) {
+  const Eigen::MatrixXd z = Eigen::MatrixXd::Random(200, 5), y = Eigen::MatrixXd::Random(200, 3);
+  const std::vector<int> ks{1, 2, 3, 4, 6, 8, 12, 16, 24, 32, 500};
+  for (int q = 0; q < 20; ++q) {
+    const Eigen::VectorXd query = Eigen::VectorXd::Random(5);
+    const Eigen::MatrixXd means = nearest_means(z, y, query, ks);
+    std::vector<std::pair<double, int>> by_distance;
+    for (int i = 0; i < 200; ++i) by_distance.emplace_back((z.row(i).transpose() - query).norm(), i);
+    std::sort(by_distance.begin(), by_distance.end());
+    for (std::size_t r = 0; r < ks.size(); ++r) {
+      Eigen::VectorXd sum = Eigen::VectorXd::Zero(3);
+      double total = 0.0;
+      for (int j = 0; j < std::min(ks[r], 200); ++j) {
+        sum += y.row(by_distance[j].second).transpose() / by_distance[j].first;
+        total += 1.0 / by_distance[j].first;
+      }
+      EXPECT_LT((means.row(static_cast<Eigen::Index>(r)).transpose() - sum / total).norm(), 1e-12) << ks[r];
+      EXPECT_LT((nearest_mean(z, y, query, ks[r]) - sum / total).norm(), 1e-12) << ks[r];
+    }
+  }
+  EXPECT_THROW(nearest_means(z, y, Eigen::VectorXd::Zero(5), {}), InputError);
+  EXPECT_THROW(nearest_means(z, y, Eigen::VectorXd::Zero(5), {4, 2}), InputError);
 }
 
 TEST(WholeCycleInputs, RangeNormalisedHarmonicsIgnoreTheSwingSize) {

@@ -75,4 +75,9 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
 Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
                              const Eigen::VectorXd& query, int k);
 
+// The same for every k of `ks` (ascending) at once, one row per k: one distance scan and one partial sort
+// for the largest k, the smaller ones from its prefix (the cross-validation tries ten k per held-out cycle).
+Eigen::MatrixXd nearest_means(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                              const Eigen::VectorXd& query, const std::vector<int>& ks);
+
 }  // namespace rehab
