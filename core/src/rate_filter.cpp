@@ -16,12 +16,16 @@ std::vector<double> backward_rates(const std::vector<double>& values, double rat
 
 namespace {
 
-// Linear-interpolated percentile of sorted data, p in [0, 100].
-double percentile(const std::vector<double>& sorted, double p) {
-  const double pos = p / 100.0 * static_cast<double>(sorted.size() - 1);
+// Linear-interpolated percentile, p in [0, 100], of `values` (reordered): the two order statistics it needs
+// by selection, O(n), instead of sorting every rate sample of a calibration.
+double percentile(std::vector<double>& values, double p) {
+  const double pos = p / 100.0 * static_cast<double>(values.size() - 1);
   const auto lo = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
-  return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(lo), values.end());
+  const double at_lo = values[lo];
+  if (lo + 1 >= values.size()) return at_lo;
+  const double at_hi = *std::min_element(values.begin() + static_cast<std::ptrdiff_t>(lo) + 1, values.end());
+  return at_lo + (pos - static_cast<double>(lo)) * (at_hi - at_lo);
 }
 
 }  // namespace
@@ -33,7 +37,6 @@ RateBounds learn_rate_bounds(const std::vector<double>& rates, const RateFilterP
     if (std::isfinite(r)) finite.push_back(r);
   require(finite.size() >= 20, "rate filter: need at least 20 finite rate samples to learn bounds, got " +
                                    std::to_string(finite.size()));
-  std::sort(finite.begin(), finite.end());
   const double lo = percentile(finite, params.lower_percentile);
   const double hi = percentile(finite, params.upper_percentile);
   const double margin = params.margin_fraction * (hi - lo);

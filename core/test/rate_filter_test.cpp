@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "rehab/core/error.hpp"
 
@@ -25,6 +28,38 @@ TEST(RateFilter, BoundsCoverTheSineRateWithMargin) {
   EXPECT_LT(b.lower_deg_s, -peak_rate);
   EXPECT_GT(b.upper_deg_s, peak_rate);
   EXPECT_LT(b.upper_deg_s, 1.6 * peak_rate);  // margin 25 % of the band, not more
+}
+
+// The bounds are the interpolated percentiles of the finite rates, exactly (written out here by sorting).
+TEST(RateFilter, BoundsAreTheInterpolatedPercentilesOfTheFiniteRates) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> rate(5.0, 80.0);
+  for (std::size_t n : {21, 22, 137, 5000}) {  // one of each is a NaN
+    std::vector<double> rates(n);
+    for (double& r : rates) r = rate(rng);
+    rates[n / 2] = std::numeric_limits<double>::quiet_NaN();  // ignored
+    rates.push_back(std::numeric_limits<double>::quiet_NaN());
+    std::vector<double> sorted;
+    for (double r : rates)
+      if (std::isfinite(r)) sorted.push_back(r);
+    std::sort(sorted.begin(), sorted.end());
+    const auto at = [&](double p) {
+      const double pos = p / 100.0 * static_cast<double>(sorted.size() - 1);
+      const auto lo = static_cast<std::size_t>(std::floor(pos));
+      const std::size_t hi = std::min(lo + 1, sorted.size() - 1);
+      return sorted[lo] + (pos - static_cast<double>(lo)) * (sorted[hi] - sorted[lo]);
+    };
+    RateFilterParams p;
+    p.margin_fraction = 0.0;
+    p.min_half_width_deg_s = 0.0;
+    for (double lower : {0.0, 0.5, 2.5, 50.0}) {
+      p.lower_percentile = lower;
+      p.upper_percentile = 100.0 - lower;
+      const RateBounds b = learn_rate_bounds(rates, p);
+      EXPECT_EQ(b.lower_deg_s, std::min(at(lower), 0.0)) << n << " " << lower;
+      EXPECT_EQ(b.upper_deg_s, std::max(at(100.0 - lower), 0.0)) << n << " " << lower;
+    }
+  }
 }
 
 TEST(RateFilter, BandIsNeverNarrowerThanPlausibleHumanRates) {
