@@ -180,7 +180,7 @@ void register_all(bool quick) {
     if (!quick)
       benchmark::RegisterBenchmark("BM_MapperPush", BM_MapperPush)->Args({m, 10000})->Iterations(200000);
   }
-  for (long cycles : {100L, 1000L, 10000L}) {
+  for (long cycles : {100L, 1000L, 10000L, 100000L}) {
     if (quick && cycles > 1000) break;
     benchmark::RegisterBenchmark("BM_Calibrate", BM_Calibrate)
         ->Arg(cycles)
