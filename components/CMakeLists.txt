@@ -12,6 +12,7 @@ add_library(rehab_components_runtime STATIC
   runtime/src/messages.cpp
   runtime/src/dds.cpp
   runtime/src/node.cpp
+  runtime/src/participant_security.cpp
 )
 add_library(rehab::components_runtime ALIAS rehab_components_runtime)
 target_include_directories(rehab_components_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
@@ -34,6 +35,14 @@ add_library(rehab_safety STATIC safety/src/joint_limits.cpp safety/src/motion_en
 add_library(rehab::safety ALIAS rehab_safety)
 target_include_directories(rehab_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/safety/include)
 target_link_libraries(rehab_safety PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
+
+# DDS-Security keys (docs/DEPLOYMENT.md "Secure rig"): the access table, the governance and permissions it
+# generates, the CAs and identities (`rehab keys`), with OpenSSL's C API. No DDS: unit-tested on its own.
+find_package(OpenSSL 3 REQUIRED)
+add_library(rehab_security STATIC security/src/access_table.cpp security/src/keys.cpp)
+add_library(rehab::security ALIAS rehab_security)
+target_include_directories(rehab_security PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/security/include)
+target_link_libraries(rehab_security PUBLIC rehab_params rehab::core PRIVATE OpenSSL::Crypto rehab_warnings)
 
 # The backends of the actuator bridge (simulated joints, UDP drive) behind one seam: pure, unit-tested.
 add_library(rehab_actuator_sim STATIC actuator_bridge/actuator_sim.cpp actuator_bridge/udp_drive.cpp)
@@ -81,6 +90,8 @@ if(REHAB_BUILD_TESTS)
     LIBS rehab::safety)
   target_compile_definitions(rehab_safety_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+  rehab_add_test(rehab_security_keys_tests security SOURCES security/test/keys_test.cpp
+    LIBS rehab::security OpenSSL::Crypto)
   # The rig's limits against the bundled walks as the mapper plays them (calibrates: integration).
   rehab_add_test(rehab_played_curves_tests integration SOURCES safety/test/played_curves_test.cpp
     LIBS rehab::safety rehab::calibration rehab::io)

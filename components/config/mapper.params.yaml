@@ -4,6 +4,8 @@ mapper:
     dds:
       domain_id: 0
       participant_profile: rehab_loopback
+      secure_dir: ""    # DDS-Security keys (rehab keys init, docs/DEPLOYMENT.md); --secure DIR; empty: plain
+      identity: ""      # the identity of secure_dir to run as; empty: the node's own name
     lifecycle:
       autostart: true
     diagnostics:

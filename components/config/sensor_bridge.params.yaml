@@ -4,6 +4,8 @@ sensor_bridge:
     dds:
       domain_id: 0
       participant_profile: rehab_loopback   # rehab_lan when components run on several computers
+      secure_dir: ""                        # DDS-Security keys (rehab keys init, docs/DEPLOYMENT.md); --secure DIR
+      identity: ""                          # the identity of secure_dir to run as; empty: the node's own name
     lifecycle:
       autostart: true                       # false: wait for configure/activate on the command topic
     diagnostics:

@@ -134,7 +134,7 @@ int run_record(const RecordOptions& o) {
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
   bag::BagWriter writer(o.output);
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/record");
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/record", o.dds.settings());
   auto inbox = std::make_shared<Inbox>();
   std::vector<std::int64_t> ids;
   std::vector<bag::SeqAudit> audits;
@@ -320,7 +320,8 @@ void run_play(const PlayOptions& o) {
       due.size() > 1 ? span + span / static_cast<long>(due.size() - 1) : span, kMinPass);
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play");
+  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play",
+                                                 o.dds.settings());
   for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, *t.rig->spec);
   std::cout << "Playing " << plan.size() << " messages of " << topics.size() << " topics from " << o.bag
             << " at x" << o.rate << " on domain " << o.dds.domain << "\n"
@@ -405,6 +406,7 @@ void add_bag_commands(CLI::App& app) {
   auto* record = app.add_subcommand(
       "record", "Record rig topics into a rosbag2-compatible SQLite3 bag, with a sequence audit");
   auto ro = std::make_shared<RecordOptions>();
+  ro->dds.identity = "recorder";  // reads every rig topic, writes none (the access table)
   ro->dds.add_to(*record);
   record->add_option("-o,--output", ro->output, "Bag folder to create (never overwritten)")->required();
   record->add_option("topics", ro->topics, "Topics: ROS 2 (/rehab/arm/joint_states) or DDS (rt/...) names")

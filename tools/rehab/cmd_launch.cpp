@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -251,9 +252,16 @@ void add_launch_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
   cmd->add_flag("--check", *check, "only check the launch file and print the command lines");
+  auto secure = std::make_shared<std::string>();
+  cmd->add_option("--secure", *secure,
+                  "DDS-Security for every node with the rig's keys in DIR (passed on as --secure DIR)");
   cmd->callback([=] {
-    const LaunchFile parsed =
-        parse_launch_file(*file, *domain >= 0 ? std::optional<int>(*domain) : std::nullopt);
+    LaunchFile parsed = parse_launch_file(*file, *domain >= 0 ? std::optional<int>(*domain) : std::nullopt);
+    if (!secure->empty()) {
+      if (!std::filesystem::is_directory(*secure))
+        throw InputError("rehab launch --secure: " + *secure + " is not a directory (rehab keys init makes it)");
+      for (NodeEntry& n : parsed.nodes) n.args.insert(n.args.end(), {"--secure", *secure});
+    }
     if (*check) {
       for (const NodeEntry& n : parsed.nodes) {
         std::cout << n.name << ": " << n.executable;
@@ -273,6 +281,7 @@ void add_rig_commands(CLI::App& app) {
   add_lifecycle_command(app);
   add_bag_commands(app);
   add_safety_commands(app);
+  add_keys_command(app);
 #endif
   add_launch_command(app);
 }

@@ -12,5 +12,6 @@ void add_lifecycle_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
 void add_bag_commands(CLI::App& app);
 void add_safety_commands(CLI::App& app);  // estop, rearm (cmd_safety.cpp)
+void add_keys_command(CLI::App& app);     // keys init|issue|check (cmd_keys.cpp)
 
 }  // namespace rehab::cli

@@ -2,7 +2,7 @@
 // deadlines and the mapping of DDS failures to exit code 3.
 //
 //   DdsOptions dds;
-//   dds.add_to(*cmd);                                   // --domain, --qos-profiles, --participant-profile
+//   dds.add_to(*cmd);          // --domain, --qos-profiles, --participant-profile, --secure, --identity
 //   cmd->callback([&] { with_dds_errors("rehab topic", [&] { ... }); });
 #pragma once
 
@@ -13,6 +13,8 @@
 #include <functional>
 #include <string>
 
+#include "rehab/components/dds.hpp"
+
 namespace rehab::cli {
 
 using SteadyClock = std::chrono::steady_clock;
@@ -22,8 +24,11 @@ struct DdsOptions {
   int domain = 0;
   std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
   std::string participant_profile = "rehab_loopback";
+  std::string secure_dir;             // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
+  std::string identity = "operator";  // --identity NAME of DIR (the tool's default: operator, record: recorder)
   DdsOptions();
   void add_to(CLI::App& cmd);
+  rehab::components::ParticipantSettings settings() const { return {secure_dir, identity}; }
 };
 
 // SIGINT / SIGTERM set a flag for as long as this object lives (the previous handlers come back after).

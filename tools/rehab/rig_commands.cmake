@@ -9,8 +9,8 @@ target_link_libraries(rehab_cli_lib PRIVATE rehab_launch_file)
 if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
   target_sources(rehab_cli_lib PRIVATE ${CMAKE_CURRENT_LIST_DIR}/cmd_topic.cpp ${CMAKE_CURRENT_LIST_DIR}/cmd_lifecycle.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/cmd_bag.cpp ${CMAKE_CURRENT_LIST_DIR}/dds_cli.cpp
-                                       ${CMAKE_CURRENT_LIST_DIR}/cmd_safety.cpp)
-  target_link_libraries(rehab_cli_lib PRIVATE rehab::components_runtime rehab::bag rehab::safety)
+                                       ${CMAKE_CURRENT_LIST_DIR}/cmd_safety.cpp ${CMAKE_CURRENT_LIST_DIR}/cmd_keys.cpp)
+  target_link_libraries(rehab_cli_lib PRIVATE rehab::components_runtime rehab::bag rehab::safety rehab::security)
   target_compile_definitions(rehab_cli_lib PRIVATE REHAB_HAVE_DDS
                              REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 endif()

@@ -65,8 +65,9 @@ void load_profiles(const std::string& xml_path) {
   loaded_profiles = xml_path;
 }
 
-Participant::Participant(int domain_id, const std::string& profile, const std::string& name)
-    : domain_id_(domain_id), name_(name) {
+Participant::Participant(int domain_id, const std::string& profile, const std::string& name,
+                         const ParticipantSettings& settings)
+    : domain_id_(domain_id), name_(name), settings_(settings) {
   dds::DomainParticipantFactory* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos;
   ReturnCode_t rc = factory->get_participant_qos_from_profile(profile, qos);
@@ -74,7 +75,10 @@ Participant::Participant(int domain_id, const std::string& profile, const std::s
     throw DdsError("participant profile '" + profile + "' is not in the loaded QoS profiles file (" +
                    code_name(rc) + ")");
   qos.name(name);
+  apply_security(settings, qos);
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id), qos);
+  if (participant_ == nullptr && !settings.secure_dir.empty())
+    throw DdsError(detail::security_refusal(settings, "participant '" + name + "' on domain " + std::to_string(domain_id)));
   if (participant_ == nullptr)
     throw DdsError("cannot create the DDS participant '" + name + "' on domain " + std::to_string(domain_id) +
                    " with profile '" + profile + "' (domain ids 0-232; Fast DDS logs the cause above)");
@@ -121,6 +125,8 @@ namespace detail {
 dds::DataWriter* create_writer(Participant& p, const TopicSpec& spec, dds::TypeSupport type) {
   dds::Topic* topic = p.topic(spec, type);
   dds::DataWriter* w = p.publisher()->create_datawriter_with_profile(topic, spec.writer_profile);
+  if (w == nullptr && !p.settings().secure_dir.empty())
+    throw DdsError(detail::security_refusal(p.settings(), "writer on '" + spec.name + "'"));
   if (w == nullptr)
     throw DdsError("cannot create a writer on '" + spec.name + "' with profile '" + spec.writer_profile +
                    "' (is the profile in the QoS profiles file?)");
@@ -131,6 +137,8 @@ dds::DataReader* create_reader(Participant& p, const TopicSpec& spec, dds::TypeS
                                dds::DataReaderListener* listener) {
   dds::Topic* topic = p.topic(spec, type);
   dds::DataReader* r = p.subscriber()->create_datareader_with_profile(topic, spec.reader_profile, listener);
+  if (r == nullptr && !p.settings().secure_dir.empty())
+    throw DdsError(detail::security_refusal(p.settings(), "reader on '" + spec.name + "'"));
   if (r == nullptr)
     throw DdsError("cannot create a reader on '" + spec.name + "' with profile '" + spec.reader_profile +
                    "' (is the profile in the QoS profiles file?)");

@@ -54,7 +54,7 @@ Node::Node(Options options) : options_(std::move(options)), hostname_(host_name(
   signal_thread_ = std::thread([this] { signal_loop(); });
   try {
     participant_ = std::make_unique<Participant>(options_.domain_id, options_.participant_profile,
-                                                 "rehab/" + options_.name);
+                                                 "rehab/" + options_.name, options_.settings);
     diagnostics_ = std::make_unique<std::remove_reference_t<decltype(*diagnostics_)>>(*participant_,
                                                                                       topics::kDiagnostics);
     commands_ = std::make_unique<std::remove_reference_t<decltype(*commands_)>>(
@@ -288,6 +288,9 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
   app.add_option("--domain", domain, "DDS domain id, 0-232 (default: parameter dds.domain_id)")
       ->check(CLI::Range(0, 232));
   app.add_option("--qos-profiles", qos_file, "Fast DDS XML profiles file")->capture_default_str();
+  std::string secure_dir;
+  app.add_option("--secure", secure_dir,
+                 "DDS-Security with the rig's keys in DIR (rehab keys init; parameter dds.secure_dir)");
   std::vector<std::pair<const ParamFlag*, std::string>> flag_values;
   std::vector<std::string> flag_storage(spec.flags.size());
   std::vector<CLI::Option*> flag_options(spec.flags.size());
@@ -308,6 +311,7 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
       if (flag_options[i]->count() > 0)
         params.set(spec.flags[i].param, spec.flags[i].is_switch ? "true" : flag_storage[i],
                    spec.flags[i].flag);
+    if (!secure_dir.empty()) params.set("dds.secure_dir", secure_dir, "--secure");
     for (const std::string& o : overrides) params.set_override(o);
 
     Node::Options opt;
@@ -315,6 +319,9 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
     opt.domain_id = static_cast<int>(params.get_int("dds.domain_id", 0, 0, 232));
     if (domain >= 0) opt.domain_id = domain;
     opt.participant_profile = params.get_string("dds.participant_profile", "rehab_loopback");
+    opt.settings.secure_dir = params.get_string("dds.secure_dir", "");
+    opt.settings.identity = params.get_string("dds.identity", "");
+    if (opt.settings.identity.empty()) opt.settings.identity = spec.name;
     opt.autostart = params.get_bool("lifecycle.autostart", false);
     opt.diagnostics_period_s = params.get_double("diagnostics.period_s", 1.0, 0.05, 60.0);
 
@@ -323,6 +330,9 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
     std::unique_ptr<Component> component = factory(node, params);
     params.check_all_declared();
     std::cerr << prog << ": domain " << opt.domain_id << ", profile " << opt.participant_profile
+              << (opt.settings.secure_dir.empty()
+                      ? std::string()
+                      : ", secure as " + opt.settings.identity + " (keys " + opt.settings.secure_dir + ")")
               << ", params " << params_file
               << (opt.autostart ? ", autostart" : ", waiting for lifecycle commands") << "\n";
     const int rc = node.run(*component);

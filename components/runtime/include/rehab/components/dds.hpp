@@ -5,6 +5,8 @@
 //
 //   rehab::components::load_profiles("components/config/qos_profiles.xml");
 //   Participant p(domain_id, "rehab_loopback", "rehab/mapper");
+//   ParticipantSettings secure;  secure.secure_dir = "keys";  secure.identity = "mapper";
+//   Participant q(domain_id, "rehab_loopback", "rehab/mapper", secure);   // DDS-Security on
 //   Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> w(p, topics::kLegSetpoints);
 //   Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> r(
 //       p, topics::kArmJointStates, [](sensor_msgs::msg::JointState&& m) { ... });  // DDS listener thread
@@ -13,6 +15,7 @@
 #include <atomic>
 #include <cstdint>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -39,10 +42,24 @@ class DdsError final : public std::runtime_error {
 // path does nothing, with another path it is a DdsError. A missing or invalid file is a DdsError.
 void load_profiles(const std::string& xml_path);
 
+// What a deployment sets beside the XML profile (docs/DEPLOYMENT.md).
+struct ParticipantSettings {
+  // DDS-Security (participant_security.cpp): with a key directory (`rehab keys init`), the participant
+  // authenticates as `identity` (identities/<identity>/ of that directory), with its signed permissions and
+  // the rig's signed governance; empty: no security.
+  std::string secure_dir;
+  std::string identity;
+};
+
+// Sets the DDS-Security properties of `settings` on `qos` (nothing without a secure_dir). Every file is
+// checked readable first: a missing one is an InputError naming it, before Fast DDS is asked.
+void apply_security(const ParticipantSettings& settings, eprosima::fastdds::dds::DomainParticipantQos& qos);
+
 class Participant final {
  public:
   // `profile`: a <participant> profile of the loaded XML file; `name`: the participant name seen by tools.
-  Participant(int domain_id, const std::string& profile, const std::string& name);
+  Participant(int domain_id, const std::string& profile, const std::string& name,
+              const ParticipantSettings& settings = {});
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
@@ -53,10 +70,12 @@ class Participant final {
   eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
   int domain_id() const { return domain_id_; }
   const std::string& name() const { return name_; }
+  const ParticipantSettings& settings() const { return settings_; }
 
  private:
   int domain_id_;
   std::string name_;
+  ParticipantSettings settings_;
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
@@ -64,6 +83,8 @@ class Participant final {
 };
 
 namespace detail {
+// Why a secure participant, writer or reader (`entity`) was not created: what to check, for the DdsError.
+std::string security_refusal(const ParticipantSettings& settings, const std::string& entity);
 eprosima::fastdds::dds::DataWriter* create_writer(Participant& p, const TopicSpec& spec,
                                                   eprosima::fastdds::dds::TypeSupport type);
 eprosima::fastdds::dds::DataReader* create_reader(Participant& p, const TopicSpec& spec,

@@ -6,8 +6,8 @@
 //     return rehab::components::run_component<Mapper>(argc, argv, spec);  // or run_node with a factory
 //   }
 //
-// run_node parses the command line (--params FILE, --param NAME=VALUE, --domain N, --qos-profiles FILE and
-// the component's own shortcut flags), loads the params file and the QoS profiles file, creates the
+// run_node parses the command line (--params FILE, --param NAME=VALUE, --domain N, --qos-profiles FILE,
+// --secure DIR and the component's own shortcut flags), loads the params file and the QoS profiles file, creates the
 // participant, the lifecycle command reader and the diagnostics writer, builds the component (which reads its
 // parameters in its constructor; an unknown parameter is an error), then runs the node's loop until it is
 // finalized by a SHUTDOWN command, SIGINT or SIGTERM. Everything the component does runs on that one loop
@@ -113,6 +113,7 @@ class Node final {
     std::string name;
     int domain_id = 0;
     std::string participant_profile;
+    ParticipantSettings settings;  // dds.secure_dir, dds.identity
     bool autostart = false;
     double diagnostics_period_s = 1.0;
   };
