@@ -47,3 +47,11 @@ rehab_add_test(rehab_fault_tests fault TIMEOUT 180 RUN_SERIAL SOURCES safety_fau
 target_compile_definitions(rehab_fault_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_fault_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+
+# DDS-Security (label security, docs/DEPLOYMENT.md "Secure rig"; domains 98-100, and network namespaces
+# rr-sec-* of the capture test): keys made with `rehab keys`, the components with --secure.
+rehab_add_test(rehab_security_tests security TIMEOUT 240 SOURCES security_test.cpp
+               LIBS rehab::bag rehab::components_runtime rehab::calibration rehab::io)
+target_compile_definitions(rehab_security_tests PRIVATE
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+add_dependencies(rehab_security_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)

@@ -15,7 +15,8 @@
 //   95       safety_fault_test.cpp    (every test: they run alone, RUN_SERIAL)
 //   96       cli_test.cpp RehabCliSafety (rehab-mapper refusing a model file)
 //   97       model_check_test.cpp (rehab-mapper refusing a topic model)
-//   98-100   spare
+//   98-100   security_test.cpp (98 the secure session, 99 intruders, 100 refused certificates; its capture
+//            test runs in network namespaces of its own)
 #pragma once
 
 #include <fcntl.h>

@@ -133,12 +133,19 @@ int run_record(const RecordOptions& o) {
           o.output + ": already exists; a bag is never overwritten (choose another -o)");
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  bag::BagWriter writer(o.output);
+  // The participant and its readers first: one the DDS-Security permissions refuse leaves no bag behind.
   rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/record", o.dds.settings());
   auto inbox = std::make_shared<Inbox>();
+  std::vector<std::unique_ptr<bag::Endpoint>> readers;
+  for (std::size_t i = 0; i < topics.size(); ++i)
+    readers.push_back(bag::find_cdr_type(topics[i]->ros_type)
+                          ->subscribe(participant, *topics[i]->spec,
+                                      [inbox, i](std::vector<std::uint8_t>&& cdr, std::string&& frame_id) {
+                                        inbox->push({i, wall_ns(), std::move(cdr), std::move(frame_id)});
+                                      }));
+  bag::BagWriter writer(o.output);
   std::vector<std::int64_t> ids;
   std::vector<bag::SeqAudit> audits;
-  std::vector<std::unique_ptr<bag::Endpoint>> readers;
   for (std::size_t i = 0; i < topics.size(); ++i) {
     const rc::RigTopic& t = *topics[i];
     const std::string ros_name = bag::ros_topic_name(t.spec->name);
@@ -146,12 +153,6 @@ int run_record(const RecordOptions& o) {
         writer.add_topic({ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0}));
     audits.emplace_back(ros_name);
   }
-  for (std::size_t i = 0; i < topics.size(); ++i)
-    readers.push_back(bag::find_cdr_type(topics[i]->ros_type)
-                          ->subscribe(participant, *topics[i]->spec,
-                                      [inbox, i](std::vector<std::uint8_t>&& cdr, std::string&& frame_id) {
-                                        inbox->push({i, wall_ns(), std::move(cdr), std::move(frame_id)});
-                                      }));
   std::cout << "Recording " << topics.size() << " topics on domain " << o.dds.domain << " to " << o.output
             << "\n"
             << std::flush;
