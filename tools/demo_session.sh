@@ -14,7 +14,9 @@
 # Usage: tools/demo_session.sh BUILD_DIR OUT_DIR   (called by tools/rig demo after the build)
 # Environment: REHAB_DEMO_DOMAIN (DDS domain id, default 9), REHAB_DEMO_SPEED (training replay speed, 1:
 # real time, so the simulated leg moves at the walk's own pace; faster replays drive the joints faster than
-# the walk did, and the motion envelope limits them, docs/SAFETY.md).
+# the walk did, and the motion envelope limits them, docs/SAFETY.md), REHAB_DEMO_SECURE=1 (`tools/rig demo
+# --secure`: DDS-Security, docs/DEPLOYMENT.md: a rig CA and every identity made in OUT_DIR/keys, and every
+# component and tool run with --secure; the tools as the operator, the recorder as the recorder).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -29,6 +31,17 @@ dds=(--domain "$domain")
 
 rm -rf "$out"
 mkdir -p "$out/logs"
+
+if [ "${REHAB_DEMO_SECURE:-0}" = 1 ]; then
+  echo "=== 0. DDS-Security: the rig's keys in $out/keys ==="
+  "$rehab" keys init "$out/keys" --name rehab-demo >/dev/null
+  for id in sensor_bridge mapper calibration actuator_bridge recorder operator; do
+    "$rehab" keys issue "$out/keys" "$id" --days 30 >/dev/null
+  done
+  "$rehab" keys check "$out/keys" | sed 's/^/  /'
+  dds+=(--secure "$out/keys")
+  echo
+fi
 
 pids=()
 stop_all() {

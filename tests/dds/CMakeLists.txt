@@ -39,7 +39,7 @@ if(REHAB_BUILD_INTEROP)
   add_dependencies(rehab_interop_tests rehab-sensor-bridge rehab-cyclone-peer)
 endif()
 
-# Fault tests of the actuator path (label fault, docs/SAFETY.md; domains 95-99): kill -9, SIGSTOP, crafted
+# Fault tests of the actuator path (label fault, docs/SAFETY.md; domain 95): kill -9, SIGSTOP, crafted
 # setpoint streams, the E-stop with the mapper down. Each runs alone: they assert a 30 ms deadline on a
 # 2-core machine, which other tests' processes must not eat.
 rehab_add_test(rehab_fault_tests fault TIMEOUT 180 RUN_SERIAL SOURCES safety_fault_test.cpp

@@ -156,6 +156,20 @@ std::string subject_of(X509* cert) {
   return bio_text(b.get());
 }
 
+// "SHA-256 AB:CD:...": the same on every computer of one rig (compare them when components do not match).
+std::string fingerprint(X509* cert) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int n = 0;
+  if (X509_digest(cert, EVP_sha256(), md, &n) != 1) fail("cannot digest a certificate");
+  std::string s = "SHA-256 ";
+  char hex[4];
+  for (unsigned int i = 0; i < n; ++i) {
+    std::snprintf(hex, sizeof hex, i + 1 < n ? "%02X:" : "%02X", md[i]);
+    s += hex;
+  }
+  return s;
+}
+
 std::time_t asn1_to_time(const ASN1_TIME* t) {
   std::tm tm{};
   if (ASN1_TIME_to_tm(t, &tm) != 1) return 0;
@@ -409,7 +423,7 @@ CheckReport check_keys(const std::string& dir, std::time_t now) {
                         X509_verify_cert_error_string(X509_STORE_CTX_get_error(ctx.get())));
     } else {
       r.ok.push_back(rel(path) + ": " + subject_of(ca.get()) + ", valid until " +
-                     xml_time(asn1_to_time(X509_get0_notAfter(ca.get()))) + " UTC");
+                     xml_time(asn1_to_time(X509_get0_notAfter(ca.get()))) + " UTC, " + fingerprint(ca.get()));
     }
     const std::string key_path = ca_key_path(dir, which);
     if (fs::exists(key_path)) {
