@@ -91,7 +91,8 @@ if(REHAB_BUILD_TESTS)
   target_compile_definitions(rehab_safety_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_security_keys_tests security SOURCES security/test/keys_test.cpp
-    LIBS rehab::security OpenSSL::Crypto)
+                 runtime/test/participant_security_test.cpp
+    LIBS rehab::security rehab::components_runtime OpenSSL::Crypto)
   # The rig's limits against the bundled walks as the mapper plays them (calibrates: integration).
   rehab_add_test(rehab_played_curves_tests integration SOURCES safety/test/played_curves_test.cpp
     LIBS rehab::safety rehab::calibration rehab::io)

@@ -34,8 +34,8 @@ using JSP = sensor_msgs::msg::JointStatePubSubType;
 namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
 
 const std::string kBin = REHAB_BIN_DIR;
-const std::string kIdentities[] = {"sensor_bridge", "mapper", "calibration", "actuator_bridge", "recorder",
-                                   "operator"};
+const std::string kIdentities[] = {"sensor_bridge",   "mapper",   "calibration",
+                                   "actuator_bridge", "recorder", "operator"};
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -112,7 +112,8 @@ class SecureRig {
     return start("mapper", a);
   }
   Child& sensor(const std::string& keys) {
-    std::vector<std::string> a = {kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file", bandai(8), "--loop"};
+    std::vector<std::string> a = {
+        kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file", bandai(8), "--loop"};
     for (const auto& s : secure(keys)) a.push_back(s);
     return start("sensor_bridge", a);
   }
@@ -163,8 +164,8 @@ JS setpoint(std::uint64_t seq, double hip, double knee) {
 // Writes 100 Hz setpoints for `seconds`; returns the most readers the writer ever matched.
 int write_setpoints(Writer<JS, JSP>& w, double seconds) {
   int most = 0;
-  const auto end = SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(
-                                            std::chrono::duration<double>(seconds));
+  const auto end = SteadyClock::now() +
+                   std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(seconds));
   for (std::uint64_t seq = 0; SteadyClock::now() < end; ++seq) {
     JS m = setpoint(seq, 20.0, 30.0);
     (void)w.write(m);
@@ -183,17 +184,33 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
   ASSERT_EQ(check.first, 0) << check.second;
   const fs::path model = rig.model();
   SafetyWatch watch(rig.domain(), keys);
-  rig.actuator(keys);
-  rig.mapper(keys, model);
-  rig.sensor(keys);
+  // The three components from a launch file, every one made secure by `rehab launch --secure`.
+  const fs::path launch = rig.dir() / "session.launch.yaml";
+  std::ofstream(launch) << "domain: " << rig.dom() << "\nnodes:\n"
+                        << "  - name: actuator_bridge\n    executable: rehab-actuator-bridge\n"
+                        << "    args: [--param, soft_start.ramp_in_s=0.5]\n"
+                        << "  - name: mapper\n    executable: rehab-mapper\n    args: [--model, "
+                        << model.string() << "]\n"
+                        << "  - name: sensor_bridge\n    executable: rehab-sensor-bridge\n    args: [--file, "
+                        << bandai(8) << ", --loop]\n";
+  const auto not_a_dir =
+      rig.rehab("launch_bad", {"launch", launch.string(), "--secure", "/nonexistent/keys"});
+  EXPECT_EQ(not_a_dir.first, 2) << not_a_dir.second;
+  EXPECT_NE(not_a_dir.second.find("/nonexistent/keys is not a directory"), std::string::npos)
+      << not_a_dir.second;
+  Child& launched = rig.start("launch", {kBin + "/rehab", "launch", launch.string(), "--secure", keys});
   ASSERT_TRUE(rig.children().wait_until([&] { return watch.tracking() >= 100; }, 60s, "secure tracking"));
+  for (const char* id : {"actuator_bridge", "mapper", "sensor_bridge"})
+    EXPECT_NE(launched.log().find(std::string("secure as ") + id + " (keys " + keys + ")"), std::string::npos)
+        << launched.log();
   const auto msgs = watch.all();
   double travel = 0;
   for (std::size_t i = 1; i < msgs.size(); ++i)
     if (msgs[i].command_position().size() == 2 && msgs[i - 1].command_position().size() == 2)
       travel += std::abs(msgs[i].command_position()[1] - msgs[i - 1].command_position()[1]);
   EXPECT_GT(travel, 10.0) << "the knee moved with the walk (deg of travel)";
-  std::printf("[ figures  ] secure session: %zu safety messages, knee travel %.0f deg\n", msgs.size(), travel);
+  std::printf("[ figures  ] secure session: %zu safety messages, knee travel %.0f deg\n", msgs.size(),
+              travel);
 
   // Without a certificate: no endpoint matched, nothing read, nothing written reaches anybody.
   {
@@ -208,7 +225,8 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
     EXPECT_EQ(arm.size(), 0u);
     EXPECT_EQ(safety_reader.received(), 0u);
   }
-  const auto plain_list = rig.rehab("topic_list_plain", {"topic", "list", "--domain", rig.dom(), "--duration", "3"});
+  const auto plain_list =
+      rig.rehab("topic_list_plain", {"topic", "list", "--domain", rig.dom(), "--duration", "3"});
   EXPECT_EQ(plain_list.first, 0) << plain_list.second;
   EXPECT_EQ(plain_list.second.find("rt/rehab/"), std::string::npos) << plain_list.second;
   const auto secure_list = rig.rehab(
@@ -222,9 +240,9 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
   ASSERT_EQ(rec.first, 0) << rec.second;
   EXPECT_EQ(bag::BagReader(bag.string()).messages().size(), 100u);
   const fs::path refused_bag = rig.dir() / "refused_bag";
-  const auto refused = rig.rehab("record_refused",
-                                 {"record", "--domain", rig.dom(), "--secure", keys, "--identity", "sensor_bridge",
-                                  "-o", refused_bag.string(), "--duration", "3", "/rehab/arm/joint_states"});
+  const auto refused = rig.rehab(
+      "record_refused", {"record", "--domain", rig.dom(), "--secure", keys, "--identity", "sensor_bridge",
+                         "-o", refused_bag.string(), "--duration", "3", "/rehab/arm/joint_states"});
   EXPECT_EQ(refused.first, 3) << refused.second;
   EXPECT_NE(refused.second.find("DDS-Security refused a reader on 'rt/rehab/arm/joint_states' to identity "
                                 "'sensor_bridge'"),
@@ -243,7 +261,8 @@ TEST(Security, NoSetpointPermissionCannotMoveActuator) {
   const std::string keys = rig.keys();
   SafetyWatch watch(rig.domain(), keys);
   rig.actuator(keys);
-  ASSERT_TRUE(rig.children().wait_until([&] { return watch.size() > 0; }, 30s, "the actuator's safety state"));
+  ASSERT_TRUE(
+      rig.children().wait_until([&] { return watch.size() > 0; }, 30s, "the actuator's safety state"));
 
   {
     Participant op(rig.domain(), "rehab_loopback", "rehab/operator_intruder", {keys, "operator"});
@@ -251,8 +270,9 @@ TEST(Security, NoSetpointPermissionCannotMoveActuator) {
       Writer<JS, JSP> w(op, topics::kLegSetpoints);
       ADD_FAILURE() << "the operator identity got a setpoint writer";
     } catch (const DdsError& e) {
-      EXPECT_NE(std::string(e.what()).find("refused a writer on 'rt/rehab/leg/setpoints' to identity 'operator'"),
-                std::string::npos)
+      EXPECT_NE(
+          std::string(e.what()).find("refused a writer on 'rt/rehab/leg/setpoints' to identity 'operator'"),
+          std::string::npos)
           << e.what();
     }
   }
@@ -277,7 +297,8 @@ TEST(Security, NoSetpointPermissionCannotMoveActuator) {
   {
     Participant mapper(rig.domain(), "rehab_loopback", "rehab/test_mapper", {keys, "mapper"});
     Writer<JS, JSP> w(mapper, topics::kLegSetpoints);
-    ASSERT_TRUE(rig.children().wait_until([&] { return w.matched() > 0; }, 20s, "the mapper identity matched"));
+    ASSERT_TRUE(
+        rig.children().wait_until([&] { return w.matched() > 0; }, 20s, "the mapper identity matched"));
     EXPECT_GT(write_setpoints(w, 3.0), 0);
   }
   EXPECT_TRUE(watch.ever_moved()) << "the rig's own mapper identity did not move the actuator";
@@ -297,7 +318,9 @@ TEST(Security, BadCertificatesRefused) {
   const std::string other = rig.keys("other_rig", {"--name", "other-rig"});
   const std::vector<Case> cases = {
       {"expired", {"--not-before", "2020-01-01", "--not-after", "2021-01-01"}, "certificate has expired"},
-      {"not_yet_valid", {"--not-before", "2099-01-01", "--not-after", "2100-01-01"}, "certificate is not yet valid"},
+      {"not_yet_valid",
+       {"--not-before", "2099-01-01", "--not-after", "2100-01-01"},
+       "certificate is not yet valid"},
       {"foreign_ca", {}, "not issued by this rig's identity CA"},
   };
   for (const Case& c : cases) {
@@ -316,12 +339,13 @@ TEST(Security, BadCertificatesRefused) {
     const auto rc = m.wait_for_exit(30s);
     EXPECT_EQ(rc, 3) << c.name << "\n" << m.log();
     EXPECT_NE(m.log().find("DDS-Security refused the participant 'rehab/mapper'"), std::string::npos)
-        << c.name << "\n" << m.log();
+        << c.name << "\n"
+        << m.log();
     EXPECT_NE(m.log().find("rehab keys check " + k), std::string::npos) << m.log();
     rig.children().forget_last();
     const auto check = rig.rehab("check_" + c.name, {"keys", "check", k});
     EXPECT_EQ(check.first, 1) << check.second;
-    EXPECT_NE(check.second.find(secure_files(k, "mapper").certificate + ": refused: " ), std::string::npos)
+    EXPECT_NE(check.second.find(secure_files(k, "mapper").certificate + ": refused: "), std::string::npos)
         << check.second;
     EXPECT_NE(check.second.find(c.check_says), std::string::npos) << check.second;
   }
@@ -342,8 +366,10 @@ TEST(Security, BadCertificatesRefused) {
 class Netns final {
  public:
   explicit Netns(const std::string& name) : name_(name) {
-    (void)std::system("for n in $(ip netns list | awk '{print $1}' | grep '^rr-sec-'); do ip netns del $n; done");
-    if (std::system(("ip netns add " + name_).c_str()) != 0) throw std::runtime_error("ip netns add " + name_);
+    (void)std::system(
+        "for n in $(ip netns list | awk '{print $1}' | grep '^rr-sec-'); do ip netns del $n; done");
+    if (std::system(("ip netns add " + name_).c_str()) != 0)
+      throw std::runtime_error("ip netns add " + name_);
     if (std::system(("ip netns exec " + name_ + " ip link set lo up").c_str()) != 0)
       throw std::runtime_error("lo up in " + name_);
   }
@@ -357,7 +383,7 @@ class Netns final {
 };
 
 struct Capture {
-  std::string packets;                           // the pcap file's bytes
+  std::string packets;                            // the pcap file's bytes
   std::vector<std::vector<std::uint8_t>> angles;  // each recorded arm sample's two positions (CDR bytes)
 };
 
@@ -368,8 +394,8 @@ Capture capture(SecureRig& rig, const std::string& keys, const fs::path& model) 
   Netns ns("rr-sec-" + std::to_string(getpid()) + (keys.empty() ? "-plain" : "-secure"));
   rig.run_in(ns.exec());
   const fs::path pcap = rig.dir() / "lo.pcap";
-  Child& dump = rig.start("tcpdump", {"/usr/bin/tcpdump", "-i", "lo", "-n", "-U", "-Z", "root", "-w",
-                                      pcap.string(), "udp"});
+  Child& dump = rig.start(
+      "tcpdump", {"/usr/bin/tcpdump", "-i", "lo", "-n", "-U", "-Z", "root", "-w", pcap.string(), "udp"});
   if (!rig.children().wait_until([&] { return dump.log().find("listening on") != std::string::npos; }, 20s,
                                  "tcpdump"))
     return out;
@@ -377,8 +403,9 @@ Capture capture(SecureRig& rig, const std::string& keys, const fs::path& model) 
   rig.mapper(keys, model);
   rig.sensor(keys);
   const fs::path bag = rig.dir() / "bag";
-  std::vector<std::string> rec = {"record", "--domain", rig.dom(), "-o", bag.string(), "--count", "200",
-                                  "--allow-loss", "/rehab/arm/joint_states"};
+  std::vector<std::string> rec = {"record", "--domain",     rig.dom(),
+                                  "-o",     bag.string(),   "--count",
+                                  "200",    "--allow-loss", "/rehab/arm/joint_states"};
   for (const auto& s : rig.secure(keys)) rec.push_back(s);
   const auto r = rig.rehab("record", rec);
   EXPECT_EQ(r.first, 0) << r.second << rig.children().logs();

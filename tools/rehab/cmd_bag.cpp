@@ -322,7 +322,7 @@ void run_play(const PlayOptions& o) {
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
   participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play",
-                                                 o.dds.settings());
+                                                  o.dds.settings());
   for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, *t.rig->spec);
   std::cout << "Playing " << plan.size() << " messages of " << topics.size() << " topics from " << o.bag
             << " at x" << o.rate << " on domain " << o.dds.domain << "\n"

@@ -30,7 +30,8 @@ struct ValidityOptions {
   sec::Validity get() const {
     sec::Validity v = sec::validity_for_days(days);
     if (!not_before.empty()) v.not_before = sec::parse_utc_time(not_before, "--not-before");
-    if (!not_after.empty()) v.not_after = sec::parse_utc_time(not_after, "--not-after");
+    if (!not_after.empty())
+      v.not_after = sec::parse_utc_time(not_after, "--not-after");
     else if (!not_before.empty())
       v.not_after = v.not_before + static_cast<std::time_t>(days * 86400.0);
     return v;
@@ -43,7 +44,8 @@ void add_keys_command(CLI::App& app) {
   auto* keys = app.add_subcommand("keys", "DDS-Security keys of a rig: CAs, identities, checks");
   keys->require_subcommand(1);
 
-  auto* init = keys->add_subcommand("init", "Make the rig's identity and permissions CAs and signed governance");
+  auto* init =
+      keys->add_subcommand("init", "Make the rig's identity and permissions CAs and signed governance");
   auto init_dir = std::make_shared<std::string>();
   auto init_name = std::make_shared<std::string>("rehab-rig");
   auto init_validity = std::make_shared<ValidityOptions>(ValidityOptions{3650, "", ""});
@@ -91,7 +93,8 @@ void add_keys_command(CLI::App& app) {
   check->callback([=] {
     const sec::CheckReport r = sec::check_keys(*check_dir, std::time(nullptr));
     for (const std::string& ok : r.ok) std::cout << "ok  " << ok << "\n";
-    for (const sec::Finding& f : r.problems) std::cerr << "rehab keys check: " << f.file << ": " << f.problem << "\n";
+    for (const sec::Finding& f : r.problems)
+      std::cerr << "rehab keys check: " << f.file << ": " << f.problem << "\n";
     if (!r.problems.empty()) {
       std::cerr << "rehab keys check: " << r.problems.size() << " problem(s) in " << *check_dir << "\n";
       throw CLI::RuntimeError(1);

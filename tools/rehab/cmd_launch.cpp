@@ -259,7 +259,8 @@ void add_launch_command(CLI::App& app) {
     LaunchFile parsed = parse_launch_file(*file, *domain >= 0 ? std::optional<int>(*domain) : std::nullopt);
     if (!secure->empty()) {
       if (!std::filesystem::is_directory(*secure))
-        throw InputError("rehab launch --secure: " + *secure + " is not a directory (rehab keys init makes it)");
+        throw InputError("rehab launch --secure: " + *secure +
+                         " is not a directory (rehab keys init makes it)");
       for (NodeEntry& n : parsed.nodes) n.args.insert(n.args.end(), {"--secure", *secure});
     }
     if (*check) {

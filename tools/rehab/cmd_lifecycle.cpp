@@ -173,7 +173,14 @@ bool confirm_late_joiners(const SetOptions& o, std::uint8_t id, NodeStatuses& st
                   << " was sent and did not get it (a session command is not sent twice)\n";
         return false;
       }
-      pending[node] = commands_received(*statuses.of(node));
+      const auto first = *statuses.of(node);
+      // Already finalized: its command reader had matched before its first status arrived, so the broadcast
+      // did reach it (seen as "late" only), and a finalized node takes nothing more.
+      if (const auto state = first.find("state"); state != first.end() && state->second == "finalized") {
+        confirmed[node] = commands_received(first);
+        continue;
+      }
+      pending[node] = commands_received(first);
       rehab_msgs::msg::LifecycleCommand cmd;
       cmd.node(node);
       cmd.transition(id);

@@ -251,7 +251,7 @@ class Discovery final : public dds::DomainParticipantListener {
     rc::apply_security(o.settings(), qos);
     participant_ = factory->create_participant(static_cast<dds::DomainId_t>(o.domain), qos, this);
     if (participant_ == nullptr && !o.secure_dir.empty())
-      throw rc::DdsError(rc::detail::security_refusal(o.settings(), "participant 'rehab/topic'"));
+      throw rc::DdsError(rc::detail::participant_refused(o.settings(), "participant 'rehab/topic'"));
     if (participant_ == nullptr)
       throw rc::DdsError("cannot create the DDS participant 'rehab/topic' on domain " +
                          std::to_string(o.domain) + " with profile '" + o.participant_profile +

@@ -21,7 +21,8 @@ void DdsOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--participant-profile", participant_profile,
                  "participant profile: rehab_loopback (this computer) or rehab_lan");
   cmd.add_option("--secure", secure_dir, "DDS-Security with the rig's keys in DIR (rehab keys init)");
-  cmd.add_option("--identity", identity, "with --secure: the identity of DIR to run as")->capture_default_str();
+  cmd.add_option("--identity", identity, "with --secure: the identity of DIR to run as")
+      ->capture_default_str();
 }
 
 StopOnSignal::StopOnSignal() {

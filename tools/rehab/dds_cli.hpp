@@ -24,8 +24,9 @@ struct DdsOptions {
   int domain = 0;
   std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
   std::string participant_profile = "rehab_loopback";
-  std::string secure_dir;             // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
-  std::string identity = "operator";  // --identity NAME of DIR (the tool's default: operator, record: recorder)
+  std::string secure_dir;  // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
+  std::string identity =
+      "operator";  // --identity NAME of DIR (the tool's default: operator, record: recorder)
   DdsOptions();
   void add_to(CLI::App& cmd);
   rehab::components::ParticipantSettings settings() const { return {secure_dir, identity}; }

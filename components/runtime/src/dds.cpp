@@ -78,7 +78,8 @@ Participant::Participant(int domain_id, const std::string& profile, const std::s
   apply_security(settings, qos);
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id), qos);
   if (participant_ == nullptr && !settings.secure_dir.empty())
-    throw DdsError(detail::security_refusal(settings, "participant '" + name + "' on domain " + std::to_string(domain_id)));
+    throw DdsError(detail::participant_refused(
+        settings, "participant '" + name + "' on domain " + std::to_string(domain_id)));
   if (participant_ == nullptr)
     throw DdsError("cannot create the DDS participant '" + name + "' on domain " + std::to_string(domain_id) +
                    " with profile '" + profile + "' (domain ids 0-232; Fast DDS logs the cause above)");
@@ -125,8 +126,10 @@ namespace detail {
 dds::DataWriter* create_writer(Participant& p, const TopicSpec& spec, dds::TypeSupport type) {
   dds::Topic* topic = p.topic(spec, type);
   dds::DataWriter* w = p.publisher()->create_datawriter_with_profile(topic, spec.writer_profile);
-  if (w == nullptr && !p.settings().secure_dir.empty())
-    throw DdsError(detail::security_refusal(p.settings(), "writer on '" + spec.name + "'"));
+  dds::DataWriterQos known;  // the profile is there: then only the permissions can have refused it
+  if (w == nullptr && !p.settings().secure_dir.empty() &&
+      p.publisher()->get_datawriter_qos_from_profile(spec.writer_profile, known) == ReturnCode_t::RETCODE_OK)
+    throw DdsError(detail::endpoint_refused(p.settings(), "writer on '" + spec.name + "'"));
   if (w == nullptr)
     throw DdsError("cannot create a writer on '" + spec.name + "' with profile '" + spec.writer_profile +
                    "' (is the profile in the QoS profiles file?)");
@@ -137,8 +140,10 @@ dds::DataReader* create_reader(Participant& p, const TopicSpec& spec, dds::TypeS
                                dds::DataReaderListener* listener) {
   dds::Topic* topic = p.topic(spec, type);
   dds::DataReader* r = p.subscriber()->create_datareader_with_profile(topic, spec.reader_profile, listener);
-  if (r == nullptr && !p.settings().secure_dir.empty())
-    throw DdsError(detail::security_refusal(p.settings(), "reader on '" + spec.name + "'"));
+  dds::DataReaderQos known;
+  if (r == nullptr && !p.settings().secure_dir.empty() &&
+      p.subscriber()->get_datareader_qos_from_profile(spec.reader_profile, known) == ReturnCode_t::RETCODE_OK)
+    throw DdsError(detail::endpoint_refused(p.settings(), "reader on '" + spec.name + "'"));
   if (r == nullptr)
     throw DdsError("cannot create a reader on '" + spec.name + "' with profile '" + spec.reader_profile +
                    "' (is the profile in the QoS profiles file?)");

@@ -19,8 +19,8 @@ namespace {
 std::string file_uri(const std::string& path, const std::string& what, const ParticipantSettings& s) {
   if (::access(path.c_str(), R_OK) != 0)
     throw InputError("DDS-Security: " + what + " " + path + " cannot be read (" + std::strerror(errno) +
-                     "); identity '" + s.identity + "' with keys " + s.secure_dir +
-                     " (rehab keys issue " + s.secure_dir + " " + s.identity + " makes it)");
+                     "); identity '" + s.identity + "' with keys " + s.secure_dir + " (rehab keys issue " +
+                     s.secure_dir + " " + s.identity + " makes it)");
   return "file://" + std::filesystem::absolute(path).lexically_normal().string();
 }
 
@@ -52,16 +52,20 @@ void apply_security(const ParticipantSettings& settings, eprosima::fastdds::dds:
 
 namespace detail {
 
-std::string security_refusal(const ParticipantSettings& s, const std::string& entity) {
-  const SecureFiles f = secure_files(s.secure_dir, s.identity);
-  if (entity.rfind("participant", 0) == 0)
-    return "DDS-Security refused the " + entity + " as identity '" + s.identity + "' (keys " + s.secure_dir +
-           "): Fast DDS did not accept its certificate, key, permissions or the governance (expired or not "
-           "yet valid, not issued by this rig's CAs, permissions not for this certificate; Fast DDS logs "
-           "the reason above). Run: rehab keys check " +
-           s.secure_dir;
-  return "DDS-Security refused a " + entity + " to identity '" + s.identity + "': its permissions (" +
-         f.permissions + ") do not allow it (the rig's access table, docs/DEPLOYMENT.md)";
+std::string participant_refused(const ParticipantSettings& s, const std::string& participant) {
+  return "DDS-Security refused the " + participant + " as identity '" + s.identity + "' (keys " +
+         s.secure_dir +
+         "): Fast DDS did not accept its certificate, key, permissions or the governance (expired or not yet "
+         "valid, not issued by this rig's CAs, permissions not for this certificate; Fast DDS logs the "
+         "reason "
+         "above). Run: rehab keys check " +
+         s.secure_dir;
+}
+
+std::string endpoint_refused(const ParticipantSettings& s, const std::string& endpoint) {
+  return "DDS-Security refused a " + endpoint + " to identity '" + s.identity + "': its permissions (" +
+         secure_files(s.secure_dir, s.identity).permissions +
+         ") do not allow it (the rig's access table, docs/DEPLOYMENT.md)";
 }
 
 }  // namespace detail

@@ -214,9 +214,11 @@ Ptr<X509> make_cert(const CertSpec& spec, EVP_PKEY* key, X509* issuer, EVP_PKEY*
   if (X509_set_issuer_name(cert.get(), X509_get_subject_name(signer)) != 1 ||
       X509_set_pubkey(cert.get(), key) != 1)
     fail("cannot set issuer and key");
-  add_extension(cert.get(), signer, NID_basic_constraints, spec.ca ? "critical,CA:TRUE" : "critical,CA:FALSE");
-  add_extension(cert.get(), signer, NID_key_usage,
-                spec.ca ? "critical,digitalSignature,keyCertSign,cRLSign" : "critical,digitalSignature,keyAgreement");
+  add_extension(cert.get(), signer, NID_basic_constraints,
+                spec.ca ? "critical,CA:TRUE" : "critical,CA:FALSE");
+  add_extension(
+      cert.get(), signer, NID_key_usage,
+      spec.ca ? "critical,digitalSignature,keyCertSign,cRLSign" : "critical,digitalSignature,keyAgreement");
   add_extension(cert.get(), signer, NID_subject_key_identifier, "hash");
   if (issuer != nullptr) add_extension(cert.get(), signer, NID_authority_key_identifier, "keyid:always");
   if (!spec.dns_name.empty())
@@ -272,8 +274,9 @@ Verified smime_verify(const std::string& path, X509* ca, std::time_t now) {
   Ptr<X509_STORE> store = store_of(ca, now);
   Ptr<BIO> out = memory_bio();
   if (PKCS7_verify(p7.get(), nullptr, store.get(), content.get(), out.get(), PKCS7_TEXT) != 1) {
-    v.why = "signature not valid for the permissions CA (tampered, or signed by another CA: " +
-            openssl_error() + ")";
+    v.why =
+        "signature not valid for the permissions CA (tampered, or signed by another CA: " + openssl_error() +
+        ")";
     return v;
   }
   v.ok = true;
@@ -332,8 +335,10 @@ std::time_t parse_utc_time(const std::string& text, const std::string& what) {
   std::string s = text;
   if (!s.empty() && (s.back() == 'Z' || s.back() == 'z')) s.pop_back();
   const char* end = nullptr;
-  if (s.size() == 10) end = strptime(s.c_str(), "%Y-%m-%d", &tm);
-  else end = strptime(s.c_str(), "%Y-%m-%dT%H:%M:%S", &tm);
+  if (s.size() == 10)
+    end = strptime(s.c_str(), "%Y-%m-%d", &tm);
+  else
+    end = strptime(s.c_str(), "%Y-%m-%dT%H:%M:%S", &tm);
   if (end == nullptr || *end != '\0')
     throw InputError(what + ": '" + text + "' is not a UTC time YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS[Z]");
   return timegm(&tm);
@@ -371,7 +376,8 @@ std::vector<std::string> issue_identity(const std::string& dir, const std::strin
                                         const IssueOptions& options) {
   const IdentityRule* rule = find_identity(identity);
   if (rule == nullptr)
-    throw InputError("rehab keys issue: unknown identity '" + identity + "' (one of: " + identity_names() + ")");
+    throw InputError("rehab keys issue: unknown identity '" + identity + "' (one of: " + identity_names() +
+                     ")");
   check_validity(options.validity, "rehab keys issue " + identity);
   const auto files = secure_files(dir, identity);
   if (!options.force && fs::exists(files.certificate))
@@ -403,7 +409,9 @@ std::vector<std::string> issue_identity(const std::string& dir, const std::strin
 CheckReport check_keys(const std::string& dir, std::time_t now) {
   CheckReport r;
   const auto top = secure_files(dir, "");
-  auto problem = [&](const std::string& file, const std::string& what) { r.problems.push_back({file, what}); };
+  auto problem = [&](const std::string& file, const std::string& what) {
+    r.problems.push_back({file, what});
+  };
   auto rel = [&](const std::string& path) { return fs::path(path).lexically_relative(dir).string(); };
 
   // The two CAs: readable, self-signed CA certificates, in their validity; their keys, where present.
@@ -445,10 +453,12 @@ CheckReport check_keys(const std::string& dir, std::time_t now) {
 
   if (perm_ca) {
     const Verified g = smime_verify(top.governance, perm_ca.get(), now);
-    if (!g.ok) problem(top.governance, "governance " + g.why);
+    if (!g.ok)
+      problem(top.governance, "governance " + g.why);
     else if (g.content.find("<allow_unauthenticated_participants>false") == std::string::npos)
       problem(top.governance, "the governance admits unauthenticated participants");
-    else r.ok.push_back(rel(top.governance) + ": signed by the permissions CA");
+    else
+      r.ok.push_back(rel(top.governance) + ": signed by the permissions CA");
   }
 
   std::error_code ec;
@@ -462,8 +472,8 @@ CheckReport check_keys(const std::string& dir, std::time_t now) {
   for (const std::string& name : names) {
     const auto f = secure_files(dir, name);
     if (find_identity(name) == nullptr)
-      problem(identity_dir(dir, name), "'" + name + "' is not an identity of the access table (" +
-                                           identity_names() + ")");
+      problem(identity_dir(dir, name),
+              "'" + name + "' is not an identity of the access table (" + identity_names() + ")");
     Ptr<X509> cert;
     try {
       cert = load_cert(f.certificate);
@@ -478,7 +488,8 @@ CheckReport check_keys(const std::string& dir, std::time_t now) {
     if (id_ca) {
       Ptr<X509_STORE> store = store_of(id_ca.get(), now);
       Ptr<X509_STORE_CTX> ctx(X509_STORE_CTX_new());
-      if (!ctx || X509_STORE_CTX_init(ctx.get(), store.get(), cert.get(), nullptr) != 1) fail("out of memory");
+      if (!ctx || X509_STORE_CTX_init(ctx.get(), store.get(), cert.get(), nullptr) != 1)
+        fail("out of memory");
       if (X509_verify_cert(ctx.get()) != 1) {
         const int err = X509_STORE_CTX_get_error(ctx.get());
         std::string why = X509_verify_cert_error_string(err);

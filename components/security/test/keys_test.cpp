@@ -24,9 +24,8 @@ using rehab::components::secure_files;
 class KeysTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    root_ = fs::temp_directory_path() /
-            ("rehab_keys_test_" + std::to_string(getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    root_ = fs::temp_directory_path() / ("rehab_keys_test_" + std::to_string(getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(root_);
     fs::create_directories(root_);
     dir_ = (root_ / "keys").string();
@@ -43,7 +42,8 @@ class KeysTest : public ::testing::Test {
   // The problems of `dir` as "file: problem" lines.
   static std::string problems(const std::string& dir) {
     std::string s;
-    for (const Finding& f : check_keys(dir, std::time(nullptr)).problems) s += f.file + ": " + f.problem + "\n";
+    for (const Finding& f : check_keys(dir, std::time(nullptr)).problems)
+      s += f.file + ": " + f.problem + "\n";
     return s;
   }
 
@@ -129,7 +129,8 @@ TEST_F(KeysTest, ExpiredAndNotYetValidNamed) {
   EXPECT_NE(p.find(secure_files(dir_, "mapper").certificate + ": refused: certificate has expired"),
             std::string::npos)
       << p;
-  EXPECT_NE(p.find(secure_files(dir_, "mapper").permissions + ": permissions expired"), std::string::npos) << p;
+  EXPECT_NE(p.find(secure_files(dir_, "mapper").permissions + ": permissions expired"), std::string::npos)
+      << p;
   EXPECT_NE(p.find(secure_files(dir_, "recorder").certificate + ": refused: certificate is not yet valid"),
             std::string::npos)
       << p;

@@ -83,8 +83,10 @@ class Participant final {
 };
 
 namespace detail {
-// Why a secure participant, writer or reader (`entity`) was not created: what to check, for the DdsError.
-std::string security_refusal(const ParticipantSettings& settings, const std::string& entity);
+// Why a secure participant ("participant 'rehab/mapper' on domain 7"), or a writer or reader of one ("writer
+// on 'rt/rehab/leg/setpoints'") was not created, and what to check: the DdsError's text.
+std::string participant_refused(const ParticipantSettings& settings, const std::string& participant);
+std::string endpoint_refused(const ParticipantSettings& settings, const std::string& endpoint);
 eprosima::fastdds::dds::DataWriter* create_writer(Participant& p, const TopicSpec& spec,
                                                   eprosima::fastdds::dds::TypeSupport type);
 eprosima::fastdds::dds::DataReader* create_reader(Participant& p, const TopicSpec& spec,

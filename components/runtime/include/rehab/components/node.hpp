@@ -7,11 +7,11 @@
 //   }
 //
 // run_node parses the command line (--params FILE, --param NAME=VALUE, --domain N, --qos-profiles FILE,
-// --secure DIR and the component's own shortcut flags), loads the params file and the QoS profiles file, creates the
-// participant, the lifecycle command reader and the diagnostics writer, builds the component (which reads its
-// parameters in its constructor; an unknown parameter is an error), then runs the node's loop until it is
-// finalized by a SHUTDOWN command, SIGINT or SIGTERM. Everything the component does runs on that one loop
-// thread: DDS reader callbacks only queue work with Node::post.
+// --secure DIR and the component's own shortcut flags), loads the params file and the QoS profiles file,
+// creates the participant, the lifecycle command reader and the diagnostics writer, builds the component
+// (which reads its parameters in its constructor; an unknown parameter is an error), then runs the node's
+// loop until it is finalized by a SHUTDOWN command, SIGINT or SIGTERM. Everything the component does runs on
+// that one loop thread: DDS reader callbacks only queue work with Node::post.
 //
 // Exit codes: 0 clean shutdown; 2 bad input (params, files, a model); 3 a DDS or internal error;
 // CLI11's own codes (>= 100) for command-line syntax.

@@ -11,7 +11,8 @@
 //   DIR/identities/NAME/cert.pem        NAME's identity certificate (subject CN=NAME)
 //   DIR/identities/NAME/key.pem         its private key (mode 0600)
 //   DIR/identities/NAME/permissions.xml, permissions.p7s   NAME's permissions, and the same signed
-//   DIR/private/identity_ca.key.pem, permissions_ca.key.pem   the CA keys (mode 0600): never copied to the rig
+//   DIR/private/identity_ca.key.pem, permissions_ca.key.pem   the CA keys (mode 0600): never copied to the
+//   rig
 //
 // Two CAs, not one: Fast DDS accepts a signed document whose signer chains to the permissions CA, so with a
 // single CA every identity's own key could sign permissions for itself.
@@ -36,8 +37,8 @@ inline std::string identity_dir(const std::string& dir, const std::string& ident
 
 inline SecureFiles secure_files(const std::string& dir, const std::string& identity) {
   const std::string id = identity_dir(dir, identity);
-  return {dir + "/identity_ca.pem", dir + "/permissions_ca.pem", dir + "/governance.p7s",
-          id + "/cert.pem",         id + "/key.pem",             id + "/permissions.p7s"};
+  return {dir + "/identity_ca.pem", dir + "/permissions_ca.pem", dir + "/governance.p7s", id + "/cert.pem",
+          id + "/key.pem",          id + "/permissions.p7s"};
 }
 
 }  // namespace rehab::components

@@ -13,8 +13,8 @@
 namespace rehab::security {
 
 struct IdentityRule {
-  std::string name;  // identity name: a component's node name, or a tool's role
-  std::string what;  // who runs with it
+  std::string name;                    // identity name: a component's node name, or a tool's role
+  std::string what;                    // who runs with it
   std::vector<std::string> publish;    // DDS topic names
   std::vector<std::string> subscribe;  // DDS topic names
 };

@@ -48,7 +48,7 @@ struct Finding {
   std::string problem;
 };
 struct CheckReport {
-  std::vector<std::string> ok;     // "identities/mapper/cert.pem: CN=mapper, valid until ..."
+  std::vector<std::string> ok;    // "identities/mapper/cert.pem: CN=mapper, valid until ..."
   std::vector<Finding> problems;  // each one a reason the rig would refuse something
 };
 // Checks at time `now`: both CA certificates (self-signed CAs, in their validity), the CA keys where present
