@@ -9,6 +9,9 @@
                     computer, nothing leaves it (the tests use it).
     rehab_lan       Fast DDS builtin transports (UDPv4 on every interface + shared memory): a rig whose
                     components run on several computers of one network.
+  DDS-Security (parameter dds.secure_dir, --secure DIR) is not a profile: the same participant profiles get
+  the builtin security plugins' properties, with the key directory's files, in code
+  (components/runtime/src/participant_security.cpp, docs/DEPLOYMENT.md "Secure rig"); no QoS changes.
   Writers / readers, by topic role:
     rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
                       keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.

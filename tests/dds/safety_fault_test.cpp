@@ -15,10 +15,8 @@
 #include <map>
 
 #include "harness.hpp"
-#include "rehab/calibration/calibrate.hpp"
+#include "model_fixture.hpp"
 #include "rehab/components/dds.hpp"
-#include "rehab/io/load.hpp"
-#include "rehab/io/model_yaml.hpp"
 #include "rehab/safety/joint_limits.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
@@ -151,13 +149,7 @@ class Rig {
   ChildSet& children() { return children_; }
   Participant& participant() { return *participant_; }
 
-  fs::path model() {
-    std::vector<Trial> calib;
-    for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
-    const fs::path file = dir_ / "model.yaml";
-    io::save_model(calibration::calibrate(calib, MethodParams{}).model, file.string());
-    return file;
-  }
+  fs::path model() { return seven_walk_model(dir_ / "model.yaml"); }
   Child& actuator(std::vector<std::string> extra = {}) {
     std::vector<std::string> args = {
         kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param", "soft_start.ramp_in_s=0.5", "--param",

@@ -14,12 +14,10 @@
 #include <cstdlib>
 
 #include "harness.hpp"
+#include "model_fixture.hpp"
 #include "rehab/bag/bag.hpp"
-#include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/secure_dir.hpp"
-#include "rehab/io/load.hpp"
-#include "rehab/io/model_yaml.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
@@ -84,13 +82,7 @@ class SecureRig {
     }
     return k;
   }
-  fs::path model() {
-    std::vector<Trial> calib;
-    for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
-    const fs::path file = dir_ / "model.yaml";
-    io::save_model(calibration::calibrate(calib, MethodParams{}).model, file.string());
-    return file;
-  }
+  fs::path model() { return seven_walk_model(dir_ / "model.yaml"); }
   // Every child and `rehab` run from now on runs with this prefix (ip netns exec NS).
   void run_in(std::vector<std::string> prefix) { prefix_ = std::move(prefix); }
   Child& start(const std::string& name, std::vector<std::string> args) {
