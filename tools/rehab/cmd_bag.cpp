@@ -133,12 +133,19 @@ int run_record(const RecordOptions& o) {
           o.output + ": already exists; a bag is never overwritten (choose another -o)");
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  bag::BagWriter writer(o.output);
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/record");
+  // The participant and its readers first: one the DDS-Security permissions refuse leaves no bag behind.
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/record", o.dds.settings());
   auto inbox = std::make_shared<Inbox>();
+  std::vector<std::unique_ptr<bag::Endpoint>> readers;
+  for (std::size_t i = 0; i < topics.size(); ++i)
+    readers.push_back(bag::find_cdr_type(topics[i]->ros_type)
+                          ->subscribe(participant, *topics[i]->spec,
+                                      [inbox, i](std::vector<std::uint8_t>&& cdr, std::string&& frame_id) {
+                                        inbox->push({i, wall_ns(), std::move(cdr), std::move(frame_id)});
+                                      }));
+  bag::BagWriter writer(o.output);
   std::vector<std::int64_t> ids;
   std::vector<bag::SeqAudit> audits;
-  std::vector<std::unique_ptr<bag::Endpoint>> readers;
   for (std::size_t i = 0; i < topics.size(); ++i) {
     const rc::RigTopic& t = *topics[i];
     const std::string ros_name = bag::ros_topic_name(t.spec->name);
@@ -146,12 +153,6 @@ int run_record(const RecordOptions& o) {
         writer.add_topic({ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0}));
     audits.emplace_back(ros_name);
   }
-  for (std::size_t i = 0; i < topics.size(); ++i)
-    readers.push_back(bag::find_cdr_type(topics[i]->ros_type)
-                          ->subscribe(participant, *topics[i]->spec,
-                                      [inbox, i](std::vector<std::uint8_t>&& cdr, std::string&& frame_id) {
-                                        inbox->push({i, wall_ns(), std::move(cdr), std::move(frame_id)});
-                                      }));
   std::cout << "Recording " << topics.size() << " topics on domain " << o.dds.domain << " to " << o.output
             << "\n"
             << std::flush;
@@ -320,7 +321,8 @@ void run_play(const PlayOptions& o) {
       due.size() > 1 ? span + span / static_cast<long>(due.size() - 1) : span, kMinPass);
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play");
+  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, "rehab/play",
+                                                  o.dds.settings());
   for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, *t.rig->spec);
   std::cout << "Playing " << plan.size() << " messages of " << topics.size() << " topics from " << o.bag
             << " at x" << o.rate << " on domain " << o.dds.domain << "\n"
@@ -405,6 +407,7 @@ void add_bag_commands(CLI::App& app) {
   auto* record = app.add_subcommand(
       "record", "Record rig topics into a rosbag2-compatible SQLite3 bag, with a sequence audit");
   auto ro = std::make_shared<RecordOptions>();
+  ro->dds.identity = "recorder";  // reads every rig topic, writes none (the access table)
   ro->dds.add_to(*record);
   record->add_option("-o,--output", ro->output, "Bag folder to create (never overwritten)")->required();
   record->add_option("topics", ro->topics, "Topics: ROS 2 (/rehab/arm/joint_states) or DDS (rt/...) names")
