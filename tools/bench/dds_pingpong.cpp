@@ -32,9 +32,8 @@ using Reader = rc::Reader<JointState, sensor_msgs::msg::JointStatePubSubType>;
 
 namespace {
 
-// Benchmark topics, not rig topics (components/runtime/.../topics.hpp): same profiles as a sample stream.
-const rc::TopicSpec kPing{"rt/rehab/bench/ping", "rehab_stream_writer", "rehab_stream_reader"};
-const rc::TopicSpec kPong{"rt/rehab/bench/pong", "rehab_stream_writer", "rehab_stream_reader"};
+const rc::TopicSpec& kPing = rc::bench_topics::kPing;
+const rc::TopicSpec& kPong = rc::bench_topics::kPong;
 
 struct Options {
   rehab::cli::DdsOptions dds;
@@ -59,7 +58,7 @@ bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab:
 
 int run_echo(const Options& o) {
   rehab::cli::StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/echo");
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/echo", o.dds.settings());
   Writer pong(participant, kPong);
   std::atomic<std::uint64_t> failures{0};
   Reader ping(participant, kPing, [&](JointState&& m) {
@@ -75,7 +74,7 @@ int run_echo(const Options& o) {
 
 int run_ping(const Options& o) {
   rehab::cli::StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/ping");
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/ping", o.dds.settings());
   const int total = o.warmup + o.count;
   std::vector<SteadyClock::time_point> sent_at(static_cast<std::size_t>(total));
   std::vector<double> one_way_us;
@@ -147,6 +146,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "rehab-dds-pingpong: one-way latency of a DDS hop with the rig's profiles (docs/BENCHMARKS.md)"};
   Options o;
+  o.dds.identity = "bench";  // with --secure: the keys' benchmark identity (its own topics only)
   o.dds.add_to(app);
   app.add_option("--role", o.role, "echo (answers) or ping (measures)")
       ->required()

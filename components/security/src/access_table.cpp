@@ -7,6 +7,7 @@
 namespace rehab::security {
 
 namespace t = rehab::components::topics;
+namespace b = rehab::components::bench_topics;
 
 namespace {
 
@@ -50,6 +51,10 @@ const std::vector<IdentityRule>& identity_rules() {
        "rehab lifecycle, estop, rearm, topic, launch (commands and E-stop; reads every rig topic)",
        {t::kLifecycleCommand.name},
        all_rig_topics()},
+      {"bench",
+       "rehab-dds-pingpong (tools/bench: its own two topics, none of the rig's)",
+       {b::kPing.name, b::kPong.name},
+       {b::kPing.name, b::kPong.name}},
   };
   return rules;
 }

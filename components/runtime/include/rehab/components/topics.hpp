@@ -35,6 +35,12 @@ inline const TopicSpec kLifecycleCommand{"rt/rehab/lifecycle/command", "rehab_co
 inline const TopicSpec kDiagnostics{"rt/diagnostics", "rehab_diag_writer", "rehab_diag_reader"};
 }  // namespace topics
 
+// Benchmark topics, not rig topics (rehab-dds-pingpong, docs/BENCHMARKS.md): a sample stream's profiles.
+namespace bench_topics {
+inline const TopicSpec kPing{"rt/rehab/bench/ping", "rehab_stream_writer", "rehab_stream_reader"};
+inline const TopicSpec kPong{"rt/rehab/bench/pong", "rehab_stream_writer", "rehab_stream_reader"};
+}  // namespace bench_topics
+
 // The rig's topics with their ROS 2 type names (docs/TOPICS.md table): for tools that take a topic by name.
 struct RigTopic {
   const TopicSpec* spec;
