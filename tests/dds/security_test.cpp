@@ -1,6 +1,7 @@
 // DDS-Security of the rig (label security, docs/DEPLOYMENT.md "Secure rig"): keys made with `rehab keys`,
 // the real component processes with --secure, and what outsiders get:
-//   a secure session moves the actuator; a participant without a certificate discovers no endpoint and its
+//   a secure session (started by `rehab launch --secure`) moves the actuator, the operator's E-stop stops it;
+//   a participant without a certificate discovers no endpoint and its
 //   writes reach nobody; a valid certificate without the right to publish setpoints cannot move the actuator
 //   (nor can another rig's mapper, nor a certificate with another identity's permissions); expired,
 //   not-yet-valid and foreign-CA certificates are refused; a recorder without read permission records
@@ -241,6 +242,13 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
             std::string::npos)
       << refused.second;
   EXPECT_FALSE(fs::exists(refused_bag));
+
+  // The operator's E-stop reaches the actuator (and is confirmed on its safety topic).
+  const auto estop =
+      rig.rehab("estop", {"estop", "--domain", rig.dom(), "--secure", keys, "--timeout", "10"});
+  EXPECT_EQ(estop.first, 0) << estop.second;
+  EXPECT_NE(estop.second.find("E-stop latched"), std::string::npos) << estop.second;
+  EXPECT_TRUE(watch.all().back().estop_latched());
   for (auto& c : rig.children().all()) c->signal(SIGINT);
   for (auto& c : rig.children().all()) EXPECT_EQ(c->wait_for_exit(10s), 0) << c->name() << "\n" << c->log();
 }
