@@ -1,9 +1,9 @@
 // DDS-Security of the rig (label security, docs/DEPLOYMENT.md "Secure rig"): keys made with `rehab keys`,
 // the real component processes with --secure, and what outsiders get:
 //   a secure session (started by `rehab launch --secure`) moves the actuator, the operator's E-stop stops it;
-//   a participant without a certificate discovers no endpoint and its
-//   writes reach nobody; a valid certificate without the right to publish setpoints cannot move the actuator
-//   (nor can another rig's mapper, nor a certificate with another identity's permissions); expired,
+//   a participant without a certificate discovers no endpoint and its writes reach nobody; a valid
+//   certificate without the right to publish setpoints cannot move the actuator (nor can another rig's
+//   mapper, nor a certificate with another identity's permissions); expired,
 //   not-yet-valid and foreign-CA certificates are refused; a recorder without read permission records
 //   nothing; and packets captured on the wire (tcpdump in a network namespace of the test's own) carry the
 //   joint names and angles in a plain session and none of them in a secure one.
