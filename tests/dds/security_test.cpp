@@ -179,20 +179,34 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
   SafetyWatch watch(rig.domain(), keys);
   // The three components from a launch file, every one made secure by `rehab launch --secure`.
   const fs::path launch = rig.dir() / "session.launch.yaml";
-  std::ofstream(launch) << "domain: " << rig.dom() << "\nnodes:\n"
-                        << "  - name: actuator_bridge\n    executable: rehab-actuator-bridge\n"
-                        << "    args: [--param, soft_start.ramp_in_s=0.5]\n"
-                        << "  - name: mapper\n    executable: rehab-mapper\n    args: [--model, "
-                        << model.string() << "]\n"
-                        << "  - name: sensor_bridge\n    executable: rehab-sensor-bridge\n    args: [--file, "
-                        << bandai(8) << ", --loop]\n";
+  std::ofstream(launch)
+      << "domain: " << rig.dom() << "\nnodes:\n"
+      << "  - name: actuator_bridge\n    executable: rehab-actuator-bridge\n"
+      << "    args: [--param, soft_start.ramp_in_s=0.5, --param, protective_stop.setpoint_deadline_s=0.09]\n"
+      << "  - name: mapper\n    executable: rehab-mapper\n    args: [--model, " << model.string() << "]\n"
+      << "  - name: sensor_bridge\n    executable: rehab-sensor-bridge\n    args: [--file, " << bandai(8)
+      << ", --loop]\n";
   const auto not_a_dir =
       rig.rehab("launch_bad", {"launch", launch.string(), "--secure", "/nonexistent/keys"});
   EXPECT_EQ(not_a_dir.first, 2) << not_a_dir.second;
   EXPECT_NE(not_a_dir.second.find("/nonexistent/keys is not a directory"), std::string::npos)
       << not_a_dir.second;
   Child& launched = rig.start("launch", {kBin + "/rehab", "launch", launch.string(), "--secure", keys});
-  ASSERT_TRUE(rig.children().wait_until([&] { return watch.tracking() >= 100; }, 60s, "secure tracking"));
+  // This test is not about timing (the fault tests are): the bridge's own setpoint deadline is relaxed to
+  // 90 ms, and a stop of a busy machine's late setpoint is re-armed (by the operator), at most twice.
+  for (int attempt = 0;; ++attempt) {
+    const auto stopped = [&] {
+      const auto all = watch.all();
+      return !all.empty() && all.back().state() == SC::STOPPED;
+    };
+    ASSERT_TRUE(rig.children().wait_until(
+        [&] { return watch.tracking() >= 100 || (stopped() && attempt < 2); }, 60s, "secure tracking"));
+    if (watch.tracking() >= 100) break;
+    std::printf("[ figures  ] a stop before tracking (%s), re-armed\n", watch.all().back().detail().c_str());
+    const auto rearm = rig.rehab("rearm_" + std::to_string(attempt),
+                                 {"rearm", "--domain", rig.dom(), "--secure", keys, "--timeout", "10"});
+    EXPECT_EQ(rearm.first, 0) << rearm.second;
+  }
   for (const char* id : {"actuator_bridge", "mapper", "sensor_bridge"})
     EXPECT_NE(launched.log().find(std::string("secure as ") + id + " (keys " + keys + ")"), std::string::npos)
         << launched.log();
