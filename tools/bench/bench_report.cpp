@@ -234,30 +234,45 @@ std::string hop_section(const fs::path& in, json& figures) {
      << "| variant | rate (Hz) | p50 (us) | p99 (us) | max (us) | late > 2 ms | lost | p50 / loopback p50 "
         "|\n"
      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
-  double loopback_p50 = NAN;
-  if (runs.count("loopback")) {
+  // Per label, over its repetitions: the spread of a percentile of `field` ("one_way" or "round_trip").
+  const auto stat = [&](const std::string& label, const char* field, const char* percentile) {
     std::vector<double> v;
-    for (const json& j : runs["loopback"]) v.push_back(j["one_way"].value("p50_us", NAN));
-    loopback_p50 = spread_of(v).median;
-  }
-  for (const std::string label : {"loopback", "hosts", "loopback-secure", "hosts-secure"}) {
-    if (!runs.count(label)) continue;
-    std::vector<double> p50, p99, mx;
+    for (const json& j : runs[label])
+      if (j.contains(field)) v.push_back(j.at(field).value(percentile, NAN));
+    return spread_of(v);
+  };
+  const auto row = [&](const std::string& label, const char* field, double reference_p50) {
     double late = 0, lost = 0, rate = NAN;
     for (const json& j : runs[label]) {
-      const json& o = j.at("one_way");
-      p50.push_back(o.value("p50_us", NAN));
-      p99.push_back(o.value("p99_us", NAN));
-      mx.push_back(o.value("max_us", NAN));
-      late += o.value("late", 0.0);
-      lost += o.value("lost", 0.0);
+      late += j.at(field).value("late", 0.0);
+      lost += j.at(field).value("lost", 0.0);
       rate = j.value("rate_hz", NAN);
     }
-    const Spread s50 = spread_of(p50);
+    const Spread s50 = stat(label, field, "p50_us");
     md << "| " << label << " | " << num(rate, 0) << " | " << spread_text(s50) << " | "
-       << spread_text(spread_of(p99)) << " | " << spread_text(spread_of(mx)) << " | " << num(late, 0) << " | "
-       << num(lost, 0) << " | " << num(s50.median / loopback_p50, 2) << " |\n";
+       << spread_text(stat(label, field, "p99_us")) << " | " << spread_text(stat(label, field, "max_us"))
+       << " | " << num(late, 0) << " | " << num(lost, 0) << " | " << num(s50.median / reference_p50, 2)
+       << " |\n";
     figures["hop"][label] = runs[label];
+  };
+  const double loopback_p50 = stat("loopback", "one_way", "p50_us").median;
+  for (const std::string label : {"loopback", "hosts", "loopback-secure", "hosts-secure"})
+    if (runs.count(label)) row(label, "one_way", loopback_p50);
+  if (runs.count("pipeline-loopback") || runs.count("pipeline-hosts")) {
+    md << "\n### The pipeline's hops against raw hops\n\n"
+       << "`rehab-dds-pingpong --role pipeline` streams a bundled walk's arm (as the sensor bridge does) to "
+          "a "
+          "real `rehab-mapper` and times each sample until the mapper's setpoint of the same seq is back: "
+          "two "
+          "hops plus the mapper's own work (its mapping costs microseconds, the Core table). Goal: p50 <= "
+          "1.10 x two raw hops of the same run, p99 < 1 ms at 100 Hz on an idle machine.\n\n"
+       << "| variant | rate (Hz) | p50 (us) | p99 (us) | max (us) | late > 2 ms | lost | p50 / (2 x raw hop "
+          "p50) "
+          "|\n"
+       << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    if (runs.count("pipeline-loopback")) row("pipeline-loopback", "round_trip", 2.0 * loopback_p50);
+    if (runs.count("pipeline-hosts"))
+      row("pipeline-hosts", "round_trip", 2.0 * stat("hosts", "one_way", "p50_us").median);
   }
   md << "\n";
   return md.str();

@@ -4,15 +4,22 @@
 // ping takes half of each round trip (its own steady clock: no clock is shared between hosts) as the
 // one-way latency of a hop. Used by tools/bench (docs/BENCHMARKS.md) for the cost of security and of
 // crossing hosts, and as the raw hop of the pipeline latency.
+// `pipeline` measures a real hop pair instead: it publishes a bundled walk's arm samples on
+// rt/rehab/arm/joint_states (as the sensor bridge does) to a running rehab-mapper and times each until the
+// mapper's setpoint of the same seq arrives back: two hops plus the mapper's own work, to hold against two
+// raw hops of the same run.
 //
 //   rehab-dds-pingpong --role echo --domain 42 --timeout 60 &
 //   rehab-dds-pingpong --role ping --domain 42 --count 2000 --rate 100 --json out/hop.json
+//   rehab-mapper --domain 42 --model out/model.yaml &
+//   rehab-dds-pingpong --role pipeline --domain 42 --count 2000 --rate 100 --json out/pipeline.json
 //
 // Exit codes: 0 done; 2 bad usage; 3 DDS error; 4 no peer matched within --wait (nothing measured).
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <thread>
@@ -22,6 +29,7 @@
 #include "latency_stats.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/messages.hpp"
+#include "rehab/io/load.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
 namespace rc = rehab::components;
@@ -45,6 +53,7 @@ struct Options {
   double timeout_s = 120.0;
   std::string json_path;
   std::string label;
+  std::string walk = std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_008.bvh";
 };
 
 bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab::cli::StopOnSignal& stop) {
@@ -72,35 +81,35 @@ int run_echo(const Options& o) {
   return failures.load() == 0 ? 0 : 3;
 }
 
-int run_ping(const Options& o) {
+// The measuring side of both kinds: `out_spec` written once per period with seq = 0, 1, ...; `in_spec`'s
+// sample of the same seq closes that sample's round trip. `fill(msg, i)` sets sample i's content.
+int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec& in_spec, const char* peer,
+            double latency_share, const std::function<void(JointState&, int)>& fill) {
   rehab::cli::StopOnSignal stop;
   rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/ping", o.dds.settings());
   const int total = o.warmup + o.count;
   std::vector<SteadyClock::time_point> sent_at(static_cast<std::size_t>(total));
-  std::vector<double> one_way_us;
-  one_way_us.reserve(static_cast<std::size_t>(o.count));
+  std::vector<double> latencies_us;
+  latencies_us.reserve(static_cast<std::size_t>(o.count));
   std::mutex mutex;
   std::atomic<int> answered{0};
-  Writer ping(participant, kPing);
-  Reader pong(participant, kPong, [&](JointState&& m) {
+  Writer out(participant, out_spec);
+  Reader in(participant, in_spec, [&](JointState&& m) {
     const auto now = SteadyClock::now();
     const auto seq = rc::parse_seq_frame_id(m.header().frame_id());
     if (!seq || *seq >= static_cast<std::uint64_t>(total)) return;
     answered.fetch_add(1);
     if (*seq < static_cast<std::uint64_t>(o.warmup)) return;
-    const double rtt_us = std::chrono::duration<double, std::micro>(now - sent_at[*seq]).count();
+    const double us = std::chrono::duration<double, std::micro>(now - sent_at[*seq]).count();
     std::lock_guard<std::mutex> lock(mutex);
-    one_way_us.push_back(rtt_us / 2.0);
+    latencies_us.push_back(us * latency_share);
   });
-  if (!wait_matched(ping, pong, o.wait_s, stop)) {
-    std::cerr << "rehab-dds-pingpong ping: no echo matched on domain " << o.dds.domain << " within "
-              << o.wait_s << " s (is `--role echo` running with the same domain and profile?)\n";
+  if (!wait_matched(out, in, o.wait_s, stop)) {
+    std::cerr << "rehab-dds-pingpong: no " << peer << " matched on domain " << o.dds.domain << " within "
+              << o.wait_s << " s (is it running with the same domain and profile?)\n";
     return 4;
   }
   JointState msg;
-  msg.name({"left_hip", "left_knee"});
-  msg.position({10.0, 20.0});
-  msg.velocity({0.0, 0.0});
   const auto period =
       std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
   auto next = SteadyClock::now();
@@ -108,36 +117,66 @@ int run_ping(const Options& o) {
   for (int i = 0; i < total && !stop.stopped(); ++i) {
     std::this_thread::sleep_until(next);
     next += period;
+    fill(msg, i);
     msg.header().frame_id(rc::seq_frame_id(static_cast<std::uint64_t>(i)));
-    msg.position()[0] = 10.0 + 0.001 * i;
     sent_at[static_cast<std::size_t>(i)] = SteadyClock::now();
-    if (!ping.write(msg)) ++refused;
+    if (!out.write(msg)) ++refused;
   }
   const auto until = rehab::cli::deadline(2.0);  // the last answers, repaired or not
   while (answered.load() < total && SteadyClock::now() < until && !stop.stopped()) rehab::cli::sleep_a_bit();
   std::vector<double> measured;
   {
     std::lock_guard<std::mutex> lock(mutex);
-    measured = one_way_us;
+    measured = latencies_us;
   }
   const rehab::bench::LatencySummary s =
       rehab::bench::summarize_latencies(measured, static_cast<std::uint64_t>(o.count));
   std::cout.setf(std::ios::fixed);
   std::cout.precision(1);
-  std::cout << (o.label.empty() ? "hop" : o.label) << ": one-way us p50 " << s.p50_us << "  p90 " << s.p90_us
-            << "  p99 " << s.p99_us << "  p99.9 " << s.p999_us << "  max " << s.max_us << "  (" << s.received
-            << "/" << s.sent << " at " << o.rate_hz << " Hz, late " << s.late << ", lost " << s.lost
-            << ", refused " << refused << ")\n";
+  std::cout << (o.label.empty() ? o.role : o.label) << ": "
+            << (latency_share < 1.0 ? "one-way" : "round trip") << " us p50 " << s.p50_us << "  p90 "
+            << s.p90_us << "  p99 " << s.p99_us << "  p99.9 " << s.p999_us << "  max " << s.max_us << "  ("
+            << s.received << "/" << s.sent << " at " << o.rate_hz << " Hz, late " << s.late << ", lost "
+            << s.lost << ", refused " << refused << ")\n";
   if (!o.json_path.empty()) {
     std::ofstream f(o.json_path);
-    f << "{\"label\":\"" << o.label << "\",\"rate_hz\":" << o.rate_hz << ",\"profile\":\""
-      << o.dds.participant_profile << "\",\"one_way\":" << rehab::bench::to_json(s) << "}\n";
+    f << "{\"label\":\"" << o.label << "\",\"role\":\"" << o.role << "\",\"rate_hz\":" << o.rate_hz
+      << ",\"profile\":\"" << o.dds.participant_profile
+      << "\",\"secure\":" << (o.dds.secure_dir.empty() ? "false" : "true") << ",\""
+      << (latency_share < 1.0 ? "one_way" : "round_trip") << "\":" << rehab::bench::to_json(s) << "}\n";
     if (!f) {
       std::cerr << "rehab-dds-pingpong: cannot write " << o.json_path << "\n";
       return 2;
     }
   }
   return refused == 0 ? 0 : 3;
+}
+
+int run_ping(const Options& o) {
+  return measure(o, kPing, kPong, "echo (--role echo)", 0.5, [](JointState& msg, int i) {
+    if (msg.name().empty()) {
+      msg.name({"left_hip", "left_knee"});
+      msg.position({10.0, 20.0});
+      msg.velocity({0.0, 0.0});
+    }
+    msg.position()[0] = 10.0 + 0.001 * i;
+  });
+}
+
+// The walk's arm as the sensor bridge streams it (names, trial-time stamps), looped as long as needed.
+int run_pipeline(const Options& o) {
+  const rehab::Trial walk = rehab::io::load_trial(o.walk, rehab::io::LoadOptions{});
+  const double lap_s = walk.duration_s() + 1.0 / walk.rate_hz;
+  return measure(
+      o, rc::topics::kArmJointStates, rc::topics::kLegSetpoints, "rehab-mapper", 1.0,
+      [&](JointState& msg, int i) {
+        const std::size_t k = static_cast<std::size_t>(i) % walk.size();
+        const double t =
+            walk.time_s[k] + lap_s * static_cast<double>(static_cast<std::size_t>(i) / walk.size());
+        msg.name({"right_shoulder_flexion", "right_elbow_flexion"});
+        msg.position({walk.angle(rehab::Channel::kShoulder)[k], walk.angle(rehab::Channel::kElbow)[k]});
+        if (const auto stamp = rc::to_stamp(t)) msg.header().stamp(*stamp);
+      });
 }
 
 }  // namespace
@@ -148,9 +187,10 @@ int main(int argc, char** argv) {
   Options o;
   o.dds.identity = "bench";  // with --secure: the keys' benchmark identity (its own topics only)
   o.dds.add_to(app);
-  app.add_option("--role", o.role, "echo (answers) or ping (measures)")
+  app.add_option("--role", o.role, "echo (answers), ping (measures a raw hop) or pipeline (via rehab-mapper)")
       ->required()
-      ->check(CLI::IsMember({"echo", "ping"}));
+      ->check(CLI::IsMember({"echo", "ping", "pipeline"}));
+  app.add_option("--walk", o.walk, "pipeline: the walk whose arm is streamed")->check(CLI::ExistingFile);
   app.add_option("--count", o.count, "ping: measured samples")->check(CLI::Range(1, 10000000));
   app.add_option("--warmup", o.warmup, "ping: samples sent first and not measured")
       ->check(CLI::Range(0, 100000));
@@ -168,9 +208,13 @@ int main(int argc, char** argv) {
   }
   try {
     rc::load_profiles(o.dds.qos_profiles);
-    return o.role == "echo" ? run_echo(o) : run_ping(o);
+    if (o.role == "echo") return run_echo(o);
+    return o.role == "ping" ? run_ping(o) : run_pipeline(o);
   } catch (const rc::DdsError& e) {
     std::cerr << "rehab-dds-pingpong: DDS error: " << e.what() << "\n";
     return 3;
+  } catch (const std::exception& e) {  // a walk that cannot be loaded (names the file)
+    std::cerr << "rehab-dds-pingpong: " << e.what() << "\n";
+    return 2;
   }
 }

@@ -6,6 +6,9 @@
 #                    cross-host profile: what a hop between two of the rig's computers costs, minus the wire
 #   loopback-secure  as loopback, with DDS-Security (PKI-DH, access control, AES-GCM)
 #   hosts-secure     as hosts, with DDS-Security
+# and the pipeline's pair of hops through a real rehab-mapper (arm sample out, its setpoint back), on
+# loopback and across the two hosts, plain (a secure probe would need one identity allowed to publish arm
+# samples and read setpoints, which the rig's access table gives nobody).
 # Every figure is the min/median/max over --repeat runs of the p50/p99 of one run.
 #
 #   tools/bench/hop_cost.sh --bin build/bin --out out/bench [--count 2000] [--rate 100] [--repeat 3]
@@ -14,6 +17,7 @@
 # for the run and are removed at exit, also on failure.
 set -euo pipefail
 
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 bin=build/bin
 out=out/bench
 count=2000
@@ -82,10 +86,26 @@ measure() {
   wait "$echo_pid" 2>/dev/null || true
 }
 
+# measure_pipeline LABEL NS_MAPPER NS_PROBE RUN PROFILE: the probe's arm samples through a mapper and back.
+measure_pipeline() {
+  local label=$1 ns_mapper=$2 ns_probe=$3 run=$4 profile=$5
+  shift 5
+  ip netns exec "$ns_mapper" "$bin/rehab-mapper" --domain $domain --model "$out/hop-model.yaml" \
+    --param dds.participant_profile="$profile" >/dev/null 2>"$out/hop-$label-$run.mapper.log" &
+  local mapper_pid=$!
+  ip netns exec "$ns_probe" "$bin/rehab-dds-pingpong" --role pipeline --domain $domain --count "$count" \
+    --rate "$rate" --label "$label" --json "$out/hop-$label-$run.json" --participant-profile "$profile"
+  kill -INT "$mapper_pid" 2>/dev/null || true
+  wait "$mapper_pid" 2>/dev/null || true
+}
+"$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/hop-model.yaml" >/dev/null
+
 host_args=(--participant-profile rehab_hosts)
 for run in $(seq 1 "$repeat"); do
   measure loopback $ns_a $ns_a "$run" --participant-profile rehab_loopback
   measure hosts $ns_a $ns_b "$run" "${host_args[@]}"
+  measure_pipeline pipeline-loopback $ns_a $ns_a "$run" rehab_loopback
+  measure_pipeline pipeline-hosts $ns_b $ns_a "$run" rehab_hosts
   if [ ${#secure_args[@]} -gt 0 ]; then
     measure loopback-secure $ns_a $ns_a "$run" --participant-profile rehab_loopback "${secure_args[@]}"
     measure hosts-secure $ns_a $ns_b "$run" "${host_args[@]}" "${secure_args[@]}"
