@@ -11,6 +11,7 @@ add_library(rehab_components_runtime STATIC
   runtime/src/lifecycle.cpp
   runtime/src/messages.cpp
   runtime/src/dds.cpp
+  runtime/src/participant_network.cpp
   runtime/src/node.cpp
 )
 add_library(rehab::components_runtime ALIAS rehab_components_runtime)

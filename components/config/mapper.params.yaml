@@ -3,7 +3,9 @@ mapper:
   ros__parameters:
     dds:
       domain_id: 0
-      participant_profile: rehab_loopback
+      participant_profile: rehab_loopback   # rehab_lan / rehab_lan_ds across hosts (docs/DEPLOYMENT.md)
+      interfaces: ""                        # this host's rig-network IPv4 addresses, comma-separated (allow-list)
+      discovery_servers: ""                 # rehab_lan_ds: IPv4:port;IPv4:port of discovery servers 0, 1, ...
     lifecycle:
       autostart: true
     diagnostics:

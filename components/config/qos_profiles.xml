@@ -7,8 +7,19 @@
   Participants (parameter dds.participant_profile):
     rehab_loopback  UDPv4 restricted to 127.0.0.1, unicast only (no multicast group): all components on one
                     computer, nothing leaves it (the tests use it).
-    rehab_lan       Fast DDS builtin transports (UDPv4 on every interface + shared memory): a rig whose
-                    components run on several computers of one network.
+    rehab_lan       across hosts, simple discovery by multicast (239.255.0.1) and unicast user data: UDPv4
+                    only. No shared memory: Fast DDS's SHM transport (on in the builtin transports) goes
+                    through /dev/shm, which containers and network namespaces on one machine may share, so it
+                    would bypass the network (and an interface allow-list) between them.
+    rehab_lan_ds    across hosts without multicast: a client of Fast DDS discovery servers (`fastdds discovery`,
+                    fastdds-tools), UDPv4 only as rehab_lan. Every client names the servers, a primary and a
+                    backup, and is discovered through both: either one may stop or restart.
+    rehab_discovery_server  the transport of such a server (`fastdds discovery -i ID -l ADDRESS -p PORT
+                    -x rehab_discovery_server@THIS_FILE`): UDPv4 only.
+  Addresses are deployment settings, not profile contents (this XML has no variable substitution): the
+  interface allow-list (parameter dds.interfaces) and the discovery servers' locators (dds.discovery_servers)
+  come from each component's params or `rehab launch` hosts and are applied to the profile in code
+  (components/runtime/src/participant_network.cpp); the profile chooses the discovery mode.
   Writers / readers, by topic role:
     rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
                       keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.
@@ -35,6 +46,11 @@
         <!-- Initial peers are probed on the ports of participant ids 0..31 of the domain (default 4). -->
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
+      <transport_descriptor>
+        <!-- Across hosts: UDPv4 on every interface unless dds.interfaces allows fewer. -->
+        <transport_id>rehab_udp_lan</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
     </transport_descriptors>
 
     <participant profile_name="rehab_loopback">
@@ -60,7 +76,41 @@
 
     <participant profile_name="rehab_lan">
       <rtps>
-        <useBuiltinTransports>true</useBuiltinTransports>
+        <userTransports>
+          <transport_id>rehab_udp_lan</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="rehab_lan_ds">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <!-- The servers' locators come from dds.discovery_servers (participant_network.cpp). -->
+            <discoveryProtocol>CLIENT</discoveryProtocol>
+            <!-- How often a client pings a server it has not matched yet (a server restarted, a backup that
+                 came up late): 0.5 s, so a restarted server knows every client within a second. -->
+            <clientAnnouncementPeriod><sec>0</sec><nanosec>500000000</nanosec></clientAnnouncementPeriod>
+          </discovery_config>
+        </builtin>
+        <userTransports>
+          <transport_id>rehab_udp_lan</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="rehab_discovery_server">
+      <rtps>
+        <builtin>
+          <!-- The tool takes the protocol from the profile: without this it would run a plain participant. -->
+          <discovery_config><discoveryProtocol>SERVER</discoveryProtocol></discovery_config>
+        </builtin>
+        <userTransports>
+          <transport_id>rehab_udp_lan</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
       </rtps>
     </participant>
 

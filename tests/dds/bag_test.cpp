@@ -95,7 +95,7 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
   const std::size_t n = trial.size();
 
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   Collector<diagnostic_msgs::msg::DiagnosticArray> diag;
   Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
       participant, topics::kDiagnostics,
@@ -245,7 +245,7 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
 
   // Ctrl-C: the recorder flushes, writes metadata.yaml and the audit, exits 0.
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   Collector<sensor_msgs::msg::JointState> seen;
   Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> arm(
       participant, topics::kArmJointStates,

@@ -51,7 +51,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   for (const auto& t : ref.trials) ref_used += t.cycles_used;
 
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   using JS = sensor_msgs::msg::JointState;
   using JSP = sensor_msgs::msg::JointStatePubSubType;
   Collector<JS> arm, leg, setpoints;

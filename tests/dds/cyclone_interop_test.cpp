@@ -87,7 +87,7 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
 
   // The test's Fast DDS participant sees the commands Cyclone writes.
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   Collector<rehab_msgs::msg::LifecycleCommand> commands;
   Reader<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command_reader(
       participant, topics::kLifecycleCommand,

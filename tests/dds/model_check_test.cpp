@@ -43,7 +43,7 @@ TEST(DdsModelCheck, AnImplausibleTopicModelIsRejectedAndTheCurrentOneKept) {
   bad.whole_cycle.output_mean[0] += 100.0;
 
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
   Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
       participant, topics::kDiagnostics,

@@ -65,7 +65,7 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
 
   // The test's own participant, on the loopback-only profile like the components.
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   Collector<sensor_msgs::msg::JointState> arm, setpoints, actuator;
   Collector<trajectory_msgs::msg::JointTrajectory> cycles;
   Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;

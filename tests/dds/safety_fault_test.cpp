@@ -139,7 +139,7 @@ class Rig {
         dir_(fs::temp_directory_path() / ("rehab_fault_" + name + "_" + std::to_string(getpid()))),
         children_((fs::create_directories(dir_), dir_), 150s) {
     load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-    participant_ = std::make_unique<Participant>(domain_, "rehab_loopback", "rehab/fault_test");
+    participant_ = std::make_unique<Participant>(domain_, "rehab_loopback", ParticipantSettings{}, "rehab/fault_test");
     safety_reader_ = std::make_unique<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>>(
         *participant_, topics::kActuatorSafety, [this](Safety&& m) { safety_.add(std::move(m)); });
     joints_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kActuatorJointStates,

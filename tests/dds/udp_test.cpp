@@ -90,7 +90,7 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
   ASSERT_GT(999.0, ranges[1].max_deg) << "the injected out-of-range elbow value must be out of range";
 
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", "rehab/test");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
   Collector<JS> arm, leg;
   Collector<Diag> diagnostics;
   Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
@@ -354,7 +354,7 @@ int with_profiles(int domain) {
   return domain;
 }
 struct ActuatorPeer final {
-  explicit ActuatorPeer(int domain) : participant(with_profiles(domain), "rehab_loopback", "rehab/test") {}
+  explicit ActuatorPeer(int domain) : participant(with_profiles(domain), "rehab_loopback", ParticipantSettings{}, "rehab/test") {}
   Participant participant;
   Collector<JS> states;
   Collector<Safety> safety;

@@ -1,8 +1,12 @@
-// `rehab launch FILE.yaml`: starts a set of component processes (docs/CLI.md § rehab launch), like ros2
-// launch. Each child runs in a process group of its own (a terminal's Ctrl-C reaches only `rehab launch`,
-// which forwards it once), with stdout and stderr on a pipe whose lines are printed prefixed with "[name] ".
+// `rehab launch FILE.yaml [--host NAME]`: starts a set of component processes (docs/CLI.md § rehab launch),
+// like ros2 launch; with hosts, this computer's share of them (docs/DEPLOYMENT.md). Each child runs in a
+// process group of its own (a terminal's Ctrl-C reaches only `rehab launch`, which forwards it once), with
+// stdout and stderr on a pipe whose lines are printed prefixed with "[name] ". A respawning child (a
+// discovery server) is started again one second after it exits.
+#include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <ifaddrs.h>
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
@@ -48,7 +52,10 @@ struct Child {
   std::string partial;
   bool running = false;
   int status = 0;  // waitpid status once exited
+  SteadyClock::time_point respawn_at = SteadyClock::time_point::max();
 };
+
+constexpr std::chrono::seconds kRespawnDelay{1};
 
 std::string describe(int status) {
   if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
@@ -132,7 +139,7 @@ void drain_output(Child& c) {
   print_lines(c, true);
 }
 
-int run_launch(const LaunchFile& file, double grace_s) {
+int run_launch(const std::vector<NodeEntry>& nodes, double grace_s) {
   if (pipe2(g_signal_pipe, O_CLOEXEC | O_NONBLOCK) != 0)
     throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
   struct sigaction sa {
@@ -142,7 +149,7 @@ int run_launch(const LaunchFile& file, double grace_s) {
   sigaction(SIGINT, &sa, &old_int);
   sigaction(SIGTERM, &sa, &old_term);
 
-  std::vector<Child> children(file.nodes.size());
+  std::vector<Child> children(nodes.size());
   std::optional<std::string> failure;  // the first child that died unexpectedly
   bool stopping = false;               // signals forwarded / the rest told to stop
   int signals_seen = 0;
@@ -160,7 +167,7 @@ int run_launch(const LaunchFile& file, double grace_s) {
 
   try {
     for (std::size_t i = 0; i < children.size(); ++i) {
-      children[i].node = file.nodes[i];
+      children[i].node = nodes[i];
       start(children[i]);
     }
   } catch (const std::exception& e) {
@@ -203,6 +210,11 @@ int run_launch(const LaunchFile& file, double grace_s) {
       const bool told =
           stopping && WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGTERM);
       std::cout << "[launch] " << c.node.name << " " << describe(status) << "\n" << std::flush;
+      if (c.node.respawn && !stopping) {
+        std::cout << "[launch] " << c.node.name << " respawns in " << kRespawnDelay.count() << " s\n" << std::flush;
+        c.respawn_at = SteadyClock::now() + kRespawnDelay;
+        continue;
+      }
       if (!clean && !told && !failure) {
         failure = c.node.name + " " + describe(status);
         if (!stopping) {
@@ -211,8 +223,20 @@ int run_launch(const LaunchFile& file, double grace_s) {
         }
       }
     }
+    for (Child& c : children) {
+      if (c.running || SteadyClock::now() < c.respawn_at) continue;
+      c.respawn_at = SteadyClock::time_point::max();
+      if (stopping) continue;
+      try {
+        start(c);
+      } catch (const std::exception& e) {
+        std::cout << "[launch] " << e.what() << "; trying again in " << kRespawnDelay.count() << " s\n";
+        c.respawn_at = SteadyClock::now() + kRespawnDelay;
+      }
+    }
     bool any_running = false;
-    for (const Child& c : children) any_running = any_running || c.running;
+    for (const Child& c : children)
+      any_running = any_running || c.running || (!stopping && c.respawn_at != SteadyClock::time_point::max());
     if (!any_running) break;
     if (SteadyClock::now() >= kill_at) {
       std::cout << "[launch] grace period over: killing the nodes still running\n" << std::flush;
@@ -236,6 +260,42 @@ int run_launch(const LaunchFile& file, double grace_s) {
   return 0;
 }
 
+// The IPv4 addresses of this computer's interfaces.
+std::set<std::string> local_addresses() {
+  std::set<std::string> out;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return out;
+  for (const ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
+    if (a->ifa_addr == nullptr || a->ifa_addr->sa_family != AF_INET) continue;
+    char text[INET_ADDRSTRLEN] = {};
+    if (inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr, text, sizeof text))
+      out.insert(text);
+  }
+  freeifaddrs(list);
+  return out;
+}
+
+// A host's share started on another computer would find no interface for its allow-list and server: said
+// before anything starts.
+void check_this_is(const LaunchFile& file, const std::string& host, const std::string& path) {
+  const std::set<std::string> mine = local_addresses();
+  for (const HostEntry& h : file.hosts) {
+    if (h.name != host) continue;
+    for (const std::string& a : {h.address, h.interface})
+      if (a != "any" && !mine.count(a))
+        throw InputError(path + ": --host " + host + ": " + a +
+                         " is not an address of this computer (is this " + host + "? `ip -4 addr` lists them)");
+  }
+}
+
+void print_command_lines(const std::vector<NodeEntry>& nodes) {
+  for (const NodeEntry& n : nodes) {
+    std::cout << (n.host.empty() ? "" : n.host + "/") << n.name << ": " << n.executable;
+    for (const std::string& a : n.args) std::cout << " " << a;
+    std::cout << "\n";
+  }
+}
+
 }  // namespace
 
 void add_launch_command(CLI::App& app) {
@@ -244,25 +304,28 @@ void add_launch_command(CLI::App& app) {
   auto domain = std::make_shared<int>(-1);
   auto grace = std::make_shared<double>(10.0);
   auto check = std::make_shared<bool>(false);
+  auto host = std::make_shared<std::string>();
   cmd->add_option("file", *file, "launch file (.yaml, docs/CLI.md)")->required();
   cmd->add_option("--domain", *domain, "DDS domain id for every node (wins over the file's 'domain')")
       ->check(CLI::Range(0, 232));
   cmd->add_option("--grace", *grace, "seconds the nodes get to stop before they are killed")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
-  cmd->add_flag("--check", *check, "only check the launch file and print the command lines");
+  cmd->add_option("--host", *host, "start the nodes of this host of the file's hosts (this computer's share)");
+  cmd->add_flag("--check", *check,
+                "only check the whole launch file (every host, node, params file) and print the command lines");
   cmd->callback([=] {
     const LaunchFile parsed =
         parse_launch_file(*file, *domain >= 0 ? std::optional<int>(*domain) : std::nullopt);
+    const std::optional<std::string> chosen = host->empty() ? std::nullopt : std::optional<std::string>(*host);
     if (*check) {
-      for (const NodeEntry& n : parsed.nodes) {
-        std::cout << n.name << ": " << n.executable;
-        for (const std::string& a : n.args) std::cout << " " << a;
-        std::cout << "\n";
-      }
+      // The whole file was checked by parsing it; --host only narrows what is printed.
+      print_command_lines(chosen ? nodes_of_host(parsed, chosen, *file) : parsed.nodes);
       return;
     }
-    const int rc = run_launch(parsed, *grace);
+    const std::vector<NodeEntry> nodes = nodes_of_host(parsed, chosen, *file);
+    if (chosen) check_this_is(parsed, *chosen, *file);
+    const int rc = run_launch(nodes, *grace);
     if (rc != 0) throw CLI::RuntimeError(rc);
   });
 }
@@ -273,6 +336,7 @@ void add_rig_commands(CLI::App& app) {
   add_lifecycle_command(app);
   add_bag_commands(app);
   add_safety_commands(app);
+  add_discovery_server_command(app);
 #endif
   add_launch_command(app);
 }

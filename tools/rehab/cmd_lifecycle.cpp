@@ -218,7 +218,7 @@ bool run_set(const SetOptions& o) {
 
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/lifecycle");
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/lifecycle");
   NodeStatuses statuses(participant);
   rc::Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> writer(
       participant, rc::topics::kLifecycleCommand);
@@ -285,7 +285,7 @@ bool run_get(const GetOptions& o) {
       o.expect.empty() ? std::nullopt : std::optional<Expectation>(parse_expectation(o.expect));
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/lifecycle");
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/lifecycle");
   NodeStatuses statuses(participant);
   return wait_for_status(statuses, o.node, expect, o.timeout_s, stop);
 }

@@ -10,6 +10,7 @@ namespace rehab::cli {
 void add_topic_command(CLI::App& app);
 void add_lifecycle_command(CLI::App& app);
 void add_launch_command(CLI::App& app);
+void add_discovery_server_command(CLI::App& app);  // cmd_discovery_server.cpp
 void add_bag_commands(CLI::App& app);
 void add_safety_commands(CLI::App& app);  // estop, rearm (cmd_safety.cpp)
 

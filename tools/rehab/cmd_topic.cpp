@@ -241,16 +241,14 @@ std::string ros_type_name(const std::string& dds_name) {
 // reports from remote writers and readers.
 class Discovery final : public dds::DomainParticipantListener {
  public:
-  Discovery(int domain, const std::string& profile) {
-    dds::DomainParticipantFactory* factory = dds::DomainParticipantFactory::get_instance();
-    dds::DomainParticipantQos qos;
-    if (factory->get_participant_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK)
-      throw rc::DdsError("participant profile '" + profile + "' is not in the loaded QoS profiles file");
-    qos.name("rehab/topic");
-    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain), qos, this);
+  explicit Discovery(const DdsOptions& o) {
+    const dds::DomainParticipantQos qos = rc::participant_qos(o.participant_profile, o.settings(), "rehab/topic");
+    participant_ = dds::DomainParticipantFactory::get_instance()->create_participant(
+        static_cast<dds::DomainId_t>(o.domain), qos, this);
     if (participant_ == nullptr)
       throw rc::DdsError("cannot create the DDS participant 'rehab/topic' on domain " +
-                         std::to_string(domain) + " with profile '" + profile + "' (domain ids 0-232)");
+                         std::to_string(o.domain) + " with profile '" + o.participant_profile +
+                         "' (domain ids 0-232)");
   }
   ~Discovery() override {
     if (dds::DomainParticipantFactory::get_instance()->delete_participant(participant_) !=
@@ -295,7 +293,7 @@ bool time_left(SteadyClock::time_point end, double duration_s) {
 void run_list(const DdsOptions& o, double duration_s) {
   rc::load_profiles(o.qos_profiles);
   StopOnSignal stop;
-  Discovery discovery(o.domain, o.participant_profile);
+  Discovery discovery(o);
   const auto end = deadline(duration_s);
   while (SteadyClock::now() < end && !stop.stopped()) sleep_a_bit();
   for (const auto& [topic, types] : discovery.topics()) {
@@ -316,7 +314,7 @@ std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const st
       ros_type = t.ros_type;
     }
   if (ros_type.empty()) {
-    Discovery discovery(o.domain, o.participant_profile);
+    Discovery discovery(o);
     const auto end = deadline(wait_s);
     std::set<std::string> types;
     while (types.empty() && SteadyClock::now() < end && !stop.stopped()) {
@@ -351,7 +349,7 @@ void run_echo(const DdsOptions& o, const std::string& topic, int count, double d
   rc::load_profiles(o.qos_profiles);
   StopOnSignal stop;
   const auto [spec, type] = resolve(o, topic, wait_s, stop);
-  rc::Participant participant(o.domain, o.participant_profile, "rehab/topic");
+  rc::Participant participant(o.domain, o.participant_profile, o.settings(), "rehab/topic");
   auto received = std::make_shared<Received>();
   auto subscription = type->subscribe(participant, spec, true, [received](std::string&& t) {
     std::lock_guard<std::mutex> lock(received->mutex);
@@ -404,7 +402,7 @@ void run_hz(const DdsOptions& o, const std::string& topic, int window, double du
   rc::load_profiles(o.qos_profiles);
   StopOnSignal stop;
   const auto [spec, type] = resolve(o, topic, wait_s, stop);
-  rc::Participant participant(o.domain, o.participant_profile, "rehab/topic");
+  rc::Participant participant(o.domain, o.participant_profile, o.settings(), "rehab/topic");
   auto received = std::make_shared<Received>();
   const auto max_size = static_cast<std::size_t>(window);
   auto subscription = type->subscribe(participant, spec, false, [received, max_size](std::string&&) {

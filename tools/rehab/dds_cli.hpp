@@ -2,7 +2,7 @@
 // deadlines and the mapping of DDS failures to exit code 3.
 //
 //   DdsOptions dds;
-//   dds.add_to(*cmd);                                   // --domain, --qos-profiles, --participant-profile
+//   dds.add_to(*cmd);          // --domain, --qos-profiles, --participant-profile, --interfaces, --discovery-servers
 //   cmd->callback([&] { with_dds_errors("rehab topic", [&] { ... }); });
 #pragma once
 
@@ -13,6 +13,8 @@
 #include <functional>
 #include <string>
 
+#include "rehab/components/dds.hpp"
+
 namespace rehab::cli {
 
 using SteadyClock = std::chrono::steady_clock;
@@ -22,8 +24,12 @@ struct DdsOptions {
   int domain = 0;
   std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
   std::string participant_profile = "rehab_loopback";
+  std::string interfaces;         // --interfaces: as the components' dds.interfaces
+  std::string discovery_servers;  // --discovery-servers: as dds.discovery_servers
   DdsOptions();
   void add_to(CLI::App& cmd);
+  // The multi-host settings of --interfaces and --discovery-servers (an InputError when malformed).
+  rehab::components::ParticipantSettings settings() const;
 };
 
 // SIGINT / SIGTERM set a flag for as long as this object lives (the previous handlers come back after).

@@ -5,6 +5,8 @@
 #include <iostream>
 #include <mutex>
 
+#include "participant_network.hpp"
+
 namespace rehab::components {
 
 namespace dds = eprosima::fastdds::dds;
@@ -65,15 +67,23 @@ void load_profiles(const std::string& xml_path) {
   loaded_profiles = xml_path;
 }
 
-Participant::Participant(int domain_id, const std::string& profile, const std::string& name)
-    : domain_id_(domain_id), name_(name) {
-  dds::DomainParticipantFactory* factory = dds::DomainParticipantFactory::get_instance();
+dds::DomainParticipantQos participant_qos(const std::string& profile, const ParticipantSettings& settings,
+                                          const std::string& name) {
   dds::DomainParticipantQos qos;
-  ReturnCode_t rc = factory->get_participant_qos_from_profile(profile, qos);
+  const ReturnCode_t rc = dds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(profile, qos);
   if (rc != ReturnCode_t::RETCODE_OK)
     throw DdsError("participant profile '" + profile + "' is not in the loaded QoS profiles file (" +
                    code_name(rc) + ")");
   qos.name(name);
+  apply_network_settings(settings, profile, qos);
+  return qos;
+}
+
+Participant::Participant(int domain_id, const std::string& profile, const ParticipantSettings& settings,
+                         const std::string& name)
+    : domain_id_(domain_id), name_(name) {
+  dds::DomainParticipantFactory* factory = dds::DomainParticipantFactory::get_instance();
+  const dds::DomainParticipantQos qos = participant_qos(profile, settings, name);
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(domain_id), qos);
   if (participant_ == nullptr)
     throw DdsError("cannot create the DDS participant '" + name + "' on domain " + std::to_string(domain_id) +

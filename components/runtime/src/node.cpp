@@ -54,7 +54,7 @@ Node::Node(Options options) : options_(std::move(options)), hostname_(host_name(
   signal_thread_ = std::thread([this] { signal_loop(); });
   try {
     participant_ = std::make_unique<Participant>(options_.domain_id, options_.participant_profile,
-                                                 "rehab/" + options_.name);
+                                                 options_.participant_settings, "rehab/" + options_.name);
     diagnostics_ = std::make_unique<std::remove_reference_t<decltype(*diagnostics_)>>(*participant_,
                                                                                       topics::kDiagnostics);
     commands_ = std::make_unique<std::remove_reference_t<decltype(*commands_)>>(
@@ -315,6 +315,9 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
     opt.domain_id = static_cast<int>(params.get_int("dds.domain_id", 0, 0, 232));
     if (domain >= 0) opt.domain_id = domain;
     opt.participant_profile = params.get_string("dds.participant_profile", "rehab_loopback");
+    parse_network_settings(params.get_string("dds.interfaces", ""), "parameter dds.interfaces",
+                           params.get_string("dds.discovery_servers", ""), "parameter dds.discovery_servers",
+                           opt.participant_settings);
     opt.autostart = params.get_bool("lifecycle.autostart", false);
     opt.diagnostics_period_s = params.get_double("diagnostics.period_s", 1.0, 0.05, 60.0);
 
@@ -323,7 +326,7 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
     std::unique_ptr<Component> component = factory(node, params);
     params.check_all_declared();
     std::cerr << prog << ": domain " << opt.domain_id << ", profile " << opt.participant_profile
-              << ", params " << params_file
+              << describe(opt.participant_settings) << ", params " << params_file
               << (opt.autostart ? ", autostart" : ", waiting for lifecycle commands") << "\n";
     const int rc = node.run(*component);
     component.reset();

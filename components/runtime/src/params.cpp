@@ -154,6 +154,12 @@ void Params::check_all_declared() const {
   throw InputError("unknown parameter(s): " + unknown + "; known: " + known);
 }
 
+std::vector<std::string> Params::names() const {
+  std::vector<std::string> out;
+  for (const auto& [name, value] : values_) out.push_back(name);
+  return out;
+}
+
 std::vector<std::pair<std::string, std::string>> Params::effective() const {
   return {declared_.begin(), declared_.end()};
 }

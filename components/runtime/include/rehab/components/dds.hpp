@@ -4,7 +4,7 @@
 // and reported (Writer::write returns false), never a crash.
 //
 //   rehab::components::load_profiles("components/config/qos_profiles.xml");
-//   Participant p(domain_id, "rehab_loopback", "rehab/mapper");
+//   Participant p(domain_id, "rehab_loopback", ParticipantSettings{}, "rehab/mapper");
 //   Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> w(p, topics::kLegSetpoints);
 //   Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> r(
 //       p, topics::kArmJointStates, [](sensor_msgs::msg::JointState&& m) { ... });  // DDS listener thread
@@ -25,6 +25,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "rehab/components/topics.hpp"
 
@@ -39,10 +40,43 @@ class DdsError final : public std::runtime_error {
 // path does nothing, with another path it is a DdsError. A missing or invalid file is a DdsError.
 void load_profiles(const std::string& xml_path);
 
+// What a deployment sets beside the XML profile (docs/DEPLOYMENT.md): addresses and files differ per rig and
+// per host, and Fast DDS 2.9 XML has no variable substitution, so they come from params and flags and are
+// applied to the profile's participant QoS.
+struct ParticipantSettings {
+  // Multi-host (participant_network.cpp). `interfaces`: the IPv4 addresses of this host's rig-network
+  // interfaces the UDP transports may use (parameter dds.interfaces); empty: the profile's own.
+  // `discovery_servers`: "IPv4:port" of discovery server id 0, 1, ... (an empty entry: no server of that id;
+  // parameter dds.discovery_servers), for a discovery-server client profile (rehab_lan_ds).
+  std::vector<std::string> interfaces;
+  std::vector<std::string> discovery_servers;
+};
+
+// The multi-host settings from their text form, the one of the params file and the command line:
+// `interfaces` "10.0.0.2,10.0.1.2", `discovery_servers` "10.0.0.1:11811;10.0.0.3:11811" (the syntax of
+// ROS_DISCOVERY_SERVER: the position is the server id). A malformed address or port is an InputError naming
+// the parameter or flag it came from (`*_name`).
+void parse_network_settings(const std::string& interfaces, const std::string& interfaces_name,
+                            const std::string& discovery_servers, const std::string& discovery_servers_name,
+                            ParticipantSettings& settings);
+
+// The QoS of a participant named `name` made from `profile` of the loaded XML file with `settings` applied:
+// what Participant uses, and a tool that creates its participant itself (with a listener) as well. A profile
+// that is not there is a DdsError; settings that do not fit it are an InputError.
+eprosima::fastdds::dds::DomainParticipantQos participant_qos(const std::string& profile,
+                                                             const ParticipantSettings& settings,
+                                                             const std::string& name);
+
+// ", interfaces A,B, discovery servers S0;S1" (what is set; empty when nothing is): for start-up logs, the
+// first line to read when hosts do not meet.
+std::string describe(const ParticipantSettings& settings);
+
 class Participant final {
  public:
-  // `profile`: a <participant> profile of the loaded XML file; `name`: the participant name seen by tools.
-  Participant(int domain_id, const std::string& profile, const std::string& name);
+  // `profile`: a <participant> profile of the loaded XML file; `settings`: the deployment's additions to it
+  // (an InputError when they do not fit the profile); `name`: the participant name seen by tools.
+  Participant(int domain_id, const std::string& profile, const ParticipantSettings& settings,
+              const std::string& name);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;

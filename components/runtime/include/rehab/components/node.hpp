@@ -113,6 +113,7 @@ class Node final {
     std::string name;
     int domain_id = 0;
     std::string participant_profile;
+    ParticipantSettings participant_settings;
     bool autostart = false;
     double diagnostics_period_s = 1.0;
   };

@@ -36,6 +36,9 @@ class Params final {
   void set(const std::string& name, const std::string& value, const std::string& source);
 
   bool has(const std::string& name) const { return values_.count(name) != 0; }
+  // Every name set (by the file, set or set_override), sorted: what `rehab launch --check` compares with a
+  // component's own params file.
+  std::vector<std::string> names() const;
   std::string get_string(const std::string& name, const std::string& fallback);
   bool get_bool(const std::string& name, bool fallback);
   double get_double(const std::string& name, double fallback, double min, double max);
