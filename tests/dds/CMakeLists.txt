@@ -47,3 +47,12 @@ rehab_add_test(rehab_fault_tests fault TIMEOUT 180 RUN_SERIAL SOURCES safety_fau
 target_compile_definitions(rehab_fault_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_fault_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+
+# Multi-host tests (label netns, docs/DEPLOYMENT.md): the three hosts in network namespaces the test makes and
+# deletes (netns.hpp; root needed, as in CI), faults on their links. Run alone: they assert a 30 ms deadline
+# across the links and run three hosts' processes on the machine's cores.
+rehab_add_test(rehab_netns_tests netns TIMEOUT 180 RUN_SERIAL SOURCES multihost_test.cpp
+               LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
+target_compile_definitions(rehab_netns_tests PRIVATE
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+add_dependencies(rehab_netns_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)

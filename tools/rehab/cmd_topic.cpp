@@ -242,7 +242,12 @@ std::string ros_type_name(const std::string& dds_name) {
 class Discovery final : public dds::DomainParticipantListener {
  public:
   explicit Discovery(const DdsOptions& o) {
-    const dds::DomainParticipantQos qos = rc::participant_qos(o.participant_profile, o.settings(), "rehab/topic");
+    dds::DomainParticipantQos qos = rc::participant_qos(o.participant_profile, o.settings(), "rehab/topic");
+    // A discovery-server client hears only of the endpoints that match its own; listing every topic needs
+    // what a SUPER_CLIENT gets: all the servers know.
+    auto& protocol = qos.wire_protocol().builtin.discovery_config.discoveryProtocol;
+    if (protocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT)
+      protocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT;
     participant_ = dds::DomainParticipantFactory::get_instance()->create_participant(
         static_cast<dds::DomainId_t>(o.domain), qos, this);
     if (participant_ == nullptr)

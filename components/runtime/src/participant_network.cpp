@@ -30,9 +30,10 @@ bool is_ipv4(const std::string& address) {
   return inet_pton(AF_INET, address.c_str(), &parsed) == 1;
 }
 
+// Empty items keep their place: in a server list the position is the server id.
 std::string joined(const std::vector<std::string>& items, const char* separator) {
   std::string out;
-  for (const std::string& s : items) out += (out.empty() ? "" : separator) + s;
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? separator : "") + items[i];
   return out;
 }
 

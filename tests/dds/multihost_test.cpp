@@ -1,0 +1,407 @@
+// Multi-host tests (label netns, docs/DEPLOYMENT.md): the rig's three computers as network namespaces joined
+// by a bridge (netns.hpp), each host's share started by `rehab launch FILE --host NAME` of one launch file,
+// the session recorded by `rehab record` on the sensor host (its sequence audit: nothing lost), and the
+// actuator's safety topic read by this test from the sensor host (an operator console):
+//   1. multicast discovery: a session; the control host's cable pulled -> a latched protective stop; cable
+//      back -> setpoints flow again but the actuator stays stopped until `rehab rearm`; then the control host
+//      restarted (a host that joins late) -> stopped again, and tracking again after a re-arm.
+//   2. multicast off, discovery servers 0 (control host) and 1 (the backup, actuator host): a session; server
+//      0 killed (launch respawns it) -> the session runs on, a participant joining while it is down is found
+//      through the backup, one joining after the restart through server 0 alone.
+//   3. 10 % loss and 20 ms delay on the control host's link (tc netem, both directions): nothing lost on the
+//      reliable streams; a stop the delayed repairs cause is a clean latched stop; commands within limits.
+// Processes run only inside the namespaces (any DDS domain: the profiles are UDP only, no shared memory).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <regex>
+
+#include "harness.hpp"
+#include "netns.hpp"
+#include "rehab/calibration/calibrate.hpp"
+#include "rehab/components/dds.hpp"
+#include "rehab/io/load.hpp"
+#include "rehab/io/model_yaml.hpp"
+#include "rehab/safety/joint_limits.hpp"
+#include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+
+namespace rehab::components {
+namespace {
+
+using namespace dds_test;
+using Safety = rehab_msgs::msg::ActuatorSafety;
+using JS = sensor_msgs::msg::JointState;
+using JSP = sensor_msgs::msg::JointStatePubSubType;
+namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
+
+const std::string kBin = REHAB_BIN_DIR;
+constexpr int kDomain = 7;  // isolated by the namespaces
+const std::string kServers = "10.213.0.2:11811;10.213.0.3:11811";
+
+bool is_stream_cause(std::uint8_t c) {
+  return c == SC::CAUSE_SETPOINT_DEADLINE || c == SC::CAUSE_DDS_DEADLINE || c == SC::CAUSE_LIVELINESS_LOST;
+}
+
+// One test's rig: the namespaces, the launch file, a model, the children, and this test's participant on
+// the sensor host reading the actuator's safety topic and the setpoints.
+class NetRig {
+ public:
+  NetRig(const std::string& name, bool discovery_servers)
+      : servers_(discovery_servers),
+        net_(/*multicast=*/!discovery_servers),
+        dir_(fs::temp_directory_path() / ("rehab_netns_" + name + "_" + std::to_string(getpid()))),
+        children_((fs::create_directories(dir_), dir_), 200s) {
+    write_model_and_launch_file();
+    load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+    RigNetwork::Inside on_sensor(net_, "sensor");
+    ParticipantSettings settings;
+    settings.interfaces = {"10.213.0.1"};
+    if (servers_) parse_network_settings("10.213.0.1", "test", kServers, "test", settings);
+    participant_ = std::make_unique<Participant>(kDomain, servers_ ? "rehab_lan_ds" : "rehab_lan", settings,
+                                                 "rehab/netns_test");
+    safety_reader_ = std::make_unique<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>>(
+        *participant_, topics::kActuatorSafety, [this](Safety&& m) { safety_.add(std::move(m)); });
+    setpoint_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kLegSetpoints,
+                                                         [this](JS&&) { ++setpoints_; });
+  }
+  ~NetRig() {
+    // The namespaces' processes go with the namespaces (RigNetwork), after the launch processes were killed.
+    setpoint_reader_.reset();
+    safety_reader_.reset();
+    participant_.reset();
+  }
+
+  // The tools' DDS options on `host` (its address as the allow-list).
+  std::vector<std::string> dds_options(const std::string& host) const {
+    std::string address;
+    for (const NetHost& h : kNetHosts)
+      if (h.name == host) address = h.address;
+    std::vector<std::string> o{"--domain", std::to_string(kDomain), "--participant-profile",
+                               servers_ ? "rehab_lan_ds" : "rehab_lan", "--interfaces", address};
+    if (servers_) o.insert(o.end(), {"--discovery-servers", kServers});
+    return o;
+  }
+  Child& launch(const std::string& host, const std::string& name) {
+    return children_.start(name, RigNetwork::exec(host, {kBin + "/rehab", "launch", launch_file_.string(),
+                                                         "--host", host, "--grace", "5"}));
+  }
+  Child& record(const std::string& name) {
+    std::vector<std::string> args{kBin + "/rehab", "record", "-o", (dir_ / name).string()};
+    const auto o = dds_options("sensor");
+    args.insert(args.end(), o.begin(), o.end());
+    args.insert(args.end(), {"/rehab/arm/joint_states", "/rehab/leg/setpoints", "/rehab/actuator/joint_states"});
+    return children_.start(name, RigNetwork::exec("sensor", args));
+  }
+  // A `rehab` tool run to its end on `host`: exit status and output.
+  std::pair<int, std::string> tool(const std::string& host, const std::string& name, std::vector<std::string> args,
+                                   bool with_dds_options = true) {
+    args.insert(args.begin(), kBin + "/rehab");
+    if (with_dds_options) {
+      const auto o = dds_options(host);
+      args.insert(args.end(), o.begin(), o.end());
+    }
+    Child c(name, RigNetwork::exec(host, args), dir_ / (name + ".log"));
+    const auto rc = c.wait_for_exit(40s);
+    return {rc.value_or(-1), c.log()};
+  }
+  // The three hosts' shares, actuator first (a session waits for nothing then); returns once the joints
+  // tracked for 1.5 s. A stop before that (a start-up hiccup beyond the 30 ms deadline) is re-armed, at most
+  // twice, and printed.
+  void start_session() {
+    launch("actuator", "launch_actuator");
+    launch("control", "launch_control");
+    launch("sensor", "launch_sensor");
+    for (int attempt = 0;; ++attempt) {
+      const bool ok = children_.wait_until(
+          [&] {
+            const auto l = latest();
+            return tracked_for(150) || (l && l->state() == SC::STOPPED && attempt < 2);
+          },
+          90s, "tracking across the hosts");
+      if (ok && tracked_for(150)) return;
+      if (!ok || attempt >= 2) {
+        ADD_FAILURE() << "no steady session across the hosts\n" << children_.logs();
+        return;
+      }
+      std::printf("[ figures  ] a stop before the fault (%s: %s), re-armed\n", latest()->cause_name().c_str(),
+                  latest()->detail().c_str());
+      (void)tool("sensor", "rearm_start_" + std::to_string(attempt), {"rearm"});
+    }
+  }
+  // SIGINT to a launch or recorder, and its exit status.
+  static int stop(Child& c) {
+    c.signal(SIGINT);
+    return c.wait_for_exit(20s).value_or(-1);
+  }
+
+  std::optional<Safety> latest() {
+    const auto all = safety_.items();
+    if (all.empty()) return std::nullopt;
+    return all.back();
+  }
+  bool tracked_for(std::size_t periods) {
+    const auto all = per_period();
+    if (all.size() < periods) return false;
+    for (std::size_t i = all.size() - periods; i < all.size(); ++i)
+      if (all[i].state() != SC::TRACKING) return false;
+    return true;
+  }
+  // One message per control period (a message sent at once on a change repeats its period).
+  std::vector<Safety> per_period() {
+    std::vector<Safety> out;
+    for (const Safety& m : safety_.items())
+      if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period())) out.push_back(m);
+    return out;
+  }
+  bool wait_state(std::uint8_t state, std::chrono::milliseconds timeout, const std::string& what) {
+    return children_.wait_until(
+        [&] {
+          const auto l = latest();
+          return l && l->state() == state;
+        },
+        timeout, what);
+  }
+  std::uint64_t setpoints() const { return setpoints_.load(); }
+  ChildSet& children() { return children_; }
+  const fs::path& dir() const { return dir_; }
+
+ private:
+  void write_model_and_launch_file() {
+    std::vector<Trial> calib;
+    for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+    const fs::path model = dir_ / "model.yaml";
+    io::save_model(calibration::calibrate(calib, MethodParams{}).model, model.string());
+    const std::string config = REHAB_COMPONENTS_CONFIG_DIR;
+    launch_file_ = dir_ / "rig.launch.yaml";
+    std::ofstream f(launch_file_);
+    f << "domain: " << kDomain << "\n"
+      << "discovery: {mode: " << (servers_ ? "server" : "multicast") << ", port: 11811}\n"
+      << "hosts:\n"
+      << "  sensor: {address: 10.213.0.1}\n"
+      << "  control: {address: 10.213.0.2" << (servers_ ? ", discovery_server: 0" : "") << "}\n"
+      << "  actuator: {address: 10.213.0.3" << (servers_ ? ", discovery_server: 1" : "") << "}\n"
+      << "nodes:\n"
+      << "  - {name: mapper, host: control, executable: rehab-mapper, params: " << config
+      << "/mapper.params.yaml, args: [--model, " << model.string() << "]}\n"
+      << "  - {name: actuator_bridge, host: actuator, executable: rehab-actuator-bridge, params: " << config
+      << "/actuator_bridge.params.yaml, parameters: {soft_start: {ramp_in_s: 0.5}}}\n"
+      << "  - name: sensor_bridge\n    host: sensor\n    executable: rehab-sensor-bridge\n"
+      << "    parameters: {replay: {file: " << bandai(8) << ", loop: true, min_subscribers: 1}}\n";
+  }
+
+  bool servers_;
+  RigNetwork net_;  // destroyed last: its processes die with it
+  fs::path dir_;
+  ChildSet children_;
+  fs::path launch_file_;
+  std::unique_ptr<Participant> participant_;
+  Collector<Safety> safety_;
+  std::atomic<std::uint64_t> setpoints_{0};
+  std::unique_ptr<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>> safety_reader_;
+  std::unique_ptr<Reader<JS, JSP>> setpoint_reader_;
+};
+
+// Every commanded position (the envelope's command on the safety topic) inside the rig's position limits, and
+// the command constant while stopped after a stop numbered `from_stop` or later.
+void expect_commands_within_limits_and_still_when_stopped(const std::vector<Safety>& periods,
+                                                          std::uint64_t from_stop, std::size_t& still) {
+  const safety::JointLimitSet lim =
+      safety::load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
+  still = 0;
+  std::optional<std::array<double, 2>> held;
+  for (const Safety& m : periods) {
+    for (std::size_t j = 0; j < 2; ++j) {
+      ASSERT_GE(m.command_position()[j], lim[j].min_position_deg) << safety::kJointNames[j] << " " << m.period();
+      ASSERT_LE(m.command_position()[j], lim[j].max_position_deg) << safety::kJointNames[j] << " " << m.period();
+    }
+    if (m.stops() < from_stop || m.state() != SC::STOPPED) {
+      held.reset();
+      continue;
+    }
+    const std::array<double, 2> p{m.command_position()[0], m.command_position()[1]};
+    if (!held) held = p;
+    EXPECT_EQ(p, *held) << "moved while stopped at period " << m.period();
+    ++still;
+  }
+}
+
+// The recorder's audit: exit 0 (4 is lost samples) and every audited topic "lost: false".
+void expect_nothing_lost(int record_status, const fs::path& bag, const std::string& logs) {
+  EXPECT_EQ(record_status, 0) << logs;
+  std::ifstream in(bag / "audit.yaml");
+  const std::string audit((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(audit.find("lost: true"), std::string::npos) << audit;
+  EXPECT_NE(audit.find("lost: false"), std::string::npos) << audit;
+  std::printf("[ figures  ] audit of %s:\n%s", bag.filename().c_str(), audit.c_str());
+}
+
+TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
+  NetRig rig("multicast", false);
+  Child& recorder = rig.record("bag");
+  rig.start_session();
+  ASSERT_FALSE(HasFailure());
+  const std::uint64_t fault_stop = rig.latest()->stops() + 1;
+
+  // The cable out for 0.5 s: well inside what the reliable streams repair (their history is 2 s at 100 Hz and
+  // a link coming back takes about 0.8 s more to carry them again: measured, docs/DEPLOYMENT.md).
+  const auto down_at = SteadyClock::now();
+  RigNetwork::set_link("control", false);
+  ASSERT_TRUE(rig.children().wait_until(
+      [&] {
+        const auto l = rig.latest();
+        return l && l->stops() == fault_stop;
+      },
+      3s, "the protective stop with the control host's link down"));
+  std::this_thread::sleep_until(down_at + 500ms);
+  RigNetwork::set_link("control", true);
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the latched stop at standstill"));
+  const Safety stop = *rig.latest();
+  EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
+  EXPECT_EQ(stop.stops(), fault_stop);
+  std::printf("[ figures  ] link down: %s (%s), %.1f ms after the missed deadline\n", stop.cause_name().c_str(),
+              stop.detail().c_str(), stop.deadline_stop_latency_s() * 1e3);
+
+  // The setpoints come back (the reliable backlog, then the live stream); the stop stays latched.
+  const std::uint64_t before = rig.setpoints();
+  ASSERT_TRUE(rig.children().wait_until([&] { return rig.setpoints() > before + 200; }, 20s,
+                                        "setpoints after the link came back"));
+  EXPECT_EQ(rig.latest()->state(), SC::STOPPED) << rig.children().logs();
+  const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
+  ASSERT_EQ(rearm.first, 0) << rearm.second << rig.children().logs();
+  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the re-arm"));
+
+  // The session recorded across the outage lost nothing.
+  const int record_status = NetRig::stop(recorder);
+  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
+                                          [&](const auto& c) { return c.get() == &recorder; }));
+  expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
+
+  // The control host restarts (its share stopped and started again: a host joining late).
+  Child& control = *std::find_if(rig.children().all().begin(), rig.children().all().end(), [](const auto& c) {
+                     return c->name() == "launch_control";
+                   })->get();
+  EXPECT_EQ(NetRig::stop(control), 0) << control.log();
+  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
+                                          [&](const auto& c) { return c.get() == &control; }));
+  ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the stop with the mapper's host gone"));
+  const std::uint64_t restart_stop = rig.latest()->stops();
+  rig.launch("control", "launch_control_again");
+  const std::uint64_t before_restart = rig.setpoints();
+  ASSERT_TRUE(rig.children().wait_until([&] { return rig.setpoints() > before_restart + 200; }, 30s,
+                                        "setpoints from the restarted control host"));
+  EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
+  const auto rearm2 = rig.tool("sensor", "rearm_after_restart", {"rearm", "--timeout", "10"});
+  ASSERT_EQ(rearm2.first, 0) << rearm2.second << rig.children().logs();
+  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the restart"));
+
+  std::size_t still = 0;
+  expect_commands_within_limits_and_still_when_stopped(rig.per_period(), fault_stop, still);
+  EXPECT_GT(still, 100u) << "stopped from the link loss to the re-arm";
+  EXPECT_GE(restart_stop, fault_stop + 1);
+}
+
+TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
+  NetRig rig("discovery_server", true);
+  Child& recorder = rig.record("bag");
+  rig.start_session();
+  ASSERT_FALSE(HasFailure());
+
+  // Server 0 (the control host's launch child) killed: launch says "discovery_server_0 started (pid N)".
+  Child& control = *std::find_if(rig.children().all().begin(), rig.children().all().end(), [](const auto& c) {
+                     return c->name() == "launch_control";
+                   })->get();
+  std::smatch m;
+  const std::string log = control.log();
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(discovery_server_0 started \(pid (\d+)\))"))) << log;
+  const pid_t server = static_cast<pid_t>(std::stoi(m[1]));
+  const std::uint64_t before = rig.setpoints();
+  const std::uint64_t stops_before = rig.latest()->stops();
+  const std::uint64_t period_at_kill = rig.latest()->period();
+  ASSERT_EQ(kill(-server, SIGKILL), 0);
+  // While it is down (launch waits 1 s): a participant joining now is found through the backup alone.
+  const auto late = rig.tool("control", "echo_while_server_0_down",
+                             {"topic", "echo", "rt/rehab/actuator/safety", "--count", "1", "--domain",
+                              std::to_string(kDomain), "--participant-profile", "rehab_lan_ds", "--interfaces",
+                              "10.213.0.2", "--discovery-servers", kServers},
+                             false);
+  EXPECT_EQ(late.first, 0) << late.second;
+  ASSERT_TRUE(rig.children().wait_until(
+      [&] { return control.log().find("discovery_server_0 started", log.find(m[0]) + 1) != std::string::npos; },
+      10s, "the respawned discovery server 0"));
+  // The streams never needed it; a participant that knows only server 0 is found through the restarted one.
+  std::this_thread::sleep_for(2s);
+  EXPECT_GT(rig.setpoints(), before + 200);
+  const auto only0 = rig.tool("sensor", "echo_through_restarted_server_0",
+                              {"topic", "echo", "rt/rehab/actuator/safety", "--count", "1", "--domain",
+                               std::to_string(kDomain), "--participant-profile", "rehab_lan_ds", "--interfaces",
+                               "10.213.0.1", "--discovery-servers", "10.213.0.2:11811"},
+                              false);
+  EXPECT_EQ(only0.first, 0) << only0.second;
+  EXPECT_NE(only0.second.find("node: actuator_bridge"), std::string::npos) << only0.second;
+
+  const int record_status = NetRig::stop(recorder);
+  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
+                                          [&](const auto& c) { return c.get() == &recorder; }));
+  expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
+  // A stop meanwhile is the 30 ms setpoint deadline missed on this loaded machine, not the server (the streams
+  // do not pass through it): printed with its period relative to the kill; the session resumes after a
+  // re-arm sent through the restarted servers.
+  const Safety l = *rig.latest();
+  std::printf("[ figures  ] discovery server 0 killed at period %llu: %llu stops since (%s %s, period %llu)\n",
+              static_cast<unsigned long long>(period_at_kill),
+              static_cast<unsigned long long>(l.stops() - stops_before), l.cause_name().c_str(), l.detail().c_str(),
+              static_cast<unsigned long long>(l.period()));
+  if (l.stops() > stops_before) {
+    EXPECT_TRUE(is_stream_cause(l.cause())) << l.cause_name();
+    const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
+    ASSERT_EQ(rearm.first, 0) << rearm.second << rig.children().logs();
+  }
+  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking at the end"));
+  std::size_t still = 0;
+  expect_commands_within_limits_and_still_when_stopped(rig.per_period(), stops_before + 1, still);
+}
+
+TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
+  {
+    RigNetwork probe(true);
+    if (RigNetwork::try_run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms") !=
+        0)
+      GTEST_SKIP() << "this kernel has no tc netem (sch_netem): the loss test needs it";
+  }
+  NetRig rig("netem", false);
+  Child& recorder = rig.record("bag");
+  rig.start_session();
+  ASSERT_FALSE(HasFailure());
+  const std::uint64_t stops_before = rig.latest()->stops();
+  // Both directions of the control host's cable: its egress and the switch's egress towards it.
+  RigNetwork::run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms");
+  RigNetwork::run("ip netns exec rr-mh-switch tc qdisc add dev rr-mh-control root netem loss 10% delay 20ms");
+  const std::uint64_t before = rig.setpoints();
+  std::this_thread::sleep_for(15s);
+  const std::uint64_t during = rig.setpoints() - before;
+  RigNetwork::run("ip netns exec rr-mh-control tc qdisc del dev eth0 root");
+  RigNetwork::run("ip netns exec rr-mh-switch tc qdisc del dev rr-mh-control root");
+  const Safety l = *rig.latest();
+  std::printf("[ figures  ] 15 s of 10 %% loss + 20 ms delay: %llu setpoints received here, %llu stops (%s)\n",
+              static_cast<unsigned long long>(during), static_cast<unsigned long long>(l.stops() - stops_before),
+              l.cause_name().c_str());
+  EXPECT_GT(during, 1000u) << "the reliable stream kept flowing";
+  if (l.stops() > stops_before) {
+    // A stop the repair delay caused: clean and latched until a re-arm.
+    EXPECT_TRUE(rig.wait_state(SC::STOPPED, 5s, "a latched stop"));
+    EXPECT_TRUE(is_stream_cause(rig.latest()->cause())) << rig.latest()->cause_name();
+    const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
+    EXPECT_EQ(rearm.first, 0) << rearm.second;
+  }
+  const int record_status = NetRig::stop(recorder);
+  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
+                                          [&](const auto& c) { return c.get() == &recorder; }));
+  expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
+  std::size_t still = 0;
+  expect_commands_within_limits_and_still_when_stopped(rig.per_period(), stops_before + 1, still);
+}
+
+}  // namespace
+}  // namespace rehab::components
