@@ -27,4 +27,6 @@ endif()
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_launch_file_tests unit SOURCES ${CMAKE_CURRENT_LIST_DIR}/test/launch_file_test.cpp
                  LIBS rehab_launch_file)
+  target_compile_definitions(rehab_launch_file_tests PRIVATE
+                             REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 endif()
