@@ -51,8 +51,14 @@ add_dependencies(rehab_fault_tests rehab rehab-sensor-bridge rehab-mapper rehab-
 # Multi-host tests (label netns, docs/DEPLOYMENT.md): the three hosts in network namespaces the test makes and
 # deletes (netns.hpp; root needed, as in CI), faults on their links. Run alone: they assert a 30 ms deadline
 # across the links and run three hosts' processes on the machine's cores.
+# rehab-test-lossy-link stands in for tc netem where the kernel has none (lossy_link.cpp).
+add_executable(rehab-test-lossy-link lossy_link.cpp)
+target_link_libraries(rehab-test-lossy-link PRIVATE rehab_warnings)
+set_target_properties(rehab-test-lossy-link PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
 rehab_add_test(rehab_netns_tests netns TIMEOUT 180 RUN_SERIAL SOURCES multihost_test.cpp
                LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
 target_compile_definitions(rehab_netns_tests PRIVATE
-                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-add_dependencies(rehab_netns_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
+                           REHAB_LOSSY_LINK="$<TARGET_FILE:rehab-test-lossy-link>")
+add_dependencies(rehab_netns_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge
+                 rehab-test-lossy-link)

@@ -48,9 +48,9 @@ bool is_stream_cause(std::uint8_t c) {
 // the sensor host reading the actuator's safety topic and the setpoints.
 class NetRig {
  public:
-  NetRig(const std::string& name, bool discovery_servers)
+  NetRig(const std::string& name, bool discovery_servers, bool lossy_control_link = false)
       : servers_(discovery_servers),
-        net_(/*multicast=*/!discovery_servers),
+        net_(/*multicast=*/!discovery_servers, lossy_control_link),
         dir_(fs::temp_directory_path() / ("rehab_netns_" + name + "_" + std::to_string(getpid()))),
         children_((fs::create_directories(dir_), dir_), 200s) {
     write_model_and_launch_file();
@@ -363,44 +363,76 @@ TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
   expect_commands_within_limits_and_still_when_stopped(rig.per_period(), stops_before + 1, still);
 }
 
+// 10 % loss and 20 ms delay on the control host's cable, both directions: tc netem where the kernel has it,
+// else rehab-test-lossy-link (the same impairment by a forwarder in the switch namespace).
 TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
+  bool netem = false;
   {
     RigNetwork probe(true);
-    if (RigNetwork::try_run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms") !=
-        0)
-      GTEST_SKIP() << "this kernel has no tc netem (sch_netem): the loss test needs it";
+    netem = RigNetwork::try_run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms") ==
+            0;
   }
-  NetRig rig("netem", false);
+  std::printf("[ figures  ] impairment by %s\n", netem ? "tc netem" : "rehab-test-lossy-link (this kernel has no netem)");
+  NetRig rig("loss", false, /*lossy_control_link=*/!netem);
+  std::optional<std::reference_wrapper<Child>> cable;
+  if (!netem)
+    cable = rig.children().start("lossy_link", RigNetwork::exec("switch", {REHAB_LOSSY_LINK, "rr-mh-control",
+                                                                           "rr-mh-ctl-b", "0.10", "20"}));
   Child& recorder = rig.record("bag");
   rig.start_session();
   ASSERT_FALSE(HasFailure());
   const std::uint64_t stops_before = rig.latest()->stops();
-  // Both directions of the control host's cable: its egress and the switch's egress towards it.
-  RigNetwork::run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms");
-  RigNetwork::run("ip netns exec rr-mh-switch tc qdisc add dev rr-mh-control root netem loss 10% delay 20ms");
+  const auto impair = [&](bool on) {
+    if (!netem) {
+      cable->get().signal(on ? SIGUSR1 : SIGUSR2);
+    } else if (on) {
+      RigNetwork::run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms");
+      RigNetwork::run("ip netns exec rr-mh-switch tc qdisc add dev rr-mh-control root netem loss 10% delay 20ms");
+    } else {
+      RigNetwork::run("ip netns exec rr-mh-control tc qdisc del dev eth0 root");
+      RigNetwork::run("ip netns exec rr-mh-switch tc qdisc del dev rr-mh-control root");
+    }
+  };
   const std::uint64_t before = rig.setpoints();
-  std::this_thread::sleep_for(15s);
+  const std::uint64_t period_at_impairment = rig.latest()->period();
+  impair(true);
+  std::this_thread::sleep_for(10s);
+  impair(false);
   const std::uint64_t during = rig.setpoints() - before;
-  RigNetwork::run("ip netns exec rr-mh-control tc qdisc del dev eth0 root");
-  RigNetwork::run("ip netns exec rr-mh-switch tc qdisc del dev rr-mh-control root");
+  ASSERT_TRUE(rig.latest());
   const Safety l = *rig.latest();
-  std::printf("[ figures  ] 15 s of 10 %% loss + 20 ms delay: %llu setpoints received here, %llu stops (%s)\n",
+  std::printf("[ figures  ] 10 s of 10 %% loss + 20 ms delay on the control host's cable: %llu setpoints reached the "
+              "sensor host, %llu stops (%s: %s)\n",
               static_cast<unsigned long long>(during), static_cast<unsigned long long>(l.stops() - stops_before),
-              l.cause_name().c_str());
-  EXPECT_GT(during, 1000u) << "the reliable stream kept flowing";
+              l.cause_name().c_str(), l.detail().c_str());
+  EXPECT_GT(during, 800u) << "the reliable stream kept flowing";
+  for (const Safety& m : rig.per_period())
+    if (m.stops() > stops_before) {
+      std::printf("[ figures  ] the first stop %.2f s after the impairment began\n",
+                  static_cast<double>(m.period() - period_at_impairment) * 0.01);
+      break;
+    }
   if (l.stops() > stops_before) {
-    // A stop the repair delay caused: clean and latched until a re-arm.
-    EXPECT_TRUE(rig.wait_state(SC::STOPPED, 5s, "a latched stop"));
+    // The stop the repair delay caused: a stream stop, latched; the session resumes after a re-arm.
+    ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "a latched stop"));
     EXPECT_TRUE(is_stream_cause(rig.latest()->cause())) << rig.latest()->cause_name();
+    std::this_thread::sleep_for(1s);
+    EXPECT_EQ(rig.latest()->state(), SC::STOPPED) << "latched after the link is clean again";
     const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
-    EXPECT_EQ(rearm.first, 0) << rearm.second;
+    ASSERT_EQ(rearm.first, 0) << rearm.second << rig.children().logs();
   }
+  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking on the clean link"));
   const int record_status = NetRig::stop(recorder);
   rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
                                           [&](const auto& c) { return c.get() == &recorder; }));
   expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
   std::size_t still = 0;
   expect_commands_within_limits_and_still_when_stopped(rig.per_period(), stops_before + 1, still);
+  if (cable) {
+    cable->get().signal(SIGTERM);
+    (void)cable->get().wait_for_exit(5s);
+    std::printf("[ figures  ] %s", cable->get().log().c_str());
+  }
 }
 
 }  // namespace

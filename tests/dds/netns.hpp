@@ -46,7 +46,10 @@ class RigNetwork final {
  public:
   // `multicast` false: the hosts' links carry no multicast at all (interface flag off, no route), as on a
   // network whose switches drop it.
-  explicit RigNetwork(bool multicast) {
+  // `lossy_control_link`: the control host's cable does not end at the bridge but at a forwarder the test runs
+  // (lossy_cable_ends(): rehab-test-lossy-link between rr-mh-control and rr-mh-ctl-b, whose peer rr-mh-ctl-a is
+  // the bridge port), for a kernel without tc netem.
+  explicit RigNetwork(bool multicast, bool lossy_control_link = false) {
     sweep_rig_namespaces();
     static bool handlers = false;
     if (!handlers) {
@@ -66,7 +69,14 @@ class RigNetwork final {
       run("ip -n " + ns + " link set lo up");
       // The switch side of the host's cable is named after the host: rr-mh-control etc.
       run("ip -n rr-mh-switch link add " + ns + " type veth peer name eth0 netns " + ns);
-      run("ip -n rr-mh-switch link set " + ns + " master rr-mh-bridge up");
+      if (lossy_control_link && std::string(h.name) == "control") {
+        run("ip -n rr-mh-switch link add rr-mh-ctl-a type veth peer name rr-mh-ctl-b");
+        run("ip -n rr-mh-switch link set rr-mh-ctl-a master rr-mh-bridge up");
+        run("ip -n rr-mh-switch link set rr-mh-ctl-b up");
+        run("ip -n rr-mh-switch link set " + ns + " up");
+      } else {
+        run("ip -n rr-mh-switch link set " + ns + " master rr-mh-bridge up");
+      }
       run("ip -n " + ns + " addr add " + h.address + "/24 dev eth0");
       run("ip -n " + ns + " link set eth0 up");
       if (multicast)
