@@ -1,8 +1,8 @@
 // rehab-test-lossy-link: a cable that loses and delays frames, for the multi-host tests on a kernel without
 // tc netem (sch_netem). Forwards every Ethernet frame between two interfaces of the switch namespace
 // (AF_PACKET, both directions), dropping each with probability LOSS and holding each for DELAY_MS while the
-// impairment is on. SIGUSR1 turns it on, SIGUSR2 off (off at start: a session is set up first); SIGTERM/SIGINT
-// end it. Prints its counts at the end.
+// impairment is on. SIGUSR1 turns it on, SIGUSR2 off (off at start: a session is set up first);
+// SIGTERM/SIGINT end it. Prints its counts at the end.
 //
 //   ip netns exec rr-mh-switch rehab-test-lossy-link rr-mh-control rr-mh-ctl-b 0.10 20
 //
@@ -102,8 +102,8 @@ int main(int argc, char** argv) {
       if (!(fds[k].revents & POLLIN)) continue;
       sockaddr_ll from{};
       socklen_t len = sizeof from;
-      const ssize_t got = recvfrom(fds[k].fd, buf.data(), buf.size(), MSG_DONTWAIT,
-                                   reinterpret_cast<sockaddr*>(&from), &len);
+      const ssize_t got =
+          recvfrom(fds[k].fd, buf.data(), buf.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &len);
       if (got <= 0 || from.sll_pkttype == PACKET_OUTGOING) continue;  // our own sends come back too
       const bool impaired = g_impaired;
       if (impaired && lost(random)) {

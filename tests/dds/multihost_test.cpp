@@ -25,13 +25,13 @@
 #include "rehab/io/model_yaml.hpp"
 #include "rehab/safety/joint_limits.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
+#include "safety_watch.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
 namespace rehab::components {
 namespace {
 
 using namespace dds_test;
-using Safety = rehab_msgs::msg::ActuatorSafety;
 using JS = sensor_msgs::msg::JointState;
 using JSP = sensor_msgs::msg::JointStatePubSubType;
 namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
@@ -39,10 +39,6 @@ namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
 const std::string kBin = REHAB_BIN_DIR;
 constexpr int kDomain = 7;  // isolated by the namespaces
 const std::string kServers = "10.213.0.2:11811;10.213.0.3:11811";
-
-bool is_stream_cause(std::uint8_t c) {
-  return c == SC::CAUSE_SETPOINT_DEADLINE || c == SC::CAUSE_DDS_DEADLINE || c == SC::CAUSE_LIVELINESS_LOST;
-}
 
 // One test's rig: the namespaces, the launch file, a model, the children, and this test's participant on
 // the sensor host reading the actuator's safety topic and the setpoints.
@@ -61,15 +57,14 @@ class NetRig {
     if (servers_) parse_network_settings("10.213.0.1", "test", kServers, "test", settings);
     participant_ = std::make_unique<Participant>(kDomain, servers_ ? "rehab_lan_ds" : "rehab_lan", settings,
                                                  "rehab/netns_test");
-    safety_reader_ = std::make_unique<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>>(
-        *participant_, topics::kActuatorSafety, [this](Safety&& m) { safety_.add(std::move(m)); });
+    safety_ = std::make_unique<SafetyWatch>(*participant_);
     setpoint_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kLegSetpoints,
                                                          [this](JS&&) { ++setpoints_; });
   }
   ~NetRig() {
     // The namespaces' processes go with the namespaces (RigNetwork), after the launch processes were killed.
     setpoint_reader_.reset();
-    safety_reader_.reset();
+    safety_.reset();
     participant_.reset();
   }
 
@@ -78,8 +73,12 @@ class NetRig {
     std::string address;
     for (const NetHost& h : kNetHosts)
       if (h.name == host) address = h.address;
-    std::vector<std::string> o{"--domain", std::to_string(kDomain), "--participant-profile",
-                               servers_ ? "rehab_lan_ds" : "rehab_lan", "--interfaces", address};
+    std::vector<std::string> o{"--domain",
+                               std::to_string(kDomain),
+                               "--participant-profile",
+                               servers_ ? "rehab_lan_ds" : "rehab_lan",
+                               "--interfaces",
+                               address};
     if (servers_) o.insert(o.end(), {"--discovery-servers", kServers});
     return o;
   }
@@ -88,15 +87,17 @@ class NetRig {
                                                          "--host", host, "--grace", "5"}));
   }
   Child& record(const std::string& name) {
+    recorder_bag_ = name + "/audit.yaml";
     std::vector<std::string> args{kBin + "/rehab", "record", "-o", (dir_ / name).string()};
     const auto o = dds_options("sensor");
     args.insert(args.end(), o.begin(), o.end());
-    args.insert(args.end(), {"/rehab/arm/joint_states", "/rehab/leg/setpoints", "/rehab/actuator/joint_states"});
+    args.insert(args.end(),
+                {"/rehab/arm/joint_states", "/rehab/leg/setpoints", "/rehab/actuator/joint_states"});
     return children_.start(name, RigNetwork::exec("sensor", args));
   }
   // A `rehab` tool run to its end on `host`: exit status and output.
-  std::pair<int, std::string> tool(const std::string& host, const std::string& name, std::vector<std::string> args,
-                                   bool with_dds_options = true) {
+  std::pair<int, std::string> tool(const std::string& host, const std::string& name,
+                                   std::vector<std::string> args, bool with_dds_options = true) {
     args.insert(args.begin(), kBin + "/rehab");
     if (with_dds_options) {
       const auto o = dds_options(host);
@@ -136,25 +137,31 @@ class NetRig {
     return c.wait_for_exit(20s).value_or(-1);
   }
 
-  std::optional<Safety> latest() {
-    const auto all = safety_.items();
-    if (all.empty()) return std::nullopt;
-    return all.back();
+  // Ctrl-C to the recorder of record(): its audit says nothing was lost (exit 0; 4 is lost samples, and every
+  // audited topic "lost: false").
+  void stop_recorder_expecting_nothing_lost(Child& recorder) {
+    const int status = stop(recorder);
+    forget(recorder);
+    EXPECT_EQ(status, 0) << children_.logs();
+    std::ifstream in(dir_ / recorder_bag_);
+    const std::string audit((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(audit.find("lost: true"), std::string::npos) << audit;
+    EXPECT_NE(audit.find("lost: false"), std::string::npos) << audit;
+    std::printf("[ figures  ] the recording's audit:\n%s", audit.c_str());
   }
-  bool tracked_for(std::size_t periods) {
-    const auto all = per_period();
-    if (all.size() < periods) return false;
-    for (std::size_t i = all.size() - periods; i < all.size(); ++i)
-      if (all[i].state() != SC::TRACKING) return false;
-    return true;
+  Child& child(const std::string& name) {
+    return **std::find_if(children_.all().begin(), children_.all().end(),
+                          [&](const auto& c) { return c->name() == name; });
   }
-  // One message per control period (a message sent at once on a change repeats its period).
-  std::vector<Safety> per_period() {
-    std::vector<Safety> out;
-    for (const Safety& m : safety_.items())
-      if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period())) out.push_back(m);
-    return out;
+  // A child that has exited as it should: no longer a reason for a wait to fail (its log stays).
+  void forget(Child& c) {
+    children_.all().erase(std::find_if(children_.all().begin(), children_.all().end(),
+                                       [&](const auto& p) { return p.get() == &c; }));
   }
+
+  std::optional<Safety> latest() { return safety_->latest(); }
+  bool tracked_for(std::size_t periods) { return safety_->tracked_for(periods); }
+  std::vector<Safety> per_period() { return dds_test::per_period(safety_->all()); }
   bool wait_state(std::uint8_t state, std::chrono::milliseconds timeout, const std::string& what) {
     return children_.wait_until(
         [&] {
@@ -196,10 +203,10 @@ class NetRig {
   fs::path dir_;
   ChildSet children_;
   fs::path launch_file_;
+  std::string recorder_bag_;
   std::unique_ptr<Participant> participant_;
-  Collector<Safety> safety_;
+  std::unique_ptr<SafetyWatch> safety_;
   std::atomic<std::uint64_t> setpoints_{0};
-  std::unique_ptr<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>> safety_reader_;
   std::unique_ptr<Reader<JS, JSP>> setpoint_reader_;
 };
 
@@ -213,8 +220,10 @@ void expect_commands_within_limits_and_still_when_stopped(const std::vector<Safe
   std::optional<std::array<double, 2>> held;
   for (const Safety& m : periods) {
     for (std::size_t j = 0; j < 2; ++j) {
-      ASSERT_GE(m.command_position()[j], lim[j].min_position_deg) << safety::kJointNames[j] << " " << m.period();
-      ASSERT_LE(m.command_position()[j], lim[j].max_position_deg) << safety::kJointNames[j] << " " << m.period();
+      ASSERT_GE(m.command_position()[j], lim[j].min_position_deg)
+          << safety::kJointNames[j] << " " << m.period();
+      ASSERT_LE(m.command_position()[j], lim[j].max_position_deg)
+          << safety::kJointNames[j] << " " << m.period();
     }
     if (m.stops() < from_stop || m.state() != SC::STOPPED) {
       held.reset();
@@ -225,16 +234,6 @@ void expect_commands_within_limits_and_still_when_stopped(const std::vector<Safe
     EXPECT_EQ(p, *held) << "moved while stopped at period " << m.period();
     ++still;
   }
-}
-
-// The recorder's audit: exit 0 (4 is lost samples) and every audited topic "lost: false".
-void expect_nothing_lost(int record_status, const fs::path& bag, const std::string& logs) {
-  EXPECT_EQ(record_status, 0) << logs;
-  std::ifstream in(bag / "audit.yaml");
-  const std::string audit((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  EXPECT_EQ(audit.find("lost: true"), std::string::npos) << audit;
-  EXPECT_NE(audit.find("lost: false"), std::string::npos) << audit;
-  std::printf("[ figures  ] audit of %s:\n%s", bag.filename().c_str(), audit.c_str());
 }
 
 TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
@@ -260,8 +259,8 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
   const Safety stop = *rig.latest();
   EXPECT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail();
   EXPECT_EQ(stop.stops(), fault_stop);
-  std::printf("[ figures  ] link down: %s (%s), %.1f ms after the missed deadline\n", stop.cause_name().c_str(),
-              stop.detail().c_str(), stop.deadline_stop_latency_s() * 1e3);
+  std::printf("[ figures  ] link down: %s (%s), %.1f ms after the missed deadline\n",
+              stop.cause_name().c_str(), stop.detail().c_str(), stop.deadline_stop_latency_s() * 1e3);
 
   // The setpoints come back (the reliable backlog, then the live stream); the stop stays latched.
   const std::uint64_t before = rig.setpoints();
@@ -270,21 +269,16 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
   EXPECT_EQ(rig.latest()->state(), SC::STOPPED) << rig.children().logs();
   const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
   ASSERT_EQ(rearm.first, 0) << rearm.second << rig.children().logs();
-  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the re-arm"));
+  ASSERT_TRUE(
+      rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the re-arm"));
 
   // The session recorded across the outage lost nothing.
-  const int record_status = NetRig::stop(recorder);
-  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
-                                          [&](const auto& c) { return c.get() == &recorder; }));
-  expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
+  rig.stop_recorder_expecting_nothing_lost(recorder);
 
   // The control host restarts (its share stopped and started again: a host joining late).
-  Child& control = *std::find_if(rig.children().all().begin(), rig.children().all().end(), [](const auto& c) {
-                     return c->name() == "launch_control";
-                   })->get();
+  Child& control = rig.child("launch_control");
   EXPECT_EQ(NetRig::stop(control), 0) << control.log();
-  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
-                                          [&](const auto& c) { return c.get() == &control; }));
+  rig.forget(control);
   ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the stop with the mapper's host gone"));
   const std::uint64_t restart_stop = rig.latest()->stops();
   rig.launch("control", "launch_control_again");
@@ -294,7 +288,8 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
   EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
   const auto rearm2 = rig.tool("sensor", "rearm_after_restart", {"rearm", "--timeout", "10"});
   ASSERT_EQ(rearm2.first, 0) << rearm2.second << rig.children().logs();
-  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the restart"));
+  ASSERT_TRUE(
+      rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the restart"));
 
   std::size_t still = 0;
   expect_commands_within_limits_and_still_when_stopped(rig.per_period(), fault_stop, still);
@@ -309,9 +304,7 @@ TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
   ASSERT_FALSE(HasFailure());
 
   // Server 0 (the control host's launch child) killed: launch says "discovery_server_0 started (pid N)".
-  Child& control = *std::find_if(rig.children().all().begin(), rig.children().all().end(), [](const auto& c) {
-                     return c->name() == "launch_control";
-                   })->get();
+  Child& control = rig.child("launch_control");
   std::smatch m;
   const std::string log = control.log();
   ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(discovery_server_0 started \(pid (\d+)\))"))) << log;
@@ -323,36 +316,36 @@ TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
   // While it is down (launch waits 1 s): a participant joining now is found through the backup alone.
   const auto late = rig.tool("control", "echo_while_server_0_down",
                              {"topic", "echo", "rt/rehab/actuator/safety", "--count", "1", "--domain",
-                              std::to_string(kDomain), "--participant-profile", "rehab_lan_ds", "--interfaces",
-                              "10.213.0.2", "--discovery-servers", kServers},
+                              std::to_string(kDomain), "--participant-profile", "rehab_lan_ds",
+                              "--interfaces", "10.213.0.2", "--discovery-servers", kServers},
                              false);
   EXPECT_EQ(late.first, 0) << late.second;
   ASSERT_TRUE(rig.children().wait_until(
-      [&] { return control.log().find("discovery_server_0 started", log.find(m[0]) + 1) != std::string::npos; },
+      [&] {
+        return control.log().find("discovery_server_0 started", log.find(m[0]) + 1) != std::string::npos;
+      },
       10s, "the respawned discovery server 0"));
   // The streams never needed it; a participant that knows only server 0 is found through the restarted one.
   std::this_thread::sleep_for(2s);
   EXPECT_GT(rig.setpoints(), before + 200);
   const auto only0 = rig.tool("sensor", "echo_through_restarted_server_0",
                               {"topic", "echo", "rt/rehab/actuator/safety", "--count", "1", "--domain",
-                               std::to_string(kDomain), "--participant-profile", "rehab_lan_ds", "--interfaces",
-                               "10.213.0.1", "--discovery-servers", "10.213.0.2:11811"},
+                               std::to_string(kDomain), "--participant-profile", "rehab_lan_ds",
+                               "--interfaces", "10.213.0.1", "--discovery-servers", "10.213.0.2:11811"},
                               false);
   EXPECT_EQ(only0.first, 0) << only0.second;
   EXPECT_NE(only0.second.find("node: actuator_bridge"), std::string::npos) << only0.second;
 
-  const int record_status = NetRig::stop(recorder);
-  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
-                                          [&](const auto& c) { return c.get() == &recorder; }));
-  expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
-  // A stop meanwhile is the 30 ms setpoint deadline missed on this loaded machine, not the server (the streams
-  // do not pass through it): printed with its period relative to the kill; the session resumes after a
-  // re-arm sent through the restarted servers.
+  rig.stop_recorder_expecting_nothing_lost(recorder);
+  // A stop meanwhile is the 30 ms setpoint deadline missed on this loaded machine, not the server (the
+  // streams do not pass through it): printed with its period relative to the kill; the session resumes after
+  // a re-arm sent through the restarted servers.
   const Safety l = *rig.latest();
-  std::printf("[ figures  ] discovery server 0 killed at period %llu: %llu stops since (%s %s, period %llu)\n",
-              static_cast<unsigned long long>(period_at_kill),
-              static_cast<unsigned long long>(l.stops() - stops_before), l.cause_name().c_str(), l.detail().c_str(),
-              static_cast<unsigned long long>(l.period()));
+  std::printf(
+      "[ figures  ] discovery server 0 killed at period %llu: %llu stops since (%s %s, period %llu)\n",
+      static_cast<unsigned long long>(period_at_kill),
+      static_cast<unsigned long long>(l.stops() - stops_before), l.cause_name().c_str(), l.detail().c_str(),
+      static_cast<unsigned long long>(l.period()));
   if (l.stops() > stops_before) {
     EXPECT_TRUE(is_stream_cause(l.cause())) << l.cause_name();
     const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
@@ -369,10 +362,11 @@ TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
   bool netem = false;
   {
     RigNetwork probe(true);
-    netem = RigNetwork::try_run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms") ==
-            0;
+    netem = RigNetwork::try_run(
+                "ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms") == 0;
   }
-  std::printf("[ figures  ] impairment by %s\n", netem ? "tc netem" : "rehab-test-lossy-link (this kernel has no netem)");
+  std::printf("[ figures  ] impairment by %s\n",
+              netem ? "tc netem" : "rehab-test-lossy-link (this kernel has no netem)");
   NetRig rig("loss", false, /*lossy_control_link=*/!netem);
   std::optional<std::reference_wrapper<Child>> cable;
   if (!netem)
@@ -387,7 +381,8 @@ TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
       cable->get().signal(on ? SIGUSR1 : SIGUSR2);
     } else if (on) {
       RigNetwork::run("ip netns exec rr-mh-control tc qdisc add dev eth0 root netem loss 10% delay 20ms");
-      RigNetwork::run("ip netns exec rr-mh-switch tc qdisc add dev rr-mh-control root netem loss 10% delay 20ms");
+      RigNetwork::run(
+          "ip netns exec rr-mh-switch tc qdisc add dev rr-mh-control root netem loss 10% delay 20ms");
     } else {
       RigNetwork::run("ip netns exec rr-mh-control tc qdisc del dev eth0 root");
       RigNetwork::run("ip netns exec rr-mh-switch tc qdisc del dev rr-mh-control root");
@@ -401,10 +396,11 @@ TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
   const std::uint64_t during = rig.setpoints() - before;
   ASSERT_TRUE(rig.latest());
   const Safety l = *rig.latest();
-  std::printf("[ figures  ] 10 s of 10 %% loss + 20 ms delay on the control host's cable: %llu setpoints reached the "
-              "sensor host, %llu stops (%s: %s)\n",
-              static_cast<unsigned long long>(during), static_cast<unsigned long long>(l.stops() - stops_before),
-              l.cause_name().c_str(), l.detail().c_str());
+  std::printf(
+      "[ figures  ] 10 s of 10 %% loss + 20 ms delay on the control host's cable: %llu setpoints reached the "
+      "sensor host, %llu stops (%s: %s)\n",
+      static_cast<unsigned long long>(during), static_cast<unsigned long long>(l.stops() - stops_before),
+      l.cause_name().c_str(), l.detail().c_str());
   EXPECT_GT(during, 800u) << "the reliable stream kept flowing";
   for (const Safety& m : rig.per_period())
     if (m.stops() > stops_before) {
@@ -421,11 +417,9 @@ TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
     const auto rearm = rig.tool("sensor", "rearm", {"rearm", "--timeout", "10"});
     ASSERT_EQ(rearm.first, 0) << rearm.second << rig.children().logs();
   }
-  ASSERT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking on the clean link"));
-  const int record_status = NetRig::stop(recorder);
-  rig.children().all().erase(std::find_if(rig.children().all().begin(), rig.children().all().end(),
-                                          [&](const auto& c) { return c.get() == &recorder; }));
-  expect_nothing_lost(record_status, rig.dir() / "bag", rig.children().logs());
+  ASSERT_TRUE(
+      rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking on the clean link"));
+  rig.stop_recorder_expecting_nothing_lost(recorder);
   std::size_t still = 0;
   expect_commands_within_limits_and_still_when_stopped(rig.per_period(), stops_before + 1, still);
   if (cable) {

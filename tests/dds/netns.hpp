@@ -5,8 +5,8 @@
 // a SIGABRT (the harness watchdog) and at exit.
 //
 //   RigNetwork net(/*multicast=*/true);
-//   std::vector<std::string> cmd = net.exec("control", {kBin + "/rehab", "launch", file, "--host", "control"});
-//   net.set_link("control", false);                 // the control host's cable pulled
+//   std::vector<std::string> cmd = net.exec("control", {kBin + "/rehab", "launch", file, "--host",
+//   "control"}); net.set_link("control", false);                 // the control host's cable pulled
 //   RigNetwork::Inside sensor(net, "sensor");       // this thread's sockets are the sensor host's from here
 #pragma once
 
@@ -29,9 +29,8 @@ struct NetHost {
   const char* name;
   const char* address;
 };
-inline constexpr std::array<NetHost, 3> kNetHosts{{{"sensor", "10.213.0.1"},
-                                                   {"control", "10.213.0.2"},
-                                                   {"actuator", "10.213.0.3"}}};
+inline constexpr std::array<NetHost, 3> kNetHosts{
+    {{"sensor", "10.213.0.1"}, {"control", "10.213.0.2"}, {"actuator", "10.213.0.3"}}};
 
 // Kills every process left in an rr-mh-* namespace (all started by these tests) and deletes the namespaces
 // (with them their veth links and the bridge).
@@ -46,9 +45,9 @@ class RigNetwork final {
  public:
   // `multicast` false: the hosts' links carry no multicast at all (interface flag off, no route), as on a
   // network whose switches drop it.
-  // `lossy_control_link`: the control host's cable does not end at the bridge but at a forwarder the test runs
-  // (lossy_cable_ends(): rehab-test-lossy-link between rr-mh-control and rr-mh-ctl-b, whose peer rr-mh-ctl-a is
-  // the bridge port), for a kernel without tc netem.
+  // `lossy_control_link`: the control host's cable does not end at the bridge but at a forwarder the test
+  // runs (lossy_cable_ends(): rehab-test-lossy-link between rr-mh-control and rr-mh-ctl-b, whose peer
+  // rr-mh-ctl-a is the bridge port), for a kernel without tc netem.
   explicit RigNetwork(bool multicast, bool lossy_control_link = false) {
     sweep_rig_namespaces();
     static bool handlers = false;
@@ -99,7 +98,9 @@ class RigNetwork final {
     run("ip -n rr-mh-switch link set rr-mh-" + host + (up ? " up" : " down"));
   }
   // A command's exit status (no throw): for probes such as whether the kernel has netem.
-  static int try_run(const std::string& command) { return std::system((command + " >/dev/null 2>&1").c_str()); }
+  static int try_run(const std::string& command) {
+    return std::system((command + " >/dev/null 2>&1").c_str());
+  }
   static void run(const std::string& command) {
     if (try_run(command) != 0) throw std::runtime_error("netns set-up failed: " + command);
   }

@@ -21,13 +21,13 @@
 #include "rehab/io/model_yaml.hpp"
 #include "rehab/safety/joint_limits.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
+#include "safety_watch.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
 namespace rehab::components {
 namespace {
 
 using namespace dds_test;
-using Safety = rehab_msgs::msg::ActuatorSafety;
 using JS = sensor_msgs::msg::JointState;
 using JSP = sensor_msgs::msg::JointStatePubSubType;
 namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
@@ -45,16 +45,6 @@ struct EnvelopeFigures {
       measured_acceleration{};
   std::size_t periods = 0;
 };
-
-// The commanded motion, one entry per control period (a message sent at once on a change repeats the
-// current period's command: the first of each period is kept).
-std::vector<Safety> per_period(const std::vector<Safety>& msgs) {
-  std::vector<Safety> out;
-  for (const Safety& m : msgs)
-    if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period()))
-      out.push_back(m);
-  return out;
-}
 
 // Every limit of the envelope on the commands' own finite differences, and the measured joints within the
 // position limits and near the velocity and acceleration limits (the simulated drive lags the command by a
@@ -139,9 +129,9 @@ class Rig {
         dir_(fs::temp_directory_path() / ("rehab_fault_" + name + "_" + std::to_string(getpid()))),
         children_((fs::create_directories(dir_), dir_), 150s) {
     load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-    participant_ = std::make_unique<Participant>(domain_, "rehab_loopback", ParticipantSettings{}, "rehab/fault_test");
-    safety_reader_ = std::make_unique<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>>(
-        *participant_, topics::kActuatorSafety, [this](Safety&& m) { safety_.add(std::move(m)); });
+    participant_ =
+        std::make_unique<Participant>(domain_, "rehab_loopback", ParticipantSettings{}, "rehab/fault_test");
+    safety_ = std::make_unique<SafetyWatch>(*participant_);
     joints_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kActuatorJointStates,
                                                        [this](JS&& m) { joints_.add(std::move(m)); });
   }
@@ -215,13 +205,9 @@ class Rig {
     return {rc.value_or(-1), c.log()};
   }
 
-  std::vector<Safety> safety() { return safety_.items(); }
+  std::vector<Safety> safety() { return safety_->all(); }
   std::vector<JS> joints() { return joints_.items(); }
-  std::optional<Safety> latest() {
-    const auto all = safety_.items();
-    if (all.empty()) return std::nullopt;
-    return all.back();
-  }
+  std::optional<Safety> latest() { return safety_->latest(); }
   bool wait_state(std::uint8_t state, std::chrono::milliseconds timeout, const std::string& what) {
     return children_.wait_until(
         [&] {
@@ -230,14 +216,7 @@ class Rig {
         },
         timeout, what);
   }
-  // Tracking for at least `periods` control periods in a row, up to now.
-  bool tracked_for(std::size_t periods) {
-    const auto all = per_period(safety_.items());
-    if (all.size() < periods) return false;
-    for (std::size_t i = all.size() - periods; i < all.size(); ++i)
-      if (all[i].state() != SC::TRACKING) return false;
-    return true;
-  }
+  bool tracked_for(std::size_t periods) { return safety_->tracked_for(periods); }
   bool wait_tracking(std::size_t periods, std::chrono::milliseconds timeout) {
     return children_.wait_until([&] { return tracked_for(periods); }, timeout, "tracking");
   }
@@ -247,9 +226,8 @@ class Rig {
   fs::path dir_;
   ChildSet children_;
   std::unique_ptr<Participant> participant_;
-  Collector<Safety> safety_;
+  std::unique_ptr<SafetyWatch> safety_;
   Collector<JS> joints_;
-  std::unique_ptr<Reader<Safety, rehab_msgs::msg::ActuatorSafetyPubSubType>> safety_reader_;
   std::unique_ptr<Reader<JS, JSP>> joints_reader_;
 };
 
@@ -271,10 +249,6 @@ void expect_still_while(const std::vector<Safety>& msgs, std::uint8_t state, std
     EXPECT_EQ(p, *at) << "moved while " << m.state_name() << " at period " << m.period();
     ++still_periods;
   }
-}
-
-bool is_stream_cause(std::uint8_t c) {
-  return c == SC::CAUSE_SETPOINT_DEADLINE || c == SC::CAUSE_DDS_DEADLINE || c == SC::CAUSE_LIVELINESS_LOST;
 }
 
 // After `fault`: the stop at standstill, caused by the lost stream, within 30 ms of the missed deadline (the

@@ -354,7 +354,8 @@ int with_profiles(int domain) {
   return domain;
 }
 struct ActuatorPeer final {
-  explicit ActuatorPeer(int domain) : participant(with_profiles(domain), "rehab_loopback", ParticipantSettings{}, "rehab/test") {}
+  explicit ActuatorPeer(int domain)
+      : participant(with_profiles(domain), "rehab_loopback", ParticipantSettings{}, "rehab/test") {}
   Participant participant;
   Collector<JS> states;
   Collector<Safety> safety;

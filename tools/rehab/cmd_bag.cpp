@@ -320,7 +320,8 @@ void run_play(const PlayOptions& o) {
       due.size() > 1 ? span + span / static_cast<long>(due.size() - 1) : span, kMinPass);
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/play");
+  participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, o.dds.settings(),
+                                                  "rehab/play");
   for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, *t.rig->spec);
   std::cout << "Playing " << plan.size() << " messages of " << topics.size() << " topics from " << o.bag
             << " at x" << o.rate << " on domain " << o.dds.domain << "\n"

@@ -211,7 +211,8 @@ int run_launch(const std::vector<NodeEntry>& nodes, double grace_s) {
           stopping && WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGTERM);
       std::cout << "[launch] " << c.node.name << " " << describe(status) << "\n" << std::flush;
       if (c.node.respawn && !stopping) {
-        std::cout << "[launch] " << c.node.name << " respawns in " << kRespawnDelay.count() << " s\n" << std::flush;
+        std::cout << "[launch] " << c.node.name << " respawns in " << kRespawnDelay.count() << " s\n"
+                  << std::flush;
         c.respawn_at = SteadyClock::now() + kRespawnDelay;
         continue;
       }
@@ -284,7 +285,8 @@ void check_this_is(const LaunchFile& file, const std::string& host, const std::s
     for (const std::string& a : {h.address, h.interface})
       if (a != "any" && !mine.count(a))
         throw InputError(path + ": --host " + host + ": " + a +
-                         " is not an address of this computer (is this " + host + "? `ip -4 addr` lists them)");
+                         " is not an address of this computer (is this " + host +
+                         "? `ip -4 addr` lists them)");
   }
 }
 
@@ -311,13 +313,16 @@ void add_launch_command(CLI::App& app) {
   cmd->add_option("--grace", *grace, "seconds the nodes get to stop before they are killed")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
-  cmd->add_option("--host", *host, "start the nodes of this host of the file's hosts (this computer's share)");
-  cmd->add_flag("--check", *check,
-                "only check the whole launch file (every host, node, params file) and print the command lines");
+  cmd->add_option("--host", *host,
+                  "start the nodes of this host of the file's hosts (this computer's share)");
+  cmd->add_flag(
+      "--check", *check,
+      "only check the whole launch file (every host, node, params file) and print the command lines");
   cmd->callback([=] {
     const LaunchFile parsed =
         parse_launch_file(*file, *domain >= 0 ? std::optional<int>(*domain) : std::nullopt);
-    const std::optional<std::string> chosen = host->empty() ? std::nullopt : std::optional<std::string>(*host);
+    const std::optional<std::string> chosen =
+        host->empty() ? std::nullopt : std::optional<std::string>(*host);
     if (*check) {
       // The whole file was checked by parsing it; --host only narrows what is printed.
       print_command_lines(chosen ? nodes_of_host(parsed, chosen, *file) : parsed.nodes);

@@ -67,7 +67,8 @@ bool run(const SafetyOptions& o, std::uint8_t command) {
   const char* tool = estop ? "rehab estop" : "rehab rearm";
   rc::load_profiles(o.dds.qos_profiles);
   StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), estop ? "rehab/estop" : "rehab/rearm");
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(),
+                              estop ? "rehab/estop" : "rehab/rearm");
   SafetyStates states(participant);
   rc::Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> writer(
       participant, rc::topics::kLifecycleCommand);

@@ -5,7 +5,6 @@
 #include <iostream>
 #include <thread>
 
-
 namespace rehab::cli {
 namespace {
 std::atomic<int> g_stop_signals{0};
@@ -17,19 +16,21 @@ DdsOptions::DdsOptions() : qos_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR)
 void DdsOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
-  cmd.add_option("--participant-profile", participant_profile,
-                 "participant profile: rehab_loopback (this computer), rehab_lan (hosts, multicast discovery) "
-                 "or rehab_lan_ds (hosts, discovery servers)");
+  cmd.add_option(
+      "--participant-profile", participant_profile,
+      "participant profile: rehab_loopback (this computer), rehab_lan (hosts, multicast discovery) "
+      "or rehab_lan_ds (hosts, discovery servers)");
   cmd.add_option("--interfaces", interfaces,
                  "this host's rig-network IPv4 addresses DDS may use, comma-separated (as dds.interfaces)");
-  cmd.add_option("--discovery-servers", discovery_servers,
-                 "discovery servers IPv4:port;IPv4:port, by server id (as dds.discovery_servers; rehab_lan_ds)");
+  cmd.add_option(
+      "--discovery-servers", discovery_servers,
+      "discovery servers IPv4:port;IPv4:port, by server id (as dds.discovery_servers; rehab_lan_ds)");
 }
 
 rehab::components::ParticipantSettings DdsOptions::settings() const {
   rehab::components::ParticipantSettings s;
-  rehab::components::parse_network_settings(interfaces, "--interfaces", discovery_servers, "--discovery-servers",
-                                            s);
+  rehab::components::parse_network_settings(interfaces, "--interfaces", discovery_servers,
+                                            "--discovery-servers", s);
   return s;
 }
 

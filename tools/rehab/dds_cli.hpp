@@ -2,8 +2,8 @@
 // deadlines and the mapping of DDS failures to exit code 3.
 //
 //   DdsOptions dds;
-//   dds.add_to(*cmd);          // --domain, --qos-profiles, --participant-profile, --interfaces, --discovery-servers
-//   cmd->callback([&] { with_dds_errors("rehab topic", [&] { ... }); });
+//   dds.add_to(*cmd);          // --domain, --qos-profiles, --participant-profile, --interfaces,
+//   --discovery-servers cmd->callback([&] { with_dds_errors("rehab topic", [&] { ... }); });
 #pragma once
 
 #include <signal.h>

@@ -90,8 +90,8 @@ void check_names_known(const std::vector<std::string>& names, const std::set<std
                        const std::string& program, const fs::path& defaults, const std::string& where) {
   for (const std::string& name : names)
     if (!known.count(name))
-      throw InputError(where + ": '" + name + "' is not a parameter of " + program + " (its parameters: " +
-                       defaults.string() + ")");
+      throw InputError(where + ": '" + name + "' is not a parameter of " + program +
+                       " (its parameters: " + defaults.string() + ")");
 }
 
 std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& path, bool server_mode) {
@@ -110,7 +110,8 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
     const YAML::Node n = kv.second;
     if (!n.IsMap()) throw InputError(where + ": must be a map (address, interface, discovery_server)");
     check_fields(n, {"address", "interface", "discovery_server"}, where);
-    if (!n["address"]) throw InputError(where + ": missing field 'address' (its IPv4 address on the rig network)");
+    if (!n["address"])
+      throw InputError(where + ": missing field 'address' (its IPv4 address on the rig network)");
     h.address = ipv4(n["address"], where + ".address");
     if (!addresses.insert(h.address).second)
       throw InputError(where + ".address: " + h.address + " is the address of an earlier host too");
@@ -121,8 +122,9 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
                         : ipv4(n["interface"], where + ".interface");
     if (n["discovery_server"]) {
       if (!server_mode)
-        throw InputError(where + ".discovery_server: the file's discovery mode is multicast (set discovery: "
-                                 "{mode: server} to use discovery servers)");
+        throw InputError(where +
+                         ".discovery_server: the file's discovery mode is multicast (set discovery: "
+                         "{mode: server} to use discovery servers)");
       h.discovery_server = integer(n["discovery_server"], where + ".discovery_server", 0, 255);
       if (!ids.insert(*h.discovery_server).second)
         throw InputError(where + ".discovery_server: id " + std::to_string(*h.discovery_server) +
@@ -131,8 +133,9 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
     out.push_back(std::move(h));
   }
   if (server_mode && ids.empty())
-    throw InputError(path + ": hosts: discovery mode server, but no host has a discovery_server (give one "
-                            "host discovery_server: 0, and a second one 1 as the backup)");
+    throw InputError(path +
+                     ": hosts: discovery mode server, but no host has a discovery_server (give one "
+                     "host discovery_server: 0, and a second one 1 as the backup)");
   return out;
 }
 
@@ -152,7 +155,8 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
   }
   std::optional<std::string> qos;
   if (root["qos_profiles"]) qos = scalar(root["qos_profiles"], path + ": qos_profiles");
-  if (qos && !fs::is_regular_file(*qos)) throw InputError(path + ": qos_profiles: '" + *qos + "' is not a file");
+  if (qos && !fs::is_regular_file(*qos))
+    throw InputError(path + ": qos_profiles: '" + *qos + "' is not a file");
 
   LaunchFile out;
   if (root["discovery"]) {
@@ -176,13 +180,14 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
   if (server_mode) {
     std::map<int, std::string> by_id;
     for (const HostEntry& h : out.hosts)
-      if (h.discovery_server) by_id[*h.discovery_server] = h.address + ":" + std::to_string(out.discovery_port);
+      if (h.discovery_server)
+        by_id[*h.discovery_server] = h.address + ":" + std::to_string(out.discovery_port);
     for (int id = 0; id <= by_id.rbegin()->first; ++id)
       servers += (id ? ";" : "") + (by_id.count(id) ? by_id[id] : std::string());
   }
   const auto network_args = [&](const HostEntry& h) {
-    std::vector<std::string> a{"--param",
-                               std::string("dds.participant_profile=") + (server_mode ? "rehab_lan_ds" : "rehab_lan")};
+    std::vector<std::string> a{
+        "--param", std::string("dds.participant_profile=") + (server_mode ? "rehab_lan_ds" : "rehab_lan")};
     if (h.interface != "any") a.insert(a.end(), {"--param", "dds.interfaces=" + h.interface});
     if (server_mode) a.insert(a.end(), {"--param", "dds.discovery_servers=" + servers});
     return a;
@@ -231,7 +236,8 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     const auto component = component_of(e.executable);
     std::set<std::string> known;
     if (component)
-      for (const std::string& name : components::Params::from_yaml_file(component->second.string(), component->first).names())
+      for (const std::string& name :
+           components::Params::from_yaml_file(component->second.string(), component->first).names())
         known.insert(name);
     if (n["params"]) {
       const std::string params = scalar(n["params"], where + ".params");
@@ -285,8 +291,8 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     // `rehab discovery-server` (cmd_discovery_server.cpp), beside this `rehab`: the host's allow-list applies
     // to the server as to the nodes.
     s.executable = (bin_dir / "rehab").string();
-    s.args = {"discovery-server", "--id", std::to_string(*h.discovery_server), "--address", h.address,
-              "--port", std::to_string(out.discovery_port)};
+    s.args = {"discovery-server", "--id",   std::to_string(*h.discovery_server), "--address",
+              h.address,          "--port", std::to_string(out.discovery_port)};
     if (h.interface != "any") s.args.insert(s.args.end(), {"--interfaces", h.interface});
     if (qos) s.args.insert(s.args.end(), {"--qos-profiles", *qos});
     s.host = h.name;
@@ -335,7 +341,8 @@ std::vector<NodeEntry> nodes_of_host(const LaunchFile& file, const std::optional
     if (host) throw InputError(path + ": --host " + *host + ": the file has no 'hosts' map (one computer)");
     return file.nodes;
   }
-  if (!host) throw InputError(path + ": the file names hosts (" + known + "): give --host NAME, the computer this is");
+  if (!host)
+    throw InputError(path + ": the file names hosts (" + known + "): give --host NAME, the computer this is");
   std::vector<NodeEntry> out;
   bool found = false;
   for (const HostEntry& h : file.hosts) found = found || h.name == *host;

@@ -1,11 +1,13 @@
 // The launch file of `rehab launch` (docs/CLI.md § rehab launch): which component processes to start, with
 // which arguments, and for a rig of several computers on which host each runs and how the hosts discover
-// each other (docs/DEPLOYMENT.md). Parsing and checking only; cmd_launch.cpp starts and watches the processes.
+// each other (docs/DEPLOYMENT.md). Parsing and checking only; cmd_launch.cpp starts and watches the
+// processes.
 //
 //   const LaunchFile file = parse_launch_file("tools/launch/three_hosts.launch.yaml", std::nullopt);
 //   for (const NodeEntry& n : nodes_of_host(file, "control")) ...   // n.executable resolved, n.args ready
 //
-// Every fault is an InputError naming the file and the field (nodes[1].executable: ..., hosts.control.address:
+// Every fault is an InputError naming the file and the field (nodes[1].executable: ...,
+// hosts.control.address:
 // ...): unknown fields, a node on a host the file does not name, an executable that is not there, a params
 // file that does not load or sets a name the component does not have (rehab-<node> components, checked
 // against their own components/config/<node>.params.yaml), the same for `parameters`.
@@ -22,8 +24,9 @@ struct NodeEntry {
   std::string name;
   std::string executable;  // resolved path
   std::vector<std::string> args;
-  std::string host;      // empty in a one-host file
-  bool respawn = false;  // started again when it exits (the discovery servers: the session does not need them)
+  std::string host;  // empty in a one-host file
+  bool respawn =
+      false;  // started again when it exits (the discovery servers: the session does not need them)
 };
 
 // One computer of the rig (the file's `hosts` map).
@@ -35,7 +38,7 @@ struct HostEntry {
 };
 
 struct LaunchFile {
-  std::vector<HostEntry> hosts;  // empty: every node runs on the computer `rehab launch` runs on
+  std::vector<HostEntry> hosts;         // empty: every node runs on the computer `rehab launch` runs on
   std::string discovery = "multicast";  // or "server" (hosts only)
   int discovery_port = 11811;
   std::vector<NodeEntry> nodes;  // in start order; a host's discovery server first among its nodes

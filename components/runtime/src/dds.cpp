@@ -70,7 +70,8 @@ void load_profiles(const std::string& xml_path) {
 dds::DomainParticipantQos participant_qos(const std::string& profile, const ParticipantSettings& settings,
                                           const std::string& name) {
   dds::DomainParticipantQos qos;
-  const ReturnCode_t rc = dds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(profile, qos);
+  const ReturnCode_t rc =
+      dds::DomainParticipantFactory::get_instance()->get_participant_qos_from_profile(profile, qos);
   if (rc != ReturnCode_t::RETCODE_OK)
     throw DdsError("participant profile '" + profile + "' is not in the loaded QoS profiles file (" +
                    code_name(rc) + ")");

@@ -1,9 +1,9 @@
 #include "participant_network.hpp"
 
 #include <arpa/inet.h>
-
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+
 #include <memory>
 #include <sstream>
 
@@ -61,11 +61,11 @@ void parse_network_settings(const std::string& interfaces, const std::string& in
     const std::string port = colon == std::string::npos ? "" : s.substr(colon + 1);
     char* end = nullptr;
     const long p = std::strtol(port.c_str(), &end, 10);
-    require(colon != std::string::npos && is_ipv4(address) && !port.empty() && *end == '\0' && p > 0 &&
-                p < 65536,
-            discovery_servers_name + ": '" + s +
-                "' is not IPv4:port (a ';'-separated list, the position is the server id, e.g. "
-                "10.0.0.1:11811;10.0.0.3:11811)");
+    require(
+        colon != std::string::npos && is_ipv4(address) && !port.empty() && *end == '\0' && p > 0 && p < 65536,
+        discovery_servers_name + ": '" + s +
+            "' is not IPv4:port (a ';'-separated list, the position is the server id, e.g. "
+            "10.0.0.1:11811;10.0.0.3:11811)");
   }
   require(any, discovery_servers_name + ": '" + discovery_servers + "' names no server");
 }
@@ -73,7 +73,8 @@ void parse_network_settings(const std::string& interfaces, const std::string& in
 std::string describe(const ParticipantSettings& settings) {
   std::string out;
   if (!settings.interfaces.empty()) out += ", interfaces " + joined(settings.interfaces, ",");
-  if (!settings.discovery_servers.empty()) out += ", discovery servers " + joined(settings.discovery_servers, ";");
+  if (!settings.discovery_servers.empty())
+    out += ", discovery servers " + joined(settings.discovery_servers, ";");
   return out;
 }
 
@@ -81,18 +82,21 @@ void apply_network_settings(const ParticipantSettings& settings, const std::stri
                             dds::DomainParticipantQos& qos) {
   auto& builtin = qos.wire_protocol().builtin;
   if (!settings.interfaces.empty()) {
-    const std::string what = "dds.interfaces (" + joined(settings.interfaces, ",") + ") with participant profile '" +
-                             profile + "'";
+    const std::string what = "dds.interfaces (" + joined(settings.interfaces, ",") +
+                             ") with participant profile '" + profile + "'";
     require(!qos.transport().use_builtin_transports,
-            what + ": the profile uses Fast DDS's builtin transports, whose shared memory would bypass an "
-                   "allow-list; use a UDP-only profile (rehab_lan, rehab_lan_ds)");
-    require(builtin.metatrafficUnicastLocatorList.empty() && qos.wire_protocol().default_unicast_locator_list.empty(),
+            what +
+                ": the profile uses Fast DDS's builtin transports, whose shared memory would bypass an "
+                "allow-list; use a UDP-only profile (rehab_lan, rehab_lan_ds)");
+    require(builtin.metatrafficUnicastLocatorList.empty() &&
+                qos.wire_protocol().default_unicast_locator_list.empty(),
             what + ": the profile fixes its own addresses; use rehab_lan or rehab_lan_ds across hosts");
     bool any_udp = false;
     for (auto& transport : qos.transport().user_transports) {
       const auto* udp = dynamic_cast<const rtps::UDPv4TransportDescriptor*>(transport.get());
-      require(udp != nullptr, what + ": the profile has a transport that is not UDPv4; an allow-list needs "
-                                     "UDP-only transports");
+      require(udp != nullptr, what +
+                                  ": the profile has a transport that is not UDPv4; an allow-list needs "
+                                  "UDP-only transports");
       // A copy: the parsed profile's descriptor is shared by every participant made from it.
       auto restricted = std::make_shared<rtps::UDPv4TransportDescriptor>(*udp);
       restricted->interfaceWhiteList = settings.interfaces;
@@ -101,8 +105,10 @@ void apply_network_settings(const ParticipantSettings& settings, const std::stri
     }
     require(any_udp, what + ": the profile has no UDPv4 transport to restrict");
   }
-  const bool client = builtin.discovery_config.discoveryProtocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT ||
-                      builtin.discovery_config.discoveryProtocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT;
+  const bool client =
+      builtin.discovery_config.discoveryProtocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT ||
+      builtin.discovery_config.discoveryProtocol ==
+          eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT;
   if (!settings.discovery_servers.empty()) {
     require(client, "dds.discovery_servers (" + joined(settings.discovery_servers, ";") +
                         ") with participant profile '" + profile +

@@ -1,9 +1,9 @@
 // The multi-host participant settings (participant_network.cpp): their text form, and how they are applied
 // to the profiles of the one XML file, faults named by parameter and profile.
-#include <gtest/gtest.h>
-
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <gtest/gtest.h>
+
 #include <functional>
 
 #include "rehab/components/dds.hpp"
@@ -29,7 +29,8 @@ std::string error_of(const std::function<void()>& f) {
   return "(accepted)";
 }
 
-eprosima::fastdds::dds::DomainParticipantQos qos_of(const std::string& profile, const ParticipantSettings& s) {
+eprosima::fastdds::dds::DomainParticipantQos qos_of(const std::string& profile,
+                                                    const ParticipantSettings& s) {
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
   return participant_qos(profile, s, "rehab/test");
 }
@@ -45,8 +46,10 @@ TEST(ParticipantNetwork, TextFormRoundTripsAndKeepsServerPositions) {
 
 TEST(ParticipantNetwork, MalformedTextNamesTheParameter) {
   EXPECT_EQ(error_of([] { parsed("10.0.0.300", ""); }),
-            "dds.interfaces: '10.0.0.300' is not an IPv4 address (a comma-separated list of this host's addresses)");
-  EXPECT_EQ(error_of([] { parsed("10.0.0.2,", ""); }).rfind("dds.interfaces: '' is not an IPv4 address", 0), 0u);
+            "dds.interfaces: '10.0.0.300' is not an IPv4 address (a comma-separated list of this host's "
+            "addresses)");
+  EXPECT_EQ(error_of([] { parsed("10.0.0.2,", ""); }).rfind("dds.interfaces: '' is not an IPv4 address", 0),
+            0u);
   for (const char* bad : {"10.0.0.1", "10.0.0.1:0", "10.0.0.1:70000", "host:11811", "10.0.0.1:11811x"})
     EXPECT_EQ(error_of([&] { parsed("", bad); }).rfind(std::string("dds.discovery_servers: '") + bad, 0), 0u)
         << bad;
@@ -57,7 +60,8 @@ TEST(ParticipantNetwork, AllowListRestrictsTheUdpTransportOfALanProfile) {
   const auto qos = qos_of("rehab_lan", parsed("10.0.0.2", ""));
   EXPECT_FALSE(qos.transport().use_builtin_transports) << "no shared memory across hosts";
   ASSERT_EQ(qos.transport().user_transports.size(), 1u);
-  const auto* udp = dynamic_cast<const rtps::UDPv4TransportDescriptor*>(qos.transport().user_transports[0].get());
+  const auto* udp =
+      dynamic_cast<const rtps::UDPv4TransportDescriptor*>(qos.transport().user_transports[0].get());
   ASSERT_NE(udp, nullptr);
   EXPECT_EQ(udp->interfaceWhiteList, (std::vector<std::string>{"10.0.0.2"}));
   // The profile's own descriptor is untouched: a second participant without the list has none.
@@ -84,12 +88,15 @@ TEST(ParticipantNetwork, DiscoveryServerClientGetsTheServersByPosition) {
 }
 
 TEST(ParticipantNetwork, SettingsThatDoNotFitTheProfileAreRefused) {
-  EXPECT_NE(error_of([] { qos_of("rehab_loopback", parsed("10.0.0.2", "")); }).find("fixes its own addresses"),
+  EXPECT_NE(
+      error_of([] { qos_of("rehab_loopback", parsed("10.0.0.2", "")); }).find("fixes its own addresses"),
+      std::string::npos);
+  EXPECT_NE(error_of([] {
+              qos_of("rehab_lan", parsed("", "10.0.0.1:11811"));
+            }).find("the profile does not discover through servers; use rehab_lan_ds"),
             std::string::npos);
-  EXPECT_NE(error_of([] { qos_of("rehab_lan", parsed("", "10.0.0.1:11811")); })
-                .find("the profile does not discover through servers; use rehab_lan_ds"),
+  EXPECT_NE(error_of([] { qos_of("rehab_lan_ds", {}); }).find("set dds.discovery_servers"),
             std::string::npos);
-  EXPECT_NE(error_of([] { qos_of("rehab_lan_ds", {}); }).find("set dds.discovery_servers"), std::string::npos);
 }
 
 }  // namespace

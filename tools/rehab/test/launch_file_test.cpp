@@ -53,7 +53,8 @@ TEST(LaunchFile, NodesArgumentsAndDomainOverride) {
   EXPECT_EQ(file.nodes[0].executable, (bin_dir() / "rehab-mapper").string());
   EXPECT_EQ(file.nodes[0].args, (std::vector<std::string>{"--domain", "9", "--model", "out/model.yaml"}));
   EXPECT_EQ(file.nodes[1].name, "rehab-actuator-bridge");
-  EXPECT_EQ(file.nodes[1].args, (std::vector<std::string>{"--domain", "9", "--param", "sim.initial.hip_deg=30"}));
+  EXPECT_EQ(file.nodes[1].args,
+            (std::vector<std::string>{"--domain", "9", "--param", "sim.initial.hip_deg=30"}));
 }
 
 // Found by the fuzz target: a YAML complex key was yaml-cpp's "bad conversion" without the file's name.
@@ -83,21 +84,22 @@ const std::string kHosts =
     "  actuator: {address: 10.0.0.3}\n";
 
 TEST(LaunchFile, HostsGiveEachNodeItsHostsNetwork) {
-  const LaunchFile file = parse_launch_text(kHosts +
-                                                "nodes:\n"
-                                                "  - {name: mapper, host: control, executable: rehab-mapper}\n"
-                                                "  - {host: sensor, executable: rehab-sensor-bridge,\n"
-                                                "     parameters: {replay: {speed: 2}}}\n",
-                                            "x.launch.yaml", std::nullopt, bin_dir());
+  const LaunchFile file =
+      parse_launch_text(kHosts +
+                            "nodes:\n"
+                            "  - {name: mapper, host: control, executable: rehab-mapper}\n"
+                            "  - {host: sensor, executable: rehab-sensor-bridge,\n"
+                            "     parameters: {replay: {speed: 2}}}\n",
+                        "x.launch.yaml", std::nullopt, bin_dir());
   ASSERT_EQ(file.hosts.size(), 3u);
   EXPECT_EQ(file.discovery, "multicast");
   EXPECT_EQ(file.nodes[0].host, "control");
-  EXPECT_EQ(file.nodes[0].args, (std::vector<std::string>{"--domain", "7", "--param",
-                                                           "dds.participant_profile=rehab_lan"}));
+  EXPECT_EQ(file.nodes[0].args,
+            (std::vector<std::string>{"--domain", "7", "--param", "dds.participant_profile=rehab_lan"}));
   // The host's allow-list before the node's own parameters (which win).
   EXPECT_EQ(file.nodes[1].args,
-            (std::vector<std::string>{"--domain", "7", "--param", "dds.participant_profile=rehab_lan", "--param",
-                                      "dds.interfaces=10.0.0.1", "--param", "replay.speed=2"}));
+            (std::vector<std::string>{"--domain", "7", "--param", "dds.participant_profile=rehab_lan",
+                                      "--param", "dds.interfaces=10.0.0.1", "--param", "replay.speed=2"}));
   EXPECT_EQ(nodes_of_host(file, "sensor", "x").size(), 1u);
   EXPECT_EQ(nodes_of_host(file, "sensor", "x")[0].name, "rehab-sensor-bridge");
 }
@@ -119,8 +121,9 @@ TEST(LaunchFile, DiscoveryServersAreNodesOfTheirHostsAndEveryNodeKnowsThem) {
   EXPECT_EQ(actuator[0].name, "discovery_server_1");
   EXPECT_TRUE(actuator[0].respawn);
   EXPECT_EQ(actuator[0].executable, rehab.string());
-  EXPECT_EQ(actuator[0].args, (std::vector<std::string>{"discovery-server", "--id", "1", "--address", "10.0.0.3",
-                                                         "--port", "11900", "--interfaces", "10.0.0.3"}));
+  EXPECT_EQ(actuator[0].args,
+            (std::vector<std::string>{"discovery-server", "--id", "1", "--address", "10.0.0.3", "--port",
+                                      "11900", "--interfaces", "10.0.0.3"}));
   EXPECT_EQ(actuator[1].args,
             (std::vector<std::string>{"--param", "dds.participant_profile=rehab_lan_ds", "--param",
                                       "dds.interfaces=10.0.0.3", "--param",
@@ -130,7 +133,8 @@ TEST(LaunchFile, DiscoveryServersAreNodesOfTheirHostsAndEveryNodeKnowsThem) {
 
 TEST(LaunchFile, HostFaultsNameTheField) {
   const std::string node = "nodes: [{host: control, executable: rehab-mapper}]\n";
-  EXPECT_EQ(error_of(node), "x.launch.yaml: nodes[0].host: 'control' but the file has no 'hosts' map naming it");
+  EXPECT_EQ(error_of(node),
+            "x.launch.yaml: nodes[0].host: 'control' but the file has no 'hosts' map naming it");
   EXPECT_EQ(error_of(kHosts + "nodes: [{host: kitchen, executable: rehab-mapper}]\n"),
             "x.launch.yaml: nodes[0].host: 'kitchen' is not in hosts (sensor, control, actuator)");
   EXPECT_EQ(error_of(kHosts + "nodes: [{executable: rehab-mapper}]\n"),
@@ -142,8 +146,8 @@ TEST(LaunchFile, HostFaultsNameTheField) {
   EXPECT_EQ(error_of("hosts: {a: {address: 10.0.0.1, discovery_server: 0}}\n" + node),
             "x.launch.yaml: hosts.a.discovery_server: the file's discovery mode is multicast (set discovery: "
             "{mode: server} to use discovery servers)");
-  EXPECT_EQ(error_of("discovery: {mode: server}\nhosts: {a: {address: 10.0.0.1}}\n" + node).rfind(
-                "x.launch.yaml: hosts: discovery mode server, but no host has a discovery_server", 0),
+  EXPECT_EQ(error_of("discovery: {mode: server}\nhosts: {a: {address: 10.0.0.1}}\n" + node)
+                .rfind("x.launch.yaml: hosts: discovery mode server, but no host has a discovery_server", 0),
             0u);
   EXPECT_EQ(error_of("discovery: {mode: broadcast}\nhosts: {a: {address: 10.0.0.1}}\n" + node),
             "x.launch.yaml: discovery.mode: 'broadcast' is neither multicast nor server");
@@ -165,11 +169,12 @@ TEST(LaunchFile, HostSelection) {
     return std::string("(accepted)");
   };
   EXPECT_EQ(error(std::nullopt),
-            "x.launch.yaml: the file names hosts (sensor, control, actuator): give --host NAME, the computer this is");
+            "x.launch.yaml: the file names hosts (sensor, control, actuator): give --host NAME, the computer "
+            "this is");
   EXPECT_EQ(error("kitchen"), "x.launch.yaml: --host kitchen: not in hosts (sensor, control, actuator)");
   EXPECT_EQ(error("sensor"), "x.launch.yaml: --host sensor: no node runs on it");
-  const LaunchFile one = parse_launch_text("nodes: [{executable: rehab-mapper}]\n", "y.launch.yaml",
-                                           std::nullopt, bin_dir());
+  const LaunchFile one =
+      parse_launch_text("nodes: [{executable: rehab-mapper}]\n", "y.launch.yaml", std::nullopt, bin_dir());
   EXPECT_THROW(nodes_of_host(one, std::string("control"), "y.launch.yaml"), InputError);
   EXPECT_EQ(nodes_of_host(one, std::nullopt, "y.launch.yaml").size(), 1u);
 }
@@ -189,9 +194,10 @@ TEST(LaunchFile, ParameterNamesAreTheComponentsOwn) {
                 .find("no entry for node 'mapper'"),
             std::string::npos);
   // The shipped params files pass.
-  EXPECT_EQ(error_of("nodes: [{executable: rehab-mapper, params: " + std::string(REHAB_COMPONENTS_CONFIG_DIR) +
-                     "/mapper.params.yaml, parameters: {dds: {interfaces: 10.0.0.2}}}]\n"),
-            "(accepted)");
+  EXPECT_EQ(
+      error_of("nodes: [{executable: rehab-mapper, params: " + std::string(REHAB_COMPONENTS_CONFIG_DIR) +
+               "/mapper.params.yaml, parameters: {dds: {interfaces: 10.0.0.2}}}]\n"),
+      "(accepted)");
 }
 
 }  // namespace
