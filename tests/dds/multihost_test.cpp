@@ -390,26 +390,48 @@ TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
   };
   const std::uint64_t before = rig.setpoints();
   const std::uint64_t period_at_impairment = rig.latest()->period();
+  // 12 s on the lossy cable. Every stop there is latched and must be a stream stop; the operator re-arms it
+  // (while the stream still flows: a re-arm is refused while setpoints are missing), so the figures say how
+  // often a session on such a link stops and how much of the time it tracks.
   impair(true);
-  std::this_thread::sleep_for(10s);
+  const auto end = SteadyClock::now() + 12s;
+  int rearms_accepted = 0, rearms_refused = 0;
+  while (SteadyClock::now() < end) {
+    const auto now = rig.latest();
+    if (now && now->state() == SC::STOPPED && now->stops() > stops_before) {
+      EXPECT_TRUE(is_stream_cause(now->cause())) << now->cause_name() << ": " << now->detail();
+      const auto r = rig.tool("sensor", "rearm_lossy_" + std::to_string(rearms_accepted + rearms_refused),
+                              {"rearm", "--timeout", "5"});
+      ++(r.first == 0 ? rearms_accepted : rearms_refused);
+    }
+    std::this_thread::sleep_for(50ms);
+  }
+  const std::uint64_t period_at_end = rig.latest()->period();
   impair(false);
   const std::uint64_t during = rig.setpoints() - before;
   ASSERT_TRUE(rig.latest());
   const Safety l = *rig.latest();
+  std::size_t periods = 0, tracking = 0;
+  std::optional<double> first_stop_s;
+  for (const Safety& m : rig.per_period()) {
+    if (m.period() < period_at_impairment || m.period() > period_at_end) continue;
+    ++periods;
+    tracking += m.state() == SC::TRACKING;
+    if (!first_stop_s && m.stops() > stops_before)
+      first_stop_s = static_cast<double>(m.period() - period_at_impairment) * 0.01;
+  }
   std::printf(
-      "[ figures  ] 10 s of 10 %% loss + 20 ms delay on the control host's cable: %llu setpoints reached the "
-      "sensor host, %llu stops (%s: %s)\n",
+      "[ figures  ] 12 s of 10 %% loss + 20 ms delay on the control host's cable: %llu setpoints reached the "
+      "sensor host; %llu stops (last: %s: %s), the first %.2f s in; re-arms %d accepted, %d refused; "
+      "tracking "
+      "in %zu of %zu control periods (%.0f %%)\n",
       static_cast<unsigned long long>(during), static_cast<unsigned long long>(l.stops() - stops_before),
-      l.cause_name().c_str(), l.detail().c_str());
-  EXPECT_GT(during, 800u) << "the reliable stream kept flowing";
-  for (const Safety& m : rig.per_period())
-    if (m.stops() > stops_before) {
-      std::printf("[ figures  ] the first stop %.2f s after the impairment began\n",
-                  static_cast<double>(m.period() - period_at_impairment) * 0.01);
-      break;
-    }
-  if (l.stops() > stops_before) {
-    // The stop the repair delay caused: a stream stop, latched; the session resumes after a re-arm.
+      l.cause_name().c_str(), l.detail().c_str(), first_stop_s.value_or(-1.0), rearms_accepted,
+      rearms_refused, tracking, periods,
+      periods ? 100.0 * static_cast<double>(tracking) / static_cast<double>(periods) : 0.0);
+  EXPECT_GT(during, 1000u) << "the reliable stream kept flowing";
+  if (l.state() == SC::STOPPING || l.state() == SC::STOPPED) {
+    // A stop still latched when the cable is clean again stays until a re-arm.
     ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "a latched stop"));
     EXPECT_TRUE(is_stream_cause(rig.latest()->cause())) << rig.latest()->cause_name();
     std::this_thread::sleep_for(1s);
