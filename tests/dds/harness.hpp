@@ -16,6 +16,9 @@
 //   96       cli_test.cpp RehabCliSafety (rehab-mapper refusing a model file)
 //   97       model_check_test.cpp (rehab-mapper refusing a topic model)
 //   98-100   spare
+// The multi-host tests (multihost_test.cpp, label netns) use domain 7 inside network namespaces of their own,
+// with UDP-only profiles: isolated from the loopback of the tests above (no shared memory, which namespaces
+// share).
 #pragma once
 
 #include <fcntl.h>

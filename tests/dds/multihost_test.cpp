@@ -237,6 +237,7 @@ void expect_commands_within_limits_and_still_when_stopped(const std::vector<Safe
 }
 
 TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root: the test makes network namespaces";
   NetRig rig("multicast", false);
   Child& recorder = rig.record("bag");
   rig.start_session();
@@ -298,6 +299,7 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
 }
 
 TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root: the test makes network namespaces";
   NetRig rig("discovery_server", true);
   Child& recorder = rig.record("bag");
   rig.start_session();
@@ -359,6 +361,7 @@ TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
 // 10 % loss and 20 ms delay on the control host's cable, both directions: tc netem where the kernel has it,
 // else rehab-test-lossy-link (the same impairment by a forwarder in the switch namespace).
 TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root: the test makes network namespaces";
   bool netem = false;
   {
     RigNetwork probe(true);
