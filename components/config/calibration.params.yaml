@@ -3,9 +3,11 @@ calibration:
   ros__parameters:
     dds:
       domain_id: 0
-      participant_profile: rehab_loopback
-      secure_dir: ""    # DDS-Security keys (rehab keys init, docs/DEPLOYMENT.md); --secure DIR; empty: plain
-      identity: ""      # the identity of secure_dir to run as; empty: the node's own name
+      participant_profile: rehab_loopback   # rehab_lan / rehab_lan_ds across hosts (docs/DEPLOYMENT.md)
+      interfaces: ""                        # this host's rig-network IPv4 addresses, comma-separated (allow-list)
+      discovery_servers: ""                 # rehab_lan_ds: IPv4:port;IPv4:port of discovery servers 0, 1, ...
+      secure_dir: ""                        # DDS-Security keys (rehab keys init, docs/DEPLOYMENT.md); --secure DIR; empty: plain
+      identity: ""                          # the identity of secure_dir to run as; empty: the node's own name
     lifecycle:
       autostart: true
     diagnostics:

@@ -3,7 +3,9 @@ sensor_bridge:
   ros__parameters:
     dds:
       domain_id: 0
-      participant_profile: rehab_loopback   # rehab_lan when components run on several computers
+      participant_profile: rehab_loopback   # rehab_lan / rehab_lan_ds across hosts (docs/DEPLOYMENT.md)
+      interfaces: ""                        # this host's rig-network IPv4 addresses, comma-separated (allow-list)
+      discovery_servers: ""                 # rehab_lan_ds: IPv4:port;IPv4:port of discovery servers 0, 1, ...
       secure_dir: ""                        # DDS-Security keys (rehab keys init, docs/DEPLOYMENT.md); --secure DIR
       identity: ""                          # the identity of secure_dir to run as; empty: the node's own name
     lifecycle:

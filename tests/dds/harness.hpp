@@ -17,6 +17,9 @@
 //   97       model_check_test.cpp (rehab-mapper refusing a topic model)
 //   98-100   security_test.cpp (98 the secure session, 99 intruders, 100 refused certificates; its capture
 //            test runs in network namespaces of its own)
+// The multi-host tests (multihost_test.cpp, label netns) use domain 7 inside network namespaces of their own,
+// with UDP-only profiles: isolated from the loopback of the tests above (no shared memory, which namespaces
+// share).
 #pragma once
 
 #include <fcntl.h>

@@ -67,7 +67,7 @@ bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab:
 
 int run_echo(const Options& o) {
   rehab::cli::StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/echo", o.dds.settings());
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/echo");
   Writer pong(participant, kPong);
   std::atomic<std::uint64_t> failures{0};
   Reader ping(participant, kPing, [&](JointState&& m) {
@@ -86,7 +86,7 @@ int run_echo(const Options& o) {
 int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec& in_spec, const char* peer,
             double latency_share, const std::function<void(JointState&, int)>& fill) {
   rehab::cli::StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, "rehab/bench/ping", o.dds.settings());
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/ping");
   const int total = o.warmup + o.count;
   std::vector<SteadyClock::time_point> sent_at(static_cast<std::size_t>(total));
   std::vector<double> latencies_us;

@@ -242,14 +242,14 @@ std::string ros_type_name(const std::string& dds_name) {
 class Discovery final : public dds::DomainParticipantListener {
  public:
   explicit Discovery(const DdsOptions& o) {
-    dds::DomainParticipantFactory* factory = dds::DomainParticipantFactory::get_instance();
-    dds::DomainParticipantQos qos;
-    if (factory->get_participant_qos_from_profile(o.participant_profile, qos) != ReturnCode_t::RETCODE_OK)
-      throw rc::DdsError("participant profile '" + o.participant_profile +
-                         "' is not in the loaded QoS profiles file");
-    qos.name("rehab/topic");
-    rc::apply_security(o.settings(), qos);
-    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(o.domain), qos, this);
+    dds::DomainParticipantQos qos = rc::participant_qos(o.participant_profile, o.settings(), "rehab/topic");
+    // A discovery-server client hears only of the endpoints that match its own; listing every topic needs
+    // what a SUPER_CLIENT gets: all the servers know.
+    auto& protocol = qos.wire_protocol().builtin.discovery_config.discoveryProtocol;
+    if (protocol == eprosima::fastrtps::rtps::DiscoveryProtocol_t::CLIENT)
+      protocol = eprosima::fastrtps::rtps::DiscoveryProtocol_t::SUPER_CLIENT;
+    participant_ = dds::DomainParticipantFactory::get_instance()->create_participant(
+        static_cast<dds::DomainId_t>(o.domain), qos, this);
     if (participant_ == nullptr && !o.secure_dir.empty())
       throw rc::DdsError(rc::detail::participant_refused(o.settings(), "participant 'rehab/topic'"));
     if (participant_ == nullptr)
@@ -356,7 +356,7 @@ void run_echo(const DdsOptions& o, const std::string& topic, int count, double d
   rc::load_profiles(o.qos_profiles);
   StopOnSignal stop;
   const auto [spec, type] = resolve(o, topic, wait_s, stop);
-  rc::Participant participant(o.domain, o.participant_profile, "rehab/topic", o.settings());
+  rc::Participant participant(o.domain, o.participant_profile, o.settings(), "rehab/topic");
   auto received = std::make_shared<Received>();
   auto subscription = type->subscribe(participant, spec, true, [received](std::string&& t) {
     std::lock_guard<std::mutex> lock(received->mutex);
@@ -409,7 +409,7 @@ void run_hz(const DdsOptions& o, const std::string& topic, int window, double du
   rc::load_profiles(o.qos_profiles);
   StopOnSignal stop;
   const auto [spec, type] = resolve(o, topic, wait_s, stop);
-  rc::Participant participant(o.domain, o.participant_profile, "rehab/topic", o.settings());
+  rc::Participant participant(o.domain, o.participant_profile, o.settings(), "rehab/topic");
   auto received = std::make_shared<Received>();
   const auto max_size = static_cast<std::size_t>(window);
   auto subscription = type->subscribe(participant, spec, false, [received, max_size](std::string&&) {

@@ -5,8 +5,6 @@
 #include <iostream>
 #include <thread>
 
-#include "rehab/components/dds.hpp"
-
 namespace rehab::cli {
 namespace {
 std::atomic<int> g_stop_signals{0};
@@ -18,11 +16,27 @@ DdsOptions::DdsOptions() : qos_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR)
 void DdsOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
   cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
-  cmd.add_option("--participant-profile", participant_profile,
-                 "participant profile: rehab_loopback (this computer) or rehab_lan");
+  cmd.add_option(
+      "--participant-profile", participant_profile,
+      "participant profile: rehab_loopback (this computer), rehab_lan (hosts, multicast discovery) "
+      "or rehab_lan_ds (hosts, discovery servers)");
+  cmd.add_option("--interfaces", interfaces,
+                 "this host's rig-network IPv4 addresses DDS may use, comma-separated (as dds.interfaces)");
+  cmd.add_option(
+      "--discovery-servers", discovery_servers,
+      "discovery servers IPv4:port;IPv4:port, by server id (as dds.discovery_servers; rehab_lan_ds)");
   cmd.add_option("--secure", secure_dir, "DDS-Security with the rig's keys in DIR (rehab keys init)");
   cmd.add_option("--identity", identity, "with --secure: the identity of DIR to run as")
       ->capture_default_str();
+}
+
+rehab::components::ParticipantSettings DdsOptions::settings() const {
+  rehab::components::ParticipantSettings s;
+  rehab::components::parse_network_settings(interfaces, "--interfaces", discovery_servers,
+                                            "--discovery-servers", s);
+  s.secure_dir = secure_dir;
+  s.identity = identity;
+  return s;
 }
 
 StopOnSignal::StopOnSignal() {

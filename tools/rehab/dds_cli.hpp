@@ -2,7 +2,8 @@
 // deadlines and the mapping of DDS failures to exit code 3.
 //
 //   DdsOptions dds;
-//   dds.add_to(*cmd);          // --domain, --qos-profiles, --participant-profile, --secure, --identity
+//   dds.add_to(*cmd);  // --domain, --qos-profiles, --participant-profile, --interfaces, --discovery-servers,
+//                      // --secure, --identity
 //   cmd->callback([&] { with_dds_errors("rehab topic", [&] { ... }); });
 #pragma once
 
@@ -24,12 +25,15 @@ struct DdsOptions {
   int domain = 0;
   std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
   std::string participant_profile = "rehab_loopback";
-  std::string secure_dir;  // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
-  std::string identity =
-      "operator";  // --identity NAME of DIR (the tool's default: operator, record: recorder)
+  std::string interfaces;         // --interfaces: as the components' dds.interfaces
+  std::string discovery_servers;  // --discovery-servers: as dds.discovery_servers
+  std::string secure_dir;         // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
+  std::string identity = "operator";  // --identity NAME of DIR (the tools' default; record: recorder)
   DdsOptions();
   void add_to(CLI::App& cmd);
-  rehab::components::ParticipantSettings settings() const { return {secure_dir, identity}; }
+  // The multi-host settings of --interfaces and --discovery-servers (an InputError when malformed) and the
+  // security of --secure and --identity.
+  rehab::components::ParticipantSettings settings() const;
 };
 
 // SIGINT / SIGTERM set a flag for as long as this object lives (the previous handlers come back after).

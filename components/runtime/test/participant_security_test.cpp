@@ -36,7 +36,7 @@ TEST(ParticipantSecurity, BuiltinPluginsWithTheIdentitysFiles) {
   security::init_keys(dir.string(), {});
   security::issue_identity(dir.string(), "mapper", {});
   eprosima::fastdds::dds::DomainParticipantQos qos;
-  apply_security({dir.string(), "mapper"}, qos);
+  apply_security(ParticipantSettings::secured(dir.string(), "mapper"), qos);
   const auto p = properties(qos);
   const SecureFiles f = secure_files(dir.string(), "mapper");
   EXPECT_EQ(p.at("dds.sec.auth.plugin"), "builtin.PKI-DH");
@@ -52,7 +52,7 @@ TEST(ParticipantSecurity, BuiltinPluginsWithTheIdentitysFiles) {
   // An identity not issued into the directory: the error names its certificate.
   eprosima::fastdds::dds::DomainParticipantQos other;
   try {
-    apply_security({dir.string(), "recorder"}, other);
+    apply_security(ParticipantSettings::secured(dir.string(), "recorder"), other);
     FAIL() << "no error for a missing identity";
   } catch (const InputError& e) {
     EXPECT_NE(
@@ -61,7 +61,7 @@ TEST(ParticipantSecurity, BuiltinPluginsWithTheIdentitysFiles) {
         std::string::npos)
         << e.what();
   }
-  EXPECT_THROW(apply_security({dir.string(), ""}, other), InputError);
+  EXPECT_THROW(apply_security(ParticipantSettings::secured(dir.string(), ""), other), InputError);
   fs::remove_all(dir);
 }
 

@@ -4,9 +4,9 @@
 // and reported (Writer::write returns false), never a crash.
 //
 //   rehab::components::load_profiles("components/config/qos_profiles.xml");
-//   Participant p(domain_id, "rehab_loopback", "rehab/mapper");
+//   Participant p(domain_id, "rehab_loopback", ParticipantSettings{}, "rehab/mapper");
 //   ParticipantSettings secure;  secure.secure_dir = "keys";  secure.identity = "mapper";
-//   Participant q(domain_id, "rehab_loopback", "rehab/mapper", secure);   // DDS-Security on
+//   Participant q(domain_id, "rehab_loopback", secure, "rehab/mapper");   // DDS-Security on
 //   Writer<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> w(p, topics::kLegSetpoints);
 //   Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> r(
 //       p, topics::kArmJointStates, [](sensor_msgs::msg::JointState&& m) { ... });  // DDS listener thread
@@ -28,6 +28,9 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
+#include <vector>
 
 #include "rehab/components/topics.hpp"
 
@@ -42,24 +45,61 @@ class DdsError final : public std::runtime_error {
 // path does nothing, with another path it is a DdsError. A missing or invalid file is a DdsError.
 void load_profiles(const std::string& xml_path);
 
-// What a deployment sets beside the XML profile (docs/DEPLOYMENT.md).
+// What a deployment sets beside the XML profile (docs/DEPLOYMENT.md): addresses and files differ per rig and
+// per host, and Fast DDS 2.9 XML has no variable substitution, so they come from params and flags and are
+// applied to the profile's participant QoS.
 struct ParticipantSettings {
+  // Multi-host (participant_network.cpp). `interfaces`: the IPv4 addresses of this host's rig-network
+  // interfaces the UDP transports may use (parameter dds.interfaces); empty: the profile's own.
+  // `discovery_servers`: "IPv4:port" of discovery server id 0, 1, ... (an empty entry: no server of that id;
+  // parameter dds.discovery_servers), for a discovery-server client profile (rehab_lan_ds).
+  std::vector<std::string> interfaces;
+  std::vector<std::string> discovery_servers;
   // DDS-Security (participant_security.cpp): with a key directory (`rehab keys init`), the participant
   // authenticates as `identity` (identities/<identity>/ of that directory), with its signed permissions and
   // the rig's signed governance; empty: no security.
   std::string secure_dir;
   std::string identity;
+
+  // DDS-Security from `dir` as `identity`, nothing else set.
+  static ParticipantSettings secured(std::string dir, std::string identity) {
+    ParticipantSettings s;
+    s.secure_dir = std::move(dir);
+    s.identity = std::move(identity);
+    return s;
+  }
 };
+
+// The multi-host settings from their text form, the one of the params file and the command line:
+// `interfaces` "10.0.0.2,10.0.1.2", `discovery_servers` "10.0.0.1:11811;10.0.0.3:11811" (the syntax of
+// ROS_DISCOVERY_SERVER: the position is the server id). A malformed address or port is an InputError naming
+// the parameter or flag it came from (`*_name`).
+void parse_network_settings(const std::string& interfaces, const std::string& interfaces_name,
+                            const std::string& discovery_servers, const std::string& discovery_servers_name,
+                            ParticipantSettings& settings);
 
 // Sets the DDS-Security properties of `settings` on `qos` (nothing without a secure_dir). Every file is
 // checked readable first: a missing one is an InputError naming it, before Fast DDS is asked.
 void apply_security(const ParticipantSettings& settings, eprosima::fastdds::dds::DomainParticipantQos& qos);
 
+// The QoS of a participant named `name` made from `profile` of the loaded XML file with `settings` applied
+// (network, then security): what Participant uses, and a tool that creates its participant itself (with a
+// listener) as well. A profile that is not there is a DdsError; settings that do not fit it are an
+// InputError.
+eprosima::fastdds::dds::DomainParticipantQos participant_qos(const std::string& profile,
+                                                             const ParticipantSettings& settings,
+                                                             const std::string& name);
+
+// ", interfaces A,B, discovery servers S0;S1, secure as ID" (what is set; empty when nothing is): for
+// start-up logs, the first line to read when hosts do not meet.
+std::string describe(const ParticipantSettings& settings);
+
 class Participant final {
  public:
-  // `profile`: a <participant> profile of the loaded XML file; `name`: the participant name seen by tools.
-  Participant(int domain_id, const std::string& profile, const std::string& name,
-              const ParticipantSettings& settings = {});
+  // `profile`: a <participant> profile of the loaded XML file; `settings`: the deployment's additions to it
+  // (an InputError when they do not fit the profile); `name`: the participant name seen by tools.
+  Participant(int domain_id, const std::string& profile, const ParticipantSettings& settings,
+              const std::string& name);
   ~Participant();
   Participant(const Participant&) = delete;
   Participant& operator=(const Participant&) = delete;
