@@ -163,12 +163,12 @@ INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mappe
                            return name;
                          });
 
-// The default whole-cycle model blends in the nearest calibration cycles (weight chosen by its
-// cross-validation), and an arm it never saw plays those cycles' curve; asked to, it plays the mean curve.
+// The default whole-cycle model keeps its calibration cycles, and an arm it never saw plays the nearest
+// ones' curve; asked to, it plays the mean curve. (Whether it also blends them into ordinary cycles is its
+// cross-validation's choice: on these 7 trials, with the segment-frame angles, the chosen weight is 0.)
 TEST(WholeCycleFallback, AnUnusualArmPlaysItsNearestCalibrationCycles) {
   const auto model = model_on_normal_1_to_7();
   ASSERT_TRUE(model->whole_cycle.has_neighbours());
-  EXPECT_GT(model->whole_cycle.neighbour_weight, 0.0);
   const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
   const auto cycles = extract_cycles(trial, model->params, model->rate_bounds, /*with_leg=*/false);
   ASSERT_FALSE(cycles.empty());

@@ -577,6 +577,13 @@ class AcclaimForwardKinematics {
 
   const Eigen::Vector3d& point(const RolePoint& p) const { return p.at_end ? end_[p.bone] : start_[p.bone]; }
 
+  // The bone ending at a role point: the role's own bone if the point is its end, else its parent.
+  detail::CarryingSegment carrying(const RolePoint& p) const {
+    const int parent = skeleton_.bones[p.bone].parent;
+    const std::size_t b = p.at_end || parent < 0 ? p.bone : static_cast<std::size_t>(parent);
+    return {start_[b], rotation_[b]};
+  }
+
  private:
   const AsfSkeleton& skeleton_;
   std::vector<Eigen::Matrix3d> rotation_;
@@ -732,13 +739,23 @@ Trial parse_amc(std::string_view amc_text, const std::string& amc_name, std::str
   trial.rate_hz = options.amc_rate_hz;
 
   AcclaimForwardKinematics fk(skeleton);
+  // The ASF is the skeleton standing in its rest pose (all dofs 0, every bone's rotation the identity):
+  // the pelvis's up axis there, carried by the root's rotation, is the pelvis's P axis.
+  std::vector<std::vector<double>> rest(skeleton.bones.size());
+  for (std::size_t b = 0; b < skeleton.bones.size(); ++b) rest[b].assign(skeleton.bones[b].dofs.size(), 0.0);
+  fk.solve(rest);
+  const Eigen::Vector3d pelvis_up_at_rest = fk.point(roles[detail::kThoraxRole]) - fk.point(roles[0]);
+  std::vector<SkeletonPose> poses;
   const std::size_t frames =
       AmcReader(amc, skeleton).read([&](const std::vector<std::vector<double>>& values) {
         fk.solve(values);
         detail::RolePoints points;
         for (std::size_t role = 0; role < kRoleCount; ++role) points[role] = fk.point(roles[role]);
-        detail::append_angles(points, &trial);
+        poses.push_back(detail::to_pose(points, fk.carrying(roles[detail::kLegHipRole]),
+                                        fk.carrying(roles[detail::kThoraxRole]),
+                                        fk.carrying(roles[detail::kKneeRole])));
       });
+  detail::append_angles(poses, &pelvis_up_at_rest, &trial);
   detail::fill_time(frames, trial.rate_hz, &trial);
   return trial;
 }

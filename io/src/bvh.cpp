@@ -1,9 +1,10 @@
-// BVH (Biovision hierarchy) reader: skeleton, per-frame channels, forward kinematics, sagittal angles.
+// BVH (Biovision hierarchy) reader: skeleton, per-frame channels, forward kinematics, joint angles.
 //
 // A BVH file is a HIERARCHY of joints (OFFSET from the parent, CHANNELS animated per frame) followed by
 // MOTION: a frame count, a frame time and one line of channel values per frame, in the order the CHANNELS
-// were declared (depth first). Angles come from global joint positions, so they do not depend on how each
-// exporter orients its bone axes (Bandai bones point along local x, CMU along local y).
+// were declared (depth first). Angles come from global joint positions and segment rotations
+// (rehab::joint_flexion_deg), so they do not depend on how each exporter orients its bone axes (Bandai
+// bones point along local x, CMU along local y).
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -475,6 +476,14 @@ class ForwardKinematics {
 
   const Eigen::Vector3d& position(std::size_t joint) const { return position_[joint]; }
 
+  // The segment whose bone ends at `joint`: its parent joint's position and global rotation (the root
+  // carries itself, which leaves the segment without length).
+  detail::CarryingSegment carrying(std::size_t joint) const {
+    const int parent = joints_[joint].parent;
+    const std::size_t j = parent < 0 ? joint : static_cast<std::size_t>(parent);
+    return {position_[j], rotation_[j]};
+  }
+
  private:
   const std::vector<BvhJoint>& joints_;
   std::vector<Eigen::Matrix3d> rotation_;
@@ -541,6 +550,8 @@ Trial parse_bvh(std::string_view text, const std::string& source_name, const Loa
   const std::size_t columns = channel_count(joints);
   std::vector<double> values(columns);
   ForwardKinematics fk(joints);
+  std::vector<SkeletonPose> poses;
+  poses.reserve(header.frame_count);
   std::size_t frame = 0;
   for (std::size_t line = header.first_frame_line; line < file.lines.size(); ++line) {
     if (detail::is_blank(file.lines[line])) continue;
@@ -551,13 +562,18 @@ Trial parse_bvh(std::string_view text, const std::string& source_name, const Loa
     fk.solve(values);
     detail::RolePoints points;
     for (std::size_t role = 0; role < kRoleCount; ++role) points[role] = fk.position(role_joint[role]);
-    detail::append_angles(points, &trial);
+    poses.push_back(detail::to_pose(points, fk.carrying(role_joint[detail::kLegHipRole]),
+                                    fk.carrying(role_joint[detail::kThoraxRole]),
+                                    fk.carrying(role_joint[detail::kKneeRole])));
     ++frame;
   }
   if (frame < header.frame_count) {
     fail(path, "truncated: 'Frames: " + std::to_string(header.frame_count) + "' but the file ends after " +
                    std::to_string(frame) + " frame lines (line " + std::to_string(file.lines.size()) + ")");
   }
+  // A BVH rest pose (all channels 0) need not be standing (Bandai's bones all point along x), so the
+  // pelvis frame comes from the points.
+  detail::append_angles(poses, /*pelvis_up_at_rest=*/nullptr, &trial);
   detail::fill_time(frame, trial.rate_hz, &trial);
   return trial;
 }

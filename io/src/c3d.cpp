@@ -1,5 +1,5 @@
 // C3D reader (c3d.org, "The C3D File Format User Guide"): the four Plug-in Gait model angles and the
-// driven leg's gait events of one trial.
+// driven leg's gait events of one trial; and any named points (read_c3d_points: markers, PiG segments).
 //
 // Layout: 512-byte blocks. Block 1 is the header (byte 0: first parameter block, byte 1: 0x50). The
 // parameter section starts with 4 bytes (byte 3: processor type 84 Intel, 85 DEC, 86 MIPS, which fixes
@@ -9,6 +9,7 @@
 //
 // The whole file is read into memory and every access is bounds-checked: a truncated or corrupt file ends
 // in an InputError naming the field or byte offset, never in a read past the end.
+#include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -321,12 +322,7 @@ class C3dReader {
   }
 
   Trial read() {
-    const std::size_t parameter_offset = read_header_and_processor();
-    // Byte 2 of the section counts its 512-byte blocks; 0 (some writers) means "up to the end of the file".
-    const std::size_t blocks = file_.u8(parameter_offset + 2, "parameter section header");
-    parameters_.parse(parameter_offset + 4,
-                      blocks > 0 ? parameter_offset + blocks * kBlockSize : file_.size());
-    read_layout();
+    read_parameters_and_layout();
     Trial trial;
     trial.name = path_;
     trial.source_format = "c3d";
@@ -341,7 +337,34 @@ class C3dReader {
     return trial;
   }
 
+  C3dPoints read_points(const std::vector<std::string>& wanted) {
+    read_parameters_and_layout();
+    const std::vector<std::string> labels = point_labels();
+    C3dPoints points;
+    points.rate_hz = layout_.rate_hz;
+    points.frames = layout_.frames;
+    for (const std::string& label : wanted) {
+      const bool present = std::any_of(labels.begin(), labels.end(),
+                                       [&](const std::string& l) { return bare_label(l) == upper(label); });
+      if (!present) file_.fail("POINT:LABELS has no '" + label + "'; the file's points are " + join(labels, ", "));
+      const std::size_t point = find_point(labels, label);
+      std::vector<Eigen::Vector3d>& series = points.xyz[label];
+      series.reserve(layout_.frames);
+      for (std::size_t f = 0; f < layout_.frames; ++f) series.push_back(read_xyz(point, f, label));
+    }
+    return points;
+  }
+
  private:
+  void read_parameters_and_layout() {
+    const std::size_t parameter_offset = read_header_and_processor();
+    // Byte 2 of the section counts its 512-byte blocks; 0 (some writers) means "up to the end of the file".
+    const std::size_t blocks = file_.u8(parameter_offset + 2, "parameter section header");
+    parameters_.parse(parameter_offset + 4,
+                      blocks > 0 ? parameter_offset + blocks * kBlockSize : file_.size());
+    read_layout();
+  }
+
   // Returns the byte offset of the parameter section; sets the processor for all later reads.
   std::size_t read_header_and_processor() {
     file_.need(0, kBlockSize, "the 512-byte header");
@@ -551,18 +574,31 @@ class C3dReader {
   }
 
   double read_x(std::size_t point, std::size_t frame, const std::string& label) const {
+    return read_xyz(point, frame, label).x();
+  }
+
+  // X, Y, Z of one point in one frame; all NaN where the residual word marks a gap.
+  Eigen::Vector3d read_xyz(std::size_t point, std::size_t frame, const std::string& label) const {
     const std::size_t word = layout_.word_size();
     const std::size_t offset = layout_.data_offset + frame * layout_.frame_bytes() + point * 4 * word;
     const std::string what = label + " frame " + std::to_string(layout_.first_frame + frame);
+    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+    Eigen::Vector3d xyz;
     if (word == 4) {
-      if (file_.real(offset + 12, what) < 0) return std::numeric_limits<double>::quiet_NaN();
-      const double x = file_.real(offset, what);
-      if (!std::isfinite(x))
-        file_.fail(what + ": X at byte offset " + std::to_string(offset) + " is not finite");
-      return x;
+      if (file_.real(offset + 12, what) < 0) return {kNaN, kNaN, kNaN};
+      for (int axis = 0; axis < 3; ++axis) {
+        const std::size_t at = offset + 4 * static_cast<std::size_t>(axis);
+        xyz[axis] = file_.real(at, what);
+        if (!std::isfinite(xyz[axis])) {
+          file_.fail(what + ": " + "XYZ"[axis] + " at byte offset " + std::to_string(at) + " is not finite");
+        }
+      }
+      return xyz;
     }
-    if (file_.i16(offset + 6, what) < 0) return std::numeric_limits<double>::quiet_NaN();
-    return file_.i16(offset, what) * layout_.scale;
+    if (file_.i16(offset + 6, what) < 0) return {kNaN, kNaN, kNaN};
+    for (int axis = 0; axis < 3; ++axis)
+      xyz[axis] = file_.i16(offset + 2 * static_cast<std::size_t>(axis), what) * layout_.scale;
+    return xyz;
   }
 
   double angle_unit_factor() const {
@@ -622,6 +658,11 @@ Trial read_c3d(const std::string& path, const LoadOptions& options) {
 
 Trial parse_c3d(std::string_view bytes, const std::string& source_name, const LoadOptions& options) {
   return C3dReader(std::vector<std::uint8_t>(bytes.begin(), bytes.end()), source_name, options).read();
+}
+
+C3dPoints read_c3d_points(const std::string& path, const std::vector<std::string>& labels) {
+  const LoadOptions options;
+  return C3dReader(C3dReader::read_bytes(path), path, options).read_points(labels);
 }
 
 }  // namespace rehab::io

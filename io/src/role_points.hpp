@@ -1,5 +1,5 @@
 // Shared by the skeleton readers (BVH, ASF/AMC): checking joint_map roles and turning the ten role points
-// of one frame into the angles of rehab::sagittal_flexion_deg. Private to rehab_io.
+// of each frame into the poses rehab::joint_flexion_deg takes. Private to rehab_io.
 #pragma once
 
 #include <Eigen/Core>
@@ -35,10 +35,24 @@ inline void check_joint_map_roles(const std::string& path,
   }
 }
 
-inline SkeletonPoints to_skeleton_points(const RolePoints& p) {
-  SkeletonPoints s;
-  s.pelvis = p[0];
-  s.thorax = p[1];
+// What a reader knows about the segment that carries a role point (the bone ending at it): where the
+// segment starts and its global rotation.
+struct CarryingSegment {
+  Eigen::Vector3d base;
+  Eigen::Matrix3d rotation;
+};
+
+inline constexpr std::size_t kThoraxRole = 1;
+inline constexpr std::size_t kLegHipRole = 7;
+inline constexpr std::size_t kKneeRole = 8;
+
+// One frame of forward kinematics as rehab::joint_flexion_deg takes it: the role points and the segments
+// carrying `hip` (the pelvis), `thorax` (the thorax) and `knee` (the thigh).
+inline SkeletonPose to_pose(const RolePoints& p, const CarryingSegment& pelvis, const CarryingSegment& thorax,
+                            const CarryingSegment& thigh) {
+  SkeletonPose s;
+  s.pelvis_top = p[0];
+  s.thorax_top = p[1];
   s.left_hip = p[2];
   s.right_hip = p[3];
   s.arm_shoulder = p[4];
@@ -47,12 +61,19 @@ inline SkeletonPoints to_skeleton_points(const RolePoints& p) {
   s.leg_hip = p[7];
   s.leg_knee = p[8];
   s.leg_ankle = p[9];
+  s.thorax_base = thorax.base;
+  s.pelvis_rotation = pelvis.rotation;
+  s.thorax_rotation = thorax.rotation;
+  s.thigh_rotation = thigh.rotation;
   return s;
 }
 
-inline void append_angles(const RolePoints& points, Trial* trial) {
-  const std::array<double, 4> angles = sagittal_flexion_deg(to_skeleton_points(points));
-  for (std::size_t c = 0; c < kChannelCount; ++c) trial->angles_deg[c].push_back(angles[c]);
+// The whole trial's angles at once: the thigh and thorax frames use trial-wide averages.
+inline void append_angles(const std::vector<SkeletonPose>& poses, const Eigen::Vector3d* pelvis_up_at_rest,
+                          Trial* trial) {
+  for (const std::array<double, 4>& angles : joint_flexion_deg(poses, pelvis_up_at_rest)) {
+    for (std::size_t c = 0; c < kChannelCount; ++c) trial->angles_deg[c].push_back(angles[c]);
+  }
 }
 
 // Uniform time base of `frames` samples; the trial starts at 0 as the Trial invariants require.

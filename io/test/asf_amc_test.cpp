@@ -119,7 +119,9 @@ TEST(AmcCmu, KneeFollowsTheRawTibiaAngle) {
   const std::vector<double> raw = raw_first_value(read_all(kAmc), "ltibia");
   ASSERT_EQ(raw.size(), t.size());
   const std::vector<double>& knee = t.angle(Channel::kKnee);
-  for (std::size_t i = 0; i < raw.size(); ++i) EXPECT_NEAR(knee[i], raw[i], 1.0) << "frame index " << i;
+  // ltibia's only dof is the knee's hinge, and the thigh frame's lateral axis is that hinge: the knee is
+  // the raw angle itself.
+  for (std::size_t i = 0; i < raw.size(); ++i) EXPECT_NEAR(knee[i], raw[i], 1e-9) << "frame index " << i;
   const auto [lo, hi] = range(knee);
   EXPECT_NEAR(lo, 11.0, 2.0);
   EXPECT_NEAR(hi, 71.0, 2.0);
@@ -136,18 +138,19 @@ TEST(AmcCmu, HipShoulderElbowRangesArePlausible) {
   EXPECT_LE(hip_lo, 0.0);
   EXPECT_GE(hip_hi, 25.0);
   EXPECT_LE(hip_hi, 45.0);
-  // lfemur rx, nearly the sagittal hip angle (flexion negative there), spans -29..+18: about 47 degrees.
+  // lfemur rx, nearly the sagittal hip angle (flexion negative there), spans -29..+18: about 47 degrees
+  // (the pelvis-frame hip measures -18.7..+28.6).
   EXPECT_NEAR(hip_hi - hip_lo, 47.0, 6.0);
   const auto [shoulder_lo, shoulder_hi] = range(t.angle(Channel::kShoulder));
   EXPECT_GE(shoulder_hi - shoulder_lo, 5.0);  // a small but present arm swing
   EXPECT_GE(shoulder_lo, -30.0);
   EXPECT_LE(shoulder_hi, 40.0);
   const auto [elbow_lo, elbow_hi] = range(t.angle(Channel::kElbow));
-  // rradius rx (the elbow's only dof) spans 21..33 degrees; the sagittal projection is close to it.
+  // rradius rx (the elbow's only dof) spans 21..33 degrees; the 3-D elbow angle is exactly that bend.
   EXPECT_GE(elbow_lo, 10.0);
   EXPECT_LE(elbow_hi, 40.0);
   const std::vector<double> raw = raw_first_value(read_all(kAmc), "rradius");
-  for (std::size_t i = 0; i < raw.size(); ++i) EXPECT_NEAR(t.angle(Channel::kElbow)[i], raw[i], 6.0);
+  for (std::size_t i = 0; i < raw.size(); ++i) EXPECT_NEAR(t.angle(Channel::kElbow)[i], raw[i], 1e-9);
 }
 
 TEST(AmcCmu, SidesDifferButHaveSimilarRanges) {

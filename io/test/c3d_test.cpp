@@ -195,6 +195,32 @@ TEST(C3dRealFiles, GapBecomesNaN) {
   // Labels here continue in POINT:LABELS2 (290 points); the angles are in the first 255.
 }
 
+TEST(C3dPoints, ReadsNamedPointsWithGapsAsNaN) {
+  const C3dPoints p = read_c3d_points(kGap, {"RShoulderAngles", "LKneeAngles", "LKNE"});
+  EXPECT_EQ(p.rate_hz, 100.0);
+  ASSERT_EQ(p.frames, 297u);
+  ASSERT_EQ(p.xyz.at("LKNE").size(), 297u);
+  // The X component is what read_c3d gives as the angle, and a gap is NaN in all three.
+  const Trial t = read_c3d(kGap, {});
+  EXPECT_EQ(p.xyz.at("LKneeAngles")[100].x(), t.angle(Channel::kKnee)[100]);
+  EXPECT_TRUE(p.xyz.at("RShoulderAngles")[274].allFinite());
+  EXPECT_TRUE(p.xyz.at("RShoulderAngles")[275].array().isNaN().all());
+  EXPECT_TRUE(p.xyz.at("LKNE")[150].allFinite());
+  EXPECT_GT(p.xyz.at("LKNE")[150].norm(), 100.0);  // millimetres, somewhere in the lab
+}
+
+TEST(C3dPoints, MissingLabelNamesTheFileAndListsItsPoints) {
+  try {
+    read_c3d_points(kFull, {"PELO", "NOSUCH"});
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find(kFull), std::string::npos) << message;
+    EXPECT_NE(message.find("POINT:LABELS has no 'NOSUCH'"), std::string::npos) << message;
+    EXPECT_NE(message.find("LFEO"), std::string::npos) << message;
+  }
+}
+
 TEST(C3dRealFiles, EventsOutsideTheCroppedFramesAreDropped) {
   const Trial t = read_c3d(kFiveStrikes, {});
   EXPECT_EQ(t.size(), 193u);  // SOURCE.md: 193 (207), 2.06 .. 3.98 s of the capture

@@ -8,6 +8,9 @@
 // `source_name` starts every error message, as the path does for the read_* ones.
 #pragma once
 
+#include <Eigen/Core>
+#include <cstddef>
+#include <map>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -21,6 +24,16 @@ Trial read_c3d(const std::string& path, const LoadOptions& options);
 Trial read_bvh(const std::string& path, const LoadOptions& options);
 Trial read_amc(const std::string& path, const LoadOptions& options);
 Trial read_canonical_csv(const std::string& path, const LoadOptions& options);
+
+// Named 3-D points of a C3D file (markers, Plug-in Gait segment points such as PELO/PELA/PELL/PELP, model
+// outputs), in the file's units, NaN where the residual marks a gap. A missing label is an InputError
+// naming the file and listing its points.
+struct C3dPoints {
+  double rate_hz = 0.0;
+  std::size_t frames = 0;
+  std::map<std::string, std::vector<Eigen::Vector3d>> xyz;  // label as asked for -> one per frame
+};
+C3dPoints read_c3d_points(const std::string& path, const std::vector<std::string>& labels);
 
 Trial parse_c3d(std::string_view bytes, const std::string& source_name, const LoadOptions& options);
 Trial parse_bvh(std::string_view text, const std::string& source_name, const LoadOptions& options);
