@@ -32,6 +32,6 @@ if(REHAB_BUILD_TESTS)
             test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
             test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp
             test/hand_over_test.cpp test/leg_range_test.cpp
-            test/sliding_extrema_test.cpp
+            test/sliding_extrema_test.cpp test/evaluation_test.cpp
     LIBS rehab::core)
 endif()

@@ -196,6 +196,33 @@ TEST(WholeCycleFallback, AnUnusualArmPlaysItsNearestCalibrationCycles) {
   EXPECT_EQ(m.curve.knee.coefficients(), model->mean_curve.knee.coefficients());
 }
 
+// The played knee peak's value error: a knee played 5 degrees higher everywhere has its peak 5 degrees
+// higher in every scored cycle, at the same time; the hip's figures do not move.
+TEST(Scorer, PlayedKneePeakValueAndTimeAgainstTheRealPeak) {
+  const auto model = model_on_normal_1_to_7();
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  const TrialRun run = run_online(model, MapperMode::kWholeCycle, trial);
+  TrialRun raised = run;
+  for (LegSetpoint& sp : raised.setpoints) sp.knee_deg += 5.0;
+  Scorer as_run, as_raised;
+  as_run.add(*model, trial, run);
+  as_raised.add(*model, trial, raised);
+  const Summary a = as_run.summary(), b = as_raised.summary();
+  ASSERT_GE(a.knee_peak_concurrent_deg.count, 5u);
+  EXPECT_EQ(b.knee_peak_concurrent_deg.count, a.knee_peak_concurrent_deg.count);
+  EXPECT_NEAR(b.knee_peak_concurrent_deg.mean, a.knee_peak_concurrent_deg.mean + 5.0, 1e-9);
+  EXPECT_NEAR(b.knee_peak_concurrent_deg.std, a.knee_peak_concurrent_deg.std, 1e-9);
+  EXPECT_EQ(b.phase_concurrent_pct.mean, a.phase_concurrent_pct.mean);
+  EXPECT_EQ(b.hip_concurrent.rmse_deg, a.hip_concurrent.rmse_deg);
+  EXPECT_NEAR(b.knee_concurrent.mean_deg, a.knee_concurrent.mean_deg + 5.0, 1e-9);
+  // A played knee below the real one everywhere has a negative peak error in every cycle.
+  for (LegSetpoint& sp : raised.setpoints) sp.knee_deg -= 100.0;
+  Scorer lowered;
+  lowered.add(*model, trial, raised);
+  EXPECT_NEAR(lowered.summary().knee_peak_concurrent_deg.mean_abs,
+              -lowered.summary().knee_peak_concurrent_deg.mean, 1e-9);
+}
+
 TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
   const auto model = model_on_normal_1_to_7();
   OnlineMapper mapper(model, MapperMode::kPaper);

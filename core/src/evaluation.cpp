@@ -104,6 +104,33 @@ double wrap_half(double dt, double period) {
 
 }  // namespace
 
+MeanCi mean_ci95(const std::vector<double>& values) {
+  std::vector<double> v;
+  for (double x : values)
+    if (std::isfinite(x)) v.push_back(x);
+  MeanCi r;
+  r.count = v.size();
+  if (v.empty()) return r;
+  for (double x : v) r.mean += x;
+  r.mean /= static_cast<double>(v.size());
+  if (v.size() < 2) {
+    r.low = r.high = std::nan("");
+    return r;
+  }
+  double ss = 0.0;
+  for (double x : v) ss += (x - r.mean) * (x - r.mean);
+  const double se = std::sqrt(ss / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+  // Two-sided 97.5 % quantiles of Student's t for 1..30 degrees of freedom; the normal's beyond.
+  static constexpr double kT[30] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                    2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+                                    2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  const std::size_t df = v.size() - 1;
+  const double t = df <= 30 ? kT[df - 1] : 1.96;
+  r.low = r.mean - t * se;
+  r.high = r.mean + t * se;
+  return r;
+}
+
 void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
   const auto masks = usable_masks(trial, model.rate_bounds, model.params.rate_filter);
   const auto& hip = trial.angle(Channel::kHip);
@@ -149,6 +176,7 @@ void Scorer::add(const Model& model, const Trial& trial, const TrialRun& run) {
     const double D = c.duration();
     const double dt = trial.time_s[out_peak_i] - (c.t_begin + real_knee.max_phase * D);
     phase_now_.push_back(100.0 * wrap_half(dt, D) / D);
+    knee_peak_now_.push_back(out_peak - real_knee.max_value);
   }
 
   // Setpoints grouped by the cycle whose restoration they play.
@@ -258,6 +286,7 @@ Summary Scorer::summary() const {
   s.hip_concurrent = joint_error_of(hip_now_);
   s.knee_concurrent = joint_error_of(knee_now_);
   s.phase_concurrent_pct = stat_of(phase_now_);
+  s.knee_peak_concurrent_deg = stat_of(knee_peak_now_);
   return s;
 }
 

@@ -1,6 +1,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -41,15 +43,58 @@ std::map<MapperMode, Summary> score_trial(const std::shared_ptr<const Model>& mo
   return own;
 }
 
+// A trial with no played sample has no played RMSE (null in the JSON, left out of the per-trial CI).
+double played_rmse(const JointError& e) { return e.samples > 0 ? e.rmse_deg : std::nan(""); }
+
 nlohmann::json trial_row(const LoadedTrial& lt, const std::map<MapperMode, Summary>& own) {
   nlohmann::json row = {{"path", lt.path}, {"sha256", lt.sha256}};
   for (const auto& [mode, s] : own) {
     row[std::string(to_string(mode))] = {
         {"cycles_used", s.cycles_used},           {"hip_rmse_deg", s.hip.rmse_deg},
         {"knee_rmse_deg", s.knee.rmse_deg},       {"phase_error_pct_mean", s.phase_error_pct.mean},
-        {"max_step_hip_deg", s.max_step_hip_deg}, {"max_step_knee_deg", s.max_step_knee_deg}};
+        {"max_step_hip_deg", s.max_step_hip_deg}, {"max_step_knee_deg", s.max_step_knee_deg},
+        {"played_hip_rmse_deg", played_rmse(s.hip_concurrent)},
+        {"played_knee_rmse_deg", played_rmse(s.knee_concurrent)}};
   }
   return row;
+}
+
+// Per mode, the per-trial difference of played RMSE against the baseline's on the same trial, with its
+// 95 % confidence interval over trials (trials with no played sample are left out).
+nlohmann::json played_vs_baseline_per_trial(const nlohmann::json& per_trial, std::ostream& os) {
+  nlohmann::json out = nlohmann::json::object();
+  const std::string base(to_string(MapperMode::kBaseline));
+  os << "\nPer trial, played RMSE of the mode - the baseline's on the same trial, mean [95 % CI] over trials "
+        "(deg):\n";
+  for (MapperMode mode : all_mapper_modes()) {
+    if (mode == MapperMode::kBaseline) continue;
+    const std::string name(to_string(mode));
+    nlohmann::json entry = nlohmann::json::object();
+    os << "  " << name << ":";
+    for (const char* joint : {"hip", "knee"}) {
+      const std::string key = std::string("played_") + joint + "_rmse_deg";
+      std::vector<double> differences;
+      for (const nlohmann::json& row : per_trial) {
+        if (!row.contains(name) || !row.contains(base)) continue;
+        const nlohmann::json& a = row.at(name).at(key);
+        const nlohmann::json& b = row.at(base).at(key);
+        if (a.is_number() && b.is_number()) differences.push_back(a.get<double>() - b.get<double>());
+      }
+      const MeanCi ci = mean_ci95(differences);
+      auto number = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+      entry[joint] = {{"mean_deg", number(ci.mean)},
+                      {"ci95_low_deg", number(ci.low)},
+                      {"ci95_high_deg", number(ci.high)},
+                      {"trials", ci.count}};
+      char text[96];
+      std::snprintf(text, sizeof text, " %s %+.2f [%+.2f, %+.2f] (%zu trials)", joint, ci.mean, ci.low, ci.high,
+                    ci.count);
+      os << text;
+    }
+    os << "\n";
+    out[name] = entry;
+  }
+  return out;
 }
 
 // The leave-one-out fold of every trial: its path, or the first capture of `pattern` in its file name.
@@ -226,8 +271,10 @@ void add_evaluate_command(CLI::App& app) {
                        : " with " + *model_path)
               << "\n";
     print_evaluation(std::cout, summaries, primary);
+    const nlohmann::json by_trial = played_vs_baseline_per_trial(per_trial, std::cout);
     if (!json_path->empty()) {
       nlohmann::json j = evaluation_json(summaries, primary);
+      j["played_vs_baseline_per_trial"] = by_trial;
       j["protocol"] = protocol;
       if (!group->empty()) j["group"] = *group;
       if (!*loo) j["model"] = *model_path;

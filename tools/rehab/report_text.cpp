@@ -58,8 +58,12 @@ void print_model_summary(std::ostream& os, const Model& m) {
      << " s\n";
 }
 
-void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_mode, MapperMode primary) {
-  const Summary& p = by_mode.at(primary);
+namespace {
+
+// % change of `value` against the baseline's.
+std::string versus(double value, double baseline) { return fmt("%+.0f %%", 100.0 * (value / baseline - 1.0)); }
+
+void print_rejections(std::ostream& os, const Summary& p) {
   os << "Cycles scored: " << p.cycles_used << "; rejected:";
   bool any = false;
   for (std::size_t r = 1; r < kCycleRejectCount; ++r) {
@@ -68,20 +72,81 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     any = true;
   }
   os << (any ? "" : " none") << "\n\n";
-  print_table1(os, p.table1_mean, p.table1_std,
-               "Table I  - error of the linear mapping y' - y on these cycles");
+}
 
-  os << "\nTable II - error of lower-limb restoration (output - original, output translated back one "
-        "cycle)\n";
-  os << "  figure                    ";
-  for (const auto& [mode, s] : by_mode)
-    os << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 22);
-  os << "paper exp 1 / 2 / 3\n";
+}  // namespace
+
+void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_mode, MapperMode primary) {
+  const Summary& p = by_mode.at(primary);
+  print_rejections(os, p);
+  auto header = [&](const char* first) {
+    os << "  " << first;
+    for (const auto& [mode, s] : by_mode)
+      os << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 22);
+  };
   auto row = [&](const char* name, auto get, const std::string& paper) {
     os << "  " << name;
     for (const auto& [mode, s] : by_mode) os << pad(get(s), 22);
     os << paper << "\n";
   };
+
+  // The figure of merit: what the leg is played at t against the real leg at the same t.
+  os << "Played error (the figure of merit) - setpoint played at t - real leg at the same t\n";
+  header("figure                    ");
+  os << "\n";
+  row(
+      "hip RMSE (deg)            ", [](const Summary& s) { return fmt("%7.2f", s.hip_concurrent.rmse_deg); },
+      "");
+  row(
+      "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee_concurrent.rmse_deg); },
+      "");
+  row(
+      "knee peak time (% cycle)  ",
+      [](const Summary& s) {
+        return stat(s.phase_concurrent_pct.mean, s.phase_concurrent_pct.std, "%7.2f") +
+               fmt(" |%.2f|", s.phase_concurrent_pct.mean_abs);
+      },
+      "");
+  row(
+      "knee peak value (deg)     ",
+      [](const Summary& s) {
+        return stat(s.knee_peak_concurrent_deg.mean, s.knee_peak_concurrent_deg.std, "%7.2f") +
+               fmt(" |%.2f|", s.knee_peak_concurrent_deg.mean_abs);
+      },
+      "");
+  row(
+      "largest step hip/knee(deg)",
+      [](const Summary& s) {
+        return fmt("%5.2f", s.max_step_hip_deg) + " / " + fmt("%.2f", s.max_step_knee_deg);
+      },
+      "");
+  const auto base = by_mode.find(MapperMode::kBaseline);
+  if (base != by_mode.end()) {
+    const Summary& b = base->second;
+    os << "  against the baseline (mean calibration curve in phase with the arm), played RMSE hip / knee:\n";
+    for (const auto& [mode, s] : by_mode) {
+      if (mode == MapperMode::kBaseline) continue;
+      const bool beats =
+          s.hip_concurrent.rmse_deg < b.hip_concurrent.rmse_deg && s.knee_concurrent.rmse_deg < b.knee_concurrent.rmse_deg;
+      os << "    " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 19)
+         << fmt("%5.2f", s.hip_concurrent.rmse_deg) << " / " << fmt("%5.2f", s.knee_concurrent.rmse_deg) << " deg ("
+         << versus(s.hip_concurrent.rmse_deg, b.hip_concurrent.rmse_deg) << " / "
+         << versus(s.knee_concurrent.rmse_deg, b.knee_concurrent.rmse_deg) << ")  "
+         << (beats ? "beats the baseline" : "does NOT beat the baseline on both joints: it adds nothing there");
+      if (s.out_of_calibration > 0) os << "; " << s.out_of_calibration << " cycles flagged out of calibration";
+      os << "\n";
+    }
+  }
+
+  os << "\nThe paper's protocol (Tables I-III): each restoration scored against the leg cycle it was "
+        "restored from\n\n";
+  print_table1(os, p.table1_mean, p.table1_std,
+               "Table I  - error of the linear mapping y' - y on these cycles");
+
+  os << "\nTable II - error of lower-limb restoration (output - original, output translated back one "
+        "cycle)\n";
+  header("figure                    ");
+  os << "paper exp 1 / 2 / 3\n";
   auto three = [](const double* mean, const double* std) {
     std::string out;
     for (int e = 0; e < 3; ++e) out += (e ? " / " : "") + fmt("%.3f", mean[e]) + "±" + fmt("%.3f", std[e]);
@@ -106,31 +171,16 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
       three(paper::kKneeMean, paper::kKneeStd));
   row(
       "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee.rmse_deg); }, "-");
-
-  os << "\nConcurrent (not in the paper) - output played at t - real leg at the same t, no lag\n";
-  os << "  figure                    ";
-  for (const auto& [mode, s] : by_mode)
-    os << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 22);
-  os << "\n";
-  row(
-      "hip RMSE (deg)            ", [](const Summary& s) { return fmt("%7.2f", s.hip_concurrent.rmse_deg); },
-      "");
-  row(
-      "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee_concurrent.rmse_deg); },
-      "");
-  row(
-      "knee peak (% of cycle)    ",
-      [](const Summary& s) {
-        return stat(s.phase_concurrent_pct.mean, s.phase_concurrent_pct.std, "%7.2f") +
-               fmt(" |%.2f|", s.phase_concurrent_pct.mean_abs);
-      },
-      "");
-  row(
-      "largest step hip/knee(deg)",
-      [](const Summary& s) {
-        return fmt("%5.2f", s.max_step_hip_deg) + " / " + fmt("%.2f", s.max_step_knee_deg);
-      },
-      "");
+  if (base != by_mode.end()) {
+    const Summary& b = base->second;
+    os << "  against the baseline, Table II RMSE hip / knee:";
+    for (const auto& [mode, s] : by_mode) {
+      if (mode == MapperMode::kBaseline) continue;
+      os << "  " << to_string(mode) << " " << versus(s.hip.rmse_deg, b.hip.rmse_deg) << " / "
+         << versus(s.knee.rmse_deg, b.knee.rmse_deg);
+    }
+    os << "\n";
+  }
 
   os << "\nTable III - phase difference, leg hip peak - arm shoulder peak in the current cycle (s)\n";
   os << "  original data              " << stat(p.table3_original.mean, p.table3_original.std) << "    paper "
@@ -146,28 +196,6 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
   for (const auto& [mode, s] : by_mode)
     os << ", " << to_string(mode) << " output " << stat(s.cycle_output_s.mean, s.cycle_output_s.std, "%.3f");
   os << "\n";
-  const auto base = by_mode.find(MapperMode::kBaseline);
-  if (base == by_mode.end()) return;
-  os << "\nAgainst the baseline (mean calibration curve in phase with the arm), RMSE hip / knee, lagged "
-        "(Table II) | concurrent:\n";
-  for (const auto& [mode, s] : by_mode) {
-    if (mode == MapperMode::kBaseline) continue;
-    const double dh = 100.0 * (s.hip.rmse_deg - base->second.hip.rmse_deg) / base->second.hip.rmse_deg;
-    const double dk = 100.0 * (s.knee.rmse_deg - base->second.knee.rmse_deg) / base->second.knee.rmse_deg;
-    const bool beats = dh < 0.0 && dk < 0.0;
-    os << "  " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 19)
-       << fmt("%5.2f", s.hip.rmse_deg) << " / " << fmt("%5.2f", s.knee.rmse_deg) << " deg ("
-       << fmt("%+.0f", dh) << " % / " << fmt("%+.0f", dk) << " %) | "
-       << fmt("%5.2f", s.hip_concurrent.rmse_deg) << " / " << fmt("%5.2f", s.knee_concurrent.rmse_deg)
-       << " deg ("
-       << fmt("%+.0f", 100.0 * (s.hip_concurrent.rmse_deg / base->second.hip_concurrent.rmse_deg - 1.0))
-       << " % / "
-       << fmt("%+.0f", 100.0 * (s.knee_concurrent.rmse_deg / base->second.knee_concurrent.rmse_deg - 1.0))
-       << " %)  "
-       << (beats ? "beats the baseline" : "does NOT beat the baseline on both joints: it adds nothing there");
-    if (s.out_of_calibration > 0) os << "; " << s.out_of_calibration << " cycles flagged out of calibration";
-    os << "\n";
-  }
 }
 
 }  // namespace rehab::cli

@@ -49,7 +49,8 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
   j["table3"] = {{"original", stat_s(s.table3_original)}, {"output", stat_s(s.table3_output)}};
   j["concurrent"] = {{"hip", joint(s.hip_concurrent)},
                      {"knee", joint(s.knee_concurrent)},
-                     {"phase_error_pct", stat_plain(s.phase_concurrent_pct)}};
+                     {"phase_error_pct", stat_plain(s.phase_concurrent_pct)},
+                     {"knee_peak_error_deg", stat_plain(s.knee_peak_concurrent_deg)}};
   j["cycle_duration"] = {{"original", stat_s(s.cycle_original_s)}, {"output", stat_s(s.cycle_output_s)}};
   j["setpoint_step"] = {{"max_hip_deg", number(s.max_step_hip_deg)},
                         {"max_knee_deg", number(s.max_step_knee_deg)}};
@@ -75,8 +76,24 @@ nlohmann::json to_json(const Summary& s, bool with_cycles) {
 }
 
 nlohmann::json evaluation_json(const std::map<MapperMode, Summary>& by_mode, MapperMode primary) {
-  nlohmann::json j = to_json(by_mode.at(primary), /*with_cycles=*/true);
+  const Summary& p = by_mode.at(primary);
+  nlohmann::json j = to_json(p, /*with_cycles=*/true);
   j["mode"] = std::string(to_string(primary));
+  // The figure of merit: the leading mode's played (concurrent) error, beside the baseline's.
+  nlohmann::json played = {{"hip_rmse_deg", number(p.hip_concurrent.rmse_deg)},
+                           {"knee_rmse_deg", number(p.knee_concurrent.rmse_deg)},
+                           {"knee_peak_time_pct_mean_abs", number(p.phase_concurrent_pct.mean_abs)},
+                           {"knee_peak_value_deg_mean_abs", number(p.knee_peak_concurrent_deg.mean_abs)}};
+  const auto base = by_mode.find(MapperMode::kBaseline);
+  if (base != by_mode.end()) {
+    const Summary& b = base->second;
+    played["baseline_hip_rmse_deg"] = number(b.hip_concurrent.rmse_deg);
+    played["baseline_knee_rmse_deg"] = number(b.knee_concurrent.rmse_deg);
+    played["hip_vs_baseline_pct"] = number(100.0 * (p.hip_concurrent.rmse_deg / b.hip_concurrent.rmse_deg - 1.0));
+    played["knee_vs_baseline_pct"] =
+        number(100.0 * (p.knee_concurrent.rmse_deg / b.knee_concurrent.rmse_deg - 1.0));
+  }
+  j["played"] = played;
   nlohmann::json modes = nlohmann::json::object();
   for (const auto& [mode, s] : by_mode) modes[std::string(to_string(mode))] = to_json(s, false);
   j["modes"] = modes;

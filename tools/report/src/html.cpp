@@ -86,6 +86,39 @@ std::vector<std::string> mode_header(const Session& s, const std::string& first)
   return h;
 }
 
+// The figure of merit: what the rig plays at t against the real leg at the same t.
+Table played_table(const Session& s) {
+  Table t{"played",
+          "Played error - setpoint played at t - real leg at the same t (the figure of merit)",
+          mode_header(s, "figure"),
+          {},
+          {}};
+  auto row = [&](const std::string& name, const std::function<std::string(const Summary&)>& get) {
+    std::vector<std::string> r{name};
+    for (const auto& [mode, sum] : s.summaries) r.push_back(get(sum));
+    t.rows.push_back(r);
+  };
+  row("hip RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.hip_concurrent.rmse_deg); });
+  row("knee RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.knee_concurrent.rmse_deg); });
+  row("knee peak time (% of cycle), mean ± std |mean abs|", [](const Summary& x) {
+    return pm(x.phase_concurrent_pct.mean, x.phase_concurrent_pct.std, "%.1f") +
+           fmt(" |%.1f|", x.phase_concurrent_pct.mean_abs);
+  });
+  row("knee peak value (deg), mean ± std |mean abs|", [](const Summary& x) {
+    return pm(x.knee_peak_concurrent_deg.mean, x.knee_peak_concurrent_deg.std, "%.1f") +
+           fmt(" |%.1f|", x.knee_peak_concurrent_deg.mean_abs);
+  });
+  row("largest step hip / knee (deg)", [](const Summary& x) {
+    return fmt("%.2f", x.max_step_hip_deg) + " / " + fmt("%.2f", x.max_step_knee_deg);
+  });
+  t.note =
+      "What the patient's leg gets: the leg plays cycle i's restoration during cycle i + 1, so this includes "
+      "the change of the leg from one cycle to the next and any timing error. Knee peak: the largest played "
+      "knee setpoint of each arm cycle against the real (smoothed) knee peak of that cycle, in time and "
+      "value. Positive = later / more flexed. Tables I-III below are the paper's protocol.";
+  return t;
+}
+
 Table table2(const Session& s) {
   Table t{"table2",
           "Table II - error of lower-limb restoration, output - original (output translated back one cycle)",
@@ -385,8 +418,9 @@ std::string page(const Session& s, const std::vector<FigureSlot>& figures, const
   h += "<p class=\"note\">The baseline plays the average calibration leg cycle in step with the arm and "
        "ignores how "
        "the arm moves; a mapping worth using must beat it. Lower RMSE = closer to the real leg.</p>\n";
-  h += "<h2>Tables I-III (beside the paper's values and the baseline)</h2>\n";
-  for (std::size_t i = 0; i < 3; ++i) h += html_table(tables[i]);
+  h += "<h2>Played error (the figure of merit)</h2>\n" + html_table(tables[0]);
+  h += "<h2>Tables I-III, the paper's protocol (beside the paper's values and the baseline)</h2>\n";
+  for (std::size_t i = 1; i < 4; ++i) h += html_table(tables[i]);
   h += "<h2>Figures</h2>\n";
   for (const FigureSlot& f : figures) {
     h += "<figure>\n";
@@ -397,10 +431,10 @@ std::string page(const Session& s, const std::vector<FigureSlot>& figures, const
     h += "<figcaption>" + escape(f.caption) + "</figcaption>\n</figure>\n";
   }
   h += "<h2>Model</h2>\n";
-  for (std::size_t i = 3; i < 6; ++i) h += html_table(tables[i]);
-  h += "<h2>Per trial</h2>\n" + html_table(tables[6]);
+  for (std::size_t i = 4; i < 7; ++i) h += html_table(tables[i]);
+  h += "<h2>Per trial</h2>\n" + html_table(tables[7]);
   h += "<h2>Provenance</h2>\n" + provenance_html(s);
-  for (std::size_t i = 7; i < tables.size(); ++i) h += html_table(tables[i]);
+  for (std::size_t i = 8; i < tables.size(); ++i) h += html_table(tables[i]);
   h += "<p class=\"files\">All tables in one file: <a href=\"tables.md\">tables.md</a>. Definitions of every "
        "figure: "
        "docs/METRICS.md and docs/REPORT.md in the rehab-rig sources.</p>\n</body>\n</html>\n";
@@ -412,7 +446,8 @@ std::string page(const Session& s, const std::vector<FigureSlot>& figures, const
 std::vector<Table> report_tables(const Session& s) {
   require(s.model != nullptr && s.summaries.count(s.primary),
           "report: the session has no model or no scores");
-  return {table1(s),
+  return {played_table(s),
+          table1(s),
           table2(s),
           table3(s),
           model_map_table(*s.model),
@@ -431,11 +466,16 @@ std::vector<std::string> baseline_verdicts(const Session& s) {
   const Summary& b = base->second;
   for (const auto& [mode, x] : s.summaries) {
     if (mode == MapperMode::kBaseline) continue;
-    const bool hip = x.hip.rmse_deg < b.hip.rmse_deg, knee = x.knee.rmse_deg < b.knee.rmse_deg;
-    const std::string numbers = ": hip RMSE " + fmt("%.2f", x.hip.rmse_deg) + " vs " +
-                                fmt("%.2f", b.hip.rmse_deg) + " deg, knee RMSE " +
-                                fmt("%.2f", x.knee.rmse_deg) + " vs " + fmt("%.2f", b.knee.rmse_deg) +
-                                " deg (" + mode_name(mode) + " vs baseline).";
+    // Judged on the played error (the figure of merit), with the paper's lagged Table II figure beside.
+    const bool hip = x.hip_concurrent.rmse_deg < b.hip_concurrent.rmse_deg,
+               knee = x.knee_concurrent.rmse_deg < b.knee_concurrent.rmse_deg;
+    const std::string numbers = ": played hip RMSE " + fmt("%.2f", x.hip_concurrent.rmse_deg) + " vs " +
+                                fmt("%.2f", b.hip_concurrent.rmse_deg) + " deg, knee RMSE " +
+                                fmt("%.2f", x.knee_concurrent.rmse_deg) + " vs " +
+                                fmt("%.2f", b.knee_concurrent.rmse_deg) + " deg (" + mode_name(mode) +
+                                " vs baseline; Table II, the paper's lagged protocol: " +
+                                fmt("%.2f", x.hip.rmse_deg) + " / " + fmt("%.2f", x.knee.rmse_deg) + " vs " +
+                                fmt("%.2f", b.hip.rmse_deg) + " / " + fmt("%.2f", b.knee.rmse_deg) + ").";
     if (hip && knee)
       out.push_back("The " + mode_name(mode) + " mode beats the baseline on both joints" + numbers);
     else

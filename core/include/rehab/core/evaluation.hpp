@@ -90,12 +90,23 @@ struct Summary {
   Stat cycle_original_s, cycle_output_s;       // durations: real arm cycles, and played output periods
   JointError hip_concurrent, knee_concurrent;  // out(t) - real(t) over every played setpoint
   Stat phase_concurrent_pct;                   // played knee peak - real knee peak, per closed arm cycle
+  Stat knee_peak_concurrent_deg;               // played knee peak value - real (smoothed) one, same cycles
   // Largest |setpoint - previous valid setpoint| of each joint (deg) over every trial: what the actuator is
   // asked to move in one sample period (across a hold, from the value it held). 0 with fewer than 2.
   double max_step_hip_deg = 0.0;
   double max_step_knee_deg = 0.0;
   std::vector<CycleScore> cycles;
 };
+
+// Mean of `values` with its 95 % confidence interval (Student's t with n - 1 degrees of freedom); the
+// interval is NaN for fewer than 2 values. Non-finite values are left out.
+struct MeanCi {
+  double mean = 0.0;
+  double low = 0.0;
+  double high = 0.0;
+  std::size_t count = 0;
+};
+MeanCi mean_ci95(const std::vector<double>& values);
 
 class Scorer final {
  public:
@@ -107,7 +118,7 @@ class Scorer final {
  private:
   Summary partial_;
   std::vector<double> hip_err_, knee_err_, phase_s_, phase_pct_, t3_orig_, t3_out_, dur_orig_, dur_out_;
-  std::vector<double> hip_now_, knee_now_, phase_now_;
+  std::vector<double> hip_now_, knee_now_, phase_now_, knee_peak_now_;
   std::vector<Eigen::Vector4d> table1_;
 };
 

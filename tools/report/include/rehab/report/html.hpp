@@ -20,9 +20,11 @@ struct Table {
   std::string note;  // shown under the table
 };
 
-// Tables I-III beside the paper's values and the baseline, the model summary, the per-trial figures.
+// The played error (first), Tables I-III beside the paper's values and the baseline, the model summary,
+// the per-trial figures.
 std::vector<Table> report_tables(const Session& session);
-// One sentence per non-baseline mode: whether it beats the baseline on both hip and knee RMSE, plainly.
+// One sentence per non-baseline mode: whether it beats the baseline on both hip and knee played RMSE,
+// plainly.
 std::vector<std::string> baseline_verdicts(const Session& session);
 
 std::string to_csv(const Table& table);       // RFC 4180 quoting
