@@ -574,31 +574,30 @@ class C3dReader {
   }
 
   double read_x(std::size_t point, std::size_t frame, const std::string& label) const {
-    return read_xyz(point, frame, label).x();
+    return read_axis(point, frame, label, 0);
   }
 
   // X, Y, Z of one point in one frame; all NaN where the residual word marks a gap.
   Eigen::Vector3d read_xyz(std::size_t point, std::size_t frame, const std::string& label) const {
+    return {read_axis(point, frame, label, 0), read_axis(point, frame, label, 1), read_axis(point, frame, label, 2)};
+  }
+
+  // One coordinate (0 X, 1 Y, 2 Z) of a point in a frame; NaN where the residual word marks a gap.
+  double read_axis(std::size_t point, std::size_t frame, const std::string& label, std::size_t axis) const {
     const std::size_t word = layout_.word_size();
     const std::size_t offset = layout_.data_offset + frame * layout_.frame_bytes() + point * 4 * word;
     const std::string what = label + " frame " + std::to_string(layout_.first_frame + frame);
-    constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-    Eigen::Vector3d xyz;
     if (word == 4) {
-      if (file_.real(offset + 12, what) < 0) return {kNaN, kNaN, kNaN};
-      for (int axis = 0; axis < 3; ++axis) {
-        const std::size_t at = offset + 4 * static_cast<std::size_t>(axis);
-        xyz[axis] = file_.real(at, what);
-        if (!std::isfinite(xyz[axis])) {
-          file_.fail(what + ": " + "XYZ"[axis] + " at byte offset " + std::to_string(at) + " is not finite");
-        }
+      if (file_.real(offset + 12, what) < 0) return std::numeric_limits<double>::quiet_NaN();
+      const std::size_t at = offset + 4 * axis;
+      const double value = file_.real(at, what);
+      if (!std::isfinite(value)) {
+        file_.fail(what + ": " + "XYZ"[axis] + " at byte offset " + std::to_string(at) + " is not finite");
       }
-      return xyz;
+      return value;
     }
-    if (file_.i16(offset + 6, what) < 0) return {kNaN, kNaN, kNaN};
-    for (int axis = 0; axis < 3; ++axis)
-      xyz[axis] = file_.i16(offset + 2 * static_cast<std::size_t>(axis), what) * layout_.scale;
-    return xyz;
+    if (file_.i16(offset + 6, what) < 0) return std::numeric_limits<double>::quiet_NaN();
+    return file_.i16(offset + 2 * axis, what) * layout_.scale;
   }
 
   double angle_unit_factor() const {

@@ -60,6 +60,9 @@ void print_model_summary(std::ostream& os, const Model& m) {
 
 namespace {
 
+// "mean ± std |mean abs|" of a per-cycle statistic.
+std::string with_mean_abs(const Stat& s) { return stat(s.mean, s.std, "%7.2f") + fmt(" |%.2f|", s.mean_abs); }
+
 // % change of `value` against the baseline's.
 std::string versus(double value, double baseline) { return fmt("%+.0f %%", 100.0 * (value / baseline - 1.0)); }
 
@@ -101,18 +104,9 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
       "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee_concurrent.rmse_deg); },
       "");
   row(
-      "knee peak time (% cycle)  ",
-      [](const Summary& s) {
-        return stat(s.phase_concurrent_pct.mean, s.phase_concurrent_pct.std, "%7.2f") +
-               fmt(" |%.2f|", s.phase_concurrent_pct.mean_abs);
-      },
-      "");
+      "knee peak time (% cycle)  ", [](const Summary& s) { return with_mean_abs(s.phase_concurrent_pct); }, "");
   row(
-      "knee peak value (deg)     ",
-      [](const Summary& s) {
-        return stat(s.knee_peak_concurrent_deg.mean, s.knee_peak_concurrent_deg.std, "%7.2f") +
-               fmt(" |%.2f|", s.knee_peak_concurrent_deg.mean_abs);
-      },
+      "knee peak value (deg)     ", [](const Summary& s) { return with_mean_abs(s.knee_peak_concurrent_deg); },
       "");
   row(
       "largest step hip/knee(deg)",
