@@ -59,68 +59,31 @@ Eigen::VectorXd mean_of(const std::vector<const Eigen::VectorXd*>& curves) {
   return m / static_cast<double>(curves.size());
 }
 
-Eigen::MatrixXd leg_targets(const std::vector<const CycleRecord*>& cycles, int leg_order) {
-  Eigen::MatrixXd targets(static_cast<Eigen::Index>(cycles.size()), 2 * (2 * leg_order + 1));
-  for (std::size_t i = 0; i < cycles.size(); ++i)
-    targets.row(static_cast<Eigen::Index>(i))
-        << FourierSeries::fit(cycles[i]->hip_curve, leg_order).coefficients().transpose(),
-        FourierSeries::fit(cycles[i]->knee_curve, leg_order).coefficients().transpose();
-  return targets;
-}
-
-// The whole-cycle map for the cycles `rows` of `used`, fitted to `targets` (the same cycles' legs, or the
-// next cycles'), scored in the cross-validation against `scored`; both input forms, the better one kept.
-WholeCycleMap fit_both_forms(const std::vector<CycleRecord>& used, const std::vector<std::size_t>& rows,
-                             const std::vector<int>& groups, const Eigen::MatrixXd& targets,
-                             const Eigen::MatrixXd* scored, const MethodParams& params) {
+WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const std::vector<int>& trial_of_used,
+                                  const MethodParams& params) {
   const int arm_order = params.whole_cycle.arm_fourier_order;
+  const int leg_order = params.reference.fourier_order;
+  const auto m = static_cast<Eigen::Index>(used.size());
+  Eigen::MatrixXd targets(m, 2 * (2 * leg_order + 1));
+  for (Eigen::Index i = 0; i < m; ++i)
+    targets.row(i) << FourierSeries::fit(used[i].hip_curve, leg_order).coefficients().transpose(),
+        FourierSeries::fit(used[i].knee_curve, leg_order).coefficients().transpose();
+  // Both input forms, raw and range-normalised; the one with the lower cross-validated error is kept.
   WholeCycleMap best;
   for (bool range_normalised : {false, true}) {
-    Eigen::MatrixXd inputs(static_cast<Eigen::Index>(rows.size()),
-                           whole_cycle_input_count(arm_order, range_normalised));
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-      const CycleRecord& c = used[rows[i]];
-      inputs.row(static_cast<Eigen::Index>(i)) =
+    Eigen::MatrixXd inputs(m, whole_cycle_input_count(arm_order, range_normalised));
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const CycleRecord& c = used[i];
+      inputs.row(i) =
           whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order, range_normalised)
               .transpose();
     }
-    WholeCycleMap map = fit_whole_cycle(inputs, targets, groups, params.whole_cycle.cv_folds, arm_order,
-                                        params.whole_cycle.max_neighbours, scored);
+    WholeCycleMap map = fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds,
+                                        arm_order, params.whole_cycle.max_neighbours);
     map.range_normalised = range_normalised;
     if (best.empty() || map.cv_rmse_deg < best.cv_rmse_deg) best = std::move(map);
   }
   return best;
-}
-
-// The rig plays the curve predicted from arm cycle i during cycle i + 1. Two targets are tried on the cycles
-// followed by an accepted cycle of the same trial: the map fitted to cycle i's own leg (the paper's pairing)
-// and fitted to cycle i + 1's; both scored by the trial-grouped cross-validation against cycle i + 1's leg,
-// what the prediction will be played over. The better one is kept (the own-leg fit then uses every cycle).
-WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const std::vector<int>& trial_of_used,
-                                  const MethodParams& params) {
-  const int leg_order = params.reference.fourier_order;
-  std::vector<std::size_t> all(used.size()), followed;
-  std::vector<const CycleRecord*> own_all, own, next;
-  std::vector<int> groups;
-  for (std::size_t i = 0; i < used.size(); ++i) {
-    all[i] = i;
-    own_all.push_back(&used[i]);
-    if (i + 1 < used.size() && trial_of_used[i + 1] == trial_of_used[i] &&
-        used[i + 1].span.begin == used[i].span.end) {
-      followed.push_back(i);
-      own.push_back(&used[i]);
-      next.push_back(&used[i + 1]);
-      groups.push_back(trial_of_used[i]);
-    }
-  }
-  WholeCycleMap same_cycle = fit_both_forms(used, all, trial_of_used, leg_targets(own_all, leg_order), nullptr,
-                                            params);
-  if (followed.size() < 4) return same_cycle;
-  const Eigen::MatrixXd next_targets = leg_targets(next, leg_order);
-  const WholeCycleMap own_scored =
-      fit_both_forms(used, followed, groups, leg_targets(own, leg_order), &next_targets, params);
-  WholeCycleMap next_cycle = fit_both_forms(used, followed, groups, next_targets, nullptr, params);
-  return next_cycle.cv_rmse_deg < own_scored.cv_rmse_deg ? next_cycle : same_cycle;
 }
 
 // Replays the arm phase lock over a trial as the online mapper runs it (resync at every boundary, normalised

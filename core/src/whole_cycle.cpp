@@ -137,15 +137,12 @@ Eigen::MatrixXd rows(const Eigen::MatrixXd& m, const std::vector<Eigen::Index>& 
 }  // namespace
 
 WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
-                              const std::vector<int>& groups, int folds, int arm_order, int max_neighbours,
-                              const Eigen::MatrixXd* scored) {
+                              const std::vector<int>& groups, int folds, int arm_order, int max_neighbours) {
   const Eigen::Index m = inputs.rows();
   require(m >= 4 && targets.rows() == m && static_cast<Eigen::Index>(groups.size()) == m,
           "whole-cycle mapping: need at least 4 cycles with inputs, targets and groups of equal length");
   require(inputs.allFinite() && targets.allFinite(),
           "whole-cycle mapping: inputs and targets must be finite");
-  require(scored == nullptr || (scored->rows() == m && scored->cols() == targets.cols() && scored->allFinite()),
-          "whole-cycle mapping: the scored targets must be finite and shaped as the targets");
   const Eigen::VectorXd w = parseval_weights(targets.cols());
 
   // Folds by trial (never split one), or by cycle when there are fewer trials than folds.
@@ -178,7 +175,7 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
     const RidgePath path(s.z, ytr.rowwise() - ymean.transpose());
     const Eigen::MatrixXd zte =
         (rows(inputs, test).rowwise() - s.mean.transpose()).array().rowwise() / s.scale.transpose().array();
-    const Eigen::MatrixXd yte = rows(scored != nullptr ? *scored : targets, test).rowwise() - ymean.transpose();
+    const Eigen::MatrixXd yte = rows(targets, test).rowwise() - ymean.transpose();
     std::vector<Eigen::MatrixXd> near(ks.size(), Eigen::MatrixXd(zte.rows(), yte.cols()));
     for (std::size_t k = 0; k < ks.size(); ++k)
       for (Eigen::Index i = 0; i < zte.rows(); ++i)

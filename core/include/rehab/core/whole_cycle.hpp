@@ -67,12 +67,9 @@ inline long whole_cycle_input_count(int arm_order, bool range_normalised) {
 // Rows of `inputs` and `targets` are cycles; `groups[i]` is the trial of row i. Outputs whose columns hold
 // Fourier coefficients of two joints are weighted as the curve RMSE they produce (a0: 1, others: 1/2).
 // `max_neighbours` bounds the k tried for the neighbour blend (0: ridge alone, no cycles stored).
-// `scored`, when given (same shape as `targets`), is what the held-out predictions are scored against in
-// the cross-validation instead of `targets` (e.g. the leg cycle the prediction will be played over, while
-// the map is fitted to another). Throws InputError with fewer than 4 rows.
+// Throws InputError with fewer than 4 rows.
 WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
-                              const std::vector<int>& groups, int folds, int arm_order, int max_neighbours,
-                              const Eigen::MatrixXd* scored = nullptr);
+                              const std::vector<int>& groups, int folds, int arm_order, int max_neighbours);
 
 // Inverse-distance-weighted mean of the rows of `targets` belonging to the k rows of `z` nearest to `query`.
 Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
