@@ -25,8 +25,12 @@ bool is_finite(const SegmentAxes& axes) {
 // Size of the skeleton, used to decide when a segment is too short to have a direction.
 double skeleton_scale(const SkeletonPose& p) {
   const Eigen::Vector3d segments[] = {
-      p.left_hip - p.right_hip,      p.thorax_top - p.thorax_base, p.arm_elbow - p.arm_shoulder,
-      p.arm_wrist - p.arm_elbow,     p.leg_knee - p.leg_hip,       p.leg_ankle - p.leg_knee,
+      p.left_hip - p.right_hip,
+      p.thorax_top - p.thorax_base,
+      p.arm_elbow - p.arm_shoulder,
+      p.arm_wrist - p.arm_elbow,
+      p.leg_knee - p.leg_hip,
+      p.leg_ankle - p.leg_knee,
       p.pelvis_top - 0.5 * (p.left_hip + p.right_hip),
   };
   double scale = 0.0;
@@ -44,7 +48,8 @@ Eigen::Vector3d segment(const Eigen::Vector3d& v, double scale) {
 bool rotation_is_finite(const Eigen::Matrix3d& r) { return r.allFinite(); }
 
 // The pelvis's lateral axis in a segment's own coordinates, averaged over the poses where both are known.
-Eigen::Vector3d mean_local_lateral(const std::vector<SkeletonPose>& poses, const std::vector<SegmentAxes>& pelvis,
+Eigen::Vector3d mean_local_lateral(const std::vector<SkeletonPose>& poses,
+                                   const std::vector<SegmentAxes>& pelvis,
                                    Eigen::Matrix3d SkeletonPose::*rotation) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -58,7 +63,8 @@ Eigen::Vector3d mean_local_lateral(const std::vector<SkeletonPose>& poses, const
 // The knee's hinge axis in the thigh's own coordinates: the sum over poses of thigh x shank (which points
 // left for knee flexion and has the length of the bend's sine, so a straight knee adds nothing). NaN when
 // the knee never bends enough to tell.
-Eigen::Vector3d knee_hinge_in_thigh(const std::vector<SkeletonPose>& poses, const std::vector<double>& scale) {
+Eigen::Vector3d knee_hinge_in_thigh(const std::vector<SkeletonPose>& poses,
+                                    const std::vector<double>& scale) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   double lengths = 0.0;
   for (std::size_t i = 0; i < poses.size(); ++i) {
@@ -70,7 +76,8 @@ Eigen::Vector3d knee_hinge_in_thigh(const std::vector<SkeletonPose>& poses, cons
     lengths += 1.0;
   }
   constexpr double kLeastMeanBend = 1e-3;  // radians: below this the hinge direction is noise
-  return lengths > 0.0 && sum.norm() > kLeastMeanBend * lengths ? Eigen::Vector3d(sum.normalized()) : kNaNVector;
+  return lengths > 0.0 && sum.norm() > kLeastMeanBend * lengths ? Eigen::Vector3d(sum.normalized())
+                                                                : kNaNVector;
 }
 
 // The pelvis's axes in every pose, by the first rule of kinematics.hpp that applies to the whole trial.
@@ -85,7 +92,8 @@ std::vector<SegmentAxes> pelvis_axes(const std::vector<SkeletonPose>& poses, con
     up[i] = segment(p.pelvis_top - 0.5 * (p.left_hip + p.right_hip), scale[i]);
     if (!lateral[i].allFinite()) continue;
     const Eigen::Vector3d l = lateral[i].normalized();
-    const Eigen::Vector3d above = up[i].allFinite() ? Eigen::Vector3d(up[i] - up[i].dot(l) * l) : Eigen::Vector3d::Zero();
+    const Eigen::Vector3d above =
+        up[i].allFinite() ? Eigen::Vector3d(up[i] - up[i].dot(l) * l) : Eigen::Vector3d::Zero();
     root_above_hips = root_above_hips && above.norm() >= kLeastRootHeight * lateral[i].norm();
   }
   if (up_at_rest != nullptr || !root_above_hips) {
@@ -135,7 +143,8 @@ std::vector<std::array<double, 4>> joint_flexion_deg(const std::vector<SkeletonP
   for (std::size_t i = 0; i < poses.size(); ++i) scale[i] = skeleton_scale(poses[i]);
   const std::vector<SegmentAxes> pelvis = pelvis_axes(poses, scale, pelvis_up_at_rest);
   // The hinge's sign from the pelvis's side: a knee that mostly hyperextends must not flip its frame.
-  const Eigen::Vector3d thigh_pelvis_lateral = mean_local_lateral(poses, pelvis, &SkeletonPose::thigh_rotation);
+  const Eigen::Vector3d thigh_pelvis_lateral =
+      mean_local_lateral(poses, pelvis, &SkeletonPose::thigh_rotation);
   Eigen::Vector3d thigh_lateral = knee_hinge_in_thigh(poses, scale);
   if (!thigh_lateral.allFinite()) {
     thigh_lateral = thigh_pelvis_lateral;
@@ -152,8 +161,8 @@ std::vector<std::array<double, 4>> joint_flexion_deg(const std::vector<SkeletonP
     const Eigen::Vector3d upper_arm = segment(p.arm_elbow - p.arm_shoulder, scale[i]);
     const Eigen::Vector3d forearm = segment(p.arm_wrist - p.arm_elbow, scale[i]);
     const SegmentAxes thigh_axes = segment_axes(-thigh, p.thigh_rotation * thigh_lateral);
-    const SegmentAxes thorax_axes = segment_axes(segment(p.thorax_top - p.thorax_base, scale[i]),
-                                                 p.thorax_rotation * thorax_lateral);
+    const SegmentAxes thorax_axes =
+        segment_axes(segment(p.thorax_top - p.thorax_base, scale[i]), p.thorax_rotation * thorax_lateral);
     angles[i] = {flexion_in_deg(thorax_axes, upper_arm), included_angle_deg(upper_arm, forearm),
                  flexion_in_deg(pelvis[i], thigh), -flexion_in_deg(thigh_axes, shank)};
   }

@@ -21,7 +21,9 @@ Eigen::Vector3d sagittal_direction(double theta_deg) {
 }
 
 // Rotation about the lateral (x) axis that tips "up" towards "forward" by `deg` (a forward lean).
-Eigen::Matrix3d lean(double deg) { return Eigen::AngleAxisd(rad(deg), Eigen::Vector3d::UnitX()).toRotationMatrix(); }
+Eigen::Matrix3d lean(double deg) {
+  return Eigen::AngleAxisd(rad(deg), Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
 
 struct Planted {
   double shoulder = 0, elbow = 0, hip = 0, knee = 0;
@@ -60,9 +62,10 @@ SkeletonPose transformed(const SkeletonPose& p, const Eigen::Affine3d& t) {
   const Eigen::Matrix3d r = t.rotation();
   SkeletonPose q = p;
   for (Eigen::Vector3d SkeletonPose::*point :
-       {&SkeletonPose::pelvis_top, &SkeletonPose::left_hip, &SkeletonPose::right_hip, &SkeletonPose::thorax_base,
-        &SkeletonPose::thorax_top, &SkeletonPose::arm_shoulder, &SkeletonPose::arm_elbow, &SkeletonPose::arm_wrist,
-        &SkeletonPose::leg_hip, &SkeletonPose::leg_knee, &SkeletonPose::leg_ankle}) {
+       {&SkeletonPose::pelvis_top, &SkeletonPose::left_hip, &SkeletonPose::right_hip,
+        &SkeletonPose::thorax_base, &SkeletonPose::thorax_top, &SkeletonPose::arm_shoulder,
+        &SkeletonPose::arm_elbow, &SkeletonPose::arm_wrist, &SkeletonPose::leg_hip, &SkeletonPose::leg_knee,
+        &SkeletonPose::leg_ankle}) {
     q.*point = t * (p.*point);
   }
   q.pelvis_rotation = r * p.pelvis_rotation;
@@ -206,8 +209,8 @@ TEST(JointFlexion, InvariantToGlobalRotationTranslationAndScale) {
   const SkeletonPose base = pose({25, 40, 18, 35, 8, 6});
   const std::array<double, 4> expected = {25, 40, 18, 35};
   for (double scale : {0.01, 1.0, 1000.0}) {
-    const std::vector<Eigen::Vector3d> axes = {{0.3, -1.0, 0.5}, Eigen::Vector3d::UnitX(),
-                                               Eigen::Vector3d::UnitZ()};
+    const std::vector<Eigen::Vector3d> axes = {
+        {0.3, -1.0, 0.5}, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()};
     for (const Eigen::Vector3d& axis : axes) {
       Eigen::Affine3d t = Eigen::Affine3d::Identity();
       t.translate(Eigen::Vector3d(-543.3, 12.0, 1e3));

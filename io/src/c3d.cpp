@@ -346,7 +346,8 @@ class C3dReader {
     for (const std::string& label : wanted) {
       const bool present = std::any_of(labels.begin(), labels.end(),
                                        [&](const std::string& l) { return bare_label(l) == upper(label); });
-      if (!present) file_.fail("POINT:LABELS has no '" + label + "'; the file's points are " + join(labels, ", "));
+      if (!present)
+        file_.fail("POINT:LABELS has no '" + label + "'; the file's points are " + join(labels, ", "));
       const std::size_t point = find_point(labels, label);
       std::vector<Eigen::Vector3d>& series = points.xyz[label];
       series.reserve(layout_.frames);
@@ -579,7 +580,8 @@ class C3dReader {
 
   // X, Y, Z of one point in one frame; all NaN where the residual word marks a gap.
   Eigen::Vector3d read_xyz(std::size_t point, std::size_t frame, const std::string& label) const {
-    return {read_axis(point, frame, label, 0), read_axis(point, frame, label, 1), read_axis(point, frame, label, 2)};
+    return {read_axis(point, frame, label, 0), read_axis(point, frame, label, 1),
+            read_axis(point, frame, label, 2)};
   }
 
   // One coordinate (0 X, 1 Y, 2 Z) of a point in a frame; NaN where the residual word marks a gap.

@@ -55,8 +55,8 @@ TEST(PlugInGaitAngles, OurDefinitionsOnPigSegmentsReproducePigFlexion) {
     for (const std::string& l : segment_labels(prefix)) labels.push_back(l);
   }
   ChannelError hip, knee, shoulder, elbow;
-  for (const char* file : {"PiG_Motion-FlatFoot-Full.c3d", "PiG_Motion-FlatFoot-One.c3d",
-                           "PiG_Motion-FlatFoot-Hole.c3d"}) {
+  for (const char* file :
+       {"PiG_Motion-FlatFoot-Full.c3d", "PiG_Motion-FlatFoot-One.c3d", "PiG_Motion-FlatFoot-Hole.c3d"}) {
     const io::C3dPoints c3d = io::read_c3d_points(kDataDir + "/btkdata-pig/" + file, labels);
     for (std::size_t f = 0; f < c3d.frames; ++f) {
       hip.add(flexion_in_deg(pig_axes(c3d, "PEL", f), pig_distal(c3d, "LFE", f)),

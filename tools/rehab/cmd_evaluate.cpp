@@ -49,12 +49,14 @@ double played_rmse(const JointError& e) { return e.samples > 0 ? e.rmse_deg : st
 nlohmann::json trial_row(const LoadedTrial& lt, const std::map<MapperMode, Summary>& own) {
   nlohmann::json row = {{"path", lt.path}, {"sha256", lt.sha256}};
   for (const auto& [mode, s] : own) {
-    row[std::string(to_string(mode))] = {
-        {"cycles_used", s.cycles_used},           {"hip_rmse_deg", s.hip.rmse_deg},
-        {"knee_rmse_deg", s.knee.rmse_deg},       {"phase_error_pct_mean", s.phase_error_pct.mean},
-        {"max_step_hip_deg", s.max_step_hip_deg}, {"max_step_knee_deg", s.max_step_knee_deg},
-        {"played_hip_rmse_deg", played_rmse(s.hip_concurrent)},
-        {"played_knee_rmse_deg", played_rmse(s.knee_concurrent)}};
+    row[std::string(to_string(mode))] = {{"cycles_used", s.cycles_used},
+                                         {"hip_rmse_deg", s.hip.rmse_deg},
+                                         {"knee_rmse_deg", s.knee.rmse_deg},
+                                         {"phase_error_pct_mean", s.phase_error_pct.mean},
+                                         {"max_step_hip_deg", s.max_step_hip_deg},
+                                         {"max_step_knee_deg", s.max_step_knee_deg},
+                                         {"played_hip_rmse_deg", played_rmse(s.hip_concurrent)},
+                                         {"played_knee_rmse_deg", played_rmse(s.knee_concurrent)}};
   }
   return row;
 }
@@ -87,8 +89,8 @@ nlohmann::json played_vs_baseline_per_trial(const nlohmann::json& per_trial, std
                       {"ci95_high_deg", number(ci.high)},
                       {"trials", ci.count}};
       char text[96];
-      std::snprintf(text, sizeof text, " %s %+.2f [%+.2f, %+.2f] (%zu trials)", joint, ci.mean, ci.low, ci.high,
-                    ci.count);
+      std::snprintf(text, sizeof text, " %s %+.2f [%+.2f, %+.2f] (%zu trials)", joint, ci.mean, ci.low,
+                    ci.high, ci.count);
       os << text;
     }
     os << "\n";

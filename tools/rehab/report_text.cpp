@@ -64,7 +64,9 @@ namespace {
 std::string with_mean_abs(const Stat& s) { return stat(s.mean, s.std, "%7.2f") + fmt(" |%.2f|", s.mean_abs); }
 
 // % change of `value` against the baseline's.
-std::string versus(double value, double baseline) { return fmt("%+.0f %%", 100.0 * (value / baseline - 1.0)); }
+std::string versus(double value, double baseline) {
+  return fmt("%+.0f %%", 100.0 * (value / baseline - 1.0));
+}
 
 void print_rejections(std::ostream& os, const Summary& p) {
   os << "Cycles scored: " << p.cycles_used << "; rejected:";
@@ -104,10 +106,11 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
       "knee RMSE (deg)           ", [](const Summary& s) { return fmt("%7.2f", s.knee_concurrent.rmse_deg); },
       "");
   row(
-      "knee peak time (% cycle)  ", [](const Summary& s) { return with_mean_abs(s.phase_concurrent_pct); }, "");
-  row(
-      "knee peak value (deg)     ", [](const Summary& s) { return with_mean_abs(s.knee_peak_concurrent_deg); },
+      "knee peak time (% cycle)  ", [](const Summary& s) { return with_mean_abs(s.phase_concurrent_pct); },
       "");
+  row(
+      "knee peak value (deg)     ",
+      [](const Summary& s) { return with_mean_abs(s.knee_peak_concurrent_deg); }, "");
   row(
       "largest step hip/knee(deg)",
       [](const Summary& s) {
@@ -120,14 +123,16 @@ void print_evaluation(std::ostream& os, const std::map<MapperMode, Summary>& by_
     os << "  against the baseline (mean calibration curve in phase with the arm), played RMSE hip / knee:\n";
     for (const auto& [mode, s] : by_mode) {
       if (mode == MapperMode::kBaseline) continue;
-      const bool beats =
-          s.hip_concurrent.rmse_deg < b.hip_concurrent.rmse_deg && s.knee_concurrent.rmse_deg < b.knee_concurrent.rmse_deg;
+      const bool beats = s.hip_concurrent.rmse_deg < b.hip_concurrent.rmse_deg &&
+                         s.knee_concurrent.rmse_deg < b.knee_concurrent.rmse_deg;
       os << "    " << pad(std::string(to_string(mode)) + (mode == primary ? "*" : ""), 19)
-         << fmt("%5.2f", s.hip_concurrent.rmse_deg) << " / " << fmt("%5.2f", s.knee_concurrent.rmse_deg) << " deg ("
-         << versus(s.hip_concurrent.rmse_deg, b.hip_concurrent.rmse_deg) << " / "
+         << fmt("%5.2f", s.hip_concurrent.rmse_deg) << " / " << fmt("%5.2f", s.knee_concurrent.rmse_deg)
+         << " deg (" << versus(s.hip_concurrent.rmse_deg, b.hip_concurrent.rmse_deg) << " / "
          << versus(s.knee_concurrent.rmse_deg, b.knee_concurrent.rmse_deg) << ")  "
-         << (beats ? "beats the baseline" : "does NOT beat the baseline on both joints: it adds nothing there");
-      if (s.out_of_calibration > 0) os << "; " << s.out_of_calibration << " cycles flagged out of calibration";
+         << (beats ? "beats the baseline"
+                   : "does NOT beat the baseline on both joints: it adds nothing there");
+      if (s.out_of_calibration > 0)
+        os << "; " << s.out_of_calibration << " cycles flagged out of calibration";
       os << "\n";
     }
   }

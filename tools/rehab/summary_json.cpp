@@ -89,7 +89,8 @@ nlohmann::json evaluation_json(const std::map<MapperMode, Summary>& by_mode, Map
     const Summary& b = base->second;
     played["baseline_hip_rmse_deg"] = number(b.hip_concurrent.rmse_deg);
     played["baseline_knee_rmse_deg"] = number(b.knee_concurrent.rmse_deg);
-    played["hip_vs_baseline_pct"] = number(100.0 * (p.hip_concurrent.rmse_deg / b.hip_concurrent.rmse_deg - 1.0));
+    played["hip_vs_baseline_pct"] =
+        number(100.0 * (p.hip_concurrent.rmse_deg / b.hip_concurrent.rmse_deg - 1.0));
     played["knee_vs_baseline_pct"] =
         number(100.0 * (p.knee_concurrent.rmse_deg / b.knee_concurrent.rmse_deg - 1.0));
   }

@@ -469,13 +469,14 @@ std::vector<std::string> baseline_verdicts(const Session& s) {
     // Judged on the played error (the figure of merit), with the paper's lagged Table II figure beside.
     const bool hip = x.hip_concurrent.rmse_deg < b.hip_concurrent.rmse_deg,
                knee = x.knee_concurrent.rmse_deg < b.knee_concurrent.rmse_deg;
-    const std::string numbers = ": played hip RMSE " + fmt("%.2f", x.hip_concurrent.rmse_deg) + " vs " +
-                                fmt("%.2f", b.hip_concurrent.rmse_deg) + " deg, knee RMSE " +
-                                fmt("%.2f", x.knee_concurrent.rmse_deg) + " vs " +
-                                fmt("%.2f", b.knee_concurrent.rmse_deg) + " deg (" + mode_name(mode) +
-                                " vs baseline; Table II, the paper's lagged protocol: " +
-                                fmt("%.2f", x.hip.rmse_deg) + " / " + fmt("%.2f", x.knee.rmse_deg) + " vs " +
-                                fmt("%.2f", b.hip.rmse_deg) + " / " + fmt("%.2f", b.knee.rmse_deg) + ").";
+    const std::string numbers =
+        ": played hip RMSE " + fmt("%.2f", x.hip_concurrent.rmse_deg) + " vs " +
+        fmt("%.2f", b.hip_concurrent.rmse_deg) + " deg, knee RMSE " +
+        fmt("%.2f", x.knee_concurrent.rmse_deg) + " vs " + fmt("%.2f", b.knee_concurrent.rmse_deg) +
+        " deg (" + mode_name(mode) +
+        " vs baseline; Table II, the paper's lagged protocol: " + fmt("%.2f", x.hip.rmse_deg) + " / " +
+        fmt("%.2f", x.knee.rmse_deg) + " vs " + fmt("%.2f", b.hip.rmse_deg) + " / " +
+        fmt("%.2f", b.knee.rmse_deg) + ").";
     if (hip && knee)
       out.push_back("The " + mode_name(mode) + " mode beats the baseline on both joints" + numbers);
     else

@@ -47,9 +47,10 @@ double included_angle_deg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 // One frame of a skeleton's forward kinematics: global joint points (any length unit, any global axes)
 // and the global rotations of the segments whose lateral axis the points alone do not fix.
 struct SkeletonPose {
-  Eigen::Vector3d pelvis_top;  // a point rigid with the pelvis above the hip centres (root, first spine joint)
-  Eigen::Vector3d left_hip, right_hip;  // hip joint centres
-  Eigen::Vector3d thorax_base, thorax_top;  // the thorax segment's lower and upper joints
+  Eigen::Vector3d
+      pelvis_top;  // a point rigid with the pelvis above the hip centres (root, first spine joint)
+  Eigen::Vector3d left_hip, right_hip;                 // hip joint centres
+  Eigen::Vector3d thorax_base, thorax_top;             // the thorax segment's lower and upper joints
   Eigen::Vector3d arm_shoulder, arm_elbow, arm_wrist;  // the driving arm
   Eigen::Vector3d leg_hip, leg_knee, leg_ankle;        // the driven leg
   Eigen::Matrix3d pelvis_rotation;  // global rotation carrying the pelvis (the hip centres, pelvis_top)
