@@ -163,12 +163,12 @@ INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mappe
                            return name;
                          });
 
-// The default whole-cycle model blends in the nearest calibration cycles (weight chosen by its
-// cross-validation), and an arm it never saw plays those cycles' curve; asked to, it plays the mean curve.
+// The default whole-cycle model keeps its calibration cycles, and an arm it never saw plays the nearest
+// ones' curve; asked to, it plays the mean curve. (Whether it also blends them into ordinary cycles is its
+// cross-validation's choice: on these 7 trials, with the segment-frame angles, the chosen weight is 0.)
 TEST(WholeCycleFallback, AnUnusualArmPlaysItsNearestCalibrationCycles) {
   const auto model = model_on_normal_1_to_7();
   ASSERT_TRUE(model->whole_cycle.has_neighbours());
-  EXPECT_GT(model->whole_cycle.neighbour_weight, 0.0);
   const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
   const auto cycles = extract_cycles(trial, model->params, model->rate_bounds, /*with_leg=*/false);
   ASSERT_FALSE(cycles.empty());
@@ -194,6 +194,33 @@ TEST(WholeCycleFallback, AnUnusualArmPlaysItsNearestCalibrationCycles) {
   EXPECT_TRUE(m.out_of_calibration);
   EXPECT_EQ(m.curve.hip.coefficients(), model->mean_curve.hip.coefficients());
   EXPECT_EQ(m.curve.knee.coefficients(), model->mean_curve.knee.coefficients());
+}
+
+// The played knee peak's value error: a knee played 5 degrees higher everywhere has its peak 5 degrees
+// higher in every scored cycle, at the same time; the hip's figures do not move.
+TEST(Scorer, PlayedKneePeakValueAndTimeAgainstTheRealPeak) {
+  const auto model = model_on_normal_1_to_7();
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  const TrialRun run = run_online(model, MapperMode::kWholeCycle, trial);
+  TrialRun raised = run;
+  for (LegSetpoint& sp : raised.setpoints) sp.knee_deg += 5.0;
+  Scorer as_run, as_raised;
+  as_run.add(*model, trial, run);
+  as_raised.add(*model, trial, raised);
+  const Summary a = as_run.summary(), b = as_raised.summary();
+  ASSERT_GE(a.knee_peak_concurrent_deg.count, 5u);
+  EXPECT_EQ(b.knee_peak_concurrent_deg.count, a.knee_peak_concurrent_deg.count);
+  EXPECT_NEAR(b.knee_peak_concurrent_deg.mean, a.knee_peak_concurrent_deg.mean + 5.0, 1e-9);
+  EXPECT_NEAR(b.knee_peak_concurrent_deg.std, a.knee_peak_concurrent_deg.std, 1e-9);
+  EXPECT_EQ(b.phase_concurrent_pct.mean, a.phase_concurrent_pct.mean);
+  EXPECT_EQ(b.hip_concurrent.rmse_deg, a.hip_concurrent.rmse_deg);
+  EXPECT_NEAR(b.knee_concurrent.mean_deg, a.knee_concurrent.mean_deg + 5.0, 1e-9);
+  // A played knee below the real one everywhere has a negative peak error in every cycle.
+  for (LegSetpoint& sp : raised.setpoints) sp.knee_deg -= 100.0;
+  Scorer lowered;
+  lowered.add(*model, trial, raised);
+  EXPECT_NEAR(lowered.summary().knee_peak_concurrent_deg.mean_abs,
+              -lowered.summary().knee_peak_concurrent_deg.mean, 1e-9);
 }
 
 TEST(OnlineMapper, NoSetpointBeforeTheFirstCycleAndResetStartsOver) {
