@@ -16,6 +16,7 @@
 
 #include "cmd_rig.hpp"
 #include "dds_cli.hpp"
+#include "launch_file.hpp"
 #include "rehab/core/error.hpp"
 
 namespace rehab::cli {
@@ -47,6 +48,9 @@ void serve(const ServerOptions& o) {
   if (!eprosima::fastrtps::rtps::IPLocator::setIPv4(listen, o.address))
     throw InputError("rehab discovery-server: --address '" + o.address + "' is not an IPv4 address");
   listen.port = static_cast<std::uint32_t>(o.port);
+  if (!local_ipv4_addresses().count(o.address))
+    throw InputError("rehab discovery-server: --address " + o.address +
+                     " is not an address of this computer (`ip -4 addr` lists them)");
   builtin.metatrafficUnicastLocatorList.clear();
   builtin.metatrafficUnicastLocatorList.push_back(listen);
 

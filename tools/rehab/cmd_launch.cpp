@@ -3,10 +3,8 @@
 // process group of its own (a terminal's Ctrl-C reaches only `rehab launch`, which forwards it once), with
 // stdout and stderr on a pipe whose lines are printed prefixed with "[name] ". A respawning child (a
 // discovery server) is started again one second after it exits.
-#include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <ifaddrs.h>
 #include <poll.h>
 #include <signal.h>
 #include <spawn.h>
@@ -261,25 +259,10 @@ int run_launch(const std::vector<NodeEntry>& nodes, double grace_s) {
   return 0;
 }
 
-// The IPv4 addresses of this computer's interfaces.
-std::set<std::string> local_addresses() {
-  std::set<std::string> out;
-  ifaddrs* list = nullptr;
-  if (getifaddrs(&list) != 0) return out;
-  for (const ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
-    if (a->ifa_addr == nullptr || a->ifa_addr->sa_family != AF_INET) continue;
-    char text[INET_ADDRSTRLEN] = {};
-    if (inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr, text, sizeof text))
-      out.insert(text);
-  }
-  freeifaddrs(list);
-  return out;
-}
-
 // A host's share started on another computer would find no interface for its allow-list and server: said
 // before anything starts.
 void check_this_is(const LaunchFile& file, const std::string& host, const std::string& path) {
-  const std::set<std::string> mine = local_addresses();
+  const std::set<std::string> mine = local_ipv4_addresses();
   for (const HostEntry& h : file.hosts) {
     if (h.name != host) continue;
     for (const std::string& a : {h.address, h.interface})

@@ -1,6 +1,7 @@
 #include "launch_file.hpp"
 
 #include <arpa/inet.h>
+#include <ifaddrs.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -332,6 +333,20 @@ LaunchFile parse_launch_text(const std::string& text, const std::string& path,
 }  // namespace rehab::cli
 
 namespace rehab::cli {
+
+std::set<std::string> local_ipv4_addresses() {
+  std::set<std::string> out;
+  ifaddrs* list = nullptr;
+  if (getifaddrs(&list) != 0) return out;
+  for (const ifaddrs* a = list; a != nullptr; a = a->ifa_next) {
+    if (a->ifa_addr == nullptr || a->ifa_addr->sa_family != AF_INET) continue;
+    char text[INET_ADDRSTRLEN] = {};
+    if (inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ifa_addr)->sin_addr, text, sizeof text))
+      out.insert(text);
+  }
+  freeifaddrs(list);
+  return out;
+}
 
 std::vector<NodeEntry> nodes_of_host(const LaunchFile& file, const std::optional<std::string>& host,
                                      const std::string& path) {

@@ -15,6 +15,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -56,5 +57,9 @@ LaunchFile parse_launch_text(const std::string& text, const std::string& path,
 // for a file with hosts, is an InputError naming `path`.
 std::vector<NodeEntry> nodes_of_host(const LaunchFile& file, const std::optional<std::string>& host,
                                      const std::string& path);
+
+// The IPv4 addresses of this computer's interfaces (of this network namespace): `--host` and
+// `rehab discovery-server` check that an address is this computer's before they start anything.
+std::set<std::string> local_ipv4_addresses();
 
 }  // namespace rehab::cli
