@@ -218,6 +218,15 @@ class Collector final {
   std::vector<Msg> items_;
 };
 
+// `args` with real-time priority where the system grants it (root, as in CI): the components of the timing
+// tests run as a rig computer should run them (docs/RELIABILITY.md), so that a 30 ms deadline is not lost to
+// the scheduler. The policy is inherited: a `rehab launch` so started starts its nodes with it.
+inline std::vector<std::string> realtime(std::vector<std::string> args) {
+  static const bool granted = std::system("/usr/bin/chrt -f 10 /bin/true >/dev/null 2>&1") == 0;
+  if (granted) args.insert(args.begin(), {"/usr/bin/chrt", "-f", "10"});
+  return args;
+}
+
 inline std::string bandai(int i) {
   return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) +
          ".bvh";

@@ -82,9 +82,12 @@ class NetRig {
     if (servers_) o.insert(o.end(), {"--discovery-servers", kServers});
     return o;
   }
+  // The host's share, with real-time priority where granted (the nodes inherit it), as the fault tests run
+  // the components: three hosts' processes share this machine's cores.
   Child& launch(const std::string& host, const std::string& name) {
-    return children_.start(name, RigNetwork::exec(host, {kBin + "/rehab", "launch", launch_file_.string(),
-                                                         "--host", host, "--grace", "5"}));
+    return children_.start(
+        name, RigNetwork::exec(host, realtime({kBin + "/rehab", "launch", launch_file_.string(), "--host",
+                                               host, "--grace", "5"})));
   }
   Child& record(const std::string& name) {
     recorder_bag_ = name + "/audit.yaml";
@@ -373,8 +376,9 @@ TEST(Multihost, LossAndDelayOnALinkLoseNothingReliableAndKeepTheEnvelope) {
   NetRig rig("loss", false, /*lossy_control_link=*/!netem);
   std::optional<std::reference_wrapper<Child>> cable;
   if (!netem)
-    cable = rig.children().start("lossy_link", RigNetwork::exec("switch", {REHAB_LOSSY_LINK, "rr-mh-control",
-                                                                           "rr-mh-ctl-b", "0.10", "20"}));
+    cable = rig.children().start(
+        "lossy_link", RigNetwork::exec("switch", realtime({REHAB_LOSSY_LINK, "rr-mh-control", "rr-mh-ctl-b",
+                                                           "0.10", "20"})));
   Child& recorder = rig.record("bag");
   rig.start_session();
   ASSERT_FALSE(HasFailure());

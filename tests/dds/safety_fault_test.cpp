@@ -113,14 +113,6 @@ void print(const std::string& test, const EnvelopeFigures& f) {
       f.measured_acceleration[1]);
 }
 
-// The components of these tests run with real-time priority where the system grants it (root, as in CI): as a
-// rig computer should run them (docs/RELIABILITY.md), so that a 30 ms deadline is not lost to the scheduler.
-std::vector<std::string> realtime(std::vector<std::string> args) {
-  static const bool granted = std::system("/usr/bin/chrt -f 10 /bin/true >/dev/null 2>&1") == 0;
-  if (granted) args.insert(args.begin(), {"/usr/bin/chrt", "-f", "10"});
-  return args;
-}
-
 // One test's rig: its own domain, temp dir, children, and a participant that records the actuator's state.
 class Rig {
  public:
