@@ -44,7 +44,7 @@ ns_a=rr-bench-a ns_b=rr-bench-b ns_sw=rr-bench-sw
 cleanup() {
   pkill -f "rehab-dds-pingpong --role echo --domain $domain" 2>/dev/null || true
   for ns in $ns_a $ns_b $ns_sw; do ip netns del "$ns" 2>/dev/null || true; done
-  [ -n "${keys:-}" ] && rm -rf "$keys"
+  if [ -n "${keys:-}" ]; then rm -rf "$keys"; fi
 }
 trap cleanup EXIT
 cleanup
@@ -61,54 +61,62 @@ for ns in $ns_a $ns_b; do
   ip -n $ns_sw link set "rrb-s$i" master br0 up
   ip -n "$ns" addr add "10.215.0.$i/24" dev "rrb-h$i"
   ip -n "$ns" link set "rrb-h$i" up
+  ip -n "$ns" route add 224.0.0.0/4 dev "rrb-h$i"  # multicast discovery on the rig network
   i=$((i + 1))
 done
 
-keys=""
-secure_args=()
-if "$bin/rehab" keys --help >/dev/null 2>&1; then
-  keys=$(mktemp -d)
-  "$bin/rehab" keys init "$keys" >/dev/null
-  "$bin/rehab" keys issue "$keys" bench >/dev/null
-  secure_args=(--secure "$keys" --identity bench)
-fi
+keys=$(mktemp -d)
+rmdir "$keys"  # rehab keys init makes it
+"$bin/rehab" keys init "$keys" >/dev/null
+"$bin/rehab" keys issue "$keys" bench >/dev/null
+secure_args=(--secure "$keys" --identity bench)
 
-# measure LABEL NS_ECHO NS_PING ARGS...: one run, its JSON in $out/hop-LABEL-RUN.json
+# address NS: the namespace's rig-network address (the allow-list of its participants).
+address() { [ "$1" = "$ns_a" ] && echo 10.215.0.1 || echo 10.215.0.2; }
+# net_args NS PROFILE: the DDS options of a participant in NS with PROFILE (the tools' flags).
+net_args() {
+  if [ "$2" = rehab_loopback ]; then echo "--participant-profile rehab_loopback"; else
+    echo "--participant-profile $2 --interfaces $(address "$1")"; fi
+}
+
+# measure LABEL NS_ECHO NS_PING RUN PROFILE ARGS...: one run, its JSON in $out/hop-LABEL-RUN.json
 measure() {
-  local label=$1 ns_echo=$2 ns_ping=$3 run=$4
-  shift 4
-  ip netns exec "$ns_echo" "$bin/rehab-dds-pingpong" --role echo --domain $domain --timeout 600 "$@" \
-    >/dev/null 2>"$out/hop-$label-$run.echo.log" &
+  local label=$1 ns_echo=$2 ns_ping=$3 run=$4 profile=$5
+  shift 5
+  # shellcheck disable=SC2046
+  ip netns exec "$ns_echo" "$bin/rehab-dds-pingpong" --role echo --domain $domain --timeout 600 \
+    $(net_args "$ns_echo" "$profile") "$@" >/dev/null 2>"$out/hop-$label-$run.echo.log" &
   local echo_pid=$!
+  # shellcheck disable=SC2046
   ip netns exec "$ns_ping" "$bin/rehab-dds-pingpong" --role ping --domain $domain --count "$count" \
-    --rate "$rate" --label "$label" --json "$out/hop-$label-$run.json" "$@"
+    --rate "$rate" --label "$label" --json "$out/hop-$label-$run.json" $(net_args "$ns_ping" "$profile") "$@"
   kill "$echo_pid" 2>/dev/null || true
   wait "$echo_pid" 2>/dev/null || true
 }
 
 # measure_pipeline LABEL NS_MAPPER NS_PROBE RUN PROFILE: the probe's arm samples through a mapper and back.
 measure_pipeline() {
-  local label=$1 ns_mapper=$2 ns_probe=$3 run=$4 profile=$5
-  shift 5
+  local label=$1 ns_mapper=$2 ns_probe=$3 run=$4 profile=$5 mapper_net=()
+  [ "$profile" = rehab_loopback ] || mapper_net=(--param dds.interfaces="$(address "$ns_mapper")")
   ip netns exec "$ns_mapper" "$bin/rehab-mapper" --domain $domain --model "$out/hop-model.yaml" \
-    --param dds.participant_profile="$profile" >/dev/null 2>"$out/hop-$label-$run.mapper.log" &
+    --param dds.participant_profile="$profile" "${mapper_net[@]}" >/dev/null 2>"$out/hop-$label-$run.mapper.log" &
   local mapper_pid=$!
+  # shellcheck disable=SC2046
   ip netns exec "$ns_probe" "$bin/rehab-dds-pingpong" --role pipeline --domain $domain --count "$count" \
-    --rate "$rate" --label "$label" --json "$out/hop-$label-$run.json" --participant-profile "$profile"
+    --rate "$rate" --label "$label" --json "$out/hop-$label-$run.json" $(net_args "$ns_probe" "$profile")
   kill -INT "$mapper_pid" 2>/dev/null || true
   wait "$mapper_pid" 2>/dev/null || true
 }
 "$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/hop-model.yaml" >/dev/null
 
-host_args=(--participant-profile rehab_hosts)
 for run in $(seq 1 "$repeat"); do
-  measure loopback $ns_a $ns_a "$run" --participant-profile rehab_loopback
-  measure hosts $ns_a $ns_b "$run" "${host_args[@]}"
+  measure loopback $ns_a $ns_a "$run" rehab_loopback
+  measure hosts $ns_a $ns_b "$run" rehab_lan
   measure_pipeline pipeline-loopback $ns_a $ns_a "$run" rehab_loopback
-  measure_pipeline pipeline-hosts $ns_b $ns_a "$run" rehab_hosts
+  measure_pipeline pipeline-hosts $ns_b $ns_a "$run" rehab_lan
   if [ ${#secure_args[@]} -gt 0 ]; then
-    measure loopback-secure $ns_a $ns_a "$run" --participant-profile rehab_loopback "${secure_args[@]}"
-    measure hosts-secure $ns_a $ns_b "$run" "${host_args[@]}" "${secure_args[@]}"
+    measure loopback-secure $ns_a $ns_a "$run" rehab_loopback "${secure_args[@]}"
+    measure hosts-secure $ns_a $ns_b "$run" rehab_lan "${secure_args[@]}"
   fi
 done
 echo "hop_cost.sh: figures in $out/hop-*.json"
