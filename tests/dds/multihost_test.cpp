@@ -44,15 +44,21 @@ const std::string kServers = "10.213.0.2:11811;10.213.0.3:11811";
 // the sensor host reading the actuator's safety topic and the setpoints.
 class NetRig {
  public:
-  NetRig(const std::string& name, bool discovery_servers, bool lossy_control_link = false)
+  // `secure`: every node, tool and this test's own participant with DDS-Security (keys of `rehab keys` in the
+  // test's folder: the rig's identities, the test as the operator).
+  NetRig(const std::string& name, bool discovery_servers, bool lossy_control_link = false,
+         bool secure = false)
       : servers_(discovery_servers),
+        secure_(secure),
         net_(/*multicast=*/!discovery_servers, lossy_control_link),
         dir_(fs::temp_directory_path() / ("rehab_netns_" + name + "_" + std::to_string(getpid()))),
         children_((fs::create_directories(dir_), dir_), 200s) {
     write_model_and_launch_file();
+    if (secure_) make_keys();
     load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
     RigNetwork::Inside on_sensor(net_, "sensor");
     ParticipantSettings settings;
+    if (secure_) settings = ParticipantSettings::secured(keys().string(), "operator");
     settings.interfaces = {"10.213.0.1"};
     if (servers_) parse_network_settings("10.213.0.1", "test", kServers, "test", settings);
     participant_ = std::make_unique<Participant>(kDomain, servers_ ? "rehab_lan_ds" : "rehab_lan", settings,
@@ -80,20 +86,24 @@ class NetRig {
                                "--interfaces",
                                address};
     if (servers_) o.insert(o.end(), {"--discovery-servers", kServers});
+    if (secure_) o.insert(o.end(), {"--secure", keys().string()});
     return o;
   }
+  fs::path keys() const { return dir_ / "keys"; }
   // The host's share, with real-time priority where granted (the nodes inherit it), as the fault tests run
   // the components: three hosts' processes share this machine's cores.
   Child& launch(const std::string& host, const std::string& name) {
-    return children_.start(
-        name, RigNetwork::exec(host, realtime({kBin + "/rehab", "launch", launch_file_.string(), "--host",
-                                               host, "--grace", "5"})));
+    std::vector<std::string> args{kBin + "/rehab", "launch", launch_file_.string(), "--host", host,
+                                  "--grace",       "5"};
+    if (secure_) args.insert(args.end(), {"--secure", keys().string()});
+    return children_.start(name, RigNetwork::exec(host, realtime(args)));
   }
   Child& record(const std::string& name) {
     recorder_bag_ = name + "/audit.yaml";
     std::vector<std::string> args{kBin + "/rehab", "record", "-o", (dir_ / name).string()};
     const auto o = dds_options("sensor");
     args.insert(args.end(), o.begin(), o.end());
+    if (secure_) args.insert(args.end(), {"--identity", "recorder"});
     args.insert(args.end(),
                 {"/rehab/arm/joint_states", "/rehab/leg/setpoints", "/rehab/actuator/joint_states"});
     return children_.start(name, RigNetwork::exec("sensor", args));
@@ -178,6 +188,18 @@ class NetRig {
   const fs::path& dir() const { return dir_; }
 
  private:
+  // The rig's keys, made once on this machine (a key computer) as `rehab keys` does for a clinic.
+  void make_keys() {
+    std::vector<std::vector<std::string>> runs{{"keys", "init", keys().string()}};
+    for (const char* id : {"sensor_bridge", "mapper", "actuator_bridge", "operator", "recorder"})
+      runs.push_back({"keys", "issue", keys().string(), id});
+    for (auto& args : runs) {
+      args.insert(args.begin(), kBin + "/rehab");
+      Child c("keys", args, dir_ / "keys.log");
+      ASSERT_EQ(c.wait_for_exit(30s).value_or(-1), 0) << c.log();
+    }
+  }
+
   void write_model_and_launch_file() {
     std::vector<Trial> calib;
     for (int i = 1; i <= 7; ++i) calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
@@ -202,6 +224,7 @@ class NetRig {
   }
 
   bool servers_;
+  bool secure_;
   RigNetwork net_;  // destroyed last: its processes die with it
   fs::path dir_;
   ChildSet children_;
@@ -299,6 +322,29 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
   expect_commands_within_limits_and_still_when_stopped(rig.per_period(), fault_stop, still);
   EXPECT_GT(still, 100u) << "stopped from the link loss to the re-arm";
   EXPECT_GE(restart_stop, fault_stop + 1);
+}
+
+// DDS-Security across the hosts: the secure session runs across the links as the plain one (a recording as
+// the recorder loses nothing), and a participant without the rig's keys on one of the hosts sees none of it.
+TEST(Multihost, SecureSessionAcrossTheHostsAndAnOutsiderSeesNothing) {
+  if (geteuid() != 0) GTEST_SKIP() << "needs root: the test makes network namespaces";
+  NetRig rig("secure", false, false, /*secure=*/true);
+  Child& recorder = rig.record("bag");
+  rig.start_session();
+  ASSERT_FALSE(HasFailure());
+  // An outsider on the control host, on the rig's domain and network, without keys: `rehab topic echo` of
+  // the setpoints hears nothing in 3 s (exit 2: "0 of 1 samples"), where the rig's own participants get 300.
+  const std::uint64_t before = rig.setpoints();
+  const auto outsider =
+      rig.tool("control", "outsider_echo",
+               {"topic", "echo", "rt/rehab/leg/setpoints", "--count", "1", "--duration", "3", "--domain",
+                std::to_string(kDomain), "--participant-profile", "rehab_lan", "--interfaces", "10.213.0.2"},
+               false);
+  EXPECT_NE(outsider.first, 0) << outsider.second;
+  EXPECT_EQ(outsider.second.find("left_hip"), std::string::npos) << outsider.second;
+  EXPECT_GT(rig.setpoints(), before + 200) << "the secure session ran on meanwhile";
+  EXPECT_TRUE(rig.tracked_for(100));
+  rig.stop_recorder_expecting_nothing_lost(recorder);
 }
 
 TEST(Multihost, DiscoveryServersWithoutMulticastSurviveAServerRestart) {
