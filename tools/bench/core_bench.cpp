@@ -182,10 +182,11 @@ void register_all(bool quick) {
   }
   for (long cycles : {100L, 1000L, 10000L, 100000L}) {
     if (quick && cycles > 1000) break;
+    // 10^5 cycles take minutes per run on this machine kind: one repetition (its min = median = max).
     benchmark::RegisterBenchmark("BM_Calibrate", BM_Calibrate)
         ->Arg(cycles)
         ->Iterations(1)
-        ->Repetitions(3)
+        ->Repetitions(cycles >= 100000 ? 1 : 3)
         ->Unit(benchmark::kMillisecond);
   }
   benchmark::RegisterBenchmark("BM_MapperStateBytes", BM_MapperStateBytes)->Iterations(10);
