@@ -9,4 +9,5 @@ if(REHAB_BUILD_TESTS)
   # Its own program: it replaces the global operator new to count allocations.
   rehab_add_test(rehab_mapper_alloc_tests unit SOURCES test/online_mapper_alloc_test.cpp
                  LIBS rehab::calibration rehab::io)
+  target_include_directories(rehab_mapper_alloc_tests PRIVATE ${PROJECT_SOURCE_DIR}/tools/bench)
 endif()

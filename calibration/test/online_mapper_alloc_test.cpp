@@ -8,24 +8,11 @@
 #include <cstdlib>
 #include <new>
 
+#include "counting_new.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace rehab {
 namespace {
@@ -52,9 +39,9 @@ TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
         for (std::size_t i = 0; i < walk.size(); ++i) {
           const ArmSample s{t0 + walk.time_s[i], walk.angle(Channel::kShoulder)[i],
                             walk.angle(Channel::kElbow)[i]};
-          const long before = g_allocations.load();
+          const long before = bench::g_allocations.load();
           const MapperStep step = mapper.push(s);
-          const long allocated = g_allocations.load() - before;
+          const long allocated = bench::g_allocations.load() - before;
           if (step.closed) {
             ++cycles;
             continue;

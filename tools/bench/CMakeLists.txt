@@ -28,3 +28,4 @@ target_link_libraries(rehab-bench-core PRIVATE rehab_bench_population rehab_late
                                                rehab::io benchmark::benchmark rehab_warnings)
 add_executable(rehab-bench-report bench_report.cpp)
 target_link_libraries(rehab-bench-report PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json rehab_warnings)
+target_compile_definitions(rehab-bench-report PRIVATE REHAB_BENCH_FINDINGS="${CMAKE_CURRENT_SOURCE_DIR}/findings.md")

@@ -303,6 +303,9 @@ int main(int argc, char** argv) {
     if (fs::exists(core)) md << core_section(read_json(core), figures);
     md << cpu_section(in_dir, figures);
     md << hop_section(in_dir, figures);
+    // What the figures mean is written by people, beside the program (tools/bench/findings.md).
+    std::ifstream findings(std::string(REHAB_BENCH_FINDINGS));
+    if (findings) md << findings.rdbuf();
     std::ofstream(out_md) << md.str();
     std::ofstream jf(out_json);
     jf << figures.dump(1) << "\n";

@@ -21,28 +21,13 @@
 #include <map>
 #include <new>
 
+#include "counting_new.hpp"
 #include "latency_stats.hpp"
 #include "population.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<long> g_allocated_bytes{0};
-}  // namespace
-
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  g_allocated_bytes.fetch_add(static_cast<long>(n), std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace rehab::bench {
 namespace {
