@@ -13,7 +13,6 @@
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
 
-
 namespace rehab {
 namespace {
 

@@ -122,7 +122,8 @@ class SecureRig {
 class SafetyWatch {
  public:
   SafetyWatch(int domain, const std::string& keys)
-      : participant_(domain, "rehab_loopback", ParticipantSettings::secured(keys, "recorder"), "rehab/security_test"),
+      : participant_(domain, "rehab_loopback", ParticipantSettings::secured(keys, "recorder"),
+                     "rehab/security_test"),
         reader_(participant_, topics::kActuatorSafety, [this](Safety&& m) { msgs_.add(std::move(m)); }) {}
   std::vector<Safety> all() { return msgs_.items(); }
   std::size_t size() { return msgs_.size(); }
@@ -279,7 +280,8 @@ TEST(Security, NoSetpointPermissionCannotMoveActuator) {
       rig.children().wait_until([&] { return watch.size() > 0; }, 30s, "the actuator's safety state"));
 
   {
-    Participant op(rig.domain(), "rehab_loopback", ParticipantSettings::secured(keys, "operator"), "rehab/operator_intruder");
+    Participant op(rig.domain(), "rehab_loopback", ParticipantSettings::secured(keys, "operator"),
+                   "rehab/operator_intruder");
     try {
       Writer<JS, JSP> w(op, topics::kLegSetpoints);
       ADD_FAILURE() << "the operator identity got a setpoint writer";
@@ -295,12 +297,15 @@ TEST(Security, NoSetpointPermissionCannotMoveActuator) {
   fs::copy(keys, stolen, fs::copy_options::recursive);
   fs::copy_file(secure_files(keys, "mapper").permissions, secure_files(stolen, "operator").permissions,
                 fs::copy_options::overwrite_existing);
-  EXPECT_THROW(Participant(rig.domain(), "rehab_loopback", ParticipantSettings::secured(stolen, "operator"), "rehab/stolen"), DdsError);
+  EXPECT_THROW(Participant(rig.domain(), "rehab_loopback", ParticipantSettings::secured(stolen, "operator"),
+                           "rehab/stolen"),
+               DdsError);
 
   // Another rig's mapper: valid in its own rig, a stranger here.
   const std::string other = rig.keys("other_rig", {"--name", "other-rig"});
   {
-    Participant foreign(rig.domain(), "rehab_loopback", ParticipantSettings::secured(other, "mapper"), "rehab/foreign_mapper");
+    Participant foreign(rig.domain(), "rehab_loopback", ParticipantSettings::secured(other, "mapper"),
+                        "rehab/foreign_mapper");
     Writer<JS, JSP> w(foreign, topics::kLegSetpoints);
     EXPECT_EQ(write_setpoints(w, 3.0), 0);
   }
@@ -309,7 +314,8 @@ TEST(Security, NoSetpointPermissionCannotMoveActuator) {
 
   // The control: the same setpoints with the rig's mapper identity move it.
   {
-    Participant mapper(rig.domain(), "rehab_loopback", ParticipantSettings::secured(keys, "mapper"), "rehab/test_mapper");
+    Participant mapper(rig.domain(), "rehab_loopback", ParticipantSettings::secured(keys, "mapper"),
+                       "rehab/test_mapper");
     Writer<JS, JSP> w(mapper, topics::kLegSetpoints);
     ASSERT_TRUE(
         rig.children().wait_until([&] { return w.matched() > 0; }, 20s, "the mapper identity matched"));

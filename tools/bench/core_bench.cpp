@@ -28,7 +28,6 @@
 #include "rehab/core/online_mapper.hpp"
 #include "rehab/io/load.hpp"
 
-
 namespace rehab::bench {
 namespace {
 

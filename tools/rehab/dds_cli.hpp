@@ -25,9 +25,9 @@ struct DdsOptions {
   int domain = 0;
   std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
   std::string participant_profile = "rehab_loopback";
-  std::string interfaces;         // --interfaces: as the components' dds.interfaces
-  std::string discovery_servers;  // --discovery-servers: as dds.discovery_servers
-  std::string secure_dir;         // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
+  std::string interfaces;             // --interfaces: as the components' dds.interfaces
+  std::string discovery_servers;      // --discovery-servers: as dds.discovery_servers
+  std::string secure_dir;             // --secure DIR: DDS-Security with the rig's keys (rehab keys init)
   std::string identity = "operator";  // --identity NAME of DIR (the tools' default; record: recorder)
   DdsOptions();
   void add_to(CLI::App& cmd);

@@ -75,7 +75,8 @@ std::string describe(const ParticipantSettings& settings) {
   if (!settings.interfaces.empty()) out += ", interfaces " + joined(settings.interfaces, ",");
   if (!settings.discovery_servers.empty())
     out += ", discovery servers " + joined(settings.discovery_servers, ";");
-  if (!settings.secure_dir.empty()) out += ", secure as " + settings.identity + " (keys " + settings.secure_dir + ")";
+  if (!settings.secure_dir.empty())
+    out += ", secure as " + settings.identity + " (keys " + settings.secure_dir + ")";
   return out;
 }
 

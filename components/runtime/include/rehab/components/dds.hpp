@@ -30,7 +30,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-#include <vector>
 
 #include "rehab/components/topics.hpp"
 

@@ -113,7 +113,8 @@ class Node final {
     std::string name;
     int domain_id = 0;
     std::string participant_profile;
-    ParticipantSettings participant_settings;  // dds.interfaces, dds.discovery_servers, dds.secure_dir, dds.identity
+    ParticipantSettings
+        participant_settings;  // dds.interfaces, dds.discovery_servers, dds.secure_dir, dds.identity
     bool autostart = false;
     double diagnostics_period_s = 1.0;
   };
