@@ -1,6 +1,8 @@
 # DDS integration tests (label integration): the real component processes on loopback, each test on its own
-# DDS domain id, bounded by timeouts and killing its children on failure.
-rehab_add_test(rehab_dds_tests integration TIMEOUT 240 SOURCES pipeline_test.cpp calibration_test.cpp model_check_test.cpp
+# DDS domain id, bounded by timeouts and killing its children on failure. Run alone: the pipeline test replays
+# at x4 and asserts nothing lost with the streams' 200-sample (0.5 s at that rate) history, which a mapper
+# starved by other tests' processes (the security tests' handshakes) was seen to exceed.
+rehab_add_test(rehab_dds_tests integration TIMEOUT 240 RUN_SERIAL SOURCES pipeline_test.cpp calibration_test.cpp model_check_test.cpp
                LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
 target_compile_definitions(rehab_dds_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
