@@ -47,6 +47,17 @@
 namespace rehab::components {
 namespace {
 
+// The actuator bridge's parameters the two drive tests share: a long setpoint deadline (5 s: only a
+// deliberate pause reaches it), no stop for repeated clamping (the tests clamp on purpose), a short soft
+// start, diagnostics at 5 Hz.
+std::vector<std::string> with_drive_bridge_params(std::vector<std::string> args) {
+  for (const char* p :
+       {"protective_stop.setpoint_deadline_s=5.0", "protective_stop.max_limited_in_row=1000000",
+        "soft_start.ramp_in_s=0.5", "diagnostics.period_s=0.2"})
+    args.insert(args.end(), {"--param", p});
+  return args;
+}
+
 using namespace dds_test;
 using JS = sensor_msgs::msg::JointState;
 using JSP = sensor_msgs::msg::JointStatePubSubType;
@@ -429,27 +440,13 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   // Clamping on purpose in (b): no stop for repeated clamping.
   const double rate_hz = 100.0;
   ChildSet children(dir, 150s);
-  Child& bridge = children.start("actuator_bridge", {std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge",
-                                                     "--domain",
-                                                     std::to_string(domain),
-                                                     "--param",
-                                                     "backend=udp",
-                                                     "--param",
-                                                     "udp.drive_address=127.0.0.1",
-                                                     "--param",
-                                                     "udp.drive_port=" + std::to_string(drive.local_port()),
-                                                     "--param",
-                                                     "udp.feedback_port=0",
-                                                     "--param",
-                                                     "limits_file=" + limits_file.string(),
-                                                     "--param",
-                                                     "protective_stop.setpoint_deadline_s=5.0",
-                                                     "--param",
-                                                     "protective_stop.max_limited_in_row=1000000",
-                                                     "--param",
-                                                     "soft_start.ramp_in_s=0.5",
-                                                     "--param",
-                                                     "diagnostics.period_s=0.2"});
+  Child& bridge = children.start(
+      "actuator_bridge",
+      with_drive_bridge_params({std::string(REHAB_BIN_DIR) + "/rehab-actuator-bridge", "--domain",
+                                std::to_string(domain), "--param", "backend=udp", "--param",
+                                "udp.drive_address=127.0.0.1", "--param",
+                                "udp.drive_port=" + std::to_string(drive.local_port()), "--param",
+                                "udp.feedback_port=0", "--param", "limits_file=" + limits_file.string()}));
   ASSERT_TRUE(children.wait_until(
       [&] {
         return setpoints.matched() >= 1 && peer.state_reader.matched() >= 1 && commands.matched() >= 1 &&
@@ -632,27 +629,12 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   };
   auto actuator_bridge = [&](const std::string& name, std::uint16_t port,
                              std::uint16_t feedback_port) -> Child& {
-    return children.start(name, {bin + "/rehab-actuator-bridge",
-                                 "--domain",
-                                 std::to_string(domain),
-                                 "--param",
-                                 "backend=udp",
-                                 "--param",
-                                 "udp.drive_port=" + std::to_string(port),
-                                 "--param",
-                                 "udp.feedback_port=" + std::to_string(feedback_port),
-                                 "--param",
-                                 "udp.feedback_timeout_s=0.5",
-                                 "--param",
-                                 "limits_file=" + limits_file.string(),
-                                 "--param",
-                                 "protective_stop.setpoint_deadline_s=5.0",
-                                 "--param",
-                                 "protective_stop.max_limited_in_row=1000000",
-                                 "--param",
-                                 "soft_start.ramp_in_s=0.5",
-                                 "--param",
-                                 "diagnostics.period_s=0.2"});
+    return children.start(
+        name, with_drive_bridge_params(
+                  {bin + "/rehab-actuator-bridge", "--domain", std::to_string(domain), "--param",
+                   "backend=udp", "--param", "udp.drive_port=" + std::to_string(port), "--param",
+                   "udp.feedback_port=" + std::to_string(feedback_port), "--param",
+                   "udp.feedback_timeout_s=0.5", "--param", "limits_file=" + limits_file.string()}));
   };
   auto position = [](const JS& m) { return std::array<double, 2>{m.position()[0], m.position()[1]}; };
 
