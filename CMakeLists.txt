@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(rehab_rig VERSION 0.1.0 LANGUAGES CXX
+project(rehab_rig VERSION 0.2.0 LANGUAGES CXX
         DESCRIPTION "Self-service lower-limb rehabilitation rig: arm-driven exoskeleton gait")
 
 set(CMAKE_CXX_STANDARD 17)

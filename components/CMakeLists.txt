@@ -16,11 +16,12 @@ add_library(rehab_components_runtime STATIC
   runtime/src/participant_security.cpp
 )
 add_library(rehab::components_runtime ALIAS rehab_components_runtime)
-target_include_directories(rehab_components_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
+target_include_directories(rehab_components_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include
+                           PRIVATE ${PROJECT_BINARY_DIR}/generated)
 target_compile_definitions(rehab_components_runtime
                            PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 target_link_libraries(rehab_components_runtime PUBLIC rehab_params rehab::msgs rehab::core fastrtps
-                                               PRIVATE yaml-cpp CLI11::CLI11 rehab_warnings)
+                                               PRIVATE yaml-cpp CLI11::CLI11 rehab_cli_usage rehab_warnings)
 
 # The UDP datagram format (docs/UDP.md): pure encode/decode, unit-tested; and the socket that carries it.
 add_library(rehab_udp_datagram STATIC udp/src/udp_datagram.cpp)

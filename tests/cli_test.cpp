@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -578,6 +579,95 @@ TEST(RehabCliBadOptions, UnknownSide) {
   const CliRun imp = dir.rehab({"import", bandai("normal", 1), "--side", "sideways", "-o", "csv"});
   expect_input_error(imp, {"--side", "sideways"});
   EXPECT_TRUE(files_in(dir / "csv").empty());
+}
+
+// --- command-line habits (docs/CLI.md): usage errors, --version, outputs checked first ------------------
+
+// The subcommand names a `--help` page lists under "Subcommands:".
+std::vector<std::string> subcommands_in_help(const std::string& help) {
+  std::vector<std::string> names;
+  std::istringstream in(help);
+  std::string line;
+  bool in_list = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("Subcommands:", 0) == 0) {
+      in_list = true;
+      continue;
+    }
+    if (!in_list) continue;
+    if (line.size() < 3 || line[0] != ' ' || line[2] == ' ') continue;  // a wrapped description
+    names.push_back(line.substr(2, line.find(' ', 2) - 2));
+  }
+  return names;
+}
+
+TEST(RehabCliUsage, AnUnknownCommandOrOptionExitsTwoNamingIt) {
+  TempDir dir;
+  const CliRun cmd = dir.rehab({"frobnicate"});
+  expect_input_error(cmd, {"unknown command 'frobnicate'", "evaluate"});
+  EXPECT_FALSE(contains(cmd.err, "A subcommand is required")) << cmd;
+  expect_input_error(dir.rehab({}), {"needs a command"});
+  expect_input_error(dir.rehab({"evaluate", "--bogus"}), {"unknown option '--bogus'", "rehab evaluate"});
+  expect_input_error(dir.rehab({"calibrate", kBandaiDir}), {"-o"});  // a missing option, CLI11's words
+#ifdef REHAB_HAVE_DDS
+  expect_input_error(dir.rehab({"topic", "ech"}), {"unknown command 'ech' for 'rehab topic'", "echo"});
+  expect_input_error(dir.rehab({"topic", "echo", "/rehab/arm//joint_states", "--duration", "1"}),
+                     {"is not a ROS 2 topic name", "empty token"});
+#endif
+}
+
+TEST(RehabCliUsage, VersionWorksOnEverySubcommandTheHelpLists) {
+  TempDir dir;
+  const CliRun top = dir.rehab({"--help"});
+  ASSERT_EQ(top.exit_code, 0) << top;
+  const std::vector<std::string> commands = subcommands_in_help(top.out);
+  ASSERT_GE(commands.size(), 4u) << top;
+  for (const char* expected : {"import", "calibrate", "evaluate", "report"})
+    EXPECT_NE(std::find(commands.begin(), commands.end(), expected), commands.end()) << expected << "\n"
+                                                                                     << top;
+#ifdef REHAB_HAVE_DDS
+  for (const char* expected : {"topic", "lifecycle", "record", "play", "bag", "estop", "rearm", "keys",
+                               "discovery-server", "launch"})
+    EXPECT_NE(std::find(commands.begin(), commands.end(), expected), commands.end()) << expected << "\n"
+                                                                                     << top;
+#endif
+  const CliRun version = dir.rehab({"--version"});
+  ASSERT_EQ(version.exit_code, 0) << version;
+  const std::string v = version.out;
+  ASSERT_FALSE(v.empty());
+  std::size_t checked = 0;
+  for (const std::string& c : commands) {
+    std::vector<std::vector<std::string>> paths{{c}};
+    const CliRun help = dir.rehab({c, "--help"});
+    ASSERT_EQ(help.exit_code, 0) << c << "\n" << help;
+    for (const std::string& sub : subcommands_in_help(help.out)) paths.push_back({c, sub});
+    for (std::vector<std::string> args : paths) {
+      args.push_back("--version");
+      const CliRun r = dir.rehab(args);
+      EXPECT_EQ(r.exit_code, 0) << args.front() << " " << args[1] << "\n" << r;
+      EXPECT_EQ(r.out, v) << args.front() << " " << args[1];
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, commands.size());
+}
+
+TEST(RehabCliUsage, OutputsAreCheckedBeforeAnyWork) {
+  TempDir dir;
+  fs::create_directories(dir / "a_folder");
+  write_bytes(dir / "a_file", "not a folder");
+  const CliRun cal = dir.rehab({"calibrate", kBandaiDir, "-o", "a_folder"});
+  expect_input_error(cal, {"-o a_folder", "is a folder"});
+  EXPECT_FALSE(contains(cal.out, "Calibrated")) << cal;
+  expect_input_error(dir.rehab({"calibrate", kBandaiDir, "-o", "a_file/model.yaml"}), {"is not a folder"});
+  const std::string model = make_model(dir, "M.yaml");
+  const CliRun ev = dir.rehab({"evaluate", "--model", model, bandai("normal", 1), "--json", "a_file/e.json"});
+  expect_input_error(ev, {"--json a_file/e.json", "is not a folder"});
+  EXPECT_TRUE(ev.out.empty()) << ev;
+  expect_input_error(dir.rehab({"report", "--model", model, bandai("normal", 1), "-o", "a_file"}),
+                     {"-o a_file", "is not a folder"});
+  expect_input_error(dir.rehab({"import", bandai("normal", 1), "-o", "a_file/csv"}), {"is not a folder"});
+  EXPECT_EQ(read_bytes(dir / "a_file"), "not a folder");
 }
 
 }  // namespace

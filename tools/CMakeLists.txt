@@ -1,2 +1,3 @@
+add_subdirectory(cli_usage)
 add_subdirectory(report)
 add_subdirectory(rehab)

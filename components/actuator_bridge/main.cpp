@@ -3,7 +3,7 @@
 //   SafetySupervisor::decide   track the setpoint (soft start first) or brake (hold, stop, ramp-out)
 //   MotionEnvelope::track/brake the limited command: position, velocity, acceleration, jerk
 //   ActuatorBackend::command   the simulated joints (actuator_sim.hpp) or a UDP drive (udp_drive.hpp)
-// and publishes rt/rehab/actuator/joint_states (measured position and velocity, degrees) and
+// and publishes rt/rehab/actuator/joint_states (measured position and velocity, rad and rad/s) and
 // rt/rehab/actuator/safety (state, latched cause, the envelope's command), at control.rate_hz while active
 // and at once on every stop, E-stop or re-arm.
 //
@@ -59,6 +59,9 @@ safety::SupervisorConfig read_supervisor_config(Params& p) {
   return c;
 }
 
+// Half a turn: the largest magnitude of a setpoint angle on the wire that can be a joint angle at all.
+constexpr double kMaxPlausibleRadians = 3.141592653589793;
+
 // A setpoint message as the supervisor takes it: valid, empty (hold) or malformed, with what is wrong.
 struct ClassifiedSetpoint {
   SetpointKind kind = SetpointKind::kMalformed;
@@ -86,7 +89,15 @@ ClassifiedSetpoint classify(const sensor_msgs::msg::JointState& m, const std::ve
       c.problem = at + safety::kJointNames[j] + " position is not finite";
       return c;
     }
-    c.position[j] = m.position()[j];
+    // Radians on the wire. No hip or knee angle is beyond half a turn: a value that is was sent in degrees
+    // (a rehab-rig 0.1 mapper) or is garbage, and clamping it to the soft limits would drive the joint there
+    // at full speed until the repeated-clamping stop; it is a bad setpoint at once instead.
+    if (std::abs(m.position()[j]) > kMaxPlausibleRadians) {
+      c.problem = at + safety::kJointNames[j] + " position " + std::to_string(m.position()[j]) +
+                  " rad is beyond +/-pi: not a joint angle in radians (a sender in degrees?)";
+      return c;
+    }
+    c.position[j] = wire_to_deg(m.position()[j]);  // the envelope works in degrees
   }
   c.kind = SetpointKind::kValid;
   return c;
@@ -417,8 +428,10 @@ class ActuatorBridge final : public Component {
     stamp_now(msg.header());
     msg.header().frame_id(seq_frame_id(state_seq_++));
     msg.name(names_);
-    msg.position({backend_->state()[0].position_deg, backend_->state()[1].position_deg});
-    msg.velocity({backend_->state()[0].velocity_deg_s, backend_->state()[1].velocity_deg_s});
+    msg.position(
+        {deg_to_wire(backend_->state()[0].position_deg), deg_to_wire(backend_->state()[1].position_deg)});
+    msg.velocity(
+        {deg_to_wire(backend_->state()[0].velocity_deg_s), deg_to_wire(backend_->state()[1].velocity_deg_s)});
     (void)state_->write(msg);  // failures counted by the writer, raised on diagnostics
   }
 
@@ -443,9 +456,9 @@ class ActuatorBridge final : public Component {
     msg.deadline_stop_latency_s(supervisor_.last_deadline_stop_latency_s());
     if (envelope_) {
       for (const safety::JointMotion& q : envelope_->state()) {
-        msg.command_position().push_back(q.position_deg);
-        msg.command_velocity().push_back(q.velocity_deg_s);
-        msg.command_acceleration().push_back(q.acceleration_deg_s2);
+        msg.command_position().push_back(deg_to_wire(q.position_deg));
+        msg.command_velocity().push_back(deg_to_wire(q.velocity_deg_s));
+        msg.command_acceleration().push_back(deg_to_wire(q.acceleration_deg_s2));
       }
       for (std::uint8_t f : envelope_->limited()) msg.limited().push_back(f);
     }

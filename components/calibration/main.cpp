@@ -174,7 +174,8 @@ class Calibration final : public Component {
       ++dropped_;
       return;
     }
-    dst.push_back({*seq, to_seconds(m.header().stamp()), m.position()[0], m.position()[1]});
+    dst.push_back(
+        {*seq, to_seconds(m.header().stamp()), wire_to_deg(m.position()[0]), wire_to_deg(m.position()[1])});
   }
 
   // Pairs the two streams into trials; throws InputError naming what is wrong.

@@ -1,7 +1,7 @@
 // rehab-mapper: the online mapper/restorer. Subscribes to the arm stream, runs rehab::OnlineMapper (the same
 // class `rehab evaluate` replays offline) one sample at a time, and publishes
 //   rt/rehab/leg/setpoints       one sensor_msgs/JointState per arm sample, same stamp and "seq=<n>" as
-//                                the arm sample; position [hip, knee] in degrees, empty while there is no
+//                                the arm sample; position [hip, knee] in radians, empty while there is no
 //                                setpoint yet (the actuator bridge holds);
 //   rt/rehab/leg/restored_cycle  one trajectory_msgs/JointTrajectory per accepted arm cycle: the restored
 //                                leg cycle sampled at the model's rate, stamped with the time it starts
@@ -227,12 +227,12 @@ class Mapper final : public Component {
     have_t_ = true;
     last_t_ = t;
 
-    const MapperStep step = mapper_->push({t, m.position()[0], m.position()[1]});
+    const MapperStep step = mapper_->push({t, wire_to_deg(m.position()[0]), wire_to_deg(m.position()[1])});
     sensor_msgs::msg::JointState sp;
     sp.header() = m.header();
     sp.name(leg_names_);
     if (step.setpoint.valid) {
-      sp.position({step.setpoint.hip_deg, step.setpoint.knee_deg});
+      sp.position({deg_to_wire(step.setpoint.hip_deg), deg_to_wire(step.setpoint.knee_deg)});
       ++valid_;
     }
     (void)setpoints_->write(sp);  // failures counted by the writer, raised on diagnostics
@@ -257,7 +257,8 @@ class Mapper final : public Component {
     for (std::size_t k = 0; k <= n; ++k) {
       const double phase = static_cast<double>(k) / static_cast<double>(n);
       trajectory_msgs::msg::JointTrajectoryPoint pt;
-      pt.positions({c.restored.curve.hip.evaluate(phase), c.restored.curve.knee.evaluate(phase)});
+      pt.positions({deg_to_wire(c.restored.curve.hip.evaluate(phase)),
+                    deg_to_wire(c.restored.curve.knee.evaluate(phase))});
       const auto tfs = to_stamp(phase * period);
       if (tfs) {
         pt.time_from_start().sec(tfs->sec());

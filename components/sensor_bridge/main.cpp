@@ -361,13 +361,13 @@ class SensorBridge final : public Component {
     msg.header().stamp(*stamp);
     msg.header().frame_id(seq_frame_id(seq_));
     msg.name(arm_names_);
-    msg.position({s.angles_deg[0], s.angles_deg[1]});
+    msg.position({deg_to_wire(s.angles_deg[0]), deg_to_wire(s.angles_deg[1])});
     // A failure is counted by the writer and raised on diagnostics; the sequence number still advances so
     // that subscribers see the gap.
     (void)arm_->write(msg);
     if (leg_) {
       msg.name(leg_names_);
-      msg.position({s.angles_deg[2], s.angles_deg[3]});
+      msg.position({deg_to_wire(s.angles_deg[2]), deg_to_wire(s.angles_deg[3])});
       (void)leg_->write(msg);
     }
     ++seq_;

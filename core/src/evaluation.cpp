@@ -56,10 +56,15 @@ std::size_t setpoint_differences(const std::vector<LegSetpoint>& a, const std::v
 
 namespace {
 
+// No data, no figure: the mean of nothing and the spread of fewer than two are NaN (printed n/a, JSON null),
+// never a 0 that reads as a perfect score.
 Stat stat_of(const std::vector<double>& v) {
   Stat s;
   s.count = v.size();
-  if (v.empty()) return s;
+  if (v.empty()) {
+    s.mean = s.std = s.mean_abs = std::nan("");
+    return s;
+  }
   double sum = 0.0;
   for (double x : v) sum += x;
   s.mean = sum / static_cast<double>(v.size());
@@ -68,7 +73,7 @@ Stat stat_of(const std::vector<double>& v) {
   s.mean_abs = abs_sum / static_cast<double>(v.size());
   double ss = 0.0;
   for (double x : v) ss += (x - s.mean) * (x - s.mean);
-  s.std = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
+  s.std = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : std::nan("");
   return s;
 }
 
@@ -80,7 +85,7 @@ JointError joint_error_of(const std::vector<double>& err) {
   j.samples = s.count;
   double ss = 0.0;
   for (double e : err) ss += e * e;
-  j.rmse_deg = err.empty() ? 0.0 : std::sqrt(ss / static_cast<double>(err.size()));
+  j.rmse_deg = err.empty() ? std::nan("") : std::sqrt(ss / static_cast<double>(err.size()));
   return j;
 }
 

@@ -10,7 +10,7 @@ add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator
 
 # `rehab launch` and `rehab topic` against the real components (domains 90-94).
 rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_test.cpp
-               LIBS rehab::calibration rehab::io)
+               LIBS rehab::components_runtime rehab::calibration rehab::io)
 add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
 
 # `rehab record|play|bag` and `rehab evaluate|report BAG` against the real components (domains 30-49).

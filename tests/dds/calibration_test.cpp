@@ -43,7 +43,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   std::vector<Trial> calib;
   std::size_t total = 0;
   for (int i = 1; i <= 7; ++i) {
-    calib.push_back(io::load_trial(bandai(i), io::LoadOptions{}));  // as the bridge loads it (100 Hz)
+    calib.push_back(as_received(io::load_trial(bandai(i), io::LoadOptions{})));  // as the bridge sends it
     total += calib.back().size();
   }
   const calibration::Result ref = calibration::calibrate(calib, MethodParams{});
@@ -154,7 +154,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
 
   // (b) A mapper started now, after the model was published, gets it and maps trial 008 with it.
   const std::string trial_file = bandai(8);
-  const Trial trial = io::load_trial(trial_file, io::LoadOptions{});
+  const Trial trial = as_received(io::load_trial(trial_file, io::LoadOptions{}));
   const auto model = std::make_shared<const Model>(published);
   const TrialRun reference = run_online(model, model->params.mode, trial);
   start("mapper", {bin + "/rehab-mapper", "--domain", dom});
@@ -180,7 +180,8 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   ASSERT_EQ(sp.size(), n);
   auto same = [](const JS& m, const LegSetpoint& r) {
     if (m.position().size() != (r.valid ? 2u : 0u)) return false;
-    return !r.valid || (m.position()[0] == r.hip_deg && m.position()[1] == r.knee_deg);
+    return !r.valid ||
+           (m.position()[0] == deg_to_wire(r.hip_deg) && m.position()[1] == deg_to_wire(r.knee_deg));
   };
   std::size_t valid = 0, exact = 0;
   for (std::size_t i = 0; i < n; ++i) {

@@ -143,7 +143,8 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
     ASSERT_EQ(s.at("sec"), std::to_string(stamp->sec())) << "sample " << i;
     ASSERT_EQ(s.at("nanosec"), std::to_string(stamp->nanosec())) << "sample " << i;
     ASSERT_EQ(split_commas(s.at("name")), names) << "sample " << i;
-    const double sh = trial.angle(Channel::kShoulder)[i], el = trial.angle(Channel::kElbow)[i];
+    const double sh = deg_to_wire(trial.angle(Channel::kShoulder)[i]);  // radians on the wire
+    const double el = deg_to_wire(trial.angle(Channel::kElbow)[i]);
     ASSERT_EQ(split_commas(s.at("position_bits")), (std::vector<std::string>{bits_hex(sh), bits_hex(el)}))
         << "sample " << i << " (" << s.at("position") << ")";
     ASSERT_TRUE(s.at("velocity").empty() && s.at("effort").empty()) << "sample " << i;
@@ -160,8 +161,10 @@ TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
     ASSERT_EQ(to_seconds(m.header().stamp()), trial.time_s[i]) << "echo " << i;
     ASSERT_EQ(m.name(), names) << "echo " << i;
     ASSERT_EQ(m.position().size(), 2u) << "echo " << i;
-    ASSERT_EQ(bits_hex(m.position()[0]), bits_hex(trial.angle(Channel::kShoulder)[i])) << "echo " << i;
-    ASSERT_EQ(bits_hex(m.position()[1]), bits_hex(trial.angle(Channel::kElbow)[i])) << "echo " << i;
+    ASSERT_EQ(bits_hex(m.position()[0]), bits_hex(deg_to_wire(trial.angle(Channel::kShoulder)[i])))
+        << "echo " << i;
+    ASSERT_EQ(bits_hex(m.position()[1]), bits_hex(deg_to_wire(trial.angle(Channel::kElbow)[i])))
+        << "echo " << i;
     ASSERT_TRUE(m.velocity().empty() && m.effort().empty()) << "echo " << i;
   }
 

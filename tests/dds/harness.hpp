@@ -46,6 +46,11 @@
 #include <thread>
 #include <vector>
 
+#include "rehab/components/messages.hpp"
+#include "rehab/core/trial.hpp"
+#include "rehab_msgs/msg/ActuatorSafety.h"
+#include "sensor_msgs/msg/JointState.h"
+
 extern char** environ;
 
 namespace rehab::components::dds_test {
@@ -231,6 +236,31 @@ inline std::vector<std::string> realtime(std::vector<std::string> args) {
 inline std::string bandai(int i) {
   return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_00" + std::to_string(i) +
          ".bvh";
+}
+
+// A trial as a component receives it from the sensor bridge: each angle over the wire in radians and back
+// (deg_via_wire), so an offline replay of it is what the component computed, bit for bit.
+inline Trial as_received(Trial t) {
+  for (std::vector<double>& channel : t.angles_deg)
+    for (double& a : channel) a = deg_via_wire(a);
+  return t;
+}
+
+// A joint state read off the wire with its angles in degrees (the tests' limits are in degrees).
+inline sensor_msgs::msg::JointState in_degrees(sensor_msgs::msg::JointState m) {
+  for (double& p : m.position()) p = wire_to_deg(p);
+  for (double& v : m.velocity()) v = wire_to_deg(v);
+  return m;
+}
+// A safety message with the envelope's command in degrees (deg, deg/s, deg/s^2) instead of the wire's SI.
+inline rehab_msgs::msg::ActuatorSafety in_degrees(rehab_msgs::msg::ActuatorSafety m) {
+  for (auto* v : {&m.command_position(), &m.command_velocity(), &m.command_acceleration()})
+    for (double& x : *v) x = wire_to_deg(x);
+  return m;
+}
+inline std::vector<sensor_msgs::msg::JointState> in_degrees(std::vector<sensor_msgs::msg::JointState> ms) {
+  for (auto& m : ms) m = in_degrees(std::move(m));
+  return ms;
 }
 
 }  // namespace rehab::components::dds_test

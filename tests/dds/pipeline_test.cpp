@@ -53,7 +53,7 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   io::save_model(*model, model_file.string());
   const std::string trial_file = bandai(8);
   const Trial trial = io::load_trial(trial_file, io::LoadOptions{});
-  const TrialRun reference = run_online(model, model->params.mode, trial);
+  const TrialRun reference = run_online(model, model->params.mode, as_received(trial));
   const std::size_t n = trial.size();
   ASSERT_GT(n, 500u);
   ASSERT_FALSE(reference.mapped.empty());
@@ -137,9 +137,10 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
     ASSERT_EQ(pos.size(), ref.valid ? 2u : 0u) << "setpoint " << i << " validity";
     if (!ref.valid) continue;
     ++valid;
-    const double d = std::max(std::abs(pos[0] - ref.hip_deg), std::abs(pos[1] - ref.knee_deg));
+    const double d =
+        std::max(std::abs(wire_to_deg(pos[0]) - ref.hip_deg), std::abs(wire_to_deg(pos[1]) - ref.knee_deg));
     max_diff = std::max(max_diff, d);
-    exact += pos[0] == ref.hip_deg && pos[1] == ref.knee_deg;
+    exact += pos[0] == deg_to_wire(ref.hip_deg) && pos[1] == deg_to_wire(ref.knee_deg);
   }
   EXPECT_GT(valid, n / 2);
   EXPECT_LE(max_diff, 1e-9);
@@ -154,8 +155,8 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   for (const auto& s : act) {
     ASSERT_EQ(s.position().size(), 2u);
     for (std::size_t j = 0; j < 2; ++j) {
-      EXPECT_GE(s.position()[j], limits[j].min_position_deg) << safety::kJointNames[j];
-      EXPECT_LE(s.position()[j], limits[j].max_position_deg) << safety::kJointNames[j];
+      EXPECT_GE(wire_to_deg(s.position()[j]), limits[j].min_position_deg) << safety::kJointNames[j];
+      EXPECT_LE(wire_to_deg(s.position()[j]), limits[j].max_position_deg) << safety::kJointNames[j];
     }
   }
   std::set<std::string> reporting;

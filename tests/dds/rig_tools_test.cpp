@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -128,14 +129,15 @@ TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
     ASSERT_TRUE(get_rc) << get.log();
     ASSERT_EQ(*get_rc, 0) << get.log() << launch.log();
   }
-  const std::vector<std::string> expected = {"rt/rehab/arm/joint_states [sensor_msgs/msg/JointState]",
-                                             "rt/rehab/leg/setpoints [sensor_msgs/msg/JointState]",
-                                             "rt/diagnostics [diagnostic_msgs/msg/DiagnosticArray]"};
+  const std::vector<std::string> expected = {"/rehab/arm/joint_states [sensor_msgs/msg/JointState]",
+                                             "/rehab/leg/setpoints [sensor_msgs/msg/JointState]",
+                                             "/diagnostics [diagnostic_msgs/msg/DiagnosticArray]"};
   std::string listed;
   for (int attempt = 0; attempt < 5; ++attempt) {
-    Child list("list",
-               {kBin + "/rehab", "topic", "list", "--domain", std::to_string(domain), "--duration", "2"},
-               dir / "list.log");
+    Child list(
+        "list",
+        {kBin + "/rehab", "topic", "list", "-t", "--domain", std::to_string(domain), "--duration", "2"},
+        dir / "list.log");
     const auto list_rc = list.wait_for_exit(20s);
     ASSERT_TRUE(list_rc);
     ASSERT_EQ(*list_rc, 0) << list.log();
@@ -181,26 +183,56 @@ TEST(RehabTopic, HzOfTheArmStreamIsSpeedTimes100) {
   EXPECT_EQ(*brc, 0) << bridge.log();
 }
 
-TEST(RehabTopic, EchoCountPrintsThatManyJointStates) {
+// As a ROS 2 user works: ROS_DOMAIN_ID instead of --domain (for the component and the tools), ROS names,
+// `topic list -t`, `topic info`, `echo --count` and `--once`, and radians on the wire (REP 103).
+TEST(RehabTopic, EchoListInfoWithRosNamesRosDomainIdAndRadiansOnTheWire) {
   const int domain = 92;
   const fs::path dir = test_dir("echo");
-  Child bridge("bridge", sensor_bridge(domain, 1.0), dir / "bridge.log");
-  Child echo("echo",
-             {kBin + "/rehab", "topic", "echo", "rt/rehab/arm/joint_states", "--domain",
-              std::to_string(domain), "--count", "3", "--duration", "30"},
-             dir / "echo.log");
-  const auto rc = echo.wait_for_exit(40s);
-  ASSERT_TRUE(rc);
-  EXPECT_EQ(*rc, 0) << echo.log();
-  const std::string log = echo.log();
-  EXPECT_EQ(occurrences(log, "---\n"), 3u) << log;
-  EXPECT_EQ(occurrences(log, "- right_shoulder_flexion\n"), 3u) << log;
-  EXPECT_EQ(occurrences(log, "- right_elbow_flexion\n"), 3u) << log;
-  EXPECT_EQ(occurrences(log, "frame_id: seq="), 3u) << log;
+  ASSERT_EQ(setenv("ROS_DOMAIN_ID", std::to_string(domain).c_str(), 1), 0);  // inherited by the children
+  std::vector<std::string> bridge_args = sensor_bridge(domain, 1.0);
+  bridge_args.erase(bridge_args.begin() + 1, bridge_args.begin() + 3);  // no --domain: ROS_DOMAIN_ID
+  Child bridge("bridge", bridge_args, dir / "bridge.log");
+  auto run = [&](const std::string& name, std::vector<std::string> args) {
+    args.insert(args.begin(), kBin + "/rehab");
+    Child c(name, args, dir / (name + ".log"));
+    const auto rc = c.wait_for_exit(40s);
+    return std::make_pair(rc.value_or(-1), c.log());
+  };
+  const auto [count_rc, counted] =
+      run("count", {"topic", "echo", "rt/rehab/arm/joint_states", "--count", "3", "--duration", "30"});
+  const auto [once_rc, once] = run("once", {"topic", "echo", "/rehab/arm/joint_states", "--once"});
+  const auto [list_rc, list] = run("list", {"topic", "list", "-t", "--spin-time", "3"});
+  const auto [info_rc, info] = run("info", {"topic", "info", "rehab/arm/joint_states", "--spin-time", "3"});
+  ASSERT_EQ(unsetenv("ROS_DOMAIN_ID"), 0);
   bridge.signal(SIGINT);
   const auto brc = bridge.wait_for_exit(15s);
   ASSERT_TRUE(brc);
   EXPECT_EQ(*brc, 0) << bridge.log();
+  EXPECT_NE(bridge.log().find("domain " + std::to_string(domain)), std::string::npos) << bridge.log();
+
+  ASSERT_EQ(count_rc, 0) << counted;
+  EXPECT_EQ(occurrences(counted, "---\n"), 3u) << counted;
+  EXPECT_EQ(occurrences(counted, "- right_shoulder_flexion\n"), 3u) << counted;
+  EXPECT_EQ(occurrences(counted, "- right_elbow_flexion\n"), 3u) << counted;
+  EXPECT_EQ(occurrences(counted, "frame_id: seq="), 3u) << counted;
+  ASSERT_EQ(once_rc, 0) << once;
+  EXPECT_EQ(occurrences(once, "---\n"), 1u) << once;
+  // The printed positions are the trial's degrees in radians: seq=n is sample n of the trial.
+  std::smatch seq_m, pos_m;
+  ASSERT_TRUE(std::regex_search(once, seq_m, std::regex("frame_id: seq=([0-9]+)"))) << once;
+  ASSERT_TRUE(std::regex_search(once, pos_m, std::regex("position:\n- ([-0-9.e]+)\n- ([-0-9.e]+)"))) << once;
+  const rehab::Trial trial = rehab::io::load_trial(kTrial, rehab::io::LoadOptions{});
+  const std::size_t n = std::stoul(seq_m[1].str()) % trial.size();
+  for (int c = 0; c < 2; ++c) {
+    const double deg = trial.angles_deg[static_cast<std::size_t>(c)][n];
+    EXPECT_NEAR(std::stod(pos_m[c + 1].str()), deg * M_PI / 180.0, 1e-12) << "channel " << c << "\n" << once;
+  }
+  ASSERT_EQ(list_rc, 0) << list;
+  EXPECT_NE(list.find("/rehab/arm/joint_states [sensor_msgs/msg/JointState]\n"), std::string::npos) << list;
+  EXPECT_EQ(list.find("rt/"), std::string::npos) << "ROS names, not DDS names\n" << list;
+  ASSERT_EQ(info_rc, 0) << info;
+  EXPECT_NE(info.find("Type: sensor_msgs/msg/JointState\n"), std::string::npos) << info;
+  EXPECT_NE(info.find("Publisher count: 1\n"), std::string::npos) << info;
 }
 
 TEST(RehabTopic, UnknownTopicIsAClearError) {
@@ -210,7 +242,23 @@ TEST(RehabTopic, UnknownTopicIsAClearError) {
   const auto rc = echo.wait_for_exit(20s);
   ASSERT_TRUE(rc);
   EXPECT_EQ(*rc, 2) << echo.log();
-  EXPECT_NE(echo.log().find("rehab-rig topics: rt/rehab/arm/joint_states"), std::string::npos) << echo.log();
+  EXPECT_NE(echo.log().find("rehab-rig topics: /rehab/arm/joint_states"), std::string::npos) << echo.log();
+  // Nobody on this domain: `topic list` says so and exits 1; a malformed ROS_DOMAIN_ID is named.
+  Child list("list", {kBin + "/rehab", "topic", "list", "--domain", "93", "--spin-time", "1"},
+             dir / "list.log");
+  const auto lrc = list.wait_for_exit(20s);
+  ASSERT_TRUE(lrc);
+  EXPECT_EQ(*lrc, 1) << list.log();
+  EXPECT_NE(list.log().find("no topics seen on domain 93 within 1 s"), std::string::npos) << list.log();
+  ASSERT_EQ(setenv("ROS_DOMAIN_ID", "nine", 1), 0);
+  Child bad("bad_env", {kBin + "/rehab", "topic", "list", "--spin-time", "0"}, dir / "bad_env.log");
+  ASSERT_EQ(unsetenv("ROS_DOMAIN_ID"), 0);
+  const auto brc = bad.wait_for_exit(20s);
+  ASSERT_TRUE(brc);
+  EXPECT_EQ(*brc, 2) << bad.log();
+  EXPECT_NE(bad.log().find("environment variable ROS_DOMAIN_ID 'nine' is not a DDS domain id"),
+            std::string::npos)
+      << bad.log();
 }
 
 }  // namespace

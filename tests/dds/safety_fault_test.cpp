@@ -190,7 +190,7 @@ class Rig {
   }
 
   std::vector<Safety> safety() { return safety_->all(); }
-  std::vector<JS> joints() { return joints_.items(); }
+  std::vector<JS> joints() { return in_degrees(joints_.items()); }
   std::optional<Safety> latest() { return safety_->latest(); }
   bool wait_state(std::uint8_t state, std::chrono::milliseconds timeout, const std::string& what) {
     return children_.wait_until(
@@ -349,13 +349,20 @@ TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
   ASSERT_TRUE(rig.children().wait_until([&] { return writer.matched() >= 1 && rig.latest().has_value(); },
                                         30s, "the actuator bridge"));
   std::uint64_t seq = 0;
-  const auto send = [&](std::vector<double> position,
-                        std::vector<std::string> names = {"left_hip_flexion", "left_knee_flexion"}) {
+  // Positions in the wire's units (radians) as given...
+  const auto send_wire = [&](std::vector<double> wire,
+                             std::vector<std::string> names = {"left_hip_flexion", "left_knee_flexion"}) {
     JS m;
     m.header().frame_id("seq=" + std::to_string(seq++));
     m.name(names);
-    m.position(position);
+    m.position(wire);
     ASSERT_TRUE(writer.write(m));
+  };
+  // ... or in degrees, as the test's limits are.
+  const auto send = [&](std::vector<double> deg,
+                        std::vector<std::string> names = {"left_hip_flexion", "left_knee_flexion"}) {
+    for (double& p : deg) p = deg_to_wire(p);
+    send_wire(deg, names);
   };
   // 100 Hz for `seconds`, from a generator of the period index.
   const auto stream = [&](double seconds, const std::function<std::vector<double>(int)>& gen) {
@@ -412,6 +419,16 @@ TEST(SafetyFault, CraftedSetpointStreamsNeverLeaveTheEnvelope) {
       {"wrong_names",
        [&] {
          send({10.0, 20.0}, {"right_hip_flexion", "right_knee_flexion"});
+       }},
+      // A sender still in degrees (rehab-rig 0.1): 10 deg read as 10 rad is no joint angle. Without the check
+      // the envelope would drive the hip to its soft limit at full speed until the repeated-clamping stop.
+      {"degrees_on_the_wire",
+       [&] {
+         send_wire({10.0, 20.0});
+       }},
+      {"just_beyond_pi",
+       [&] {
+         send_wire({0.1, -3.1416});
        }},
   };
   for (const auto& [name, inject] : bad) {

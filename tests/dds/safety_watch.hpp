@@ -3,7 +3,7 @@
 //
 //   SafetyWatch watch(participant);                      // on the DDS listener thread from here
 //   if (watch.tracked_for(150)) ...                      // 1.5 s of tracking, up to now
-//   for (const Safety& m : per_period(watch.all())) ...  // one message per control period
+//   for (const Safety& m : per_period(watch.all())) ...  // one message per control period, in degrees
 #pragma once
 
 #include <optional>
@@ -17,13 +17,13 @@ namespace rehab::components::dds_test {
 
 using Safety = rehab_msgs::msg::ActuatorSafety;
 
-// The commanded motion, one entry per control period (a message sent at once on a change repeats the
-// current period's command: the first of each period is kept).
+// The commanded motion in degrees, one entry per control period (a message sent at once on a change repeats
+// the current period's command: the first of each period is kept).
 inline std::vector<Safety> per_period(const std::vector<Safety>& msgs) {
   std::vector<Safety> out;
   for (const Safety& m : msgs)
     if (m.command_position().size() == 2 && (out.empty() || m.period() > out.back().period()))
-      out.push_back(m);
+      out.push_back(in_degrees(m));
   return out;
 }
 

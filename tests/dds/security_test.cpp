@@ -151,7 +151,7 @@ JS setpoint(std::uint64_t seq, double hip, double knee) {
   m.header().stamp().sec(static_cast<std::int32_t>(seq / 100));
   m.header().stamp().nanosec(static_cast<std::uint32_t>((seq % 100) * 10000000));
   m.name({"left_hip_flexion", "left_knee_flexion"});
-  m.position({hip, knee});
+  m.position({deg_to_wire(hip), deg_to_wire(knee)});
   return m;
 }
 
@@ -215,7 +215,7 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
   double travel = 0;
   for (std::size_t i = 1; i < msgs.size(); ++i)
     if (msgs[i].command_position().size() == 2 && msgs[i - 1].command_position().size() == 2)
-      travel += std::abs(msgs[i].command_position()[1] - msgs[i - 1].command_position()[1]);
+      travel += wire_to_deg(std::abs(msgs[i].command_position()[1] - msgs[i - 1].command_position()[1]));
   EXPECT_GT(travel, 10.0) << "the knee moved with the walk (deg of travel)";
   std::printf("[ figures  ] secure session: %zu safety messages, knee travel %.0f deg\n", msgs.size(),
               travel);
@@ -235,11 +235,12 @@ TEST(Security, SecureSessionMovesActuatorOutsidersSeeNothing) {
   }
   const auto plain_list =
       rig.rehab("topic_list_plain", {"topic", "list", "--domain", rig.dom(), "--duration", "3"});
-  EXPECT_EQ(plain_list.first, 0) << plain_list.second;
-  EXPECT_EQ(plain_list.second.find("rt/rehab/"), std::string::npos) << plain_list.second;
+  EXPECT_EQ(plain_list.first, 1) << "nothing seen, and said so\n" << plain_list.second;
+  EXPECT_EQ(plain_list.second.find("/rehab/"), std::string::npos) << plain_list.second;
+  EXPECT_NE(plain_list.second.find("no topics seen"), std::string::npos) << plain_list.second;
   const auto secure_list = rig.rehab(
       "topic_list_secure", {"topic", "list", "--domain", rig.dom(), "--duration", "3", "--secure", keys});
-  EXPECT_NE(secure_list.second.find("rt/rehab/leg/setpoints"), std::string::npos) << secure_list.second;
+  EXPECT_NE(secure_list.second.find("/rehab/leg/setpoints\n"), std::string::npos) << secure_list.second;
 
   // The recorder records; an identity without read permission on the arm stream records nothing.
   const fs::path bag = rig.dir() / "bag";

@@ -217,9 +217,9 @@ TEST(DdsUdp, SensorBridgePublishesEveryValidDatagramAndCountsTheBadOnes) {
     ASSERT_EQ(arm_msgs[i].name(), arm_names);
     ASSERT_EQ(leg_msgs[i].name(), leg_names);
     for (std::size_t c = 0; c < 2; ++c) {
-      ASSERT_TRUE(same_value(arm_msgs[i].position()[c], expected[i][c]))
+      ASSERT_TRUE(same_value(arm_msgs[i].position()[c], deg_to_wire(expected[i][c])))
           << "arm sample " << i << " " << kChannelNames[c] << ": " << arm_msgs[i].position()[c];
-      ASSERT_TRUE(same_value(leg_msgs[i].position()[c], expected[i][2 + c]))
+      ASSERT_TRUE(same_value(leg_msgs[i].position()[c], deg_to_wire(expected[i][2 + c])))
           << "leg sample " << i << " " << kChannelNames[2 + c] << ": " << leg_msgs[i].position()[c];
     }
   }
@@ -333,7 +333,7 @@ class SetpointStream final {
     if (mode_ == Mode::kPaused) return;
     JS m;
     m.name({"left_hip_flexion", "left_knee_flexion"});
-    if (mode_ == Mode::kValid) m.position({target_[0], target_[1]});
+    if (mode_ == Mode::kValid) m.position({deg_to_wire(target_[0]), deg_to_wire(target_[1])});
     (void)writer_.write(m);
   }
   Writer<JS, JSP> writer_;
@@ -481,7 +481,7 @@ TEST(DdsUdp, ActuatorBridgeSendsTheLimitedCommandAndLatchesAStopWhenSetpointsSto
   // (b) beyond the position limits (hip 60, knee 80): the command goes to the soft limits (58, 78), at
   // most 50 deg/s on the hip, and stays there.
   const std::array<double, 2> soft = {58.0, 78.0};
-  setpoints.move_to({100.0, 200.0});
+  setpoints.move_to({100.0, 170.0});  // within +/-pi rad, beyond the limits
   const std::size_t at_soft = wait_for(tracked, soft, 0, "the command at the soft limits");
   // (c) empty setpoints ("no setpoint"): HOLD without STOP, braking to standstill where it is.
   setpoints.empty();
@@ -636,7 +636,9 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
                    "udp.feedback_port=" + std::to_string(feedback_port), "--param",
                    "udp.feedback_timeout_s=0.5", "--param", "limits_file=" + limits_file.string()}));
   };
-  auto position = [](const JS& m) { return std::array<double, 2>{m.position()[0], m.position()[1]}; };
+  auto position = [](const JS& m) {
+    return std::array<double, 2>{wire_to_deg(m.position()[0]), wire_to_deg(m.position()[1])};
+  };
 
   // (0) No drive sending states: activation fails, naming the port, and the bridge exits non-zero.
   {
@@ -667,9 +669,9 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
   const JS first_state = states.items().front();
   ASSERT_EQ(first_state.position().size(), 2u);
   EXPECT_TRUE(near(position(first_state), {5.0, 15.0}, 1e-6))
-      << first_state.position()[0] << ", " << first_state.position()[1];
+      << position(first_state)[0] << ", " << position(first_state)[1] << " deg";
   ASSERT_FALSE(safety_msgs.items().empty());
-  const Safety first_safety = safety_msgs.items().front();
+  const Safety first_safety = in_degrees(safety_msgs.items().front());
   ASSERT_EQ(first_safety.command_position().size(), 2u);
   EXPECT_TRUE(
       near({first_safety.command_position()[0], first_safety.command_position()[1]}, {5.0, 15.0}, 1e-6))
@@ -683,17 +685,17 @@ TEST(DdsUdp, ActuatorBridgeFollowsTheDriveSimulatorsMeasuredStateAndStopsOnItsFa
       [&] {
         const auto st = states.items();
         return st.size() > 100 && near(position(st.back()), target, 0.05) &&
-               std::abs(st.back().velocity()[0]) < 0.5;
+               std::abs(wire_to_deg(st.back().velocity()[0])) < 0.5;
       },
       30s, "the measured state at the setpoint"))
       << children.logs();
   std::set<std::array<double, 2>> commanded;
   for (const Safety& m : safety_msgs.items())
     if (m.command_position().size() == 2)
-      commanded.insert({m.command_position()[0], m.command_position()[1]});
+      commanded.insert({wire_to_deg(m.command_position()[0]), wire_to_deg(m.command_position()[1])});
   std::size_t moving = 0, equal_to_a_command = 0;
   for (const JS& m : states.items()) {
-    if (std::abs(m.velocity()[0]) < 1.0) continue;
+    if (std::abs(wire_to_deg(m.velocity()[0])) < 1.0) continue;
     ++moving;
     equal_to_a_command += commanded.count(position(m));
   }

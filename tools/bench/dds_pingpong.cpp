@@ -156,10 +156,10 @@ int run_ping(const Options& o) {
   return measure(o, kPing, kPong, "echo (--role echo)", 0.5, [](JointState& msg, int i) {
     if (msg.name().empty()) {
       msg.name({"left_hip", "left_knee"});
-      msg.position({10.0, 20.0});
+      msg.position({0.2, 0.3});
       msg.velocity({0.0, 0.0});
     }
-    msg.position()[0] = 10.0 + 0.001 * i;
+    msg.position()[0] = 0.2 + 1e-5 * i;
   });
 }
 
@@ -167,16 +167,16 @@ int run_ping(const Options& o) {
 int run_pipeline(const Options& o) {
   const rehab::Trial walk = rehab::io::load_trial(o.walk, rehab::io::LoadOptions{});
   const double lap_s = walk.duration_s() + 1.0 / walk.rate_hz;
-  return measure(
-      o, rc::topics::kArmJointStates, rc::topics::kLegSetpoints, "rehab-mapper", 1.0,
-      [&](JointState& msg, int i) {
-        const std::size_t k = static_cast<std::size_t>(i) % walk.size();
-        const double t =
-            walk.time_s[k] + lap_s * static_cast<double>(static_cast<std::size_t>(i) / walk.size());
-        msg.name({"right_shoulder_flexion", "right_elbow_flexion"});
-        msg.position({walk.angle(rehab::Channel::kShoulder)[k], walk.angle(rehab::Channel::kElbow)[k]});
-        if (const auto stamp = rc::to_stamp(t)) msg.header().stamp(*stamp);
-      });
+  return measure(o, rc::topics::kArmJointStates, rc::topics::kLegSetpoints, "rehab-mapper", 1.0,
+                 [&](JointState& msg, int i) {
+                   const std::size_t k = static_cast<std::size_t>(i) % walk.size();
+                   const double t = walk.time_s[k] +
+                                    lap_s * static_cast<double>(static_cast<std::size_t>(i) / walk.size());
+                   msg.name({"right_shoulder_flexion", "right_elbow_flexion"});
+                   msg.position({rc::deg_to_wire(walk.angle(rehab::Channel::kShoulder)[k]),
+                                 rc::deg_to_wire(walk.angle(rehab::Channel::kElbow)[k])});
+                   if (const auto stamp = rc::to_stamp(t)) msg.header().stamp(*stamp);
+                 });
 }
 
 }  // namespace

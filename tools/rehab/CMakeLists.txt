@@ -15,4 +15,4 @@ target_link_libraries(rehab_cli_lib PUBLIC rehab::core rehab::io rehab::calibrat
 include(${CMAKE_CURRENT_SOURCE_DIR}/rig_commands.cmake)
 
 add_executable(rehab main.cpp)
-target_link_libraries(rehab PRIVATE rehab_cli_lib rehab_warnings)
+target_link_libraries(rehab PRIVATE rehab_cli_lib rehab_cli_usage rehab_warnings)

@@ -1,6 +1,10 @@
 #include "cli_common.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <ctime>
 #include <filesystem>
 
@@ -140,6 +144,47 @@ void ensure_parent_dir(const std::string& path) {
   std::error_code ec;
   fs::create_directories(parent, ec);
   require(!ec, path + ": cannot create folder " + parent.string() + ": " + ec.message());
+}
+
+namespace {
+
+// The nearest ancestor of `p` that exists (p itself excluded), made absolute.
+fs::path nearest_existing_ancestor(const fs::path& p) {
+  fs::path a = fs::absolute(p).parent_path();
+  std::error_code ec;
+  while (!a.empty() && !fs::exists(a, ec) && a != a.root_path()) a = a.parent_path();
+  return a;
+}
+
+void require_writable_folder(const fs::path& dir, const std::string& path, const std::string& what) {
+  std::error_code ec;
+  require(fs::is_directory(dir, ec),
+          what + " " + path + ": " + dir.string() + " is not a folder, so nothing can be written there");
+  require(::access(dir.c_str(), W_OK) == 0,
+          what + " " + path + ": the folder " + dir.string() + " is not writable: " + std::strerror(errno));
+}
+
+}  // namespace
+
+void check_output_file(const std::string& path, const std::string& what) {
+  require(!path.empty(), what + ": an empty path");
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    require(!fs::is_directory(path, ec), what + " " + path + ": is a folder, not a file");
+    require(::access(path.c_str(), W_OK) == 0, what + " " + path + ": not writable: " + std::strerror(errno));
+    return;
+  }
+  require_writable_folder(nearest_existing_ancestor(path), path, what);
+}
+
+void check_output_folder(const std::string& path, const std::string& what) {
+  require(!path.empty(), what + ": an empty path");
+  std::error_code ec;
+  if (fs::exists(path, ec)) {
+    require_writable_folder(path, path, what);
+    return;
+  }
+  require_writable_folder(nearest_existing_ancestor(path), path, what);
 }
 
 namespace {

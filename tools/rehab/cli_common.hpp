@@ -42,6 +42,12 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
 
 std::string command_line(int argc, char** argv);
 void ensure_parent_dir(const std::string& path);
+// Checked before any long work, so that an hour of calibration is not lost to a typo: an output `what`
+// ("-o", "--json") can be written at `path`. A file: not a folder, and writable if it exists, else its
+// nearest existing ancestor a writable folder. A folder: a writable folder if it exists, else the same of
+// its nearest existing ancestor. Nothing is created; an InputError names the option, the path and why.
+void check_output_file(const std::string& path, const std::string& what);
+void check_output_folder(const std::string& path, const std::string& what);
 
 // The command line of this process, set once by main() for provenance.
 void set_invocation(std::string command);

@@ -61,6 +61,7 @@ void add_calibrate_command(CLI::App& app) {
                   "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
   opts->add_to(*cmd);
   cmd->callback([=] {
+    check_output_file(*out, "-o");
     const MethodParams params = params_from_overrides(*sets);
     const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
     std::vector<const LoadedTrial*> refs;

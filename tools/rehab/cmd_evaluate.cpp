@@ -193,6 +193,7 @@ void add_evaluate_command(CLI::App& app) {
     require(*loo || group->empty(), "evaluate: --group only applies with --leave-one-out");
     require(*loo || sets->empty(),
             "evaluate: --set only applies with --leave-one-out (a model carries its parameters)");
+    if (!json_path->empty()) check_output_file(*json_path, "--json");
     const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
     std::optional<MapperMode> chosen;
     if (!mode_text->empty()) {

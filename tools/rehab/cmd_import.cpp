@@ -19,6 +19,7 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("-o,--output", *out_dir, "Folder for the .csv files")->required();
   opts->add_to(*cmd);
   cmd->callback([=] {
+    check_output_folder(*out_dir, "-o");
     const io::LoadOptions load = opts->load_options();
     // Read every input before writing anything: a bad file leaves no half-done import behind.
     std::vector<std::pair<std::string, Trial>> trials;

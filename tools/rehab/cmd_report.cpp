@@ -80,6 +80,7 @@ void add_report_command(CLI::App& app) {
   cmd->add_option("--mode", *mode_text, "Mapping mode that leads the tables (default: the model's)");
   opts->add_to(*cmd);
   cmd->callback([=] {
+    check_output_folder(*out, "-o");
     std::optional<MapperMode> primary;
     if (!mode_text->empty()) {
       primary = parse_mapper_mode(*mode_text);

@@ -25,6 +25,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "rehab/bag/rig_bag.hpp"
 #include "rehab/components/dds.hpp"
+#include "rehab/components/messages.hpp"
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
@@ -265,30 +266,57 @@ class Discovery final : public dds::DomainParticipantListener {
   Discovery(const Discovery&) = delete;
   Discovery& operator=(const Discovery&) = delete;
 
+  // Every DDS topic seen: its type names, and the writers and readers alive on it now (by GUID).
+  struct TopicSeen {
+    std::set<std::string> types;
+    std::set<std::string> writers;
+    std::set<std::string> readers;
+  };
   std::map<std::string, std::set<std::string>> topics() {
     std::lock_guard<std::mutex> lock(mutex_);
-    return topics_;
+    std::map<std::string, std::set<std::string>> out;
+    for (const auto& [name, seen] : topics_) out[name] = seen.types;
+    return out;
+  }
+  std::optional<TopicSeen> topic(const std::string& dds_name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = topics_.find(dds_name);
+    if (it == topics_.end()) return std::nullopt;
+    return it->second;
   }
 
  private:
-  void add(const std::string& topic, const std::string& type) {
+  template <class Guid>
+  void update(const std::string& topic, const std::string& type, const Guid& guid, bool alive, bool writer) {
+    std::ostringstream id;
+    id << guid;
     std::lock_guard<std::mutex> lock(mutex_);
-    topics_[topic].insert(type);
+    TopicSeen& seen = topics_[topic];
+    seen.types.insert(type);
+    std::set<std::string>& endpoints = writer ? seen.writers : seen.readers;
+    if (alive)
+      endpoints.insert(id.str());
+    else
+      endpoints.erase(id.str());
   }
   void on_publisher_discovery(dds::DomainParticipant*,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
-    if (info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERED_WRITER)
-      add(info.info.topicName().to_string(), info.info.typeName().to_string());
+    using W = eprosima::fastrtps::rtps::WriterDiscoveryInfo;
+    if (info.status == W::CHANGED_QOS_WRITER) return;
+    update(info.info.topicName().to_string(), info.info.typeName().to_string(), info.info.guid(),
+           info.status == W::DISCOVERED_WRITER, true);
   }
   void on_subscriber_discovery(dds::DomainParticipant*,
                                eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
-    if (info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::DISCOVERED_READER)
-      add(info.info.topicName().to_string(), info.info.typeName().to_string());
+    using R = eprosima::fastrtps::rtps::ReaderDiscoveryInfo;
+    if (info.status == R::CHANGED_QOS_READER) return;
+    update(info.info.topicName().to_string(), info.info.typeName().to_string(), info.info.guid(),
+           info.status == R::DISCOVERED_READER, false);
   }
 
   dds::DomainParticipant* participant_ = nullptr;
   std::mutex mutex_;
-  std::map<std::string, std::set<std::string>> topics_;
+  std::map<std::string, TopicSeen> topics_;
 };
 
 // ---- options and commands ------------------------------------------------------------------------------
@@ -297,22 +325,67 @@ bool time_left(SteadyClock::time_point end, double duration_s) {
   return duration_s <= 0 || SteadyClock::now() < end;
 }
 
-void run_list(const DdsOptions& o, double duration_s) {
+struct ListOptions {
+  double spin_time_s = 2.0;
+  bool show_types = false;
+  bool dds_names = false;
+};
+
+// Returns false when discovery found no topic at all (said on stderr).
+bool run_list(const DdsOptions& o, const ListOptions& l) {
   rc::load_profiles(o.qos_profiles);
   StopOnSignal stop;
   Discovery discovery(o);
-  const auto end = deadline(duration_s);
+  const auto end = deadline(l.spin_time_s);
   while (SteadyClock::now() < end && !stop.stopped()) sleep_a_bit();
-  for (const auto& [topic, types] : discovery.topics()) {
+  std::size_t shown = 0;
+  const auto all = discovery.topics();
+  for (const auto& [topic, types] : all) {
+    const std::optional<std::string> ros = rc::ros_topic_name_of(topic);
+    if (!ros && !l.dds_names) continue;  // not a ROS 2 topic (as ros2 topic list, which hides them)
     std::string names;
     for (const std::string& t : types) names += (names.empty() ? "" : ", ") + ros_type_name(t);
-    std::cout << topic << " [" << names << "]\n";
+    std::cout << (l.dds_names ? topic : *ros);
+    if (l.show_types) std::cout << " [" << names << "]";
+    std::cout << "\n";
+    ++shown;
   }
+  if (shown == 0)
+    std::cerr << "rehab topic list: no " << (all.empty() || l.dds_names ? "" : "ROS 2 ")
+              << "topics seen on domain " << o.domain << " within " << num(l.spin_time_s)
+              << " s (--spin-time): is the rig running, on this domain (--domain, ROS_DOMAIN_ID) and "
+                 "participant profile?\n";
+  return shown > 0;
+}
+
+void run_info(const DdsOptions& o, const std::string& topic, double spin_time_s) {
+  rc::load_profiles(o.qos_profiles);
+  StopOnSignal stop;
+  const std::string dds_name = rc::dds_topic_name_of(topic);
+  Discovery discovery(o);
+  const auto end = deadline(spin_time_s);
+  while (SteadyClock::now() < end && !stop.stopped()) sleep_a_bit();
+  const std::optional<Discovery::TopicSeen> seen = discovery.topic(dds_name);
+  std::set<std::string> types;
+  for (const RigTopic& t : rig_topics())
+    if (t.spec->name == dds_name) types.insert(t.ros_type);
+  if (seen)
+    for (const std::string& t : seen->types) types.insert(ros_type_name(t));
+  std::string type;
+  for (const std::string& t : types) type += (type.empty() ? "" : ", ") + t;
+  if (!seen && type.empty())
+    throw InputError("topic '" + topic +
+                     "' is not a rehab-rig topic and no writer or reader of it was seen on domain " +
+                     std::to_string(o.domain) + " within " + num(spin_time_s) + " s (--spin-time)");
+  std::cout << "Type: " << type << "\n"
+            << "Publisher count: " << (seen ? seen->writers.size() : 0) << "\n"
+            << "Subscription count: " << (seen ? seen->readers.size() : 0) << "\n";
 }
 
 // The topic's spec and type: the rig's table first, else what discovery sees within `wait_s`.
-std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const std::string& topic,
+std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const std::string& name,
                                                    double wait_s, const StopOnSignal& stop) {
+  const std::string topic = rc::dds_topic_name_of(name);
   std::string ros_type;
   rc::TopicSpec spec{topic, "rehab_stream_writer", "rehab_stream_reader"};
   for (const RigTopic& t : rig_topics())
@@ -332,8 +405,9 @@ std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const st
     }
     if (types.empty()) {
       std::string rig;
-      for (const RigTopic& t : rig_topics()) rig += (rig.empty() ? "" : ", ") + t.spec->name;
-      throw InputError("topic '" + topic +
+      for (const RigTopic& t : rig_topics())
+        rig += (rig.empty() ? "" : ", ") + rc::ros_topic_name_of(t.spec->name).value_or(t.spec->name);
+      throw InputError("topic '" + name +
                        "' is not a rehab-rig topic and no writer or reader of it was seen on " + "domain " +
                        std::to_string(o.domain) + " within " + num(wait_s) +
                        " s (--wait); rehab-rig topics: " + rig);
@@ -342,7 +416,7 @@ std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const st
   }
   for (const KnownType& k : known_types())
     if (k.ros_name == ros_type) return {spec, &k};
-  throw InputError("topic '" + topic + "' has type " + ros_type +
+  throw InputError("topic '" + name + "' has type " + ros_type +
                    ", which rehab topic cannot read; known types: " + known_type_names());
 }
 
@@ -444,17 +518,38 @@ void run_hz(const DdsOptions& o, const std::string& topic, int window, double du
 }  // namespace
 
 void add_topic_command(CLI::App& app) {
-  auto* topic = app.add_subcommand("topic", "DDS topics of the components: list, echo, hz (as ros2 topic)");
+  auto* topic = app.add_subcommand(
+      "topic", "Topics of the rig: list, info, echo, hz (as ros2 topic; ROS or DDS names)");
   topic->require_subcommand(1);
 
-  auto* list = topic->add_subcommand("list", "Topics seen on the domain (name [type]) within --duration");
+  auto* list = topic->add_subcommand(
+      "list", "ROS 2 topics seen on the domain within --spin-time (exit 1 when none is seen)");
   auto list_opts = std::make_shared<DdsOptions>();
-  auto list_duration = std::make_shared<double>(2.0);
+  auto list_how = std::make_shared<ListOptions>();
   list_opts->add_to(*list);
-  list->add_option("--duration", *list_duration, "seconds of discovery")
+  list->add_option("--spin-time,--duration", list_how->spin_time_s, "seconds of discovery before listing")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 3600.0));
-  list->callback([=] { with_dds_errors("rehab topic", [&] { run_list(*list_opts, *list_duration); }); });
+  list->add_flag("-t,--show-types", list_how->show_types, "the topic's type after its name");
+  list->add_flag("--dds-names", list_how->dds_names, "DDS names (rt/...), non-ROS DDS topics included");
+  list->callback([=] {
+    bool found = true;
+    with_dds_errors("rehab topic", [&] { found = run_list(*list_opts, *list_how); });
+    if (!found) throw CLI::RuntimeError(1);
+  });
+
+  auto* info = topic->add_subcommand("info", "A topic's type and its publisher and subscription counts");
+  auto info_opts = std::make_shared<DdsOptions>();
+  auto info_topic = std::make_shared<std::string>();
+  auto info_spin = std::make_shared<double>(2.0);
+  info_opts->add_to(*info);
+  info->add_option("topic", *info_topic, "ROS 2 name (/rehab/arm/joint_states) or DDS name (rt/...)")
+      ->required();
+  info->add_option("--spin-time", *info_spin, "seconds of discovery before counting")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 3600.0));
+  info->callback(
+      [=] { with_dds_errors("rehab topic", [&] { run_info(*info_opts, *info_topic, *info_spin); }); });
 
   struct Common {
     DdsOptions dds;
@@ -464,7 +559,7 @@ void add_topic_command(CLI::App& app) {
   };
   auto add_common = [](CLI::App& cmd, Common& c) {
     c.dds.add_to(cmd);
-    cmd.add_option("topic", c.topic, "DDS topic name, e.g. rt/rehab/arm/joint_states")->required();
+    cmd.add_option("topic", c.topic, "ROS 2 name (/rehab/arm/joint_states) or DDS name (rt/...)")->required();
     cmd.add_option("--duration", c.duration_s, "stop after this many seconds (0: at Ctrl-C)")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 1e6));
@@ -477,10 +572,13 @@ void add_topic_command(CLI::App& app) {
   auto echo_opts = std::make_shared<Common>();
   auto count = std::make_shared<int>(0);
   add_common(*echo, *echo_opts);
-  echo->add_option("--count", *count, "stop after this many samples (0: no limit)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 1000000000));
+  auto* count_option = echo->add_option("--count", *count, "stop after this many samples (0: no limit)")
+                           ->capture_default_str()
+                           ->check(CLI::Range(0, 1000000000));
+  auto once = std::make_shared<bool>(false);
+  echo->add_flag("--once", *once, "print the first sample, then exit (as --count 1)")->excludes(count_option);
   echo->callback([=] {
+    if (*once) *count = 1;
     with_dds_errors("rehab topic", [&] {
       run_echo(echo_opts->dds, echo_opts->topic, *count, echo_opts->duration_s, echo_opts->wait_s);
     });

@@ -5,16 +5,27 @@
 #include <iostream>
 #include <thread>
 
+#include "rehab/core/error.hpp"
+
 namespace rehab::cli {
 namespace {
 std::atomic<int> g_stop_signals{0};
 void on_stop_signal(int) { g_stop_signals.fetch_add(1); }
 }  // namespace
 
-DdsOptions::DdsOptions() : qos_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml") {}
+// The default domain is read when the command line is built: a malformed ROS_DOMAIN_ID is reported by the
+// command that needs it (DdsOptions::settings), not by `rehab --help`.
+DdsOptions::DdsOptions() : qos_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml") {
+  try {
+    domain = rehab::components::ros_domain_id().value_or(0);
+  } catch (const InputError& e) {
+    domain_error = e.what();
+  }
+}
 
 void DdsOptions::add_to(CLI::App& cmd) {
-  cmd.add_option("--domain", domain, "DDS domain id")->check(CLI::Range(0, 232));
+  domain_option_ = cmd.add_option("--domain", domain, "DDS domain id (default: ROS_DOMAIN_ID, else 0)")
+                       ->check(CLI::Range(0, 232));
   cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
   cmd.add_option(
       "--participant-profile", participant_profile,
@@ -31,6 +42,8 @@ void DdsOptions::add_to(CLI::App& cmd) {
 }
 
 rehab::components::ParticipantSettings DdsOptions::settings() const {
+  if (!domain_error.empty() && (domain_option_ == nullptr || domain_option_->count() == 0))
+    throw InputError(domain_error);
   rehab::components::ParticipantSettings s;
   rehab::components::parse_network_settings(interfaces, "--interfaces", discovery_servers,
                                             "--discovery-servers", s);

@@ -22,7 +22,8 @@ using SteadyClock = std::chrono::steady_clock;
 
 // The participant a tool joins with: the components' profiles file and, by default, the loopback profile.
 struct DdsOptions {
-  int domain = 0;
+  int domain = 0;            // --domain, else ROS_DOMAIN_ID, else 0
+  std::string domain_error;  // a malformed ROS_DOMAIN_ID, raised by settings() unless --domain was given
   std::string qos_profiles;  // default: the components' components/config/qos_profiles.xml
   std::string participant_profile = "rehab_loopback";
   std::string interfaces;             // --interfaces: as the components' dds.interfaces
@@ -34,6 +35,9 @@ struct DdsOptions {
   // The multi-host settings of --interfaces and --discovery-servers (an InputError when malformed) and the
   // security of --secure and --identity.
   rehab::components::ParticipantSettings settings() const;
+
+ private:
+  CLI::Option* domain_option_ = nullptr;
 };
 
 // SIGINT / SIGTERM set a flag for as long as this object lives (the previous handlers come back after).

@@ -1,5 +1,6 @@
 #include "report_text.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <string>
 
@@ -9,10 +10,18 @@ namespace rehab::cli {
 
 namespace {
 
+// A figure that could not be computed (no data: NaN) prints "n/a" in the width the format gives a number.
 std::string fmt(const char* f, double v) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
+  if (std::isfinite(v)) {
+    std::snprintf(buf, sizeof buf, f, v);
+    return buf;
+  }
+  const int width = std::snprintf(buf, sizeof buf, f, 0.0);
+  const std::string na = "n/a";
+  const std::size_t pad = width > 3 ? static_cast<std::size_t>(width) - na.size() : 0;
+  const bool left = std::string(f).find('-') != std::string::npos;
+  return left ? na + std::string(pad, ' ') : std::string(pad, ' ') + na;
 }
 
 std::string stat(double mean, double std, const char* f = "%8.3f") {

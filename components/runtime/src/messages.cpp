@@ -1,8 +1,11 @@
 #include "rehab/components/messages.hpp"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+
+#include "rehab/core/error.hpp"
 
 namespace rehab::components {
 
@@ -23,6 +26,36 @@ double to_seconds(const builtin_interfaces::msg::Time& stamp) {
   const long long ns =
       static_cast<long long>(stamp.sec()) * 1000000000LL + static_cast<long long>(stamp.nanosec());
   return static_cast<double>(ns) / 1e9;
+}
+
+std::string dds_topic_name_of(const std::string& name) {
+  if (name.compare(0, 3, "rt/") == 0) return name;
+  const std::string ros = name.empty() || name[0] != '/' ? "/" + name : name;
+  const auto bad = [&](const std::string& why) {
+    return InputError("topic name '" + name + "' is not a ROS 2 topic name: " + why +
+                      " (e.g. /rehab/leg/setpoints, or the DDS name rt/rehab/leg/setpoints)");
+  };
+  if (ros.size() < 2) throw bad("it is empty");
+  if (ros.back() == '/') throw bad("it ends with '/'");
+  bool token_start = true;
+  for (std::size_t i = 1; i < ros.size(); ++i) {
+    const char c = ros[i];
+    if (c == '/') {
+      if (token_start) throw bad("it has an empty token (\"//\")");
+      token_start = true;
+      continue;
+    }
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_'))
+      throw bad(std::string("character '") + c + "' is not allowed (letters, digits, '_', '/')");
+    if (token_start && std::isdigit(static_cast<unsigned char>(c))) throw bad("a token starts with a digit");
+    token_start = false;
+  }
+  return "rt" + ros;
+}
+
+std::optional<std::string> ros_topic_name_of(const std::string& dds_name) {
+  if (dds_name.compare(0, 3, "rt/") != 0 || dds_name.size() <= 3) return std::nullopt;
+  return dds_name.substr(2);
 }
 
 std::string seq_frame_id(std::uint64_t seq) { return "seq=" + std::to_string(seq); }

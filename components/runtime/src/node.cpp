@@ -4,12 +4,15 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
 
+#include "rehab/cli/usage.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab/version.hpp"
 
 #ifndef REHAB_COMPONENTS_CONFIG_DIR
 #error "REHAB_COMPONENTS_CONFIG_DIR must be defined (components/config)"
@@ -285,7 +288,8 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
   app.add_option("--params", params_file, "ROS 2-style params file (entry '" + spec.name + "' or '/**')")
       ->capture_default_str();
   app.add_option("--param", overrides, "override a parameter: NAME=VALUE (repeatable)");
-  app.add_option("--domain", domain, "DDS domain id, 0-232 (default: parameter dds.domain_id)")
+  app.add_option("--domain", domain,
+                 "DDS domain id, 0-232 (default: ROS_DOMAIN_ID if set, else parameter dds.domain_id)")
       ->check(CLI::Range(0, 232));
   app.add_option("--qos-profiles", qos_file, "Fast DDS XML profiles file")->capture_default_str();
   std::string secure_dir;
@@ -300,10 +304,11 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
                           ? app.add_flag(f.flag)->description(f.help + " (parameter " + f.param + "=true)")
                           : app.add_option(f.flag, flag_storage[i], f.help + " (parameter " + f.param + ")");
   }
+  rehab::cli::add_version_flags(app, kSoftwareVersion);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return rehab::cli::exit_on_parse_error(app, e, std::vector<std::string>(argv + 1, argv + argc));
   }
   try {
     Params params = Params::from_yaml_file(params_file, spec.name);
@@ -316,7 +321,12 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
 
     Node::Options opt;
     opt.name = spec.name;
+    // As in ROS 2, ROS_DOMAIN_ID picks the domain; an explicit --domain or --param dds.domain_id wins.
     opt.domain_id = static_cast<int>(params.get_int("dds.domain_id", 0, 0, 232));
+    const bool domain_param_given = std::any_of(overrides.begin(), overrides.end(), [](const std::string& o) {
+      return o.compare(0, 14, "dds.domain_id=") == 0;
+    });
+    if (const std::optional<int> env = ros_domain_id(); env && !domain_param_given) opt.domain_id = *env;
     if (domain >= 0) opt.domain_id = domain;
     opt.participant_profile = params.get_string("dds.participant_profile", "rehab_loopback");
     parse_network_settings(params.get_string("dds.interfaces", ""), "parameter dds.interfaces",

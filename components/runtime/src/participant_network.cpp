@@ -4,6 +4,7 @@
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 
+#include <cstdlib>
 #include <memory>
 #include <sstream>
 
@@ -38,6 +39,25 @@ std::string joined(const std::vector<std::string>& items, const char* separator)
 }
 
 }  // namespace
+
+int parse_domain_id(const std::string& text, const std::string& where) {
+  std::size_t used = 0;
+  int id = -1;
+  try {
+    id = std::stoi(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || id < 0 || id > 232)
+    throw InputError(where + " '" + text + "' is not a DDS domain id (a whole number 0-232)");
+  return id;
+}
+
+std::optional<int> ros_domain_id() {
+  const char* v = std::getenv("ROS_DOMAIN_ID");
+  if (v == nullptr || *v == '\0') return std::nullopt;
+  return parse_domain_id(v, "environment variable ROS_DOMAIN_ID");
+}
 
 void parse_network_settings(const std::string& interfaces, const std::string& interfaces_name,
                             const std::string& discovery_servers, const std::string& discovery_servers_name,

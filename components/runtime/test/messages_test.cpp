@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "rehab/core/error.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 #include "trajectory_msgs/msg/JointTrajectoryPubSubTypes.h"
@@ -54,6 +56,40 @@ TEST(Messages, SequenceInFrameId) {
   EXPECT_FALSE(parse_seq_frame_id("seq=-1"));
   EXPECT_FALSE(parse_seq_frame_id("seq=12x"));
   EXPECT_FALSE(parse_seq_frame_id("base_link"));
+}
+
+TEST(Messages, AnglesOnTheWireAreRadians) {
+  EXPECT_DOUBLE_EQ(deg_to_wire(180.0), M_PI);
+  EXPECT_DOUBLE_EQ(deg_to_wire(-90.0), -M_PI / 2.0);
+  EXPECT_DOUBLE_EQ(wire_to_deg(M_PI / 3.0), 60.0);
+  EXPECT_EQ(deg_to_wire(0.0), 0.0);
+  // 30 deg is about half a radian, never 30 rad: a ros2_control controller reads what we send.
+  EXPECT_NEAR(deg_to_wire(30.0), 0.5235987755982988, 1e-15);
+  // One trip over the wire may move a value by an ulp or so, never more, and always the same way.
+  for (double deg = -200.0; deg <= 200.0; deg += 0.173) {
+    EXPECT_NEAR(deg_via_wire(deg), deg, 4.0 * std::numeric_limits<double>::epsilon() * std::abs(deg));
+    EXPECT_EQ(deg_via_wire(deg), wire_to_deg(deg_to_wire(deg)));
+  }
+  EXPECT_TRUE(std::isnan(deg_to_wire(std::nan(""))));
+}
+
+TEST(Messages, TopicNamesAsRosAndDdsNames) {
+  EXPECT_EQ(dds_topic_name_of("/rehab/leg/setpoints"), "rt/rehab/leg/setpoints");
+  EXPECT_EQ(dds_topic_name_of("rehab/leg/setpoints"), "rt/rehab/leg/setpoints");
+  EXPECT_EQ(dds_topic_name_of("rt/rehab/leg/setpoints"), "rt/rehab/leg/setpoints");
+  EXPECT_EQ(dds_topic_name_of("/diagnostics"), "rt/diagnostics");
+  EXPECT_EQ(ros_topic_name_of("rt/rehab/arm/joint_states"), "/rehab/arm/joint_states");
+  EXPECT_EQ(ros_topic_name_of("ros_discovery_info"), std::nullopt);
+  EXPECT_EQ(ros_topic_name_of("rt/"), std::nullopt);
+  for (const char* bad : {"", "/", "/rehab//leg", "/rehab/leg/", "/rehab/leg setpoints", "/rehab/9leg",
+                          "/rehab/leg-setpoints", "//"}) {
+    try {
+      (void)dds_topic_name_of(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("is not a ROS 2 topic name"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(Messages, TypeNamesOnTheWireAreRos2s) {

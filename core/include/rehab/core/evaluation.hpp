@@ -49,6 +49,7 @@ TrialRun with_played_setpoints(const TrialRun& replay, const std::vector<LegSetp
 // knee.
 std::size_t setpoint_differences(const std::vector<LegSetpoint>& a, const std::vector<LegSetpoint>& b);
 
+// Of no samples: mean, std and mean_abs are NaN (std also of one sample): "n/a" in text, null in JSON.
 struct Stat {
   double mean = 0.0;
   double std = 0.0;  // sample standard deviation
@@ -56,7 +57,7 @@ struct Stat {
   std::size_t count = 0;
 };
 
-struct JointError {
+struct JointError {  // of no samples: NaN figures, as Stat
   double mean_deg = 0.0;
   double std_deg = 0.0;
   double rmse_deg = 0.0;

@@ -26,6 +26,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <functional>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -76,6 +77,12 @@ struct ParticipantSettings {
 void parse_network_settings(const std::string& interfaces, const std::string& interfaces_name,
                             const std::string& discovery_servers, const std::string& discovery_servers_name,
                             ParticipantSettings& settings);
+
+// The domain id as ROS 2 takes it from ROS_DOMAIN_ID: nullopt when the variable is unset or empty; a value
+// that is not a whole number 0-232 is an InputError naming the variable.
+std::optional<int> ros_domain_id();
+// `text` as a domain id 0-232, or an InputError naming `where`.
+int parse_domain_id(const std::string& text, const std::string& where);
 
 // Sets the DDS-Security properties of `settings` on `qos` (nothing without a secure_dir). Every file is
 // checked readable first: a missing one is an InputError naming it, before Fast DDS is asked.

@@ -2,8 +2,10 @@
 //   - header.stamp of sample streams is the trial time: seconds since the first sample of the replayed trial
 //     (plus one trial length and one sample period per completed --loop);
 //   - header.frame_id carries the sample's sequence number as "seq=<n>" (n counts from 0, +1 per arm sample);
-//   - angles are degrees, flexion positive (docs/ANGLES.md), not ROS radians: the method's own numbers
-//     travel unchanged.
+//   - angles are SI as REP 103 wants them on every ROS-typed topic: radians, rad/s, rad/s^2, flexion
+//     positive (docs/ANGLES.md). The method, files, params (`_deg` names), CLI output and reports work in
+//     degrees: components convert at the wire with deg_to_wire / wire_to_deg and nowhere else, so a value
+//     that crosses the wire and comes back is converted by the same two multiplications every time.
 #pragma once
 
 #include <cstdint>
@@ -14,6 +16,15 @@
 
 namespace rehab::components {
 
+inline constexpr double kRadiansPerDegree = 0.017453292519943295;  // pi / 180
+inline constexpr double kDegreesPerRadian = 57.295779513082323;    // 180 / pi
+// Degrees (or deg/s, deg/s^2) of the method -> the wire's radians (rad/s, rad/s^2), and back.
+constexpr double deg_to_wire(double deg) { return deg * kRadiansPerDegree; }
+constexpr double wire_to_deg(double rad) { return rad * kDegreesPerRadian; }
+// What a degree value reads back as after one trip over the wire: the recorded live output of a session
+// is compared bit for bit with an offline replay passed through the same trip.
+constexpr double deg_via_wire(double deg) { return wire_to_deg(deg_to_wire(deg)); }
+
 // Whole nanoseconds, rounded to nearest. NaN, infinite, negative or beyond 2^31 s: nullopt.
 std::optional<builtin_interfaces::msg::Time> to_stamp(double seconds);
 // The same from whole nanoseconds (a UDP sample's time, docs/UDP.md): negative or beyond 2^31 s: nullopt.
@@ -21,6 +32,14 @@ std::optional<builtin_interfaces::msg::Time> stamp_from_ns(std::int64_t ns);
 // Total nanoseconds / 1e9, one rounding: the stamp of k/rate (rate dividing 1e9 into whole ns, e.g. 100 Hz)
 // reads back as exactly the double k/rate.
 double to_seconds(const builtin_interfaces::msg::Time& stamp);
+
+// A topic as people type it, as its DDS name: a ROS 2 name ("/rehab/leg/setpoints", or relative
+// "rehab/leg/setpoints", taken from the root namespace as ros2 does) becomes "rt/rehab/leg/setpoints"; a
+// DDS name ("rt/...") stays. An invalid ROS name (characters other than letters, digits, '_' and '/', an
+// empty or digit-led token, "//", a trailing '/') is an InputError saying what is wrong.
+std::string dds_topic_name_of(const std::string& name);
+// "rt/rehab/leg/setpoints" -> "/rehab/leg/setpoints"; a DDS name outside ROS's "rt/" prefix: nullopt.
+std::optional<std::string> ros_topic_name_of(const std::string& dds_name);
 
 std::string seq_frame_id(std::uint64_t seq);
 std::optional<std::uint64_t> parse_seq_frame_id(const std::string& frame_id);
