@@ -652,6 +652,25 @@ TEST(RehabCliUsage, VersionWorksOnEverySubcommandTheHelpLists) {
   EXPECT_GT(checked, commands.size());
 }
 
+// One cycle of the Plug-in Gait walk: no knee peak is found in it and one sample has no spread, so those
+// figures are n/a in the text and null in the JSON, never 0 or nan.
+TEST(RehabCliUsage, StatisticsOfNoDataAreNaNotZero) {
+  TempDir dir;
+  const std::string model = make_model(dir, "M.yaml");
+  const CliRun r = dir.rehab({"evaluate", "--model", model, kC3d, "--json", "E.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "Cycles scored: 1;")) << r;
+  EXPECT_TRUE(contains(r.out, "n/a")) << r;
+  EXPECT_FALSE(contains(r.out, "nan")) << r;
+  EXPECT_FALSE(contains(r.out, "0.000 ± 0.000")) << r;
+  EXPECT_FALSE(contains(r.out, "0.00 ± 0.00")) << r;
+  const nlohmann::json j = nlohmann::json::parse(read_bytes(dir / "E.json"));
+  EXPECT_EQ(j.at("concurrent").at("knee_peak_error_deg").at("count"), 0) << j.at("concurrent");
+  EXPECT_TRUE(j.at("concurrent").at("knee_peak_error_deg").at("mean").is_null());
+  EXPECT_TRUE(j.at("cycle_duration").at("original").at("std_s").is_null()) << "one cycle has no spread";
+  EXPECT_TRUE(j.at("cycle_duration").at("original").at("mean_s").is_number());
+}
+
 TEST(RehabCliUsage, OutputsAreCheckedBeforeAnyWork) {
   TempDir dir;
   fs::create_directories(dir / "a_folder");

@@ -89,8 +89,14 @@ nlohmann::json played_vs_baseline_per_trial(const nlohmann::json& per_trial, std
                       {"ci95_high_deg", number(ci.high)},
                       {"trials", ci.count}};
       char text[96];
-      std::snprintf(text, sizeof text, " %s %+.2f [%+.2f, %+.2f] (%zu trials)", joint, ci.mean, ci.low,
-                    ci.high, ci.count);
+      if (std::isfinite(ci.low) && std::isfinite(ci.high))
+        std::snprintf(text, sizeof text, " %s %+.2f [%+.2f, %+.2f] (%zu trials)", joint, ci.mean, ci.low,
+                      ci.high, ci.count);
+      else if (std::isfinite(ci.mean))
+        std::snprintf(text, sizeof text, " %s %+.2f [n/a] (%zu trial%s: no interval)", joint, ci.mean,
+                      ci.count, ci.count == 1 ? "" : "s");
+      else
+        std::snprintf(text, sizeof text, " %s n/a (no trials)", joint);
       os << text;
     }
     os << "\n";

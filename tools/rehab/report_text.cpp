@@ -24,8 +24,12 @@ std::string fmt(const char* f, double v) {
   return left ? na + std::string(pad, ' ') : std::string(pad, ' ') + na;
 }
 
+// "mean ± std"; of no data one "n/a" in the cell's width, of one sample "mean ± n/a".
 std::string stat(double mean, double std, const char* f = "%8.3f") {
-  return fmt(f, mean) + " ± " + fmt("%-7.3f", std);
+  const std::string cell = fmt(f, mean) + " ± " + fmt("%-7.3f", std);
+  if (std::isfinite(mean)) return cell;
+  const std::string na = fmt(f, mean);
+  return na + std::string(cell.size() > na.size() ? cell.size() - na.size() : 0, ' ');
 }
 
 std::string pad(const std::string& s, std::size_t width) {
@@ -70,7 +74,10 @@ void print_model_summary(std::ostream& os, const Model& m) {
 namespace {
 
 // "mean ± std |mean abs|" of a per-cycle statistic.
-std::string with_mean_abs(const Stat& s) { return stat(s.mean, s.std, "%7.2f") + fmt(" |%.2f|", s.mean_abs); }
+std::string with_mean_abs(const Stat& s) {
+  const std::string cell = stat(s.mean, s.std, "%7.2f") + fmt(" |%.2f|", s.mean_abs);
+  return s.count > 0 ? cell : stat(s.mean, s.std, "%7.2f") + std::string(fmt(" |%.2f|", 0.0).size(), ' ');
+}
 
 // % change of `value` against the baseline's.
 std::string versus(double value, double baseline) {
