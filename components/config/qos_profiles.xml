@@ -7,6 +7,9 @@
   Participants (parameter dds.participant_profile):
     rehab_loopback  UDPv4 restricted to 127.0.0.1, unicast only (no multicast group): all components on one
                     computer, nothing leaves it (the tests use it).
+    rehab_local     as rehab_loopback, plus Fast DDS's shared-memory transport between this computer's
+                    participants (UDP on 127.0.0.1 stays for discovery and for peers without it): the faster
+                    hop on one computer (docs/BENCHMARKS.md "Hop cost"). Not with an interface allow-list.
     rehab_lan       across hosts, simple discovery by multicast (239.255.0.1) and unicast user data: UDPv4
                     only. No shared memory: Fast DDS's SHM transport (on in the builtin transports) goes
                     through /dev/shm, which containers and network namespaces on one machine may share, so it
@@ -50,6 +53,14 @@
         <maxInitialPeersRange>32</maxInitialPeersRange>
       </transport_descriptor>
       <transport_descriptor>
+        <!-- One computer's components, rehab_local: Fast DDS's shared-memory transport (segments in /dev/shm).
+             512 KiB per participant holds every message of the rig (the calibration model, a few tens of kB,
+             is the largest) and the 200-sample stream histories' bursts. -->
+        <transport_id>rehab_shm</transport_id>
+        <type>SHM</type>
+        <segment_size>524288</segment_size>
+      </transport_descriptor>
+      <transport_descriptor>
         <!-- Across hosts: UDPv4 on every interface unless dds.interfaces allows fewer. -->
         <transport_id>rehab_udp_lan</transport_id>
         <type>UDPv4</type>
@@ -71,6 +82,26 @@
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </defaultUnicastLocatorList>
         <userTransports>
+          <transport_id>rehab_udp_loopback</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+      </rtps>
+    </participant>
+
+    <participant profile_name="rehab_local">
+      <rtps>
+        <!-- As rehab_loopback, plus shared memory: participants on this computer exchange data through
+             /dev/shm segments (Fast DDS picks SHM for a peer on the same host), UDP on 127.0.0.1 stays for
+             discovery's initial peers and for any participant without SHM (another vendor, a tool run with
+             rehab_loopback). No locator lists here: each transport announces its own (an SHM locator besides
+             the UDP one). -->
+        <builtin>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+        <userTransports>
+          <transport_id>rehab_shm</transport_id>
           <transport_id>rehab_udp_loopback</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>

@@ -39,7 +39,8 @@ namespace {
 
 using namespace dds_test;
 
-TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
+// The whole pipeline with every participant on `profile`.
+void replay_map_actuate(const std::string& profile) {
   const auto t_start = SteadyClock::now();
   const int domain = 10 + static_cast<int>(getpid() % 20);  // 10-29, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_test_" + std::to_string(getpid()));
@@ -63,9 +64,9 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
     ASSERT_EQ(to_seconds(*s), trial.time_s[i]) << i;
   }
 
-  // The test's own participant, on the loopback-only profile like the components.
+  // The test's own participant, on the components' profile.
   load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
+  Participant participant(domain, profile, ParticipantSettings{}, "rehab/test");
   Collector<sensor_msgs::msg::JointState> arm, setpoints, actuator;
   Collector<trajectory_msgs::msg::JointTrajectory> cycles;
   Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
@@ -87,11 +88,14 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   const std::string bin = REHAB_BIN_DIR;
   const std::string dom = std::to_string(domain);
   ChildSet children(dir, 180s);
-  children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()});
-  children.start("actuator_bridge", {bin + "/rehab-actuator-bridge", "--domain", dom});
+  const std::string on_profile = "dds.participant_profile=" + profile;
+  children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string(), "--param",
+                            on_profile});
+  children.start("actuator_bridge", {bin + "/rehab-actuator-bridge", "--domain", dom, "--param", on_profile});
   children.start("sensor_bridge",
                  {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
-                  "--param", "lifecycle.autostart=false", "--param", "replay.min_subscribers=2"});
+                  "--param", "lifecycle.autostart=false", "--param", "replay.min_subscribers=2", "--param",
+                  on_profile});
   auto logs = [&] { return children.logs(); };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
                         const char* what) { return children.wait_until(ready, timeout, what); };
@@ -169,8 +173,13 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) {
   std::cout << "replayed " << n << " samples (" << trial.duration_s() << " s at x4), " << valid
             << " valid setpoints, " << exact << " bit-exact, " << cycles.size() << " cycles, " << act.size()
             << " actuator states, " << elapsed << " s\n";
-  if (!HasFailure()) fs::remove_all(dir);
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
+
+TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) { replay_map_actuate("rehab_loopback"); }
+
+// The same over shared memory (rehab_local): the profile for one computer's components.
+TEST(DdsPipeline, SharedMemoryProfileLosesNothingAndEqualsRunOnline) { replay_map_actuate("rehab_local"); }
 
 }  // namespace
 }  // namespace rehab::components

@@ -230,7 +230,10 @@ std::string hop_section(const fs::path& in, json& figures) {
         "as the one-way latency of a hop, in one run for every variant: both ends in one network namespace "
         "on loopback, or each end in its own namespace joined by veth pairs to a bridge (two hosts on a "
         "switch, minus the wire), plain or with DDS-Security (authentication, access control, AES-GCM on "
-        "every message). Figures: min / median / max over the repetitions of each run's percentile.\n\n"
+        "every message), and `shm`: both ends on one computer with the `rehab_local` profile (Fast DDS's "
+        "shared-memory transport besides UDP loopback; goal: a hop at least 1.3x faster than `loopback`, "
+        "p50 / loopback p50 <= 0.77). Figures: min / median / max over the repetitions of each run's "
+        "percentile.\n\n"
      << "| variant | rate (Hz) | p50 (us) | p99 (us) | max (us) | late > 2 ms | lost | p50 / loopback p50 "
         "|\n"
      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
@@ -256,9 +259,9 @@ std::string hop_section(const fs::path& in, json& figures) {
     figures["hop"][label] = runs[label];
   };
   const double loopback_p50 = stat("loopback", "one_way", "p50_us").median;
-  for (const std::string label : {"loopback", "hosts", "loopback-secure", "hosts-secure"})
+  for (const std::string label : {"loopback", "shm", "hosts", "loopback-secure", "hosts-secure"})
     if (runs.count(label)) row(label, "one_way", loopback_p50);
-  if (runs.count("pipeline-loopback") || runs.count("pipeline-hosts")) {
+  if (runs.count("pipeline-loopback") || runs.count("pipeline-shm") || runs.count("pipeline-hosts")) {
     md << "\n### The pipeline's hops against raw hops\n\n"
        << "`rehab-dds-pingpong --role pipeline` streams a bundled walk's arm (as the sensor bridge does) to "
           "a "
@@ -271,6 +274,8 @@ std::string hop_section(const fs::path& in, json& figures) {
           "|\n"
        << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
     if (runs.count("pipeline-loopback")) row("pipeline-loopback", "round_trip", 2.0 * loopback_p50);
+    if (runs.count("pipeline-shm"))
+      row("pipeline-shm", "round_trip", 2.0 * stat("shm", "one_way", "p50_us").median);
     if (runs.count("pipeline-hosts"))
       row("pipeline-hosts", "round_trip", 2.0 * stat("hosts", "one_way", "p50_us").median);
   }

@@ -2,6 +2,7 @@
 # The per-hop latency cost of crossing hosts and of DDS-Security (docs/BENCHMARKS.md "Hop cost"), measured in
 # one run with rehab-dds-pingpong: the same message, rate and QoS, four ways:
 #   loopback         both ends in one network namespace, the loopback profile
+#   shm              both ends in one network namespace, rehab_local: shared memory (and UDP loopback)
 #   hosts            each end in its own network namespace, joined by veth pairs to a bridge (a switch), the
 #                    cross-host profile: what a hop between two of the rig's computers costs, minus the wire
 #   loopback-secure  as loopback, with DDS-Security (PKI-DH, access control, AES-GCM)
@@ -75,7 +76,7 @@ secure_args=(--secure "$keys" --identity bench)
 address() { [ "$1" = "$ns_a" ] && echo 10.215.0.1 || echo 10.215.0.2; }
 # net_args NS PROFILE: the DDS options of a participant in NS with PROFILE (the tools' flags).
 net_args() {
-  if [ "$2" = rehab_loopback ]; then echo "--participant-profile rehab_loopback"; else
+  if [ "$2" = rehab_loopback ] || [ "$2" = rehab_local ]; then echo "--participant-profile $2"; else
     echo "--participant-profile $2 --interfaces $(address "$1")"; fi
 }
 
@@ -97,7 +98,8 @@ measure() {
 # measure_pipeline LABEL NS_MAPPER NS_PROBE RUN PROFILE: the probe's arm samples through a mapper and back.
 measure_pipeline() {
   local label=$1 ns_mapper=$2 ns_probe=$3 run=$4 profile=$5 mapper_net=()
-  [ "$profile" = rehab_loopback ] || mapper_net=(--param dds.interfaces="$(address "$ns_mapper")")
+  [ "$profile" = rehab_loopback ] || [ "$profile" = rehab_local ] ||
+    mapper_net=(--param dds.interfaces="$(address "$ns_mapper")")
   ip netns exec "$ns_mapper" "$bin/rehab-mapper" --domain $domain --model "$out/hop-model.yaml" \
     --param dds.participant_profile="$profile" "${mapper_net[@]}" >/dev/null 2>"$out/hop-$label-$run.mapper.log" &
   local mapper_pid=$!
@@ -111,8 +113,10 @@ measure_pipeline() {
 
 for run in $(seq 1 "$repeat"); do
   measure loopback $ns_a $ns_a "$run" rehab_loopback
+  measure shm $ns_a $ns_a "$run" rehab_local
   measure hosts $ns_a $ns_b "$run" rehab_lan
   measure_pipeline pipeline-loopback $ns_a $ns_a "$run" rehab_loopback
+  measure_pipeline pipeline-shm $ns_a $ns_a "$run" rehab_local
   measure_pipeline pipeline-hosts $ns_b $ns_a "$run" rehab_lan
   if [ ${#secure_args[@]} -gt 0 ]; then
     measure loopback-secure $ns_a $ns_a "$run" rehab_loopback "${secure_args[@]}"

@@ -29,7 +29,8 @@ void DdsOptions::add_to(CLI::App& cmd) {
   cmd.add_option("--qos-profiles", qos_profiles, "Fast DDS XML profiles file (as the components)");
   cmd.add_option(
       "--participant-profile", participant_profile,
-      "participant profile: rehab_loopback (this computer), rehab_lan (hosts, multicast discovery) "
+      "participant profile: rehab_loopback (this computer), rehab_local (this computer, shared memory), "
+      "rehab_lan (hosts, multicast discovery) "
       "or rehab_lan_ds (hosts, discovery servers)");
   cmd.add_option("--interfaces", interfaces,
                  "this host's rig-network IPv4 addresses DDS may use, comma-separated (as dds.interfaces)");

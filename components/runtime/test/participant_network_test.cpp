@@ -2,6 +2,7 @@
 // to the profiles of the one XML file, faults named by parameter and profile.
 #include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -70,6 +71,25 @@ TEST(ParticipantNetwork, AllowListRestrictsTheUdpTransportOfALanProfile) {
                   ->interfaceWhiteList.empty());
   EXPECT_EQ(plain.wire_protocol().builtin.discovery_config.discoveryProtocol,
             eprosima::fastrtps::rtps::DiscoveryProtocol_t::SIMPLE);
+}
+
+TEST(ParticipantNetwork, LocalProfileIsSharedMemoryBesidesLoopbackUdp) {
+  const auto qos = qos_of("rehab_local", {});
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  ASSERT_EQ(qos.transport().user_transports.size(), 2u);
+  const auto* shm =
+      dynamic_cast<const rtps::SharedMemTransportDescriptor*>(qos.transport().user_transports[0].get());
+  ASSERT_NE(shm, nullptr) << "shared memory first";
+  EXPECT_GE(shm->segment_size(), 64u * 1024u) << "room for the calibration model message";
+  const auto* udp =
+      dynamic_cast<const rtps::UDPv4TransportDescriptor*>(qos.transport().user_transports[1].get());
+  ASSERT_NE(udp, nullptr);
+  EXPECT_EQ(udp->interfaceWhiteList, (std::vector<std::string>{"127.0.0.1"})) << "nothing leaves the computer";
+  // No fixed locators: each transport announces its own, so peers on this computer see an SHM locator.
+  EXPECT_TRUE(qos.wire_protocol().default_unicast_locator_list.empty());
+  // An allow-list is for hosts: shared memory would bypass it.
+  EXPECT_NE(error_of([] { qos_of("rehab_local", parsed("10.0.0.2", "")); }).find("is not UDPv4"),
+            std::string::npos);
 }
 
 TEST(ParticipantNetwork, DiscoveryServerClientGetsTheServersByPosition) {
