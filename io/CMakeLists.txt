@@ -9,7 +9,9 @@ add_library(rehab_io
 )
 add_library(rehab::io ALIAS rehab_io)
 target_include_directories(rehab_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(rehab_io PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
+# SHA-256 of provenance inputs with OpenSSL's EVP (libssl-dev, needed for DDS-Security anyway).
+find_package(OpenSSL 3 REQUIRED)
+target_link_libraries(rehab_io PUBLIC rehab::core PRIVATE yaml-cpp OpenSSL::Crypto rehab_warnings)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_io_tests unit

@@ -41,7 +41,7 @@ void write_canonical_csv(const Trial& trial, const std::string& path,
 // Hex SHA-256 of a file's bytes: provenance of every input in models and reports.
 std::string sha256_file(const std::string& path);
 
-// Hex SHA-256 (FIPS 180-4) of bytes in memory, lower-case, 64 characters.
+// Hex SHA-256 (FIPS 180-4, OpenSSL EVP) of bytes in memory, lower-case, 64 characters.
 std::string sha256_hex(std::string_view bytes);
 
 }  // namespace rehab::io
