@@ -20,6 +20,10 @@ set(rehab_idl_files
   rehab_msgs/msg/ActuatorSafety.idl
 )
 
+# Also the source of the .msg texts the MCAP writer embeds (components/bag, tools/idl_to_msg.cpp).
+set(REHAB_IDL_ROOT ${CMAKE_CURRENT_SOURCE_DIR} PARENT_SCOPE)
+set(REHAB_IDL_FILES ${rehab_idl_files} PARENT_SCOPE)
+
 set(gen_dir ${CMAKE_CURRENT_BINARY_DIR}/gen)
 set(all_idl)
 foreach(idl IN LISTS rehab_idl_files)

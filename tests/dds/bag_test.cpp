@@ -336,7 +336,7 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
     const fs::path b = dir / name;
     {
       bag::BagWriter w(b.string());
-      const auto id = w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "", 0, 0});
+      const auto id = w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "", 0, 0, ""});
       w.write(id, 0, sample);
       w.write(id, 9'000'000'000'000'000'000, sample);
     }
@@ -351,7 +351,7 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
   const fs::path foreign = dir / "foreign";
   {
     bag::BagWriter w(foreign.string());
-    const auto id = w.add_topic({"/cmd_vel", "geometry_msgs/msg/Twist", "cdr", "", 0, 0});
+    const auto id = w.add_topic({"/cmd_vel", "geometry_msgs/msg/Twist", "cdr", "", 0, 0, ""});
     w.write(id, 1, {0, 1, 0, 0, 1, 2, 3, 4});
   }
   std::tie(rc, out) = run_rehab("play_foreign", {"play", foreign.string(), "--domain", dom}, dir);

@@ -62,9 +62,9 @@ std::string checked(const std::string& source, Body body) {
 void write_sample_bag(const std::string& dir) {
   bag::BagWriter writer(dir);
   const std::int64_t arm = writer.add_topic(
-      {"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- history: 1\n  depth: 10\n", 0, 0});
+      {"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- history: 1\n  depth: 10\n", 0, 0, ""});
   const std::int64_t leg =
-      writer.add_topic({"/rehab/leg/setpoint", "trajectory_msgs/msg/JointTrajectory", "cdr", "", 0, 0});
+      writer.add_topic({"/rehab/leg/setpoint", "trajectory_msgs/msg/JointTrajectory", "cdr", "", 0, 0, ""});
   const std::vector<std::uint8_t> payload = {0, 1, 0, 0, 0x2a, 0, 0, 0, 1, 2, 3, 4};
   for (std::int64_t i = 0; i < 4; ++i)
     writer.write(i % 2 == 0 ? arm : leg, 1'700'000'000'000'000'000 + i * 10'000'000, payload);

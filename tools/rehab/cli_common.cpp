@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <ctime>
 #include <filesystem>
+#include <iostream>
 
 #include "rehab/core/error.hpp"
 #ifdef REHAB_HAVE_DDS
@@ -20,6 +21,8 @@ void InputOptions::add_to(CLI::App& app) {
   app.add_option("--rate", rate_hz, "Resample every input to this rate in Hz (0 keeps the file's rate)");
   app.add_option("--amc-rate", amc_rate_hz, "Capture rate of .amc files, which do not record it (CMU: 120)");
   app.add_option("--asf", asf_path, "Skeleton (.asf) for .amc inputs; default: found next to each .amc");
+  app.add_flag("--recover", recover_bags,
+               "Bags: read the intact messages of a damaged MCAP file (truncated, a bad chunk), with a warning");
   app.add_option(
       "--joint-map", joint_map,
       "Joint/bone names for BVH and ASF skeletons: role=name,... (roles: pelvis, thorax, left_hip, "
@@ -36,6 +39,7 @@ io::LoadOptions InputOptions::load_options() const {
   require(amc_rate_hz > 0.0 && amc_rate_hz <= 10000.0, "--amc-rate: must be in (0, 10000] Hz");
   o.amc_rate_hz = amc_rate_hz;
   o.asf_path = asf_path;
+  o.recover_bags = recover_bags;
   std::size_t start = 0;
   while (start < joint_map.size()) {
     const std::size_t end = std::min(joint_map.find(',', start), joint_map.size());
@@ -88,12 +92,12 @@ std::vector<std::string> expand_inputs(const std::vector<std::string>& paths) {
                                                  "; this rehab is built without DDS and cannot read bags");
           found.push_back(e.path().string());
           it.disable_recursion_pending();
-        } else if (e.is_regular_file() && supported(e.path())) {
+        } else if (e.is_regular_file() && (supported(e.path()) || is_bag(e.path().string()))) {
           found.push_back(e.path().string());
         }
       }
       require(!ec, p + ": cannot list the folder: " + ec.message());
-      require(!found.empty(), p + ": the folder holds no .c3d, .bvh, .amc or .csv file and no bag");
+      require(!found.empty(), p + ": the folder holds no .c3d, .bvh, .amc or .csv file and no bag (.db3, .mcap)");
       std::sort(found.begin(), found.end());
       files.insert(files.end(), found.begin(), found.end());
     } else {
@@ -112,7 +116,9 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
     lt.path = f;
 #ifdef REHAB_HAVE_DDS
     if (bag::is_bag_dir(f)) {
-      const bag::BagReader reader(f);
+      const bag::BagReader reader(f, {options.recover_bags});
+      for (const std::string& p : reader.info().problems)
+        std::cerr << "rehab: warning: " << reader.info().db_file << ": " << p << "\n";
       bag::SessionTrial session = bag::session_trial(reader);
       lt.trial = std::move(session.trial);
       lt.recorded_setpoints = std::move(session.setpoints);

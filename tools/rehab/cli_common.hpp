@@ -22,6 +22,7 @@ struct InputOptions {
   double amc_rate_hz = 120.0;
   std::string asf_path;
   std::string joint_map;  // role=name,role=name
+  bool recover_bags = false;  // --recover
   void add_to(CLI::App& app);
   io::LoadOptions load_options() const;  // throws InputError for a bad --side or --joint-map
 };
@@ -29,12 +30,13 @@ struct InputOptions {
 struct LoadedTrial {
   Trial trial;
   std::string path;
-  std::string sha256;  // of the file; of the .db3 file for a bag
+  std::string sha256;  // of the file; of the storage file (.db3, .mcap) for a bag
   // A bag of a live session (DDS builds): the mapper's recorded setpoints, one per arm sample, if recorded.
   std::optional<std::vector<LegSetpoint>> recorded_setpoints;
 };
 
-// Files are taken as given; a bag folder (metadata.yaml inside, DDS builds) is one input; other folders
+// Files are taken as given; a bag folder (metadata.yaml inside, DDS builds) or a bare .db3 / .mcap file is
+// one input; other folders
 // are searched recursively for supported extensions, in sorted order.
 // Throws InputError when a path does not exist or a folder holds no supported file.
 std::vector<std::string> expand_inputs(const std::vector<std::string>& paths);

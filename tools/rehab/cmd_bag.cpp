@@ -1,9 +1,12 @@
-// `rehab record`, `rehab play`, `rehab bag info` and `rehab bag reindex`: rosbag2-compatible SQLite3 bags of
-// the rig's topics (docs/CLI.md, layout in docs/FORMATS.md "Bags"), like `ros2 bag record|play|info|reindex`.
+// `rehab record`, `rehab play`, `rehab bag info` and `rehab bag reindex`: rosbag2-compatible bags (SQLite3
+// or MCAP) of the rig's topics (docs/CLI.md, layout in docs/FORMATS.md "Bags"), like
+// `ros2 bag record|play|info|reindex`. play and info read every rosbag2 sqlite3 era and MCAP.
 //
 //   rehab record -o out/session --idle 3 /rehab/arm/joint_states /rehab/leg/joint_states /rehab/leg/setpoints
+//   rehab record -o out/s2 --storage mcap --compression lz4 /rehab/arm/joint_states
 //   rehab play out/session --rate 2 --min-subscribers 1
 //   rehab bag info out/session
+//   rehab bag info out/killed/killed_0.mcap --recover   # the intact messages of a damaged MCAP file
 //   rehab bag reindex out/killed       # metadata.yaml again, from the .db3 (a killed recorder)
 //
 // record audits the sequence numbers of the sample streams (docs/TOPICS.md) and exits 4 when samples were
@@ -69,7 +72,12 @@ struct RecordOptions {
   std::string idle_topic;
   std::uint64_t count = 0;
   bool allow_loss = false;
+  std::string storage = "sqlite3";
+  std::string compression = "zstd";
 };
+
+// The unit of the joint angles `rehab record` writes into every bag it makes (docs/FORMATS.md "Bags").
+constexpr const char* kRecordedAngleUnit = "rad";
 
 struct Received {
   std::size_t topic = 0;
@@ -143,14 +151,18 @@ int run_record(const RecordOptions& o) {
                                       [inbox, i](std::vector<std::uint8_t>&& cdr, std::string&& frame_id) {
                                         inbox->push({i, wall_ns(), std::move(cdr), std::move(frame_id)});
                                       }));
-  bag::BagWriter writer(o.output);
+  bag::WriterOptions wo;
+  wo.storage = o.storage == "mcap" ? bag::Storage::kMcap : bag::Storage::kSqlite3;
+  wo.compression = o.compression;
+  wo.angle_unit = kRecordedAngleUnit;
+  bag::BagWriter writer(o.output, wo);
   std::vector<std::int64_t> ids;
   std::vector<bag::SeqAudit> audits;
   for (std::size_t i = 0; i < topics.size(); ++i) {
     const rc::RigTopic& t = *topics[i];
     const std::string ros_name = bag::ros_topic_name(t.spec->name);
     ids.push_back(
-        writer.add_topic({ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0}));
+        writer.add_topic({ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0, ""}));
     audits.emplace_back(ros_name);
   }
   std::cout << "Recording " << topics.size() << " topics on domain " << o.dds.domain << " to " << o.output
@@ -263,6 +275,7 @@ struct PlayOptions {
   double rate = 1.0;
   std::vector<std::string> topics;
   bool loop = false;
+  bool recover = false;
   int min_subscribers = 0;
   double wait_timeout_s = 10.0;
 };
@@ -299,8 +312,15 @@ std::vector<PlayedTopic> playable_topics(const bag::BagReader& reader,
   return out;
 }
 
+// What --recover left out of a damaged bag, on stderr: read, but not silently.
+void warn_problems(const char* command, const bag::BagReader& reader) {
+  for (const std::string& p : reader.info().problems)
+    std::cerr << command << ": warning: " << reader.info().db_file << ": " << p << "\n";
+}
+
 void run_play(const PlayOptions& o) {
-  const bag::BagReader reader(o.bag);
+  const bag::BagReader reader(o.bag, {o.recover});
+  warn_problems("rehab play", reader);
   std::unique_ptr<rc::Participant> participant;  // outlives the publishers in `topics`
   std::vector<PlayedTopic> topics = playable_topics(reader, o.topics);
   std::vector<std::pair<const bag::Message*, PlayedTopic*>> plan;
@@ -381,18 +401,35 @@ void run_play(const PlayOptions& o) {
 
 // ---- bag info --------------------------------------------------------------------------------------------
 
-void run_info(const std::string& dir) {
-  const bag::BagReader reader(dir);
+void run_info(const std::string& path, bool recover) {
+  const bag::BagReader reader(path, {recover});
   const bag::BagInfo& i = reader.info();
+  const std::string dir = i.dir;
+  std::string storage = bag::to_string(i.storage);
+  if (i.storage == bag::Storage::kSqlite3)
+    storage += " (schema " + std::to_string(i.schema_version) + (i.ros_distro.empty() ? "" : ", " + i.ros_distro) + ")";
+  else {
+    std::string chunks;
+    for (const std::string& c : i.compression) chunks += (chunks.empty() ? "" : ", ") + c;
+    storage += " (chunks: " + (chunks.empty() ? std::string("none written") : chunks) + ")";
+  }
   std::cout << "Files:             " << i.db_file << "\n"
-            << "Storage id:        sqlite3 (schema " << i.schema_version << ", " << i.ros_distro << ")\n"
+            << "Bag size:          " << fs::file_size(i.db_file) << " bytes\n"
+            << "Storage id:        " << storage << "\n"
+            << "Metadata version:  " << (i.metadata_version > 0 ? std::to_string(i.metadata_version) : "none (a bare file)") << "\n"
             << "Duration:          " << seconds_text(static_cast<double>(i.duration_ns) * 1e-9) << " s\n"
             << "Start:             " << i.starting_time_ns << " ns since epoch\n"
             << "Messages:          " << i.message_count << "\n"
+            << "Angle unit:        " << i.angle_unit
+            << (i.angle_unit_recorded ? " (recorded in the bag)" : " (not recorded in the bag: assumed)") << "\n"
             << "Topic information:\n";
   for (const bag::TopicInfo& t : i.topics)
     std::cout << "  Topic: " << t.name << " | Type: " << t.type << " | Count: " << t.message_count
               << " | Serialization Format: " << t.serialization_format << "\n";
+  if (!i.problems.empty()) {
+    std::cout << "Damage (--recover: the intact messages above were read):\n";
+    for (const std::string& p : i.problems) std::cout << "  " << p << "\n";
+  }
   const fs::path audit = fs::path(dir) / "audit.yaml";
   std::error_code ec;
   if (fs::exists(audit, ec)) {
@@ -405,7 +442,7 @@ void run_info(const std::string& dir) {
 
 void add_bag_commands(CLI::App& app) {
   auto* record = app.add_subcommand(
-      "record", "Record rig topics into a rosbag2-compatible SQLite3 bag, with a sequence audit");
+      "record", "Record rig topics into a rosbag2-compatible bag (SQLite3 or MCAP), with a sequence audit");
   auto ro = std::make_shared<RecordOptions>();
   ro->dds.identity = "recorder";  // reads every rig topic, writes none (the access table)
   ro->dds.add_to(*record);
@@ -424,6 +461,12 @@ void add_bag_commands(CLI::App& app) {
   record->add_option("--count", ro->count, "Stop after this many messages in all (0: no limit)");
   record->add_flag("--allow-loss", ro->allow_loss,
                    "Exit 0 even when the audit finds lost samples (default: exit 4)");
+  record->add_option("--storage", ro->storage, "Storage: sqlite3 (a .db3) or mcap (an .mcap, definitions embedded)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sqlite3", "mcap"}));
+  record->add_option("--compression", ro->compression, "MCAP chunk compression: none, zstd or lz4")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"none", "zstd", "lz4"}));
   record->callback([ro] {
     int status = 0;
     with_dds_errors("rehab record", [&] { status = run_record(*ro); });
@@ -433,7 +476,11 @@ void add_bag_commands(CLI::App& app) {
   auto* play = app.add_subcommand("play", "Republish a bag's rig topics with the recorded timing");
   auto po = std::make_shared<PlayOptions>();
   po->dds.add_to(*play);
-  play->add_option("bag", po->bag, "Bag folder (from rehab record or ros2 bag record, sqlite3)")->required();
+  play->add_option("bag", po->bag,
+                   "Bag folder (rehab record or ros2 bag record, sqlite3 or mcap) or a bare .db3 / .mcap file")
+      ->required();
+  play->add_flag("--recover", po->recover,
+                 "Play the intact messages of a damaged MCAP file (truncated, bad chunk), warning what is lost");
   play->add_option("--rate", po->rate, "Times the recorded speed")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1e3));
@@ -452,8 +499,10 @@ void add_bag_commands(CLI::App& app) {
   bagcmd->require_subcommand(1);
   auto* info = bagcmd->add_subcommand("info", "What a bag holds: topics, counts, duration, the record audit");
   auto dir = std::make_shared<std::string>();
-  info->add_option("bag", *dir, "Bag folder")->required();
-  info->callback([dir] { run_info(*dir); });
+  auto recover = std::make_shared<bool>(false);
+  info->add_option("bag", *dir, "Bag folder, or a bare .db3 / .mcap file")->required();
+  info->add_flag("--recover", *recover, "Read the intact messages of a damaged MCAP file and list the damage");
+  info->callback([dir, recover] { run_info(*dir, *recover); });
   auto* reindex = bagcmd->add_subcommand(
       "reindex", "Rebuild a bag's metadata.yaml from its .db3 file (as ros2 bag reindex; a killed recorder)");
   auto rdir = std::make_shared<std::string>();

@@ -8,8 +8,11 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <sstream>
 
+#include "rehab/bag/mcap.hpp"
+#include "rehab/bag/message_definitions.hpp"
 #include "rehab/core/error.hpp"
 
 namespace rehab::bag {
@@ -77,13 +80,19 @@ void leave_wal_mode(const Database& db) {
               << "' (the bag keeps its -wal file)\n";
 }
 
-std::string db_name_for(const std::string& dir) {
+std::string db_name_for(const std::string& dir, Storage storage) {
   std::string stem = fs::path(dir).lexically_normal().filename().string();
   if (stem.empty() || stem == "." || stem == "..") stem = "bag";
-  return stem + "_0.db3";
+  return stem + (storage == Storage::kMcap ? "_0.mcap" : "_0.db3");
+}
+
+void check_angle_unit(const std::string& unit, const std::string& where) {
+  require(unit == "rad" || unit == "deg", where + ": angle unit '" + unit + "' is not rad or deg");
 }
 
 }  // namespace
+
+std::string to_string(Storage s) { return s == Storage::kMcap ? "mcap" : "sqlite3"; }
 
 // ---- Database --------------------------------------------------------------------------------------------
 
@@ -125,11 +134,22 @@ void Database::exec(const std::string& sql) {
 
 // ---- BagWriter -------------------------------------------------------------------------------------------
 
-BagWriter::BagWriter(const std::string& dir) : dir_(dir), db_name_(db_name_for(dir)) {
+BagWriter::BagWriter(const std::string& dir, const WriterOptions& options)
+    : dir_(dir), db_name_(db_name_for(dir, options.storage)), options_(options) {
+  if (!options.angle_unit.empty()) check_angle_unit(options.angle_unit, dir);
+  const std::optional<mcap::Compression> compression = mcap::parse_compression(options.compression);
+  require(compression.has_value(),
+          dir + ": compression '" + options.compression + "' is not none, zstd or lz4");
   std::error_code ec;
   require(!fs::exists(dir, ec), dir + ": already exists; a bag is never overwritten (choose another -o)");
   fs::create_directories(dir, ec);
   require(!ec, dir + ": cannot create the bag folder: " + ec.message());
+  if (options.storage == Storage::kMcap) {
+    std::map<std::string, std::string> marker;
+    if (!options.angle_unit.empty()) marker["angle_unit"] = options.angle_unit;
+    mcap_ = std::make_unique<mcap::FileWriter>((fs::path(dir) / db_name_).string(), *compression, marker);
+    return;
+  }
   db_ = std::make_unique<Database>((fs::path(dir) / db_name_).string(), Database::Mode::kCreate);
   // WAL while recording: a committed batch survives the recorder being killed. close() goes back to a
   // plain rollback journal so the finished file is self-contained (no -wal/-shm beside it).
@@ -155,7 +175,7 @@ BagWriter::~BagWriter() {
   } catch (const std::exception& e) {
     std::cerr << "rehab bag: " << e.what() << "\n";
   }
-  if (sqlite3_finalize(insert_) != SQLITE_OK)
+  if (db_ && sqlite3_finalize(insert_) != SQLITE_OK)
     std::cerr << "rehab bag: " << db_->path()
               << ": finalizing the message insert failed: " << sqlite3_errmsg(db_->handle()) << "\n";
 }
@@ -164,6 +184,20 @@ std::int64_t BagWriter::add_topic(const TopicInfo& topic) {
   require(!closed_, dir_ + ": the bag is closed");
   for (const TopicInfo& t : topics_)
     require(t.name != topic.name, dir_ + ": topic " + topic.name + " added twice");
+  if (mcap_) {
+    TopicInfo t = topic;
+    // A reader of the MCAP file needs no rehab package: the full definition goes into the schema.
+    if (t.message_definition.empty()) t.message_definition = message_definition(t.type);
+    require(!t.message_definition.empty(), mcap_->path() + ": topic " + t.name + ": no message definition of " +
+                                               t.type + " in idl/, which the MCAP schema needs");
+    require(topics_.size() < 0xFFFF, mcap_->path() + ": more than 65535 topics");
+    t.id = static_cast<std::int64_t>(topics_.size() + 1);
+    t.message_count = 0;
+    mcap_->add_channel(static_cast<std::uint16_t>(t.id), t.name, t.type, t.message_definition,
+                       {{"offered_qos_profiles", t.offered_qos_profiles}});
+    topics_.push_back(t);
+    return t.id;
+  }
   Statement st(
       *db_,
       "INSERT INTO topics (name, type, serialization_format, offered_qos_profiles) VALUES (?, ?, ?, ?);");
@@ -196,9 +230,18 @@ void BagWriter::write(std::int64_t topic_id, std::int64_t timestamp_ns,
   const std::int64_t first = message_count_ == 0 ? timestamp_ns : std::min(first_ns_, timestamp_ns);
   const std::int64_t last = message_count_ == 0 ? timestamp_ns : std::max(last_ns_, timestamp_ns);
   std::int64_t span = 0;
+  const std::string file = mcap_ ? mcap_->path() : db_->path();
   require(!__builtin_sub_overflow(last, first, &span),
-          db_->path() + ": topic " + topic->name + ": timestamp " + std::to_string(timestamp_ns) +
+          file + ": topic " + topic->name + ": timestamp " + std::to_string(timestamp_ns) +
               " ns is too far from the others: the bag's duration would overflow 64-bit nanoseconds");
+  if (mcap_) {
+    mcap_->write(static_cast<std::uint16_t>(topic_id), timestamp_ns, data);
+    first_ns_ = first;
+    last_ns_ = last;
+    ++message_count_;
+    ++topic->message_count;
+    return;
+  }
   begin_if_needed();
   const std::string of = " of a message of topic " + topic->name;
   // reset() returns the error of the previous step, which was thrown then: the statement is reusable.
@@ -221,6 +264,10 @@ void BagWriter::write(std::int64_t topic_id, std::int64_t timestamp_ns,
 }
 
 void BagWriter::flush() {
+  if (mcap_) {
+    if (!closed_) mcap_->flush();
+    return;
+  }
   if (!in_transaction_) return;
   db_->exec("COMMIT;");
   in_transaction_ = false;
@@ -230,19 +277,28 @@ void BagWriter::flush() {
 BagInfo BagWriter::close() {
   BagInfo info;
   info.dir = dir_;
-  info.db_file = db_->path();
+  info.db_file = (fs::path(dir_) / db_name_).string();
+  info.storage = options_.storage;
+  info.metadata_version = kMetadataVersion;
   info.ros_distro = kRosDistro;
-  info.schema_version = kSchemaVersion;
+  info.schema_version = mcap_ ? 0 : kSchemaVersion;
+  if (mcap_) info.compression = {options_.compression};
+  info.angle_unit = options_.angle_unit.empty() ? "deg" : options_.angle_unit;
+  info.angle_unit_recorded = !options_.angle_unit.empty();
   info.starting_time_ns = first_ns_;
   info.duration_ns = last_ns_ - first_ns_;
   info.message_count = message_count_;
   info.topics = topics_;
   if (closed_) return info;
   // closed_ only once metadata.yaml is written: a failure throws and the destructor's close() tries again.
-  flush();
-  // Back to a rollback journal; when that fails (another process reads the file, say) the bag stays in WAL
-  // mode, which rosbag2 reads too: warn, and still write metadata.yaml.
-  leave_wal_mode(*db_);
+  if (mcap_) {
+    mcap_->close();
+  } else {
+    flush();
+    // Back to a rollback journal; when that fails (another process reads the file, say) the bag stays in
+    // WAL mode, which rosbag2 reads too: warn, and still write metadata.yaml.
+    leave_wal_mode(*db_);
+  }
   write_metadata_file(info, db_name_);
   closed_ = true;
   return info;
@@ -262,7 +318,7 @@ void write_metadata_file(const BagInfo& info, const std::string& db_name) {
   YAML::Emitter out;
   out << YAML::BeginMap << YAML::Key << "rosbag2_bagfile_information" << YAML::Value << YAML::BeginMap;
   out << YAML::Key << "version" << YAML::Value << kMetadataVersion;
-  out << YAML::Key << "storage_identifier" << YAML::Value << "sqlite3";
+  out << YAML::Key << "storage_identifier" << YAML::Value << to_string(info.storage);
   out << YAML::Key << "duration" << YAML::Value << ns("nanoseconds", last_ns_ - first_ns_);
   out << YAML::Key << "starting_time" << YAML::Value << ns("nanoseconds_since_epoch", first_ns_);
   out << YAML::Key << "message_count" << YAML::Value << message_count_;
@@ -285,6 +341,11 @@ void write_metadata_file(const BagInfo& info, const std::string& db_name) {
   out << YAML::Key << "duration" << YAML::Value << ns("nanoseconds", last_ns_ - first_ns_);
   out << YAML::Key << "message_count" << YAML::Value << message_count_;
   out << YAML::EndMap << YAML::EndSeq;
+  // rosbag2 reads custom_data from metadata version 6 and ignores keys it does not know before that, so
+  // the marker rides along in a version 5 file without changing what Humble reads.
+  if (info.angle_unit_recorded)
+    out << YAML::Key << "custom_data" << YAML::Value << YAML::BeginMap << YAML::Key << kAngleUnitKey
+        << YAML::Value << info.angle_unit << YAML::EndMap;
   out << YAML::EndMap << YAML::EndMap;
   const fs::path path = fs::path(dir_) / "metadata.yaml";
   const fs::path tmp = fs::path(dir_) / "metadata.yaml.tmp";
@@ -370,17 +431,26 @@ DatabaseContents read_database(Database& db) {
     require(st.step(), dbw + ": the schema table is empty");
     out.schema_version = static_cast<int>(st.integer(0));
     out.ros_distro = st.text(1);
-    require(out.schema_version == kSchemaVersion,
-            dbw + ": schema version " + std::to_string(out.schema_version) + " is not supported (want " +
-                std::to_string(kSchemaVersion) + ", rosbag2 Humble, or a bag without a schema table)");
-    require(qos_column, dbw + ": schema version 3 but the topics table has no offered_qos_profiles");
+    require(out.schema_version >= 3 && out.schema_version <= kNewestSchemaVersion,
+            dbw + ": schema version " + std::to_string(out.schema_version) + " is not supported (3 Humble, 4 " +
+                "Iron/Jazzy, or a Foxy/Galactic bag without a schema table)");
+    require(qos_column, dbw + ": schema version " + std::to_string(out.schema_version) +
+                            " but the topics table has no offered_qos_profiles");
   } else {
     out.schema_version = qos_column ? 2 : 1;
+  }
+  // Schema 4 (Iron, Jazzy) stores each type's full definition beside the topics.
+  std::map<std::string, std::string> definitions;
+  if (has_table(db, "message_definitions")) {
+    Statement defs(db, "SELECT topic_type, encoded_message_definition FROM message_definitions;");
+    while (defs.step()) definitions[defs.text(0)] = defs.text(1);
   }
   Statement st(db, std::string("SELECT id, name, type, serialization_format, ") +
                        (qos_column ? "offered_qos_profiles" : "''") + " FROM topics ORDER BY id;");
   while (st.step()) {
-    TopicInfo t{st.text(1), st.text(2), st.text(3), st.text(4), st.integer(0), 0};
+    TopicInfo t{st.text(1), st.text(2), st.text(3), st.text(4), st.integer(0), 0, ""};
+    const auto def = definitions.find(t.type);
+    if (def != definitions.end()) t.message_definition = def->second;
     require(t.serialization_format == "cdr", dbw + ": topic " + t.name + " has serialization format '" +
                                                  t.serialization_format + "', not cdr");
     for (const TopicInfo& other : out.topics)
@@ -429,9 +499,13 @@ BagInfo reindex(const std::string& dir) {
   return info;
 }
 
-bool is_bag_dir(const std::string& dir) {
+bool is_bag_dir(const std::string& path) {
   std::error_code ec;
-  return fs::is_directory(dir, ec) && fs::is_regular_file(fs::path(dir) / "metadata.yaml", ec);
+  if (fs::is_regular_file(path, ec)) {
+    const std::string ext = fs::path(path).extension().string();
+    return ext == ".db3" || ext == ".mcap";
+  }
+  return fs::is_directory(path, ec) && fs::is_regular_file(fs::path(path) / "metadata.yaml", ec);
 }
 
 std::string cdr_header_problem(const std::vector<std::uint8_t>& data) {
@@ -442,16 +516,45 @@ std::string cdr_header_problem(const std::vector<std::uint8_t>& data) {
   return "";
 }
 
-BagReader::BagReader(const std::string& dir) {
-  info_.dir = dir;
+namespace {
+
+// The offered QoS of a topic in metadata.yaml: a YAML string (versions 4-8) or, from version 9 (Jazzy), a
+// YAML list of profiles; kept as YAML text either way, as the storage files hold it.
+std::string qos_text(const YAML::Node& topic_metadata, const std::string& where) {
+  const YAML::Node q = topic_metadata["offered_qos_profiles"];
+  if (!q.IsDefined() || q.IsNull()) return "";
+  if (q.IsScalar()) return q.Scalar();
+  require(q.IsSequence(), where + ": offered_qos_profiles is neither a YAML string nor a list of profiles");
+  YAML::Emitter e;
+  e << q;
+  return e.c_str();
+}
+
+struct MetadataFile {
+  int version = 0;
+  Storage storage = Storage::kSqlite3;
+  std::string file;  // the storage file, a path
+  std::string ros_distro;
+  std::uint64_t message_count = 0;
+  std::int64_t starting_time_ns = 0, duration_ns = 0;
+  std::map<std::string, std::pair<std::string, std::uint64_t>> topics;  // name -> type, count
+  std::map<std::string, std::string> qos;                               // name -> YAML text
+  std::optional<std::string> angle_unit;
+};
+
+MetadataFile read_metadata(const std::string& dir) {
   const fs::path meta_path = fs::path(dir) / "metadata.yaml";
   const std::string where = meta_path.string();
   std::error_code ec;
-  require(fs::is_directory(dir, ec), dir + ": not a bag folder (no such folder)");
   if (!fs::is_regular_file(meta_path, ec)) {
     const std::vector<fs::path> dbs = db3_files(dir, ec);
     require(dbs.empty(),
             where + ": missing, but the folder holds " + dbs.front().filename().string() + reindex_hint(dir));
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      require(e.path().extension() != ".mcap",
+              where + ": missing, but the folder holds " + e.path().filename().string() +
+                  "; an MCAP file describes itself: read it directly (rehab bag info " + e.path().string() +
+                  ", with --recover if its recorder was killed)");
     throw InputError(where + ": missing; not a rosbag2 bag folder");
   }
   YAML::Node root;
@@ -463,19 +566,23 @@ BagReader::BagReader(const std::string& dir) {
   require(root.IsMap(), where + ": not a map with 'rosbag2_bagfile_information'");
   const YAML::Node bag = root["rosbag2_bagfile_information"];
   require(bag.IsMap(), where + ": no 'rosbag2_bagfile_information' map");
-  const int version = scalar<int>(bag, "version", where);
-  require(version >= 1 && version <= kMetadataVersion, where + ": version " + std::to_string(version) +
-                                                           " is not supported (1-" +
-                                                           std::to_string(kMetadataVersion) + ")");
+  MetadataFile m;
+  m.version = scalar<int>(bag, "version", where);
+  require(m.version >= 1 && m.version <= kNewestMetadataVersion,
+          where + ": version " + std::to_string(m.version) + " is not supported (1-" +
+              std::to_string(kNewestMetadataVersion) + ", rosbag2 up to Jazzy)");
   const std::string storage = scalar<std::string>(bag, "storage_identifier", where);
-  require(storage == "sqlite3", where + ": storage_identifier '" + storage + "' is not sqlite3");
+  require(storage == "sqlite3" || storage == "mcap",
+          where + ": storage_identifier '" + storage + "' is not sqlite3 or mcap");
+  m.storage = storage == "mcap" ? Storage::kMcap : Storage::kSqlite3;
   const YAML::Node compression = bag["compression_format"];
   require(!compression.IsDefined() || compression.IsNull() ||
               (compression.IsScalar() && compression.Scalar().empty()),
-          where + ": compression_format must be empty: compressed bags are not supported");
+          where + ": compression_format must be empty: bags compressed by rosbag2 (file or message mode) "
+                  "are not supported; MCAP's own chunk compression is");
   const YAML::Node files = field(bag, "relative_file_paths", where);
   require(files.IsSequence() && files.size() == 1,
-          where + ": relative_file_paths must name exactly one .db3 file (split bags are not supported)");
+          where + ": relative_file_paths must name exactly one storage file (split bags are not supported)");
   require(files[0].IsScalar(), where + ": relative_file_paths[0] is not a file name");
   const std::string db_name = files[0].Scalar();
   // A plain name of a file in the bag folder: metadata.yaml must not point anywhere else.
@@ -484,54 +591,159 @@ BagReader::BagReader(const std::string& dir) {
           where + ": relative_file_paths[0] '" + db_name + "' is not a file name in the bag folder");
   const fs::path db_path = fs::path(dir) / db_name;
   require(fs::is_regular_file(db_path, ec), db_path.string() + ": missing (named by " + where + ")");
-  info_.db_file = db_path.string();
-  info_.message_count = scalar<std::uint64_t>(bag, "message_count", where);
-  info_.starting_time_ns =
-      scalar<std::int64_t>(field(bag, "starting_time", where), "nanoseconds_since_epoch", where);
-  info_.duration_ns = scalar<std::int64_t>(field(bag, "duration", where), "nanoseconds", where);
-  std::map<std::string, std::pair<std::string, std::uint64_t>> meta_topics;  // name -> type, count
+  m.file = db_path.string();
+  m.message_count = scalar<std::uint64_t>(bag, "message_count", where);
+  m.starting_time_ns = scalar<std::int64_t>(field(bag, "starting_time", where), "nanoseconds_since_epoch", where);
+  m.duration_ns = scalar<std::int64_t>(field(bag, "duration", where), "nanoseconds", where);
+  if (bag["ros_distro"].IsDefined() && bag["ros_distro"].IsScalar()) m.ros_distro = bag["ros_distro"].Scalar();
   const YAML::Node topics = field(bag, "topics_with_message_count", where);
   require(topics.IsSequence(), where + ": topics_with_message_count is not a list");
   for (const YAML::Node& t : topics) {
     const YAML::Node tm = field(t, "topic_metadata", where);
     require(tm.IsMap(), where + ": a topic_metadata is not a map");
     const std::string name = scalar<std::string>(tm, "name", where);
-    require(meta_topics.count(name) == 0, where + ": topic " + name + " is listed twice");
-    meta_topics[name] = {scalar<std::string>(tm, "type", where),
-                         scalar<std::uint64_t>(t, "message_count", where)};
+    require(m.topics.count(name) == 0, where + ": topic " + name + " is listed twice");
+    m.topics[name] = {scalar<std::string>(tm, "type", where), scalar<std::uint64_t>(t, "message_count", where)};
+    m.qos[name] = qos_text(tm, where + ": topic " + name);
   }
+  // custom_data (rosbag2 version 6 on; read whatever the version, as our version 5 files carry it too).
+  const YAML::Node custom = bag["custom_data"];
+  if (custom.IsDefined() && !custom.IsNull()) {
+    require(custom.IsMap(), where + ": custom_data is not a map");
+    const YAML::Node unit = custom[kAngleUnitKey];
+    if (unit.IsDefined()) {
+      require(unit.IsScalar(), where + ": custom_data " + kAngleUnitKey + " is not a single value");
+      check_angle_unit(unit.Scalar(), where + ": custom_data " + kAngleUnitKey);
+      m.angle_unit = unit.Scalar();
+    }
+  }
+  return m;
+}
 
-  db_ = std::make_unique<Database>(info_.db_file, Database::Mode::kReadOnly);
-  const std::string& dbw = info_.db_file;
+bool has_extension(const std::string& path, const char* ext) { return fs::path(path).extension() == ext; }
+
+}  // namespace
+
+BagReader::~BagReader() = default;
+
+void BagReader::open_sqlite(const std::string& file) {
+  info_.storage = Storage::kSqlite3;
+  info_.db_file = file;
+  db_ = std::make_unique<Database>(file, Database::Mode::kReadOnly);
   const DatabaseContents db = read_database(*db_);
   info_.schema_version = db.schema_version;
-  info_.ros_distro = db.ros_distro;
-  for (const TopicInfo& t : db.topics) {
-    const auto it = meta_topics.find(t.name);
-    require(it != meta_topics.end(), dbw + ": topic " + t.name + " is not in " + where + reindex_hint(dir));
+  if (!db.ros_distro.empty()) info_.ros_distro = db.ros_distro;
+  info_.topics = db.topics;
+  info_.message_count = db.message_count;
+  info_.starting_time_ns = db.first_ns;
+  info_.duration_ns = db.last_ns - db.first_ns;
+}
+
+void BagReader::open_mcap(const std::string& file, const ReadOptions& options) {
+  info_.storage = Storage::kMcap;
+  info_.db_file = file;
+  mcap::Contents c = mcap::read_file(file, options.recover);
+  info_.problems = std::move(c.problems);
+  info_.compression = c.chunk_compressions;
+  for (const mcap::Channel& ch : c.channels) {
+    require(ch.message_encoding == "cdr", file + ": channel " + ch.topic + " has message encoding '" +
+                                              ch.message_encoding + "', not cdr");
+    for (const TopicInfo& other : info_.topics)
+      require(other.name != ch.topic, file + ": topic " + ch.topic + " is in two channels");
+    const auto qos = ch.metadata.find("offered_qos_profiles");
+    info_.topics.push_back({ch.topic, ch.schema_name, ch.message_encoding,
+                            qos == ch.metadata.end() ? "" : qos->second, ch.id, ch.message_count, ch.schema_data});
+  }
+  info_.message_count = c.messages.size();
+  std::int64_t first = 0, last = 0;
+  for (const mcap::Message& m : c.messages) {
+    require(m.log_time_ns <= static_cast<std::uint64_t>(INT64_MAX),
+            file + ": a message's log time " + std::to_string(m.log_time_ns) + " ns exceeds 64-bit signed ns");
+    const auto t = static_cast<std::int64_t>(m.log_time_ns);
+    first = messages_.empty() ? t : std::min(first, t);
+    last = messages_.empty() ? t : std::max(last, t);
+    messages_.push_back({m.channel_id, t, m.data});
+  }
+  info_.starting_time_ns = first;
+  info_.duration_ns = last - first;
+  const auto marker = c.metadata.find("rehab");
+  if (marker != c.metadata.end()) {
+    const auto unit = marker->second.find("angle_unit");
+    if (unit != marker->second.end()) {
+      check_angle_unit(unit->second, file + ": Metadata \"rehab\" angle_unit");
+      info_.angle_unit = unit->second;
+      info_.angle_unit_recorded = true;
+    }
+  }
+}
+
+BagReader::BagReader(const std::string& path, const ReadOptions& options) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) {
+    info_.dir = fs::path(path).parent_path().string();
+    if (has_extension(path, ".mcap"))
+      open_mcap(path, options);
+    else if (has_extension(path, ".db3"))
+      open_sqlite(path);
+    else
+      throw InputError(path + ": not a bag (a folder with metadata.yaml, a .db3 or an .mcap file)");
+    return;
+  }
+  info_.dir = path;
+  require(fs::is_directory(path, ec), path + ": not a bag folder (no such folder)");
+  const std::string& dir = path;
+  const MetadataFile meta = read_metadata(dir);
+  const std::string where = (fs::path(dir) / "metadata.yaml").string();
+  info_.metadata_version = meta.version;
+  info_.ros_distro = meta.ros_distro;
+  require(meta.storage == Storage::kMcap ? has_extension(meta.file, ".mcap") : !has_extension(meta.file, ".mcap"),
+          where + ": storage_identifier " + to_string(meta.storage) + " but relative_file_paths names " +
+              fs::path(meta.file).filename().string());
+  if (meta.storage == Storage::kMcap)
+    open_mcap(meta.file, options);
+  else
+    open_sqlite(meta.file);
+  const std::string& dbw = info_.db_file;
+  // A recovered file holds less than metadata.yaml says: said, not refused.
+  const bool recovered = !info_.problems.empty();
+  auto check = [&](bool ok, const std::string& what) {
+    if (ok) return;
+    if (!recovered) throw InputError(what);
+    info_.problems.push_back(what);
+  };
+  for (TopicInfo& t : info_.topics) {
+    const auto it = meta.topics.find(t.name);
+    require(it != meta.topics.end(), dbw + ": topic " + t.name + " is not in " + where + reindex_hint(dir));
     require(it->second.first == t.type,
             dbw + ": topic " + t.name + " is " + t.type + " but " + where + " says " + it->second.first);
-    require(it->second.second == t.message_count,
-            dbw + ": topic " + t.name + " holds " + std::to_string(t.message_count) + " messages but " +
-                where + " says " + std::to_string(it->second.second) + reindex_hint(dir));
+    check(it->second.second == t.message_count,
+          dbw + ": topic " + t.name + " holds " + std::to_string(t.message_count) + " messages but " + where +
+              " says " + std::to_string(it->second.second) + (recovered ? "" : reindex_hint(dir)));
+    // Foxy-era databases have no QoS column: metadata.yaml's is the one there is.
+    if (t.offered_qos_profiles.empty()) t.offered_qos_profiles = meta.qos.at(t.name);
   }
-  info_.topics = db.topics;
-  require(info_.topics.size() == meta_topics.size(), where + ": lists " + std::to_string(meta_topics.size()) +
-                                                         " topics, " + dbw + " holds " +
-                                                         std::to_string(info_.topics.size()));
-  require(db.message_count == info_.message_count,
-          dbw + ": holds " + std::to_string(db.message_count) + " messages but " + where + " says " +
-              std::to_string(info_.message_count) + reindex_hint(dir));
+  check(info_.topics.size() == meta.topics.size(), where + ": lists " + std::to_string(meta.topics.size()) +
+                                                       " topics, " + dbw + " holds " +
+                                                       std::to_string(info_.topics.size()));
+  check(info_.message_count == meta.message_count,
+        dbw + ": holds " + std::to_string(info_.message_count) + " messages but " + where + " says " +
+            std::to_string(meta.message_count) + (recovered ? "" : reindex_hint(dir)));
   // rosbag2 writes starting_time = the first message's timestamp and duration = last - first; an empty bag
   // has no timestamps to check.
-  if (db.message_count > 0) {
-    require(info_.starting_time_ns == db.first_ns,
-            where + ": starting_time " + std::to_string(info_.starting_time_ns) +
-                " ns but the first message of " + dbw + " is at " + std::to_string(db.first_ns) + " ns" +
-                reindex_hint(dir));
-    require(info_.duration_ns == db.last_ns - db.first_ns,
-            where + ": duration " + std::to_string(info_.duration_ns) + " ns but the messages of " + dbw +
-                " span " + std::to_string(db.last_ns - db.first_ns) + " ns" + reindex_hint(dir));
+  if (info_.message_count > 0 && !recovered) {
+    require(meta.starting_time_ns == info_.starting_time_ns,
+            where + ": starting_time " + std::to_string(meta.starting_time_ns) + " ns but the first message of " +
+                dbw + " is at " + std::to_string(info_.starting_time_ns) + " ns" + reindex_hint(dir));
+    require(meta.duration_ns == info_.duration_ns,
+            where + ": duration " + std::to_string(meta.duration_ns) + " ns but the messages of " + dbw +
+                " span " + std::to_string(info_.duration_ns) + " ns" + reindex_hint(dir));
+  }
+  if (meta.angle_unit) {
+    require(!info_.angle_unit_recorded || info_.angle_unit == *meta.angle_unit,
+            where + ": custom_data " + kAngleUnitKey + " is " + *meta.angle_unit + " but " + dbw + " says " +
+                info_.angle_unit);
+    info_.angle_unit = *meta.angle_unit;
+    info_.angle_unit_recorded = true;
   }
 }
 
@@ -542,6 +754,14 @@ const TopicInfo* BagReader::topic(const std::string& name) const {
 }
 
 std::vector<Message> BagReader::messages() const {
+  if (!db_) {
+    for (const Message& m : messages_) {
+      const std::string problem = cdr_header_problem(m.data);
+      require(problem.empty(), info_.db_file + ": a message of topic id " + std::to_string(m.topic_id) +
+                                   " at " + std::to_string(m.timestamp_ns) + " ns: " + problem);
+    }
+    return messages_;
+  }
   std::vector<Message> out;
   out.reserve(info_.message_count);
   Statement st(*db_, "SELECT id, topic_id, timestamp, data FROM messages ORDER BY timestamp, id;");

@@ -54,7 +54,7 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 TopicInfo js_topic(const std::string& name) {
-  return {name, "sensor_msgs/msg/JointState", "cdr", "- depth: 1", 0, 0};
+  return {name, "sensor_msgs/msg/JointState", "cdr", "- depth: 1", 0, 0, ""};
 }
 
 // A bag with `n` arm samples; returns its folder.
@@ -95,7 +95,7 @@ TEST(Bag, TypedMessagesRoundTrip) {
   {
     BagWriter w(dir.string());
     const auto a = w.add_topic(js_topic("/rehab/arm/joint_states"));
-    const auto d = w.add_topic({"/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "cdr", "", 0, 0});
+    const auto d = w.add_topic({"/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "cdr", "", 0, 0, ""});
     w.write(a, 2'000'000'000, to_cdr<JSP>(arm));
     w.write(d, 1'500'000'000, to_cdr<diagnostic_msgs::msg::DiagnosticArrayPubSubType>(diag));
     w.write(a, 3'000'000'000, to_cdr<JSP>(arm));

@@ -25,6 +25,9 @@ struct LoadOptions {
   // Role -> joint/bone name overrides for BVH and ASF skeletons. Roles: pelvis, thorax, left_hip,
   // right_hip, shoulder, elbow, wrist (driving arm), hip, knee, ankle (driven leg).
   std::map<std::string, std::string> joint_map;
+  // Bags (read by the CLI with components/bag, not here): take the intact messages of a damaged MCAP file,
+  // with a warning, instead of refusing it (--recover).
+  bool recover_bags = false;
 };
 
 // The formats load_trial understands, by lower-case file extension.
