@@ -10,7 +10,7 @@ target_link_libraries(rehab_fuzz_bodies PUBLIC rehab::io rehab_params rehab_laun
 target_compile_definitions(rehab_fuzz_bodies PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 set(REHAB_FUZZ_BODIES c3d bvh asf_amc csv model_yaml params_yaml launch_yaml bag_metadata bag_database
-                      udp_datagram)
+                      bag_mcap udp_datagram)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_fuzz_regression_tests unit SOURCES fuzz_regression_test.cpp LIBS rehab_fuzz_bodies)

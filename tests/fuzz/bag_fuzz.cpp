@@ -1,5 +1,6 @@
-// Fuzz bodies of the bag reader (components/bag): its metadata.yaml, over a fixed small database, and its
-// database, read as `rehab bag reindex` then `rehab bag info` / `play` read a killed recorder's folder.
+// Fuzz bodies of the bag reader (components/bag): its metadata.yaml, over a fixed small database; its
+// database, read as `rehab bag reindex` then `rehab bag info` / `play` read a killed recorder's folder; and
+// an MCAP file, read strictly and with --recover.
 // Both work in a scratch folder of their own process (the reader takes a folder, as rosbag2's does).
 #include "bag_fuzz.hpp"
 
@@ -7,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 
 #include "fuzz_bodies.hpp"
@@ -36,8 +38,8 @@ void write_bytes(const fs::path& path, std::string_view bytes) {
 }
 
 // What the reader has read, all of it: the messages and their per-topic counts.
-std::string read_whole_bag(const std::string& dir) {
-  const bag::BagReader reader(dir);
+std::string read_whole_bag(const std::string& dir, bag::ReadOptions options = {}) {
+  const bag::BagReader reader(dir, options);
   const std::vector<bag::Message> messages = reader.messages();
   if (messages.size() != reader.info().message_count) return "messages() disagrees with the message count";
   std::uint64_t sum = 0;
@@ -59,8 +61,14 @@ std::string checked(const std::string& source, Body body) {
 
 }  // namespace
 
-void write_sample_bag(const std::string& dir) {
-  bag::BagWriter writer(dir);
+void write_sample_bag(const std::string& dir, bool mcap) {
+  bag::WriterOptions options;
+  if (mcap) {
+    options.storage = bag::Storage::kMcap;
+    options.compression = "lz4";
+    options.angle_unit = "rad";
+  }
+  bag::BagWriter writer(dir, options);
   const std::int64_t arm = writer.add_topic(
       {"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- history: 1\n  depth: 10\n", 0, 0, ""});
   const std::int64_t leg =
@@ -75,7 +83,7 @@ std::string fuzz_bag_metadata(std::string_view bytes) {
   static const fs::path dir = [] {
     const fs::path d = scratch_dir("metadata") / "session";
     fs::create_directories(d.parent_path());
-    write_sample_bag(d.string());
+    write_sample_bag(d.string(), false);
     return d;
   }();
   const fs::path meta = dir / "metadata.yaml";
@@ -114,6 +122,30 @@ std::string fuzz_bag_database(std::string_view bytes) {
     if (!whole.empty()) return "after reindex: " + whole;
     if (bag::BagReader(dir.string()).info().message_count != info.message_count)
       return "the reindexed metadata.yaml and the database disagree";
+    return "";
+  });
+}
+
+std::string fuzz_bag_mcap(std::string_view bytes) {
+  const fs::path file = scratch_dir("mcap") / "session.mcap";
+  fs::create_directories(file.parent_path());
+  write_bytes(file, bytes);
+  return checked(file.string(), [&]() -> std::string {
+    std::optional<std::size_t> strict;
+    try {
+      strict = bag::BagReader(file.string()).messages().size();
+      const std::string whole = read_whole_bag(file.string());
+      if (!whole.empty()) return whole;
+    } catch (const InputError& e) {
+      if (std::string(e.what()).find(file.string()) != 0) return std::string("the error does not name the file: ") + e.what();
+    }
+    // --recover reads at least what a strict read accepted, and its counts add up too.
+    const std::string whole = read_whole_bag(file.string(), {true});
+    if (!whole.empty()) return "with --recover: " + whole;
+    const bag::BagReader recovered(file.string(), {true});
+    if (strict && (recovered.messages().size() != *strict || !recovered.info().problems.empty()))
+      return "--recover reads an intact file differently";
+    if (!strict && recovered.info().problems.empty()) return "a refused file has no faults with --recover";
     return "";
   });
 }

@@ -1,11 +1,12 @@
-// A small bag (two topics, four messages) for the bag fuzz bodies and their seeds (bag_fuzz.cpp).
-//   rehab::fuzz::write_sample_bag("/tmp/x/session");   // the folder must not exist
+// A small bag (two topics, four messages) for the bag fuzz bodies and their seeds (bag_fuzz.cpp): sqlite3, or
+// MCAP (lz4 chunks, the angle unit marker).
+//   rehab::fuzz::write_sample_bag("/tmp/x/session", /*mcap=*/false);   // the folder must not exist
 #pragma once
 
 #include <string>
 
 namespace rehab::fuzz {
 
-void write_sample_bag(const std::string& dir);
+void write_sample_bag(const std::string& dir, bool mcap);
 
 }  // namespace rehab::fuzz

@@ -13,6 +13,7 @@ const std::vector<FuzzBody>& fuzz_bodies() {
       {"launch_yaml", fuzz_launch_yaml},
       {"bag_metadata", fuzz_bag_metadata},
       {"bag_database", fuzz_bag_database},
+      {"bag_mcap", fuzz_bag_mcap},
       {"udp_datagram", fuzz_udp_datagram},
   };
   return bodies;

@@ -38,6 +38,7 @@ std::string fuzz_params_yaml(std::string_view bytes);
 std::string fuzz_launch_yaml(std::string_view bytes);
 std::string fuzz_bag_metadata(std::string_view bytes);
 std::string fuzz_bag_database(std::string_view bytes);
+std::string fuzz_bag_mcap(std::string_view bytes);
 std::string fuzz_udp_datagram(std::string_view bytes);
 
 // "" when `message` names `source` first (as every InputError of the project does), else the problem.

@@ -156,9 +156,13 @@ int main(int argc, char** argv) {
 
     const fs::path bag = fs::temp_directory_path() / ("rehab-fuzz-seed-bag-" + std::to_string(getpid()));
     fs::remove_all(bag);
-    rehab::fuzz::write_sample_bag((bag / "session").string());
+    rehab::fuzz::write_sample_bag((bag / "session").string(), false);
     write_file(out / "bag_metadata" / "metadata.yaml", read_file(bag / "session" / "metadata.yaml"));
     write_file(out / "bag_database" / "session_0.db3", read_file(bag / "session" / "session_0.db3"));
+    rehab::fuzz::write_sample_bag((bag / "mcap").string(), true);
+    const std::string mcap = read_file(bag / "mcap" / "mcap_0.mcap");
+    write_file(out / "bag_mcap" / "session.mcap", mcap);
+    write_file(out / "bag_mcap" / "session-truncated.mcap", mcap.substr(0, mcap.size() * 2 / 3));
     fs::remove_all(bag);
 
     namespace udp = rehab::components::udp;

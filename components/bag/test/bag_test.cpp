@@ -229,9 +229,9 @@ TEST(Bag, BadBagsAreClearErrors) {
   {
     const fs::path dir = small_bag("bad_yaml", 1);
     std::ofstream(dir / "metadata.yaml")
-        << "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n";
+        << "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: rosbag_v2\n";
     const std::string e = error_of([&] { BagReader r(dir.string()); });
-    EXPECT_NE(e.find("storage_identifier 'mcap' is not sqlite3"), std::string::npos) << e;
+    EXPECT_NE(e.find("storage_identifier 'rosbag_v2' is not sqlite3 or mcap"), std::string::npos) << e;
   }
   EXPECT_EQ(find_cdr_type("geometry_msgs/msg/Twist"), nullptr);
   EXPECT_NE(find_cdr_type("sensor_msgs/msg/JointState"), nullptr);
@@ -412,7 +412,9 @@ TEST(Bag, MetadataIsCheckedAgainstTheDatabase) {
   {
     const fs::path dir = small_bag("compressed", 3);
     edit(dir, [](YAML::Node& b) { b["compression_format"] = YAML::Load("{zstd: 1}"); });
-    EXPECT_NE(refused(dir).find("compressed bags are not supported"), std::string::npos) << refused(dir);
+    EXPECT_NE(refused(dir).find("compressed by rosbag2 (file or message mode) are not supported"),
+              std::string::npos)
+        << refused(dir);
   }
 }
 
@@ -429,7 +431,8 @@ TEST(Bag, ReadsBagsWithoutASchemaTable) {
   sql(dir / "schema2_0.db3", "ALTER TABLE topics DROP COLUMN offered_qos_profiles;");
   const BagReader r(dir.string());
   EXPECT_EQ(r.info().schema_version, 1);
-  EXPECT_EQ(r.info().topics.at(0).offered_qos_profiles, "");
+  // No QoS column: metadata.yaml's QoS is the one there is.
+  EXPECT_EQ(r.info().topics.at(0).offered_qos_profiles, "- depth: 1");
   EXPECT_EQ(r.messages().size(), 4u);
 }
 
