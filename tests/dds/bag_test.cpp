@@ -1,8 +1,8 @@
 // `rehab record` / `rehab play` / `rehab evaluate BAG` with the real components on loopback (domains 30-49,
 // see harness.hpp): sensor bridge (trial replay, leg on) -> mapper, all recorded; the audit loses nothing;
-// the bag played back and recorded again gives the same messages per topic in the same order; evaluate on
-// the bag gives the figures of evaluate on the trial file, and finds the recorded setpoints equal to the
-// offline replay. Then the failure paths: refusals, Ctrl-C, bad bags.
+// the bag played back and recorded again (into MCAP) gives the same messages per topic in the same order;
+// evaluate on the bag gives the figures of evaluate on the trial file, and finds the recorded setpoints equal
+// to the offline replay. Then the failure paths: refusals, Ctrl-C, bad bags.
 #include "rehab/bag/bag.hpp"
 
 #include <gtest/gtest.h>
@@ -106,9 +106,10 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
   ChildSet children(dir, 200s);
   const std::vector<std::string> streams{"/rehab/arm/joint_states", "rt/rehab/leg/joint_states",
                                          "/rehab/leg/setpoints", "/rehab/leg/restored_cycle"};
-  auto record_args = [&](const fs::path& out) {
+  auto record_args = [&](const fs::path& out, std::vector<std::string> storage = {}) {
     std::vector<std::string> a{kBin + "/rehab", "record", "-o",         out.string(), "--domain", dom,
                                "--idle",        "4",      "--duration", "120"};
+    a.insert(a.end(), storage.begin(), storage.end());
     a.insert(a.end(), streams.begin(), streams.end());
     return a;
   };
@@ -167,9 +168,12 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
             std::string::npos)
       << info;
 
-  // Play it back (x4) into a second recorder: the same messages per topic, in the same order.
+  EXPECT_NE(info.find("Angle unit:        rad (recorded in the bag)"), std::string::npos) << info;
+
+  // Play it back (x4) into a second recorder, MCAP this time: the same messages per topic, in the same order.
   const fs::path replayed = dir / "replayed";
-  Child& record2 = children.start("record2", record_args(replayed));
+  Child& record2 =
+      children.start("record2", record_args(replayed, {"--storage", "mcap", "--compression", "lz4"}));
   Child& play = children.start("play", {kBin + "/rehab", "play", live.string(), "--domain", dom, "--rate",
                                         "4", "--min-subscribers", "1", "--wait-timeout", "30"});
   const auto play_rc =
@@ -180,6 +184,7 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
   const auto rc2 = record2.wait_for_exit(30s);
   ASSERT_TRUE(rc2.has_value()) << record2.log();
   ASSERT_EQ(*rc2, 0) << record2.log();
+  ASSERT_TRUE(fs::is_regular_file(replayed / "replayed_0.mcap")) << record2.log();
   const auto second = payloads(replayed);
   ASSERT_EQ(second.size(), first.size());
   for (const auto& [topic, data] : first) {
@@ -336,7 +341,8 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
     const fs::path b = dir / name;
     {
       bag::BagWriter w(b.string());
-      const auto id = w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "", 0, 0, ""});
+      const auto id =
+          w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "", 0, 0, ""});
       w.write(id, 0, sample);
       w.write(id, 9'000'000'000'000'000'000, sample);
     }

@@ -69,8 +69,8 @@ void write_sample_bag(const std::string& dir, bool mcap) {
     options.angle_unit = "rad";
   }
   bag::BagWriter writer(dir, options);
-  const std::int64_t arm = writer.add_topic(
-      {"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- history: 1\n  depth: 10\n", 0, 0, ""});
+  const std::int64_t arm = writer.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr",
+                                             "- history: 1\n  depth: 10\n", 0, 0, ""});
   const std::int64_t leg =
       writer.add_topic({"/rehab/leg/setpoint", "trajectory_msgs/msg/JointTrajectory", "cdr", "", 0, 0, ""});
   const std::vector<std::uint8_t> payload = {0, 1, 0, 0, 0x2a, 0, 0, 0, 1, 2, 3, 4};
@@ -137,7 +137,8 @@ std::string fuzz_bag_mcap(std::string_view bytes) {
       const std::string whole = read_whole_bag(file.string());
       if (!whole.empty()) return whole;
     } catch (const InputError& e) {
-      if (std::string(e.what()).find(file.string()) != 0) return std::string("the error does not name the file: ") + e.what();
+      if (std::string(e.what()).find(file.string()) != 0)
+        return std::string("the error does not name the file: ") + e.what();
     }
     // --recover reads at least what a strict read accepted, and its counts add up too.
     const std::string whole = read_whole_bag(file.string(), {true});

@@ -21,8 +21,9 @@ void InputOptions::add_to(CLI::App& app) {
   app.add_option("--rate", rate_hz, "Resample every input to this rate in Hz (0 keeps the file's rate)");
   app.add_option("--amc-rate", amc_rate_hz, "Capture rate of .amc files, which do not record it (CMU: 120)");
   app.add_option("--asf", asf_path, "Skeleton (.asf) for .amc inputs; default: found next to each .amc");
-  app.add_flag("--recover", recover_bags,
-               "Bags: read the intact messages of a damaged MCAP file (truncated, a bad chunk), with a warning");
+  app.add_flag(
+      "--recover", recover_bags,
+      "Bags: read the intact messages of a damaged MCAP file (truncated, a bad chunk), with a warning");
   app.add_option(
       "--joint-map", joint_map,
       "Joint/bone names for BVH and ASF skeletons: role=name,... (roles: pelvis, thorax, left_hip, "
@@ -64,6 +65,9 @@ bool is_bag(const std::string& path) {
 #endif
 }
 
+// rosbag2's storage files (read bare by components/bag).
+bool is_bag_file_name(const fs::path& p) { return p.extension() == ".db3" || p.extension() == ".mcap"; }
+
 bool supported(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -92,12 +96,18 @@ std::vector<std::string> expand_inputs(const std::vector<std::string>& paths) {
                                                  "; this rehab is built without DDS and cannot read bags");
           found.push_back(e.path().string());
           it.disable_recursion_pending();
-        } else if (e.is_regular_file() && (supported(e.path()) || is_bag(e.path().string()))) {
+        } else if (e.is_regular_file() && is_bag_file_name(e.path())) {
+          // A bare bag file among the trials: an input too, never skipped.
+          require(is_bag(e.path().string()), e.path().string() + ": a bag file inside " + p +
+                                                 "; this rehab is built without DDS and cannot read bags");
+          found.push_back(e.path().string());
+        } else if (e.is_regular_file() && supported(e.path())) {
           found.push_back(e.path().string());
         }
       }
       require(!ec, p + ": cannot list the folder: " + ec.message());
-      require(!found.empty(), p + ": the folder holds no .c3d, .bvh, .amc or .csv file and no bag (.db3, .mcap)");
+      require(!found.empty(),
+              p + ": the folder holds no .c3d, .bvh, .amc or .csv file and no bag (.db3, .mcap)");
       std::sort(found.begin(), found.end());
       files.insert(files.end(), found.begin(), found.end());
     } else {

@@ -21,7 +21,7 @@ struct InputOptions {
   double rate_hz = 100.0;
   double amc_rate_hz = 120.0;
   std::string asf_path;
-  std::string joint_map;  // role=name,role=name
+  std::string joint_map;      // role=name,role=name
   bool recover_bags = false;  // --recover
   void add_to(CLI::App& app);
   io::LoadOptions load_options() const;  // throws InputError for a bad --side or --joint-map

@@ -161,8 +161,8 @@ int run_record(const RecordOptions& o) {
   for (std::size_t i = 0; i < topics.size(); ++i) {
     const rc::RigTopic& t = *topics[i];
     const std::string ros_name = bag::ros_topic_name(t.spec->name);
-    ids.push_back(
-        writer.add_topic({ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0, ""}));
+    ids.push_back(writer.add_topic(
+        {ros_name, t.ros_type, "cdr", bag::offered_qos_yaml(participant, *t.spec), 0, 0, ""}));
     audits.emplace_back(ros_name);
   }
   std::cout << "Recording " << topics.size() << " topics on domain " << o.dds.domain << " to " << o.output
@@ -407,7 +407,8 @@ void run_info(const std::string& path, bool recover) {
   const std::string dir = i.dir;
   std::string storage = bag::to_string(i.storage);
   if (i.storage == bag::Storage::kSqlite3)
-    storage += " (schema " + std::to_string(i.schema_version) + (i.ros_distro.empty() ? "" : ", " + i.ros_distro) + ")";
+    storage += " (schema " + std::to_string(i.schema_version) +
+               (i.ros_distro.empty() ? "" : ", " + i.ros_distro) + ")";
   else {
     std::string chunks;
     for (const std::string& c : i.compression) chunks += (chunks.empty() ? "" : ", ") + c;
@@ -416,12 +417,14 @@ void run_info(const std::string& path, bool recover) {
   std::cout << "Files:             " << i.db_file << "\n"
             << "Bag size:          " << fs::file_size(i.db_file) << " bytes\n"
             << "Storage id:        " << storage << "\n"
-            << "Metadata version:  " << (i.metadata_version > 0 ? std::to_string(i.metadata_version) : "none (a bare file)") << "\n"
+            << "Metadata version:  "
+            << (i.metadata_version > 0 ? std::to_string(i.metadata_version) : "none (a bare file)") << "\n"
             << "Duration:          " << seconds_text(static_cast<double>(i.duration_ns) * 1e-9) << " s\n"
             << "Start:             " << i.starting_time_ns << " ns since epoch\n"
             << "Messages:          " << i.message_count << "\n"
             << "Angle unit:        " << i.angle_unit
-            << (i.angle_unit_recorded ? " (recorded in the bag)" : " (not recorded in the bag: assumed)") << "\n"
+            << (i.angle_unit_recorded ? " (recorded in the bag)" : " (not recorded in the bag: assumed)")
+            << "\n"
             << "Topic information:\n";
   for (const bag::TopicInfo& t : i.topics)
     std::cout << "  Topic: " << t.name << " | Type: " << t.type << " | Count: " << t.message_count
@@ -432,7 +435,7 @@ void run_info(const std::string& path, bool recover) {
   }
   const fs::path audit = fs::path(dir) / "audit.yaml";
   std::error_code ec;
-  if (fs::exists(audit, ec)) {
+  if (!dir.empty() && fs::exists(audit, ec)) {
     std::ifstream f(audit);
     std::cout << "Sequence audit (" << audit.string() << "):\n" << f.rdbuf();
   }
@@ -461,7 +464,9 @@ void add_bag_commands(CLI::App& app) {
   record->add_option("--count", ro->count, "Stop after this many messages in all (0: no limit)");
   record->add_flag("--allow-loss", ro->allow_loss,
                    "Exit 0 even when the audit finds lost samples (default: exit 4)");
-  record->add_option("--storage", ro->storage, "Storage: sqlite3 (a .db3) or mcap (an .mcap, definitions embedded)")
+  record
+      ->add_option("--storage", ro->storage,
+                   "Storage: sqlite3 (a .db3) or mcap (an .mcap, definitions embedded)")
       ->capture_default_str()
       ->check(CLI::IsMember({"sqlite3", "mcap"}));
   record->add_option("--compression", ro->compression, "MCAP chunk compression: none, zstd or lz4")
@@ -476,11 +481,13 @@ void add_bag_commands(CLI::App& app) {
   auto* play = app.add_subcommand("play", "Republish a bag's rig topics with the recorded timing");
   auto po = std::make_shared<PlayOptions>();
   po->dds.add_to(*play);
-  play->add_option("bag", po->bag,
-                   "Bag folder (rehab record or ros2 bag record, sqlite3 or mcap) or a bare .db3 / .mcap file")
+  play->add_option(
+          "bag", po->bag,
+          "Bag folder (rehab record or ros2 bag record, sqlite3 or mcap) or a bare .db3 / .mcap file")
       ->required();
-  play->add_flag("--recover", po->recover,
-                 "Play the intact messages of a damaged MCAP file (truncated, bad chunk), warning what is lost");
+  play->add_flag(
+      "--recover", po->recover,
+      "Play the intact messages of a damaged MCAP file (truncated, bad chunk), warning what is lost");
   play->add_option("--rate", po->rate, "Times the recorded speed")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1e3));
@@ -501,7 +508,8 @@ void add_bag_commands(CLI::App& app) {
   auto dir = std::make_shared<std::string>();
   auto recover = std::make_shared<bool>(false);
   info->add_option("bag", *dir, "Bag folder, or a bare .db3 / .mcap file")->required();
-  info->add_flag("--recover", *recover, "Read the intact messages of a damaged MCAP file and list the damage");
+  info->add_flag("--recover", *recover,
+                 "Read the intact messages of a damaged MCAP file and list the damage");
   info->callback([dir, recover] { run_info(*dir, *recover); });
   auto* reindex = bagcmd->add_subcommand(
       "reindex", "Rebuild a bag's metadata.yaml from its .db3 file (as ros2 bag reindex; a killed recorder)");

@@ -188,8 +188,9 @@ std::int64_t BagWriter::add_topic(const TopicInfo& topic) {
     TopicInfo t = topic;
     // A reader of the MCAP file needs no rehab package: the full definition goes into the schema.
     if (t.message_definition.empty()) t.message_definition = message_definition(t.type);
-    require(!t.message_definition.empty(), mcap_->path() + ": topic " + t.name + ": no message definition of " +
-                                               t.type + " in idl/, which the MCAP schema needs");
+    require(!t.message_definition.empty(), mcap_->path() + ": topic " + t.name +
+                                               ": no message definition of " + t.type +
+                                               " in idl/, which the MCAP schema needs");
     require(topics_.size() < 0xFFFF, mcap_->path() + ": more than 65535 topics");
     t.id = static_cast<std::int64_t>(topics_.size() + 1);
     t.message_count = 0;
@@ -432,7 +433,8 @@ DatabaseContents read_database(Database& db) {
     out.schema_version = static_cast<int>(st.integer(0));
     out.ros_distro = st.text(1);
     require(out.schema_version >= 3 && out.schema_version <= kNewestSchemaVersion,
-            dbw + ": schema version " + std::to_string(out.schema_version) + " is not supported (3 Humble, 4 " +
+            dbw + ": schema version " + std::to_string(out.schema_version) +
+                " is not supported (3 Humble, 4 " +
                 "Iron/Jazzy, or a Foxy/Galactic bag without a schema table)");
     require(qos_column, dbw + ": schema version " + std::to_string(out.schema_version) +
                             " but the topics table has no offered_qos_profiles");
@@ -578,8 +580,9 @@ MetadataFile read_metadata(const std::string& dir) {
   const YAML::Node compression = bag["compression_format"];
   require(!compression.IsDefined() || compression.IsNull() ||
               (compression.IsScalar() && compression.Scalar().empty()),
-          where + ": compression_format must be empty: bags compressed by rosbag2 (file or message mode) "
-                  "are not supported; MCAP's own chunk compression is");
+          where +
+              ": compression_format must be empty: bags compressed by rosbag2 (file or message mode) "
+              "are not supported; MCAP's own chunk compression is");
   const YAML::Node files = field(bag, "relative_file_paths", where);
   require(files.IsSequence() && files.size() == 1,
           where + ": relative_file_paths must name exactly one storage file (split bags are not supported)");
@@ -593,9 +596,11 @@ MetadataFile read_metadata(const std::string& dir) {
   require(fs::is_regular_file(db_path, ec), db_path.string() + ": missing (named by " + where + ")");
   m.file = db_path.string();
   m.message_count = scalar<std::uint64_t>(bag, "message_count", where);
-  m.starting_time_ns = scalar<std::int64_t>(field(bag, "starting_time", where), "nanoseconds_since_epoch", where);
+  m.starting_time_ns =
+      scalar<std::int64_t>(field(bag, "starting_time", where), "nanoseconds_since_epoch", where);
   m.duration_ns = scalar<std::int64_t>(field(bag, "duration", where), "nanoseconds", where);
-  if (bag["ros_distro"].IsDefined() && bag["ros_distro"].IsScalar()) m.ros_distro = bag["ros_distro"].Scalar();
+  if (bag["ros_distro"].IsDefined() && bag["ros_distro"].IsScalar())
+    m.ros_distro = bag["ros_distro"].Scalar();
   const YAML::Node topics = field(bag, "topics_with_message_count", where);
   require(topics.IsSequence(), where + ": topics_with_message_count is not a list");
   for (const YAML::Node& t : topics) {
@@ -603,7 +608,8 @@ MetadataFile read_metadata(const std::string& dir) {
     require(tm.IsMap(), where + ": a topic_metadata is not a map");
     const std::string name = scalar<std::string>(tm, "name", where);
     require(m.topics.count(name) == 0, where + ": topic " + name + " is listed twice");
-    m.topics[name] = {scalar<std::string>(tm, "type", where), scalar<std::uint64_t>(t, "message_count", where)};
+    m.topics[name] = {scalar<std::string>(tm, "type", where),
+                      scalar<std::uint64_t>(t, "message_count", where)};
     m.qos[name] = qos_text(tm, where + ": topic " + name);
   }
   // custom_data (rosbag2 version 6 on; read whatever the version, as our version 5 files carry it too).
@@ -646,19 +652,21 @@ void BagReader::open_mcap(const std::string& file, const ReadOptions& options) {
   info_.problems = std::move(c.problems);
   info_.compression = c.chunk_compressions;
   for (const mcap::Channel& ch : c.channels) {
-    require(ch.message_encoding == "cdr", file + ": channel " + ch.topic + " has message encoding '" +
-                                              ch.message_encoding + "', not cdr");
+    require(ch.message_encoding == "cdr",
+            file + ": channel " + ch.topic + " has message encoding '" + ch.message_encoding + "', not cdr");
     for (const TopicInfo& other : info_.topics)
       require(other.name != ch.topic, file + ": topic " + ch.topic + " is in two channels");
     const auto qos = ch.metadata.find("offered_qos_profiles");
     info_.topics.push_back({ch.topic, ch.schema_name, ch.message_encoding,
-                            qos == ch.metadata.end() ? "" : qos->second, ch.id, ch.message_count, ch.schema_data});
+                            qos == ch.metadata.end() ? "" : qos->second, ch.id, ch.message_count,
+                            ch.schema_data});
   }
   info_.message_count = c.messages.size();
   std::int64_t first = 0, last = 0;
   for (const mcap::Message& m : c.messages) {
-    require(m.log_time_ns <= static_cast<std::uint64_t>(INT64_MAX),
-            file + ": a message's log time " + std::to_string(m.log_time_ns) + " ns exceeds 64-bit signed ns");
+    require(
+        m.log_time_ns <= static_cast<std::uint64_t>(INT64_MAX),
+        file + ": a message's log time " + std::to_string(m.log_time_ns) + " ns exceeds 64-bit signed ns");
     const auto t = static_cast<std::int64_t>(m.log_time_ns);
     first = messages_.empty() ? t : std::min(first, t);
     last = messages_.empty() ? t : std::max(last, t);
@@ -696,9 +704,10 @@ BagReader::BagReader(const std::string& path, const ReadOptions& options) {
   const std::string where = (fs::path(dir) / "metadata.yaml").string();
   info_.metadata_version = meta.version;
   info_.ros_distro = meta.ros_distro;
-  require(meta.storage == Storage::kMcap ? has_extension(meta.file, ".mcap") : !has_extension(meta.file, ".mcap"),
-          where + ": storage_identifier " + to_string(meta.storage) + " but relative_file_paths names " +
-              fs::path(meta.file).filename().string());
+  require(
+      meta.storage == Storage::kMcap ? has_extension(meta.file, ".mcap") : !has_extension(meta.file, ".mcap"),
+      where + ": storage_identifier " + to_string(meta.storage) + " but relative_file_paths names " +
+          fs::path(meta.file).filename().string());
   if (meta.storage == Storage::kMcap)
     open_mcap(meta.file, options);
   else
@@ -732,8 +741,9 @@ BagReader::BagReader(const std::string& path, const ReadOptions& options) {
   // has no timestamps to check.
   if (info_.message_count > 0 && !recovered) {
     require(meta.starting_time_ns == info_.starting_time_ns,
-            where + ": starting_time " + std::to_string(meta.starting_time_ns) + " ns but the first message of " +
-                dbw + " is at " + std::to_string(info_.starting_time_ns) + " ns" + reindex_hint(dir));
+            where + ": starting_time " + std::to_string(meta.starting_time_ns) +
+                " ns but the first message of " + dbw + " is at " + std::to_string(info_.starting_time_ns) +
+                " ns" + reindex_hint(dir));
     require(meta.duration_ns == info_.duration_ns,
             where + ": duration " + std::to_string(meta.duration_ns) + " ns but the messages of " + dbw +
                 " span " + std::to_string(info_.duration_ns) + " ns" + reindex_hint(dir));

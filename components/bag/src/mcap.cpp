@@ -21,20 +21,33 @@ namespace rehab::bag::mcap {
 namespace {
 
 constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
-constexpr std::size_t kRecordHeader = 9;           // opcode (1) + content length (8)
-constexpr std::size_t kChunkTarget = 1 << 20;      // uncompressed bytes per chunk before flush() or close()
+constexpr std::size_t kRecordHeader = 9;       // opcode (1) + content length (8)
+constexpr std::size_t kChunkTarget = 1 << 20;  // uncompressed bytes per chunk before flush() or close()
 constexpr std::uint64_t kMaxChunkBytes = 1ull << 31;  // a larger uncompressed_size is damage, not data
 
 enum Op : std::uint8_t {
-  kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05, kChunk = 0x06,
-  kMessageIndex = 0x07, kChunkIndex = 0x08, kAttachment = 0x09, kAttachmentIndex = 0x0A,
-  kStatistics = 0x0B, kMetadata = 0x0C, kMetadataIndex = 0x0D, kSummaryOffset = 0x0E, kDataEnd = 0x0F
+  kHeader = 0x01,
+  kFooter = 0x02,
+  kSchema = 0x03,
+  kChannel = 0x04,
+  kMessage = 0x05,
+  kChunk = 0x06,
+  kMessageIndex = 0x07,
+  kChunkIndex = 0x08,
+  kAttachment = 0x09,
+  kAttachmentIndex = 0x0A,
+  kStatistics = 0x0B,
+  kMetadata = 0x0C,
+  kMetadataIndex = 0x0D,
+  kSummaryOffset = 0x0E,
+  kDataEnd = 0x0F
 };
 
 std::string op_name(std::uint8_t op) {
-  static const char* kNames[] = {"?", "Header", "Footer", "Schema", "Channel", "Message", "Chunk",
-                                 "Message Index", "Chunk Index", "Attachment", "Attachment Index",
-                                 "Statistics", "Metadata", "Metadata Index", "Summary Offset", "Data End"};
+  static const char* kNames[] = {
+      "?",        "Header",         "Footer",         "Schema",     "Channel",          "Message",
+      "Chunk",    "Message Index",  "Chunk Index",    "Attachment", "Attachment Index", "Statistics",
+      "Metadata", "Metadata Index", "Summary Offset", "Data End"};
   return op >= 1 && op <= 0x0F ? kNames[op] : "opcode 0x" + [op] {
     static const char* kHex = "0123456789abcdef";
     return std::string{kHex[op >> 4], kHex[op & 0xf]};
@@ -126,7 +139,9 @@ class In final {
   std::map<std::uint16_t, std::uint64_t> id_map(const char* field) {
     const std::uint32_t len = u32();
     need(len, field);
-    if (len % 10 != 0) throw Malformed{base_ + i_, std::string(field) + ": length " + std::to_string(len) + " is not a multiple of 10"};
+    if (len % 10 != 0)
+      throw Malformed{base_ + i_,
+                      std::string(field) + ": length " + std::to_string(len) + " is not a multiple of 10"};
     std::map<std::uint16_t, std::uint64_t> m;
     for (std::uint32_t k = 0; k < len / 10; ++k) {
       const std::uint16_t id = u16();
@@ -141,8 +156,8 @@ class In final {
  private:
   void need(std::uint64_t len, const char* field) const {
     if (len > n_ - i_)
-      throw Malformed{base_ + i_, std::string(field) + " needs " + std::to_string(len) + " bytes, the record has " +
-                                      std::to_string(n_ - i_) + " left"};
+      throw Malformed{base_ + i_, std::string(field) + " needs " + std::to_string(len) +
+                                      " bytes, the record has " + std::to_string(n_ - i_) + " left"};
   }
   std::uint64_t le(int n) {
     need(static_cast<std::uint64_t>(n), "a field");
@@ -163,14 +178,16 @@ std::vector<std::uint8_t> compress(Compression c, const std::vector<std::uint8_t
   if (c == Compression::kZstd) {
     std::vector<std::uint8_t> out(ZSTD_compressBound(raw.size()));
     const std::size_t n = ZSTD_compress(out.data(), out.size(), raw.data(), raw.size(), 1);
-    if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
+    if (ZSTD_isError(n))
+      throw std::runtime_error(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
     out.resize(n);
     return out;
   }
   if (c == Compression::kLz4) {
     std::vector<std::uint8_t> out(LZ4F_compressFrameBound(raw.size(), nullptr));
     const std::size_t n = LZ4F_compressFrame(out.data(), out.size(), raw.data(), raw.size(), nullptr);
-    if (LZ4F_isError(n)) throw std::runtime_error(std::string("lz4 compression failed: ") + LZ4F_getErrorName(n));
+    if (LZ4F_isError(n))
+      throw std::runtime_error(std::string("lz4 compression failed: ") + LZ4F_getErrorName(n));
     out.resize(n);
     return out;
   }
@@ -190,7 +207,8 @@ std::vector<std::uint8_t> decompress(const std::string& compression, const std::
     std::copy(data, data + n, out.begin());
   } else if (compression == "zstd") {
     const std::size_t got = ZSTD_decompress(out.data(), out.size(), data, n);
-    if (ZSTD_isError(got)) throw Malformed{at, std::string("zstd data is damaged: ") + ZSTD_getErrorName(got)};
+    if (ZSTD_isError(got))
+      throw Malformed{at, std::string("zstd data is damaged: ") + ZSTD_getErrorName(got)};
     if (got != size)
       throw Malformed{at, "zstd data holds " + std::to_string(got) + " bytes, uncompressed_size says " +
                               std::to_string(size)};
@@ -198,17 +216,21 @@ std::vector<std::uint8_t> decompress(const std::string& compression, const std::
     LZ4F_dctx* ctx = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
       throw std::runtime_error("lz4: cannot create a decompression context");
-    std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> guard(ctx, &LZ4F_freeDecompressionContext);
+    std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> guard(
+        ctx, &LZ4F_freeDecompressionContext);
     std::size_t in_pos = 0, out_pos = 0, hint = 1;
     while (hint != 0 && in_pos < n) {
       std::size_t in_n = n - in_pos, out_n = out.size() - out_pos;
       hint = LZ4F_decompress(ctx, out.data() + out_pos, &out_n, data + in_pos, &in_n, nullptr);
-      if (LZ4F_isError(hint)) throw Malformed{at, std::string("lz4 frame is damaged: ") + LZ4F_getErrorName(hint)};
+      if (LZ4F_isError(hint))
+        throw Malformed{at, std::string("lz4 frame is damaged: ") + LZ4F_getErrorName(hint)};
       in_pos += in_n;
       out_pos += out_n;
       if (in_n == 0 && out_n == 0) break;  // output full but the frame goes on
     }
-    if (hint != 0) throw Malformed{at, "lz4 frame ends early or holds more than uncompressed_size " + std::to_string(size) + " bytes"};
+    if (hint != 0)
+      throw Malformed{
+          at, "lz4 frame ends early or holds more than uncompressed_size " + std::to_string(size) + " bytes"};
     if (out_pos != size)
       throw Malformed{at, "lz4 frame holds " + std::to_string(out_pos) + " bytes, uncompressed_size says " +
                               std::to_string(size)};
@@ -222,7 +244,8 @@ std::vector<std::uint8_t> decompress(const std::string& compression, const std::
 
 struct Scan {
   Contents c;
-  std::map<std::uint16_t, std::pair<std::string, std::pair<std::string, std::string>>> schemas;  // id -> name, (encoding, data)
+  std::map<std::uint16_t, std::pair<std::string, std::pair<std::string, std::string>>>
+      schemas;  // id -> name, (encoding, data)
   std::map<std::uint16_t, Channel> channels;
   struct Sourced {
     Message m;
@@ -280,17 +303,20 @@ void read_chunk_records(Scan& s, const std::vector<std::uint8_t>& records, std::
   std::size_t before = s.messages.size();
   try {
     while (pos < records.size()) {
-      if (records.size() - pos < kRecordHeader)
-        throw Malformed{pos, "a record header is cut off"};
+      if (records.size() - pos < kRecordHeader) throw Malformed{pos, "a record header is cut off"};
       In head(records.data() + pos, kRecordHeader, pos);
       const std::uint8_t op = head.u8();
       const std::uint64_t len = head.u64();
       if (len > records.size() - pos - kRecordHeader)
-        throw Malformed{pos, op_name(op) + " record of " + std::to_string(len) + " bytes extends past the chunk"};
+        throw Malformed{pos,
+                        op_name(op) + " record of " + std::to_string(len) + " bytes extends past the chunk"};
       In in(records.data() + pos + kRecordHeader, static_cast<std::size_t>(len), pos + kRecordHeader);
-      if (op == kSchema) add_schema(s, in);
-      else if (op == kChannel) add_channel(s, in);
-      else if (op == kMessage) s.messages.push_back({parse_message(in), chunk_at});
+      if (op == kSchema)
+        add_schema(s, in);
+      else if (op == kChannel)
+        add_channel(s, in);
+      else if (op == kMessage)
+        s.messages.push_back({parse_message(in), chunk_at});
       pos += kRecordHeader + static_cast<std::size_t>(len);
     }
   } catch (const Malformed& e) {
@@ -309,7 +335,8 @@ void read_chunk(Scan& s, In& in, std::uint64_t at) {
   const std::uint64_t n = in.u64();
   const std::uint8_t* data = in.bytes(n, "chunk records");
   const std::string name = compression.empty() ? "none" : compression;
-  if (std::find(s.c.chunk_compressions.begin(), s.c.chunk_compressions.end(), name) == s.c.chunk_compressions.end())
+  if (std::find(s.c.chunk_compressions.begin(), s.c.chunk_compressions.end(), name) ==
+      s.c.chunk_compressions.end())
     s.c.chunk_compressions.push_back(name);
   std::vector<std::uint8_t> records;
   try {
@@ -403,23 +430,35 @@ Contents read_file(const std::string& path, bool recover) {
                                std::to_string(summary_start) + " but the data end is followed by byte " +
                                std::to_string(summary_at));
         else if (summary_start != 0 && crc != 0) {
-          const std::uint32_t got = crc32(buf.data() + summary_start, pos + kRecordHeader + 16 - summary_start);
+          const std::uint32_t got =
+              crc32(buf.data() + summary_start, pos + kRecordHeader + 16 - summary_start);
           if (got != crc)
             s.problems.push_back("byte " + std::to_string(pos) + ": Footer: the summary's CRC is " +
                                  std::to_string(got) + ", the footer says " + std::to_string(crc));
         }
         const std::size_t end = pos + kRecordHeader + static_cast<std::size_t>(len);
-        if (buf.size() - end < kMagic.size() || !std::equal(kMagic.begin(), kMagic.end(), buf.begin() + static_cast<long>(end)))
-          s.problems.push_back("byte " + std::to_string(end) + ": the closing magic bytes are missing or wrong");
+        if (buf.size() - end < kMagic.size() ||
+            !std::equal(kMagic.begin(), kMagic.end(), buf.begin() + static_cast<long>(end)))
+          s.problems.push_back("byte " + std::to_string(end) +
+                               ": the closing magic bytes are missing or wrong");
         else if (buf.size() - end > kMagic.size())
           s.problems.push_back("byte " + std::to_string(end + kMagic.size()) + ": " +
-                               std::to_string(buf.size() - end - kMagic.size()) + " bytes after the closing magic");
+                               std::to_string(buf.size() - end - kMagic.size()) +
+                               " bytes after the closing magic");
       } else if (!data_end) {
         switch (op) {
-          case kSchema: add_schema(s, in); break;
-          case kChannel: add_channel(s, in); break;
-          case kMessage: s.messages.push_back({parse_message(in), pos}); break;
-          case kChunk: read_chunk(s, in, pos); break;
+          case kSchema:
+            add_schema(s, in);
+            break;
+          case kChannel:
+            add_channel(s, in);
+            break;
+          case kMessage:
+            s.messages.push_back({parse_message(in), pos});
+            break;
+          case kChunk:
+            read_chunk(s, in, pos);
+            break;
           case kMetadata: {
             std::string name = in.str("metadata name");
             s.c.metadata[name] = in.string_map("metadata");
@@ -432,20 +471,25 @@ Contents read_file(const std::string& path, bool recover) {
             if (crc != 0) {
               const std::uint32_t got = crc32(buf.data(), pos);
               if (got != crc)
-                s.problems.push_back("byte " + std::to_string(pos) + ": Data End: the data section's CRC is " +
-                                     std::to_string(got) + ", the record says " + std::to_string(crc) +
+                s.problems.push_back("byte " + std::to_string(pos) +
+                                     ": Data End: the data section's CRC is " + std::to_string(got) +
+                                     ", the record says " + std::to_string(crc) +
                                      " (some record before it is damaged)");
             }
             break;
           }
-          default: break;  // message indexes, attachments: not needed to read the messages
+          default:
+            break;  // message indexes, attachments: not needed to read the messages
         }
       } else if (op == kStatistics) {
         s.statistics_count = in.u64();
       } else if (op == kSchema || op == kChannel) {
         // The summary's copies: a channel that only the summary holds (its data-section record lost) is
         // still known.
-        if (op == kSchema) add_schema(s, in); else add_channel(s, in);
+        if (op == kSchema)
+          add_schema(s, in);
+        else
+          add_channel(s, in);
       }
     } catch (const Malformed& e) {
       s.problems.push_back("byte " + std::to_string(pos) + ": " + op_name(op) + " record: at byte " +
@@ -528,7 +572,8 @@ void FileWriter::put(const std::vector<std::uint8_t>& bytes) {
 }
 
 void FileWriter::add_channel(std::uint16_t id, const std::string& topic, const std::string& type,
-                             const std::string& definition, const std::map<std::string, std::string>& metadata) {
+                             const std::string& definition,
+                             const std::map<std::string, std::string>& metadata) {
   require(!closed_, path_ + ": the file is closed");
   require(channel_counts_.count(id) == 0, path_ + ": channel id " + std::to_string(id) + " added twice");
   auto schema = schema_ids_.find(type);
@@ -547,9 +592,11 @@ void FileWriter::add_channel(std::uint16_t id, const std::string& topic, const s
   channel_counts_[id] = 0;
 }
 
-void FileWriter::write(std::uint16_t channel_id, std::int64_t log_time_ns, const std::vector<std::uint8_t>& data) {
+void FileWriter::write(std::uint16_t channel_id, std::int64_t log_time_ns,
+                       const std::vector<std::uint8_t>& data) {
   require(!closed_, path_ + ": the file is closed");
-  require(channel_counts_.count(channel_id) == 1, path_ + ": no channel with id " + std::to_string(channel_id));
+  require(channel_counts_.count(channel_id) == 1,
+          path_ + ": no channel with id " + std::to_string(channel_id));
   require(log_time_ns >= 0, path_ + ": timestamp " + std::to_string(log_time_ns) +
                                 " ns is before 1970: MCAP log times are unsigned");
   const auto t = static_cast<std::uint64_t>(log_time_ns);
@@ -617,16 +664,28 @@ void FileWriter::close() {
   group(kSchema, schema_records_);
   group(kChannel, channel_records_);
   Out stats;
-  stats.u64(message_count_).u16(static_cast<std::uint16_t>(schema_ids_.size()))
-      .u32(static_cast<std::uint32_t>(channel_counts_.size())).u32(0).u32(1)
-      .u32(static_cast<std::uint32_t>(chunk_indexes_.size())).u64(first_ns_).u64(last_ns_).id_map(channel_counts_);
+  stats.u64(message_count_)
+      .u16(static_cast<std::uint16_t>(schema_ids_.size()))
+      .u32(static_cast<std::uint32_t>(channel_counts_.size()))
+      .u32(0)
+      .u32(1)
+      .u32(static_cast<std::uint32_t>(chunk_indexes_.size()))
+      .u64(first_ns_)
+      .u64(last_ns_)
+      .id_map(channel_counts_);
   group(kStatistics, {record(kStatistics, stats)});
   std::vector<std::vector<std::uint8_t>> chunk_index_records;
   for (const ChunkIndex& i : chunk_indexes_) {
     Out ci;
-    ci.u64(i.start_ns).u64(i.end_ns).u64(i.offset).u64(i.length).id_map(i.message_index_offsets)
-        .u64(i.message_index_length).str(compression_ == Compression::kNone ? "" : to_string(compression_))
-        .u64(i.compressed_size).u64(i.uncompressed_size);
+    ci.u64(i.start_ns)
+        .u64(i.end_ns)
+        .u64(i.offset)
+        .u64(i.length)
+        .id_map(i.message_index_offsets)
+        .u64(i.message_index_length)
+        .str(compression_ == Compression::kNone ? "" : to_string(compression_))
+        .u64(i.compressed_size)
+        .u64(i.uncompressed_size);
     chunk_index_records.push_back(record(kChunkIndex, ci));
   }
   group(kChunkIndex, chunk_index_records);

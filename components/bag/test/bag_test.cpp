@@ -16,6 +16,7 @@
 
 #include "../../../core/test/temp_dir.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "error_of.hpp"
 #include "rehab/bag/audit.hpp"
 #include "rehab/bag/rig_bag.hpp"
 #include "rehab/components/messages.hpp"
@@ -42,15 +43,6 @@ JS joint_state(std::uint64_t seq, double t, std::vector<std::string> names, std:
   m.name(std::move(names));
   m.position(std::move(pos));
   return m;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TopicInfo js_topic(const std::string& name) {

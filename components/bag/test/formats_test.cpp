@@ -11,9 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 
 #include "../../../core/test/temp_dir.hpp"
+#include "error_of.hpp"
 #include "rehab/bag/bag.hpp"
 #include "rehab/bag/mcap.hpp"
 #include "rehab/bag/message_definitions.hpp"
@@ -30,21 +32,13 @@ fs::path fresh(const std::string& name) {
   return d;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 // A CDR little-endian payload: encapsulation header then `tag`.
 std::vector<std::uint8_t> payload(std::uint8_t tag) { return {0x00, 0x01, 0x00, 0x00, tag, tag, tag, tag}; }
 
 void sql(sqlite3* db, const std::string& statement) {
   char* err = nullptr;
-  ASSERT_EQ(sqlite3_exec(db, statement.c_str(), nullptr, nullptr, &err), SQLITE_OK) << statement << ": " << err;
+  ASSERT_EQ(sqlite3_exec(db, statement.c_str(), nullptr, nullptr, &err), SQLITE_OK)
+      << statement << ": " << err;
 }
 
 // ---- rosbag2 sqlite3: schema 1 (no QoS column), 2 (QoS), 3 (schema table), 4 (type hash, definitions) ----
@@ -59,25 +53,31 @@ constexpr const char* kQosString =
 void write_db3(const fs::path& file, int schema) {
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(file.c_str(), &db), SQLITE_OK);
-  std::string topics = "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, "
-                       "serialization_format TEXT NOT NULL";
+  std::string topics =
+      "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL, "
+      "serialization_format TEXT NOT NULL";
   if (schema >= 2) topics += ", offered_qos_profiles TEXT NOT NULL";
   if (schema >= 4) topics += ", type_description_hash TEXT NOT NULL";
   sql(db, topics + ");");
-  sql(db, "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, "
-          "data BLOB NOT NULL);");
+  sql(db,
+      "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL, timestamp INTEGER NOT NULL, "
+      "data BLOB NOT NULL);");
   if (schema >= 3) {
     sql(db, "CREATE TABLE schema(schema_version INTEGER PRIMARY KEY, ros_distro TEXT NOT NULL);");
-    sql(db, "INSERT INTO schema VALUES(" + std::to_string(schema) + ", '" + (schema == 3 ? "humble" : "jazzy") +
-                "');");
-    sql(db, "CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, "
-            "metadata TEXT NOT NULL);");
+    sql(db, "INSERT INTO schema VALUES(" + std::to_string(schema) + ", '" +
+                (schema == 3 ? "humble" : "jazzy") + "');");
+    sql(db,
+        "CREATE TABLE metadata(id INTEGER PRIMARY KEY, metadata_version INTEGER NOT NULL, "
+        "metadata TEXT NOT NULL);");
   }
   if (schema >= 4) {
-    sql(db, "CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL, "
-            "encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL, type_description_hash TEXT NOT NULL);");
-    sql(db, "INSERT INTO message_definitions VALUES(1, 'std_msgs/msg/String', 'ros2msg', 'string data', "
-            "'RIHS01_abc');");
+    sql(db,
+        "CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL, "
+        "encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL, type_description_hash TEXT NOT "
+        "NULL);");
+    sql(db,
+        "INSERT INTO message_definitions VALUES(1, 'std_msgs/msg/String', 'ros2msg', 'string data', "
+        "'RIHS01_abc');");
   }
   const std::string qos = schema >= 2 ? ", '" + std::string(kQosString) + "'" : "";
   const std::string hash = schema >= 4 ? ", 'RIHS01_abc'" : "";
@@ -109,9 +109,11 @@ std::string metadata_yaml(int version, const std::string& db_name, const std::st
     if (version >= 7) y << "        type_description_hash: RIHS01_abc\n";
     y << "      message_count: " << count << "\n";
   }
-  y << "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - " << db_name << "\n";
+  y << "  compression_format: \"\"\n  compression_mode: \"\"\n  relative_file_paths:\n    - " << db_name
+    << "\n";
   if (version >= 5)
-    y << "  files:\n    - path: " << db_name << "\n      starting_time:\n        nanoseconds_since_epoch: 100\n"
+    y << "  files:\n    - path: " << db_name
+      << "\n      starting_time:\n        nanoseconds_since_epoch: 100\n"
       << "      duration:\n        nanoseconds: 200\n      message_count: 3\n";
   if (version >= 6) {
     if (angle_unit.empty())
@@ -140,7 +142,8 @@ TEST(BagEras, EverySqliteSchemaWithEveryMetadataVersion) {
       // The QoS string, escaped as rosbag2's emitter writes it in double quotes.
       const std::string raw = "\"" + std::string(kQosString) + "\"";
       const std::size_t at = yaml.find(raw);
-      while (yaml.find(raw) != std::string::npos) yaml.replace(yaml.find(raw), raw.size(), "\"" + yaml_escaped_qos() + "\"");
+      while (yaml.find(raw) != std::string::npos)
+        yaml.replace(yaml.find(raw), raw.size(), "\"" + yaml_escaped_qos() + "\"");
       (void)at;
       std::ofstream(dir / "metadata.yaml") << yaml;
 
@@ -189,7 +192,8 @@ TEST(BagEras, NewerThanJazzyAndForeignStorageAreRefusedByName) {
   std::string yaml = metadata_yaml(9, "v10_0.db3", "");
   yaml.replace(yaml.find("version: 9"), 10, "version: 10");
   std::ofstream(dir / "metadata.yaml") << yaml;
-  EXPECT_NE(error_of([&] { BagReader r(dir.string()); }).find("version 10 is not supported"), std::string::npos);
+  EXPECT_NE(error_of([&] { BagReader r(dir.string()); }).find("version 10 is not supported"),
+            std::string::npos);
   yaml.replace(yaml.find("version: 10"), 11, "version: 9");
   yaml.replace(yaml.find("storage_identifier: sqlite3"), 27, "storage_identifier: rosbag_v2");
   std::ofstream(dir / "metadata.yaml") << yaml;
@@ -327,7 +331,8 @@ Built build_mcap(const std::string& compression, bool summary) {
       packed.resize(ZSTD_compress(packed.data(), packed.size(), records.data(), records.size(), 3));
     } else if (compression == "lz4") {
       packed.resize(LZ4F_compressFrameBound(records.size(), nullptr));
-      packed.resize(LZ4F_compressFrame(packed.data(), packed.size(), records.data(), records.size(), nullptr));
+      packed.resize(
+          LZ4F_compressFrame(packed.data(), packed.size(), records.data(), records.size(), nullptr));
     } else {
       packed = records;
     }
@@ -455,7 +460,8 @@ TEST(BagMcap, CorruptChunkIsNamedAndTheOthersStillRead) {
     const BagReader r(file.string(), {true});
     EXPECT_EQ(r.messages().size(), 3u);  // chunk 1's
     ASSERT_GE(r.info().problems.size(), 1u);
-    EXPECT_NE(r.info().problems.front().find("its messages are lost"), std::string::npos) << r.info().problems.front();
+    EXPECT_NE(r.info().problems.front().find("its messages are lost"), std::string::npos)
+        << r.info().problems.front();
   }
 }
 
@@ -463,7 +469,8 @@ TEST(BagMcap, NotMcapAndGarbageAreInputErrors) {
   const fs::path dir = fresh("mcap_garbage");
   fs::create_directories(dir);
   write_bytes(dir / "x.mcap", {'h', 'e', 'l', 'l', 'o'});
-  EXPECT_NE(error_of([&] { BagReader r((dir / "x.mcap").string()); }).find("not an MCAP file"), std::string::npos);
+  EXPECT_NE(error_of([&] { BagReader r((dir / "x.mcap").string()); }).find("not an MCAP file"),
+            std::string::npos);
   // Every prefix of a valid file: an InputError or (with recover) a subset of its messages, never a crash.
   const Bytes full = build_mcap("lz4", true).file;
   for (std::size_t n = 8; n < full.size(); n += 7) {
@@ -485,8 +492,10 @@ TEST(BagMcapWriter, RoundTripWithEmbeddedDefinitionsAndMarker) {
       o.compression = compression;
       o.angle_unit = "rad";
       BagWriter w(dir.string(), o);
-      const auto a = w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- depth: 1", 0, 0, ""});
-      const auto d = w.add_topic({"/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "cdr", "", 0, 0, ""});
+      const auto a = w.add_topic(
+          {"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "- depth: 1", 0, 0, ""});
+      const auto d =
+          w.add_topic({"/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "cdr", "", 0, 0, ""});
       for (int k = 0; k < 3000; ++k) {
         w.write(a, 1'000'000 + 10 * k, payload(static_cast<std::uint8_t>(k)));
         if (k % 1000 == 0) {
@@ -522,6 +531,67 @@ TEST(BagMcapWriter, RoundTripWithEmbeddedDefinitionsAndMarker) {
   }
 }
 
+std::uint64_t read_le(const Bytes& b, std::size_t at, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(b.at(at + static_cast<std::size_t>(i))) << (8 * i);
+  return v;
+}
+
+// The summary of our writer's file, walked with the spec alone: the footer points at it, each Summary Offset
+// at a group of its opcode, each Chunk Index at a Chunk record of the stated length and at a Message Index of
+// each channel, the Statistics count every message.
+TEST(BagMcapWriter, SummaryAndIndexesPointWhereTheSpecSays) {
+  const fs::path dir = fresh("writer_index");
+  {
+    WriterOptions o;
+    o.storage = Storage::kMcap;
+    BagWriter w(dir.string(), o);
+    const auto a = w.add_topic({"/a", "sensor_msgs/msg/JointState", "cdr", "", 0, 0, ""});
+    const auto b = w.add_topic({"/b", "rehab_msgs/msg/LifecycleCommand", "cdr", "", 0, 0, ""});
+    for (int k = 0; k < 30; ++k) {
+      w.write(k % 3 == 0 ? b : a, 1000 + k, payload(static_cast<std::uint8_t>(k)));
+      if (k % 10 == 9) w.flush();
+    }
+  }
+  std::ifstream in(dir / (dir.filename().string() + "_0.mcap"), std::ios::binary);
+  const Bytes f((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(f.size(), 8u + 29u);
+  const std::size_t footer = f.size() - 8 - 29;
+  ASSERT_EQ(f[footer], 0x02);
+  const std::size_t summary_start = read_le(f, footer + 9, 8), offsets_start = read_le(f, footer + 17, 8);
+  EXPECT_EQ(read_le(f, footer + 25, 4), reference_crc(f, summary_start, footer + 25));
+  std::map<int, int> chunk_indexes_checked;
+  std::uint64_t statistics_count = 0;
+  for (std::size_t at = summary_start; at < offsets_start;) {
+    const std::uint8_t op = f[at];
+    const std::size_t len = read_le(f, at + 1, 8), c = at + 9;
+    if (op == 0x08) {  // Chunk Index: start, end, chunk offset, chunk length, map<u16,u64>, index length, ...
+      const std::size_t chunk = read_le(f, c + 16, 8), chunk_length = read_le(f, c + 24, 8);
+      EXPECT_EQ(f[chunk], 0x06);
+      EXPECT_EQ(read_le(f, chunk + 1, 8) + 9, chunk_length);
+      const std::size_t map_len = read_le(f, c + 32, 4);
+      for (std::size_t e = 0; e < map_len; e += 10) {
+        const std::size_t index_at = read_le(f, c + 36 + e + 2, 8);
+        EXPECT_EQ(f[index_at], 0x07);
+        EXPECT_EQ(read_le(f, index_at + 9, 2), read_le(f, c + 36 + e, 2));  // the index of that channel
+      }
+      ++chunk_indexes_checked[0];
+    } else if (op == 0x0B) {
+      statistics_count = read_le(f, c, 8);
+    }
+    at = c + len;
+  }
+  EXPECT_EQ(chunk_indexes_checked[0], 3);
+  EXPECT_EQ(statistics_count, 30u);
+  int groups = 0;
+  for (std::size_t at = offsets_start; at < footer; at += 9 + read_le(f, at + 1, 8)) {
+    ASSERT_EQ(f[at], 0x0E);
+    EXPECT_EQ(f[read_le(f, at + 10, 8)], f[at + 9]);  // the group starts with a record of its opcode
+    ++groups;
+  }
+  EXPECT_EQ(groups, 5);  // schemas, channels, statistics, chunk indexes, metadata index
+}
+
 TEST(BagMcapWriter, AKilledRecordersFileKeepsEveryFlushedMessage) {
   const fs::path dir = fresh("writer_killed");
   fs::path copy;
@@ -537,8 +607,9 @@ TEST(BagMcapWriter, AKilledRecordersFileKeepsEveryFlushedMessage) {
     fs::remove(copy);
     fs::copy_file(dir / (dir.filename().string() + "_0.mcap"), copy);  // what a kill -9 leaves on disk
   }
-  EXPECT_NE(error_of([&] { BagReader r(copy.string()); }).find("50 intact messages can be read with --recover"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { BagReader r(copy.string()); }).find("50 intact messages can be read with --recover"),
+      std::string::npos);
   const BagReader r(copy.string(), {true});
   EXPECT_EQ(r.messages().size(), 50u);
   EXPECT_EQ(r.info().angle_unit, "deg");  // no marker asked for
@@ -550,11 +621,14 @@ TEST(BagMcapWriter, RefusesATypeWithoutADefinitionAndABadOption) {
   o.storage = Storage::kMcap;
   const fs::path dir = fresh("writer_unknown");
   BagWriter w(dir.string(), o);
-  EXPECT_NE(error_of([&] { w.add_topic({"/t", "geometry_msgs/msg/Twist", "cdr", "", 0, 0, ""}); })
-                .find("no message definition of geometry_msgs/msg/Twist"),
+  EXPECT_NE(error_of([&] {
+              w.add_topic({"/t", "geometry_msgs/msg/Twist", "cdr", "", 0, 0, ""});
+            }).find("no message definition of geometry_msgs/msg/Twist"),
             std::string::npos);
   o.compression = "brotli";
-  EXPECT_NE(error_of([&] { BagWriter x(fresh("writer_bad").string(), o); }).find("'brotli' is not none, zstd or lz4"),
+  EXPECT_NE(error_of([&] {
+              BagWriter x(fresh("writer_bad").string(), o);
+            }).find("'brotli' is not none, zstd or lz4"),
             std::string::npos);
 }
 
@@ -577,17 +651,22 @@ TEST(BagMarker, SqliteBagsCarryTheAngleUnitInCustomData) {
   EXPECT_TRUE(BagReader(with.string()).info().angle_unit_recorded);
   EXPECT_EQ(BagReader(without.string()).info().angle_unit, "deg");
   EXPECT_FALSE(BagReader(without.string()).info().angle_unit_recorded);
-  EXPECT_FALSE(YAML::LoadFile((without / "metadata.yaml").string())["rosbag2_bagfile_information"]["custom_data"]);
+  EXPECT_FALSE(
+      YAML::LoadFile((without / "metadata.yaml").string())["rosbag2_bagfile_information"]["custom_data"]);
 }
 
 // ---- message definitions from idl/ ----------------------------------------------------------------------
 
 TEST(BagDefinitions, JointStateAsRosbag2JoinsItsDependencies) {
   const std::string bar(80, '=');
-  EXPECT_EQ(message_definition("sensor_msgs/msg/JointState"),
-            "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n"
-            "\n" + bar + "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
-            "\n" + bar + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n");
+  EXPECT_EQ(
+      message_definition("sensor_msgs/msg/JointState"),
+      "std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\nfloat64[] effort\n"
+      "\n" +
+          bar +
+          "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+          "\n" +
+          bar + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n");
   EXPECT_EQ(message_definition("geometry_msgs/msg/Twist"), "");
 }
 

@@ -135,7 +135,8 @@ class Parser final {
   }
 
   std::string member(Message& m) {
-    if (peek() == "@") fail("annotations are not supported (found @" + (pos_ + 1 < t_.size() ? t_[pos_ + 1] : "") + ")");
+    if (peek() == "@")
+      fail("annotations are not supported (found @" + (pos_ + 1 < t_.size() ? t_[pos_ + 1] : "") + ")");
     const std::string type = msg_type(m);
     const std::string name = take();
     if (peek() == "[") fail("arrays of fixed size are not supported (member " + name + ")");
@@ -173,10 +174,10 @@ class Parser final {
       return "int32";
     }
     static const std::map<std::string, std::string> kPrimitives = {
-        {"boolean", "bool"},   {"octet", "uint8"},    {"char", "char"},      {"short", "int16"},
-        {"float", "float32"},  {"double", "float64"}, {"string", "string"},  {"int8", "int8"},
-        {"uint8", "uint8"},    {"int16", "int16"},    {"uint16", "uint16"},  {"int32", "int32"},
-        {"uint32", "uint32"},  {"int64", "int64"},    {"uint64", "uint64"}, {"wstring", "wstring"}};
+        {"boolean", "bool"},  {"octet", "uint8"},    {"char", "char"},     {"short", "int16"},
+        {"float", "float32"}, {"double", "float64"}, {"string", "string"}, {"int8", "int8"},
+        {"uint8", "uint8"},   {"int16", "int16"},    {"uint16", "uint16"}, {"int32", "int32"},
+        {"uint32", "uint32"}, {"int64", "int64"},    {"uint64", "uint64"}, {"wstring", "wstring"}};
     const auto it = kPrimitives.find(first);
     if (it != kPrimitives.end()) {
       if (first == "string" && peek() == "<") fail("bounded strings are not supported");
@@ -233,7 +234,8 @@ int main(int argc, char** argv) {
       out << "      {\"" << name << "\",\n       " << literal(text) << ",\n       {";
       bool first = true;
       for (const std::string& d : m.dependencies) {
-        if (messages.count(d) == 0) throw std::runtime_error(name + ": depends on " + d + ", not in the IDL files");
+        if (messages.count(d) == 0)
+          throw std::runtime_error(name + ": depends on " + d + ", not in the IDL files");
         out << (first ? "" : ", ") << "\"" << d << "\"";
         first = false;
       }

@@ -57,7 +57,7 @@ struct BagInfo {
   Storage storage = Storage::kSqlite3;
   int metadata_version = 0;  // of metadata.yaml; 0 for a bare file
   std::string ros_distro;
-  int schema_version = 0;  // sqlite3: the schema of the database (1-4)
+  int schema_version = 0;                // sqlite3: the schema of the database (1-4)
   std::vector<std::string> compression;  // mcap: the chunk compressions ("none", "zstd", "lz4")
   // The angle unit of the rig's joint angles in the bag (metadata.yaml custom_data rehab.angle_unit, MCAP
   // Metadata "rehab"): "rad" or "deg"; a bag without the marker is "deg", recorded false.
@@ -140,7 +140,7 @@ class BagWriter final {
   std::string dir_;
   std::string db_name_;
   WriterOptions options_;
-  std::unique_ptr<Database> db_;         // sqlite3
+  std::unique_ptr<Database> db_;            // sqlite3
   std::unique_ptr<mcap::FileWriter> mcap_;  // mcap
   sqlite3_stmt* insert_ = nullptr;
   bool in_transaction_ = false;

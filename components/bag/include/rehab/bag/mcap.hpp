@@ -4,10 +4,10 @@
 // "offered_qos_profiles", messages in chunks (uncompressed, zstd, or lz4 frames), a message index after each
 // chunk, and a summary (schemas, channels, statistics, chunk and metadata indexes, summary offsets). No DDS.
 //
-//   rehab::bag::mcap::FileWriter w("out/s/s_0.mcap", rehab::bag::mcap::Compression::kZstd, {{"angle_unit", "rad"}});
-//   w.add_channel(1, "/rehab/arm/joint_states", "sensor_msgs/msg/JointState", definition, {{"offered_qos_profiles", qos}});
-//   w.write(1, receive_time_ns, cdr_bytes);
-//   w.close();                                      // data end, summary, footer
+//   rehab::bag::mcap::FileWriter w("out/s/s_0.mcap", rehab::bag::mcap::Compression::kZstd, {{"angle_unit",
+//   "rad"}}); w.add_channel(1, "/rehab/arm/joint_states", "sensor_msgs/msg/JointState", definition,
+//   {{"offered_qos_profiles", qos}}); w.write(1, receive_time_ns, cdr_bytes); w.close(); // data end,
+//   summary, footer
 //
 //   const rehab::bag::mcap::Contents c = rehab::bag::mcap::read_file("s_0.mcap", /*recover=*/false);
 //
@@ -53,8 +53,8 @@ struct Message {
 
 struct Contents {
   std::string profile, library;
-  std::vector<Channel> channels;  // by id
-  std::vector<Message> messages;  // by log time, then file order
+  std::vector<Channel> channels;                                       // by id
+  std::vector<Message> messages;                                       // by log time, then file order
   std::map<std::string, std::map<std::string, std::string>> metadata;  // Metadata records by name
   std::vector<std::string> chunk_compressions;  // distinct, in file order ("none" for uncompressed)
   bool has_summary = false;                     // a footer pointing at a summary section
@@ -68,7 +68,8 @@ class FileWriter final {
  public:
   // Creates `path` (it must not exist) and writes the magic, the header and a Metadata record "rehab" with
   // `rehab_metadata` (e.g. {"angle_unit": "rad"}), so that even a truncated file keeps them.
-  FileWriter(const std::string& path, Compression compression, std::map<std::string, std::string> rehab_metadata);
+  FileWriter(const std::string& path, Compression compression,
+             std::map<std::string, std::string> rehab_metadata);
   // Closes the file if close() was not called; never throws (a failure is printed on stderr).
   ~FileWriter();
   FileWriter(const FileWriter&) = delete;
@@ -101,7 +102,7 @@ class FileWriter final {
   std::uint64_t offset_ = 0;
   std::uint32_t data_crc_ = 0;
   std::vector<std::vector<std::uint8_t>> schema_records_, channel_records_;  // for the summary
-  std::map<std::string, std::uint16_t> schema_ids_;                        // type -> id
+  std::map<std::string, std::uint16_t> schema_ids_;                          // type -> id
   std::map<std::uint16_t, std::uint64_t> channel_counts_;
   std::vector<ChunkIndex> chunk_indexes_;
   std::uint64_t metadata_offset_ = 0, metadata_length_ = 0;
