@@ -424,8 +424,9 @@ DatabaseContents read_database(Database& db) {
   DatabaseContents out;
   require(has_table(db, "topics") && has_table(db, "messages"),
           dbw + ": no 'topics' and 'messages' tables; not a rosbag2 sqlite3 file");
-  // rosbag2's sqlite3 schemas: 3 (Humble from 0.15.4) has a schema table; before it, 2 has
-  // topics.offered_qos_profiles and 1 not (Foxy, early Humble bags).
+  // rosbag2's sqlite3 schemas: 3 (Humble from 0.15.4) and 4 (Iron, Jazzy: type hashes and message
+  // definitions) have a schema table; before it, 2 has topics.offered_qos_profiles (Foxy to early Humble) and
+  // 1 not (Dashing, Eloquent).
   const bool qos_column = has_column(db, "topics", "offered_qos_profiles");
   if (has_table(db, "schema")) {
     Statement st(db, "SELECT schema_version, ros_distro FROM schema;");
