@@ -13,9 +13,11 @@ rehab_add_test(rehab_rig_tools_tests integration TIMEOUT 120 SOURCES rig_tools_t
                LIBS rehab::calibration rehab::io)
 add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
 
-# `rehab record|play|bag` and `rehab evaluate|report BAG` against the real components (domains 30-49).
+# `rehab record|play|bag` and `rehab evaluate|report BAG` against the real components (domains 30-49). Run
+# alone, as the pipeline test: it plays a bag at x4 into a recorder and asserts nothing lost, which a recorder
+# starved by the other tests' processes was seen to miss (22 samples the middleware reported lost).
 find_package(SQLite3 REQUIRED)
-rehab_add_test(rehab_bag_dds_tests integration TIMEOUT 240 SOURCES bag_test.cpp
+rehab_add_test(rehab_bag_dds_tests integration TIMEOUT 240 RUN_SERIAL SOURCES bag_test.cpp
                LIBS rehab::bag rehab::components_runtime rehab::calibration rehab::io SQLite::SQLite3
                     nlohmann_json::nlohmann_json)
 target_compile_definitions(rehab_bag_dds_tests PRIVATE
