@@ -89,6 +89,13 @@ void write_db3(const fs::path& file, int schema) {
   ASSERT_EQ(sqlite3_close(db), SQLITE_OK);
 }
 
+// The QoS string in double quotes, its newlines escaped, as rosbag2's YAML emitter writes it.
+std::string yaml_escaped_qos() {
+  std::string s;
+  for (char c : std::string(kQosString)) s += c == '\n' ? std::string("\\n") : std::string(1, c);
+  return s;
+}
+
 // metadata.yaml of `version` as rosbag2 of that era writes it: 4 Foxy (QoS string), 5 files, 6 custom_data,
 // 7 type_description_hash, 8 ros_distro, 9 Jazzy (QoS as a YAML list).
 std::string metadata_yaml(int version, const std::string& db_name, const std::string& angle_unit) {
@@ -104,7 +111,7 @@ std::string metadata_yaml(int version, const std::string& db_name, const std::st
         << "            reliability: reliable\n            durability: volatile\n"
         << "            deadline:\n              sec: 9223372036\n              nsec: 854775807\n";
     } else {
-      y << "        offered_qos_profiles: \"" << std::string(kQosString).replace(0, 0, "") << "\"\n";
+      y << "        offered_qos_profiles: \"" << yaml_escaped_qos() << "\"\n";
     }
     if (version >= 7) y << "        type_description_hash: RIHS01_abc\n";
     y << "      message_count: " << count << "\n";
@@ -125,12 +132,6 @@ std::string metadata_yaml(int version, const std::string& db_name, const std::st
   return y.str();
 }
 
-std::string yaml_escaped_qos() {
-  std::string s;
-  for (char c : std::string(kQosString)) s += c == '\n' ? std::string("\\n") : std::string(1, c);
-  return s;
-}
-
 TEST(BagEras, EverySqliteSchemaWithEveryMetadataVersion) {
   for (int schema = 1; schema <= 4; ++schema) {
     for (int version = 4; version <= 9; ++version) {
@@ -138,13 +139,7 @@ TEST(BagEras, EverySqliteSchemaWithEveryMetadataVersion) {
       const fs::path dir = fresh("era_" + std::to_string(schema) + "_" + std::to_string(version));
       fs::create_directories(dir);
       write_db3(dir / "era_0.db3", schema);
-      std::string yaml = metadata_yaml(version, "era_0.db3", version >= 6 ? "rad" : "");
-      // The QoS string, escaped as rosbag2's emitter writes it in double quotes.
-      const std::string raw = "\"" + std::string(kQosString) + "\"";
-      const std::size_t at = yaml.find(raw);
-      while (yaml.find(raw) != std::string::npos)
-        yaml.replace(yaml.find(raw), raw.size(), "\"" + yaml_escaped_qos() + "\"");
-      (void)at;
+      const std::string yaml = metadata_yaml(version, "era_0.db3", version >= 6 ? "rad" : "");
       std::ofstream(dir / "metadata.yaml") << yaml;
 
       const BagReader r(dir.string());
@@ -533,7 +528,8 @@ TEST(BagMcapWriter, RoundTripWithEmbeddedDefinitionsAndMarker) {
 
 std::uint64_t read_le(const Bytes& b, std::size_t at, int n) {
   std::uint64_t v = 0;
-  for (int i = 0; i < n; ++i) v |= static_cast<std::uint64_t>(b.at(at + static_cast<std::size_t>(i))) << (8 * i);
+  for (int i = 0; i < n; ++i)
+    v |= static_cast<std::uint64_t>(b.at(at + static_cast<std::size_t>(i))) << (8 * i);
   return v;
 }
 
