@@ -16,6 +16,7 @@
 
 #include "../../../core/test/temp_dir.hpp"
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
+#include "error_of.hpp"
 #include "rehab/bag/audit.hpp"
 #include "rehab/bag/rig_bag.hpp"
 #include "rehab/components/messages.hpp"
@@ -44,17 +45,8 @@ JS joint_state(std::uint64_t seq, double t, std::vector<std::string> names, std:
   return m;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TopicInfo js_topic(const std::string& name) {
-  return {name, "sensor_msgs/msg/JointState", "cdr", "- depth: 1", 0, 0};
+  return {name, "sensor_msgs/msg/JointState", "cdr", "- depth: 1", 0, 0, ""};
 }
 
 // A bag with `n` arm samples; returns its folder.
@@ -95,7 +87,7 @@ TEST(Bag, TypedMessagesRoundTrip) {
   {
     BagWriter w(dir.string());
     const auto a = w.add_topic(js_topic("/rehab/arm/joint_states"));
-    const auto d = w.add_topic({"/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "cdr", "", 0, 0});
+    const auto d = w.add_topic({"/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "cdr", "", 0, 0, ""});
     w.write(a, 2'000'000'000, to_cdr<JSP>(arm));
     w.write(d, 1'500'000'000, to_cdr<diagnostic_msgs::msg::DiagnosticArrayPubSubType>(diag));
     w.write(a, 3'000'000'000, to_cdr<JSP>(arm));
@@ -229,9 +221,9 @@ TEST(Bag, BadBagsAreClearErrors) {
   {
     const fs::path dir = small_bag("bad_yaml", 1);
     std::ofstream(dir / "metadata.yaml")
-        << "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n";
+        << "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: rosbag_v2\n";
     const std::string e = error_of([&] { BagReader r(dir.string()); });
-    EXPECT_NE(e.find("storage_identifier 'mcap' is not sqlite3"), std::string::npos) << e;
+    EXPECT_NE(e.find("storage_identifier 'rosbag_v2' is not sqlite3 or mcap"), std::string::npos) << e;
   }
   EXPECT_EQ(find_cdr_type("geometry_msgs/msg/Twist"), nullptr);
   EXPECT_NE(find_cdr_type("sensor_msgs/msg/JointState"), nullptr);
@@ -412,7 +404,9 @@ TEST(Bag, MetadataIsCheckedAgainstTheDatabase) {
   {
     const fs::path dir = small_bag("compressed", 3);
     edit(dir, [](YAML::Node& b) { b["compression_format"] = YAML::Load("{zstd: 1}"); });
-    EXPECT_NE(refused(dir).find("compressed bags are not supported"), std::string::npos) << refused(dir);
+    EXPECT_NE(refused(dir).find("compressed by rosbag2 (file or message mode) are not supported"),
+              std::string::npos)
+        << refused(dir);
   }
 }
 
@@ -429,7 +423,8 @@ TEST(Bag, ReadsBagsWithoutASchemaTable) {
   sql(dir / "schema2_0.db3", "ALTER TABLE topics DROP COLUMN offered_qos_profiles;");
   const BagReader r(dir.string());
   EXPECT_EQ(r.info().schema_version, 1);
-  EXPECT_EQ(r.info().topics.at(0).offered_qos_profiles, "");
+  // No QoS column: metadata.yaml's QoS is the one there is.
+  EXPECT_EQ(r.info().topics.at(0).offered_qos_profiles, "- depth: 1");
   EXPECT_EQ(r.messages().size(), 4u);
 }
 

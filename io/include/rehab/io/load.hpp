@@ -25,6 +25,9 @@ struct LoadOptions {
   // Role -> joint/bone name overrides for BVH and ASF skeletons. Roles: pelvis, thorax, left_hip,
   // right_hip, shoulder, elbow, wrist (driving arm), hip, knee, ankle (driven leg).
   std::map<std::string, std::string> joint_map;
+  // Bags (read by the CLI with components/bag, not here): take the intact messages of a damaged MCAP file,
+  // with a warning, instead of refusing it (--recover).
+  bool recover_bags = false;
 };
 
 // The formats load_trial understands, by lower-case file extension.
@@ -41,7 +44,7 @@ void write_canonical_csv(const Trial& trial, const std::string& path,
 // Hex SHA-256 of a file's bytes: provenance of every input in models and reports.
 std::string sha256_file(const std::string& path);
 
-// Hex SHA-256 (FIPS 180-4) of bytes in memory, lower-case, 64 characters.
+// Hex SHA-256 (FIPS 180-4, OpenSSL EVP) of bytes in memory, lower-case, 64 characters.
 std::string sha256_hex(std::string_view bytes);
 
 }  // namespace rehab::io
