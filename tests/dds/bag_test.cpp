@@ -4,11 +4,14 @@
 // evaluate on the bag gives the figures of evaluate on the trial file, and finds the recorded setpoints equal
 // to the offline replay. Then the failure paths: refusals, Ctrl-C, bad bags.
 #include "rehab/bag/bag.hpp"
+#include "rehab/bag/rig_bag.hpp"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <iterator>
@@ -39,6 +42,37 @@ std::map<std::string, std::vector<std::vector<std::uint8_t>>> payloads(const fs:
   std::map<std::string, std::vector<std::vector<std::uint8_t>>> out;
   for (const auto& m : r.messages()) out[names.at(m.topic_id)].push_back(m.data);
   return out;
+}
+
+// The JSON path of the first value of `a` and `b` that differs (numbers: by more than `relative` of the
+// larger magnitude, 1e-12 absolute near zero), or "" when none does.
+std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, double relative,
+                             const std::string& path = "") {
+  if (a.is_number() && b.is_number()) {
+    const double x = a.get<double>(), y = b.get<double>();
+    return std::abs(x - y) <= std::max(1e-12, relative * std::max(std::abs(x), std::abs(y)))
+               ? ""
+               : path + ": " + a.dump() + " vs " + b.dump();
+  }
+  if (a.type() != b.type()) return path + ": " + a.dump() + " vs " + b.dump();
+  if (a.is_object()) {
+    if (a.size() != b.size()) return path + ": " + std::to_string(a.size()) + " vs " + std::to_string(b.size()) + " keys";
+    for (const auto& [k, v] : a.items()) {
+      if (!b.contains(k)) return path + "/" + k + ": missing";
+      const std::string d = first_difference(v, b.at(k), relative, path + "/" + k);
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  if (a.is_array()) {
+    if (a.size() != b.size()) return path + ": " + std::to_string(a.size()) + " vs " + std::to_string(b.size()) + " items";
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string d = first_difference(a[i], b[i], relative, path + "/" + std::to_string(i));
+      if (!d.empty()) return d;
+    }
+    return "";
+  }
+  return a == b ? "" : path + ": " + a.dump() + " vs " + b.dump();
 }
 
 nlohmann::json read_json(const fs::path& p) {
@@ -205,7 +239,9 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
                   {"evaluate", "--model", model_file.string(), b.string(), "--json", json.string()}, dir);
     ASSERT_EQ(eb_rc, 0) << eb_log;
     const nlohmann::json from_bag = read_json(json), from_file = read_json(dir / "file.json");
-    EXPECT_EQ(figures(from_bag), figures(from_file)) << b;
+    // Equal up to the radians' round trip of the angles (an ulp or so each, docs/TOPICS.md), which the
+    // sub-sample peak timing of the phase errors magnifies to about 1e-8 of their value.
+    EXPECT_EQ(first_difference(figures(from_bag), figures(from_file), 1e-6), "") << b;
     EXPECT_EQ(from_bag["recorded_output"]["all_equal_offline_replay"], true) << eb_log;
     EXPECT_EQ(from_bag["per_trial"][0]["recorded_output"]["setpoints"], n);
     EXPECT_NE(eb_log.find("equal bit for bit to the offline replay"), std::string::npos) << eb_log;
@@ -363,6 +399,42 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
   std::tie(rc, out) = run_rehab("play_foreign", {"play", foreign.string(), "--domain", dom}, dir);
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("topic /cmd_vel is not a rehab-rig topic"), std::string::npos) << out;
+  // A bag of rehab-rig 0.1 (no unit marker: degrees) is played in radians, as the wire carries them now:
+  // a rig of today must never take its 30 deg for 30 rad.
+  {
+    const fs::path old = dir / "degrees_bag";
+    constexpr int kOld = 20;
+    {
+      bag::BagWriter w(old.string());  // no angle unit: what 0.1's recorder wrote
+      const auto id =
+          w.add_topic({"/rehab/arm/joint_states", "sensor_msgs/msg/JointState", "cdr", "", 0, 0, ""});
+      for (int i = 0; i < kOld; ++i) {
+        sensor_msgs::msg::JointState m;
+        m.header().frame_id("seq=" + std::to_string(i));
+        m.name({"right_shoulder_flexion", "right_elbow_flexion"});
+        m.position({30.0 + i, 60.0});
+        w.write(id, 1'000'000'000LL + 10'000'000LL * i, bag::to_cdr<sensor_msgs::msg::JointStatePubSubType>(m));
+      }
+    }
+    EXPECT_EQ(bag::BagReader(old.string()).info().angle_unit, "deg");
+    Collector<sensor_msgs::msg::JointState> played;
+    Reader<sensor_msgs::msg::JointState, sensor_msgs::msg::JointStatePubSubType> old_reader(
+        participant, topics::kArmJointStates, [&](sensor_msgs::msg::JointState&& m) {
+          if (m.position().size() == 2 && std::abs(m.position()[1] - deg_to_wire(60.0)) < 1e-12)
+            played.add(std::move(m));  // the played bag's, not a bridge's
+        });
+    std::tie(rc, out) = run_rehab(
+        "play_degrees", {"play", old.string(), "--domain", dom, "--min-subscribers", "1"}, dir, 30s);
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("holds angles in degrees"), std::string::npos) << out;
+    const auto played_by = std::chrono::steady_clock::now() + 10s;
+    while (played.size() < static_cast<std::size_t>(kOld) && std::chrono::steady_clock::now() < played_by)
+      std::this_thread::sleep_for(20ms);
+    const auto got = played.items();
+    ASSERT_EQ(got.size(), static_cast<std::size_t>(kOld)) << out;
+    for (std::size_t i = 0; i < got.size(); ++i)
+      EXPECT_EQ(got[i].position()[0], deg_to_wire(30.0 + static_cast<double>(i))) << i;
+  }
   if (!HasFailure()) fs::remove_all(dir);
 }
 

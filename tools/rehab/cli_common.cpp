@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "rehab/core/error.hpp"
+#include "rehab/core/units.hpp"
 #ifdef REHAB_HAVE_DDS
 #include "rehab/bag/bag.hpp"
 #include "rehab/bag/rig_bag.hpp"
@@ -136,6 +137,7 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
       bag::SessionTrial session = bag::session_trial(reader);
       lt.trial = std::move(session.trial);
       lt.recorded_setpoints = std::move(session.setpoints);
+      lt.recorded_via_radians = session.angles_via_radians;
       lt.sha256 = io::sha256_file(reader.info().db_file);
       out.push_back(std::move(lt));
       continue;
@@ -214,14 +216,20 @@ void set_invocation(std::string command) { invocation_storage() = std::move(comm
 const std::string& invocation() { return invocation_storage(); }
 
 LiveOutputMatch match_live_output(const std::vector<LegSetpoint>& played, MapperMode primary,
-                                  const std::function<TrialRun(MapperMode)>& replay_in) {
+                                  const std::function<TrialRun(MapperMode)>& replay_in, bool via_radians) {
   std::vector<MapperMode> order{primary};
   for (MapperMode m : all_mapper_modes())
     if (m != primary) order.push_back(m);
   LiveOutputMatch match;
   for (MapperMode m : order) {
     TrialRun replay = replay_in(m);
-    const std::size_t d = setpoint_differences(replay.setpoints, played);
+    std::vector<LegSetpoint> as_sent = replay.setpoints;
+    if (via_radians)
+      for (LegSetpoint& p : as_sent) {
+        p.hip_deg = deg_via_rad(p.hip_deg);
+        p.knee_deg = deg_via_rad(p.knee_deg);
+      }
+    const std::size_t d = setpoint_differences(as_sent, played);
     if (m == primary) {
       match.differ_from_primary = d;
       match.replay = replay;

@@ -33,6 +33,7 @@ struct LoadedTrial {
   std::string sha256;  // of the file; of the storage file (.db3, .mcap) for a bag
   // A bag of a live session (DDS builds): the mapper's recorded setpoints, one per arm sample, if recorded.
   std::optional<std::vector<LegSetpoint>> recorded_setpoints;
+  bool recorded_via_radians = false;  // the bag held radians: see bag::SessionTrial::angles_via_radians
 };
 
 // Files are taken as given; a bag folder (metadata.yaml inside, DDS builds) or a bare .db3 / .mcap file is
@@ -57,14 +58,16 @@ const std::string& invocation();
 
 // A bag's recorded live output (the mapper's setpoints) against the offline replay of the same arm stream:
 // the first mode, the primary one tried first, whose replay equals it bit for bit, and that replay (the
-// primary mode's when none does). `replay_in` gives the offline run of a mode.
+// primary mode's when none does). `replay_in` gives the offline run of a mode. `via_radians`: the recorded
+// setpoints crossed the wire in radians (LoadedTrial::recorded_via_radians), so the replay's are compared
+// after the same trip (deg_via_rad), which is what the live mapper's output became.
 struct LiveOutputMatch {
   std::optional<MapperMode> equal_mode;
   std::size_t differ_from_primary = 0;  // setpoints that differ from the primary mode's replay
   TrialRun replay;
 };
 LiveOutputMatch match_live_output(const std::vector<LegSetpoint>& played, MapperMode primary,
-                                  const std::function<TrialRun(MapperMode)>& replay_in);
+                                  const std::function<TrialRun(MapperMode)>& replay_in, bool via_radians);
 // "847 setpoints (549 valid), equal bit for bit to the offline replay in whole-cycle mode" (or how many
 // differ).
 std::string describe_live_output(const std::vector<LegSetpoint>& played, const LiveOutputMatch& match,

@@ -333,6 +333,19 @@ void run_play(const PlayOptions& o) {
     plan[i].second->type->check(plan[i].first->data, reader.info().db_file + ": " +
                                                          plan[i].second->info->name + " message at " +
                                                          std::to_string(plan[i].first->timestamp_ns) + " ns");
+  // A bag of rehab-rig 0.1 holds degrees (no unit marker, or "deg"): played in radians, as the wire is now,
+  // so that a rig of today never takes them for radians.
+  std::vector<std::vector<std::uint8_t>> payload;
+  payload.reserve(plan.size());
+  const bool in_degrees = reader.info().angle_unit == "deg";
+  for (const auto& [m, t] : plan)
+    payload.push_back(in_degrees ? bag::degrees_message_in_radians(t->info->type, m->data,
+                                                                    reader.info().db_file + ": " + t->info->name)
+                                 : m->data);
+  if (in_degrees)
+    std::cerr << "rehab play: " << o.bag << " holds angles in degrees ("
+              << (reader.info().angle_unit_recorded ? "its unit marker" : "no unit marker: a rehab-rig 0.1 bag")
+              << "): played in radians, as the rig's topics carry them (docs/TOPICS.md)\n";
   const std::vector<SteadyClock::duration> due = play_offsets(plan, reader.info().db_file, o.rate);
   // One pass lasts the bag's span plus one mean message period, at least kMinPass: --loop over a bag of a
   // single timestamp paces itself instead of spinning.
@@ -384,7 +397,7 @@ void run_play(const PlayOptions& o) {
       if (stop.stopped()) break;
       sleep_until(anchor + due[i]);
       if (stop.stopped()) break;
-      if (t->publisher->publish(m->data, reader.info().db_file + ": " + t->info->name))
+      if (t->publisher->publish(payload[i], reader.info().db_file + ": " + t->info->name))
         ++sent;
       else
         ++failed;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "rehab/components/messages.hpp"
+#include "rehab/core/units.hpp"
 
 namespace rehab::bag {
 
@@ -135,6 +136,39 @@ std::string offered_qos_yaml(rc::Participant& participant, const rc::TopicSpec& 
   return y.str();
 }
 
+std::vector<std::uint8_t> degrees_message_in_radians(const std::string& ros_type,
+                                                     const std::vector<std::uint8_t>& cdr, const std::string& where) {
+  const auto in_radians = [](std::vector<double>& v) {
+    for (double& x : v) x = deg_to_rad(x);
+  };
+  if (ros_type == "sensor_msgs/msg/JointState") {
+    using T = sensor_msgs::msg::JointStatePubSubType;
+    auto m = from_cdr<T, sensor_msgs::msg::JointState>(cdr, where);
+    in_radians(m.position());
+    in_radians(m.velocity());
+    return to_cdr<T>(m);
+  }
+  if (ros_type == "trajectory_msgs/msg/JointTrajectory") {
+    using T = trajectory_msgs::msg::JointTrajectoryPubSubType;
+    auto m = from_cdr<T, trajectory_msgs::msg::JointTrajectory>(cdr, where);
+    for (auto& point : m.points()) {
+      in_radians(point.positions());
+      in_radians(point.velocities());
+      in_radians(point.accelerations());
+    }
+    return to_cdr<T>(m);
+  }
+  if (ros_type == "rehab_msgs/msg/ActuatorSafety") {
+    using T = rehab_msgs::msg::ActuatorSafetyPubSubType;
+    auto m = from_cdr<T, rehab_msgs::msg::ActuatorSafety>(cdr, where);
+    in_radians(m.command_position());
+    in_radians(m.command_velocity());
+    in_radians(m.command_acceleration());
+    return to_cdr<T>(m);
+  }
+  return cdr;
+}
+
 // ---- the Trial of a session bag --------------------------------------------------------------------------
 
 namespace {
@@ -193,6 +227,8 @@ SessionTrial session_trial(const BagReader& bag) {
                             ": the recording lost samples");
 
   SessionTrial out;
+  out.angles_via_radians = bag.info().angle_unit == "rad";
+  const auto to_deg = [radians = out.angles_via_radians](double v) { return radians ? rad_to_deg(v) : v; };
   Trial& t = out.trial;
   t.name = bag.info().dir;
   t.source_format = "bag";
@@ -227,10 +263,10 @@ SessionTrial session_trial(const BagReader& bag) {
             db + ": seq " + std::to_string(seq) + ": the leg sample's stamp differs from the arm sample's");
     const double time = rc::to_seconds(js.header().stamp());
     t.time_s.push_back(t0 == 0.0 ? time : time - t0);
-    t.angle(Channel::kShoulder).push_back(js.position()[0]);
-    t.angle(Channel::kElbow).push_back(js.position()[1]);
-    t.angle(Channel::kHip).push_back(lj.position()[0]);
-    t.angle(Channel::kKnee).push_back(lj.position()[1]);
+    t.angle(Channel::kShoulder).push_back(to_deg(js.position()[0]));
+    t.angle(Channel::kElbow).push_back(to_deg(js.position()[1]));
+    t.angle(Channel::kHip).push_back(to_deg(lj.position()[0]));
+    t.angle(Channel::kKnee).push_back(to_deg(lj.position()[1]));
   }
   t.side = arm_side == "right" ? Side::kRightArmLeftLeg : Side::kLeftArmRightLeg;
   require(t.size() >= 2, db + ": fewer than 2 arm samples");
@@ -279,8 +315,8 @@ SessionTrial session_trial(const BagReader& bag) {
               db + ": /rehab/leg/setpoints seq " + std::to_string(seq) + ": expected 0 or 2 positions");
       if (p.valid) {
         p.status = MapperStatus::kPlaying;
-        p.hip_deg = s->second.position()[0];
-        p.knee_deg = s->second.position()[1];
+        p.hip_deg = to_deg(s->second.position()[0]);
+        p.knee_deg = to_deg(s->second.position()[1]);
       }
       setpoints.push_back(p);
     }

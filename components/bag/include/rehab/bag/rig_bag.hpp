@@ -119,6 +119,14 @@ std::string dds_topic_name(const std::string& ros_name);  // "/x/y" -> "rt/x/y"
 // The QoS a writer of `spec` offers (its XML profile), as rosbag2's offered_qos_profiles YAML.
 std::string offered_qos_yaml(components::Participant& participant, const components::TopicSpec& spec);
 
+// A message of a bag recorded in degrees (rehab-rig 0.1: BagInfo::angle_unit "deg") as the wire carries it
+// now, in radians: JointState position and velocity, JointTrajectory points' positions, velocities and
+// accelerations, ActuatorSafety's command_*; a message of any other type is returned as it is. `rehab play`
+// of an old bag sends this, so a rig of today never takes degrees for radians. InputError "<where>: ..."
+// for a payload that does not decode.
+std::vector<std::uint8_t> degrees_message_in_radians(const std::string& ros_type,
+                                                     const std::vector<std::uint8_t>& cdr, const std::string& where);
+
 // What `rehab evaluate` / `rehab report` take from a session's bag.
 struct SessionTrial {
   Trial trial;  // from /rehab/arm/joint_states and /rehab/leg/joint_states, matched by seq
@@ -126,8 +134,13 @@ struct SessionTrial {
   // holds them: t from the stamp, valid = non-empty position, hip and knee as sent. source_cycle unknown
   // (-1).
   std::optional<std::vector<LegSetpoint>> setpoints;
+  // The bag recorded radians (its marker, BagInfo::angle_unit): every angle above is rad_to_deg of what
+  // was on the wire, so an offline replay compared with `setpoints` must make the same trip (deg_via_rad).
+  // A bag without the marker (rehab-rig 0.1) holds degrees, taken as they are.
+  bool angles_via_radians = false;
 };
 // InputError naming the bag file and what is missing or inconsistent (gaps, unmatched seq, mixed sides...).
+// Angles come out in degrees whatever the bag's unit: by its recorded marker, never guessed from values.
 SessionTrial session_trial(const BagReader& bag);
 
 }  // namespace rehab::bag

@@ -13,17 +13,16 @@
 #include <string>
 
 #include "builtin_interfaces/msg/Time.h"
+#include "rehab/core/units.hpp"
 
 namespace rehab::components {
 
-inline constexpr double kRadiansPerDegree = 0.017453292519943295;  // pi / 180
-inline constexpr double kDegreesPerRadian = 57.295779513082323;    // 180 / pi
-// Degrees (or deg/s, deg/s^2) of the method -> the wire's radians (rad/s, rad/s^2), and back.
-constexpr double deg_to_wire(double deg) { return deg * kRadiansPerDegree; }
-constexpr double wire_to_deg(double rad) { return rad * kDegreesPerRadian; }
+// Degrees (or deg/s, deg/s^2) of the method -> the wire's radians (rad/s, rad/s^2), and back (core/units.hpp).
+constexpr double deg_to_wire(double deg) { return deg_to_rad(deg); }
+constexpr double wire_to_deg(double rad) { return rad_to_deg(rad); }
 // What a degree value reads back as after one trip over the wire: the recorded live output of a session
 // is compared bit for bit with an offline replay passed through the same trip.
-constexpr double deg_via_wire(double deg) { return wire_to_deg(deg_to_wire(deg)); }
+constexpr double deg_via_wire(double deg) { return deg_via_rad(deg); }
 
 // Whole nanoseconds, rounded to nearest. NaN, infinite, negative or beyond 2^31 s: nullopt.
 std::optional<builtin_interfaces::msg::Time> to_stamp(double seconds);
