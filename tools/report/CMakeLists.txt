@@ -1,6 +1,6 @@
 # rehab::report: plotted reports (PNG figures with OpenCV drawing, an HTML page, CSV/Markdown tables) from an
 # in-memory session: a model, trials and their runs. No file reading: the CLI (or a recorder) loads data.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs freetype)
 
 add_library(rehab_report
   src/plot.cpp
@@ -11,7 +11,7 @@ add_library(rehab_report
 add_library(rehab::report ALIAS rehab_report)
 target_include_directories(rehab_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${PROJECT_BINARY_DIR}/generated)
-target_link_libraries(rehab_report PUBLIC rehab::core opencv_core PRIVATE opencv_imgproc opencv_imgcodecs
+target_link_libraries(rehab_report PUBLIC rehab::core opencv_core PRIVATE opencv_imgproc opencv_imgcodecs opencv_freetype
                                                                           rehab_warnings)
 
 if(REHAB_BUILD_TESTS)

@@ -8,6 +8,7 @@
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/paper_figures.hpp"
+#include "rehab/core/played_cycles.hpp"
 #include "rehab/core/rate_filter.hpp"
 
 namespace rehab::report {
@@ -92,7 +93,8 @@ Figure rate_filter_figure(const SessionTrial& st) {
     Panel p;
     p.title = std::string(kChannelNames[c]) + (c < 2 ? " (arm)" : " (leg)");
     p.x.label = "time (s)";
-    p.y.label = "rate of change (deg/s)";
+    p.x.tight = true;
+    p.y.label = "rate of change (°/s)";
     Series rate;
     rate.label = "rate of change";
     rate.color = okabe_ito::kBlue;
@@ -111,7 +113,7 @@ Figure rate_filter_figure(const SessionTrial& st) {
     const RateBounds& b = model.rate_bounds[c];
     RefLine lo{true,
                b.lower_deg_s,
-               "band [" + fmt("%.0f", b.lower_deg_s) + ", " + fmt("%.0f", b.upper_deg_s) + "] deg/s",
+               "band [" + fmt("%.0f", b.lower_deg_s) + ", " + fmt("%.0f", b.upper_deg_s) + "] °/s",
                okabe_ito::kBlack,
                LineStyle::kDashed,
                2};
@@ -132,10 +134,10 @@ Figure feature_figure(const Model& m) {
     const char *title, *x_label, *y_label;
   };
   const View views[4] = {
-      {0, 1, "arm: shoulder", "x1 shoulder trough (deg)", "x2 shoulder peak (deg)"},
-      {2, 3, "arm: elbow", "x3 elbow trough (deg)", "x4 elbow peak (deg)"},
-      {4, 5, "leg: hip", "y1 hip trough (deg)", "y2 hip peak (deg)"},
-      {7, 6, "leg: knee", "y4 knee trough (deg)", "y3 knee peak (deg)"},
+      {0, 1, "arm: shoulder", "x1 shoulder trough (°)", "x2 shoulder peak (°)"},
+      {2, 3, "arm: elbow", "x3 elbow trough (°)", "x4 elbow peak (°)"},
+      {4, 5, "leg: hip", "y1 hip trough (°)", "y2 hip peak (°)"},
+      {7, 6, "leg: knee", "y4 knee trough (°)", "y3 knee peak (°)"},
   };
   const std::size_t k = m.cluster_sizes.size();
   Figure f;
@@ -144,6 +146,7 @@ Figure feature_figure(const Model& m) {
       ", " + std::to_string(m.calibration_features.rows()) + " cycles)";
   f.rows = 2;
   f.cols = 2;
+  f.shared_legend = true;
   f.footnote =
       "Each point is one gait cycle's trough/peak pair. Large outlined diamonds R1-R4: centres of the 4 "
       "representative clusters, whose mean leg vectors are the reference vectors.";
@@ -155,7 +158,7 @@ Figure feature_figure(const Model& m) {
     p.y.label = views[v].y_label;
     for (std::size_t c = 0; c < k; ++c) {
       Series s;
-      s.color = series_color(c);
+      s.color = category_color(c);
       s.line = LineStyle::kNone;
       s.marker = shapes[(c + c / 8) % 4];
       s.marker_radius = 4;
@@ -173,7 +176,7 @@ Figure feature_figure(const Model& m) {
     for (std::size_t j = 0; j < m.representatives.size(); ++j) {
       const auto c = static_cast<std::size_t>(m.representatives[j]);
       Series centre;
-      centre.color = series_color(c);
+      centre.color = category_color(c);
       centre.line = LineStyle::kNone;
       centre.marker = Marker::kDiamond;
       centre.marker_radius = 9;
@@ -201,22 +204,22 @@ Figure reference_curves_figure(const Model& m, const CalibrationCurves& members)
   f.title = "3. Reference curves of the representative clusters: mean cycle and its Fourier fit";
   f.cols = 2;
   f.footnote =
-      "x: % of the arm-defined gait cycle (0 = shoulder swings forward through mid-range, not foot strike). "
+      "x: arm cycle (%), 0 = the arm event (the shoulder swings forward through mid-range), not foot strike. "
       "Dots: the cluster's mean curve; line: its Fourier fit (order " +
       std::to_string(m.params.reference.fourier_order) + ").";
   constexpr int kFine = 200;
   for (int joint = 0; joint < 2; ++joint) {
     Panel p;
     p.title = joint == 0 ? "hip" : "knee";
-    p.x.label = "gait cycle (%)";
-    p.y.label = std::string(joint == 0 ? "hip" : "knee") + " flexion (deg)";
+    p.x.label = "arm cycle (%)";
+    p.y.label = std::string(joint == 0 ? "hip" : "knee") + " flexion (°)";
     p.x.min = 0.0;
     p.x.max = 100.0;
     for (std::size_t j = 0; j < m.reference_curves.size(); ++j) {
       const int cluster = m.representatives[j];
       const FourierSeries& fs = joint == 0 ? m.reference_curves[j].hip : m.reference_curves[j].knee;
       Series fit;
-      fit.color = series_color(static_cast<std::size_t>(cluster));
+      fit.color = category_color(static_cast<std::size_t>(cluster));
       fit.label = "R" + std::to_string(j + 1) + " (cluster " + std::to_string(cluster + 1) + ", " +
                   std::to_string(m.cluster_sizes[static_cast<std::size_t>(cluster)]) + " cycles)";
       for (int i = 0; i <= kFine; ++i)
@@ -253,10 +256,42 @@ Figure reference_curves_figure(const Model& m, const CalibrationCurves& members)
   }
   if (members.hip.empty())
     f.footnote =
-        "x: % of the arm-defined gait cycle. Lines: Fourier fits stored in the model (the calibration "
+        "x: arm cycle (%), 0 = the arm event. Lines: Fourier fits stored in the model (the calibration "
         "trials are not in this session, so the mean curves are not shown).";
   return f;
 }
+
+namespace {
+
+// A mode's output over the featured trial, translated back one cycle: the curve restored from arm cycle i,
+// drawn over cycle i (exactly the samples Table II scores); breaks between cycles.
+Series restored_series(const TrialRun& run, bool hip, Series s) {
+  std::map<long, const MappedCycle*> by_id;
+  for (const MappedCycle& mc : run.mapped) by_id[mc.id] = &mc;
+  long current = -2;
+  for (const LegSetpoint& sp : run.setpoints) {
+    const auto it = by_id.find(sp.source_cycle);
+    if (!sp.valid || it == by_id.end()) continue;
+    const MappedCycle& mc = *it->second;
+    const double tau = sp.t - mc.start_t;
+    if (tau < 0.0 || tau >= mc.span.duration()) continue;  // not scored: not drawn
+    if (sp.source_cycle != current) add_break(s);
+    current = sp.source_cycle;
+    add_point(s, mc.span.t_begin + tau, hip ? sp.hip_deg : sp.knee_deg);
+  }
+  return s;
+}
+
+Panel restoration_panel(bool hip, std::string title) {
+  Panel p;
+  p.title = std::move(title);
+  p.x.label = "time (s)";
+  p.x.tight = true;
+  p.y.label = std::string(hip ? "hip" : "knee") + " flexion (°)";
+  return p;
+}
+
+}  // namespace
 
 Figure restoration_figure(const SessionTrial& st, MapperMode primary) {
   const Trial& t = *st.ref.trial;
@@ -264,35 +299,63 @@ Figure restoration_figure(const SessionTrial& st, MapperMode primary) {
   f.title = "4. Restored vs real leg, output translated back one cycle - " + file_name(st.ref.path);
   f.rows = 2;
   f.footnote =
-      "The curve restored from arm cycle i plays during cycle i+1; here it is moved back onto cycle i, the "
-      "cycle it was computed from, exactly as Table II scores it.";
+      "The leading mode and the baseline; every other mode in figure 4b. The curve restored from arm cycle i "
+      "plays during cycle i+1; here it is moved back onto cycle i, exactly as Table II scores it.";
   for (Channel c : {Channel::kHip, Channel::kKnee}) {
     const bool hip = c == Channel::kHip;
-    Panel p;
-    p.title = hip ? "hip" : "knee";
-    p.x.label = "time (s)";
-    p.y.label = std::string(hip ? "hip" : "knee") + " flexion (deg)";
+    Panel p = restoration_panel(hip, hip ? "hip" : "knee");
     p.series.push_back(channel_series(t, c, "real leg (recorded)", okabe_ito::kBlack, LineStyle::kSolid, 3));
-    for (const auto& [mode, run] : st.runs) {
-      Series s =
-          mode_series(mode, mode_name(mode) + (mode == primary ? " output (leading mode)" : " output"));
-      std::map<long, const MappedCycle*> by_id;
-      for (const MappedCycle& mc : run.mapped) by_id[mc.id] = &mc;
-      long current = -2;
-      for (const LegSetpoint& sp : run.setpoints) {
-        const auto it = by_id.find(sp.source_cycle);
-        if (!sp.valid || it == by_id.end()) continue;
-        const MappedCycle& mc = *it->second;
-        const double tau = sp.t - mc.start_t;
-        if (tau < 0.0 || tau >= mc.span.duration()) continue;  // not scored: not drawn
-        if (sp.source_cycle != current) add_break(s);
-        current = sp.source_cycle;
-        add_point(s, mc.span.t_begin + tau, hip ? sp.hip_deg : sp.knee_deg);
-      }
-      p.series.push_back(s);
+    for (MapperMode mode : {primary, MapperMode::kBaseline}) {
+      if (mode == MapperMode::kBaseline && primary == MapperMode::kBaseline) continue;
+      p.series.push_back(restored_series(
+          st.runs.at(mode), hip,
+          mode_series(mode, mode_name(mode) + (mode == primary ? " output (leading mode)" : " output"))));
     }
+    if (!hip)  // one legend, in the first panel
+      for (Series& s : p.series) s.label.clear();
     p.lines = cycle_starts(st.runs.at(primary));
+    if (!hip && !p.lines.empty()) p.lines.front().label.clear();
     f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure restoration_modes_figure(const SessionTrial& st, MapperMode primary) {
+  const Trial& t = *st.ref.trial;
+  std::vector<MapperMode> others;
+  for (MapperMode mode : all_mapper_modes())
+    if (mode != primary && mode != MapperMode::kBaseline && st.runs.count(mode)) others.push_back(mode);
+  require(!others.empty(), "figure 4b: no mode besides the leading one and the baseline");
+  Figure f;
+  f.title = "4b. Every other mode, restored vs real leg - " + file_name(st.ref.path);
+  f.rows = 2;
+  f.cols = static_cast<int>(others.size());
+  f.footnote = "Small multiples on shared axes: black = the real leg, colour = the mode's output, as figure 4.";
+  for (Channel c : {Channel::kHip, Channel::kKnee}) {
+    const bool hip = c == Channel::kHip;
+    // Shared y range over the small multiples, so that they compare at a glance.
+    double lo = INFINITY, hi = -INFINITY;
+    std::vector<Panel> row;
+    for (MapperMode mode : others) {
+      Panel p = restoration_panel(hip, mode_name(mode) + (hip ? ": hip" : ": knee"));
+      p.series.push_back(channel_series(t, c, "", okabe_ito::kBlack, LineStyle::kSolid, 2));
+      p.series.push_back(restored_series(st.runs.at(mode), hip, mode_series(mode, "")));
+      for (const Series& s : p.series)
+        for (double v : s.y)
+          if (std::isfinite(v)) {
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
+      row.push_back(p);
+    }
+    for (Panel& p : row) {
+      if (std::isfinite(lo)) {
+        const Ticks ticks = nice_ticks(lo, hi > lo ? hi : lo + 1.0, 4);
+        p.y.min = ticks.values.front();
+        p.y.max = ticks.values.back();
+      }
+      f.panels.push_back(p);
+    }
   }
   return f;
 }
@@ -303,12 +366,14 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
   Figure f;
   f.title = "5. Arm and the leg the rig plays, in real time (no shift) - " + file_name(st.ref.path);
   f.rows = 3;
+  f.shared_legend = true;
   f.footnote = "Triangles: shoulder peak of each arm cycle, and peak of the hip curve played (" +
                mode_name(primary) + ") - Table III output is the time between them within a cycle.";
   Panel arm;
   arm.title = "driving arm (recorded)";
   arm.x.label = "time (s)";
-  arm.y.label = "flexion (deg)";
+  arm.x.tight = true;
+  arm.y.label = "flexion (°)";
   arm.series.push_back(
       channel_series(t, Channel::kShoulder, "shoulder", okabe_ito::kBlack, LineStyle::kSolid, 2));
   arm.series.push_back(channel_series(t, Channel::kElbow, "elbow", kGrey, LineStyle::kSolid, 2));
@@ -330,11 +395,12 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
     Panel p;
     p.title = std::string(hip ? "hip" : "knee") + " as played by the rig";
     p.x.label = "time (s)";
-    p.y.label = std::string(hip ? "hip" : "knee") + " flexion (deg)";
+    p.x.tight = true;
+    p.y.label = std::string(hip ? "hip" : "knee") + " flexion (°)";
     p.series.push_back(
-        channel_series(t, c, "real leg (recorded, for reference)", kGrey, LineStyle::kSolid, 2));
+        channel_series(t, c, hip ? "real leg (recorded)" : "", kGrey, LineStyle::kSolid, 2));
     for (const auto& [mode, mode_run] : st.runs) {
-      Series s = mode_series(mode, mode_name(mode) + " setpoints");
+      Series s = mode_series(mode, hip ? mode_name(mode) + " setpoints" : "");  // one legend, hip panel
       for (const LegSetpoint& sp : mode_run.setpoints) {
         if (sp.valid)
           add_point(s, sp.t, hip ? sp.hip_deg : sp.knee_deg);
@@ -358,59 +424,110 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
       p.series.push_back(peaks);
     }
     p.lines = cycle_starts(run);
+    if (!p.lines.empty()) p.lines.front().label.clear();  // named in the arm panel
     f.panels.push_back(p);
   }
   return f;
 }
 
 Figure cycle_error_figure(const Session& session) {
-  // One x position per scored cycle of any mode, in input order, so the modes line up.
-  std::map<std::pair<std::string, long>, int> index;
-  for (const SessionTrial& st : session.trials) {
-    std::set<long> ids;
-    for (const auto& [mode, s] : session.summaries)
-      for (const CycleScore& c : s.cycles)
-        if (c.trial == st.ref.trial->name) ids.insert(c.cycle);
-    for (long id : ids)
-      index.emplace(std::make_pair(st.ref.trial->name, id), static_cast<int>(index.size()) + 1);
-  }
-  Figure f;
-  f.title = "6a. Error of every scored cycle over the session (" + std::to_string(index.size()) +
-            " cycles, " + std::to_string(session.trials.size()) + " trials)";
-  f.rows = 3;
-  f.footnote =
-      "Cycles of all trials in input order. RMSE: restored (translated back one cycle) minus real leg. "
-      "Phase error: restored minus real knee-peak time, % of the cycle.";
-  struct Row {
-    const char* title;
-    const char* unit;
-    double CycleScore::*field;
+  // x: one position per cycle, trial after trial in input order, so the modes line up; a cycle is keyed by
+  // its arm start time, the same in the played error (every closed cycle) and in Table II (scored ones).
+  struct TrialCycles {
+    std::map<MapperMode, std::vector<PlayedCycle>> played;
+    std::map<double, int> x;  // t_begin -> position
   };
-  const Row rows[3] = {{"hip RMSE per cycle", "hip RMSE (deg)", &CycleScore::hip_rmse_deg},
-                       {"knee RMSE per cycle", "knee RMSE (deg)", &CycleScore::knee_rmse_deg},
-                       {"phase error per cycle", "phase error (% of cycle)", &CycleScore::phase_error_pct}};
+  std::vector<TrialCycles> per_trial(session.trials.size());
+  int next = 1;
+  for (std::size_t i = 0; i < session.trials.size(); ++i) {
+    const SessionTrial& st = session.trials[i];
+    std::set<double> starts;
+    for (const auto& [mode, run] : st.runs) {
+      per_trial[i].played[mode] = played_cycles(*st.ref.trial, run);
+      for (const PlayedCycle& c : per_trial[i].played[mode]) starts.insert(c.t_begin_s);
+    }
+    for (const auto& [mode, sum] : session.summaries)
+      for (const CycleScore& c : sum.cycles)
+        if (c.trial == st.ref.trial->name) starts.insert(c.t_begin_s);
+    for (double t : starts) per_trial[i].x[t] = next++;
+  }
+  require(next > 1, "figure 6a: no cycle was played or scored");
+  Figure f;
+  f.title = "6a. Error of every cycle over the session (" + std::to_string(next - 1) + " cycles, " +
+            std::to_string(session.trials.size()) + " trials)";
+  f.rows = 3;
+  f.shared_legend = true;
+  f.footnote =
+      "Trials in input order, separated by vertical lines; the worst trials (leading mode's played error) are "
+      "named. Played: setpoint at t - real leg at t. Phase: Table II, restored minus real knee-peak time.";
+
+  // The worst trials, by the leading mode's mean played RMSE (hip and knee) over their cycles.
+  std::vector<std::pair<double, std::size_t>> badness;
+  for (std::size_t i = 0; i < per_trial.size(); ++i) {
+    const auto& cycles = per_trial[i].played[session.primary];
+    if (cycles.empty()) continue;
+    double sum = 0.0;
+    for (const PlayedCycle& c : cycles) sum += (c.hip_rmse_deg + c.knee_rmse_deg) / 2.0;
+    badness.push_back({sum / static_cast<double>(cycles.size()), i});
+  }
+  std::sort(badness.rbegin(), badness.rend());
+  const std::size_t named = per_trial.size() > 1 ? std::min<std::size_t>(3, badness.size()) : 0;
+
   for (int r = 0; r < 3; ++r) {
     Panel p;
-    p.title = rows[r].title;
+    p.title = r == 0   ? "played hip RMSE per cycle (the figure of merit)"
+              : r == 1 ? "played knee RMSE per cycle"
+                       : "phase error per cycle (Table II, output translated back one cycle)";
     p.x.label = "cycle number in the session";
-    p.y.label = rows[r].unit;
+    p.x.tight = true;
+    p.x.min = 0.5;
+    p.x.max = next - 0.5;
+    p.y.label = r == 0 ? "hip RMSE (°)" : r == 1 ? "knee RMSE (°)" : "phase error (% of cycle)";
     p.y.include_zero = true;
-    for (const auto& [mode, s] : session.summaries) {
-      std::string overall = r == 0   ? "session RMSE " + fmt("%.2f", s.hip.rmse_deg) + " deg"
-                            : r == 1 ? "session RMSE " + fmt("%.2f", s.knee.rmse_deg) + " deg"
-                                     : "mean " + fmt("%.1f", s.phase_error_pct.mean) + " +/- " +
-                                           fmt("%.1f", s.phase_error_pct.std) + " %";
-      Series line = mode_series(mode, mode_name(mode) + ": " + overall);
+    for (const auto& [mode, sum] : session.summaries) {
+      std::string label;
+      if (r == 0)  // one legend, in the first panel: the session's played error of each mode
+        label = mode_name(mode) + ": hip " + fmt("%.2f", sum.hip_concurrent.rmse_deg) + "°, knee " +
+                fmt("%.2f", sum.knee_concurrent.rmse_deg) + "°";
+      Series line = mode_series(mode, label);
       line.line_width = 1;
       line.marker = Marker::kCircle;
       line.marker_radius = 3;
-      std::vector<std::pair<int, double>> pts;
-      for (const CycleScore& c : s.cycles) pts.push_back({index.at({c.trial, c.cycle}), c.*rows[r].field});
-      std::sort(pts.begin(), pts.end());
-      for (const auto& [x, y] : pts) add_point(line, x, y);
+      for (std::size_t i = 0; i < per_trial.size(); ++i) {
+        std::vector<std::pair<int, double>> pts;
+        if (r < 2) {
+          for (const PlayedCycle& c : per_trial[i].played[mode])
+            pts.push_back({per_trial[i].x.at(c.t_begin_s), r == 0 ? c.hip_rmse_deg : c.knee_rmse_deg});
+        } else {
+          for (const CycleScore& c : sum.cycles)
+            if (c.trial == session.trials[i].ref.trial->name)
+              pts.push_back({per_trial[i].x.at(c.t_begin_s), c.phase_error_pct});
+        }
+        std::sort(pts.begin(), pts.end());
+        // Lines join only neighbouring cycles of one trial; a cycle left out breaks the line.
+        for (std::size_t k = 0; k < pts.size(); ++k) {
+          if (k == 0 || pts[k].first != pts[k - 1].first + 1) add_break(line);
+          add_point(line, pts[k].first, pts[k].second);
+        }
+      }
       p.series.push_back(line);
     }
+    for (std::size_t i = 1; i < per_trial.size(); ++i) {
+      if (per_trial[i].x.empty()) continue;
+      RefLine boundary{false, per_trial[i].x.begin()->second - 0.5, "", kGrey, LineStyle::kSolid, 1};
+      if (r == 0 && p.lines.empty()) boundary.label = "trial boundary";
+      p.lines.push_back(boundary);
+    }
     if (r == 2) p.lines.push_back({true, 0.0, "", okabe_ito::kBlack, LineStyle::kSolid, 1});
+    if (r == 0) {
+      for (std::size_t k = 0; k < named; ++k) {
+        const std::size_t i = badness[k].second;
+        double top = -INFINITY;
+        for (const PlayedCycle& c : per_trial[i].played[session.primary]) top = std::max(top, c.hip_rmse_deg);
+        const double middle = (per_trial[i].x.begin()->second + per_trial[i].x.rbegin()->second) / 2.0;
+        p.notes.push_back({middle, top, file_name(session.trials[i].ref.path), okabe_ito::kVermillion});
+      }
+    }
     f.panels.push_back(p);
   }
   return f;
@@ -437,10 +554,10 @@ Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals) {
     }
     const double sd = v.size() > 1 ? std::sqrt(ss / static_cast<double>(v.size() - 1)) : 0.0;
     const int bins = 24;
-    Series h = histogram(v, bins, "ours: mean " + fmt("%.2f", mean) + ", std " + fmt("%.2f", sd) + " deg",
+    Series h = histogram(v, bins, "ours: mean " + fmt("%.2f", mean) + ", std " + fmt("%.2f", sd) + "°",
                          okabe_ito::kSkyBlue, -reach, reach);
     Series law;
-    law.label = "paper: std " + fmt("%.2f", paper::kTable1Std[j]) + " deg";
+    law.label = "paper: std " + fmt("%.2f", paper::kTable1Std[j]) + "°";
     law.color = okabe_ito::kBlack;
     law.line = LineStyle::kDashed;
     const double width = 2.0 * reach / bins, s = paper::kTable1Std[j], mu = paper::kTable1Mean[j];
@@ -452,7 +569,7 @@ Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals) {
     }
     Panel p;
     p.title = kFeatureNames[j];
-    p.x.label = "residual y' - y (deg)";
+    p.x.label = "residual y′ − y (°)";
     p.y.label = "cycles";
     p.series = {h, law};
     p.lines.push_back({false, 0.0, "", okabe_ito::kBlack, LineStyle::kSolid, 1});

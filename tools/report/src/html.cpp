@@ -26,6 +26,15 @@ std::string fmt(const char* f, double v) {
 
 std::string pm(double mean, double std, const char* f = "%.2f") { return fmt(f, mean) + " ± " + fmt(f, std); }
 
+// A statistic with no data is "n/a", never "0.000 ± 0.000"; one value has no spread.
+std::string pm(const Stat& x, const char* f) {
+  if (x.count == 0) return "n/a";
+  if (x.count == 1) return fmt(f, x.mean) + " (1 value)";
+  return pm(x.mean, x.std, f);
+}
+std::string pm(const JointError& x) { return x.samples == 0 ? "n/a" : pm(x.mean_deg, x.std_deg); }
+std::string rmse(const JointError& x) { return x.samples == 0 ? "n/a" : fmt("%.2f", x.rmse_deg); }
+
 std::string mode_name(MapperMode m) { return std::string(to_string(m)); }
 
 std::string three(const double* mean, const double* std, const char* f) {
@@ -63,12 +72,12 @@ Table table1(const Session& s) {
   const Summary& p = s.summaries.at(s.primary);
   const Model& m = *s.model;
   Table t{"table1",
-          "Table I - error of the linear mapping, y' - y (deg)",
+          "Table I - error of the linear mapping, y′ − y (°)",
           {"component", "this session: mean ± std", "model's calibration fit: std", "paper: mean ± std"},
           {},
           {}};
   for (int j = 0; j < 4; ++j)
-    t.rows.push_back({kComponents[j], pm(p.table1_mean[j], p.table1_std[j]),
+    t.rows.push_back({kComponents[j], p.cycles_used == 0 ? "n/a" : pm(p.table1_mean[j], p.table1_std[j]),
                       fmt("%.2f", m.map.residual_std[j]),
                       fmt("%.1e", paper::kTable1Mean[j]) + " ± " + fmt("%.2f", paper::kTable1Std[j])});
   t.note =
@@ -98,18 +107,19 @@ Table played_table(const Session& s) {
     for (const auto& [mode, sum] : s.summaries) r.push_back(get(sum));
     t.rows.push_back(r);
   };
-  row("hip RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.hip_concurrent.rmse_deg); });
-  row("knee RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.knee_concurrent.rmse_deg); });
+  row("hip RMSE (°)", [](const Summary& x) { return rmse(x.hip_concurrent); });
+  row("knee RMSE (°)", [](const Summary& x) { return rmse(x.knee_concurrent); });
   row("knee peak time (% of cycle), mean ± std |mean abs|", [](const Summary& x) {
-    return pm(x.phase_concurrent_pct.mean, x.phase_concurrent_pct.std, "%.1f") +
-           fmt(" |%.1f|", x.phase_concurrent_pct.mean_abs);
+    const Stat& p = x.phase_concurrent_pct;
+    return p.count == 0 ? "n/a" : pm(p, "%.1f") + fmt(" |%.1f|", p.mean_abs);
   });
-  row("knee peak value (deg), mean ± std |mean abs|", [](const Summary& x) {
-    return pm(x.knee_peak_concurrent_deg.mean, x.knee_peak_concurrent_deg.std, "%.1f") +
-           fmt(" |%.1f|", x.knee_peak_concurrent_deg.mean_abs);
+  row("knee peak value (°), mean ± std |mean abs|", [](const Summary& x) {
+    const Stat& p = x.knee_peak_concurrent_deg;
+    return p.count == 0 ? "n/a" : pm(p, "%.1f") + fmt(" |%.1f|", p.mean_abs);
   });
-  row("largest step hip / knee (deg)", [](const Summary& x) {
-    return fmt("%.2f", x.max_step_hip_deg) + " / " + fmt("%.2f", x.max_step_knee_deg);
+  row("largest step hip / knee (°)", [](const Summary& x) {
+    return x.hip_concurrent.samples < 2 ? "n/a"
+                                        : fmt("%.2f", x.max_step_hip_deg) + " / " + fmt("%.2f", x.max_step_knee_deg);
   });
   t.note =
       "What the patient's leg gets: the leg plays cycle i's restoration during cycle i + 1, so this includes "
@@ -137,21 +147,21 @@ Table table2(const Session& s) {
       "cycles scored", [](const Summary& x) { return std::to_string(x.cycles_used); }, "-");
   row(
       "phase error (s)",
-      [](const Summary& x) { return pm(x.phase_error_s.mean, x.phase_error_s.std, "%.3f"); },
+      [](const Summary& x) { return pm(x.phase_error_s, "%.3f"); },
       three(paper::kPhaseMean, paper::kPhaseStd, "%.3f"));
   row(
       "phase error (% of cycle)",
-      [](const Summary& x) { return pm(x.phase_error_pct.mean, x.phase_error_pct.std, "%.1f"); }, "-");
+      [](const Summary& x) { return pm(x.phase_error_pct, "%.1f"); }, "-");
   row(
-      "hip mean ± std (deg)", [](const Summary& x) { return pm(x.hip.mean_deg, x.hip.std_deg); },
+      "hip mean ± std (°)", [](const Summary& x) { return pm(x.hip); },
       three(paper::kHipMean, paper::kHipStd, "%.2f"));
   row(
-      "hip RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.hip.rmse_deg); }, "-");
+      "hip RMSE (°)", [](const Summary& x) { return rmse(x.hip); }, "-");
   row(
-      "knee mean ± std (deg)", [](const Summary& x) { return pm(x.knee.mean_deg, x.knee.std_deg); },
+      "knee mean ± std (°)", [](const Summary& x) { return pm(x.knee); },
       three(paper::kKneeMean, paper::kKneeStd, "%.2f"));
   row(
-      "knee RMSE (deg)", [](const Summary& x) { return fmt("%.2f", x.knee.rmse_deg); }, "-");
+      "knee RMSE (°)", [](const Summary& x) { return rmse(x.knee); }, "-");
   t.note =
       "Positive = the output is more flexed (amplitude) or later (phase: knee peak) than the real leg. "
       "baseline = the mean calibration curve played in phase with the arm; it ignores the arm's amplitude. "
@@ -169,10 +179,10 @@ Table table3(const Session& s) {
   std::vector<std::string> orig{"original data"}, out{"output"}, dur_o{"cycle duration, original (s)"},
       dur_p{"cycle duration, output (s)"};
   for (const auto& [mode, x] : s.summaries) {
-    orig.push_back(pm(x.table3_original.mean, x.table3_original.std, "%.3f"));
-    out.push_back(pm(x.table3_output.mean, x.table3_output.std, "%.3f"));
-    dur_o.push_back(pm(x.cycle_original_s.mean, x.cycle_original_s.std, "%.3f"));
-    dur_p.push_back(pm(x.cycle_output_s.mean, x.cycle_output_s.std, "%.3f"));
+    orig.push_back(pm(x.table3_original, "%.3f"));
+    out.push_back(pm(x.table3_output, "%.3f"));
+    dur_o.push_back(pm(x.cycle_original_s, "%.3f"));
+    dur_p.push_back(pm(x.cycle_output_s, "%.3f"));
   }
   orig.push_back(pm(paper::kTable3OriginalMean, paper::kTable3OriginalStd, "%.4f"));
   out.push_back(three(paper::kTable3OutputMean, paper::kTable3OutputStd, "%.3f") + " (exp. 1 / 2 / 3)");
@@ -189,7 +199,7 @@ Table table3(const Session& s) {
 Table model_map_table(const Model& m) {
   Table t{"model_map",
           "Model - linear map y = T x + b",
-          {"output", "T: x1 sh. trough", "x2 sh. peak", "x3 el. trough", "x4 el. peak", "b (deg)"},
+          {"output", "T: x1 sh. trough", "x2 sh. peak", "x3 el. trough", "x4 el. peak", "b (°)"},
           {},
           {}};
   for (int r = 0; r < 4; ++r) {
@@ -241,10 +251,10 @@ Table rate_bounds_table(const Model& m) {
 }
 
 Table per_trial_table(const Session& s) {
-  Table t{"per_trial", "Per trial - cycles scored and RMSE (deg) in each mode", {"trial"}, {}, {}};
+  Table t{"per_trial", "Per trial - cycles scored and played hip / knee RMSE (°) in each mode", {"trial"}, {}, {}};
   for (MapperMode mode : all_mapper_modes()) {
     t.header.push_back(mode_name(mode) + ": cycles");
-    t.header.push_back(mode_name(mode) + ": hip / knee RMSE");
+    t.header.push_back(mode_name(mode) + ": played hip / knee");
   }
   for (const SessionTrial& st : s.trials) {
     std::vector<std::string> row{st.ref.path};
@@ -253,7 +263,7 @@ Table per_trial_table(const Session& s) {
       one.add(*st.ref.model, *st.ref.trial, st.runs.at(mode));
       const Summary x = one.summary();
       row.push_back(std::to_string(x.cycles_used));
-      row.push_back(x.cycles_used ? fmt("%.2f", x.hip.rmse_deg) + " / " + fmt("%.2f", x.knee.rmse_deg) : "-");
+      row.push_back(rmse(x.hip_concurrent) + " / " + rmse(x.knee_concurrent));
     }
     t.rows.push_back(row);
   }
@@ -338,9 +348,14 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
        [&s] { return reference_curves_figure(*s.model, calibration_curves(s)); },
        {}},
       {"fig4_restoration.png",
-       "Figure 4 (paper Figs. 5-6). Real leg vs each mode's restored leg in trial " + trial +
-           ", the output translated back one cycle as Table II compares them.",
+       "Figure 4 (paper Figs. 5-6). Real leg vs the leading mode's and the baseline's restored leg in trial " +
+           trial + ", the output translated back one cycle as Table II compares them.",
        [&featured, primary] { return restoration_figure(featured, primary); },
+       {}},
+      {"fig4b_restoration_modes.png",
+       "Figure 4b. Every other mode as a small multiple, restored vs real leg in trial " + trial +
+           " (translated back one cycle, shared axes).",
+       [&featured, primary] { return restoration_modes_figure(featured, primary); },
        {}},
       {"fig5_arm_leg.png",
        "Figure 5 (paper Fig. 7). The arm and the leg setpoints the rig plays at the same moment in trial " +
@@ -348,7 +363,8 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
        [&featured, primary] { return arm_leg_figure(featured, primary); },
        {}},
       {"fig6a_cycle_errors.png",
-       "Figure 6a. Hip and knee RMSE and phase error of every scored cycle, every mode.",
+       "Figure 6a. Played hip and knee RMSE and the Table II phase error of every cycle, trial by trial, every "
+       "mode; the worst trials are named.",
        [&s] { return cycle_error_figure(s); },
        {}},
       {"fig6b_table1_residuals.png",
@@ -365,8 +381,9 @@ margin:0 auto;padding:1em 2em;color:#1e1e1e;line-height:1.45}
 h1{font-size:1.8em;margin-bottom:.2em}h2{border-bottom:2px solid #ddd;padding-bottom:.2em;margin-top:2em}
 .meta{color:#555}.verdict{font-size:1.15em;padding:.7em 1em;border-left:6px solid #0072b2;background:#eef5fa;margin:.5em 0}
 .verdict.bad{border-left-color:#d55e00;background:#fcefe6;font-weight:bold}
+.verdict.open{border-left-color:#8c8c8c;background:#f4f4f4}
 table{border-collapse:collapse;margin:1em 0 .3em 0;font-size:.95em}caption{text-align:left;font-weight:bold;padding:.3em 0}
-th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right;vertical-align:top}thead th{background:#f2f2f2}
+th,td{border:1px solid #ccc;padding:.3em .6em;text-align:right;vertical-align:top}td{white-space:nowrap}thead th{background:#f2f2f2}
 tbody th{text-align:left;font-weight:normal}td.wrap,th.wrap{word-break:break-all}
 .note{color:#444;font-size:.9em;max-width:70em;margin:.2em 0}.files{font-size:.85em;color:#666;margin:.2em 0 1em 0}
 figure{margin:1.5em 0}figure img{width:100%;max-width:1600px;height:auto;border:1px solid #ddd}
@@ -411,13 +428,15 @@ std::string page(const Session& s, const std::vector<FigureSlot>& figures, const
               " gait cycles scored; scores: " + s.protocol + "; made " + s.created_utc + " by rehab " +
               kSoftwareVersion) +
        ".</p>\n";
-  h += "<h2>Does the arm-driven mapping beat the baseline?</h2>\n";
-  for (const std::string& v : baseline_verdicts(s))
-    h += std::string("<p class=\"verdict") + (v.find("does NOT") != std::string::npos ? " bad" : "") + "\">" +
-         escape(v) + "</p>\n";
-  h += "<p class=\"note\">The baseline plays the average calibration leg cycle in step with the arm and "
-       "ignores how "
-       "the arm moves; a mapping worth using must beat it. Lower RMSE = closer to the real leg.</p>\n";
+  h += "<h2>How do the modes rank against the baseline?</h2>\n";
+  for (const Verdict& v : baseline_verdicts(s))
+    h += "<p class=\"verdict " + v.kind + "\">" + escape(v.text) + "</p>\n";
+  h += "<p class=\"note\">Ranked by the played error (what the rig plays at t against the real leg at t) of "
+       "each arm cycle, paired with the baseline's on the same cycle: negative = closer to the real leg than "
+       "the baseline. The baseline plays the average calibration leg cycle in step with the arm and ignores how "
+       "the arm moves; a mapping worth using must beat it. The interval is a seeded percentile bootstrap "
+       "(whole trials resampled from five trials on, single cycles below), so the page is reproducible; "
+       "where it spans zero this session cannot tell the mode from the baseline.</p>\n";
   h += "<h2>Played error (the figure of merit)</h2>\n" + html_table(tables[0]);
   h += "<h2>Tables I-III, the paper's protocol (beside the paper's values and the baseline)</h2>\n";
   for (std::size_t i = 1; i < 4; ++i) h += html_table(tables[i]);
@@ -458,33 +477,38 @@ std::vector<Table> report_tables(const Session& s) {
           parameters_table(*s.model)};
 }
 
-std::vector<std::string> baseline_verdicts(const Session& s) {
-  std::vector<std::string> out;
-  const auto base = s.summaries.find(MapperMode::kBaseline);
-  if (base == s.summaries.end())
-    return {"No baseline was scored: the figures below cannot be judged against it."};
-  const Summary& b = base->second;
-  for (const auto& [mode, x] : s.summaries) {
-    if (mode == MapperMode::kBaseline) continue;
-    // Judged on the played error (the figure of merit), with the paper's lagged Table II figure beside.
-    const bool hip = x.hip_concurrent.rmse_deg < b.hip_concurrent.rmse_deg,
-               knee = x.knee_concurrent.rmse_deg < b.knee_concurrent.rmse_deg;
-    const std::string numbers =
-        ": played hip RMSE " + fmt("%.2f", x.hip_concurrent.rmse_deg) + " vs " +
-        fmt("%.2f", b.hip_concurrent.rmse_deg) + " deg, knee RMSE " +
-        fmt("%.2f", x.knee_concurrent.rmse_deg) + " vs " + fmt("%.2f", b.knee_concurrent.rmse_deg) +
-        " deg (" + mode_name(mode) +
-        " vs baseline; Table II, the paper's lagged protocol: " + fmt("%.2f", x.hip.rmse_deg) + " / " +
-        fmt("%.2f", x.knee.rmse_deg) + " vs " + fmt("%.2f", b.hip.rmse_deg) + " / " +
-        fmt("%.2f", b.knee.rmse_deg) + ").";
-    if (hip && knee)
-      out.push_back("The " + mode_name(mode) + " mode beats the baseline on both joints" + numbers);
-    else
-      out.push_back("The " + mode_name(mode) + " mode does NOT beat the baseline" +
-                    (hip    ? " on the knee"
-                     : knee ? " on the hip"
-                            : " on either joint") +
-                    numbers);
+std::vector<Verdict> baseline_verdicts(const Session& s) {
+  const std::vector<ModeRanking> ranking = rank_against_baseline(s);
+  if (ranking.empty()) return {{"No baseline was scored: the modes cannot be ranked against it.", "open"}};
+  std::vector<Verdict> out;
+  int place = 0;
+  for (const ModeRanking& r : ranking) {
+    ++place;
+    const std::string name = mode_name(r.mode) + (r.mode == s.primary ? " (leading mode)" : "");
+    if (r.both.verdict == PairedVerdict::kNoData) {
+      out.push_back({name + ": no cycle was played in both this mode and the baseline: n/a.", "open"});
+      continue;
+    }
+    auto joint = [](const char* j, const PairedDifference& d) {
+      return std::string(j) + " " + fmt("%+.2f", d.mean) + "° [" + fmt("%+.2f", d.low) + ", " +
+             fmt("%+.2f", d.high) + "]";
+    };
+    std::vector<std::string> lower, higher, open;
+    for (const auto& [j, d] : {std::pair<const char*, const PairedDifference*>{"hip", &r.hip}, {"knee", &r.knee}})
+      (d->verdict == PairedVerdict::kLower ? lower : d->verdict == PairedVerdict::kHigher ? higher : open)
+          .push_back(j);
+    auto joined = [](const std::vector<std::string>& v) { return v.size() == 2 ? "both joints" : "the " + v[0]; };
+    std::string said;
+    if (!lower.empty()) said += "lower played error than the baseline on " + joined(lower);
+    if (!higher.empty()) said += std::string(said.empty() ? "" : "; ") + "HIGHER played error than the baseline on " + joined(higher);
+    if (!open.empty())
+      said += (said.empty() ? "" : "; ") + std::string("too few cycles to rank on ") + joined(open) +
+              " (the interval spans zero)";
+    const std::string basis = std::to_string(r.both.pairs) + " cycles, bootstrap over " +
+                              (r.both.by_group ? std::to_string(r.both.groups) + " trials" : std::string("cycles"));
+    out.push_back({std::to_string(place) + ". " + name + ": " + said + ". Played RMSE minus the baseline's, per cycle: " +
+                       joint("hip", r.hip) + ", " + joint("knee", r.knee) + " (mean [95 % interval], " + basis + ").",
+                   !higher.empty() ? "bad" : lower.size() == 2 ? "good" : "open"});
   }
   return out;
 }
@@ -527,6 +551,7 @@ std::string to_markdown(const Table& t) {
 }
 
 ReportFiles write_report(const Session& s, const std::string& dir, const Progress& progress) {
+  check_fonts();  // before anything is written: a missing font is one clear error, not seven missing figures
   std::error_code ec;
   fs::create_directories(dir, ec);
   require(!ec && fs::is_directory(dir),
@@ -534,7 +559,7 @@ ReportFiles write_report(const Session& s, const std::string& dir, const Progres
   ReportFiles files;
   const std::vector<Table> tables = report_tables(s);
   std::string markdown = "# rehab report - " + s.title + "\n\n";
-  for (const std::string& v : baseline_verdicts(s)) markdown += v + "\n\n";
+  for (const Verdict& v : baseline_verdicts(s)) markdown += v.text + "\n\n";
   for (const Table& t : tables) {
     const std::string csv = (fs::path(dir) / (t.id + ".csv")).string();
     write_text(csv, to_csv(t));

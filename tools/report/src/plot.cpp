@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <filesystem>
+#include <opencv2/freetype.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -13,10 +15,10 @@ namespace rehab::report {
 
 namespace {
 
-// Sizes in pixels and Hershey font scales, chosen for a 1600 x 900 figure read at 100 % zoom.
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+// Sizes in pixels and font scales (1.0 = a 30 px em), chosen for a 1600 x 900 figure read at 100 % zoom.
 constexpr double kTitleScale = 0.95, kPanelTitleScale = 0.72, kLabelScale = 0.62, kTickScale = 0.55;
 constexpr double kLegendScale = 0.56, kNoteScale = 0.55, kFootnoteScale = 0.52;
+constexpr double kEmPixels = 30.0;
 constexpr int kMargin = 16, kTickLength = 6, kLegendSample = 34, kLegendGap = 22;
 constexpr int kShift = 4;  // sub-pixel bits for OpenCV drawing: anti-aliased lines land between pixels
 constexpr double kSubpixel = 1 << kShift;
@@ -26,22 +28,46 @@ const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kInk(30, 30, 30);
 const cv::Scalar kGridInk(228, 228, 228);
 
-// Hershey fonts have ASCII only; anything else would print as '?' or garbage.
-std::string ascii(const std::string& text) {
-  std::string out;
-  for (unsigned char c : text) out += (c < 0x80) ? static_cast<char>(c) : '?';
-  return out;
+// The two faces, loaded once: regular, and bold for titles (thickness >= 2).
+struct Fonts {
+  cv::Ptr<cv::freetype::FreeType2> regular, bold;
+};
+
+const Fonts& fonts() {
+  static const Fonts loaded = [] {
+    Fonts f;
+    const std::pair<cv::Ptr<cv::freetype::FreeType2>*, std::string> faces[] = {
+        {&f.regular, kFontRegular}, {&f.bold, kFontBold}};
+    for (const auto& [face, path] : faces) {
+      require(std::filesystem::is_regular_file(path),
+              path + ": the report's font is missing (install Debian's fonts-dejavu-core; tools/rig does)");
+      *face = cv::freetype::createFreeType2();
+      try {
+        (*face)->loadFontData(path, 0);
+      } catch (const cv::Exception& e) {
+        throw InputError(path + ": cannot load the font: " + e.what());
+      }
+    }
+    return f;
+  }();
+  return loaded;
 }
+
+const cv::Ptr<cv::freetype::FreeType2>& face(int thickness) {
+  return thickness >= 2 ? fonts().bold : fonts().regular;
+}
+
+int font_pixels(double scale) { return static_cast<int>(std::lround(scale * kEmPixels)); }
 
 cv::Size text_size(const std::string& text, double scale, int thickness) {
   int baseline = 0;
-  return cv::getTextSize(ascii(text), kFont, scale, thickness, &baseline);
+  return face(thickness)->getTextSize(text, font_pixels(scale), -1, &baseline);
 }
 
 // `origin` is the left end of the baseline.
 void put_text(cv::Mat& img, const std::string& text, cv::Point origin, double scale, cv::Scalar colour,
               int thickness = 1) {
-  cv::putText(img, ascii(text), origin, kFont, scale, colour, thickness, cv::LINE_AA);
+  face(thickness)->putText(img, text, origin, font_pixels(scale), colour, -1, cv::LINE_AA, true);
 }
 
 // Text turned 90 degrees counter-clockwise, centred on `centre` (the y-axis label). Dark text on white
@@ -188,8 +214,8 @@ void settle_axis(const Axis& axis, Range r, double& lo, double& hi, Ticks& ticks
     r.hi += pad;
   }
   ticks = nice_ticks(r.lo, r.hi);
-  lo = axis.min ? *axis.min : ticks.values.front();
-  hi = axis.max ? *axis.max : ticks.values.back();
+  lo = axis.min ? *axis.min : axis.tight ? r.lo : ticks.values.front();
+  hi = axis.max ? *axis.max : axis.tight ? r.hi : ticks.values.back();
   // With a fixed end, ticks outside the axis are dropped.
   std::vector<double> inside;
   for (double v : ticks.values)
@@ -330,6 +356,58 @@ void draw_ref_line(cv::Mat& plot, const PanelGeometry& g, const RefLine& l) {
   }
 }
 
+// Notes, each where its text covers no data point (points in plot-local pixels); up-right when it can.
+void draw_notes(cv::Mat& plot, const PanelGeometry& g, const Panel& p) {
+  const cv::Point2d offset(g.plot_area.x, g.plot_area.y);
+  std::vector<cv::Point2d> points;
+  for (const Series& s : p.series)
+    for (std::size_t i = 0; i < s.x.size(); ++i)
+      if (finite_point(s.x[i], s.y[i])) points.push_back(g.to_pixel(s.x[i], s.y[i]) - offset);
+  std::vector<cv::Rect> taken;  // notes already placed must not cover each other either
+  for (const Note& n : p.notes) {
+    if (!finite_point(n.x, n.y)) continue;
+    const cv::Point2d at = g.to_pixel(n.x, n.y) - offset;
+    const cv::Size size = text_size(n.text, kNoteScale, 2);
+    auto box_at = [&](cv::Point2d corner) {  // corner: the text's bottom-left
+      return cv::Rect(static_cast<int>(corner.x) - 2, static_cast<int>(corner.y) - size.height - 3,
+                      size.width + 4, size.height + 6);
+    };
+    auto covered = [&](const cv::Rect& box) {
+      int n_in = 0;
+      for (const auto& q : points)
+        if (q.x >= box.x - 3 && q.x <= box.x + box.width + 3 && q.y >= box.y - 3 && q.y <= box.y + box.height + 3)
+          ++n_in;
+      for (const auto& t : taken) n_in += (box & t).area() > 0 ? 1000 : 0;
+      const cv::Rect inside(0, 0, plot.cols, plot.rows);
+      return (box & inside) == box ? n_in : n_in + 100000;
+    };
+    cv::Point2d best = at + cv::Point2d(9, -9);
+    int best_cover = covered(box_at(best));
+    // Rings of candidate places around the point, nearest first, eight directions each.
+    for (int ring = 1; ring <= 8 && best_cover > 0; ++ring) {
+      const double r = 14.0 * ring;
+      for (int k = 0; k < 16 && best_cover > 0; ++k) {
+        const double a = -M_PI / 4 + k * M_PI / 8;
+        const cv::Point2d centre = at + cv::Point2d(r * std::cos(a), -r * std::sin(a));
+        const cv::Point2d corner = centre + cv::Point2d(-size.width / 2.0, size.height / 2.0);
+        const int c = covered(box_at(corner));
+        if (c < best_cover) {
+          best_cover = c;
+          best = corner;
+        }
+      }
+    }
+    const cv::Rect box = box_at(best);
+    if (std::hypot(best.x - at.x - 9, best.y - at.y + 9) > 1.0) {
+      const cv::Point2d mid(std::clamp(at.x, double(box.x), double(box.x + box.width)),
+                            std::clamp(at.y, double(box.y), double(box.y + box.height)));
+      segment(plot, at, mid, bgr(n.color), 1);
+    }
+    put_text(plot, n.text, {static_cast<int>(best.x), static_cast<int>(best.y)}, kNoteScale, bgr(n.color), 2);
+    taken.push_back(box);
+  }
+}
+
 void draw_panel(cv::Mat& img, const Figure& f, const Panel& p, cv::Rect cell, PanelGeometry& g) {
   const auto [xr, yr] = data_ranges(f, p);
   settle_axis(p.x, xr, g.x_lo, g.x_hi, g.x_ticks);
@@ -338,7 +416,8 @@ void draw_panel(cv::Mat& img, const Figure& f, const Panel& p, cv::Rect cell, Pa
   // Vertical budget: title, legend rows, plot, tick labels and the x label.
   const int title_h = p.title.empty() ? 0 : 30;
   const int bottom_h = 62, left_w = 96, right_w = 18;
-  const auto rows = legend_rows(legend_entries(p), cell.width - left_w - right_w);
+  const auto rows = f.shared_legend ? std::vector<std::vector<LegendEntry>>{}
+                                    : legend_rows(legend_entries(p), cell.width - left_w - right_w);
   const int legend_h = static_cast<int>(rows.size()) * kLegendRowHeight + (rows.empty() ? 0 : 6);
   g.plot_area = cv::Rect(cell.x + left_w, cell.y + title_h + legend_h + 4, cell.width - left_w - right_w,
                          cell.height - title_h - legend_h - 4 - bottom_h);
@@ -352,12 +431,7 @@ void draw_panel(cv::Mat& img, const Figure& f, const Panel& p, cv::Rect cell, Pa
   cv::Mat plot = img(g.plot_area);  // drawing into the view clips every curve to the plot area
   for (const RefLine& l : p.lines) draw_ref_line(plot, g, l);
   for (const Series& s : p.series) draw_series(plot, g, s);
-  for (const Note& n : p.notes) {
-    if (!finite_point(n.x, n.y)) continue;
-    const cv::Point2d at = g.to_pixel(n.x, n.y) - cv::Point2d(g.plot_area.x, g.plot_area.y);
-    put_text(plot, n.text, {static_cast<int>(at.x) + 9, static_cast<int>(at.y) - 9}, kNoteScale, bgr(n.color),
-             2);
-  }
+  draw_notes(plot, g, p);
   cv::rectangle(img, g.plot_area, kInk, 1);
 
   const cv::Size xs = text_size(p.x.label, kLabelScale, 1);
@@ -367,6 +441,15 @@ void draw_panel(cv::Mat& img, const Figure& f, const Panel& p, cv::Rect cell, Pa
 }
 
 }  // namespace
+
+void check_fonts() { fonts(); }
+
+Color category_color(std::size_t i) {
+  static constexpr Color kOrder[] = {okabe_ito::kBlue,          okabe_ito::kVermillion, okabe_ito::kBluishGreen,
+                                     okabe_ito::kReddishPurple, okabe_ito::kOrange,     okabe_ito::kSkyBlue,
+                                     okabe_ito::kBlack,         okabe_ito::kYellow,     kGrey};
+  return kOrder[i % (sizeof kOrder / sizeof kOrder[0])];
+}
 
 Color series_color(std::size_t i) {
   static constexpr Color kOrder[] = {
@@ -422,11 +505,22 @@ Rendered render(const Figure& f) {
               " is outside 200 x 150 .. 10000 x 10000");
   Rendered out;
   out.image = cv::Mat(f.height, f.width, CV_8UC3, kWhite);
-  const int title_h = f.title.empty() ? kMargin : 52;
+  int title_h = f.title.empty() ? kMargin : 52;
   const int foot_h = f.footnote.empty() ? kMargin : 34;
   if (!f.title.empty()) put_text(out.image, f.title, {kMargin + 6, 36}, kTitleScale, kInk, 2);
   if (!f.footnote.empty())
     put_text(out.image, f.footnote, {kMargin + 6, f.height - 14}, kFootnoteScale, cv::Scalar(70, 70, 70));
+  if (f.shared_legend) {
+    // Every panel's labelled entries once, under the title, so that no panel is shortened by a legend.
+    std::vector<LegendEntry> entries;
+    for (const Panel& p : f.panels)
+      for (const LegendEntry& e : legend_entries(p))
+        if (std::none_of(entries.begin(), entries.end(), [&](const LegendEntry& x) { return x.label == e.label; }))
+          entries.push_back(e);
+    const auto rows = legend_rows(entries, f.width - 2 * kMargin - 96);
+    draw_legend(out.image, rows, {kMargin + 96, title_h - 8});
+    title_h += static_cast<int>(rows.size()) * kLegendRowHeight;
+  }
   const int grid_w = f.width - 2 * kMargin, grid_h = f.height - title_h - foot_h;
   const int cell_w = grid_w / f.cols, cell_h = grid_h / f.rows;
   out.panels.resize(f.panels.size());

@@ -1,11 +1,14 @@
 #include "rehab/report/session.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <set>
 
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/features.hpp"
+#include "rehab/core/played_cycles.hpp"
 
 namespace rehab::report {
 
@@ -84,6 +87,39 @@ std::vector<Eigen::Vector4d> table1_residuals(const Session& session) {
       out.push_back(model.map.apply(mc.arm.value) - real.value);
     }
   }
+  return out;
+}
+
+std::vector<ModeRanking> rank_against_baseline(const Session& session) {
+  std::vector<ModeRanking> out;
+  if (session.trials.empty() || !session.trials.front().runs.count(MapperMode::kBaseline)) return out;
+  // Per mode, the pairs of each joint; cycles matched by their first sample (the arm decides them, so a
+  // cycle is the same in every mode).
+  std::map<MapperMode, std::array<std::vector<Pair>, 3>> pairs;
+  for (std::size_t i = 0; i < session.trials.size(); ++i) {
+    const SessionTrial& st = session.trials[i];
+    std::map<std::size_t, PlayedCycle> base;
+    for (const PlayedCycle& c : played_cycles(*st.ref.trial, st.runs.at(MapperMode::kBaseline)))
+      base.emplace(c.begin, c);
+    for (const auto& [mode, run] : st.runs) {
+      if (mode == MapperMode::kBaseline) continue;
+      auto& p = pairs[mode];
+      for (const PlayedCycle& c : played_cycles(*st.ref.trial, run)) {
+        const auto b = base.find(c.begin);
+        if (b == base.end()) continue;
+        const PlayedCycle& r = b->second;
+        p[0].push_back({c.hip_rmse_deg, r.hip_rmse_deg, i});
+        p[1].push_back({c.knee_rmse_deg, r.knee_rmse_deg, i});
+        p[2].push_back({(c.hip_rmse_deg + c.knee_rmse_deg) / 2, (r.hip_rmse_deg + r.knee_rmse_deg) / 2, i});
+      }
+    }
+  }
+  for (const auto& [mode, p] : pairs)
+    out.push_back({mode, paired_difference(p[0]), paired_difference(p[1]), paired_difference(p[2])});
+  std::stable_sort(out.begin(), out.end(), [](const ModeRanking& a, const ModeRanking& b) {
+    const bool fa = std::isfinite(a.both.mean), fb = std::isfinite(b.both.mean);
+    return fa != fb ? fa : (fa && a.both.mean < b.both.mean);
+  });
   return out;
 }
 

@@ -18,14 +18,18 @@ Figure feature_figure(const Model& model);
 // curve (when `members` holds the calibration cycles) and its Fourier fit; the baseline's mean curve.
 Figure reference_curves_figure(const Model& model, const CalibrationCurves& members);
 
-// 4 (paper Figs. 5-6): the real leg and every mode's output translated back one cycle, hip and knee.
+// 4 (paper Figs. 5-6): the real leg, the leading mode's and the baseline's output translated back one cycle,
+// hip and knee.
 Figure restoration_figure(const SessionTrial& trial, MapperMode primary);
+// 4b: every other mode as a small multiple (hip row, knee row, shared y axes), over the real leg.
+Figure restoration_modes_figure(const SessionTrial& trial, MapperMode primary);
 
 // 5 (paper Fig. 7): the arm and the leg the rig plays at the same time (no shift), with the shoulder and
 // played hip peaks of each cycle marked (Table III).
 Figure arm_leg_figure(const SessionTrial& trial, MapperMode primary);
 
-// 6a: per-cycle hip and knee RMSE and phase error over the whole session, every mode.
+// 6a: per-cycle played hip and knee RMSE and Table II phase error, trial by trial with boundaries, the worst
+// trials named, every mode.
 Figure cycle_error_figure(const Session& session);
 
 // 6b: histograms of the Table I residuals y' - y per component, beside the paper's normal law.

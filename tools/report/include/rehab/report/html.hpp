@@ -23,9 +23,14 @@ struct Table {
 // The played error (first), Tables I-III beside the paper's values and the baseline, the model summary,
 // the per-trial figures.
 std::vector<Table> report_tables(const Session& session);
-// One sentence per non-baseline mode: whether it beats the baseline on both hip and knee played RMSE,
-// plainly.
-std::vector<std::string> baseline_verdicts(const Session& session);
+// One sentence per non-baseline mode, best first (rank_against_baseline): on which joints its played error
+// is lower or higher than the baseline's by the 95 % interval of the per-cycle paired difference, and where
+// there are too few cycles to rank. kind: "good" (lower on both joints), "bad" (higher on one), "open".
+struct Verdict {
+  std::string text;
+  std::string kind;
+};
+std::vector<Verdict> baseline_verdicts(const Session& session);
 
 std::string to_csv(const Table& table);       // RFC 4180 quoting
 std::string to_markdown(const Table& table);  // GitHub pipe table with its title

@@ -8,7 +8,8 @@
 //   rehab::report::write_png(rehab::report::render(f).image, "out/fig.png");
 //
 // The figures of the report (figures.hpp) are built only from these pieces, so every figure looks alike.
-// Text is drawn with OpenCV's Hershey fonts, which know ASCII only: write "deg", not the degree sign.
+// Text is UTF-8, drawn with OpenCV's freetype module in DejaVu Sans (Debian's fonts-dejavu-core): "°", "±",
+// "−" and "τ" print as themselves.
 #pragma once
 
 #include <cstdint>
@@ -22,6 +23,13 @@ namespace rehab::report {
 struct Color {
   std::uint8_t r = 0, g = 0, b = 0;
 };
+
+// The faces every figure is drawn in. A missing file is an InputError naming it (no fallback font: a figure
+// must look the same on every rig).
+inline constexpr const char* kFontRegular = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+inline constexpr const char* kFontBold = "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf";
+// Loads them once; throws InputError naming the path when one is missing or unreadable.
+void check_fonts();
 
 // Okabe & Ito (2008), "Color Universal Design": distinguishable with every common colour-vision deficiency.
 namespace okabe_ito {
@@ -38,6 +46,8 @@ inline constexpr Color kGrey{140, 140, 140};  // neutral, for reference data dra
 
 // The palette in order of contrast on white (yellow last); i wraps around.
 Color series_color(std::size_t i);
+// Nine distinct colours for categories (k-means clusters): the eight Okabe-Ito colours and grey; wraps.
+Color category_color(std::size_t i);
 
 enum class LineStyle { kNone, kSolid, kDashed, kDotted };
 enum class Marker { kNone, kCircle, kSquare, kTriangle, kDiamond, kCross };
@@ -64,7 +74,8 @@ struct RefLine {
   int line_width = 2;
 };
 
-// Text at a data point (offset a few pixels up-right), e.g. the name of a marked point.
+// Text at a data point, e.g. the name of a marked point: placed up-right of it, or, when points of the panel
+// would lie under the text there, at the nearest place around it where none does (with a thin leader line).
 struct Note {
   double x = 0.0, y = 0.0;
   std::string text;
@@ -75,6 +86,7 @@ struct Axis {
   std::string label;               // with the unit: "time (s)"
   std::optional<double> min, max;  // fixed ends; otherwise from the data, widened to nice ticks
   bool include_zero = false;
+  bool tight = false;  // ends at the data's own range (ticks inside it), not widened to whole ticks
 };
 
 struct Panel {
@@ -90,6 +102,7 @@ struct Figure {
   int rows = 1, cols = 1;  // panels fill the grid row by row
   std::vector<Panel> panels;
   std::string footnote;  // one line under the panels: what the reader must know to read the figure
+  bool shared_legend = false;  // one legend under the title for every panel's entries (same label once)
   int width = 1600, height = 900;
 };
 

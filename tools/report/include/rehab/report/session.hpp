@@ -16,6 +16,7 @@
 
 #include "rehab/core/evaluation.hpp"
 #include "rehab/core/model.hpp"
+#include "rehab/core/paired_difference.hpp"
 
 namespace rehab::report {
 
@@ -72,6 +73,17 @@ const SessionTrial& featured_trial(const Session& session);
 // Table I per cycle: y' - y = (T x + b) - y for every cycle the primary mode scored (rows), computed the way
 // Scorer does (the real leg's smoothed extremes in the arm cycle, the trial's own model).
 std::vector<Eigen::Vector4d> table1_residuals(const Session& session);
+
+// A mode against the baseline, cycle by cycle on the played error (rehab::played_cycles): mode - baseline
+// per cycle played in both, with a 95 % bootstrap interval over trials (five or more) or cycles.
+struct ModeRanking {
+  MapperMode mode = MapperMode::kPaper;
+  PairedDifference hip, knee;
+  PairedDifference both;  // of (hip + knee) / 2: the order of the ranking
+};
+// Every mode but the baseline, best (most negative mean of `both`) first; modes without pairs last. Empty
+// when the session has no baseline run.
+std::vector<ModeRanking> rank_against_baseline(const Session& session);
 
 // The calibration cycles' time-normalised hip and knee curves, when the session holds the model's
 // calibration trials (matched by SHA-256): recomputed and checked against model.calibration_features.
