@@ -3,18 +3,20 @@
 # processes on DDS (docs/COMPONENTS.md), on the bundled Bandai walks (data/bandai-namco-2, non-commercial
 # licence: data/README.md).
 #
-#   1. calibration session: rehab-calibration collects the sensor bridge's replay of every Bandai walk but
-#      one (arm and leg streams), fits the model and publishes it;
-#   2. training session: rehab-mapper takes the published model, the sensor bridge replays the held-out walk
-#      (arm stream, and the leg stream as ground truth), the mapper drives the simulated actuator; every
-#      topic is recorded by `rehab record` into a rosbag2 bag;
-#   3. scoring: `rehab evaluate` and `rehab report` on the recorded bag (Tables I-III, the baseline, and the
-#      live output checked against the offline replay of the same arm stream).
+#   1. calibration session: rehab-calibration collects the sensor bridge's replay of 25 Bandai walks (arm and
+#      leg streams), fits the model and publishes it; the last walk of each of the seven styles is held out;
+#   2. seven training sessions, one per held-out walk: rehab-mapper takes the published model, the sensor
+#      bridge replays the walk (arm stream, and the leg stream as ground truth), the mapper drives the
+#      simulated actuator (a fresh mapper and actuator bridge per session, as a rig switched on for each); every
+#      topic of each session is recorded by `rehab record` into its own rosbag2 bag;
+#   3. scoring: `rehab evaluate` and `rehab report` on the seven bags (the modes ranked against the baseline
+#      over about 40 cycles of varied walking, Tables I-III, and each bag's live output checked against the
+#      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page.
 #
 # Usage: tools/demo_session.sh BUILD_DIR OUT_DIR   (called by tools/rig demo after the build)
 # Environment: REHAB_DEMO_DOMAIN (DDS domain id, default 9), REHAB_DEMO_SPEED (training replay speed, 1:
-# real time, so the simulated leg moves at the walk's own pace; faster replays drive the joints faster than
-# the walk did, and the motion envelope limits them, docs/SAFETY.md), REHAB_DEMO_SECURE=1 (`tools/rig demo
+# real time, so the simulated leg moves at the walk's own pace, about 90 s for the seven walks; faster
+# replays drive the joints faster than the walk did, and the motion envelope limits them, docs/SAFETY.md), REHAB_DEMO_SECURE=1 (`tools/rig demo
 # --secure`: DDS-Security, docs/DEPLOYMENT.md: a rig CA and every identity made in OUT_DIR/keys, and every
 # component and tool run with --secure; the tools as the operator, the recorder as the recorder).
 set -euo pipefail
@@ -25,7 +27,11 @@ out="$2"
 domain="${REHAB_DEMO_DOMAIN:-9}"
 speed="${REHAB_DEMO_SPEED:-1}"
 bandai="$root/data/bandai-namco-2"
-held_out="$bandai/dataset-2_walk_normal_008.bvh"
+# The last walk of each style (active, elderly, exhausted, feminine, masculine, normal, youthful).
+held_out=()
+for style in active elderly exhausted feminine masculine normal youthful; do
+  held_out+=("$(printf '%s\n' "$bandai"/dataset-2_walk_"$style"_*.bvh | sort | tail -n 1)")
+done
 rehab="$bin/rehab"
 dds=(--domain "$domain")
 
@@ -71,7 +77,10 @@ replay() {
 
 echo "=== 1. Calibration session on the rig (DDS domain $domain, loopback) ==="
 calibration_trials=()
-for f in "$bandai"/*.bvh; do [ "$f" = "$held_out" ] || calibration_trials+=("$f"); done
+for f in "$bandai"/*.bvh; do
+  case " ${held_out[*]} " in *" $f "*) ;; *) calibration_trials+=("$f") ;; esac
+done
+echo "  ${#calibration_trials[@]} walks; held out: $(for f in "${held_out[@]}"; do basename "$f" .bvh; done | tr '\n' ' ')"
 start calibration "$bin/rehab-calibration" "${dds[@]}" --model "$out/model.yaml"
 "$rehab" lifecycle set calibration session_start "${dds[@]}" --expect session=collecting --timeout 30 >/dev/null
 for f in "${calibration_trials[@]}"; do
@@ -83,37 +92,58 @@ done
 echo "  model: $out/model.yaml (also published on rt/rehab/calibration/model)"
 
 echo
-echo "=== 2. Training session: $(basename "$held_out") (not used in calibration) at ${speed}x ==="
-start mapper "$bin/rehab-mapper" "${dds[@]}"
-start actuator_bridge "$bin/rehab-actuator-bridge" "${dds[@]}"
-"$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
-# The mapper holds the model now; the calibration component is done.
-"$rehab" lifecycle set calibration shutdown "${dds[@]}" >/dev/null
-# The recorder stops by itself 2 s after the last arm sample (--idle watches the arm stream): the last
-# setpoints and actuator states are in by then.
-start record "$rehab" record "${dds[@]}" -o "$out/session" --idle 2 \
-  rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
-  rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
-record_pid=$!
-# Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any arm
-# sample is replayed.
-"$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=2 --timeout 30 >/dev/null
-# Arm subscribers: the mapper and the recorder; the leg stream (ground truth) only the recorder.
-replay "$held_out" --speed "$speed" --param replay.publish_leg=true \
-  --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
-wait "$record_pid"
+echo "=== 2. Training sessions: the ${#held_out[@]} held-out walks (not used in calibration) at ${speed}x ==="
+mkdir -p "$out/sessions"
+bags=()
+for walk in "${held_out[@]}"; do
+  name="$(basename "$walk" .bvh)"
+  bag="$out/sessions/${name#dataset-2_}"
+  printf '  session %s\n' "$(basename "$bag")"
+  # A fresh mapper and actuator bridge per session, as a rig switched on for each: the mapper takes the model
+  # the calibration component still publishes, and starts from rest (a running mapper would hand over from
+  # where the last session left the leg, which the offline replay does not); the protective stop the bridge
+  # latches when the arm stream ends is the session's end (a re-arm needs setpoints flowing, docs/SAFETY.md).
+  # The recorder first, so that it knows the mapper's writers as soon as they appear. It stops by itself 2 s
+  # after the last arm sample (--idle watches the arm stream): the last setpoints and actuator states are in
+  # by then.
+  start "record_$(basename "$bag")" "$rehab" record "${dds[@]}" -o "$bag" --idle 2 \
+    rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
+    rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
+  record_pid=$!
+  start "mapper_$(basename "$bag")" "$bin/rehab-mapper" "${dds[@]}"
+  mapper_pid=$!
+  start "actuator_bridge_$(basename "$bag")" "$bin/rehab-actuator-bridge" "${dds[@]}"
+  actuator_pid=$!
+  "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
+  # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any arm
+  # sample is replayed.
+  "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=2 --timeout 30 >/dev/null
+  # Discovery is not symmetric: the mapper may list the recorder's reader before the recorder has matched the
+  # mapper's new writer, and the first setpoints would be lost (seen: 29 of them). No tool asks the recorder,
+  # so give the match a second.
+  sleep 1
+  # Arm subscribers: the mapper and the recorder; the leg stream (ground truth) only the recorder.
+  replay "$walk" --speed "$speed" --param replay.publish_leg=true \
+    --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
+  wait "$record_pid"
+  kill -INT "$actuator_pid" "$mapper_pid" 2>/dev/null || true
+  wait "$actuator_pid" "$mapper_pid" || true
+  # What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, and the
+  # protective stop it must latch when the arm stream (and so the setpoints) ends.
+  grep -o 'safety .*' "$out/logs/actuator_bridge_$(basename "$bag").log" | sed 's/^/    /' || true
+  bags+=("$bag")
+done
+# The calibration component is done once every session's mapper has its model.
 "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
 stop_all
-echo "  bag: $out/session (rosbag2, sqlite3)"
-# What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, and the protective
-# stop it must latch when the arm stream (and so the setpoints) ends.
-echo "  actuator safety states:"
-grep -o 'safety .*' "$out/logs/actuator_bridge.log" | sed 's/^/    /' || true
+echo "  bags: $out/sessions/ (rosbag2, sqlite3, one per session)"
 
 echo
-echo "=== 3. Scoring the recorded session ==="
-"$rehab" evaluate --model "$out/model.yaml" "$out/session" --json "$out/session.json" --report "$out"
+echo "=== 3. Scoring the recorded sessions ==="
+"$rehab" evaluate --model "$out/model.yaml" "${bags[@]}" --json "$out/session.json" --report "$out"
+"$rehab" report --model "$out/model.yaml" --sessions "${bags[@]}" -o "$out/progress"
 
 echo
-echo "Outputs in $out: model.yaml, session/ (the recorded bag), session.json, logs/"
-echo "Report (figures and Tables I-III, open in a browser): $out/index.html"
+echo "Outputs in $out: model.yaml, sessions/ (the recorded bags), session.json, logs/"
+echo "Report (the modes ranked, figures and Tables I-III, open in a browser): $out/index.html"
+echo "Progress over the sessions (played error, cycles, stops, clamps): $out/progress/index.html"

@@ -2,6 +2,7 @@
 // trials, replay them in every mode, hand the in-memory session to rehab::report.
 #include <unistd.h>
 
+#include <algorithm>
 #include <iostream>
 #include <set>
 
@@ -9,6 +10,10 @@
 #include "rehab/core/error.hpp"
 #include "rehab/io/model_yaml.hpp"
 #include "rehab/report/html.hpp"
+#ifdef REHAB_HAVE_DDS
+#include "rehab/bag/bag.hpp"
+#include "rehab/bag/rig_bag.hpp"
+#endif
 
 namespace rehab::cli {
 
@@ -32,6 +37,70 @@ std::vector<std::string> calibration_inputs(const Model& model, const std::strin
   for (const InputProvenance& in : model.provenance.inputs) paths.push_back(in.path);
   require(!paths.empty(), model_path + ": the model lists no calibration inputs; name the session's trials");
   return paths;
+}
+
+#ifdef REHAB_HAVE_DDS
+// A bag's rt/rehab/actuator/safety counters over the recording; nullopt when it did not record that topic.
+std::optional<report::SafetyCounts> safety_counts(const bag::BagReader& reader) {
+  const bag::TopicInfo* topic = reader.topic("/rehab/actuator/safety");
+  if (topic == nullptr || topic->message_count == 0) return std::nullopt;
+  report::SafetyCounts c;
+  std::uint64_t first_stops = 0, last_stops = 0;
+  std::set<std::uint64_t> clamped, limited;  // periods: a message sent at once on a change repeats one
+  for (const bag::Message& m : reader.messages()) {
+    if (m.topic_id != topic->id) continue;
+    const auto msg = bag::from_cdr<rehab_msgs::msg::ActuatorSafetyPubSubType, rehab_msgs::msg::ActuatorSafety>(
+        m.data, reader.info().db_file + ": /rehab/actuator/safety message " + std::to_string(c.messages + 1));
+    if (c.messages == 0) first_stops = msg.stops();
+    last_stops = msg.stops();
+    for (std::uint8_t bits : msg.limited()) {
+      if (bits & 1u) clamped.insert(msg.period());
+      if (bits & 2u) limited.insert(msg.period());
+    }
+    ++c.messages;
+  }
+  require(last_stops >= first_stops, reader.info().db_file +
+                                         ": /rehab/actuator/safety: the stop counter falls during the recording "
+                                         "(two actuator bridges in one bag?)");
+  c.stops = last_stops - first_stops;
+  c.clamped_periods = clamped.size();
+  c.limited_periods = limited.size();
+  return c;
+}
+#endif
+
+// `rehab report --sessions`: one row and one point per session, in time order when every start is known.
+void write_progress_report(const std::string& dir, std::shared_ptr<const Model> model,
+                           const std::string& model_path, const std::vector<LoadedTrial>& loaded,
+                           MapperMode primary) {
+  report::ProgressReport r;
+  r.title = std::to_string(loaded.size()) + " sessions";
+  r.model_path = model_path;
+  r.command = invocation();
+  r.created_utc = io::utc_now_iso8601();
+  r.primary = primary;
+  for (const LoadedTrial& lt : loaded) {
+    const report::TrialRef ref{lt.path, lt.sha256, &lt.trial, model};
+    report::SessionProgress p =
+        report::session_progress(ref, primary, lt.recorded_setpoints ? &*lt.recorded_setpoints : nullptr);
+#ifdef REHAB_HAVE_DDS
+    if (bag::is_bag_dir(lt.path)) {
+      const bag::BagReader reader(lt.path);
+      p.started_ns = reader.info().starting_time_ns;
+      p.safety = safety_counts(reader);
+    }
+#endif
+    r.sessions.push_back(std::move(p));
+    std::cerr << "report: session " << r.sessions.size() << "/" << loaded.size() << "\n";
+  }
+  const bool all_dated = std::all_of(r.sessions.begin(), r.sessions.end(),
+                                     [](const report::SessionProgress& p) { return p.started_ns != 0; });
+  if (all_dated)
+    std::stable_sort(r.sessions.begin(), r.sessions.end(),
+                     [](const auto& a, const auto& b) { return a.started_ns < b.started_ns; });
+  const report::ReportFiles files = report::write_progress_report(r, dir);
+  std::cout << "Progress report written to " << files.index_html << " (" << r.sessions.size() << " sessions"
+            << (all_dated ? ", in time order" : ", in the order given") << ")\n";
 }
 
 }  // namespace
@@ -74,7 +143,11 @@ void add_report_command(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto mode_text = std::make_shared<std::string>();
   auto opts = std::make_shared<InputOptions>();
+  auto progress = std::make_shared<bool>(false);
   cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`")->required();
+  cmd->add_flag("--sessions", *progress,
+                "The inputs are several sessions of one patient (bags, or trial files): write the progress "
+                "page over them (played error, cycles, stops, clamps per session) instead");
   cmd->add_option("sessions", *sessions, "Trial files or folders (default: the model's calibration trials)");
   cmd->add_option("-o,--output", *out, "Folder for index.html, the PNG figures and the tables")->required();
   cmd->add_option("--mode", *mode_text, "Mapping mode that leads the tables (default: the model's)");
@@ -86,6 +159,12 @@ void add_report_command(CLI::App& app) {
       require(primary.has_value(), "--mode: '" + *mode_text + "' is not one of " + mapper_mode_names());
     }
     auto model = std::make_shared<const Model>(io::load_model(*model_path));
+    if (*progress) {
+      require(!sessions->empty(), "--sessions: name the sessions (bags or trial files) to follow");
+      write_progress_report(*out, model, *model_path, load_inputs(*sessions, opts->load_options()),
+                            primary.value_or(model->params.mode));
+      return;
+    }
     const std::vector<std::string> inputs =
         sessions->empty() ? calibration_inputs(*model, *model_path) : *sessions;
     const std::vector<LoadedTrial> loaded = load_inputs(inputs, opts->load_options());

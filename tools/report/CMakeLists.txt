@@ -18,6 +18,6 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_report_plot_tests unit SOURCES test/plot_test.cpp
                  LIBS rehab::report opencv_imgproc opencv_imgcodecs)
   rehab_add_test(rehab_report_browser_tests integration TIMEOUT 240 SOURCES test/browser_test.cpp
-                 LIBS rehab::report opencv_imgcodecs)
+                 LIBS rehab::report opencv_imgcodecs opencv_imgproc)
   add_dependencies(rehab_report_browser_tests rehab)
 endif()

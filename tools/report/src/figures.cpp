@@ -298,6 +298,7 @@ Figure restoration_figure(const SessionTrial& st, MapperMode primary) {
   Figure f;
   f.title = "4. Restored vs real leg, output translated back one cycle - " + file_name(st.ref.path);
   f.rows = 2;
+  f.shared_legend = true;
   f.footnote =
       "The leading mode and the baseline; every other mode in figure 4b. The curve restored from arm cycle i "
       "plays during cycle i+1; here it is moved back onto cycle i, exactly as Table II scores it.";
@@ -311,10 +312,7 @@ Figure restoration_figure(const SessionTrial& st, MapperMode primary) {
           st.runs.at(mode), hip,
           mode_series(mode, mode_name(mode) + (mode == primary ? " output (leading mode)" : " output"))));
     }
-    if (!hip)  // one legend, in the first panel
-      for (Series& s : p.series) s.label.clear();
     p.lines = cycle_starts(st.runs.at(primary));
-    if (!hip && !p.lines.empty()) p.lines.front().label.clear();
     f.panels.push_back(p);
   }
   return f;
@@ -574,6 +572,85 @@ Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals) {
     p.series = {h, law};
     p.lines.push_back({false, 0.0, "", okabe_ito::kBlack, LineStyle::kSolid, 1});
     f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure progress_figure(const std::vector<SessionProgress>& sessions, MapperMode primary) {
+  require(!sessions.empty(), "progress figure: no sessions");
+  Figure f;
+  f.title = "P. Progress over " + std::to_string(sessions.size()) + " sessions: played error, cycles, stops, clamps";
+  f.rows = 2;
+  f.cols = 2;
+  f.shared_legend = true;
+  f.footnote = "x: session number in time order (dates in the table below). Played error: what the rig played at t "
+               "against the real leg at t. Missing points: no data (n/a).";
+  auto panel = [&](std::string title, std::string y) {
+    Panel p;
+    p.title = std::move(title);
+    p.x.label = "session";
+    p.x.min = 0.5;
+    p.x.max = static_cast<double>(sessions.size()) + 0.5;
+    p.y.label = std::move(y);
+    p.y.include_zero = true;
+    return p;
+  };
+  auto line = [&](std::string label, Color c, LineStyle style, Marker m, auto value) {
+    Series s;
+    s.label = std::move(label);
+    s.color = c;
+    s.line = style;
+    s.marker = m;
+    s.marker_radius = 5;
+    for (std::size_t i = 0; i < sessions.size(); ++i) add_point(s, static_cast<double>(i + 1), value(sessions[i]));
+    return s;
+  };
+  auto rmse = [](const JointError& e) { return e.samples == 0 ? kNaN : e.rmse_deg; };
+  Panel err = panel("played RMSE per session", "played RMSE (°)");
+  err.series.push_back(line("hip, " + mode_name(primary), okabe_ito::kBlue, LineStyle::kSolid, Marker::kCircle,
+                            [&](const SessionProgress& x) { return rmse(x.hip); }));
+  err.series.push_back(line("knee, " + mode_name(primary), okabe_ito::kVermillion, LineStyle::kSolid,
+                            Marker::kSquare, [&](const SessionProgress& x) { return rmse(x.knee); }));
+  err.series.push_back(line("hip, baseline", okabe_ito::kBlue, LineStyle::kDotted, Marker::kNone,
+                            [&](const SessionProgress& x) { return rmse(x.baseline_hip); }));
+  err.series.push_back(line("knee, baseline", okabe_ito::kVermillion, LineStyle::kDotted, Marker::kNone,
+                            [&](const SessionProgress& x) { return rmse(x.baseline_knee); }));
+  Panel cycles = panel("cycles per session", "cycles");
+  cycles.series.push_back(line("arm cycles played whole", okabe_ito::kBluishGreen, LineStyle::kSolid,
+                               Marker::kCircle, [](const SessionProgress& x) { return double(x.played_cycles); }));
+  cycles.series.push_back(line("cycles scored (Table II)", okabe_ito::kBluishGreen, LineStyle::kDashed,
+                               Marker::kTriangle, [](const SessionProgress& x) { return double(x.cycles); }));
+  auto counter = [](std::uint64_t SafetyCounts::*field) {
+    return [field](const SessionProgress& x) { return x.safety ? static_cast<double>((*x.safety).*field) : kNaN; };
+  };
+  Panel stops = panel("protective stops per session", "stops");
+  stops.series.push_back(line("protective stops latched", okabe_ito::kReddishPurple, LineStyle::kSolid,
+                              Marker::kDiamond, counter(&SafetyCounts::stops)));
+  Panel clamps = panel("clamped control periods per session", "control periods");
+  clamps.series.push_back(line("clamped to the soft limits", okabe_ito::kOrange, LineStyle::kSolid, Marker::kSquare,
+                               counter(&SafetyCounts::clamped_periods)));
+  clamps.series.push_back(line("limited by the envelope's dynamics", okabe_ito::kSkyBlue, LineStyle::kDashed,
+                               Marker::kTriangle, counter(&SafetyCounts::limited_periods)));
+  for (Panel* p : {&stops, &clamps}) {
+    bool any = false;
+    for (const Series& s : p->series)
+      for (double v : s.y) any = any || std::isfinite(v);
+    if (!any) {  // no session recorded the actuator's safety topic: an empty frame that says so, not zeros
+      Series frame;
+      frame.line = LineStyle::kNone;
+      add_point(frame, 1.0, 1.0);
+      p->series = {frame};
+      p->notes.push_back({1.0, 0.5, "n/a: no session recorded rt/rehab/actuator/safety", okabe_ito::kBlack});
+    }
+  }
+  f.panels = {err, cycles, stops, clamps};
+  // Headroom above the largest value, so that a point on it (a count of 1) is not drawn on the frame.
+  for (Panel& p : f.panels) {
+    double top = 0.0;
+    for (const Series& s : p.series)
+      for (double v : s.y)
+        if (std::isfinite(v)) top = std::max(top, v);
+    p.y.max = nice_ticks(0.0, top * 1.08 + 0.5).values.back();
   }
   return f;
 }

@@ -1,6 +1,7 @@
 #include "rehab/report/html.hpp"
 
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -585,6 +586,83 @@ ReportFiles write_report(const Session& s, const std::string& dir, const Progres
   }
   files.index_html = (fs::path(dir) / "index.html").string();
   write_text(files.index_html, page(s, figures, tables));
+  return files;
+}
+
+std::string utc_text(std::int64_t unix_ns) {
+  if (unix_ns == 0) return "n/a";
+  const std::time_t secs = static_cast<std::time_t>(unix_ns / 1000000000);
+  std::tm tm{};
+  gmtime_r(&secs, &tm);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", &tm);
+  return buf;
+}
+
+ReportFiles write_progress_report(const ProgressReport& r, const std::string& dir) {
+  require(!r.sessions.empty(), "report --sessions: no sessions to show");
+  check_fonts();
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  require(!ec && fs::is_directory(dir),
+          dir + ": cannot create the report folder" + (ec ? ": " + ec.message() : ""));
+  ReportFiles files;
+  Table t{"progress",
+          "Progress - one row per session, in time order",
+          {"session", "recording", "started", "duration (s)", "arm cycles played whole", "cycles scored",
+           "played hip / knee RMSE (°)", "baseline's played hip / knee (°)", "protective stops",
+           "clamped periods", "dynamics-limited periods"},
+          {},
+          {}};
+  auto count = [](const std::optional<SafetyCounts>& c, std::uint64_t SafetyCounts::*field) {
+    return c ? std::to_string((*c).*field) : std::string("n/a");
+  };
+  for (std::size_t i = 0; i < r.sessions.size(); ++i) {
+    const SessionProgress& x = r.sessions[i];
+    t.rows.push_back({std::to_string(i + 1), x.path, utc_text(x.started_ns), fmt("%.1f", x.duration_s),
+                      std::to_string(x.played_cycles), std::to_string(x.cycles),
+                      rmse(x.hip) + " / " + rmse(x.knee) + (x.live ? " (live)" : " (replay)"),
+                      rmse(x.baseline_hip) + " / " + rmse(x.baseline_knee),
+                      count(x.safety, &SafetyCounts::stops), count(x.safety, &SafetyCounts::clamped_periods),
+                      count(x.safety, &SafetyCounts::limited_periods)});
+  }
+  t.note = "Played error of what the patient got: the mapper's recorded setpoints (live) when the bag holds "
+           "them, else the offline replay in " + mode_name(r.primary) +
+           " mode; the baseline replayed on the same arm stream for reference. Stops: the actuator's "
+           "protective-stop counter's rise during the recording (the stop latched when a session's arm stream "
+           "ends counts too); clamped / limited: control periods with either joint clamped to the soft limits / "
+           "limited by the motion envelope (docs/SAFETY.md). n/a: the recording has no rt/rehab/actuator/safety.";
+  const std::string csv = (fs::path(dir) / "progress.csv").string();
+  write_text(csv, to_csv(t));
+  files.tables.push_back(csv);
+
+  const std::string png = (fs::path(dir) / "progress.png").string();
+  std::string figure_html;
+  try {
+    write_png(render(progress_figure(r.sessions, r.primary)).image, png);
+    files.figures.push_back(png);
+    figure_html = "<img src=\"progress.png\" width=\"1600\" height=\"900\" alt=\"Progress over the sessions\">\n";
+  } catch (const InputError& e) {
+    fs::remove(png, ec);
+    figure_html = "<p class=\"missing\">" + escape("progress.png could not be drawn: " + std::string(e.what())) + "</p>\n";
+  }
+  std::string h =
+      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
+      escape("rehab progress - " + r.title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
+  h += "<h1>" + escape("Rehabilitation rig progress - " + r.title) + "</h1>\n";
+  h += "<p class=\"meta\">" +
+       escape(std::to_string(r.sessions.size()) + " sessions; leading mode " + mode_name(r.primary) + "; model " +
+              r.model_path + "; made " + r.created_utc + " by rehab " + kSoftwareVersion) +
+       ".</p>\n";
+  h += "<h2>Sessions over time</h2>\n<figure>\n" + figure_html +
+       "<figcaption>Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
+       "the protective stops and the clamped control periods.</figcaption>\n</figure>\n";
+  h += html_table(t);
+  h += "<h2>Provenance</h2>\n<p class=\"note\">" + escape("Command: " + r.command) +
+       ". Each session's own report: <code>rehab report --model MODEL BAG -o DIR</code>.</p>\n</body>\n</html>\n";
+  files.index_html = (fs::path(dir) / "index.html").string();
+  write_text(files.index_html, h);
   return files;
 }
 

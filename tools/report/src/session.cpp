@@ -123,6 +123,30 @@ std::vector<ModeRanking> rank_against_baseline(const Session& session) {
   return out;
 }
 
+SessionProgress session_progress(const TrialRef& ref, MapperMode primary,
+                                 const std::vector<LegSetpoint>* recorded) {
+  check_trial(ref);
+  SessionProgress out;
+  out.path = ref.path;
+  out.duration_s = ref.trial->duration_s();
+  const TrialRun replay = run_online(ref.model, primary, *ref.trial);
+  out.live = recorded != nullptr;
+  const TrialRun played = out.live ? with_played_setpoints(replay, *recorded) : replay;
+  Scorer scorer;
+  scorer.add(*ref.model, *ref.trial, played);
+  const Summary s = scorer.summary();
+  out.cycles = s.cycles_used;
+  out.played_cycles = static_cast<int>(played_cycles(*ref.trial, played).size());
+  out.hip = s.hip_concurrent;
+  out.knee = s.knee_concurrent;
+  Scorer base;
+  base.add(*ref.model, *ref.trial, run_online(ref.model, MapperMode::kBaseline, *ref.trial));
+  const Summary b = base.summary();
+  out.baseline_hip = b.hip_concurrent;
+  out.baseline_knee = b.knee_concurrent;
+  return out;
+}
+
 CalibrationCurves calibration_curves(const Session& session) {
   const Model& model = *session.model;
   std::map<std::string, const Trial*> by_hash;

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <regex>
 #include <sstream>
 #include <string>
@@ -64,6 +65,43 @@ class BrowserTest : public ::testing::Test {
   fs::path dir_;
 };
 
+// Loads `index` in headless Chromium; checks every <img> of the DOM it parsed is a PNG beside the page that
+// decodes at its declared size; returns the DOM and how many images it holds.
+std::pair<std::string, int> parsed_page(const fs::path& dir, const fs::path& index, const std::string& tag) {
+  const fs::path dom = dir / ("dom-" + tag + ".html");
+  const int status = run(chromium_command(dir / ("profile-dom-" + tag)) + " --dump-dom " +
+                             quote("file://" + index.string()) + " > " + quote(dom.string()) + " 2> " +
+                             quote((dir / ("chromium-dom-" + tag + ".log")).string()),
+                         90);
+  EXPECT_EQ(status, 0) << read_file(dir / ("chromium-dom-" + tag + ".log"));
+  const std::string parsed = read_file(dom);
+  const std::regex img(R"re(<img src="([^"]+)" width="(\d+)" height="(\d+)")re");
+  int images = 0;
+  for (auto it = std::sregex_iterator(parsed.begin(), parsed.end(), img); it != std::sregex_iterator();
+       ++it) {
+    const std::string src = (*it)[1];
+    ++images;
+    EXPECT_EQ(src.find('/'), std::string::npos) << src << ": images must sit beside index.html";
+    const cv::Mat png = cv::imread((index.parent_path() / src).string(), cv::IMREAD_COLOR);
+    EXPECT_FALSE(png.empty()) << src << " is missing or does not decode";
+    if (png.empty()) continue;
+    EXPECT_EQ(png.cols, std::stoi((*it)[2])) << src;
+    EXPECT_EQ(png.rows, std::stoi((*it)[3])) << src;
+    // A figure is drawn, not blank: dark text and lines on white.
+    cv::Mat grey;
+    cv::cvtColor(png, grey, cv::COLOR_BGR2GRAY);
+    EXPECT_GT(cv::countNonZero(grey < 128), static_cast<int>(grey.total() / 400)) << src << " is nearly blank";
+  }
+  return {parsed, images};
+}
+
+void expect_self_contained(const std::string& html) {
+  EXPECT_EQ(html.find("<script"), std::string::npos) << "the page must work without scripts";
+  EXPECT_EQ(html.find("http://"), std::string::npos) << "the page must not fetch anything";
+  EXPECT_EQ(html.find("https://"), std::string::npos) << "the page must not fetch anything";
+  EXPECT_EQ(html.find("0.000 ± 0.000"), std::string::npos) << "a statistic without data must read n/a";
+}
+
 TEST_F(BrowserTest, ReportOfBundledDataLoadsInHeadlessChromium) {
   ASSERT_EQ(run("sh -c 'command -v chromium' >/dev/null", 10), 0)
       << "chromium is not installed: `tools/rig test` installs it (Debian package chromium)";
@@ -76,36 +114,17 @@ TEST_F(BrowserTest, ReportOfBundledDataLoadsInHeadlessChromium) {
       << read_file(dir_ / "calibrate.log");
   const fs::path index = report / "index.html";
   ASSERT_TRUE(fs::exists(index));
-  const std::string html = read_file(index);
-  EXPECT_EQ(html.find("<script"), std::string::npos) << "the page must work without scripts";
-  EXPECT_EQ(html.find("http://"), std::string::npos) << "the page must not fetch anything";
-  EXPECT_EQ(html.find("https://"), std::string::npos) << "the page must not fetch anything";
+  expect_self_contained(read_file(index));
 
-  const fs::path dom = dir_ / "dom.html";
-  ASSERT_EQ(run(chromium_command(dir_ / "profile-dom") + " --dump-dom " + quote("file://" + index.string()) +
-                    " > " + quote(dom.string()) + " 2> " + quote((dir_ / "chromium-dom.log").string()),
-                90),
-            0)
-      << read_file(dir_ / "chromium-dom.log");
-  const std::string parsed = read_file(dom);
+  const auto [parsed, images] = parsed_page(dir_, index, "report");
   ASSERT_NE(parsed.find("Table I"), std::string::npos) << "Chromium did not render the page:\n"
                                                        << parsed.substr(0, 500);
-
-  // Every image the browser's DOM holds: a relative path to a PNG that decodes at the declared size.
-  const std::regex img(R"re(<img src="([^"]+)" width="(\d+)" height="(\d+)")re");
-  int images = 0;
-  for (auto it = std::sregex_iterator(parsed.begin(), parsed.end(), img); it != std::sregex_iterator();
-       ++it) {
-    const std::string src = (*it)[1];
-    ++images;
-    EXPECT_EQ(src.find('/'), std::string::npos) << src << ": images must sit beside index.html";
-    const cv::Mat png = cv::imread((report / src).string(), cv::IMREAD_COLOR);
-    ASSERT_FALSE(png.empty()) << src << " is missing or does not decode";
-    EXPECT_EQ(png.cols, std::stoi((*it)[2])) << src;
-    EXPECT_EQ(png.rows, std::stoi((*it)[3])) << src;
-  }
-  EXPECT_EQ(images, 7) << "the bundled data should give all seven figures";
+  EXPECT_EQ(images, 8) << "the bundled data should give all eight figures (1, 2, 3, 4, 4b, 5, 6a, 6b)";
   EXPECT_EQ(parsed.find("could not be drawn"), std::string::npos);
+  // The modes are ranked by the paired difference to the baseline, with its interval.
+  EXPECT_NE(parsed.find("How do the modes rank against the baseline?"), std::string::npos);
+  EXPECT_NE(parsed.find("95 % interval"), std::string::npos);
+  EXPECT_NE(parsed.find("bootstrap over "), std::string::npos);
 
   const fs::path shot = dir_ / "screenshot.png";
   ASSERT_EQ(run(chromium_command(dir_ / "profile-shot") +
@@ -126,6 +145,58 @@ TEST_F(BrowserTest, ReportOfBundledDataLoadsInHeadlessChromium) {
   // Kept for a person to look at when the test is run by hand.
   if (const char* keep = std::getenv("REHAB_KEEP_SCREENSHOT"))
     fs::copy_file(shot, keep, fs::copy_options::overwrite_existing);
+}
+
+TEST_F(BrowserTest, ProgressPageOverSeveralSessionsLoadsInHeadlessChromium) {
+  ASSERT_EQ(run("sh -c 'command -v chromium' >/dev/null", 10), 0) << "chromium is not installed";
+  const std::string bandai = kData + "/bandai-namco-2/";
+  const std::string model = (dir_ / "model.yaml").string();
+  ASSERT_EQ(run(quote(kBin) + " calibrate " + quote(bandai + "dataset-2_walk_normal_001.bvh") + " " +
+                    quote(bandai + "dataset-2_walk_normal_002.bvh") + " " +
+                    quote(bandai + "dataset-2_walk_active_001.bvh") + " -o " + quote(model) + " > " +
+                    quote((dir_ / "calibrate.log").string()) + " 2>&1",
+                120),
+            0)
+      << read_file(dir_ / "calibrate.log");
+  const fs::path progress = dir_ / "progress";
+  ASSERT_EQ(run(quote(kBin) + " report --model " + quote(model) + " --sessions " +
+                    quote(bandai + "dataset-2_walk_normal_003.bvh") + " " +
+                    quote(bandai + "dataset-2_walk_normal_004.bvh") + " " +
+                    quote(bandai + "dataset-2_walk_elderly_001.bvh") + " -o " + quote(progress.string()) +
+                    " > " + quote((dir_ / "progress.log").string()) + " 2>&1",
+                120),
+            0)
+      << read_file(dir_ / "progress.log");
+  const fs::path index = progress / "index.html";
+  ASSERT_TRUE(fs::exists(index));
+  expect_self_contained(read_file(index));
+  const auto [parsed, images] = parsed_page(dir_, index, "progress");
+  EXPECT_EQ(images, 1) << "the progress figure";
+  EXPECT_EQ(parsed.find("could not be drawn"), std::string::npos);
+  // One row per session, in the order given (trial files have no start time); stops n/a without a bag.
+  const std::size_t a = parsed.find("walk_normal_003"), b = parsed.find("walk_normal_004"),
+                    c = parsed.find("walk_elderly_001");
+  ASSERT_NE(a, std::string::npos);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(c, std::string::npos);
+  EXPECT_LT(a, b);
+  EXPECT_LT(b, c);
+  EXPECT_NE(parsed.find("n/a"), std::string::npos);
+  EXPECT_NE(parsed.find("(replay)"), std::string::npos);
+}
+
+TEST_F(BrowserTest, ProgressWithoutSessionsIsAClearError) {
+  const std::string model = (dir_ / "model.yaml").string();
+  ASSERT_EQ(run(quote(kBin) + " calibrate " + quote(kData + "/bandai-namco-2") + " -o " + quote(model) +
+                    " > /dev/null 2>&1",
+                120),
+            0);
+  const fs::path log = dir_ / "err.log";
+  EXPECT_NE(run(quote(kBin) + " report --model " + quote(model) + " --sessions -o " +
+                    quote((dir_ / "p").string()) + " > " + quote(log.string()) + " 2>&1",
+                60),
+            0);
+  EXPECT_NE(read_file(log).find("--sessions"), std::string::npos) << read_file(log);
 }
 
 }  // namespace

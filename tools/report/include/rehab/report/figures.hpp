@@ -35,4 +35,8 @@ Figure cycle_error_figure(const Session& session);
 // 6b: histograms of the Table I residuals y' - y per component, beside the paper's normal law.
 Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals);
 
+// P: the sessions of one patient in order: played hip and knee RMSE (with the baseline's), cycles, protective
+// stops and clamped periods per session.
+Figure progress_figure(const std::vector<SessionProgress>& sessions, MapperMode primary);
+
 }  // namespace rehab::report

@@ -4,6 +4,7 @@
 //   rehab::report::write_report(session, "out/demo");   // -> out/demo/index.html
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -44,5 +45,20 @@ struct ReportFiles {
 // Creates DIR and writes everything. A figure that cannot be drawn (e.g. no scored cycle) is named on the
 // page with the reason instead of an image. Throws InputError naming the path when a file cannot be written.
 ReportFiles write_report(const Session& session, const std::string& dir, const Progress& progress = {});
+
+// The progress page of one patient over several sessions (`rehab report --sessions`): DIR/index.html with
+// the progress figure and a table (per session: start, cycles, played error against the baseline's,
+// protective stops, clamped periods), also as progress.csv. Sessions are shown in the order given.
+struct ProgressReport {
+  std::string title;
+  std::string model_path;
+  std::string command;
+  std::string created_utc;
+  MapperMode primary = MapperMode::kPaper;
+  std::vector<SessionProgress> sessions;
+};
+ReportFiles write_progress_report(const ProgressReport& report, const std::string& dir);
+// "2026-12-16 22:58:55 UTC" for Unix nanoseconds; "n/a" for 0.
+std::string utc_text(std::int64_t unix_ns);
 
 }  // namespace rehab::report

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <map>
+#include <optional>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -84,6 +85,29 @@ struct ModeRanking {
 // Every mode but the baseline, best (most negative mean of `both`) first; modes without pairs last. Empty
 // when the session has no baseline run.
 std::vector<ModeRanking> rank_against_baseline(const Session& session);
+
+// One session of a patient as the progress page shows it (`rehab report --sessions`).
+struct SafetyCounts {
+  std::uint64_t messages = 0;         // rt/rehab/actuator/safety messages in the recording
+  std::uint64_t stops = 0;            // protective stops latched during it (the counter's rise)
+  std::uint64_t clamped_periods = 0;  // control periods with a joint clamped to the soft limits
+  std::uint64_t limited_periods = 0;  // ... with a joint limited by the motion envelope's dynamics
+};
+struct SessionProgress {
+  std::string path;
+  std::int64_t started_ns = 0;  // Unix time of the recording's start; 0 when unknown (a trial file)
+  int cycles = 0;               // cycles the leading mode scored (Table II)
+  int played_cycles = 0;        // closed arm cycles played whole (the played error's cycles)
+  double duration_s = 0.0;
+  JointError hip, knee;                    // played error of what the patient got (see `live`)
+  JointError baseline_hip, baseline_knee;  // the baseline's, replayed, for reference
+  bool live = false;  // hip/knee from the recorded live output (else the offline replay, leading mode)
+  std::optional<SafetyCounts> safety;  // when the bag recorded rt/rehab/actuator/safety
+};
+// Replays the trial in the leading mode and the baseline; scores the recorded setpoints instead of the
+// leading mode's replay when there are some.
+SessionProgress session_progress(const TrialRef& trial, MapperMode primary,
+                                 const std::vector<LegSetpoint>* recorded);
 
 // The calibration cycles' time-normalised hip and knee curves, when the session holds the model's
 // calibration trials (matched by SHA-256): recomputed and checked against model.calibration_features.
