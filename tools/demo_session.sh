@@ -5,10 +5,10 @@
 #
 #   1. calibration session: rehab-calibration collects the sensor bridge's replay of 25 Bandai walks (arm and
 #      leg streams), fits the model and publishes it; the last walk of each of the seven styles is held out;
-#   2. seven training sessions, one per held-out walk: rehab-mapper takes the published model, the sensor
-#      bridge replays the walk (arm stream, and the leg stream as ground truth), the mapper drives the
-#      simulated actuator (a fresh mapper and actuator bridge per session, as a rig switched on for each); every
-#      topic of each session is recorded by `rehab record` into its own rosbag2 bag;
+#   2. seven training sessions, one per held-out walk: rehab-mapper takes the published model (again at the
+#      start of each session, from rest), the sensor bridge replays the walk (arm stream, and the leg stream
+#      as ground truth), the mapper drives the simulated actuator; every topic of each session is recorded
+#      by `rehab record` into its own rosbag2 bag;
 #   3. scoring: `rehab evaluate` and `rehab report` on the seven bags (the modes ranked against the baseline
 #      over about 40 cycles of varied walking, Tables I-III, and each bag's live output checked against the
 #      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page.
@@ -94,49 +94,71 @@ echo "  model: $out/model.yaml (also published on rt/rehab/calibration/model)"
 echo
 echo "=== 2. Training sessions: the ${#held_out[@]} held-out walks (not used in calibration) at ${speed}x ==="
 mkdir -p "$out/sessions"
+# One mapper and one actuator bridge for all sessions, as a rig left on between patients' sessions: their
+# participants stay known, so every new recorder matches them at once. (Restarting them per session lost
+# the first samples of a session now and then: the new recorder and bridge met the departed participants.)
+start mapper "$bin/rehab-mapper" "${dds[@]}"
+start actuator_bridge "$bin/rehab-actuator-bridge" "${dds[@]}"
+"$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
+# whole BAG: the recorder's audit (its log) says the arm and leg streams and the setpoints start at the
+# first sample (it checks they then miss none).
+whole() {
+  local log="$out/logs/record_$(basename "$1").log" topic
+  for topic in arm/joint_states leg/joint_states leg/setpoints; do
+    grep -q "/rehab/$topic: [0-9]* received, seq 0\.\." "$log" || return 1
+  done
+}
 bags=()
+configured=1  # the mapper's configurations so far, each with the model received once
 for walk in "${held_out[@]}"; do
   name="$(basename "$walk" .bvh)"
   bag="$out/sessions/${name#dataset-2_}"
-  printf '  session %s\n' "$(basename "$bag")"
-  # A fresh mapper and actuator bridge per session, as a rig switched on for each: the mapper takes the model
-  # the calibration component still publishes, and starts from rest (a running mapper would hand over from
-  # where the last session left the leg, which the offline replay does not); the protective stop the bridge
-  # latches when the arm stream ends is the session's end (a re-arm needs setpoints flowing, docs/SAFETY.md).
-  # The recorder first, so that it knows the mapper's writers as soon as they appear. It stops by itself 2 s
-  # after the last arm sample (--idle watches the arm stream): the last setpoints and actuator states are in
-  # by then.
-  start "record_$(basename "$bag")" "$rehab" record "${dds[@]}" -o "$bag" --idle 2 \
-    rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
-    rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
-  record_pid=$!
-  start "mapper_$(basename "$bag")" "$bin/rehab-mapper" "${dds[@]}"
-  mapper_pid=$!
-  start "actuator_bridge_$(basename "$bag")" "$bin/rehab-actuator-bridge" "${dds[@]}"
-  actuator_pid=$!
-  "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
-  # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any arm
-  # sample is replayed.
-  "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=2 --timeout 30 >/dev/null
-  # Discovery is not symmetric: the mapper may list the recorder's reader before the recorder has matched the
-  # mapper's new writer, and the first setpoints would be lost (seen: 29 of them). No tool asks the recorder,
-  # so give the match a second.
-  sleep 1
-  # Arm subscribers: the mapper and the recorder; the leg stream (ground truth) only the recorder.
-  replay "$walk" --speed "$speed" --param replay.publish_leg=true \
-    --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
-  wait "$record_pid"
-  kill -INT "$actuator_pid" "$mapper_pid" 2>/dev/null || true
-  wait "$actuator_pid" "$mapper_pid" || true
-  # What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, and the
-  # protective stop it must latch when the arm stream (and so the setpoints) ends.
-  grep -o 'safety .*' "$out/logs/actuator_bridge_$(basename "$bag").log" | sed 's/^/    /' || true
+  for attempt in 1 2 3; do
+    printf '  session %s%s\n' "$(basename "$bag")" "$([ "$attempt" = 1 ] || echo " (attempt $attempt)")"
+    if [ "${#bags[@]}" -gt 0 ] || [ "$attempt" -gt 1 ]; then
+      # A new session starts the mapper from rest: cleanup drops its OnlineMapper, configure builds a new
+      # one from the model the calibration component still publishes. (A running mapper takes the restarted
+      # stamps as a new trial but hands over from where the leg was left, which the offline replay of the
+      # session cannot know.)
+      "$rehab" lifecycle set mapper deactivate "${dds[@]}" --expect state=inactive >/dev/null
+      "$rehab" lifecycle set mapper cleanup "${dds[@]}" --expect state=unconfigured >/dev/null
+      "$rehab" lifecycle set mapper configure "${dds[@]}" >/dev/null
+      configured=$((configured + 1))
+      "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=$configured --timeout 30 >/dev/null
+      "$rehab" lifecycle set mapper activate "${dds[@]}" --expect state=active >/dev/null
+    fi
+    rm -rf "$bag"
+    # The recorder stops by itself 2 s after the last arm sample (--idle watches the arm stream): the last
+    # setpoints and actuator states are in by then.
+    start "record_$(basename "$bag")" "$rehab" record "${dds[@]}" -o "$bag" --idle 2 \
+      rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
+      rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
+    record_pid=$!
+    # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any
+    # arm sample is replayed.
+    "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=2 --timeout 30 >/dev/null
+    # Discovery is not symmetric: a writer may list the recorder's reader before the recorder has matched
+    # that writer (a lost discovery message is resent only at the next heartbeat), and the recorder would
+    # miss the session's first samples. No tool asks the recorder; wait a little, and check the recording.
+    sleep 2
+    # Arm subscribers: the mapper and the recorder; the leg stream (ground truth) only the recorder.
+    replay "$walk" --speed "$speed" --param replay.publish_leg=true \
+      --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
+    wait "$record_pid"
+    whole "$bag" && break
+    echo "  the recorder missed the start of the session (its readers matched late): recording it again"
+  done
+  whole "$bag" || { echo "demo: $bag: not recorded whole in 3 attempts (logs/record_*.log)" >&2; exit 1; }
   bags+=("$bag")
 done
-# The calibration component is done once every session's mapper has its model.
+# The calibration component is done once the last session's mapper has its model.
 "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
 stop_all
 echo "  bags: $out/sessions/ (rosbag2, sqlite3, one per session)"
+# What the actuator's safety state machine did (docs/SAFETY.md), in each session: a soft start, tracking,
+# and the protective stop it must latch when the arm stream (and so the setpoints) ends.
+echo "  actuator safety states:"
+grep -o 'safety .*' "$out/logs/actuator_bridge.log" | sed 's/^/    /' || true
 
 echo
 echo "=== 3. Scoring the recorded sessions ==="

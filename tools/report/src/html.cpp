@@ -417,18 +417,21 @@ std::string provenance_html(const Session& s) {
   return h;
 }
 
+// The page's head, its heading and the line under it.
+std::string page_start(const std::string& kind, const std::string& title, const std::string& meta) {
+  return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+         "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
+         escape("rehab " + kind + " - " + title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n" +
+         "<h1>" + escape("Rehabilitation rig " + kind + " - " + title) + "</h1>\n<p class=\"meta\">" + escape(meta) +
+         ".</p>\n";
+}
+
 std::string page(const Session& s, const std::vector<FigureSlot>& figures, const std::vector<Table>& tables) {
   const Summary& p = s.summaries.at(s.primary);
-  std::string h =
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
-      escape("rehab report - " + s.title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
-  h += "<h1>" + escape("Rehabilitation rig report - " + s.title) + "</h1>\n";
-  h += "<p class=\"meta\">" +
-       escape(std::to_string(s.trials.size()) + " trials, " + std::to_string(p.cycles_used) +
-              " gait cycles scored; scores: " + s.protocol + "; made " + s.created_utc + " by rehab " +
-              kSoftwareVersion) +
-       ".</p>\n";
+  std::string h = page_start("report", s.title,
+                             std::to_string(s.trials.size()) + " trials, " + std::to_string(p.cycles_used) +
+                                 " gait cycles scored; scores: " + s.protocol + "; made " + s.created_utc +
+                                 " by rehab " + kSoftwareVersion);
   h += "<h2>How do the modes rank against the baseline?</h2>\n";
   for (const Verdict& v : baseline_verdicts(s))
     h += "<p class=\"verdict " + v.kind + "\">" + escape(v.text) + "</p>\n";
@@ -646,15 +649,10 @@ ReportFiles write_progress_report(const ProgressReport& r, const std::string& di
     fs::remove(png, ec);
     figure_html = "<p class=\"missing\">" + escape("progress.png could not be drawn: " + std::string(e.what())) + "</p>\n";
   }
-  std::string h =
-      "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-      "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
-      escape("rehab progress - " + r.title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n";
-  h += "<h1>" + escape("Rehabilitation rig progress - " + r.title) + "</h1>\n";
-  h += "<p class=\"meta\">" +
-       escape(std::to_string(r.sessions.size()) + " sessions; leading mode " + mode_name(r.primary) + "; model " +
-              r.model_path + "; made " + r.created_utc + " by rehab " + kSoftwareVersion) +
-       ".</p>\n";
+  std::string h = page_start("progress", r.title,
+                             std::to_string(r.sessions.size()) + " sessions; leading mode " + mode_name(r.primary) +
+                                 "; model " + r.model_path + "; made " + r.created_utc + " by rehab " +
+                                 kSoftwareVersion);
   h += "<h2>Sessions over time</h2>\n<figure>\n" + figure_html +
        "<figcaption>Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
        "the protective stops and the clamped control periods.</figcaption>\n</figure>\n";

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "rehab/core/error.hpp"
 
@@ -214,6 +215,70 @@ TEST(Plot, PaletteIsOkabeIto) {
   EXPECT_EQ(c.b, 178);
   const auto wrap = rehab::report::series_color(8);
   EXPECT_EQ(wrap.b, c.b);
+}
+
+TEST(Plot, ATightAxisEndsAtTheData) {
+  // 8.5 s of data: a widened axis would end at 10 s; a tight one ends at 8.5 s with ticks inside.
+  Figure f = sine_figure(10.0, 2.0, 8.5);
+  f.panels[0].x.tight = true;
+  const auto r = rehab::report::render(f);
+  EXPECT_DOUBLE_EQ(r.panels[0].x_lo, 0.0);
+  EXPECT_DOUBLE_EQ(r.panels[0].x_hi, 8.5);
+  EXPECT_LE(r.panels[0].x_ticks.values.back(), 8.5);
+  EXPECT_DOUBLE_EQ(rehab::report::render(sine_figure(10.0, 2.0, 8.5)).panels[0].x_hi, 10.0);
+}
+
+TEST(Plot, ANoteIsPlacedWhereItCoversNoPoint) {
+  // A block of black points up-right of the marked point, where a note goes by default.
+  Series cloud;
+  cloud.color = rehab::report::okabe_ito::kBlack;
+  cloud.line = rehab::report::LineStyle::kNone;
+  cloud.marker = rehab::report::Marker::kCircle;
+  cloud.marker_radius = 3;
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j) {
+      cloud.x.push_back(5.0 + 0.1 * i);
+      cloud.y.push_back(5.0 + 0.1 * j);
+    }
+  Panel p;
+  p.title = "cloud";
+  p.x.min = 0.0;
+  p.x.max = 10.0;
+  p.y.min = 0.0;
+  p.y.max = 10.0;
+  p.series.push_back(cloud);
+  Figure without;
+  without.panels.push_back(p);
+  p.notes.push_back({5.0, 5.0, "R1 label", rehab::report::okabe_ito::kVermillion});
+  Figure with;
+  with.panels.push_back(p);
+  const cv::Mat a = rehab::report::render(without).image, b = rehab::report::render(with).image;
+  cv::Mat grey, changed;
+  cv::cvtColor(a, grey, cv::COLOR_BGR2GRAY);
+  const cv::Mat points = grey < 200;
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  cv::cvtColor(diff, changed, cv::COLOR_BGR2GRAY);
+  const int text_pixels = cv::countNonZero(changed > 40);
+  EXPECT_GT(text_pixels, 50) << "the note was not drawn";
+  const int over_points = cv::countNonZero((changed > 40) & points);
+  EXPECT_LT(over_points, text_pixels / 20) << "the note covers the points it names";
+}
+
+TEST(Plot, TheFontsAreThereAndDrawTheDegreeSign) {
+  EXPECT_NO_THROW(rehab::report::check_fonts());
+  // The degree and plus-minus signs are glyphs of their own: an ASCII-only font would draw them as the
+  // question marks of the other title, pixel for pixel.
+  Figure f = sine_figure(1.0, 1.0, 1.0);
+  Figure g = f;
+  f.title = "30?? 2?";
+  g.title = "30°± 2°";
+  cv::Mat diff;
+  cv::absdiff(rehab::report::render(f).image, rehab::report::render(g).image, diff);
+  cv::Mat grey;
+  cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
+  EXPECT_GT(cv::countNonZero(grey(cv::Rect(0, 0, 400, 52)) > 40), 20);
+  EXPECT_EQ(cv::countNonZero(grey(cv::Rect(0, 60, grey.cols, grey.rows - 60)) > 0), 0) << "only the title differs";
 }
 
 }  // namespace
