@@ -75,8 +75,7 @@ TEST(PairedDifference, SeveralTrialsAreResampledWholeSoATrialEffectWidensTheInte
   // evidence, resampling trials as one: the trial interval is wider.
   std::vector<Pair> pairs;
   for (std::size_t g = 0; g < 7; ++g)
-    for (int c = 0; c < 6; ++c)
-      pairs.push_back({g == 3 ? 9.0 + 0.01 * c : 4.0 + 0.01 * c, 5.0, g});
+    for (int c = 0; c < 6; ++c) pairs.push_back({g == 3 ? 9.0 + 0.01 * c : 4.0 + 0.01 * c, 5.0, g});
   const PairedDifference by_trial = paired_difference(pairs);
   BootstrapOptions cycles_only;
   cycles_only.min_groups = 100;

@@ -49,8 +49,10 @@ std::optional<report::SafetyCounts> safety_counts(const bag::BagReader& reader) 
   std::set<std::uint64_t> clamped, limited;  // periods: a message sent at once on a change repeats one
   for (const bag::Message& m : reader.messages()) {
     if (m.topic_id != topic->id) continue;
-    const auto msg = bag::from_cdr<rehab_msgs::msg::ActuatorSafetyPubSubType, rehab_msgs::msg::ActuatorSafety>(
-        m.data, reader.info().db_file + ": /rehab/actuator/safety message " + std::to_string(c.messages + 1));
+    const auto msg =
+        bag::from_cdr<rehab_msgs::msg::ActuatorSafetyPubSubType, rehab_msgs::msg::ActuatorSafety>(
+            m.data,
+            reader.info().db_file + ": /rehab/actuator/safety message " + std::to_string(c.messages + 1));
     if (c.messages == 0) first_stops = msg.stops();
     last_stops = msg.stops();
     for (std::uint8_t bits : msg.limited()) {
@@ -59,9 +61,10 @@ std::optional<report::SafetyCounts> safety_counts(const bag::BagReader& reader) 
     }
     ++c.messages;
   }
-  require(last_stops >= first_stops, reader.info().db_file +
-                                         ": /rehab/actuator/safety: the stop counter falls during the recording "
-                                         "(two actuator bridges in one bag?)");
+  require(last_stops >= first_stops,
+          reader.info().db_file +
+              ": /rehab/actuator/safety: the stop counter falls during the recording "
+              "(two actuator bridges in one bag?)");
   c.stops = last_stops - first_stops;
   c.clamped_periods = clamped.size();
   c.limited_periods = limited.size();

@@ -328,7 +328,8 @@ Figure restoration_modes_figure(const SessionTrial& st, MapperMode primary) {
   f.title = "4b. Every other mode, restored vs real leg - " + file_name(st.ref.path);
   f.rows = 2;
   f.cols = static_cast<int>(others.size());
-  f.footnote = "Small multiples on shared axes: black = the real leg, colour = the mode's output, as figure 4.";
+  f.footnote =
+      "Small multiples on shared axes: black = the real leg, colour = the mode's output, as figure 4.";
   for (Channel c : {Channel::kHip, Channel::kKnee}) {
     const bool hip = c == Channel::kHip;
     // Shared y range over the small multiples, so that they compare at a glance.
@@ -395,8 +396,7 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
     p.x.label = "time (s)";
     p.x.tight = true;
     p.y.label = std::string(hip ? "hip" : "knee") + " flexion (°)";
-    p.series.push_back(
-        channel_series(t, c, hip ? "real leg (recorded)" : "", kGrey, LineStyle::kSolid, 2));
+    p.series.push_back(channel_series(t, c, hip ? "real leg (recorded)" : "", kGrey, LineStyle::kSolid, 2));
     for (const auto& [mode, mode_run] : st.runs) {
       Series s = mode_series(mode, hip ? mode_name(mode) + " setpoints" : "");  // one legend, hip panel
       for (const LegSetpoint& sp : mode_run.setpoints) {
@@ -456,8 +456,8 @@ Figure cycle_error_figure(const Session& session) {
   f.rows = 3;
   f.shared_legend = true;
   f.footnote =
-      "Trials in input order, separated by vertical lines; the worst trials (leading mode's played error) are "
-      "named. Played: setpoint at t - real leg at t. Phase: Table II, restored minus real knee-peak time.";
+      "Trials in input order, separated by vertical lines; the worst trials (leading mode's played error) "
+      "are named. Played: setpoint at t − real leg at t. Phase: Table II, restored − real knee-peak time.";
 
   // The worst trials, by the leading mode's mean played RMSE (hip and knee) over their cycles.
   std::vector<std::pair<double, std::size_t>> badness;
@@ -579,12 +579,14 @@ Figure residual_figure(const std::vector<Eigen::Vector4d>& residuals) {
 Figure progress_figure(const std::vector<SessionProgress>& sessions, MapperMode primary) {
   require(!sessions.empty(), "progress figure: no sessions");
   Figure f;
-  f.title = "P. Progress over " + std::to_string(sessions.size()) + " sessions: played error, cycles, stops, clamps";
+  f.title = "P. Progress over " + std::to_string(sessions.size()) +
+            " sessions: played error, cycles, stops, clamps";
   f.rows = 2;
   f.cols = 2;
   f.shared_legend = true;
-  f.footnote = "x: session number in time order (dates in the table below). Played error: what the rig played at t "
-               "against the real leg at t. Missing points: no data (n/a).";
+  f.footnote =
+      "x: session number in time order (dates in the table below). Played error: what the rig played at t "
+      "against the real leg at t. Missing points: no data (n/a).";
   auto panel = [&](std::string title, std::string y) {
     Panel p;
     p.title = std::move(title);
@@ -602,13 +604,14 @@ Figure progress_figure(const std::vector<SessionProgress>& sessions, MapperMode 
     s.line = style;
     s.marker = m;
     s.marker_radius = 5;
-    for (std::size_t i = 0; i < sessions.size(); ++i) add_point(s, static_cast<double>(i + 1), value(sessions[i]));
+    for (std::size_t i = 0; i < sessions.size(); ++i)
+      add_point(s, static_cast<double>(i + 1), value(sessions[i]));
     return s;
   };
   auto rmse = [](const JointError& e) { return e.samples == 0 ? kNaN : e.rmse_deg; };
   Panel err = panel("played RMSE per session", "played RMSE (°)");
-  err.series.push_back(line("hip, " + mode_name(primary), okabe_ito::kBlue, LineStyle::kSolid, Marker::kCircle,
-                            [&](const SessionProgress& x) { return rmse(x.hip); }));
+  err.series.push_back(line("hip, " + mode_name(primary), okabe_ito::kBlue, LineStyle::kSolid,
+                            Marker::kCircle, [&](const SessionProgress& x) { return rmse(x.hip); }));
   err.series.push_back(line("knee, " + mode_name(primary), okabe_ito::kVermillion, LineStyle::kSolid,
                             Marker::kSquare, [&](const SessionProgress& x) { return rmse(x.knee); }));
   err.series.push_back(line("hip, baseline", okabe_ito::kBlue, LineStyle::kDotted, Marker::kNone,
@@ -617,18 +620,21 @@ Figure progress_figure(const std::vector<SessionProgress>& sessions, MapperMode 
                             [&](const SessionProgress& x) { return rmse(x.baseline_knee); }));
   Panel cycles = panel("cycles per session", "cycles");
   cycles.series.push_back(line("arm cycles played whole", okabe_ito::kBluishGreen, LineStyle::kSolid,
-                               Marker::kCircle, [](const SessionProgress& x) { return double(x.played_cycles); }));
+                               Marker::kCircle,
+                               [](const SessionProgress& x) { return double(x.played_cycles); }));
   cycles.series.push_back(line("cycles scored (Table II)", okabe_ito::kBluishGreen, LineStyle::kDashed,
                                Marker::kTriangle, [](const SessionProgress& x) { return double(x.cycles); }));
   auto counter = [](std::uint64_t SafetyCounts::*field) {
-    return [field](const SessionProgress& x) { return x.safety ? static_cast<double>((*x.safety).*field) : kNaN; };
+    return [field](const SessionProgress& x) {
+      return x.safety ? static_cast<double>((*x.safety).*field) : kNaN;
+    };
   };
   Panel stops = panel("protective stops per session", "stops");
   stops.series.push_back(line("protective stops latched", okabe_ito::kReddishPurple, LineStyle::kSolid,
                               Marker::kDiamond, counter(&SafetyCounts::stops)));
   Panel clamps = panel("clamped control periods per session", "control periods");
-  clamps.series.push_back(line("clamped to the soft limits", okabe_ito::kOrange, LineStyle::kSolid, Marker::kSquare,
-                               counter(&SafetyCounts::clamped_periods)));
+  clamps.series.push_back(line("clamped to the soft limits", okabe_ito::kOrange, LineStyle::kSolid,
+                               Marker::kSquare, counter(&SafetyCounts::clamped_periods)));
   clamps.series.push_back(line("limited by the envelope's dynamics", okabe_ito::kSkyBlue, LineStyle::kDashed,
                                Marker::kTriangle, counter(&SafetyCounts::limited_periods)));
   for (Panel* p : {&stops, &clamps}) {

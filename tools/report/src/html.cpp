@@ -119,8 +119,9 @@ Table played_table(const Session& s) {
     return p.count == 0 ? "n/a" : pm(p, "%.1f") + fmt(" |%.1f|", p.mean_abs);
   });
   row("largest step hip / knee (°)", [](const Summary& x) {
-    return x.hip_concurrent.samples < 2 ? "n/a"
-                                        : fmt("%.2f", x.max_step_hip_deg) + " / " + fmt("%.2f", x.max_step_knee_deg);
+    return x.hip_concurrent.samples < 2
+               ? "n/a"
+               : fmt("%.2f", x.max_step_hip_deg) + " / " + fmt("%.2f", x.max_step_knee_deg);
   });
   t.note =
       "What the patient's leg gets: the leg plays cycle i's restoration during cycle i + 1, so this includes "
@@ -147,12 +148,10 @@ Table table2(const Session& s) {
   row(
       "cycles scored", [](const Summary& x) { return std::to_string(x.cycles_used); }, "-");
   row(
-      "phase error (s)",
-      [](const Summary& x) { return pm(x.phase_error_s, "%.3f"); },
+      "phase error (s)", [](const Summary& x) { return pm(x.phase_error_s, "%.3f"); },
       three(paper::kPhaseMean, paper::kPhaseStd, "%.3f"));
   row(
-      "phase error (% of cycle)",
-      [](const Summary& x) { return pm(x.phase_error_pct, "%.1f"); }, "-");
+      "phase error (% of cycle)", [](const Summary& x) { return pm(x.phase_error_pct, "%.1f"); }, "-");
   row(
       "hip mean ± std (°)", [](const Summary& x) { return pm(x.hip); },
       three(paper::kHipMean, paper::kHipStd, "%.2f"));
@@ -252,7 +251,11 @@ Table rate_bounds_table(const Model& m) {
 }
 
 Table per_trial_table(const Session& s) {
-  Table t{"per_trial", "Per trial - cycles scored and played hip / knee RMSE (°) in each mode", {"trial"}, {}, {}};
+  Table t{"per_trial",
+          "Per trial - cycles scored and played hip / knee RMSE (°) in each mode",
+          {"trial"},
+          {},
+          {}};
   for (MapperMode mode : all_mapper_modes()) {
     t.header.push_back(mode_name(mode) + ": cycles");
     t.header.push_back(mode_name(mode) + ": played hip / knee");
@@ -349,7 +352,8 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
        [&s] { return reference_curves_figure(*s.model, calibration_curves(s)); },
        {}},
       {"fig4_restoration.png",
-       "Figure 4 (paper Figs. 5-6). Real leg vs the leading mode's and the baseline's restored leg in trial " +
+       "Figure 4 (paper Figs. 5-6). Real leg vs the leading mode's and the baseline's restored leg in "
+       "trial " +
            trial + ", the output translated back one cycle as Table II compares them.",
        [&featured, primary] { return restoration_figure(featured, primary); },
        {}},
@@ -364,7 +368,8 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
        [&featured, primary] { return arm_leg_figure(featured, primary); },
        {}},
       {"fig6a_cycle_errors.png",
-       "Figure 6a. Played hip and knee RMSE and the Table II phase error of every cycle, trial by trial, every "
+       "Figure 6a. Played hip and knee RMSE and the Table II phase error of every cycle, trial by trial, "
+       "every "
        "mode; the worst trials are named.",
        [&s] { return cycle_error_figure(s); },
        {}},
@@ -421,9 +426,9 @@ std::string provenance_html(const Session& s) {
 std::string page_start(const std::string& kind, const std::string& title, const std::string& meta) {
   return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
          "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n<title>" +
-         escape("rehab " + kind + " - " + title) + "</title>\n<style>\n" + kStyle + "</style>\n</head>\n<body>\n" +
-         "<h1>" + escape("Rehabilitation rig " + kind + " - " + title) + "</h1>\n<p class=\"meta\">" + escape(meta) +
-         ".</p>\n";
+         escape("rehab " + kind + " - " + title) + "</title>\n<style>\n" + kStyle +
+         "</style>\n</head>\n<body>\n" + "<h1>" + escape("Rehabilitation rig " + kind + " - " + title) +
+         "</h1>\n<p class=\"meta\">" + escape(meta) + ".</p>\n";
 }
 
 std::string page(const Session& s, const std::vector<FigureSlot>& figures, const std::vector<Table>& tables) {
@@ -437,8 +442,8 @@ std::string page(const Session& s, const std::vector<FigureSlot>& figures, const
     h += "<p class=\"verdict " + v.kind + "\">" + escape(v.text) + "</p>\n";
   h += "<p class=\"note\">Ranked by the played error (what the rig plays at t against the real leg at t) of "
        "each arm cycle, paired with the baseline's on the same cycle: negative = closer to the real leg than "
-       "the baseline. The baseline plays the average calibration leg cycle in step with the arm and ignores how "
-       "the arm moves; a mapping worth using must beat it. The interval is a seeded percentile bootstrap "
+       "the baseline. The baseline plays the average calibration leg cycle in step with the arm and ignores "
+       "how the arm moves; a mapping worth using must beat it. The interval is a seeded percentile bootstrap "
        "(whole trials resampled from five trials on, single cycles below), so the page is reproducible; "
        "where it spans zero this session cannot tell the mode from the baseline.</p>\n";
   h += "<h2>Played error (the figure of merit)</h2>\n" + html_table(tables[0]);
@@ -498,21 +503,32 @@ std::vector<Verdict> baseline_verdicts(const Session& s) {
              fmt("%+.2f", d.high) + "]";
     };
     std::vector<std::string> lower, higher, open;
-    for (const auto& [j, d] : {std::pair<const char*, const PairedDifference*>{"hip", &r.hip}, {"knee", &r.knee}})
-      (d->verdict == PairedVerdict::kLower ? lower : d->verdict == PairedVerdict::kHigher ? higher : open)
+    for (const auto& [j, d] :
+         {std::pair<const char*, const PairedDifference*>{"hip", &r.hip}, {"knee", &r.knee}})
+      (d->verdict == PairedVerdict::kLower    ? lower
+       : d->verdict == PairedVerdict::kHigher ? higher
+                                              : open)
           .push_back(j);
-    auto joined = [](const std::vector<std::string>& v) { return v.size() == 2 ? "both joints" : "the " + v[0]; };
+    auto joined = [](const std::vector<std::string>& v) {
+      return v.size() == 2 ? "both joints" : "the " + v[0];
+    };
     std::string said;
     if (!lower.empty()) said += "lower played error than the baseline on " + joined(lower);
-    if (!higher.empty()) said += std::string(said.empty() ? "" : "; ") + "HIGHER played error than the baseline on " + joined(higher);
+    if (!higher.empty())
+      said += std::string(said.empty() ? "" : "; ") + "HIGHER played error than the baseline on " +
+              joined(higher);
     if (!open.empty())
       said += (said.empty() ? "" : "; ") + std::string("too few cycles to rank on ") + joined(open) +
               " (the interval spans zero)";
-    const std::string basis = std::to_string(r.both.pairs) + " cycles, bootstrap over " +
-                              (r.both.by_group ? std::to_string(r.both.groups) + " trials" : std::string("cycles"));
-    out.push_back({std::to_string(place) + ". " + name + ": " + said + ". Played RMSE minus the baseline's, per cycle: " +
-                       joint("hip", r.hip) + ", " + joint("knee", r.knee) + " (mean [95 % interval], " + basis + ").",
-                   !higher.empty() ? "bad" : lower.size() == 2 ? "good" : "open"});
+    const std::string basis =
+        std::to_string(r.both.pairs) + " cycles, bootstrap over " +
+        (r.both.by_group ? std::to_string(r.both.groups) + " trials" : std::string("cycles"));
+    out.push_back({std::to_string(place) + ". " + name + ": " + said +
+                       ". Played RMSE minus the baseline's, per cycle: " + joint("hip", r.hip) + ", " +
+                       joint("knee", r.knee) + " (mean [95 % interval], " + basis + ").",
+                   !higher.empty()     ? "bad"
+                   : lower.size() == 2 ? "good"
+                                       : "open"});
   }
   return out;
 }
@@ -629,12 +645,14 @@ ReportFiles write_progress_report(const ProgressReport& r, const std::string& di
                       count(x.safety, &SafetyCounts::stops), count(x.safety, &SafetyCounts::clamped_periods),
                       count(x.safety, &SafetyCounts::limited_periods)});
   }
-  t.note = "Played error of what the patient got: the mapper's recorded setpoints (live) when the bag holds "
-           "them, else the offline replay in " + mode_name(r.primary) +
-           " mode; the baseline replayed on the same arm stream for reference. Stops: the actuator's "
-           "protective-stop counter's rise during the recording (the stop latched when a session's arm stream "
-           "ends counts too); clamped / limited: control periods with either joint clamped to the soft limits / "
-           "limited by the motion envelope (docs/SAFETY.md). n/a: the recording has no rt/rehab/actuator/safety.";
+  t.note =
+      "Played error of what the patient got: the mapper's recorded setpoints (live) when the bag holds "
+      "them, else the offline replay in " +
+      mode_name(r.primary) +
+      " mode; the baseline replayed on the same arm stream for reference. Stops: the actuator's "
+      "protective-stop counter's rise during the recording (the stop latched when a session's arm stream "
+      "ends counts too); clamped / limited: control periods with either joint clamped to the soft limits / "
+      "limited by the motion envelope (docs/SAFETY.md). n/a: the recording has no rt/rehab/actuator/safety.";
   const std::string csv = (fs::path(dir) / "progress.csv").string();
   write_text(csv, to_csv(t));
   files.tables.push_back(csv);
@@ -644,21 +662,24 @@ ReportFiles write_progress_report(const ProgressReport& r, const std::string& di
   try {
     write_png(render(progress_figure(r.sessions, r.primary)).image, png);
     files.figures.push_back(png);
-    figure_html = "<img src=\"progress.png\" width=\"1600\" height=\"900\" alt=\"Progress over the sessions\">\n";
+    figure_html =
+        "<img src=\"progress.png\" width=\"1600\" height=\"900\" alt=\"Progress over the sessions\">\n";
   } catch (const InputError& e) {
     fs::remove(png, ec);
-    figure_html = "<p class=\"missing\">" + escape("progress.png could not be drawn: " + std::string(e.what())) + "</p>\n";
+    figure_html = "<p class=\"missing\">" +
+                  escape("progress.png could not be drawn: " + std::string(e.what())) + "</p>\n";
   }
-  std::string h = page_start("progress", r.title,
-                             std::to_string(r.sessions.size()) + " sessions; leading mode " + mode_name(r.primary) +
-                                 "; model " + r.model_path + "; made " + r.created_utc + " by rehab " +
-                                 kSoftwareVersion);
+  std::string h =
+      page_start("progress", r.title,
+                 std::to_string(r.sessions.size()) + " sessions; leading mode " + mode_name(r.primary) +
+                     "; model " + r.model_path + "; made " + r.created_utc + " by rehab " + kSoftwareVersion);
   h += "<h2>Sessions over time</h2>\n<figure>\n" + figure_html +
        "<figcaption>Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
        "the protective stops and the clamped control periods.</figcaption>\n</figure>\n";
   h += html_table(t);
   h += "<h2>Provenance</h2>\n<p class=\"note\">" + escape("Command: " + r.command) +
-       ". Each session's own report: <code>rehab report --model MODEL BAG -o DIR</code>.</p>\n</body>\n</html>\n";
+       ". Each session's own report: <code>rehab report --model MODEL BAG -o "
+       "DIR</code>.</p>\n</body>\n</html>\n";
   files.index_html = (fs::path(dir) / "index.html").string();
   write_text(files.index_html, h);
   return files;

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <filesystem>
+#include <limits>
 #include <opencv2/freetype.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -36,8 +36,8 @@ struct Fonts {
 const Fonts& fonts() {
   static const Fonts loaded = [] {
     Fonts f;
-    const std::pair<cv::Ptr<cv::freetype::FreeType2>*, std::string> faces[] = {
-        {&f.regular, kFontRegular}, {&f.bold, kFontBold}};
+    const std::pair<cv::Ptr<cv::freetype::FreeType2>*, std::string> faces[] = {{&f.regular, kFontRegular},
+                                                                               {&f.bold, kFontBold}};
     for (const auto& [face, path] : faces) {
       require(std::filesystem::is_regular_file(path),
               path + ": the report's font is missing (install Debian's fonts-dejavu-core; tools/rig does)");
@@ -375,7 +375,8 @@ void draw_notes(cv::Mat& plot, const PanelGeometry& g, const Panel& p) {
     auto covered = [&](const cv::Rect& box) {
       int n_in = 0;
       for (const auto& q : points)
-        if (q.x >= box.x - 3 && q.x <= box.x + box.width + 3 && q.y >= box.y - 3 && q.y <= box.y + box.height + 3)
+        if (q.x >= box.x - 3 && q.x <= box.x + box.width + 3 && q.y >= box.y - 3 &&
+            q.y <= box.y + box.height + 3)
           ++n_in;
       for (const auto& t : taken) n_in += (box & t).area() > 0 ? 1000 : 0;
       const cv::Rect inside(0, 0, plot.cols, plot.rows);
@@ -445,9 +446,10 @@ void draw_panel(cv::Mat& img, const Figure& f, const Panel& p, cv::Rect cell, Pa
 void check_fonts() { fonts(); }
 
 Color category_color(std::size_t i) {
-  static constexpr Color kOrder[] = {okabe_ito::kBlue,          okabe_ito::kVermillion, okabe_ito::kBluishGreen,
-                                     okabe_ito::kReddishPurple, okabe_ito::kOrange,     okabe_ito::kSkyBlue,
-                                     okabe_ito::kBlack,         okabe_ito::kYellow,     kGrey};
+  static constexpr Color kOrder[] = {
+      okabe_ito::kBlue,          okabe_ito::kVermillion, okabe_ito::kBluishGreen,
+      okabe_ito::kReddishPurple, okabe_ito::kOrange,     okabe_ito::kSkyBlue,
+      okabe_ito::kBlack,         okabe_ito::kYellow,     kGrey};
   return kOrder[i % (sizeof kOrder / sizeof kOrder[0])];
 }
 
@@ -515,7 +517,8 @@ Rendered render(const Figure& f) {
     std::vector<LegendEntry> entries;
     for (const Panel& p : f.panels)
       for (const LegendEntry& e : legend_entries(p))
-        if (std::none_of(entries.begin(), entries.end(), [&](const LegendEntry& x) { return x.label == e.label; }))
+        if (std::none_of(entries.begin(), entries.end(),
+                         [&](const LegendEntry& x) { return x.label == e.label; }))
           entries.push_back(e);
     const auto rows = legend_rows(entries, f.width - 2 * kMargin - 96);
     draw_legend(out.image, rows, {kMargin + 96, title_h - 8});

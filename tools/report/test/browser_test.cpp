@@ -90,7 +90,8 @@ std::pair<std::string, int> parsed_page(const fs::path& dir, const fs::path& ind
     // A figure is drawn, not blank: dark text and lines on white.
     cv::Mat grey;
     cv::cvtColor(png, grey, cv::COLOR_BGR2GRAY);
-    EXPECT_GT(cv::countNonZero(grey < 128), static_cast<int>(grey.total() / 400)) << src << " is nearly blank";
+    EXPECT_GT(cv::countNonZero(grey < 128), static_cast<int>(grey.total() / 400))
+        << src << " is nearly blank";
   }
   return {parsed, images};
 }

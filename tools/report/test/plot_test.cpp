@@ -278,7 +278,8 @@ TEST(Plot, TheFontsAreThereAndDrawTheDegreeSign) {
   cv::Mat grey;
   cv::cvtColor(diff, grey, cv::COLOR_BGR2GRAY);
   EXPECT_GT(cv::countNonZero(grey(cv::Rect(0, 0, 400, 52)) > 40), 20);
-  EXPECT_EQ(cv::countNonZero(grey(cv::Rect(0, 60, grey.cols, grey.rows - 60)) > 0), 0) << "only the title differs";
+  EXPECT_EQ(cv::countNonZero(grey(cv::Rect(0, 60, grey.cols, grey.rows - 60)) > 0), 0)
+      << "only the title differs";
 }
 
 }  // namespace

@@ -101,7 +101,7 @@ struct Figure {
   std::string title;
   int rows = 1, cols = 1;  // panels fill the grid row by row
   std::vector<Panel> panels;
-  std::string footnote;  // one line under the panels: what the reader must know to read the figure
+  std::string footnote;        // one line under the panels: what the reader must know to read the figure
   bool shared_legend = false;  // one legend under the title for every panel's entries (same label once)
   int width = 1600, height = 900;
 };
