@@ -7,8 +7,8 @@
 #      leg streams), fits the model and publishes it; the last walk of each of the seven styles is held out;
 #   2. seven training sessions, one per held-out walk: rehab-mapper takes the published model (again at the
 #      start of each session, from rest), the sensor bridge replays the walk (arm stream, and the leg stream
-#      as ground truth), the mapper drives the simulated actuator; every topic of each session is recorded
-#      by `rehab record` into its own rosbag2 bag;
+#      as ground truth), the mapper drives the simulated actuator (a fresh actuator bridge per session);
+#      every topic of each session is recorded by `rehab record` into its own rosbag2 bag;
 #   3. scoring: `rehab evaluate` and `rehab report` on the seven bags (the modes ranked against the baseline
 #      over about 40 cycles of varied walking, Tables I-III, and each bag's live output checked against the
 #      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page.
@@ -94,11 +94,10 @@ echo "  model: $out/model.yaml (also published on rt/rehab/calibration/model)"
 echo
 echo "=== 2. Training sessions: the ${#held_out[@]} held-out walks (not used in calibration) at ${speed}x ==="
 mkdir -p "$out/sessions"
-# One mapper and one actuator bridge for all sessions, as a rig left on between patients' sessions: their
-# participants stay known, so every new recorder matches them at once. (Restarting them per session lost
-# the first samples of a session now and then: the new recorder and bridge met the departed participants.)
+# One mapper for all sessions, reconfigured from rest at each; a fresh actuator bridge per session: the
+# protective stop it latches when a session's arm stream ends is the session's end (a re-arm needs
+# setpoints flowing, docs/SAFETY.md), as a rig switched off after each session.
 start mapper "$bin/rehab-mapper" "${dds[@]}"
-start actuator_bridge "$bin/rehab-actuator-bridge" "${dds[@]}"
 "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
 # whole BAG: the recorder's audit (its log) says the arm and leg streams and the setpoints start at the
 # first sample (it checks they then miss none).
@@ -113,7 +112,7 @@ configured=1  # the mapper's configurations so far, each with the model received
 for walk in "${held_out[@]}"; do
   name="$(basename "$walk" .bvh)"
   bag="$out/sessions/${name#dataset-2_}"
-  for attempt in 1 2 3; do
+  for attempt in 1 2 3 4 5; do
     printf '  session %s%s\n' "$(basename "$bag")" "$([ "$attempt" = 1 ] || echo " (attempt $attempt)")"
     if [ "${#bags[@]}" -gt 0 ] || [ "$attempt" -gt 1 ]; then
       # A new session starts the mapper from rest: cleanup drops its OnlineMapper, configure builds a new
@@ -128,6 +127,8 @@ for walk in "${held_out[@]}"; do
       "$rehab" lifecycle set mapper activate "${dds[@]}" --expect state=active >/dev/null
     fi
     rm -rf "$bag"
+    start "actuator_bridge_$(basename "$bag")" "$bin/rehab-actuator-bridge" "${dds[@]}"
+    actuator_pid=$!
     # The recorder stops by itself 2 s after the last arm sample (--idle watches the arm stream): the last
     # setpoints and actuator states are in by then.
     start "record_$(basename "$bag")" "$rehab" record "${dds[@]}" -o "$bag" --idle 2 \
@@ -145,20 +146,21 @@ for walk in "${held_out[@]}"; do
     replay "$walk" --speed "$speed" --param replay.publish_leg=true \
       --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
     wait "$record_pid"
+    kill -INT "$actuator_pid" 2>/dev/null || true
+    wait "$actuator_pid" || true
+    # What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, and the
+    # protective stop it must latch when the arm stream (and so the setpoints) ends.
+    grep -o 'safety .*' "$out/logs/actuator_bridge_$(basename "$bag").log" | sed 's/^/      /' || true
     whole "$bag" && break
     echo "  the recorder missed the start of the session (its readers matched late): recording it again"
   done
-  whole "$bag" || { echo "demo: $bag: not recorded whole in 3 attempts (logs/record_*.log)" >&2; exit 1; }
+  whole "$bag" || { echo "demo: $bag: not recorded whole in 5 attempts (logs/record_*.log)" >&2; exit 1; }
   bags+=("$bag")
 done
 # The calibration component is done once the last session's mapper has its model.
 "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
 stop_all
 echo "  bags: $out/sessions/ (rosbag2, sqlite3, one per session)"
-# What the actuator's safety state machine did (docs/SAFETY.md), in each session: a soft start, tracking,
-# and the protective stop it must latch when the arm stream (and so the setpoints) ends.
-echo "  actuator safety states:"
-grep -o 'safety .*' "$out/logs/actuator_bridge.log" | sed 's/^/    /' || true
 
 echo
 echo "=== 3. Scoring the recorded sessions ==="
