@@ -4,7 +4,6 @@
 // evaluate on the bag gives the figures of evaluate on the trial file, and finds the recorded setpoints equal
 // to the offline replay. Then the failure paths: refusals, Ctrl-C, bad bags.
 #include "rehab/bag/bag.hpp"
-#include "rehab/bag/rig_bag.hpp"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
@@ -21,6 +20,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "diagnostics.hpp"
 #include "harness.hpp"
+#include "rehab/bag/rig_bag.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/io/load.hpp"
@@ -56,7 +56,8 @@ std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, d
   }
   if (a.type() != b.type()) return path + ": " + a.dump() + " vs " + b.dump();
   if (a.is_object()) {
-    if (a.size() != b.size()) return path + ": " + std::to_string(a.size()) + " vs " + std::to_string(b.size()) + " keys";
+    if (a.size() != b.size())
+      return path + ": " + std::to_string(a.size()) + " vs " + std::to_string(b.size()) + " keys";
     for (const auto& [k, v] : a.items()) {
       if (!b.contains(k)) return path + "/" + k + ": missing";
       const std::string d = first_difference(v, b.at(k), relative, path + "/" + k);
@@ -65,7 +66,8 @@ std::string first_difference(const nlohmann::json& a, const nlohmann::json& b, d
     return "";
   }
   if (a.is_array()) {
-    if (a.size() != b.size()) return path + ": " + std::to_string(a.size()) + " vs " + std::to_string(b.size()) + " items";
+    if (a.size() != b.size())
+      return path + ": " + std::to_string(a.size()) + " vs " + std::to_string(b.size()) + " items";
     for (std::size_t i = 0; i < a.size(); ++i) {
       const std::string d = first_difference(a[i], b[i], relative, path + "/" + std::to_string(i));
       if (!d.empty()) return d;
@@ -413,7 +415,8 @@ TEST(DdsBag, RefusalsCtrlCAndBadBags) {
         m.header().frame_id("seq=" + std::to_string(i));
         m.name({"right_shoulder_flexion", "right_elbow_flexion"});
         m.position({30.0 + i, 60.0});
-        w.write(id, 1'000'000'000LL + 10'000'000LL * i, bag::to_cdr<sensor_msgs::msg::JointStatePubSubType>(m));
+        w.write(id, 1'000'000'000LL + 10'000'000LL * i,
+                bag::to_cdr<sensor_msgs::msg::JointStatePubSubType>(m));
       }
     }
     EXPECT_EQ(bag::BagReader(old.string()).info().angle_unit, "deg");

@@ -92,10 +92,9 @@ void replay_map_actuate(const std::string& profile) {
   children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string(), "--param",
                             on_profile});
   children.start("actuator_bridge", {bin + "/rehab-actuator-bridge", "--domain", dom, "--param", on_profile});
-  children.start("sensor_bridge",
-                 {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
-                  "--param", "lifecycle.autostart=false", "--param", "replay.min_subscribers=2", "--param",
-                  on_profile});
+  children.start("sensor_bridge", {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file,
+                                   "--speed", "4", "--param", "lifecycle.autostart=false", "--param",
+                                   "replay.min_subscribers=2", "--param", on_profile});
   auto logs = [&] { return children.logs(); };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
                         const char* what) { return children.wait_until(ready, timeout, what); };

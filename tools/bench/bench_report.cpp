@@ -212,6 +212,32 @@ std::string cpu_section(const fs::path& in, json& figures) {
   return md.str();
 }
 
+// memory.json of tools/bench/memory_soak.sh: each component's resident set early and late in a long session.
+std::string memory_section(const fs::path& in, json& figures) {
+  const fs::path file = in / "memory.json";
+  if (!fs::exists(file)) return "";
+  const json j = read_json(file);
+  figures["memory"] = j;
+  std::ostringstream md;
+  md << "## Memory over a long session\n\n"
+     << "`tools/bench/memory_soak.sh`: the real pipeline on loopback, the sensor bridge replaying a bundled "
+        "walk in a loop at x"
+     << j.value("speed", 0) << " for " << num(j.value("minutes", NAN), 1) << " min, i.e. "
+     << num(j.value("walking_minutes", NAN), 0)
+     << " min of walking; the resident set (VmRSS) of each process once a second. After a warm-up (the first "
+        "tenth), the median of the next tenth against the median of the last tenth: goal, flat (growth "
+        "within allocator noise, a few tens of KiB).\n\n"
+     << "| component | RSS early (KiB) | RSS late (KiB) | growth (KiB) | peak (KiB) |\n"
+     << "|---|---:|---:|---:|---:|\n";
+  for (const std::string name : {"sensor_bridge", "mapper", "actuator_bridge"}) {
+    const json& c = j.at("components").at(name);
+    md << "| " << name << " | " << c.value("first_kib", 0) << " | " << c.value("last_kib", 0) << " | "
+       << c.value("growth_kib", 0) << " | " << c.value("peak_kib", 0) << " |\n";
+  }
+  md << "\n";
+  return md.str();
+}
+
 std::string hop_section(const fs::path& in, json& figures) {
   std::map<std::string, std::vector<json>> runs;  // label -> one JSON per repetition
   for (const auto& e : fs::directory_iterator(in)) {
@@ -307,6 +333,7 @@ int main(int argc, char** argv) {
     const fs::path core = fs::path(in_dir) / "core.json";
     if (fs::exists(core)) md << core_section(read_json(core), figures);
     md << cpu_section(in_dir, figures);
+    md << memory_section(in_dir, figures);
     md << hop_section(in_dir, figures);
     // What the figures mean is written by people, beside the program (tools/bench/findings.md).
     std::ifstream findings(std::string(REHAB_BENCH_FINDINGS));

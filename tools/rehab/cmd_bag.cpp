@@ -339,12 +339,13 @@ void run_play(const PlayOptions& o) {
   payload.reserve(plan.size());
   const bool in_degrees = reader.info().angle_unit == "deg";
   for (const auto& [m, t] : plan)
-    payload.push_back(in_degrees ? bag::degrees_message_in_radians(t->info->type, m->data,
-                                                                    reader.info().db_file + ": " + t->info->name)
+    payload.push_back(in_degrees ? bag::degrees_message_in_radians(
+                                       t->info->type, m->data, reader.info().db_file + ": " + t->info->name)
                                  : m->data);
   if (in_degrees)
     std::cerr << "rehab play: " << o.bag << " holds angles in degrees ("
-              << (reader.info().angle_unit_recorded ? "its unit marker" : "no unit marker: a rehab-rig 0.1 bag")
+              << (reader.info().angle_unit_recorded ? "its unit marker"
+                                                    : "no unit marker: a rehab-rig 0.1 bag")
               << "): played in radians, as the rig's topics carry them (docs/TOPICS.md)\n";
   const std::vector<SteadyClock::duration> due = play_offsets(plan, reader.info().db_file, o.rate);
   // One pass lasts the bag's span plus one mean message period, at least kMinPass: --loop over a bag of a

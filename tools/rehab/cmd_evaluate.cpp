@@ -135,9 +135,8 @@ std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, cons
 nlohmann::json score_recorded_output(const std::shared_ptr<const Model>& model, const LoadedTrial& lt,
                                      MapperMode primary, std::map<MapperMode, Scorer>& pool, bool& equal) {
   const std::vector<LegSetpoint>& played = *lt.recorded_setpoints;
-  const LiveOutputMatch match =
-      match_live_output(played, primary, [&](MapperMode m) { return run_online(model, m, lt.trial); },
-                        lt.recorded_via_radians);
+  const LiveOutputMatch match = match_live_output(
+      played, primary, [&](MapperMode m) { return run_online(model, m, lt.trial); }, lt.recorded_via_radians);
   const std::optional<MapperMode>& equal_mode = match.equal_mode;
   const std::size_t diff_primary = match.differ_from_primary;
   const MapperMode scored = equal_mode.value_or(primary);

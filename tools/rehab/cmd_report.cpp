@@ -123,9 +123,9 @@ void write_session_report(const std::string& dir, const std::string& title,
   for (std::size_t i = 0; i < loaded.size(); ++i) {
     if (!loaded[i].recorded_setpoints) continue;
     const auto& runs = session.trials[i].runs;
-    const LiveOutputMatch match = match_live_output(*loaded[i].recorded_setpoints, session.primary,
-                                                    [&](MapperMode m) { return runs.at(m); },
-                                                    loaded[i].recorded_via_radians);
+    const LiveOutputMatch match = match_live_output(
+        *loaded[i].recorded_setpoints, session.primary, [&](MapperMode m) { return runs.at(m); },
+        loaded[i].recorded_via_radians);
     session.live_outputs.push_back(
         loaded[i].path + ": " + describe_live_output(*loaded[i].recorded_setpoints, match, session.primary));
   }

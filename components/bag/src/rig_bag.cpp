@@ -137,7 +137,8 @@ std::string offered_qos_yaml(rc::Participant& participant, const rc::TopicSpec& 
 }
 
 std::vector<std::uint8_t> degrees_message_in_radians(const std::string& ros_type,
-                                                     const std::vector<std::uint8_t>& cdr, const std::string& where) {
+                                                     const std::vector<std::uint8_t>& cdr,
+                                                     const std::string& where) {
   const auto in_radians = [](std::vector<double>& v) {
     for (double& x : v) x = deg_to_rad(x);
   };

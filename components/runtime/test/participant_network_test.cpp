@@ -84,7 +84,8 @@ TEST(ParticipantNetwork, LocalProfileIsSharedMemoryBesidesLoopbackUdp) {
   const auto* udp =
       dynamic_cast<const rtps::UDPv4TransportDescriptor*>(qos.transport().user_transports[1].get());
   ASSERT_NE(udp, nullptr);
-  EXPECT_EQ(udp->interfaceWhiteList, (std::vector<std::string>{"127.0.0.1"})) << "nothing leaves the computer";
+  EXPECT_EQ(udp->interfaceWhiteList, (std::vector<std::string>{"127.0.0.1"}))
+      << "nothing leaves the computer";
   // No fixed locators: each transport announces its own, so peers on this computer see an SHM locator.
   EXPECT_TRUE(qos.wire_protocol().default_unicast_locator_list.empty());
   // An allow-list is for hosts: shared memory would bypass it.

@@ -50,7 +50,8 @@ std::string subcommand_names(const CLI::App& app) {
 
 void add_version_flags(CLI::App& app, const std::string& version) {
   app.set_version_flag("--version", version);
-  for (CLI::App* sub : app.get_subcommands(std::function<bool(CLI::App*)>{})) add_version_flags(*sub, version);
+  for (CLI::App* sub : app.get_subcommands(std::function<bool(CLI::App*)>{}))
+    add_version_flags(*sub, version);
 }
 
 std::optional<std::string> diagnose_usage(const CLI::App& app, const std::vector<std::string>& args) {
@@ -64,8 +65,8 @@ std::optional<std::string> diagnose_usage(const CLI::App& app, const std::vector
       const std::string name = is_long ? word.substr(0, eq) : word.substr(0, 2);
       const CLI::Option* option = find_option(*current, name);
       if (option == nullptr)
-        return "unknown option '" + name + "' for '" + command_path(*current) + "' (" + command_path(*current) +
-               " --help lists its options)";
+        return "unknown option '" + name + "' for '" + command_path(*current) + "' (" +
+               command_path(*current) + " --help lists its options)";
       const bool value_attached = is_long ? eq != std::string::npos : word.size() > 2;
       if (value_attached || option->get_items_expected_max() <= 0) continue;
       // Skip the option's values: one, or for a list option the words up to the next option.
@@ -84,8 +85,8 @@ std::optional<std::string> diagnose_usage(const CLI::App& app, const std::vector
       continue;
     }
     if (current->get_require_subcommand_min() > 0 && !has_positionals(*current))
-      return "unknown command '" + word + "' for '" + command_path(*current) + "' (commands: " +
-             subcommand_names(*current) + ")";
+      return "unknown command '" + word + "' for '" + command_path(*current) +
+             "' (commands: " + subcommand_names(*current) + ")";
   }
   if (current->get_require_subcommand_min() > 0)
     return "'" + command_path(*current) + "' needs a command (" + subcommand_names(*current) + ")";

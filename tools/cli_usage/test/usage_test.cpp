@@ -32,7 +32,9 @@ struct Demo {
     topic_cmd->add_subcommand("list", "list");
     add_version_flags(app, "9.9.9");
   }
-  std::optional<std::string> diagnose(std::vector<std::string> args) const { return diagnose_usage(app, args); }
+  std::optional<std::string> diagnose(std::vector<std::string> args) const {
+    return diagnose_usage(app, args);
+  }
 };
 
 TEST(Usage, UnknownCommandIsNamedAtEveryLevel) {
@@ -57,7 +59,8 @@ TEST(Usage, UnknownOptionIsNamedNotTheMissingPositional) {
 TEST(Usage, KnownWordsAndValuesAreNotFlagged) {
   const Demo d;
   EXPECT_EQ(d.diagnose({"evaluate", "a.csv", "b.csv", "-o", "out/x", "--leave-one-out"}), std::nullopt);
-  EXPECT_EQ(d.diagnose({"evaluate", "--out=o", "--set", "k=1", "j=-2", "--leave-one-out", "a"}), std::nullopt);
+  EXPECT_EQ(d.diagnose({"evaluate", "--out=o", "--set", "k=1", "j=-2", "--leave-one-out", "a"}),
+            std::nullopt);
   EXPECT_EQ(d.diagnose({"topic", "echo", "/rehab/arm", "--duration", "-1.5"}), std::nullopt);
   EXPECT_EQ(d.diagnose({"evaluate", "--", "--not-an-option"}), std::nullopt);
   // A value that looks like a subcommand name is still the option's value.
@@ -78,7 +81,8 @@ TEST(Usage, ParseErrorsExitTwoHelpAndVersionZero) {
   }
   for (const std::vector<const char*>& args :
        {std::vector<const char*>{"rehab", "evaluate", "--version"},
-        std::vector<const char*>{"rehab", "topic", "echo", "--version"}, std::vector<const char*>{"rehab", "--version"}}) {
+        std::vector<const char*>{"rehab", "topic", "echo", "--version"},
+        std::vector<const char*>{"rehab", "--version"}}) {
     Demo v;
     try {
       v.app.parse(static_cast<int>(args.size()), args.data());

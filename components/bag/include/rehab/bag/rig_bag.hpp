@@ -125,7 +125,8 @@ std::string offered_qos_yaml(components::Participant& participant, const compone
 // of an old bag sends this, so a rig of today never takes degrees for radians. InputError "<where>: ..."
 // for a payload that does not decode.
 std::vector<std::uint8_t> degrees_message_in_radians(const std::string& ros_type,
-                                                     const std::vector<std::uint8_t>& cdr, const std::string& where);
+                                                     const std::vector<std::uint8_t>& cdr,
+                                                     const std::string& where);
 
 // What `rehab evaluate` / `rehab report` take from a session's bag.
 struct SessionTrial {

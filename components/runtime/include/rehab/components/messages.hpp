@@ -17,7 +17,8 @@
 
 namespace rehab::components {
 
-// Degrees (or deg/s, deg/s^2) of the method -> the wire's radians (rad/s, rad/s^2), and back (core/units.hpp).
+// Degrees (or deg/s, deg/s^2) of the method -> the wire's radians (rad/s, rad/s^2), and back
+// (core/units.hpp).
 constexpr double deg_to_wire(double deg) { return deg_to_rad(deg); }
 constexpr double wire_to_deg(double rad) { return rad_to_deg(rad); }
 // What a degree value reads back as after one trip over the wire: the recorded live output of a session
