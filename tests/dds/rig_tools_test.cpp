@@ -140,7 +140,8 @@ TEST(RehabLaunch, ThreeComponentsStopCleanlyOnSigint) {
         dir / "list.log");
     const auto list_rc = list.wait_for_exit(20s);
     ASSERT_TRUE(list_rc);
-    ASSERT_EQ(*list_rc, 0) << list.log();
+    // 1: nothing seen within the spin time (discovery is slow on a loaded machine): try again.
+    ASSERT_TRUE(*list_rc == 0 || *list_rc == 1) << list.log();
     listed = list.log();
     if (std::all_of(expected.begin(), expected.end(),
                     [&](const std::string& e) { return listed.find(e) != std::string::npos; }))
@@ -201,8 +202,20 @@ TEST(RehabTopic, EchoListInfoWithRosNamesRosDomainIdAndRadiansOnTheWire) {
   const auto [count_rc, counted] =
       run("count", {"topic", "echo", "rt/rehab/arm/joint_states", "--count", "3", "--duration", "30"});
   const auto [once_rc, once] = run("once", {"topic", "echo", "/rehab/arm/joint_states", "--once"});
-  const auto [list_rc, list] = run("list", {"topic", "list", "-t", "--spin-time", "3"});
-  const auto [info_rc, info] = run("info", {"topic", "info", "rehab/arm/joint_states", "--spin-time", "3"});
+  // Discovery on a loaded machine may take longer than one spin: a few tries (exit 1: nothing seen yet).
+  std::pair<int, std::string> listing;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    listing = run("list_" + std::to_string(attempt), {"topic", "list", "-t", "--spin-time", "3"});
+    if (listing.second.find("/rehab/arm/joint_states [") != std::string::npos) break;
+  }
+  const auto& [list_rc, list] = listing;
+  std::pair<int, std::string> information;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    information = run("info_" + std::to_string(attempt),
+                      {"topic", "info", "rehab/arm/joint_states", "--spin-time", "3"});
+    if (information.second.find("Publisher count: 1\n") != std::string::npos) break;
+  }
+  const auto& [info_rc, info] = information;
   ASSERT_EQ(unsetenv("ROS_DOMAIN_ID"), 0);
   bridge.signal(SIGINT);
   const auto brc = bridge.wait_for_exit(15s);
