@@ -223,13 +223,17 @@ LiveOutputMatch match_live_output(const std::vector<LegSetpoint>& played, Mapper
   LiveOutputMatch match;
   for (MapperMode m : order) {
     TrialRun replay = replay_in(m);
-    std::vector<LegSetpoint> as_sent = replay.setpoints;
-    if (via_radians)
+    std::size_t d = 0;
+    if (via_radians) {
+      std::vector<LegSetpoint> as_sent = replay.setpoints;
       for (LegSetpoint& p : as_sent) {
         p.hip_deg = deg_via_rad(p.hip_deg);
         p.knee_deg = deg_via_rad(p.knee_deg);
       }
-    const std::size_t d = setpoint_differences(as_sent, played);
+      d = setpoint_differences(as_sent, played);
+    } else {
+      d = setpoint_differences(replay.setpoints, played);
+    }
     if (m == primary) {
       match.differ_from_primary = d;
       match.replay = replay;

@@ -335,13 +335,15 @@ void run_play(const PlayOptions& o) {
                                                          std::to_string(plan[i].first->timestamp_ns) + " ns");
   // A bag of rehab-rig 0.1 holds degrees (no unit marker, or "deg"): played in radians, as the wire is now,
   // so that a rig of today never takes them for radians.
-  std::vector<std::vector<std::uint8_t>> payload;
-  payload.reserve(plan.size());
+  // Converted once before the first is sent (only then: a radians bag plays its own bytes).
+  std::vector<std::vector<std::uint8_t>> converted;
   const bool in_degrees = reader.info().angle_unit == "deg";
-  for (const auto& [m, t] : plan)
-    payload.push_back(in_degrees ? bag::degrees_message_in_radians(
-                                       t->info->type, m->data, reader.info().db_file + ": " + t->info->name)
-                                 : m->data);
+  if (in_degrees) {
+    converted.reserve(plan.size());
+    for (const auto& [m, t] : plan)
+      converted.push_back(bag::degrees_message_in_radians(t->info->type, m->data,
+                                                          reader.info().db_file + ": " + t->info->name));
+  }
   if (in_degrees)
     std::cerr << "rehab play: " << o.bag << " holds angles in degrees ("
               << (reader.info().angle_unit_recorded ? "its unit marker"
@@ -398,7 +400,8 @@ void run_play(const PlayOptions& o) {
       if (stop.stopped()) break;
       sleep_until(anchor + due[i]);
       if (stop.stopped()) break;
-      if (t->publisher->publish(payload[i], reader.info().db_file + ": " + t->info->name))
+      if (t->publisher->publish(in_degrees ? converted[i] : m->data,
+                                reader.info().db_file + ": " + t->info->name))
         ++sent;
       else
         ++failed;

@@ -406,7 +406,7 @@ std::pair<rc::TopicSpec, const KnownType*> resolve(const DdsOptions& o, const st
     if (types.empty()) {
       std::string rig;
       for (const RigTopic& t : rig_topics())
-        rig += (rig.empty() ? "" : ", ") + rc::ros_topic_name_of(t.spec->name).value_or(t.spec->name);
+        rig += (rig.empty() ? "" : ", ") + bag::ros_topic_name(t.spec->name);
       throw InputError("topic '" + name +
                        "' is not a rehab-rig topic and no writer or reader of it was seen on " + "domain " +
                        std::to_string(o.domain) + " within " + num(wait_s) +

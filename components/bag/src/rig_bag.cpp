@@ -100,7 +100,7 @@ std::string known_cdr_type_names() {
 }
 
 std::string ros_topic_name(const std::string& dds_name) {
-  return dds_name.compare(0, 3, "rt/") == 0 ? dds_name.substr(2) : dds_name;
+  return rc::ros_topic_name_of(dds_name).value_or(dds_name);
 }
 
 std::string dds_topic_name(const std::string& ros_name) {
