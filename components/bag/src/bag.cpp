@@ -466,6 +466,15 @@ DatabaseContents read_database(Database& db) {
   Statement total(db, "SELECT COUNT(*), MIN(timestamp), MAX(timestamp) FROM messages;");
   require(total.step(), dbw + ": cannot count the messages");
   out.message_count = static_cast<std::uint64_t>(total.integer(0));
+  // Every message must belong to exactly one listed topic: a row whose topic_id no topic has (or a topic id
+  // listed twice) would be read but counted under no topic (or under two).
+  std::uint64_t listed = 0;
+  for (const TopicInfo& t : out.topics) listed += t.message_count;
+  require(listed == out.message_count,
+          dbw + ": " + std::to_string(out.message_count) + " messages, but the topics' counts add up to " +
+              std::to_string(listed) +
+              ": a message's topic_id is not in the topics table, or a topic id is "
+              "listed twice");
   out.first_ns = total.integer(1);
   out.last_ns = total.integer(2);
   std::int64_t span = 0;
