@@ -69,7 +69,7 @@ std::string bits_hex(double v) {
 const TopicSpec kEcho{"rt/rehab_test/cyclone_echo", "rehab_stream_writer", "rehab_stream_reader"};
 
 TEST(DdsCycloneInterop, CycloneReadsTheTrialBitExactAndDrivesTheBridge) {
-  const int domain = 70 + static_cast<int>(getpid() % 10);  // 70-79, see harness.hpp
+  const int domain = 70 + static_cast<int>(getpid() % 5);  // 70-74, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_cyclone_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
 
