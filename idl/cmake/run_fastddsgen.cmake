@@ -13,8 +13,11 @@ get_filename_component(name "${IDL}" NAME_WE)
 get_filename_component(rel_dir "${IDL}" DIRECTORY)
 file(REMOVE_RECURSE "${SCRATCH}")
 file(MAKE_DIRECTORY "${SCRATCH}")
+# -t: fastddsgen preprocesses into /tmp/<Name>.idl by default, so two builds on one machine generating the
+# same IDL at once read each other's file (and emit the other tree's absolute include paths): the scratch
+# folder of this build and IDL instead.
 execute_process(
-  COMMAND "${FASTDDSGEN}" -typeros2 -replace -I "${IDL_ROOT}" -d "${SCRATCH}" "${IDL_ROOT}/${IDL}"
+  COMMAND "${FASTDDSGEN}" -typeros2 -replace -t "${SCRATCH}" -I "${IDL_ROOT}" -d "${SCRATCH}" "${IDL_ROOT}/${IDL}"
   WORKING_DIRECTORY "${IDL_ROOT}"
   RESULT_VARIABLE rc
   OUTPUT_VARIABLE out

@@ -248,6 +248,30 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
     EXPECT_EQ(from_bag["per_trial"][0]["recorded_output"]["setpoints"], n);
     EXPECT_NE(eb_log.find("equal bit for bit to the offline replay"), std::string::npos) << eb_log;
   }
+  {  // the same bag without its marker (as `ros2 bag record` would make it): read as radians when told so;
+     // an option that contradicts a marker is refused, naming both units
+    const fs::path unmarked = dir / "unmarked";
+    fs::copy(live, unmarked, fs::copy_options::recursive);
+    bag::BagInfo stripped = bag::BagReader(unmarked.string()).info();
+    stripped.angle_unit_recorded = false;
+    bag::write_metadata_file(stripped, fs::path(stripped.db_file).filename().string());
+    ASSERT_FALSE(bag::BagReader(unmarked.string()).info().angle_unit_recorded);
+    const fs::path json = dir / "unmarked.json";
+    const auto [u_rc, u_log] = run_rehab("eval_unmarked",
+                                         {"evaluate", "--model", model_file.string(), unmarked.string(),
+                                          "--angle-unit", "rad", "--json", json.string()},
+                                         dir);
+    ASSERT_EQ(u_rc, 0) << u_log;
+    EXPECT_EQ(first_difference(figures(read_json(json)), figures(read_json(dir / "file.json")), 1e-6), "");
+    EXPECT_EQ(read_json(json)["recorded_output"]["all_equal_offline_replay"], true) << u_log;
+    const auto [c_rc, c_log] =
+        run_rehab("eval_contradicted",
+                  {"evaluate", "--model", model_file.string(), live.string(), "--angle-unit", "deg"}, dir);
+    EXPECT_EQ(c_rc, 2) << c_log;
+    EXPECT_NE(c_log.find("the bag's unit marker says its angles are in rad, but deg was given"),
+              std::string::npos)
+        << c_log;
+  }
   const auto [rp_rc, rp_log] = run_rehab(
       "report", {"report", "--model", model_file.string(), live.string(), "-o", (dir / "report").string()},
       dir, 120s);

@@ -141,9 +141,9 @@ std::string fuzz_bag_mcap(std::string_view bytes) {
         return std::string("the error does not name the file: ") + e.what();
     }
     // --recover reads at least what a strict read accepted, and its counts add up too.
-    const std::string whole = read_whole_bag(file.string(), {true});
+    const std::string whole = read_whole_bag(file.string(), {true, ""});
     if (!whole.empty()) return "with --recover: " + whole;
-    const bag::BagReader recovered(file.string(), {true});
+    const bag::BagReader recovered(file.string(), {true, ""});
     if (strict && (recovered.messages().size() != *strict || !recovered.info().problems.empty()))
       return "--recover reads an intact file differently";
     if (!strict && recovered.info().problems.empty()) return "a refused file has no faults with --recover";

@@ -29,10 +29,19 @@ void InputOptions::add_to(CLI::App& app) {
   app.add_flag(
       "--recover", recover_bags,
       "Bags: read the intact messages of a damaged MCAP file (truncated, a bad chunk), with a warning");
+  add_unmarked_angle_unit_option(app, unmarked_bag_angle_unit);
   app.add_option(
       "--joint-map", joint_map,
       "Joint/bone names for BVH and ASF skeletons: role=name,... (roles: pelvis, thorax, left_hip, "
       "right_hip, shoulder, elbow, wrist, hip, knee, ankle)");
+}
+
+void add_unmarked_angle_unit_option(CLI::App& app, std::string& unit) {
+  app.add_option("--angle-unit", unit,
+                 "Bags without a unit marker hold angles in this unit: rad (e.g. a ros2 bag record of a "
+                 "rehab-rig 0.2 rig) or deg (default: deg, as rehab-rig 0.1 recorded); a marked bag that "
+                 "says otherwise is refused")
+      ->check(CLI::IsMember({"rad", "deg"}));
 }
 
 io::LoadOptions InputOptions::load_options() const {
@@ -46,6 +55,7 @@ io::LoadOptions InputOptions::load_options() const {
   o.amc_rate_hz = amc_rate_hz;
   o.asf_path = asf_path;
   o.recover_bags = recover_bags;
+  o.unmarked_bag_angle_unit = unmarked_bag_angle_unit;
   std::size_t start = 0;
   while (start < joint_map.size()) {
     const std::size_t end = std::min(joint_map.find(',', start), joint_map.size());
@@ -131,7 +141,7 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
     lt.path = f;
 #ifdef REHAB_HAVE_DDS
     if (bag::is_bag_dir(f)) {
-      const bag::BagReader reader(f, {options.recover_bags});
+      const bag::BagReader reader(f, {options.recover_bags, options.unmarked_bag_angle_unit});
       for (const std::string& p : reader.info().problems)
         std::cerr << "rehab: warning: " << reader.info().db_file << ": " << p << "\n";
       bag::SessionTrial session = bag::session_trial(reader);

@@ -21,11 +21,15 @@ struct InputOptions {
   double rate_hz = 100.0;
   double amc_rate_hz = 120.0;
   std::string asf_path;
-  std::string joint_map;      // role=name,role=name
-  bool recover_bags = false;  // --recover
+  std::string joint_map;                // role=name,role=name
+  bool recover_bags = false;            // --recover
+  std::string unmarked_bag_angle_unit;  // --angle-unit
   void add_to(CLI::App& app);
   io::LoadOptions load_options() const;  // throws InputError for a bad --side or --joint-map
 };
+
+// --angle-unit rad|deg: the unit of a bag without a unit marker (bag::ReadOptions::unmarked_angle_unit).
+void add_unmarked_angle_unit_option(CLI::App& app, std::string& unit);
 
 struct LoadedTrial {
   Trial trial;

@@ -25,6 +25,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cli_common.hpp"
 #include "cmd_rig.hpp"
 #include "dds_cli.hpp"
 #include "rehab/bag/audit.hpp"
@@ -276,6 +277,7 @@ struct PlayOptions {
   std::vector<std::string> topics;
   bool loop = false;
   bool recover = false;
+  std::string unmarked_angle_unit;  // --angle-unit
   int min_subscribers = 0;
   double wait_timeout_s = 10.0;
 };
@@ -319,7 +321,7 @@ void warn_problems(const char* command, const bag::BagReader& reader) {
 }
 
 void run_play(const PlayOptions& o) {
-  const bag::BagReader reader(o.bag, {o.recover});
+  const bag::BagReader reader(o.bag, {o.recover, o.unmarked_angle_unit});
   warn_problems("rehab play", reader);
   std::unique_ptr<rc::Participant> participant;  // outlives the publishers in `topics`
   std::vector<PlayedTopic> topics = playable_topics(reader, o.topics);
@@ -346,8 +348,7 @@ void run_play(const PlayOptions& o) {
   }
   if (in_degrees)
     std::cerr << "rehab play: " << o.bag << " holds angles in degrees ("
-              << (reader.info().angle_unit_recorded ? "its unit marker"
-                                                    : "no unit marker: a rehab-rig 0.1 bag")
+              << bag::angle_unit_source(reader.info())
               << "): played in radians, as the rig's topics carry them (docs/TOPICS.md)\n";
   const std::vector<SteadyClock::duration> due = play_offsets(plan, reader.info().db_file, o.rate);
   // One pass lasts the bag's span plus one mean message period, at least kMinPass: --loop over a bag of a
@@ -418,8 +419,8 @@ void run_play(const PlayOptions& o) {
 
 // ---- bag info --------------------------------------------------------------------------------------------
 
-void run_info(const std::string& path, bool recover) {
-  const bag::BagReader reader(path, {recover});
+void run_info(const std::string& path, const bag::ReadOptions& options) {
+  const bag::BagReader reader(path, options);
   const bag::BagInfo& i = reader.info();
   const std::string dir = i.dir;
   std::string storage = bag::to_string(i.storage);
@@ -439,9 +440,7 @@ void run_info(const std::string& path, bool recover) {
             << "Duration:          " << seconds_text(static_cast<double>(i.duration_ns) * 1e-9) << " s\n"
             << "Start:             " << i.starting_time_ns << " ns since epoch\n"
             << "Messages:          " << i.message_count << "\n"
-            << "Angle unit:        " << i.angle_unit
-            << (i.angle_unit_recorded ? " (recorded in the bag)" : " (not recorded in the bag: assumed)")
-            << "\n"
+            << "Angle unit:        " << i.angle_unit << " (" << bag::angle_unit_source(i) << ")\n"
             << "Topic information:\n";
   for (const bag::TopicInfo& t : i.topics)
     std::cout << "  Topic: " << t.name << " | Type: " << t.type << " | Count: " << t.message_count
@@ -505,6 +504,7 @@ void add_bag_commands(CLI::App& app) {
   play->add_flag(
       "--recover", po->recover,
       "Play the intact messages of a damaged MCAP file (truncated, bad chunk), warning what is lost");
+  add_unmarked_angle_unit_option(*play, po->unmarked_angle_unit);
   play->add_option("--rate", po->rate, "Times the recorded speed")
       ->capture_default_str()
       ->check(CLI::Range(1e-3, 1e3));
@@ -523,11 +523,12 @@ void add_bag_commands(CLI::App& app) {
   bagcmd->require_subcommand(1);
   auto* info = bagcmd->add_subcommand("info", "What a bag holds: topics, counts, duration, the record audit");
   auto dir = std::make_shared<std::string>();
-  auto recover = std::make_shared<bool>(false);
+  auto read = std::make_shared<bag::ReadOptions>();
   info->add_option("bag", *dir, "Bag folder, or a bare .db3 / .mcap file")->required();
-  info->add_flag("--recover", *recover,
+  info->add_flag("--recover", read->recover,
                  "Read the intact messages of a damaged MCAP file and list the damage");
-  info->callback([dir, recover] { run_info(*dir, *recover); });
+  add_unmarked_angle_unit_option(*info, read->unmarked_angle_unit);
+  info->callback([dir, read] { run_info(*dir, *read); });
   auto* reindex = bagcmd->add_subcommand(
       "reindex", "Rebuild a bag's metadata.yaml from its .db3 file (as ros2 bag reindex; a killed recorder)");
   auto rdir = std::make_shared<std::string>();

@@ -92,6 +92,12 @@ void check_angle_unit(const std::string& unit, const std::string& where) {
 
 }  // namespace
 
+std::string angle_unit_source(const BagInfo& info) {
+  if (info.angle_unit_recorded) return "recorded in the bag";
+  return info.angle_unit_given ? "not recorded in the bag: given for unmarked bags (--angle-unit)"
+                               : "not recorded in the bag: assumed";
+}
+
 std::string to_string(Storage s) { return s == Storage::kMcap ? "mcap" : "sqlite3"; }
 
 // ---- Database --------------------------------------------------------------------------------------------
@@ -696,6 +702,22 @@ void BagReader::open_mcap(const std::string& file, const ReadOptions& options) {
 }
 
 BagReader::BagReader(const std::string& path, const ReadOptions& options) {
+  open(path, options);
+  if (!options.unmarked_angle_unit.empty()) take_unmarked_angle_unit(options.unmarked_angle_unit);
+}
+
+void BagReader::take_unmarked_angle_unit(const std::string& unit) {
+  check_angle_unit(unit, "the unit given for unmarked bags");
+  if (info_.angle_unit_recorded) {
+    require(info_.angle_unit == unit, info_.db_file + ": the bag's unit marker says its angles are in " +
+                                          info_.angle_unit + ", but " + unit + " was given for it");
+    return;
+  }
+  info_.angle_unit = unit;
+  info_.angle_unit_given = true;
+}
+
+void BagReader::open(const std::string& path, const ReadOptions& options) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) {
     info_.dir = fs::path(path).parent_path().string();

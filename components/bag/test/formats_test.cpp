@@ -180,6 +180,36 @@ TEST(BagEras, EverySqliteSchemaWithEveryMetadataVersion) {
   }
 }
 
+// A third-party `ros2 bag record` of a 0.2 rig carries no marker: the unit given for unmarked bags is taken
+// (and said), a marked bag that disagrees is refused naming both units, and a unit that is neither is
+// refused.
+TEST(BagAngleUnit, TheUnitGivenForUnmarkedBagsNeverOverridesAMarker) {
+  const fs::path dir = fresh("unit_given");
+  fs::create_directories(dir);
+  write_db3(dir / "unit_given_0.db3", 3);
+  std::ofstream(dir / "metadata.yaml") << metadata_yaml(5, "unit_given_0.db3", "");
+  const BagReader unmarked(dir.string(), {false, "rad"});
+  EXPECT_EQ(unmarked.info().angle_unit, "rad");
+  EXPECT_FALSE(unmarked.info().angle_unit_recorded);
+  EXPECT_EQ(angle_unit_source(unmarked.info()),
+            "not recorded in the bag: given for unmarked bags (--angle-unit)");
+  EXPECT_EQ(angle_unit_source(BagReader(dir.string()).info()), "not recorded in the bag: assumed");
+  EXPECT_EQ(BagReader(dir.string()).info().angle_unit, "deg");
+
+  std::ofstream(dir / "metadata.yaml") << metadata_yaml(9, "unit_given_0.db3", "deg");
+  const std::string refused = error_of([&] { BagReader r(dir.string(), {false, "rad"}); });
+  EXPECT_NE(
+      refused.find("unit_given_0.db3: the bag's unit marker says its angles are in deg, but rad was given"),
+      std::string::npos)
+      << refused;
+  EXPECT_EQ(BagReader(dir.string(), {false, "deg"}).info().angle_unit, "deg");
+  EXPECT_TRUE(BagReader(dir.string(), {false, "deg"}).info().angle_unit_recorded);
+  EXPECT_NE(error_of([&] {
+              BagReader r(dir.string(), {false, "grad"});
+            }).find("angle unit 'grad' is not rad or deg"),
+            std::string::npos);
+}
+
 TEST(BagEras, NewerThanJazzyAndForeignStorageAreRefusedByName) {
   const fs::path dir = fresh("v10");
   fs::create_directories(dir);
@@ -428,7 +458,7 @@ TEST(BagMcap, TruncatedFileRecoversEveryIntactChunk) {
   EXPECT_NE(e.find("byte " + std::to_string(b.chunk_offsets[1])), std::string::npos) << e;
   EXPECT_NE(e.find("extends past the end of the file"), std::string::npos) << e;
   EXPECT_NE(e.find("3 intact messages can be read with --recover"), std::string::npos) << e;
-  const BagReader r(file.string(), {true});
+  const BagReader r(file.string(), {true, ""});
   EXPECT_EQ(r.info().message_count, 3u);
   EXPECT_EQ(r.messages().size(), 3u);
   ASSERT_FALSE(r.info().problems.empty());
@@ -452,7 +482,7 @@ TEST(BagMcap, CorruptChunkIsNamedAndTheOthersStillRead) {
     EXPECT_NE(e.find(file.string() + ": damaged MCAP file: byte " + std::to_string(chunk2) + ": Chunk"),
               std::string::npos)
         << e;
-    const BagReader r(file.string(), {true});
+    const BagReader r(file.string(), {true, ""});
     EXPECT_EQ(r.messages().size(), 3u);  // chunk 1's
     ASSERT_GE(r.info().problems.size(), 1u);
     EXPECT_NE(r.info().problems.front().find("its messages are lost"), std::string::npos)
@@ -471,7 +501,7 @@ TEST(BagMcap, NotMcapAndGarbageAreInputErrors) {
   for (std::size_t n = 8; n < full.size(); n += 7) {
     write_bytes(dir / "p.mcap", Bytes(full.begin(), full.begin() + static_cast<long>(n)));
     EXPECT_FALSE(error_of([&] { BagReader r((dir / "p.mcap").string()); }).empty()) << n;
-    EXPECT_LE(BagReader((dir / "p.mcap").string(), {true}).messages().size(), 5u);
+    EXPECT_LE(BagReader((dir / "p.mcap").string(), {true, ""}).messages().size(), 5u);
   }
 }
 
@@ -606,7 +636,7 @@ TEST(BagMcapWriter, AKilledRecordersFileKeepsEveryFlushedMessage) {
   EXPECT_NE(
       error_of([&] { BagReader r(copy.string()); }).find("50 intact messages can be read with --recover"),
       std::string::npos);
-  const BagReader r(copy.string(), {true});
+  const BagReader r(copy.string(), {true, ""});
   EXPECT_EQ(r.messages().size(), 50u);
   EXPECT_EQ(r.info().angle_unit, "deg");  // no marker asked for
   EXPECT_FALSE(r.info().angle_unit_recorded);

@@ -28,6 +28,8 @@ struct LoadOptions {
   // Bags (read by the CLI with components/bag, not here): take the intact messages of a damaged MCAP file,
   // with a warning, instead of refusing it (--recover).
   bool recover_bags = false;
+  // Bags without a unit marker: their angles' unit, "rad" or "deg"; empty: degrees (--angle-unit).
+  std::string unmarked_bag_angle_unit;
 };
 
 // The formats load_trial understands, by lower-case file extension.

@@ -60,9 +60,11 @@ struct BagInfo {
   int schema_version = 0;                // sqlite3: the schema of the database (1-4)
   std::vector<std::string> compression;  // mcap: the chunk compressions ("none", "zstd", "lz4")
   // The angle unit of the rig's joint angles in the bag (metadata.yaml custom_data rehab.angle_unit, MCAP
-  // Metadata "rehab"): "rad" or "deg"; a bag without the marker is "deg", recorded false.
+  // Metadata "rehab"): "rad" or "deg"; a bag without the marker is "deg" (or
+  // ReadOptions::unmarked_angle_unit), recorded false.
   std::string angle_unit = "deg";
   bool angle_unit_recorded = false;
+  bool angle_unit_given = false;  // unmarked, and the unit came from ReadOptions::unmarked_angle_unit
   // A damaged bag read with ReadOptions::recover: each fault, where, and what was lost. Empty otherwise.
   std::vector<std::string> problems;
   std::int64_t starting_time_ns = 0;
@@ -88,6 +90,10 @@ struct ReadOptions {
   // A damaged MCAP file (truncated, a chunk with a bad CRC or bad compressed data): read every intact
   // message and list the faults in BagInfo::problems, instead of refusing it. SQLite errors always throw.
   bool recover = false;
+  // The angle unit ("rad" or "deg") of a bag that carries no unit marker, e.g. one a third-party
+  // `ros2 bag record` made of a rehab-rig 0.2 rig (radians). Empty: degrees, as rehab-rig 0.1 recorded. A
+  // bag whose marker says otherwise is refused, naming both.
+  std::string unmarked_angle_unit;
 };
 
 // One SQLite database handle with checked statements; shared by the writer and the reader.
@@ -164,12 +170,18 @@ class BagReader final {
   std::vector<Message> messages() const;
 
  private:
+  void open(const std::string& path, const ReadOptions& options);
+  void take_unmarked_angle_unit(const std::string& unit);
   void open_sqlite(const std::string& file);
   void open_mcap(const std::string& file, const ReadOptions& options);
   BagInfo info_;
   std::unique_ptr<Database> db_;   // sqlite3
   std::vector<Message> messages_;  // mcap: read whole, as the file is walked to check it
 };
+
+// Where BagInfo::angle_unit came from, for the operator: "recorded in the bag", "not recorded in the bag:
+// given for unmarked bags" or "not recorded in the bag: assumed".
+std::string angle_unit_source(const BagInfo& info);
 
 // Writes `info.dir`/metadata.yaml (atomically: whole or not at all) for the database `db_name` in it.
 void write_metadata_file(const BagInfo& info, const std::string& db_name);
