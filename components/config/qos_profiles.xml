@@ -160,6 +160,12 @@
            writer waiting for acknowledgments (end of a replay, a command) has them within 0.1 s. -->
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+        <!-- A sample just sent is not resent on a NACK for 50 ms (Fast DDS's default is 0). With 0, the
+             writer's nack-suppression timer fires at once after every sample, waking Fast DDS's event thread
+             once per sample and per reader: the largest per-sample cost of a writer on this machine kind
+             (docs/BENCHMARKS.md "Components"). With 50 ms it is armed once per 50 ms. A lost sample is still
+             repaired, at the first heartbeat (100 ms) after those 50 ms: within 150 ms instead of 100. -->
+        <nackSupressionDuration><sec>0</sec><nanosec>50000000</nanosec></nackSupressionDuration>
       </times>
     </data_writer>
     <data_reader profile_name="rehab_stream_reader">
@@ -188,6 +194,12 @@
       </qos>
       <times>
         <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+        <!-- A sample just sent is not resent on a NACK for 50 ms (Fast DDS's default is 0). With 0, the
+             writer's nack-suppression timer fires at once after every sample, waking Fast DDS's event thread
+             once per sample and per reader: the largest per-sample cost of a writer on this machine kind
+             (docs/BENCHMARKS.md "Components"). With 50 ms it is armed once per 50 ms. A lost sample is still
+             repaired, at the first heartbeat (100 ms) after those 50 ms: within 150 ms instead of 100. -->
+        <nackSupressionDuration><sec>0</sec><nanosec>50000000</nanosec></nackSupressionDuration>
       </times>
     </data_writer>
     <data_reader profile_name="rehab_setpoint_reader">

@@ -258,8 +258,11 @@ std::string hop_section(const fs::path& in, json& figures) {
         "switch, minus the wire), plain or with DDS-Security (authentication, access control, AES-GCM on "
         "every message), and `shm`: both ends on one computer with the `rehab_local` profile (Fast DDS's "
         "shared-memory transport besides UDP loopback; goal: a hop at least 1.3x faster than `loopback`, "
-        "p50 / loopback p50 <= 0.77). Figures: min / median / max over the repetitions of each run's "
-        "percentile.\n\n"
+        "p50 / loopback p50 <= 0.77). `cyclone-loopback`: Eclipse Cyclone DDS's own ping-pong (`ddsperf`, "
+        "reliable, a 128-byte sample) on loopback in the same run, the other vendor's floor; ddsperf "
+        "summarizes its round trips once a second, so its p50 is the median of the seconds' p50s, its p99 "
+        "and max the largest of theirs (an upper bound), and late and lost are not known (n/a). Figures: "
+        "min / median / max over the repetitions of each run's percentile.\n\n"
      << "| variant | rate (Hz) | p50 (us) | p99 (us) | max (us) | late > 2 ms | lost | p50 / loopback p50 "
         "|\n"
      << "|---|---:|---:|---:|---:|---:|---:|---:|\n";
@@ -272,7 +275,9 @@ std::string hop_section(const fs::path& in, json& figures) {
   };
   const auto row = [&](const std::string& label, const char* field, double reference_p50) {
     double late = 0, lost = 0, rate = NAN;
+    bool counted = true;  // ddsperf's per-second summaries count neither late nor lost samples: n/a
     for (const json& j : runs[label]) {
+      counted = counted && j.at(field).contains("late") && j.at(field).contains("lost");
       late += j.at(field).value("late", 0.0);
       lost += j.at(field).value("lost", 0.0);
       rate = j.value("rate_hz", NAN);
@@ -280,12 +285,13 @@ std::string hop_section(const fs::path& in, json& figures) {
     const Spread s50 = stat(label, field, "p50_us");
     md << "| " << label << " | " << num(rate, 0) << " | " << spread_text(s50) << " | "
        << spread_text(stat(label, field, "p99_us")) << " | " << spread_text(stat(label, field, "max_us"))
-       << " | " << num(late, 0) << " | " << num(lost, 0) << " | " << num(s50.median / reference_p50, 2)
-       << " |\n";
+       << " | " << (counted ? num(late, 0) : "n/a") << " | " << (counted ? num(lost, 0) : "n/a") << " | "
+       << num(s50.median / reference_p50, 2) << " |\n";
     figures["hop"][label] = runs[label];
   };
   const double loopback_p50 = stat("loopback", "one_way", "p50_us").median;
-  for (const std::string label : {"loopback", "shm", "hosts", "loopback-secure", "hosts-secure"})
+  for (const std::string label :
+       {"loopback", "cyclone-loopback", "shm", "hosts", "loopback-secure", "hosts-secure"})
     if (runs.count(label)) row(label, "one_way", loopback_p50);
   if (runs.count("pipeline-loopback") || runs.count("pipeline-shm") || runs.count("pipeline-hosts")) {
     md << "\n### The pipeline's hops against raw hops\n\n"

@@ -4,7 +4,11 @@
 # user + system CPU read from /proc/PID/stat over a measured window after a warm-up, at 100 Hz (speed 1)
 # and at 1 kHz (speed 10). One JSON per rate and repetition: cpu-<rate>-<run>.json.
 #
-#   tools/bench/component_cpu.sh --bin build/bin --out out/bench [--seconds 20] [--repeat 3]
+#   tools/bench/component_cpu.sh --bin build/bin --out out/bench [--seconds 20] [--repeat 3] [--domain 43]
+#                                [--qos-profiles FILE] [--tag NAME]
+# --qos-profiles: the XML profiles every component loads (default: their own, components/config); with --tag,
+# the JSONs are cpu-<tag>-<rate>-<run>.json: a before/after pair measured in one session, each with its own
+# binaries and profiles.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -13,12 +17,17 @@ out=out/bench
 seconds=20
 repeat=3
 domain=43
+qos_args=()
+tag=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
     --repeat) repeat=$2; shift 2 ;;
+    --domain) domain=$2; shift 2 ;;
+    --qos-profiles) qos_args=(--qos-profiles "$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"); shift 2 ;;
+    --tag) tag="$2-"; shift 2 ;;
     *) echo "component_cpu.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -48,12 +57,12 @@ switches() { cat /proc/"$1"/task/*/status | awk '/ctxt_switches/ { s += $2 } END
 for speed in 1 10; do
   rate=$((100 * speed))
   for run in $(seq 1 "$repeat"); do
-    log="$out/cpu-$rate-$run"
-    "$bin/rehab-actuator-bridge" --domain $domain >"$log.actuator_bridge.log" 2>&1 &
+    log="$out/cpu-$tag$rate-$run"
+    "$bin/rehab-actuator-bridge" --domain $domain "${qos_args[@]}" >"$log.actuator_bridge.log" 2>&1 &
     pids+=($!); pid_actuator=$!
-    "$bin/rehab-mapper" --domain $domain --model "$out/cpu-model.yaml" >"$log.mapper.log" 2>&1 &
+    "$bin/rehab-mapper" --domain $domain "${qos_args[@]}" --model "$out/cpu-model.yaml" >"$log.mapper.log" 2>&1 &
     pids+=($!); pid_mapper=$!
-    "$bin/rehab-sensor-bridge" --domain $domain --file "$walk" --speed "$speed" --loop \
+    "$bin/rehab-sensor-bridge" --domain $domain "${qos_args[@]}" --file "$walk" --speed "$speed" --loop \
       --param replay.min_subscribers=1 >"$log.sensor_bridge.log" 2>&1 &
     pids+=($!); pid_sensor=$!
     sleep 5  # discovery, the first cycles, the soft start: not the steady state measured

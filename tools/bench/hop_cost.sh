@@ -10,6 +10,12 @@
 # and the pipeline's pair of hops through a real rehab-mapper (arm sample out, its setpoint back), on
 # loopback and across the two hosts, plain (a secure probe would need one identity allowed to publish arm
 # samples and read setpoints, which the rig's access table gives nobody).
+#   cyclone-loopback Eclipse Cyclone DDS's own ping-pong (ddsperf, Debian cyclonedds-tools) on loopback at the
+#                    same rate: the other vendor's floor (reliable, keep last 1, a 128-byte keyed sample,
+#                    unicast on 127.0.0.1 only). ddsperf prints its round trips' percentiles once a second,
+#                    not every sample: its p50 is the median of those seconds' p50s, its p99 and max the
+#                    largest of their p99s and maxima (an upper bound), halved as the one-way latency;
+#                    late > 2 ms and lost are not known per sample (n/a).
 # Every figure is the min/median/max over --repeat runs of the p50/p99 of one run.
 #
 #   tools/bench/hop_cost.sh --bin build/bin --out out/bench [--count 2000] [--rate 100] [--repeat 3]
@@ -109,10 +115,56 @@ measure_pipeline() {
   kill -INT "$mapper_pid" 2>/dev/null || true
   wait "$mapper_pid" 2>/dev/null || true
 }
+# measure_cyclone LABEL NS RUN: ddsperf ping (at --rate, for --count samples plus a 2 s warm-up that is not
+# counted) against ddsperf pong, both in NS on loopback; the one-way figures in $out/hop-LABEL-RUN.json.
+measure_cyclone() {
+  local label=$1 ns=$2 run=$3 seconds
+  seconds=$(awk -v c="$count" -v r="$rate" 'BEGIN { s = c / r; print (s == int(s) ? s : int(s) + 1) + 2 }')
+  local config="$out/hop-cyclone.xml"
+  cat >"$config" <<'XML'
+<CycloneDDS><Domain id="any">
+  <General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces><AllowMulticast>false</AllowMulticast></General>
+  <Discovery><Peers><Peer address="127.0.0.1"/></Peers><ParticipantIndex>auto</ParticipantIndex></Discovery>
+</Domain></CycloneDDS>
+XML
+  CYCLONEDDS_URI="file://$config" ip netns exec "$ns" ddsperf -i $domain -D $((seconds + 3)) pong \
+    >"$out/hop-$label-$run.pong.log" 2>&1 &
+  local pong_pid=$!
+  sleep 0.5
+  CYCLONEDDS_URI="file://$config" ip netns exec "$ns" ddsperf -i $domain -D "$seconds" ping "${rate}Hz" size 128 \
+    >"$out/hop-$label-$run.ping.log" 2>&1 || true
+  kill "$pong_pid" 2>/dev/null || true
+  wait "$pong_pid" 2>/dev/null || true
+  # Lines "... size 128 mean Xus min Xus 50% Xus 90% Xus 99% Xus max Xus cnt N", one per second; the first
+  # two seconds are the warm-up.
+  awk -v label="$label" -v rate="$rate" '
+    function median(a, n,   i, j, t) {  # mawk has no asort
+      for (i = 2; i <= n; i++) { t = a[i]; for (j = i - 1; j >= 1 && a[j] > t; j--) a[j + 1] = a[j]; a[j + 1] = t }
+      return a[int((n + 1) / 2)]
+    }
+    / size [0-9]+ mean / {
+      for (i = 1; i <= NF; i++) { v[$i] = $(i + 1); }
+      sub(/us$/, "", v["50%"]); sub(/us$/, "", v["90%"]); sub(/us$/, "", v["99%"]); sub(/us$/, "", v["max"])
+      n++; if (n <= 2) next
+      m++; p50[m] = v["50%"] / 2; p90[m] = v["90%"] / 2
+      if (v["99%"] / 2 > p99) p99 = v["99%"] / 2
+      if (v["max"] / 2 > mx) mx = v["max"] / 2
+      received += v["cnt"]
+    }
+    END {
+      if (m == 0) { printf "hop_cost.sh: ddsperf reported no round trips (%s)\n", label > "/dev/stderr"; exit 1 }
+      sent = rate * m  # about: a window is 1.000-1.004 s, so lost (and late) are not known exactly: n/a
+      printf "{\"label\":\"%s\",\"role\":\"ddsperf\",\"rate_hz\":%s,\"profile\":\"cyclone unicast 127.0.0.1\",", label, rate
+      printf "\"secure\":false,\"one_way\":{\"sent\":%d,\"received\":%d,", sent, received
+      printf "\"p50_us\":%.1f,\"p90_us\":%.1f,\"p99_us\":%.1f,\"max_us\":%.1f,\"per_second_windows\":%d}}\n", median(p50, m), median(p90, m), p99, mx, m
+    }' "$out/hop-$label-$run.ping.log" >"$out/hop-$label-$run.json" || rm -f "$out/hop-$label-$run.json"
+}
+
 "$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/hop-model.yaml" >/dev/null
 
 for run in $(seq 1 "$repeat"); do
   measure loopback $ns_a $ns_a "$run" rehab_loopback
+  if command -v ddsperf >/dev/null; then measure_cyclone cyclone-loopback $ns_a "$run"; fi
   measure shm $ns_a $ns_a "$run" rehab_local
   measure hosts $ns_a $ns_b "$run" rehab_lan
   measure_pipeline pipeline-loopback $ns_a $ns_a "$run" rehab_loopback

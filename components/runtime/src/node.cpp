@@ -105,6 +105,30 @@ void Node::post(std::function<void()> work) {
   cv_.notify_one();
 }
 
+void Node::run_or_post(std::function<void()> work) {
+  std::unique_lock<std::mutex> component_lock(component_mutex_, std::try_to_lock);
+  if (component_lock.owns_lock() && running_) {
+    bool idle = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      idle = queue_.empty() && !inline_failure_;
+    }
+    if (idle) {
+      try {
+        work();
+      } catch (...) {
+        // As if it had run on the loop: the loop rethrows it (run_node reports it, exit 3).
+        std::lock_guard<std::mutex> lock(mutex_);
+        inline_failure_ = std::current_exception();
+        cv_.notify_one();
+      }
+      return;
+    }
+  }
+  if (component_lock.owns_lock()) component_lock.unlock();
+  post(std::move(work));
+}
+
 void Node::request(Transition t, const std::string& reason) {
   post([this, t, reason] { transition(t, reason); });
 }
@@ -221,6 +245,7 @@ void Node::publish_diagnostics() {
 }
 
 int Node::run(Component& component) {
+  std::unique_lock<std::mutex> component_lock(component_mutex_);
   component_ = &component;
   if (options_.autostart) {
     // A component started to run at once that cannot configure or activate is of no use: it exits.
@@ -235,15 +260,27 @@ int Node::run(Component& component) {
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(options_.diagnostics_period_s));
   Clock::time_point next_diag = Clock::now();
+  running_ = true;
+  struct NotRunningWhenDone {
+    Node& node;
+    std::unique_lock<std::mutex>& lock;
+    ~NotRunningWhenDone() {
+      if (!lock.owns_lock()) lock.lock();
+      node.running_ = false;
+    }
+  } not_running_when_done{*this, component_lock};
   while (lifecycle_.state() != LifecycleState::kFinalized) {
     std::deque<std::function<void()>> work;
+    const Clock::time_point wake =
+        std::min({next_tick_, next_diag, Clock::now() + std::chrono::milliseconds(200)});
+    component_lock.unlock();  // idle: a DDS sample may now run inline (run_or_post)
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      const Clock::time_point wake =
-          std::min({next_tick_, next_diag, Clock::now() + std::chrono::milliseconds(200)});
-      cv_.wait_until(lock, wake, [this] { return !queue_.empty(); });
+      cv_.wait_until(lock, wake, [this] { return !queue_.empty() || inline_failure_; });
+      if (inline_failure_) std::rethrow_exception(std::exchange(inline_failure_, nullptr));
       work.swap(queue_);
     }
+    component_lock.lock();
     for (auto& w : work) {
       w();
       if (lifecycle_.state() == LifecycleState::kFinalized) break;

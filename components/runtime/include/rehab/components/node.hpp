@@ -10,8 +10,9 @@
 // --secure DIR and the component's own shortcut flags), loads the params file and the QoS profiles file,
 // creates the participant, the lifecycle command reader and the diagnostics writer, builds the component
 // (which reads its parameters in its constructor; an unknown parameter is an error), then runs the node's
-// loop until it is finalized by a SHUTDOWN command, SIGINT or SIGTERM. Everything the component does runs on
-// that one loop thread: DDS reader callbacks only queue work with Node::post.
+// loop until it is finalized by a SHUTDOWN command, SIGINT or SIGTERM. The component's hooks run one at a time:
+// on that one loop thread, or, for a sample handed over with Node::run_or_post, on the DDS listener thread
+// while the loop thread is idle (under the same lock, so never beside a hook, a tick or another sample).
 //
 // Exit codes: 0 clean shutdown; 2 bad input (params, files, a model); 3 a DDS or internal error;
 // CLI11's own codes (>= 100) for command-line syntax.
@@ -21,6 +22,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -129,6 +131,11 @@ class Node final {
 
   // Queues work for the node's thread; safe from any thread (DDS listeners).
   void post(std::function<void()> work);
+  // A DDS sample's handling, from its listener thread: run at once on that thread when the node's loop is
+  // idle (waiting, queue empty) and running, under the lock the loop holds for everything it runs; queued
+  // (post) otherwise, so work still runs in the order it came. What it saves is the loop thread's wake-up
+  // per sample, the largest cost per sample on a virtual machine (docs/BENCHMARKS.md "Components").
+  void run_or_post(std::function<void()> work);
   // Asks for a transition from the node's own thread or any other (queued).
   void request(Transition transition, const std::string& reason);
 
@@ -156,9 +163,15 @@ class Node final {
   std::unique_ptr<Reader<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType>>
       commands_;
 
-  std::mutex mutex_;
+  std::mutex mutex_;  // queue_
   std::condition_variable cv_;
   std::deque<std::function<void()>> queue_;
+  // Held by the loop while it runs work, a tick or diagnostics, and by run_or_post while it runs a sample
+  // inline: the component is never entered by two threads at once. running_: the loop is in run() (under
+  // component_mutex_), so a sample may run inline.
+  std::mutex component_mutex_;
+  bool running_ = false;
+  std::exception_ptr inline_failure_;  // thrown by a sample run inline, rethrown by the loop (under mutex_)
 
   Clock::time_point next_tick_ = Clock::time_point::max();
   std::string last_error_;
