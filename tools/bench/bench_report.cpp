@@ -311,6 +311,106 @@ std::string hop_section(const fs::path& in, json& figures) {
     if (runs.count("pipeline-hosts"))
       row("pipeline-hosts", "round_trip", 2.0 * stat("hosts", "one_way", "p50_us").median);
   }
+  std::vector<std::pair<double, std::string>> actuator;  // (rate, label) of the actuator-<rate> runs
+  for (const auto& [label, js] : runs)
+    if (label.rfind("actuator-", 0) == 0) actuator.emplace_back(js.front().value("rate_hz", NAN), label);
+  std::sort(actuator.begin(), actuator.end());
+  if (!actuator.empty()) {
+    md << "\n### The path to the leg: arm sample -> setpoint -> actuator state\n\n"
+       << "`rehab-dds-pingpong --role actuator` streams the walk's arm to a real `rehab-mapper` and "
+          "`rehab-actuator-bridge` (simulated joints) on loopback and reads the setpoints and the actuator "
+          "state. The state carries no setpoint seq (docs/TOPICS.md), so a setpoint is matched to the first "
+          "state stamped at or after the probe received it. Hops: arm published -> setpoint received (two "
+          "hops and the mapper), setpoint received -> state published (the wait for the bridge's control "
+          "tick, 100 Hz at every rate, and its step), state published -> received (one hop), and end to "
+          "end. Late > 2 ms, too late > 10 ms, lost: summed over the repetitions; the other figures "
+          "min / median / max over them. Headline: end-to-end p50 / (3 x raw hop p50), and the same "
+          "without the tick wait (the first and third hops' p50s).\n\n"
+       << "| rate (Hz) | hop | p50 (us) | p90 (us) | p99 (us) | p99.9 (us) | max (us) | late | too late | "
+          "lost |\n"
+       << "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    const double raw = stat("loopback", "one_way", "p50_us").median;
+    std::ostringstream headline;
+    for (const auto& [rate, label] : actuator) {
+      for (const char* part : {"arm_to_setpoint", "setpoint_to_state", "state_hop", "end_to_end"}) {
+        double late = 0, too_late = 0, lost = 0;
+        for (const json& j : runs[label]) {
+          late += j.at(part).value("late", 0.0);
+          too_late += j.at(part).value("too_late", 0.0);
+          lost += j.at(part).value("lost", 0.0);
+        }
+        md << "| " << num(rate, 0) << " | " << part;
+        for (const char* p : {"p50_us", "p90_us", "p99_us", "p99.9_us", "max_us"})
+          md << " | " << spread_text(stat(label, part, p));
+        md << " | " << num(late, 0) << " | " << num(too_late, 0) << " | " << num(lost, 0) << " |\n";
+      }
+      const double e2e = stat(label, "end_to_end", "p50_us").median;
+      const double hops =
+          stat(label, "arm_to_setpoint", "p50_us").median + stat(label, "state_hop", "p50_us").median;
+      headline << "- " << num(rate, 0) << " Hz: end to end p50 / (3 x raw hop p50) = " << num(e2e / (3 * raw), 2)
+               << "; without the tick wait " << num(hops / (3 * raw), 2) << " (raw hop p50 " << num(raw)
+               << " us, the loopback row)\n";
+      figures["actuator"][label] = runs[label];
+    }
+    md << "\n" << headline.str();
+  }
+  md << "\n";
+  return md.str();
+}
+
+// tools/bench/scale.sh: per number of patients, every patient's pipeline latency and the CPU of all.
+std::string scale_section(const fs::path& in, json& figures) {
+  std::map<int, std::vector<json>> runs;  // patients -> one JSON per repetition
+  for (const auto& e : fs::directory_iterator(in)) {
+    const std::string f = e.path().filename().string();
+    if (f.rfind("scale-", 0) == 0 && e.path().extension() == ".json") {
+      json j = read_json(e.path());
+      runs[j.value("patients", 0)].push_back(j);
+    }
+  }
+  if (runs.empty()) return "";
+  std::ostringstream md;
+  md << "## Scale: patients on one computer\n\n"
+     << "`tools/bench/scale.sh`: N patients at once on this computer, each on its own DDS domain, each a "
+        "real `rehab-mapper` and `rehab-actuator-bridge` and, in the sensor bridge's place, "
+        "`rehab-dds-pingpong --role pipeline` publishing a walk's arm at 100 Hz and timing each sample until "
+        "its setpoint arrives (as the actuator bridge receives it). N grows until a patient's p99 reaches "
+        "2 ms or a sample is lost. Goal: >= 100 patients with p99 < 2 ms and nothing lost. The worst "
+        "patient's p99 and the median patient's p50 per repetition, then min / median / max over the "
+        "repetitions; CPU: all the processes, user + system, in % of one core (the machine has "
+        << std::thread::hardware_concurrency() << "), and the load average at the end of each repetition "
+        << "(the machine is shared: other work is in it).\n\n"
+     << "| patients | worst p99 (us) | median p50 (us) | late > 2 ms | lost | CPU (% of a core) | load average "
+        "| held |\n"
+     << "|---:|---:|---:|---:|---:|---:|---|---|\n";
+  for (const auto& [n, js] : runs) {
+    std::vector<double> worst, middle, cpu;
+    double late = 0, lost = 0;
+    bool held = true;
+    std::string loads;
+    for (const json& j : js) {
+      std::vector<double> p99, p50;
+      for (const json& r : j.at("patient_runs")) {
+        const json& t = r.at("round_trip");
+        // A percentile is null when nothing arrived.
+        const auto at = [&](const char* k) { return t.contains(k) && t[k].is_number() ? t[k].get<double>() : NAN; };
+        p99.push_back(at("p99_us"));
+        p50.push_back(at("p50_us"));
+        late += t.value("late", 0.0);
+        lost += t.value("lost", 0.0);
+        held = held && t.value("lost", 0.0) == 0 && at("p99_us") < 2000;
+      }
+      held = held && j.value("probes_failed", 1) == 0 && static_cast<int>(p99.size()) == n;
+      worst.push_back(p99.empty() ? NAN : *std::max_element(p99.begin(), p99.end()));
+      middle.push_back(spread_of(p50).median);
+      cpu.push_back(j.value("cpu_percent_of_a_core", NAN));
+      loads += (loads.empty() ? "" : "; ") + j.value("load_average", std::string("?"));
+    }
+    md << "| " << n << " | " << spread_text(spread_of(worst)) << " | " << spread_text(spread_of(middle))
+       << " | " << num(late, 0) << " | " << num(lost, 0) << " | " << spread_text(spread_of(cpu)) << " | "
+       << loads << " | " << (held ? "yes" : "**no**") << " |\n";
+    figures["scale"][std::to_string(n)] = js;
+  }
   md << "\n";
   return md.str();
 }
@@ -339,6 +439,7 @@ int main(int argc, char** argv) {
     const fs::path core = fs::path(in_dir) / "core.json";
     if (fs::exists(core)) md << core_section(read_json(core), figures);
     md << cpu_section(in_dir, figures);
+    md << scale_section(in_dir, figures);
     md << memory_section(in_dir, figures);
     md << hop_section(in_dir, figures);
     // What the figures mean is written by people, beside the program (tools/bench/findings.md).

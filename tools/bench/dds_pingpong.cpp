@@ -8,19 +8,33 @@
 // rt/rehab/arm/joint_states (as the sensor bridge does) to a running rehab-mapper and times each until the
 // mapper's setpoint of the same seq arrives back: two hops plus the mapper's own work, to hold against two
 // raw hops of the same run.
+// `actuator` measures the whole path to the leg: it streams the walk's arm as `pipeline` does, to a running
+// rehab-mapper and rehab-actuator-bridge, and reads both the setpoints and rt/rehab/actuator/joint_states. The
+// actuator state carries no setpoint seq (docs/TOPICS.md: its frame_id counts its own messages; its stamp is
+// the bridge's wall clock when it is published), so a setpoint is matched to the first state stamped at or
+// after the probe received that setpoint: the state of the first control period that could use it (the
+// probe's reception stands in for the bridge's, both readers of the same writer on one computer). Per sample:
+// arm published -> setpoint received (two hops and the mapper), setpoint received -> state published (the
+// wait for the bridge's control tick, 100 Hz whatever the rate, and the step), state published -> state
+// received (one hop), and end to end. One computer only: the stamps are wall-clock times of one clock.
 //
 //   rehab-dds-pingpong --role echo --domain 42 --timeout 60 &
 //   rehab-dds-pingpong --role ping --domain 42 --count 2000 --rate 100 --json out/hop.json
 //   rehab-mapper --domain 42 --model out/model.yaml &
 //   rehab-dds-pingpong --role pipeline --domain 42 --count 2000 --rate 100 --json out/pipeline.json
+//   rehab-actuator-bridge --domain 42 &
+//   rehab-dds-pingpong --role actuator --domain 42 --count 2000 --rate 100 --json out/actuator.json
 //
 // Exit codes: 0 done; 2 bad usage; 3 DDS error; 4 no peer matched within --wait (nothing measured).
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -163,20 +177,117 @@ int run_ping(const Options& o) {
   });
 }
 
-// The walk's arm as the sensor bridge streams it (names, trial-time stamps), looped as long as needed.
+// Sample i of the walk's arm as the sensor bridge streams it (names, trial-time stamps), looped as long as
+// needed.
+void fill_arm(const rehab::Trial& walk, JointState& msg, int i) {
+  const double lap_s = walk.duration_s() + 1.0 / walk.rate_hz;
+  const std::size_t k = static_cast<std::size_t>(i) % walk.size();
+  const double t = walk.time_s[k] + lap_s * static_cast<double>(static_cast<std::size_t>(i) / walk.size());
+  msg.name({"right_shoulder_flexion", "right_elbow_flexion"});
+  msg.position({rc::deg_to_wire(walk.angle(rehab::Channel::kShoulder)[k]),
+                rc::deg_to_wire(walk.angle(rehab::Channel::kElbow)[k])});
+  if (const auto stamp = rc::to_stamp(t)) msg.header().stamp(*stamp);
+}
+
 int run_pipeline(const Options& o) {
   const rehab::Trial walk = rehab::io::load_trial(o.walk, rehab::io::LoadOptions{});
-  const double lap_s = walk.duration_s() + 1.0 / walk.rate_hz;
   return measure(o, rc::topics::kArmJointStates, rc::topics::kLegSetpoints, "rehab-mapper", 1.0,
-                 [&](JointState& msg, int i) {
-                   const std::size_t k = static_cast<std::size_t>(i) % walk.size();
-                   const double t = walk.time_s[k] +
-                                    lap_s * static_cast<double>(static_cast<std::size_t>(i) / walk.size());
-                   msg.name({"right_shoulder_flexion", "right_elbow_flexion"});
-                   msg.position({rc::deg_to_wire(walk.angle(rehab::Channel::kShoulder)[k]),
-                                 rc::deg_to_wire(walk.angle(rehab::Channel::kElbow)[k])});
-                   if (const auto stamp = rc::to_stamp(t)) msg.header().stamp(*stamp);
-                 });
+                 [&](JointState& msg, int i) { fill_arm(walk, msg, i); });
+}
+
+double wall_us() {
+  return std::chrono::duration<double, std::micro>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// The path arm -> mapper -> actuator bridge -> actuator state, per hop (see the banner).
+int run_actuator(const Options& o) {
+  const rehab::Trial walk = rehab::io::load_trial(o.walk, rehab::io::LoadOptions{});
+  rehab::cli::StopOnSignal stop;
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/ping");
+  const int total = o.warmup + o.count;
+  const double never = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> sent_us(static_cast<std::size_t>(total), never), setpoint_us(sent_us);
+  std::vector<std::pair<double, double>> states;  // (stamp, received), wall-clock microseconds
+  std::mutex mutex;
+  Writer arm(participant, rc::topics::kArmJointStates);
+  Reader setpoints(participant, rc::topics::kLegSetpoints, [&](JointState&& m) {
+    const double now = wall_us();
+    const auto seq = rc::parse_seq_frame_id(m.header().frame_id());
+    if (!seq || *seq >= static_cast<std::uint64_t>(total)) return;
+    std::lock_guard<std::mutex> lock(mutex);
+    if (std::isnan(setpoint_us[*seq])) setpoint_us[*seq] = now;
+  });
+  Reader state(participant, rc::topics::kActuatorJointStates, [&](JointState&& m) {
+    const double now = wall_us();
+    std::lock_guard<std::mutex> lock(mutex);
+    states.emplace_back(1e6 * rc::to_seconds(m.header().stamp()), now);
+  });
+  const auto until = rehab::cli::deadline(o.wait_s);
+  while (SteadyClock::now() < until && !stop.stopped() &&
+         (arm.matched() == 0 || setpoints.matched() == 0 || state.matched() == 0))
+    rehab::cli::sleep_a_bit();
+  if (arm.matched() == 0 || setpoints.matched() == 0 || state.matched() == 0) {
+    std::cerr << "rehab-dds-pingpong: no rehab-mapper and rehab-actuator-bridge matched on domain "
+              << o.dds.domain << " within " << o.wait_s << " s (are both running with the same domain?)\n";
+    return 4;
+  }
+  JointState msg;
+  const auto period =
+      std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
+  auto next = SteadyClock::now();
+  std::uint64_t refused = 0;
+  for (int i = 0; i < total && !stop.stopped(); ++i) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    fill_arm(walk, msg, i);
+    msg.header().frame_id(rc::seq_frame_id(static_cast<std::uint64_t>(i)));
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      sent_us[static_cast<std::size_t>(i)] = wall_us();
+    }
+    if (!arm.write(msg)) ++refused;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the last setpoints and control periods
+  std::vector<double> to_setpoint, to_state, state_hop, end_to_end;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::sort(states.begin(), states.end());
+    for (std::size_t i = static_cast<std::size_t>(o.warmup); i < sent_us.size(); ++i) {
+      if (std::isnan(setpoint_us[i])) continue;  // lost before the bridge: lost on every later hop too
+      to_setpoint.push_back(setpoint_us[i] - sent_us[i]);
+      const auto s = std::lower_bound(states.begin(), states.end(), std::make_pair(setpoint_us[i], -1e300));
+      if (s == states.end()) continue;
+      to_state.push_back(std::max(0.0, s->first - setpoint_us[i]));
+      state_hop.push_back(std::max(0.0, s->second - s->first));
+      end_to_end.push_back(s->second - sent_us[i]);
+    }
+  }
+  const auto n = static_cast<std::uint64_t>(o.count);
+  const std::pair<const char*, rehab::bench::LatencySummary> parts[] = {
+      {"arm_to_setpoint", rehab::bench::summarize_latencies(to_setpoint, n)},
+      {"setpoint_to_state", rehab::bench::summarize_latencies(to_state, n)},
+      {"state_hop", rehab::bench::summarize_latencies(state_hop, n)},
+      {"end_to_end", rehab::bench::summarize_latencies(end_to_end, n)}};
+  std::cout.setf(std::ios::fixed);
+  std::cout.precision(1);
+  for (const auto& [name, s] : parts)
+    std::cout << (o.label.empty() ? o.role : o.label) << " " << name << ": us p50 " << s.p50_us << "  p90 "
+              << s.p90_us << "  p99 " << s.p99_us << "  p99.9 " << s.p999_us << "  max " << s.max_us << "  ("
+              << s.received << "/" << s.sent << " at " << o.rate_hz << " Hz, late " << s.late << ", too late "
+              << s.too_late << ", lost " << s.lost << ")\n";
+  if (!o.json_path.empty()) {
+    std::ofstream f(o.json_path);
+    f << "{\"label\":\"" << o.label << "\",\"role\":\"actuator\",\"rate_hz\":" << o.rate_hz
+      << ",\"profile\":\"" << o.dds.participant_profile << "\",\"states\":" << states.size();
+    for (const auto& [name, s] : parts) f << ",\"" << name << "\":" << rehab::bench::to_json(s);
+    f << "}\n";
+    if (!f) {
+      std::cerr << "rehab-dds-pingpong: cannot write " << o.json_path << "\n";
+      return 2;
+    }
+  }
+  return refused == 0 ? 0 : 3;
 }
 
 }  // namespace
@@ -187,9 +298,10 @@ int main(int argc, char** argv) {
   Options o;
   o.dds.identity = "bench";  // with --secure: the keys' benchmark identity (its own topics only)
   o.dds.add_to(app);
-  app.add_option("--role", o.role, "echo (answers), ping (measures a raw hop) or pipeline (via rehab-mapper)")
+  app.add_option("--role", o.role, "echo (answers), ping (measures a raw hop), pipeline (via rehab-mapper) or actuator "
+                 "(via rehab-mapper and rehab-actuator-bridge)")
       ->required()
-      ->check(CLI::IsMember({"echo", "ping", "pipeline"}));
+      ->check(CLI::IsMember({"echo", "ping", "pipeline", "actuator"}));
   app.add_option("--walk", o.walk, "pipeline: the walk whose arm is streamed")->check(CLI::ExistingFile);
   app.add_option("--count", o.count, "ping: measured samples")->check(CLI::Range(1, 10000000));
   app.add_option("--warmup", o.warmup, "ping: samples sent first and not measured")
@@ -209,6 +321,7 @@ int main(int argc, char** argv) {
   try {
     rc::load_profiles(o.dds.qos_profiles);
     if (o.role == "echo") return run_echo(o);
+    if (o.role == "actuator") return run_actuator(o);
     return o.role == "ping" ? run_ping(o) : run_pipeline(o);
   } catch (const rc::DdsError& e) {
     std::cerr << "rehab-dds-pingpong: DDS error: " << e.what() << "\n";

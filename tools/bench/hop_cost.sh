@@ -10,6 +10,9 @@
 # and the pipeline's pair of hops through a real rehab-mapper (arm sample out, its setpoint back), on
 # loopback and across the two hosts, plain (a secure probe would need one identity allowed to publish arm
 # samples and read setpoints, which the rig's access table gives nobody).
+# and the path to the leg on loopback (actuator-<rate>): arm samples through a real rehab-mapper and
+# rehab-actuator-bridge (simulated joints, its control tick at 100 Hz) to the actuator state, at --rate and
+# at --high-rate (default 1000 Hz), per hop and end to end (rehab-dds-pingpong --role actuator).
 #   cyclone-loopback Eclipse Cyclone DDS's own ping-pong (ddsperf, Debian cyclonedds-tools) on loopback at the
 #                    same rate: the other vendor's floor (reliable, keep last 1, a 128-byte keyed sample,
 #                    unicast on 127.0.0.1 only). ddsperf prints its round trips' percentiles once a second,
@@ -19,6 +22,7 @@
 # Every figure is the min/median/max over --repeat runs of the p50/p99 of one run.
 #
 #   tools/bench/hop_cost.sh --bin build/bin --out out/bench [--count 2000] [--rate 100] [--repeat 3]
+#                           [--high-rate 1000]
 #
 # Needs root (network namespaces). The namespaces (rr-bench-*) and their addresses (10.215.0.0/24) exist only
 # for the run and are removed at exit, also on failure.
@@ -30,6 +34,7 @@ out=out/bench
 count=2000
 rate=100
 repeat=3
+high_rate=1000
 domain=42
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -38,6 +43,7 @@ while [ $# -gt 0 ]; do
     --count) count=$2; shift 2 ;;
     --rate) rate=$2; shift 2 ;;
     --repeat) repeat=$2; shift 2 ;;
+    --high-rate) high_rate=$2; shift 2 ;;
     *) echo "hop_cost.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -115,6 +121,21 @@ measure_pipeline() {
   kill -INT "$mapper_pid" 2>/dev/null || true
   wait "$mapper_pid" 2>/dev/null || true
 }
+# measure_actuator RATE RUN: the probe's arm samples through a mapper and an actuator bridge on loopback, to
+# the actuator state; $out/hop-actuator-RATE-RUN.json.
+measure_actuator() {
+  local rate_hz=$1 run=$2 label="actuator-$1"
+  ip netns exec $ns_a "$bin/rehab-actuator-bridge" --domain $domain >/dev/null 2>"$out/hop-$label-$run.bridge.log" &
+  local bridge_pid=$!
+  ip netns exec $ns_a "$bin/rehab-mapper" --domain $domain --model "$out/hop-model.yaml" >/dev/null \
+    2>"$out/hop-$label-$run.mapper.log" &
+  local mapper_pid=$!
+  ip netns exec $ns_a "$bin/rehab-dds-pingpong" --role actuator --domain $domain --count "$count" \
+    --rate "$rate_hz" --label "$label" --json "$out/hop-$label-$run.json" --participant-profile rehab_loopback
+  kill -INT "$mapper_pid" "$bridge_pid" 2>/dev/null || true
+  wait "$mapper_pid" "$bridge_pid" 2>/dev/null || true
+}
+
 # measure_cyclone LABEL NS RUN: ddsperf ping (at --rate, for --count samples plus a 2 s warm-up that is not
 # counted) against ddsperf pong, both in NS on loopback; the one-way figures in $out/hop-LABEL-RUN.json.
 measure_cyclone() {
@@ -170,6 +191,8 @@ for run in $(seq 1 "$repeat"); do
   measure_pipeline pipeline-loopback $ns_a $ns_a "$run" rehab_loopback
   measure_pipeline pipeline-shm $ns_a $ns_a "$run" rehab_local
   measure_pipeline pipeline-hosts $ns_b $ns_a "$run" rehab_lan
+  measure_actuator "$rate" "$run"
+  measure_actuator "$high_rate" "$run"
   if [ ${#secure_args[@]} -gt 0 ]; then
     measure loopback-secure $ns_a $ns_a "$run" rehab_loopback "${secure_args[@]}"
     measure hosts-secure $ns_a $ns_b "$run" rehab_lan "${secure_args[@]}"

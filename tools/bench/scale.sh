@@ -1,0 +1,133 @@
+#!/usr/bin/env bash
+# How many patients' pipelines one computer holds (docs/BENCHMARKS.md "Scale"): N patients at once, each on
+# its own DDS domain (45-69, then 80-100: the bench's own, clear of the tests' 0-9, the other bench scripts'
+# 42-44, the Cyclone interop test's 70-74 and the console's 75-79), each one rehab-mapper and one
+# rehab-actuator-bridge (simulated joints) and, in the sensor bridge's place, rehab-dds-pingpong --role
+# pipeline: it publishes a bundled walk's arm at 100 Hz as the sensor bridge does and times each sample until
+# its setpoint arrives, as the actuator bridge receives it (a second reader of the same writer). N grows
+# until the computer is saturated: samples lost (or a probe failed) at two N in a row, or the processes'
+# CPU reaching 90 % of all cores, or the domains run out. Whether N held the goal (every patient's p99 < 2 ms,
+# nothing lost) is the report's verdict per N; it does not stop the run, since on a shared machine another
+# program's stall can break a p99 at any N.
+# Per N and repetition, scale-N-RUN.json: every patient's latency summary, and the CPU of all the processes
+# over the measured window (user + system from /proc, % of one core; the window starts 3 s after the
+# processes, past discovery) beside the load average.
+#
+#   tools/bench/scale.sh --bin build/bin --out out/bench [--seconds 10] [--repeat 2] [--max 46]
+#   tools/bench/scale.sh --bin build/bin --out out/bench --quick     # N = 1, 2, 4 for 3 s: a smoke run
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+bin=build/bin
+out=out/bench
+seconds=10
+repeat=2
+max=46
+steps=(1 2 4 6 8 12 16 20 24 32 40 46)
+quick=false
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --bin) bin=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
+    --repeat) repeat=$2; shift 2 ;;
+    --max) max=$2; shift 2 ;;
+    --quick) seconds=3; repeat=1; steps=(1 2 4); quick=true; shift ;;
+    *) echo "scale.sh: unknown option $1" >&2; exit 2 ;;
+  esac
+done
+domains=($(seq 45 69) $(seq 80 100))
+[ "$max" -le ${#domains[@]} ] || { echo "scale.sh: --max $max: only ${#domains[@]} free domains" >&2; exit 2; }
+for b in rehab rehab-mapper rehab-actuator-bridge rehab-dds-pingpong; do
+  [ -x "$bin/$b" ] || { echo "scale.sh: no $bin/$b (build first)" >&2; exit 2; }
+done
+bin=$(cd "$bin" && pwd)
+mkdir -p "$out"
+out=$(cd "$out" && pwd)
+ticks=$(getconf CLK_TCK)
+
+pids=()
+stop_all() {
+  local p
+  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
+  pids=()
+}
+trap stop_all EXIT
+
+# cpu_ticks PID...: user + system clock ticks of the processes so far (0 for one that is gone).
+cpu_ticks() {
+  local p sum=0 t
+  for p in "$@"; do
+    t=$(awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$p/stat" 2>/dev/null || echo 0)
+    sum=$((sum + t))
+  done
+  echo "$sum"
+}
+
+"$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/scale-model.yaml" >/dev/null
+count=$(((seconds + 4) * 100))  # the probes outlast the measured window (3 s in, --seconds long)
+
+misses=0
+for n in "${steps[@]}"; do
+  [ "$n" -le "$max" ] || break
+  held=true saturated=false
+  for run in $(seq 1 "$repeat"); do
+    log="$out/scale-$n-$run"
+    for i in $(seq 0 $((n - 1))); do
+      d=${domains[$i]}
+      "$bin/rehab-actuator-bridge" --domain "$d" >/dev/null 2>"$log.p$i.bridge.log" &
+      pids+=($!)
+      "$bin/rehab-mapper" --domain "$d" --model "$out/scale-model.yaml" >/dev/null 2>"$log.p$i.mapper.log" &
+      pids+=($!)
+    done
+    components=("${pids[@]}")
+    probes=()
+    for i in $(seq 0 $((n - 1))); do
+      "$bin/rehab-dds-pingpong" --role pipeline --domain "${domains[$i]}" --count "$count" --rate 100 \
+        --wait 60 --label "patient-$i" --json "$log.p$i.json" >/dev/null 2>"$log.p$i.probe.log" &
+      probes+=($!)
+    done
+    # The measured window: from 3 s after the start (discovery, the probes' 0.5 s warm-up) to near the end.
+    sleep 3
+    before=$(cpu_ticks "${components[@]}" "${probes[@]}")
+    window_start=$SECONDS
+    sleep "$seconds"
+    after=$(cpu_ticks "${components[@]}" "${probes[@]}")
+    window=$((SECONDS - window_start))
+    failed=0
+    for p in "${probes[@]}"; do wait "$p" || failed=$((failed + 1)); done
+    load=$(cut -d' ' -f1-3 /proc/loadavg)
+    {
+      printf '{"patients":%d,"run":%d,"rate_hz":100,"seconds":%d,"probes_failed":%d,"load_average":"%s",' \
+        "$n" "$run" "$seconds" "$failed" "$load"
+      awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" \
+        'BEGIN { printf "\"cpu_percent_of_a_core\":%.1f,", 100 * (a - b) / hz / (w > 0 ? w : 1) }'
+      printf '"patient_runs":['
+      sep=""
+      for i in $(seq 0 $((n - 1))); do
+        if [ -s "$log.p$i.json" ]; then printf '%s%s' "$sep" "$(cat "$log.p$i.json")"; sep=","; fi
+      done
+      printf ']}\n'
+    } >"$log.json"
+    stop_all
+    rm -f "$log".p*.json
+    # Held: every probe measured, nothing lost, every patient's p99 under 2 ms.
+    measured=$(grep -o '"p99_us":[0-9.]*' "$log.json" | wc -l)
+    slow=$(grep -o '"p99_us":[0-9.]*' "$log.json" | awk -F: '$2 >= 2000' | wc -l)
+    lost=$(grep -o '"lost":[0-9]*' "$log.json" | awk -F: '{ s += $2 } END { print s + 0 }')
+    if [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$slow" -ne 0 ] || [ "$lost" -ne 0 ]; then
+      held=false
+    fi
+    if [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$lost" -ne 0 ] ||
+      awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" -v cores="$(nproc)" \
+        'BEGIN { exit !(100 * (a - b) / hz / (w > 0 ? w : 1) >= 90 * cores) }'; then
+      saturated=true
+    fi
+  done
+  echo "scale.sh: $n patients: $([ "$held" = true ] && echo 'p99 < 2 ms, nothing lost' || echo 'goal missed')$(
+    [ "$saturated" = true ] && echo ', saturated')"
+  if [ "$saturated" = true ]; then misses=$((misses + 1)); else misses=0; fi
+  [ "$misses" -lt 2 ] || [ "$quick" = true ] || break
+done
+echo "scale.sh: figures in $out/scale-*.json"
