@@ -37,17 +37,8 @@ out=$(cd "$out" && pwd)
 walk="$root/data/bandai-namco-2/dataset-2_walk_normal_008.bvh"
 ticks=$(getconf CLK_TCK)
 
-pids=()
-stop_all() {
-  local p
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  pids=()
-}
-trap stop_all EXIT
+source "$root/tools/bench/processes.sh"  # pids, stop_all (at exit too), cpu_ticks
 
-# cpu_ticks PID: user + system clock ticks of the process so far (fields 14 and 15 of /proc/PID/stat).
-cpu_ticks() { awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$1/stat"; }
 # switches PID: context switches of all its threads so far (voluntary and not): where a sample's cost goes
 # when it crosses threads.
 switches() { cat /proc/"$1"/task/*/status | awk '/ctxt_switches/ { s += $2 } END { print s }'; }

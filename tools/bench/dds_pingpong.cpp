@@ -95,6 +95,26 @@ int run_echo(const Options& o) {
   return failures.load() == 0 ? 0 : 3;
 }
 
+// Writes samples 0 .. total-1 on `out`, one per period of o.rate_hz, each filled by `fill(msg, i)` with
+// frame_id seq=i; `at_send(i)` right before its write. Returns the writes Fast DDS refused.
+std::uint64_t stream(const Options& o, Writer& out, int total, const rehab::cli::StopOnSignal& stop,
+                     const std::function<void(JointState&, int)>& fill, const std::function<void(int)>& at_send) {
+  JointState msg;
+  const auto period =
+      std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
+  auto next = SteadyClock::now();
+  std::uint64_t refused = 0;
+  for (int i = 0; i < total && !stop.stopped(); ++i) {
+    std::this_thread::sleep_until(next);
+    next += period;
+    fill(msg, i);
+    msg.header().frame_id(rc::seq_frame_id(static_cast<std::uint64_t>(i)));
+    at_send(i);
+    if (!out.write(msg)) ++refused;
+  }
+  return refused;
+}
+
 // The measuring side of both kinds: `out_spec` written once per period with seq = 0, 1, ...; `in_spec`'s
 // sample of the same seq closes that sample's round trip. `fill(msg, i)` sets sample i's content.
 int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec& in_spec, const char* peer,
@@ -123,19 +143,8 @@ int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec
               << o.wait_s << " s (is it running with the same domain and profile?)\n";
     return 4;
   }
-  JointState msg;
-  const auto period =
-      std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
-  auto next = SteadyClock::now();
-  std::uint64_t refused = 0;
-  for (int i = 0; i < total && !stop.stopped(); ++i) {
-    std::this_thread::sleep_until(next);
-    next += period;
-    fill(msg, i);
-    msg.header().frame_id(rc::seq_frame_id(static_cast<std::uint64_t>(i)));
-    sent_at[static_cast<std::size_t>(i)] = SteadyClock::now();
-    if (!out.write(msg)) ++refused;
-  }
+  const std::uint64_t refused = stream(o, out, total, stop, fill,
+                                       [&](int i) { sent_at[static_cast<std::size_t>(i)] = SteadyClock::now(); });
   const auto until = rehab::cli::deadline(2.0);  // the last answers, repaired or not
   while (answered.load() < total && SteadyClock::now() < until && !stop.stopped()) rehab::cli::sleep_a_bit();
   std::vector<double> measured;
@@ -232,22 +241,12 @@ int run_actuator(const Options& o) {
               << o.dds.domain << " within " << o.wait_s << " s (are both running with the same domain?)\n";
     return 4;
   }
-  JointState msg;
-  const auto period =
-      std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
-  auto next = SteadyClock::now();
-  std::uint64_t refused = 0;
-  for (int i = 0; i < total && !stop.stopped(); ++i) {
-    std::this_thread::sleep_until(next);
-    next += period;
-    fill_arm(walk, msg, i);
-    msg.header().frame_id(rc::seq_frame_id(static_cast<std::uint64_t>(i)));
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      sent_us[static_cast<std::size_t>(i)] = wall_us();
-    }
-    if (!arm.write(msg)) ++refused;
-  }
+  const std::uint64_t refused = stream(
+      o, arm, total, stop, [&](JointState& msg, int i) { fill_arm(walk, msg, i); },
+      [&](int i) {
+        std::lock_guard<std::mutex> lock(mutex);
+        sent_us[static_cast<std::size_t>(i)] = wall_us();
+      });
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the last setpoints and control periods
   std::vector<double> to_setpoint, to_state, state_hop, end_to_end;
   {

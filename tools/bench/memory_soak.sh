@@ -29,14 +29,7 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)
 walk="$root/data/bandai-namco-2/dataset-2_walk_normal_008.bvh"
 
-pids=()
-stop_all() {
-  local p
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  pids=()
-}
-trap stop_all EXIT
+source "$root/tools/bench/processes.sh"  # pids, stop_all (at exit too), cpu_ticks
 
 # rss_kib PID: the resident set size in KiB (VmRSS of /proc/PID/status), or "" once the process is gone.
 rss_kib() { awk '/^VmRSS:/ { print $2 }' "/proc/$1/status" 2>/dev/null || true; }

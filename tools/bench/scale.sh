@@ -5,8 +5,10 @@
 # rehab-actuator-bridge (simulated joints) and, in the sensor bridge's place, rehab-dds-pingpong --role
 # pipeline: it publishes a bundled walk's arm at 100 Hz as the sensor bridge does and times each sample until
 # its setpoint arrives, as the actuator bridge receives it (a second reader of the same writer). N grows
-# until the computer is saturated: samples lost (or a probe failed) at two N in a row, or the processes'
-# CPU reaching 90 % of all cores, or the domains run out. Whether N held the goal (every patient's p99 < 2 ms,
+# until the computer is saturated at two N in a row: samples lost (or a probe failed), the processes' CPU
+# reaching 90 % of all cores, or their CPU per patient falling below 70 % of what one patient took at the
+# first N (they no longer get the CPU they need: on a shared machine, other programs take the rest); or
+# until the domains run out. Whether N held the goal (every patient's p99 < 2 ms,
 # nothing lost) is the report's verdict per N; it does not stop the run, since on a shared machine another
 # program's stall can break a p99 at any N.
 # Per N and repetition, scale-N-RUN.json: every patient's latency summary, and the CPU of all the processes
@@ -46,24 +48,7 @@ mkdir -p "$out"
 out=$(cd "$out" && pwd)
 ticks=$(getconf CLK_TCK)
 
-pids=()
-stop_all() {
-  local p
-  for p in "${pids[@]}"; do kill -INT "$p" 2>/dev/null || true; done
-  for p in "${pids[@]}"; do wait "$p" 2>/dev/null || true; done
-  pids=()
-}
-trap stop_all EXIT
-
-# cpu_ticks PID...: user + system clock ticks of the processes so far (0 for one that is gone).
-cpu_ticks() {
-  local p sum=0 t
-  for p in "$@"; do
-    t=$(awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$p/stat" 2>/dev/null || echo 0)
-    sum=$((sum + t))
-  done
-  echo "$sum"
-}
+source "$root/tools/bench/processes.sh"  # pids, stop_all (at exit too), cpu_ticks
 
 "$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/scale-model.yaml" >/dev/null
 count=$(((seconds + 4) * 100))  # the probes outlast the measured window (3 s in, --seconds long)
@@ -95,14 +80,15 @@ for n in "${steps[@]}"; do
     sleep "$seconds"
     after=$(cpu_ticks "${components[@]}" "${probes[@]}")
     window=$((SECONDS - window_start))
+    cpu=$(awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" \
+      'BEGIN { printf "%.1f", 100 * (a - b) / hz / (w > 0 ? w : 1) }')
     failed=0
     for p in "${probes[@]}"; do wait "$p" || failed=$((failed + 1)); done
     load=$(cut -d' ' -f1-3 /proc/loadavg)
     {
       printf '{"patients":%d,"run":%d,"rate_hz":100,"seconds":%d,"probes_failed":%d,"load_average":"%s",' \
         "$n" "$run" "$seconds" "$failed" "$load"
-      awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" \
-        'BEGIN { printf "\"cpu_percent_of_a_core\":%.1f,", 100 * (a - b) / hz / (w > 0 ? w : 1) }'
+      printf '"cpu_percent_of_a_core":%s,' "$cpu"
       printf '"patient_runs":['
       sep=""
       for i in $(seq 0 $((n - 1))); do
@@ -119,9 +105,10 @@ for n in "${steps[@]}"; do
     if [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$slow" -ne 0 ] || [ "$lost" -ne 0 ]; then
       held=false
     fi
+    [ -n "${cpu_per_patient_first:-}" ] || cpu_per_patient_first=$(awk -v c="$cpu" -v n="$n" 'BEGIN { print c / n }')
     if [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$lost" -ne 0 ] ||
-      awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" -v cores="$(nproc)" \
-        'BEGIN { exit !(100 * (a - b) / hz / (w > 0 ? w : 1) >= 90 * cores) }'; then
+      awk -v c="$cpu" -v n="$n" -v cores="$(nproc)" -v first="$cpu_per_patient_first" \
+        'BEGIN { exit !(c >= 90 * cores || c / n < 0.7 * first) }'; then
       saturated=true
     fi
   done

@@ -303,6 +303,7 @@ int Node::run(Component& component) {
       if (next_diag < now) next_diag = now + period;
     }
   }
+  running_ = false;  // from here samples are queued for no one, as before the loop (the guard: on a throw)
   // The final status (state finalized, the command that ended it) reaches the tools before the participant
   // goes: `rehab lifecycle set ... shutdown` waits for it.
   if (diagnostics_->matched() > 0) (void)diagnostics_->wait_for_acknowledgments(1.0);
