@@ -102,7 +102,7 @@ if(REHAB_BUILD_TESTS)
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
   rehab_add_test(rehab_components_tests unit
     SOURCES runtime/test/lifecycle_test.cpp runtime/test/params_test.cpp runtime/test/messages_test.cpp
-            runtime/test/participant_network_test.cpp
+            runtime/test/participant_network_test.cpp runtime/test/node_test.cpp
             actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp drive_sim/drive_sim_test.cpp
             udp/test/udp_datagram_test.cpp udp/test/udp_socket_test.cpp sensor_bridge/sample_validator_test.cpp
     LIBS rehab::components_runtime rehab_actuator_sim rehab_drive_sim rehab_sample_validator rehab_udp_socket)

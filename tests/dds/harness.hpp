@@ -18,6 +18,8 @@
 //   97       model_check_test.cpp (rehab-mapper refusing a topic model)
 //   98-100   security_test.cpp (98 the secure session, 99 intruders, 100 refused certificates; its capture
 //            test runs in network namespaces of its own)
+//   101      components/runtime/test/node_test.cpp (one participant in process: its ports, 7400 + 250 x 101 +
+//            up to 73, still end below 32768)
 // The multi-host tests (multihost_test.cpp, label netns) use domain 7 inside network namespaces of their own,
 // with UDP-only profiles: isolated from the loopback of the tests above (no shared memory, which namespaces
 // share).

@@ -277,10 +277,17 @@ int Node::run(Component& component) {
     {
       std::unique_lock<std::mutex> lock(mutex_);
       cv_.wait_until(lock, wake, [this] { return !queue_.empty() || inline_failure_; });
+    }
+    // The component first, then the queue: taken the other way round, a sample arriving between the swap and
+    // the lock would find the queue empty and run inline before the work just taken out of it (a newer
+    // setpoint before an older one, a sample before the command queued ahead of it). Never mutex_ while
+    // waiting for component_mutex_: run_or_post holds the component while it takes mutex_.
+    component_lock.lock();
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
       if (inline_failure_) std::rethrow_exception(std::exchange(inline_failure_, nullptr));
       work.swap(queue_);
     }
-    component_lock.lock();
     for (auto& w : work) {
       w();
       if (lifecycle_.state() == LifecycleState::kFinalized) break;
