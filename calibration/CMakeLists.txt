@@ -5,6 +5,7 @@ target_link_libraries(rehab_calibration PUBLIC rehab::core PRIVATE rehab_warning
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_calibration_tests unit SOURCES test/calibrate_test.cpp test/online_mapper_test.cpp test/robustness_test.cpp
+                 test/baseline_guard_calibration_test.cpp
                  LIBS rehab::calibration rehab::io)
   # Its own program: it replaces the global operator new to count allocations.
   rehab_add_test(rehab_mapper_alloc_tests unit SOURCES test/online_mapper_alloc_test.cpp

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <string>
 
+#include "rehab/core/baseline_guard.hpp"
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/kmeans.hpp"
@@ -59,25 +61,35 @@ Eigen::VectorXd mean_of(const std::vector<const Eigen::VectorXd*>& curves) {
   return m / static_cast<double>(curves.size());
 }
 
+// The whole-cycle map's targets (hip and knee Fourier coefficients) and inputs of one form, a row per cycle.
+Eigen::MatrixXd whole_cycle_targets(const std::vector<CycleRecord>& used, int leg_order) {
+  Eigen::MatrixXd targets(static_cast<Eigen::Index>(used.size()), 2 * (2 * leg_order + 1));
+  for (Eigen::Index i = 0; i < targets.rows(); ++i)
+    targets.row(i) << FourierSeries::fit(used[i].hip_curve, leg_order).coefficients().transpose(),
+        FourierSeries::fit(used[i].knee_curve, leg_order).coefficients().transpose();
+  return targets;
+}
+
+Eigen::MatrixXd whole_cycle_design(const std::vector<CycleRecord>& used, int arm_order, bool range_normalised) {
+  Eigen::MatrixXd inputs(static_cast<Eigen::Index>(used.size()),
+                         whole_cycle_input_count(arm_order, range_normalised));
+  for (Eigen::Index i = 0; i < inputs.rows(); ++i) {
+    const CycleRecord& c = used[i];
+    inputs.row(i) =
+        whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order, range_normalised)
+            .transpose();
+  }
+  return inputs;
+}
+
 WholeCycleMap fit_whole_cycle_map(const std::vector<CycleRecord>& used, const std::vector<int>& trial_of_used,
                                   const MethodParams& params) {
   const int arm_order = params.whole_cycle.arm_fourier_order;
-  const int leg_order = params.reference.fourier_order;
-  const auto m = static_cast<Eigen::Index>(used.size());
-  Eigen::MatrixXd targets(m, 2 * (2 * leg_order + 1));
-  for (Eigen::Index i = 0; i < m; ++i)
-    targets.row(i) << FourierSeries::fit(used[i].hip_curve, leg_order).coefficients().transpose(),
-        FourierSeries::fit(used[i].knee_curve, leg_order).coefficients().transpose();
+  const Eigen::MatrixXd targets = whole_cycle_targets(used, params.reference.fourier_order);
   // Both input forms, raw and range-normalised; the one with the lower cross-validated error is kept.
   WholeCycleMap best;
   for (bool range_normalised : {false, true}) {
-    Eigen::MatrixXd inputs(m, whole_cycle_input_count(arm_order, range_normalised));
-    for (Eigen::Index i = 0; i < m; ++i) {
-      const CycleRecord& c = used[i];
-      inputs.row(i) =
-          whole_cycle_inputs(c.shoulder_curve, c.elbow_curve, c.span.duration(), arm_order, range_normalised)
-              .transpose();
-    }
+    const Eigen::MatrixXd inputs = whole_cycle_design(used, arm_order, range_normalised);
     WholeCycleMap map = fit_whole_cycle(inputs, targets, trial_of_used, params.whole_cycle.cv_folds,
                                         arm_order, params.whole_cycle.max_neighbours);
     map.range_normalised = range_normalised;
@@ -277,6 +289,22 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
       LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
 
   model.whole_cycle = fit_whole_cycle_map(used, trial_of_used, params);
+  // The unlike-walker guard, by cross-validation over these cycles only (held out by trial and by walker).
+  std::vector<int> walker_of_used;
+  {
+    std::map<std::string, int> walker_ids;
+    for (int t : trial_of_used)
+      walker_of_used.push_back(
+          walker_ids
+              .emplace(walker_key(trials[static_cast<std::size_t>(t)].name), static_cast<int>(walker_ids.size()))
+              .first->second);
+  }
+  if (params.whole_cycle.baseline_guard == 1)
+    model.baseline_guard = fit_baseline_guard(
+        whole_cycle_design(used, model.whole_cycle.arm_order, model.whole_cycle.range_normalised),
+        whole_cycle_targets(used, params.reference.fourier_order), trial_of_used, walker_of_used,
+        GuardFit{params.whole_cycle.cv_folds, model.whole_cycle.arm_order, params.whole_cycle.max_neighbours,
+                 params.whole_cycle.neighbour_fallback == 1});
   model.phase_map = phase_map.map();
 
   double sum = 0.0, ss = 0.0;

@@ -192,6 +192,9 @@ LegRange leg_range(const Model& m, MapperMode mode) {
       break;
   }
   if (checks_unusual) r = hull(r, fallback(m));
+  // The unlike-walker guard plays a convex combination of that curve and the mean curve, phase by phase.
+  if ((mode == MapperMode::kWholeCycle || mode == MapperMode::kWholeCyclePhase) && !m.baseline_guard.off())
+    r = hull(r, mean_curve(m));
   return {r.hip, r.knee};
 }
 

@@ -64,6 +64,10 @@ void validate(const Model& m) {
           (w.neighbour_weight == 0.0 || w.calibration_z.rows() > 0),
       "model field whole_cycle: neighbours must be >= 0, neighbour_weight in [0, 1], and a weight > 0 needs"
       " stored cycles");
+  const BaselineGuard& g = m.baseline_guard;
+  require(g.floor >= 0.0 && g.floor <= 1.0 && g.start >= 0.0 && std::isfinite(g.start) && g.span >= 0.0 &&
+              std::isfinite(g.span) && std::isfinite(g.cv_rmse_deg) && std::isfinite(g.cv_rmse_off_deg),
+          "model field baseline_guard: floor must be in [0, 1], start and span finite and >= 0");
   bool map_ok = m.phase_map.size() == kPhaseMapPoints && m.phase_map.allFinite() && m.phase_map[0] == 0.0 &&
                 m.phase_map[kPhaseMapPoints - 1] == 1.0;
   for (Eigen::Index j = 1; map_ok && j < m.phase_map.size(); ++j)

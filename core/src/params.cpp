@@ -92,6 +92,8 @@ void validate(const MethodParams& p) {
           "parameter whole_cycle.max_neighbours must be in [0, 32]");
   require(p.whole_cycle.neighbour_fallback == 0 || p.whole_cycle.neighbour_fallback == 1,
           "parameter whole_cycle.neighbour_fallback must be 0 or 1");
+  require(p.whole_cycle.baseline_guard == 0 || p.whole_cycle.baseline_guard == 1,
+          "parameter whole_cycle.baseline_guard must be 0 or 1");
   require_range(p.phase.rate_time_constant_s, 0.0, 1.0, "phase.rate_time_constant_s");
   require_range(p.phase.max_speed, 1.0, 10.0, "phase.max_speed");
   require(p.amplitude.adapt_cycles >= 0 && p.amplitude.adapt_cycles <= 100,

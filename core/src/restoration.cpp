@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <algorithm>
 
+#include "rehab/core/baseline_guard.hpp"
 #include "rehab/core/whole_cycle.hpp"
 
 namespace rehab {
@@ -52,6 +53,18 @@ LegCurve split_coefficients(const Eigen::VectorXd& c) {
   return LegCurve{FourierSeries(c.head(half)), FourierSeries(c.tail(half))};
 }
 
+// The unlike-walker guard (baseline_guard.hpp): the curve shrunk toward the baseline's by the weight the
+// calibration's cross-validation chose for this arm cycle's distance.
+void guard_toward_baseline(const Model& model, const Eigen::VectorXd& inputs, RestoredCycle& r) {
+  if (model.baseline_guard.off()) return;
+  const double w = guard_weight(model.baseline_guard, model.whole_cycle, inputs);
+  r.baseline_shrink = w;
+  if (w <= 0.0) return;
+  r.curve = LegCurve{
+      FourierSeries((1.0 - w) * r.curve.hip.coefficients() + w * model.mean_curve.hip.coefficients()),
+      FourierSeries((1.0 - w) * r.curve.knee.coefficients() + w * model.mean_curve.knee.coefficients())};
+}
+
 }  // namespace
 
 RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) {
@@ -63,6 +76,7 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
     const Eigen::VectorXd u =
         whole_cycle_inputs(arm.shoulder_curve, arm.elbow_curve, arm.duration_s, model.whole_cycle.arm_order,
                            model.whole_cycle.range_normalised);
+    const bool whole_cycle = mode == MapperMode::kWholeCycle || mode == MapperMode::kWholeCyclePhase;
     if (model.whole_cycle.unusual(u)) {
       // Unusual arm (e.g. two arm swings per stride): play the mean curve at a pace calibration saw.
       r.out_of_calibration = true;
@@ -73,10 +87,12 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
                     : model.mean_curve;
       r.period_s = std::clamp(arm.duration_s, model.mean_cycle_s - 3.0 * model.std_cycle_s,
                               model.mean_cycle_s + 3.0 * model.std_cycle_s);
+      if (whole_cycle) guard_toward_baseline(model, u, r);
       return r;
     }
-    if (mode == MapperMode::kWholeCycle || mode == MapperMode::kWholeCyclePhase) {
+    if (whole_cycle) {
       r.curve = split_coefficients(model.whole_cycle.predict(u));
+      guard_toward_baseline(model, u, r);
       return r;
     }
   }

@@ -157,6 +157,11 @@ std::string model_to_yaml(const Model& m) {
   matrix(os, "    ", w.calibration_z);
   os << "  calibration_targets:";
   matrix(os, "    ", w.calibration_targets);
+  const BaselineGuard& g = m.baseline_guard;
+  os << "baseline_guard:\n  floor: " << num(g.floor)
+     << "\n  distance: " << (g.distance == GuardDistance::kFromNearest ? "from_nearest" : "from_centre")
+     << "\n  start: " << num(g.start) << "\n  span: " << num(g.span)
+     << "\n  cv_rmse_deg: " << num(g.cv_rmse_deg) << "\n  cv_rmse_off_deg: " << num(g.cv_rmse_off_deg) << "\n";
   os << "phase:\n  map: " << list(m.phase_map) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
@@ -304,6 +309,12 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     // The hand-over blend came in after version 2 was fixed: a version 2 file without it plays the documented
     // default (it changes no calibrated number, only how the mapper joins one curve to the next).
     if (full.compare(0, dot, "blend") == 0 && params.IsMap() && !params["blend"]) return;
+    // So did the unlike-walker guard: a version 2 file without it was calibrated without one (guard off).
+    if (full == "whole_cycle.baseline_guard" && params.IsMap() && params["whole_cycle"].IsMap() &&
+        !params["whole_cycle"]["baseline_guard"]) {
+      slot = 0;
+      return;
+    }
     const YAML::Node group = r.child(params, full.substr(0, dot), "params." + full.substr(0, dot));
     slot = r.scalar<std::decay_t<decltype(slot)>>(r.child(group, full.substr(dot + 1), "params." + full),
                                                   "params." + full);
@@ -376,6 +387,23 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
                              "whole_cycle.calibration_inputs", n_inputs);
   w.calibration_targets = r.matrix(r.child(wc, "calibration_targets", "whole_cycle.calibration_targets"),
                                    "whole_cycle.calibration_targets", n_outputs, w.calibration_z.rows());
+
+  // A version 2 file from before the unlike-walker guard has no such section: no guard.
+  if (const YAML::Node bg = root["baseline_guard"]) {
+    BaselineGuard& g = m.baseline_guard;
+    g.floor = r.scalar<double>(r.child(bg, "floor", "baseline_guard.floor"), "baseline_guard.floor");
+    const auto measure =
+        r.scalar<std::string>(r.child(bg, "distance", "baseline_guard.distance"), "baseline_guard.distance");
+    if (measure != "from_centre" && measure != "from_nearest")
+      r.fail("baseline_guard.distance", "'" + measure + "' is neither from_centre nor from_nearest");
+    g.distance = measure == "from_nearest" ? GuardDistance::kFromNearest : GuardDistance::kFromCentre;
+    g.start = r.scalar<double>(r.child(bg, "start", "baseline_guard.start"), "baseline_guard.start");
+    g.span = r.scalar<double>(r.child(bg, "span", "baseline_guard.span"), "baseline_guard.span");
+    g.cv_rmse_deg =
+        r.scalar<double>(r.child(bg, "cv_rmse_deg", "baseline_guard.cv_rmse_deg"), "baseline_guard.cv_rmse_deg");
+    g.cv_rmse_off_deg = r.scalar<double>(r.child(bg, "cv_rmse_off_deg", "baseline_guard.cv_rmse_off_deg"),
+                                         "baseline_guard.cv_rmse_off_deg");
+  }
 
   m.phase_map =
       r.vector(r.child(r.child(root, "phase", "phase"), "map", "phase.map"), "phase.map", kPhaseMapPoints);

@@ -10,7 +10,8 @@
 // (core/src/restoration.cpp):
 //   whole-cycle, whole-cycle-phase: the ridge's coefficients are affine in the standardised inputs (over the
 //     stored calibration inputs; over their clamp box when none are stored); the neighbour part and the
-//     out-of-calibration fallback are convex combinations of calibration cycles (or the mean curve);
+//     out-of-calibration fallback are convex combinations of calibration cycles (or the mean curve), and the
+//     unlike-walker guard a convex combination of that curve and the mean curve;
 //   shape: y' = T x + b clamped to the calibration leg range (monotone: extreme at a calibration cycle), the
 //     mean curve mapped through it; with the fallback curves, as in whole-cycle;
 //   paper, paper-timed: y' = T x + b, weights a = R^-1 y', curve sum a_k f_k: affine in x;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "rehab/core/baseline_guard.hpp"
 #include "rehab/core/fourier.hpp"
 #include "rehab/core/linear_map.hpp"
 #include "rehab/core/params.hpp"
@@ -58,6 +59,7 @@ struct Model {
   std::vector<LegCurve> reference_curves;  // one per representative
   LegCurve mean_curve;                     // mean of all calibration cycles: the baseline's curve
   WholeCycleMap whole_cycle;               // arm cycle -> leg Fourier coefficients (whole-cycle mode)
+  BaselineGuard baseline_guard;  // the whole-cycle modes' shrink toward mean_curve on unlike arms (off: none)
   Eigen::VectorXd phase_map;  // arm phase portrait progress -> fraction of the cycle (whole-cycle-phase)
 
   double mean_cycle_s = 0.0;

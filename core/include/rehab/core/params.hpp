@@ -85,6 +85,8 @@ struct WholeCycleParams {
   int max_neighbours = 16;
   // 1: an out-of-calibration cycle plays the k nearest calibration cycles' curve instead of the mean curve.
   int neighbour_fallback = 1;
+  // 1: calibration chooses the unlike-walker guard (baseline_guard.hpp) by cross-validation; 0: none.
+  int baseline_guard = 1;
 };
 
 struct PhaseParams {
@@ -158,6 +160,7 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("whole_cycle.cv_folds", p.whole_cycle.cv_folds);
   visit("whole_cycle.max_neighbours", p.whole_cycle.max_neighbours);
   visit("whole_cycle.neighbour_fallback", p.whole_cycle.neighbour_fallback);
+  visit("whole_cycle.baseline_guard", p.whole_cycle.baseline_guard);
   visit("phase.rate_time_constant_s", p.phase.rate_time_constant_s);
   visit("phase.max_speed", p.phase.max_speed);
   visit("amplitude.adapt_cycles", p.amplitude.adapt_cycles);

@@ -19,6 +19,8 @@ struct RestoredCycle {
   // The arm cycle lay outside what calibration saw (whole-cycle distance beyond its limit): the mode fell
   // back to the baseline curve instead of extrapolating. Never set in paper mode, the unmodified reference.
   bool out_of_calibration = false;
+  // Whole-cycle modes: the weight of the baseline curve in the played one (Model::baseline_guard), 0..1.
+  double baseline_shrink = 0.0;
 };
 
 // What restoration knows about the arm cycle that just closed.

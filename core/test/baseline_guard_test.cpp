@@ -1,0 +1,141 @@
+// The unlike-walker guard: its weight as a pure function, its choice on planted held-out errors, and its
+// cross-validated fit on planted walkers, off where every walker follows one relation and on where each
+// walker follows its own.
+#include "rehab/core/baseline_guard.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "rehab/core/error.hpp"
+
+namespace rehab {
+namespace {
+
+TEST(BaselineGuard, WeightIsTheFloorPlusAClampedRamp) {
+  BaselineGuard g;
+  EXPECT_TRUE(g.off());
+  EXPECT_EQ(g.weight(10.0), 0.0);
+  g.floor = 0.2;
+  EXPECT_EQ(g.weight(0.0), 0.2);
+  EXPECT_EQ(g.weight(10.0), 0.2);  // no ramp: the floor everywhere
+  g.start = 1.0;
+  g.span = 2.0;
+  EXPECT_FALSE(g.off());
+  EXPECT_EQ(g.weight(0.5), 0.2);                // before the ramp
+  EXPECT_NEAR(g.weight(2.0), 0.2 + 0.5, 1e-12);  // half way up
+  EXPECT_EQ(g.weight(5.0), 1.0);                // clamped: the baseline alone
+  g.floor = 0.0;
+  EXPECT_FALSE(g.off());  // a ramp alone is a guard
+  EXPECT_EQ(g.weight(1.0), 0.0);
+}
+
+// Near cycles (distance 0.5) where the map is exact, far ones (distance 3) where the baseline is.
+std::vector<GuardSample> near_exact_far_baseline(int near, int far) {
+  std::vector<GuardSample> s;
+  for (int i = 0; i < near; ++i) s.push_back({0.5, 0.5, 0.0, 0.0, 4.0});  // A = 0, |D|^2 = 4
+  for (int i = 0; i < far; ++i) s.push_back({3.0, 3.0, 9.0, 9.0, 9.0});   // A = D: w = 1 is exact
+  return s;
+}
+
+TEST(BaselineGuard, ChoiceShrinksFarCyclesOnlyWhereTheBaselineIsBetter) {
+  EXPECT_TRUE(choose_baseline_guard({}).off());
+  EXPECT_TRUE(choose_baseline_guard(near_exact_far_baseline(20, 0)).off());  // shrinking never helps
+  const BaselineGuard g = choose_baseline_guard(near_exact_far_baseline(20, 10));
+  EXPECT_EQ(g.weight(0.5), 0.0);
+  EXPECT_EQ(g.weight(3.0), 1.0);
+  EXPECT_NEAR(g.cv_rmse_deg, 0.0, 1e-12);
+  EXPECT_NEAR(g.cv_rmse_off_deg, std::sqrt(90.0 / 30.0), 1e-12);
+  // Where the map is as wrong everywhere and the baseline halves the error at every distance: a floor.
+  std::vector<GuardSample> everywhere;
+  for (int i = 0; i < 30; ++i) everywhere.push_back({0.1 * i, 0.1 * i, 4.0, 2.0, 1.0});  // best w = 1
+  const BaselineGuard flat = choose_baseline_guard(everywhere);
+  EXPECT_EQ(flat.weight(0.0), 1.0);
+}
+
+// Walkers: each has its own region of the arm inputs (offset `spread` x a random direction) and, when
+// `own_relation`, its own leg offset unrelated to where its arm lies; otherwise one linear relation for all.
+struct Walkers {
+  Eigen::MatrixXd inputs, targets;
+  std::vector<int> trial, walker;
+};
+
+const GuardFit kFit{5, 4, 16, true};
+
+Walkers planted_walkers(bool own_relation, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const int walkers = 8, trials_per = 3, cycles_per = 8, rows = walkers * trials_per * cycles_per;
+  Walkers d{Eigen::MatrixXd(rows, 5), Eigen::MatrixXd(rows, 6), {}, {}};
+  int r = 0;
+  for (int w = 0; w < walkers; ++w) {
+    Eigen::VectorXd centre(4), offset(6);
+    for (int c = 0; c < 4; ++c) centre[c] = 2.0 * n(rng);
+    for (int c = 0; c < 6; ++c) offset[c] = 5.0 * n(rng);
+    for (int t = 0; t < trials_per; ++t)
+      for (int k = 0; k < cycles_per; ++k, ++r) {
+        for (int c = 0; c < 4; ++c) d.inputs(r, c) = centre[c] + 0.3 * n(rng);
+        d.inputs(r, 4) = 1.0 + 0.05 * n(rng);
+        const Eigen::VectorXd x = d.inputs.row(r).head(4).transpose();
+        Eigen::VectorXd y(6);
+        y << 3.0 * x[0] - x[1], 2.0 * x[2], x[3] + x[0], -x[1], 4.0 * x[3], x[2] - x[0];
+        if (own_relation) y = 0.2 * y + offset;
+        for (int c = 0; c < 6; ++c) d.targets(r, c) = y[c] + 0.05 * n(rng);
+        d.trial.push_back(w * trials_per + t);
+        d.walker.push_back(w);
+      }
+  }
+  return d;
+}
+
+TEST(BaselineGuard, FitIsOffWhereEveryWalkerFollowsOneRelation) {
+  const Walkers d = planted_walkers(false, 11);
+  const WholeCycleMap map = fit_whole_cycle(d.inputs, d.targets, d.trial, 5, 4, 16);
+  const BaselineGuard g = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit);
+  for (Eigen::Index i = 0; i < d.inputs.rows(); i += 7)
+    EXPECT_LE(guard_weight(g, map, d.inputs.row(i).transpose()), 0.1) << i;
+  EXPECT_LE(g.cv_rmse_deg, g.cv_rmse_off_deg);
+}
+
+TEST(BaselineGuard, FitShrinksAWalkerUnlikeTheCalibrationWhenEachFollowsItsOwn) {
+  const Walkers d = planted_walkers(true, 12);
+  const WholeCycleMap map = fit_whole_cycle(d.inputs, d.targets, d.trial, 5, 4, 16);
+  const BaselineGuard g = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit);
+  EXPECT_FALSE(g.off());
+  EXPECT_LT(g.cv_rmse_deg, 0.97 * g.cv_rmse_off_deg);
+  // A new walker, far from every calibration one, gets most of the baseline; a calibration cycle little.
+  Eigen::VectorXd stranger(5);
+  stranger << 6.0, -6.0, 6.0, -6.0, 1.0;
+  EXPECT_GE(guard_weight(g, map, stranger), 0.5);
+  EXPECT_LT(guard_weight(g, map, d.inputs.row(0).transpose()), guard_weight(g, map, stranger));
+  // One walker: the cross-validation cannot hold out a new one, so no guard.
+  EXPECT_TRUE(fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit).off());
+  // Trial folds alone hold out cycles of walkers the map has seen: far smaller errors than a new walker's.
+  const std::vector<GuardSample> by_trial = guard_samples(d.inputs, d.targets, d.trial, d.trial, kFit);
+  const std::vector<GuardSample> by_walker = guard_samples(d.inputs, d.targets, d.trial, d.walker, kFit);
+  const auto mean_aa = [](const std::vector<GuardSample>& s) {
+    double sum = 0.0;
+    for (const GuardSample& x : s) sum += x.aa;
+    return sum / static_cast<double>(s.size());
+  };
+  ASSERT_EQ(by_trial.size(), by_walker.size());
+  EXPECT_LT(mean_aa(by_trial), 0.5 * mean_aa(by_walker));
+}
+
+TEST(BaselineGuard, BadShapesAreErrors) {
+  const Walkers d = planted_walkers(false, 13);
+  EXPECT_THROW(fit_baseline_guard(d.inputs, d.targets, d.trial, {1, 2}, kFit), InputError);
+  EXPECT_THROW(guard_samples(d.inputs, d.targets, d.trial, {0}, kFit), InputError);
+}
+
+TEST(WalkerKey, IsTheNameWithoutItsTakeNumber) {
+  EXPECT_EQ(walker_key("data/bandai/dataset-2_walk_normal_003.bvh"), "dataset-2_walk_normal_");
+  EXPECT_EQ(walker_key("Straight/HC033A10.csv"), "HC033A");
+  EXPECT_EQ(walker_key("cmu/35_01.amc"), "35_");
+  EXPECT_EQ(walker_key("PiG_Motion-FlatFoot-Full.c3d"), "PiG_Motion-FlatFoot-Full");
+  EXPECT_EQ(walker_key("0042.csv"), "0042");  // nothing but a number: its own walker
+  EXPECT_EQ(walker_key("a\\b\\walk7x.bvh"), "walk");
+}
+
+}  // namespace
+}  // namespace rehab
