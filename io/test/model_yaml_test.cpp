@@ -87,6 +87,19 @@ std::string replaced(std::string text, const std::string& from, const std::strin
   return text.replace(pos, from.size(), to);
 }
 
+// A version 2 file from before the unlike-walker guard: neither its section nor its parameter; it reads as
+// a model made without a guard.
+TEST(ModelYaml, AFileFromBeforeTheGuardReadsAsNoGuard) {
+  std::string text = model_to_yaml(real_model());
+  const auto at = text.find("baseline_guard:\n");
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at, text.find("phase:\n  map:") - at);
+  text = replaced(text, "    baseline_guard: 1\n", "");
+  const Model back = model_from_yaml(text, "old.yaml");
+  EXPECT_TRUE(back.baseline_guard.off());
+  EXPECT_EQ(back.params.whole_cycle.baseline_guard, 0);
+}
+
 TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   const std::string good = model_to_yaml(real_model());
   expect_error(replaced(good, "version: 2", "version: 3"), "version 3");
@@ -104,6 +117,8 @@ TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
                "field whole_cycle.calibration_targets: expected");
   expect_error(replaced(good, "range_normalised: false", "range_normalised: maybe"),
                "whole_cycle.range_normalised");
+  expect_error(replaced(good, "distance: from_", "distance: nowhere_"), "baseline_guard.distance");
+  expect_error(replaced(good, "baseline_guard:\n  floor: ", "baseline_guard:\n  floor: 2"), "baseline_guard");
   expect_error("{ [ unbalanced", "not valid YAML");
   expect_error("just a string", "mapping");
   std::string binary(256, '\0');
