@@ -17,6 +17,7 @@ add_library(rehab_core
   src/evaluation.cpp
   src/model.cpp
   src/whole_cycle.cpp
+  src/neighbour_index.cpp
   src/phase_estimator.cpp
   src/hand_over.cpp
   src/leg_range.cpp
@@ -32,7 +33,7 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_core_tests unit
     SOURCES test/trial_test.cpp test/resample_test.cpp test/kinematics_test.cpp test/rate_filter_test.cpp
             test/segmentation_test.cpp test/features_test.cpp test/fourier_test.cpp test/linear_map_test.cpp
-            test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp
+            test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp test/neighbour_index_test.cpp
             test/hand_over_test.cpp test/leg_range_test.cpp
             test/sliding_extrema_test.cpp test/evaluation_test.cpp
             test/paired_difference_test.cpp test/played_cycles_test.cpp

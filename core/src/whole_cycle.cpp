@@ -31,33 +31,47 @@ Eigen::VectorXd whole_cycle_inputs(const Eigen::VectorXd& shoulder_curve, const 
   return u;
 }
 
-Eigen::MatrixXd nearest_means(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
-                              const Eigen::VectorXd& query, const std::vector<int>& ks) {
-  require(!ks.empty() && std::is_sorted(ks.begin(), ks.end()),
-          "nearest_means: ks must be ascending, not empty");
-  const Eigen::VectorXd d2 = (z.rowwise() - query.transpose()).rowwise().squaredNorm();
-  std::vector<Eigen::Index> order(static_cast<std::size_t>(z.rows()));
-  for (Eigen::Index i = 0; i < z.rows(); ++i) order[static_cast<std::size_t>(i)] = i;
-  const auto clamp_k = [&](int k) {
-    return static_cast<std::size_t>(std::clamp<Eigen::Index>(k, 1, z.rows()));
-  };
-  const std::size_t largest = clamp_k(ks.back());
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(largest), order.end(),
-                    [&](Eigen::Index a, Eigen::Index b) { return d2[a] < d2[b]; });
+namespace {
+
+// The inverse-distance-weighted mean target of the first count(k) of `near` (nearest first), per k of `ks`.
+Eigen::MatrixXd means_of(const std::vector<Neighbour>& near, const Eigen::MatrixXd& targets,
+                         const std::vector<int>& ks) {
   Eigen::MatrixXd means(static_cast<Eigen::Index>(ks.size()), targets.cols());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(targets.cols());
   double total = 0.0;
   std::size_t taken = 0;
   for (std::size_t r = 0; r < ks.size(); ++r) {
-    for (const std::size_t count = clamp_k(ks[r]); taken < count; ++taken) {
+    for (const std::size_t count = std::clamp<std::size_t>(static_cast<std::size_t>(std::max(ks[r], 1)), 1,
+                                                           near.size());
+         taken < count; ++taken) {
       // The floor keeps an exact match finite; it then dominates, as it should.
-      const double w = 1.0 / std::max(std::sqrt(d2[order[taken]]), 1e-9);
-      sum += w * targets.row(order[taken]).transpose();
+      const double w = 1.0 / std::max(std::sqrt(near[taken].d2), 1e-9);
+      sum += w * targets.row(near[taken].row).transpose();
       total += w;
     }
     means.row(static_cast<Eigen::Index>(r)) = (sum / total).transpose();
   }
   return means;
+}
+
+void require_ascending(const std::vector<int>& ks) {
+  require(!ks.empty() && std::is_sorted(ks.begin(), ks.end()), "nearest_means: ks must be ascending, not empty");
+}
+
+}  // namespace
+
+Eigen::MatrixXd nearest_means(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                              const Eigen::VectorXd& query, const std::vector<int>& ks) {
+  require_ascending(ks);
+  return means_of(nearest_by_scan(z, query, ks.back()), targets, ks);
+}
+
+Eigen::MatrixXd nearest_means(const NeighbourIndex& index, const Eigen::MatrixXd& targets,
+                              const Eigen::VectorXd& query, const std::vector<int>& ks) {
+  require_ascending(ks);
+  std::vector<Neighbour> near;
+  index.nearest(query, ks.back(), near);
+  return means_of(near, targets, ks);
 }
 
 Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
@@ -76,7 +90,14 @@ Eigen::VectorXd standardised_clamped(const WholeCycleMap& m, const Eigen::Vector
 
 Eigen::VectorXd WholeCycleMap::neighbour_prediction(const Eigen::VectorXd& inputs) const {
   require(has_neighbours(), "whole-cycle mapping: no calibration cycles stored for the neighbour prediction");
-  return nearest_mean(calibration_z, calibration_targets, standardised_clamped(*this, inputs), neighbours);
+  const Eigen::VectorXd z = standardised_clamped(*this, inputs);
+  if (neighbour_index && neighbour_index->size() == calibration_z.rows())
+    return nearest_means(*neighbour_index, calibration_targets, z, {neighbours}).row(0).transpose();
+  return nearest_mean(calibration_z, calibration_targets, z, neighbours);
+}
+
+void WholeCycleMap::index_neighbours() {
+  neighbour_index = calibration_z.rows() > 0 ? std::make_shared<const NeighbourIndex>(calibration_z) : nullptr;
 }
 
 Eigen::VectorXd WholeCycleMap::predict(const Eigen::VectorXd& inputs) const {
@@ -202,12 +223,14 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
         (rows(inputs, test).rowwise() - s.mean.transpose()).array().rowwise() / s.scale.transpose().array();
     const Eigen::MatrixXd yte = rows(targets, test).rowwise() - ymean.transpose();
     std::vector<Eigen::MatrixXd> near(ks.size(), Eigen::MatrixXd(zte.rows(), yte.cols()));
-    if (!ks.empty())
+    if (!ks.empty()) {
+      const NeighbourIndex index(s.z);  // n log n to build; each query then visits a few of its balls
       for (Eigen::Index i = 0; i < zte.rows(); ++i) {
-        const Eigen::MatrixXd means = nearest_means(s.z, ytr, zte.row(i).transpose(), ks);
+        const Eigen::MatrixXd means = nearest_means(index, ytr, zte.row(i).transpose(), ks);
         for (std::size_t k = 0; k < ks.size(); ++k)
           near[k].row(i) = means.row(static_cast<Eigen::Index>(k)) - ymean.transpose();
       }
+    }
     // Weighted inner product over all cells: the curve mean-square error of a coefficient error matrix.
     const auto dot = [&](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
       return fold_weight * ((a.array() * b.array()).rowwise() * w.transpose().array()).sum();
@@ -247,6 +270,7 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
     map.neighbour_weight = blends[best_b];
     map.calibration_z = s.z;
     map.calibration_targets = targets;
+    map.index_neighbours();
   }
   double largest = 0.0;
   for (Eigen::Index i = 0; i < m; ++i) largest = std::max(largest, map.distance(inputs.row(i).transpose()));

@@ -399,6 +399,7 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   } catch (const InputError& e) {
     throw InputError(source_name + ": " + e.what());
   }
+  m.whole_cycle.index_neighbours();  // validated, so finite: the runtime nearest-cycle search
   return m;
 }
 

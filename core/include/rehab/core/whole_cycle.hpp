@@ -13,7 +13,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
+
+#include "rehab/core/neighbour_index.hpp"
 
 namespace rehab {
 
@@ -37,6 +40,11 @@ struct WholeCycleMap {
   double neighbour_weight = 0.0;
   Eigen::MatrixXd calibration_z;        // cycles x inputs: standardised calibration inputs
   Eigen::MatrixXd calibration_targets;  // cycles x outputs
+  // The neighbour search over calibration_z, built by index_neighbours() (fit_whole_cycle and the model
+  // reader call it). It is exact, so it changes no result: without it (or when calibration_z has since
+  // changed size) neighbour_prediction scans every cycle. Shared by copies; call index_neighbours() again
+  // after changing calibration_z.
+  std::shared_ptr<const NeighbourIndex> neighbour_index;
 
   bool empty() const { return weights.size() == 0; }
   // Inputs are first clamped to the calibration range, so a slower or larger swing than calibration saw
@@ -46,6 +54,7 @@ struct WholeCycleMap {
   // standardised inputs). Requires stored calibration cycles.
   Eigen::VectorXd neighbour_prediction(const Eigen::VectorXd& inputs) const;
   bool has_neighbours() const { return neighbours > 0 && calibration_z.rows() > 0; }
+  void index_neighbours();
   // Root-mean-square of the standardised arm-shape inputs (duration excluded: pace is allowed to change).
   double distance(const Eigen::VectorXd& inputs) const;
   // An arm pattern calibration never saw: a shape beyond distance_limit, or a cycle shorter than 0.75 x the
@@ -75,9 +84,13 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
 Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
                              const Eigen::VectorXd& query, int k);
 
-// The same for every k of `ks` (ascending) at once, one row per k: one distance scan and one partial sort
-// for the largest k, the smaller ones from its prefix (the cross-validation tries ten k per held-out cycle).
+// The same for every k of `ks` (ascending) at once, one row per k: one search for the largest k, the smaller
+// ones from its prefix (the cross-validation tries ten k per held-out cycle). Nearest first, ties by the
+// lower row (nearest_by_scan).
 Eigen::MatrixXd nearest_means(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
+                              const Eigen::VectorXd& query, const std::vector<int>& ks);
+// The same through an index of the rows of z (the same result, found without a scan of every row).
+Eigen::MatrixXd nearest_means(const NeighbourIndex& index, const Eigen::MatrixXd& targets,
                               const Eigen::VectorXd& query, const std::vector<int>& ks);
 
 }  // namespace rehab
