@@ -35,6 +35,17 @@ const Eigen::MatrixXd& projection(Eigen::Index n, int order) {
   const Eigen::MatrixXd p = basis.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(n, n));
   return cache.emplace(key, p).first->second;
 }
+
+// A cos and a sin per harmonic: what argmax compares. Its grid and golden-section steps pick between values
+// that differ in the last places near a flat peak, so a change of arithmetic there moves the peak the
+// evaluator times (by up to a grid cell where two peaks are nearly equal); evaluate() is free to be faster.
+double evaluate_per_harmonic(const Eigen::VectorXd& c, double s) {
+  double v = c[0];
+  for (Eigen::Index k = 1; 2 * k < c.size(); ++k)
+    v += c[2 * k - 1] * std::cos(kTwoPi * static_cast<double>(k) * s) +
+         c[2 * k] * std::sin(kTwoPi * static_cast<double>(k) * s);
+  return v;
+}
 }  // namespace
 
 FourierSeries::FourierSeries(Eigen::VectorXd coefficients) : coefficients_(std::move(coefficients)) {
@@ -52,10 +63,19 @@ FourierSeries FourierSeries::fit(const Eigen::VectorXd& samples, int order) {
 }
 
 double FourierSeries::evaluate(double s) const {
+  // One cos/sin pair, the higher harmonics by rotating it (angle addition): the mapper evaluates two series
+  // per sample, and a cos and a sin per harmonic were most of a push. The rotation's rounding grows by about
+  // one unit in the last place per harmonic, so to 1e-14 of the coefficients at the orders in use.
   double v = coefficients_[0];
-  for (int k = 1; k <= order(); ++k) {
-    v +=
-        coefficients_[2 * k - 1] * std::cos(kTwoPi * k * s) + coefficients_[2 * k] * std::sin(kTwoPi * k * s);
+  const int n = order();
+  if (n == 0) return v;
+  const double c1 = std::cos(kTwoPi * s), s1 = std::sin(kTwoPi * s);
+  double ck = c1, sk = s1;
+  for (int k = 1; k <= n; ++k) {
+    v += coefficients_[2 * k - 1] * ck + coefficients_[2 * k] * sk;
+    const double next_c = ck * c1 - sk * s1;
+    sk = sk * c1 + ck * s1;
+    ck = next_c;
   }
   return v;
 }
@@ -63,9 +83,9 @@ double FourierSeries::evaluate(double s) const {
 double FourierSeries::argmax() const {
   constexpr int kGrid = 1000;
   int best = 0;
-  double best_value = evaluate(0.0);
+  double best_value = evaluate_per_harmonic(coefficients_, 0.0);
   for (int i = 1; i < kGrid; ++i) {
-    const double v = evaluate(static_cast<double>(i) / kGrid);
+    const double v = evaluate_per_harmonic(coefficients_, static_cast<double>(i) / kGrid);
     if (v > best_value) {
       best_value = v;
       best = i;
@@ -76,7 +96,7 @@ double FourierSeries::argmax() const {
   const double g = 0.5 * (std::sqrt(5.0) - 1.0);
   for (int it = 0; it < 40; ++it) {
     const double a = hi - g * (hi - lo), b = lo + g * (hi - lo);
-    if (evaluate(a) > evaluate(b)) {
+    if (evaluate_per_harmonic(coefficients_, a) > evaluate_per_harmonic(coefficients_, b)) {
       hi = b;
     } else {
       lo = a;
