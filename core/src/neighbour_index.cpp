@@ -28,7 +28,8 @@ std::size_t clamped_k(int k, Eigen::Index rows) {
 std::vector<Neighbour> nearest_by_scan(const Eigen::MatrixXd& points, const Eigen::VectorXd& query, int k) {
   require(points.rows() >= 1 && query.size() == points.cols(),
           "nearest_by_scan: need at least one point and a query of " + std::to_string(points.cols()) +
-              " values, got " + std::to_string(points.rows()) + " points and " + std::to_string(query.size()));
+              " values, got " + std::to_string(points.rows()) + " points and " +
+              std::to_string(query.size()));
   const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = points;
   std::vector<Neighbour> all(static_cast<std::size_t>(points.rows()));
   for (Eigen::Index i = 0; i < points.rows(); ++i)
@@ -50,7 +51,8 @@ NeighbourIndex::NeighbourIndex(const Eigen::MatrixXd& points) : rows_(points.row
   build(0, rows_);  // reorders order_; points_ is still by row
   std::vector<double> by_slot(points_.size());
   for (Eigen::Index s = 0; s < rows_; ++s)
-    std::copy_n(points_.data() + order_[static_cast<std::size_t>(s)] * dims_, dims_, by_slot.data() + s * dims_);
+    std::copy_n(points_.data() + order_[static_cast<std::size_t>(s)] * dims_, dims_,
+                by_slot.data() + s * dims_);
   points_ = std::move(by_slot);
 }
 

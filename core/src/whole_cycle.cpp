@@ -41,8 +41,8 @@ Eigen::MatrixXd means_of(const std::vector<Neighbour>& near, const Eigen::Matrix
   double total = 0.0;
   std::size_t taken = 0;
   for (std::size_t r = 0; r < ks.size(); ++r) {
-    for (const std::size_t count = std::clamp<std::size_t>(static_cast<std::size_t>(std::max(ks[r], 1)), 1,
-                                                           near.size());
+    for (const std::size_t count =
+             std::clamp<std::size_t>(static_cast<std::size_t>(std::max(ks[r], 1)), 1, near.size());
          taken < count; ++taken) {
       // The floor keeps an exact match finite; it then dominates, as it should.
       const double w = 1.0 / std::max(std::sqrt(near[taken].d2), 1e-9);
@@ -55,7 +55,8 @@ Eigen::MatrixXd means_of(const std::vector<Neighbour>& near, const Eigen::Matrix
 }
 
 void require_ascending(const std::vector<int>& ks) {
-  require(!ks.empty() && std::is_sorted(ks.begin(), ks.end()), "nearest_means: ks must be ascending, not empty");
+  require(!ks.empty() && std::is_sorted(ks.begin(), ks.end()),
+          "nearest_means: ks must be ascending, not empty");
 }
 
 }  // namespace
@@ -97,7 +98,8 @@ Eigen::VectorXd WholeCycleMap::neighbour_prediction(const Eigen::VectorXd& input
 }
 
 void WholeCycleMap::index_neighbours() {
-  neighbour_index = calibration_z.rows() > 0 ? std::make_shared<const NeighbourIndex>(calibration_z) : nullptr;
+  neighbour_index =
+      calibration_z.rows() > 0 ? std::make_shared<const NeighbourIndex>(calibration_z) : nullptr;
 }
 
 Eigen::VectorXd WholeCycleMap::predict(const Eigen::VectorXd& inputs) const {

@@ -56,7 +56,8 @@ std::vector<Eigen::VectorXd> queries_of(const Eigen::MatrixXd& points, int rando
 TEST(NeighbourIndex, RandomPointsGiveTheScansNeighbours) {
   std::mt19937 rng(7);
   std::normal_distribution<double> g(0.0, 1.0);
-  for (const auto& [rows, dims] : {std::pair{1, 3}, std::pair{5, 2}, std::pair{300, 20}, std::pair{3000, 21}}) {
+  for (const auto& [rows, dims] :
+       {std::pair{1, 3}, std::pair{5, 2}, std::pair{300, 20}, std::pair{3000, 21}}) {
     Eigen::MatrixXd p(rows, dims);
     for (Eigen::Index i = 0; i < p.size(); ++i) p.data()[i] = g(rng);
     expect_exact(p, queries_of(p, 30, 11));
@@ -85,7 +86,8 @@ TEST(NeighbourIndex, DuplicatedRowsTieByTheLowerRow) {
   for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) = distinct.row(pick(rng));
   expect_exact(p, queries_of(p, 20, 1));
   // All rows equal: one leaf that cannot be cut.
-  expect_exact(Eigen::MatrixXd::Constant(200, 4, 2.5), queries_of(Eigen::MatrixXd::Constant(200, 4, 2.5), 5, 2));
+  expect_exact(Eigen::MatrixXd::Constant(200, 4, 2.5),
+               queries_of(Eigen::MatrixXd::Constant(200, 4, 2.5), 5, 2));
   // Points on a grid, queries at equal distance from several of them.
   Eigen::MatrixXd grid(121, 2);
   for (int i = 0; i < 121; ++i) grid.row(i) << i % 11, i / 11;

@@ -143,31 +143,39 @@ std::string core_section(const json& core, json& figures) {
         "0.9-1.1 and offset by up to 3 deg), one run per repetition. Goal: 10^5 cycles in <= 10 s on one "
         "core, "
         "growth no worse than n log n.\n\n"
-     << "| cycles | trials | wall time min / median / max (s) | per cycle (ms, median) | growth exponent "
-        "|\n"
-     << "|---:|---:|---:|---:|---:|\n";
+     << "| cycles | trials | wall time min / median / max (s) | CPU time min / median / max (s) | per cycle "
+        "(ms, median) | growth exponent |\n"
+     << "|---:|---:|---:|---:|---:|---:|\n";
   double last_cycles = NAN, last_s = NAN;
   for (const auto& [target, runs] : calibrate_runs) {
-    std::vector<double> seconds;
+    std::vector<double> seconds, cpu_seconds;  // the CPU time is the one-core figure on a shared machine
     double cycles = NAN, trials = NAN;
     for (const json* r : runs) {
-      const double t = r->value("real_time", NAN);
       const std::string unit = r->value("time_unit", "ns");
-      seconds.push_back(unit == "ms" ? t / 1e3 : unit == "us" ? t / 1e6 : unit == "s" ? t : t / 1e9);
+      const auto in_s = [&](double t) {
+        return unit == "ms" ? t / 1e3 : unit == "us" ? t / 1e6 : unit == "s" ? t : t / 1e9;
+      };
+      seconds.push_back(in_s(r->value("real_time", NAN)));
+      cpu_seconds.push_back(in_s(r->value("cpu_time", NAN)));
       cycles = r->value("cycles", NAN);
       trials = r->value("trials", NAN);
     }
-    const Spread s = spread_of(seconds);
+    const Spread s = spread_of(seconds), cpu = spread_of(cpu_seconds);
     const double exponent =
-        std::isfinite(last_s) ? std::log(s.median / last_s) / std::log(cycles / last_cycles) : NAN;
+        std::isfinite(last_s) ? std::log(cpu.median / last_s) / std::log(cycles / last_cycles) : NAN;
     md << "| " << num(cycles, 0) << " | " << num(trials, 0) << " | " << spread_text(s, 2) << " | "
-       << num(1e3 * s.median / cycles, 2) << " | " << num(exponent, 2) << " |\n";
-    figures["calibration"].push_back(
-        {{"cycles", cycles}, {"trials", trials}, {"seconds", seconds}, {"growth_exponent", exponent}});
+       << spread_text(cpu, 2) << " | " << num(1e3 * s.median / cycles, 2) << " | " << num(exponent, 2)
+       << " |\n";
+    figures["calibration"].push_back({{"cycles", cycles},
+                                      {"trials", trials},
+                                      {"seconds", seconds},
+                                      {"cpu_seconds", cpu_seconds},
+                                      {"growth_exponent", exponent}});
     last_cycles = cycles;
-    last_s = s.median;
+    last_s = cpu.median;
   }
-  md << "\nThe growth exponent is log(t2/t1)/log(n2/n1) between successive rows: 1 is linear, n log n "
+  md << "\nThe growth exponent is log(t2/t1)/log(n2/n1) of the CPU times (the wall time of a shared machine "
+        "also counts the others' work) between successive rows: 1 is linear, n log n "
         "shows "
         "as slightly above 1, 2 is quadratic.\n\n";
   return md.str();

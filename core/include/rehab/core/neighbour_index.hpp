@@ -66,10 +66,10 @@ class NeighbourIndex final {
   const double* centre(int node) const { return centres_.data() + static_cast<Eigen::Index>(node) * dims_; }
 
   Eigen::Index rows_ = 0, dims_ = 0;
-  std::vector<double> points_;        // row-major, in tree order (slot s holds row order_[s])
-  std::vector<Eigen::Index> order_;   // slot -> row of the matrix given
+  std::vector<double> points_;       // row-major, in tree order (slot s holds row order_[s])
+  std::vector<Eigen::Index> order_;  // slot -> row of the matrix given
   std::vector<Node> nodes_;
-  std::vector<double> centres_;       // node-major, dims_ per node
+  std::vector<double> centres_;  // node-major, dims_ per node
 };
 
 }  // namespace rehab
