@@ -212,7 +212,7 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
     if (held_out.empty() || train.size() < 2) continue;
     // Every held-out cycle is scored up to kMaxScoredPerFold; beyond, an evenly spaced sample of them (in
     // trial order, so every trial of the fold is in it): the error estimate is then as good, and the
-    // neighbour search, one scan of the training cycles per scored cycle, stays linear in the cycles.
+    // neighbour searches, one per scored cycle in a tree of the training cycles, stay a bounded number.
     std::vector<Eigen::Index> test;
     const std::size_t stride = (held_out.size() + kMaxScoredPerFold - 1) / kMaxScoredPerFold;
     for (std::size_t j = 0; j < held_out.size(); j += stride) test.push_back(held_out[j]);
@@ -226,7 +226,7 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
     const Eigen::MatrixXd yte = rows(targets, test).rowwise() - ymean.transpose();
     std::vector<Eigen::MatrixXd> near(ks.size(), Eigen::MatrixXd(zte.rows(), yte.cols()));
     if (!ks.empty()) {
-      const NeighbourIndex index(s.z);  // n log n to build; each query then visits a few of its balls
+      const NeighbourIndex index(s.z);  // n log n to build; a query skips the balls too far to matter
       for (Eigen::Index i = 0; i < zte.rows(); ++i) {
         const Eigen::MatrixXd means = nearest_means(index, ytr, zte.row(i).transpose(), ks);
         for (std::size_t k = 0; k < ks.size(); ++k)
