@@ -12,7 +12,7 @@ namespace rehab {
 namespace {
 
 // Rows per leaf: below it a scan of the rows costs less than the balls' distances.
-constexpr Eigen::Index kLeafRows = 24;
+constexpr Eigen::Index kLeafRows = 8;
 
 // A node is skipped only when its ball is farther than the k-th distance by this fraction of the distances
 // involved: orders of magnitude above the rounding of a 20-term sum, so no row at (or tied with) the k-th
