@@ -203,8 +203,13 @@ class Tab final {
                 {"nativeVirtualKeyCode", 32}, {"text", std::string(type) == "keyDown" ? " " : ""}},
                session_);
   }
+  // The whole page, beyond the viewport.
   std::string screenshot_png() {
-    const json r = dt_.call("Page.captureScreenshot", {{"format", "png"}}, session_);
+    const json size = eval("[document.documentElement.scrollWidth, document.documentElement.scrollHeight]");
+    if (!size.is_array() || size.size() != 2) return "";
+    const json clip = {{"x", 0}, {"y", 0}, {"width", size[0]}, {"height", size[1]}, {"scale", 1}};
+    const json r = dt_.call("Page.captureScreenshot",
+                            {{"format", "png"}, {"captureBeyondViewport", true}, {"clip", clip}}, session_);
     return r.is_object() ? r.value("data", "") : "";
   }
 
@@ -392,16 +397,18 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
     const int area = before[chart]["width"].get<int>() * before[chart]["height"].get<int>();
     const int a = before[chart]["coloured"].get<int>(), b = after[chart]["coloured"].get<int>();
     std::printf("[ figures  ] %s: %d and %d coloured pixels of %d\n", chart, a, b, area);
-    // A strip chart always holds 10 s of trace; the training view restarts with each cycle (its reference
-    // is drawn dark), so one of its two looks may fall just after a cycle began.
-    const bool strip = std::string(chart).find("train") == std::string::npos;
-    if (strip) {
+    EXPECT_NE(before[chart]["sum"], after[chart]["sum"]) << chart << " did not change in a second";
+    // A strip chart always holds seconds of trace; the training view restarts with each cycle (about a
+    // second; its reference is drawn dark), so it is looked at until the cycle's trace has grown.
+    if (std::string(chart).find("train") == std::string::npos) {
       EXPECT_GT(a, area / 200) << chart << " draws no series";
       EXPECT_GT(b, area / 200) << chart << " draws no series";
     } else {
-      EXPECT_GT(std::max(a, b), area / 200) << chart << " draws no series";
+      EXPECT_TRUE(wait_page(tab,
+                            std::string("(") + kChartPixels + ")['" + chart + "'].coloured > " +
+                                std::to_string(area / 200),
+                            3s, std::string(chart) + " drawing the cycle's series"));
     }
-    EXPECT_NE(before[chart]["sum"], after[chart]["sum"]) << chart << " did not change in a second";
   }
 
   // The screenshot of a tracking session, for people (docs/img/console.png).
