@@ -109,3 +109,7 @@ if(REHAB_BUILD_TESTS)
   target_compile_definitions(rehab_components_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 endif()
+
+# The operator console (docs/CONSOLE.md): its wire formats, pure and unit-tested; its web server (websocketpp
+# with standalone asio, libwebsocketpp-dev + libasio-dev); the component rehab-console.
+add_subdirectory(console)

@@ -19,6 +19,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/lifecycle.hpp"
+#include "rehab/components/messages.hpp"
 #include "rehab/components/topics.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
@@ -31,15 +32,8 @@ namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
 
 constexpr const char* kTool = "rehab lifecycle";
 
-// Command names: the lifecycle transitions, then the session commands of rehab_msgs/LifecycleCommand.
-std::optional<std::uint8_t> command_id(const std::string& name) {
-  if (const auto t = rc::parse_transition(name)) return static_cast<std::uint8_t>(*t);
-  if (name == "session_start") return Cmd::SESSION_START;
-  if (name == "session_stop") return Cmd::SESSION_STOP;
-  return std::nullopt;
-}
-
-const char* kCommandNames = "configure, cleanup, activate, deactivate, shutdown, session_start, session_stop";
+// Command names: the lifecycle transitions, then the session commands (rc::lifecycle_command_id).
+const char* kCommandNames = rc::kLifecycleCommandNames;
 
 // KEY=VALUE: a value a node reports on diagnostics ("state" is its lifecycle state).
 struct Expectation {
@@ -218,7 +212,7 @@ bool confirm_late_joiners(const SetOptions& o, std::uint8_t id, NodeStatuses& st
 // tool could have acknowledged in its place). --expect is checked on statuses after that confirmation only,
 // so a value left from an earlier session does not count.
 bool run_set(const SetOptions& o) {
-  const std::uint8_t id = *command_id(o.command);  // checked before
+  const std::uint8_t id = *rc::lifecycle_command_id(o.command);  // checked before
   const std::optional<Expectation> expect =
       o.expect.empty() ? std::nullopt : std::optional<Expectation>(parse_expectation(o.expect));
   const bool everyone = o.node == "all";
@@ -318,7 +312,7 @@ void add_lifecycle_command(CLI::App& app) {
   add_timeout(*set, so->timeout_s, "seconds for each wait: the node, the acknowledgment, --expect");
   set->callback([so] {
     // Every input checked before anything is sent (exit 2).
-    if (!command_id(so->command))
+    if (!rc::lifecycle_command_id(so->command))
       throw InputError("command: '" + so->command + "' is not one of: " + kCommandNames);
     if (!so->expect.empty()) parse_expectation(so->expect);
     if (!so->expect.empty() && so->node == "all") throw InputError("--expect needs one node, not 'all'");

@@ -5,9 +5,19 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "rehab/components/lifecycle.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab_msgs/msg/LifecycleCommand.h"
 
 namespace rehab::components {
+
+std::optional<std::uint8_t> lifecycle_command_id(const std::string& name) {
+  namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
+  if (const auto t = parse_transition(name)) return static_cast<std::uint8_t>(*t);
+  if (name == "session_start") return Cmd::SESSION_START;
+  if (name == "session_stop") return Cmd::SESSION_STOP;
+  return std::nullopt;
+}
 
 std::optional<builtin_interfaces::msg::Time> to_stamp(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0.0 || seconds >= 2147483647.0) return std::nullopt;

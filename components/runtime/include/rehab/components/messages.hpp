@@ -41,6 +41,14 @@ std::string dds_topic_name_of(const std::string& name);
 // "rt/rehab/leg/setpoints" -> "/rehab/leg/setpoints"; a DDS name outside ROS's "rt/" prefix: nullopt.
 std::optional<std::string> ros_topic_name_of(const std::string& dds_name);
 
+// The id of a command of rt/rehab/lifecycle/command (rehab_msgs LifecycleCommand.transition) by the name
+// people give it: a lifecycle transition (configure, cleanup, activate, deactivate, shutdown) or a session
+// command (session_start, session_stop); nullopt for anything else. `rehab lifecycle set` and the console
+// take commands by these names.
+std::optional<std::uint8_t> lifecycle_command_id(const std::string& name);
+inline constexpr const char* kLifecycleCommandNames =
+    "configure, cleanup, activate, deactivate, shutdown, session_start, session_stop";
+
 std::string seq_frame_id(std::uint64_t seq);
 std::optional<std::uint64_t> parse_seq_frame_id(const std::string& frame_id);
 
