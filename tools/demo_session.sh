@@ -13,6 +13,9 @@
 #      over about 40 cycles of varied walking, Tables I-III, and each bag's live output checked against the
 #      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page.
 #
+# All along, rehab-console (docs/CONSOLE.md) serves the live session on http://127.0.0.1:8765/ (another free
+# port if 8765 is taken), with a random operator token in the printed link; the demo does not depend on it.
+#
 # Usage: tools/demo_session.sh BUILD_DIR OUT_DIR   (called by tools/rig demo after the build)
 # Environment: REHAB_DEMO_DOMAIN (DDS domain id, default 9), REHAB_DEMO_SPEED (training replay speed, 1:
 # real time, so the simulated leg moves at the walk's own pace, about 90 s for the seven walks; faster
@@ -41,7 +44,7 @@ mkdir -p "$out/logs"
 if [ "${REHAB_DEMO_SECURE:-0}" = 1 ]; then
   echo "=== 0. DDS-Security: the rig's keys in $out/keys ==="
   "$rehab" keys init "$out/keys" --name rehab-demo >/dev/null
-  for id in sensor_bridge mapper calibration actuator_bridge recorder operator; do
+  for id in sensor_bridge mapper calibration actuator_bridge recorder operator console; do
     "$rehab" keys issue "$out/keys" "$id" --days 30 >/dev/null
   done
   "$rehab" keys check "$out/keys" | sed 's/^/  /'
@@ -75,6 +78,33 @@ replay() {
     >>"$out/logs/sensor_bridge.log" 2>&1
 }
 
+# The operator console, to watch the session live: never in the demo's way (if it does not start or exits,
+# the demo goes on), and counted among the readers the replays wait for while it runs.
+console_pid=""
+console_port=8765
+if (exec 3<>/dev/tcp/127.0.0.1/8765) 2>/dev/null; then console_port=0; fi  # taken: any free port
+console_token="$(head -c 16 /dev/urandom | od -An -tx1 | tr -d ' \n')"
+"$bin/rehab-console" "${dds[@]}" --port "$console_port" --param operator_token="$console_token" \
+  >"$out/logs/console.log" 2>&1 &
+console_pid=$!
+pids+=("$console_pid")
+console_url=""
+for _ in $(seq 50); do
+  console_url="$(sed -n 's|^rehab-console: listening on \(http://[^ ]*\)$|\1|p' "$out/logs/console.log" | head -n 1)"
+  [ -n "$console_url" ] && break
+  kill -0 "$console_pid" 2>/dev/null || break
+  sleep 0.2
+done
+if [ -n "$console_url" ]; then
+  echo "Console (live, open in a browser): ${console_url}#token=${console_token}"
+  echo "  Foxglove Studio / Lichtblick: Open connection -> Foxglove WebSocket -> ${console_url/http:/ws:}"
+else
+  echo "Console: not started (logs/console.log); the demo goes on without it"
+fi
+echo
+# console_readers: 1 while the console runs (it reads the arm stream and the setpoints), else 0.
+console_readers() { if [ -n "$console_pid" ] && kill -0 "$console_pid" 2>/dev/null; then echo 1; else echo 0; fi; }
+
 echo "=== 1. Calibration session on the rig (DDS domain $domain, loopback) ==="
 calibration_trials=()
 for f in "$bandai"/*.bvh; do
@@ -85,7 +115,8 @@ start calibration "$bin/rehab-calibration" "${dds[@]}" --model "$out/model.yaml"
 "$rehab" lifecycle set calibration session_start "${dds[@]}" --expect session=collecting --timeout 30 >/dev/null
 for f in "${calibration_trials[@]}"; do
   printf '  replaying %s\n' "$(basename "$f")"
-  replay "$f" --speed 10 --param replay.publish_leg=true --param replay.min_subscribers=1
+  replay "$f" --speed 10 --param replay.publish_leg=true --param replay.min_subscribers=$((1 + $(console_readers))) \
+    --param replay.min_leg_subscribers=$((1 + $(console_readers)))
 done
 "$rehab" lifecycle set calibration session_stop "${dds[@]}" --expect sessions_fitted=1 --timeout 120 |
   grep -E '^  (fit_|cycles_|sessions_fitted|model_file)' || true
@@ -137,14 +168,17 @@ for walk in "${held_out[@]}"; do
     record_pid=$!
     # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any
     # arm sample is replayed.
-    "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=2 --timeout 30 >/dev/null
+    "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=$((2 + $(console_readers))) \
+      --timeout 30 >/dev/null
     # Discovery is not symmetric: a writer may list the recorder's reader before the recorder has matched
     # that writer (a lost discovery message is resent only at the next heartbeat), and the recorder would
     # miss the session's first samples. No tool asks the recorder; wait a little, and check the recording.
     sleep 2
-    # Arm subscribers: the mapper and the recorder; the leg stream (ground truth) only the recorder.
+    # Arm subscribers: the mapper and the recorder (and the console); the leg stream (ground truth): the
+    # recorder (and the console).
     replay "$walk" --speed "$speed" --param replay.publish_leg=true \
-      --param replay.min_subscribers=2 --param replay.min_leg_subscribers=1
+      --param replay.min_subscribers=$((2 + $(console_readers))) \
+      --param replay.min_leg_subscribers=$((1 + $(console_readers)))
     wait "$record_pid"
     kill -INT "$actuator_pid" 2>/dev/null || true
     wait "$actuator_pid" || true

@@ -37,3 +37,8 @@ nodes:
         file: data/bandai-namco-2/dataset-2_walk_normal_008.bvh
         loop: true
         min_subscribers: 1   # start when the mapper listens
+  - name: console            # the operator's console on the control PC: http://127.0.0.1:8765/ there
+    host: control
+    executable: rehab-console
+    params: components/config/console.params.yaml
+    respawn: true            # not in the safety path: its exit stops nothing, it comes back

@@ -1,7 +1,8 @@
 # A training session on one computer: `rehab launch tools/launch/training_session.launch.yaml` from the
 # repository root (docs/CLI.md § rehab launch). Make the model first:
 #   build/bin/rehab calibrate data/bandai-namco-2 -o out/model.yaml
-# Ctrl-C stops all three cleanly; if one dies, the others are stopped and launch exits 1 naming it.
+# Ctrl-C stops them all cleanly; if one of the first three dies, the others are stopped and launch exits 1
+# naming it (the console is respawned instead).
 domain: 7                                   # --domain for every node (rehab launch --domain wins)
 nodes:
   - name: mapper
@@ -20,3 +21,8 @@ nodes:
         speed: 1.0
         loop: true
         min_subscribers: 1                  # start when the mapper listens
+  - name: console                           # the operator's console: http://127.0.0.1:8765/ (docs/CONSOLE.md)
+    executable: rehab-console
+    params: components/config/console.params.yaml
+    respawn: true                           # not in the safety path: its exit stops nothing, it comes back
+    # parameters: {operator_token: ...}     # control from the page (re-arm, sessions) needs a token

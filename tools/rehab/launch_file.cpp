@@ -205,7 +205,7 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     const YAML::Node n = nodes[i];
     const std::string where = path + ": nodes[" + std::to_string(i) + "]";
     if (!n.IsMap()) throw InputError(where + ": must be a map (name, executable, ...)");
-    check_fields(n, {"name", "executable", "params", "parameters", "args", "host"}, where);
+    check_fields(n, {"name", "executable", "params", "parameters", "args", "host", "respawn"}, where);
     NodeEntry e;
     if (!n["executable"]) throw InputError(where + ": missing field 'executable'");
     const std::string exe = scalar(n["executable"], where + ".executable");
@@ -276,6 +276,11 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
       if (!n["args"].IsSequence()) throw InputError(where + ".args: must be a list of strings");
       for (std::size_t k = 0; k < n["args"].size(); ++k)
         e.args.push_back(scalar(n["args"][k], where + ".args[" + std::to_string(k) + "]"));
+    }
+    if (n["respawn"]) {
+      const std::string r = scalar(n["respawn"], where + ".respawn");
+      if (r != "true" && r != "false") throw InputError(where + ".respawn: '" + r + "' is not true or false");
+      e.respawn = r == "true";
     }
     listed.push_back(std::move(e));
   }

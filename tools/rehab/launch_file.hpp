@@ -26,8 +26,9 @@ struct NodeEntry {
   std::string executable;  // resolved path
   std::vector<std::string> args;
   std::string host;  // empty in a one-host file
-  bool respawn =
-      false;  // started again when it exits (the discovery servers: the session does not need them)
+  // Started again when it exits, and its exit never stops the others (field `respawn: true`; the discovery
+  // servers; the console): the session does not need it.
+  bool respawn = false;
 };
 
 // One computer of the rig (the file's `hosts` map).

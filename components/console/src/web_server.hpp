@@ -6,7 +6,7 @@
 //   WebServer::Handlers h;
 //   h.http = [](const std::string& target) { return WebServer::Http{200, "text/plain", "hi"}; };
 //   h.text = [](WebServer::ClientId id, const std::string& text) { ... };   // on the server thread
-//   WebServer server({"127.0.0.1", 0, 64, 1 << 20}, h);                       // listening once built
+//   WebServer server({"127.0.0.1", 0, 64, 256 << 10}, h);                     // listening once built
 //   std::cout << server.port();  server.send_text(id, "{...}");               // any thread
 #pragma once
 
@@ -40,7 +40,7 @@ class WebServer final {
     std::string address = "127.0.0.1";
     std::uint16_t port = 8765;  // 0: any free port (port() says which)
     std::size_t queue_frames = 64;
-    std::size_t max_buffered_bytes = 1u << 20;
+    std::size_t max_buffered_bytes = 256u * 1024u;  // waiting in websocketpp, per client
   };
 
   // Listens at once; an address that does not parse or a port that cannot be had is an InputError naming

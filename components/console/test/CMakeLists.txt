@@ -3,5 +3,24 @@
 rehab_add_test(rehab_console_unit_tests unit SOURCES protocol_test.cpp ros2msg_cdr_test.cpp
                LIBS rehab_console_protocol rehab::bag nlohmann_json::nlohmann_json)
 
+# The multi-process tests: the real components on loopback (tests/dds/harness.hpp), clients made with
+# websocketpp. Run alone: they assert that every sample of 100 Hz streams arrives, on a 2-core machine.
+set(console_test_libs rehab::bag rehab::components_runtime rehab::calibration rehab::io nlohmann_json::nlohmann_json
+    Threads::Threads)
+foreach(test IN ITEMS protocol fault)
+  if(test STREQUAL "protocol")
+    set(label integration)
+  else()
+    set(label fault)
+  endif()
+  rehab_add_test(rehab_console_${test}_tests ${label} TIMEOUT 180 RUN_SERIAL SOURCES console_${test}_test.cpp
+                 LIBS ${console_test_libs})
+  target_include_directories(rehab_console_${test}_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds
+                             SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE_DIR} ${ASIO_INCLUDE_DIR})
+  target_compile_definitions(rehab_console_${test}_tests PRIVATE ASIO_STANDALONE
+                             REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+  add_dependencies(rehab_console_${test}_tests rehab-console rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+endforeach()
+
 # The page helper's headless-browser test (domain 77), kept beside the page until it joins this file.
 include(${CMAKE_CURRENT_LIST_DIR}/../web/browser_test.cmake OPTIONAL)

@@ -91,7 +91,7 @@ TEST_F(KeysTest, RecorderPublishesNothing) {
         EXPECT_EQ(rule.name, "mapper");
       }
       if (t == "rt/rehab/lifecycle/command") {
-        EXPECT_EQ(rule.name, "operator");
+        EXPECT_TRUE(rule.name == "operator" || rule.name == "console") << rule.name;
       }
     }
   }

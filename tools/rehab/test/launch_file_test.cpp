@@ -76,6 +76,17 @@ TEST(LaunchFile, FaultsNameTheField) {
             "x.launch.yaml: nodes[1].name: 'rehab-mapper' is the name of an earlier node too");
 }
 
+// A node the session does not need (the console) is started again instead of stopping the others.
+TEST(LaunchFile, RespawnIsTrueOrFalse) {
+  const LaunchFile file = parse_launch_text(
+      "nodes:\n  - {executable: rehab-mapper, respawn: true}\n  - {executable: rehab-sensor-bridge}\n",
+      "x.launch.yaml", std::nullopt, bin_dir());
+  EXPECT_TRUE(file.nodes[0].respawn);
+  EXPECT_FALSE(file.nodes[1].respawn);
+  EXPECT_EQ(error_of("nodes: [{executable: rehab-mapper, respawn: often}]\n"),
+            "x.launch.yaml: nodes[0].respawn: 'often' is not true or false");
+}
+
 const std::string kHosts =
     "domain: 7\n"
     "hosts:\n"

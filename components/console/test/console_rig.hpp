@@ -1,0 +1,154 @@
+// The rig of the console's multi-process tests (tests/dds/harness.hpp: children, logs, watchdog): the
+// actuator bridge, a mapper with a model calibrated here, the sensor bridge replaying a bundled walk, and
+// rehab-console on a free port of 127.0.0.1; the test's own participant records what the rig published.
+//
+//   ConsoleRig rig(75, "protocol");
+//   rig.actuator();  rig.mapper(rig.model());
+//   const int port = rig.console();               // parsed from "rehab-console: listening on ..."
+//   rig.sensor(/*readers=*/3);                     // mapper, console and this test
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "diagnostics.hpp"
+#include "harness.hpp"
+#include "model_fixture.hpp"
+#include "rehab/components/dds.hpp"
+#include "safety_watch.hpp"
+#include "sensor_msgs/msg/JointStatePubSubTypes.h"
+
+namespace rehab::console::test {
+
+using namespace rehab::components;
+using namespace rehab::components::dds_test;
+using JS = sensor_msgs::msg::JointState;
+using JSP = sensor_msgs::msg::JointStatePubSubType;
+
+inline const std::string kBin = REHAB_BIN_DIR;
+inline const std::string kToken = "7f3a9c0e5b2d4f6a8c1e3b5d7f9a0c2e";
+
+// The seq=<n> of each sample, in arrival order; the gaps and repeats of that run.
+inline std::vector<std::uint64_t> seqs_of(const std::vector<JS>& ms) {
+  std::vector<std::uint64_t> out;
+  for (const JS& m : ms) out.push_back(parse_seq_frame_id(m.header().frame_id()).value_or(~0ull));
+  return out;
+}
+inline std::string seq_problems(const std::vector<std::uint64_t>& seqs) {
+  std::string why;
+  for (std::size_t i = 1; i < seqs.size() && why.size() < 400; ++i)
+    if (seqs[i] != seqs[i - 1] + 1)
+      why += " " + std::to_string(seqs[i - 1]) + "->" + std::to_string(seqs[i]);
+  return why;
+}
+
+class ConsoleRig {
+ public:
+  ConsoleRig(int domain, const std::string& name, std::chrono::seconds limit = std::chrono::seconds(150))
+      : domain_(domain),
+        dir_(fs::temp_directory_path() / ("rehab_console_" + name + "_" + std::to_string(getpid()))),
+        children_((fs::create_directories(dir_), dir_), limit) {
+    load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+    participant_ = std::make_unique<Participant>(domain_, "rehab_loopback", ParticipantSettings{},
+                                                 "rehab/console_test");
+    safety_ = std::make_unique<SafetyWatch>(*participant_);
+    arm_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kArmJointStates,
+                                                    [this](JS&& m) { arm_.add(std::move(m)); });
+    setpoint_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kLegSetpoints,
+                                                         [this](JS&& m) { setpoints_.add(std::move(m)); });
+    diag_reader_ = std::make_unique<Reader<diagnostic_msgs::msg::DiagnosticArray,
+                                           diagnostic_msgs::msg::DiagnosticArrayPubSubType>>(
+        *participant_, topics::kDiagnostics,
+        [this](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics_.add(std::move(m)); });
+  }
+  ~ConsoleRig() {
+    arm_reader_.reset();
+    setpoint_reader_.reset();
+    diag_reader_.reset();
+    safety_.reset();
+    participant_.reset();
+    if (!::testing::Test::HasFailure()) {
+      std::error_code ec;
+      fs::remove_all(dir_, ec);
+    }
+  }
+
+  std::string dom() const { return std::to_string(domain_); }
+  const fs::path& dir() const { return dir_; }
+  ChildSet& children() { return children_; }
+
+  fs::path model() { return seven_walk_model(dir_ / "model.yaml"); }
+  Child& actuator() {
+    return children_.start("actuator_bridge",
+                           realtime({kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param",
+                                     "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"}));
+  }
+  Child& mapper(const fs::path& model) {
+    return children_.start("mapper", realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
+  }
+  // The walk replayed in a loop, with the leg; it starts once `arm_readers` subscribers matched.
+  Child& sensor(int arm_readers) {
+    return children_.start(
+        "sensor_bridge",
+        realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file", bandai(8), "--loop", "--param",
+                  "replay.publish_leg=true", "--param", "replay.min_subscribers=" + std::to_string(arm_readers),
+                  "--param", "replay.min_leg_subscribers=1"}));
+  }
+  // rehab-console on a free port; its port, once it said it listens (0 on failure, with a test failure).
+  int console(const std::string& name = "console", std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {kBin + "/rehab-console", "--domain", dom(), "--port", "0", "--token",
+                                     kToken, "--web-root", web_root().string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    Child& c = children_.start(name, args);
+    console_ = &c;
+    int port = 0;
+    const std::regex line("rehab-console: listening on http://127\\.0\\.0\\.1:([0-9]+)/");
+    children_.wait_until(
+        [&] {
+          std::smatch m;
+          const std::string log = c.log();
+          if (!std::regex_search(log, m, line)) return false;
+          port = std::stoi(m[1]);
+          return true;
+        },
+        std::chrono::seconds(20), "the console's listening line");
+    return port;
+  }
+  Child* console_child() { return console_; }
+
+  // A web root of the test's own (the page's files are the page helper's): one index.html.
+  fs::path web_root() {
+    const fs::path root = dir_ / "web";
+    if (!fs::exists(root / "index.html")) {
+      fs::create_directories(root);
+      std::ofstream(root / "index.html") << "<!doctype html><title>console test</title>\n";
+    }
+    return root;
+  }
+
+  std::vector<JS> arm() { return arm_.items(); }
+  std::vector<JS> setpoints() { return setpoints_.items(); }
+  std::size_t arm_count() { return arm_.size(); }
+  std::size_t setpoint_count() { return setpoints_.size(); }
+  SafetyWatch& safety() { return *safety_; }
+  std::map<std::string, std::string> diagnostics_of(const std::string& node) { return latest(diagnostics_, node); }
+
+ private:
+  int domain_;
+  fs::path dir_;
+  ChildSet children_;
+  Child* console_ = nullptr;
+  std::unique_ptr<Participant> participant_;
+  std::unique_ptr<SafetyWatch> safety_;
+  Collector<JS> arm_, setpoints_;
+  Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics_;
+  std::unique_ptr<Reader<JS, JSP>> arm_reader_, setpoint_reader_;
+  std::unique_ptr<Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>>
+      diag_reader_;
+};
+
+}  // namespace rehab::console::test
