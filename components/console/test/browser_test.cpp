@@ -11,7 +11,6 @@
 //
 //   ctest --test-dir build -R ConsoleBrowser
 //   REHAB_KEEP_SCREENSHOT=docs/img/console.png build/tests/rehab_console_browser_tests   # keep the shot
-#define ASIO_STANDALONE
 #include <gtest/gtest.h>
 #include <signal.h>
 

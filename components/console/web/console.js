@@ -94,25 +94,35 @@
     dirty = true;
   }
 
-  // The reference's start_t is on the arm/setpoint time base (the mapper stamps it so): it goes on the
-  // console's clock through that stream's offset.
   function takeReference(m) {
     const t = Array.isArray(m.t) ? m.t : [];
-    if (t.length < 2 || typeof m.start_t !== 'number') return;
-    const clock = streams.setpoint.clock.offset !== null ? streams.setpoint.clock : streams.arm.clock;
-    if (clock.offset === null) return;  // nothing to place it against yet; the next cycle will come
+    if (t.length < 2 || typeof m.start_t !== 'number' || !(t[t.length - 1] > 0)) return;
     references.push({
-      cycle: m.cycle, xStart: clock.toX(m.start_t), duration: t[t.length - 1], t,
+      cycle: m.cycle, startT: m.start_t, duration: t[t.length - 1], t,
       hip: Array.isArray(m.hip) ? m.hip : [], knee: Array.isArray(m.knee) ? m.knee : [],
     });
     while (references.length > 3) references.shift();
     dirty = true;
   }
 
+  // The reference's start_t is on the arm/setpoint time base (the mapper stamps it so): it goes on the
+  // console's clock through that stream's offset, once the stream is seen (the console sends the last
+  // cycle on connect, before any frame).
+  function referenceStart(ref) {
+    const clock = streams.setpoint.clock.offset !== null ? streams.setpoint.clock : streams.arm.clock;
+    return clock.offset === null ? null : clock.toX(ref.startT);
+  }
+
   // The cycle playing now: the newest one whose start has passed (a cycle is published before it plays).
   function currentReference(now) {
-    for (let i = references.length - 1; i >= 0; --i) if (references[i].xStart <= now) return references[i];
-    return references.length ? references[0] : null;
+    let oldest = null;
+    for (let i = references.length - 1; i >= 0; --i) {
+      const xStart = referenceStart(references[i]);
+      if (xStart === null) return null;
+      oldest = Object.assign({ xStart }, references[i]);
+      if (xStart <= now) return oldest;
+    }
+    return oldest;
   }
 
   // ---------------------------------------------------------------- charts
@@ -347,7 +357,9 @@
       const name = document.createElement('td');
       const value = document.createElement('td');
       name.textContent = text(row.name);
-      value.textContent = typeof row.value === 'number' ? Number(row.value.toPrecision(5)).toString() : text(row.value);
+      const num = (v) => Number(v.toPrecision(4)).toString();
+      value.textContent = typeof row.value !== 'number' ? text(row.value)
+        : `${num(row.value)}°${typeof row.std === 'number' ? ` ± ${num(row.std)}°` : ''}`;
       tr.append(name, value);
       body.append(tr);
     }
