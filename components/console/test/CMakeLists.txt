@@ -22,5 +22,14 @@ foreach(test IN ITEMS protocol fault)
   add_dependencies(rehab_console_${test}_tests rehab-console rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
 endforeach()
 
-# The page helper's headless-browser test (domain 77), kept beside the page until it joins this file.
-include(${CMAKE_CURRENT_LIST_DIR}/../web/browser_test.cmake OPTIONAL)
+# The operator page in headless Chromium during a live loopback session (integration, domain 77;
+# docs/CONSOLE-page.md). Run alone: Chromium beside a 100 Hz walking session takes most of a 2-core machine.
+rehab_add_test(rehab_console_browser_tests integration TIMEOUT 240 RUN_SERIAL SOURCES browser_test.cpp
+               LIBS ${console_test_libs})
+target_include_directories(rehab_console_browser_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds
+                           SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE_DIR} ${ASIO_INCLUDE_DIR})
+target_compile_definitions(rehab_console_browser_tests PRIVATE ASIO_STANDALONE
+                           REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
+                           REHAB_CONSOLE_WEB_DIR="${PROJECT_SOURCE_DIR}/components/console/web")
+add_dependencies(rehab_console_browser_tests rehab rehab-console rehab-sensor-bridge rehab-mapper
+                 rehab-actuator-bridge rehab-calibration)

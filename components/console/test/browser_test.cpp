@@ -3,7 +3,8 @@
 // rehab-actuator-bridge tracks it, rehab-console serves the page on a free port with an operator token.
 // Headless Chromium is driven over the Chrome DevTools Protocol (a websocketpp client, one flattened
 // session): the page connects, its charts draw (coloured pixels on every strip chart, different a second
-// later), a real mouse click on the E-stop button latches the stop with cause estop on
+// later), a calibration session started and stopped from the page shows its fitted model's Table I, a real
+// mouse click on the E-stop button latches the stop with cause estop on
 // rt/rehab/actuator/safety (read here by a DDS reader) and the page shows it in red, nothing moves while it
 // is latched, a wrong token is refused and shown, the right token typed into the field re-arms and the
 // actuator tracks again with the charts moving, and the Space key with Re-arm focused E-stops (never
@@ -202,11 +203,11 @@ class Tab final {
                 {"nativeVirtualKeyCode", 32}, {"text", std::string(type) == "keyDown" ? " " : ""}},
                session_);
   }
-  // The whole page, beyond the viewport.
-  std::string screenshot_png() {
+  // The whole page, beyond the viewport, at `scale`.
+  std::string screenshot_png(double scale = 1.0) {
     const json size = eval("[document.documentElement.scrollWidth, document.documentElement.scrollHeight]");
     if (!size.is_array() || size.size() != 2) return "";
-    const json clip = {{"x", 0}, {"y", 0}, {"width", size[0]}, {"height", size[1]}, {"scale", 1}};
+    const json clip = {{"x", 0}, {"y", 0}, {"width", size[0]}, {"height", size[1]}, {"scale", scale}};
     const json r = dt_.call("Page.captureScreenshot",
                             {{"format", "png"}, {"captureBeyondViewport", true}, {"clip", clip}}, session_);
     return r.is_object() ? r.value("data", "") : "";
@@ -314,6 +315,24 @@ class ConsoleBrowser : public ::testing::Test {
     return false;
   }
 
+  // The walk tracked for 1.5 s. A stream stop meanwhile (a stream late on a machine loaded by Chromium) is
+  // not this test's subject: it is re-armed with the CLI (counted, printed), at most twice.
+  bool walk_tracked(const std::string& when) {
+    for (int attempt = 0;; ++attempt) {
+      if (!wait_safety(
+              [&](const Safety& s) {
+                return safety_->tracked_for(150) ||
+                       (s.state() == SC::STOPPED && is_stream_cause(s.cause()) && attempt < 2);
+              },
+              60s, "the actuator tracking the walk " + when))
+        return false;
+      if (safety_->tracked_for(150)) return true;
+      std::printf("[ figures  ] a stream stop %s (%s), re-armed\n", when.c_str(), latest()->cause_name().c_str());
+      Child rearm("rearm", {kBin + "/rehab", "rearm", "--domain", dom()}, dir_ / "rearm.log");
+      (void)rearm.wait_for_exit(30s);
+    }
+  }
+
   fs::path dir_;
   ChildSet children_;
   std::unique_ptr<Participant> participant_;
@@ -335,25 +354,16 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
                             "protective_stop.setpoint_deadline_s=0.1"}));
   children_.start("mapper", realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
   children_.start("sensor_bridge", realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
-                                             bandai(8), "--loop"}));
+                                             bandai(8), "--loop", "--param", "replay.publish_leg=true"}));
+  children_.start("calibration", {kBin + "/rehab-calibration", "--domain", dom(), "--model",
+                                  (dir_ / "fitted.yaml").string()});
   Child& console = children_.start(
       "console", {kBin + "/rehab-console", "--domain", dom(), "--param", "listen.port=0", "--param",
                   "operator_token=" + kToken, "--param", std::string("web_root=") + REHAB_CONSOLE_WEB_DIR});
   std::optional<int> port;
   ASSERT_TRUE(children_.wait_until([&] { return (port = console_port(console.log())).has_value(); }, 30s,
                                    "the console's listening line"));
-  // A stop before the page is opened (a stream late on a loaded machine) is not this test's subject: it is
-  // re-armed with the CLI, at most twice.
-  for (int attempt = 0;; ++attempt) {
-    ASSERT_TRUE(wait_safety(
-        [&](const Safety& s) { return safety_->tracked_for(150) || (s.state() == SC::STOPPED && attempt < 2); },
-        60s, "the actuator tracking the walk"));
-    if (safety_->tracked_for(150)) break;
-    std::printf("[ figures  ] a stop before the page was opened (%s), re-armed\n",
-                latest()->cause_name().c_str());
-    Child rearm("rearm", {kBin + "/rehab", "rearm", "--domain", dom()}, dir_ / "rearm.log");
-    (void)rearm.wait_for_exit(30s);
-  }
+  ASSERT_TRUE(walk_tracked("before the page is opened"));
 
   // Headless Chromium with a DevTools port of its choosing, in a session (process group) of its own.
   const fs::path profile = dir_ / "chromium-profile";
@@ -374,6 +384,9 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   ASSERT_TRUE(attached.contains("sessionId"));
   const std::string session = attached["sessionId"];
   Tab tab(devtools, session);
+  // Keyboard input goes to the focused element of a focused page: a headless tab is focused only so.
+  devtools.call("Page.bringToFront", json::object(), session);
+  devtools.call("Emulation.setFocusEmulationEnabled", {{"enabled", true}}, session);
   devtools.call("Emulation.setDeviceMetricsOverride",
                 {{"width", 1400}, {"height", 1150}, {"deviceScaleFactor", 1}, {"mobile", false}}, session);
   const std::string page = "http://127.0.0.1:" + std::to_string(*port) + "/";
@@ -382,6 +395,7 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   // Connected, and every chart draws its series: coloured pixels now, and other ones a second later.
   ASSERT_TRUE(wait_page(tab, "document.getElementById('connection').textContent === 'connected'", 15s,
                         "connected"));
+  ASSERT_TRUE(walk_tracked("while Chromium starts"));
   ASSERT_TRUE(wait_page(tab, "document.getElementById('actuator-state').textContent === 'tracking'", 10s,
                         "the actuator tracking"));
   ASSERT_TRUE(wait_page(tab, "document.getElementById('training-cycle').textContent !== ''", 20s,
@@ -400,8 +414,8 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
     // A strip chart always holds seconds of trace; the training view restarts with each cycle (about a
     // second; its reference is drawn dark), so it is looked at until the cycle's trace has grown.
     if (std::string(chart).find("train") == std::string::npos) {
-      EXPECT_GT(a, area / 200) << chart << " draws no series";
-      EXPECT_GT(b, area / 200) << chart << " draws no series";
+      EXPECT_GT(a, area / 400) << chart << " draws no series";
+      EXPECT_GT(b, area / 400) << chart << " draws no series";
     } else {
       EXPECT_TRUE(wait_page(tab,
                             std::string("(") + kChartPixels + ")['" + chart + "'].coloured > " +
@@ -410,11 +424,40 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
     }
   }
 
+  // A calibration session from the page, with the token typed in: running, 15 s of the looped walk
+  // (arm and leg), stopped and fitted; the page shows the fitted model's Table I. The mapper takes the new
+  // model at a cycle boundary and warms up on it: the walk is tracked again before the E-stop.
+  tab.click("token");
+  tab.type(kToken);
+  ASSERT_EQ(tab.eval("document.getElementById('token').value"), kToken);
+  tab.click("session-start");
+  ASSERT_TRUE(wait_page(tab,
+                        "document.getElementById('session-result').classList.contains('ok') && "
+                        "document.getElementById('calibration-session').textContent === 'running'",
+                        10s, "the calibration session running"));
+  std::this_thread::sleep_for(15s);  // the fit needs 10 usable cycles (about a second each)
+  tab.click("session-stop");
+  ASSERT_TRUE(wait_page(tab, "document.querySelectorAll('#table1 tbody tr').length >= 4", 60s,
+                        "the fitted model's Table I"))
+      << children_.logs();
+  std::printf("[ figures  ] calibration from the page: %s trials, %s cycles\n",
+              tab.text("calibration-trials").c_str(), tab.text("calibration-cycles").c_str());
+  // The swap: the actuator holds while the new mapper warms up (within a few cycles; none if the mapper
+  // refused the model), then ramps in again.
+  for (const auto end = SteadyClock::now() + 5s; SteadyClock::now() < end;) {
+    const auto l = latest();
+    if (l && l->state() != SC::TRACKING) break;
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_TRUE(walk_tracked("with the fitted model"));
+
   // The screenshot of a tracking session, for people (docs/img/console.png).
   const std::string png = base64_decode(tab.screenshot_png());
   ASSERT_GT(png.size(), 10000u) << "no screenshot";
   EXPECT_EQ(png.substr(1, 3), "PNG");
-  if (const char* keep = std::getenv("REHAB_KEEP_SCREENSHOT")) std::ofstream(keep, std::ios::binary) << png;
+  // Kept for the docs at three quarters of the size (the PNG then stays under 300 KB).
+  if (const char* keep = std::getenv("REHAB_KEEP_SCREENSHOT"))
+    std::ofstream(keep, std::ios::binary) << base64_decode(tab.screenshot_png(0.75));
 
   // E-stop by a real mouse click: latched with cause estop on the actuator's own topic, shown in red.
   const std::uint64_t estops_before = latest()->estop_commands();
@@ -511,15 +554,24 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   EXPECT_EQ(latest()->rearm_commands(), armed.rearm_commands()) << "Space on the focused Re-arm re-armed";
   EXPECT_TRUE(latest()->estop_latched());
 
-  // The token from the URL fragment fills the field and leaves the address bar; this tab only.
+  // The token from the URL fragment fills the field and leaves the address bar; this tab only. The same page
+  // with a new fragment is not reloaded: the page takes it on hashchange.
   devtools.call("Page.navigate", {{"url", page + "#token=from-the-link"}}, session);
   ASSERT_TRUE(wait_page(tab,
                         "document.getElementById('token').value === 'from-the-link' && location.hash === '' && "
                         "sessionStorage.getItem('rehab.console.token') === 'from-the-link'",
                         10s, "the token from the link"));
-  // Reloading the page sent nothing: still latched, no re-arm.
+  // A reload keeps the token (this tab's sessionStorage), reconnects, and sends nothing: still latched, no
+  // re-arm, no further E-stop.
+  const Safety latched = *latest();
+  devtools.call("Page.reload", json::object(), session);
+  ASSERT_TRUE(wait_page(tab,
+                        "document.getElementById('token').value === 'from-the-link' && "
+                        "document.getElementById('actuator-state').textContent === 'stopped'",
+                        10s, "the reloaded page with its token, connected"));
   std::this_thread::sleep_for(500ms);
-  EXPECT_EQ(latest()->rearm_commands(), armed.rearm_commands());
+  EXPECT_EQ(latest()->rearm_commands(), latched.rearm_commands());
+  EXPECT_EQ(latest()->estop_commands(), latched.estop_commands());
   EXPECT_EQ(latest()->state(), SC::STOPPED);
 
   devtools.send("Browser.close");

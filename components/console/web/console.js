@@ -249,8 +249,8 @@
       xmin: 0, xmax: 100, xTicks: phaseTicks, empty: '',
       lines: [
         refLine,
-        Object.assign(onPhase(streams.setpoint.series[joint], ref), { color: colors.setpoint }),
-        Object.assign(onPhase(streams.actuator.series[joint], ref), { color: colors.actuator }),
+        Object.assign(onPhase(streams.actuator.series[joint], ref), { color: colors.actuator, width: 4 }),
+        Object.assign(onPhase(streams.setpoint.series[joint], ref), { color: colors.setpoint, width: 1.5 }),
         Object.assign(onPhase(streams.leg.series[joint], ref), { color: colors.leg, dash: [2, 3] }),
       ],
     });
@@ -270,8 +270,9 @@
     for (const joint of ['hip', 'knee']) {
       drawChart($(`chart-${joint}`), {
         xmin, xmax, xTicks: timeTicks, empty: `${joint}: ${waiting}`,
-        lines: [line(streams.setpoint.series[joint], colors.setpoint),
-                line(streams.actuator.series[joint], colors.actuator),
+        // The actuator wide and under the setpoint: where it follows, both stay visible.
+        lines: [line(streams.actuator.series[joint], colors.actuator, { width: 4 }),
+                line(streams.setpoint.series[joint], colors.setpoint, { width: 1.5 }),
                 line(streams.leg.series[joint], colors.leg, { dash: [2, 3] })],
       });
       drawTraining($(`chart-train-${joint}`), joint, now);
@@ -322,7 +323,9 @@
     $('actuator-detail').textContent = a.detail || '';
     $('actuator-estop').textContent = a.estop_latched ? 'YES' : 'no';
     $('actuator-stops').textContent = text(a.stops);
-    $('actuator-rearm').textContent = a.last_rearm_accepted === null || a.last_rearm_accepted === undefined
+    // Before any re-arm the bridge reports "not accepted" with no reason: nothing to show yet.
+    const rearmSeen = a.last_rearm_accepted === true || (a.last_rearm_accepted === false && a.last_rearm_reason);
+    $('actuator-rearm').textContent = !rearmSeen
       ? '–' : `${a.last_rearm_accepted ? 'accepted' : 'refused'}${a.last_rearm_reason ? ': ' + a.last_rearm_reason : ''}`;
     const lim = Array.isArray(a.limited) ? a.limited : [];
     const limName = (b) => (!b ? 'no' : [b & 1 ? 'position' : '', b & 2 ? 'dynamics' : ''].filter(Boolean).join('+'));
@@ -357,7 +360,7 @@
       const name = document.createElement('td');
       const value = document.createElement('td');
       name.textContent = text(row.name);
-      const num = (v) => Number(v.toPrecision(4)).toString();
+      const num = (v) => (Math.abs(v) < 0.005 ? 0 : v).toFixed(2);  // degrees to a hundredth
       value.textContent = typeof row.value !== 'number' ? text(row.value)
         : `${num(row.value)}°${typeof row.std === 'number' ? ` ± ${num(row.std)}°` : ''}`;
       tr.append(name, value);
@@ -405,6 +408,11 @@
     showMapper(s.mapper || null);
     showCalibration(s.calibration || null);
     showNodes(s.nodes);
+    // The calibration node's own message says how the last session ended (a failed fit says why).
+    const calib = (Array.isArray(s.nodes) ? s.nodes : []).find((n) => n.name === 'calibration');
+    const message = $('calibration-message');
+    message.textContent = calib && calib.message ? calib.message : '';
+    message.className = `node-message${calib ? ` level-${String(calib.level).toUpperCase()}` : ''}`;
     hello.clients = s.clients;
     showRigInfo();
   }
@@ -643,13 +651,18 @@
     });
 
     // The token: from the URL fragment (then removed from the address bar) or typed; this tab only.
+    // A link opened in this tab again (only its fragment changes) reloads nothing: hashchange.
     const tokenField = $('token');
-    const fromUrl = new URLSearchParams(location.hash.replace(/^#/, '')).get('token');
-    if (fromUrl !== null) {
+    const tokenFromUrl = () => {
+      const fromUrl = new URLSearchParams(location.hash.replace(/^#/, '')).get('token');
+      if (fromUrl === null) return;
       sessionStorage.setItem(TOKEN_KEY, fromUrl);
+      tokenField.value = fromUrl;
       history.replaceState(null, '', location.pathname + location.search);
-    }
+    };
     tokenField.value = sessionStorage.getItem(TOKEN_KEY) || '';
+    tokenFromUrl();
+    window.addEventListener('hashchange', tokenFromUrl);
     tokenField.addEventListener('input', () => sessionStorage.setItem(TOKEN_KEY, tokenField.value));
   }
 
