@@ -147,6 +147,10 @@ class Console final : public Component {
   }
 
   void diagnose(Diagnosis& d) override {
+    // The DDS readers' matched counts first, with no lock of ours held: Fast DDS holds a reader's mutex
+    // while its listener runs sample(), which takes ours.
+    std::vector<int> writers;
+    for (const auto& s : subscriptions_) writers.push_back(s->matched());
     std::lock_guard<std::mutex> lock(server_mutex_);
     d.add("listening", server_ ? address_ + ":" + std::to_string(server_->port()) : std::string("no"));
     d.add("clients", static_cast<std::uint64_t>(server_ ? server_->clients() : 0));
@@ -159,6 +163,10 @@ class Console final : public Component {
     d.add("commands_accepted", accepted_.load());
     d.add("commands_refused", refused_.load());
     d.add("operator_token", std::string(token_.empty() ? "none (control refused)" : "set"));
+    // The writers each reader has matched: "is the console seeing the sensor bridge?" (and the tests wait for
+    // it before a replay starts, as discovery is not symmetric).
+    for (std::size_t i = 0; i < writers.size(); ++i)
+      d.add("writers:" + channels_[i].topic, static_cast<std::uint64_t>(writers[i]));
     if (server_ && server_->frames_dropped() > 0) d.raise(1, "frames dropped for slow clients");
     if (commands_ && commands_->failures() > 0) d.raise(2, "command writes failed");
   }
@@ -482,7 +490,8 @@ class Console final : public Component {
   std::vector<console::FoxgloveChannel> channels_;
   std::vector<std::unique_ptr<bag::Endpoint>> subscriptions_;
 
-  // Lock order: fox_mutex_, then server_mutex_, then status_mutex_ / page_mutex_.
+  // Lock order: fox_mutex_, then server_mutex_, then status_mutex_ / page_mutex_; no DDS call while one is
+  // held (a DDS listener holds its reader's mutex while it takes ours).
   std::mutex server_mutex_;
   std::unique_ptr<WebServer> server_;
 

@@ -32,6 +32,8 @@ struct Client {
 
 // Largest text frame a client may send (a command, a subscribe of every channel): more closes it.
 constexpr std::size_t kMaxIncomingBytes = 64 * 1024;
+// SO_SNDBUF of each connection (the kernel doubles it): ample for a reading client of every topic.
+constexpr int kSocketSendBuffer = 128 * 1024;
 // How often queues are offered to sockets again when nothing new arrives (a client whose socket was full).
 constexpr auto kRepumpPeriod = std::chrono::milliseconds(20);
 
@@ -52,6 +54,12 @@ class WebServer::Impl final {
     server_.set_fail_handler([this](Hdl h) { closed(h); });
     server_.set_message_handler([this](Hdl h, Server::message_ptr m) { message(h, m); });
     server_.set_http_handler([this](Hdl h) { http(h); });
+    // A fixed kernel send buffer per connection: what a client that stops reading can hold there is bounded
+    // too (autotuning grows it to megabytes), and its queue starts dropping within seconds, not minutes.
+    server_.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& s) {
+      asio::error_code ignored;
+      s.set_option(asio::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
+    });
 
     asio::error_code aec;
     const asio::ip::address address = asio::ip::make_address(o.address, aec);

@@ -19,7 +19,8 @@ foreach(test IN ITEMS protocol fault)
                              SYSTEM PRIVATE ${WEBSOCKETPP_INCLUDE_DIR} ${ASIO_INCLUDE_DIR})
   target_compile_definitions(rehab_console_${test}_tests PRIVATE ASIO_STANDALONE
                              REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-  add_dependencies(rehab_console_${test}_tests rehab-console rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+  add_dependencies(rehab_console_${test}_tests rehab rehab-console rehab-sensor-bridge rehab-mapper
+                   rehab-actuator-bridge)
 endforeach()
 
 # The page helper's headless-browser test (domain 77), kept beside the page until it joins this file.

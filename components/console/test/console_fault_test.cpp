@@ -48,8 +48,9 @@ TEST(ConsoleFault, KillNineOfTheConsoleMidSessionChangesNothingForTheRig) {
   ASSERT_TRUE(page.wait_open(5s) && fox.wait_open(5s));
   ASSERT_TRUE(rig.children().wait_until([&] { return !fox.ops("advertise").empty(); }, 5s, "advertise"));
   fox.send(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1},{"id":2,"channelId":3}]})");
-  rig.sensor(3);
-  ASSERT_TRUE(rig.children().wait_until([&] { return rig.safety().tracked_for(150); }, 60s, "tracking"));
+  rig.sensor(4);
+  rig.release_sensor();
+  ASSERT_TRUE(rig.wait_tracking(150));
   ASSERT_TRUE(rig.children().wait_until([&] { return page.ops("frame").size() > 10; }, 5s, "page frames"));
 
   const Safety before = *rig.safety().latest();
@@ -95,8 +96,9 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   TestWsClient page(port, "rehab.console.v1");
   ASSERT_TRUE(page.wait_open(5s));
 
-  rig.sensor(3);
-  ASSERT_TRUE(rig.children().wait_until([&] { return rig.safety().tracked_for(100); }, 60s, "tracking"));
+  rig.sensor(4);
+  rig.release_sensor();
+  ASSERT_TRUE(rig.wait_tracking(100));
   ASSERT_TRUE(rig.children().wait_until([&] { return as_count(rig.diagnostics_of("console"), "frames_dropped") > 0; },
                                         30s, "frames dropped for the stalled clients"));
   const std::uint64_t rss_early = rss_kb(console_pid);

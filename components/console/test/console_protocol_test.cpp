@@ -62,6 +62,14 @@ std::map<std::uint32_t, std::vector<Received>> message_data(TestWsClient& fox) {
   return out;
 }
 
+std::string seq_range(const std::vector<Received>& got) {
+  if (got.empty()) return "none";
+  const auto seq = [](const Received& r) {
+    return std::to_string(parse_seq_frame_id(bag::from_cdr<JSP, JS>(r.cdr, "").header().frame_id()).value_or(~0ull));
+  };
+  return seq(got.front()) + ".." + seq(got.back());
+}
+
 TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThePage) {
   ConsoleRig rig(kDomain, "protocol");
   const std::uint64_t start_ns = wall_ns();
@@ -79,7 +87,8 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   const json info = fox.ops("serverInfo").at(0);
   EXPECT_EQ(info["supportedEncodings"], json::array({"cdr"}));
   std::map<std::string, json> channels;
-  for (const json& c : fox.ops("advertise")[0]["channels"]) channels[c["topic"]] = c;
+  const json advertise = fox.ops("advertise").at(0);
+  for (const json& c : advertise["channels"]) channels[c["topic"].get<std::string>()] = c;
   for (const RigTopic& t : rig_topics()) {
     const std::string ros = *ros_topic_name_of(t.spec->name);
     ASSERT_TRUE(channels.count(ros)) << ros << " not advertised";
@@ -109,10 +118,11 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   EXPECT_EQ(hello["page_rate_hz"], 30.0);
   EXPECT_EQ(hello["control_requires_token"], true);
 
-  // Readers of the arm: the mapper, the console, this test. The subscription above is in place (its status
-  // answer came after it).
-  rig.sensor(3);
-  ASSERT_TRUE(rig.children().wait_until([&] { return rig.safety().tracked_for(100); }, 60s, "tracking"));
+  // Readers of the arm: the mapper, the console, this test, and the gate the test opens once the console has
+  // matched the arm writer. The subscription above is in place (its status answer came after it).
+  rig.sensor(4);
+  rig.release_sensor();
+  ASSERT_TRUE(rig.wait_tracking(100));
 
   // ---- Page frames: about 30 per second, angles in degrees ----------------------------------------------
   const std::size_t frames_before = page.ops("frame").size();
@@ -126,9 +136,11 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
     for (const JS& m : rig.arm())
       by_stamp[static_cast<std::uint64_t>(m.header().stamp().sec()) * 1000000000ull + m.header().stamp().nanosec()] = m;
     std::size_t compared = 0;
+    std::map<std::string, std::size_t> streams;  // frames carrying each other stream
     for (const json& f : page.ops("frame")) {
+      for (const char* key : {"setpoint", "actuator", "leg"})
+        if (f.contains(key)) ++streams[key];
       if (!f.contains("arm")) continue;
-      EXPECT_TRUE(f.contains("setpoint") || f.contains("actuator"));
       for (std::size_t i = 0; i < f["arm"]["t"].size(); ++i) {
         const auto ns = static_cast<std::uint64_t>(std::llround(f["arm"]["t"][i].get<double>() * 1e9));
         const auto it = by_stamp.find(ns);
@@ -139,6 +151,7 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
       }
     }
     EXPECT_GT(compared, 100u) << "frames' arm samples matched to the DDS samples by stamp";
+    for (const char* key : {"setpoint", "actuator", "leg"}) EXPECT_GT(streams[key], 30u) << key;
   }
   ASSERT_FALSE(page.ops("status").empty());
   EXPECT_EQ(page.ops("status").back()["actuator"]["state"], "tracking");
@@ -207,7 +220,12 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
         return data.count(10) && data.count(11) && data.at(10).size() >= dds_arm.size() &&
                data.at(11).size() >= dds_setpoints.size();
       },
-      20s, "every arm and setpoint sample over Foxglove"));
+      20s, "every arm and setpoint sample over Foxglove"))
+      << "foxglove arm " << (message_data(fox).count(10) ? message_data(fox).at(10).size() : 0) << " of "
+      << dds_arm.size() << ", setpoints " << (message_data(fox).count(11) ? message_data(fox).at(11).size() : 0)
+      << " of " << dds_setpoints.size() << " (arm seq " << seq_range(message_data(fox)[10]) << " of "
+      << seqs_of(dds_arm).front() << ".." << seqs_of(dds_arm).back() << "); console frames_dropped "
+      << rig.diagnostics_of("console")["frames_dropped"];
   const auto data = message_data(fox);
   EXPECT_EQ(data.count(12), 0u);  // the refused subscription got nothing
 
@@ -218,7 +236,9 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   const std::uint64_t end_ns = wall_ns();
   const auto check_stream = [&](const std::vector<Received>& got, const std::vector<JS>& dds, const Ros2MsgSchema& schema,
                                 const std::string& what) {
-    ASSERT_EQ(got.size(), dds.size()) << what;
+    // The console got every sample from seq 0 on; this test's reader may have matched a little later.
+    ASSERT_GE(got.size(), dds.size()) << what;
+    const std::size_t skip = got.size() - dds.size();
     std::vector<std::uint64_t> seqs;
     std::uint64_t last_ns = 0;
     for (std::size_t i = 0; i < got.size(); ++i) {
@@ -231,8 +251,10 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
       EXPECT_EQ(v.field("position").numbers(), typed.position());
       EXPECT_EQ(v.field("velocity").numbers(), typed.velocity());
       // ... and what the rig published, sample for sample.
-      EXPECT_EQ(typed.header().frame_id(), dds[i].header().frame_id()) << what << " " << i;
-      EXPECT_EQ(typed.position(), dds[i].position()) << what << " " << i;
+      if (i >= skip) {
+        EXPECT_EQ(typed.header().frame_id(), dds[i - skip].header().frame_id()) << what << " " << i;
+        EXPECT_EQ(typed.position(), dds[i - skip].position()) << what << " " << i;
+      }
       seqs.push_back(parse_seq_frame_id(typed.header().frame_id()).value_or(~0ull));
       EXPECT_GE(got[i].receive_ns, start_ns);
       EXPECT_LE(got[i].receive_ns, end_ns);
@@ -241,6 +263,7 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
       if (HasFailure()) return;
     }
     EXPECT_EQ(seq_problems(seqs), "") << what << ": gaps or repeats in seq";
+    EXPECT_EQ(seqs.front(), 0u) << what << ": the first sample";
   };
   check_stream(data.at(10), dds_arm, arm_schema, "arm");
   check_stream(data.at(11), dds_setpoints, setpoint_schema, "setpoints");

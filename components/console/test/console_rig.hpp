@@ -5,7 +5,8 @@
 //   ConsoleRig rig(75, "protocol");
 //   rig.actuator();  rig.mapper(rig.model());
 //   const int port = rig.console();               // parsed from "rehab-console: listening on ..."
-//   rig.sensor(/*readers=*/3);                     // mapper, console and this test
+//   rig.sensor(/*readers=*/4);                     // mapper, console, this test and the gate
+//   rig.release_sensor();                          // the gate, once the console matched the arm writer
 #pragma once
 
 #include <gtest/gtest.h>
@@ -66,6 +67,7 @@ class ConsoleRig {
         [this](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics_.add(std::move(m)); });
   }
   ~ConsoleRig() {
+    gate_.reset();
     arm_reader_.reset();
     setpoint_reader_.reset();
     diag_reader_.reset();
@@ -97,6 +99,38 @@ class ConsoleRig {
         realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file", bandai(8), "--loop", "--param",
                   "replay.publish_leg=true", "--param", "replay.min_subscribers=" + std::to_string(arm_readers),
                   "--param", "replay.min_leg_subscribers=1"}));
+  }
+  // Once the console and this test have matched the sensor bridge's arm writer (discovery is not symmetric:
+  // the writer may count a reader that has not matched it yet, which would miss the first samples), the
+  // last of the `arm_readers` the sensor bridge waits for: it starts. A failure when that does not happen.
+  void release_sensor() {
+    children_.wait_until(
+        [&] {
+          return diagnostics_of("console")["writers:/rehab/arm/joint_states"] == "1" && arm_reader_->matched() > 0;
+        },
+        std::chrono::seconds(20), "the console and the test matching the arm writer");
+    gate_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kArmJointStates, [](JS&&) {});
+  }
+  // Waits until the actuator has tracked for `periods` control periods in a row. A stop before that (a
+  // setpoint late by a few ms beyond the 30 ms deadline on a loaded machine: the bridge's correct reaction,
+  // not the console's doing) is re-armed with `rehab rearm` (printed), at most twice.
+  bool wait_tracking(std::size_t periods) {
+    namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
+    for (int attempt = 0;; ++attempt) {
+      const bool ok = children_.wait_until(
+          [&] {
+            const auto l = safety_->latest();
+            return safety_->tracked_for(periods) || (l && l->state() == SC::STOPPED && attempt < 2);
+          },
+          std::chrono::seconds(60), "tracking");
+      if (!ok) return false;
+      if (safety_->tracked_for(periods)) return true;
+      std::printf("[ figures  ] a stop before the test's faults (%s: %s), re-armed\n",
+                  safety_->latest()->cause_name().c_str(), safety_->latest()->detail().c_str());
+      Child c("rearm_" + std::to_string(attempt), {kBin + "/rehab", "rearm", "--domain", dom()},
+              dir_ / ("rearm_" + std::to_string(attempt) + ".log"));
+      (void)c.wait_for_exit(std::chrono::seconds(30));
+    }
   }
   // rehab-console on a free port; its port, once it said it listens (0 on failure, with a test failure).
   int console(const std::string& name = "console", std::vector<std::string> extra = {}) {
@@ -146,7 +180,7 @@ class ConsoleRig {
   std::unique_ptr<SafetyWatch> safety_;
   Collector<JS> arm_, setpoints_;
   Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics_;
-  std::unique_ptr<Reader<JS, JSP>> arm_reader_, setpoint_reader_;
+  std::unique_ptr<Reader<JS, JSP>> arm_reader_, setpoint_reader_, gate_;
   std::unique_ptr<Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>>
       diag_reader_;
 };

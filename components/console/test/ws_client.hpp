@@ -83,7 +83,7 @@ class TestWsClient final {
   std::string subprotocol() {
     websocketpp::lib::error_code ec;
     const auto con = client_.get_con_from_hdl(hdl_, ec);
-    return ec ? "" : con->get_subprotocol();
+    return ec ? "" : con->get_response_header("Sec-WebSocket-Protocol");
   }
   int close_code() {
     std::lock_guard<std::mutex> lock(mutex_);
