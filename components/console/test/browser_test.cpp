@@ -8,7 +8,8 @@
 // rt/rehab/actuator/safety (read here by a DDS reader) and the page shows it in red, nothing moves while it
 // is latched, a wrong token is refused and shown, the right token typed into the field re-arms and the
 // actuator tracks again with the charts moving, and the Space key with Re-arm focused E-stops (never
-// re-arms). A watchdog kills every child and Chromium's process group; every wait is bounded.
+// re-arms). Every wait is bounded; the watchdog kills every child (Chromium's helpers end with its main
+// process), and the fixture kills Chromium's whole process group (it runs under setsid) when it ends.
 //
 //   ctest --test-dir build -R ConsoleBrowser
 //   REHAB_KEEP_SCREENSHOT=docs/img/console.png build/tests/rehab_console_browser_tests   # keep the shot
