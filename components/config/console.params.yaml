@@ -20,3 +20,5 @@ console:
     web_root: ""            # --web-root: the page's files; empty: components/console/web of this build
     page_rate_hz: 30.0      # frames per second to the operator page (the streams are thinned to it)
     client_queue_frames: 64 # per client: frames waiting for a slow client; beyond, the oldest are dropped
+    client_buffer_bytes: 262144  # per client: bytes handed to its socket and not yet sent (half of it is the
+                                 # kernel's send buffer); beyond, frames wait in the queue above

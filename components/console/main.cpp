@@ -85,6 +85,7 @@ class Console final : public Component {
     if (web_root_.empty()) web_root_ = REHAB_CONSOLE_WEB_DIR;
     page_rate_hz_ = p.get_double("page_rate_hz", 30.0, 1.0, 120.0);
     queue_frames_ = static_cast<std::size_t>(p.get_int("client_queue_frames", 64, 2, 100000));
+    buffer_bytes_ = static_cast<std::size_t>(p.get_int("client_buffer_bytes", 262144, 4096, 1 << 26));
   }
 
   void on_configure() override {
@@ -101,6 +102,7 @@ class Console final : public Component {
     o.address = address_;
     o.port = port_;
     o.queue_frames = queue_frames_;
+    o.max_buffered_bytes = buffer_bytes_;
     auto server = std::make_unique<WebServer>(o, std::move(h));
     commands_ = std::move(commands);
     {
@@ -484,6 +486,7 @@ class Console final : public Component {
   std::uint16_t port_ = 8765;
   double page_rate_hz_ = 30.0;
   std::size_t queue_frames_ = 64;
+  std::size_t buffer_bytes_ = 262144;
   std::atomic<bool> active_{false};
 
   std::unique_ptr<CommandWriter> commands_;

@@ -1,5 +1,6 @@
 #include "web_server.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <deque>
 #include <map>
@@ -32,8 +33,6 @@ struct Client {
 
 // Largest text frame a client may send (a command, a subscribe of every channel): more closes it.
 constexpr std::size_t kMaxIncomingBytes = 64 * 1024;
-// SO_SNDBUF of each connection (the kernel doubles it): ample for a reading client of every topic.
-constexpr int kSocketSendBuffer = 128 * 1024;
 // How often queues are offered to sockets again when nothing new arrives (a client whose socket was full).
 constexpr auto kRepumpPeriod = std::chrono::milliseconds(20);
 
@@ -56,9 +55,10 @@ class WebServer::Impl final {
     server_.set_http_handler([this](Hdl h) { http(h); });
     // A fixed kernel send buffer per connection: what a client that stops reading can hold there is bounded
     // too (autotuning grows it to megabytes), and its queue starts dropping within seconds, not minutes.
-    server_.set_socket_init_handler([](Hdl, asio::ip::tcp::socket& s) {
+    const int send_buffer = static_cast<int>(std::min<std::size_t>(o.max_buffered_bytes / 2, 1u << 24));
+    server_.set_socket_init_handler([send_buffer](Hdl, asio::ip::tcp::socket& s) {
       asio::error_code ignored;
-      s.set_option(asio::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
+      s.set_option(asio::socket_base::send_buffer_size(send_buffer), ignored);
     });
 
     asio::error_code aec;

@@ -40,7 +40,9 @@ class WebServer final {
     std::string address = "127.0.0.1";
     std::uint16_t port = 8765;  // 0: any free port (port() says which)
     std::size_t queue_frames = 64;
-    std::size_t max_buffered_bytes = 256u * 1024u;  // waiting in websocketpp, per client
+    // Bytes per client waiting in websocketpp before its queue holds the frames back; the kernel's send
+    // buffer of the connection (SO_SNDBUF) is set to half of it.
+    std::size_t max_buffered_bytes = 256u * 1024u;
   };
 
   // Listens at once; an address that does not parse or a port that cannot be had is an InputError naming
