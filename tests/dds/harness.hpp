@@ -10,7 +10,7 @@
 //   30-49    bag_test.cpp             (record/play 30 + pid % 10, refusals 40 + pid % 10)
 //   50-69    udp_test.cpp             (sensor 50 + pid % 10, drive 60 + pid % 5, drive sim 65 + pid % 5)
 //   70-74    cyclone_interop_test.cpp (70 + pid % 5)
-//   75-79    components/console/test (75 the protocol, 76 the faults, 77 the browser; fixed per test)
+//   75-79    components/console/test (75 the protocol, 76 the faults, 77 the browser, 78 security; fixed)
 //   80-89    calibration_test.cpp     (80 + pid % 10)
 //   90-94    rig_tools_test.cpp       (fixed per test)
 //   95       safety_fault_test.cpp    (every test: they run alone, RUN_SERIAL)

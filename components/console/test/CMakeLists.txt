@@ -7,12 +7,11 @@ rehab_add_test(rehab_console_unit_tests unit SOURCES protocol_test.cpp ros2msg_c
 # websocketpp. Run alone: they assert that every sample of 100 Hz streams arrives, on a 2-core machine.
 set(console_test_libs rehab::bag rehab::components_runtime rehab::calibration rehab::io nlohmann_json::nlohmann_json
     Threads::Threads)
-foreach(test IN ITEMS protocol fault)
-  if(test STREQUAL "protocol")
-    set(label integration)
-  else()
-    set(label fault)
-  endif()
+set(label_protocol integration)
+set(label_fault fault)
+set(label_security security)  # domain 78: the console with --secure as its own identity
+foreach(test IN ITEMS protocol fault security)
+  set(label ${label_${test}})
   rehab_add_test(rehab_console_${test}_tests ${label} TIMEOUT 180 RUN_SERIAL SOURCES console_${test}_test.cpp
                  LIBS ${console_test_libs})
   target_include_directories(rehab_console_${test}_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/dds
