@@ -109,13 +109,19 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   const std::uint64_t rss_late = rss_kb(console_pid);
   const auto console_diag = rig.diagnostics_of("console");
   const std::uint64_t dropped_late = as_count(console_diag, "frames_dropped");
-  const std::size_t page_frames = page.ops("frame").size() - page_frames_early;
+  const auto frames = page.ops("frame");
+  const std::size_t page_frames = frames.size() - page_frames_early;
+  std::size_t arm_in_window = 0;  // arm samples the reading page got in the window: the streams reach it
+  for (std::size_t i = page_frames_early; i < frames.size(); ++i)
+    if (frames[i].contains("arm")) arm_in_window += frames[i]["arm"]["t"].size();
+  std::printf("[ figures  ] the reading page got %zu arm samples in the 8 s window\n", arm_in_window);
+  EXPECT_GE(arm_in_window, 600u) << "the console stopped passing samples while clients stalled";
   std::printf("[ figures  ] stalled clients: frames_dropped %llu -> %llu in 8 s; console RSS %llu -> %llu kB; the "
               "reading page got %zu frames in 8 s; clients %s\n",
               static_cast<unsigned long long>(dropped_early), static_cast<unsigned long long>(dropped_late),
               static_cast<unsigned long long>(rss_early), static_cast<unsigned long long>(rss_late), page_frames,
               console_diag.count("clients") ? console_diag.at("clients").c_str() : "?");
-  EXPECT_GE(dropped_late, dropped_early);  // rose from 0 (waited for above)
+  EXPECT_GT(dropped_late, dropped_early) << "the stalled clients' oldest frames keep being dropped";
   EXPECT_GE(page_frames, 8u * 15u) << "the page that reads keeps getting frames (about 30/s)";
   EXPECT_LT(rss_late, rss_early + 16 * 1024) << "the console's memory grows with a stalled client";
   EXPECT_EQ(console_diag.at("__message").find("frames dropped") != std::string::npos, true);
