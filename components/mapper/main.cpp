@@ -79,8 +79,7 @@ class Mapper final : public Component {
     auto setpoints = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegSetpoints);
     auto cycles = std::make_unique<TrajectoryWriter>(node_.participant(), topics::kRestoredCycle);
     auto arm = std::make_unique<JointStateReader>(
-        node_.participant(), topics::kArmJointStates,
-        [this](sensor_msgs::msg::JointState&& m) {
+        node_.participant(), topics::kArmJointStates, [this](sensor_msgs::msg::JointState&& m) {
           node_.run_or_post([this, m = std::move(m)] { on_arm(m); });
         });
     setpoints_ = std::move(setpoints);
@@ -123,6 +122,11 @@ class Mapper final : public Component {
     d.add("time_resets", time_resets_);
     d.add("setpoints_valid", valid_);
     d.add("cycles_accepted", static_cast<std::uint64_t>(mapper_ ? mapper_->accepted() : 0));
+    int rejected = 0;
+    if (mapper_)
+      for (int n : mapper_->rejected()) rejected += n;
+    d.add("cycles_rejected", static_cast<std::uint64_t>(rejected));
+    d.add("out_of_calibration", static_cast<std::uint64_t>(mapper_ ? mapper_->out_of_calibration() : 0));
     d.add("setpoint_subscribers", std::to_string(setpoints_ ? setpoints_->matched() : 0));
     const std::uint64_t failures =
         (setpoints_ ? setpoints_->failures() : 0) + (cycles_ ? cycles_->failures() : 0);

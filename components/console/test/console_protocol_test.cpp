@@ -2,8 +2,8 @@
 // mapper and sensor bridge on loopback, the console on a free port of 127.0.0.1, and clients of both
 // subprotocols made here with websocketpp.
 //   - foxglove.websocket.v1: the arm and setpoint channels subscribed receive EVERY sample the rig published
-//     (the seq=<n> of header.frame_id without a gap, as many as this test's own DDS readers got), decoded with
-//     the ADVERTISED schema text by a generic ros2msg decoder (ros2msg_cdr.hpp) and equal to the typed
+//     (the seq=<n> of header.frame_id without a gap, as many as this test's own DDS readers got), decoded
+//     with the ADVERTISED schema text by a generic ros2msg decoder (ros2msg_cdr.hpp) and equal to the typed
 //     decode; then a clean close (1000).
 //   - rehab.console.v1: hello, frames at about page_rate_hz in degrees, status; a missing or wrong token
 //     refused (ok:false, stderr names the client and action, never a token); the E-stop without a token
@@ -65,7 +65,8 @@ std::map<std::uint32_t, std::vector<Received>> message_data(TestWsClient& fox) {
 std::string seq_range(const std::vector<Received>& got) {
   if (got.empty()) return "none";
   const auto seq = [](const Received& r) {
-    return std::to_string(parse_seq_frame_id(bag::from_cdr<JSP, JS>(r.cdr, "").header().frame_id()).value_or(~0ull));
+    return std::to_string(
+        parse_seq_frame_id(bag::from_cdr<JSP, JS>(r.cdr, "").header().frame_id()).value_or(~0ull));
   };
   return seq(got.front()) + ".." + seq(got.back());
 }
@@ -99,13 +100,15 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   }
   const json& arm_channel = channels["/rehab/arm/joint_states"];
   const json& setpoint_channel = channels["/rehab/leg/setpoints"];
-  fox.send(json{{"op", "subscribe"},
-                {"subscriptions",
-                 {{{"id", 10}, {"channelId", arm_channel["id"]}}, {{"id", 11}, {"channelId", setpoint_channel["id"]}}}}}
+  fox.send(json{
+      {"op", "subscribe"},
+      {"subscriptions",
+       {{{"id", 10}, {"channelId", arm_channel["id"]}}, {{"id", 11}, {"channelId", setpoint_channel["id"]}}}}}
                .dump());
   // A bad op is answered with a status, the connection stays.
   fox.send(R"({"op":"subscribe","subscriptions":[{"id":12,"channelId":999}]})");
-  ASSERT_TRUE(rig.children().wait_until([&] { return !fox.ops("status").empty(); }, 5s, "status for channel 999"));
+  ASSERT_TRUE(
+      rig.children().wait_until([&] { return !fox.ops("status").empty(); }, 5s, "status for channel 999"));
   EXPECT_NE(fox.ops("status")[0]["message"].get<std::string>().find("999"), std::string::npos);
 
   // ---- The page: hello ---------------------------------------------------------------------------------
@@ -128,13 +131,15 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   const std::size_t frames_before = page.ops("frame").size();
   std::this_thread::sleep_for(3s);
   const std::size_t frames_in_3s = page.ops("frame").size() - frames_before;
-  std::printf("[ figures  ] page frames: %.1f per second (page_rate_hz 30)\n", static_cast<double>(frames_in_3s) / 3.0);
+  std::printf("[ figures  ] page frames: %.1f per second (page_rate_hz 30)\n",
+              static_cast<double>(frames_in_3s) / 3.0);
   EXPECT_GE(frames_in_3s, 60u);   // 20/s: the machine is shared; the console asks for 30
   EXPECT_LE(frames_in_3s, 100u);  // never more than asked (plus a tick of slack)
   {
     std::map<std::uint64_t, JS> by_stamp;  // the arm as this test's DDS reader got it, by stamp (ns)
     for (const JS& m : rig.arm())
-      by_stamp[static_cast<std::uint64_t>(m.header().stamp().sec()) * 1000000000ull + m.header().stamp().nanosec()] = m;
+      by_stamp[static_cast<std::uint64_t>(m.header().stamp().sec()) * 1000000000ull +
+               m.header().stamp().nanosec()] = m;
     std::size_t compared = 0;
     std::map<std::string, std::size_t> streams;  // frames carrying each other stream
     for (const json& f : page.ops("frame")) {
@@ -155,11 +160,17 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   }
   ASSERT_FALSE(page.ops("status").empty());
   EXPECT_EQ(page.ops("status").back()["actuator"]["state"], "tracking");
+  {  // the mapper's counters, from its diagnostics: numbers, not the null of a key it does not publish
+    const json mapper = page.ops("status").back()["mapper"];
+    for (const char* key : {"cycles_accepted", "cycles_rejected", "out_of_calibration"})
+      EXPECT_TRUE(mapper[key].is_number_integer()) << key << ": " << mapper.dump();
+  }
 
   // ---- Commands: the token rule --------------------------------------------------------------------------
   page.send(R"({"op":"command","id":1,"action":"rearm"})");
   page.send(R"({"op":"command","id":2,"action":"session_start","token":"wrong-token-4711"})");
-  page.send(R"({"op":"command","id":3,"action":"lifecycle","node":"mapper","transition":"deactivate","token":"x"})");
+  page.send(
+      R"({"op":"command","id":3,"action":"lifecycle","node":"mapper","transition":"deactivate","token":"x"})");
   ASSERT_TRUE(rig.children().wait_until([&] { return page.ops("result").size() >= 3; }, 5s, "three results"));
   for (const json& r : page.ops("result")) {
     EXPECT_EQ(r["ok"], false) << r.dump();
@@ -168,7 +179,8 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   const std::string console_log = rig.console_child()->log();
   EXPECT_NE(console_log.find("refused rearm from client"), std::string::npos) << console_log;
   EXPECT_NE(console_log.find("refused session_start from client"), std::string::npos) << console_log;
-  EXPECT_NE(console_log.find("refused lifecycle mapper deactivate from client"), std::string::npos) << console_log;
+  EXPECT_NE(console_log.find("refused lifecycle mapper deactivate from client"), std::string::npos)
+      << console_log;
   EXPECT_NE(console_log.find("127.0.0.1"), std::string::npos) << "the client's address is named";
   EXPECT_EQ(console_log.find("wrong-token-4711"), std::string::npos) << "a token was logged";
   EXPECT_EQ(console_log.find(kToken), std::string::npos) << "the token was logged";
@@ -222,9 +234,10 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
       },
       20s, "every arm and setpoint sample over Foxglove"))
       << "foxglove arm " << (message_data(fox).count(10) ? message_data(fox).at(10).size() : 0) << " of "
-      << dds_arm.size() << ", setpoints " << (message_data(fox).count(11) ? message_data(fox).at(11).size() : 0)
-      << " of " << dds_setpoints.size() << " (arm seq " << seq_range(message_data(fox)[10]) << " of "
-      << seqs_of(dds_arm).front() << ".." << seqs_of(dds_arm).back() << "); console frames_dropped "
+      << dds_arm.size() << ", setpoints "
+      << (message_data(fox).count(11) ? message_data(fox).at(11).size() : 0) << " of " << dds_setpoints.size()
+      << " (arm seq " << seq_range(message_data(fox)[10]) << " of " << seqs_of(dds_arm).front() << ".."
+      << seqs_of(dds_arm).back() << "); console frames_dropped "
       << rig.diagnostics_of("console")["frames_dropped"];
   const auto data = message_data(fox);
   EXPECT_EQ(data.count(12), 0u);  // the refused subscription got nothing
@@ -234,8 +247,8 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   const Ros2MsgSchema setpoint_schema =
       Ros2MsgSchema::parse(setpoint_channel["schemaName"], setpoint_channel["schema"].get<std::string>());
   const std::uint64_t end_ns = wall_ns();
-  const auto check_stream = [&](const std::vector<Received>& got, const std::vector<JS>& dds, const Ros2MsgSchema& schema,
-                                const std::string& what) {
+  const auto check_stream = [&](const std::vector<Received>& got, const std::vector<JS>& dds,
+                                const Ros2MsgSchema& schema, const std::string& what) {
     // The console got every sample from seq 0 on; this test's reader may have matched a little later.
     ASSERT_GE(got.size(), dds.size()) << what;
     const std::size_t skip = got.size() - dds.size();
