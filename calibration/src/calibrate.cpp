@@ -70,7 +70,8 @@ Eigen::MatrixXd whole_cycle_targets(const std::vector<CycleRecord>& used, int le
   return targets;
 }
 
-Eigen::MatrixXd whole_cycle_design(const std::vector<CycleRecord>& used, int arm_order, bool range_normalised) {
+Eigen::MatrixXd whole_cycle_design(const std::vector<CycleRecord>& used, int arm_order,
+                                   bool range_normalised) {
   Eigen::MatrixXd inputs(static_cast<Eigen::Index>(used.size()),
                          whole_cycle_input_count(arm_order, range_normalised));
   for (Eigen::Index i = 0; i < inputs.rows(); ++i) {
@@ -294,10 +295,10 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   {
     std::map<std::string, int> walker_ids;
     for (int t : trial_of_used)
-      walker_of_used.push_back(
-          walker_ids
-              .emplace(walker_key(trials[static_cast<std::size_t>(t)].name), static_cast<int>(walker_ids.size()))
-              .first->second);
+      walker_of_used.push_back(walker_ids
+                                   .emplace(walker_key(trials[static_cast<std::size_t>(t)].name),
+                                            static_cast<int>(walker_ids.size()))
+                                   .first->second);
   }
   if (params.whole_cycle.baseline_guard == 1)
     model.baseline_guard = fit_baseline_guard(

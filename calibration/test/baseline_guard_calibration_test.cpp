@@ -53,7 +53,8 @@ TEST(BaselineGuardCalibration, OffWhereEveryWalkerFollowsTheArmTheSameWay) {
   const Model m = calibrate(walkers(false), MethodParams{}).model;
   const ArmCycle arm = arm_cycle_of(walkers(false)[4], m);
   const RestoredCycle r = restore(m, MapperMode::kWholeCycle, arm);
-  EXPECT_LE(r.baseline_shrink, 0.1) << "floor " << m.baseline_guard.floor << " span " << m.baseline_guard.span;
+  EXPECT_LE(r.baseline_shrink, 0.1) << "floor " << m.baseline_guard.floor << " span "
+                                    << m.baseline_guard.span;
 }
 
 TEST(BaselineGuardCalibration, OnWhereEachWalkersLegDiffersUnseenByTheArm) {

@@ -1,6 +1,7 @@
 // rehab-console: the operator's console (docs/CONSOLE.md). A component like the others (params file
 // components/config/console.params.yaml, lifecycle, diagnostics "rehab/console") that joins the rig's domain,
-// reads every rig topic and serves on ONE port (listen.address, default 127.0.0.1; listen.port, default 8765):
+// reads every rig topic and serves on ONE port (listen.address, default 127.0.0.1; listen.port, default
+// 8765):
 //   - HTTP: the operator page's files from web_root (GET /, /console.js, ...) and GET /status.json;
 //   - WebSocket foxglove.websocket.v1: every rig topic advertised with its ROS 2 definition, every sample of
 //     a subscribed channel as CDR bytes (Foxglove Studio, Lichtblick);
@@ -59,9 +60,9 @@ constexpr std::size_t kMaxPendingSamples = 20000;
 constexpr double kStatusPeriod_s = 0.5;
 
 std::uint64_t now_wall_ns() {
-  return static_cast<std::uint64_t>(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count());
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
 }
 
 double deg_at(const std::vector<double>& v, std::size_t i) {
@@ -94,7 +95,9 @@ class Console final : public Component {
             "parameter 'web_root': '" + web_root_ + "' is not a directory (the page's files)");
     auto commands = std::make_unique<CommandWriter>(node_.participant(), topics::kLifecycleCommand);
     WebServer::Handlers h;
-    h.opened = [this](WebServer::ClientId id, Subprotocol p, const std::string& peer) { opened(id, p, peer); };
+    h.opened = [this](WebServer::ClientId id, Subprotocol p, const std::string& peer) {
+      opened(id, p, peer);
+    };
     h.closed = [this](WebServer::ClientId id) { closed(id); };
     h.text = [this](WebServer::ClientId id, const std::string& text) { text_from(id, text); };
     h.http = [this](const std::string& target) { return http(target); };
@@ -143,7 +146,8 @@ class Console final : public Component {
       last_status_s_ = t;
       broadcast_page(status_text());
     }
-    next_tick_ += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / page_rate_hz_));
+    next_tick_ +=
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / page_rate_hz_));
     if (next_tick_ < now) next_tick_ = now;  // behind (a stall): no burst of frames to catch up
     return next_tick_;
   }
@@ -195,9 +199,12 @@ class Console final : public Component {
       const RigTopic& t = rig_topics()[i];
       const std::uint32_t channel = channels_[i].id;
       const TopicSpec* spec = t.spec;
-      subscriptions_.push_back(bag::find_cdr_type(t.ros_type)->subscribe(
-          node_.participant(), *t.spec,
-          [this, channel, spec](std::vector<std::uint8_t>&& cdr, std::string&&) { sample(channel, *spec, cdr); }));
+      subscriptions_.push_back(
+          bag::find_cdr_type(t.ros_type)
+              ->subscribe(node_.participant(), *t.spec,
+                          [this, channel, spec](std::vector<std::uint8_t>&& cdr, std::string&&) {
+                            sample(channel, *spec, cdr);
+                          }));
     }
   }
 
@@ -211,7 +218,8 @@ class Console final : public Component {
       if (!server_) return;
       for (const auto& [client, subs] : fox_subscriptions_)
         for (const auto& [sub, ch] : subs)
-          if (ch == channel) server_->send_binary(client, console::foxglove_message_data(sub, received_ns, cdr));
+          if (ch == channel)
+            server_->send_binary(client, console::foxglove_message_data(sub, received_ns, cdr));
     }
     for_page(spec, cdr);
   }
@@ -241,8 +249,9 @@ class Console final : public Component {
   }
 
   void reference(const std::vector<std::uint8_t>& cdr) {
-    const auto m = bag::from_cdr<trajectory_msgs::msg::JointTrajectoryPubSubType,
-                                 trajectory_msgs::msg::JointTrajectory>(cdr, topics::kRestoredCycle.name);
+    const auto m =
+        bag::from_cdr<trajectory_msgs::msg::JointTrajectoryPubSubType, trajectory_msgs::msg::JointTrajectory>(
+            cdr, topics::kRestoredCycle.name);
     console::Reference r;
     const std::string& f = m.header().frame_id();
     if (f.rfind("cycle=", 0) == 0) r.cycle = std::strtoll(f.c_str() + 6, nullptr, 10);
@@ -364,12 +373,14 @@ class Console final : public Component {
     std::lock_guard<std::mutex> lock(server_mutex_);
     if (!server_) return;
     if (p == Subprotocol::kFoxglove) {
-      server_->send_text(id, console::foxglove_server_info("rehab-console " + std::string(kSoftwareVersion),
-                                                           "domain-" + std::to_string(node_.participant().domain_id())));
+      server_->send_text(
+          id, console::foxglove_server_info("rehab-console " + std::string(kSoftwareVersion),
+                                            "domain-" + std::to_string(node_.participant().domain_id())));
       server_->send_text(id, console::foxglove_advertise(channels_));
       return;
     }
-    console::PageHello hello{kSoftwareVersion, node_.name(), node_.participant().domain_id(), page_rate_hz_, true};
+    console::PageHello hello{kSoftwareVersion, node_.name(), node_.participant().domain_id(), page_rate_hz_,
+                             true};
     server_->send_text(id, console::page_hello_json(hello));
     std::string reference;
     {
@@ -445,15 +456,18 @@ class Console final : public Component {
     msg.node(f.node);
     msg.transition(f.transition);
     const bool ok = commands_->write(msg);
-    if (ok) ++accepted_;
-    else ++refused_;
+    if (ok)
+      ++accepted_;
+    else
+      ++refused_;
     std::cerr << "rehab-console: " << (ok ? "sent " : "could not write ") << describe(c) << " from "
               << peer_of(id) << " (to " << (f.node.empty() ? std::string("every node") : f.node) << ")\n";
     send_to(id, console::page_result_json(c.id, ok, ok ? "" : "the command could not be written"));
   }
 
   static std::string describe(const console::PageCommand& c) {
-    return c.action == console::Action::kLifecycle ? "lifecycle " + c.node + " " + c.transition : c.action_name;
+    return c.action == console::Action::kLifecycle ? "lifecycle " + c.node + " " + c.transition
+                                                   : c.action_name;
   }
 
   std::string peer_of(WebServer::ClientId id) {

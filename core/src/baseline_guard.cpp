@@ -37,8 +37,7 @@ BaselineGuard choose_baseline_guard(const std::vector<GuardSample>& samples) {
   const auto sse = [&](const BaselineGuard& g) {
     double s = 0.0;
     for (const GuardSample& x : samples) {
-      const double w =
-          g.weight(g.distance == GuardDistance::kFromCentre ? x.from_centre : x.from_nearest);
+      const double w = g.weight(g.distance == GuardDistance::kFromCentre ? x.from_centre : x.from_nearest);
       s += x.aa - 2.0 * w * x.ad + w * w * x.dd;
     }
     return s;
@@ -116,7 +115,8 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
       if (!map.unusual(u))
         played = map.predict(u);
       else
-        played = fit.neighbour_fallback && map.has_neighbours() ? map.neighbour_prediction(u) : map.output_mean;
+        played =
+            fit.neighbour_fallback && map.has_neighbours() ? map.neighbour_prediction(u) : map.output_mean;
       const Eigen::VectorXd a = targets.row(i).transpose() - played;
       const Eigen::VectorXd d = map.output_mean - played;
       samples.push_back(GuardSample{guard_distance(map, u, GuardDistance::kFromCentre),

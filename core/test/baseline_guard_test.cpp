@@ -22,9 +22,9 @@ TEST(BaselineGuard, WeightIsTheFloorPlusAClampedRamp) {
   g.start = 1.0;
   g.span = 2.0;
   EXPECT_FALSE(g.off());
-  EXPECT_EQ(g.weight(0.5), 0.2);                // before the ramp
+  EXPECT_EQ(g.weight(0.5), 0.2);                 // before the ramp
   EXPECT_NEAR(g.weight(2.0), 0.2 + 0.5, 1e-12);  // half way up
-  EXPECT_EQ(g.weight(5.0), 1.0);                // clamped: the baseline alone
+  EXPECT_EQ(g.weight(5.0), 1.0);                 // clamped: the baseline alone
   g.floor = 0.0;
   EXPECT_FALSE(g.off());  // a ramp alone is a guard
   EXPECT_EQ(g.weight(1.0), 0.0);
@@ -109,7 +109,8 @@ TEST(BaselineGuard, FitShrinksAWalkerUnlikeTheCalibrationWhenEachFollowsItsOwn) 
   EXPECT_GE(guard_weight(g, map, stranger), 0.5);
   EXPECT_LT(guard_weight(g, map, d.inputs.row(0).transpose()), guard_weight(g, map, stranger));
   // One walker: the cross-validation cannot hold out a new one, so no guard.
-  EXPECT_TRUE(fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit).off());
+  EXPECT_TRUE(
+      fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit).off());
   // Trial folds alone hold out cycles of walkers the map has seen: far smaller errors than a new walker's.
   const std::vector<GuardSample> by_trial = guard_samples(d.inputs, d.targets, d.trial, d.trial, kFit);
   const std::vector<GuardSample> by_walker = guard_samples(d.inputs, d.targets, d.trial, d.walker, kFit);

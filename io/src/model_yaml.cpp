@@ -161,7 +161,8 @@ std::string model_to_yaml(const Model& m) {
   os << "baseline_guard:\n  floor: " << num(g.floor)
      << "\n  distance: " << (g.distance == GuardDistance::kFromNearest ? "from_nearest" : "from_centre")
      << "\n  start: " << num(g.start) << "\n  span: " << num(g.span)
-     << "\n  cv_rmse_deg: " << num(g.cv_rmse_deg) << "\n  cv_rmse_off_deg: " << num(g.cv_rmse_off_deg) << "\n";
+     << "\n  cv_rmse_deg: " << num(g.cv_rmse_deg) << "\n  cv_rmse_off_deg: " << num(g.cv_rmse_off_deg)
+     << "\n";
   os << "phase:\n  map: " << list(m.phase_map) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
@@ -399,8 +400,8 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     g.distance = measure == "from_nearest" ? GuardDistance::kFromNearest : GuardDistance::kFromCentre;
     g.start = r.scalar<double>(r.child(bg, "start", "baseline_guard.start"), "baseline_guard.start");
     g.span = r.scalar<double>(r.child(bg, "span", "baseline_guard.span"), "baseline_guard.span");
-    g.cv_rmse_deg =
-        r.scalar<double>(r.child(bg, "cv_rmse_deg", "baseline_guard.cv_rmse_deg"), "baseline_guard.cv_rmse_deg");
+    g.cv_rmse_deg = r.scalar<double>(r.child(bg, "cv_rmse_deg", "baseline_guard.cv_rmse_deg"),
+                                     "baseline_guard.cv_rmse_deg");
     g.cv_rmse_off_deg = r.scalar<double>(r.child(bg, "cv_rmse_off_deg", "baseline_guard.cv_rmse_off_deg"),
                                          "baseline_guard.cv_rmse_off_deg");
   }

@@ -355,7 +355,8 @@ std::string hop_section(const fs::path& in, json& figures) {
       const double e2e = stat(label, "end_to_end", "p50_us").median;
       const double hops =
           stat(label, "arm_to_setpoint", "p50_us").median + stat(label, "state_hop", "p50_us").median;
-      headline << "- " << num(rate, 0) << " Hz: end to end p50 / (3 x raw hop p50) = " << num(e2e / (3 * raw), 2)
+      headline << "- " << num(rate, 0)
+               << " Hz: end to end p50 / (3 x raw hop p50) = " << num(e2e / (3 * raw), 2)
                << "; without the tick wait " << num(hops / (3 * raw), 2) << " (raw hop p50 " << num(raw)
                << " us, the loopback row)\n";
       figures["actuator"][label] = runs[label];
@@ -386,9 +387,10 @@ std::string scale_section(const fs::path& in, json& figures) {
         "2 ms or a sample is lost. Goal: >= 100 patients with p99 < 2 ms and nothing lost. The worst "
         "patient's p99 and the median patient's p50 per repetition, then min / median / max over the "
         "repetitions; CPU: all the processes, user + system, in % of one core (the machine has "
-        << std::thread::hardware_concurrency() << "), and the load average at the end of each repetition "
-        << "(the machine is shared: other work is in it).\n\n"
-     << "| patients | worst p99 (us) | median p50 (us) | late > 2 ms | lost | CPU (% of a core) | load average "
+     << std::thread::hardware_concurrency() << "), and the load average at the end of each repetition "
+     << "(the machine is shared: other work is in it).\n\n"
+     << "| patients | worst p99 (us) | median p50 (us) | late > 2 ms | lost | CPU (% of a core) | load "
+        "average "
         "| held |\n"
      << "|---:|---:|---:|---:|---:|---:|---|---|\n";
   for (const auto& [n, js] : runs) {
@@ -401,7 +403,9 @@ std::string scale_section(const fs::path& in, json& figures) {
       for (const json& r : j.at("patient_runs")) {
         const json& t = r.at("round_trip");
         // A percentile is null when nothing arrived.
-        const auto at = [&](const char* k) { return t.contains(k) && t[k].is_number() ? t[k].get<double>() : NAN; };
+        const auto at = [&](const char* k) {
+          return t.contains(k) && t[k].is_number() ? t[k].get<double>() : NAN;
+        };
         p99.push_back(at("p99_us"));
         p50.push_back(at("p50_us"));
         late += t.value("late", 0.0);

@@ -9,9 +9,9 @@
 // mapper's setpoint of the same seq arrives back: two hops plus the mapper's own work, to hold against two
 // raw hops of the same run.
 // `actuator` measures the whole path to the leg: it streams the walk's arm as `pipeline` does, to a running
-// rehab-mapper and rehab-actuator-bridge, and reads both the setpoints and rt/rehab/actuator/joint_states. The
-// actuator state carries no setpoint seq (docs/TOPICS.md: its frame_id counts its own messages; its stamp is
-// the bridge's wall clock when it is published), so a setpoint is matched to the first state stamped at or
+// rehab-mapper and rehab-actuator-bridge, and reads both the setpoints and rt/rehab/actuator/joint_states.
+// The actuator state carries no setpoint seq (docs/TOPICS.md: its frame_id counts its own messages; its stamp
+// is the bridge's wall clock when it is published), so a setpoint is matched to the first state stamped at or
 // after the probe received that setpoint: the state of the first control period that could use it (the
 // probe's reception stands in for the bridge's, both readers of the same writer on one computer). Per sample:
 // arm published -> setpoint received (two hops and the mapper), setpoint received -> state published (the
@@ -98,7 +98,8 @@ int run_echo(const Options& o) {
 // Writes samples 0 .. total-1 on `out`, one per period of o.rate_hz, each filled by `fill(msg, i)` with
 // frame_id seq=i; `at_send(i)` right before its write. Returns the writes Fast DDS refused.
 std::uint64_t stream(const Options& o, Writer& out, int total, const rehab::cli::StopOnSignal& stop,
-                     const std::function<void(JointState&, int)>& fill, const std::function<void(int)>& at_send) {
+                     const std::function<void(JointState&, int)>& fill,
+                     const std::function<void(int)>& at_send) {
   JointState msg;
   const auto period =
       std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(1.0 / o.rate_hz));
@@ -143,8 +144,8 @@ int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec
               << o.wait_s << " s (is it running with the same domain and profile?)\n";
     return 4;
   }
-  const std::uint64_t refused = stream(o, out, total, stop, fill,
-                                       [&](int i) { sent_at[static_cast<std::size_t>(i)] = SteadyClock::now(); });
+  const std::uint64_t refused = stream(
+      o, out, total, stop, fill, [&](int i) { sent_at[static_cast<std::size_t>(i)] = SteadyClock::now(); });
   const auto until = rehab::cli::deadline(2.0);  // the last answers, repaired or not
   while (answered.load() < total && SteadyClock::now() < until && !stop.stopped()) rehab::cli::sleep_a_bit();
   std::vector<double> measured;
@@ -297,7 +298,8 @@ int main(int argc, char** argv) {
   Options o;
   o.dds.identity = "bench";  // with --secure: the keys' benchmark identity (its own topics only)
   o.dds.add_to(app);
-  app.add_option("--role", o.role, "echo (answers), ping (measures a raw hop), pipeline (via rehab-mapper) or actuator "
+  app.add_option("--role", o.role,
+                 "echo (answers), ping (measures a raw hop), pipeline (via rehab-mapper) or actuator "
                  "(via rehab-mapper and rehab-actuator-bridge)")
       ->required()
       ->check(CLI::IsMember({"echo", "ping", "pipeline", "actuator"}));

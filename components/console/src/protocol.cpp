@@ -46,7 +46,8 @@ std::string foxglove_advertise(const std::vector<FoxgloveChannel>& channels) {
 }
 
 std::string foxglove_status(int level, const std::string& message) {
-  return json{{"op", "status"}, {"level", level}, {"message", message}}.dump(-1, ' ', false, json::error_handler_t::replace);
+  return json{{"op", "status"}, {"level", level}, {"message", message}}.dump(-1, ' ', false,
+                                                                             json::error_handler_t::replace);
 }
 
 namespace {
@@ -101,8 +102,7 @@ FoxgloveClientOp parse_foxglove_client_op(const std::string& text) {
   }
   if (name == "unsubscribe") {
     const auto ids = j.find("subscriptionIds");
-    if (ids == j.end() || !ids->is_array())
-      return ProtocolError{"unsubscribe: no \"subscriptionIds\" array"};
+    if (ids == j.end() || !ids->is_array()) return ProtocolError{"unsubscribe: no \"subscriptionIds\" array"};
     FoxgloveUnsubscribe out;
     for (const json& v : *ids) {
       const auto id = as_u32(v);
@@ -127,10 +127,10 @@ bool thin(Series& s, std::size_t max_samples) {
   // Indices round((n - 1) * k / (max - 1)), k = 0..max-1: evenly spaced, first and last kept.
   for (std::size_t k = 0; k < max_samples; ++k) {
     const std::size_t i =
-        max_samples == 1 ? n - 1
-                         : static_cast<std::size_t>(std::llround(static_cast<double>(n - 1) *
-                                                                 static_cast<double>(k) /
-                                                                 static_cast<double>(max_samples - 1)));
+        max_samples == 1
+            ? n - 1
+            : static_cast<std::size_t>(std::llround(static_cast<double>(n - 1) * static_cast<double>(k) /
+                                                    static_cast<double>(max_samples - 1)));
     out.push(s.t[i], s.a[i], s.b[i]);
   }
   s = std::move(out);
@@ -176,8 +176,8 @@ std::string page_hello_json(const PageHello& h) {
 }
 
 std::string page_reference_json(const Reference& r) {
-  return json{{"op", "reference"},   {"cycle", r.cycle},         {"start_t", number_or_null(r.start_t)},
-              {"t", numbers(r.t)},   {"hip", numbers(r.hip)},    {"knee", numbers(r.knee)}}
+  return json{{"op", "reference"}, {"cycle", r.cycle},      {"start_t", number_or_null(r.start_t)},
+              {"t", numbers(r.t)}, {"hip", numbers(r.hip)}, {"knee", numbers(r.knee)}}
       .dump(-1, ' ', false, json::error_handler_t::replace);
 }
 
@@ -200,7 +200,8 @@ PageCommandOrError parse_page_command(const std::string& text) {
   const auto op = j.find("op");
   if (op == j.end() || !op->is_string()) return PageCommandError{id, "no \"op\" string"};
   if (op->get<std::string>() != "command")
-    return PageCommandError{id, "op \"" + op->get<std::string>() + "\" is not one the console takes (command)"};
+    return PageCommandError{id,
+                            "op \"" + op->get<std::string>() + "\" is not one the console takes (command)"};
   const auto text_of = [&](const char* key) -> std::optional<std::string> {
     const auto it = j.find(key);
     if (it == j.end() || it->is_null()) return std::string();
@@ -237,8 +238,8 @@ PageCommandOrError parse_page_command(const std::string& text) {
     c.node = *node;
     c.transition = *transition;
   } else {
-    return PageCommandError{id, "action '" + *action +
-                                    "' is not one of estop, rearm, session_start, session_stop, lifecycle"};
+    return PageCommandError{
+        id, "action '" + *action + "' is not one of estop, rearm, session_start, session_stop, lifecycle"};
   }
   return c;
 }

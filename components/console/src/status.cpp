@@ -82,8 +82,9 @@ json calibration_json(const RigStatus& s) {
                       {"std", std::isfinite(r.std_deg) ? json(r.std_deg) : json(nullptr)}});
     model = {{"sha256", s.model()->sha256}, {"created_utc", s.model()->created_utc}, {"table1", rows}};
   }
-  if (!c) return {{"state", nullptr}, {"session", nullptr}, {"trials", nullptr}, {"cycles", nullptr},
-                  {"model", model}};
+  if (!c)
+    return {
+        {"state", nullptr}, {"session", nullptr}, {"trials", nullptr}, {"cycles", nullptr}, {"model", model}};
   // rehab-calibration says "collecting" while a session runs and fits within the stop command itself.
   json session = text_of(*c, "session");
   if (session == "collecting") session = "running";
@@ -125,7 +126,10 @@ std::string status_json(const RigStatus& s, double now_s, std::size_t clients) {
     for (const auto& [k, v] : r.values) values[k] = v;
     nodes.push_back({{"name", name},
                      {"state", text_of(r, "state")},
-                     {"level", r.level == 0 ? "OK" : r.level == 1 ? "WARN" : r.level == 2 ? "ERROR" : "STALE"},
+                     {"level", r.level == 0   ? "OK"
+                               : r.level == 1 ? "WARN"
+                               : r.level == 2 ? "ERROR"
+                                              : "STALE"},
                      {"message", r.message},
                      {"host", r.host},
                      {"age_s", std::max(0.0, now_s - entry.second)},

@@ -64,8 +64,8 @@ class WebServer::Impl final {
     asio::error_code aec;
     const asio::ip::address address = asio::ip::make_address(o.address, aec);
     if (aec)
-      throw InputError("parameter 'listen.address': '" + o.address + "' is not an IP address (" + aec.message() +
-                       ")");
+      throw InputError("parameter 'listen.address': '" + o.address + "' is not an IP address (" +
+                       aec.message() + ")");
     websocketpp::lib::error_code ec;
     server_.listen(asio::ip::tcp::endpoint(address, o.port), ec);
     if (ec)
@@ -92,7 +92,8 @@ class WebServer::Impl final {
         std::lock_guard<std::mutex> lock(mutex_);
         for (const auto& [id, c] : clients_) open.push_back(c.hdl);
       }
-      for (const Hdl& h : open) server_.close(h, websocketpp::close::status::going_away, "console stopping", ec);
+      for (const Hdl& h : open)
+        server_.close(h, websocketpp::close::status::going_away, "console stopping", ec);
     });
     // The closing handshakes get a moment; then the loop stops whatever is left.
     const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
@@ -211,15 +212,15 @@ class WebServer::Impl final {
                     std::string(kPageSubprotocol) + "\n");
       return false;
     }
-    con->select_subprotocol(std::string(*chosen == Subprotocol::kFoxglove ? kFoxgloveSubprotocol
-                                                                          : kPageSubprotocol));
+    con->select_subprotocol(
+        std::string(*chosen == Subprotocol::kFoxglove ? kFoxgloveSubprotocol : kPageSubprotocol));
     return true;
   }
 
   void opened(Hdl h) {
     const auto con = server_.get_con_from_hdl(h);
-    const Subprotocol p = con->get_subprotocol() == kFoxgloveSubprotocol ? Subprotocol::kFoxglove
-                                                                         : Subprotocol::kPage;
+    const Subprotocol p =
+        con->get_subprotocol() == kFoxgloveSubprotocol ? Subprotocol::kFoxglove : Subprotocol::kPage;
     ClientId id = 0;
     {
       std::lock_guard<std::mutex> lock(mutex_);

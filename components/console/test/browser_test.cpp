@@ -49,7 +49,7 @@ constexpr int kDomain = 77;  // harness.hpp: 77 the console's browser test
 const std::string kBin = REHAB_BIN_DIR;
 const std::string kToken = "browser-test-operator-token";
 const char* kChromium = "/usr/lib/chromium/chromium";  // the binary itself: /usr/bin/chromium is a wrapper
-                                                        // script that would stand between us and its pid
+                                                       // script that would stand between us and its pid
 
 // One Chrome DevTools Protocol connection (the browser endpoint) with synchronous calls: `call` sends a
 // method and waits for its answer (a DevTools error or no answer in time is a test failure and an empty
@@ -122,7 +122,8 @@ class DevTools final {
   // Sends without waiting for the answer: for Browser.close, whose answer may never come.
   void send(const std::string& method) {
     websocketpp::lib::error_code ec;
-    client_.send(hdl_, json{{"id", 1000000}, {"method", method}}.dump(), websocketpp::frame::opcode::text, ec);
+    client_.send(hdl_, json{{"id", 1000000}, {"method", method}}.dump(), websocketpp::frame::opcode::text,
+                 ec);
     if (ec) ADD_FAILURE() << method << ": cannot send: " << ec.message();
   }
   bool is_open() {
@@ -171,9 +172,11 @@ class Tab final {
   // The value of `expression` in the page; a script error is a failure, or with `quiet` (polling a page
   // that may still be loading) a null value.
   json eval(const std::string& expression, bool quiet = false) {
-    const json r = dt_.call("Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}}, session_);
+    const json r =
+        dt_.call("Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}}, session_);
     if (r.contains("exceptionDetails")) {
-      if (!quiet) ADD_FAILURE() << "page script failed: " << r["exceptionDetails"].dump() << "\n" << expression;
+      if (!quiet)
+        ADD_FAILURE() << "page script failed: " << r["exceptionDetails"].dump() << "\n" << expression;
       return json();
     }
     return r.contains("result") ? r["result"].value("value", json()) : json();
@@ -184,9 +187,10 @@ class Tab final {
   }
   // A left click at the centre of the element's box, as a mouse gives it: moved, pressed, released.
   void click(const std::string& id) {
-    const json box = eval("(() => { const e = document.getElementById('" + id +
-                          "'); e.scrollIntoView({block: 'center'}); const r = e.getBoundingClientRect();"
-                          " return {x: r.x + r.width / 2, y: r.y + r.height / 2, w: r.width, h: r.height}; })()");
+    const json box =
+        eval("(() => { const e = document.getElementById('" + id +
+             "'); e.scrollIntoView({block: 'center'}); const r = e.getBoundingClientRect();"
+             " return {x: r.x + r.width / 2, y: r.y + r.height / 2, w: r.width, h: r.height}; })()");
     ASSERT_TRUE(box.is_object()) << id;
     ASSERT_GT(box["w"].get<double>(), 0) << id << " is not displayed";
     const double x = box["x"], y = box["y"];
@@ -200,8 +204,12 @@ class Tab final {
   void press_space() {
     for (const char* type : {"keyDown", "keyUp"})
       dt_.call("Input.dispatchKeyEvent",
-               {{"type", type}, {"key", " "}, {"code", "Space"}, {"windowsVirtualKeyCode", 32},
-                {"nativeVirtualKeyCode", 32}, {"text", std::string(type) == "keyDown" ? " " : ""}},
+               {{"type", type},
+                {"key", " "},
+                {"code", "Space"},
+                {"windowsVirtualKeyCode", 32},
+                {"nativeVirtualKeyCode", 32},
+                {"text", std::string(type) == "keyDown" ? " " : ""}},
                session_);
   }
   // The whole page, beyond the viewport, at `scale`.
@@ -328,7 +336,8 @@ class ConsoleBrowser : public ::testing::Test {
               60s, "the actuator tracking the walk " + when))
         return false;
       if (safety_->tracked_for(150)) return true;
-      std::printf("[ figures  ] a stream stop %s (%s), re-armed\n", when.c_str(), latest()->cause_name().c_str());
+      std::printf("[ figures  ] a stream stop %s (%s), re-armed\n", when.c_str(),
+                  latest()->cause_name().c_str());
       Child rearm("rearm", {kBin + "/rehab", "rearm", "--domain", dom()}, dir_ / "rearm.log");
       (void)rearm.wait_for_exit(30s);
     }
@@ -349,10 +358,10 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   // test is about the page, and a machine loaded by Chromium must not stop the walk by a late stream (the
   // fault tests own the deadline).
   const fs::path model = seven_walk_model(dir_ / "model.yaml");
-  children_.start("actuator_bridge",
-                  realtime({kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param", "soft_start.ramp_in_s=0.5",
-                            "--param", "sim.initial.knee_deg=5", "--param",
-                            "protective_stop.setpoint_deadline_s=0.1"}));
+  children_.start(
+      "actuator_bridge",
+      realtime({kBin + "/rehab-actuator-bridge", "--domain", dom(), "--param", "soft_start.ramp_in_s=0.5",
+                "--param", "sim.initial.knee_deg=5", "--param", "protective_stop.setpoint_deadline_s=0.1"}));
   children_.start("mapper", realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
   children_.start("sensor_bridge", realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file",
                                              bandai(8), "--loop", "--param", "replay.publish_leg=true"}));
@@ -394,8 +403,8 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   devtools.call("Page.navigate", {{"url", page}}, session);
 
   // Connected, and every chart draws its series: coloured pixels now, and other ones a second later.
-  ASSERT_TRUE(wait_page(tab, "document.getElementById('connection').textContent === 'connected'", 15s,
-                        "connected"));
+  ASSERT_TRUE(
+      wait_page(tab, "document.getElementById('connection').textContent === 'connected'", 15s, "connected"));
   ASSERT_TRUE(walk_tracked("while Chromium starts"));
   ASSERT_TRUE(wait_page(tab, "document.getElementById('actuator-state').textContent === 'tracking'", 10s,
                         "the actuator tracking"));
@@ -418,10 +427,10 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
       EXPECT_GT(a, area / 400) << chart << " draws no series";
       EXPECT_GT(b, area / 400) << chart << " draws no series";
     } else {
-      EXPECT_TRUE(wait_page(tab,
-                            std::string("(") + kChartPixels + ")['" + chart + "'].coloured > " +
-                                std::to_string(area / 200),
-                            3s, std::string(chart) + " drawing the cycle's series"));
+      EXPECT_TRUE(wait_page(
+          tab,
+          std::string("(") + kChartPixels + ")['" + chart + "'].coloured > " + std::to_string(area / 200), 3s,
+          std::string(chart) + " drawing the cycle's series"));
     }
   }
 
@@ -513,9 +522,9 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   ASSERT_TRUE(wait_safety(
       [&](const Safety& s) { return s.rearm_commands() > rearms_before && s.last_rearm_accepted(); }, 5s,
       "the re-arm accepted by the bridge"));
-  ASSERT_TRUE(wait_safety(
-      [&](const Safety& s) { return s.state() == SC::RAMPING_IN || s.state() == SC::TRACKING; }, 5s,
-      "the actuator ramping in after the re-arm"));
+  ASSERT_TRUE(
+      wait_safety([&](const Safety& s) { return s.state() == SC::RAMPING_IN || s.state() == SC::TRACKING; },
+                  5s, "the actuator ramping in after the re-arm"));
   ASSERT_TRUE(wait_page(tab, "document.getElementById('rearm-result').classList.contains('ok')", 5s,
                         "the re-arm's result"));
   ASSERT_TRUE(wait_safety([&](const Safety&) { return safety_->tracked_for(100); }, 15s,
@@ -548,7 +557,8 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   tab.press_space();
   ASSERT_TRUE(wait_safety(
       [&](const Safety& s) {
-        return s.state() == SC::STOPPED && s.cause() == SC::CAUSE_ESTOP && s.estop_commands() > armed.estop_commands();
+        return s.state() == SC::STOPPED && s.cause() == SC::CAUSE_ESTOP &&
+               s.estop_commands() > armed.estop_commands();
       },
       5s, "the E-stop latched by the Space key"));
   std::this_thread::sleep_for(300ms);
@@ -558,10 +568,11 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
   // The token from the URL fragment fills the field and leaves the address bar; this tab only. The same page
   // with a new fragment is not reloaded: the page takes it on hashchange.
   devtools.call("Page.navigate", {{"url", page + "#token=from-the-link"}}, session);
-  ASSERT_TRUE(wait_page(tab,
-                        "document.getElementById('token').value === 'from-the-link' && location.hash === '' && "
-                        "sessionStorage.getItem('rehab.console.token') === 'from-the-link'",
-                        10s, "the token from the link"));
+  ASSERT_TRUE(
+      wait_page(tab,
+                "document.getElementById('token').value === 'from-the-link' && location.hash === '' && "
+                "sessionStorage.getItem('rehab.console.token') === 'from-the-link'",
+                10s, "the token from the link"));
   // A reload keeps the token (this tab's sessionStorage), reconnects, and sends nothing: still latched, no
   // re-arm, no further E-stop.
   const Safety latched = *latest();

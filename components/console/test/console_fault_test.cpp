@@ -65,15 +65,17 @@ TEST(ConsoleFault, KillNineOfTheConsoleMidSessionChangesNothingForTheRig) {
 
   std::this_thread::sleep_for(3s);
   const Safety after = *rig.safety().latest();
-  EXPECT_EQ(after.state(), SC::TRACKING) << after.state_name() << " " << after.cause_name() << ": " << after.detail();
+  EXPECT_EQ(after.state(), SC::TRACKING)
+      << after.state_name() << " " << after.cause_name() << ": " << after.detail();
   EXPECT_EQ(after.stops(), before.stops()) << "a stop after the console was killed: " << after.detail();
   EXPECT_FALSE(after.estop_latched());
   EXPECT_EQ(after.estop_commands(), before.estop_commands());
   EXPECT_TRUE(rig.safety().tracked_for(250)) << "tracking through the 3 s after the kill";
   const std::size_t setpoints_after = rig.setpoint_count();
-  std::printf("[ figures  ] after kill -9 of the console: %zu setpoints in 3 s, state %s, stops %llu -> %llu\n",
-              setpoints_after - setpoints_before, after.state_name().c_str(),
-              static_cast<unsigned long long>(before.stops()), static_cast<unsigned long long>(after.stops()));
+  std::printf(
+      "[ figures  ] after kill -9 of the console: %zu setpoints in 3 s, state %s, stops %llu -> %llu\n",
+      setpoints_after - setpoints_before, after.state_name().c_str(),
+      static_cast<unsigned long long>(before.stops()), static_cast<unsigned long long>(after.stops()));
   EXPECT_GE(setpoints_after - setpoints_before, 250u);  // 100 Hz for 3 s
   EXPECT_EQ(seq_problems(seqs_of(rig.setpoints())), "");
 }
@@ -83,15 +85,16 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   const fs::path model = rig.model();
   rig.actuator();
   rig.mapper(model);
-  const int port = rig.console("console", {"--param", "client_queue_frames=32", "--param",
-                                                 "client_buffer_bytes=16384"});
+  const int port =
+      rig.console("console", {"--param", "client_queue_frames=32", "--param", "client_buffer_bytes=16384"});
   ASSERT_GT(port, 0);
   const pid_t console_pid = rig.console_child()->pid();
 
   // Every channel, from a socket that reads nothing after the handshake; a page client that does read.
   json subs = json::array();
   for (std::uint32_t id = 1; id <= rig_topics().size(); ++id) subs.push_back({{"id", id}, {"channelId", id}});
-  StalledClient stalled(port, "foxglove.websocket.v1", {json{{"op", "subscribe"}, {"subscriptions", subs}}.dump()});
+  StalledClient stalled(port, "foxglove.websocket.v1",
+                        {json{{"op", "subscribe"}, {"subscriptions", subs}}.dump()});
   ASSERT_NE(stalled.status_line().find("101"), std::string::npos) << stalled.status_line();
   StalledClient stalled_page(port, "rehab.console.v1", {});
   TestWsClient page(port, "rehab.console.v1");
@@ -100,8 +103,9 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   rig.sensor(4);
   rig.release_sensor();
   ASSERT_TRUE(rig.wait_tracking(100));
-  ASSERT_TRUE(rig.children().wait_until([&] { return as_count(rig.diagnostics_of("console"), "frames_dropped") > 0; },
-                                        30s, "frames dropped for the stalled clients"));
+  ASSERT_TRUE(
+      rig.children().wait_until([&] { return as_count(rig.diagnostics_of("console"), "frames_dropped") > 0; },
+                                30s, "frames dropped for the stalled clients"));
   const std::uint64_t rss_early = rss_kb(console_pid);
   const std::uint64_t dropped_early = as_count(rig.diagnostics_of("console"), "frames_dropped");
   const std::size_t page_frames_early = page.ops("frame").size();
@@ -116,11 +120,12 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
     if (frames[i].contains("arm")) arm_in_window += frames[i]["arm"]["t"].size();
   std::printf("[ figures  ] the reading page got %zu arm samples in the 8 s window\n", arm_in_window);
   EXPECT_GE(arm_in_window, 600u) << "the console stopped passing samples while clients stalled";
-  std::printf("[ figures  ] stalled clients: frames_dropped %llu -> %llu in 8 s; console RSS %llu -> %llu kB; the "
-              "reading page got %zu frames in 8 s; clients %s\n",
-              static_cast<unsigned long long>(dropped_early), static_cast<unsigned long long>(dropped_late),
-              static_cast<unsigned long long>(rss_early), static_cast<unsigned long long>(rss_late), page_frames,
-              console_diag.count("clients") ? console_diag.at("clients").c_str() : "?");
+  std::printf(
+      "[ figures  ] stalled clients: frames_dropped %llu -> %llu in 8 s; console RSS %llu -> %llu kB; the "
+      "reading page got %zu frames in 8 s; clients %s\n",
+      static_cast<unsigned long long>(dropped_early), static_cast<unsigned long long>(dropped_late),
+      static_cast<unsigned long long>(rss_early), static_cast<unsigned long long>(rss_late), page_frames,
+      console_diag.count("clients") ? console_diag.at("clients").c_str() : "?");
   EXPECT_GT(dropped_late, dropped_early) << "the stalled clients' oldest frames keep being dropped";
   EXPECT_GE(page_frames, 8u * 15u) << "the page that reads keeps getting frames (about 30/s)";
   EXPECT_LT(rss_late, rss_early + 16 * 1024) << "the console's memory grows with a stalled client";
@@ -133,7 +138,8 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   EXPECT_GT(as_count(mapper, "arm_samples"), 800u);
   EXPECT_EQ(seq_problems(seqs_of(rig.setpoints())), "");
   EXPECT_EQ(seq_problems(seqs_of(rig.arm())), "");
-  EXPECT_TRUE(rig.safety().tracked_for(500)) << "the actuator tracked all along: " << rig.safety().latest()->detail();
+  EXPECT_TRUE(rig.safety().tracked_for(500))
+      << "the actuator tracked all along: " << rig.safety().latest()->detail();
 
   rig.console_child()->signal(SIGTERM);
   EXPECT_EQ(rig.console_child()->wait_for_exit(10s), 0) << "a stalled client must not hold up the shutdown";

@@ -42,8 +42,7 @@ inline std::vector<std::uint64_t> seqs_of(const std::vector<JS>& ms) {
 inline std::string seq_problems(const std::vector<std::uint64_t>& seqs) {
   std::string why;
   for (std::size_t i = 1; i < seqs.size() && why.size() < 400; ++i)
-    if (seqs[i] != seqs[i - 1] + 1)
-      why += " " + std::to_string(seqs[i - 1]) + "->" + std::to_string(seqs[i]);
+    if (seqs[i] != seqs[i - 1] + 1) why += " " + std::to_string(seqs[i - 1]) + "->" + std::to_string(seqs[i]);
   return why;
 }
 
@@ -54,15 +53,15 @@ class ConsoleRig {
         dir_(fs::temp_directory_path() / ("rehab_console_" + name + "_" + std::to_string(getpid()))),
         children_((fs::create_directories(dir_), dir_), limit) {
     load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-    participant_ = std::make_unique<Participant>(domain_, "rehab_loopback", ParticipantSettings{},
-                                                 "rehab/console_test");
+    participant_ =
+        std::make_unique<Participant>(domain_, "rehab_loopback", ParticipantSettings{}, "rehab/console_test");
     safety_ = std::make_unique<SafetyWatch>(*participant_);
     arm_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kArmJointStates,
                                                     [this](JS&& m) { arm_.add(std::move(m)); });
     setpoint_reader_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kLegSetpoints,
                                                          [this](JS&& m) { setpoints_.add(std::move(m)); });
-    diag_reader_ = std::make_unique<Reader<diagnostic_msgs::msg::DiagnosticArray,
-                                           diagnostic_msgs::msg::DiagnosticArrayPubSubType>>(
+    diag_reader_ = std::make_unique<
+        Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>>(
         *participant_, topics::kDiagnostics,
         [this](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics_.add(std::move(m)); });
   }
@@ -90,15 +89,16 @@ class ConsoleRig {
                                      "soft_start.ramp_in_s=0.5", "--param", "sim.initial.knee_deg=5"}));
   }
   Child& mapper(const fs::path& model) {
-    return children_.start("mapper", realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
+    return children_.start("mapper",
+                           realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
   }
   // The walk replayed in a loop, with the leg; it starts once `arm_readers` subscribers matched.
   Child& sensor(int arm_readers) {
-    return children_.start(
-        "sensor_bridge",
-        realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file", bandai(8), "--loop", "--param",
-                  "replay.publish_leg=true", "--param", "replay.min_subscribers=" + std::to_string(arm_readers),
-                  "--param", "replay.min_leg_subscribers=1"}));
+    return children_.start("sensor_bridge",
+                           realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(), "--file", bandai(8),
+                                     "--loop", "--param", "replay.publish_leg=true", "--param",
+                                     "replay.min_subscribers=" + std::to_string(arm_readers), "--param",
+                                     "replay.min_leg_subscribers=1"}));
   }
   // Once the console and this test have matched the sensor bridge's arm writer (discovery is not symmetric:
   // the writer may count a reader that has not matched it yet, which would miss the first samples), the
@@ -106,7 +106,8 @@ class ConsoleRig {
   void release_sensor() {
     children_.wait_until(
         [&] {
-          return diagnostics_of("console")["writers:/rehab/arm/joint_states"] == "1" && arm_reader_->matched() > 0;
+          return diagnostics_of("console")["writers:/rehab/arm/joint_states"] == "1" &&
+                 arm_reader_->matched() > 0;
         },
         std::chrono::seconds(20), "the console and the test matching the arm writer");
     gate_ = std::make_unique<Reader<JS, JSP>>(*participant_, topics::kArmJointStates, [](JS&&) {});
@@ -134,8 +135,9 @@ class ConsoleRig {
   }
   // rehab-console on a free port; its port, once it said it listens (0 on failure, with a test failure).
   int console(const std::string& name = "console", std::vector<std::string> extra = {}) {
-    std::vector<std::string> args = {kBin + "/rehab-console", "--domain", dom(), "--port", "0", "--token",
-                                     kToken, "--web-root", web_root().string()};
+    std::vector<std::string> args = {
+        kBin + "/rehab-console", "--domain", dom(), "--port", "0", "--token", kToken, "--web-root",
+        web_root().string()};
     args.insert(args.end(), extra.begin(), extra.end());
     Child& c = children_.start(name, args);
     console_ = &c;
@@ -169,7 +171,9 @@ class ConsoleRig {
   std::size_t arm_count() { return arm_.size(); }
   std::size_t setpoint_count() { return setpoints_.size(); }
   SafetyWatch& safety() { return *safety_; }
-  std::map<std::string, std::string> diagnostics_of(const std::string& node) { return latest(diagnostics_, node); }
+  std::map<std::string, std::string> diagnostics_of(const std::string& node) {
+    return latest(diagnostics_, node);
+  }
 
  private:
   int domain_;
@@ -181,7 +185,8 @@ class ConsoleRig {
   Collector<JS> arm_, setpoints_;
   Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics_;
   std::unique_ptr<Reader<JS, JSP>> arm_reader_, setpoint_reader_, gate_;
-  std::unique_ptr<Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>>
+  std::unique_ptr<
+      Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType>>
       diag_reader_;
 };
 

@@ -24,25 +24,29 @@ TEST(ConsoleSecurity, TheConsoleRunsAsItsOwnIdentityAndSeesTheArmStream) {
     EXPECT_EQ(c.wait_for_exit(60s), 0) << c.log();
   };
   rehab("keys_init", {"keys", "init", keys});
-  for (const std::string id : {"sensor_bridge", "console"}) rehab("keys_issue_" + id, {"keys", "issue", keys, id});
+  for (const std::string id : {"sensor_bridge", "console"})
+    rehab("keys_issue_" + id, {"keys", "issue", keys, id});
   ASSERT_FALSE(HasFailure());
 
   const int port = rig.console("console", {"--secure", keys});
   ASSERT_GT(port, 0);
-  EXPECT_NE(rig.console_child()->log().find("secure as console"), std::string::npos) << rig.console_child()->log();
+  EXPECT_NE(rig.console_child()->log().find("secure as console"), std::string::npos)
+      << rig.console_child()->log();
   TestWsClient fox(port, "foxglove.websocket.v1");
   ASSERT_TRUE(fox.wait_open(5s));
   ASSERT_TRUE(rig.children().wait_until([&] { return !fox.ops("advertise").empty(); }, 5s, "advertise"));
   fox.send(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1}]})");
-  rig.children().start("sensor_bridge", {kBin + "/rehab-sensor-bridge", "--domain", rig.dom(), "--secure", keys,
-                                         "--file", bandai(8), "--loop", "--param", "replay.min_subscribers=1"});
+  rig.children().start("sensor_bridge",
+                       {kBin + "/rehab-sensor-bridge", "--domain", rig.dom(), "--secure", keys, "--file",
+                        bandai(8), "--loop", "--param", "replay.min_subscribers=1"});
   const auto binary = [&] {
     std::vector<std::vector<std::uint8_t>> out;
     for (const WsFrame& f : fox.frames())
       if (f.binary) out.emplace_back(f.payload.begin() + 13, f.payload.end());
     return out;
   };
-  ASSERT_TRUE(rig.children().wait_until([&] { return binary().size() >= 200; }, 60s, "200 arm samples via the console"));
+  ASSERT_TRUE(rig.children().wait_until([&] { return binary().size() >= 200; }, 60s,
+                                        "200 arm samples via the console"));
   const json advertise = fox.ops("advertise").at(0);
   const json& arm = advertise["channels"][0];
   ASSERT_EQ(arm["topic"], "/rehab/arm/joint_states");

@@ -45,7 +45,8 @@ TEST(ConsoleProtocol, ServerInfoAndAdvertiseFollowTheFoxgloveSpec) {
 }
 
 TEST(ConsoleProtocol, MessageDataIsOpcodeSubscriptionTimestampPayloadLittleEndian) {
-  const std::string m = foxglove_message_data(0x01020304u, 0x1122334455667788ull, {0x00, 0x01, 0x00, 0x00, 0xab});
+  const std::string m =
+      foxglove_message_data(0x01020304u, 0x1122334455667788ull, {0x00, 0x01, 0x00, 0x00, 0xab});
   ASSERT_EQ(m.size(), 1u + 4u + 8u + 5u);
   const auto b = [&](std::size_t i) { return static_cast<unsigned char>(m[i]); };
   EXPECT_EQ(b(0), 0x01);
@@ -138,7 +139,8 @@ TEST(ConsoleProtocol, HelloReferenceAndResult) {
   EXPECT_EQ(ref["hip"], json::array({10.0, 20.0}));
   EXPECT_TRUE(ref["knee"][1].is_null());
   EXPECT_EQ(json::parse(page_result_json(3, true, "")), json::parse(R"({"op":"result","id":3,"ok":true})"));
-  EXPECT_EQ(json::parse(page_result_json(4, false, "operator token refused"))["error"], "operator token refused");
+  EXPECT_EQ(json::parse(page_result_json(4, false, "operator token refused"))["error"],
+            "operator token refused");
 }
 
 TEST(ConsoleProtocol, PageCommandsParseAndMalformedOnesAreNamed) {
@@ -157,12 +159,14 @@ TEST(ConsoleProtocol, PageCommandsParseAndMalformedOnesAreNamed) {
 
   const auto error = [](const std::string& text) {
     const auto r = parse_page_command(text);
-    return std::holds_alternative<PageCommandError>(r) ? std::get<PageCommandError>(r) : PageCommandError{-1, ""};
+    return std::holds_alternative<PageCommandError>(r) ? std::get<PageCommandError>(r)
+                                                       : PageCommandError{-1, ""};
   };
   EXPECT_EQ(error(R"({"op":"command","id":5,"action":"fly"})").id, 5);
   EXPECT_NE(error(R"({"op":"command","id":5,"action":"fly"})").message.find("'fly'"), std::string::npos);
-  EXPECT_NE(error(R"({"op":"command","id":5,"action":"lifecycle","transition":"activate"})").message.find("node"),
-            std::string::npos);
+  EXPECT_NE(
+      error(R"({"op":"command","id":5,"action":"lifecycle","transition":"activate"})").message.find("node"),
+      std::string::npos);
   EXPECT_NE(error(R"({"op":"command","action":"lifecycle","node":"mapper","transition":"shutdown"})")
                 .message.find("'shutdown'"),
             std::string::npos);
@@ -212,9 +216,11 @@ TEST(ConsoleProtocol, CommandsMapToTheLifecycleCommandsTheCliSends) {
   EXPECT_EQ(lifecycle_command_of(c).transition, Cmd::SESSION_STOP);
   c.action = Action::kLifecycle;
   c.node = "mapper";
-  for (const auto& [name, id] : std::vector<std::pair<std::string, std::uint8_t>>{
-           {"configure", Cmd::CONFIGURE}, {"activate", Cmd::ACTIVATE}, {"deactivate", Cmd::DEACTIVATE},
-           {"cleanup", Cmd::CLEANUP}}) {
+  for (const auto& [name, id] :
+       std::vector<std::pair<std::string, std::uint8_t>>{{"configure", Cmd::CONFIGURE},
+                                                         {"activate", Cmd::ACTIVATE},
+                                                         {"deactivate", Cmd::DEACTIVATE},
+                                                         {"cleanup", Cmd::CLEANUP}}) {
     c.transition = name;
     EXPECT_EQ(lifecycle_command_of(c).transition, id) << name;
     EXPECT_EQ(lifecycle_command_of(c).node, "mapper");
@@ -249,12 +255,18 @@ TEST(ConsoleStatus, FieldsComeFromDiagnosticsSafetyAndModelAndNullWhenUnknown) {
   EXPECT_TRUE(j["actuator"].is_null());
   EXPECT_TRUE(j["calibration"].is_null());
 
-  EXPECT_TRUE(s.take_diagnostics(
-      {"rehab/mapper", 0, "active", "rig1", {{"state", "active"}, {"mode", "whole-cycle"}, {"cycles_accepted", "12"}}},
-      1.0));
-  EXPECT_FALSE(s.take_diagnostics(
-      {"rehab/mapper", 0, "active", "rig1", {{"state", "active"}, {"mode", "whole-cycle"}, {"cycles_accepted", "13"}}},
-      2.0));  // a counter is not a change of what the status shows at once
+  EXPECT_TRUE(s.take_diagnostics({"rehab/mapper",
+                                  0,
+                                  "active",
+                                  "rig1",
+                                  {{"state", "active"}, {"mode", "whole-cycle"}, {"cycles_accepted", "12"}}},
+                                 1.0));
+  EXPECT_FALSE(s.take_diagnostics({"rehab/mapper",
+                                   0,
+                                   "active",
+                                   "rig1",
+                                   {{"state", "active"}, {"mode", "whole-cycle"}, {"cycles_accepted", "13"}}},
+                                  2.0));  // a counter is not a change of what the status shows at once
   EXPECT_TRUE(s.take_diagnostics({"rehab/mapper", 1, "active: warn", "rig1", {{"state", "active"}}}, 2.5));
   EXPECT_TRUE(s.take_diagnostics(
       {"rehab/calibration", 0, "active", "rig1", {{"state", "active"}, {"session", "collecting"}}}, 2.5));
@@ -289,8 +301,11 @@ TEST(ConsoleStatus, FieldsComeFromDiagnosticsSafetyAndModelAndNullWhenUnknown) {
 
 TEST(ConsoleStatus, CountersAreNumbersWhenWholeAndNullOtherwise) {
   RigStatus s;
-  s.take_diagnostics({"rehab/mapper", 0, "", "", {{"cycles_accepted", "x1"}, {"cycles_rejected", "4"},
-                                                  {"out_of_calibration", "-2"}}},
+  s.take_diagnostics({"rehab/mapper",
+                      0,
+                      "",
+                      "",
+                      {{"cycles_accepted", "x1"}, {"cycles_rejected", "4"}, {"out_of_calibration", "-2"}}},
                      0.0);
   const json j = json::parse(status_json(s, 0.0, 0));
   EXPECT_TRUE(j["mapper"]["cycles_accepted"].is_null());

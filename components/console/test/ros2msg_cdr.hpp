@@ -46,7 +46,8 @@ class MsgValue final {
   }
   std::uint64_t unsigned_value() const {
     if (const auto* u = std::get_if<std::uint64_t>(&data_)) return *u;
-    if (const auto* i = std::get_if<std::int64_t>(&data_); i && *i >= 0) return static_cast<std::uint64_t>(*i);
+    if (const auto* i = std::get_if<std::int64_t>(&data_); i && *i >= 0)
+      return static_cast<std::uint64_t>(*i);
     throw std::runtime_error("not an unsigned integer");
   }
   const std::string& text() const {
@@ -106,7 +107,8 @@ class Ros2MsgSchema final {
       }
       std::istringstream words(line);
       std::string type, name;
-      if (!(words >> type >> name)) throw std::runtime_error("definition of " + current + ": bad line '" + line + "'");
+      if (!(words >> type >> name))
+        throw std::runtime_error("definition of " + current + ": bad line '" + line + "'");
       if (name.find('=') != std::string::npos) continue;  // a constant: NAME=value
       std::string rest;
       if (words >> rest && rest[0] == '=') continue;  // a constant written "NAME = value"
@@ -115,14 +117,16 @@ class Ros2MsgSchema final {
     for (const auto& [type_name, fields] : s.types_)
       for (const Field& f : fields)
         if (f.kind == Kind::kNested && !s.types_.count(f.nested))
-          throw std::runtime_error(type_name + "." + f.name + ": type " + f.nested + " is not in the definition");
+          throw std::runtime_error(type_name + "." + f.name + ": type " + f.nested +
+                                   " is not in the definition");
     return s;
   }
 
   MsgValue decode(const std::vector<std::uint8_t>& cdr) const {
     if (cdr.size() < 4) throw std::runtime_error("no encapsulation header");
-    if (cdr[0] != 0 || cdr[1] > 1) throw std::runtime_error("not plain CDR (encapsulation " +
-                                                            std::to_string(cdr[0]) + "," + std::to_string(cdr[1]) + ")");
+    if (cdr[0] != 0 || cdr[1] > 1)
+      throw std::runtime_error("not plain CDR (encapsulation " + std::to_string(cdr[0]) + "," +
+                               std::to_string(cdr[1]) + ")");
     Cursor c{cdr.data() + 4, cdr.size() - 4, 0, cdr[1] == 1};
     return decode_struct(root_, c, 0);
   }
@@ -158,7 +162,7 @@ class Ros2MsgSchema final {
     return n.substr(0, first) + n.substr(last);
   }
   static bool is_primitive(const std::string& t) {
-    static const char* k[] = {"bool",  "byte",   "char",  "int8",   "uint8",  "int16",   "uint16",
+    static const char* k[] = {"bool",  "byte",   "char",  "int8",   "uint8",   "int16",  "uint16",
                               "int32", "uint32", "int64", "uint64", "float32", "float64"};
     for (const char* p : k)
       if (t == p) return true;
@@ -209,7 +213,8 @@ class Ros2MsgSchema final {
     return v;
   }
   static MsgValue read_primitive(const std::string& t, Cursor& c) {
-    if (t == "bool" || t == "byte" || t == "char" || t == "uint8") return MsgValue::of_unsigned(read_uint(c, 1));
+    if (t == "bool" || t == "byte" || t == "char" || t == "uint8")
+      return MsgValue::of_unsigned(read_uint(c, 1));
     if (t == "int8") return MsgValue::of_integer(static_cast<std::int8_t>(read_uint(c, 1)));
     if (t == "uint16") return MsgValue::of_unsigned(read_uint(c, 2));
     if (t == "int16") return MsgValue::of_integer(static_cast<std::int16_t>(read_uint(c, 2)));
@@ -251,7 +256,8 @@ class Ros2MsgSchema final {
         out.emplace_back(f.name, read_one(f, c, depth));
         continue;
       }
-      const std::size_t n = f.array == ArrayKind::kFixed ? f.fixed : static_cast<std::size_t>(read_uint(c, 4));
+      const std::size_t n =
+          f.array == ArrayKind::kFixed ? f.fixed : static_cast<std::size_t>(read_uint(c, 4));
       if (n > c.size) throw std::runtime_error(type + "." + f.name + ": " + std::to_string(n) + " elements");
       MsgValue::List items;
       for (std::size_t i = 0; i < n; ++i) items.push_back(read_one(f, c, depth));

@@ -18,7 +18,8 @@ Ros2MsgSchema schema_of(const std::string& type) {
 }
 
 TEST(Ros2MsgCdr, EveryRigTypeDefinitionParses) {
-  for (const components::RigTopic& t : components::rig_topics()) EXPECT_NO_THROW(schema_of(t.ros_type)) << t.ros_type;
+  for (const components::RigTopic& t : components::rig_topics())
+    EXPECT_NO_THROW(schema_of(t.ros_type)) << t.ros_type;
 }
 
 TEST(Ros2MsgCdr, JointStateDecodesAsTheTypedDecode) {
@@ -29,7 +30,8 @@ TEST(Ros2MsgCdr, JointStateDecodesAsTheTypedDecode) {
   m.name({"left_hip_flexion", "left_knee_flexion"});
   m.position({0.25, -1.5});
   m.velocity({1e-3});
-  const MsgValue v = schema_of("sensor_msgs/msg/JointState").decode(bag::to_cdr<sensor_msgs::msg::JointStatePubSubType>(m));
+  const MsgValue v =
+      schema_of("sensor_msgs/msg/JointState").decode(bag::to_cdr<sensor_msgs::msg::JointStatePubSubType>(m));
   EXPECT_EQ(v.field("header").field("stamp").field("sec").number(), 12);
   EXPECT_EQ(v.field("header").field("stamp").field("nanosec").number(), 340000000);
   EXPECT_EQ(v.field("header").field("frame_id").text(), "seq=17");

@@ -155,7 +155,8 @@ class StalledClient final {
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(port));
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0) throw std::runtime_error("connect failed");
+    if (::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0)
+      throw std::runtime_error("connect failed");
     const std::string req = "GET / HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) +
                             "\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                             "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
@@ -187,7 +188,8 @@ class StalledClient final {
     }
     const unsigned char mask[4] = {0x12, 0x34, 0x56, 0x78};
     for (unsigned char m : mask) f.push_back(static_cast<char>(m));
-    for (std::size_t i = 0; i < n; ++i) f.push_back(static_cast<char>(static_cast<unsigned char>(text[i]) ^ mask[i % 4]));
+    for (std::size_t i = 0; i < n; ++i)
+      f.push_back(static_cast<char>(static_cast<unsigned char>(text[i]) ^ mask[i % 4]));
     return f;
   }
   void write_all(const std::string& s) {

@@ -51,8 +51,8 @@ const std::vector<IdentityRule>& identity_rules() {
        "rehab lifecycle, estop, rearm, topic, launch (commands and E-stop; reads every rig topic)",
        {t::kLifecycleCommand.name},
        all_rig_topics()},
-      // The operator console: the operator's commands (E-stop, re-arm, sessions, lifecycle) from the page, its
-      // own status; it reads every rig topic for the page and Foxglove clients.
+      // The operator console: the operator's commands (E-stop, re-arm, sessions, lifecycle) from the page,
+      // its own status; it reads every rig topic for the page and Foxglove clients.
       {"console",
        "rehab-console (the operator page and Foxglove WebSocket; commands and E-stop; reads every rig topic)",
        {t::kLifecycleCommand.name, t::kDiagnostics.name},

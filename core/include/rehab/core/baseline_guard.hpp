@@ -28,8 +28,8 @@ enum class GuardDistance {
 struct BaselineGuard {
   double floor = 0.0;  // shrink at every distance, in [0, 1]
   GuardDistance distance = GuardDistance::kFromCentre;
-  double start = 0.0;  // distance where the ramp begins (see guard_distance)
-  double span = 0.0;   // distance over which the ramp rises by 1; 0 = no ramp
+  double start = 0.0;            // distance where the ramp begins (see guard_distance)
+  double span = 0.0;             // distance over which the ramp rises by 1; 0 = no ramp
   double cv_rmse_deg = 0.0;      // pooled cross-validated leg-curve RMSE with this guard
   double cv_rmse_off_deg = 0.0;  // the same cycles without it (floor 0, no ramp)
 

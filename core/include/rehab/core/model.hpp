@@ -60,7 +60,7 @@ struct Model {
   LegCurve mean_curve;                     // mean of all calibration cycles: the baseline's curve
   WholeCycleMap whole_cycle;               // arm cycle -> leg Fourier coefficients (whole-cycle mode)
   BaselineGuard baseline_guard;  // the whole-cycle modes' shrink toward mean_curve on unlike arms (off: none)
-  Eigen::VectorXd phase_map;  // arm phase portrait progress -> fraction of the cycle (whole-cycle-phase)
+  Eigen::VectorXd phase_map;     // arm phase portrait progress -> fraction of the cycle (whole-cycle-phase)
 
   double mean_cycle_s = 0.0;
   double std_cycle_s = 0.0;

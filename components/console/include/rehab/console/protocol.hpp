@@ -78,7 +78,7 @@ struct Series {
 bool thin(Series& s, std::size_t max_samples);
 
 struct PageFrame {
-  double t = 0.0;  // seconds since the console started
+  double t = 0.0;                                      // seconds since the console started
   std::optional<Series> arm, setpoint, actuator, leg;  // nullopt or empty: omitted
   bool thinned = false;
 };

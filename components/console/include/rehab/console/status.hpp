@@ -1,6 +1,7 @@
 // What the console knows of the rig, and its `status` frame (docs/CONSOLE.md "Status fields"): pure, no DDS.
-// rehab-console fills a RigStatus from rt/diagnostics, rt/rehab/actuator/safety and rt/rehab/calibration/model
-// and renders it with status_json for the page's status frame and GET /status.json.
+// rehab-console fills a RigStatus from rt/diagnostics, rt/rehab/actuator/safety and
+// rt/rehab/calibration/model and renders it with status_json for the page's status frame and GET
+// /status.json.
 //
 //   RigStatus s;
 //   s.take_diagnostics({"rehab/mapper", 0, "active", "host", {{"state", "active"}}}, now_s);

@@ -10,9 +10,10 @@
 // --secure DIR and the component's own shortcut flags), loads the params file and the QoS profiles file,
 // creates the participant, the lifecycle command reader and the diagnostics writer, builds the component
 // (which reads its parameters in its constructor; an unknown parameter is an error), then runs the node's
-// loop until it is finalized by a SHUTDOWN command, SIGINT or SIGTERM. The component's hooks run one at a time:
-// on that one loop thread, or, for a sample handed over with Node::run_or_post, on the DDS listener thread
-// while the loop thread is idle (under the same lock, so never beside a hook, a tick or another sample).
+// loop until it is finalized by a SHUTDOWN command, SIGINT or SIGTERM. The component's hooks run one at a
+// time: on that one loop thread, or, for a sample handed over with Node::run_or_post, on the DDS listener
+// thread while the loop thread is idle (under the same lock, so never beside a hook, a tick or another
+// sample).
 //
 // Exit codes: 0 clean shutdown; 2 bad input (params, files, a model); 3 a DDS or internal error;
 // CLI11's own codes (>= 100) for command-line syntax.
