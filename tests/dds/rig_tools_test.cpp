@@ -81,6 +81,64 @@ TEST(RehabLaunch, ChildFailingStopsTheOthersAndIsNamed) {
   EXPECT_NE(log.find("sleeper was killed by signal"), std::string::npos) << log;
 }
 
+// Alive and not a zombie: a reparented child that has exited may wait a moment for its new parent to reap it.
+bool process_alive(pid_t pid) {
+  std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(stat, line)) return false;
+  const auto paren = line.rfind(')');
+  return paren != std::string::npos && paren + 2 < line.size() && line[paren + 2] != 'Z';
+}
+
+TEST(RehabLaunch, ChildrenDieWithTheLauncherEvenOnSigkill) {
+  const fs::path dir = test_dir("orphans");
+  const fs::path file = dir / "orphans.launch.yaml";
+  const fs::path pid_file = dir / "sleeper.pid";
+  write_file(file,
+             "nodes:\n"
+             "  - name: sleeper\n"
+             "    executable: /bin/sh\n"
+             "    args: [-c, 'echo $$ > " +
+                 pid_file.string() + ".tmp && mv " + pid_file.string() + ".tmp " + pid_file.string() +
+                 " && exec sleep 60']\n");
+  Child launch("launch", {kBin + "/rehab", "launch", file.string()}, dir / "launch.log");
+  pid_t sleeper = -1;
+  const auto end = SteadyClock::now() + 20s;
+  while (SteadyClock::now() < end && sleeper < 0) {
+    std::ifstream in(pid_file);
+    if (!(in >> sleeper)) sleeper = -1;
+    std::this_thread::sleep_for(20ms);
+  }
+  ASSERT_GT(sleeper, 0) << launch.log();
+  ASSERT_TRUE(process_alive(sleeper));
+  launch.signal(SIGKILL);
+  ASSERT_TRUE(launch.wait_for_exit(10s)) << launch.log();
+  const auto gone_by = SteadyClock::now() + 10s;
+  while (SteadyClock::now() < gone_by && process_alive(sleeper)) std::this_thread::sleep_for(20ms);
+  const bool orphan_left = process_alive(sleeper);
+  if (orphan_left) kill(sleeper, SIGKILL);
+  EXPECT_FALSE(orphan_left) << "the launcher's child outlived it: " << launch.log();
+}
+
+TEST(RehabLaunch, ExecutableThatCannotRunIsNamed) {
+  const fs::path dir = test_dir("noexec");
+  const fs::path file = dir / "noexec.launch.yaml";
+  // Executable by its mode bits, so the file check passes, but no kernel can run it: the exec fails.
+  const fs::path bogus = dir / "not-a-program";
+  write_file(bogus, std::string("\x7f"
+                                "ELF garbage",
+                                12));
+  fs::permissions(bogus, fs::perms::owner_all);
+  write_file(file, "nodes:\n  - name: bogus\n    executable: " + bogus.string() + "\n");
+  Child launch("launch", {kBin + "/rehab", "launch", file.string()}, dir / "launch.log");
+  const auto rc = launch.wait_for_exit(10s);
+  ASSERT_TRUE(rc) << launch.log();
+  EXPECT_NE(*rc, 0) << launch.log();
+  EXPECT_NE(launch.log().find("cannot start bogus (" + bogus.string() + "): Exec format error"),
+            std::string::npos)
+      << launch.log();
+}
+
 TEST(RehabLaunch, BadFileNamesTheField) {
   const fs::path dir = test_dir("bad");
   const fs::path file = dir / "bad.launch.yaml";

@@ -2,12 +2,13 @@
 // like ros2 launch; with hosts, this computer's share of them (docs/DEPLOYMENT.md). Each child runs in a
 // process group of its own (a terminal's Ctrl-C reaches only `rehab launch`, which forwards it once), with
 // stdout and stderr on a pipe whose lines are printed prefixed with "[name] ". A respawning child (a
-// discovery server) is started again one second after it exits.
+// discovery server) is started again one second after it exits. If `rehab launch` itself dies, even by
+// SIGKILL, every child gets SIGTERM (PR_SET_PDEATHSIG).
 #include <errno.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -26,8 +27,6 @@
 #include "commands.hpp"
 #include "launch_file.hpp"
 #include "rehab/core/error.hpp"
-
-extern char** environ;
 
 namespace rehab::cli {
 namespace {
@@ -62,34 +61,66 @@ std::string describe(int status) {
   return "stopped";
 }
 
+// In the forked child, before exec: only async-signal-safe calls. The child runs in a process group of its
+// own, with default SIGINT/SIGTERM/SIGPIPE and nothing blocked, and gets SIGTERM when `rehab launch` dies,
+// however it dies (kill -9 included): a component left running without its launcher would be supervised
+// by nobody and respawned by nothing. An exec failure's errno goes back on `report_fd` (close-on-exec,
+// so a successful exec closes it and the parent reads nothing).
+[[noreturn]] void exec_child(char* const* argv, int out_fd, int report_fd, pid_t launcher) {
+  setpgid(0, 0);
+  struct sigaction dfl {};
+  dfl.sa_handler = SIG_DFL;
+  sigemptyset(&dfl.sa_mask);
+  for (const int sig : {SIGINT, SIGTERM, SIGPIPE}) sigaction(sig, &dfl, nullptr);
+  sigset_t none;
+  sigemptyset(&none);
+  sigprocmask(SIG_SETMASK, &none, nullptr);
+  int err = 0;
+  if (prctl(PR_SET_PDEATHSIG, SIGTERM) != 0) err = errno;
+  if (err == 0 && getppid() != launcher) _exit(0);  // the launcher died before prctl took effect
+  if (err == 0 && (dup2(out_fd, 1) < 0 || dup2(out_fd, 2) < 0)) err = errno;
+  if (err == 0) {
+    execv(argv[0], argv);
+    err = errno;
+  }
+  [[maybe_unused]] const ssize_t n = write(report_fd, &err, sizeof err);
+  _exit(127);
+}
+
 void start(Child& c) {
-  int fds[2];
+  int fds[2], report[2];
   if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  if (pipe2(report, O_CLOEXEC) != 0) {
+    const int err = errno;
+    close(fds[0]);
+    close(fds[1]);
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(err));
+  }
   std::vector<std::string> argv_s{c.node.executable};
   argv_s.insert(argv_s.end(), c.node.args.begin(), c.node.args.end());
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());
   argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_adddup2(&fa, fds[1], 1);
-  posix_spawn_file_actions_adddup2(&fa, fds[1], 2);
-  posix_spawnattr_t attr;
-  posix_spawnattr_init(&attr);
-  sigset_t none, defaults;
-  sigemptyset(&none);
-  sigemptyset(&defaults);
-  sigaddset(&defaults, SIGINT);
-  sigaddset(&defaults, SIGTERM);
-  sigaddset(&defaults, SIGPIPE);
-  posix_spawnattr_setsigmask(&attr, &none);
-  posix_spawnattr_setsigdefault(&attr, &defaults);
-  posix_spawnattr_setpgroup(&attr, 0);
-  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETPGROUP);
-  const int rc = posix_spawn(&c.pid, argv[0], &fa, &attr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  posix_spawnattr_destroy(&attr);
+  const pid_t launcher = getpid();
+  c.pid = fork();
+  if (c.pid == 0) exec_child(argv.data(), fds[1], report[1], launcher);
+  const int fork_errno = errno;
   close(fds[1]);
+  close(report[1]);
+  int rc = c.pid < 0 ? fork_errno : 0;
+  if (c.pid > 0) {
+    int child_errno = 0;
+    ssize_t n;
+    while ((n = read(report[0], &child_errno, sizeof child_errno)) < 0 && errno == EINTR) {
+    }
+    if (n == static_cast<ssize_t>(sizeof child_errno)) {
+      rc = child_errno;
+      int status;
+      while (waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
+      }
+    }
+  }
+  close(report[0]);
   if (rc != 0) {
     close(fds[0]);
     throw std::runtime_error("cannot start " + c.node.name + " (" + c.node.executable +
