@@ -133,6 +133,9 @@ class Calibration final : public Component {
     d.add("session", std::string(collecting_ ? "collecting" : "idle"));
     d.add("session_id", static_cast<std::uint64_t>(session_));
     d.add("arm_samples", static_cast<std::uint64_t>(arm_samples_.size()));
+    // The source trials collected so far (the fit splits them the same way), so an operator sees a second
+    // walk arrive while the session runs, not only after the fit.
+    d.add("session_trials", session_trials_);
     d.add("leg_samples", static_cast<std::uint64_t>(leg_samples_.size()));
     d.add("samples_dropped", dropped_);
     d.add("samples_rejected", rejected_);
@@ -153,6 +156,7 @@ class Calibration final : public Component {
     collecting_ = true;
     arm_samples_.clear();
     leg_samples_.clear();
+    session_trials_ = 0;
     rejected_ = 0;
     std::cerr << "rehab-calibration: session " << session_ << " started\n";
   }
@@ -174,6 +178,7 @@ class Calibration final : public Component {
       ++dropped_;
       return;
     }
+    if (is_arm && (dst.empty() || *seq <= dst.back().seq)) ++session_trials_;  // as pieces() splits
     dst.push_back(
         {*seq, to_seconds(m.header().stamp()), wire_to_deg(m.position()[0]), wire_to_deg(m.position()[1])});
   }
@@ -300,6 +305,7 @@ class Calibration final : public Component {
   bool collecting_ = false;
   std::size_t session_ = 0;
   std::vector<Sample> arm_samples_, leg_samples_;
+  std::uint64_t session_trials_ = 0;  // source trials among arm_samples_
   std::uint64_t dropped_ = 0, rejected_ = 0, fitted_ = 0, failed_ = 0;
   std::vector<std::pair<std::string, std::string>> report_;
   std::string last_error_;

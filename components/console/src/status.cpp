@@ -83,15 +83,19 @@ json calibration_json(const RigStatus& s) {
     model = {{"sha256", s.model()->sha256}, {"created_utc", s.model()->created_utc}, {"table1", rows}};
   }
   if (!c)
-    return {
-        {"state", nullptr}, {"session", nullptr}, {"trials", nullptr}, {"cycles", nullptr}, {"model", model}};
-  // rehab-calibration says "collecting" while a session runs and fits within the stop command itself.
+    return {{"state", nullptr},  {"session", nullptr}, {"trials", nullptr},
+            {"cycles", nullptr}, {"samples", nullptr}, {"model", model}};
+  // rehab-calibration says "collecting" while a session runs and fits within the stop command itself. While
+  // it collects, the trials are those seen so far and the cycles are not known before the fit; after it,
+  // both are the fit's.
   json session = text_of(*c, "session");
-  if (session == "collecting") session = "running";
+  const bool collecting = session == "collecting";
+  if (collecting) session = "running";
   return {{"state", text_of(*c, "state")},
           {"session", session},
-          {"trials", count_of(*c, "fit_trials")},
-          {"cycles", count_of(*c, "fit_cycles_used")},
+          {"trials", count_of(*c, collecting ? "session_trials" : "fit_trials")},
+          {"cycles", collecting ? json(nullptr) : count_of(*c, "fit_cycles_used")},
+          {"samples", count_of(*c, collecting ? "arm_samples" : "fit_samples")},
           {"model", model}};
 }
 

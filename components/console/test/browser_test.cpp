@@ -445,6 +445,11 @@ TEST_F(ConsoleBrowser, PageDrawsTheSessionEStopsOnAClickAndReArmsWithTheToken) {
                         "document.getElementById('session-result').classList.contains('ok') && "
                         "document.getElementById('calibration-session').textContent === 'running'",
                         10s, "the calibration session running"));
+  // While it collects, the page counts the walk's samples and its one source trial (the looped replay).
+  ASSERT_TRUE(wait_page(tab,
+                        "document.getElementById('calibration-trials').textContent === '1' && "
+                        "Number(document.getElementById('calibration-samples').textContent) > 100",
+                        10s, "the session's trials and samples counted while collecting"));
   std::this_thread::sleep_for(15s);  // the fit needs 10 usable cycles (about a second each)
   tab.click("session-stop");
   ASSERT_TRUE(wait_page(tab, "document.querySelectorAll('#table1 tbody tr').length >= 4", 60s,

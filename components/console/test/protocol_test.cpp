@@ -268,8 +268,17 @@ TEST(ConsoleStatus, FieldsComeFromDiagnosticsSafetyAndModelAndNullWhenUnknown) {
                                    {{"state", "active"}, {"mode", "whole-cycle"}, {"cycles_accepted", "13"}}},
                                   2.0));  // a counter is not a change of what the status shows at once
   EXPECT_TRUE(s.take_diagnostics({"rehab/mapper", 1, "active: warn", "rig1", {{"state", "active"}}}, 2.5));
-  EXPECT_TRUE(s.take_diagnostics(
-      {"rehab/calibration", 0, "active", "rig1", {{"state", "active"}, {"session", "collecting"}}}, 2.5));
+  EXPECT_TRUE(s.take_diagnostics({"rehab/calibration",
+                                  0,
+                                  "active",
+                                  "rig1",
+                                  {{"state", "active"},
+                                   {"session", "collecting"},
+                                   {"session_trials", "2"},
+                                   {"arm_samples", "1234"},
+                                   {"fit_trials", "7"},
+                                   {"fit_cycles_used", "40"}}},
+                                 2.5));
   ActuatorReport a;
   a.state = "tracking";
   a.cause = "none";
@@ -294,9 +303,41 @@ TEST(ConsoleStatus, FieldsComeFromDiagnosticsSafetyAndModelAndNullWhenUnknown) {
   EXPECT_EQ(j["actuator"]["estop_latched"], true);
   EXPECT_EQ(j["actuator"]["limited"], json::array({0, 1}));
   EXPECT_EQ(j["calibration"]["session"], "running");
+  EXPECT_EQ(j["calibration"]["trials"], 2);           // so far, not the last fit's 7
+  EXPECT_TRUE(j["calibration"]["cycles"].is_null());  // not known before the fit
+  EXPECT_EQ(j["calibration"]["samples"], 1234);
   EXPECT_EQ(j["calibration"]["model"]["sha256"], "abc");
   EXPECT_EQ(j["calibration"]["model"]["table1"][0]["value"], 0.5);
   EXPECT_EQ(j["calibration"]["model"]["table1"][0]["std"], 1.5);
+}
+
+TEST(ConsoleStatus, CalibrationCountsAreTheSessionsWhileCollectingAndTheFitsAfter) {
+  RigStatus s;
+  const auto calibration = [&](const std::string& session) {
+    s.take_diagnostics({"rehab/calibration",
+                        0,
+                        "active",
+                        "rig1",
+                        {{"state", "active"},
+                         {"session", session},
+                         {"session_trials", "1"},
+                         {"arm_samples", "0"},
+                         {"fit_trials", "3"},
+                         {"fit_samples", "3000"},
+                         {"fit_cycles_used", "25"}}},
+                       1.0);
+    return json::parse(status_json(s, 1.0, 0))["calibration"];
+  };
+  json c = calibration("idle");
+  EXPECT_EQ(c["session"], "idle");
+  EXPECT_EQ(c["trials"], 3);
+  EXPECT_EQ(c["cycles"], 25);
+  EXPECT_EQ(c["samples"], 3000);
+  c = calibration("collecting");
+  EXPECT_EQ(c["session"], "running");
+  EXPECT_EQ(c["trials"], 1);
+  EXPECT_TRUE(c["cycles"].is_null());
+  EXPECT_EQ(c["samples"], 0);
 }
 
 TEST(ConsoleStatus, CountersAreNumbersWhenWholeAndNullOtherwise) {

@@ -347,6 +347,7 @@
     $('calibration-session').textContent = text(c && c.session);
     $('calibration-trials').textContent = text(c && c.trials);
     $('calibration-cycles').textContent = text(c && c.cycles);
+    $('calibration-samples').textContent = text(c && c.samples);
     const model = c && c.model ? c.model : null;
     const key = model ? JSON.stringify(model) : null;
     if (key === shownModel) return;
