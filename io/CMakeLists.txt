@@ -17,5 +17,6 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_io_tests unit
     SOURCES test/csv_test.cpp test/c3d_test.cpp test/bvh_test.cpp test/asf_amc_test.cpp
             test/sha256_test.cpp test/model_yaml_test.cpp test/plug_in_gait_angles_test.cpp
+            test/mirror_side_test.cpp
     LIBS rehab::io rehab::calibration)
 endif()

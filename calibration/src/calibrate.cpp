@@ -321,4 +321,22 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   return result;
 }
 
+Result calibrate_mirrored(const std::vector<Trial>& other_pair, const MethodParams& params) {
+  require(!other_pair.empty(), "calibration: no trials given");
+  // The pair's angles are used unchanged: flexion is positive forward on both sides (docs/ANGLES.md), so
+  // the other arm's swing and the healthy leg's are already in the driven side's conventions. Only the
+  // label changes; calibrate() still checks that every trial holds the same pair.
+  const Side learned_from = other_pair.front().side;
+  std::vector<Trial> relabelled = other_pair;
+  for (Trial& t : relabelled) {
+    require(t.side == learned_from, "calibration: trial '" + t.name + "' is " +
+                                        std::string(to_string(t.side)) + " but '" + other_pair.front().name +
+                                        "' is " + std::string(to_string(learned_from)));
+    t.side = opposite(learned_from);
+  }
+  Result r = calibrate(relabelled, params);
+  r.model.provenance.mirrored_from = learned_from;
+  return r;
+}
+
 }  // namespace rehab::calibration

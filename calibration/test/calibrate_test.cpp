@@ -65,6 +65,38 @@ TEST(Calibrate, SyntheticGaitGivesAUsableModel) {
   EXPECT_NO_THROW(validate(m));
 }
 
+// The other pair's trials (left arm, right leg) give the model of the opposite side, with the coupling,
+// the rate bounds and every other part learned from them unchanged: the same numbers as a calibration of the
+// same angles labelled as the driven side.
+TEST(CalibrateMirrored, LearnsFromTheOtherPairAndWritesTheModelForTheDrivenSide) {
+  std::vector<Trial> other_pair = synthetic_trials();
+  for (Trial& t : other_pair) t.side = Side::kLeftArmRightLeg;
+  const Result mirrored = calibrate_mirrored(other_pair, MethodParams{});
+  EXPECT_EQ(mirrored.model.side, Side::kRightArmLeftLeg);
+  ASSERT_TRUE(mirrored.model.provenance.mirrored_from.has_value());
+  EXPECT_EQ(*mirrored.model.provenance.mirrored_from, Side::kLeftArmRightLeg);
+  const Result direct = calibrate(synthetic_trials(), MethodParams{});
+  EXPECT_FALSE(direct.model.provenance.mirrored_from.has_value());
+  EXPECT_EQ(mirrored.model.map.T, direct.model.map.T);
+  EXPECT_NEAR(mirrored.model.map.T(1, 1) - mirrored.model.map.T(1, 0), 0.5, 0.1);  // the planted coupling
+  EXPECT_EQ(mirrored.model.rate_bounds[2].upper_deg_s, direct.model.rate_bounds[2].upper_deg_s);
+  EXPECT_EQ(mirrored.model.whole_cycle.weights, direct.model.whole_cycle.weights);
+  EXPECT_EQ(mirrored.model.mean_curve.knee.coefficients(), direct.model.mean_curve.knee.coefficients());
+
+  // And the other way round: a left-arm-right-leg rig learns from the right arm and the left leg.
+  const Result left = calibrate_mirrored(synthetic_trials(), MethodParams{});
+  EXPECT_EQ(left.model.side, Side::kLeftArmRightLeg);
+  EXPECT_EQ(*left.model.provenance.mirrored_from, Side::kRightArmLeftLeg);
+
+  other_pair[1].side = Side::kRightArmLeftLeg;  // one trial of the driven pair among them
+  try {
+    calibrate_mirrored(other_pair, MethodParams{});
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("synthetic-1"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Calibrate, BadInputsAreErrorsNamingTheTrial) {
   auto trials = synthetic_trials();
   trials[2].side = Side::kLeftArmRightLeg;

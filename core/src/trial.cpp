@@ -97,6 +97,10 @@ std::optional<Side> parse_side(std::string_view text) {
   return std::nullopt;
 }
 
+Side opposite(Side side) {
+  return side == Side::kRightArmLeftLeg ? Side::kLeftArmRightLeg : Side::kRightArmLeftLeg;
+}
+
 void validate(const Trial& trial, std::size_t min_samples) {
   check_rate(trial);
   check_length(trial, min_samples);

@@ -45,6 +45,11 @@ TEST(TrialSide, ShortFormsNameTheArm) {
   EXPECT_EQ(parse_side("left"), Side::kLeftArmRightLeg);
 }
 
+TEST(TrialSide, OppositeIsTheOtherPair) {
+  EXPECT_EQ(opposite(Side::kRightArmLeftLeg), Side::kLeftArmRightLeg);
+  EXPECT_EQ(opposite(Side::kLeftArmRightLeg), Side::kRightArmLeftLeg);
+}
+
 TEST(TrialSide, RejectsAnythingElse) {
   EXPECT_FALSE(parse_side(""));
   EXPECT_FALSE(parse_side("Right"));

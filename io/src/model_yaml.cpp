@@ -95,6 +95,10 @@ std::string model_to_yaml(const Model& m) {
   os << "  software_version: " << quoted(m.provenance.software_version) << "\n";
   os << "  created_utc: " << quoted(m.provenance.created_utc) << "\n";
   os << "  command: " << quoted(m.provenance.command) << "\n";
+  // A self calibration says so beside its inputs: they hold the other pair's limbs, not the model's side.
+  os << "  mirrored: " << (m.provenance.mirrored_from ? "true" : "false") << "\n";
+  if (m.provenance.mirrored_from)
+    os << "  mirrored_from: " << to_string(*m.provenance.mirrored_from) << "  # the limbs the inputs hold\n";
   os << "  inputs:" << (m.provenance.inputs.empty() ? " []" : "") << "\n";
   for (const auto& in : m.provenance.inputs) {
     os << "    - {path: " << quoted(in.path) << ", format: " << quoted(in.format)
@@ -285,6 +289,18 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       r.scalar<std::string>(r.child(prov, "created_utc", "provenance.created_utc"), "provenance.created_utc");
   m.provenance.command =
       r.scalar<std::string>(r.child(prov, "command", "provenance.command"), "provenance.command");
+  // `mirrored` came with self calibration (issue 15); a model written before it was not mirrored.
+  if (const YAML::Node mirrored = prov["mirrored"];
+      mirrored && r.scalar<bool>(mirrored, "provenance.mirrored")) {
+    const auto from_text = r.scalar<std::string>(r.child(prov, "mirrored_from", "provenance.mirrored_from"),
+                                                 "provenance.mirrored_from");
+    const auto from = parse_side(from_text);
+    if (!from || *from != opposite(m.side))
+      r.fail("provenance.mirrored_from", "'" + from_text + "' is not " +
+                                             std::string(to_string(opposite(m.side))) +
+                                             ", the pair opposite to side " + std::string(to_string(m.side)));
+    m.provenance.mirrored_from = *from;
+  }
   const YAML::Node inputs = r.child(prov, "inputs", "provenance.inputs");
   if (!inputs.IsSequence()) r.fail("provenance.inputs", "expected a list");
   for (std::size_t i = 0; i < inputs.size(); ++i) {

@@ -297,6 +297,20 @@ TEST(BvhPlanted, RotationChannelsGiveTheJointAngles) {
   expect_angles(planted_angles("planted", m), {30, 45, 20, 20});
 }
 
+// The mirror pose read as the other side gives the same angles: flexion is forward on both sides, so a
+// mirrored (self) calibration's pair needs no sign change (issue 15).
+TEST(BvhPlanted, TheMirrorPoseReadAsTheOtherSideGivesTheSameAngles) {
+  PlantedMotion m;
+  m.values = {{"LeftArm", {0, -30, 0}},
+              {"LeftForeArm", {0, -45, 0}},
+              {"RightUpLeg", {0, -20, 0}},
+              {"RightLeg", {0, 20, 0}}};
+  LoadOptions left_arm;
+  left_arm.side = Side::kLeftArmRightLeg;
+  expect_angles(planted_angles("mirror_pose", m, left_arm), {30, 45, 20, 20});
+  expect_angles(planted_angles("mirror_pose", m), {0, 0, 0, 0});  // the right arm and left leg stand still
+}
+
 TEST(BvhPlanted, RootPoseDoesNotChangeAngles) {
   PlantedMotion m;
   m.values = {

@@ -100,6 +100,31 @@ TEST(ModelYaml, AFileFromBeforeTheGuardReadsAsNoGuard) {
   EXPECT_EQ(back.params.whole_cycle.baseline_guard, 0);
 }
 
+// A self calibration's provenance: mirrored, and from which limbs (issue 15). A file from before it has
+// neither line and reads as not mirrored.
+TEST(ModelYaml, MirroredProvenanceRoundTripsAndIsChecked) {
+  Model m = real_model();
+  m.provenance.mirrored_from = Side::kLeftArmRightLeg;
+  const std::string text = model_to_yaml(m);
+  EXPECT_NE(text.find("\n  mirrored: true\n  mirrored_from: left-arm-right-leg"), std::string::npos) << text;
+  const Model back = model_from_yaml(text, "mem");
+  ASSERT_TRUE(back.provenance.mirrored_from.has_value());
+  EXPECT_EQ(*back.provenance.mirrored_from, Side::kLeftArmRightLeg);
+  EXPECT_EQ(model_to_yaml(back), text);
+
+  const std::string plain = model_to_yaml(real_model());
+  EXPECT_NE(plain.find("\n  mirrored: false\n  inputs:"), std::string::npos);
+  EXPECT_FALSE(
+      model_from_yaml(replaced(plain, "  mirrored: false\n", ""), "old.yaml").provenance.mirrored_from);
+
+  // The pair it was learned from must be the one opposite to the model's side, and must be named.
+  expect_error(replaced(text, "mirrored_from: left-arm-right-leg", "mirrored_from: right-arm-left-leg"),
+               "provenance.mirrored_from");
+  expect_error(replaced(text, "  mirrored_from: left-arm-right-leg", "  mirrored_by: left-arm-right-leg"),
+               "provenance.mirrored_from: missing");
+  expect_error(replaced(text, "mirrored: true", "mirrored: perhaps"), "provenance.mirrored");
+}
+
 TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   const std::string good = model_to_yaml(real_model());
   expect_error(replaced(good, "version: 2", "version: 3"), "version 3");

@@ -30,6 +30,14 @@ struct Result {
 // Throws InputError when the trials disagree on side or rate, or when there are too few usable cycles.
 Result calibrate(const std::vector<Trial>& trials, const MethodParams& params);
 
+// Self calibration (issue 15, docs/METHOD.md "Self calibration"): `other_pair` holds the patient's other
+// arm and healthy leg (e.g. the left arm and the right leg for a right-arm-left-leg rig), read with their
+// own side in the flexion-positive conventions of docs/ANGLES.md, which are the same for both sides. The
+// coupling is learned from them as they are, every part of the model (rate bounds, modes, references)
+// included, and the model is made for the opposite side: model.side = opposite(their side), and
+// model.provenance.mirrored_from = their side. Throws as calibrate does.
+Result calibrate_mirrored(const std::vector<Trial>& other_pair, const MethodParams& params);
+
 // The documented rule for the reference clusters: among clusters with at least min_cluster_size members,
 // the `count`-subset whose reference matrix [ybar_1 ... ybar_count] has the smallest 2-norm condition
 // number (ties: more members). Returns cluster indices in ascending order; *condition gets its condition.

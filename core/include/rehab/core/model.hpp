@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,9 @@ struct Provenance {
   std::string created_utc;  // ISO 8601
   std::string command;      // the command line that made the model
   std::vector<InputProvenance> inputs;
+  // A mirrored (self) calibration: the pair the model was learned from, the opposite of the model's side
+  // (calibration::calibrate_mirrored). Empty: learned from the model's own side.
+  std::optional<Side> mirrored_from;
 };
 
 struct Model {

@@ -21,6 +21,8 @@ enum class Side { kRightArmLeftLeg, kLeftArmRightLeg };
 
 std::string_view to_string(Side side);                  // "right-arm-left-leg" / "left-arm-right-leg"
 std::optional<Side> parse_side(std::string_view text);  // accepts the above and "right"/"left" (the arm)
+// The other pair: the patient's other arm and healthy leg, which a mirrored (self) calibration learns from.
+Side opposite(Side side);
 
 // The four channels, in this order everywhere (arrays, CSV columns, model rows).
 enum class Channel : std::size_t { kShoulder = 0, kElbow = 1, kHip = 2, kKnee = 3 };
