@@ -1,6 +1,8 @@
 #include "rehab/core/played_cycles.hpp"
 
 #include <cmath>
+#include <map>
+#include <utility>
 
 namespace rehab {
 
@@ -28,6 +30,17 @@ std::vector<PlayedCycle> played_cycles(const Trial& trial, const TrialRun& run) 
     pc.hip_rmse_deg = std::sqrt(hip_ss / static_cast<double>(pc.samples));
     pc.knee_rmse_deg = std::sqrt(knee_ss / static_cast<double>(pc.samples));
     out.push_back(pc);
+  }
+  return out;
+}
+
+std::vector<PairedCycle> paired_cycles(const Trial& trial, const TrialRun& a, const TrialRun& b) {
+  std::map<std::pair<std::size_t, std::size_t>, PlayedCycle> of_b;  // by (first sample, samples)
+  for (const PlayedCycle& c : played_cycles(trial, b)) of_b.emplace(std::make_pair(c.begin, c.samples), c);
+  std::vector<PairedCycle> out;
+  for (const PlayedCycle& c : played_cycles(trial, a)) {
+    const auto match = of_b.find({c.begin, c.samples});
+    if (match != of_b.end()) out.push_back({c, match->second});
   }
   return out;
 }

@@ -50,5 +50,29 @@ TEST(PlayedCycles, ACycleWithAHoldOrAMissingLegSampleIsLeftOut) {
   EXPECT_TRUE(played_cycles(f.trial, f.run).empty());
 }
 
+// Two runs that closed different cycles (two models segment the arm differently): only the cycles both
+// played whole over the same samples are paired, each with its own run's error.
+TEST(PairedCycles, PairsOnlyTheSameCyclesPlayedWholeByBothRuns) {
+  const Fixture f;
+  TrialRun other = f.run;
+  for (LegSetpoint& sp : other.setpoints) sp.hip_deg = 12.0;  // 2 deg off everywhere
+  other.closed = {{0, 10, 0.0, 0.1, CycleReject::kNone},
+                  {10, 20, 0.1, 0.2, CycleReject::kNone},
+                  {20, 30, 0.2, 0.3, CycleReject::kNone}};
+  std::vector<PairedCycle> p = paired_cycles(f.trial, f.run, other);
+  ASSERT_EQ(p.size(), 1u);  // [10, 30) of the first run is neither [10, 20) nor [20, 30)
+  EXPECT_EQ(p[0].a.begin, 0u);
+  EXPECT_DOUBLE_EQ(p[0].a.hip_rmse_deg, 3.0);
+  EXPECT_DOUBLE_EQ(p[0].b.hip_rmse_deg, 2.0);
+  other.closed[1].end = 30;
+  p = paired_cycles(f.trial, f.run, other);
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p[1].b.begin, 10u);
+  EXPECT_DOUBLE_EQ(p[1].a.hip_rmse_deg, 1.0);
+  EXPECT_DOUBLE_EQ(p[1].b.hip_rmse_deg, 2.0);
+  other.setpoints[12].valid = false;  // a hold in the other run's second cycle: that pair goes
+  EXPECT_EQ(paired_cycles(f.trial, f.run, other).size(), 1u);
+}
+
 }  // namespace
 }  // namespace rehab

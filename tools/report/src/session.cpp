@@ -98,16 +98,12 @@ std::vector<ModeRanking> rank_against_baseline(const Session& session) {
   std::map<MapperMode, std::array<std::vector<Pair>, 3>> pairs;
   for (std::size_t i = 0; i < session.trials.size(); ++i) {
     const SessionTrial& st = session.trials[i];
-    std::map<std::size_t, PlayedCycle> base;
-    for (const PlayedCycle& c : played_cycles(*st.ref.trial, st.runs.at(MapperMode::kBaseline)))
-      base.emplace(c.begin, c);
     for (const auto& [mode, run] : st.runs) {
       if (mode == MapperMode::kBaseline) continue;
       auto& p = pairs[mode];
-      for (const PlayedCycle& c : played_cycles(*st.ref.trial, run)) {
-        const auto b = base.find(c.begin);
-        if (b == base.end()) continue;
-        const PlayedCycle& r = b->second;
+      for (const PairedCycle& pc : paired_cycles(*st.ref.trial, run, st.runs.at(MapperMode::kBaseline))) {
+        const PlayedCycle& c = pc.a;
+        const PlayedCycle& r = pc.b;
         p[0].push_back({c.hip_rmse_deg, r.hip_rmse_deg, i});
         p[1].push_back({c.knee_rmse_deg, r.knee_rmse_deg, i});
         p[2].push_back({(c.hip_rmse_deg + c.knee_rmse_deg) / 2, (r.hip_rmse_deg + r.knee_rmse_deg) / 2, i});
