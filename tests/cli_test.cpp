@@ -14,10 +14,12 @@
 #include <fstream>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "../core/test/synthetic.hpp"
 #include "rehab/core/trial.hpp"
 #include "rehab/io/load.hpp"
 
@@ -796,3 +798,184 @@ TEST(RehabCliSafety, TheMapperRefusesAModelThatDrivesTheHipBeyondItsLimit) {
 
 }  // namespace
 #endif  // REHAB_HAVE_DDS
+
+// --- self calibration (issue 15): --mirror and --compare ---------------------------------------------------
+namespace {
+
+// A planted walker: sinusoidal arm and leg (core/test/synthetic.hpp) whose hip amplitude follows the
+// shoulder's cycle by cycle (the planted coupling), `knee_offset_deg` added to the knee (another walker's).
+rehab::Trial planted_walk(unsigned seed, rehab::Side side, double knee_offset_deg) {
+  rehab::test::SyntheticGait g;
+  // A steady pace and a swing that changes slowly, as in walking: the rig plays each cycle from the last,
+  // so the played error is then the coupling's, not the change from one cycle to the next.
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> period(1.0, 1.04), start(0.0, 6.28);
+  const double phase = start(rng);
+  for (int c = 0; c < 30; ++c) {
+    g.periods_s.push_back(period(rng));
+    g.shoulder_amp_per_cycle.push_back(20.0 + 6.0 * std::sin(phase + 6.283185307179586 * c / 12.0));
+  }
+  g.noise_deg = 0.2;
+  g.seed = seed;
+  rehab::Trial t = rehab::test::make_trial(g);
+  for (double& k : t.angle(rehab::Channel::kKnee)) k += knee_offset_deg;
+  t.side = side;
+  t.name = "planted";
+  return t;
+}
+
+// The other pair of a symmetric walker: its own side's angles half a stride later (the known transform).
+rehab::Trial half_a_stride_later(rehab::Trial t) {
+  const auto shift = static_cast<std::ptrdiff_t>(std::lround(0.55 * t.rate_hz));
+  for (auto& channel : t.angles_deg) channel.erase(channel.begin(), channel.begin() + shift);
+  t.time_s.resize(t.time_s.size() - static_cast<std::size_t>(shift));
+  t.side = rehab::opposite(t.side);
+  return t;
+}
+
+std::string write_planted(const TempDir& dir, const std::string& name, const rehab::Trial& t) {
+  const std::string path = dir / name;
+  rehab::io::write_canonical_csv(t, path, {});
+  return path;
+}
+
+// Three walks of one planted walker's other pair (left arm, right leg), files w1..w3 in dir.
+std::vector<std::string> planted_other_pair(const TempDir& dir, double knee_offset_deg,
+                                            const std::string& tag) {
+  std::vector<std::string> files;
+  for (unsigned s = 1; s <= 3; ++s)
+    files.push_back(
+        write_planted(dir, tag + std::to_string(s) + ".csv",
+                      half_a_stride_later(planted_walk(s, rehab::Side::kRightArmLeftLeg, knee_offset_deg))));
+  return files;
+}
+
+TEST(RehabCliMirror, TheMirroredModelPlaysTheDrivenSideAsThePlantedCouplingSays) {
+  TempDir dir;
+  const std::vector<std::string> healthy = planted_other_pair(dir, 0.0, "own");
+  // Another walker (knee 12 deg more bent), calibrated on its own driving side: the population's model.
+  std::vector<std::string> others;
+  for (unsigned s = 4; s <= 6; ++s)
+    others.push_back(write_planted(dir, "other" + std::to_string(s) + ".csv",
+                                   planted_walk(s, rehab::Side::kRightArmLeftLeg, 12.0)));
+  // The patient's driven side on a new walk: the planted walker's coupling.
+  const std::string walk =
+      write_planted(dir, "walk.csv", planted_walk(9, rehab::Side::kRightArmLeftLeg, 0.0));
+
+  CliRun r = dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {"-o", "self.yaml"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "mirrored: learned from the left arm and the right leg")) << r;
+  const std::string model = read_bytes(dir / "self.yaml");
+  EXPECT_TRUE(contains(model, "\nside: right-arm-left-leg\n")) << model.substr(0, 600);
+  EXPECT_TRUE(contains(model, "\n  mirrored: true\n")) << model.substr(0, 600);
+  EXPECT_TRUE(contains(model, "\n  mirrored_from: left-arm-right-leg")) << model.substr(0, 600);
+  for (const std::string& f : healthy) EXPECT_TRUE(contains(model, rehab::io::sha256_file(f))) << f;
+  r = dir.rehab(concat(concat({"calibrate"}, others), {"-o", "population.yaml"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(read_bytes(dir / "population.yaml"), "\n  mirrored: false\n"));
+
+  r = dir.rehab({"evaluate", "--model", "self.yaml", walk, "--json", "self.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  const nlohmann::json self = read_json(dir / "self.json");
+  const double hip = json_number(self, "/played/hip_rmse_deg");
+  const double knee = json_number(self, "/played/knee_rmse_deg");
+  EXPECT_LT(hip, 1.5);
+  EXPECT_LT(knee, 2.5);
+  // The coupling, not only the mean curve: the hip's amplitude changes cycle by cycle with the arm's.
+  EXPECT_LT(hip, 0.7 * json_number(self, "/played/baseline_hip_rmse_deg"));
+
+  // --compare says the walker's own model plays lower than the other walker's, on the same cycles.
+  r = dir.rehab({"evaluate", "--compare", "self.yaml", "population.yaml", walk, "--json", "cmp.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "knee ")) << r;
+  const nlohmann::json cmp = read_json(dir / "cmp.json");
+  EXPECT_EQ(cmp.value("protocol", ""), "compare");
+  EXPECT_TRUE(cmp["model_a"].value("mirrored", false));
+  EXPECT_FALSE(cmp["model_b"].value("mirrored", true));
+  EXPECT_GE(json_number(cmp, "/cycles"), 20.0);
+  EXPECT_EQ(cmp["a_minus_b"]["knee"].value("verdict", ""), "lower");
+  // The other walker's knee is 12 deg off: the per-cycle difference says so.
+  EXPECT_LT(json_number(cmp, "/a_minus_b/knee/ci95_high_deg"), -8.0);
+  EXPECT_NEAR(json_number(cmp, "/a/played_knee_rmse_deg"), knee, 0.5);
+}
+
+TEST(RehabCliMirror, CompareNamesTheLowerModelAndSaysWhenTheTrialsCannotTell) {
+  TempDir dir;
+  const std::vector<std::string> good = planted_other_pair(dir, 0.0, "good");
+  const std::vector<std::string> bad = planted_other_pair(dir, 10.0, "bad");
+  ASSERT_EQ(dir.rehab(concat(concat({"calibrate", "--mirror"}, good), {"-o", "good.yaml"})).exit_code, 0);
+  ASSERT_EQ(dir.rehab(concat(concat({"calibrate", "--mirror"}, bad), {"-o", "bad.yaml"})).exit_code, 0);
+  const std::string walk =
+      write_planted(dir, "walk.csv", planted_walk(9, rehab::Side::kRightArmLeftLeg, 0.0));
+
+  CliRun r = dir.rehab({"evaluate", "--compare", "bad.yaml", "good.yaml", walk});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "B is lower")) << r;
+  EXPECT_FALSE(contains(r.out, "A is lower")) << r;
+  r = dir.rehab({"evaluate", "--compare", "good.yaml", "good.yaml", walk, "--json", "same.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "hip +0.00 [+0.00, +0.00]: the trials cannot tell")) << r;
+  const nlohmann::json same = read_json(dir / "same.json");
+  EXPECT_EQ(same["a_minus_b"]["hip"].value("verdict", ""), "unresolved");
+
+  // Bad input: one model, a model of the other side, and --mirror where a model file decides.
+  EXPECT_NE(dir.rehab({"evaluate", walk, "--compare", "good.yaml"}).exit_code, 0);
+  // The driving pair's files are the other pair of a left-arm-right-leg rig.
+  ASSERT_EQ(dir.rehab({"calibrate", "--mirror", "--side", "left", walk, "-o", "left.yaml"}).exit_code, 0);
+  expect_input_error(dir.rehab({"evaluate", "--compare", "good.yaml", "left.yaml", walk}),
+                     {"left.yaml", "--side"});
+  expect_input_error(dir.rehab({"evaluate", "--model", "good.yaml", "--mirror", walk}), {"--mirror"});
+}
+
+TEST(RehabCliMirror, AFileWithoutTheOtherPairIsAnErrorNamingIt) {
+  TempDir dir;
+  // A canonical CSV holds one pair; this one the driving pair only.
+  const std::string driving =
+      write_planted(dir, "driving.csv", planted_walk(1, rehab::Side::kRightArmLeftLeg, 0));
+  const std::vector<std::string> healthy = planted_other_pair(dir, 0.0, "own");
+  const CliRun r = dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {driving, "-o", "M.yaml"}));
+  expect_input_error(r, {"driving.csv", "--mirror reads the left arm and the right leg"});
+  EXPECT_FALSE(fs::exists(dir / "M.yaml"));
+  // A BVH skeleton without a left arm.
+  std::string bvh = read_bytes(bandai("normal", 1));
+  for (std::size_t at = bvh.find("UpperArm_L"); at != std::string::npos; at = bvh.find("UpperArm_L", at))
+    bvh.replace(at, 10, "UpperArm_X");
+  write_bytes(dir / "one_arm.bvh", bvh);
+  const CliRun b =
+      dir.rehab({"calibrate", "--mirror", bandai("normal", 2), dir / "one_arm.bvh", "-o", "M.yaml"});
+  expect_input_error(b, {"one_arm.bvh", "--mirror"});
+  EXPECT_FALSE(fs::exists(dir / "M.yaml"));
+}
+
+// The bundled walks: a mirrored model of a style, with its rate bounds from the other pair.
+TEST(RehabCliMirror, WithinGroupLeaveOneOutMirroredPairsSelfAgainstItsBaselineAndThePopulation) {
+  TempDir dir;
+  std::vector<std::string> files;
+  for (const char* style : {"normal", "elderly"})
+    for (int take = 1; take <= 3; ++take) files.push_back(bandai(style, take));
+  const CliRun r = dir.rehab(concat(concat({"evaluate", "--leave-one-out", "--mirror", "--within",
+                                            "walk_([a-z]+)_", "--against-population"},
+                                           files),
+                                    {"--json", "self.json"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "calibrated mirrored, on the other pair of the other trials of its group"))
+      << r;
+  const nlohmann::json j = read_json(dir / "self.json");
+  EXPECT_EQ(j.value("protocol", ""), "leave-one-trial-out-within-group");
+  EXPECT_TRUE(j.value("mirrored", false));
+  EXPECT_EQ(j["per_trial"].size(), 6u);
+  for (const char* key : {"/paired_vs_baseline", "/paired_vs_population"}) {
+    SCOPED_TRACE(key);
+    const std::string k = key;
+    EXPECT_EQ(json_number(j, k + "/pooled/trials"), 6.0);
+    EXPECT_GT(json_number(j, k + "/pooled/cycles"), 12.0);
+    EXPECT_EQ(json_number(j, k + "/groups/elderly/trials"), 3.0);
+    json_number(j, k + "/pooled/a_minus_b/hip/mean_deg");
+    json_number(j, k + "/pooled/a_minus_b/knee/ci95_high_deg");
+  }
+  // The self model on the same cycles in both pairings.
+  EXPECT_DOUBLE_EQ(json_number(j, "/paired_vs_baseline/groups/normal/a/played_hip_rmse_deg"),
+                   json_number(j, "/paired_vs_population/groups/normal/a/played_hip_rmse_deg"));
+}
+
+}  // namespace

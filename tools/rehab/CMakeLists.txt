@@ -3,6 +3,7 @@ add_library(rehab_cli_lib STATIC
   cli_common.cpp
   report_text.cpp
   summary_json.cpp
+  paired_scores.cpp
   cmd_import.cpp
   cmd_calibrate.cpp
   cmd_evaluate.cpp

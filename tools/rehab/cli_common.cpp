@@ -160,6 +160,28 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
   return out;
 }
 
+std::string limbs_of(Side side) {
+  return side == Side::kRightArmLeftLeg ? "the right arm and the left leg" : "the left arm and the right leg";
+}
+
+std::vector<LoadedTrial> load_other_pair(const std::vector<std::string>& paths, io::LoadOptions options) {
+  const Side driven = options.side;
+  options.side = opposite(driven);
+  const std::string wanted = "--mirror reads " + limbs_of(options.side) + " (" +
+                             std::string(to_string(options.side)) + "), the pair opposite to --side " +
+                             std::string(to_string(driven));
+  const std::vector<std::string> files = expand_inputs(paths);
+  for (const std::string& f : files) {
+    require(!is_bag(f) && !is_bag_file_name(f),
+            f + ": a bag of a rig session holds only the driving arm and the driven leg; " + wanted);
+  }
+  try {
+    return load_inputs(files, options);
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()) + " (" + wanted + ")");
+  }
+}
+
 std::string command_line(int argc, char** argv) {
   std::string s;
   for (int i = 0; i < argc; ++i) s += (i ? " " : "") + std::string(argv[i]);

@@ -47,6 +47,14 @@ struct LoadedTrial {
 std::vector<std::string> expand_inputs(const std::vector<std::string>& paths);
 std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, const io::LoadOptions& options);
 
+// --mirror (self calibration, issue 15): the inputs hold the patient's other pair, the limbs opposite to
+// `options.side` (e.g. the left arm and the right leg for a right-arm-left-leg rig); they are read with that
+// side, as they are. A bag is refused (a rig session records the driving arm and the driven leg only), and a
+// file without the other pair's channels is an InputError naming the file and the limbs --mirror wanted.
+std::vector<LoadedTrial> load_other_pair(const std::vector<std::string>& paths, io::LoadOptions options);
+// "the left arm and the right leg"
+std::string limbs_of(Side side);
+
 std::string command_line(int argc, char** argv);
 void ensure_parent_dir(const std::string& path);
 // Checked before any long work, so that an hour of calibration is not lost to a typo: an output `what`

@@ -24,11 +24,12 @@ MethodParams params_from_overrides(const std::vector<std::string>& overrides) {
 }
 
 calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& loaded,
-                                     const MethodParams& params) {
+                                     const MethodParams& params, bool mirrored) {
   std::vector<Trial> trials;
   trials.reserve(loaded.size());
   for (const LoadedTrial* lt : loaded) trials.push_back(lt->trial);
-  calibration::Result r = calibration::calibrate(trials, params);
+  calibration::Result r =
+      mirrored ? calibration::calibrate_mirrored(trials, params) : calibration::calibrate(trials, params);
   Provenance& p = r.model.provenance;
   p.software_version = kSoftwareVersion;
   p.created_utc = io::utc_now_iso8601();
@@ -59,19 +60,30 @@ void add_calibrate_command(CLI::App& app) {
                   "Also write an HTML report (figures, Tables I-III) into this folder");
   cmd->add_option("--set", *sets,
                   "Override a method parameter, name=value (e.g. kmeans.clusters=5); repeatable");
+  auto mirror = std::make_shared<bool>(false);
+  cmd->add_flag(
+      "--mirror", *mirror,
+      "Self calibration: learn from the pair opposite to --side (the patient's other arm and healthy "
+      "leg) and write the model for --side; docs/METHOD.md says when not to");
   opts->add_to(*cmd);
   cmd->callback([=] {
     check_output_file(*out, "-o");
     const MethodParams params = params_from_overrides(*sets);
-    const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
+    const io::LoadOptions load_options = opts->load_options();
+    std::vector<LoadedTrial> loaded =
+        *mirror ? load_other_pair(*inputs, load_options) : load_inputs(*inputs, load_options);
     std::vector<const LoadedTrial*> refs;
     for (const auto& lt : loaded) refs.push_back(&lt);
-    const calibration::Result r = calibrate_trials(refs, params);
+    const calibration::Result r = calibrate_trials(refs, params, *mirror);
     ensure_parent_dir(*out);
     io::save_model(r.model, *out);
 
     std::cout << "Calibrated on " << loaded.size() << " trials, " << r.model.map.cycles << " cycles ("
-              << to_string(r.model.side) << ", " << r.model.rate_hz << " Hz)\n";
+              << to_string(r.model.side) << ", " << r.model.rate_hz << " Hz"
+              << (r.model.provenance.mirrored_from
+                      ? ", mirrored: learned from " + limbs_of(*r.model.provenance.mirrored_from)
+                      : std::string())
+              << ")\n";
     for (const auto& t : r.trials) {
       int rejected = 0;
       for (int n : t.rejected) rejected += n;
@@ -102,6 +114,8 @@ void add_calibrate_command(CLI::App& app) {
     print_table1(std::cout, r.model.map.residual_mean, r.model.map.residual_std,
                  "Table I  - residuals y - (T x + b) of the least-squares fit");
     std::cout << "Model written to " << *out << "\n";
+    // The report replays the calibration trials in-sample: the mirrored pair, as the model's side.
+    for (LoadedTrial& lt : loaded) lt.trial.side = r.model.side;
     if (!report_dir->empty())
       write_session_report(*report_dir, "Calibration", std::make_shared<const Model>(r.model), *out, loaded,
                            {});

@@ -1,6 +1,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -8,10 +9,14 @@
 #include <map>
 #include <optional>
 #include <regex>
+#include <set>
+#include <utility>
 
 #include "commands.hpp"
+#include "paired_scores.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/evaluation.hpp"
+#include "rehab/core/played_cycles.hpp"
 #include "rehab/io/model_yaml.hpp"
 #include "report_text.hpp"
 #include "summary_json.hpp"
@@ -29,18 +34,163 @@ struct Scorers {
   }
 };
 
-// Scores `trial` with `model` in every mode into `into`, and returns this trial's own summaries too.
+// Scores `trial` with `model` in every mode into `into`, and returns this trial's own summaries too; the
+// runs of every mode go to `runs` when given (for pairing cycles).
 std::map<MapperMode, Summary> score_trial(const std::shared_ptr<const Model>& model, const Trial& trial,
-                                          Scorers& into) {
+                                          Scorers& into, std::map<MapperMode, TrialRun>* runs = nullptr) {
   std::map<MapperMode, Summary> own;
   for (MapperMode mode : all_mapper_modes()) {
-    const TrialRun run = run_online(model, mode, trial);
+    TrialRun run = run_online(model, mode, trial);
     Scorer single;
     single.add(*model, trial, run);
     own.emplace(mode, single.summary());
     into.by_mode[mode].add(*model, trial, run);
+    if (runs) (*runs)[mode] = std::move(run);
   }
   return own;
+}
+
+void require_model_fits(const Model& model, const std::string& model_path,
+                        const std::vector<LoadedTrial>& loaded) {
+  require(model.side == loaded.front().trial.side,
+          model_path + ": the model is " + std::string(to_string(model.side)) +
+              " but the inputs were read as " + std::string(to_string(loaded.front().trial.side)) +
+              " (use --side)");
+  for (const auto& lt : loaded)
+    require(std::abs(lt.trial.rate_hz - model.rate_hz) < 1e-9,
+            lt.path + ": trial is at " + std::to_string(lt.trial.rate_hz) + " Hz, the model " + model_path +
+                " at " + std::to_string(model.rate_hz) + " Hz (use --rate)");
+}
+
+// `rehab evaluate --compare A B`: both models on the same trials, each in its mode, paired cycle by cycle.
+void compare_models(const std::array<std::string, 2>& paths, const std::optional<MapperMode>& chosen,
+                    const std::vector<LoadedTrial>& loaded, const std::string& json_path) {
+  std::array<std::shared_ptr<const Model>, 2> models;
+  std::array<MapperMode, 2> modes{};
+  for (std::size_t m = 0; m < 2; ++m) {
+    models[m] = std::make_shared<const Model>(io::load_model(paths[m]));
+    require_model_fits(*models[m], paths[m], loaded);
+    modes[m] = chosen.value_or(models[m]->params.mode);
+  }
+  PairedScores scores;
+  nlohmann::json per_trial = nlohmann::json::array();
+  for (std::size_t i = 0; i < loaded.size(); ++i) {
+    const Trial& trial = loaded[i].trial;
+    const std::vector<PairedCycle> cycles =
+        paired_cycles(trial, run_online(models[0], modes[0], trial), run_online(models[1], modes[1], trial));
+    scores.add(i, loaded[i].path, cycles);
+    nlohmann::json row = paired_json(scores.of_group(loaded[i].path));
+    row["path"] = loaded[i].path;
+    row["sha256"] = loaded[i].sha256;
+    per_trial.push_back(row);
+  }
+  const PairedScores::Figures f = scores.pooled();
+  std::cout << "Compared on " << loaded.size() << " trials, each model in its mode:\n"
+            << "  A = " << paths[0] << " (" << to_string(modes[0])
+            << (models[0]->provenance.mirrored_from ? ", mirrored" : "") << ")\n  B = " << paths[1] << " ("
+            << to_string(modes[1]) << (models[1]->provenance.mirrored_from ? ", mirrored" : "") << ")\n";
+  print_paired(std::cout, "A", "B", f);
+  if (json_path.empty()) return;
+  nlohmann::json j = paired_json(f);
+  j["protocol"] = "compare";
+  j["model_a"] = {{"path", paths[0]},
+                  {"mode", std::string(to_string(modes[0]))},
+                  {"mirrored", models[0]->provenance.mirrored_from.has_value()}};
+  j["model_b"] = {{"path", paths[1]},
+                  {"mode", std::string(to_string(modes[1]))},
+                  {"mirrored", models[1]->provenance.mirrored_from.has_value()}};
+  j["per_trial"] = per_trial;
+  write_json(j, json_path);
+  std::cout << "Figures written to " << json_path << "\n";
+}
+
+// The leave-one-out folds: the trials each fold scores and the trials its model is calibrated on.
+struct Fold {
+  std::string name;  // the trial's path, or its group
+  std::vector<std::size_t> scored;
+  std::vector<std::size_t> training;
+};
+
+// Without `within`: one fold per distinct key, calibrated on the trials of every other key. With it: one
+// fold per trial, calibrated on the other trials of the same key (its group).
+std::vector<Fold> make_folds(const std::vector<LoadedTrial>& loaded, const std::vector<std::string>& keys,
+                             bool within) {
+  std::vector<Fold> folds;
+  if (within) {
+    for (std::size_t i = 0; i < loaded.size(); ++i) {
+      Fold f{loaded[i].path, {i}, {}};
+      for (std::size_t j = 0; j < loaded.size(); ++j)
+        if (j != i && keys[j] == keys[i]) f.training.push_back(j);
+      require(!f.training.empty(), loaded[i].path + ": the only trial of its group '" + keys[i] +
+                                       "' (--within): there is no other trial to calibrate its model on");
+      folds.push_back(std::move(f));
+    }
+    return folds;
+  }
+  std::vector<std::string> names;
+  for (const std::string& k : keys)
+    if (std::find(names.begin(), names.end(), k) == names.end()) names.push_back(k);
+  require(names.size() >= 2,
+          "evaluate --leave-one-out: the inputs form only one group ('" + names.front() + "')");
+  for (const std::string& n : names) {
+    Fold f{n, {}, {}};
+    for (std::size_t i = 0; i < loaded.size(); ++i) (keys[i] == n ? f.scored : f.training).push_back(i);
+    folds.push_back(std::move(f));
+  }
+  return folds;
+}
+
+std::shared_ptr<const Model> calibrate_fold(const std::vector<LoadedTrial>& source,
+                                            const std::vector<std::size_t>& training,
+                                            const MethodParams& params, bool mirrored,
+                                            const std::string& what) {
+  std::vector<const LoadedTrial*> rest;
+  for (std::size_t j : training) rest.push_back(&source[j]);
+  try {
+    return std::make_shared<const Model>(calibrate_trials(rest, params, mirrored).model);
+  } catch (const InputError& e) {
+    throw InputError(what + ": " + e.what());
+  }
+}
+
+// Two pairings of the same runs `a` (a with its baseline, a with the population's model): only the cycles
+// of `a` in both are kept, so that every figure of a group is on the same cycles. The population's model can
+// close other cycles than the trial's own (its rate bounds differ).
+void keep_common_cycles(std::vector<PairedCycle>& x, std::vector<PairedCycle>& y) {
+  const auto key = [](const PairedCycle& c) { return std::make_pair(c.a.begin, c.a.samples); };
+  std::set<std::pair<std::size_t, std::size_t>> in_x, in_y;
+  for (const PairedCycle& c : x) in_x.insert(key(c));
+  for (const PairedCycle& c : y) in_y.insert(key(c));
+  x.erase(std::remove_if(x.begin(), x.end(), [&](const PairedCycle& c) { return !in_y.count(key(c)); }),
+          x.end());
+  y.erase(std::remove_if(y.begin(), y.end(), [&](const PairedCycle& c) { return !in_x.count(key(c)); }),
+          y.end());
+}
+
+// Per group and pooled: the leading mode against its own baseline and, when scored, against the population.
+void print_groups(std::ostream& os, const PairedScores& vs_baseline, const PairedScores* vs_population,
+                  bool mirrored) {
+  const std::string self = mirrored ? "self" : "model";
+  os << "\nPer group (" << self << ": calibrated" << (mirrored ? " mirrored" : "")
+     << " on the other trials of the group; the same cycles throughout):\n";
+  const auto print = [&](const std::string& name, const PairedScores::Figures& b,
+                         const PairedScores::Figures* p) {
+    os << " " << name << ":\n";
+    print_paired(os, self, self + " baseline", b, "    ");
+    if (p) print_paired(os, self, "population", *p, "    ");
+  };
+  for (const std::string& g : vs_baseline.groups()) {
+    const PairedScores::Figures p = vs_population ? vs_population->of_group(g) : PairedScores::Figures{};
+    print(g, vs_baseline.of_group(g), vs_population ? &p : nullptr);
+  }
+  const PairedScores::Figures p = vs_population ? vs_population->pooled() : PairedScores::Figures{};
+  print("pooled", vs_baseline.pooled(), vs_population ? &p : nullptr);
+}
+
+nlohmann::json groups_json(const PairedScores& scores) {
+  nlohmann::json j = {{"pooled", paired_json(scores.pooled())}, {"groups", nlohmann::json::object()}};
+  for (const std::string& g : scores.groups()) j["groups"][g] = paired_json(scores.of_group(g));
+  return j;
 }
 
 // A trial with no played sample has no played RMSE (null in the JSON, left out of the per-trial CI).
@@ -106,7 +256,8 @@ nlohmann::json played_vs_baseline_per_trial(const nlohmann::json& per_trial, std
 }
 
 // The leave-one-out fold of every trial: its path, or the first capture of `pattern` in its file name.
-std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, const std::string& pattern) {
+std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, const std::string& pattern,
+                                    const std::string& option) {
   std::vector<std::string> keys;
   if (pattern.empty()) {
     for (const auto& lt : loaded) keys.push_back(lt.path);
@@ -116,14 +267,15 @@ std::vector<std::string> group_keys(const std::vector<LoadedTrial>& loaded, cons
   try {
     re = std::regex(pattern);
   } catch (const std::regex_error& e) {
-    throw InputError("--group: '" + pattern + "' is not a valid regular expression: " + e.what());
+    throw InputError(option + ": '" + pattern + "' is not a valid regular expression: " + e.what());
   }
-  require(re.mark_count() >= 1, "--group: '" + pattern + "' needs a capture group ( ) that names the group");
+  require(re.mark_count() >= 1,
+          option + ": '" + pattern + "' needs a capture group ( ) that names the group");
   for (const auto& lt : loaded) {
     const std::string name = std::filesystem::path(lt.path).filename().string();
     std::smatch m;
     require(std::regex_search(name, m, re) && m[1].length() > 0,
-            lt.path + ": --group '" + pattern + "' does not match this file name");
+            lt.path + ": " + option + " '" + pattern + "' does not match this file name");
     keys.push_back(m[1].str());
   }
   return keys;
@@ -172,14 +324,24 @@ void add_evaluate_command(CLI::App& app) {
       "Replay trials' arm streams through the online mapper, sample by sample, and score Tables I-III");
   auto inputs = std::make_shared<std::vector<std::string>>();
   auto model_path = std::make_shared<std::string>();
+  auto compare = std::make_shared<std::vector<std::string>>();
   auto json_path = std::make_shared<std::string>();
   auto mode_text = std::make_shared<std::string>();
   auto loo = std::make_shared<bool>(false);
+  auto mirror = std::make_shared<bool>(false);
+  auto against_population = std::make_shared<bool>(false);
   auto sets = std::make_shared<std::vector<std::string>>();
   auto group = std::make_shared<std::string>();
+  auto within = std::make_shared<std::string>();
   auto opts = std::make_shared<InputOptions>();
   cmd->add_option("inputs", *inputs, "Trial files or folders")->required();
   cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`");
+  cmd->add_option(
+         "--compare", *compare,
+         "Two model files, A B: score both on the same cycles, each in its mode (or --mode), and say "
+         "which plays lower, per cycle with a 95 % interval")
+      ->expected(2)
+      ->allow_extra_args(false);
   cmd->add_flag("--leave-one-out", *loo,
                 "For each trial: calibrate on all the others, score it; pool the figures");
   cmd->add_option("--mode", *mode_text,
@@ -193,18 +355,47 @@ void add_evaluate_command(CLI::App& app) {
       "--group", *group,
       "With --leave-one-out: leave out a whole group at a time; the group of a file is the first "
       "capture of this regular expression in its name (e.g. 'walk_([a-z]+)_' for the walking style)");
+  cmd->add_option(
+         "--within", *within,
+         "With --leave-one-out: calibrate each trial's model on the other trials of its own group only "
+         "(a new walker, with --mirror: self calibration); groups as --group names them")
+      ->excludes("--group");
+  cmd->add_flag("--mirror", *mirror,
+                "With --leave-one-out: calibrate every fold mirrored, on the other pair of its trials "
+                "(`rehab calibrate --mirror`), and score the --side pair");
+  cmd->add_flag("--against-population", *against_population,
+                "With --within: also score every trial with the population model, calibrated (not mirrored) "
+                "on the other groups, and pair it with the trial's own model cycle by cycle");
   opts->add_to(*cmd);
   cmd->callback([=] {
-    require(*loo != !model_path->empty(), "evaluate: give either --model MODEL or --leave-one-out");
+    const int protocols = (*loo ? 1 : 0) + (model_path->empty() ? 0 : 1) + (compare->empty() ? 0 : 1);
+    require(protocols == 1,
+            "evaluate: give one of --model MODEL, --compare MODEL_A MODEL_B, --leave-one-out");
     require(*loo || group->empty(), "evaluate: --group only applies with --leave-one-out");
+    require(*loo || within->empty(), "evaluate: --within only applies with --leave-one-out");
+    require(*loo || !*mirror,
+            "evaluate: --mirror only applies with --leave-one-out (a model file says how it "
+            "was calibrated; `rehab calibrate --mirror` makes a mirrored one)");
+    require(!within->empty() || !*against_population,
+            "evaluate: --against-population only applies with --within");
     require(*loo || sets->empty(),
             "evaluate: --set only applies with --leave-one-out (a model carries its parameters)");
+    require(compare->empty() || report_dir->empty(),
+            "evaluate: --report applies with --model, not --compare");
     if (!json_path->empty()) check_output_file(*json_path, "--json");
-    const std::vector<LoadedTrial> loaded = load_inputs(*inputs, opts->load_options());
+    const io::LoadOptions load_options = opts->load_options();
+    const std::vector<LoadedTrial> loaded = load_inputs(*inputs, load_options);
+    // --mirror: every fold learns from the other pair of its training trials, read from the same files.
+    const std::vector<LoadedTrial> other_pair =
+        *mirror ? load_other_pair(*inputs, load_options) : std::vector<LoadedTrial>{};
     std::optional<MapperMode> chosen;
     if (!mode_text->empty()) {
       chosen = parse_mapper_mode(*mode_text);
       require(chosen.has_value(), "--mode: '" + *mode_text + "' is not one of " + mapper_mode_names());
+    }
+    if (!compare->empty()) {
+      compare_models({(*compare)[0], (*compare)[1]}, chosen, loaded, *json_path);
+      return;
     }
 
     Scorers pooled;
@@ -213,17 +404,12 @@ void add_evaluate_command(CLI::App& app) {
     bool all_recorded_equal = true;
     nlohmann::json per_trial = nlohmann::json::array();
     MapperMode primary = chosen.value_or(MapperMode::kPaper);
+    PairedScores vs_baseline, vs_population;  // with --within
     if (!*loo) {
       auto model = std::make_shared<const Model>(io::load_model(*model_path));
-      require(model->side == loaded.front().trial.side,
-              *model_path + ": the model is " + std::string(to_string(model->side)) +
-                  " but the inputs were read as " + std::string(to_string(loaded.front().trial.side)) +
-                  " (use --side)");
+      require_model_fits(*model, *model_path, loaded);
       if (!chosen) primary = model->params.mode;
       for (const auto& lt : loaded) {
-        require(std::abs(lt.trial.rate_hz - model->rate_hz) < 1e-9,
-                lt.path + ": trial is at " + std::to_string(lt.trial.rate_hz) + " Hz, the model at " +
-                    std::to_string(model->rate_hz) + " Hz (use --rate)");
         per_trial.push_back(trial_row(lt, score_trial(model, lt.trial, pooled)));
         if (lt.recorded_setpoints) {
           bool equal = false;
@@ -237,27 +423,40 @@ void add_evaluate_command(CLI::App& app) {
       require(loaded.size() >= 2, "evaluate --leave-one-out needs at least 2 trials");
       const MethodParams params = params_from_overrides(*sets);
       if (!chosen) primary = params.mode;
-      const std::vector<std::string> keys = group_keys(loaded, *group);
-      std::vector<std::string> folds;
-      for (const std::string& k : keys)
-        if (std::find(folds.begin(), folds.end(), k) == folds.end()) folds.push_back(k);
-      require(folds.size() >= 2,
-              "evaluate --leave-one-out: the inputs form only one group ('" + folds.front() + "')");
+      const std::string& pattern = within->empty() ? *group : *within;
+      const std::vector<std::string> keys =
+          group_keys(loaded, pattern, within->empty() ? "--group" : "--within");
+      const std::vector<Fold> folds = make_folds(loaded, keys, !within->empty());
+      const std::vector<LoadedTrial>& source = *mirror ? other_pair : loaded;
+      std::map<std::string, std::shared_ptr<const Model>> population;  // per group, with --against-population
       for (std::size_t f = 0; f < folds.size(); ++f) {
-        std::vector<const LoadedTrial*> rest;
-        for (std::size_t i = 0; i < loaded.size(); ++i)
-          if (keys[i] != folds[f]) rest.push_back(&loaded[i]);
-        std::shared_ptr<const Model> model;
-        try {
-          model = std::make_shared<const Model>(calibrate_trials(rest, params).model);
-        } catch (const InputError& e) {
-          throw InputError("leave-one-out fold without " + folds[f] + ": " + e.what());
-        }
-        for (std::size_t i = 0; i < loaded.size(); ++i) {
-          if (keys[i] != folds[f]) continue;
-          nlohmann::json row = trial_row(loaded[i], score_trial(model, loaded[i].trial, pooled));
-          row["fold"] = folds[f];
+        const Fold& fold = folds[f];
+        const std::shared_ptr<const Model> model =
+            calibrate_fold(source, fold.training, params, *mirror, "leave-one-out fold without " + fold.name);
+        for (std::size_t i : fold.scored) {
+          std::map<MapperMode, TrialRun> runs;
+          nlohmann::json row = trial_row(loaded[i], score_trial(model, loaded[i].trial, pooled, &runs));
+          row["fold"] = within->empty() ? fold.name : keys[i];
           per_trial.push_back(row);
+          if (within->empty()) continue;
+          const Trial& trial = loaded[i].trial;
+          std::vector<PairedCycle> base =
+              paired_cycles(trial, runs.at(primary), runs.at(MapperMode::kBaseline));
+          if (*against_population) {
+            std::shared_ptr<const Model>& pop = population[keys[i]];
+            if (!pop) {
+              std::vector<std::size_t> others;
+              for (std::size_t j = 0; j < loaded.size(); ++j)
+                if (keys[j] != keys[i]) others.push_back(j);
+              require(!others.empty(), "--against-population: every trial is of group '" + keys[i] + "'");
+              pop = calibrate_fold(loaded, others, params, false, "population model without " + keys[i]);
+            }
+            std::vector<PairedCycle> versus =
+                paired_cycles(trial, runs.at(primary), run_online(pop, primary, trial));
+            keep_common_cycles(base, versus);
+            vs_population.add(i, keys[i], versus);
+          }
+          vs_baseline.add(i, keys[i], base);
         }
         // A terminal gets one updating line; a log gets a plain line every 10 folds and at the end.
         if (isatty(STDERR_FILENO)) {
@@ -269,23 +468,39 @@ void add_evaluate_command(CLI::App& app) {
       if (isatty(STDERR_FILENO)) std::cerr << "\n";
     }
     const auto summaries = pooled.summaries();
-    const std::string protocol =
-        !*loo ? "fixed-model" : (group->empty() ? "leave-one-trial-out" : "leave-one-group-out");
-    std::cout << (*loo ? (group->empty() ? "Leave-one-trial-out over " : "Leave-one-group-out over ")
-                       : "Evaluated ")
-              << loaded.size() << " trials"
-              << (*loo ? (group->empty() ? " (each scored by a model calibrated on the others)"
-                                         : " (groups by '" + *group +
-                                               "'; each scored by a model calibrated on the other groups)")
-                       : " with " + *model_path)
-              << "\n";
+    std::string protocol = "fixed-model";
+    std::string intro = "Evaluated " + std::to_string(loaded.size()) + " trials with " + *model_path;
+    const std::string how = *mirror ? "calibrated mirrored, on the other pair of " : "calibrated on ";
+    if (*loo && !within->empty()) {
+      protocol = "leave-one-trial-out-within-group";
+      intro = "Leave-one-trial-out within groups over " + std::to_string(loaded.size()) +
+              " trials (groups by '" + *within + "'; each scored by a model " + how +
+              "the other trials of its group)";
+    } else if (*loo && !group->empty()) {
+      protocol = "leave-one-group-out";
+      intro = "Leave-one-group-out over " + std::to_string(loaded.size()) + " trials (groups by '" + *group +
+              "'; each scored by a model " + how + "the other groups)";
+    } else if (*loo) {
+      protocol = "leave-one-trial-out";
+      intro = "Leave-one-trial-out over " + std::to_string(loaded.size()) +
+              " trials (each scored by a model " + how + "the others)";
+    }
+    std::cout << intro << "\n";
     print_evaluation(std::cout, summaries, primary);
     const nlohmann::json by_trial = played_vs_baseline_per_trial(per_trial, std::cout);
+    if (!within->empty())
+      print_groups(std::cout, vs_baseline, *against_population ? &vs_population : nullptr, *mirror);
     if (!json_path->empty()) {
       nlohmann::json j = evaluation_json(summaries, primary);
       j["played_vs_baseline_per_trial"] = by_trial;
       j["protocol"] = protocol;
+      if (*loo) j["mirrored"] = *mirror;
       if (!group->empty()) j["group"] = *group;
+      if (!within->empty()) {
+        j["within"] = *within;
+        j["paired_vs_baseline"] = groups_json(vs_baseline);
+        if (*against_population) j["paired_vs_population"] = groups_json(vs_population);
+      }
       if (!*loo) j["model"] = *model_path;
       j["per_trial"] = per_trial;
       if (recorded_bags > 0) {

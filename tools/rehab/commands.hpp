@@ -30,7 +30,9 @@ void write_session_report(const std::string& dir, const std::string& title, cons
 MethodParams params_from_overrides(const std::vector<std::string>& overrides);
 
 // Calibration over loaded trials, with provenance filled in (paths, hashes, cycles, date, command).
+// `mirrored`: the trials hold the other pair (load_other_pair) and the model is for the opposite side
+// (calibration::calibrate_mirrored).
 calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& trials,
-                                     const MethodParams& params);
+                                     const MethodParams& params, bool mirrored = false);
 
 }  // namespace rehab::cli

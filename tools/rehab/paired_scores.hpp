@@ -1,0 +1,64 @@
+// Two scorings of the same arm cycles, cycle by cycle: model A against model B (`rehab evaluate --compare`),
+// a mode against its baseline, a self model against the population's. Per group of trials and pooled.
+//
+//   PairedScores s;
+//   s.add(trial_index, "normal", rehab::paired_cycles(trial, run_a, run_b));
+//   const PairedScores::Figures f = s.pooled();   // f.hip.verdict: A lower, B lower, or cannot tell
+//   print_paired(std::cout, "A", "B", f);  nlohmann::json j = paired_json(f);
+#pragma once
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "rehab/core/paired_difference.hpp"
+#include "rehab/core/played_cycles.hpp"
+
+namespace rehab::cli {
+
+class PairedScores final {
+ public:
+  struct Figures {
+    std::size_t trials = 0;  // trials with at least one paired cycle
+    std::size_t cycles = 0;
+    // Played RMSE over the paired cycles' samples (NaN without a cycle).
+    double a_hip_deg = 0.0, a_knee_deg = 0.0, b_hip_deg = 0.0, b_knee_deg = 0.0;
+    PairedDifference hip, knee;  // A - B per cycle; bootstrap over trials from 5 trials on
+  };
+
+  // `trial` identifies the trial (the bootstrap's cluster); `group` the figures it also counts in.
+  void add(std::size_t trial, const std::string& group, const std::vector<PairedCycle>& cycles);
+  Figures pooled() const { return figures(all_); }
+  Figures of_group(const std::string& group) const;
+  const std::vector<std::string>& groups() const { return group_order_; }  // in the order first added
+
+ private:
+  struct Pool {
+    std::vector<Pair> hip, knee;
+    std::set<std::size_t> trials;
+    double samples = 0.0;
+    double a_hip_ss = 0.0, a_knee_ss = 0.0, b_hip_ss = 0.0, b_knee_ss = 0.0;
+  };
+  static void add_to(Pool& pool, std::size_t trial, const std::vector<PairedCycle>& cycles);
+  static Figures figures(const Pool& pool);
+  Pool all_;
+  std::map<std::string, Pool> by_group_;
+  std::vector<std::string> group_order_;
+};
+
+// "A is lower", "B is lower", "the trials cannot tell", "no paired cycle", with the names given.
+std::string verdict_text(PairedVerdict verdict, const std::string& a, const std::string& b);
+
+// Two lines: the played RMSE of each on the paired cycles, and the per-cycle difference with its interval
+// and verdict per joint. `indent` starts each line.
+void print_paired(std::ostream& os, const std::string& a, const std::string& b,
+                  const PairedScores::Figures& f, const std::string& indent = "  ");
+
+// {trials, cycles, a: {played_hip_rmse_deg, played_knee_rmse_deg}, b: {...}, a_minus_b: {hip: {mean_deg,
+// ci95_low_deg, ci95_high_deg, pairs, groups, by_trial, verdict}, knee: {...}}}; NaN as null.
+nlohmann::json paired_json(const PairedScores::Figures& f);
+
+}  // namespace rehab::cli
