@@ -874,6 +874,11 @@ TEST(RehabCliMirror, TheMirroredModelPlaysTheDrivenSideAsThePlantedCouplingSays)
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_TRUE(contains(read_bytes(dir / "population.yaml"), "\n  mirrored: false\n"));
 
+  // Its report, with no session named, replays its own calibration inputs: the other pair, in-sample.
+  r = dir.rehab({"report", "--model", "self.yaml", "-o", "report"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(read_bytes(dir / "report/index.html"), "in-sample")) << r;
+
   r = dir.rehab({"evaluate", "--model", "self.yaml", walk, "--json", "self.json"});
   ASSERT_EQ(r.exit_code, 0) << r;
   const nlohmann::json self = read_json(dir / "self.json");

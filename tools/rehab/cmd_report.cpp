@@ -172,7 +172,12 @@ void add_report_command(CLI::App& app) {
     }
     const std::vector<std::string> inputs =
         sessions->empty() ? calibration_inputs(*model, *model_path) : *sessions;
-    const std::vector<LoadedTrial> loaded = load_inputs(inputs, opts->load_options());
+    // A mirrored model's own calibration inputs hold the other pair: replayed as that pair, in-sample.
+    const bool own_mirrored_inputs = sessions->empty() && model->provenance.mirrored_from.has_value();
+    std::vector<LoadedTrial> loaded = own_mirrored_inputs ? load_other_pair(inputs, opts->load_options())
+                                                          : load_inputs(inputs, opts->load_options());
+    if (own_mirrored_inputs)
+      for (LoadedTrial& lt : loaded) lt.trial.side = model->side;
     write_session_report(*out, sessions->empty() ? "Calibration trials" : "Session", model, *model_path,
                          loaded, primary);
   });
