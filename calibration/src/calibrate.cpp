@@ -185,6 +185,27 @@ std::vector<int> select_representatives(const Eigen::MatrixXd& leg_means, const 
   return best;
 }
 
+std::vector<std::string> source_keys(const std::vector<Trial>& trials) {
+  // Each name's folders, outermost first (the file name itself dropped).
+  std::vector<std::vector<std::string>> folders;
+  for (const Trial& t : trials) {
+    std::vector<std::string> parts;
+    std::size_t begin = 0;
+    for (std::size_t end; (end = t.name.find_first_of("/\\", begin)) != std::string::npos; begin = end + 1)
+      parts.push_back(t.name.substr(begin, end - begin));
+    folders.push_back(std::move(parts));
+  }
+  std::size_t shared = folders.empty() ? 0 : folders.front().size();
+  for (const auto& f : folders) {
+    std::size_t n = 0;
+    while (n < shared && n < f.size() && f[n] == folders.front()[n]) ++n;
+    shared = n;
+  }
+  std::vector<std::string> keys;
+  for (const auto& f : folders) keys.push_back(f.size() > shared ? f[shared] : std::string());
+  return keys;
+}
+
 Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   validate(params);
   require(!trials.empty(), "calibration: no trials given");
@@ -290,22 +311,28 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
       LegCurve{FourierSeries::fit(mean_of(all_hips), order), FourierSeries::fit(mean_of(all_knees), order)};
 
   model.whole_cycle = fit_whole_cycle_map(used, trial_of_used, params);
-  // The unlike-walker guard, by cross-validation over these cycles only (held out by trial and by walker).
-  std::vector<int> walker_of_used;
+  // The unlike-walker guard, by cross-validation over these cycles only (held out by trial, by walker and,
+  // with two sources or more, by source).
+  std::vector<int> walker_of_used, source_of_used;
   {
-    std::map<std::string, int> walker_ids;
-    for (int t : trial_of_used)
-      walker_of_used.push_back(walker_ids
-                                   .emplace(walker_key(trials[static_cast<std::size_t>(t)].name),
-                                            static_cast<int>(walker_ids.size()))
-                                   .first->second);
+    std::map<std::string, int> walker_ids, source_ids;
+    const auto id = [](std::map<std::string, int>& ids, const std::string& key) {
+      return ids.emplace(key, static_cast<int>(ids.size())).first->second;
+    };
+    const std::vector<std::string> sources = source_keys(trials);
+    for (int t : trial_of_used) {
+      const auto i = static_cast<std::size_t>(t);
+      walker_of_used.push_back(id(walker_ids, walker_key(trials[i].name)));
+      source_of_used.push_back(id(source_ids, sources[i]));
+    }
   }
   if (params.whole_cycle.baseline_guard == 1)
     model.baseline_guard = fit_baseline_guard(
         whole_cycle_design(used, model.whole_cycle.arm_order, model.whole_cycle.range_normalised),
         whole_cycle_targets(used, params.reference.fourier_order), trial_of_used, walker_of_used,
         GuardFit{params.whole_cycle.cv_folds, model.whole_cycle.arm_order, params.whole_cycle.max_neighbours,
-                 params.whole_cycle.neighbour_fallback == 1});
+                 params.whole_cycle.neighbour_fallback == 1},
+        source_of_used);
   model.phase_map = phase_map.map();
 
   double sum = 0.0, ss = 0.0;

@@ -100,5 +100,61 @@ TEST(BaselineGuardCalibration, ChosenFromTheCalibrationTrialsOnly) {
   EXPECT_NE(half.cv_rmse_off_deg, a.cv_rmse_off_deg);
 }
 
+// Three labs of two walkers (two takes each), each lab's files in its own folder (or all in one): each
+// lab's walkers share a hip and knee offset their arms do not show (a lab's marker set, say), and each lab
+// its own arm range.
+std::vector<Trial> labs(bool one_folder) {
+  const double arm_base[] = {12.0, 21.0, 30.0};
+  const double hip_offset[] = {10.0, -12.0, 3.0}, knee_offset[] = {-11.0, 4.0, 12.0};
+  std::vector<Trial> trials;
+  for (int lab = 0; lab < 3; ++lab)
+    for (int w = 0; w < 2; ++w)
+      for (int t = 0; t < 2; ++t) {
+        test::SyntheticGait g;
+        g.seed = static_cast<unsigned>(100 * lab + 10 * w + t);
+        g.noise_deg = 0.3;
+        for (int c = 0; c < 12; ++c) {
+          g.periods_s.push_back(1.0 + 0.04 * ((c * 7 + t) % 5 - 2));
+          g.shoulder_amp_per_cycle.push_back(arm_base[lab] + 2.0 * w + ((c * 3 + t * 5) % 3));
+        }
+        Trial trial = test::make_trial(g);
+        for (double& v : trial.angle(Channel::kHip)) v += hip_offset[lab];
+        for (double& v : trial.angle(Channel::kKnee)) v += knee_offset[lab];
+        trial.name = std::string("data/") + (one_folder ? "all" : "lab" + std::to_string(lab)) + "/walker" +
+                     std::to_string(2 * lab + w) + "_00" + std::to_string(t + 1) + ".csv";
+        trials.push_back(std::move(trial));
+      }
+  return trials;
+}
+
+// The source folds come from the trials' folders: three folders hold each lab out in turn, which shows the
+// cross-validation what a new lab costs; one folder for all leaves only the trial and walker folds, inside
+// which every held-out walker has a lab mate in calibration.
+TEST(BaselineGuardCalibration, HoldsOutEachSourceWhenCalibrationHasSeveral) {
+  const BaselineGuard by_source = calibrate(labs(false), MethodParams{}).model.baseline_guard;
+  const BaselineGuard one_source = calibrate(labs(true), MethodParams{}).model.baseline_guard;
+  EXPECT_FALSE(by_source.off());
+  EXPECT_LT(by_source.cv_rmse_deg, by_source.cv_rmse_off_deg);
+  // The new lab's cycles weigh in: the unguarded pooled error is larger than the trial and walker folds'.
+  EXPECT_GT(by_source.cv_rmse_off_deg, one_source.cv_rmse_off_deg);
+}
+
+// A source is the first folder below the one every name shares, whatever the format and the depth.
+TEST(SourceKeys, AreTheFirstFolderBelowTheSharedOne) {
+  const auto keys_of = [](const std::vector<std::string>& names) {
+    std::vector<Trial> trials(names.size());
+    for (std::size_t i = 0; i < names.size(); ++i) trials[i].name = names[i];
+    return source_keys(trials);
+  };
+  using Keys = std::vector<std::string>;
+  EXPECT_EQ(keys_of({"data/bandai/a_001.bvh", "data/zoo/Straight/HC1.csv", "data/zoo/raw/Straight/HC2.c3d",
+                     "data/btk/PiG.c3d"}),
+            (Keys{"bandai", "zoo", "zoo", "btk"}));
+  EXPECT_EQ(keys_of({"data/zoo/Straight/HC1.csv", "data/zoo/Turn/HC2.csv"}), (Keys{"Straight", "Turn"}));
+  EXPECT_EQ(keys_of({"/abs/one/a.bvh", "/abs/one/b.bvh"}), (Keys{"", ""}));  // one folder: one source
+  EXPECT_EQ(keys_of({"a.bvh", "lab\\b.bvh"}), (Keys{"", "lab"}));
+  EXPECT_TRUE(keys_of({}).empty());
+}
+
 }  // namespace
 }  // namespace rehab::calibration

@@ -337,6 +337,43 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// With amplitude.adapt_offset the first N cycles also give the arm's offset: a sensor mounted 8 deg off on
+// the shoulder and -5 deg on the elbow is shifted back by as much (to within the cycles' own variation),
+// and the restored leg curve is then the one of the unshifted arm; without it the shift stays 0.
+TEST(OnlineMapper, OffsetAdaptationRemovesTheSessionsArmOffset) {
+  const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  Trial moved = trial;
+  for (double& x : moved.angle(Channel::kShoulder)) x += 8.0;
+  for (double& x : moved.angle(Channel::kElbow)) x -= 5.0;
+  struct Run {
+    std::array<double, 2> shift;
+    std::vector<double> hip_a0;  // each mapped cycle's restored hip mean
+  };
+  auto run = [&](const Trial& t, int offset) {
+    Model m = *model_on_normal_1_to_7();
+    m.params.amplitude.adapt_cycles = 3;
+    m.params.amplitude.adapt_offset = offset;
+    OnlineMapper mapper(std::make_shared<const Model>(m), MapperMode::kWholeCycle);
+    Run r;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const MapperStep step =
+          mapper.push({t.time_s[i], t.angle(Channel::kShoulder)[i], t.angle(Channel::kElbow)[i]});
+      if (step.mapped) r.hip_a0.push_back(step.mapped->restored.curve.hip.coefficients()[0]);
+    }
+    EXPECT_GE(mapper.accepted(), 4);
+    r.shift = mapper.arm_shift();
+    return r;
+  };
+  const Run plain = run(trial, 1), shifted = run(moved, 1), off = run(moved, 0);
+  EXPECT_NEAR(shifted.shift[0], plain.shift[0] - 8.0, 1e-6);
+  EXPECT_NEAR(shifted.shift[1], plain.shift[1] + 5.0, 1e-6);
+  EXPECT_EQ(off.shift[0], 0.0);
+  EXPECT_EQ(off.shift[1], 0.0);
+  ASSERT_EQ(shifted.hip_a0.size(), plain.hip_a0.size());
+  for (std::size_t c = 3; c < plain.hip_a0.size(); ++c)  // from the third cycle on, adapted alike
+    EXPECT_NEAR(shifted.hip_a0[c], plain.hip_a0[c], 1e-6) << "cycle " << c;
+}
+
 // The rig segments cycles from the arm alone; where the lab marked the driven leg's foot strikes, the arm
 // cycles must last as long as the strides.
 TEST(ArmSegmentation, CycleDurationsMatchFootStrikeIntervals) {

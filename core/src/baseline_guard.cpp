@@ -130,16 +130,22 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
 
 BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                                  const std::vector<int>& trial_of_row, const std::vector<int>& walker_of_row,
-                                 const GuardFit& fit) {
+                                 const GuardFit& fit, const std::vector<int>& source_of_row) {
   const auto m = static_cast<std::size_t>(inputs.rows());
   const int folds = fit.folds;
   require(trial_of_row.size() == m && walker_of_row.size() == m && folds >= 2,
           "baseline guard: need a trial and a walker per cycle, and at least 2 folds");
+  require(source_of_row.empty() || source_of_row.size() == m,
+          "baseline guard: need a source per cycle (or none at all)");
+  const auto distinct = [](const std::vector<int>& keys) {
+    std::map<int, int> seen;
+    for (int k : keys) seen.emplace(k, 0);
+    return seen.size();
+  };
+  const bool by_source = distinct(source_of_row) >= 2;
   // With one walker the cross-validation cannot hold out a new one: what it would choose is how much a
   // small calibration's map varies between its own trials, not how far it carries to another walker.
-  std::map<int, int> walkers;
-  for (int g : walker_of_row) walkers.emplace(g, 0);
-  if (walkers.size() < 2) return BaselineGuard{};
+  if (distinct(walker_of_row) < 2 && !by_source) return BaselineGuard{};
   // By trial, as fit_whole_cycle folds them: trials in order of appearance, round robin; by cycle when
   // there are fewer trials than folds.
   std::map<int, int> trial_index;
@@ -151,6 +157,10 @@ BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::Mat
   std::vector<GuardSample> samples = guard_samples(inputs, targets, trial_of_row, fold_of, fit);
   const std::vector<GuardSample> more = guard_samples(inputs, targets, trial_of_row, walker_of_row, fit);
   samples.insert(samples.end(), more.begin(), more.end());
+  if (by_source) {
+    const std::vector<GuardSample> new_lab = guard_samples(inputs, targets, trial_of_row, source_of_row, fit);
+    samples.insert(samples.end(), new_lab.begin(), new_lab.end());
+  }
   return choose_baseline_guard(samples);
 }
 

@@ -15,6 +15,12 @@ double mean_range(const Model& m, int lo, int hi) {
   return (m.calibration_features.col(hi) - m.calibration_features.col(lo)).mean();
 }
 
+// Mean over calibration cycles of (column lo + column hi) / 2: a channel's mean mid-range.
+double mean_mid(const Model& m, int lo, int hi) {
+  if (m.calibration_features.rows() == 0) return 0.0;
+  return 0.5 * (m.calibration_features.col(hi) + m.calibration_features.col(lo)).mean();
+}
+
 double mean_of(const Model& m, int col, double fallback) {
   return m.calibration_features.rows() == 0 ? fallback : m.calibration_features.col(col).mean();
 }
@@ -34,6 +40,7 @@ OnlineMapper::OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode)
       segmenter_(model_->params.segmentation),
       phase_lock_(make_phase_lock(*model_)) {
   calibration_amplitude_ = {mean_range(*model_, 0, 1), mean_range(*model_, 2, 3)};
+  calibration_mid_ = {mean_mid(*model_, 0, 1), mean_mid(*model_, 2, 3)};
   // Room for the longest acceptable cycle at twice the calibration rate; longer cycles are rejected anyway.
   capacity_ = static_cast<std::size_t>(
                   std::ceil(2.0 * (model_->params.segmentation.max_cycle_s + 0.5) * model_->rate_hz)) +
@@ -67,8 +74,10 @@ void OnlineMapper::reset() {
   out_of_calibration_ = 0;
   phase_lock_.reset();
   session_amplitude_sum_ = {};
+  session_mid_sum_ = {};
   amplitude_cycles_ = 0;
   arm_scale_ = {1.0, 1.0};
+  arm_shift_ = {0.0, 0.0};
 }
 
 void OnlineMapper::seed(const LegOutput& previous) {
@@ -84,23 +93,29 @@ void OnlineMapper::adapt_amplitude(ArmCycle& arm, Eigen::Vector4d& features) {
   if (amplitude_cycles_ < p.adapt_cycles) {
     session_amplitude_sum_[0] += features[1] - features[0];
     session_amplitude_sum_[1] += features[3] - features[2];
+    session_mid_sum_[0] += 0.5 * (features[0] + features[1]);
+    session_mid_sum_[1] += 0.5 * (features[2] + features[3]);
     if (++amplitude_cycles_ == p.adapt_cycles) {
       for (std::size_t c = 0; c < 2; ++c) {
         const double session = session_amplitude_sum_[c] / p.adapt_cycles;
         arm_scale_[c] = session > 1e-6 && calibration_amplitude_[c] > 1e-6
                             ? std::clamp(calibration_amplitude_[c] / session, 1.0 / p.max_scale, p.max_scale)
                             : 1.0;
+        if (p.adapt_offset == 1 && model_->calibration_features.rows() > 0)
+          arm_shift_[c] = calibration_mid_[c] - session_mid_sum_[c] / p.adapt_cycles;
       }
     }
   }
   Eigen::VectorXd* curves[2] = {&arm.shoulder_curve, &arm.elbow_curve};
   for (std::size_t c = 0; c < 2; ++c) {
-    if (arm_scale_[c] == 1.0 || curves[c]->size() == 0) continue;
+    if ((arm_scale_[c] == 1.0 && arm_shift_[c] == 0.0) || curves[c]->size() == 0) continue;
+    // Scaled about the cycle's own mean, then shifted: the shift moves the session's offset, not its swing.
     const double mean = curves[c]->mean();
-    curves[c]->array() = mean + arm_scale_[c] * (curves[c]->array() - mean);
+    const double scale = arm_scale_[c], shift = arm_shift_[c];
+    curves[c]->array() = mean + shift + scale * (curves[c]->array() - mean);
     const auto j = static_cast<Eigen::Index>(2 * c);
-    features[j] = mean + arm_scale_[c] * (features[j] - mean);
-    features[j + 1] = mean + arm_scale_[c] * (features[j + 1] - mean);
+    features[j] = mean + shift + scale * (features[j] - mean);
+    features[j + 1] = mean + shift + scale * (features[j + 1] - mean);
   }
 }
 

@@ -99,6 +99,8 @@ void validate(const MethodParams& p) {
   require(p.amplitude.adapt_cycles >= 0 && p.amplitude.adapt_cycles <= 100,
           "parameter amplitude.adapt_cycles must be in [0, 100] (0 = off)");
   require_range(p.amplitude.max_scale, 1.0, 10.0, "amplitude.max_scale");
+  require(p.amplitude.adapt_offset == 0 || p.amplitude.adapt_offset == 1,
+          "parameter amplitude.adapt_offset must be 0 or 1");
   require_range(p.blend.hand_over_s, 0.0, p.segmentation.min_cycle_s, "blend.hand_over_s");
   require(p.calibration.min_cycles >= 6,
           "parameter calibration.min_cycles must be >= 6 (5 unknowns per row)");

@@ -123,10 +123,90 @@ TEST(BaselineGuard, FitShrinksAWalkerUnlikeTheCalibrationWhenEachFollowsItsOwn) 
   EXPECT_LT(mean_aa(by_trial), 0.5 * mean_aa(by_walker));
 }
 
+// Sources (labs): each has its own region of the arm inputs and its own leg offset, which every walker of
+// that source shares and which its arm does not show; within a source the walkers follow one relation.
+// Trial and walker folds then always train on the held-out cycle's own source and see small errors; only
+// a source fold shows the map a lab it has never seen.
+struct Sources {
+  Walkers d;
+  std::vector<int> source;
+};
+
+Sources planted_sources(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const int sources = 4, walkers_per = 3, trials_per = 2, cycles_per = 8;
+  const int rows = sources * walkers_per * trials_per * cycles_per;
+  Sources s{{Eigen::MatrixXd(rows, 5), Eigen::MatrixXd(rows, 6), {}, {}}, {}};
+  int r = 0;
+  for (int src = 0; src < sources; ++src) {
+    Eigen::VectorXd lab_centre(4), lab_offset(6);
+    for (int c = 0; c < 4; ++c) lab_centre[c] = 3.0 * n(rng);
+    for (int c = 0; c < 6; ++c) lab_offset[c] = 6.0 * n(rng);
+    for (int w = 0; w < walkers_per; ++w) {
+      Eigen::VectorXd centre = lab_centre;
+      for (int c = 0; c < 4; ++c) centre[c] += 0.4 * n(rng);
+      for (int t = 0; t < trials_per; ++t)
+        for (int k = 0; k < cycles_per; ++k, ++r) {
+          for (int c = 0; c < 4; ++c) s.d.inputs(r, c) = centre[c] + 0.3 * n(rng);
+          s.d.inputs(r, 4) = 1.0 + 0.05 * n(rng);
+          const Eigen::VectorXd x = s.d.inputs.row(r).head(4).transpose();
+          Eigen::VectorXd y(6);
+          y << x[0] - x[1], x[2], x[3] + x[0], -x[1], x[3], x[2] - x[0];
+          y += lab_offset;
+          for (int c = 0; c < 6; ++c) s.d.targets(r, c) = y[c] + 0.05 * n(rng);
+          s.d.trial.push_back((src * walkers_per + w) * trials_per + t);
+          s.d.walker.push_back(src * walkers_per + w);
+          s.source.push_back(src);
+        }
+    }
+  }
+  return s;
+}
+
+TEST(BaselineGuard, SourceFoldsShrinkANewLabWhereTrialAndWalkerFoldsSeeNoNeed) {
+  const Sources s = planted_sources(21);
+  const Walkers& d = s.d;
+  const BaselineGuard without = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit);
+  const BaselineGuard with = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit, s.source);
+  // Inside each lab the map is near exact: trial and walker folds find little to gain by shrinking. A
+  // held-out lab's error is far larger, and the baseline beats the map there: the guard gains much more.
+  EXPECT_FALSE(with.off());
+  const auto gain = [](const BaselineGuard& g) { return 1.0 - g.cv_rmse_deg / g.cv_rmse_off_deg; };
+  EXPECT_LT(gain(without), 0.5 * gain(with));
+  const std::vector<GuardSample> by_walker = guard_samples(d.inputs, d.targets, d.trial, d.walker, kFit);
+  const std::vector<GuardSample> by_source = guard_samples(d.inputs, d.targets, d.trial, s.source, kFit);
+  // The cycles of a held-out lab, as far out as they lie, get more of the baseline.
+  const auto mean_weight = [&](const BaselineGuard& g) {
+    double sum = 0.0;
+    for (const GuardSample& x : by_source)
+      sum += g.weight(g.distance == GuardDistance::kFromCentre ? x.from_centre : x.from_nearest);
+    return sum / static_cast<double>(by_source.size());
+  };
+  EXPECT_GT(mean_weight(with), mean_weight(without) + 0.1);
+  const auto mean_aa = [](const std::vector<GuardSample>& x) {
+    double sum = 0.0;
+    for (const GuardSample& g : x) sum += g.aa;
+    return sum / static_cast<double>(x.size());
+  };
+  EXPECT_LT(4.0 * mean_aa(by_walker), mean_aa(by_source));
+  // One source named for every cycle, or none at all: the walker folds' guard, unchanged.
+  const BaselineGuard one = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit,
+                                               std::vector<int>(d.trial.size(), 0));
+  EXPECT_EQ(one.floor, without.floor);
+  EXPECT_EQ(one.span, without.span);
+  EXPECT_EQ(one.cv_rmse_deg, without.cv_rmse_deg);
+  // Two sources suffice even where every cycle has one walker key.
+  EXPECT_FALSE(fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit,
+                                  s.source)
+                   .off());
+}
+
 TEST(BaselineGuard, BadShapesAreErrors) {
   const Walkers d = planted_walkers(false, 13);
   EXPECT_THROW(fit_baseline_guard(d.inputs, d.targets, d.trial, {1, 2}, kFit), InputError);
   EXPECT_THROW(guard_samples(d.inputs, d.targets, d.trial, {0}, kFit), InputError);
+  EXPECT_THROW(fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit, {0, 1}), InputError);
 }
 
 TEST(WalkerKey, IsTheNameWithoutItsTakeNumber) {

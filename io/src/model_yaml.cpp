@@ -316,6 +316,12 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
       slot = 0;
       return;
     }
+    // And the arm offset adaptation: a file without it adapts no offset (the former behaviour).
+    if (full == "amplitude.adapt_offset" && params.IsMap() && params["amplitude"].IsMap() &&
+        !params["amplitude"]["adapt_offset"]) {
+      slot = 0;
+      return;
+    }
     const YAML::Node group = r.child(params, full.substr(0, dot), "params." + full.substr(0, dot));
     slot = r.scalar<std::decay_t<decltype(slot)>>(r.child(group, full.substr(dot + 1), "params." + full),
                                                   "params." + full);

@@ -100,6 +100,17 @@ TEST(ModelYaml, AFileFromBeforeTheGuardReadsAsNoGuard) {
   EXPECT_EQ(back.params.whole_cycle.baseline_guard, 0);
 }
 
+// A file from before the arm offset adaptation adapts no offset; one that has it keeps its value.
+TEST(ModelYaml, AFileFromBeforeTheArmOffsetReadsAsNoOffset) {
+  Model m = real_model();
+  m.params.amplitude.adapt_offset = 1;
+  const std::string text = model_to_yaml(m);
+  EXPECT_EQ(model_from_yaml(text, "new.yaml").params.amplitude.adapt_offset, 1);
+  const Model old = model_from_yaml(replaced(text, "    adapt_offset: 1\n", ""), "old.yaml");
+  EXPECT_EQ(old.params.amplitude.adapt_offset, 0);
+  expect_error(replaced(text, "adapt_offset: 1", "adapt_offset: 2"), "amplitude.adapt_offset");
+}
+
 TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   const std::string good = model_to_yaml(real_model());
   expect_error(replaced(good, "version: 2", "version: 3"), "version 3");

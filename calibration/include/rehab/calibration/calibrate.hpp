@@ -30,6 +30,13 @@ struct Result {
 // Throws InputError when the trials disagree on side or rate, or when there are too few usable cycles.
 Result calibrate(const std::vector<Trial>& trials, const MethodParams& params);
 
+// The source (lab, data set) of each trial, as the unlike-walker guard's source folds group them: the first
+// folder of its name below the folder all the names share ("data/bandai-namco-2/x.bvh" and
+// "data/btkdata-pig/y.c3d" -> "bandai-namco-2", "btkdata-pig"; a file directly in the shared folder is its
+// own source ""). The folder, not the importer format: one lab's data can come in two formats (the
+// biomechzoo children are CSV exports beside two raw C3D files) and two labs in one.
+std::vector<std::string> source_keys(const std::vector<Trial>& trials);
+
 // The documented rule for the reference clusters: among clusters with at least min_cluster_size members,
 // the `count`-subset whose reference matrix [ybar_1 ... ybar_count] has the smallest 2-norm condition
 // number (ties: more members). Returns cluster indices in ascending order; *condition gets its condition.

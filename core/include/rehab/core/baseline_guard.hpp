@@ -2,10 +2,12 @@
 // weight that grows with the arm cycle's distance from the calibration inputs, so that on a walker unlike
 // every calibration walker the mode degrades to the baseline instead of falling below it. The weight's shape
 // (a floor and a ramp) is chosen by cross-validation over the calibration cycles only: held out by trial
-// (a walker like the calibration) and by walker (a name apart from its take number: a style, a subject,
-// a source), pooled, so the ramp learns how much to trust the map at each distance.
+// (a walker like the calibration), by walker (a name apart from its take number: a style, a subject) and,
+// when calibration holds two sources or more, by source (a lab or data set), pooled, so the ramp learns how
+// much to trust the map at each distance.
 //
-//   BaselineGuard g = rehab::fit_baseline_guard(U, Y, trial_of_row, walker_of_row, {5, 4, 16, true});
+//   BaselineGuard g =
+//       rehab::fit_baseline_guard(U, Y, trial_of_row, walker_of_row, {5, 4, 16, true}, source_of_row);
 //   double w = rehab::guard_weight(g, map, u);   // 0: the map alone, 1: the baseline
 //   Eigen::VectorXd played = (1 - w) * map.predict(u) + w * map.output_mean;
 #pragma once
@@ -76,11 +78,14 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
                                        const std::vector<int>& trial_of_row, const std::vector<int>& fold_of,
                                        const GuardFit& fit);
 
-// Pools guard_samples over two partitions, by trial (`fit.folds` folds, as fit_whole_cycle makes them) and
-// leave-one-walker-out, and chooses the guard on them. With fewer than two walkers: no guard (off).
+// Pools guard_samples over the partitions by trial (`fit.folds` folds, as fit_whole_cycle makes them),
+// leave-one-walker-out and, when `source_of_row` names two sources or more, leave-one-source-out, and
+// chooses the guard on them. A source fold is the only one that shows the map a lab it has never seen (its
+// offsets, its marker set, its population), an error no walker fold of one source can show. With fewer
+// than two walkers and fewer than two sources: no guard (off). An empty `source_of_row`: no source folds.
 BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                                  const std::vector<int>& trial_of_row, const std::vector<int>& walker_of_row,
-                                 const GuardFit& fit);
+                                 const GuardFit& fit, const std::vector<int>& source_of_row = {});
 
 // A trial's walker: its file name without directory and extension, and without its last run of digits and
 // what follows (a take number): "dataset-2_walk_normal_003.bvh" -> "dataset-2_walk_normal_",

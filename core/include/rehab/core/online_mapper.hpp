@@ -20,7 +20,9 @@
 // resyncs at every boundary.
 // With amplitude.adapt_cycles = N > 0 the arm curves and features of every accepted cycle are scaled about
 // their mean by a per-channel factor learned from the session's first N accepted cycles (calibration mean
-// amplitude / session mean amplitude, bounded); the first N - 1 cycles are mapped unscaled.
+// amplitude / session mean amplitude, bounded); the first N - 1 cycles are mapped unscaled. With
+// amplitude.adapt_offset = 1 they are also shifted by the calibration mean mid-range minus the session's
+// (the patient's own arm offset, from the same first N cycles).
 // Hand-overs (blend.hand_over_s = tau > 0, docs/METHOD.md §10): where the played curve changes the output is
 // blended from the old one continued into the new one over tau, so value and slope stay continuous:
 //   next restored cycle: from the previous curve itself, played on past its hand-over at its own pace;
@@ -119,6 +121,8 @@ class OnlineMapper final {
   int out_of_calibration() const { return out_of_calibration_; }
   // Per-channel arm scale in use (shoulder, elbow); 1 until amplitude adaptation has learned it.
   const std::array<double, 2>& arm_scale() const { return arm_scale_; }
+  // Per-channel arm shift in use, degrees (shoulder, elbow); 0 unless amplitude.adapt_offset has learned it.
+  const std::array<double, 2>& arm_shift() const { return arm_shift_; }
 
  private:
   enum class HandOverFrom { kNone, kCurve, kCarried };
@@ -163,9 +167,12 @@ class OnlineMapper final {
   int out_of_calibration_ = 0;
   ArmPhaseLock phase_lock_;
   std::array<double, 2> calibration_amplitude_{};  // mean shoulder / elbow peak - trough in calibration
+  std::array<double, 2> calibration_mid_{};  // mean shoulder / elbow (peak + trough) / 2 in calibration
   std::array<double, 2> session_amplitude_sum_{};
+  std::array<double, 2> session_mid_sum_{};
   int amplitude_cycles_ = 0;
   std::array<double, 2> arm_scale_{1.0, 1.0};
+  std::array<double, 2> arm_shift_{0.0, 0.0};
 };
 
 }  // namespace rehab

@@ -104,6 +104,10 @@ struct AmplitudeParams {
   // and bounded to [1 / max_scale, max_scale].
   int adapt_cycles = 0;
   double max_scale = 2.0;
+  // 1: from the same first adapt_cycles cycles, also shift each arm channel so that the session's mean
+  // mid-range ((peak + trough) / 2) lands on the calibration's: the patient's own arm offset (a cuff or
+  // sensor mounted differently, a lab's angle zero) removed before mapping. 0 = scale only.
+  int adapt_offset = 0;
 };
 
 struct BlendParams {
@@ -165,6 +169,7 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("phase.max_speed", p.phase.max_speed);
   visit("amplitude.adapt_cycles", p.amplitude.adapt_cycles);
   visit("amplitude.max_scale", p.amplitude.max_scale);
+  visit("amplitude.adapt_offset", p.amplitude.adapt_offset);
   visit("blend.hand_over_s", p.blend.hand_over_s);
 }
 
