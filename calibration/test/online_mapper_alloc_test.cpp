@@ -29,34 +29,40 @@ TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
   std::vector<Trial> walks{io::load_trial(bandai("normal", 8), io::LoadOptions{}),
                            io::load_trial(bandai("elderly", 1), io::LoadOptions{}),
                            io::load_trial(bandai("youthful", 2), io::LoadOptions{})};
-  for (MapperMode mode : all_mapper_modes()) {
-    OnlineMapper mapper(model, mode);
-    long plain_pushes = 0, allocating_plain_pushes = 0, cycles = 0;
-    for (int lap = 0; lap < 2; ++lap) {  // the second lap: after a reset, as a session restart does
-      double t0 = 0.0;
-      for (const Trial& walk : walks) {
-        for (std::size_t i = 0; i < walk.size(); ++i) {
-          const ArmSample s{t0 + walk.time_s[i], walk.angle(Channel::kShoulder)[i],
-                            walk.angle(Channel::kElbow)[i]};
-          const long before = bench::g_allocations.load();
-          const MapperStep step = mapper.push(s);
-          const long allocated = bench::g_allocations.load() - before;
-          if (step.closed) {
-            ++cycles;
-            continue;
+  // And with the arm's scale and offset learned from the session's first cycles.
+  Model adapting = *model;
+  adapting.params.amplitude.adapt_cycles = 3;
+  adapting.params.amplitude.adapt_offset = 1;
+  const auto adapted = std::make_shared<const Model>(adapting);
+  for (const auto& m : {model, adapted})
+    for (MapperMode mode : all_mapper_modes()) {
+      OnlineMapper mapper(m, mode);
+      long plain_pushes = 0, allocating_plain_pushes = 0, cycles = 0;
+      for (int lap = 0; lap < 2; ++lap) {  // the second lap: after a reset, as a session restart does
+        double t0 = 0.0;
+        for (const Trial& walk : walks) {
+          for (std::size_t i = 0; i < walk.size(); ++i) {
+            const ArmSample s{t0 + walk.time_s[i], walk.angle(Channel::kShoulder)[i],
+                              walk.angle(Channel::kElbow)[i]};
+            const long before = bench::g_allocations.load();
+            const MapperStep step = mapper.push(s);
+            const long allocated = bench::g_allocations.load() - before;
+            if (step.closed) {
+              ++cycles;
+              continue;
+            }
+            ++plain_pushes;
+            if (allocated > 0) ++allocating_plain_pushes;
           }
-          ++plain_pushes;
-          if (allocated > 0) ++allocating_plain_pushes;
+          t0 += walk.duration_s() + 1.0;  // a pause between walks: the segmenter sees a gap in time
         }
-        t0 += walk.duration_s() + 1.0;  // a pause between walks: the segmenter sees a gap in time
+        mapper.reset();
       }
-      mapper.reset();
+      EXPECT_GT(cycles, 20) << to_string(mode);
+      EXPECT_GT(plain_pushes, 1000) << to_string(mode);
+      EXPECT_EQ(allocating_plain_pushes, 0) << to_string(mode) << ": " << allocating_plain_pushes << " of "
+                                            << plain_pushes << " pushes that closed no cycle allocated";
     }
-    EXPECT_GT(cycles, 20) << to_string(mode);
-    EXPECT_GT(plain_pushes, 1000) << to_string(mode);
-    EXPECT_EQ(allocating_plain_pushes, 0) << to_string(mode) << ": " << allocating_plain_pushes << " of "
-                                          << plain_pushes << " pushes that closed no cycle allocated";
-  }
 }
 
 }  // namespace

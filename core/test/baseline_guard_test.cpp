@@ -191,15 +191,15 @@ TEST(BaselineGuard, SourceFoldsShrinkANewLabWhereTrialAndWalkerFoldsSeeNoNeed) {
   };
   EXPECT_LT(4.0 * mean_aa(by_walker), mean_aa(by_source));
   // One source named for every cycle, or none at all: the walker folds' guard, unchanged.
-  const BaselineGuard one = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit,
-                                               std::vector<int>(d.trial.size(), 0));
+  const BaselineGuard one =
+      fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit, std::vector<int>(d.trial.size(), 0));
   EXPECT_EQ(one.floor, without.floor);
   EXPECT_EQ(one.span, without.span);
   EXPECT_EQ(one.cv_rmse_deg, without.cv_rmse_deg);
   // Two sources suffice even where every cycle has one walker key.
-  EXPECT_FALSE(fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit,
-                                  s.source)
-                   .off());
+  EXPECT_FALSE(
+      fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit, s.source)
+          .off());
 }
 
 TEST(BaselineGuard, BadShapesAreErrors) {

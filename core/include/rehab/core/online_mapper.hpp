@@ -167,7 +167,7 @@ class OnlineMapper final {
   int out_of_calibration_ = 0;
   ArmPhaseLock phase_lock_;
   std::array<double, 2> calibration_amplitude_{};  // mean shoulder / elbow peak - trough in calibration
-  std::array<double, 2> calibration_mid_{};  // mean shoulder / elbow (peak + trough) / 2 in calibration
+  std::array<double, 2> calibration_mid_{};        // mean shoulder / elbow (peak + trough) / 2 in calibration
   std::array<double, 2> session_amplitude_sum_{};
   std::array<double, 2> session_mid_sum_{};
   int amplitude_cycles_ = 0;
