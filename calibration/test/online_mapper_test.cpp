@@ -338,8 +338,8 @@ double median(std::vector<double> v) {
 }
 
 // With amplitude.adapt_offset the first N cycles also give the arm's offset: a sensor mounted 8 deg off on
-// the shoulder and -5 deg on the elbow is shifted back by as much (to within the cycles' own variation),
-// and the restored leg curve is then the one of the unshifted arm; without it the shift stays 0.
+// the shoulder and -5 deg on the elbow is shifted back by exactly as much, and from the Nth cycle on the
+// restored leg curve is the one of the unshifted arm; without it the shift stays 0.
 TEST(OnlineMapper, OffsetAdaptationRemovesTheSessionsArmOffset) {
   const Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
   Trial moved = trial;
@@ -370,7 +370,7 @@ TEST(OnlineMapper, OffsetAdaptationRemovesTheSessionsArmOffset) {
   EXPECT_EQ(off.shift[0], 0.0);
   EXPECT_EQ(off.shift[1], 0.0);
   ASSERT_EQ(shifted.hip_a0.size(), plain.hip_a0.size());
-  for (std::size_t c = 3; c < plain.hip_a0.size(); ++c)  // from the third cycle on, adapted alike
+  for (std::size_t c = 2; c < plain.hip_a0.size(); ++c)  // from the third (the Nth) cycle on, adapted alike
     EXPECT_NEAR(shifted.hip_a0[c], plain.hip_a0[c], 1e-6) << "cycle " << c;
 }
 
