@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <set>
@@ -114,8 +115,35 @@ void replay_map_actuate(const std::string& profile) {
   send("sensor_bridge", rehab_msgs::msg::LifecycleCommand_Constants::ACTIVATE);
   const auto replay_budget =
       std::chrono::milliseconds(static_cast<long>(trial.duration_s() / 4.0 * 1000.0)) + 30s;
+  // What each side got, and each node's last diagnostics (received, lost, gaps): where a stream stopped.
+  auto progress = [&] {
+    std::ostringstream o;
+    o << "the test got " << arm.size() << " of " << n << " arm samples, " << setpoints.size()
+      << " setpoints, " << actuator.size() << " actuator states (arm lost " << arm_reader.lost()
+      << ", setpoints lost " << sp_reader.lost() << "); setpoints missing:";
+    std::vector<bool> got(n, false);
+    for (const auto& m : setpoints.items())
+      if (const auto seq = parse_seq_frame_id(m.header().frame_id()); seq && *seq < n) got[*seq] = true;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!got[i] && (i == 0 || got[i - 1])) {
+        std::size_t j = i;
+        while (j + 1 < n && !got[j + 1]) ++j;
+        o << " " << i << (j > i ? "-" + std::to_string(j) : "");
+      }
+    o << "\n";
+    std::map<std::string, std::string> last;
+    for (const auto& a : diagnostics.items())
+      for (const auto& st : a.status()) {
+        std::string line = st.message() + ":";
+        for (const auto& kv : st.values()) line += " " + kv.key() + "=" + kv.value();
+        last[st.name()] = line;
+      }
+    for (const auto& [name, line] : last) o << name << " " << line << "\n";
+    return o.str();
+  };
   ASSERT_TRUE(wait_until([&] { return setpoints.size() >= n && arm.size() >= n; }, replay_budget,
-                         "one setpoint per arm sample"));
+                         "one setpoint per arm sample"))
+      << progress();
   std::this_thread::sleep_for(300ms);  // anything extra would arrive now (and fail the counts below)
   send("", rehab_msgs::msg::LifecycleCommand_Constants::SHUTDOWN);
   for (auto& c : children.all()) {

@@ -7,6 +7,9 @@
 # difference stays within allocator noise while the session goes on.
 #
 #   tools/bench/memory_soak.sh --bin build/bin --out out/bench [--minutes 6] [--speed 10]
+#                              [--qos-profiles FILE] [--tag NAME]
+# --qos-profiles: the XML profiles every component loads (default: their own, components/config); with --tag,
+# the outputs are memory-<tag>.json and .csv: a before/after pair measured in one session.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
@@ -15,12 +18,16 @@ out=out/bench
 minutes=6
 speed=10
 domain=44
+qos_args=()
+tag=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --minutes) minutes=$2; shift 2 ;;
     --speed) speed=$2; shift 2 ;;
+    --qos-profiles) qos_args=(--qos-profiles "$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"); shift 2 ;;
+    --tag) tag="-$2"; shift 2 ;;
     *) echo "memory_soak.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -35,22 +42,22 @@ source "$root/tools/bench/processes.sh"  # pids, stop_all (at exit too), cpu_tic
 rss_kib() { awk '/^VmRSS:/ { print $2 }' "/proc/$1/status" 2>/dev/null || true; }
 
 "$bin/rehab" calibrate "$root/data/bandai-namco-2" -o "$out/memory-model.yaml" >/dev/null
-"$bin/rehab-actuator-bridge" --domain $domain >"$out/memory.actuator_bridge.log" 2>&1 &
+"$bin/rehab-actuator-bridge" --domain $domain "${qos_args[@]}" >"$out/memory$tag.actuator_bridge.log" 2>&1 &
 pids+=($!); pid_actuator=$!
-"$bin/rehab-mapper" --domain $domain --model "$out/memory-model.yaml" >"$out/memory.mapper.log" 2>&1 &
+"$bin/rehab-mapper" --domain $domain "${qos_args[@]}" --model "$out/memory-model.yaml" >"$out/memory$tag.mapper.log" 2>&1 &
 pids+=($!); pid_mapper=$!
-"$bin/rehab-sensor-bridge" --domain $domain --file "$walk" --speed "$speed" --loop \
-  --param replay.min_subscribers=1 >"$out/memory.sensor_bridge.log" 2>&1 &
+"$bin/rehab-sensor-bridge" --domain $domain "${qos_args[@]}" --file "$walk" --speed "$speed" --loop \
+  --param replay.min_subscribers=1 >"$out/memory$tag.sensor_bridge.log" 2>&1 &
 pids+=($!); pid_sensor=$!
 
 samples=$(awk -v m="$minutes" 'BEGIN { n = int(m * 60); print (n < 10 ? 10 : n) }')
-csv="$out/memory.csv"
+csv="$out/memory$tag.csv"
 echo "t_s,sensor_bridge_kib,mapper_kib,actuator_bridge_kib" >"$csv"
 for t in $(seq 1 "$samples"); do
   sleep 1
   s=$(rss_kib $pid_sensor) m=$(rss_kib $pid_mapper) a=$(rss_kib $pid_actuator)
   if [ -z "$s" ] || [ -z "$m" ] || [ -z "$a" ]; then
-    echo "memory_soak.sh: a component exited early (logs: $out/memory.*.log)" >&2
+    echo "memory_soak.sh: a component exited early (logs: $out/memory$tag.*.log)" >&2
     exit 1
   fi
   echo "$t,$s,$m,$a" >>"$csv"
@@ -76,5 +83,5 @@ awk -F, -v speed="$speed" -v minutes="$minutes" 'NR > 1 { t[NR-1] = $1; s[NR-1] 
       printf "%s\"%s\":{\"first_kib\":%d,\"last_kib\":%d,\"peak_kib\":%d,\"growth_kib\":%d}", (c > 1 ? "," : ""), names[c], first, last, peak, last - first
     }
     printf "}}\n"
-  }' "$csv" >"$out/memory.json"
-echo "memory_soak.sh: $out/memory.json ($samples samples, $(awk -v m="$minutes" -v s="$speed" 'BEGIN { print m * s }') min of walking)"
+  }' "$csv" >"$out/memory$tag.json"
+echo "memory_soak.sh: $out/memory$tag.json ($samples samples, $(awk -v m="$minutes" -v s="$speed" 'BEGIN { print m * s }') min of walking)"
