@@ -28,7 +28,12 @@
   (components/runtime/src/participant_security.cpp, docs/DEPLOYMENT.md "Secure rig"); no QoS changes.
   Writers / readers, by topic role:
     rehab_stream_*    sample streams (arm/leg samples, leg setpoints, actuator state): reliable, volatile,
-                      keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing.
+                      keep last 200 (2 s at 100 Hz) so a reader that keeps up loses nothing. The 200
+                      samples of a history are allocated when the endpoint is created (allocated_samples;
+                      Fast DDS's default is 100, the rest on demand), their payloads at the type's size and
+                      grown in place for a larger sample (PREALLOCATED_WITH_REALLOC): the resident set does
+                      not step up the first time a scheduling stall fills a history (docs/BENCHMARKS.md
+                      "Memory").
     rehab_setpoint_*  the leg setpoints (mapper -> actuator bridge): the stream profile plus a DDS deadline of
                       100 ms (10 periods at 100 Hz) and an automatic liveliness lease of 500 ms; the actuator
                       bridge latches a protective stop when either is missed (docs/SAFETY.md). They are the
@@ -54,11 +59,16 @@
       </transport_descriptor>
       <transport_descriptor>
         <!-- One computer's components, rehab_local: Fast DDS's shared-memory transport (segments in /dev/shm).
-             512 KiB per participant holds every message of the rig (the calibration model, a few tens of kB,
-             is the largest) and the 200-sample stream histories' bursts. -->
+             A message sent takes one of the sender's buffers until every receiving process has read it;
+             with none left, Fast DDS 2.9 takes back the oldest still queued and their messages are lost,
+             silently and, as seen, never repaired (tools/bench/findings.md "The shared-memory stall").
+             4,096 buffers and queue places per participant (the default is 512) hold about 10 s of every
+             stream of the rig at x4 for a receiver that lags; 2 MiB holds them (messages of a few hundred
+             bytes; the calibration model, a few tens of kB, is the largest). -->
         <transport_id>rehab_shm</transport_id>
         <type>SHM</type>
-        <segment_size>524288</segment_size>
+        <segment_size>2097152</segment_size>
+        <port_queue_capacity>4096</port_queue_capacity>
       </transport_descriptor>
       <transport_descriptor>
         <!-- Across hosts: UDPv4 on every interface unless dds.interfaces allows fewer. -->
@@ -151,6 +161,7 @@
     <data_writer profile_name="rehab_stream_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+        <resourceLimitsQos><allocated_samples>200</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -167,20 +178,24 @@
              repaired, at the first heartbeat (100 ms) after those 50 ms: within 150 ms instead of 100. -->
         <nackSupressionDuration><sec>0</sec><nanosec>50000000</nanosec></nackSupressionDuration>
       </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="rehab_stream_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+        <resourceLimitsQos><allocated_samples>200</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
     <data_writer profile_name="rehab_setpoint_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+        <resourceLimitsQos><allocated_samples>200</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -201,10 +216,12 @@
              repaired, at the first heartbeat (100 ms) after those 50 ms: within 150 ms instead of 100. -->
         <nackSupressionDuration><sec>0</sec><nanosec>50000000</nanosec></nackSupressionDuration>
       </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_writer>
     <data_reader profile_name="rehab_setpoint_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+        <resourceLimitsQos><allocated_samples>200</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
@@ -215,6 +232,7 @@
           <lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration>
         </liveliness>
       </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
     <data_writer profile_name="rehab_latched_writer">
