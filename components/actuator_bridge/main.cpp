@@ -200,7 +200,7 @@ class ActuatorBridge final : public Component {
     auto setpoints = std::make_unique<JointStateReader>(
         node_.participant(), topics::kLegSetpoints,
         [this](sensor_msgs::msg::JointState&& m) {
-          node_.post([this, m = std::move(m)] { on_setpoint(m); });
+          node_.run_or_post([this, m = std::move(m)] { on_setpoint(m); });
         },
         std::move(status));
     socket_ = std::move(socket);

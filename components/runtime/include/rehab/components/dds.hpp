@@ -191,7 +191,8 @@ struct ReaderStatusHandlers {
 };
 
 // Calls `handler` on the DDS listener thread for every valid sample, in order; the handler must be quick
-// (the component runtime only queues the sample for the node's own thread, see Node::post).
+// (the component runtime queues the sample for the node's own thread, Node::post, or runs it at once when
+// that thread is idle, Node::run_or_post: the mapping and its writes, tens of microseconds).
 template <class Msg, class PubSubType>
 class Reader final : private eprosima::fastdds::dds::DataReaderListener {
  public:
