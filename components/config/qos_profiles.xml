@@ -62,7 +62,7 @@
              A message sent takes one of the sender's buffers until every receiving process has read it;
              with none left, Fast DDS 2.9 takes back the oldest still queued and their messages are lost,
              silently and, as seen, never repaired (tools/bench/findings.md "The shared-memory stall").
-             4,096 buffers and queue places per participant (the default is 512) hold about 10 s of every
+             4,096 buffers and queue places per participant (the default is 512) hold seconds of every
              stream of the rig at x4 for a receiver that lags; 2 MiB holds them (messages of a few hundred
              bytes; the calibration model, a few tens of kB, is the largest). -->
         <transport_id>rehab_shm</transport_id>
