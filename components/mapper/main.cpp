@@ -79,8 +79,9 @@ class Mapper final : public Component {
     auto setpoints = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegSetpoints);
     auto cycles = std::make_unique<TrajectoryWriter>(node_.participant(), topics::kRestoredCycle);
     auto arm = std::make_unique<JointStateReader>(
-        node_.participant(), topics::kArmJointStates,
-        [this](sensor_msgs::msg::JointState&& m) { node_.run_or_post([this, m = std::move(m)] { on_arm(m); }); });
+        node_.participant(), topics::kArmJointStates, [this](sensor_msgs::msg::JointState&& m) {
+          node_.run_or_post([this, m = std::move(m)] { on_arm(m); });
+        });
     setpoints_ = std::move(setpoints);
     cycles_ = std::move(cycles);
     arm_ = std::move(arm);
