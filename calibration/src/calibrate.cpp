@@ -10,6 +10,7 @@
 #include "rehab/core/baseline_guard.hpp"
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
+#include "rehab/core/evaluation.hpp"
 #include "rehab/core/kmeans.hpp"
 #include "rehab/core/phase_estimator.hpp"
 #include "rehab/core/whole_cycle.hpp"
@@ -17,6 +18,11 @@
 namespace rehab::calibration {
 
 namespace {
+
+// Calibrates on `trials` split into whole_cycle.cv_folds folds by trial (trial i in fold i mod folds, at most
+// one fold per trial) and plays each held-out trial with its fold's model both ways; the lower pooled
+// played RMSE wins, a tie keeps the clock. Folds whose rest is too small to calibrate are not scored.
+WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params);
 
 double condition_of(const Eigen::Matrix4d& m) {
   const Eigen::Vector4d sv = Eigen::JacobiSVD<Eigen::Matrix4d>(m).singularValues();
@@ -307,6 +313,8 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
         GuardFit{params.whole_cycle.cv_folds, model.whole_cycle.arm_order, params.whole_cycle.max_neighbours,
                  params.whole_cycle.neighbour_fallback == 1});
   model.phase_map = phase_map.map();
+  // Clock- or phase-indexed play of the whole-cycle mode, by the played error of held-out trials.
+  if (params.phase.choose_play == 1) model.whole_cycle_play = choose_whole_cycle_play(trials, params);
 
   double sum = 0.0, ss = 0.0;
   for (double d : durations) sum += d;
@@ -320,5 +328,60 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
   }
   return result;
 }
+
+namespace {
+
+// Played error of one held-out trial, as the mapper plays it: every valid setpoint at t against the leg at t
+// (what `rehab evaluate` calls played), hip and knee samples pooled.
+void add_played_error(const std::shared_ptr<const Model>& model, MapperMode mode, const Trial& trial,
+                      double& sum_sq, long& samples) {
+  const TrialRun run = run_online(model, mode, trial);
+  const auto& hip = trial.angle(Channel::kHip);
+  const auto& knee = trial.angle(Channel::kKnee);
+  for (std::size_t i = 0; i < run.setpoints.size() && i < trial.size(); ++i) {
+    const LegSetpoint& sp = run.setpoints[i];
+    if (!sp.valid || !std::isfinite(hip[i]) || !std::isfinite(knee[i])) continue;
+    sum_sq += (sp.hip_deg - hip[i]) * (sp.hip_deg - hip[i]) + (sp.knee_deg - knee[i]) * (sp.knee_deg - knee[i]);
+    samples += 2;
+  }
+}
+
+WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params) {
+  WholeCyclePlay play;
+  const std::size_t folds = std::min<std::size_t>(static_cast<std::size_t>(params.whole_cycle.cv_folds),
+                                                  trials.size());
+  if (folds < 2) return play;  // one trial: nothing to hold out
+  MethodParams inner = params;
+  inner.phase.choose_play = 0;  // the folds' models play by the clock; each way is run explicitly below
+  inner.mode = MapperMode::kWholeCycle;
+  double ss_clock = 0.0, ss_phase = 0.0;
+  long n_clock = 0, n_phase = 0;
+  for (std::size_t f = 0; f < folds; ++f) {
+    std::vector<Trial> train;
+    for (std::size_t i = 0; i < trials.size(); ++i)
+      if (i % folds != f) train.push_back(trials[i]);
+    std::shared_ptr<const Model> model;
+    try {
+      model = std::make_shared<const Model>(calibrate(train, inner).model);
+    } catch (const InputError&) {
+      continue;  // too few usable cycles without this fold's trials: the fold cannot be scored
+    }
+    for (std::size_t i = f; i < trials.size(); i += folds) {
+      add_played_error(model, MapperMode::kWholeCycle, trials[i], ss_clock, n_clock);
+      add_played_error(model, MapperMode::kWholeCyclePhase, trials[i], ss_phase, n_phase);
+    }
+    ++play.folds;
+  }
+  if (n_clock == 0 || n_phase == 0) {
+    play.folds = 0;
+    return play;
+  }
+  play.cv_clock_deg = std::sqrt(ss_clock / static_cast<double>(n_clock));
+  play.cv_phase_deg = std::sqrt(ss_phase / static_cast<double>(n_phase));
+  play.by_phase = play.cv_phase_deg < play.cv_clock_deg;  // a tie keeps the clock
+  return play;
+}
+
+}  // namespace
 
 }  // namespace rehab::calibration

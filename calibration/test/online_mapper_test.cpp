@@ -100,7 +100,7 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
     const double t = trial.time_s[i];
     bool new_curve = false;
     // whole-cycle-phase: a rejected cycle closing resyncs the phase: the same curve hands over to itself.
-    if (mode == MapperMode::kWholeCyclePhase && playing)
+    if (plays_by_phase(*model, mode) && playing)
       for (const auto& c : all)
         if (c.span.end == i && c.span.reject != CycleReject::kNone) {
           before = playing;
@@ -123,7 +123,7 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
     }
     ++valid;
     const double phase =
-        mode == MapperMode::kWholeCyclePhase ? arm_phase[i] : (t - start) / playing->period_s;
+        plays_by_phase(*model, mode) ? arm_phase[i] : (t - start) / playing->period_s;
     EXPECT_DOUBLE_EQ(sp.phase, phase) << "sample " << i;
     if ((new_curve || !last_valid) && any_valid) {
       ASSERT_FALSE(blending) << "sample " << i << ": hand-overs closer than tau";
@@ -162,6 +162,68 @@ INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mappe
                              if (c == '-') c = '_';
                            return name;
                          });
+
+// Calibration chooses the whole-cycle mode's play by the played error of held-out trials (5 folds by trial
+// on these 7), and the mapper plays it that way; with phase.choose_play = 0 there is no choice: the clock.
+TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
+  const auto model = model_on_normal_1_to_7();
+  const WholeCyclePlay& play = model->whole_cycle_play;
+  EXPECT_EQ(play.folds, 5);
+  ASSERT_TRUE(std::isfinite(play.cv_clock_deg) && std::isfinite(play.cv_phase_deg));
+  EXPECT_GT(play.cv_clock_deg, 0.0);
+  EXPECT_EQ(play.by_phase, play.cv_phase_deg < play.cv_clock_deg);
+  EXPECT_EQ(plays_by_phase(*model, MapperMode::kWholeCycle), play.by_phase);
+  EXPECT_TRUE(plays_by_phase(*model, MapperMode::kWholeCyclePhase));
+  EXPECT_FALSE(plays_by_phase(*model, MapperMode::kBaseline));
+  std::cout << "clock " << play.cv_clock_deg << " deg, phase " << play.cv_phase_deg << " deg: "
+            << (play.by_phase ? "phase" : "clock") << "\n";
+
+  std::vector<Trial> trials;
+  for (int i = 1; i <= 3; ++i) trials.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+  MethodParams none;
+  none.phase.choose_play = 0;
+  const Model without = calibration::calibrate(trials, none).model;
+  EXPECT_EQ(without.whole_cycle_play.folds, 0);
+  EXPECT_FALSE(plays_by_phase(without, MapperMode::kWholeCycle));
+}
+
+// Played by phase, a held-out trial with planted rate-gate rejections (short shoulder spikes, as a marker
+// swap makes) stays within the envelope's per-sample limits (4 deg hip, 7 deg knee at 100 Hz,
+// docs/SAFETY.md) at every sample, cycle boundaries included: before session 5 the phase held through the
+// rejected samples and jumped by up to max_speed x the gap at the next usable one (15.5 / 25.8 deg on the
+// Bandai leave-one-trial-out, docs/ACCURACY.md).
+TEST(PhasePlay, NoStepAboveTheEnvelopeAtBoundariesOrAfterRejectedSamples) {
+  const auto model = model_on_normal_1_to_7();
+  Trial trial = io::load_trial(bandai(8), io::LoadOptions{});
+  auto& shoulder = trial.angle(Channel::kShoulder);
+  int planted = 0;
+  for (std::size_t start = 150; start + 6 < trial.size(); start += 97, ++planted)  // every ~1 s, off-beat
+    for (std::size_t i = start; i < start + 5; ++i) shoulder[i] += 120.0;
+  ASSERT_GE(planted, 5);
+  for (const double follow : {0.1, 0.0}) {  // the smooth rate, and the former play (its gaps fixed too)
+    Model m = *model;
+    m.params.phase.follow_s = follow;
+    const auto with = std::make_shared<const Model>(m);
+    const TrialRun run = run_online(with, MapperMode::kWholeCyclePhase, trial);
+    ASSERT_GE(run.mapped.size(), 5u);
+    std::size_t boundaries = 0;
+    for (const auto& c : run.closed) boundaries += c.reject == CycleReject::kNone ? 1 : 0;
+    EXPECT_GE(boundaries, 5u);
+    double hip = 0.0, knee = 0.0;
+    const LegSetpoint* before = nullptr;
+    for (const LegSetpoint& sp : run.setpoints) {
+      if (!sp.valid) continue;
+      if (before) {
+        hip = std::max(hip, std::abs(sp.hip_deg - before->hip_deg));
+        knee = std::max(knee, std::abs(sp.knee_deg - before->knee_deg));
+      }
+      before = &sp;
+    }
+    std::cout << "follow_s " << follow << ": largest step hip " << hip << ", knee " << knee << " deg\n";
+    EXPECT_LE(hip, 4.0) << "follow_s " << follow;
+    EXPECT_LE(knee, 7.0) << "follow_s " << follow;
+  }
+}
 
 // The default whole-cycle model keeps its calibration cycles, and an arm it never saw plays the nearest
 // ones' curve; asked to, it plays the mean curve. (Whether it also blends them into ordinary cycles is its

@@ -29,8 +29,8 @@ std::shared_ptr<const Model> model_on_normal_1_to_7() {
 
 Trial held_out() { return io::load_trial(bandai("normal", 8), io::LoadOptions{}); }
 
-Summary score(const Trial& t, MapperMode mode = MethodParams{}.mode) {
-  const auto model = model_on_normal_1_to_7();
+Summary score(const Trial& t, MapperMode mode = MethodParams{}.mode,
+              std::shared_ptr<const Model> model = model_on_normal_1_to_7()) {
   Scorer scorer;
   scorer.add(*model, t, run_online(model, mode, t));
   return scorer.summary();
@@ -97,7 +97,11 @@ TEST_P(PaceChange, OutputFollowsThePaceOrIsFlagged) {
 // phase-locked output follows the arm's new pace within the cycle.
 TEST_P(PaceChange, PhaseLockedOutputKeepsTimeWithTheLegWhereTheClockDoesNot) {
   const Trial t = change_pace(held_out(), 3.0, GetParam());
-  const Summary clock = score(t, MapperMode::kWholeCycle);
+  // The whole-cycle curve played by the clock, whichever way calibration chose for the model (phase, on
+  // these trials: docs/METHOD.md §10).
+  Model by_clock = *model_on_normal_1_to_7();
+  by_clock.whole_cycle_play.by_phase = false;
+  const Summary clock = score(t, MapperMode::kWholeCycle, std::make_shared<const Model>(by_clock));
   const Summary locked = score(t, MapperMode::kWholeCyclePhase);
   ASSERT_GE(locked.phase_concurrent_pct.count, 3u);
   EXPECT_LT(locked.hip_concurrent.rmse_deg, 0.75 * clock.hip_concurrent.rmse_deg);

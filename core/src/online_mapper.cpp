@@ -21,6 +21,11 @@ double mean_of(const Model& m, int col, double fallback) {
 
 }  // namespace
 
+bool plays_by_phase(const Model& model, MapperMode mode) {
+  return mode == MapperMode::kWholeCyclePhase ||
+         (mode == MapperMode::kWholeCycle && model.whole_cycle_play.by_phase);
+}
+
 ArmPhaseLock make_phase_lock(const Model& model) {
   return ArmPhaseLock(model.params.phase, mean_of(model, 0, -1.0), mean_of(model, 1, 1.0),
                       model.mean_cycle_s > 0.0 ? model.mean_cycle_s : 1.0, model.phase_map);
@@ -29,6 +34,7 @@ ArmPhaseLock make_phase_lock(const Model& model) {
 OnlineMapper::OnlineMapper(std::shared_ptr<const Model> model, MapperMode mode)
     : model_(std::move(model)),
       mode_(mode),
+      by_phase_(plays_by_phase(*model_, mode)),
       shoulder_gate_(model_->rate_bounds[0], model_->params.rate_filter.max_hold_s),
       elbow_gate_(model_->rate_bounds[1], model_->params.rate_filter.max_hold_s),
       segmenter_(model_->params.segmentation),
@@ -125,8 +131,7 @@ LegSetpoint OnlineMapper::setpoint_at(double t) const {
     return sp;
   }
   sp.status = MapperStatus::kPlaying;
-  sp.phase = mode_ == MapperMode::kWholeCyclePhase ? phase_lock_.phase()
-                                                   : (t - playing_->start_t) / playing_->restored.period_s;
+  sp.phase = by_phase_ ? phase_lock_.phase() : (t - playing_->start_t) / playing_->restored.period_s;
   sp.hip_deg = playing_->restored.curve.hip.evaluate(sp.phase);
   sp.knee_deg = playing_->restored.curve.knee.evaluate(sp.phase);
   sp.valid = std::isfinite(sp.hip_deg) && std::isfinite(sp.knee_deg);
@@ -260,8 +265,8 @@ MapperStep OnlineMapper::push(const ArmSample& s) {
       step.mapped = std::move(mapped);
     }
   }
-  // A new curve; in whole-cycle-phase any closed cycle (the phase resyncs, the played phase jumps).
-  const bool phase_jump = mode_ == MapperMode::kWholeCyclePhase && step.closed && !step.mapped;
+  // A new curve; played by phase, any closed cycle (the phase resyncs, the played phase jumps).
+  const bool phase_jump = by_phase_ && step.closed && !step.mapped;
   const MappedCycle* old_curve =
       step.mapped ? (previous_ ? &*previous_ : nullptr) : (phase_jump && playing_ ? &*playing_ : nullptr);
   step.setpoint = continued(setpoint_at(s.t), old_curve, step.mapped.has_value() || phase_jump);

@@ -96,6 +96,8 @@ void validate(const MethodParams& p) {
           "parameter whole_cycle.baseline_guard must be 0 or 1");
   require_range(p.phase.rate_time_constant_s, 0.0, 1.0, "phase.rate_time_constant_s");
   require_range(p.phase.max_speed, 1.0, 10.0, "phase.max_speed");
+  require_range(p.phase.follow_s, 0.0, 1.0, "phase.follow_s");
+  require(p.phase.choose_play == 0 || p.phase.choose_play == 1, "parameter phase.choose_play must be 0 or 1");
   require(p.amplitude.adapt_cycles >= 0 && p.amplitude.adapt_cycles <= 100,
           "parameter amplitude.adapt_cycles must be in [0, 100] (0 = off)");
   require_range(p.amplitude.max_scale, 1.0, 10.0, "amplitude.max_scale");

@@ -52,6 +52,7 @@ ArmPhaseLock::ArmPhaseLock(const PhaseParams& params, double shoulder_lo_deg, do
   const Eigen::VectorXd g = phase_map.size() == kPhaseMapPoints ? phase_map : identity_phase_map();
   for (int j = 0; j < kPhaseMapPoints; ++j) map_[static_cast<std::size_t>(j)] = g[j];
   set_normalisation(init_lo_, init_hi_, init_cycle_s_);
+  speed_ = 1.0 / cycle_s_;
 }
 
 double ArmPhaseLock::mapped(double progress) const {
@@ -77,6 +78,9 @@ void ArmPhaseLock::reset() {
 void ArmPhaseLock::resync() {
   progress_ = 0.0;
   played_ = 0.0;
+  // The new cycle starts at its mean pace: the hand-over blend joins it to what played before, so its own
+  // start needs no ramp from rest.
+  speed_ = 1.0 / cycle_s_;
 }
 
 void ArmPhaseLock::resync(double shoulder_lo_deg, double shoulder_hi_deg, double cycle_s) {
@@ -84,12 +88,42 @@ void ArmPhaseLock::resync(double shoulder_lo_deg, double shoulder_hi_deg, double
   resync();
 }
 
+void ArmPhaseLock::advance(double t) {
+  const double dt = have_push_ ? t - last_push_t_ : 0.0;
+  have_push_ = true;
+  last_push_t_ = t;
+  if (!(dt > 0.0)) return;
+  const double nominal = 1.0 / cycle_s_;  // cycles per second at the last cycle's pace
+  const double target = mapped(progress_);
+  if (!(params_.follow_s > 0.0)) {  // the former play: straight to the estimate within the step bound
+    speed_ = nominal;
+    played_ = std::clamp(target, played_, std::min(1.0, played_ + params_.max_speed * nominal * dt));
+    return;
+  }
+  // The rate that would close the gap to the estimate in follow_s, within [0, max_speed] mean rates, reached
+  // by a rate that changes by at most one mean rate per follow_s: a hold (estimate behind) brakes, a
+  // catch-up speeds up, neither steps. Never backwards, never past 1 (the cycle's end pose, which is its
+  // start pose: the series is periodic).
+  const double wanted =
+      std::clamp(nominal + (target - played_) / params_.follow_s, 0.0, params_.max_speed * nominal);
+  const double max_change = nominal * dt / params_.follow_s;
+  speed_ += std::clamp(wanted - speed_, -max_change, max_change);
+  played_ = std::min(1.0, played_ + speed_ * dt);
+}
+
 double ArmPhaseLock::push(double t, double shoulder_deg, bool usable) {
-  if (!usable || !std::isfinite(shoulder_deg)) return played_;
+  // A NaN or rate-rejected shoulder leaves the estimate where it was, but the played phase goes on at its
+  // rate: holding it there and jumping when the next usable sample came was the largest setpoint step of
+  // this mode (docs/ACCURACY.md, "Phase-indexed play without steps").
+  if (!usable || !std::isfinite(shoulder_deg)) {
+    advance(t);
+    return played_;
+  }
   if (!have_sample_) {
     have_sample_ = true;
     last_t_ = t;
     last_theta_ = shoulder_deg;
+    advance(t);
     return played_;
   }
   const double dt = t - last_t_;
@@ -107,8 +141,7 @@ double ArmPhaseLock::push(double t, double shoulder_deg, bool usable) {
   psi_ = psi;
   have_psi_ = true;
 
-  const double max_step = params_.max_speed * dt / cycle_s_;
-  played_ = std::clamp(mapped(progress_), played_, std::min(1.0, played_ + max_step));
+  advance(t);
   return played_;
 }
 

@@ -107,15 +107,94 @@ TEST(ArmPhaseLock, HoldsWhenTheArmStopsAndAtOneWhenTheCycleOutlastsIt) {
   // Arm at rest at the cycle start: the phase does not run on by itself.
   for (int i = 0; i < 100; ++i, t += 0.01) lock.push(t, 10.0, true);
   EXPECT_LT(lock.phase(), 0.3);
-  // Rate-rejected samples change nothing.
+  // Rate-rejected samples leave the estimate alone; the played phase, at rest with the arm, stays.
   const double before = lock.phase();
+  const double estimate = lock.estimate();
   lock.push(t + 0.01, 500.0, false);
-  EXPECT_EQ(lock.phase(), before);
+  EXPECT_EQ(lock.estimate(), estimate);
+  EXPECT_NEAR(lock.phase(), before, 1e-4);
   // Two full swings without a boundary: the phase stops at 1, it does not wrap on its own.
   for (int i = 0; i < 200; ++i, t += 0.01) lock.push(t, 10.0 + 20.0 * std::sin(2.0 * kPi * t), true);
   EXPECT_EQ(lock.phase(), 1.0);
   lock.resync();
   EXPECT_EQ(lock.phase(), 0.0);
+}
+
+// The played phase's rate is continuous: a hold (the arm stops) ends, and a catch-up (the estimate jumps
+// ahead) starts, with a rate that changes by at most one mean rate per follow_s, never at once.
+TEST(ArmPhaseLock, HoldsEndAndCatchUpsStartWithoutAStepInRate) {
+  PhaseParams p;  // follow_s = 0.1, max_speed = 2
+  ArmPhaseLock lock(p, -10.0, 30.0, 1.0);
+  double t = 0.0, prev = 0.0, prev_speed = 1.0, worst_change = 0.0, worst_step = 0.0;
+  auto shoulder = [](double a) { return 10.0 + 20.0 * std::sin(2.0 * kPi * a); };
+  auto push = [&](double a) {
+    const double phase = lock.push(t, shoulder(a), true);
+    const double speed = (phase - prev) * kRate;
+    if (t > 1.0) {  // after the first cycle warmed the portrait up
+      worst_change = std::max(worst_change, std::abs(speed - prev_speed));
+      worst_step = std::max(worst_step, phase - prev);
+      EXPECT_GE(phase, prev) << "t = " << t;
+    }
+    prev = phase;
+    prev_speed = speed;
+    t += 1.0 / kRate;
+  };
+  for (int i = 0; i < 100; ++i) push(t);
+  lock.resync();
+  prev = 0.0;
+  // Half a cycle, then the arm holds still for 0.3 s, then it jumps 0.2 of a cycle ahead and goes on.
+  double a = 0.0;
+  for (int i = 0; i < 50; ++i, a += 0.01) push(a);
+  for (int i = 0; i < 30; ++i) push(a);
+  for (a += 0.2; a < 0.99; a += 0.01) push(a);
+  EXPECT_LE(worst_change, 1.0 / (p.follow_s * kRate) + 1e-9);  // one mean rate per follow_s
+  EXPECT_LE(worst_step, p.max_speed / kRate + 1e-12);
+  EXPECT_GT(prev, 0.9);  // it did catch up
+  // The former play (follow_s = 0) steps in rate at the same places: the bound above is the new play's.
+  PhaseParams former = p;
+  former.follow_s = 0.0;
+  ArmPhaseLock old_lock(former, -10.0, 30.0, 1.0);
+  double old_prev = 0.0, old_prev_speed = 1.0, old_worst = 0.0;
+  t = 0.0;
+  for (int i = 0; i < 100; ++i, t += 0.01) old_lock.push(t, shoulder(t), true);
+  old_lock.resync();
+  a = 0.0;
+  auto old_push = [&](double arm) {
+    const double phase = old_lock.push(t, shoulder(arm), true);
+    old_worst = std::max(old_worst, std::abs((phase - old_prev) * kRate - old_prev_speed));
+    old_prev_speed = (phase - old_prev) * kRate;
+    old_prev = phase;
+    t += 0.01;
+  };
+  for (int i = 0; i < 50; ++i, a += 0.01) old_push(a);
+  for (int i = 0; i < 30; ++i) old_push(a);
+  for (a += 0.2; a < 0.99; a += 0.01) old_push(a);
+  EXPECT_GT(old_worst, 1.5);  // from rest to the max_speed bound in one sample
+}
+
+// Unusable shoulder samples (a rate-gate rejection, a NaN) used to hold the played phase and let it jump
+// by max_speed x the gap at the next usable one; now it moves on at its rate and never steps.
+TEST(ArmPhaseLock, AGapOfUnusableSamplesIsCrossedAtTheRateNotJumped) {
+  for (double follow : {0.1, 0.0}) {
+    PhaseParams p;
+    p.follow_s = follow;
+    ArmPhaseLock lock(p, -10.0, 30.0, 1.0);
+    double prev = 0.0, worst = 0.0;
+    for (int i = 0; i <= 190; ++i) {
+      const double t = i / kRate;
+      if (i == 100) {
+        lock.resync();
+        prev = 0.0;
+      }
+      const bool usable = !(i >= 140 && i < 150);  // 0.1 s rejected by the rate gate
+      const double phase = lock.push(t, usable ? 10.0 + 20.0 * std::sin(2.0 * kPi * t) : 500.0, usable);
+      if (i > 100) worst = std::max(worst, phase - prev);
+      prev = phase;
+    }
+    // Within the rate bound at every sample (it catches up with the arm after the gap, never in one step:
+    // before, the first usable sample let it advance by max_speed x the 0.1 s gap, 0.2 of a cycle).
+    EXPECT_LE(worst, p.max_speed / kRate + 1e-12) << "follow_s " << follow;
+  }
 }
 
 // The learnt map: the mean time fraction per grid point, holes filled from their neighbours, pinned to 0 and
@@ -163,6 +242,7 @@ TEST(ArmPhaseLock, PlaysTheMapAndFollowsTheClosedCyclesNormalisation) {
   };
   PhaseParams params;
   params.max_speed = 100.0;  // the step bound out of the way: this test is about the map
+  params.follow_s = 0.0;     // and so is the rate's smoothing
   ArmPhaseLock identity(params, -10.0, 30.0, 1.0);
   ArmPhaseLock mapped(params, -10.0, 30.0, 1.0, map);
   // A first cycle warms the rate filter up (the mapper does not play before its first boundary either).

@@ -164,6 +164,9 @@ std::string model_to_yaml(const Model& m) {
      << "\n  cv_rmse_deg: " << num(g.cv_rmse_deg) << "\n  cv_rmse_off_deg: " << num(g.cv_rmse_off_deg)
      << "\n";
   os << "phase:\n  map: " << list(m.phase_map) << "\n";
+  const WholeCyclePlay& play = m.whole_cycle_play;
+  os << "whole_cycle_play:\n  indexed_by: " << (play.by_phase ? "phase" : "clock") << "\n  folds: " << play.folds
+     << "\n  cv_clock_deg: " << num(play.cv_clock_deg) << "\n  cv_phase_deg: " << num(play.cv_phase_deg) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
   for (std::size_t r = 1; r < kCycleRejectCount; ++r)
@@ -310,6 +313,15 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     // The hand-over blend came in after version 2 was fixed: a version 2 file without it plays the documented
     // default (it changes no calibrated number, only how the mapper joins one curve to the next).
     if (full.compare(0, dot, "blend") == 0 && params.IsMap() && !params["blend"]) return;
+    // And the phase rate's smoothing (the same: how the phase-indexed play advances, no calibrated number).
+    if (full == "phase.follow_s" && params.IsMap() && params["phase"].IsMap() && !params["phase"]["follow_s"])
+      return;
+    // A file from before the choice of play was calibrated without it (whole_cycle_play absent: the clock).
+    if (full == "phase.choose_play" && params.IsMap() && params["phase"].IsMap() &&
+        !params["phase"]["choose_play"]) {
+      slot = 0;
+      return;
+    }
     // So did the unlike-walker guard: a version 2 file without it was calibrated without one (guard off).
     if (full == "whole_cycle.baseline_guard" && params.IsMap() && params["whole_cycle"].IsMap() &&
         !params["whole_cycle"]["baseline_guard"]) {
@@ -404,6 +416,21 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
                                      "baseline_guard.cv_rmse_deg");
     g.cv_rmse_off_deg = r.scalar<double>(r.child(bg, "cv_rmse_off_deg", "baseline_guard.cv_rmse_off_deg"),
                                          "baseline_guard.cv_rmse_off_deg");
+  }
+
+  // A file from before the choice of play has no such section: the whole-cycle mode played by the clock.
+  if (const YAML::Node play = root["whole_cycle_play"]) {
+    WholeCyclePlay& p = m.whole_cycle_play;
+    const auto by = r.scalar<std::string>(r.child(play, "indexed_by", "whole_cycle_play.indexed_by"),
+                                          "whole_cycle_play.indexed_by");
+    if (by != "clock" && by != "phase")
+      r.fail("whole_cycle_play.indexed_by", "'" + by + "' is neither clock nor phase");
+    p.by_phase = by == "phase";
+    p.folds = r.scalar<int>(r.child(play, "folds", "whole_cycle_play.folds"), "whole_cycle_play.folds");
+    p.cv_clock_deg = r.scalar<double>(r.child(play, "cv_clock_deg", "whole_cycle_play.cv_clock_deg"),
+                                     "whole_cycle_play.cv_clock_deg");
+    p.cv_phase_deg = r.scalar<double>(r.child(play, "cv_phase_deg", "whole_cycle_play.cv_phase_deg"),
+                                      "whole_cycle_play.cv_phase_deg");
   }
 
   m.phase_map =

@@ -100,6 +100,35 @@ TEST(ModelYaml, AFileFromBeforeTheGuardReadsAsNoGuard) {
   EXPECT_EQ(back.params.whole_cycle.baseline_guard, 0);
 }
 
+// A file from before the choice of play (session 5): no whole_cycle_play section, no phase.follow_s nor
+// phase.choose_play. It reads as calibrated without the choice (the whole-cycle mode plays by the clock)
+// and plays the phase with the documented default follow_s. A file with them keeps them exactly.
+TEST(ModelYaml, AFileFromBeforeTheChoiceOfPlayReadsAsPlayedByTheClock) {
+  Model chosen = real_model();
+  chosen.whole_cycle_play = WholeCyclePlay{true, 5, 7.25, 7.0};
+  chosen.params.phase.follow_s = 0.2;
+  const Model kept = model_from_yaml(model_to_yaml(chosen), "new.yaml");
+  EXPECT_TRUE(kept.whole_cycle_play.by_phase);
+  EXPECT_EQ(kept.whole_cycle_play.folds, 5);
+  EXPECT_EQ(kept.whole_cycle_play.cv_clock_deg, 7.25);
+  EXPECT_EQ(kept.whole_cycle_play.cv_phase_deg, 7.0);
+  EXPECT_EQ(kept.params.phase.follow_s, 0.2);
+
+  std::string text = model_to_yaml(chosen);
+  const auto at = text.find("whole_cycle_play:\n");
+  ASSERT_NE(at, std::string::npos);
+  text.erase(at, text.find("cycles:\n  mean_s:") - at);
+  text = replaced(text, "    follow_s: 0.2\n", "");
+  text = replaced(text, "    choose_play: 1\n", "");
+  const Model back = model_from_yaml(text, "old.yaml");
+  EXPECT_FALSE(back.whole_cycle_play.by_phase);
+  EXPECT_EQ(back.whole_cycle_play.folds, 0);
+  EXPECT_EQ(back.params.phase.choose_play, 0);
+  EXPECT_EQ(back.params.phase.follow_s, PhaseParams{}.follow_s);
+  expect_error(replaced(model_to_yaml(chosen), "indexed_by: phase", "indexed_by: sundial"),
+               "whole_cycle_play.indexed_by");
+}
+
 TEST(ModelYaml, BadFilesAreErrorsNamingTheField) {
   const std::string good = model_to_yaml(real_model());
   expect_error(replaced(good, "version: 2", "version: 3"), "version 3");

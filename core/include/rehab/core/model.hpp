@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,16 @@ struct Provenance {
   std::vector<InputProvenance> inputs;
 };
 
+// How the whole-cycle mode indexes its curve, as calibration chose it (phase.choose_play): by the clock or by
+// the arm's estimated phase, whichever played the held-out calibration trials better.
+struct WholeCyclePlay {
+  bool by_phase = false;
+  int folds = 0;  // folds by trial that were scored (0: no choice made, the clock)
+  // Played RMSE of the held-out trials, hip and knee samples pooled, for each way (NaN: not measured).
+  double cv_clock_deg = std::numeric_limits<double>::quiet_NaN();
+  double cv_phase_deg = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct Model {
   // 2: the phase lock (phase.map, phase.*, amplitude.* parameters) came in; 1 had none of them.
   static constexpr int kFormatVersion = 2;
@@ -61,6 +72,7 @@ struct Model {
   WholeCycleMap whole_cycle;               // arm cycle -> leg Fourier coefficients (whole-cycle mode)
   BaselineGuard baseline_guard;  // the whole-cycle modes' shrink toward mean_curve on unlike arms (off: none)
   Eigen::VectorXd phase_map;     // arm phase portrait progress -> fraction of the cycle (whole-cycle-phase)
+  WholeCyclePlay whole_cycle_play;
 
   double mean_cycle_s = 0.0;
   double std_cycle_s = 0.0;

@@ -14,10 +14,11 @@
 // accepted cycle there is no setpoint (valid = false) and an actuator holds. When no cycle has closed for
 // segmentation.max_cycle_s (the arm is held still, or its pattern is not a gait any more) the mapper stops
 // playing: valid = false again, status kHoldNoArmCycle, until the next accepted cycle.
-// In whole-cycle-phase mode the curve is indexed by a continuous estimate of the arm's phase (ArmPhaseLock,
-// phase 0 = the boundary the segmenter closes the cycle on) instead of (t - start) / period; it never plays
-// backwards, moves by a bounded step, holds at phase 1 if the arm's cycle outlasts its estimate, and
-// resyncs at every boundary.
+// In whole-cycle-phase mode (and whole-cycle, when calibration chose it: plays_by_phase) the curve is
+// indexed by a continuous estimate of the arm's phase (ArmPhaseLock, phase 0 = the boundary the segmenter
+// closes the cycle on) instead of (t - start) / period; it never plays backwards, advances at a bounded rate
+// that changes smoothly, holds at phase 1 if the arm's cycle outlasts its estimate, and resyncs at every
+// boundary.
 // With amplitude.adapt_cycles = N > 0 the arm curves and features of every accepted cycle are scaled about
 // their mean by a per-channel factor learned from the session's first N accepted cycles (calibration mean
 // amplitude / session mean amplitude, bounded); the first N - 1 cycles are mapped unscaled.
@@ -86,6 +87,10 @@ struct MapperStep {
   std::optional<MappedCycle> mapped;  // ... and its restoration, when accepted
 };
 
+// Whether `mode` plays its curve at the arm's estimated phase (whole-cycle-phase; whole-cycle when calibration
+// chose it, Model::whole_cycle_play) rather than by the clock.
+bool plays_by_phase(const Model& model, MapperMode mode);
+
 // The phase lock as the mapper starts it: normalised by the calibration's mean shoulder trough, peak and
 // cycle duration until the first accepted cycle closes.
 ArmPhaseLock make_phase_lock(const Model& model);
@@ -141,6 +146,7 @@ class OnlineMapper final {
 
   std::shared_ptr<const Model> model_;
   MapperMode mode_;
+  bool by_phase_;  // plays_by_phase(model, mode)
   RateGate shoulder_gate_;
   RateGate elbow_gate_;
   CycleSegmenter segmenter_;

@@ -96,6 +96,14 @@ struct PhaseParams {
   // The played phase never advances faster than this x the last cycle's mean rate (1 / duration): a noisy
   // portrait cannot make the leg jump.
   double max_speed = 2.0;
+  // The played phase's rate follows the estimate with this time constant and changes by at most one mean
+  // rate per follow_s seconds, so a hold ends, and a catch-up starts, without a step (docs/METHOD.md §10).
+  // 0 = the former play: the phase goes straight to the estimate within the max_speed bound.
+  double follow_s = 0.1;
+  // 1: calibration chooses whether the whole-cycle mode plays its curve by the clock (elapsed / the last
+  // cycle's duration) or by the arm's estimated phase, by the trial-grouped cross-validation of the played
+  // error (Model::whole_cycle_play); 0: by the clock.
+  int choose_play = 1;
 };
 
 struct AmplitudeParams {
@@ -163,6 +171,8 @@ void visit_params(Params& p, Visitor&& visit) {
   visit("whole_cycle.baseline_guard", p.whole_cycle.baseline_guard);
   visit("phase.rate_time_constant_s", p.phase.rate_time_constant_s);
   visit("phase.max_speed", p.phase.max_speed);
+  visit("phase.follow_s", p.phase.follow_s);
+  visit("phase.choose_play", p.phase.choose_play);
   visit("amplitude.adapt_cycles", p.amplitude.adapt_cycles);
   visit("amplitude.max_scale", p.amplitude.max_scale);
   visit("blend.hand_over_s", p.blend.hand_over_s);

@@ -13,9 +13,11 @@
 // range and the last cycle's duration would have, v = rate * D / (2 pi half_range), the point (x, v) turns
 // once per arm swing; psi = atan2(x, v) grows with the arm's phase whatever the pace. The estimate is the
 // unwrapped turn of psi since the last cycle boundary, in cycles, so pace changes inside a cycle move the
-// output at the arm's new pace instead of the last cycle's. The played phase is kept monotonic (never
-// backwards), bounded in its step (at most max_speed x the last cycle's mean rate) and in [0, 1] (the arm's
-// cycle end is the segmenter's boundary, where everything resyncs to 0). Pure and causal; no allocation.
+// output at the arm's new pace instead of the last cycle's. The played phase follows the estimate with a
+// rate that is never negative (never backwards), at most max_speed x the last cycle's mean rate, and that
+// changes by at most one mean rate per follow_s seconds, so holds end and catch-ups start without a step;
+// it stays in [0, 1] (the arm's cycle end is the segmenter's boundary, where everything resyncs to 0) and
+// moves on at its rate through unusable samples. Pure and causal; no allocation.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,8 +52,8 @@ class ArmPhaseLock final {
   ArmPhaseLock(const PhaseParams& params, double shoulder_lo_deg, double shoulder_hi_deg, double cycle_s,
                const Eigen::VectorXd& phase_map = Eigen::VectorXd());
 
-  // One arm sample; a NaN or rate-rejected shoulder holds the phase (the step bound still applies next time).
-  // Returns the played phase in [0, 1].
+  // One arm sample; a NaN or rate-rejected shoulder leaves the estimate as it was while the played phase
+  // goes on at its rate. Returns the played phase in [0, 1].
   double push(double t, double shoulder_deg, bool usable);
   // A cycle boundary of the segmenter at the sample just pushed: the phase restarts at 0. With the closed
   // cycle's shoulder trough and peak and its duration, the normalisation follows the arm (accepted cycles).
@@ -66,6 +68,8 @@ class ArmPhaseLock final {
   void set_normalisation(double lo, double hi, double cycle_s);
 
   double mapped(double progress) const;
+  // Moves the played phase to time t toward mapped(progress_), within the bounds of PhaseParams.
+  void advance(double t);
 
   PhaseParams params_;
   std::array<double, kPhaseMapPoints> map_{};
@@ -78,6 +82,9 @@ class ArmPhaseLock final {
   double psi_ = 0.0;
   double progress_ = 0.0;
   double played_ = 0.0;
+  double speed_ = 1.0;  // the played phase's rate, cycles per second
+  bool have_push_ = false;
+  double last_push_t_ = 0.0;  // the last sample pushed, usable or not: the played phase moves on every one
 };
 
 }  // namespace rehab
