@@ -22,7 +22,10 @@ namespace {
 // Calibrates on `trials` split into whole_cycle.cv_folds folds by trial (trial i in fold i mod folds, at most
 // one fold per trial) and plays each held-out trial with its fold's model both ways; the lower pooled
 // played RMSE wins, a tie keeps the clock. Folds whose rest is too small to calibrate are not scored.
-WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params);
+// The phase play's max_speed and follow_s are chosen by the same folds, on a fixed grid ({1.5, 2} x {0.05,
+// 0.1, 0.2} and the requested pair, which a tie keeps); `phase` gets the pair chosen.
+WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params,
+                                      PhaseParams& phase);
 
 double condition_of(const Eigen::Matrix4d& m) {
   const Eigen::Vector4d sv = Eigen::JacobiSVD<Eigen::Matrix4d>(m).singularValues();
@@ -314,7 +317,8 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
                  params.whole_cycle.neighbour_fallback == 1});
   model.phase_map = phase_map.map();
   // Clock- or phase-indexed play of the whole-cycle mode, by the played error of held-out trials.
-  if (params.phase.choose_play == 1) model.whole_cycle_play = choose_whole_cycle_play(trials, params);
+  if (params.phase.choose_play == 1)
+    model.whole_cycle_play = choose_whole_cycle_play(trials, params, model.params.phase);
 
   double sum = 0.0, ss = 0.0;
   for (double d : durations) sum += d;
@@ -346,38 +350,62 @@ void add_played_error(const std::shared_ptr<const Model>& model, MapperMode mode
   }
 }
 
-WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params) {
+WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params,
+                                      PhaseParams& phase) {
   WholeCyclePlay play;
+  phase = params.phase;
   const std::size_t folds = std::min<std::size_t>(static_cast<std::size_t>(params.whole_cycle.cv_folds),
                                                   trials.size());
   if (folds < 2) return play;  // one trial: nothing to hold out
   MethodParams inner = params;
   inner.phase.choose_play = 0;  // the folds' models play by the clock; each way is run explicitly below
   inner.mode = MapperMode::kWholeCycle;
-  double ss_clock = 0.0, ss_phase = 0.0;
-  long n_clock = 0, n_phase = 0;
+  // The phase play's bounds, on a fixed grid; the requested ones first, so that a tie keeps them.
+  std::vector<PhaseParams> candidates{params.phase};
+  for (const double speed : {1.5, 2.0})
+    for (const double follow : {0.05, 0.1, 0.2}) {
+      PhaseParams c = params.phase;
+      c.max_speed = speed;
+      c.follow_s = follow;
+      if (c.max_speed != params.phase.max_speed || c.follow_s != params.phase.follow_s) candidates.push_back(c);
+    }
+  double ss_clock = 0.0;
+  long n_clock = 0;
+  std::vector<double> ss_phase(candidates.size(), 0.0);
+  std::vector<long> n_phase(candidates.size(), 0);
   for (std::size_t f = 0; f < folds; ++f) {
     std::vector<Trial> train;
     for (std::size_t i = 0; i < trials.size(); ++i)
       if (i % folds != f) train.push_back(trials[i]);
-    std::shared_ptr<const Model> model;
+    Model fold;
     try {
-      model = std::make_shared<const Model>(calibrate(train, inner).model);
+      fold = calibrate(train, inner).model;
     } catch (const InputError&) {
       continue;  // too few usable cycles without this fold's trials: the fold cannot be scored
     }
-    for (std::size_t i = f; i < trials.size(); i += folds) {
-      add_played_error(model, MapperMode::kWholeCycle, trials[i], ss_clock, n_clock);
-      add_played_error(model, MapperMode::kWholeCyclePhase, trials[i], ss_phase, n_phase);
+    const auto clock = std::make_shared<const Model>(fold);
+    for (std::size_t i = f; i < trials.size(); i += folds)
+      add_played_error(clock, MapperMode::kWholeCycle, trials[i], ss_clock, n_clock);
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      fold.params.phase = candidates[c];
+      fold.params.phase.choose_play = 0;
+      const auto by_phase = std::make_shared<const Model>(fold);
+      for (std::size_t i = f; i < trials.size(); i += folds)
+        add_played_error(by_phase, MapperMode::kWholeCyclePhase, trials[i], ss_phase[c], n_phase[c]);
     }
     ++play.folds;
   }
-  if (n_clock == 0 || n_phase == 0) {
+  if (n_clock == 0 || n_phase[0] == 0) {
     play.folds = 0;
     return play;
   }
   play.cv_clock_deg = std::sqrt(ss_clock / static_cast<double>(n_clock));
-  play.cv_phase_deg = std::sqrt(ss_phase / static_cast<double>(n_phase));
+  std::size_t best = 0;
+  for (std::size_t c = 1; c < candidates.size(); ++c)
+    if (ss_phase[c] / static_cast<double>(n_phase[c]) < ss_phase[best] / static_cast<double>(n_phase[best]))
+      best = c;
+  phase = candidates[best];
+  play.cv_phase_deg = std::sqrt(ss_phase[best] / static_cast<double>(n_phase[best]));
   play.by_phase = play.cv_phase_deg < play.cv_clock_deg;  // a tie keeps the clock
   return play;
 }

@@ -164,7 +164,8 @@ INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mappe
                          });
 
 // Calibration chooses the whole-cycle mode's play by the played error of held-out trials (5 folds by trial
-// on these 7), and the mapper plays it that way; with phase.choose_play = 0 there is no choice: the clock.
+// on these 7), and the phase play's max_speed and follow_s on a grid, and the mapper plays it that way; with
+// phase.choose_play = 0 there is no choice: the clock, and the requested bounds.
 TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
   const auto model = model_on_normal_1_to_7();
   const WholeCyclePlay& play = model->whole_cycle_play;
@@ -175,6 +176,10 @@ TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
   EXPECT_EQ(plays_by_phase(*model, MapperMode::kWholeCycle), play.by_phase);
   EXPECT_TRUE(plays_by_phase(*model, MapperMode::kWholeCyclePhase));
   EXPECT_FALSE(plays_by_phase(*model, MapperMode::kBaseline));
+  // The phase play's bounds come from the same folds' fixed grid.
+  EXPECT_TRUE(model->params.phase.max_speed == 1.5 || model->params.phase.max_speed == 2.0);
+  const double follow = model->params.phase.follow_s;
+  EXPECT_TRUE(follow == 0.05 || follow == 0.1 || follow == 0.2) << follow;
   std::cout << "clock " << play.cv_clock_deg << " deg, phase " << play.cv_phase_deg << " deg: "
             << (play.by_phase ? "phase" : "clock") << "\n";
 
@@ -184,6 +189,8 @@ TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
   none.phase.choose_play = 0;
   const Model without = calibration::calibrate(trials, none).model;
   EXPECT_EQ(without.whole_cycle_play.folds, 0);
+  EXPECT_EQ(without.params.phase.max_speed, none.phase.max_speed);
+  EXPECT_EQ(without.params.phase.follow_s, none.phase.follow_s);
   EXPECT_FALSE(plays_by_phase(without, MapperMode::kWholeCycle));
 }
 
