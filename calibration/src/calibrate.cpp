@@ -25,7 +25,7 @@ namespace {
 // The phase play's max_speed and follow_s are chosen by the same folds, on a fixed grid ({1.5, 2} x {0.05,
 // 0.1, 0.2} and the requested pair, which a tie keeps); `phase` gets the pair chosen.
 WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params,
-                                      PhaseParams& phase);
+                                       PhaseParams& phase);
 
 double condition_of(const Eigen::Matrix4d& m) {
   const Eigen::Vector4d sv = Eigen::JacobiSVD<Eigen::Matrix4d>(m).singularValues();
@@ -345,17 +345,18 @@ void add_played_error(const std::shared_ptr<const Model>& model, MapperMode mode
   for (std::size_t i = 0; i < run.setpoints.size() && i < trial.size(); ++i) {
     const LegSetpoint& sp = run.setpoints[i];
     if (!sp.valid || !std::isfinite(hip[i]) || !std::isfinite(knee[i])) continue;
-    sum_sq += (sp.hip_deg - hip[i]) * (sp.hip_deg - hip[i]) + (sp.knee_deg - knee[i]) * (sp.knee_deg - knee[i]);
+    sum_sq +=
+        (sp.hip_deg - hip[i]) * (sp.hip_deg - hip[i]) + (sp.knee_deg - knee[i]) * (sp.knee_deg - knee[i]);
     samples += 2;
   }
 }
 
 WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params,
-                                      PhaseParams& phase) {
+                                       PhaseParams& phase) {
   WholeCyclePlay play;
   phase = params.phase;
-  const std::size_t folds = std::min<std::size_t>(static_cast<std::size_t>(params.whole_cycle.cv_folds),
-                                                  trials.size());
+  const std::size_t folds =
+      std::min<std::size_t>(static_cast<std::size_t>(params.whole_cycle.cv_folds), trials.size());
   if (folds < 2) return play;  // one trial: nothing to hold out
   MethodParams inner = params;
   inner.phase.choose_play = 0;  // the folds' models play by the clock; each way is run explicitly below
@@ -367,7 +368,8 @@ WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const M
       PhaseParams c = params.phase;
       c.max_speed = speed;
       c.follow_s = follow;
-      if (c.max_speed != params.phase.max_speed || c.follow_s != params.phase.follow_s) candidates.push_back(c);
+      if (c.max_speed != params.phase.max_speed || c.follow_s != params.phase.follow_s)
+        candidates.push_back(c);
     }
   double ss_clock = 0.0;
   long n_clock = 0;

@@ -122,8 +122,7 @@ TEST_P(OnlineEqualsBatch, SameCyclesSameCurvesSameSetpoints) {
       continue;
     }
     ++valid;
-    const double phase =
-        plays_by_phase(*model, mode) ? arm_phase[i] : (t - start) / playing->period_s;
+    const double phase = plays_by_phase(*model, mode) ? arm_phase[i] : (t - start) / playing->period_s;
     EXPECT_DOUBLE_EQ(sp.phase, phase) << "sample " << i;
     if ((new_curve || !last_valid) && any_valid) {
       ASSERT_FALSE(blending) << "sample " << i << ": hand-overs closer than tau";
@@ -180,8 +179,8 @@ TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
   EXPECT_TRUE(model->params.phase.max_speed == 1.5 || model->params.phase.max_speed == 2.0);
   const double follow = model->params.phase.follow_s;
   EXPECT_TRUE(follow == 0.05 || follow == 0.1 || follow == 0.2) << follow;
-  std::cout << "clock " << play.cv_clock_deg << " deg, phase " << play.cv_phase_deg << " deg: "
-            << (play.by_phase ? "phase" : "clock") << "\n";
+  std::cout << "clock " << play.cv_clock_deg << " deg, phase " << play.cv_phase_deg
+            << " deg: " << (play.by_phase ? "phase" : "clock") << "\n";
 
   std::vector<Trial> trials;
   for (int i = 1; i <= 3; ++i) trials.push_back(io::load_trial(bandai(i), io::LoadOptions{}));

@@ -165,8 +165,9 @@ std::string model_to_yaml(const Model& m) {
      << "\n";
   os << "phase:\n  map: " << list(m.phase_map) << "\n";
   const WholeCyclePlay& play = m.whole_cycle_play;
-  os << "whole_cycle_play:\n  indexed_by: " << (play.by_phase ? "phase" : "clock") << "\n  folds: " << play.folds
-     << "\n  cv_clock_deg: " << num(play.cv_clock_deg) << "\n  cv_phase_deg: " << num(play.cv_phase_deg) << "\n";
+  os << "whole_cycle_play:\n  indexed_by: " << (play.by_phase ? "phase" : "clock")
+     << "\n  folds: " << play.folds << "\n  cv_clock_deg: " << num(play.cv_clock_deg)
+     << "\n  cv_phase_deg: " << num(play.cv_phase_deg) << "\n";
   os << "cycles:\n  mean_s: " << num(m.mean_cycle_s) << "\n  std_s: " << num(m.std_cycle_s) << "\n";
   os << "  rejected: {";
   for (std::size_t r = 1; r < kCycleRejectCount; ++r)
@@ -428,7 +429,7 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
     p.by_phase = by == "phase";
     p.folds = r.scalar<int>(r.child(play, "folds", "whole_cycle_play.folds"), "whole_cycle_play.folds");
     p.cv_clock_deg = r.scalar<double>(r.child(play, "cv_clock_deg", "whole_cycle_play.cv_clock_deg"),
-                                     "whole_cycle_play.cv_clock_deg");
+                                      "whole_cycle_play.cv_clock_deg");
     p.cv_phase_deg = r.scalar<double>(r.child(play, "cv_phase_deg", "whole_cycle_play.cv_phase_deg"),
                                       "whole_cycle_play.cv_phase_deg");
   }

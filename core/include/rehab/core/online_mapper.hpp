@@ -87,8 +87,8 @@ struct MapperStep {
   std::optional<MappedCycle> mapped;  // ... and its restoration, when accepted
 };
 
-// Whether `mode` plays its curve at the arm's estimated phase (whole-cycle-phase; whole-cycle when calibration
-// chose it, Model::whole_cycle_play) rather than by the clock.
+// Whether `mode` plays its curve at the arm's estimated phase (whole-cycle-phase; whole-cycle when
+// calibration chose it, Model::whole_cycle_play) rather than by the clock.
 bool plays_by_phase(const Model& model, MapperMode mode);
 
 // The phase lock as the mapper starts it: normalised by the calibration's mean shoulder trough, peak and
