@@ -102,7 +102,8 @@ struct PhaseParams {
   double follow_s = 0.1;
   // 1: calibration chooses whether the whole-cycle mode plays its curve by the clock (elapsed / the last
   // cycle's duration) or by the arm's estimated phase, by the trial-grouped cross-validation of the played
-  // error (Model::whole_cycle_play); 0: by the clock.
+  // error (Model::whole_cycle_play), and max_speed and follow_s on a fixed grid by the same folds (written
+  // to the model's params); 0: by the clock, with the values given.
   int choose_play = 1;
 };
 
