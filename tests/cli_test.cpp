@@ -95,10 +95,12 @@ class TempDir {
   const std::string& path() const { return path_; }
   std::string operator/(const std::string& name) const { return (fs::path(path_) / name).string(); }
 
-  // Runs `rehab args...` with this folder as the working directory. A hung child is killed after 20 s.
-  CliRun rehab(const std::vector<std::string>& args) const {
+  // Runs `rehab args...` with this folder as the working directory. A hung child is killed after
+  // `timeout_s` (20 s unless a call says why it needs longer).
+  CliRun rehab(const std::vector<std::string>& args, int timeout_s = 20) const {
     const std::string err_file = *this / ".stderr";
-    std::string cmd = "cd " + shell_quote(path_) + " && timeout 20 " + shell_quote(kBin);
+    std::string cmd =
+        "cd " + shell_quote(path_) + " && timeout " + std::to_string(timeout_s) + " " + shell_quote(kBin);
     for (const std::string& a : args) cmd += " " + shell_quote(a);
     cmd += " 2>" + shell_quote(err_file);
     CliRun r;
@@ -722,7 +724,9 @@ void expect_steps_within_envelope(const nlohmann::json& j, const std::string& wh
 
 TEST(RehabCliSafety, LargestSetpointStepStaysWithinTheEnvelopeOnTheBundledData) {
   TempDir dir;
-  CliRun r = dir.rehab({"evaluate", "--leave-one-out", kBandaiDir, "--json", "L.json"});
+  // 32 calibrations, each with its 5-fold choice of play (docs/METHOD.md §10): about a minute on a loaded
+  // 2-core machine, so more than the usual 20 s.
+  CliRun r = dir.rehab({"evaluate", "--leave-one-out", kBandaiDir, "--json", "L.json"}, 300);
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_TRUE(contains(r.out, "largest step")) << r;
   expect_steps_within_envelope(read_json(dir / "L.json"), "bandai leave-one-out");

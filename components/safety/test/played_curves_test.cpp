@@ -57,12 +57,17 @@ TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
     std::printf("[ figures  ] %s: %zu of %zu setpoints changed by the envelope\n",
                 std::string(to_string(mode)).c_str(), changed, compared);
     EXPECT_GT(compared, 10000u) << to_string(mode);
-    // The default mode and the smooth ones pass unchanged. The paper's restoration (weights of reference
-    // curves) has a few sharper knee peaks the envelope rounds (measured 0.4-0.5 %). whole-cycle-phase plays
-    // its curve at an estimated phase whose steps are bounded but uneven, so its knee acceleration exceeds
-    // the limits on about 30 % of the samples (docs/SAFETY.md says it is not fit for the rig yet): bounded
-    // here so that it does not get worse unnoticed.
+    // The clock-played modes pass unchanged. The paper's restoration (weights of reference curves) has a
+    // few sharper knee peaks the envelope rounds (measured 0.4-0.5 %). Played by phase (whole-cycle-phase,
+    // and whole-cycle where calibration chose the phase: on these 32 walks it does), the curve runs at an
+    // estimated phase whose rate varies, so its knee acceleration exceeds the limits on some samples: about
+    // 30 % before session 5's smooth rate, 4.1 % (735 of 17,982) since (docs/SAFETY.md). Bounded here so
+    // that it does not get worse unnoticed.
     const double share = static_cast<double>(changed) / static_cast<double>(compared);
+    if (plays_by_phase(*model, mode)) {
+      EXPECT_LT(share, 0.05) << to_string(mode);
+      continue;
+    }
     switch (mode) {
       case MapperMode::kWholeCycle:
       case MapperMode::kBaseline:
@@ -73,8 +78,7 @@ TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
       case MapperMode::kPaperTimed:
         EXPECT_LT(share, 0.01) << to_string(mode);
         break;
-      case MapperMode::kWholeCyclePhase:
-        EXPECT_LT(share, 0.2) << to_string(mode);
+      case MapperMode::kWholeCyclePhase:  // always by phase: above
         break;
     }
   }
