@@ -61,7 +61,7 @@ TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
     // few sharper knee peaks the envelope rounds (measured 0.4-0.5 %). Played by phase (whole-cycle-phase,
     // and whole-cycle where calibration chose the phase: on these 32 walks it does), the curve runs at an
     // estimated phase whose rate varies, so its knee acceleration exceeds the limits on some samples: about
-    // 30 % before session 5's smooth rate, 4.1 % (735 of 17,982) since (docs/SAFETY.md). Bounded here so
+    // 12 % before session 5's smooth rate (docs/SAFETY.md), 4.1 % (735 of 17,982) since. Bounded here so
     // that it does not get worse unnoticed.
     const double share = static_cast<double>(changed) / static_cast<double>(compared);
     if (plays_by_phase(*model, mode)) {
