@@ -34,6 +34,18 @@ std::shared_ptr<const Model> model_on_normal_1_to_7() {
   return model;
 }
 
+// The same calibration with the choice of play on (phase.choose_play = 1, off by default).
+std::shared_ptr<const Model> model_on_normal_1_to_7_choosing_play() {
+  static const auto model = [] {
+    std::vector<Trial> trials;
+    for (int i = 1; i <= 7; ++i) trials.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
+    MethodParams params;
+    params.phase.choose_play = 1;
+    return std::make_shared<const Model>(calibration::calibrate(trials, params).model);
+  }();
+  return model;
+}
+
 ArmCycle arm_cycle(const CycleRecord& c) {
   return ArmCycle{c.arm.value, c.span.duration(), c.shoulder_curve, c.elbow_curve};
 }
@@ -166,7 +178,7 @@ INSTANTIATE_TEST_SUITE_P(Modes, OnlineEqualsBatch, ::testing::ValuesIn(all_mappe
 // on these 7), and the phase play's max_speed and follow_s on a grid, and the mapper plays it that way; with
 // phase.choose_play = 0 there is no choice: the clock, and the requested bounds.
 TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
-  const auto model = model_on_normal_1_to_7();
+  const auto model = model_on_normal_1_to_7_choosing_play();
   const WholeCyclePlay& play = model->whole_cycle_play;
   EXPECT_EQ(play.folds, 5);
   ASSERT_TRUE(std::isfinite(play.cv_clock_deg) && std::isfinite(play.cv_phase_deg));
@@ -184,8 +196,8 @@ TEST(PhasePlay, CalibrationChoosesClockOrPhaseByTheHeldOutPlayedError) {
 
   std::vector<Trial> trials;
   for (int i = 1; i <= 3; ++i) trials.push_back(io::load_trial(bandai(i), io::LoadOptions{}));
-  MethodParams none;
-  none.phase.choose_play = 0;
+  const MethodParams none;  // the default: no choice
+  ASSERT_EQ(none.phase.choose_play, 0);
   const Model without = calibration::calibrate(trials, none).model;
   EXPECT_EQ(without.whole_cycle_play.folds, 0);
   EXPECT_EQ(without.params.phase.max_speed, none.phase.max_speed);

@@ -143,6 +143,7 @@ TEST(ModelYaml, AFileFromBeforeTheChoiceOfPlayReadsAsPlayedByTheClock) {
   Model chosen = real_model();
   chosen.whole_cycle_play = WholeCyclePlay{true, 5, 7.25, 7.0};
   chosen.params.phase.follow_s = 0.2;
+  chosen.params.phase.choose_play = 1;
   const Model kept = model_from_yaml(model_to_yaml(chosen), "new.yaml");
   EXPECT_TRUE(kept.whole_cycle_play.by_phase);
   EXPECT_EQ(kept.whole_cycle_play.folds, 5);

@@ -104,7 +104,7 @@ struct PhaseParams {
   // cycle's duration) or by the arm's estimated phase, by the trial-grouped cross-validation of the played
   // error (Model::whole_cycle_play), and max_speed and follow_s on a fixed grid by the same folds (written
   // to the model's params); 0: by the clock, with the values given.
-  int choose_play = 1;
+  int choose_play = 0;
 };
 
 struct AmplitudeParams {
