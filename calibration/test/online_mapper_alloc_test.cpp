@@ -16,6 +16,14 @@
 namespace rehab {
 namespace {
 
+// A blend of `prior` at self weight `w` (what calibrate_blended would record, without the choice).
+ModelBlend mix(double w, std::shared_ptr<const Model> prior) {
+  ModelBlend b;
+  b.self_weight = w;
+  b.prior = std::move(prior);
+  return b;
+}
+
 std::string bandai(const std::string& style, int i) {
   return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_" + style + "_00" + std::to_string(i) +
          ".bvh";
@@ -24,39 +32,46 @@ std::string bandai(const std::string& style, int i) {
 TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
   std::vector<Trial> trials;
   for (int i = 1; i <= 7; ++i) trials.push_back(io::load_trial(bandai("normal", i), io::LoadOptions{}));
-  const auto model = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  const auto plain = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  // A population/self blend plays two models' curves mixed: the mixing happens at the cycle's close only.
+  std::vector<Trial> others;
+  for (int i = 1; i <= 4; ++i) others.push_back(io::load_trial(bandai("elderly", i), io::LoadOptions{}));
+  auto blended = std::make_shared<Model>(calibration::calibrate(others, MethodParams{}).model);
+  blended->blend = mix(0.4, plain);
   // Unseen walks of other styles: cycles of other lengths, rejected cycles, out-of-calibration ones.
   std::vector<Trial> walks{io::load_trial(bandai("normal", 8), io::LoadOptions{}),
                            io::load_trial(bandai("elderly", 1), io::LoadOptions{}),
                            io::load_trial(bandai("youthful", 2), io::LoadOptions{})};
-  for (MapperMode mode : all_mapper_modes()) {
-    OnlineMapper mapper(model, mode);
-    long plain_pushes = 0, allocating_plain_pushes = 0, cycles = 0;
-    for (int lap = 0; lap < 2; ++lap) {  // the second lap: after a reset, as a session restart does
-      double t0 = 0.0;
-      for (const Trial& walk : walks) {
-        for (std::size_t i = 0; i < walk.size(); ++i) {
-          const ArmSample s{t0 + walk.time_s[i], walk.angle(Channel::kShoulder)[i],
-                            walk.angle(Channel::kElbow)[i]};
-          const long before = bench::g_allocations.load();
-          const MapperStep step = mapper.push(s);
-          const long allocated = bench::g_allocations.load() - before;
-          if (step.closed) {
-            ++cycles;
-            continue;
+  for (const std::shared_ptr<const Model>& model : {plain, std::shared_ptr<const Model>(blended)})
+    for (MapperMode mode : all_mapper_modes()) {
+      OnlineMapper mapper(model, mode);
+      long plain_pushes = 0, allocating_plain_pushes = 0, cycles = 0;
+      for (int lap = 0; lap < 2; ++lap) {  // the second lap: after a reset, as a session restart does
+        double t0 = 0.0;
+        for (const Trial& walk : walks) {
+          for (std::size_t i = 0; i < walk.size(); ++i) {
+            const ArmSample s{t0 + walk.time_s[i], walk.angle(Channel::kShoulder)[i],
+                              walk.angle(Channel::kElbow)[i]};
+            const long before = bench::g_allocations.load();
+            const MapperStep step = mapper.push(s);
+            const long allocated = bench::g_allocations.load() - before;
+            if (step.closed) {
+              ++cycles;
+              continue;
+            }
+            ++plain_pushes;
+            if (allocated > 0) ++allocating_plain_pushes;
           }
-          ++plain_pushes;
-          if (allocated > 0) ++allocating_plain_pushes;
+          t0 += walk.duration_s() + 1.0;  // a pause between walks: the segmenter sees a gap in time
         }
-        t0 += walk.duration_s() + 1.0;  // a pause between walks: the segmenter sees a gap in time
+        mapper.reset();
       }
-      mapper.reset();
+      SCOPED_TRACE(model->blend ? "blended model" : "plain model");
+      EXPECT_GT(cycles, 20) << to_string(mode);
+      EXPECT_GT(plain_pushes, 1000) << to_string(mode);
+      EXPECT_EQ(allocating_plain_pushes, 0) << to_string(mode) << ": " << allocating_plain_pushes << " of "
+                                            << plain_pushes << " pushes that closed no cycle allocated";
     }
-    EXPECT_GT(cycles, 20) << to_string(mode);
-    EXPECT_GT(plain_pushes, 1000) << to_string(mode);
-    EXPECT_EQ(allocating_plain_pushes, 0) << to_string(mode) << ": " << allocating_plain_pushes << " of "
-                                          << plain_pushes << " pushes that closed no cycle allocated";
-  }
 }
 
 }  // namespace

@@ -79,6 +79,22 @@ void validate(const Model& m) {
           "model field calibration.features must have 8 columns");
   require(static_cast<Eigen::Index>(m.calibration_labels.size()) == m.calibration_features.rows(),
           "model field calibration.labels must have one label per feature row");
+  if (m.blend) {
+    const ModelBlend& b = *m.blend;
+    require(std::isfinite(b.self_weight) && b.self_weight >= 0.0 && b.self_weight <= 1.0,
+            "model field blend.self_weight must be in [0, 1]");
+    require(b.prior != nullptr, "model field blend.prior: a blend needs its prior model");
+    require(!b.prior->blend, "model field blend.prior: the prior must not itself be a blend");
+    require(b.prior->side == m.side, "model field blend.prior: the prior is for " +
+                                         std::string(to_string(b.prior->side)) + ", the model for " +
+                                         std::string(to_string(m.side)));
+    require(b.prior->params.reference.fourier_order == order &&
+                b.prior->params.reference.curve_samples == m.params.reference.curve_samples,
+            "model field blend.prior: the prior's reference.fourier_order and curve_samples must be the "
+            "model's (" +
+                std::to_string(order) + ", " + std::to_string(m.params.reference.curve_samples) + ")");
+    validate(*b.prior);
+  }
 }
 
 }  // namespace rehab

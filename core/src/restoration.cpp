@@ -67,7 +67,26 @@ void guard_toward_baseline(const Model& model, const Eigen::VectorXd& inputs, Re
 
 }  // namespace
 
+namespace {
+RestoredCycle restore_alone(const Model& model, MapperMode mode, const ArmCycle& arm);
+}  // namespace
+
 RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) {
+  RestoredCycle r = restore_alone(model, mode, arm);
+  if (!model.blend) return r;
+  // The blend: the same arm cycle restored by the prior, and the two curves mixed; timing stays the self
+  // model's (the patient's cycle), as do the flags of the self restoration.
+  const double a = model.blend->self_weight;
+  const RestoredCycle p = restore_alone(*model.blend->prior, mode, arm);
+  r.curve =
+      LegCurve{FourierSeries(a * r.curve.hip.coefficients() + (1.0 - a) * p.curve.hip.coefficients()),
+               FourierSeries(a * r.curve.knee.coefficients() + (1.0 - a) * p.curve.knee.coefficients())};
+  return r;
+}
+
+namespace {
+
+RestoredCycle restore_alone(const Model& model, MapperMode mode, const ArmCycle& arm) {
   RestoredCycle r;
   r.mode = mode;
   r.period_s = arm.duration_s;
@@ -116,5 +135,7 @@ RestoredCycle restore(const Model& model, MapperMode mode, const ArmCycle& arm) 
   }
   return r;
 }
+
+}  // namespace
 
 }  // namespace rehab

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include "rehab/core/error.hpp"
@@ -176,6 +177,22 @@ std::string model_to_yaml(const Model& m) {
   os << "calibration:\n  features:";
   matrix(os, "    ", m.calibration_features);
   os << "  labels: " << int_list(m.calibration_labels) << "\n";
+  if (m.blend) {
+    const ModelBlend& b = *m.blend;
+    os << "blend:  # played: (1 - self_weight) * prior + self_weight * this model (docs/METHOD.md §11)\n";
+    os << "  self_weight: " << num(b.self_weight) << "\n";
+    os << "  prior_weight: " << num(1.0 - b.self_weight) << "\n";
+    os << "  prior_path: " << quoted(b.prior_path) << "\n";
+    os << "  prior_sha256: " << quoted(b.prior_sha256) << "\n";
+    os << "  folds: " << quoted(b.folds) << "\n";
+    os << "  fold_count: " << b.fold_count << "\n";
+    os << "  cv_concurrent_rmse_deg: {self: " << num(b.cv_self_deg) << ", prior: " << num(b.cv_prior_deg)
+       << ", blend: " << num(b.cv_blend_deg) << "}\n";
+    // The prior itself, whole, so the file plays on its own and the prior cannot change under it.
+    os << "  prior_model: |\n";
+    std::istringstream lines(model_to_yaml(*b.prior));
+    for (std::string line; std::getline(lines, line);) os << "    " << line << "\n";
+  }
   return os.str();
 }
 
@@ -438,6 +455,27 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
   m.calibration_features =
       r.matrix(r.child(cal, "features", "calibration.features"), "calibration.features", 8);
   m.calibration_labels = r.ints(r.child(cal, "labels", "calibration.labels"), "calibration.labels");
+
+  if (const YAML::Node bl = root["blend"]) {  // absent in files from before the blend: the model alone
+    ModelBlend b;
+    b.self_weight = r.scalar<double>(r.child(bl, "self_weight", "blend.self_weight"), "blend.self_weight");
+    b.prior_path = r.scalar<std::string>(r.child(bl, "prior_path", "blend.prior_path"), "blend.prior_path");
+    b.prior_sha256 =
+        r.scalar<std::string>(r.child(bl, "prior_sha256", "blend.prior_sha256"), "blend.prior_sha256");
+    b.folds = r.scalar<std::string>(r.child(bl, "folds", "blend.folds"), "blend.folds");
+    b.fold_count = r.scalar<int>(r.child(bl, "fold_count", "blend.fold_count"), "blend.fold_count");
+    const YAML::Node cv = r.child(bl, "cv_concurrent_rmse_deg", "blend.cv_concurrent_rmse_deg");
+    b.cv_self_deg = r.scalar<double>(r.child(cv, "self", "blend.cv_concurrent_rmse_deg.self"),
+                                     "blend.cv_concurrent_rmse_deg.self");
+    b.cv_prior_deg = r.scalar<double>(r.child(cv, "prior", "blend.cv_concurrent_rmse_deg.prior"),
+                                      "blend.cv_concurrent_rmse_deg.prior");
+    b.cv_blend_deg = r.scalar<double>(r.child(cv, "blend", "blend.cv_concurrent_rmse_deg.blend"),
+                                      "blend.cv_concurrent_rmse_deg.blend");
+    const auto prior_text =
+        r.scalar<std::string>(r.child(bl, "prior_model", "blend.prior_model"), "blend.prior_model");
+    b.prior = std::make_shared<const Model>(model_from_yaml(prior_text, source_name + ": blend.prior_model"));
+    m.blend = std::move(b);
+  }
 
   try {
     validate(m);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,25 @@ struct Provenance {
   std::optional<Side> mirrored_from;
 };
 
+struct Model;
+
+// A population/self blend (issue 15, docs/METHOD.md §11): the model it belongs to is the self fit, `prior`
+// the population model; every restored cycle plays (1 - self_weight) * prior's curve + self_weight * self's
+// (Fourier coefficients, so the played curve is that blend too). Segmentation, rate bounds and phase lock
+// are the self model's: they are the patient's. The weight was chosen by cross-validation over the self
+// session (calibration::calibrate_blended); the cv_* figures are its played concurrent RMSE there.
+struct ModelBlend {
+  double self_weight = 1.0;  // 0: the prior alone; 1: self alone
+  std::shared_ptr<const Model> prior;
+  std::string prior_path;
+  std::string prior_sha256;
+  std::string folds;  // "trials" or "cycles": how the session was split for the choice
+  int fold_count = 0;
+  double cv_self_deg = 0.0;   // mean of hip and knee concurrent RMSE, held-out, self alone
+  double cv_prior_deg = 0.0;  // ... the prior alone
+  double cv_blend_deg = 0.0;  // ... at self_weight
+};
+
 struct Model {
   // 2: the phase lock (phase.map, phase.*, amplitude.* parameters) came in; 1 had none of them.
   static constexpr int kFormatVersion = 2;
@@ -75,6 +95,9 @@ struct Model {
   std::array<int, kCycleRejectCount> calibration_rejected{};
 
   Provenance provenance;
+
+  // Set: this model plays blended with a population prior (ModelBlend). Unset: the model alone.
+  std::optional<ModelBlend> blend;
 };
 
 // Throws InputError naming the first field that is inconsistent (sizes, non-finite numbers, counts).

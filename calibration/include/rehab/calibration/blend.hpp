@@ -1,0 +1,34 @@
+// The population/self blend (issue 15, docs/METHOD.md §11): a self (mirrored) calibration played mixed with
+// a population prior, the mixing weight chosen by cross-validation over the self session itself.
+//
+//   auto prior = std::make_shared<const rehab::Model>(rehab::io::load_model("population.yaml"));
+//   rehab::calibration::Result r =
+//       rehab::calibration::calibrate_blended(other_pair, prior, params,
+//       rehab::MapperMode::kWholeCyclePhase);
+//   r.model.blend->self_weight;   // 0: the prior alone ... 1: self alone
+//
+// Pure: no files. The caller fills blend.prior_path / prior_sha256 and the provenance.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "rehab/calibration/calibrate.hpp"
+
+namespace rehab::calibration {
+
+// The weights the cross-validation tries for the self model: 0, 0.1, ..., 1.
+inline constexpr int kBlendWeightSteps = 10;
+
+// Held-out folds: one per trial when there are >= 2 trials; else the one trial cut into `cycle_folds`
+// contiguous pieces of whole cycles (each held out in turn, the others calibrating as separate trials).
+// For every fold the self model is calibrated mirrored on the rest, and the held-out pair is played (in
+// `mode`, as the rig would) with the self weight at every step; the errors are pooled over the folds and the
+// weight with the lowest mean of hip and knee concurrent RMSE wins, ties going to the prior (lower weight).
+// The returned model is calibrate_mirrored(other_pair) with blend set (folds, cv figures, prior).
+// Throws InputError when the prior is for another side than the model, is itself a blend, disagrees with
+// params in Fourier order or curve samples, or a fold cannot be calibrated (its message names the fold).
+Result calibrate_blended(const std::vector<Trial>& other_pair, std::shared_ptr<const Model> prior,
+                         const MethodParams& params, MapperMode mode, int cycle_folds = 5);
+
+}  // namespace rehab::calibration
