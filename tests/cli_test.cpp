@@ -22,6 +22,7 @@
 #include "../core/test/synthetic.hpp"
 #include "rehab/core/trial.hpp"
 #include "rehab/io/load.hpp"
+#include "rehab/io/model_yaml.hpp"
 
 namespace {
 
@@ -950,6 +951,50 @@ TEST(RehabCliMirror, AFileWithoutTheOtherPairIsAnErrorNamingIt) {
       dir.rehab({"calibrate", "--mirror", bandai("normal", 2), dir / "one_arm.bvh", "-o", "M.yaml"});
   expect_input_error(b, {"one_arm.bvh", "--mirror"});
   EXPECT_FALSE(fs::exists(dir / "M.yaml"));
+}
+
+// The blend (calibrate --mirror --prior): the weight cross-validated over the self trials, recorded with
+// the prior's hash; bad priors are named.
+TEST(RehabCliMirror, ThePriorBlendRecordsItsWeightAndRefusesABadPrior) {
+  TempDir dir;
+  const std::vector<std::string> healthy = planted_other_pair(dir, 0.0, "own");
+  std::vector<std::string> others;  // another walker, knee 12 deg more bent: a wrong prior
+  for (unsigned s = 4; s <= 6; ++s)
+    others.push_back(write_planted(dir, "other" + std::to_string(s) + ".csv",
+                                   planted_walk(s, rehab::Side::kRightArmLeftLeg, 12.0)));
+  ASSERT_EQ(dir.rehab(concat(concat({"calibrate"}, others), {"-o", "population.yaml"})).exit_code, 0);
+  CliRun r = dir.rehab(
+      concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", "population.yaml", "-o", "blend.yaml"}));
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "Blend with the prior population.yaml: self weight ")) << r;
+  EXPECT_TRUE(contains(r.out, "cross-validated over 3 trials folds")) << r;
+  const std::string model = read_bytes(dir / "blend.yaml");
+  EXPECT_TRUE(contains(model, "\n  prior_sha256: \"" + rehab::io::sha256_file(dir / "population.yaml")))
+      << model.substr(model.find("blend:"), 600);
+  const rehab::Model m = rehab::io::load_model(dir / "blend.yaml");
+  ASSERT_TRUE(m.blend.has_value());
+  EXPECT_GE(m.blend->self_weight, 0.8);  // the prior is 12 deg off at the knee: the self fit carries it
+  EXPECT_EQ(m.blend->folds, "trials");
+  // It plays as any model does.
+  const std::string walk =
+      write_planted(dir, "walk.csv", planted_walk(9, rehab::Side::kRightArmLeftLeg, 0.0));
+  r = dir.rehab({"evaluate", "--compare", "blend.yaml", "population.yaml", walk, "--json", "cmp.json"});
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_EQ(read_json(dir / "cmp.json")["a_minus_b"]["knee"].value("verdict", ""), "lower");
+
+  // Bad priors: one for the other side, a file that is no model, and --prior without --mirror.
+  ASSERT_EQ(dir.rehab({"calibrate", "--side", "left", healthy[0], healthy[1], "-o", "left.yaml"}).exit_code,
+            0);
+  expect_input_error(
+      dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", "left.yaml", "-o", "x.yaml"})),
+      {"--prior left.yaml", "the prior is a model for left-arm-right-leg"});
+  expect_input_error(
+      dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", others[0], "-o", "x.yaml"})),
+      {"other4.csv"});
+  expect_input_error(
+      dir.rehab(concat(concat({"calibrate"}, others), {"--prior", "population.yaml", "-o", "x.yaml"})),
+      {"--prior needs --mirror"});
+  EXPECT_FALSE(fs::exists(dir / "x.yaml"));
 }
 
 // The bundled walks: a mirrored model of a style, with its rate bounds from the other pair.

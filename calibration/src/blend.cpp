@@ -98,15 +98,23 @@ Result calibrate_blended(const std::vector<Trial>& other_pair, std::shared_ptr<c
               std::to_string(params.reference.fourier_order) + ", " +
               std::to_string(params.reference.curve_samples) + ")");
 
+  // The whole session first: its errors (sides, rates, too few cycles) are the input's, not a fold's.
+  Result r = calibrate_mirrored(other_pair, params);
   std::string kind;
   const std::vector<Fold> folds = make_folds(other_pair, cycle_folds, &kind);
   std::array<Scorer, kBlendWeightSteps + 1> scorers;
+  int unfitted = 0;
   for (const Fold& f : folds) {
     Model self;
     try {
       self = calibrate_mirrored(f.train, params).model;
     } catch (const InputError& e) {
-      throw InputError("blend: cross-validation fold with " + f.name + ": " + e.what());
+      // Too few cycles without this fold: there is no self model to weigh against the prior here. The
+      // fold would add the same samples to every weight's score, so it is left out, and said so.
+      ++unfitted;
+      r.warnings.push_back("blend: cross-validation fold with " + f.name +
+                           " left out, its training part cannot be calibrated: " + e.what());
+      continue;
     }
     Trial played = f.held_out;  // the held-out pair, played as the driven side the model is for
     played.side = driven;
@@ -123,18 +131,20 @@ Result calibrate_blended(const std::vector<Trial>& other_pair, std::shared_ptr<c
   int best = 0;
   for (int s = 0; s <= kBlendWeightSteps; ++s) {
     score[static_cast<std::size_t>(s)] = score_of(scorers[static_cast<std::size_t>(s)].summary());
-    require(std::isfinite(score[static_cast<std::size_t>(s)]),
-            "blend: the held-out folds played no scored sample (too few cycles per fold)");
-    // Strictly lower only: a tie keeps the lower self weight, the prior.
+    // Strictly lower only: a tie (or no score at all: every fold unfitted) keeps the lower self weight.
     if (score[static_cast<std::size_t>(s)] < score[static_cast<std::size_t>(best)] - 1e-12) best = s;
   }
+  if (!std::isfinite(score.front()))
+    r.warnings.push_back("blend: no held-out fold could be scored (" + std::to_string(unfitted) + " of " +
+                         std::to_string(folds.size()) +
+                         " folds too small to calibrate): the self weight stays 0, the prior alone");
 
-  Result r = calibrate_mirrored(other_pair, params);
   ModelBlend b;
   b.self_weight = static_cast<double>(best) / kBlendWeightSteps;
   b.prior = std::move(prior);
   b.folds = kind;
   b.fold_count = static_cast<int>(folds.size());
+  b.folds_unfitted = unfitted;
   b.cv_prior_deg = score.front();
   b.cv_self_deg = score.back();
   b.cv_blend_deg = score[static_cast<std::size_t>(best)];

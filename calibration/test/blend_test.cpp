@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "../../core/test/synthetic.hpp"
@@ -135,13 +137,20 @@ TEST(CalibrateBlended, ThePriorForAnotherSideOrABlendIsAnError) {
   EXPECT_THROW(calibrate_blended(walks(2, 12, 0.3, kOther), std::make_shared<const Model>(blend.model),
                                  MethodParams{}, MapperMode::kWholeCycle),
                InputError);
-  // A fold too small to calibrate is named.
-  try {
-    calibrate_blended(walks(2, 6, 0.3, kOther), population(0, 0), MethodParams{}, MapperMode::kWholeCycle);
-    FAIL();
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("fold with trial 'walk-0' held out"), std::string::npos) << e.what();
-  }
+  // Folds too small to calibrate are left out and named; with none left the prior alone is kept.
+  const Result few =
+      calibrate_blended(walks(2, 7, 0.3, kOther), population(8, 12), MethodParams{}, MapperMode::kWholeCycle);
+  ASSERT_TRUE(few.model.blend.has_value());
+  EXPECT_EQ(few.model.blend->folds_unfitted, 2);
+  EXPECT_EQ(few.model.blend->self_weight, 0.0);
+  EXPECT_TRUE(std::isnan(few.model.blend->cv_blend_deg));
+  const auto warned = [&](const std::string& text) {
+    return std::count_if(few.warnings.begin(), few.warnings.end(),
+                         [&](const std::string& w) { return w.find(text) != std::string::npos; });
+  };
+  EXPECT_EQ(warned("fold with trial 'walk-0' held out left out"), 1);
+  EXPECT_EQ(warned("fold with trial 'walk-1' held out left out"), 1);
+  EXPECT_EQ(warned("the self weight stays 0, the prior alone"), 1);
 }
 
 TEST(CalibrateBlended, TheModelFileRoundTripsWithItsPrior) {

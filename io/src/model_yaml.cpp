@@ -186,6 +186,7 @@ std::string model_to_yaml(const Model& m) {
     os << "  prior_sha256: " << quoted(b.prior_sha256) << "\n";
     os << "  folds: " << quoted(b.folds) << "\n";
     os << "  fold_count: " << b.fold_count << "\n";
+    os << "  folds_unfitted: " << b.folds_unfitted << "  # too few cycles to calibrate without the fold\n";
     os << "  cv_concurrent_rmse_deg: {self: " << num(b.cv_self_deg) << ", prior: " << num(b.cv_prior_deg)
        << ", blend: " << num(b.cv_blend_deg) << "}\n";
     // The prior itself, whole, so the file plays on its own and the prior cannot change under it.
@@ -464,6 +465,8 @@ Model model_from_yaml(const std::string& text, const std::string& source_name) {
         r.scalar<std::string>(r.child(bl, "prior_sha256", "blend.prior_sha256"), "blend.prior_sha256");
     b.folds = r.scalar<std::string>(r.child(bl, "folds", "blend.folds"), "blend.folds");
     b.fold_count = r.scalar<int>(r.child(bl, "fold_count", "blend.fold_count"), "blend.fold_count");
+    b.folds_unfitted =
+        r.scalar<int>(r.child(bl, "folds_unfitted", "blend.folds_unfitted"), "blend.folds_unfitted");
     const YAML::Node cv = r.child(bl, "cv_concurrent_rmse_deg", "blend.cv_concurrent_rmse_deg");
     b.cv_self_deg = r.scalar<double>(r.child(cv, "self", "blend.cv_concurrent_rmse_deg.self"),
                                      "blend.cv_concurrent_rmse_deg.self");

@@ -1,8 +1,11 @@
 #include <iostream>
+#include <optional>
 
 #include "commands.hpp"
+#include "rehab/calibration/blend.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/leg_range.hpp"
+#include "rehab/io/load.hpp"
 #include "rehab/io/model_yaml.hpp"
 #ifdef REHAB_HAVE_DDS
 #include "rehab/safety/joint_limits.hpp"
@@ -23,13 +26,32 @@ MethodParams params_from_overrides(const std::vector<std::string>& overrides) {
   return p;
 }
 
+Prior load_prior(const std::string& path) {
+  Prior p;
+  p.model = std::make_shared<const Model>(io::load_model(path));  // its errors name the file and field
+  p.path = path;
+  p.sha256 = io::sha256_file(path);
+  return p;
+}
+
 calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& loaded,
-                                     const MethodParams& params, bool mirrored) {
+                                     const MethodParams& params, bool mirrored, const Prior* prior) {
   std::vector<Trial> trials;
   trials.reserve(loaded.size());
   for (const LoadedTrial* lt : loaded) trials.push_back(lt->trial);
-  calibration::Result r =
-      mirrored ? calibration::calibrate_mirrored(trials, params) : calibration::calibrate(trials, params);
+  require(!prior || mirrored, "--prior: a prior is blended with a self (--mirror) calibration only");
+  calibration::Result r;
+  if (prior) {
+    try {
+      r = calibration::calibrate_blended(trials, prior->model, params, params.mode);
+    } catch (const InputError& e) {
+      throw InputError("--prior " + prior->path + ": " + e.what());
+    }
+    r.model.blend->prior_path = prior->path;
+    r.model.blend->prior_sha256 = prior->sha256;
+  } else {
+    r = mirrored ? calibration::calibrate_mirrored(trials, params) : calibration::calibrate(trials, params);
+  }
   Provenance& p = r.model.provenance;
   p.software_version = kSoftwareVersion;
   p.created_utc = io::utc_now_iso8601();
@@ -65,6 +87,10 @@ void add_calibrate_command(CLI::App& app) {
       "--mirror", *mirror,
       "Self calibration: learn from the pair opposite to --side (the patient's other arm and healthy "
       "leg) and write the model for --side; docs/METHOD.md says when not to");
+  auto prior_path = std::make_shared<std::string>();
+  cmd->add_option("--prior", *prior_path,
+                  "With --mirror: a population model for --side to blend with the self fit; the blend "
+                  "weight is chosen by cross-validation over these trials (docs/METHOD.md §11)");
   opts->add_to(*cmd);
   cmd->callback([=] {
     check_output_file(*out, "-o");
@@ -74,7 +100,10 @@ void add_calibrate_command(CLI::App& app) {
         *mirror ? load_other_pair(*inputs, load_options) : load_inputs(*inputs, load_options);
     std::vector<const LoadedTrial*> refs;
     for (const auto& lt : loaded) refs.push_back(&lt);
-    const calibration::Result r = calibrate_trials(refs, params, *mirror);
+    require(prior_path->empty() || *mirror, "--prior needs --mirror: the blend is of a self calibration");
+    const std::optional<Prior> prior =
+        prior_path->empty() ? std::nullopt : std::optional<Prior>(load_prior(*prior_path));
+    const calibration::Result r = calibrate_trials(refs, params, *mirror, prior ? &*prior : nullptr);
     ensure_parent_dir(*out);
     io::save_model(r.model, *out);
 
@@ -84,6 +113,12 @@ void add_calibrate_command(CLI::App& app) {
                       ? ", mirrored: learned from " + limbs_of(*r.model.provenance.mirrored_from)
                       : std::string())
               << ")\n";
+    if (const auto& b = r.model.blend)
+      std::cout << "Blend with the prior " << b->prior_path << ": self weight " << b->self_weight
+                << ", prior weight " << 1.0 - b->self_weight << " (cross-validated over " << b->fold_count
+                << " " << b->folds << " folds; held-out concurrent RMSE, mean of hip and knee: self "
+                << b->cv_self_deg << " deg, prior " << b->cv_prior_deg << " deg, blend " << b->cv_blend_deg
+                << " deg)\n";
     for (const auto& t : r.trials) {
       int rejected = 0;
       for (int n : t.rejected) rejected += n;

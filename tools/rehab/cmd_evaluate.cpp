@@ -153,23 +153,29 @@ std::shared_ptr<const Model> calibrate_fold(const std::vector<LoadedTrial>& sour
   }
 }
 
-// Two pairings of the same runs `a` (a with its baseline, a with the population's model): only the cycles
-// of `a` in both are kept, so that every figure of a group is on the same cycles. The population's model can
-// close other cycles than the trial's own (its rate bounds differ).
-void keep_common_cycles(std::vector<PairedCycle>& x, std::vector<PairedCycle>& y) {
+// Pairings of the same cycles of `a` (a with its baseline, with the population's model, the blend with
+// either): only the cycles of `a` in every one are kept, so that every figure of a group is on the same
+// cycles. The population's model can close other cycles than the trial's own (its rate bounds differ); the
+// blend closes the self model's (it segments with it).
+void keep_common_cycles(const std::vector<std::vector<PairedCycle>*>& pairings) {
   const auto key = [](const PairedCycle& c) { return std::make_pair(c.a.begin, c.a.samples); };
-  std::set<std::pair<std::size_t, std::size_t>> in_x, in_y;
-  for (const PairedCycle& c : x) in_x.insert(key(c));
-  for (const PairedCycle& c : y) in_y.insert(key(c));
-  x.erase(std::remove_if(x.begin(), x.end(), [&](const PairedCycle& c) { return !in_y.count(key(c)); }),
-          x.end());
-  y.erase(std::remove_if(y.begin(), y.end(), [&](const PairedCycle& c) { return !in_x.count(key(c)); }),
-          y.end());
+  std::map<std::pair<std::size_t, std::size_t>, std::size_t> seen;
+  for (const auto* p : pairings)
+    for (const PairedCycle& c : *p) ++seen[key(c)];
+  for (auto* p : pairings)
+    p->erase(std::remove_if(p->begin(), p->end(),
+                            [&](const PairedCycle& c) { return seen[key(c)] != pairings.size(); }),
+             p->end());
 }
 
 // Per group and pooled: the leading mode against its own baseline and, when scored, against the population.
+// With the blend: the blend against self and against the population, on the same cycles.
+struct BlendScores {
+  PairedScores vs_self, vs_population;
+};
+
 void print_groups(std::ostream& os, const PairedScores& vs_baseline, const PairedScores* vs_population,
-                  bool mirrored) {
+                  bool mirrored, const BlendScores* blend) {
   const std::string self = mirrored ? "self" : "model";
   os << "\nPer group (" << self << ": calibrated" << (mirrored ? " mirrored" : "")
      << " on the other trials of the group; the same cycles throughout):\n";
@@ -179,12 +185,18 @@ void print_groups(std::ostream& os, const PairedScores& vs_baseline, const Paire
     print_paired(os, self, self + " baseline", b, "    ");
     if (p) print_paired(os, self, "population", *p, "    ");
   };
+  const auto print_blend = [&](const PairedScores::Figures& vs_self, const PairedScores::Figures& vs_pop) {
+    print_paired(os, "blend", self, vs_self, "    ");
+    print_paired(os, "blend", "population", vs_pop, "    ");
+  };
   for (const std::string& g : vs_baseline.groups()) {
     const PairedScores::Figures p = vs_population ? vs_population->of_group(g) : PairedScores::Figures{};
     print(g, vs_baseline.of_group(g), vs_population ? &p : nullptr);
+    if (blend) print_blend(blend->vs_self.of_group(g), blend->vs_population.of_group(g));
   }
   const PairedScores::Figures p = vs_population ? vs_population->pooled() : PairedScores::Figures{};
   print("pooled", vs_baseline.pooled(), vs_population ? &p : nullptr);
+  if (blend) print_blend(blend->vs_self.pooled(), blend->vs_population.pooled());
 }
 
 nlohmann::json groups_json(const PairedScores& scores) {
@@ -330,6 +342,7 @@ void add_evaluate_command(CLI::App& app) {
   auto loo = std::make_shared<bool>(false);
   auto mirror = std::make_shared<bool>(false);
   auto against_population = std::make_shared<bool>(false);
+  auto blend = std::make_shared<bool>(false);
   auto sets = std::make_shared<std::vector<std::string>>();
   auto group = std::make_shared<std::string>();
   auto within = std::make_shared<std::string>();
@@ -366,6 +379,10 @@ void add_evaluate_command(CLI::App& app) {
   cmd->add_flag("--against-population", *against_population,
                 "With --within: also score every trial with the population model, calibrated (not mirrored) "
                 "on the other groups, and pair it with the trial's own model cycle by cycle");
+  cmd->add_flag("--blend", *blend,
+                "With --against-population --mirror: also score the blend of each trial's self model with "
+                "its population model (`rehab calibrate --mirror --prior`, the weight cross-validated over "
+                "the self model's own training trials), paired with self and with the population");
   opts->add_to(*cmd);
   cmd->callback([=] {
     const int protocols = (*loo ? 1 : 0) + (model_path->empty() ? 0 : 1) + (compare->empty() ? 0 : 1);
@@ -378,6 +395,8 @@ void add_evaluate_command(CLI::App& app) {
             "was calibrated; `rehab calibrate --mirror` makes a mirrored one)");
     require(!within->empty() || !*against_population,
             "evaluate: --against-population only applies with --within");
+    require(!*blend || (*against_population && *mirror),
+            "evaluate: --blend only applies with --within --mirror --against-population");
     require(*loo || sets->empty(),
             "evaluate: --set only applies with --leave-one-out (a model carries its parameters)");
     require(compare->empty() || report_dir->empty(),
@@ -405,6 +424,7 @@ void add_evaluate_command(CLI::App& app) {
     nlohmann::json per_trial = nlohmann::json::array();
     MapperMode primary = chosen.value_or(MapperMode::kPaper);
     PairedScores vs_baseline, vs_population;  // with --within
+    BlendScores blend_scores;                 // with --blend
     if (!*loo) {
       auto model = std::make_shared<const Model>(io::load_model(*model_path));
       require_model_fits(*model, *model_path, loaded);
@@ -451,9 +471,33 @@ void add_evaluate_command(CLI::App& app) {
               require(!others.empty(), "--against-population: every trial is of group '" + keys[i] + "'");
               pop = calibrate_fold(loaded, others, params, false, "population model without " + keys[i]);
             }
-            std::vector<PairedCycle> versus =
-                paired_cycles(trial, runs.at(primary), run_online(pop, primary, trial));
-            keep_common_cycles(base, versus);
+            const TrialRun pop_run = run_online(pop, primary, trial);
+            std::vector<PairedCycle> versus = paired_cycles(trial, runs.at(primary), pop_run);
+            if (*blend) {
+              // The blend as `rehab calibrate --mirror --prior` makes it, from the fold's own training
+              // trials.
+              std::vector<const LoadedTrial*> rest;
+              for (std::size_t j : fold.training) rest.push_back(&source[j]);
+              const Prior prior{pop, "population model without " + keys[i], ""};
+              std::shared_ptr<const Model> mixed;
+              MethodParams in_mode = params;  // the weight is cross-validated in the mode scored
+              in_mode.mode = primary;
+              try {
+                mixed = std::make_shared<const Model>(calibrate_trials(rest, in_mode, true, &prior).model);
+              } catch (const InputError& e) {
+                throw InputError("--blend: fold without " + fold.name + ": " + e.what());
+              }
+              const TrialRun blend_run = run_online(mixed, primary, trial);
+              std::vector<PairedCycle> b_self = paired_cycles(trial, blend_run, runs.at(primary));
+              std::vector<PairedCycle> b_pop = paired_cycles(trial, blend_run, pop_run);
+              keep_common_cycles({&base, &versus, &b_self, &b_pop});
+              blend_scores.vs_self.add(i, keys[i], b_self);
+              blend_scores.vs_population.add(i, keys[i], b_pop);
+              row["blend_self_weight"] = mixed->blend->self_weight;
+              per_trial.back() = row;
+            } else {
+              keep_common_cycles({&base, &versus});
+            }
             vs_population.add(i, keys[i], versus);
           }
           vs_baseline.add(i, keys[i], base);
@@ -489,7 +533,8 @@ void add_evaluate_command(CLI::App& app) {
     print_evaluation(std::cout, summaries, primary);
     const nlohmann::json by_trial = played_vs_baseline_per_trial(per_trial, std::cout);
     if (!within->empty())
-      print_groups(std::cout, vs_baseline, *against_population ? &vs_population : nullptr, *mirror);
+      print_groups(std::cout, vs_baseline, *against_population ? &vs_population : nullptr, *mirror,
+                   *blend ? &blend_scores : nullptr);
     if (!json_path->empty()) {
       nlohmann::json j = evaluation_json(summaries, primary);
       j["played_vs_baseline_per_trial"] = by_trial;
@@ -500,6 +545,10 @@ void add_evaluate_command(CLI::App& app) {
         j["within"] = *within;
         j["paired_vs_baseline"] = groups_json(vs_baseline);
         if (*against_population) j["paired_vs_population"] = groups_json(vs_population);
+        if (*blend) {
+          j["paired_blend_vs_self"] = groups_json(blend_scores.vs_self);
+          j["paired_blend_vs_population"] = groups_json(blend_scores.vs_population);
+        }
       }
       if (!*loo) j["model"] = *model_path;
       j["per_trial"] = per_trial;

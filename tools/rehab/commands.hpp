@@ -31,8 +31,18 @@ MethodParams params_from_overrides(const std::vector<std::string>& overrides);
 
 // Calibration over loaded trials, with provenance filled in (paths, hashes, cycles, date, command).
 // `mirrored`: the trials hold the other pair (load_other_pair) and the model is for the opposite side
-// (calibration::calibrate_mirrored).
+// (calibration::calibrate_mirrored). `prior` (mirrored only): the population model to blend with
+// (calibration::calibrate_blended, the weight cross-validated in params.mode); its path and hash go into the
+// model's blend record.
+struct Prior {
+  std::shared_ptr<const Model> model;
+  std::string path;
+  std::string sha256;
+};
 calibration::Result calibrate_trials(const std::vector<const LoadedTrial*>& trials,
-                                     const MethodParams& params, bool mirrored = false);
+                                     const MethodParams& params, bool mirrored = false,
+                                     const Prior* prior = nullptr);
+// Loads a --prior model file: errors name the file (not a model file, unreadable).
+Prior load_prior(const std::string& path);
 
 }  // namespace rehab::cli

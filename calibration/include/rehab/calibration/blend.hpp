@@ -26,8 +26,10 @@ inline constexpr int kBlendWeightSteps = 10;
 // `mode`, as the rig would) with the self weight at every step; the errors are pooled over the folds and the
 // weight with the lowest mean of hip and knee concurrent RMSE wins, ties going to the prior (lower weight).
 // The returned model is calibrate_mirrored(other_pair) with blend set (folds, cv figures, prior).
+// A fold whose training part cannot be calibrated (too few cycles) is left out, counted in
+// blend.folds_unfitted and named in the warnings; with none left the weight is 0 (the prior), with a warning.
 // Throws InputError when the prior is for another side than the model, is itself a blend, disagrees with
-// params in Fourier order or curve samples, or a fold cannot be calibrated (its message names the fold).
+// params in Fourier order or curve samples, or calibrate_mirrored(other_pair) throws.
 Result calibrate_blended(const std::vector<Trial>& other_pair, std::shared_ptr<const Model> prior,
                          const MethodParams& params, MapperMode mode, int cycle_folds = 5);
 

@@ -59,6 +59,9 @@ struct ModelBlend {
   std::string prior_sha256;
   std::string folds;  // "trials" or "cycles": how the session was split for the choice
   int fold_count = 0;
+  // Folds whose training part had too few cycles to calibrate: they tell no weight from another and are
+  // left out of the cv figures (all of them: every weight ties and the prior's, 0, is kept; figures NaN).
+  int folds_unfitted = 0;
   double cv_self_deg = 0.0;   // mean of hip and knee concurrent RMSE, held-out, self alone
   double cv_prior_deg = 0.0;  // ... the prior alone
   double cv_blend_deg = 0.0;  // ... at self_weight
