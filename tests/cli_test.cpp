@@ -1004,7 +1004,7 @@ TEST(RehabCliMirror, WithinGroupLeaveOneOutMirroredPairsSelfAgainstItsBaselineAn
   for (const char* style : {"normal", "elderly"})
     for (int take = 1; take <= 3; ++take) files.push_back(bandai(style, take));
   const CliRun r = dir.rehab(concat(concat({"evaluate", "--leave-one-out", "--mirror", "--within",
-                                            "walk_([a-z]+)_", "--against-population"},
+                                            "walk_([a-z]+)_", "--against-population", "--blend"},
                                            files),
                                     {"--json", "self.json"}));
   ASSERT_EQ(r.exit_code, 0) << r;
@@ -1023,6 +1023,18 @@ TEST(RehabCliMirror, WithinGroupLeaveOneOutMirroredPairsSelfAgainstItsBaselineAn
     json_number(j, k + "/pooled/a_minus_b/hip/mean_deg");
     json_number(j, k + "/pooled/a_minus_b/knee/ci95_high_deg");
   }
+  // The blend, paired with self and with the population on the same cycles; its weight per trial.
+  for (const char* key : {"/paired_blend_vs_self", "/paired_blend_vs_population"}) {
+    SCOPED_TRACE(key);
+    EXPECT_EQ(json_number(j, std::string(key) + "/pooled/trials"), 6.0);
+    EXPECT_EQ(json_number(j, std::string(key) + "/pooled/cycles"),
+              json_number(j, "/paired_vs_population/pooled/cycles"));
+  }
+  for (const nlohmann::json& row : j["per_trial"]) {
+    const double w = row.value("blend_self_weight", -1.0);
+    EXPECT_TRUE(w >= 0.0 && w <= 1.0) << row.dump();
+  }
+  EXPECT_TRUE(contains(r.out, "blend - population per cycle")) << r;
   // The self model on the same cycles in both pairings.
   EXPECT_DOUBLE_EQ(json_number(j, "/paired_vs_baseline/groups/normal/a/played_hip_rmse_deg"),
                    json_number(j, "/paired_vs_population/groups/normal/a/played_hip_rmse_deg"));
