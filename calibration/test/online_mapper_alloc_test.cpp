@@ -1,6 +1,7 @@
 // OnlineMapper::push allocates nothing on the samples that close no cycle (its header's promise, the rig's
 // real-time path): every operator new of this test program is counted, and the counter is read around each
-// push of real walks, from the first sample on, in every mode. Its own executable: the counting replaces the
+// push of real walks, from the first sample on, in every mode, of a plain model and of a population/self
+// blend (two models restored per cycle). Its own executable: the counting replaces the
 // global operator new.
 #include <gtest/gtest.h>
 
@@ -16,14 +17,6 @@
 namespace rehab {
 namespace {
 
-// A blend of `prior` at self weight `w` (what calibrate_blended would record, without the choice).
-ModelBlend mix(double w, std::shared_ptr<const Model> prior) {
-  ModelBlend b;
-  b.self_weight = w;
-  b.prior = std::move(prior);
-  return b;
-}
-
 std::string bandai(const std::string& style, int i) {
   return std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_" + style + "_00" + std::to_string(i) +
          ".bvh";
@@ -37,7 +30,9 @@ TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
   std::vector<Trial> others;
   for (int i = 1; i <= 4; ++i) others.push_back(io::load_trial(bandai("elderly", i), io::LoadOptions{}));
   auto blended = std::make_shared<Model>(calibration::calibrate(others, MethodParams{}).model);
-  blended->blend = mix(0.4, plain);
+  blended->blend.emplace();
+  blended->blend->self_weight = 0.4;
+  blended->blend->prior = plain;
   // Unseen walks of other styles: cycles of other lengths, rejected cycles, out-of-calibration ones.
   std::vector<Trial> walks{io::load_trial(bandai("normal", 8), io::LoadOptions{}),
                            io::load_trial(bandai("elderly", 1), io::LoadOptions{}),
