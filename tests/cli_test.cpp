@@ -967,7 +967,7 @@ TEST(RehabCliMirror, ThePriorBlendRecordsItsWeightAndRefusesABadPrior) {
       concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", "population.yaml", "-o", "blend.yaml"}));
   ASSERT_EQ(r.exit_code, 0) << r;
   EXPECT_TRUE(contains(r.out, "Blend with the prior population.yaml: self weight ")) << r;
-  EXPECT_TRUE(contains(r.out, "cross-validated over 3 trials folds")) << r;
+  EXPECT_TRUE(contains(r.out, "cross-validated over 3 folds by trials, 0 too small to calibrate")) << r;
   const std::string model = read_bytes(dir / "blend.yaml");
   EXPECT_TRUE(contains(model, "\n  prior_sha256: \"" + rehab::io::sha256_file(dir / "population.yaml")))
       << model.substr(model.find("blend:"), 600);

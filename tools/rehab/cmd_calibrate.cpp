@@ -116,7 +116,8 @@ void add_calibrate_command(CLI::App& app) {
     if (const auto& b = r.model.blend)
       std::cout << "Blend with the prior " << b->prior_path << ": self weight " << b->self_weight
                 << ", prior weight " << 1.0 - b->self_weight << " (cross-validated over " << b->fold_count
-                << " " << b->folds << " folds; held-out concurrent RMSE, mean of hip and knee: self "
+                << " folds by " << b->folds << ", " << b->folds_unfitted
+                << " too small to calibrate; held-out concurrent RMSE, mean of hip and knee: self "
                 << b->cv_self_deg << " deg, prior " << b->cv_prior_deg << " deg, blend " << b->cv_blend_deg
                 << " deg)\n";
     for (const auto& t : r.trials) {
