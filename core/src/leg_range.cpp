@@ -171,7 +171,9 @@ std::string deg(double v) {
 
 }  // namespace
 
-LegRange leg_range(const Model& m, MapperMode mode) {
+namespace {
+
+LegRange leg_range_alone(const Model& m, MapperMode mode) {
   const bool checks_unusual =
       mode != MapperMode::kPaper && mode != MapperMode::kBaseline && !m.whole_cycle.empty();
   Ranges r;
@@ -196,6 +198,20 @@ LegRange leg_range(const Model& m, MapperMode mode) {
   if ((mode == MapperMode::kWholeCycle || mode == MapperMode::kWholeCyclePhase) && !m.baseline_guard.off())
     r = hull(r, mean_curve(m));
   return {r.hip, r.knee};
+}
+
+}  // namespace
+
+LegRange leg_range(const Model& m, MapperMode mode) {
+  const LegRange self = leg_range_alone(m, mode);
+  if (!m.blend) return self;
+  // A blend plays a * self + (1 - a) * prior, phase by phase: within the same mix of the two ranges.
+  const double a = m.blend->self_weight;
+  const LegRange prior = leg_range_alone(*m.blend->prior, mode);
+  const auto mix = [a](const JointRange& x, const JointRange& y) {
+    return JointRange{a * x.min_deg + (1.0 - a) * y.min_deg, a * x.max_deg + (1.0 - a) * y.max_deg};
+  };
+  return {mix(self.hip, prior.hip), mix(self.knee, prior.knee)};
 }
 
 std::vector<std::string> leg_range_violations(const LegRange& range, const JointRange& hip_limits,

@@ -125,6 +125,37 @@ TEST(LegRange, WholeCycleBoundsEveryArmEvenBeyondCalibration) {
   expect_bounds(m, MapperMode::kWholeCyclePhase, arm);
 }
 
+// A population/self blend plays the two models' curves mixed: its range is the same mix of theirs, and
+// bounds what it plays although the prior's curves lie far from the self model's.
+TEST(LegRange, ABlendBoundsTheMixOfItsTwoModels) {
+  auto prior = std::make_shared<Model>(small_model());
+  prior->whole_cycle.output_mean.array() += 30.0;
+  Model m = small_model();
+  m.blend.emplace();
+  m.blend->self_weight = 0.3;
+  m.blend->prior = prior;
+  // Not tight (the two maxima need not fall on the same arm and phase), but a bound: brute force stays in.
+  const LegRange bound = leg_range(m, MapperMode::kWholeCycle);
+  JointRange hip{INFINITY, -INFINITY}, knee{INFINITY, -INFINITY};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.5, 1.5);
+  for (int k = 0; k < 400; ++k) {
+    ArmCycle a;
+    a.shoulder_curve = Eigen::VectorXd::Constant(10, -15.0 + 30.0 * u(rng));
+    a.elbow_curve = Eigen::VectorXd::Constant(10, 20.0 + 20.0 * u(rng));
+    a.duration_s = 0.8 + 0.4 * u(rng);
+    const RestoredCycle r = restore(m, MapperMode::kWholeCycle, a);
+    hip = sampled(r.curve, true, hip);
+    knee = sampled(r.curve, false, knee);
+  }
+  EXPECT_LE(bound.hip.min_deg, hip.min_deg);
+  EXPECT_GE(bound.hip.max_deg, hip.max_deg);
+  EXPECT_LE(bound.knee.min_deg, knee.min_deg);
+  EXPECT_GE(bound.knee.max_deg, knee.max_deg);
+  // And the prior's share shows: the self model's own range would not hold what the blend plays.
+  EXPECT_GT(knee.max_deg, leg_range(small_model(), MapperMode::kWholeCycle).knee.max_deg + 5.0);
+}
+
 TEST(LegRange, WholeCycleWithItsCalibrationCyclesBoundsTheirConvexHull) {
   Model m = small_model();
   WholeCycleMap& w = m.whole_cycle;

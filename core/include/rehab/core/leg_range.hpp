@@ -40,6 +40,7 @@ struct LegRange {
   JointRange knee;
 };
 
+// A blend (Model::blend): the same mix of the self and prior ranges, a bound on what it plays.
 // Throws InputError when the model lacks what `mode` needs (e.g. no calibration cycles for the paper box).
 LegRange leg_range(const Model& model, MapperMode mode);
 
