@@ -1,6 +1,7 @@
 // OnlineMapper::push allocates nothing on the samples that close no cycle (its header's promise, the rig's
 // real-time path): every operator new of this test program is counted, and the counter is read around each
-// push of real walks, from the first sample on, in every mode. Its own executable: the counting replaces the
+// push of real walks, from the first sample on, in every mode, of a plain model and of a population/self
+// blend (two models restored per cycle). Its own executable: the counting replaces the
 // global operator new.
 #include <gtest/gtest.h>
 
@@ -24,19 +25,26 @@ std::string bandai(const std::string& style, int i) {
 TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
   std::vector<Trial> trials;
   for (int i = 1; i <= 7; ++i) trials.push_back(io::load_trial(bandai("normal", i), io::LoadOptions{}));
-  const auto model = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  const auto plain = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  // A population/self blend plays two models' curves mixed: the mixing happens at the cycle's close only.
+  std::vector<Trial> others;
+  for (int i = 1; i <= 4; ++i) others.push_back(io::load_trial(bandai("elderly", i), io::LoadOptions{}));
+  auto blended = std::make_shared<Model>(calibration::calibrate(others, MethodParams{}).model);
+  blended->blend.emplace();
+  blended->blend->self_weight = 0.4;
+  blended->blend->prior = plain;
   // Unseen walks of other styles: cycles of other lengths, rejected cycles, out-of-calibration ones.
   std::vector<Trial> walks{io::load_trial(bandai("normal", 8), io::LoadOptions{}),
                            io::load_trial(bandai("elderly", 1), io::LoadOptions{}),
                            io::load_trial(bandai("youthful", 2), io::LoadOptions{})};
   // And with the arm's scale and offset learned from the session's first cycles.
-  Model adapting = *model;
+  Model adapting = *plain;
   adapting.params.amplitude.adapt_cycles = 3;
   adapting.params.amplitude.adapt_offset = 1;
   const auto adapted = std::make_shared<const Model>(adapting);
-  for (const auto& m : {model, adapted})
+  for (const std::shared_ptr<const Model>& model : {plain, adapted, std::shared_ptr<const Model>(blended)})
     for (MapperMode mode : all_mapper_modes()) {
-      OnlineMapper mapper(m, mode);
+      OnlineMapper mapper(model, mode);
       long plain_pushes = 0, allocating_plain_pushes = 0, cycles = 0;
       for (int lap = 0; lap < 2; ++lap) {  // the second lap: after a reset, as a session restart does
         double t0 = 0.0;
@@ -58,6 +66,7 @@ TEST(OnlineMapperAllocations, NoneOnPushesThatCloseNoCycle) {
         }
         mapper.reset();
       }
+      SCOPED_TRACE(model->blend ? "blended model" : model == adapted ? "adapting model" : "plain model");
       EXPECT_GT(cycles, 20) << to_string(mode);
       EXPECT_GT(plain_pushes, 1000) << to_string(mode);
       EXPECT_EQ(allocating_plain_pushes, 0) << to_string(mode) << ": " << allocating_plain_pushes << " of "

@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -55,6 +56,28 @@ struct WholeCyclePlay {
   double cv_phase_deg = std::numeric_limits<double>::quiet_NaN();
 };
 
+struct Model;
+
+// A population/self blend (issue 15, docs/METHOD.md §11): the model it belongs to is the self fit, `prior`
+// the population model; every restored cycle plays (1 - self_weight) * prior's curve + self_weight * self's
+// (Fourier coefficients, so the played curve is that blend too). Segmentation, rate bounds and phase lock
+// are the self model's: they are the patient's. The weight was chosen by cross-validation over the self
+// session (calibration::calibrate_blended); the cv_* figures are its played concurrent RMSE there.
+struct ModelBlend {
+  double self_weight = 1.0;  // 0: the prior alone; 1: self alone
+  std::shared_ptr<const Model> prior;
+  std::string prior_path;
+  std::string prior_sha256;
+  std::string folds;  // "trials" or "cycles": how the session was split for the choice
+  int fold_count = 0;
+  // Folds whose training part had too few cycles to calibrate: they tell no weight from another and are
+  // left out of the cv figures (all of them: every weight ties and the prior's, 0, is kept; figures NaN).
+  int folds_unfitted = 0;
+  double cv_self_deg = 0.0;   // mean of hip and knee concurrent RMSE, held-out, self alone
+  double cv_prior_deg = 0.0;  // ... the prior alone
+  double cv_blend_deg = 0.0;  // ... at self_weight
+};
+
 struct Model {
   // 2: the phase lock (phase.map, phase.*, amplitude.* parameters) came in; 1 had none of them.
   static constexpr int kFormatVersion = 2;
@@ -87,6 +110,9 @@ struct Model {
   std::array<int, kCycleRejectCount> calibration_rejected{};
 
   Provenance provenance;
+
+  // Set: this model plays blended with a population prior (ModelBlend). Unset: the model alone.
+  std::optional<ModelBlend> blend;
 };
 
 // Throws InputError naming the first field that is inconsistent (sizes, non-finite numbers, counts).
