@@ -17,14 +17,16 @@ inline std::atomic<long> g_allocations{0};
 inline std::atomic<long> g_allocated_bytes{0};
 }  // namespace rehab::bench
 
-void* operator new(std::size_t n) {
+// Not inlined: inlined into a caller, GCC 12 sees the free() of operator delete meet the malloc() of operator
+// new through make_shared's allocation and warns of a mismatched pair (-Wmismatched-new-delete), wrongly.
+[[gnu::noinline]] void* operator new(std::size_t n) {
   rehab::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
   rehab::bench::g_allocated_bytes.fetch_add(static_cast<long>(n), std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
 void* operator new[](std::size_t n) { return operator new(n); }
-void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
