@@ -343,7 +343,22 @@ TEST(Multihost, SecureSessionAcrossTheHostsAndAnOutsiderSeesNothing) {
   EXPECT_NE(outsider.first, 0) << outsider.second;
   EXPECT_EQ(outsider.second.find("left_hip"), std::string::npos) << outsider.second;
   EXPECT_GT(rig.setpoints(), before + 200) << "the secure session ran on meanwhile";
-  EXPECT_TRUE(rig.tracked_for(100));
+  // The outsider's start-up shares the control host's cores with the mapper: on a loaded machine a setpoint
+  // can miss the 30 ms deadline meanwhile (a CI run once stopped here). That must be the clean latched stop
+  // of a late stream, never a refused limit, and the session must track again after a re-arm; any other stop
+  // fails.
+  if (!rig.tracked_for(100)) {
+    ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "the latched stop after a late setpoint"));
+    const Safety stop = *rig.latest();
+    ASSERT_TRUE(is_stream_cause(stop.cause())) << stop.cause_name() << ": " << stop.detail() << "\n"
+                                               << rig.children().logs();
+    std::printf("[ figures  ] a stop while the outsider started (%s: %s), re-armed\n",
+                stop.cause_name().c_str(), stop.detail().c_str());
+    const auto rearm = rig.tool("sensor", "rearm_after_outsider", {"rearm", "--timeout", "10"});
+    ASSERT_EQ(rearm.first, 0) << rearm.second << rig.children().logs();
+  }
+  EXPECT_TRUE(rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s,
+                                        "tracking with the outsider gone"));
   rig.stop_recorder_expecting_nothing_lost(recorder);
 }
 
