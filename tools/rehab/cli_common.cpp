@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -158,6 +159,18 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
     out.push_back(std::move(lt));
   }
   return out;
+}
+
+void require_model_fits(const Model& model, const std::string& model_path,
+                        const std::vector<LoadedTrial>& loaded) {
+  require(model.side == loaded.front().trial.side,
+          model_path + ": the model is " + std::string(to_string(model.side)) +
+              " but the inputs were read as " + std::string(to_string(loaded.front().trial.side)) +
+              " (use --side)");
+  for (const auto& lt : loaded)
+    require(std::abs(lt.trial.rate_hz - model.rate_hz) < 1e-9,
+            lt.path + ": trial is at " + std::to_string(lt.trial.rate_hz) + " Hz, the model " + model_path +
+                " at " + std::to_string(model.rate_hz) + " Hz (use --rate)");
 }
 
 std::string limbs_of(Side side) {

@@ -52,6 +52,9 @@ std::vector<LoadedTrial> load_inputs(const std::vector<std::string>& paths, cons
 // side, as they are. A bag is refused (a rig session records the driving arm and the driven leg only), and a
 // file without the other pair's channels is an InputError naming the file and the limbs --mirror wanted.
 std::vector<LoadedTrial> load_other_pair(const std::vector<std::string>& paths, io::LoadOptions options);
+// The model plays these trials: the same side and rate; an InputError names the model file and the trial.
+void require_model_fits(const Model& model, const std::string& model_path,
+                        const std::vector<LoadedTrial>& loaded);
 // "the left arm and the right leg"
 std::string limbs_of(Side side);
 

@@ -50,18 +50,6 @@ std::map<MapperMode, Summary> score_trial(const std::shared_ptr<const Model>& mo
   return own;
 }
 
-void require_model_fits(const Model& model, const std::string& model_path,
-                        const std::vector<LoadedTrial>& loaded) {
-  require(model.side == loaded.front().trial.side,
-          model_path + ": the model is " + std::string(to_string(model.side)) +
-              " but the inputs were read as " + std::string(to_string(loaded.front().trial.side)) +
-              " (use --side)");
-  for (const auto& lt : loaded)
-    require(std::abs(lt.trial.rate_hz - model.rate_hz) < 1e-9,
-            lt.path + ": trial is at " + std::to_string(lt.trial.rate_hz) + " Hz, the model " + model_path +
-                " at " + std::to_string(model.rate_hz) + " Hz (use --rate)");
-}
-
 // `rehab evaluate --compare A B`: both models on the same trials, each in its mode, paired cycle by cycle.
 void compare_models(const std::array<std::string, 2>& paths, const std::optional<MapperMode>& chosen,
                     const std::vector<LoadedTrial>& loaded, const std::string& json_path) {

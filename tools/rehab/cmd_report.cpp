@@ -3,10 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <filesystem>
 #include <iostream>
+#include <map>
 #include <set>
 
 #include "commands.hpp"
+#include "paired_scores.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/io/model_yaml.hpp"
 #include "rehab/report/html.hpp"
@@ -106,11 +110,105 @@ void write_progress_report(const std::string& dir, std::shared_ptr<const Model> 
             << (all_dated ? ", in time order" : ", in the order given") << ")\n";
 }
 
+// `rehab report --compare MODEL... FILES`: the values up to the first one that is not a model file (.yaml or
+// .yml) are the models; the rest are trials, as if named before --compare.
+std::pair<std::vector<std::string>, std::vector<std::string>> split_compare(
+    const std::vector<std::string>& values) {
+  std::vector<std::string> models, trials;
+  for (const std::string& v : values) {
+    std::string ext = std::filesystem::path(v).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+    ((ext == ".yaml" || ext == ".yml") && trials.empty() ? models : trials).push_back(v);
+  }
+  return {models, trials};
+}
+
+// The models' labels: their kind ("population", "self", "blend"), numbered when two share one.
+std::vector<std::string> compare_labels(const std::vector<std::shared_ptr<const Model>>& models) {
+  std::vector<std::string> kinds, labels;
+  for (const auto& m : models) kinds.push_back(report::model_kind(*m));
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    const auto same = std::count(kinds.begin(), kinds.end(), kinds[i]);
+    const auto before = std::count(kinds.begin(), kinds.begin() + static_cast<std::ptrdiff_t>(i), kinds[i]);
+    labels.push_back(same > 1 ? kinds[i] + " " + std::to_string(before + 1) : kinds[i]);
+  }
+  return labels;
+}
+
+// Every model, and every model's baseline, on the same cycles of the same trials (CommonCycles), each model
+// in its mode (or `chosen`); scored with PairedScores, per model against its baseline and per pair.
+void write_comparison(const std::string& dir, const std::vector<std::string>& paths,
+                      const std::optional<MapperMode>& chosen, const std::vector<LoadedTrial>& loaded) {
+  const std::size_t n = paths.size();
+  std::vector<std::shared_ptr<const Model>> models;
+  std::vector<MapperMode> modes;
+  for (const std::string& path : paths) {
+    models.push_back(std::make_shared<const Model>(io::load_model(path)));
+    require_model_fits(*models.back(), path, loaded);
+    modes.push_back(chosen.value_or(models.back()->params.mode));
+  }
+  const std::vector<std::string> labels = compare_labels(models);
+  std::vector<PairedScores> vs_baseline(n);
+  std::map<std::pair<std::size_t, std::size_t>, PairedScores> pairs;
+  // runs[t][m]: trial t, model m in its mode; runs[t][n + m]: model m's baseline.
+  std::vector<std::vector<TrialRun>> runs(loaded.size());
+  report::ModelComparison c;
+  c.command = invocation();
+  c.created_utc = io::utc_now_iso8601();
+  std::size_t featured = 0, featured_cycles = 0;
+  for (std::size_t t = 0; t < loaded.size(); ++t) {
+    const Trial& trial = loaded[t].trial;
+    for (std::size_t m = 0; m < n; ++m) runs[t].push_back(run_online(models[m], modes[m], trial));
+    for (std::size_t m = 0; m < n; ++m) runs[t].push_back(run_online(models[m], MapperMode::kBaseline, trial));
+    std::vector<const TrialRun*> all;
+    for (const TrialRun& r : runs[t]) all.push_back(&r);
+    const CommonCycles common(trial, all);
+    for (std::size_t a = 0; a < n; ++a) {
+      vs_baseline[a].add(t, loaded[t].path, common.paired(runs[t][a], runs[t][n + a]));
+      for (std::size_t b = a + 1; b < n; ++b)
+        pairs[{a, b}].add(t, loaded[t].path, common.paired(runs[t][a], runs[t][b]));
+    }
+    c.trial_paths.push_back(loaded[t].path);
+    c.cycles += common.size();
+    if (common.size() > featured_cycles) {
+      featured = t;
+      featured_cycles = common.size();
+    }
+    std::cerr << "report: compared on trial " << t + 1 << "/" << loaded.size() << "\n";
+  }
+  require(c.cycles > 0, "report --compare: no arm cycle was played whole by every model and baseline in " +
+                            std::to_string(loaded.size()) + " trials: nothing to compare");
+  for (std::size_t m = 0; m < n; ++m) {
+    const PairedScores::Figures f = vs_baseline[m].pooled();
+    c.models.push_back({labels[m], paths[m], models[m], modes[m], f.a_hip_deg, f.a_knee_deg, f.b_hip_deg,
+                        f.b_knee_deg, f.hip, f.knee});
+  }
+  std::cout << "Compared on " << loaded.size() << " trials, " << c.cycles
+            << " cycles every model and baseline played whole:\n";
+  for (const report::ComparedModel& m : c.models)
+    std::cout << "  " << m.label << " = " << m.path << " (" << to_string(m.mode) << "; "
+              << report::model_origin(*m.model) << ")\n";
+  for (const auto& [ab, scores] : pairs) {
+    const PairedScores::Figures f = scores.pooled();
+    const std::string& a = labels[ab.first];
+    const std::string& b = labels[ab.second];
+    c.pairs.push_back({ab.first, ab.second, f.hip, f.knee, verdict_text(f.hip.verdict, a, b),
+                       verdict_text(f.knee.verdict, a, b)});
+    print_paired(std::cout, a, b, f);
+  }
+  c.featured = &loaded[featured].trial;
+  c.featured_path = loaded[featured].path;
+  for (std::size_t m = 0; m < n; ++m) c.featured_runs.push_back(&runs[featured][m]);
+  const report::ReportFiles files = report::write_comparison_report(c, dir);
+  std::cout << "Comparison written to " << files.index_html << " (" << files.figures.size() << " figure)\n";
+}
+
 }  // namespace
 
 void write_session_report(const std::string& dir, const std::string& title,
                           std::shared_ptr<const Model> model, const std::string& model_path,
-                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary) {
+                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary,
+                          const Population& population) {
   const report::Progress progress(std::cerr, isatty(STDERR_FILENO) != 0);
   std::vector<report::TrialRef> refs;
   for (const LoadedTrial& lt : loaded) refs.push_back({lt.path, lt.sha256, &lt.trial, model});
@@ -120,6 +218,8 @@ void write_session_report(const std::string& dir, const std::string& title,
   session.model_path = model_path;
   session.command = invocation();
   session.created_utc = io::utc_now_iso8601();
+  session.population = population.model;
+  session.population_path = population.path;
   for (std::size_t i = 0; i < loaded.size(); ++i) {
     if (!loaded[i].recorded_setpoints) continue;
     const auto& runs = session.trials[i].runs;
@@ -139,31 +239,69 @@ void write_session_report(const std::string& dir, const std::string& title, cons
                        loaded, primary);
 }
 
+// --population MODEL: the population model a self or blend model is shown beside.
+Population load_population(const std::string& path, const Model& model, const std::string& model_path) {
+  const std::string kind = report::model_kind(model);
+  require(kind != "population", "--population " + path + ": " + model_path +
+                                    " is a population model itself; --population applies to a self "
+                                    "(calibrate --mirror) or blend (--mirror --prior) model");
+  Population p{std::make_shared<const Model>(io::load_model(path)), path};
+  require(p.model->side == model.side, "--population " + path + ": the model is for " +
+                                           std::string(to_string(p.model->side)) + ", " + model_path +
+                                           " for " + std::string(to_string(model.side)) + " (another side)");
+  require(!p.model->provenance.mirrored_from, "--population " + path +
+                                                  ": is a self (mirrored) model, not a population model");
+  return p;
+}
+
 void add_report_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "report", "Write an HTML report with the paper's figures and Tables I-III for a model and a session");
   auto model_path = std::make_shared<std::string>();
+  auto population_path = std::make_shared<std::string>();
+  auto compare = std::make_shared<std::vector<std::string>>();
   auto sessions = std::make_shared<std::vector<std::string>>();
   auto out = std::make_shared<std::string>();
   auto mode_text = std::make_shared<std::string>();
   auto opts = std::make_shared<InputOptions>();
   auto progress = std::make_shared<bool>(false);
-  cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`")->required();
+  cmd->add_option("--model", *model_path, "Model file from `rehab calibrate`");
   cmd->add_flag("--sessions", *progress,
                 "The inputs are several sessions of one patient (bags, or trial files): write the progress "
                 "page over them (played error, cycles, stops, clamps per session) instead");
+  cmd->add_option("--population", *population_path,
+                  "With a self or blend --model: the population model to show its curves beside (default: a "
+                  "blend's own prior)");
+  cmd->add_option("--compare", *compare,
+                  "Model files (.yaml), two or more, then the trials: the comparison page of the models on "
+                  "the same cycles (played error beside each baseline, paired differences, played curves)")
+      ->expected(2, -1)
+      ->excludes("--model")
+      ->excludes("--sessions")
+      ->excludes("--population");
   cmd->add_option("sessions", *sessions, "Trial files or folders (default: the model's calibration trials)");
   cmd->add_option("-o,--output", *out, "Folder for index.html, the PNG figures and the tables")->required();
   cmd->add_option("--mode", *mode_text, "Mapping mode that leads the tables (default: the model's)");
   opts->add_to(*cmd);
   cmd->callback([=] {
+    require(!model_path->empty() || !compare->empty(), "report: give --model MODEL, or --compare MODEL...");
     check_output_folder(*out, "-o");
     std::optional<MapperMode> primary;
     if (!mode_text->empty()) {
       primary = parse_mapper_mode(*mode_text);
       require(primary.has_value(), "--mode: '" + *mode_text + "' is not one of " + mapper_mode_names());
     }
+    if (!compare->empty()) {
+      auto [models, trials] = split_compare(*compare);
+      trials.insert(trials.begin(), sessions->begin(), sessions->end());
+      require(models.size() >= 2, "--compare: name two or more model files (.yaml) before the trials");
+      require(!trials.empty(), "--compare: name the trials to compare the models on (e.g. the next walk)");
+      write_comparison(*out, models, primary, load_inputs(trials, opts->load_options()));
+      return;
+    }
     auto model = std::make_shared<const Model>(io::load_model(*model_path));
+    const Population population =
+        population_path->empty() ? Population{} : load_population(*population_path, *model, *model_path);
     if (*progress) {
       require(!sessions->empty(), "--sessions: name the sessions (bags or trial files) to follow");
       write_progress_report(*out, model, *model_path, load_inputs(*sessions, opts->load_options()),
@@ -179,7 +317,7 @@ void add_report_command(CLI::App& app) {
     if (own_mirrored_inputs)
       for (LoadedTrial& lt : loaded) lt.trial.side = model->side;
     write_session_report(*out, sessions->empty() ? "Calibration trials" : "Session", model, *model_path,
-                         loaded, primary);
+                         loaded, primary, population);
   });
 }
 

@@ -20,9 +20,15 @@ void add_rig_commands(CLI::App& app);  // topic (DDS builds) and launch: cmd_rig
 
 // The report of a session (cmd_report.cpp): replays `loaded` with the model in every mode and writes
 // DIR/index.html, figures and tables; `primary` defaults to the model's mode. Prints where index.html is.
+// `population`: for a self or blend model, the population model its curves are shown beside.
+struct Population {
+  std::shared_ptr<const Model> model;
+  std::string path;
+};
 void write_session_report(const std::string& dir, const std::string& title,
                           std::shared_ptr<const Model> model, const std::string& model_path,
-                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary);
+                          const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary,
+                          const Population& population = {});
 void write_session_report(const std::string& dir, const std::string& title, const std::string& model_path,
                           const std::vector<LoadedTrial>& loaded, std::optional<MapperMode> primary);
 

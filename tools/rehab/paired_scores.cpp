@@ -45,6 +45,22 @@ PairedScores::Figures PairedScores::figures(const Pool& pool) {
   return f;
 }
 
+CommonCycles::CommonCycles(const Trial& trial, const std::vector<const TrialRun*>& runs) : trial_(trial) {
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::set<std::pair<std::size_t, std::size_t>> played;
+    for (const PlayedCycle& c : played_cycles(trial, *runs[i]))
+      if (i == 0 || keys_.count({c.begin, c.samples})) played.insert({c.begin, c.samples});
+    keys_ = std::move(played);
+  }
+}
+
+std::vector<PairedCycle> CommonCycles::paired(const TrialRun& a, const TrialRun& b) const {
+  std::vector<PairedCycle> kept;
+  for (const PairedCycle& c : paired_cycles(trial_, a, b))
+    if (keys_.count({c.a.begin, c.a.samples})) kept.push_back(c);
+  return kept;
+}
+
 std::string verdict_text(PairedVerdict verdict, const std::string& a, const std::string& b) {
   switch (verdict) {
     case PairedVerdict::kLower:

@@ -49,6 +49,20 @@ class PairedScores final {
   std::vector<std::string> group_order_;
 };
 
+// Several runs of one trial (models, their baselines) scored on the same cycles: the arm cycles every run
+// played whole (same first sample and length), and a pairing of two of the runs kept to those cycles.
+class CommonCycles final {
+ public:
+  CommonCycles(const Trial& trial, const std::vector<const TrialRun*>& runs);
+  std::size_t size() const { return keys_.size(); }
+  // paired_cycles(trial, a, b) with only the common cycles.
+  std::vector<PairedCycle> paired(const TrialRun& a, const TrialRun& b) const;
+
+ private:
+  const Trial& trial_;
+  std::set<std::pair<std::size_t, std::size_t>> keys_;  // (first sample, samples)
+};
+
 // "A is lower", "B is lower", "the trials cannot tell", "no paired cycle", with the names given.
 std::string verdict_text(PairedVerdict verdict, const std::string& a, const std::string& b);
 

@@ -16,6 +16,7 @@ namespace rehab::report {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kCycleSamples = 200;  // points per drawn cycle curve: smooth at figure size
 const char* const kFeatureNames[4] = {"y1 hip trough", "y2 hip peak", "y3 knee peak", "y4 knee trough"};
 
 std::string fmt(const char* f, double v) {
@@ -72,6 +73,26 @@ Series channel_series(const Trial& t, Channel c, std::string label, Color color,
   s.line_width = width;
   s.x = t.time_s;
   s.y = t.angle(c);
+  return s;
+}
+
+// A run's setpoints as played at t (no shift), broken where the mapper holds (invalid setpoints).
+Series setpoint_series(const TrialRun& run, bool hip, Series s) {
+  for (const LegSetpoint& sp : run.setpoints) {
+    if (sp.valid)
+      add_point(s, sp.t, hip ? sp.hip_deg : sp.knee_deg);
+    else
+      add_break(s);
+  }
+  return s;
+}
+
+// A Fourier curve over one cycle, x in % of the cycle.
+Series cycle_series(const FourierSeries& fs, Series s) {
+  for (int i = 0; i <= kCycleSamples; ++i) {
+    const double u = static_cast<double>(i) / kCycleSamples;
+    add_point(s, 100.0 * u, fs.evaluate(u));
+  }
   return s;
 }
 
@@ -207,7 +228,6 @@ Figure reference_curves_figure(const Model& m, const CalibrationCurves& members)
       "x: arm cycle (%), 0 = the arm event (the shoulder swings forward through mid-range), not foot strike. "
       "Dots: the cluster's mean curve; line: its Fourier fit (order " +
       std::to_string(m.params.reference.fourier_order) + ").";
-  constexpr int kFine = 200;
   for (int joint = 0; joint < 2; ++joint) {
     Panel p;
     p.title = joint == 0 ? "hip" : "knee";
@@ -222,8 +242,7 @@ Figure reference_curves_figure(const Model& m, const CalibrationCurves& members)
       fit.color = category_color(static_cast<std::size_t>(cluster));
       fit.label = "R" + std::to_string(j + 1) + " (cluster " + std::to_string(cluster + 1) + ", " +
                   std::to_string(m.cluster_sizes[static_cast<std::size_t>(cluster)]) + " cycles)";
-      for (int i = 0; i <= kFine; ++i)
-        add_point(fit, 100.0 * i / kFine, fs.evaluate(static_cast<double>(i) / kFine));
+      fit = cycle_series(fs, fit);
       if (!members.hip.empty()) {
         Series mean;
         mean.color = fit.color;
@@ -248,16 +267,82 @@ Figure reference_curves_figure(const Model& m, const CalibrationCurves& members)
     base.label = "all cycles (baseline's curve)";
     base.color = okabe_ito::kBlack;
     base.line = LineStyle::kDashed;
-    const FourierSeries& mean_fs = joint == 0 ? m.mean_curve.hip : m.mean_curve.knee;
-    for (int i = 0; i <= kFine; ++i)
-      add_point(base, 100.0 * i / kFine, mean_fs.evaluate(static_cast<double>(i) / kFine));
-    p.series.push_back(base);
+    p.series.push_back(cycle_series(joint == 0 ? m.mean_curve.hip : m.mean_curve.knee, base));
     f.panels.push_back(p);
   }
   if (members.hip.empty())
     f.footnote =
         "x: arm cycle (%), 0 = the arm event. Lines: Fourier fits stored in the model (the calibration "
         "trials are not in this session, so the mean curves are not shown).";
+  return f;
+}
+
+Figure self_reference_figure(const Model& self, const Model* population, const CalibrationCurves& members) {
+  require(self.provenance.mirrored_from.has_value(),
+          "figure 3s: the model was not calibrated mirrored (it is not a self model)");
+  require(population == nullptr || population->side == self.side,
+          "figure 3s: the population model is for " + std::string(to_string(population->side)) +
+              ", the self model for " + std::string(to_string(self.side)));
+  require(members.hip.size() == members.knee.size(), "figure 3s: calibration curves of unequal counts");
+  const std::string from(to_string(*self.provenance.mirrored_from));
+  Figure f;
+  f.title = "3s. The patient's healthy leg, mirrored (self), beside the population's reference curves";
+  f.cols = 2;
+  f.shared_legend = true;
+  f.footnote = "x: arm cycle (%), 0 = the arm event. Self: learned from the " + from + " pair, played on the " +
+               std::string(to_string(self.side)) + " side (docs/METHOD.md §11). Thick: mean curves.";
+  for (int joint = 0; joint < 2; ++joint) {
+    const bool hip = joint == 0;
+    Panel p;
+    p.title = hip ? "hip" : "knee";
+    p.x.label = "arm cycle (%)";
+    p.y.label = std::string(hip ? "hip" : "knee") + " flexion (°)";
+    p.x.min = 0.0;
+    p.x.max = 100.0;
+    const auto& curves = hip ? members.hip : members.knee;
+    for (std::size_t i = 0; i < curves.size(); ++i) {
+      Series c;
+      c.label = i == 0 ? "healthy-leg cycles, mirrored (" + std::to_string(curves.size()) + ")" : "";
+      c.color = okabe_ito::kSkyBlue;
+      c.line_width = 1;
+      const auto n = static_cast<double>(curves[i].size());
+      for (Eigen::Index k = 0; k < curves[i].size(); ++k)
+        add_point(c, 100.0 * static_cast<double>(k) / n, curves[i][k]);
+      p.series.push_back(c);
+    }
+    auto add_model = [&](const Model& m, const std::string& name, Color refs, Color mean) {
+      for (std::size_t j = 0; j < m.reference_curves.size(); ++j) {
+        Series r;
+        r.label = j == 0 ? name + " reference curves (" + std::to_string(m.reference_curves.size()) + ")" : "";
+        r.color = refs;
+        r.line = LineStyle::kDashed;
+        p.series.push_back(cycle_series(hip ? m.reference_curves[j].hip : m.reference_curves[j].knee, r));
+      }
+      Series s;
+      s.label = name + " mean curve";
+      s.color = mean;
+      s.line_width = 4;
+      p.series.push_back(cycle_series(hip ? m.mean_curve.hip : m.mean_curve.knee, s));
+    };
+    if (population != nullptr) add_model(*population, "population", okabe_ito::kOrange, okabe_ito::kVermillion);
+    add_model(self, "self", okabe_ito::kBlue, okabe_ito::kBlue);
+    if (population != nullptr && self.blend && self.blend->self_weight > 0.0 && self.blend->self_weight < 1.0) {
+      const double w = self.blend->self_weight;
+      const FourierSeries& a = hip ? population->mean_curve.hip : population->mean_curve.knee;
+      const FourierSeries& b = hip ? self.mean_curve.hip : self.mean_curve.knee;
+      Series mix;
+      mix.label = "blend of the two mean curves (self weight " + fmt("%.2g", w) + ")";
+      mix.color = okabe_ito::kBluishGreen;
+      mix.line_width = 3;
+      mix.line = LineStyle::kDashed;
+      for (int i = 0; i <= kCycleSamples; ++i) {
+        const double u = static_cast<double>(i) / kCycleSamples;
+        add_point(mix, 100.0 * u, (1.0 - w) * a.evaluate(u) + w * b.evaluate(u));
+      }
+      p.series.push_back(mix);
+    }
+    f.panels.push_back(p);
+  }
   return f;
 }
 
@@ -397,16 +482,8 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
     p.x.tight = true;
     p.y.label = std::string(hip ? "hip" : "knee") + " flexion (°)";
     p.series.push_back(channel_series(t, c, hip ? "real leg (recorded)" : "", kGrey, LineStyle::kSolid, 2));
-    for (const auto& [mode, mode_run] : st.runs) {
-      Series s = mode_series(mode, hip ? mode_name(mode) + " setpoints" : "");  // one legend, hip panel
-      for (const LegSetpoint& sp : mode_run.setpoints) {
-        if (sp.valid)
-          add_point(s, sp.t, hip ? sp.hip_deg : sp.knee_deg);
-        else
-          add_break(s);
-      }
-      p.series.push_back(s);
-    }
+    for (const auto& [mode, mode_run] : st.runs)  // one legend, in the hip panel
+      p.series.push_back(setpoint_series(mode_run, hip, mode_series(mode, hip ? mode_name(mode) + " setpoints" : "")));
     if (hip) {
       Series peaks = shoulder_peaks;
       peaks.label = "played hip peak (" + mode_name(primary) + ")";
@@ -423,6 +500,32 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
     }
     p.lines = cycle_starts(run);
     if (!p.lines.empty()) p.lines.front().label.clear();  // named in the arm panel
+    f.panels.push_back(p);
+  }
+  return f;
+}
+
+Figure played_models_figure(const Trial& trial, const std::string& trial_path,
+                            const std::vector<std::string>& labels, const std::vector<const TrialRun*>& runs) {
+  require(labels.size() == runs.size() && !runs.empty(), "figure C: one label per run, and at least one run");
+  Figure f;
+  f.title = "C. The models played on " + file_name(trial_path) + " against the measured leg (no shift)";
+  f.rows = 2;
+  f.shared_legend = true;
+  f.footnote =
+      "What the rig plays at t with each model, beside the leg measured at t: the played error compares "
+      "exactly these. Gaps: the mapper holds (before its first restored cycle).";
+  for (Channel c : {Channel::kHip, Channel::kKnee}) {
+    const bool hip = c == Channel::kHip;
+    Panel p = restoration_panel(hip, hip ? "hip" : "knee");
+    p.series.push_back(channel_series(trial, c, "measured leg", okabe_ito::kBlack, LineStyle::kSolid, 3));
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      Series s;
+      s.label = labels[i];
+      s.color = series_color(i);
+      s.line = i % 2 == 0 ? LineStyle::kSolid : LineStyle::kDashed;
+      p.series.push_back(setpoint_series(*runs[i], hip, s));
+    }
     f.panels.push_back(p);
   }
   return f;

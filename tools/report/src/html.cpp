@@ -67,6 +67,11 @@ std::string escape(const std::string& s) {
   return out;
 }
 
+// A per-cycle paired difference: "+1.23° [+0.50, +2.01]" (mean [95 % interval]); n/a without pairs.
+std::string difference_text(const PairedDifference& d) {
+  return fmt("%+.2f", d.mean) + "° [" + fmt("%+.2f", d.low) + ", " + fmt("%+.2f", d.high) + "]";
+}
+
 const char* const kComponents[4] = {"y1 hip trough", "y2 hip peak", "y3 knee peak", "y4 knee trough"};
 
 Table table1(const Session& s) {
@@ -323,6 +328,18 @@ std::string html_table(const Table& t) {
   return h;
 }
 
+// The population a self model is shown beside: the one given, else a blend's own prior; null: none.
+const Model* population_of(const Session& s) {
+  if (s.population) return s.population.get();
+  return s.model->blend ? s.model->blend->prior.get() : nullptr;
+}
+std::string population_path_of(const Session& s) {
+  if (s.population) return s.population_path;
+  return s.model->blend ? s.model->blend->prior_path + ", the blend's prior as stored in the model file" : "";
+}
+
+constexpr const char* kSelfFigure = "fig3s_self_reference.png";
+
 struct FigureSlot {
   std::string file;
   std::string caption;
@@ -334,7 +351,7 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
   const SessionTrial& featured = featured_trial(s);
   const std::string trial = featured.ref.path;
   const MapperMode primary = s.primary;
-  return {
+  std::vector<FigureSlot> slots{
       {"fig1_rate_filter.png",
        "Figure 1 (paper Fig. 3). Rate of change of each joint angle in trial " + trial +
            ", with the band-pass bounds learned at calibration; crosses mark the samples the filter rejects.",
@@ -379,6 +396,16 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
        [&s] { return residual_figure(table1_residuals(s)); },
        {}},
   };
+  if (s.model->provenance.mirrored_from)
+    slots.push_back({kSelfFigure,
+                     "Figure 3s. The patient's own healthy leg, mirrored onto the driven side: the self model's "
+                     "calibration cycles (when this session holds them), reference curves and mean curve, "
+                     "beside the population's" +
+                         std::string(population_of(s) ? "" : " (none given: rehab report --population MODEL)") +
+                         ".",
+                     [&s] { return self_reference_figure(*s.model, population_of(s), calibration_curves(s)); },
+                     {}});
+  return slots;
 }
 
 const char* kStyle =
@@ -415,6 +442,7 @@ std::string provenance_html(const Session& s) {
   row("model made by", "rehab " + m.provenance.software_version);
   row("model date (UTC)", m.provenance.created_utc);
   row("model command", m.provenance.command);
+  row("model is", model_origin(m));
   row("model calibrated on", std::to_string(m.provenance.inputs.size()) + " trials, " +
                                  std::to_string(m.map.cycles) + " cycles (" + std::string(to_string(m.side)) +
                                  ", " + fmt("%g", m.rate_hz) + " Hz)");
@@ -431,15 +459,63 @@ std::string page_start(const std::string& kind, const std::string& title, const 
          "</h1>\n<p class=\"meta\">" + escape(meta) + ".</p>\n";
 }
 
+std::string figure_html(const FigureSlot& f) {
+  std::string h = "<figure>\n";
+  if (f.error.empty())
+    h += "<img src=\"" + f.file + "\" width=\"1600\" height=\"900\" alt=\"" + escape(f.caption) + "\">\n";
+  else
+    h += "<p class=\"missing\">" + escape(f.file + " could not be drawn: " + f.error) + "</p>\n";
+  return h + "<figcaption>" + escape(f.caption) + "</figcaption>\n</figure>\n";
+}
+
+// Creates DIR (after the fonts are checked: a missing font is one clear error before anything is written).
+void make_report_dir(const std::string& dir) {
+  check_fonts();
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  require(!ec && fs::is_directory(dir),
+          dir + ": cannot create the report folder" + (ec ? ": " + ec.message() : ""));
+}
+
+// Draws the slot's figure into DIR. A figure that cannot be drawn is named on the slot instead, and a stale
+// PNG of an older report must not stand in for it.
+void draw(FigureSlot& slot, const std::string& dir, ReportFiles& files) {
+  const std::string png = (fs::path(dir) / slot.file).string();
+  try {
+    write_png(render(slot.build()).image, png);
+    files.figures.push_back(png);
+  } catch (const InputError& e) {
+    slot.error = e.what();
+    std::error_code ec;
+    fs::remove(png, ec);
+  }
+}
+
+void write_table_csv(const Table& t, const std::string& dir, ReportFiles& files) {
+  const std::string csv = (fs::path(dir) / (t.id + ".csv")).string();
+  write_text(csv, to_csv(t));
+  files.tables.push_back(csv);
+}
+
+std::string verdicts_html(const std::vector<Verdict>& verdicts) {
+  std::string h;
+  for (const Verdict& v : verdicts) h += "<p class=\"verdict " + v.kind + "\">" + escape(v.text) + "</p>\n";
+  return h;
+}
+
 std::string page(const Session& s, const std::vector<FigureSlot>& figures, const std::vector<Table>& tables) {
   const Summary& p = s.summaries.at(s.primary);
   std::string h = page_start("report", s.title,
                              std::to_string(s.trials.size()) + " trials, " + std::to_string(p.cycles_used) +
                                  " gait cycles scored; scores: " + s.protocol + "; made " + s.created_utc +
                                  " by rehab " + kSoftwareVersion);
-  h += "<h2>How do the modes rank against the baseline?</h2>\n";
-  for (const Verdict& v : baseline_verdicts(s))
-    h += "<p class=\"verdict " + v.kind + "\">" + escape(v.text) + "</p>\n";
+  if (model_kind(*s.model) != "population") {
+    h += "<h2 id=\"self\">Self calibration: which model will the rig use?</h2>\n" +
+         verdicts_html(rig_choice(*s.model, population_of(s), population_path_of(s)));
+    for (const FigureSlot& f : figures)
+      if (f.file == kSelfFigure) h += figure_html(f);
+  }
+  h += "<h2>How do the modes rank against the baseline?</h2>\n" + verdicts_html(baseline_verdicts(s));
   h += "<p class=\"note\">Ranked by the played error (what the rig plays at t against the real leg at t) of "
        "each arm cycle, paired with the baseline's on the same cycle: negative = closer to the real leg than "
        "the baseline. The baseline plays the average calibration leg cycle in step with the arm and ignores "
@@ -450,14 +526,8 @@ std::string page(const Session& s, const std::vector<FigureSlot>& figures, const
   h += "<h2>Tables I-III, the paper's protocol (beside the paper's values and the baseline)</h2>\n";
   for (std::size_t i = 1; i < 4; ++i) h += html_table(tables[i]);
   h += "<h2>Figures</h2>\n";
-  for (const FigureSlot& f : figures) {
-    h += "<figure>\n";
-    if (f.error.empty())
-      h += "<img src=\"" + f.file + "\" width=\"1600\" height=\"900\" alt=\"" + escape(f.caption) + "\">\n";
-    else
-      h += "<p class=\"missing\">" + escape(f.file + " could not be drawn: " + f.error) + "</p>\n";
-    h += "<figcaption>" + escape(f.caption) + "</figcaption>\n</figure>\n";
-  }
+  for (const FigureSlot& f : figures)
+    if (f.file != kSelfFigure) h += figure_html(f);
   h += "<h2>Model</h2>\n";
   for (std::size_t i = 4; i < 7; ++i) h += html_table(tables[i]);
   h += "<h2>Per trial</h2>\n" + html_table(tables[7]);
@@ -498,10 +568,7 @@ std::vector<Verdict> baseline_verdicts(const Session& s) {
       out.push_back({name + ": no cycle was played in both this mode and the baseline: n/a.", "open"});
       continue;
     }
-    auto joint = [](const char* j, const PairedDifference& d) {
-      return std::string(j) + " " + fmt("%+.2f", d.mean) + "° [" + fmt("%+.2f", d.low) + ", " +
-             fmt("%+.2f", d.high) + "]";
-    };
+    auto joint = [](const char* j, const PairedDifference& d) { return std::string(j) + " " + difference_text(d); };
     std::vector<std::string> lower, higher, open;
     for (const auto& [j, d] :
          {std::pair<const char*, const PairedDifference*>{"hip", &r.hip}, {"knee", &r.knee}})
@@ -530,6 +597,89 @@ std::vector<Verdict> baseline_verdicts(const Session& s) {
                    : lower.size() == 2 ? "good"
                                        : "open"});
   }
+  return out;
+}
+
+std::string model_kind(const Model& m) {
+  if (m.blend) return "blend";
+  return m.provenance.mirrored_from ? "self" : "population";
+}
+
+std::string model_origin(const Model& m) {
+  const std::string trials = std::to_string(m.provenance.inputs.size()) + " trials, " +
+                             std::to_string(m.map.cycles) + " cycles";
+  const std::string kind = model_kind(m);
+  if (kind == "population")
+    return "population: calibrated on the " + std::string(to_string(m.side)) + " pair of " + trials;
+  const std::string self = "mirrored from the patient's " + std::string(to_string(*m.provenance.mirrored_from)) +
+                           " pair of " + trials + ", played on the " + std::string(to_string(m.side)) + " side";
+  if (kind == "self") return "self: " + self;
+  return "blend: self weight " + fmt("%.2g", m.blend->self_weight) + " (the rest the prior " +
+         m.blend->prior_path + "), the self part " + self;
+}
+
+std::vector<Verdict> rig_choice(const Model& m, const Model* population, const std::string& population_path) {
+  const std::string kind = model_kind(m);
+  if (kind == "population") return {};
+  std::vector<Verdict> out;
+  if (m.blend) {
+    const ModelBlend& b = *m.blend;
+    const double w = b.self_weight;
+    const std::string folds = std::to_string(b.fold_count) + " folds by " + b.folds;
+    const std::string held_out = "held-out played error (mean of hip and knee, cross-validated over " + folds +
+                                 "): self alone " + fmt("%.2f", b.cv_self_deg) + "°, the population prior " +
+                                 fmt("%.2f", b.cv_prior_deg) + "°, the blend at the chosen weight " +
+                                 fmt("%.2f", b.cv_blend_deg) + "°";
+    const std::string unfitted =
+        b.folds_unfitted > 0 ? " (" + std::to_string(b.folds_unfitted) + " of the " +
+                                   std::to_string(b.fold_count) + " folds too small to calibrate, left out)"
+                             : "";
+    if (b.fold_count > 0 && b.folds_unfitted >= b.fold_count)
+      out.push_back({"The rig will play the population prior alone (self weight 0): every one of the " + folds +
+                         " was too small to calibrate, so this session cannot show that the patient's own "
+                         "cycles help. Record more self cycles and calibrate again.",
+                     "open"});
+    else if (w >= 1.0)
+      out.push_back({"The rig will play the self model alone (self weight 1): no mix with the population prior "
+                     "played the held-out cycles better; " + held_out + unfitted + ".",
+                     "good"});
+    else if (w <= 0.0)
+      out.push_back({"The rig will play the population prior alone (self weight 0): the patient's own cycles "
+                     "did not play the held-out cycles better; " + held_out + unfitted + ".",
+                     "open"});
+    else
+      out.push_back({"The rig will play the blend: " + fmt("%.2g", 1.0 - w) + " × the population prior + " +
+                         fmt("%.2g", w) + " × self (self weight " + fmt("%.2g", w) + "), the weight that played "
+                         "the held-out cycles best; " + held_out + unfitted + ".",
+                     "good"});
+  } else {
+    std::string text =
+        "The rig will play the self model alone: this model file records no population prior, so nothing "
+        "weighed the patient's own cycles against the population. To let cross-validation choose, calibrate "
+        "with `rehab calibrate --mirror FILES --prior POPULATION.yaml` (the blend); to see which plays the "
+        "next walk better, `rehab report --compare POPULATION.yaml SELF.yaml FILES -o DIR`.";
+    if (m.whole_cycle_play.folds > 0)
+      text += " The one cross-validated figure it carries is how whole-cycle plays (" +
+              std::to_string(m.whole_cycle_play.folds) + " folds by trial): by the clock " +
+              fmt("%.2f", m.whole_cycle_play.cv_clock_deg) + "°, by phase " +
+              fmt("%.2f", m.whole_cycle_play.cv_phase_deg) + "°.";
+    out.push_back({text, "open"});
+  }
+  std::string from = "Learned from the patient's healthy pair: the " +
+                     std::string(to_string(*m.provenance.mirrored_from)) + " limbs, mirrored onto the " +
+                     std::string(to_string(m.side)) + " side the rig drives (" + std::to_string(m.map.cycles) +
+                     " cycles of";
+  for (std::size_t i = 0; i < m.provenance.inputs.size(); ++i)
+    from += (i ? ", " : " ") + m.provenance.inputs[i].path;
+  from += "). It assumes the two sides walk alike (docs/METHOD.md §11).";
+  out.push_back({from, "open"});
+  if (population != nullptr)
+    out.push_back({"Shown beside it: the population model " + population_path + " (" + model_origin(*population) +
+                       ").",
+                   "open"});
+  else
+    out.push_back({"No population model to show beside it: give one with `rehab report --population MODEL`.",
+                   "open"});
   return out;
 }
 
@@ -571,19 +721,13 @@ std::string to_markdown(const Table& t) {
 }
 
 ReportFiles write_report(const Session& s, const std::string& dir, const Progress& progress) {
-  check_fonts();  // before anything is written: a missing font is one clear error, not seven missing figures
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  require(!ec && fs::is_directory(dir),
-          dir + ": cannot create the report folder" + (ec ? ": " + ec.message() : ""));
+  make_report_dir(dir);
   ReportFiles files;
   const std::vector<Table> tables = report_tables(s);
   std::string markdown = "# rehab report - " + s.title + "\n\n";
   for (const Verdict& v : baseline_verdicts(s)) markdown += v.text + "\n\n";
   for (const Table& t : tables) {
-    const std::string csv = (fs::path(dir) / (t.id + ".csv")).string();
-    write_text(csv, to_csv(t));
-    files.tables.push_back(csv);
+    write_table_csv(t, dir, files);
     markdown += to_markdown(t) + "\n";
   }
   const std::string md = (fs::path(dir) / "tables.md").string();
@@ -592,15 +736,7 @@ ReportFiles write_report(const Session& s, const std::string& dir, const Progres
 
   std::vector<FigureSlot> figures = figure_slots(s);
   for (std::size_t i = 0; i < figures.size(); ++i) {
-    const std::string png = (fs::path(dir) / figures[i].file).string();
-    try {
-      write_png(render(figures[i].build()).image, png);
-      files.figures.push_back(png);
-    } catch (const InputError& e) {
-      // A missing figure is reported on the page; a stale PNG of an older report must not stand in for it.
-      figures[i].error = e.what();
-      fs::remove(png, ec);
-    }
+    draw(figures[i], dir, files);
     progress.step("report: figure", i + 1, figures.size());
   }
   files.index_html = (fs::path(dir) / "index.html").string();
@@ -620,11 +756,7 @@ std::string utc_text(std::int64_t unix_ns) {
 
 ReportFiles write_progress_report(const ProgressReport& r, const std::string& dir) {
   require(!r.sessions.empty(), "report --sessions: no sessions to show");
-  check_fonts();
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  require(!ec && fs::is_directory(dir),
-          dir + ": cannot create the report folder" + (ec ? ": " + ec.message() : ""));
+  make_report_dir(dir);
   ReportFiles files;
   Table t{"progress",
           "Progress - one row per session, in time order",
@@ -653,33 +785,105 @@ ReportFiles write_progress_report(const ProgressReport& r, const std::string& di
       "protective-stop counter's rise during the recording (the stop latched when a session's arm stream "
       "ends counts too); clamped / limited: control periods with either joint clamped to the soft limits / "
       "limited by the motion envelope (docs/SAFETY.md). n/a: the recording has no rt/rehab/actuator/safety.";
-  const std::string csv = (fs::path(dir) / "progress.csv").string();
-  write_text(csv, to_csv(t));
-  files.tables.push_back(csv);
-
-  const std::string png = (fs::path(dir) / "progress.png").string();
-  std::string figure_html;
-  try {
-    write_png(render(progress_figure(r.sessions, r.primary)).image, png);
-    files.figures.push_back(png);
-    figure_html =
-        "<img src=\"progress.png\" width=\"1600\" height=\"900\" alt=\"Progress over the sessions\">\n";
-  } catch (const InputError& e) {
-    fs::remove(png, ec);
-    figure_html = "<p class=\"missing\">" +
-                  escape("progress.png could not be drawn: " + std::string(e.what())) + "</p>\n";
-  }
+  write_table_csv(t, dir, files);
+  FigureSlot figure{"progress.png",
+                    "Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
+                    "the protective stops and the clamped control periods.",
+                    [&r] { return progress_figure(r.sessions, r.primary); },
+                    {}};
+  draw(figure, dir, files);
   std::string h =
       page_start("progress", r.title,
                  std::to_string(r.sessions.size()) + " sessions; leading mode " + mode_name(r.primary) +
                      "; model " + r.model_path + "; made " + r.created_utc + " by rehab " + kSoftwareVersion);
-  h += "<h2>Sessions over time</h2>\n<figure>\n" + figure_html +
-       "<figcaption>Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
-       "the protective stops and the clamped control periods.</figcaption>\n</figure>\n";
+  h += "<h2>Sessions over time</h2>\n" + figure_html(figure);
   h += html_table(t);
   h += "<h2>Provenance</h2>\n<p class=\"note\">" + escape("Command: " + r.command) +
        ". Each session's own report: <code>rehab report --model MODEL BAG -o "
        "DIR</code>.</p>\n</body>\n</html>\n";
+  files.index_html = (fs::path(dir) / "index.html").string();
+  write_text(files.index_html, h);
+  return files;
+}
+
+ReportFiles write_comparison_report(const ModelComparison& c, const std::string& dir) {
+  require(c.models.size() >= 2, "report --compare: at least two models are needed");
+  require(c.featured == nullptr || c.featured_runs.size() == c.models.size(),
+          "report --compare: one featured run per model");
+  make_report_dir(dir);
+  ReportFiles files;
+  Table models{"compare_models",
+               "Played error per model on the same cycles, beside its own baseline",
+               {"model", "file", "what it is", "mode", "played hip RMSE (°)", "played knee RMSE (°)",
+                "baseline hip (°)", "baseline knee (°)", "hip - baseline, per cycle",
+                "knee - baseline, per cycle"},
+               {},
+               {}};
+  for (const ComparedModel& m : c.models)
+    models.rows.push_back({m.label, m.path, model_origin(*m.model), mode_name(m.mode), fmt("%.2f", m.hip_deg),
+                           fmt("%.2f", m.knee_deg), fmt("%.2f", m.baseline_hip_deg),
+                           fmt("%.2f", m.baseline_knee_deg), difference_text(m.hip_vs_baseline),
+                           difference_text(m.knee_vs_baseline)});
+  models.note =
+      "Each model's baseline plays that model's mean calibration leg curve in phase with the arm (its own "
+      "walker's mean for self, the population's for population). Every figure is over the same " +
+      std::to_string(c.cycles) + " arm cycles, those that every model and every baseline played whole.";
+  Table pairs{"compare_pairs",
+              "Paired per-cycle differences between the models (played RMSE, A - B)",
+              {"A - B", "hip: mean [95 % interval]", "hip", "knee: mean [95 % interval]", "knee", "basis"},
+              {},
+              {}};
+  std::vector<Verdict> verdicts;
+  for (const ComparedPair& p : c.pairs) {
+    const std::string name = c.models.at(p.a).label + " - " + c.models.at(p.b).label;
+    const std::string basis = std::to_string(p.hip.pairs) + " cycles, bootstrap over " +
+                              (p.hip.by_group ? std::to_string(p.hip.groups) + " trials" : std::string("cycles"));
+    pairs.rows.push_back(
+        {name, difference_text(p.hip), p.hip_verdict, difference_text(p.knee), p.knee_verdict, basis});
+    const bool a_lower = p.hip.verdict == PairedVerdict::kLower && p.knee.verdict == PairedVerdict::kLower;
+    const bool b_lower = p.hip.verdict == PairedVerdict::kHigher && p.knee.verdict == PairedVerdict::kHigher;
+    verdicts.push_back({name + " per cycle: hip " + difference_text(p.hip) + ", " + p.hip_verdict + "; knee " +
+                            difference_text(p.knee) + ", " + p.knee_verdict + " (" + basis + ").",
+                        a_lower || b_lower ? "good" : "open"});
+  }
+  pairs.note =
+      "Negative: A plays closer to the measured leg than B on the same cycle. The 95 % interval is a seeded "
+      "percentile bootstrap (whole trials resampled from five trials on, single cycles below); where it "
+      "spans zero these walks cannot tell the two apart.";
+  write_table_csv(models, dir, files);
+  write_table_csv(pairs, dir, files);
+
+  std::vector<std::string> labels;
+  for (const ComparedModel& m : c.models) labels.push_back(m.label + " (" + mode_name(m.mode) + ")");
+  FigureSlot figure{"compare_played.png",
+                    "Figure C. Each model's setpoints as the rig plays them on " + c.featured_path +
+                        ", against the measured leg at the same moment.",
+                    [&] {
+                      require(c.featured != nullptr, "no trial to draw");
+                      return played_models_figure(*c.featured, c.featured_path, labels, c.featured_runs);
+                    },
+                    {}};
+  draw(figure, dir, files);
+
+  std::string names;
+  for (std::size_t i = 0; i < c.models.size(); ++i) names += (i ? ", " : "") + c.models[i].label;
+  std::string h = page_start("comparison", names,
+                             std::to_string(c.trial_paths.size()) + " trials, " + std::to_string(c.cycles) +
+                                 " arm cycles played whole by every model; made " + c.created_utc +
+                                 " by rehab " + kSoftwareVersion);
+  h += "<h2 id=\"compare\">Which model plays these walks closest to the measured leg?</h2>\n" +
+       verdicts_html(verdicts);
+  for (const ComparedModel& m : c.models)
+    if (model_kind(*m.model) != "population")
+    {
+      const Verdict choice = rig_choice(*m.model, nullptr, "").front();
+      h += verdicts_html({{m.label + " (" + m.path + "): " + choice.text, choice.kind}});
+    }
+  h += html_table(models) + html_table(pairs) + figure_html(figure);
+  std::string trials;
+  for (const std::string& t : c.trial_paths) trials += (trials.empty() ? "" : ", ") + t;
+  h += "<h2>Provenance</h2>\n<p class=\"note\">" + escape("Command: " + c.command + ". Trials: " + trials) +
+       ".</p>\n</body>\n</html>\n";
   files.index_html = (fs::path(dir) / "index.html").string();
   write_text(files.index_html, h);
   return files;

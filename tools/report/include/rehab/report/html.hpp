@@ -33,6 +33,17 @@ struct Verdict {
 };
 std::vector<Verdict> baseline_verdicts(const Session& session);
 
+// What a model is, in a word: "population" (calibrated on the driving side's own pair), "self" (mirrored
+// from the patient's healthy pair) or "blend" (self mixed with a population prior).
+std::string model_kind(const Model& model);
+// One line on where a model comes from: "self: mirrored from the left-arm-right-leg pair of 3 trials" ...
+std::string model_origin(const Model& model);
+// For a self or blend model: which model the rig plays when it loads this file and why, from the
+// cross-validated figures the file carries (the blend's weight choice), first; then where the self model
+// was learned (the mirrored limbs, the trials) and the population it is shown beside. Empty for a
+// population model. kind as baseline_verdicts'.
+std::vector<Verdict> rig_choice(const Model& model, const Model* population, const std::string& population_path);
+
 std::string to_csv(const Table& table);       // RFC 4180 quoting
 std::string to_markdown(const Table& table);  // GitHub pipe table with its title
 
@@ -58,6 +69,38 @@ struct ProgressReport {
   std::vector<SessionProgress> sessions;
 };
 ReportFiles write_progress_report(const ProgressReport& report, const std::string& dir);
+
+// The comparison of several models (population, self, blend) on the same cycles of new walks
+// (`rehab report --compare`): DIR/index.html with per model the played RMSE beside its own baseline's, the
+// paired per-cycle differences between the models with 95 % intervals, and the played curves against the
+// measured leg; compare_models.csv and compare_pairs.csv. The figures come scored (cli::PairedScores).
+struct ComparedModel {
+  std::string label;  // "population", "self", "blend" (made unique by the caller)
+  std::string path;
+  std::shared_ptr<const Model> model;
+  MapperMode mode = MapperMode::kPaper;
+  double hip_deg = 0.0, knee_deg = 0.0;                    // played RMSE on the common cycles
+  double baseline_hip_deg = 0.0, baseline_knee_deg = 0.0;  // its baseline's (its mean curve in phase)
+  PairedDifference hip_vs_baseline, knee_vs_baseline;      // model - its baseline, per cycle
+};
+struct ComparedPair {
+  std::size_t a = 0, b = 0;      // indices into ModelComparison::models
+  PairedDifference hip, knee;    // a - b, per cycle
+  std::string hip_verdict, knee_verdict;  // "self is lower", "the trials cannot tell", ...
+};
+struct ModelComparison {
+  std::string command;
+  std::string created_utc;
+  std::vector<std::string> trial_paths;
+  std::size_t cycles = 0;  // arm cycles every model (and every baseline) played whole
+  std::vector<ComparedModel> models;
+  std::vector<ComparedPair> pairs;
+  // The figure: one trial, and each model's run on it in `models` order.
+  const Trial* featured = nullptr;
+  std::string featured_path;
+  std::vector<const TrialRun*> featured_runs;
+};
+ReportFiles write_comparison_report(const ModelComparison& comparison, const std::string& dir);
 // "2026-12-16 22:58:55 UTC" for Unix nanoseconds; "n/a" for 0.
 std::string utc_text(std::int64_t unix_ns);
 

@@ -46,6 +46,10 @@ struct Session {
   std::string created_utc;
   // Per session bag with the mapper's recorded setpoints: how they compare with the offline replay.
   std::vector<std::string> live_outputs;
+  // For a self (mirrored) or blend model: the population model its curves are shown beside (`rehab report
+  // --population`; else a blend's own prior is used) and where it is stored. Null: none given.
+  std::shared_ptr<const Model> population;
+  std::string population_path;
 };
 
 // Progress of long work: on a terminal one line that updates in place; otherwise a plain line every
