@@ -17,6 +17,8 @@ target_link_libraries(rehab_report PUBLIC rehab::core opencv_core PRIVATE opencv
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_report_plot_tests unit SOURCES test/plot_test.cpp
                  LIBS rehab::report opencv_imgproc opencv_imgcodecs)
+  rehab_add_test(rehab_report_self_tests unit SOURCES test/self_report_test.cpp
+                 LIBS rehab::report rehab::calibration)
   rehab_add_test(rehab_report_browser_tests integration TIMEOUT 240 SOURCES test/browser_test.cpp
                  LIBS rehab::report opencv_imgcodecs opencv_imgproc)
   add_dependencies(rehab_report_browser_tests rehab)

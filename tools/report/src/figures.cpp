@@ -280,9 +280,10 @@ Figure reference_curves_figure(const Model& m, const CalibrationCurves& members)
 Figure self_reference_figure(const Model& self, const Model* population, const CalibrationCurves& members) {
   require(self.provenance.mirrored_from.has_value(),
           "figure 3s: the model was not calibrated mirrored (it is not a self model)");
-  require(population == nullptr || population->side == self.side,
-          "figure 3s: the population model is for " + std::string(to_string(population->side)) +
-              ", the self model for " + std::string(to_string(self.side)));
+  if (population != nullptr)
+    require(population->side == self.side, "figure 3s: the population model is for " +
+                                               std::string(to_string(population->side)) + ", the self model for " +
+                                               std::string(to_string(self.side)));
   require(members.hip.size() == members.knee.size(), "figure 3s: calibration curves of unequal counts");
   const std::string from(to_string(*self.provenance.mirrored_from));
   Figure f;
