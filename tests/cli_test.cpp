@@ -1002,6 +1002,94 @@ TEST(RehabCliMirror, ThePriorBlendRecordsItsWeightAndRefusesABadPrior) {
 }
 
 // The bundled walks: a mirrored model of a style, with its rate bounds from the other pair.
+// The report of a self session and the comparison page (issue 15's report and demo): a self model from the
+// healthy pair of three bundled normal walks (6 cycles each, 10 are needed), its blend with a population
+// calibrated on the other styles, and the three compared on the next walks of that style.
+TEST(RehabCliMirror, TheSelfReportSaysWhichModelTheRigPlaysAndCompareScoresThemOnTheNextWalks) {
+  TempDir dir;
+  const std::vector<std::string> healthy = {bandai("normal", 1), bandai("normal", 2), bandai("normal", 3)};
+  std::vector<std::string> others;
+  for (const char* style : {"active", "elderly", "feminine", "youthful"})
+    for (int take = 1; take <= 2; ++take) others.push_back(bandai(style, take));
+  ASSERT_EQ(dir.rehab(concat(concat({"calibrate"}, others), {"-o", "population.yaml"}), 60).exit_code, 0);
+  ASSERT_EQ(dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {"-o", "self.yaml"}), 60).exit_code, 0);
+  CliRun r = dir.rehab(
+      concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", "population.yaml", "-o", "blend.yaml"}), 120);
+  ASSERT_EQ(r.exit_code, 0) << r;
+
+  // The blend's report on the next walk: the rig's choice with the cross-validated figures, the healthy leg
+  // mirrored beside the blend's own prior (figure 3s).
+  r = dir.rehab({"report", "--model", "blend.yaml", bandai("normal", 4), "-o", "blend-report"}, 60);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "(9 figures)")) << r;
+  std::string page = read_bytes(dir / "blend-report/index.html");
+  EXPECT_TRUE(contains(page, "Self calibration: which model will the rig use?"));
+  EXPECT_TRUE(contains(page, "The rig will play the ")) << page.substr(0, 3000);
+  EXPECT_TRUE(contains(page, "cross-validated over 3 folds by trials")) << page.substr(0, 3000);
+  EXPECT_TRUE(contains(page, "the left-arm-right-leg limbs, mirrored onto the right-arm-left-leg side"));
+  EXPECT_TRUE(contains(page, "Shown beside it: the population model population.yaml, the blend's prior"));
+  EXPECT_TRUE(fs::exists(dir / "blend-report/fig3s_self_reference.png"));
+  // A self model alone, on its own calibration inputs (the other pair), beside a population given.
+  r = dir.rehab({"report", "--model", "self.yaml", "--population", "population.yaml", "-o", "self-report"}, 60);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  page = read_bytes(dir / "self-report/index.html");
+  EXPECT_TRUE(contains(page, "The rig will play the self model alone"));
+  EXPECT_TRUE(contains(page, "Shown beside it: the population model population.yaml (population: calibrated on "
+                             "the right-arm-left-leg pair of 8 trials"));
+  // A population model has no self section.
+  r = dir.rehab({"report", "--model", "population.yaml", bandai("normal", 4), "-o", "pop-report"}, 60);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_FALSE(contains(read_bytes(dir / "pop-report/index.html"), "Self calibration"));
+
+  // The three on the same cycles of the next two walks.
+  r = dir.rehab({"report", "--compare", "population.yaml", "self.yaml", "blend.yaml", bandai("normal", 4),
+                 bandai("normal", 5), "-o", "compare"},
+                60);
+  ASSERT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.out, "Compared on 2 trials, ")) << r;
+  EXPECT_TRUE(contains(r.out, "  self = self.yaml (")) << r;
+  EXPECT_TRUE(contains(r.out, "Comparison written to compare/index.html (1 figure)")) << r;
+  // The walker's own coupling carries the knee far closer than the other styles' (ACCURACY.md, issue 15).
+  EXPECT_TRUE(contains(r.out, "population - self per cycle")) << r;
+  const std::size_t pair = r.out.find("population - self per cycle");
+  EXPECT_TRUE(contains(r.out.substr(pair, r.out.find('\n', pair) - pair), "knee ")) << r;
+  EXPECT_TRUE(contains(r.out.substr(r.out.find("knee", pair)), "self is lower")) << r;
+  const std::string models = read_bytes(dir / "compare/compare_models.csv");
+  EXPECT_EQ(std::count(models.begin(), models.end(), '\n'), 4) << models;
+  EXPECT_TRUE(contains(models, "\nself,self.yaml,")) << models;
+  EXPECT_TRUE(contains(models, "\nblend,blend.yaml,\"blend: self weight ")) << models;
+  const std::string pairs = read_bytes(dir / "compare/compare_pairs.csv");
+  for (const char* p : {"population - self", "population - blend", "self - blend"})
+    EXPECT_TRUE(contains(pairs, p)) << pairs;
+  EXPECT_TRUE(fs::exists(dir / "compare/compare_played.png"));
+
+  // Bad input, named: a model for another side, a missing file, one model, no trials, --population misused.
+  ASSERT_EQ(dir.rehab({"calibrate", "--side", "left", bandai("normal", 1), bandai("normal", 2), "-o", "left.yaml"},
+                      60)
+                .exit_code,
+            0);
+  expect_input_error(
+      dir.rehab({"report", "--model", "self.yaml", "--population", "left.yaml", bandai("normal", 4), "-o", "x"}),
+      {"--population left.yaml", "another side"});
+  expect_input_error(
+      dir.rehab({"report", "--compare", "population.yaml", "left.yaml", bandai("normal", 4), "-o", "x"}),
+      {"left.yaml", "--side"});
+  expect_input_error(
+      dir.rehab({"report", "--compare", "population.yaml", "missing.yaml", bandai("normal", 4), "-o", "x"}),
+      {"missing.yaml"});
+  expect_input_error(
+      dir.rehab({"report", "--compare", "population.yaml", "self.yaml", dir / "missing.bvh", "-o", "x"}),
+      {"missing.bvh"});
+  expect_input_error(dir.rehab({"report", "--compare", "population.yaml", bandai("normal", 4), "-o", "x"}),
+                     {"--compare", "two or more model files"});
+  expect_input_error(dir.rehab({"report", "--compare", "population.yaml", "self.yaml", "-o", "x"}),
+                     {"--compare", "name the trials"});
+  expect_input_error(dir.rehab({"report", "--model", "population.yaml", "--population", "self.yaml",
+                                bandai("normal", 4), "-o", "x"}),
+                     {"--population self.yaml", "population.yaml is a population model itself"});
+  EXPECT_FALSE(fs::exists(dir / "x"));
+}
+
 TEST(RehabCliMirror, WithinGroupLeaveOneOutMirroredPairsSelfAgainstItsBaselineAndThePopulation) {
   TempDir dir;
   std::vector<std::string> files;

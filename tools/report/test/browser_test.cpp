@@ -186,6 +186,65 @@ TEST_F(BrowserTest, ProgressPageOverSeveralSessionsLoadsInHeadlessChromium) {
   EXPECT_NE(parsed.find("(replay)"), std::string::npos);
 }
 
+// A self session (issue 15): the report of a blend of a self model with a population, and the comparison of
+// the three on the next walk, both as Chromium parses them.
+TEST_F(BrowserTest, SelfReportAndModelComparisonLoadInHeadlessChromium) {
+  ASSERT_EQ(run("sh -c 'command -v chromium' >/dev/null", 10), 0) << "chromium is not installed";
+  const std::string bandai = kData + "/bandai-namco-2/dataset-2_walk_";
+  const std::string healthy = quote(bandai + "normal_001.bvh") + " " + quote(bandai + "normal_002.bvh") + " " +
+                              quote(bandai + "normal_003.bvh");
+  const std::string next = quote(bandai + "normal_004.bvh");
+  const std::string pop = (dir_ / "population.yaml").string(), self = (dir_ / "self.yaml").string(),
+                    blend = (dir_ / "blend.yaml").string();
+  const std::string log = " >> " + quote((dir_ / "calibrate.log").string()) + " 2>&1";
+  ASSERT_EQ(run(quote(kBin) + " calibrate " + quote(bandai + "active_001.bvh") + " " +
+                    quote(bandai + "elderly_001.bvh") + " " + quote(bandai + "feminine_001.bvh") + " " +
+                    quote(bandai + "youthful_001.bvh") + " -o " + quote(pop) + log,
+                120),
+            0)
+      << read_file(dir_ / "calibrate.log");
+  ASSERT_EQ(run(quote(kBin) + " calibrate --mirror " + healthy + " -o " + quote(self) + log, 120), 0)
+      << read_file(dir_ / "calibrate.log");
+  ASSERT_EQ(run(quote(kBin) + " calibrate --mirror " + healthy + " --prior " + quote(pop) + " -o " + quote(blend) +
+                    log,
+                120),
+            0)
+      << read_file(dir_ / "calibrate.log");
+
+  const fs::path report = dir_ / "self-report";
+  ASSERT_EQ(run(quote(kBin) + " report --model " + quote(blend) + " " + next + " -o " + quote(report.string()) +
+                    log,
+                120),
+            0)
+      << read_file(dir_ / "calibrate.log");
+  expect_self_contained(read_file(report / "index.html"));
+  const auto [page, images] = parsed_page(dir_, report / "index.html", "self");
+  EXPECT_EQ(images, 9) << "the eight figures and 3s, the healthy leg mirrored beside the population";
+  EXPECT_EQ(page.find("could not be drawn"), std::string::npos);
+  const std::size_t self_section = page.find("Self calibration: which model will the rig use?");
+  ASSERT_NE(self_section, std::string::npos) << page.substr(0, 500);
+  EXPECT_LT(self_section, page.find("How do the modes rank against the baseline?")) << "the choice leads the page";
+  EXPECT_NE(page.find("The rig will play the "), std::string::npos);
+  EXPECT_NE(page.find("fig3s_self_reference.png"), std::string::npos);
+
+  const fs::path compare = dir_ / "compare";
+  ASSERT_EQ(run(quote(kBin) + " report --compare " + quote(pop) + " " + quote(self) + " " + quote(blend) + " " +
+                    next + " -o " + quote(compare.string()) + log,
+                120),
+            0)
+      << read_file(dir_ / "calibrate.log");
+  expect_self_contained(read_file(compare / "index.html"));
+  const auto [compared, compared_images] = parsed_page(dir_, compare / "index.html", "compare");
+  EXPECT_EQ(compared_images, 1) << "the played curves against the measured leg";
+  EXPECT_EQ(compared.find("could not be drawn"), std::string::npos);
+  EXPECT_NE(compared.find("Which model plays these walks closest to the measured leg?"), std::string::npos)
+      << compared.substr(0, 500);
+  for (const char* pair : {"population - self per cycle", "population - blend per cycle", "self - blend per cycle"})
+    EXPECT_NE(compared.find(pair), std::string::npos) << pair;
+  EXPECT_NE(compared.find("<table id=\"compare_models\">"), std::string::npos);
+  EXPECT_NE(compared.find("blend (" + blend + "): The rig will play "), std::string::npos);
+}
+
 TEST_F(BrowserTest, ProgressWithoutSessionsIsAClearError) {
   const std::string model = (dir_ / "model.yaml").string();
   ASSERT_EQ(run(quote(kBin) + " calibrate " + quote(kData + "/bandai-namco-2") + " -o " + quote(model) +
