@@ -5,6 +5,8 @@
 //   s.add(trial_index, "normal", rehab::paired_cycles(trial, run_a, run_b));
 //   const PairedScores::Figures f = s.pooled();   // f.hip.verdict: A lower, B lower, or cannot tell
 //   print_paired(std::cout, "A", "B", f);  nlohmann::json j = paired_json(f);
+//   const CommonCycles common(trial, {&run_a, &run_b, &baseline_a});   // the cycles all three played whole
+//   s.add(trial_index, "normal", common.paired(run_a, run_b));          // `rehab report --compare`
 #pragma once
 
 #include <map>

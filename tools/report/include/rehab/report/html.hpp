@@ -2,6 +2,7 @@
 // CSS), the PNG figures it shows, and Tables I-III (plus the model summary) as CSV and Markdown.
 //
 //   rehab::report::write_report(session, "out/demo");   // -> out/demo/index.html
+//   rehab::report::write_comparison_report(comparison, "out/compare");  // models side by side (--compare)
 #pragma once
 
 #include <cstdint>
