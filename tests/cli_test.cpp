@@ -1057,7 +1057,8 @@ TEST(RehabCliMirror, TheSelfReportSaysWhichModelTheRigPlaysAndCompareScoresThemO
   const std::string models = read_bytes(dir / "compare/compare_models.csv");
   EXPECT_EQ(std::count(models.begin(), models.end(), '\n'), 4) << models;
   EXPECT_TRUE(contains(models, "\nself,self.yaml,")) << models;
-  EXPECT_TRUE(contains(models, "\nblend,blend.yaml,\"blend: self weight ")) << models;
+  EXPECT_TRUE(contains(models, "\nblend,blend.yaml,")) << models;
+  EXPECT_TRUE(contains(read_bytes(dir / "compare/index.html"), "<li>blend = blend.yaml: blend: self weight "));
   const std::string pairs = read_bytes(dir / "compare/compare_pairs.csv");
   for (const char* p : {"population - self", "population - blend", "self - blend"})
     EXPECT_TRUE(contains(pairs, p)) << pairs;

@@ -814,13 +814,13 @@ ReportFiles write_comparison_report(const ModelComparison& c, const std::string&
   ReportFiles files;
   Table models{"compare_models",
                "Played error per model on the same cycles, beside its own baseline",
-               {"model", "file", "what it is", "mode", "played hip RMSE (°)", "played knee RMSE (°)",
+               {"model", "file", "mode", "played hip RMSE (°)", "played knee RMSE (°)",
                 "baseline hip (°)", "baseline knee (°)", "hip - baseline, per cycle",
                 "knee - baseline, per cycle"},
                {},
                {}};
   for (const ComparedModel& m : c.models)
-    models.rows.push_back({m.label, m.path, model_origin(*m.model), mode_name(m.mode), fmt("%.2f", m.hip_deg),
+    models.rows.push_back({m.label, m.path, mode_name(m.mode), fmt("%.2f", m.hip_deg),
                            fmt("%.2f", m.knee_deg), fmt("%.2f", m.baseline_hip_deg),
                            fmt("%.2f", m.baseline_knee_deg), difference_text(m.hip_vs_baseline),
                            difference_text(m.knee_vs_baseline)});
@@ -873,13 +873,16 @@ ReportFiles write_comparison_report(const ModelComparison& c, const std::string&
                                  " by rehab " + kSoftwareVersion);
   h += "<h2 id=\"compare\">Which model plays these walks closest to the measured leg?</h2>\n" +
        verdicts_html(verdicts);
+  // A blend file decides itself between self, the prior and a mix: say what the rig would play with it.
   for (const ComparedModel& m : c.models)
-    if (model_kind(*m.model) != "population")
-    {
+    if (m.model->blend) {
       const Verdict choice = rig_choice(*m.model, nullptr, "").front();
       h += verdicts_html({{m.label + " (" + m.path + "): " + choice.text, choice.kind}});
     }
-  h += html_table(models) + html_table(pairs) + figure_html(figure);
+  h += "<h2>The models</h2>\n<ul id=\"models\">\n";
+  for (const ComparedModel& m : c.models)
+    h += "<li>" + escape(m.label + " = " + m.path + ": " + model_origin(*m.model)) + "</li>\n";
+  h += "</ul>\n" + html_table(models) + html_table(pairs) + figure_html(figure);
   std::string trials;
   for (const std::string& t : c.trial_paths) trials += (trials.empty() ? "" : ", ") + t;
   h += "<h2>Provenance</h2>\n<p class=\"note\">" + escape("Command: " + c.command + ". Trials: " + trials) +

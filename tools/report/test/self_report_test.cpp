@@ -215,7 +215,10 @@ TEST(SelfReport, TheComparisonPageHoldsEveryModelAndPairAndRefusesOneModel) {
   html << in.rdbuf();
   const std::string page = html.str();
   EXPECT_NE(page.find("population - self per cycle: hip +7.00° [+6.00, +8.00], self is lower"), std::string::npos);
-  EXPECT_NE(page.find("self (self.yaml): The rig will play the self model alone"), std::string::npos);
+  EXPECT_NE(page.find("<li>self = self.yaml: self: mirrored from the patient's left-arm-right-leg"),
+            std::string::npos)
+      << page;
+  EXPECT_EQ(page.find("The rig will play"), std::string::npos) << "only a blend file decides what the rig plays";
   EXPECT_NE(page.find("<td>9.00</td><td>11.00</td><td>9.50</td><td>11.50</td>"), std::string::npos);
   EXPECT_EQ(files.figures.size(), 1u);
   EXPECT_TRUE(fs::exists(dir / "compare_models.csv"));
