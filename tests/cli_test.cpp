@@ -1088,6 +1088,11 @@ TEST(RehabCliMirror, TheSelfReportSaysWhichModelTheRigPlaysAndCompareScoresThemO
   expect_input_error(dir.rehab({"report", "--model", "population.yaml", "--population", "self.yaml",
                                 bandai("normal", 4), "-o", "x"}),
                      {"--population self.yaml", "population.yaml is a population model itself"});
+  // The progress page has no self section: --population there would be ignored, so it is refused.
+  EXPECT_NE(dir.rehab({"report", "--model", "self.yaml", "--population", "population.yaml", "--sessions",
+                       bandai("normal", 4), "-o", "x"})
+                .exit_code,
+            0);
   EXPECT_FALSE(fs::exists(dir / "x"));
 }
 

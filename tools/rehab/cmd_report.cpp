@@ -239,6 +239,8 @@ void write_session_report(const std::string& dir, const std::string& title, cons
                        loaded, primary);
 }
 
+namespace {
+
 // --population MODEL: the population model a self or blend model is shown beside.
 Population load_population(const std::string& path, const Model& model, const std::string& model_path) {
   const std::string kind = report::model_kind(model);
@@ -253,6 +255,8 @@ Population load_population(const std::string& path, const Model& model, const st
                                                   ": is a self (mirrored) model, not a population model");
   return p;
 }
+
+}  // namespace
 
 void add_report_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
@@ -271,7 +275,8 @@ void add_report_command(CLI::App& app) {
                 "page over them (played error, cycles, stops, clamps per session) instead");
   cmd->add_option("--population", *population_path,
                   "With a self or blend --model: the population model to show its curves beside (default: a "
-                  "blend's own prior)");
+                  "blend's own prior)")
+      ->excludes("--sessions");
   cmd->add_option("--compare", *compare,
                   "Model files (.yaml), two or more, then the trials: the comparison page of the models on "
                   "the same cycles (played error beside each baseline, paired differences, played curves)")
