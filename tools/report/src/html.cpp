@@ -69,6 +69,7 @@ std::string escape(const std::string& s) {
 
 // A per-cycle paired difference: "+1.23° [+0.50, +2.01]" (mean [95 % interval]); n/a without pairs.
 std::string difference_text(const PairedDifference& d) {
+  if (!std::isfinite(d.mean)) return "n/a";
   return fmt("%+.2f", d.mean) + "° [" + fmt("%+.2f", d.low) + ", " + fmt("%+.2f", d.high) + "]";
 }
 
