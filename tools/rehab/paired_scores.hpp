@@ -5,6 +5,8 @@
 //   s.add(trial_index, "normal", rehab::paired_cycles(trial, run_a, run_b));
 //   const PairedScores::Figures f = s.pooled();   // f.hip.verdict: A lower, B lower, or cannot tell
 //   print_paired(std::cout, "A", "B", f);  nlohmann::json j = paired_json(f);
+//   const CommonCycles common(trial, {&run_a, &run_b, &baseline_a});   // the cycles all three played whole
+//   s.add(trial_index, "normal", common.paired(run_a, run_b));          // `rehab report --compare`
 #pragma once
 
 #include <map>
@@ -47,6 +49,20 @@ class PairedScores final {
   Pool all_;
   std::map<std::string, Pool> by_group_;
   std::vector<std::string> group_order_;
+};
+
+// Several runs of one trial (models, their baselines) scored on the same cycles: the arm cycles every run
+// played whole (same first sample and length), and a pairing of two of the runs kept to those cycles.
+class CommonCycles final {
+ public:
+  CommonCycles(const Trial& trial, const std::vector<const TrialRun*>& runs);
+  std::size_t size() const { return keys_.size(); }
+  // paired_cycles(trial, a, b) with only the common cycles.
+  std::vector<PairedCycle> paired(const TrialRun& a, const TrialRun& b) const;
+
+ private:
+  const Trial& trial_;
+  std::set<std::pair<std::size_t, std::size_t>> keys_;  // (first sample, samples)
 };
 
 // "A is lower", "B is lower", "the trials cannot tell", "no paired cycle", with the names given.
