@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "rehab/core/error.hpp"
@@ -79,6 +80,36 @@ std::vector<Fold> make_folds(const std::vector<Trial>& trials, int cycle_folds, 
 double score_of(const Summary& s) { return 0.5 * (s.hip_concurrent.rmse_deg + s.knee_concurrent.rmse_deg); }
 
 }  // namespace
+
+SelfCrossValidation cross_validate_self(const std::vector<Trial>& other_pair, const MethodParams& params,
+                                        MapperMode mode, int cycle_folds) {
+  require(!other_pair.empty(), "self cross-validation: no trials given");
+  SelfCrossValidation cv;
+  const std::vector<Fold> folds = make_folds(other_pair, cycle_folds, &cv.folds);
+  cv.fold_count = static_cast<int>(folds.size());
+  Scorer scorer;
+  for (const Fold& f : folds) {
+    std::shared_ptr<const Model> self;
+    try {
+      self = std::make_shared<const Model>(calibrate_mirrored(f.train, params).model);
+    } catch (const InputError& e) {
+      ++cv.folds_unfitted;
+      cv.warnings.push_back("self cross-validation: fold with " + f.name +
+                            " left out, its training part cannot be calibrated: " + e.what());
+      continue;
+    }
+    Trial played = f.held_out;
+    played.side = self->side;
+    scorer.add(*self, played, run_online(self, mode, played));
+  }
+  const Summary s = scorer.summary();
+  const bool scored = cv.folds_unfitted < cv.fold_count;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  cv.cycles_scored = s.cycles_used;
+  cv.hip_concurrent_rmse_deg = scored ? s.hip_concurrent.rmse_deg : nan;
+  cv.knee_concurrent_rmse_deg = scored ? s.knee_concurrent.rmse_deg : nan;
+  return cv;
+}
 
 Result calibrate_blended(const std::vector<Trial>& other_pair, std::shared_ptr<const Model> prior,
                          const MethodParams& params, MapperMode mode, int cycle_folds) {

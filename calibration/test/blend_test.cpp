@@ -122,6 +122,38 @@ TEST(CalibrateBlended, TheBlendPlaysTheWeightedSumOfBothCurves) {
   EXPECT_GT(compared, 500u);
 }
 
+// The self session's quality figure is the held-out self error of the blend's own folds (its weight-1
+// score), per joint; it grows with what the arm does not predict.
+TEST(CrossValidateSelf, IsTheBlendsHeldOutSelfErrorPerJoint) {
+  const std::vector<Trial> session = walks(2, 12, 0.3, kOther, 0.0, 0.0, 0, 6.0);
+  const SelfCrossValidation cv = cross_validate_self(session, MethodParams{}, MapperMode::kWholeCycle);
+  const Result r = calibrate_blended(session, population(0.0, 0.0), MethodParams{}, MapperMode::kWholeCycle);
+  EXPECT_EQ(cv.folds, "trials");
+  EXPECT_EQ(cv.fold_count, 2);
+  EXPECT_EQ(cv.folds_unfitted, 0);
+  EXPECT_GT(cv.cycles_scored, 10);
+  EXPECT_NEAR(0.5 * (cv.hip_concurrent_rmse_deg + cv.knee_concurrent_rmse_deg), r.model.blend->cv_self_deg,
+              1e-9);
+  const SelfCrossValidation clean =
+      cross_validate_self(walks(1, 40, 0.3, kOther), MethodParams{}, MapperMode::kWholeCycle);
+  EXPECT_EQ(clean.folds, "cycles");
+  EXPECT_EQ(clean.fold_count, 5);
+  EXPECT_LT(clean.hip_concurrent_rmse_deg, cv.hip_concurrent_rmse_deg);
+  EXPECT_LT(clean.knee_concurrent_rmse_deg, cv.knee_concurrent_rmse_deg);
+}
+
+// Too few cycles for any fold's training part: nothing scored, NaN, every fold named.
+TEST(CrossValidateSelf, FoldsTooSmallToCalibrateAreCountedAndGiveNaN) {
+  const SelfCrossValidation cv =
+      cross_validate_self(walks(2, 2, 0.3, kOther), MethodParams{}, MapperMode::kWholeCycle);
+  EXPECT_EQ(cv.fold_count, 2);
+  EXPECT_EQ(cv.folds_unfitted, 2);
+  EXPECT_EQ(cv.warnings.size(), 2u);
+  EXPECT_TRUE(std::isnan(cv.hip_concurrent_rmse_deg));
+  EXPECT_TRUE(std::isnan(cv.knee_concurrent_rmse_deg));
+  EXPECT_THROW(cross_validate_self({}, MethodParams{}, MapperMode::kWholeCycle), InputError);
+}
+
 TEST(CalibrateBlended, ThePriorForAnotherSideOrABlendIsAnError) {
   const auto other_side = std::make_shared<const Model>(
       calibrate(walks(3, 15, 0.3, kOther, 0.0, 0.0, 100), MethodParams{}).model);

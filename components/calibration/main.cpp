@@ -10,14 +10,27 @@
 // run: seq restarts at 0); each piece is one calibration trial. A --loop'ed replay is one continuous stream
 // and so one trial. Samples are paired by seq; a sequence gap, unpaired samples, wrong joint names or stamps
 // off the session rate fail the session: an ERROR on diagnostics, no model written or published.
+// Session kind (parameter session.kind):
+//   population  the arm and leg streams, fitted with calibrate (healthy walkers' data: a population model);
+//   self        the patient's healthy pair, rt/rehab/healthy/joint_states (a sensor bridge with
+//               replay.publish_healthy), fitted mirrored with calibrate_mirrored: a model for the injured
+//               side learned from the patient's own other arm and healthy leg (docs/METHOD.md §11). With
+//               self.prior_file (a population model) the blend calibrate_blended. Fewer than self.min_cycles
+//               cycles used fail the session. The diagnostics then carry the quality report: the held-out
+//               played error within the session (cross_validate_self: leave one trial out, or cycle folds),
+//               and with a prior the blend weight and each source's held-out error.
+//   rehab-calibration --model self.yaml --param session.kind=self --param self.prior_file=population.yaml
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <sstream>
 
+#include "rehab/calibration/blend.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/components/node.hpp"
@@ -37,9 +50,11 @@ using ModelWriter = Writer<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::C
 struct Sample {
   std::uint64_t seq = 0;
   double t = 0.0;
-  double a = 0.0;  // shoulder or hip, degrees
-  double b = 0.0;  // elbow or knee
+  // Degrees: arm stream shoulder, elbow; leg stream hip, knee; healthy stream all four (Channel order).
+  std::array<double, kChannelCount> deg{};
 };
+
+enum class SessionKind { kPopulation, kSelf };
 
 // One stream's samples cut where seq starts over: [first, last) index ranges.
 std::vector<std::pair<std::size_t, std::size_t>> pieces(const std::vector<Sample>& s) {
@@ -72,6 +87,16 @@ class Calibration final : public Component {
     session_on_activate_ = p.get_bool("session.start_on_activate", false);
     max_samples_ = static_cast<std::size_t>(p.get_int("session.max_samples", 1000000, 100, 100000000));
     require(!model_file_.empty(), "no model file to write: give --model FILE (parameter model.file)");
+    const std::string kind = p.get_string("session.kind", "population");
+    require(kind == "population" || kind == "self",
+            "parameter 'session.kind': '" + kind + "' is not population or self");
+    kind_ = kind == "self" ? SessionKind::kSelf : SessionKind::kPopulation;
+    min_cycles_ = static_cast<int>(p.get_int("self.min_cycles", 20, 1, 100000));
+    prior_file_ = p.get_string("self.prior_file", "");
+    require(prior_file_.empty() || kind_ == SessionKind::kSelf,
+            "parameter self.prior_file ('" + prior_file_ + "') is set but session.kind is population: the "
+            "blend is of a self session");
+    healthy_names_ = healthy_joint_names(side_);
     const bool right_arm = side_ == Side::kRightArmLeftLeg;
     arm_names_ = {std::string(right_arm ? "right_" : "left_") + "shoulder_flexion",
                   std::string(right_arm ? "right_" : "left_") + "elbow_flexion"};
@@ -80,18 +105,38 @@ class Calibration final : public Component {
   }
 
   void on_configure() override {
+    std::shared_ptr<const Model> prior;
+    if (!prior_file_.empty()) {
+      try {
+        prior = std::make_shared<const Model>(io::load_model(prior_file_));  // names the file and field
+      } catch (const InputError& e) {
+        throw InputError(std::string("parameter self.prior_file: ") + e.what());
+      }
+      require(prior->side == side_, "parameter self.prior_file: " + prior_file_ + " is a model for " +
+                                        std::string(to_string(prior->side)) + ", this rig is " +
+                                        std::string(to_string(side_)) + " (parameter side)");
+    }
     auto model = std::make_unique<ModelWriter>(node_.participant(), topics::kCalibrationModel);
-    auto arm = std::make_unique<JointStateReader>(
-        node_.participant(), topics::kArmJointStates, [this](sensor_msgs::msg::JointState&& m) {
-          node_.post([this, m = std::move(m)] { on_sample(m, true); });
-        });
-    auto leg = std::make_unique<JointStateReader>(
-        node_.participant(), topics::kLegJointStates, [this](sensor_msgs::msg::JointState&& m) {
-          node_.post([this, m = std::move(m)] { on_sample(m, false); });
-        });
+    auto reader = [this](const TopicSpec& topic, Stream stream) {
+      return std::make_unique<JointStateReader>(
+          node_.participant(), topic, [this, stream](sensor_msgs::msg::JointState&& m) {
+            node_.post([this, stream, m = std::move(m)] { on_sample(m, stream); });
+          });
+    };
+    // Only the streams the session kind fits from: the others' samples would only be held and dropped.
+    std::unique_ptr<JointStateReader> arm, leg, healthy;
+    if (kind_ == SessionKind::kSelf) {
+      healthy = reader(topics::kHealthyJointStates, Stream::kHealthy);
+    } else {
+      arm = reader(topics::kArmJointStates, Stream::kArm);
+      leg = reader(topics::kLegJointStates, Stream::kLeg);
+    }
+    prior_ = std::move(prior);
+    prior_sha256_ = prior_ ? io::sha256_file(prior_file_) : std::string();
     model_ = std::move(model);
     arm_ = std::move(arm);
     leg_ = std::move(leg);
+    healthy_ = std::move(healthy);
   }
 
   void on_activate() override {
@@ -108,6 +153,7 @@ class Calibration final : public Component {
   void on_cleanup() override {
     arm_.reset();
     leg_.reset();
+    healthy_.reset();
     if (model_ && model_->matched() > 0 && !model_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-calibration: warning: the model was not acknowledged before cleanup\n";
     model_.reset();
@@ -130,6 +176,8 @@ class Calibration final : public Component {
 
   void diagnose(Diagnosis& d) override {
     d.add("model_file", model_file_);
+    d.add("session_kind", std::string(kind_ == SessionKind::kSelf ? "self" : "population"));
+    if (kind_ == SessionKind::kSelf) d.add("self_prior_file", prior_file_.empty() ? "none" : prior_file_);
     d.add("session", std::string(collecting_ ? "collecting" : "idle"));
     d.add("session_id", static_cast<std::uint64_t>(session_));
     d.add("arm_samples", static_cast<std::uint64_t>(arm_samples_.size()));
@@ -137,6 +185,7 @@ class Calibration final : public Component {
     // walk arrive while the session runs, not only after the fit.
     d.add("session_trials", session_trials_);
     d.add("leg_samples", static_cast<std::uint64_t>(leg_samples_.size()));
+    d.add("healthy_samples", static_cast<std::uint64_t>(healthy_samples_.size()));
     d.add("samples_dropped", dropped_);
     d.add("samples_rejected", rejected_);
     d.add("sessions_fitted", fitted_);
@@ -156,31 +205,84 @@ class Calibration final : public Component {
     collecting_ = true;
     arm_samples_.clear();
     leg_samples_.clear();
+    healthy_samples_.clear();
     session_trials_ = 0;
     rejected_ = 0;
     std::cerr << "rehab-calibration: session " << session_ << " started\n";
   }
 
-  void on_sample(const sensor_msgs::msg::JointState& m, bool is_arm) {
+  enum class Stream { kArm, kLeg, kHealthy };
+
+  void on_sample(const sensor_msgs::msg::JointState& m, Stream stream) {
     if (!node_.active() || !collecting_) {
       ++dropped_;
       return;
     }
     const auto seq = parse_seq_frame_id(m.header().frame_id());
-    if (m.name() != (is_arm ? arm_names_ : leg_names_) || m.position().size() != 2 || !seq) {
+    const std::vector<std::string>& names =
+        stream == Stream::kArm ? arm_names_ : stream == Stream::kLeg ? leg_names_ : healthy_names_;
+    if (m.name() != names || m.position().size() != names.size() || !seq) {
       if (rejected_++ == 0)
-        std::cerr << "rehab-calibration: rejecting " << (is_arm ? "arm" : "leg")
+        std::cerr << "rehab-calibration: rejecting "
+                  << (stream == Stream::kArm ? "arm" : stream == Stream::kLeg ? "leg" : "healthy-pair")
                   << " samples: wrong joint names, sizes or frame_id\n";
       return;
     }
-    auto& dst = is_arm ? arm_samples_ : leg_samples_;
+    auto& dst = stream == Stream::kArm ? arm_samples_ : stream == Stream::kLeg ? leg_samples_ : healthy_samples_;
     if (dst.size() >= max_samples_) {
       ++dropped_;
       return;
     }
-    if (is_arm && (dst.empty() || *seq <= dst.back().seq)) ++session_trials_;  // as pieces() splits
-    dst.push_back(
-        {*seq, to_seconds(m.header().stamp()), wire_to_deg(m.position()[0]), wire_to_deg(m.position()[1])});
+    // The stream the trials are counted on, as pieces() splits it.
+    if (stream != Stream::kLeg && (dst.empty() || *seq <= dst.back().seq)) ++session_trials_;
+    Sample s{*seq, to_seconds(m.header().stamp()), {}};
+    for (std::size_t c = 0; c < names.size(); ++c) s.deg[c] = wire_to_deg(m.position()[c]);
+    dst.push_back(s);
+  }
+
+  // Throws unless sample i of a piece starting at `first` follows it in seq and at the session rate.
+  void check_timing(const Sample& s, const Sample& first, std::size_t i, const std::string& what) const {
+    require(s.seq == first.seq + i, what + ": sequence gap before seq=" + std::to_string(s.seq));
+    require(std::abs((s.t - first.t) - static_cast<double>(i) / rate_hz_) < 1e-6,
+            what + ": stamp of seq=" + std::to_string(s.seq) + " is off the session rate " +
+                std::to_string(rate_hz_) + " Hz (parameter session.rate_hz)");
+  }
+
+  Trial empty_trial(const std::string& what, Side side, std::size_t n) const {
+    Trial t;
+    t.name = "dds:" + what;
+    t.source_format = "dds";
+    t.side = side;
+    t.rate_hz = rate_hz_;
+    for (auto& c : t.angles_deg) c.reserve(n);
+    t.time_s.reserve(n);
+    return t;
+  }
+
+  // Self session: each piece of the healthy stream is one trial of the healthy pair (the opposite side).
+  std::vector<Trial> build_self_trials(std::vector<std::string>& labels) const {
+    require(rejected_ == 0, std::to_string(rejected_) + " samples were rejected (names, sizes or frame_id)");
+    require(healthy_samples_.size() < max_samples_, "more than session.max_samples samples");
+    const auto healthy = pieces(healthy_samples_);
+    require(!healthy.empty(), "no healthy-pair samples in the session (" + topics::kHealthyJointStates.name +
+                                  ": is the sensor bridge's replay.publish_healthy on?)");
+    std::vector<Trial> trials;
+    for (std::size_t k = 0; k < healthy.size(); ++k) {
+      const std::size_t n = healthy[k].second - healthy[k].first;
+      const std::string what = "self session " + std::to_string(session_) + " trial " + std::to_string(k + 1);
+      Trial t = empty_trial(what, opposite(side_), n);
+      const Sample& first = healthy_samples_[healthy[k].first];
+      for (std::size_t i = 0; i < n; ++i) {
+        const Sample& h = healthy_samples_[healthy[k].first + i];
+        check_timing(h, first, i, what + " (healthy pair)");
+        t.time_s.push_back(h.t - first.t);
+        for (std::size_t c = 0; c < kChannelCount; ++c) t.angles_deg[c].push_back(h.deg[c]);
+      }
+      validate(t);
+      labels.push_back("seq=" + std::to_string(first.seq) + ".." + std::to_string(first.seq + n - 1));
+      trials.push_back(std::move(t));
+    }
+    return trials;
   }
 
   // Pairs the two streams into trials; throws InputError naming what is wrong.
@@ -195,36 +297,25 @@ class Calibration final : public Component {
     require(arm.size() == leg.size(), "the arm stream has " + std::to_string(arm.size()) +
                                           " source trials, the leg stream " + std::to_string(leg.size()));
     std::vector<Trial> trials;
-    const double period = 1.0 / rate_hz_;
     for (std::size_t k = 0; k < arm.size(); ++k) {
       const std::size_t n = arm[k].second - arm[k].first;
       const std::string what = "session " + std::to_string(session_) + " trial " + std::to_string(k + 1);
       require(n == leg[k].second - leg[k].first, what + ": " + std::to_string(n) + " arm samples but " +
                                                      std::to_string(leg[k].second - leg[k].first) +
                                                      " leg samples");
-      Trial t;
-      t.name = "dds:" + what;
-      t.source_format = "dds";
-      t.side = side_;
-      t.rate_hz = rate_hz_;
-      for (auto& c : t.angles_deg) c.reserve(n);
-      t.time_s.reserve(n);
+      Trial t = empty_trial(what, side_, n);
       const Sample& first = arm_samples_[arm[k].first];
       for (std::size_t i = 0; i < n; ++i) {
         const Sample& a = arm_samples_[arm[k].first + i];
         const Sample& l = leg_samples_[leg[k].first + i];
-        require(a.seq == first.seq + i, what + ": arm sequence gap before seq=" + std::to_string(a.seq));
+        check_timing(a, first, i, what + " (arm)");
         require(l.seq == a.seq && l.t == a.t, what + ": leg sample seq=" + std::to_string(l.seq) +
                                                   " does not match arm seq=" + std::to_string(a.seq));
-        const double rel = a.t - first.t;
-        require(std::abs(rel - static_cast<double>(i) * period) < 1e-6,
-                what + ": stamp of seq=" + std::to_string(a.seq) + " is off the session rate " +
-                    std::to_string(rate_hz_) + " Hz (parameter session.rate_hz)");
-        t.time_s.push_back(rel);
-        t.angle(Channel::kShoulder).push_back(a.a);
-        t.angle(Channel::kElbow).push_back(a.b);
-        t.angle(Channel::kHip).push_back(l.a);
-        t.angle(Channel::kKnee).push_back(l.b);
+        t.time_s.push_back(a.t - first.t);
+        t.angle(Channel::kShoulder).push_back(a.deg[0]);
+        t.angle(Channel::kElbow).push_back(a.deg[1]);
+        t.angle(Channel::kHip).push_back(l.deg[0]);
+        t.angle(Channel::kKnee).push_back(l.deg[1]);
       }
       validate(t);
       labels.push_back("seq=" + std::to_string(first.seq) + ".." + std::to_string(first.seq + n - 1));
@@ -237,18 +328,36 @@ class Calibration final : public Component {
     report_.clear();
     last_error_.clear();
     try {
+      const bool self = kind_ == SessionKind::kSelf;
       std::vector<std::string> labels;
-      std::vector<Trial> trials = build_trials(labels);
-      calibration::Result r = calibration::calibrate(trials, MethodParams{});
+      std::vector<Trial> trials = self ? build_self_trials(labels) : build_trials(labels);
+      const MethodParams params{};
+      calibration::Result r;
+      if (!self) {
+        r = calibration::calibrate(trials, params);
+      } else if (prior_) {
+        try {
+          r = calibration::calibrate_blended(trials, prior_, params, params.mode);
+        } catch (const InputError& e) {
+          throw InputError("self session with the prior " + prior_file_ + " (self.prior_file): " + e.what());
+        }
+        r.model.blend->prior_path = prior_file_;
+        r.model.blend->prior_sha256 = prior_sha256_;
+      } else {
+        r = calibration::calibrate_mirrored(trials, params);
+      }
       Provenance& p = r.model.provenance;
       p.software_version = kSoftwareVersion;
       p.created_utc = io::utc_now_iso8601();
-      p.command = "rehab-calibration session " + std::to_string(session_);
+      p.command = std::string("rehab-calibration ") + (self ? "self " : "") + "session " +
+                  std::to_string(session_);
+      const std::string streams =
+          self ? topics::kHealthyJointStates.name
+               : topics::kArmJointStates.name + ", " + topics::kLegJointStates.name;
       int used = 0, rejected = 0;
       for (std::size_t i = 0; i < trials.size(); ++i) {
         InputProvenance in;
-        in.path = trials[i].name + " " + labels[i] + " (" + topics::kArmJointStates.name + ", " +
-                  topics::kLegJointStates.name + ")";
+        in.path = trials[i].name + " " + labels[i] + " (" + streams + ")";
         in.format = "dds";
         std::string bytes;
         for (const auto& c : trials[i].angles_deg)
@@ -260,6 +369,14 @@ class Calibration final : public Component {
         rejected += in.cycles_rejected;
         p.inputs.push_back(in);
       }
+      // Checked before anything is written: a refused self session leaves the previous model file alone.
+      if (self)
+        require(used >= min_cycles_, "self session: " + std::to_string(used) + " cycles used (" +
+                                         std::to_string(rejected) + " rejected) of the healthy pair, fewer "
+                                         "than self.min_cycles = " + std::to_string(min_cycles_) +
+                                         "; walk longer (or more walks) before SESSION_STOP");
+      std::vector<std::pair<std::string, std::string>> quality;
+      if (self) quality = self_quality(trials, r, params);
       io::save_model(r.model, model_file_);  // validates; throws before anything is published
       rehab_msgs::msg::CalibrationModel msg;
       const auto stamp = to_stamp(
@@ -278,9 +395,11 @@ class Calibration final : public Component {
       report_.emplace_back("fit_residual_std", vec4(r.model.map.residual_std));
       report_.emplace_back("fit_warnings", std::to_string(r.warnings.size()));
       report_.emplace_back("model_sha256", msg.sha256());
+      report_.insert(report_.end(), quality.begin(), quality.end());
       if (!model_->write(msg)) throw std::runtime_error("publishing the model failed");
       ++fitted_;
-      std::cerr << "rehab-calibration: session " << session_ << ": " << trials.size() << " trials, " << used
+      std::cerr << "rehab-calibration: " << (self ? "self " : "") << "session " << session_ << ": "
+                << trials.size() << " trials, " << used
                 << " cycles used, " << rejected << " rejected; model " << model_file_ << " published (sha256 "
                 << msg.sha256() << ")\n";
       for (const auto& w : r.warnings) std::cerr << "rehab-calibration: warning: " << w << "\n";
@@ -291,21 +410,56 @@ class Calibration final : public Component {
     }
   }
 
+  // The self session's quality report (diagnostics keys): the mirrored pair and the held-out played error
+  // of the self model within the session; with a prior, the blend weight and what each source scores.
+  std::vector<std::pair<std::string, std::string>> self_quality(const std::vector<Trial>& trials,
+                                                                const calibration::Result& r,
+                                                                const MethodParams& params) const {
+    std::vector<std::pair<std::string, std::string>> q;
+    auto num = [](double v) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.3f", v);
+      return std::string(buf);
+    };
+    q.emplace_back("self_mirrored_from", std::string(to_string(opposite(side_))));
+    const calibration::SelfCrossValidation cv = calibration::cross_validate_self(trials, params, params.mode);
+    q.emplace_back("self_cv_folds", cv.folds + " x" + std::to_string(cv.fold_count) + " (" +
+                                        std::to_string(cv.folds_unfitted) + " too small to calibrate)");
+    q.emplace_back("self_cv_cycles", std::to_string(cv.cycles_scored));
+    q.emplace_back("self_cv_hip_rmse_deg", num(cv.hip_concurrent_rmse_deg));
+    q.emplace_back("self_cv_knee_rmse_deg", num(cv.knee_concurrent_rmse_deg));
+    if (const auto& b = r.model.blend) {
+      q.emplace_back("blend_prior_file", b->prior_path);
+      q.emplace_back("blend_self_weight", num(b->self_weight));
+      q.emplace_back("blend_prior_weight", num(1.0 - b->self_weight));
+      // Held-out concurrent RMSE, mean of hip and knee, on the blend's folds: each source alone and mixed.
+      q.emplace_back("blend_cv_self_deg", num(b->cv_self_deg));
+      q.emplace_back("blend_cv_prior_deg", num(b->cv_prior_deg));
+      q.emplace_back("blend_cv_blend_deg", num(b->cv_blend_deg));
+    }
+    for (const auto& w : cv.warnings) std::cerr << "rehab-calibration: warning: " << w << "\n";
+    return q;
+  }
+
   Node& node_;
   std::string model_file_;
   Side side_ = Side::kRightArmLeftLeg;
   double rate_hz_ = 100.0;
   bool session_on_activate_ = false;
   std::size_t max_samples_ = 1000000;
-  std::vector<std::string> arm_names_, leg_names_;
+  std::vector<std::string> arm_names_, leg_names_, healthy_names_;
+  SessionKind kind_ = SessionKind::kPopulation;
+  int min_cycles_ = 20;
+  std::string prior_file_, prior_sha256_;
+  std::shared_ptr<const Model> prior_;
 
   std::unique_ptr<ModelWriter> model_;
-  std::unique_ptr<JointStateReader> arm_, leg_;
+  std::unique_ptr<JointStateReader> arm_, leg_, healthy_;
 
   bool collecting_ = false;
   std::size_t session_ = 0;
-  std::vector<Sample> arm_samples_, leg_samples_;
-  std::uint64_t session_trials_ = 0;  // source trials among arm_samples_
+  std::vector<Sample> arm_samples_, leg_samples_, healthy_samples_;
+  std::uint64_t session_trials_ = 0;  // source trials among arm_samples_ (self: healthy_samples_)
   std::uint64_t dropped_ = 0, rejected_ = 0, fitted_ = 0, failed_ = 0;
   std::vector<std::pair<std::string, std::string>> report_;
   std::string last_error_;
@@ -317,7 +471,8 @@ class Calibration final : public Component {
 int main(int argc, char** argv) {
   using namespace rehab::components;
   const NodeSpec spec{"calibration",
-                      "rehab-calibration: calibration sessions: arm and leg samples in, the model out",
+                      "rehab-calibration: calibration sessions (population: arm and leg; self: the healthy pair) in, "
+                      "the model out",
                       {{"--model", "model.file", "model file to write at the end of a session", false}}};
   return run_component<Calibration>(argc, argv, spec);
 }

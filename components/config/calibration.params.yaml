@@ -19,3 +19,8 @@ calibration:
       rate_hz: 100.0            # the sensor bridge's replay.rate_hz: the streams' sample rate
       start_on_activate: false  # true: activation starts a session (no SESSION_START needed)
       max_samples: 1000000      # per stream and session; more fails the session
+      kind: population          # population: arm + leg streams (calibrate); self: the patient's healthy pair
+                                # (rt/rehab/healthy/joint_states, calibrate_mirrored; docs/COMPONENTS.md)
+    self:                       # session.kind self
+      min_cycles: 20            # fewer cycles used fails the session (ERROR on diagnostics, no model)
+      prior_file: ""            # a population model for `side`: fit the blend (calibrate_blended); empty: self alone

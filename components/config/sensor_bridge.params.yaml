@@ -19,10 +19,13 @@ sensor_bridge:
       speed: 1.0                            # times real time (--speed)
       loop: false                           # start over at the end (--loop)
       publish_leg: false                    # also rt/rehab/leg/joint_states (calibration sessions; also udp)
+      publish_healthy: false                # also rt/rehab/healthy/joint_states: the other arm and healthy leg (self
+                                            # sessions; file only: the UDP datagram has no healthy pair)
       side: right-arm-left-leg              # which arm and leg; names the joints (also udp)
       rate_hz: 100.0                        # resample on load; 0 keeps the file's rate
       min_subscribers: 0                    # on activation, wait for this many arm subscribers ...
       min_leg_subscribers: -1               # ... and leg subscribers (publish_leg); -1: as min_subscribers
+      min_healthy_subscribers: -1           # ... and healthy-pair subscribers (publish_healthy); -1: as min_subscribers
       wait_timeout_s: 10.0                  # ... at most this long (0: forever), then start anyway (WARN)
       exit_when_done: false                 # shut down (exit 0) once the trial is replayed and acknowledged
     udp:                                    # source.kind udp

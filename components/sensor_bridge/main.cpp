@@ -10,6 +10,10 @@
 // Publishes rt/rehab/arm/joint_states (driving arm: shoulder, elbow) and, with replay.publish_leg
 // (calibration sessions), rt/rehab/leg/joint_states (driven leg: hip, knee): one sensor_msgs/JointState per
 // sample, header.stamp = time since the source's first sample, header.frame_id = "seq=<n>" (docs/TOPICS.md).
+// With replay.publish_healthy (self-calibration sessions, file source), also rt/rehab/healthy/joint_states:
+// the patient's healthy pair, the other arm and the healthy leg (for right-arm-left-leg: left shoulder and
+// elbow, right hip and knee, in that order), read from the same file with the opposite side, one message per
+// sample with the arm sample's stamp and seq.
 // Every sample of either source goes through the one SampleValidator (sample_validator.hpp): refusals are
 // counted by reason on rt/diagnostics; missing samples (mocap gaps) travel as NaN, as the offline evaluator
 // sees them, and so do values outside their plausible range.
@@ -54,6 +58,7 @@ class SensorBridge final : public Component {
     speed_ = p.get_double("replay.speed", 1.0, 1e-3, 1000.0);
     loop_ = p.get_bool("replay.loop", false);
     publish_leg_ = p.get_bool("replay.publish_leg", false);
+    publish_healthy_ = p.get_bool("replay.publish_healthy", false);
     const std::string side = p.get_string("replay.side", "right-arm-left-leg");
     const auto parsed = parse_side(side);
     require(parsed.has_value(),
@@ -64,6 +69,9 @@ class SensorBridge final : public Component {
     // -1: as many as the arm stream (a calibration session listens to both).
     min_leg_subscribers_ = static_cast<int>(p.get_int("replay.min_leg_subscribers", -1, -1, 1000));
     if (min_leg_subscribers_ < 0) min_leg_subscribers_ = min_subscribers_;
+    // -1: as many as the arm stream (a self-calibration session listens to both).
+    min_healthy_subscribers_ = static_cast<int>(p.get_int("replay.min_healthy_subscribers", -1, -1, 1000));
+    if (min_healthy_subscribers_ < 0) min_healthy_subscribers_ = min_subscribers_;
     exit_when_done_ = p.get_bool("replay.exit_when_done", false);
     wait_timeout_s_ = p.get_double("replay.wait_timeout_s", 10.0, 0.0, 3600.0);
     udp_address_ = p.get_string("udp.bind_address", "127.0.0.1");
@@ -78,16 +86,27 @@ class SensorBridge final : public Component {
     else
       require(file_.empty(), "parameter replay.file ('" + file_ +
                                  "') is set but source.kind is udp: give one source, not both");
+    require(!publish_healthy_ || source_ == "file",
+            "parameter replay.publish_healthy: the UDP sample datagram (docs/UDP.md) carries no healthy pair; "
+            "stream it from a file (source.kind file)");
   }
 
   ~SensorBridge() override { stop_receiver(); }
 
   void on_configure() override {
-    Trial trial;
+    Trial trial, healthy;
     std::unique_ptr<UdpSocket> socket;
     if (source_ == "file") {
       trial = io::load_trial(file_, load_);  // validated whole, or an InputError naming the field
       require(trial.size() >= 2, file_ + ": fewer than 2 samples");
+      if (publish_healthy_) {
+        io::LoadOptions other = load_;
+        other.side = opposite(load_.side);
+        healthy = io::load_trial(file_, other);
+        require(healthy.size() == trial.size(),
+                file_ + ": the healthy pair (replay.publish_healthy) has " + std::to_string(healthy.size()) +
+                    " samples, the driving pair " + std::to_string(trial.size()));
+      }
     } else {
       try {
         socket = std::make_unique<UdpSocket>(
@@ -100,13 +119,19 @@ class SensorBridge final : public Component {
     auto arm = std::make_unique<JointStateWriter>(node_.participant(), topics::kArmJointStates);
     std::unique_ptr<JointStateWriter> leg;
     if (publish_leg_) leg = std::make_unique<JointStateWriter>(node_.participant(), topics::kLegJointStates);
+    std::unique_ptr<JointStateWriter> healthy_writer;
+    if (publish_healthy_)
+      healthy_writer = std::make_unique<JointStateWriter>(node_.participant(), topics::kHealthyJointStates);
     trial_ = std::move(trial);
+    healthy_ = std::move(healthy);
     validator_ = std::move(validator);
     arm_ = std::move(arm);
     leg_ = std::move(leg);
+    healthy_writer_ = std::move(healthy_writer);
     const bool right_arm = load_.side == Side::kRightArmLeftLeg;
     arm_names_ = {side_prefix(right_arm) + "shoulder_flexion", side_prefix(right_arm) + "elbow_flexion"};
     leg_names_ = {side_prefix(!right_arm) + "hip_flexion", side_prefix(!right_arm) + "knee_flexion"};
+    healthy_names_ = healthy_joint_names(load_.side);
     next_ = 0;
     loops_ = 0;
     seq_ = 0;
@@ -142,8 +167,12 @@ class SensorBridge final : public Component {
       std::cerr << "rehab-sensor-bridge: warning: not every arm sample was acknowledged before cleanup\n";
     if (leg_ && leg_->matched() > 0 && !leg_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-sensor-bridge: warning: not every leg sample was acknowledged before cleanup\n";
+    if (healthy_writer_ && healthy_writer_->matched() > 0 && !healthy_writer_->wait_for_acknowledgments(2.0))
+      std::cerr << "rehab-sensor-bridge: warning: not every healthy-pair sample was acknowledged before "
+                   "cleanup\n";
     arm_.reset();
     leg_.reset();
+    healthy_writer_.reset();
   }
 
   Clock::time_point on_tick(Clock::time_point now) override {
@@ -151,8 +180,9 @@ class SensorBridge final : public Component {
     if (!started_) {
       // Wait for the expected subscribers so that nothing is replayed into the void; with the leg stream,
       // on both streams: a calibration session or a recorder must not miss the first leg samples.
-      const bool matched =
-          arm_->matched() >= min_subscribers_ && (!leg_ || leg_->matched() >= min_leg_subscribers_);
+      const bool matched = arm_->matched() >= min_subscribers_ &&
+                           (!leg_ || leg_->matched() >= min_leg_subscribers_) &&
+                           (!healthy_writer_ || healthy_writer_->matched() >= min_healthy_subscribers_);
       const bool timed_out =
           wait_timeout_s_ > 0.0 && now - activated_at_ > std::chrono::duration<double>(wait_timeout_s_);
       if (!matched && !timed_out) return now + std::chrono::milliseconds(10);
@@ -219,7 +249,9 @@ class SensorBridge final : public Component {
     d.add("bad_stamps", bad_stamps_);
     d.add("arm_subscribers", std::to_string(arm_ ? arm_->matched() : 0));
     if (leg_) d.add("leg_subscribers", std::to_string(leg_->matched()));
-    const std::uint64_t failures = (arm_ ? arm_->failures() : 0) + (leg_ ? leg_->failures() : 0);
+    if (healthy_writer_) d.add("healthy_subscribers", std::to_string(healthy_writer_->matched()));
+    const std::uint64_t failures = (arm_ ? arm_->failures() : 0) + (leg_ ? leg_->failures() : 0) +
+                                   (healthy_writer_ ? healthy_writer_->failures() : 0);
     d.add("write_failures", failures);
     if (failures > 0) d.raise(2, "writes failed");
     if (bad_stamps_ > 0) d.raise(2, "samples whose time cannot be stamped were skipped");
@@ -241,6 +273,10 @@ class SensorBridge final : public Component {
     s.time_ns = std::isfinite(t) && std::abs(t) < 9e9 ? std::llround(t * 1e9) : -1;
     for (std::size_t c = 0; c < kChannelCount; ++c) s.angles_deg[c] = trial_.angles_deg[c][i];
     s.has_leg = publish_leg_;
+    if (publish_healthy_) {
+      for (std::size_t c = 0; c < kChannelCount; ++c) s.healthy_deg[c] = healthy_.angles_deg[c][i];
+      s.has_healthy = true;
+    }
     return s;
   }
 
@@ -370,6 +406,12 @@ class SensorBridge final : public Component {
       msg.position({deg_to_wire(s.angles_deg[2]), deg_to_wire(s.angles_deg[3])});
       (void)leg_->write(msg);
     }
+    if (healthy_writer_) {
+      msg.name(healthy_names_);
+      msg.position({deg_to_wire(s.healthy_deg[0]), deg_to_wire(s.healthy_deg[1]), deg_to_wire(s.healthy_deg[2]),
+                    deg_to_wire(s.healthy_deg[3])});
+      (void)healthy_writer_->write(msg);
+    }
     ++seq_;
   }
 
@@ -380,8 +422,10 @@ class SensorBridge final : public Component {
   double speed_ = 1.0;
   bool loop_ = false;
   bool publish_leg_ = false;
+  bool publish_healthy_ = false;
   int min_subscribers_ = 0;
   int min_leg_subscribers_ = 0;
+  int min_healthy_subscribers_ = 0;
   bool exit_when_done_ = false;
   double wait_timeout_s_ = 10.0;
   std::string udp_address_;
@@ -393,9 +437,10 @@ class SensorBridge final : public Component {
   ValidatorLimits limits_;
 
   Trial trial_;
+  Trial healthy_;  // replay.publish_healthy: the same file read with the opposite side
   std::unique_ptr<SampleValidator> validator_;
-  std::unique_ptr<JointStateWriter> arm_, leg_;
-  std::vector<std::string> arm_names_, leg_names_;
+  std::unique_ptr<JointStateWriter> arm_, leg_, healthy_writer_;
+  std::vector<std::string> arm_names_, leg_names_, healthy_names_;
   std::size_t next_ = 0;
   std::size_t loops_ = 0;
   std::uint64_t seq_ = 0;

@@ -109,17 +109,20 @@ SampleVerdict SampleValidator::review(SourceSample& s) {
   refusal_streak_ = 0;
   seen_ahead_ = 0;
   const std::size_t channels = s.has_leg ? kChannelCount : 2;
-  for (std::size_t c = 0; c < channels; ++c) {
-    double& v = s.angles_deg[c];
-    if (std::isnan(v)) {
-      ++counts_.values_missing;
-    } else if (!(v >= ranges_[c].min_deg && v <= ranges_[c].max_deg)) {
-      ++counts_.values_out_of_range;
-      v = std::numeric_limits<double>::quiet_NaN();
-    }
-  }
+  for (std::size_t c = 0; c < channels; ++c) check_value(s.angles_deg[c], c);
+  if (s.has_healthy)
+    for (std::size_t c = 0; c < kChannelCount; ++c) check_value(s.healthy_deg[c], c);
   ++counts_.accepted;
   return SampleVerdict::kAccept;
+}
+
+void SampleValidator::check_value(double& v, std::size_t channel) {
+  if (std::isnan(v)) {
+    ++counts_.values_missing;
+  } else if (!(v >= ranges_[channel].min_deg && v <= ranges_[channel].max_deg)) {
+    ++counts_.values_out_of_range;
+    v = std::numeric_limits<double>::quiet_NaN();
+  }
 }
 
 std::optional<std::int64_t> elapsed_ns(std::int64_t time_ns, std::int64_t origin_ns) {

@@ -62,6 +62,10 @@ struct SourceSample {
   std::int64_t time_ns = 0;
   std::array<double, kChannelCount> angles_deg{};  // shoulder, elbow, hip, knee; NaN: missing
   bool has_leg = false;                            // hip and knee present
+  // The healthy pair (replay.publish_healthy): other shoulder, elbow, healthy hip, knee; checked against the
+  // same ranges as angles_deg, channel by channel.
+  std::array<double, kChannelCount> healthy_deg{};
+  bool has_healthy = false;
 };
 
 enum class SampleVerdict : std::uint8_t { kAccept, kDuplicate, kOutOfOrder, kTimeNotIncreasing };
@@ -95,6 +99,8 @@ class SampleValidator final {
 
  private:
   void restart();
+  // NaN: counted missing; outside the channel's range: counted and made NaN.
+  void check_value(double& v, std::size_t channel);
   SampleVerdict refuse_for_order(std::uint64_t& counter, SampleVerdict verdict);
 
   ChannelRanges ranges_;

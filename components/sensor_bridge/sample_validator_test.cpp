@@ -117,6 +117,24 @@ TEST(SampleValidator, LegValuesAreCheckedOnlyWhenPresent) {
   EXPECT_EQ(v.counts().values_missing, 1u);
 }
 
+TEST(SampleValidator, HealthyPairIsCheckedAgainstTheSameRangesWhenPresent) {
+  SampleValidator v(kRanges);
+  SourceSample s = sample(0, 0);
+  s.healthy_deg = {10.0, 500.0, std::nan(""), 20.0};  // not present: not looked at
+  ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  EXPECT_EQ(v.counts().values_out_of_range, 0u);
+  EXPECT_EQ(v.counts().values_missing, 0u);
+  s = sample(1, 10);
+  s.has_healthy = true;
+  s.healthy_deg = {10.0, 170.0, std::nan(""), 20.0};  // elbow beyond 160: the elbow's range applies
+  ASSERT_EQ(v.review(s), SampleVerdict::kAccept);
+  EXPECT_EQ(s.healthy_deg[0], 10.0);
+  EXPECT_TRUE(std::isnan(s.healthy_deg[1]));
+  EXPECT_EQ(s.healthy_deg[3], 20.0);
+  EXPECT_EQ(v.counts().values_out_of_range, 1u);
+  EXPECT_EQ(v.counts().values_missing, 1u);
+}
+
 TEST(SampleValidator, ANewStreamIdIsARestartNotAGapOrAGoingBack) {
   SampleValidator v(kRanges);
   SourceSample s = sample(500, 5000);

@@ -5,7 +5,12 @@
 //       fails with an ERROR on diagnostics and publishes nothing;
 //   (b) a mapper started after the model was published gets it (transient local) and its setpoints on trial
 //       008 equal rehab::run_online with that model, bit for bit; a model published while it maps a second
-//       replay is taken exactly at a cycle boundary (the mapper is rebuilt there).
+//       replay is taken exactly at a cycle boundary (the mapper is rebuilt there);
+//   (c) self sessions (session.kind self): the sensor bridge streams the healthy pair of walks 001-003
+//       (rt/rehab/healthy/joint_states); a session with fewer cycles than self.min_cycles fails with the
+//       clear ERROR and publishes nothing; the fitted one publishes calibrate_mirrored's model (mirrored
+//       provenance) with the held-out quality report, and a mapper running on a population model file takes
+//       it at a cycle boundary of the next replay (walk 008).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,6 +22,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "diagnostics.hpp"
 #include "harness.hpp"
+#include "rehab/calibration/blend.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/messages.hpp"
@@ -272,6 +278,229 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   std::cout << "calibration over DDS: " << total << " samples, 7 trials, " << ref_used << " cycles; |dT| "
             << dT << ", |db| " << db << "; late mapper: " << valid << " valid setpoints, " << exact
             << " bit-exact; mid-run model taken at the cycle closing at sample " << *swap_at << "\n";
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleBoundary) {
+  // 80-89, see harness.hpp (the tests of this file run one after the other).
+  const int domain = 80 + static_cast<int>(getpid() % 10);
+  const fs::path dir = fs::temp_directory_path() / ("rehab_dds_self_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+
+  // The population model the mapper starts on (and the refused session's prior): walks 004-007.
+  std::vector<Trial> population_trials;
+  for (int i = 4; i <= 7; ++i) population_trials.push_back(as_received(io::load_trial(bandai(i), {})));
+  const fs::path population_file = dir / "population.yaml";
+  io::save_model(calibration::calibrate(population_trials, MethodParams{}).model, population_file.string());
+  const auto population = std::make_shared<const Model>(io::load_model(population_file.string()));
+
+  // The self session's reference: the healthy pair (left arm, right leg) of walks 001-003, as received.
+  io::LoadOptions other;
+  other.side = opposite(Side::kRightArmLeftLeg);
+  std::vector<Trial> healthy_trials, driving_trials;
+  for (int i = 1; i <= 3; ++i) {
+    healthy_trials.push_back(as_received(io::load_trial(bandai(i), other)));
+    driving_trials.push_back(as_received(io::load_trial(bandai(i), {})));
+  }
+  const calibration::Result ref = calibration::calibrate_mirrored(healthy_trials, MethodParams{});
+  const calibration::SelfCrossValidation ref_cv =
+      calibration::cross_validate_self(healthy_trials, MethodParams{}, MethodParams{}.mode);
+  int ref_used = 0;
+  for (const auto& t : ref.trials) ref_used += t.cycles_used;
+
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
+  using JS = sensor_msgs::msg::JointState;
+  using JSP = sensor_msgs::msg::JointStatePubSubType;
+  Collector<JS> arm, healthy, setpoints;
+  Collector<rehab_msgs::msg::CalibrationModel> models;
+  Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
+  Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
+  Reader<JS, JSP> healthy_reader(participant, topics::kHealthyJointStates,
+                                 [&](JS&& m) { healthy.add(std::move(m)); });
+  Reader<JS, JSP> sp_reader(participant, topics::kLegSetpoints, [&](JS&& m) { setpoints.add(std::move(m)); });
+  Reader<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType> model_reader(
+      participant, topics::kCalibrationModel,
+      [&](rehab_msgs::msg::CalibrationModel&& m) { models.add(std::move(m)); });
+  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
+      participant, topics::kDiagnostics,
+      [&](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics.add(std::move(m)); });
+  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
+      participant, topics::kLifecycleCommand);
+
+  const std::string bin = REHAB_BIN_DIR;
+  const std::string dom = std::to_string(domain);
+  const fs::path model_file = dir / "self.yaml";
+  ChildSet children(dir, 200s);
+  auto send = [&](const std::string& node, std::uint8_t id) {
+    rehab_msgs::msg::LifecycleCommand c;
+    c.node(node);
+    c.transition(id);
+    return command.write(c);
+  };
+  auto calib_diag = [&](const std::string& key) { return latest(diagnostics, "calibration")[key]; };
+  auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
+                        const std::string& what) { return children.wait_until(ready, timeout, what); };
+  // One bridge run of walk i with its healthy pair; waits until every sample arrived, then shuts it down.
+  // Subscribers: the arm stream the test and the mapper (once started), the healthy pair the test and the
+  // calibration component.
+  std::size_t arm_expected = 0;
+  auto replay_healthy = [&](int i, int arm_subscribers) {
+    const std::string name = "sensor_bridge_self_" + std::to_string(i);
+    Child& bridge = children.start(
+        name, {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", bandai(i), "--speed", "10", "--param",
+               "replay.publish_healthy=true", "--param",
+               "replay.min_subscribers=" + std::to_string(arm_subscribers), "--param",
+               "replay.min_healthy_subscribers=2"});
+    arm_expected += driving_trials[static_cast<std::size_t>(i - 1)].size();
+    if (!wait_until([&] { return arm.size() >= arm_expected && healthy.size() >= arm_expected; }, 60s,
+                    name + " replaying its trial"))
+      return false;
+    if (!send("sensor_bridge", Cmd::SHUTDOWN)) return false;
+    const auto rc = bridge.wait_for_exit(15s);
+    EXPECT_TRUE(rc.has_value() && *rc == 0) << name << "\n" << children.logs();
+    children.forget_last();
+    return rc.has_value() && *rc == 0;
+  };
+
+  // A session of too few cycles (one walk, self.min_cycles 1000): the clear ERROR, no model.
+  {
+    Child& calib = children.start(
+        "calibration_short",
+        {bin + "/rehab-calibration", "--domain", dom, "--model", (dir / "refused.yaml").string(), "--param",
+         "session.kind=self", "--param", "self.min_cycles=1000", "--param",
+         "self.prior_file=" + population_file.string()});
+    ASSERT_TRUE(wait_until([&] { return command.matched() >= 1 && model_reader.matched() >= 1; }, 30s,
+                           "discovery of the calibration component"));
+    ASSERT_TRUE(wait_until([&] { return calib_diag("session_kind") == "self"; }, 10s, "its diagnostics"));
+    EXPECT_EQ(calib_diag("self_prior_file"), population_file.string());
+    ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
+    ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "session started"));
+    ASSERT_TRUE(replay_healthy(1, 1));
+    ASSERT_TRUE(wait_until([&] { return calib_diag("healthy_samples") == std::to_string(arm_expected); }, 15s,
+                           "the calibration component holding every healthy-pair sample"));
+    ASSERT_TRUE(send("calibration", Cmd::SESSION_STOP));
+    ASSERT_TRUE(wait_until([&] { return calib_diag("sessions_failed") == "1"; }, 60s, "the refusal"));
+    std::uint8_t level = 0;
+    const auto d = latest(diagnostics, "calibration", &level);
+    EXPECT_EQ(level, 2);
+    EXPECT_NE(d.at("__message").find("fewer than self.min_cycles = 1000"), std::string::npos)
+        << d.at("__message");
+    EXPECT_EQ(models.size(), 0u);
+    EXPECT_FALSE(fs::exists(dir / "refused.yaml"));
+    ASSERT_TRUE(send("calibration", Cmd::SHUTDOWN));
+    const auto rc = calib.wait_for_exit(15s);
+    ASSERT_TRUE(rc.has_value() && *rc == 0) << children.logs();
+    children.forget_last();
+  }
+
+  // The mapper runs on the population model file; then the self session of walks 001-003.
+  children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", population_file.string()});
+  ASSERT_TRUE(wait_until([&] { return latest(diagnostics, "mapper")["model"] == population_file.string(); },
+                         30s, "the mapper on the population model"));
+  children.start("calibration", {bin + "/rehab-calibration", "--domain", dom, "--model", model_file.string(),
+                                 "--param", "session.kind=self", "--param", "self.min_cycles=10"});
+  ASSERT_TRUE(wait_until([&] { return calib_diag("session_kind") == "self" && calib_diag("session") == "idle"; },
+                         30s, "the self calibration component"));
+  ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
+  ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "self session started"));
+  const std::size_t history_start = arm_expected;  // the mapper hears the arm streams from here on
+  for (int i = 1; i <= 3; ++i) ASSERT_TRUE(replay_healthy(i, 2));
+  const std::size_t healthy_total = arm_expected - history_start;
+  ASSERT_TRUE(wait_until([&] { return calib_diag("healthy_samples") == std::to_string(healthy_total); }, 15s,
+                         "every healthy-pair sample of the self session"));
+  EXPECT_EQ(calib_diag("session_trials"), "3");
+  ASSERT_TRUE(send("calibration", Cmd::SESSION_STOP));
+  ASSERT_TRUE(wait_until([&] { return models.size() >= 1; }, 90s, "the published self model"));
+  const Model self = io::model_from_yaml(models.items().front().yaml(), "topic");
+  ASSERT_TRUE(self.provenance.mirrored_from.has_value());
+  EXPECT_EQ(*self.provenance.mirrored_from, Side::kLeftArmRightLeg);
+  EXPECT_EQ(self.side, Side::kRightArmLeftLeg);
+  EXPECT_FALSE(self.blend.has_value());
+  ASSERT_EQ(self.provenance.inputs.size(), 3u);
+  EXPECT_NE(self.provenance.inputs[0].path.find(topics::kHealthyJointStates.name), std::string::npos);
+  ASSERT_EQ(self.map.T.rows(), ref.model.map.T.rows());
+  ASSERT_EQ(self.map.T.cols(), ref.model.map.T.cols());
+  EXPECT_LE((self.map.T - ref.model.map.T).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LE((self.map.b - ref.model.map.b).cwiseAbs().maxCoeff(), 1e-9);
+  ASSERT_TRUE(wait_until([&] { return calib_diag("sessions_fitted") == "1"; }, 10s, "the quality report"));
+  EXPECT_EQ(calib_diag("fit_cycles_used"), std::to_string(ref_used));
+  EXPECT_EQ(calib_diag("self_mirrored_from"), "left-arm-right-leg");
+  EXPECT_EQ(calib_diag("self_cv_folds"), "trials x3 (" + std::to_string(ref_cv.folds_unfitted) +
+                                             " too small to calibrate)");
+  char hip[32], knee[32];
+  std::snprintf(hip, sizeof hip, "%.3f", ref_cv.hip_concurrent_rmse_deg);
+  std::snprintf(knee, sizeof knee, "%.3f", ref_cv.knee_concurrent_rmse_deg);
+  EXPECT_EQ(calib_diag("self_cv_hip_rmse_deg"), hip);
+  EXPECT_EQ(calib_diag("self_cv_knee_rmse_deg"), knee);
+  ASSERT_TRUE(wait_until([&] { return latest(diagnostics, "mapper")["model_pending"].rfind("topic", 0) == 0; },
+                         10s, "the self model pending in the mapper (no cycle since it arrived)"));
+
+  // Walk 008 (driving pair only): the mapper swaps population -> self at its first cycle boundary.
+  const std::string trial_file = bandai(8);
+  const Trial trial = as_received(io::load_trial(trial_file, io::LoadOptions{}));
+  const std::size_t n = trial.size();
+  Child& bridge = children.start("sensor_bridge_8", {bin + "/rehab-sensor-bridge", "--domain", dom, "--file",
+                                                     trial_file, "--speed", "4", "--param",
+                                                     "replay.min_subscribers=2"});  // test, mapper
+  ASSERT_TRUE(wait_until([&] { return setpoints.size() >= healthy_total + n; }, 60s, "walk 008 mapped"));
+  ASSERT_TRUE(wait_until([&] { return latest(diagnostics, "mapper")["model_swaps"] == "1"; }, 10s,
+                         "the mapper swapping to the self model"));
+  EXPECT_EQ(latest(diagnostics, "mapper")["model"].rfind("topic", 0), 0u);
+  (void)bridge;
+  std::this_thread::sleep_for(300ms);
+  ASSERT_TRUE(send("", Cmd::SHUTDOWN));
+  for (auto& c : children.all()) {
+    const auto st = c->wait_for_exit(15s);
+    ASSERT_TRUE(st.has_value()) << c->name() << " did not exit after SHUTDOWN\n" << children.logs();
+    EXPECT_EQ(*st, 0) << c->name() << "\n" << children.logs();
+  }
+  const auto all = setpoints.items();
+  ASSERT_EQ(all.size(), healthy_total + n);
+
+  // What the mapper did before: walks 001-003 on the population model, each restart re-seeded with the
+  // last output (time went back), then walk 008 so started.
+  auto sample = [](const Trial& t, std::size_t i) {
+    return ArmSample{t.time_s[i], t.angle(Channel::kShoulder)[i], t.angle(Channel::kElbow)[i]};
+  };
+  std::optional<LegOutput> last;
+  for (const Trial& t : driving_trials) {
+    OnlineMapper m(population, population->params.mode);
+    if (last) m.seed(*last);
+    for (std::size_t i = 0; i < t.size(); ++i) m.push(sample(t, i));
+    last = m.last_output();
+  }
+  auto same = [](const JS& m, const LegSetpoint& r) {
+    if (m.position().size() != (r.valid ? 2u : 0u)) return false;
+    return !r.valid ||
+           (m.position()[0] == deg_to_wire(r.hip_deg) && m.position()[1] == deg_to_wire(r.knee_deg));
+  };
+  const auto self_model = std::make_shared<const Model>(self);
+  std::optional<std::size_t> swap_at;
+  OnlineMapper old(population, population->params.mode);
+  if (last) old.seed(*last);
+  for (std::size_t c = 0; c < n && !swap_at; ++c) {
+    const MapperStep step = old.push(sample(trial, c));
+    ASSERT_TRUE(same(all[healthy_total + c], step.setpoint)) << "walk 008 sample " << c << " before the swap";
+    if (!step.closed) continue;
+    // The first closing cycle: from the next sample on, the self model, seeded with the old one's output.
+    OnlineMapper fresh(self_model, self_model->params.mode);
+    if (old.last_output()) fresh.seed(*old.last_output());
+    std::size_t valid_after = 0;
+    for (std::size_t i = c + 1; i < n; ++i) {
+      const LegSetpoint r = fresh.push(sample(trial, i)).setpoint;
+      ASSERT_TRUE(same(all[healthy_total + i], r)) << "walk 008 sample " << i << " after the swap at " << c;
+      valid_after += r.valid;
+    }
+    EXPECT_GT(valid_after, n / 3);
+    swap_at = c;
+  }
+  ASSERT_TRUE(swap_at.has_value()) << "walk 008 closed no cycle";
+
+  std::cout << "self session over DDS: " << healthy_total << " healthy-pair samples, 3 trials, " << ref_used
+            << " cycles; held-out " << hip << " / " << knee
+            << " deg hip / knee; the mapper took the self model at the cycle closing at sample " << *swap_at
+            << " of walk 008\n";
   if (!HasFailure()) fs::remove_all(dir);
 }
 

@@ -68,6 +68,13 @@ std::optional<std::string> ros_topic_name_of(const std::string& dds_name) {
   return dds_name.substr(2);
 }
 
+std::vector<std::string> healthy_joint_names(Side rig_side) {
+  // The healthy arm is on the side of the driven leg, the healthy leg on the side of the driving arm.
+  const std::string arm = rig_side == Side::kRightArmLeftLeg ? "left_" : "right_";
+  const std::string leg = rig_side == Side::kRightArmLeftLeg ? "right_" : "left_";
+  return {arm + "shoulder_flexion", arm + "elbow_flexion", leg + "hip_flexion", leg + "knee_flexion"};
+}
+
 std::string seq_frame_id(std::uint64_t seq) { return "seq=" + std::to_string(seq); }
 
 std::optional<std::uint64_t> parse_seq_frame_id(const std::string& frame_id) {

@@ -48,6 +48,15 @@ TEST(Messages, StampsFromNanosecondsEqualStampsFromSeconds) {
   ASSERT_TRUE(stamp_from_ns(2147483646999999999LL));
 }
 
+TEST(Messages, HealthyJointNamesAreTheOtherArmThenTheHealthyLeg) {
+  EXPECT_EQ(healthy_joint_names(Side::kRightArmLeftLeg),
+            (std::vector<std::string>{"left_shoulder_flexion", "left_elbow_flexion", "right_hip_flexion",
+                                      "right_knee_flexion"}));
+  EXPECT_EQ(healthy_joint_names(Side::kLeftArmRightLeg),
+            (std::vector<std::string>{"right_shoulder_flexion", "right_elbow_flexion", "left_hip_flexion",
+                                      "left_knee_flexion"}));
+}
+
 TEST(Messages, SequenceInFrameId) {
   EXPECT_EQ(seq_frame_id(0), "seq=0");
   EXPECT_EQ(parse_seq_frame_id(seq_frame_id(123456789012ULL)), 123456789012ULL);

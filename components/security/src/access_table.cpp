@@ -32,7 +32,7 @@ const std::vector<IdentityRule>& identity_rules() {
   static const std::vector<IdentityRule> rules{
       {"sensor_bridge",
        "rehab-sensor-bridge",
-       {t::kArmJointStates.name, t::kLegJointStates.name, t::kDiagnostics.name},
+       {t::kArmJointStates.name, t::kLegJointStates.name, t::kHealthyJointStates.name, t::kDiagnostics.name},
        {t::kLifecycleCommand.name}},
       {"mapper",
        "rehab-mapper",
@@ -41,7 +41,8 @@ const std::vector<IdentityRule>& identity_rules() {
       {"calibration",
        "rehab-calibration",
        {t::kCalibrationModel.name, t::kDiagnostics.name},
-       {t::kArmJointStates.name, t::kLegJointStates.name, t::kLifecycleCommand.name}},
+       {t::kArmJointStates.name, t::kLegJointStates.name, t::kHealthyJointStates.name,
+        t::kLifecycleCommand.name}},
       {"actuator_bridge",
        "rehab-actuator-bridge",
        {t::kActuatorJointStates.name, t::kActuatorSafety.name, t::kDiagnostics.name},

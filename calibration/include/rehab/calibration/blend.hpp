@@ -11,6 +11,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "rehab/calibration/calibrate.hpp"
@@ -30,6 +31,23 @@ inline constexpr int kBlendWeightSteps = 10;
 // blend.folds_unfitted and named in the warnings; with none left the weight is 0 (the prior), with a warning.
 // Throws InputError when the prior is for another side than the model, is itself a blend, disagrees with
 // params in Fourier order or curve samples, or calibrate_mirrored(other_pair) throws.
+// The self model's held-out played error within one session (the self session's quality report): the same
+// folds as calibrate_blended (one per trial with >= 2 trials, else `cycle_folds` pieces of the one trial),
+// each calibrated mirrored on the rest and its held-out pair played in `mode` as the driven side. Folds whose
+// training part cannot be calibrated are counted in folds_unfitted (and named in warnings); with none scored
+// the RMSEs are NaN. Throws InputError when there are no trials or a trial is too short to cut.
+struct SelfCrossValidation {
+  std::string folds;  // "trials" or "cycles"
+  int fold_count = 0;
+  int folds_unfitted = 0;
+  int cycles_scored = 0;              // held-out cycles played
+  double hip_concurrent_rmse_deg = 0.0;   // pooled over the scored folds
+  double knee_concurrent_rmse_deg = 0.0;
+  std::vector<std::string> warnings;
+};
+SelfCrossValidation cross_validate_self(const std::vector<Trial>& other_pair, const MethodParams& params,
+                                        MapperMode mode, int cycle_folds = 5);
+
 Result calibrate_blended(const std::vector<Trial>& other_pair, std::shared_ptr<const Model> prior,
                          const MethodParams& params, MapperMode mode, int cycle_folds = 5);
 

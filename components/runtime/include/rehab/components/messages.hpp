@@ -11,8 +11,10 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "builtin_interfaces/msg/Time.h"
+#include "rehab/core/trial.hpp"
 #include "rehab/core/units.hpp"
 
 namespace rehab::components {
@@ -48,6 +50,11 @@ std::optional<std::string> ros_topic_name_of(const std::string& dds_name);
 std::optional<std::uint8_t> lifecycle_command_id(const std::string& name);
 inline constexpr const char* kLifecycleCommandNames =
     "configure, cleanup, activate, deactivate, shutdown, session_start, session_stop";
+
+// The joint names of rt/rehab/healthy/joint_states on a rig of `rig_side`: the patient's healthy pair, the
+// other arm then the healthy leg (right-arm-left-leg: left_shoulder_flexion, left_elbow_flexion,
+// right_hip_flexion, right_knee_flexion), in the order of Channel.
+std::vector<std::string> healthy_joint_names(Side rig_side);
 
 std::string seq_frame_id(std::uint64_t seq);
 std::optional<std::uint64_t> parse_seq_frame_id(const std::string& frame_id);

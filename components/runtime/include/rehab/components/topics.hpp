@@ -19,6 +19,9 @@ inline const TopicSpec kArmJointStates{"rt/rehab/arm/joint_states", "rehab_strea
                                        "rehab_stream_reader"};
 inline const TopicSpec kLegJointStates{"rt/rehab/leg/joint_states", "rehab_stream_writer",
                                        "rehab_stream_reader"};
+// The patient's healthy pair (other arm, healthy leg) for self-calibration sessions: a sample stream.
+inline const TopicSpec kHealthyJointStates{"rt/rehab/healthy/joint_states", "rehab_stream_writer",
+                                           "rehab_stream_reader"};
 // Setpoints: the stream profiles plus a DDS deadline and liveliness lease the actuator bridge watches.
 inline const TopicSpec kLegSetpoints{"rt/rehab/leg/setpoints", "rehab_setpoint_writer",
                                      "rehab_setpoint_reader"};
@@ -50,6 +53,7 @@ inline const std::vector<RigTopic>& rig_topics() {
   static const std::vector<RigTopic> list{
       {&topics::kArmJointStates, "sensor_msgs/msg/JointState"},
       {&topics::kLegJointStates, "sensor_msgs/msg/JointState"},
+      {&topics::kHealthyJointStates, "sensor_msgs/msg/JointState"},
       {&topics::kLegSetpoints, "sensor_msgs/msg/JointState"},
       {&topics::kRestoredCycle, "trajectory_msgs/msg/JointTrajectory"},
       {&topics::kActuatorJointStates, "sensor_msgs/msg/JointState"},
