@@ -344,7 +344,11 @@ class Calibration final : public Component {
         r.model.blend->prior_path = prior_file_;
         r.model.blend->prior_sha256 = prior_sha256_;
       } else {
-        r = calibration::calibrate_mirrored(trials, params);
+        try {
+          r = calibration::calibrate_mirrored(trials, params);
+        } catch (const InputError& e) {
+          throw InputError(std::string("self session: the healthy pair cannot be fitted: ") + e.what());
+        }
       }
       Provenance& p = r.model.provenance;
       p.software_version = kSoftwareVersion;

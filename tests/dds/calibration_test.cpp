@@ -363,7 +363,8 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
     return rc.has_value() && *rc == 0;
   };
 
-  // A session of too few cycles (one walk, self.min_cycles 1000): the clear ERROR, no model.
+  // A session of too few cycles (two walks, about 12 cycles: enough to calibrate, fewer than self.min_cycles
+  // 1000): the clear ERROR, no model.
   {
     Child& calib = children.start(
         "calibration_short",
@@ -377,6 +378,7 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
     ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
     ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "session started"));
     ASSERT_TRUE(replay_healthy(1, 1));
+    ASSERT_TRUE(replay_healthy(2, 1));
     ASSERT_TRUE(wait_until([&] { return calib_diag("healthy_samples") == std::to_string(arm_expected); }, 15s,
                            "the calibration component holding every healthy-pair sample"));
     ASSERT_TRUE(send("calibration", Cmd::SESSION_STOP));
@@ -400,7 +402,8 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
                          30s, "the mapper on the population model"));
   children.start("calibration", {bin + "/rehab-calibration", "--domain", dom, "--model", model_file.string(),
                                  "--param", "session.kind=self", "--param", "self.min_cycles=10"});
-  ASSERT_TRUE(wait_until([&] { return calib_diag("session_kind") == "self" && calib_diag("session") == "idle"; },
+  // Session 0: this component's own diagnostics, not the refused one's last.
+  ASSERT_TRUE(wait_until([&] { return calib_diag("session_kind") == "self" && calib_diag("session_id") == "0"; },
                          30s, "the self calibration component"));
   ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
   ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "self session started"));
