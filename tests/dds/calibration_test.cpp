@@ -10,7 +10,8 @@
 //       (rt/rehab/healthy/joint_states); a session with fewer cycles than self.min_cycles fails with the
 //       clear ERROR and publishes nothing; the fitted one publishes calibrate_mirrored's model (mirrored
 //       provenance) with the held-out quality report, and a mapper running on a population model file takes
-//       it at a cycle boundary of the next replay (walk 008).
+//       it at a cycle boundary of the next replay (walk 008); with self.prior_file, the session publishes
+//       calibrate_blended's blend and reports its weight and each source's held-out error.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -341,25 +342,30 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   auto calib_diag = [&](const std::string& key) { return latest(diagnostics, "calibration")[key]; };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
                         const std::string& what) { return children.wait_until(ready, timeout, what); };
+  auto fixed3 = [](double v) {  // as the quality report prints its figures
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3f", v);
+    return std::string(buf);
+  };
   // One bridge run of walk i with its healthy pair; waits until every sample arrived, then shuts it down.
   // Subscribers: the arm stream the test and the mapper (once started), the healthy pair the test and the
   // calibration component.
   std::size_t arm_expected = 0;
-  auto replay_healthy = [&](int i, int arm_subscribers) {
+  auto replay_healthy = [&](ChildSet& set, int i, int arm_subscribers) {
     const std::string name = "sensor_bridge_self_" + std::to_string(i);
-    Child& bridge = children.start(
+    Child& bridge = set.start(
         name, {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", bandai(i), "--speed", "10", "--param",
                "replay.publish_healthy=true", "--param",
                "replay.min_subscribers=" + std::to_string(arm_subscribers), "--param",
                "replay.min_healthy_subscribers=2"});
     arm_expected += driving_trials[static_cast<std::size_t>(i - 1)].size();
-    if (!wait_until([&] { return arm.size() >= arm_expected && healthy.size() >= arm_expected; }, 60s,
-                    name + " replaying its trial"))
+    if (!set.wait_until([&] { return arm.size() >= arm_expected && healthy.size() >= arm_expected; }, 60s,
+                        name + " replaying its trial"))
       return false;
     if (!send("sensor_bridge", Cmd::SHUTDOWN)) return false;
     const auto rc = bridge.wait_for_exit(15s);
-    EXPECT_TRUE(rc.has_value() && *rc == 0) << name << "\n" << children.logs();
-    children.forget_last();
+    EXPECT_TRUE(rc.has_value() && *rc == 0) << name << "\n" << set.logs();
+    set.forget_last();
     return rc.has_value() && *rc == 0;
   };
 
@@ -377,8 +383,8 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
     EXPECT_EQ(calib_diag("self_prior_file"), population_file.string());
     ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
     ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "session started"));
-    ASSERT_TRUE(replay_healthy(1, 1));
-    ASSERT_TRUE(replay_healthy(2, 1));
+    ASSERT_TRUE(replay_healthy(children, 1, 1));
+    ASSERT_TRUE(replay_healthy(children, 2, 1));
     ASSERT_TRUE(wait_until([&] { return calib_diag("healthy_samples") == std::to_string(arm_expected); }, 15s,
                            "the calibration component holding every healthy-pair sample"));
     ASSERT_TRUE(send("calibration", Cmd::SESSION_STOP));
@@ -408,7 +414,7 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
   ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "self session started"));
   const std::size_t history_start = arm_expected;  // the mapper hears the arm streams from here on
-  for (int i = 1; i <= 3; ++i) ASSERT_TRUE(replay_healthy(i, 2));
+  for (int i = 1; i <= 3; ++i) ASSERT_TRUE(replay_healthy(children, i, 2));
   const std::size_t healthy_total = arm_expected - history_start;
   ASSERT_TRUE(wait_until([&] { return calib_diag("healthy_samples") == std::to_string(healthy_total); }, 15s,
                          "every healthy-pair sample of the self session"));
@@ -431,9 +437,7 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   EXPECT_EQ(calib_diag("self_mirrored_from"), "left-arm-right-leg");
   EXPECT_EQ(calib_diag("self_cv_folds"), "trials x3 (" + std::to_string(ref_cv.folds_unfitted) +
                                              " too small to calibrate)");
-  char hip[32], knee[32];
-  std::snprintf(hip, sizeof hip, "%.3f", ref_cv.hip_concurrent_rmse_deg);
-  std::snprintf(knee, sizeof knee, "%.3f", ref_cv.knee_concurrent_rmse_deg);
+  const std::string hip = fixed3(ref_cv.hip_concurrent_rmse_deg), knee = fixed3(ref_cv.knee_concurrent_rmse_deg);
   EXPECT_EQ(calib_diag("self_cv_hip_rmse_deg"), hip);
   EXPECT_EQ(calib_diag("self_cv_knee_rmse_deg"), knee);
   ASSERT_TRUE(wait_until([&] { return latest(diagnostics, "mapper")["model_pending"].rfind("topic", 0) == 0; },
@@ -500,10 +504,46 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   }
   ASSERT_TRUE(swap_at.has_value()) << "walk 008 closed no cycle";
 
+  // A self session with the population prior (self.prior_file): the blend, as calibrate_blended makes it from
+  // walks 001-003, with the weight and what each source scores on diagnostics.
+  const calibration::Result ref_blend = calibration::calibrate_blended(
+      healthy_trials, population, MethodParams{}, MethodParams{}.mode);
+  ChildSet blend_children(dir, 120s);
+  Child& blender = blend_children.start(
+      "calibration_blend", {bin + "/rehab-calibration", "--domain", dom, "--model", (dir / "blend.yaml").string(),
+                            "--param", "session.kind=self", "--param", "self.min_cycles=10", "--param",
+                            "self.prior_file=" + population_file.string()});
+  ASSERT_TRUE(blend_children.wait_until(
+      [&] { return calib_diag("self_prior_file") == population_file.string() && calib_diag("session_id") == "0"; },
+      30s, "the blend calibration component"));
+  ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
+  ASSERT_TRUE(blend_children.wait_until([&] { return calib_diag("session") == "collecting"; }, 10s,
+                                        "blend session started"));
+  for (int i = 1; i <= 3; ++i) ASSERT_TRUE(replay_healthy(blend_children, i, 1));
+  ASSERT_TRUE(send("calibration", Cmd::SESSION_STOP));
+  ASSERT_TRUE(blend_children.wait_until([&] { return calib_diag("sessions_fitted") == "1"; }, 90s,
+                                        "the blend session's report"));
+  ASSERT_TRUE(blend_children.wait_until([&] { return models.size() >= 2; }, 10s, "the published blend"));
+  const Model blend = io::model_from_yaml(models.items().back().yaml(), "topic");
+  ASSERT_TRUE(blend.blend.has_value());
+  ASSERT_TRUE(blend.provenance.mirrored_from.has_value());
+  EXPECT_EQ(blend.blend->self_weight, ref_blend.model.blend->self_weight);
+  EXPECT_EQ(blend.blend->prior_path, population_file.string());
+  EXPECT_EQ(blend.blend->prior_sha256, io::sha256_file(population_file.string()));
+  EXPECT_LE((blend.map.T - ref_blend.model.map.T).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(calib_diag("blend_self_weight"), fixed3(ref_blend.model.blend->self_weight));
+  EXPECT_EQ(calib_diag("blend_prior_weight"), fixed3(1.0 - ref_blend.model.blend->self_weight));
+  EXPECT_EQ(calib_diag("blend_cv_self_deg"), fixed3(ref_blend.model.blend->cv_self_deg));
+  EXPECT_EQ(calib_diag("blend_cv_prior_deg"), fixed3(ref_blend.model.blend->cv_prior_deg));
+  EXPECT_EQ(calib_diag("blend_cv_blend_deg"), fixed3(ref_blend.model.blend->cv_blend_deg));
+  ASSERT_TRUE(send("calibration", Cmd::SHUTDOWN));
+  const auto blender_rc = blender.wait_for_exit(15s);
+  ASSERT_TRUE(blender_rc.has_value() && *blender_rc == 0) << blend_children.logs();
+
   std::cout << "self session over DDS: " << healthy_total << " healthy-pair samples, 3 trials, " << ref_used
             << " cycles; held-out " << hip << " / " << knee
             << " deg hip / knee; the mapper took the self model at the cycle closing at sample " << *swap_at
-            << " of walk 008\n";
+            << " of walk 008; blend of walks 001-003: self weight " << blend.blend->self_weight << "\n";
   if (!HasFailure()) fs::remove_all(dir);
 }
 
