@@ -11,7 +11,11 @@
 #      every topic of each session is recorded by `rehab record` into its own rosbag2 bag;
 #   3. scoring: `rehab evaluate` and `rehab report` on the seven bags (the modes ranked against the baseline
 #      over about 40 cycles of varied walking, Tables I-III, and each bag's live output checked against the
-#      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page.
+#      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page;
+#   4. self calibration (issue 15): a short `self` session of rehab-calibration on the healthy pair (left arm,
+#      right leg) of two normal walks (one walk has too few cycles to calibrate), once alone and once blended
+#      with the population model of step 1, then `rehab evaluate --compare` of population, self and blend on
+#      the next normal walk (the held-out one), into OUT_DIR/self/.
 #
 # All along, rehab-console (docs/CONSOLE.md) serves the live session on http://127.0.0.1:8765/ (another free
 # port if 8765 is taken), with a random operator token in the printed link; the demo does not depend on it.
@@ -202,6 +206,44 @@ echo "=== 3. Scoring the recorded sessions ==="
 "$rehab" report --model "$out/model.yaml" --sessions "${bags[@]}" -o "$out/progress"
 
 echo
-echo "Outputs in $out: model.yaml, sessions/ (the recorded bags), session.json, logs/"
+echo "=== 4. Self calibration: the patient's healthy pair, then population vs self vs blend ==="
+mkdir -p "$out/self"
+# The two normal walks before the held-out one: the "patient"'s short self session; the held-out walk is
+# the next walk of the same style, played by each model.
+next_walk="$(printf '%s\n' "$bandai"/dataset-2_walk_normal_*.bvh | sort | tail -n 1)"
+mapfile -t self_walks < <(printf '%s\n' "$bandai"/dataset-2_walk_normal_*.bvh | sort | tail -n 3 | head -n 2)
+# self_session NAME [PARAM...]: one self session of rehab-calibration on the healthy pair of self_walks.
+self_session() {
+  local name="$1"
+  shift
+  start "calibration_$name" "$bin/rehab-calibration" "${dds[@]}" --model "$out/self/$name.yaml" \
+    --param session.kind=self --param self.min_cycles=10 "$@"
+  "$rehab" lifecycle set calibration session_start "${dds[@]}" --expect session=collecting --timeout 30 >/dev/null
+  local f
+  for f in "${self_walks[@]}"; do
+    printf '  %s: replaying the healthy pair of %s\n' "$name" "$(basename "$f")"
+    replay "$f" --speed 10 --param replay.publish_healthy=true --param replay.min_subscribers=0 \
+      --param replay.min_healthy_subscribers=1
+  done
+  "$rehab" lifecycle set calibration session_stop "${dds[@]}" --expect sessions_fitted=1 --timeout 120 |
+    grep -E '^  (fit_cycles_used|fit_residual_|self_|blend_)' | tee "$out/self/$name.quality.txt" || true
+  "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
+  stop_all
+}
+self_session self
+self_session blend --param self.prior_file="$out/model.yaml"
+compare() {
+  "$rehab" evaluate "$next_walk" --compare "$out/self/$1.yaml" "$out/self/$2.yaml" \
+    --json "$out/self/compare_$1_$2.json" >"$out/self/compare_$1_$2.txt"
+  echo "  $1 (A) vs $2 (B) on $(basename "$next_walk"):"
+  grep -E 'A - B|lower|cannot tell' "$out/self/compare_$1_$2.txt" | sed 's/^/    /' || true
+}
+cp "$out/model.yaml" "$out/self/population.yaml"
+compare population self
+compare population blend
+compare self blend
+
+echo
+echo "Outputs in $out: model.yaml, sessions/ (the recorded bags), session.json, logs/, self/ (step 4)"
 echo "Report (the modes ranked, figures and Tables I-III, open in a browser): $out/index.html"
 echo "Progress over the sessions (played error, cycles, stops, clamps): $out/progress/index.html"

@@ -41,6 +41,43 @@ namespace {
 using namespace dds_test;
 namespace Cmd = rehab_msgs::msg::LifecycleCommand_Constants;
 
+using JS = sensor_msgs::msg::JointState;
+using JSP = sensor_msgs::msg::JointStatePubSubType;
+
+// The test's own participant on the rig's topics: every sample stream, the models and the diagnostics
+// collected, and the command topic to drive the components.
+struct Observer {
+  explicit Observer(int domain)
+      : participant((load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml"), domain),
+                    "rehab_loopback", ParticipantSettings{}, "rehab/test") {}
+
+  bool send(const std::string& node, std::uint8_t id) {
+    rehab_msgs::msg::LifecycleCommand c;
+    c.node(node);
+    c.transition(id);
+    return command.write(c);
+  }
+
+  Participant participant;
+  Collector<JS> arm, leg, healthy, setpoints;
+  Collector<rehab_msgs::msg::CalibrationModel> models;
+  Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
+  Reader<JS, JSP> arm_reader{participant, topics::kArmJointStates, [this](JS&& m) { arm.add(std::move(m)); }};
+  Reader<JS, JSP> leg_reader{participant, topics::kLegJointStates, [this](JS&& m) { leg.add(std::move(m)); }};
+  Reader<JS, JSP> healthy_reader{participant, topics::kHealthyJointStates,
+                                 [this](JS&& m) { healthy.add(std::move(m)); }};
+  Reader<JS, JSP> setpoint_reader{participant, topics::kLegSetpoints,
+                                  [this](JS&& m) { setpoints.add(std::move(m)); }};
+  Reader<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType> model_reader{
+      participant, topics::kCalibrationModel,
+      [this](rehab_msgs::msg::CalibrationModel&& m) { models.add(std::move(m)); }};
+  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader{
+      participant, topics::kDiagnostics,
+      [this](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics.add(std::move(m)); }};
+  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command{
+      participant, topics::kLifecycleCommand};
+};
+
 TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   // 210-220, see harness.hpp.
   const int domain = 80 + static_cast<int>(getpid() % 10);
@@ -57,24 +94,13 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   int ref_used = 0;
   for (const auto& t : ref.trials) ref_used += t.cycles_used;
 
-  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
-  using JS = sensor_msgs::msg::JointState;
-  using JSP = sensor_msgs::msg::JointStatePubSubType;
-  Collector<JS> arm, leg, setpoints;
-  Collector<rehab_msgs::msg::CalibrationModel> models;
-  Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
-  Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
-  Reader<JS, JSP> leg_reader(participant, topics::kLegJointStates, [&](JS&& m) { leg.add(std::move(m)); });
-  Reader<JS, JSP> sp_reader(participant, topics::kLegSetpoints, [&](JS&& m) { setpoints.add(std::move(m)); });
-  Reader<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType> model_reader(
-      participant, topics::kCalibrationModel,
-      [&](rehab_msgs::msg::CalibrationModel&& m) { models.add(std::move(m)); });
-  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
-      participant, topics::kDiagnostics,
-      [&](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics.add(std::move(m)); });
-  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
-      participant, topics::kLifecycleCommand);
+  Observer rig(domain);
+  Participant& participant = rig.participant;
+  auto &arm = rig.arm, &leg = rig.leg, &setpoints = rig.setpoints;
+  auto& models = rig.models;
+  auto& diagnostics = rig.diagnostics;
+  auto& model_reader = rig.model_reader;
+  auto& command = rig.command;
 
   const std::string bin = REHAB_BIN_DIR;
   const std::string dom = std::to_string(domain);
@@ -86,12 +112,7 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   auto logs = [&] { return children.logs(); };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
                         const std::string& what) { return children.wait_until(ready, timeout, what); };
-  auto send = [&](const std::string& node, std::uint8_t id) {
-    rehab_msgs::msg::LifecycleCommand c;
-    c.node(node);
-    c.transition(id);
-    return command.write(c);
-  };
+  auto send = [&](const std::string& node, std::uint8_t id) { return rig.send(node, id); };
   auto calib_diag = [&](const std::string& key) { return latest(diagnostics, "calibration")[key]; };
 
   start("calibration", {bin + "/rehab-calibration", "--domain", dom, "--model", model_file.string()});
@@ -309,36 +330,18 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   int ref_used = 0;
   for (const auto& t : ref.trials) ref_used += t.cycles_used;
 
-  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
-  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
-  using JS = sensor_msgs::msg::JointState;
-  using JSP = sensor_msgs::msg::JointStatePubSubType;
-  Collector<JS> arm, healthy, setpoints;
-  Collector<rehab_msgs::msg::CalibrationModel> models;
-  Collector<diagnostic_msgs::msg::DiagnosticArray> diagnostics;
-  Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
-  Reader<JS, JSP> healthy_reader(participant, topics::kHealthyJointStates,
-                                 [&](JS&& m) { healthy.add(std::move(m)); });
-  Reader<JS, JSP> sp_reader(participant, topics::kLegSetpoints, [&](JS&& m) { setpoints.add(std::move(m)); });
-  Reader<rehab_msgs::msg::CalibrationModel, rehab_msgs::msg::CalibrationModelPubSubType> model_reader(
-      participant, topics::kCalibrationModel,
-      [&](rehab_msgs::msg::CalibrationModel&& m) { models.add(std::move(m)); });
-  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
-      participant, topics::kDiagnostics,
-      [&](diagnostic_msgs::msg::DiagnosticArray&& m) { diagnostics.add(std::move(m)); });
-  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
-      participant, topics::kLifecycleCommand);
+  Observer rig(domain);
+  auto &arm = rig.arm, &healthy = rig.healthy, &setpoints = rig.setpoints;
+  auto& models = rig.models;
+  auto& diagnostics = rig.diagnostics;
+  auto& model_reader = rig.model_reader;
+  auto& command = rig.command;
 
   const std::string bin = REHAB_BIN_DIR;
   const std::string dom = std::to_string(domain);
   const fs::path model_file = dir / "self.yaml";
   ChildSet children(dir, 200s);
-  auto send = [&](const std::string& node, std::uint8_t id) {
-    rehab_msgs::msg::LifecycleCommand c;
-    c.node(node);
-    c.transition(id);
-    return command.write(c);
-  };
+  auto send = [&](const std::string& node, std::uint8_t id) { return rig.send(node, id); };
   auto calib_diag = [&](const std::string& key) { return latest(diagnostics, "calibration")[key]; };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
                         const std::string& what) { return children.wait_until(ready, timeout, what); };
