@@ -13,7 +13,8 @@
 #      over about 40 cycles of varied walking, Tables I-III, and each bag's live output checked against the
 #      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page;
 #   4. self calibration (issue 15): a short `self` session of rehab-calibration on the healthy pair (left arm,
-#      right leg) of two normal walks (one walk has too few cycles to calibrate), once alone and once blended
+#      right leg) of three normal walks (one walk has too few cycles to calibrate, two too few to hold one out
+#      in the quality report and the blend's cross-validation), once alone and once blended
 #      with the population model of step 1, then `rehab evaluate --compare` of population, self and blend on
 #      the next normal walk (the held-out one), into OUT_DIR/self/.
 #
@@ -208,10 +209,10 @@ echo "=== 3. Scoring the recorded sessions ==="
 echo
 echo "=== 4. Self calibration: the patient's healthy pair, then population vs self vs blend ==="
 mkdir -p "$out/self"
-# The two normal walks before the held-out one: the "patient"'s short self session; the held-out walk is
+# The three normal walks before the held-out one: the "patient"'s short self session; the held-out walk is
 # the next walk of the same style, played by each model.
 next_walk="$(printf '%s\n' "$bandai"/dataset-2_walk_normal_*.bvh | sort | tail -n 1)"
-mapfile -t self_walks < <(printf '%s\n' "$bandai"/dataset-2_walk_normal_*.bvh | sort | tail -n 3 | head -n 2)
+mapfile -t self_walks < <(printf '%s\n' "$bandai"/dataset-2_walk_normal_*.bvh | sort | tail -n 4 | head -n 3)
 # self_session NAME [PARAM...]: one self session of rehab-calibration on the healthy pair of self_walks.
 self_session() {
   local name="$1"
