@@ -94,8 +94,9 @@ class Calibration final : public Component {
     min_cycles_ = static_cast<int>(p.get_int("self.min_cycles", 20, 1, 100000));
     prior_file_ = p.get_string("self.prior_file", "");
     require(prior_file_.empty() || kind_ == SessionKind::kSelf,
-            "parameter self.prior_file ('" + prior_file_ + "') is set but session.kind is population: the "
-            "blend is of a self session");
+            "parameter self.prior_file ('" + prior_file_ +
+                "') is set but session.kind is population: the "
+                "blend is of a self session");
     healthy_names_ = healthy_joint_names(side_);
     const bool right_arm = side_ == Side::kRightArmLeftLeg;
     arm_names_ = {std::string(right_arm ? "right_" : "left_") + "shoulder_flexion",
@@ -219,16 +220,21 @@ class Calibration final : public Component {
       return;
     }
     const auto seq = parse_seq_frame_id(m.header().frame_id());
-    const std::vector<std::string>& names =
-        stream == Stream::kArm ? arm_names_ : stream == Stream::kLeg ? leg_names_ : healthy_names_;
+    const std::vector<std::string>& names = stream == Stream::kArm   ? arm_names_
+                                            : stream == Stream::kLeg ? leg_names_
+                                                                     : healthy_names_;
     if (m.name() != names || m.position().size() != names.size() || !seq) {
       if (rejected_++ == 0)
         std::cerr << "rehab-calibration: rejecting "
-                  << (stream == Stream::kArm ? "arm" : stream == Stream::kLeg ? "leg" : "healthy-pair")
+                  << (stream == Stream::kArm   ? "arm"
+                      : stream == Stream::kLeg ? "leg"
+                                               : "healthy-pair")
                   << " samples: wrong joint names, sizes or frame_id\n";
       return;
     }
-    auto& dst = stream == Stream::kArm ? arm_samples_ : stream == Stream::kLeg ? leg_samples_ : healthy_samples_;
+    auto& dst = stream == Stream::kArm   ? arm_samples_
+                : stream == Stream::kLeg ? leg_samples_
+                                         : healthy_samples_;
     if (dst.size() >= max_samples_) {
       ++dropped_;
       return;
@@ -353,11 +359,10 @@ class Calibration final : public Component {
       Provenance& p = r.model.provenance;
       p.software_version = kSoftwareVersion;
       p.created_utc = io::utc_now_iso8601();
-      p.command = std::string("rehab-calibration ") + (self ? "self " : "") + "session " +
-                  std::to_string(session_);
-      const std::string streams =
-          self ? topics::kHealthyJointStates.name
-               : topics::kArmJointStates.name + ", " + topics::kLegJointStates.name;
+      p.command =
+          std::string("rehab-calibration ") + (self ? "self " : "") + "session " + std::to_string(session_);
+      const std::string streams = self ? topics::kHealthyJointStates.name
+                                       : topics::kArmJointStates.name + ", " + topics::kLegJointStates.name;
       int used = 0, rejected = 0;
       for (std::size_t i = 0; i < trials.size(); ++i) {
         InputProvenance in;
@@ -375,10 +380,11 @@ class Calibration final : public Component {
       }
       // Checked before anything is written: a refused self session leaves the previous model file alone.
       if (self)
-        require(used >= min_cycles_, "self session: " + std::to_string(used) + " cycles used (" +
-                                         std::to_string(rejected) + " rejected) of the healthy pair, fewer "
-                                         "than self.min_cycles = " + std::to_string(min_cycles_) +
-                                         "; walk longer (or more walks) before SESSION_STOP");
+        require(used >= min_cycles_,
+                "self session: " + std::to_string(used) + " cycles used (" + std::to_string(rejected) +
+                    " rejected) of the healthy pair, fewer "
+                    "than self.min_cycles = " +
+                    std::to_string(min_cycles_) + "; walk longer (or more walks) before SESSION_STOP");
       std::vector<std::pair<std::string, std::string>> quality;
       if (self) quality = self_quality(trials, r, params);
       io::save_model(r.model, model_file_);  // validates; throws before anything is published
@@ -403,9 +409,8 @@ class Calibration final : public Component {
       if (!model_->write(msg)) throw std::runtime_error("publishing the model failed");
       ++fitted_;
       std::cerr << "rehab-calibration: " << (self ? "self " : "") << "session " << session_ << ": "
-                << trials.size() << " trials, " << used
-                << " cycles used, " << rejected << " rejected; model " << model_file_ << " published (sha256 "
-                << msg.sha256() << ")\n";
+                << trials.size() << " trials, " << used << " cycles used, " << rejected << " rejected; model "
+                << model_file_ << " published (sha256 " << msg.sha256() << ")\n";
       for (const auto& w : r.warnings) std::cerr << "rehab-calibration: warning: " << w << "\n";
     } catch (const std::exception& e) {
       ++failed_;
@@ -474,9 +479,10 @@ class Calibration final : public Component {
 
 int main(int argc, char** argv) {
   using namespace rehab::components;
-  const NodeSpec spec{"calibration",
-                      "rehab-calibration: calibration sessions (population: arm and leg; self: the healthy pair) in, "
-                      "the model out",
-                      {{"--model", "model.file", "model file to write at the end of a session", false}}};
+  const NodeSpec spec{
+      "calibration",
+      "rehab-calibration: calibration sessions (population: arm and leg; self: the healthy pair) in, "
+      "the model out",
+      {{"--model", "model.file", "model file to write at the end of a session", false}}};
   return run_component<Calibration>(argc, argv, spec);
 }

@@ -86,9 +86,10 @@ class SensorBridge final : public Component {
     else
       require(file_.empty(), "parameter replay.file ('" + file_ +
                                  "') is set but source.kind is udp: give one source, not both");
-    require(!publish_healthy_ || source_ == "file",
-            "parameter replay.publish_healthy: the UDP sample datagram (docs/UDP.md) carries no healthy pair; "
-            "stream it from a file (source.kind file)");
+    require(
+        !publish_healthy_ || source_ == "file",
+        "parameter replay.publish_healthy: the UDP sample datagram (docs/UDP.md) carries no healthy pair; "
+        "stream it from a file (source.kind file)");
   }
 
   ~SensorBridge() override { stop_receiver(); }
@@ -408,8 +409,8 @@ class SensorBridge final : public Component {
     }
     if (healthy_writer_) {
       msg.name(healthy_names_);
-      msg.position({deg_to_wire(s.healthy_deg[0]), deg_to_wire(s.healthy_deg[1]), deg_to_wire(s.healthy_deg[2]),
-                    deg_to_wire(s.healthy_deg[3])});
+      msg.position({deg_to_wire(s.healthy_deg[0]), deg_to_wire(s.healthy_deg[1]),
+                    deg_to_wire(s.healthy_deg[2]), deg_to_wire(s.healthy_deg[3])});
       (void)healthy_writer_->write(msg);
     }
     ++seq_;

@@ -356,11 +356,10 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   std::size_t arm_expected = 0;
   auto replay_healthy = [&](ChildSet& set, int i, int arm_subscribers) {
     const std::string name = "sensor_bridge_self_" + std::to_string(i);
-    Child& bridge = set.start(
-        name, {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", bandai(i), "--speed", "10", "--param",
-               "replay.publish_healthy=true", "--param",
-               "replay.min_subscribers=" + std::to_string(arm_subscribers), "--param",
-               "replay.min_healthy_subscribers=2"});
+    Child& bridge = set.start(name, {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", bandai(i),
+                                     "--speed", "10", "--param", "replay.publish_healthy=true", "--param",
+                                     "replay.min_subscribers=" + std::to_string(arm_subscribers), "--param",
+                                     "replay.min_healthy_subscribers=2"});
     arm_expected += driving_trials[static_cast<std::size_t>(i - 1)].size();
     if (!set.wait_until([&] { return arm.size() >= arm_expected && healthy.size() >= arm_expected; }, 60s,
                         name + " replaying its trial"))
@@ -375,11 +374,11 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   // A session of too few cycles (two walks, about 12 cycles: enough to calibrate, fewer than self.min_cycles
   // 1000): the clear ERROR, no model.
   {
-    Child& calib = children.start(
-        "calibration_short",
-        {bin + "/rehab-calibration", "--domain", dom, "--model", (dir / "refused.yaml").string(), "--param",
-         "session.kind=self", "--param", "self.min_cycles=1000", "--param",
-         "self.prior_file=" + population_file.string()});
+    Child& calib =
+        children.start("calibration_short",
+                       {bin + "/rehab-calibration", "--domain", dom, "--model",
+                        (dir / "refused.yaml").string(), "--param", "session.kind=self", "--param",
+                        "self.min_cycles=1000", "--param", "self.prior_file=" + population_file.string()});
     ASSERT_TRUE(wait_until([&] { return command.matched() >= 1 && model_reader.matched() >= 1; }, 30s,
                            "discovery of the calibration component"));
     ASSERT_TRUE(wait_until([&] { return calib_diag("session_kind") == "self"; }, 10s, "its diagnostics"));
@@ -412,8 +411,9 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   children.start("calibration", {bin + "/rehab-calibration", "--domain", dom, "--model", model_file.string(),
                                  "--param", "session.kind=self", "--param", "self.min_cycles=10"});
   // Session 0: this component's own diagnostics, not the refused one's last.
-  ASSERT_TRUE(wait_until([&] { return calib_diag("session_kind") == "self" && calib_diag("session_id") == "0"; },
-                         30s, "the self calibration component"));
+  ASSERT_TRUE(
+      wait_until([&] { return calib_diag("session_kind") == "self" && calib_diag("session_id") == "0"; }, 30s,
+                 "the self calibration component"));
   ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
   ASSERT_TRUE(wait_until([&] { return calib_diag("session") == "collecting"; }, 10s, "self session started"));
   const std::size_t history_start = arm_expected;  // the mapper hears the arm streams from here on
@@ -438,21 +438,23 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
   ASSERT_TRUE(wait_until([&] { return calib_diag("sessions_fitted") == "1"; }, 10s, "the quality report"));
   EXPECT_EQ(calib_diag("fit_cycles_used"), std::to_string(ref_used));
   EXPECT_EQ(calib_diag("self_mirrored_from"), "left-arm-right-leg");
-  EXPECT_EQ(calib_diag("self_cv_folds"), "trials x3 (" + std::to_string(ref_cv.folds_unfitted) +
-                                             " too small to calibrate)");
-  const std::string hip = fixed3(ref_cv.hip_concurrent_rmse_deg), knee = fixed3(ref_cv.knee_concurrent_rmse_deg);
+  EXPECT_EQ(calib_diag("self_cv_folds"),
+            "trials x3 (" + std::to_string(ref_cv.folds_unfitted) + " too small to calibrate)");
+  const std::string hip = fixed3(ref_cv.hip_concurrent_rmse_deg),
+                    knee = fixed3(ref_cv.knee_concurrent_rmse_deg);
   EXPECT_EQ(calib_diag("self_cv_hip_rmse_deg"), hip);
   EXPECT_EQ(calib_diag("self_cv_knee_rmse_deg"), knee);
-  ASSERT_TRUE(wait_until([&] { return latest(diagnostics, "mapper")["model_pending"].rfind("topic", 0) == 0; },
-                         10s, "the self model pending in the mapper (no cycle since it arrived)"));
+  ASSERT_TRUE(
+      wait_until([&] { return latest(diagnostics, "mapper")["model_pending"].rfind("topic", 0) == 0; }, 10s,
+                 "the self model pending in the mapper (no cycle since it arrived)"));
 
   // Walk 008 (driving pair only): the mapper swaps population -> self at its first cycle boundary.
   const std::string trial_file = bandai(8);
   const Trial trial = as_received(io::load_trial(trial_file, io::LoadOptions{}));
   const std::size_t n = trial.size();
-  Child& bridge = children.start("sensor_bridge_8", {bin + "/rehab-sensor-bridge", "--domain", dom, "--file",
-                                                     trial_file, "--speed", "4", "--param",
-                                                     "replay.min_subscribers=2"});  // test, mapper
+  Child& bridge = children.start(
+      "sensor_bridge_8", {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
+                          "--param", "replay.min_subscribers=2"});  // test, mapper
   ASSERT_TRUE(wait_until([&] { return setpoints.size() >= healthy_total + n; }, 60s, "walk 008 mapped"));
   ASSERT_TRUE(wait_until([&] { return latest(diagnostics, "mapper")["model_swaps"] == "1"; }, 10s,
                          "the mapper swapping to the self model"));
@@ -509,15 +511,17 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
 
   // A self session with the population prior (self.prior_file): the blend, as calibrate_blended makes it from
   // walks 001-003, with the weight and what each source scores on diagnostics.
-  const calibration::Result ref_blend = calibration::calibrate_blended(
-      healthy_trials, population, MethodParams{}, MethodParams{}.mode);
+  const calibration::Result ref_blend =
+      calibration::calibrate_blended(healthy_trials, population, MethodParams{}, MethodParams{}.mode);
   ChildSet blend_children(dir, 120s);
   Child& blender = blend_children.start(
-      "calibration_blend", {bin + "/rehab-calibration", "--domain", dom, "--model", (dir / "blend.yaml").string(),
-                            "--param", "session.kind=self", "--param", "self.min_cycles=10", "--param",
-                            "self.prior_file=" + population_file.string()});
+      "calibration_blend", {bin + "/rehab-calibration", "--domain", dom, "--model",
+                            (dir / "blend.yaml").string(), "--param", "session.kind=self", "--param",
+                            "self.min_cycles=10", "--param", "self.prior_file=" + population_file.string()});
   ASSERT_TRUE(blend_children.wait_until(
-      [&] { return calib_diag("self_prior_file") == population_file.string() && calib_diag("session_id") == "0"; },
+      [&] {
+        return calib_diag("self_prior_file") == population_file.string() && calib_diag("session_id") == "0";
+      },
       30s, "the blend calibration component"));
   ASSERT_TRUE(send("calibration", Cmd::SESSION_START));
   ASSERT_TRUE(blend_children.wait_until([&] { return calib_diag("session") == "collecting"; }, 10s,

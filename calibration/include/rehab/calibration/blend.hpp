@@ -40,8 +40,8 @@ struct SelfCrossValidation {
   std::string folds;  // "trials" or "cycles"
   int fold_count = 0;
   int folds_unfitted = 0;
-  int cycles_scored = 0;              // held-out cycles played
-  double hip_concurrent_rmse_deg = 0.0;   // pooled over the scored folds
+  int cycles_scored = 0;                 // held-out cycles played
+  double hip_concurrent_rmse_deg = 0.0;  // pooled over the scored folds
   double knee_concurrent_rmse_deg = 0.0;
   std::vector<std::string> warnings;
 };
