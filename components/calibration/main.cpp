@@ -95,8 +95,7 @@ class Calibration final : public Component {
     prior_file_ = p.get_string("self.prior_file", "");
     require(prior_file_.empty() || kind_ == SessionKind::kSelf,
             "parameter self.prior_file ('" + prior_file_ +
-                "') is set but session.kind is population: the "
-                "blend is of a self session");
+                "') is set but session.kind is population: the blend is of a self session");
     healthy_names_ = healthy_joint_names(side_);
     const bool right_arm = side_ == Side::kRightArmLeftLeg;
     arm_names_ = {std::string(right_arm ? "right_" : "left_") + "shoulder_flexion",
@@ -382,8 +381,7 @@ class Calibration final : public Component {
       if (self)
         require(used >= min_cycles_,
                 "self session: " + std::to_string(used) + " cycles used (" + std::to_string(rejected) +
-                    " rejected) of the healthy pair, fewer "
-                    "than self.min_cycles = " +
+                    " rejected) of the healthy pair, fewer than self.min_cycles = " +
                     std::to_string(min_cycles_) + "; walk longer (or more walks) before SESSION_STOP");
       std::vector<std::pair<std::string, std::string>> quality;
       if (self) quality = self_quality(trials, r, params);
