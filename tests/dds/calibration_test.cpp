@@ -12,6 +12,7 @@
 //       provenance) with the held-out quality report, and a mapper running on a population model file takes
 //       it at a cycle boundary of the next replay (walk 008); with self.prior_file, the session publishes
 //       calibrate_blended's blend and reports its weight and each source's held-out error.
+//   (d) self-session parameters that cannot work are refused at start, naming the parameter.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -551,6 +552,43 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
             << " cycles; held-out " << hip << " / " << knee
             << " deg hip / knee; the mapper took the self model at the cycle closing at sample " << *swap_at
             << " of walk 008; blend of walks 001-003: self weight " << blend.blend->self_weight << "\n";
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
+// Self-session parameters that cannot work are refused at start, naming the parameter: no component runs
+// half-configured.
+TEST(DdsCalibration, SelfSessionParametersThatCannotWorkAreRefusedAtStart) {
+  const int domain = 80 + static_cast<int>(getpid() % 10);  // 80-89, see harness.hpp
+  const fs::path dir = fs::temp_directory_path() / ("rehab_dds_self_params_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const std::string bin = REHAB_BIN_DIR;
+  const std::string dom = std::to_string(domain);
+  const std::string model = (dir / "m.yaml").string();
+  const struct {
+    std::vector<std::string> args;
+    std::string says;
+  } cases[] = {
+      {{bin + "/rehab-sensor-bridge", "--source", "udp", "--param", "replay.publish_healthy=true"},
+       "replay.publish_healthy: the UDP sample datagram"},
+      {{bin + "/rehab-calibration", "--model", model, "--param", "session.kind=mirror"},
+       "'session.kind': 'mirror' is not population or self"},
+      {{bin + "/rehab-calibration", "--model", model, "--param", "self.prior_file=" + model},
+       "self.prior_file ('" + model + "') is set but session.kind is population"},
+      {{bin + "/rehab-calibration", "--model", model, "--param", "session.kind=self", "--param",
+        "self.prior_file=" + (dir / "missing.yaml").string()},
+       "parameter self.prior_file: "},
+  };
+  int k = 0;
+  for (const auto& c : cases) {
+    std::vector<std::string> args = c.args;
+    args.insert(args.end(), {"--domain", dom});
+    Child child("refused_" + std::to_string(k), args, dir / ("refused_" + std::to_string(k) + ".log"));
+    ++k;
+    const auto rc = child.wait_for_exit(30s);
+    ASSERT_TRUE(rc.has_value()) << c.args[0] << " did not exit\n" << child.log();
+    EXPECT_NE(*rc, 0) << child.log();
+    EXPECT_NE(child.log().find(c.says), std::string::npos) << child.log();
+  }
   if (!HasFailure()) fs::remove_all(dir);
 }
 
