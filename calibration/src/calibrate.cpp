@@ -341,7 +341,7 @@ Result calibrate(const std::vector<Trial>& trials, const MethodParams& params) {
         whole_cycle_targets(used, params.reference.fourier_order), trial_of_used, walker_of_used,
         GuardFit{params.whole_cycle.cv_folds, model.whole_cycle.arm_order, params.whole_cycle.max_neighbours,
                  params.whole_cycle.neighbour_fallback == 1},
-        source_of_used);
+        source_of_used, choice_of(model.whole_cycle));
   model.phase_map = phase_map.map();
   // Clock- or phase-indexed play of the whole-cycle mode, by the played error of held-out trials.
   if (params.phase.choose_play == 1)

@@ -4,8 +4,10 @@
 #include <cctype>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include "rehab/core/error.hpp"
+#include "rehab/core/neighbour_index.hpp"
 
 namespace rehab {
 
@@ -14,6 +16,16 @@ double BaselineGuard::weight(double ratio) const {
   return std::clamp(floor + ramp, 0.0, 1.0);
 }
 
+namespace {
+
+// The standardised arm shape: the inputs without the last, the duration (pace is allowed to change).
+Eigen::VectorXd shape_z(const WholeCycleMap& map, const Eigen::VectorXd& inputs) {
+  const Eigen::Index shape = inputs.size() - 1;
+  return (inputs.head(shape) - map.input_mean.head(shape)).cwiseQuotient(map.input_scale.head(shape));
+}
+
+}  // namespace
+
 double guard_distance(const WholeCycleMap& map, const Eigen::VectorXd& inputs, GuardDistance measure) {
   if (measure == GuardDistance::kFromCentre) {
     // distance_limit is 1.5 x the largest calibration distance (fit_whole_cycle).
@@ -21,9 +33,8 @@ double guard_distance(const WholeCycleMap& map, const Eigen::VectorXd& inputs, G
     return largest > 0.0 ? map.distance(inputs) / largest : 0.0;
   }
   if (!map.has_neighbours()) return 0.0;
-  const Eigen::Index shape = inputs.size() - 1;  // the last input is the duration
-  const Eigen::VectorXd z =
-      (inputs.head(shape) - map.input_mean.head(shape)).cwiseQuotient(map.input_scale.head(shape));
+  const Eigen::Index shape = inputs.size() - 1;
+  const Eigen::VectorXd z = shape_z(map, inputs);
   const double nearest =
       (map.calibration_z.leftCols(shape).rowwise() - z.transpose()).rowwise().squaredNorm().minCoeff();
   return std::sqrt(nearest / static_cast<double>(shape));
@@ -38,7 +49,7 @@ BaselineGuard choose_baseline_guard(const std::vector<GuardSample>& samples) {
     double s = 0.0;
     for (const GuardSample& x : samples) {
       const double w = g.weight(g.distance == GuardDistance::kFromCentre ? x.from_centre : x.from_nearest);
-      s += x.aa - 2.0 * w * x.ad + w * w * x.dd;
+      s += x.weight * (x.aa - 2.0 * w * x.ad + w * w * x.dd);
     }
     return s;
   };
@@ -66,7 +77,9 @@ BaselineGuard choose_baseline_guard(const std::vector<GuardSample>& samples) {
       }
     }
   }
-  const double n = std::max<double>(1.0, static_cast<double>(samples.size()));
+  double cycles = 0.0;
+  for (const GuardSample& x : samples) cycles += x.weight;
+  const double n = std::max(1.0, cycles);
   best.cv_rmse_deg = std::sqrt(std::max(0.0, best_sse) / n);
   best.cv_rmse_off_deg = std::sqrt(std::max(0.0, off_sse) / n);
   return best;
@@ -86,12 +99,19 @@ Eigen::VectorXd curve_weights(Eigen::Index outputs) {
 
 std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                                        const std::vector<int>& trial_of_row, const std::vector<int>& fold_of,
-                                       const GuardFit& fit) {
+                                       const GuardFit& fit, const std::optional<WholeCycleChoice>& given) {
   const Eigen::Index m = inputs.rows();
   require(targets.rows() == m && static_cast<Eigen::Index>(fold_of.size()) == m &&
               static_cast<Eigen::Index>(trial_of_row.size()) == m,
           "baseline guard: inputs, targets, trials and folds must have one row per cycle");
+  const bool large = m > kGuardLargeCalibration;
+  std::optional<WholeCycleChoice> choice = given;
+  if (large && !choice)
+    choice = choice_of(fit_whole_cycle(inputs, targets, trial_of_row, fit.folds, fit.arm_order,
+                                       fit.max_neighbours));
+  const long stride_all = (m + kGuardMaxScoredPerPartition - 1) / kGuardMaxScoredPerPartition;
   const Eigen::VectorXd w = curve_weights(targets.cols());
+  const Eigen::Index shape = inputs.cols() - 1;  // guard_distance leaves the duration out
   std::map<int, std::vector<Eigen::Index>> held_out_of;
   for (Eigen::Index i = 0; i < m; ++i) held_out_of[fold_of[static_cast<std::size_t>(i)]].push_back(i);
   std::vector<GuardSample> samples;
@@ -106,10 +126,22 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
       y.row(r++) = targets.row(i);
       trials.push_back(trial_of_row[static_cast<std::size_t>(i)]);
     }
-    // Refitted with its own cross-validation on the training rows only: the guard then sees the error of
-    // the hyper-parameters' choice too, which on a small calibration is much of the error.
-    const WholeCycleMap map = fit_whole_cycle(x, y, trials, fit.folds, fit.arm_order, fit.max_neighbours);
-    for (Eigen::Index i : held_out) {
+    // Small: refitted with its own cross-validation on the training rows only, so the guard sees the error
+    // of the hyper-parameters' choice too, which on a small calibration is much of the error. Large: the
+    // whole map's choice, and an even sample of the held-out cycles (kGuardLargeCalibration).
+    const WholeCycleMap map =
+        large ? fit_whole_cycle_at(x, y, fit.arm_order, *choice)
+              : fit_whole_cycle(x, y, trials, fit.folds, fit.arm_order, fit.max_neighbours);
+    const auto stride = static_cast<std::size_t>(large ? stride_all : 1);
+    const double weight = static_cast<double>(held_out.size()) /
+                          static_cast<double>((held_out.size() + stride - 1) / stride);
+    // The nearest calibration shape through a tree of the training cycles' shapes: guard_distance's scan,
+    // one tree search per held-out cycle instead of a pass over every training cycle.
+    const std::optional<NeighbourIndex> shapes =
+        map.has_neighbours() ? std::optional<NeighbourIndex>(map.calibration_z.leftCols(shape)) : std::nullopt;
+    std::vector<Neighbour> nearest;
+    for (std::size_t j = 0; j < held_out.size(); j += stride) {
+      const Eigen::Index i = held_out[j];
       const Eigen::VectorXd u = inputs.row(i).transpose();
       Eigen::VectorXd played;
       if (!map.unusual(u))
@@ -119,10 +151,14 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
             fit.neighbour_fallback && map.has_neighbours() ? map.neighbour_prediction(u) : map.output_mean;
       const Eigen::VectorXd a = targets.row(i).transpose() - played;
       const Eigen::VectorXd d = map.output_mean - played;
-      samples.push_back(GuardSample{guard_distance(map, u, GuardDistance::kFromCentre),
-                                    guard_distance(map, u, GuardDistance::kFromNearest),
+      double from_nearest = 0.0;
+      if (shapes) {
+        shapes->nearest(shape_z(map, u), 1, nearest);
+        from_nearest = std::sqrt(nearest.front().d2 / static_cast<double>(shape));
+      }
+      samples.push_back(GuardSample{guard_distance(map, u, GuardDistance::kFromCentre), from_nearest,
                                     a.cwiseProduct(a).dot(w), a.cwiseProduct(d).dot(w),
-                                    d.cwiseProduct(d).dot(w)});
+                                    d.cwiseProduct(d).dot(w), weight});
     }
   }
   return samples;
@@ -130,7 +166,8 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
 
 BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                                  const std::vector<int>& trial_of_row, const std::vector<int>& walker_of_row,
-                                 const GuardFit& fit, const std::vector<int>& source_of_row) {
+                                 const GuardFit& fit, const std::vector<int>& source_of_row,
+                                 const std::optional<WholeCycleChoice>& given) {
   const auto m = static_cast<std::size_t>(inputs.rows());
   const int folds = fit.folds;
   require(trial_of_row.size() == m && walker_of_row.size() == m && folds >= 2,
@@ -146,19 +183,34 @@ BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::Mat
   // With one walker the cross-validation cannot hold out a new one: what it would choose is how much a
   // small calibration's map varies between its own trials, not how far it carries to another walker.
   if (distinct(walker_of_row) < 2 && !by_source) return BaselineGuard{};
-  // By trial, as fit_whole_cycle folds them: trials in order of appearance, round robin; by cycle when
-  // there are fewer trials than folds.
-  std::map<int, int> trial_index;
-  for (int t : trial_of_row) trial_index.emplace(t, static_cast<int>(trial_index.size()));
-  const bool by_trial = static_cast<int>(trial_index.size()) >= folds;
-  std::vector<int> fold_of(m);
-  for (std::size_t i = 0; i < m; ++i)
-    fold_of[i] = (by_trial ? trial_index[trial_of_row[i]] : static_cast<int>(i)) % folds;
-  std::vector<GuardSample> samples = guard_samples(inputs, targets, trial_of_row, fold_of, fit);
-  const std::vector<GuardSample> more = guard_samples(inputs, targets, trial_of_row, walker_of_row, fit);
+  const bool large = static_cast<long>(m) > kGuardLargeCalibration;
+  std::optional<WholeCycleChoice> choice = given;
+  if (large && !choice)  // once for the three partitions
+    choice = choice_of(
+        fit_whole_cycle(inputs, targets, trial_of_row, folds, fit.arm_order, fit.max_neighbours));
+  // Keys in order of first appearance, round robin into `count` folds (a key per fold when count is
+  // larger): fit_whole_cycle's trial folds, and a large calibration's walker and source folds.
+  const auto round_robin = [](const std::vector<int>& keys, int count) {
+    std::map<int, int> index;
+    std::vector<int> fold(keys.size());
+    for (std::size_t i = 0; i < keys.size(); ++i)
+      fold[i] = index.emplace(keys[i], static_cast<int>(index.size())).first->second % count;
+    return fold;
+  };
+  // By trial, as fit_whole_cycle folds them; by cycle when there are fewer trials than folds.
+  std::vector<int> fold_of = round_robin(trial_of_row, folds);
+  if (static_cast<int>(distinct(trial_of_row)) < folds)
+    for (std::size_t i = 0; i < m; ++i) fold_of[i] = static_cast<int>(i) % folds;
+  const auto kind = [&](const std::vector<int>& keys) {
+    return large ? round_robin(keys, kGuardMaxFoldsPerKind) : keys;
+  };
+  std::vector<GuardSample> samples = guard_samples(inputs, targets, trial_of_row, fold_of, fit, choice);
+  const std::vector<GuardSample> more =
+      guard_samples(inputs, targets, trial_of_row, kind(walker_of_row), fit, choice);
   samples.insert(samples.end(), more.begin(), more.end());
   if (by_source) {
-    const std::vector<GuardSample> new_lab = guard_samples(inputs, targets, trial_of_row, source_of_row, fit);
+    const std::vector<GuardSample> new_lab =
+        guard_samples(inputs, targets, trial_of_row, kind(source_of_row), fit, choice);
     samples.insert(samples.end(), new_lab.begin(), new_lab.end());
   }
   return choose_baseline_guard(samples);

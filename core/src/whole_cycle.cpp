@@ -256,6 +256,19 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
   const auto best = static_cast<std::size_t>(std::min_element(sse.begin(), sse.end()) - sse.begin());
   const std::size_t best_l = best / (nk * nb), best_k = (best / nb) % nk, best_b = best % nb;
 
+  const WholeCycleChoice choice{grid[best_l], ks.empty() ? 0 : ks[best_k], blends[best_b]};
+  WholeCycleMap map = fit_whole_cycle_at(inputs, targets, arm_order, choice);
+  map.cv_rmse_deg = std::sqrt(sse[best] / static_cast<double>(m));
+  return map;
+}
+
+WholeCycleMap fit_whole_cycle_at(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets, int arm_order,
+                                 const WholeCycleChoice& choice) {
+  const Eigen::Index m = inputs.rows();
+  require(m >= 4 && targets.rows() == m,
+          "whole-cycle mapping: need at least 4 cycles with inputs and targets of equal length");
+  require(inputs.allFinite() && targets.allFinite(),
+          "whole-cycle mapping: inputs and targets must be finite");
   WholeCycleMap map;
   map.arm_order = arm_order;
   const Standardised s = standardise(inputs);
@@ -264,12 +277,11 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
   map.input_min = inputs.colwise().minCoeff().transpose();
   map.input_max = inputs.colwise().maxCoeff().transpose();
   map.output_mean = targets.colwise().mean().transpose();
-  map.lambda = grid[best_l];
-  map.cv_rmse_deg = std::sqrt(sse[best] / static_cast<double>(m));
+  map.lambda = choice.lambda;
   map.weights = RidgePath(s.z, targets.rowwise() - map.output_mean.transpose()).weights(map.lambda);
-  if (!ks.empty()) {  // stored even at weight 0: the out-of-calibration fallback may use the neighbours
-    map.neighbours = ks[best_k];
-    map.neighbour_weight = blends[best_b];
+  if (choice.neighbours > 0) {  // stored even at weight 0: the out-of-calibration fallback may use them
+    map.neighbours = choice.neighbours;
+    map.neighbour_weight = choice.neighbour_weight;
     map.calibration_z = s.z;
     map.calibration_targets = targets;
     map.index_neighbours();

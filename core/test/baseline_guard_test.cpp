@@ -62,10 +62,10 @@ struct Walkers {
 
 const GuardFit kFit{5, 4, 16, true};
 
-Walkers planted_walkers(bool own_relation, unsigned seed) {
+Walkers planted_walkers(bool own_relation, unsigned seed, int walkers = 8, int cycles_per = 8) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
-  const int walkers = 8, trials_per = 3, cycles_per = 8, rows = walkers * trials_per * cycles_per;
+  const int trials_per = 3, rows = walkers * trials_per * cycles_per;
   Walkers d{Eigen::MatrixXd(rows, 5), Eigen::MatrixXd(rows, 6), {}, {}};
   int r = 0;
   for (int w = 0; w < walkers; ++w) {
@@ -200,6 +200,36 @@ TEST(BaselineGuard, SourceFoldsShrinkANewLabWhereTrialAndWalkerFoldsSeeNoNeed) {
   EXPECT_FALSE(
       fit_baseline_guard(d.inputs, d.targets, d.trial, std::vector<int>(d.trial.size(), 0), kFit, s.source)
           .off());
+}
+
+// A large calibration (kGuardLargeCalibration): 14 walkers of 150 cycles, 2,100 in all.
+TEST(BaselineGuard, LargeCalibrationScoresAnEvenSampleAndStillShrinksAnUnlikeWalker) {
+  const Walkers d = planted_walkers(true, 12, 14, 50);
+  const auto rows = static_cast<double>(d.inputs.rows());
+  ASSERT_GT(d.inputs.rows(), kGuardMaxScoredPerPartition);
+  const std::vector<GuardSample> by_walker = guard_samples(d.inputs, d.targets, d.trial, d.walker, kFit);
+  // Every second held-out cycle of each of the 14 folds, each standing for its fold's share of the cycles.
+  EXPECT_LE(by_walker.size(), static_cast<std::size_t>(kGuardMaxScoredPerPartition) + 14);
+  EXPECT_GE(by_walker.size(), static_cast<std::size_t>(rows / 2));
+  double cycles = 0.0;
+  for (const GuardSample& x : by_walker) cycles += x.weight;
+  EXPECT_NEAR(cycles, rows, 1e-9);
+  const BaselineGuard g = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit);
+  EXPECT_FALSE(g.off());
+  EXPECT_LT(g.cv_rmse_deg, 0.97 * g.cv_rmse_off_deg);
+  // The refits' choice is the whole map's: given or fitted by the guard, the same guard.
+  const BaselineGuard same = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit, {},
+                                                choice_of(fit_whole_cycle(d.inputs, d.targets, d.trial, 5, 4, 16)));
+  EXPECT_EQ(same.cv_rmse_deg, g.cv_rmse_deg);
+  EXPECT_EQ(same.cv_rmse_off_deg, g.cv_rmse_off_deg);
+  // At most kGuardMaxFoldsPerKind walker folds: the 14 walkers dealt round robin, as if walkers 10-13
+  // were walkers 0-3.
+  std::vector<int> dealt = d.walker;
+  for (int& w : dealt) w %= kGuardMaxFoldsPerKind;
+  const BaselineGuard grouped = fit_baseline_guard(d.inputs, d.targets, d.trial, dealt, kFit);
+  EXPECT_EQ(grouped.cv_rmse_deg, g.cv_rmse_deg);
+  EXPECT_EQ(grouped.floor, g.floor);
+  EXPECT_EQ(grouped.span, g.span);
 }
 
 TEST(BaselineGuard, BadShapesAreErrors) {

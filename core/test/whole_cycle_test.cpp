@@ -74,6 +74,24 @@ TEST(WholeCycleMap, NeighboursAreTakenWhereTheRelationIsNotLinear) {
   EXPECT_LT(rmse_on(blend, test), 0.7 * rmse_on(ridge, test));
 }
 
+TEST(WholeCycleMap, FitAtAChoiceIsTheCrossValidatedFitWithoutItsCrossValidation) {
+  const Data train = planted(400, 40, 3, folded_target), test = planted(50, 10, 4, folded_target);
+  for (int max_neighbours : {0, 16}) {
+    const WholeCycleMap cv = fit_whole_cycle(train.inputs, train.targets, train.groups, 5, 4, max_neighbours);
+    const WholeCycleMap at = fit_whole_cycle_at(train.inputs, train.targets, 4, choice_of(cv));
+    EXPECT_EQ(at.lambda, cv.lambda);
+    EXPECT_EQ(at.neighbours, cv.neighbours);
+    EXPECT_EQ(at.neighbour_weight, cv.neighbour_weight);
+    EXPECT_EQ(at.has_neighbours(), max_neighbours > 0);
+    EXPECT_EQ(at.weights, cv.weights);
+    EXPECT_EQ(at.distance_limit, cv.distance_limit);
+    EXPECT_EQ(at.cv_rmse_deg, 0.0);  // not cross-validated
+    for (Eigen::Index i = 0; i < test.inputs.rows(); ++i)
+      EXPECT_EQ(at.predict(test.inputs.row(i).transpose()), cv.predict(test.inputs.row(i).transpose()));
+  }
+  EXPECT_THROW(fit_whole_cycle_at(train.inputs.topRows(3), train.targets.topRows(3), 4, {}), InputError);
+}
+
 TEST(WholeCycleMap, NearestMeanIsInverseDistanceWeighted) {
   Eigen::MatrixXd z(3, 2), y(3, 2);
   z << 0, 0, 1, 0, 3, 0;

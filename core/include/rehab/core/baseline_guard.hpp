@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,9 +54,10 @@ double guard_weight(const BaselineGuard& guard, const WholeCycleMap& map, const 
 struct GuardSample {
   double from_centre = 0.0, from_nearest = 0.0;  // guard_distance in each measure
   double aa = 0.0, ad = 0.0, dd = 0.0;
+  double weight = 1.0;  // the held-out cycles it stands for (a large fold scores an even sample of them)
 };
 
-// The guard of least pooled squared error over a fixed grid (floor 0, 0.1, ..., 1; either distance measure;
+// The guard of least pooled (weighted) squared error over a fixed grid (floor 0, 0.1, ..., 1; either distance measure;
 // ramp start and span from a short list, or none). Ties keep the least shrink: with no sample, or where
 // shrinking never helps, off.
 BaselineGuard choose_baseline_guard(const std::vector<GuardSample>& samples);
@@ -69,23 +71,41 @@ struct GuardFit {
   bool neighbour_fallback = true;  // an unusual cycle plays its nearest cycles (else the mean curve)
 };
 
+// Above this many cycles a calibration is large: the guard's cross-validation is then bounded in cost
+// (n log n in the cycles), as the whole-cycle map's own is. In each fold the map is refitted at `choice`
+// (the whole map's hyper-parameters: choice_of the map calibration fitted on every row; when absent, the
+// guard fits that map itself) without a cross-validation of its own (a choice made on a thousand cycles or more barely moves when a fold
+// is held out), the scored held-out cycles are an even sample (every s-th of each fold in row order, the
+// same s in every fold, each standing for its fold's share) of at most about kGuardMaxScoredPerPartition
+// per partition, and the walker and source partitions have at most kGuardMaxFoldsPerKind folds (walkers,
+// or sources, in order of first appearance, round robin: each is still held out once, with the others of
+// its fold). A small calibration is cross-validated in full.
+constexpr long kGuardLargeCalibration = 1000;
+constexpr long kGuardMaxScoredPerPartition = 2000;
+constexpr int kGuardMaxFoldsPerKind = 10;
+
 // Held-out samples for one partition: `fold_of[i]` names the fold of row i; each fold is held out in turn,
 // the map refitted on the rest by fit_whole_cycle (its own cross-validation over the training rows' trials,
 // `trial_of_row`), and each held-out cycle scored as the mode plays it (an unusual cycle: its nearest
 // cycles or the mean, as `fit.neighbour_fallback` says). Folds that leave fewer than 4 training rows are
-// skipped.
+// skipped. With more than kGuardLargeCalibration rows, bounded as that constant says: refits at `choice`
+// (when absent, the choice of fit_whole_cycle on every row), scored cycles capped; the folds are the
+// caller's.
 std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                                        const std::vector<int>& trial_of_row, const std::vector<int>& fold_of,
-                                       const GuardFit& fit);
+                                       const GuardFit& fit,
+                                       const std::optional<WholeCycleChoice>& choice = std::nullopt);
 
 // Pools guard_samples over the partitions by trial (`fit.folds` folds, as fit_whole_cycle makes them),
 // leave-one-walker-out and, when `source_of_row` names two sources or more, leave-one-source-out, and
 // chooses the guard on them. A source fold is the only one that shows the map a lab it has never seen (its
 // offsets, its marker set, its population), an error no walker fold of one source can show. With fewer
 // than two walkers and fewer than two sources: no guard (off). An empty `source_of_row`: no source folds.
+// A large calibration (kGuardLargeCalibration) has at most kGuardMaxFoldsPerKind walker and source folds.
 BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                                  const std::vector<int>& trial_of_row, const std::vector<int>& walker_of_row,
-                                 const GuardFit& fit, const std::vector<int>& source_of_row = {});
+                                 const GuardFit& fit, const std::vector<int>& source_of_row = {},
+                                 const std::optional<WholeCycleChoice>& choice = std::nullopt);
 
 // A trial's walker: its file name without directory and extension, and without its last run of digits and
 // what follows (a take number): "dataset-2_walk_normal_003.bvh" -> "dataset-2_walk_normal_",

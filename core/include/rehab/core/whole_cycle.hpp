@@ -80,6 +80,22 @@ inline long whole_cycle_input_count(int arm_order, bool range_normalised) {
 WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets,
                               const std::vector<int>& groups, int folds, int arm_order, int max_neighbours);
 
+// The hyper-parameters fit_whole_cycle's cross-validation chooses (WholeCycleMap's fields of those names).
+struct WholeCycleChoice {
+  double lambda = 0.0;
+  int neighbours = 0;  // 0: ridge alone, no calibration cycles stored
+  double neighbour_weight = 0.0;
+};
+inline WholeCycleChoice choice_of(const WholeCycleMap& map) {
+  return {map.lambda, map.neighbours, map.neighbour_weight};
+}
+
+// The map fit_whole_cycle fits once its cross-validation has chosen `choice`, without that
+// cross-validation (cv_rmse_deg stays 0): the unlike-walker guard's refits of a large calibration.
+// Throws InputError with fewer than 4 rows.
+WholeCycleMap fit_whole_cycle_at(const Eigen::MatrixXd& inputs, const Eigen::MatrixXd& targets, int arm_order,
+                                 const WholeCycleChoice& choice);
+
 // Inverse-distance-weighted mean of the rows of `targets` belonging to the k rows of `z` nearest to `query`.
 Eigen::VectorXd nearest_mean(const Eigen::MatrixXd& z, const Eigen::MatrixXd& targets,
                              const Eigen::VectorXd& query, int k);
