@@ -25,6 +25,7 @@ add_library(rehab_core
   src/paired_difference.cpp
   src/played_cycles.cpp
   src/baseline_guard.cpp
+  src/folds.cpp
 )
 add_library(rehab::core ALIAS rehab_core)
 target_include_directories(rehab_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
@@ -37,6 +38,6 @@ if(REHAB_BUILD_TESTS)
             test/kmeans_test.cpp test/phase_estimator_test.cpp test/whole_cycle_test.cpp test/neighbour_index_test.cpp
             test/hand_over_test.cpp test/leg_range_test.cpp
             test/sliding_extrema_test.cpp test/evaluation_test.cpp
-            test/paired_difference_test.cpp test/played_cycles_test.cpp test/baseline_guard_test.cpp
+            test/paired_difference_test.cpp test/played_cycles_test.cpp test/baseline_guard_test.cpp test/folds_test.cpp
     LIBS rehab::core)
 endif()

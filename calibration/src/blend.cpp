@@ -7,6 +7,7 @@
 
 #include "rehab/core/error.hpp"
 #include "rehab/core/evaluation.hpp"
+#include "rehab/core/folds.hpp"
 
 namespace rehab::calibration {
 
@@ -38,39 +39,37 @@ Trial slice(const Trial& t, std::size_t begin, std::size_t end, const std::strin
   return s;
 }
 
+// Leave-one-out over the trials or, with one trial, over `cycle_folds` pieces of it.
 std::vector<Fold> make_folds(const std::vector<Trial>& trials, int cycle_folds, std::string* kind) {
-  std::vector<Fold> folds;
+  std::vector<Trial> items;
+  std::vector<std::string> names;
   if (trials.size() >= 2) {
     *kind = "trials";
-    for (std::size_t k = 0; k < trials.size(); ++k) {
-      Fold f;
-      f.held_out = trials[k];
-      f.name = "trial '" + trials[k].name + "' held out";
-      for (std::size_t j = 0; j < trials.size(); ++j)
-        if (j != k) f.train.push_back(trials[j]);
-      folds.push_back(std::move(f));
+    items = trials;
+    for (const Trial& t : trials) names.push_back("trial '" + t.name + "' held out");
+  } else {
+    *kind = "cycles";
+    require(cycle_folds >= 2, "blend: cycle folds must be >= 2");
+    const Trial& t = trials.front();
+    const std::size_t n = t.size();
+    for (int k = 0; k < cycle_folds; ++k) {
+      const std::size_t b = n * static_cast<std::size_t>(k) / static_cast<std::size_t>(cycle_folds);
+      const std::size_t e = n * static_cast<std::size_t>(k + 1) / static_cast<std::size_t>(cycle_folds);
+      require(e - b >= 2, "blend: trial '" + t.name + "' is too short to cut into " +
+                              std::to_string(cycle_folds) + " cycle folds");
+      items.push_back(slice(t, b, e, t.name + " [piece " + std::to_string(k + 1) + "]"));
+      names.push_back("piece " + std::to_string(k + 1) + " of " + std::to_string(cycle_folds) + " of '" +
+                      t.name + "' held out");
     }
-    return folds;
   }
-  *kind = "cycles";
-  require(cycle_folds >= 2, "blend: cycle folds must be >= 2");
-  const Trial& t = trials.front();
-  const std::size_t n = t.size();
-  std::vector<Trial> pieces;
-  for (int k = 0; k < cycle_folds; ++k) {
-    const std::size_t b = n * static_cast<std::size_t>(k) / static_cast<std::size_t>(cycle_folds);
-    const std::size_t e = n * static_cast<std::size_t>(k + 1) / static_cast<std::size_t>(cycle_folds);
-    require(e - b >= 2, "blend: trial '" + t.name + "' is too short to cut into " +
-                            std::to_string(cycle_folds) + " cycle folds");
-    pieces.push_back(slice(t, b, e, t.name + " [piece " + std::to_string(k + 1) + "]"));
-  }
-  for (int k = 0; k < cycle_folds; ++k) {
+  const std::vector<int> fold_of = round_robin_folds(item_keys(items.size()), static_cast<int>(items.size()));
+  std::vector<Fold> folds;
+  for (std::size_t k = 0; k < items.size(); ++k) {
     Fold f;
-    f.held_out = pieces[static_cast<std::size_t>(k)];
-    f.name = "piece " + std::to_string(k + 1) + " of " + std::to_string(cycle_folds) + " of '" + t.name +
-             "' held out";
-    for (int j = 0; j < cycle_folds; ++j)
-      if (j != k) f.train.push_back(pieces[static_cast<std::size_t>(j)]);
+    f.held_out = items[k];
+    f.name = names[k];
+    for (std::size_t j = 0; j < items.size(); ++j)
+      if (fold_of[j] != fold_of[k]) f.train.push_back(items[j]);
     folds.push_back(std::move(f));
   }
   return folds;

@@ -11,6 +11,7 @@
 #include "rehab/core/cycles.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/core/evaluation.hpp"
+#include "rehab/core/folds.hpp"
 #include "rehab/core/kmeans.hpp"
 #include "rehab/core/phase_estimator.hpp"
 #include "rehab/core/whole_cycle.hpp"
@@ -420,10 +421,15 @@ WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const M
   long n_clock = 0;
   std::vector<double> ss_phase(candidates.size(), 0.0);
   std::vector<long> n_phase(candidates.size(), 0);
+  const std::vector<int> fold_of = round_robin_folds(item_keys(trials.size()), static_cast<int>(folds));
   for (std::size_t f = 0; f < folds; ++f) {
     std::vector<Trial> train;
+    std::vector<const Trial*> held_out;
     for (std::size_t i = 0; i < trials.size(); ++i)
-      if (i % folds != f) train.push_back(trials[i]);
+      if (fold_of[i] != static_cast<int>(f))
+        train.push_back(trials[i]);
+      else
+        held_out.push_back(&trials[i]);
     Model fold;
     try {
       fold = calibrate(train, inner).model;
@@ -431,14 +437,13 @@ WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const M
       continue;  // too few usable cycles without this fold's trials: the fold cannot be scored
     }
     const auto clock = std::make_shared<const Model>(fold);
-    for (std::size_t i = f; i < trials.size(); i += folds)
-      add_played_error(clock, MapperMode::kWholeCycle, trials[i], ss_clock, n_clock);
+    for (const Trial* t : held_out) add_played_error(clock, MapperMode::kWholeCycle, *t, ss_clock, n_clock);
     for (std::size_t c = 0; c < candidates.size(); ++c) {
       fold.params.phase = candidates[c];
       fold.params.phase.choose_play = 0;
       const auto by_phase = std::make_shared<const Model>(fold);
-      for (std::size_t i = f; i < trials.size(); i += folds)
-        add_played_error(by_phase, MapperMode::kWholeCyclePhase, trials[i], ss_phase[c], n_phase[c]);
+      for (const Trial* t : held_out)
+        add_played_error(by_phase, MapperMode::kWholeCyclePhase, *t, ss_phase[c], n_phase[c]);
     }
     ++play.folds;
   }

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "rehab/core/error.hpp"
+#include "rehab/core/folds.hpp"
 #include "rehab/core/neighbour_index.hpp"
 
 namespace rehab {
@@ -188,21 +189,10 @@ BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::Mat
   if (large && !choice)  // once for the three partitions
     choice = choice_of(
         fit_whole_cycle(inputs, targets, trial_of_row, folds, fit.arm_order, fit.max_neighbours));
-  // Keys in order of first appearance, round robin into `count` folds (a key per fold when count is
-  // larger): fit_whole_cycle's trial folds, and a large calibration's walker and source folds.
-  const auto round_robin = [](const std::vector<int>& keys, int count) {
-    std::map<int, int> index;
-    std::vector<int> fold(keys.size());
-    for (std::size_t i = 0; i < keys.size(); ++i)
-      fold[i] = index.emplace(keys[i], static_cast<int>(index.size())).first->second % count;
-    return fold;
-  };
-  // By trial, as fit_whole_cycle folds them; by cycle when there are fewer trials than folds.
-  std::vector<int> fold_of = round_robin(trial_of_row, folds);
-  if (static_cast<int>(distinct(trial_of_row)) < folds)
-    for (std::size_t i = 0; i < m; ++i) fold_of[i] = static_cast<int>(i) % folds;
+  // By trial, as fit_whole_cycle folds them (by cycle when there are fewer trials than folds).
+  const std::vector<int> fold_of = group_folds(trial_of_row, folds);
   const auto kind = [&](const std::vector<int>& keys) {
-    return large ? round_robin(keys, kGuardMaxFoldsPerKind) : keys;
+    return large ? round_robin_folds(keys, kGuardMaxFoldsPerKind) : keys;
   };
   std::vector<GuardSample> samples = guard_samples(inputs, targets, trial_of_row, fold_of, fit, choice);
   const std::vector<GuardSample> more =

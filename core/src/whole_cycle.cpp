@@ -8,6 +8,7 @@
 #include <string>
 
 #include "rehab/core/error.hpp"
+#include "rehab/core/folds.hpp"
 #include "rehab/core/fourier.hpp"
 
 namespace rehab {
@@ -187,12 +188,7 @@ WholeCycleMap fit_whole_cycle(const Eigen::MatrixXd& inputs, const Eigen::Matrix
   const Eigen::VectorXd w = parseval_weights(targets.cols());
 
   // Folds by trial (never split one), or by cycle when there are fewer trials than folds.
-  std::map<int, int> group_index;
-  for (int g : groups) group_index.emplace(g, static_cast<int>(group_index.size()));
-  const bool by_trial = static_cast<int>(group_index.size()) >= folds;
-  std::vector<int> fold_of(static_cast<std::size_t>(m));
-  for (Eigen::Index i = 0; i < m; ++i)
-    fold_of[i] = (by_trial ? group_index[groups[i]] : static_cast<int>(i)) % folds;
+  const std::vector<int> fold_of = group_folds(groups, folds);
 
   std::vector<double> grid;
   for (int e = -12; e <= 16; ++e) grid.push_back(std::pow(10.0, e / 4.0));  // 1e-3 .. 1e4
