@@ -381,20 +381,22 @@ Result calibrate_mirrored(const std::vector<Trial>& other_pair, const MethodPara
 
 namespace {
 
-// Played error of one held-out trial, as the mapper plays it: every valid setpoint at t against the leg at t
-// (what `rehab evaluate` calls played), hip and knee samples pooled.
-void add_played_error(const std::shared_ptr<const Model>& model, MapperMode mode, const Trial& trial,
-                      double& sum_sq, long& samples) {
-  const TrialRun run = run_online(model, mode, trial);
-  const auto& hip = trial.angle(Channel::kHip);
-  const auto& knee = trial.angle(Channel::kKnee);
-  for (std::size_t i = 0; i < run.setpoints.size() && i < trial.size(); ++i) {
-    const LegSetpoint& sp = run.setpoints[i];
-    if (!sp.valid || !std::isfinite(hip[i]) || !std::isfinite(knee[i])) continue;
-    sum_sq +=
-        (sp.hip_deg - hip[i]) * (sp.hip_deg - hip[i]) + (sp.knee_deg - knee[i]) * (sp.knee_deg - knee[i]);
-    samples += 2;
-  }
+// The played error of the held-out trials a Scorer was given, as the mapper plays them: every valid
+// setpoint at t against the leg at t (what `rehab evaluate` calls concurrent), hip and knee samples pooled;
+// NaN with no sample.
+double played_rmse(const Scorer& scorer) {
+  const Summary s = scorer.summary();
+  const auto n_hip = static_cast<double>(s.hip_concurrent.samples);
+  const auto n_knee = static_cast<double>(s.knee_concurrent.samples);
+  if (n_hip + n_knee == 0.0) return std::nan("");
+  return std::sqrt((s.hip_concurrent.rmse_deg * s.hip_concurrent.rmse_deg * n_hip +
+                    s.knee_concurrent.rmse_deg * s.knee_concurrent.rmse_deg * n_knee) /
+                   (n_hip + n_knee));
+}
+
+void add_played(const std::shared_ptr<const Model>& model, MapperMode mode, const Trial& trial,
+                Scorer& scorer) {
+  scorer.add(*model, trial, run_online(model, mode, trial));
 }
 
 WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const MethodParams& params,
@@ -417,10 +419,8 @@ WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const M
       if (c.max_speed != params.phase.max_speed || c.follow_s != params.phase.follow_s)
         candidates.push_back(c);
     }
-  double ss_clock = 0.0;
-  long n_clock = 0;
-  std::vector<double> ss_phase(candidates.size(), 0.0);
-  std::vector<long> n_phase(candidates.size(), 0);
+  Scorer clock_scorer;
+  std::vector<Scorer> phase_scorers(candidates.size());
   const std::vector<int> fold_of = round_robin_folds(item_keys(trials.size()), static_cast<int>(folds));
   for (std::size_t f = 0; f < folds; ++f) {
     std::vector<Trial> train;
@@ -437,27 +437,29 @@ WholeCyclePlay choose_whole_cycle_play(const std::vector<Trial>& trials, const M
       continue;  // too few usable cycles without this fold's trials: the fold cannot be scored
     }
     const auto clock = std::make_shared<const Model>(fold);
-    for (const Trial* t : held_out) add_played_error(clock, MapperMode::kWholeCycle, *t, ss_clock, n_clock);
+    for (const Trial* t : held_out) add_played(clock, MapperMode::kWholeCycle, *t, clock_scorer);
     for (std::size_t c = 0; c < candidates.size(); ++c) {
       fold.params.phase = candidates[c];
       fold.params.phase.choose_play = 0;
       const auto by_phase = std::make_shared<const Model>(fold);
       for (const Trial* t : held_out)
-        add_played_error(by_phase, MapperMode::kWholeCyclePhase, *t, ss_phase[c], n_phase[c]);
+        add_played(by_phase, MapperMode::kWholeCyclePhase, *t, phase_scorers[c]);
     }
     ++play.folds;
   }
-  if (n_clock == 0 || n_phase[0] == 0) {
+  std::vector<double> by_phase(candidates.size());
+  for (std::size_t c = 0; c < candidates.size(); ++c) by_phase[c] = played_rmse(phase_scorers[c]);
+  const double by_clock = played_rmse(clock_scorer);
+  if (!std::isfinite(by_clock) || !std::isfinite(by_phase[0])) {
     play.folds = 0;
     return play;
   }
-  play.cv_clock_deg = std::sqrt(ss_clock / static_cast<double>(n_clock));
+  play.cv_clock_deg = by_clock;
   std::size_t best = 0;
   for (std::size_t c = 1; c < candidates.size(); ++c)
-    if (ss_phase[c] / static_cast<double>(n_phase[c]) < ss_phase[best] / static_cast<double>(n_phase[best]))
-      best = c;
+    if (by_phase[c] < by_phase[best]) best = c;
   phase = candidates[best];
-  play.cv_phase_deg = std::sqrt(ss_phase[best] / static_cast<double>(n_phase[best]));
+  play.cv_phase_deg = by_phase[best];
   play.by_phase = play.cv_phase_deg < play.cv_clock_deg;  // a tie keeps the clock
   return play;
 }

@@ -108,8 +108,8 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
   const bool large = m > kGuardLargeCalibration;
   std::optional<WholeCycleChoice> choice = given;
   if (large && !choice)
-    choice = choice_of(fit_whole_cycle(inputs, targets, trial_of_row, fit.folds, fit.arm_order,
-                                       fit.max_neighbours));
+    choice = choice_of(
+        fit_whole_cycle(inputs, targets, trial_of_row, fit.folds, fit.arm_order, fit.max_neighbours));
   const long stride_all = (m + kGuardMaxScoredPerPartition - 1) / kGuardMaxScoredPerPartition;
   const Eigen::VectorXd w = curve_weights(targets.cols());
   const Eigen::Index shape = inputs.cols() - 1;  // guard_distance leaves the duration out
@@ -134,12 +134,13 @@ std::vector<GuardSample> guard_samples(const Eigen::MatrixXd& inputs, const Eige
         large ? fit_whole_cycle_at(x, y, fit.arm_order, *choice)
               : fit_whole_cycle(x, y, trials, fit.folds, fit.arm_order, fit.max_neighbours);
     const auto stride = static_cast<std::size_t>(large ? stride_all : 1);
-    const double weight = static_cast<double>(held_out.size()) /
-                          static_cast<double>((held_out.size() + stride - 1) / stride);
+    const double weight =
+        static_cast<double>(held_out.size()) / static_cast<double>((held_out.size() + stride - 1) / stride);
     // The nearest calibration shape through a tree of the training cycles' shapes: guard_distance's scan,
     // one tree search per held-out cycle instead of a pass over every training cycle.
     const std::optional<NeighbourIndex> shapes =
-        map.has_neighbours() ? std::optional<NeighbourIndex>(map.calibration_z.leftCols(shape)) : std::nullopt;
+        map.has_neighbours() ? std::optional<NeighbourIndex>(map.calibration_z.leftCols(shape))
+                             : std::nullopt;
     std::vector<Neighbour> nearest;
     for (std::size_t j = 0; j < held_out.size(); j += stride) {
       const Eigen::Index i = held_out[j];
@@ -187,8 +188,8 @@ BaselineGuard fit_baseline_guard(const Eigen::MatrixXd& inputs, const Eigen::Mat
   const bool large = static_cast<long>(m) > kGuardLargeCalibration;
   std::optional<WholeCycleChoice> choice = given;
   if (large && !choice)  // once for the three partitions
-    choice = choice_of(
-        fit_whole_cycle(inputs, targets, trial_of_row, folds, fit.arm_order, fit.max_neighbours));
+    choice =
+        choice_of(fit_whole_cycle(inputs, targets, trial_of_row, folds, fit.arm_order, fit.max_neighbours));
   // By trial, as fit_whole_cycle folds them (by cycle when there are fewer trials than folds).
   const std::vector<int> fold_of = group_folds(trial_of_row, folds);
   const auto kind = [&](const std::vector<int>& keys) {

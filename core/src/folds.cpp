@@ -21,7 +21,8 @@ std::vector<int> group_folds(const std::vector<int>& groups, int folds) {
   std::map<int, int> distinct;
   for (int g : groups) distinct.emplace(g, 0);
   if (static_cast<int>(distinct.size()) < folds)
-    for (std::size_t i = 0; i < fold_of.size(); ++i) fold_of[i] = static_cast<int>(i % static_cast<std::size_t>(folds));
+    for (std::size_t i = 0; i < fold_of.size(); ++i)
+      fold_of[i] = static_cast<int>(i % static_cast<std::size_t>(folds));
   return fold_of;
 }
 

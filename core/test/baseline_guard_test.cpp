@@ -218,8 +218,9 @@ TEST(BaselineGuard, LargeCalibrationScoresAnEvenSampleAndStillShrinksAnUnlikeWal
   EXPECT_FALSE(g.off());
   EXPECT_LT(g.cv_rmse_deg, 0.97 * g.cv_rmse_off_deg);
   // The refits' choice is the whole map's: given or fitted by the guard, the same guard.
-  const BaselineGuard same = fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit, {},
-                                                choice_of(fit_whole_cycle(d.inputs, d.targets, d.trial, 5, 4, 16)));
+  const BaselineGuard same =
+      fit_baseline_guard(d.inputs, d.targets, d.trial, d.walker, kFit, {},
+                         choice_of(fit_whole_cycle(d.inputs, d.targets, d.trial, 5, 4, 16)));
   EXPECT_EQ(same.cv_rmse_deg, g.cv_rmse_deg);
   EXPECT_EQ(same.cv_rmse_off_deg, g.cv_rmse_off_deg);
   // At most kGuardMaxFoldsPerKind walker folds: the 14 walkers dealt round robin, as if walkers 10-13

@@ -57,9 +57,9 @@ struct GuardSample {
   double weight = 1.0;  // the held-out cycles it stands for (a large fold scores an even sample of them)
 };
 
-// The guard of least pooled (weighted) squared error over a fixed grid (floor 0, 0.1, ..., 1; either distance measure;
-// ramp start and span from a short list, or none). Ties keep the least shrink: with no sample, or where
-// shrinking never helps, off.
+// The guard of least pooled (weighted) squared error over a fixed grid (floor 0, 0.1, ..., 1; either distance
+// measure; ramp start and span from a short list, or none). Ties keep the least shrink: with no sample, or
+// where shrinking never helps, off.
 BaselineGuard choose_baseline_guard(const std::vector<GuardSample>& samples);
 
 // How each cross-validation fold refits the whole-cycle map: fit_whole_cycle's arguments, in the input
@@ -74,12 +74,12 @@ struct GuardFit {
 // Above this many cycles a calibration is large: the guard's cross-validation is then bounded in cost
 // (n log n in the cycles), as the whole-cycle map's own is. In each fold the map is refitted at `choice`
 // (the whole map's hyper-parameters: choice_of the map calibration fitted on every row; when absent, the
-// guard fits that map itself) without a cross-validation of its own (a choice made on a thousand cycles or more barely moves when a fold
-// is held out), the scored held-out cycles are an even sample (every s-th of each fold in row order, the
-// same s in every fold, each standing for its fold's share) of at most about kGuardMaxScoredPerPartition
-// per partition, and the walker and source partitions have at most kGuardMaxFoldsPerKind folds (walkers,
-// or sources, in order of first appearance, round robin: each is still held out once, with the others of
-// its fold). A small calibration is cross-validated in full.
+// guard fits that map itself) without a cross-validation of its own (a choice made on a thousand cycles or
+// more barely moves when a fold is held out), the scored held-out cycles are an even sample (every s-th of
+// each fold in row order, the same s in every fold, each standing for its fold's share) of at most about
+// kGuardMaxScoredPerPartition per partition, and the walker and source partitions have at most
+// kGuardMaxFoldsPerKind folds (walkers, or sources, in order of first appearance, round robin: each is still
+// held out once, with the others of its fold). A small calibration is cross-validated in full.
 constexpr long kGuardLargeCalibration = 1000;
 constexpr long kGuardMaxScoredPerPartition = 2000;
 constexpr int kGuardMaxFoldsPerKind = 10;
