@@ -14,9 +14,10 @@
 #      offline replay of the same arm stream), and `rehab report --sessions` on them: the progress page;
 #   4. self calibration (issue 15): a short `self` session of rehab-calibration on the healthy pair (left arm,
 #      right leg) of three normal walks (one walk has too few cycles to calibrate, two too few to hold one out
-#      in the quality report and the blend's cross-validation), once alone and once blended
-#      with the population model of step 1, then `rehab evaluate --compare` of population, self and blend on
-#      the next normal walk (the held-out one), into OUT_DIR/self/.
+#      in the quality report and the blend's cross-validation), once alone and once blended with a population
+#      model of the six other styles (other people), then `rehab evaluate --compare` of population, self and
+#      blend on the next normal walk (the held-out one), the blend's report (which model the rig plays, and
+#      why) and `rehab report --compare`'s page of the three models on that walk, into OUT_DIR/self/.
 #
 # All along, rehab-console (docs/CONSOLE.md) serves the live session on http://127.0.0.1:8765/ (another free
 # port if 8765 is taken), with a random operator token in the printed link; the demo does not depend on it.
@@ -231,20 +232,30 @@ self_session() {
   "$rehab" lifecycle set all shutdown "${dds[@]}" >/dev/null
   stop_all
 }
+# The population prior: the walks of the six other styles (the demo's model of step 1 has seen this walker's
+# other walks, so it would not stand for other people).
+mapfile -t other_styles < <(printf '%s\n' "$bandai"/dataset-2_walk_*.bvh | grep -v '_walk_normal_' | sort)
+"$rehab" calibrate "${other_styles[@]}" -o "$out/self/population.yaml" >"$out/self/population.txt"
 self_session self
-self_session blend --param self.prior_file="$out/model.yaml"
+self_session blend --param self.prior_file="$out/self/population.yaml"
 compare() {
   "$rehab" evaluate "$next_walk" --compare "$out/self/$1.yaml" "$out/self/$2.yaml" \
     --json "$out/self/compare_$1_$2.json" >"$out/self/compare_$1_$2.txt"
   echo "  $1 (A) vs $2 (B) on $(basename "$next_walk"):"
   grep -E 'A - B|lower|cannot tell' "$out/self/compare_$1_$2.txt" | sed 's/^/    /' || true
 }
-cp "$out/model.yaml" "$out/self/population.yaml"
 compare population self
 compare population blend
 compare self blend
+# The pages: the blend's report (which model the rig plays and why, the healthy leg mirrored beside the
+# population's curves) and the three models on the next walk's cycles.
+"$rehab" report --model "$out/self/blend.yaml" "$next_walk" -o "$out/self/report" >/dev/null
+"$rehab" report --compare "$out/self/population.yaml" "$out/self/self.yaml" "$out/self/blend.yaml" "$next_walk" \
+  -o "$out/self/compare" >/dev/null
 
 echo
 echo "Outputs in $out: model.yaml, sessions/ (the recorded bags), session.json, logs/, self/ (step 4)"
 echo "Report (the modes ranked, figures and Tables I-III, open in a browser): $out/index.html"
 echo "Progress over the sessions (played error, cycles, stops, clamps): $out/progress/index.html"
+echo "Self calibration (which model the rig plays, and why): $out/self/report/index.html"
+echo "Population, self and blend on the next walk: $out/self/compare/index.html"
