@@ -4,8 +4,8 @@
 //
 //   std::vector<int> fold_of = rehab::round_robin_folds(walker_of_row, 10);  // row i's fold, in [0, 10)
 //   std::vector<int> fold_of = rehab::group_folds(trial_of_row, 5);          // by trial, or by row
-//   std::vector<int> fold_of = rehab::round_robin_folds(rehab::item_keys(trials.size()), 5);  // trial i: i %
-//   5
+//   // trial i in fold i % 5:
+//   std::vector<int> fold_of = rehab::round_robin_folds(rehab::item_keys(trials.size()), 5);
 #pragma once
 
 #include <cstddef>
