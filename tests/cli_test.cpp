@@ -1012,9 +1012,11 @@ TEST(RehabCliMirror, TheSelfReportSaysWhichModelTheRigPlaysAndCompareScoresThemO
   for (const char* style : {"active", "elderly", "feminine", "youthful"})
     for (int take = 1; take <= 2; ++take) others.push_back(bandai(style, take));
   ASSERT_EQ(dir.rehab(concat(concat({"calibrate"}, others), {"-o", "population.yaml"}), 60).exit_code, 0);
-  ASSERT_EQ(dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {"-o", "self.yaml"}), 60).exit_code, 0);
+  ASSERT_EQ(dir.rehab(concat(concat({"calibrate", "--mirror"}, healthy), {"-o", "self.yaml"}), 60).exit_code,
+            0);
   CliRun r = dir.rehab(
-      concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", "population.yaml", "-o", "blend.yaml"}), 120);
+      concat(concat({"calibrate", "--mirror"}, healthy), {"--prior", "population.yaml", "-o", "blend.yaml"}),
+      120);
   ASSERT_EQ(r.exit_code, 0) << r;
 
   // The blend's report on the next walk: the rig's choice with the cross-validated figures, the healthy leg
@@ -1030,12 +1032,14 @@ TEST(RehabCliMirror, TheSelfReportSaysWhichModelTheRigPlaysAndCompareScoresThemO
   EXPECT_TRUE(contains(page, "Shown beside it: the population model population.yaml, the blend's prior"));
   EXPECT_TRUE(fs::exists(dir / "blend-report/fig3s_self_reference.png"));
   // A self model alone, on its own calibration inputs (the other pair), beside a population given.
-  r = dir.rehab({"report", "--model", "self.yaml", "--population", "population.yaml", "-o", "self-report"}, 60);
+  r = dir.rehab({"report", "--model", "self.yaml", "--population", "population.yaml", "-o", "self-report"},
+                60);
   ASSERT_EQ(r.exit_code, 0) << r;
   page = read_bytes(dir / "self-report/index.html");
   EXPECT_TRUE(contains(page, "The rig will play the self model alone"));
-  EXPECT_TRUE(contains(page, "Shown beside it: the population model population.yaml (population: calibrated on "
-                             "the right-arm-left-leg pair of 8 trials"));
+  EXPECT_TRUE(contains(page,
+                       "Shown beside it: the population model population.yaml (population: calibrated on "
+                       "the right-arm-left-leg pair of 8 trials"));
   // A population model has no self section.
   r = dir.rehab({"report", "--model", "population.yaml", bandai("normal", 4), "-o", "pop-report"}, 60);
   ASSERT_EQ(r.exit_code, 0) << r;
@@ -1058,20 +1062,22 @@ TEST(RehabCliMirror, TheSelfReportSaysWhichModelTheRigPlaysAndCompareScoresThemO
   EXPECT_EQ(std::count(models.begin(), models.end(), '\n'), 4) << models;
   EXPECT_TRUE(contains(models, "\nself,self.yaml,")) << models;
   EXPECT_TRUE(contains(models, "\nblend,blend.yaml,")) << models;
-  EXPECT_TRUE(contains(read_bytes(dir / "compare/index.html"), "<li>blend = blend.yaml: blend: self weight "));
+  EXPECT_TRUE(
+      contains(read_bytes(dir / "compare/index.html"), "<li>blend = blend.yaml: blend: self weight "));
   const std::string pairs = read_bytes(dir / "compare/compare_pairs.csv");
   for (const char* p : {"population - self", "population - blend", "self - blend"})
     EXPECT_TRUE(contains(pairs, p)) << pairs;
   EXPECT_TRUE(fs::exists(dir / "compare/compare_played.png"));
 
   // Bad input, named: a model for another side, a missing file, one model, no trials, --population misused.
-  ASSERT_EQ(dir.rehab({"calibrate", "--side", "left", bandai("normal", 1), bandai("normal", 2), "-o", "left.yaml"},
-                      60)
-                .exit_code,
-            0);
-  expect_input_error(
-      dir.rehab({"report", "--model", "self.yaml", "--population", "left.yaml", bandai("normal", 4), "-o", "x"}),
-      {"--population left.yaml", "another side"});
+  ASSERT_EQ(
+      dir.rehab({"calibrate", "--side", "left", bandai("normal", 1), bandai("normal", 2), "-o", "left.yaml"},
+                60)
+          .exit_code,
+      0);
+  expect_input_error(dir.rehab({"report", "--model", "self.yaml", "--population", "left.yaml",
+                                bandai("normal", 4), "-o", "x"}),
+                     {"--population left.yaml", "another side"});
   expect_input_error(
       dir.rehab({"report", "--compare", "population.yaml", "left.yaml", bandai("normal", 4), "-o", "x"}),
       {"left.yaml", "--side"});

@@ -159,7 +159,8 @@ void write_comparison(const std::string& dir, const std::vector<std::string>& pa
   for (std::size_t t = 0; t < loaded.size(); ++t) {
     const Trial& trial = loaded[t].trial;
     for (std::size_t m = 0; m < n; ++m) runs[t].push_back(run_online(models[m], modes[m], trial));
-    for (std::size_t m = 0; m < n; ++m) runs[t].push_back(run_online(models[m], MapperMode::kBaseline, trial));
+    for (std::size_t m = 0; m < n; ++m)
+      runs[t].push_back(run_online(models[m], MapperMode::kBaseline, trial));
     std::vector<const TrialRun*> all;
     for (const TrialRun& r : runs[t]) all.push_back(&r);
     const CommonCycles common(trial, all);
@@ -251,8 +252,8 @@ Population load_population(const std::string& path, const Model& model, const st
   require(p.model->side == model.side, "--population " + path + ": the model is for " +
                                            std::string(to_string(p.model->side)) + ", " + model_path +
                                            " for " + std::string(to_string(model.side)) + " (another side)");
-  require(!p.model->provenance.mirrored_from, "--population " + path +
-                                                  ": is a self (mirrored) model, not a population model");
+  require(!p.model->provenance.mirrored_from,
+          "--population " + path + ": is a self (mirrored) model, not a population model");
   return p;
 }
 

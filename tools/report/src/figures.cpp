@@ -282,16 +282,17 @@ Figure self_reference_figure(const Model& self, const Model* population, const C
           "figure 3s: the model was not calibrated mirrored (it is not a self model)");
   if (population != nullptr)
     require(population->side == self.side, "figure 3s: the population model is for " +
-                                               std::string(to_string(population->side)) + ", the self model for " +
-                                               std::string(to_string(self.side)));
+                                               std::string(to_string(population->side)) +
+                                               ", the self model for " + std::string(to_string(self.side)));
   require(members.hip.size() == members.knee.size(), "figure 3s: calibration curves of unequal counts");
   const std::string from(to_string(*self.provenance.mirrored_from));
   Figure f;
   f.title = "3s. The patient's healthy leg, mirrored (self), beside the population's reference curves";
   f.cols = 2;
   f.shared_legend = true;
-  f.footnote = "x: arm cycle (%), 0 = the arm event. Self: learned from the " + from + " pair, played on the " +
-               std::string(to_string(self.side)) + " side (docs/METHOD.md §11). Thick: mean curves.";
+  f.footnote = "x: arm cycle (%), 0 = the arm event. Self: learned from the " + from +
+               " pair, played on the " + std::string(to_string(self.side)) +
+               " side (docs/METHOD.md §11). Thick: mean curves.";
   for (int joint = 0; joint < 2; ++joint) {
     const bool hip = joint == 0;
     Panel p;
@@ -314,7 +315,8 @@ Figure self_reference_figure(const Model& self, const Model* population, const C
     auto add_model = [&](const Model& m, const std::string& name, Color refs, Color mean) {
       for (std::size_t j = 0; j < m.reference_curves.size(); ++j) {
         Series r;
-        r.label = j == 0 ? name + " reference curves (" + std::to_string(m.reference_curves.size()) + ")" : "";
+        r.label =
+            j == 0 ? name + " reference curves (" + std::to_string(m.reference_curves.size()) + ")" : "";
         r.color = refs;
         r.line = LineStyle::kDashed;
         p.series.push_back(cycle_series(hip ? m.reference_curves[j].hip : m.reference_curves[j].knee, r));
@@ -325,9 +327,11 @@ Figure self_reference_figure(const Model& self, const Model* population, const C
       s.line_width = 4;
       p.series.push_back(cycle_series(hip ? m.mean_curve.hip : m.mean_curve.knee, s));
     };
-    if (population != nullptr) add_model(*population, "population", okabe_ito::kOrange, okabe_ito::kVermillion);
+    if (population != nullptr)
+      add_model(*population, "population", okabe_ito::kOrange, okabe_ito::kVermillion);
     add_model(self, "self", okabe_ito::kBlue, okabe_ito::kBlue);
-    if (population != nullptr && self.blend && self.blend->self_weight > 0.0 && self.blend->self_weight < 1.0) {
+    if (population != nullptr && self.blend && self.blend->self_weight > 0.0 &&
+        self.blend->self_weight < 1.0) {
       const double w = self.blend->self_weight;
       const FourierSeries& a = hip ? population->mean_curve.hip : population->mean_curve.knee;
       const FourierSeries& b = hip ? self.mean_curve.hip : self.mean_curve.knee;
@@ -484,7 +488,8 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
     p.y.label = std::string(hip ? "hip" : "knee") + " flexion (°)";
     p.series.push_back(channel_series(t, c, hip ? "real leg (recorded)" : "", kGrey, LineStyle::kSolid, 2));
     for (const auto& [mode, mode_run] : st.runs)  // one legend, in the hip panel
-      p.series.push_back(setpoint_series(mode_run, hip, mode_series(mode, hip ? mode_name(mode) + " setpoints" : "")));
+      p.series.push_back(
+          setpoint_series(mode_run, hip, mode_series(mode, hip ? mode_name(mode) + " setpoints" : "")));
     if (hip) {
       Series peaks = shoulder_peaks;
       peaks.label = "played hip peak (" + mode_name(primary) + ")";
@@ -507,7 +512,8 @@ Figure arm_leg_figure(const SessionTrial& st, MapperMode primary) {
 }
 
 Figure played_models_figure(const Trial& trial, const std::string& trial_path,
-                            const std::vector<std::string>& labels, const std::vector<const TrialRun*>& runs) {
+                            const std::vector<std::string>& labels,
+                            const std::vector<const TrialRun*>& runs) {
   require(labels.size() == runs.size() && !runs.empty(), "figure C: one label per run, and at least one run");
   Figure f;
   f.title = "C. The models played on " + file_name(trial_path) + " against the measured leg (no shift)";

@@ -398,14 +398,14 @@ std::vector<FigureSlot> figure_slots(const Session& s) {
        {}},
   };
   if (s.model->provenance.mirrored_from)
-    slots.push_back({kSelfFigure,
-                     "Figure 3s. The patient's own healthy leg, mirrored onto the driven side: the self model's "
-                     "calibration cycles (when this session holds them), reference curves and mean curve, "
-                     "beside the population's" +
-                         std::string(population_of(s) ? "" : " (none given: rehab report --population MODEL)") +
-                         ".",
-                     [&s] { return self_reference_figure(*s.model, population_of(s), calibration_curves(s)); },
-                     {}});
+    slots.push_back(
+        {kSelfFigure,
+         "Figure 3s. The patient's own healthy leg, mirrored onto the driven side: the self model's "
+         "calibration cycles (when this session holds them), reference curves and mean curve, "
+         "beside the population's" +
+             std::string(population_of(s) ? "" : " (none given: rehab report --population MODEL)") + ".",
+         [&s] { return self_reference_figure(*s.model, population_of(s), calibration_curves(s)); },
+         {}});
   return slots;
 }
 
@@ -569,7 +569,9 @@ std::vector<Verdict> baseline_verdicts(const Session& s) {
       out.push_back({name + ": no cycle was played in both this mode and the baseline: n/a.", "open"});
       continue;
     }
-    auto joint = [](const char* j, const PairedDifference& d) { return std::string(j) + " " + difference_text(d); };
+    auto joint = [](const char* j, const PairedDifference& d) {
+      return std::string(j) + " " + difference_text(d);
+    };
     std::vector<std::string> lower, higher, open;
     for (const auto& [j, d] :
          {std::pair<const char*, const PairedDifference*>{"hip", &r.hip}, {"knee", &r.knee}})
@@ -607,13 +609,14 @@ std::string model_kind(const Model& m) {
 }
 
 std::string model_origin(const Model& m) {
-  const std::string trials = std::to_string(m.provenance.inputs.size()) + " trials, " +
-                             std::to_string(m.map.cycles) + " cycles";
+  const std::string trials =
+      std::to_string(m.provenance.inputs.size()) + " trials, " + std::to_string(m.map.cycles) + " cycles";
   const std::string kind = model_kind(m);
   if (kind == "population")
     return "population: calibrated on the " + std::string(to_string(m.side)) + " pair of " + trials;
-  const std::string self = "mirrored from the patient's " + std::string(to_string(*m.provenance.mirrored_from)) +
-                           " pair of " + trials + ", played on the " + std::string(to_string(m.side)) + " side";
+  const std::string self = "mirrored from the patient's " +
+                           std::string(to_string(*m.provenance.mirrored_from)) + " pair of " + trials +
+                           ", played on the " + std::string(to_string(m.side)) + " side";
   if (kind == "self") return "self: " + self;
   return "blend: self weight " + fmt("%.2g", m.blend->self_weight) + " (the rest the prior " +
          m.blend->prior_path + "), the self part " + self;
@@ -627,31 +630,38 @@ std::vector<Verdict> rig_choice(const Model& m, const Model* population, const s
     const ModelBlend& b = *m.blend;
     const double w = b.self_weight;
     const std::string folds = std::to_string(b.fold_count) + " folds by " + b.folds;
-    const std::string held_out = "held-out played error (mean of hip and knee, cross-validated over " + folds +
-                                 "): self alone " + fmt("%.2f", b.cv_self_deg) + "°, the population prior " +
-                                 fmt("%.2f", b.cv_prior_deg) + "°, the blend at the chosen weight " +
-                                 fmt("%.2f", b.cv_blend_deg) + "°";
-    const std::string unfitted =
-        b.folds_unfitted > 0 ? " (" + std::to_string(b.folds_unfitted) + " of the " +
-                                   std::to_string(b.fold_count) + " folds too small to calibrate, left out)"
-                             : "";
+    const std::string held_out = "held-out played error (mean of hip and knee, cross-validated over " +
+                                 folds + "): self alone " + fmt("%.2f", b.cv_self_deg) +
+                                 "°, the population prior " + fmt("%.2f", b.cv_prior_deg) +
+                                 "°, the blend at the chosen weight " + fmt("%.2f", b.cv_blend_deg) + "°";
+    const std::string unfitted = b.folds_unfitted > 0 ? " (" + std::to_string(b.folds_unfitted) + " of the " +
+                                                            std::to_string(b.fold_count) +
+                                                            " folds too small to calibrate, left out)"
+                                                      : "";
     if (b.fold_count > 0 && b.folds_unfitted >= b.fold_count)
-      out.push_back({"The rig will play the population prior alone (self weight 0): every one of the " + folds +
+      out.push_back({"The rig will play the population prior alone (self weight 0): every one of the " +
+                         folds +
                          " was too small to calibrate, so this session cannot show that the patient's own "
                          "cycles help. Record more self cycles and calibrate again.",
                      "open"});
     else if (w >= 1.0)
-      out.push_back({"The rig will play the self model alone (self weight 1): no mix with the population prior "
-                     "played the held-out cycles better; " + held_out + unfitted + ".",
-                     "good"});
+      out.push_back(
+          {"The rig will play the self model alone (self weight 1): no mix with the population prior "
+           "played the held-out cycles better; " +
+               held_out + unfitted + ".",
+           "good"});
     else if (w <= 0.0)
-      out.push_back({"The rig will play the population prior alone (self weight 0): the patient's own cycles "
-                     "did not play the held-out cycles better; " + held_out + unfitted + ".",
-                     "open"});
+      out.push_back(
+          {"The rig will play the population prior alone (self weight 0): the patient's own cycles "
+           "did not play the held-out cycles better; " +
+               held_out + unfitted + ".",
+           "open"});
     else
       out.push_back({"The rig will play the blend: " + fmt("%.2g", 1.0 - w) + " × the population prior + " +
-                         fmt("%.2g", w) + " × self (self weight " + fmt("%.2g", w) + "), the weight that played "
-                         "the held-out cycles best; " + held_out + unfitted + ".",
+                         fmt("%.2g", w) + " × self (self weight " + fmt("%.2g", w) +
+                         "), the weight that played "
+                         "the held-out cycles best; " +
+                         held_out + unfitted + ".",
                      "good"});
   } else {
     std::string text =
@@ -668,19 +678,19 @@ std::vector<Verdict> rig_choice(const Model& m, const Model* population, const s
   }
   std::string from = "Learned from the patient's healthy pair: the " +
                      std::string(to_string(*m.provenance.mirrored_from)) + " limbs, mirrored onto the " +
-                     std::string(to_string(m.side)) + " side the rig drives (" + std::to_string(m.map.cycles) +
-                     " cycles of";
+                     std::string(to_string(m.side)) + " side the rig drives (" +
+                     std::to_string(m.map.cycles) + " cycles of";
   for (std::size_t i = 0; i < m.provenance.inputs.size(); ++i)
     from += (i ? ", " : " ") + m.provenance.inputs[i].path;
   from += "). It assumes the two sides walk alike (docs/METHOD.md §11).";
   out.push_back({from, "open"});
   if (population != nullptr)
-    out.push_back({"Shown beside it: the population model " + population_path + " (" + model_origin(*population) +
-                       ").",
-                   "open"});
+    out.push_back(
+        {"Shown beside it: the population model " + population_path + " (" + model_origin(*population) + ").",
+         "open"});
   else
-    out.push_back({"No population model to show beside it: give one with `rehab report --population MODEL`.",
-                   "open"});
+    out.push_back(
+        {"No population model to show beside it: give one with `rehab report --population MODEL`.", "open"});
   return out;
 }
 
@@ -787,11 +797,12 @@ ReportFiles write_progress_report(const ProgressReport& r, const std::string& di
       "ends counts too); clamped / limited: control periods with either joint clamped to the soft limits / "
       "limited by the motion envelope (docs/SAFETY.md). n/a: the recording has no rt/rehab/actuator/safety.";
   write_table_csv(t, dir, files);
-  FigureSlot figure{"progress.png",
-                    "Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
-                    "the protective stops and the clamped control periods.",
-                    [&r] { return progress_figure(r.sessions, r.primary); },
-                    {}};
+  FigureSlot figure{
+      "progress.png",
+      "Progress: per session the played hip and knee RMSE (dotted: the baseline's), the cycles, "
+      "the protective stops and the clamped control periods.",
+      [&r] { return progress_figure(r.sessions, r.primary); },
+      {}};
   draw(figure, dir, files);
   std::string h =
       page_start("progress", r.title,
@@ -815,9 +826,8 @@ ReportFiles write_comparison_report(const ModelComparison& c, const std::string&
   ReportFiles files;
   Table models{"compare_models",
                "Played error per model on the same cycles, beside its own baseline",
-               {"model", "file", "mode", "played hip RMSE (°)", "played knee RMSE (°)",
-                "baseline hip (°)", "baseline knee (°)", "hip - baseline, per cycle",
-                "knee - baseline, per cycle"},
+               {"model", "file", "mode", "played hip RMSE (°)", "played knee RMSE (°)", "baseline hip (°)",
+                "baseline knee (°)", "hip - baseline, per cycle", "knee - baseline, per cycle"},
                {},
                {}};
   for (const ComparedModel& m : c.models)
@@ -837,14 +847,15 @@ ReportFiles write_comparison_report(const ModelComparison& c, const std::string&
   std::vector<Verdict> verdicts;
   for (const ComparedPair& p : c.pairs) {
     const std::string name = c.models.at(p.a).label + " - " + c.models.at(p.b).label;
-    const std::string basis = std::to_string(p.hip.pairs) + " cycles, bootstrap over " +
-                              (p.hip.by_group ? std::to_string(p.hip.groups) + " trials" : std::string("cycles"));
+    const std::string basis =
+        std::to_string(p.hip.pairs) + " cycles, bootstrap over " +
+        (p.hip.by_group ? std::to_string(p.hip.groups) + " trials" : std::string("cycles"));
     pairs.rows.push_back(
         {name, difference_text(p.hip), p.hip_verdict, difference_text(p.knee), p.knee_verdict, basis});
     const bool a_lower = p.hip.verdict == PairedVerdict::kLower && p.knee.verdict == PairedVerdict::kLower;
     const bool b_lower = p.hip.verdict == PairedVerdict::kHigher && p.knee.verdict == PairedVerdict::kHigher;
-    verdicts.push_back({name + " per cycle: hip " + difference_text(p.hip) + ", " + p.hip_verdict + "; knee " +
-                            difference_text(p.knee) + ", " + p.knee_verdict + " (" + basis + ").",
+    verdicts.push_back({name + " per cycle: hip " + difference_text(p.hip) + ", " + p.hip_verdict +
+                            "; knee " + difference_text(p.knee) + ", " + p.knee_verdict + " (" + basis + ").",
                         a_lower || b_lower ? "good" : "open"});
   }
   pairs.note =

@@ -191,8 +191,8 @@ TEST_F(BrowserTest, ProgressPageOverSeveralSessionsLoadsInHeadlessChromium) {
 TEST_F(BrowserTest, SelfReportAndModelComparisonLoadInHeadlessChromium) {
   ASSERT_EQ(run("sh -c 'command -v chromium' >/dev/null", 10), 0) << "chromium is not installed";
   const std::string bandai = kData + "/bandai-namco-2/dataset-2_walk_";
-  const std::string healthy = quote(bandai + "normal_001.bvh") + " " + quote(bandai + "normal_002.bvh") + " " +
-                              quote(bandai + "normal_003.bvh");
+  const std::string healthy = quote(bandai + "normal_001.bvh") + " " + quote(bandai + "normal_002.bvh") +
+                              " " + quote(bandai + "normal_003.bvh");
   const std::string next = quote(bandai + "normal_004.bvh");
   const std::string pop = (dir_ / "population.yaml").string(), self = (dir_ / "self.yaml").string(),
                     blend = (dir_ / "blend.yaml").string();
@@ -205,15 +205,15 @@ TEST_F(BrowserTest, SelfReportAndModelComparisonLoadInHeadlessChromium) {
       << read_file(dir_ / "calibrate.log");
   ASSERT_EQ(run(quote(kBin) + " calibrate --mirror " + healthy + " -o " + quote(self) + log, 120), 0)
       << read_file(dir_ / "calibrate.log");
-  ASSERT_EQ(run(quote(kBin) + " calibrate --mirror " + healthy + " --prior " + quote(pop) + " -o " + quote(blend) +
-                    log,
+  ASSERT_EQ(run(quote(kBin) + " calibrate --mirror " + healthy + " --prior " + quote(pop) + " -o " +
+                    quote(blend) + log,
                 120),
             0)
       << read_file(dir_ / "calibrate.log");
 
   const fs::path report = dir_ / "self-report";
-  ASSERT_EQ(run(quote(kBin) + " report --model " + quote(blend) + " " + next + " -o " + quote(report.string()) +
-                    log,
+  ASSERT_EQ(run(quote(kBin) + " report --model " + quote(blend) + " " + next + " -o " +
+                    quote(report.string()) + log,
                 120),
             0)
       << read_file(dir_ / "calibrate.log");
@@ -223,13 +223,14 @@ TEST_F(BrowserTest, SelfReportAndModelComparisonLoadInHeadlessChromium) {
   EXPECT_EQ(page.find("could not be drawn"), std::string::npos);
   const std::size_t self_section = page.find("Self calibration: which model will the rig use?");
   ASSERT_NE(self_section, std::string::npos) << page.substr(0, 500);
-  EXPECT_LT(self_section, page.find("How do the modes rank against the baseline?")) << "the choice leads the page";
+  EXPECT_LT(self_section, page.find("How do the modes rank against the baseline?"))
+      << "the choice leads the page";
   EXPECT_NE(page.find("The rig will play the "), std::string::npos);
   EXPECT_NE(page.find("fig3s_self_reference.png"), std::string::npos);
 
   const fs::path compare = dir_ / "compare";
-  ASSERT_EQ(run(quote(kBin) + " report --compare " + quote(pop) + " " + quote(self) + " " + quote(blend) + " " +
-                    next + " -o " + quote(compare.string()) + log,
+  ASSERT_EQ(run(quote(kBin) + " report --compare " + quote(pop) + " " + quote(self) + " " + quote(blend) +
+                    " " + next + " -o " + quote(compare.string()) + log,
                 120),
             0)
       << read_file(dir_ / "calibrate.log");
@@ -239,7 +240,8 @@ TEST_F(BrowserTest, SelfReportAndModelComparisonLoadInHeadlessChromium) {
   EXPECT_EQ(compared.find("could not be drawn"), std::string::npos);
   EXPECT_NE(compared.find("Which model plays these walks closest to the measured leg?"), std::string::npos)
       << compared.substr(0, 500);
-  for (const char* pair : {"population - self per cycle", "population - blend per cycle", "self - blend per cycle"})
+  for (const char* pair :
+       {"population - self per cycle", "population - blend per cycle", "self - blend per cycle"})
     EXPECT_NE(compared.find(pair), std::string::npos) << pair;
   EXPECT_NE(compared.find("<table id=\"compare_models\">"), std::string::npos);
   EXPECT_NE(compared.find("blend (" + blend + "): The rig will play "), std::string::npos);

@@ -43,7 +43,8 @@ std::string model_origin(const Model& model);
 // cross-validated figures the file carries (the blend's weight choice), first; then where the self model
 // was learned (the mirrored limbs, the trials) and the population it is shown beside. Empty for a
 // population model. kind as baseline_verdicts'.
-std::vector<Verdict> rig_choice(const Model& model, const Model* population, const std::string& population_path);
+std::vector<Verdict> rig_choice(const Model& model, const Model* population,
+                                const std::string& population_path);
 
 std::string to_csv(const Table& table);       // RFC 4180 quoting
 std::string to_markdown(const Table& table);  // GitHub pipe table with its title
@@ -85,8 +86,8 @@ struct ComparedModel {
   PairedDifference hip_vs_baseline, knee_vs_baseline;      // model - its baseline, per cycle
 };
 struct ComparedPair {
-  std::size_t a = 0, b = 0;      // indices into ModelComparison::models
-  PairedDifference hip, knee;    // a - b, per cycle
+  std::size_t a = 0, b = 0;               // indices into ModelComparison::models
+  PairedDifference hip, knee;             // a - b, per cycle
   std::string hip_verdict, knee_verdict;  // "self is lower", "the trials cannot tell", ...
 };
 struct ModelComparison {
