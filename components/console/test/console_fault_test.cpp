@@ -3,14 +3,22 @@
 //     tracking (no stop, no E-stop), the setpoints go on without a gap;
 //   - a client that never reads (a raw socket that subscribes to every channel, then stalls): the rig loses
 //     nothing (the mapper's sequence audit, this test's seq audit of the setpoints), another page client
-//     keeps getting frames, the console's frames_dropped rises on its diagnostics and its RSS stays bounded.
+//     keeps getting frames, the console's frames_dropped rises on its diagnostics and its RSS and CPU time
+//     stay bounded.
+// In both, a stop of the actuator is the test's failure unless a real-time probe above the rig's priority saw
+// the machine itself stall just before it (stall_probe.hpp: CI's virtual machines do, for 10-35 ms), and the
+// rig then tracks again once re-armed.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "console_rig.hpp"
+#include "stall_probe.hpp"
 #include "ws_client.hpp"
 
 namespace rehab::console::test {
@@ -18,7 +26,6 @@ namespace {
 
 using nlohmann::json;
 using namespace std::chrono_literals;
-namespace SC = rehab_msgs::msg::ActuatorSafety_Constants;
 
 constexpr int kDomain = 76;
 
@@ -31,9 +38,70 @@ std::uint64_t rss_kb(pid_t pid) {
   return 0;
 }
 
+// CPU time of `pid` so far (user + system, /proc/PID/stat), in seconds; 0 when unreadable.
+double cpu_seconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string stat((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t comm_end = stat.rfind(')');
+  if (comm_end == std::string::npos) return 0;
+  std::istringstream fields(stat.substr(comm_end + 2));  // from field 3, the state
+  std::string field;
+  unsigned long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i) {
+    if (i == 14) utime = std::strtoull(field.c_str(), nullptr, 10);
+    if (i == 15) stime = std::strtoull(field.c_str(), nullptr, 10);
+  }
+  return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+std::chrono::system_clock::time_point wall_time(const builtin_interfaces::msg::Time& stamp) {
+  return std::chrono::system_clock::time_point(
+      std::chrono::duration_cast<std::chrono::system_clock::duration>(
+          std::chrono::seconds(stamp.sec()) + std::chrono::nanoseconds(stamp.nanosec())));
+}
+
+// The first message of each protective stop latched after `stops_before` stops.
+std::vector<Safety> stops_after(const std::vector<Safety>& all, std::uint64_t stops_before) {
+  std::vector<Safety> out;
+  std::uint64_t seen = stops_before;
+  for (const Safety& m : all)
+    if (m.stops() > seen) {
+      seen = m.stops();
+      out.push_back(m);
+    }
+  return out;
+}
+
 std::uint64_t as_count(const std::map<std::string, std::string>& values, const std::string& key) {
   const auto it = values.find(key);
   return it == values.end() ? 0 : std::strtoull(it->second.c_str(), nullptr, 10);
+}
+
+// The actuator tracked for the last `periods` periods without a stop after `stops_before`; or each such stop
+// was the deadline's reaction to the machine not running even a thread above the rig's priority for a sample
+// period (10 ms in all in the 200 ms before the stop: StallProbe), and the rig tracks again once re-armed.
+void expect_tracked_all_along(ConsoleRig& rig, const StallProbe& probe, std::uint64_t stops_before,
+                              std::size_t periods) {
+  const std::vector<Safety> stops = stops_after(rig.safety().all(), stops_before);
+  std::printf(
+      "[ figures  ] the machine's longest stall: %.1f ms (real-time probe: %s); stops in the test: %zu\n",
+      static_cast<double>(probe.longest().count()) / 1000.0, probe.realtime() ? "yes" : "no", stops.size());
+  if (stops.empty()) {
+    EXPECT_TRUE(rig.safety().tracked_for(periods))
+        << "the actuator tracked all along: " << rig.safety().latest()->detail();
+    return;
+  }
+  for (const Safety& stop : stops) {
+    const auto stall = probe.stalled_within(wall_time(stop.header().stamp()), 200ms);
+    std::printf("[ figures  ] a stop (%s: %s) after the machine stalled for %.1f ms in the 200 ms before\n",
+                stop.cause_name().c_str(), stop.detail().c_str(),
+                static_cast<double>(stall.count()) / 1000.0);
+    EXPECT_TRUE(is_stream_cause(stop.cause()) && probe.realtime() && stall >= 10ms)
+        << "a stop that the machine does not explain: " << stop.cause_name() << ": " << stop.detail()
+        << "; the real-time probe was stalled for " << stall.count() << " us in the 200 ms before it\n"
+        << rig.children().logs();
+  }
+  EXPECT_TRUE(rig.wait_tracking(100)) << "tracking again once re-armed";
 }
 
 TEST(ConsoleFault, KillNineOfTheConsoleMidSessionChangesNothingForTheRig) {
@@ -51,6 +119,7 @@ TEST(ConsoleFault, KillNineOfTheConsoleMidSessionChangesNothingForTheRig) {
   rig.sensor(4);
   rig.release_sensor();
   ASSERT_TRUE(rig.wait_tracking(150));
+  const StallProbe probe;
   ASSERT_TRUE(rig.children().wait_until([&] { return page.ops("frame").size() > 10; }, 5s, "page frames"));
 
   const Safety before = *rig.safety().latest();
@@ -65,13 +134,10 @@ TEST(ConsoleFault, KillNineOfTheConsoleMidSessionChangesNothingForTheRig) {
 
   std::this_thread::sleep_for(3s);
   const Safety after = *rig.safety().latest();
-  EXPECT_EQ(after.state(), SC::TRACKING)
-      << after.state_name() << " " << after.cause_name() << ": " << after.detail();
-  EXPECT_EQ(after.stops(), before.stops()) << "a stop after the console was killed: " << after.detail();
   EXPECT_FALSE(after.estop_latched());
   EXPECT_EQ(after.estop_commands(), before.estop_commands());
-  EXPECT_TRUE(rig.safety().tracked_for(250)) << "tracking through the 3 s after the kill";
   const std::size_t setpoints_after = rig.setpoint_count();
+  expect_tracked_all_along(rig, probe, before.stops(), 250);  // through the 3 s after the kill
   std::printf(
       "[ figures  ] after kill -9 of the console: %zu setpoints in 3 s, state %s, stops %llu -> %llu\n",
       setpoints_after - setpoints_before, after.state_name().c_str(),
@@ -89,6 +155,7 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
       rig.console("console", {"--param", "client_queue_frames=32", "--param", "client_buffer_bytes=16384"});
   ASSERT_GT(port, 0);
   const pid_t console_pid = rig.console_child()->pid();
+  const StallProbe probe;
 
   // Every channel, from a socket that reads nothing after the handshake; a page client that does read.
   json subs = json::array();
@@ -103,13 +170,28 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   rig.sensor(4);
   rig.release_sensor();
   ASSERT_TRUE(rig.wait_tracking(100));
-  ASSERT_TRUE(
-      rig.children().wait_until([&] { return as_count(rig.diagnostics_of("console"), "frames_dropped") > 0; },
-                                30s, "frames dropped for the stalled clients"));
+  const std::uint64_t stops_before = rig.safety().latest()->stops();
+  // The stalled sockets are full once frames are dropped at the streams' rate (the page's 30 frames/s alone
+  // is 60 in 2 s), not once: a hiccup of the console's server thread overflows a 32-frame queue in a burst
+  // long before the kernel's socket buffers are full, and the window below would then see no drop at all.
+  std::uint64_t dropped_from = 0;
+  auto from = std::chrono::steady_clock::now();
+  ASSERT_TRUE(rig.children().wait_until(
+      [&] {
+        const std::uint64_t dropped = as_count(rig.diagnostics_of("console"), "frames_dropped");
+        if (std::chrono::steady_clock::now() - from < 2s) return false;
+        const bool steady = dropped >= dropped_from + 40;
+        dropped_from = dropped;
+        from = std::chrono::steady_clock::now();
+        return steady;
+      },
+      60s, "frames dropped at the streams' rate for the stalled clients"));
   const std::uint64_t rss_early = rss_kb(console_pid);
   const std::uint64_t dropped_early = as_count(rig.diagnostics_of("console"), "frames_dropped");
   const std::size_t page_frames_early = page.ops("frame").size();
+  const double cpu_early = cpu_seconds(console_pid);
   std::this_thread::sleep_for(8s);
+  const double console_cpu = (cpu_seconds(console_pid) - cpu_early) / 8.0;
   const std::uint64_t rss_late = rss_kb(console_pid);
   const auto console_diag = rig.diagnostics_of("console");
   const std::uint64_t dropped_late = as_count(console_diag, "frames_dropped");
@@ -122,13 +204,14 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   EXPECT_GE(arm_in_window, 600u) << "the console stopped passing samples while clients stalled";
   std::printf(
       "[ figures  ] stalled clients: frames_dropped %llu -> %llu in 8 s; console RSS %llu -> %llu kB; the "
-      "reading page got %zu frames in 8 s; clients %s\n",
+      "reading page got %zu frames in 8 s; clients %s; console CPU %.1f %% of a core\n",
       static_cast<unsigned long long>(dropped_early), static_cast<unsigned long long>(dropped_late),
       static_cast<unsigned long long>(rss_early), static_cast<unsigned long long>(rss_late), page_frames,
-      console_diag.count("clients") ? console_diag.at("clients").c_str() : "?");
+      console_diag.count("clients") ? console_diag.at("clients").c_str() : "?", 100.0 * console_cpu);
   EXPECT_GT(dropped_late, dropped_early) << "the stalled clients' oldest frames keep being dropped";
   EXPECT_GE(page_frames, 8u * 15u) << "the page that reads keeps getting frames (about 30/s)";
   EXPECT_LT(rss_late, rss_early + 16 * 1024) << "the console's memory grows with a stalled client";
+  EXPECT_LT(console_cpu, 0.25) << "a stalled client makes the console spin";
   EXPECT_EQ(console_diag.at("__message").find("frames dropped") != std::string::npos, true);
 
   // The rig lost nothing: the mapper's audit of the arm stream, this test's of the setpoints, the actuator.
@@ -138,8 +221,7 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   EXPECT_GT(as_count(mapper, "arm_samples"), 800u);
   EXPECT_EQ(seq_problems(seqs_of(rig.setpoints())), "");
   EXPECT_EQ(seq_problems(seqs_of(rig.arm())), "");
-  EXPECT_TRUE(rig.safety().tracked_for(500))
-      << "the actuator tracked all along: " << rig.safety().latest()->detail();
+  expect_tracked_all_along(rig, probe, stops_before, 500);
 
   rig.console_child()->signal(SIGTERM);
   EXPECT_EQ(rig.console_child()->wait_for_exit(10s), 0) << "a stalled client must not hold up the shutdown";

@@ -126,8 +126,8 @@ class ConsoleRig {
           std::chrono::seconds(60), "tracking");
       if (!ok) return false;
       if (safety_->tracked_for(periods)) return true;
-      std::printf("[ figures  ] a stop before the test's faults (%s: %s), re-armed\n",
-                  safety_->latest()->cause_name().c_str(), safety_->latest()->detail().c_str());
+      std::printf("[ figures  ] a stop (%s: %s), re-armed\n", safety_->latest()->cause_name().c_str(),
+                  safety_->latest()->detail().c_str());
       Child c("rearm_" + std::to_string(attempt), {kBin + "/rehab", "rearm", "--domain", dom()},
               dir_ / ("rearm_" + std::to_string(attempt) + ".log"));
       (void)c.wait_for_exit(std::chrono::seconds(30));
