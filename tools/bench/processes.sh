@@ -17,15 +17,19 @@ stop_all() {
 trap stop_all EXIT
 
 # cpu_ticks PID...: user + system clock ticks of the processes so far (fields 14 and 15 of /proc/PID/stat),
-# summed; a process that is gone is an error (its figure would be missing).
+# summed; a process that is gone is an error (its figure would be missing). Bash builtins only: a saturated
+# machine (scale.sh at 20 patients) took seconds to fork an awk per process, long enough for the first
+# processes to end before the last were read.
 cpu_ticks() {
-  local p sum=0 t
+  local p sum=0 stat
+  local -a fields
   for p in "$@"; do
-    t=$(awk '{ sub(/^.*\) /, ""); print $12 + $13 }' "/proc/$p/stat") || {
+    if ! { read -r stat <"/proc/$p/stat"; } 2>/dev/null; then
       echo "cpu_ticks: process $p is gone" >&2
       return 1
-    }
-    sum=$((sum + t))
+    fi
+    read -r -a fields <<<"${stat##*) }"  # from field 3 (the state): the command name may hold blanks
+    sum=$((sum + fields[11] + fields[12]))
   done
   echo "$sum"
 }

@@ -78,17 +78,25 @@ for n in "${steps[@]}"; do
     before=$(cpu_ticks "${components[@]}" "${probes[@]}")
     window_start=$SECONDS
     sleep "$seconds"
-    after=$(cpu_ticks "${components[@]}" "${probes[@]}")
-    window=$((SECONDS - window_start))
-    cpu=$(awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" \
-      'BEGIN { printf "%.1f", 100 * (a - b) / hz / (w > 0 ? w : 1) }')
+    # On a saturated computer this script itself runs late: a probe may have sent its last sample and ended
+    # before the window closes. The CPU figure is then unknown (left out of the JSON) and the step saturated.
+    cpu="" overrun=false
+    if after=$(cpu_ticks "${components[@]}" "${probes[@]}" 2>/dev/null); then
+      window=$((SECONDS - window_start))
+      cpu=$(awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" \
+        'BEGIN { printf "%.1f", 100 * (a - b) / hz / (w > 0 ? w : 1) }')
+    else
+      overrun=true
+      echo "scale.sh: $n patients, run $run: a process ended before the measured window did (the computer is saturated)" >&2
+    fi
     failed=0
     for p in "${probes[@]}"; do wait "$p" || failed=$((failed + 1)); done
     load=$(cut -d' ' -f1-3 /proc/loadavg)
     {
       printf '{"patients":%d,"run":%d,"rate_hz":100,"seconds":%d,"probes_failed":%d,"load_average":"%s",' \
         "$n" "$run" "$seconds" "$failed" "$load"
-      printf '"cpu_percent_of_a_core":%s,' "$cpu"
+      if [ -n "$cpu" ]; then printf '"cpu_percent_of_a_core":%s,' "$cpu"; fi
+      printf '"window_overrun":%s,' "$overrun"
       printf '"patient_runs":['
       sep=""
       for i in $(seq 0 $((n - 1))); do
@@ -105,8 +113,10 @@ for n in "${steps[@]}"; do
     if [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$slow" -ne 0 ] || [ "$lost" -ne 0 ]; then
       held=false
     fi
-    [ -n "${cpu_per_patient_first:-}" ] || cpu_per_patient_first=$(awk -v c="$cpu" -v n="$n" 'BEGIN { print c / n }')
-    if [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$lost" -ne 0 ] ||
+    [ "$overrun" = false ] || held=false
+    [ -n "${cpu_per_patient_first:-}" ] || [ -z "$cpu" ] ||
+      cpu_per_patient_first=$(awk -v c="$cpu" -v n="$n" 'BEGIN { print c / n }')
+    if [ "$overrun" = true ] || [ "$failed" -ne 0 ] || [ "$measured" -ne "$n" ] || [ "$lost" -ne 0 ] ||
       awk -v c="$cpu" -v n="$n" -v cores="$(nproc)" -v first="$cpu_per_patient_first" \
         'BEGIN { exit !(c >= 90 * cores || c / n < 0.7 * first) }'; then
       saturated=true
