@@ -27,5 +27,6 @@ target_compile_definitions(rehab-bench-core PRIVATE REHAB_DATA_DIR="${PROJECT_SO
 target_link_libraries(rehab-bench-core PRIVATE rehab_bench_population rehab_latency_stats rehab::calibration
                                                rehab::io benchmark::benchmark rehab_warnings)
 add_executable(rehab-bench-report bench_report.cpp)
-target_link_libraries(rehab-bench-report PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json rehab_warnings)
+target_link_libraries(rehab-bench-report PRIVATE rehab::report CLI11::CLI11 nlohmann_json::nlohmann_json
+                                                 rehab_warnings)
 target_compile_definitions(rehab-bench-report PRIVATE REHAB_BENCH_FINDINGS="${CMAKE_CURRENT_SOURCE_DIR}/findings.md")

@@ -1,6 +1,8 @@
 // rehab-bench-report: docs/BENCHMARKS.md and one JSON of every raw figure, from what tools/rig bench ran
 // (the files of --in): core.json (Google Benchmark's JSON of rehab-bench-core), hop-<label>-<run>.json
-// (rehab-dds-pingpong, tools/bench/hop_cost.sh), packages.txt (dpkg-query of the libraries measured).
+// (rehab-dds-pingpong, tools/bench/hop_cost.sh), packages.txt (dpkg-query of the libraries measured). The
+// plots beside the tables (the calibration's growth, log-log; the patients one computer holds) are PNG files
+// in bench/ beside the page, drawn with the report's plotting module (tools/report, OpenCV).
 // Every figure of a repeated run is shown as min / median / max over the repetitions; nothing is asserted:
 // the goals stand beside the figures for the reader.
 //
@@ -19,7 +21,10 @@
 #include <sstream>
 #include <thread>
 
+#include "rehab/report/plot.hpp"
+
 namespace fs = std::filesystem;
+namespace rp = rehab::report;
 using nlohmann::json;
 
 namespace {
@@ -48,6 +53,23 @@ std::string num(double v, int precision = 1) {
 
 std::string spread_text(const Spread& s, int precision = 1) {
   return num(s.min, precision) + " / " + num(s.median, precision) + " / " + num(s.max, precision);
+}
+
+// Where the page's PNG plots go (`dir`) and how the page names them (`link`: relative to the page).
+struct PlotPlace {
+  fs::path dir;
+  std::string link;
+};
+
+// Draws `figure` into `place` as `file`; the Markdown that shows it, or a line saying why it is missing.
+std::string plot(const rp::Figure& figure, const PlotPlace& place, const std::string& file) {
+  try {
+    fs::create_directories(place.dir);
+    rp::write_png(rp::render(figure).image, (place.dir / file).string());
+  } catch (const std::exception& e) {
+    return "\n(" + file + " not drawn: " + e.what() + ")\n\n";
+  }
+  return "\n![" + figure.title + "](" + place.link + "/" + file + ")\n\n";
 }
 
 json read_json(const fs::path& p) {
@@ -99,7 +121,7 @@ std::string machine_section(const fs::path& in, json& figures) {
   return md.str();
 }
 
-std::string core_section(const json& core, json& figures) {
+std::string core_section(const json& core, json& figures, const PlotPlace& place) {
   std::ostringstream md;
   // Google Benchmark names: BM_MapperPush/<mode>/<model cycles>/iterations:N; labels carry the mode name.
   std::vector<const json*> push_rows;  // in the program's order: mode by mode
@@ -147,6 +169,7 @@ std::string core_section(const json& core, json& figures) {
         "(ms, median) | growth exponent |\n"
      << "|---:|---:|---:|---:|---:|---:|\n";
   double last_cycles = NAN, last_s = NAN;
+  std::vector<double> log_cycles, log_cpu;  // the growth plot: log10 of the cycles and the median CPU time
   for (const auto& [target, runs] : calibrate_runs) {
     std::vector<double> seconds, cpu_seconds;  // the CPU time is the one-core figure on a shared machine
     double cycles = NAN, trials = NAN;
@@ -173,11 +196,43 @@ std::string core_section(const json& core, json& figures) {
                                       {"growth_exponent", exponent}});
     last_cycles = cycles;
     last_s = cpu.median;
+    if (cycles > 0 && cpu.median > 0) {
+      log_cycles.push_back(std::log10(cycles));
+      log_cpu.push_back(std::log10(cpu.median));
+    }
   }
   md << "\nThe growth exponent is log(t2/t1)/log(n2/n1) of the CPU times (the wall time of a shared machine "
         "also counts the others' work) between successive rows: 1 is linear, n log n "
         "shows "
-        "as slightly above 1, 2 is quadratic.\n\n";
+        "as slightly above 1, 2 is quadratic.\n";
+  if (log_cycles.size() >= 2) {
+    // Lines of slope 1 (linear) and n log n through the second row, the first above the fixed costs.
+    rp::Panel p;
+    p.title = "Calibration time against cycles (log-log)";
+    p.x.label = "calibration cycles (log10)";
+    p.y.label = "CPU time, median (log10 s)";
+    p.series.push_back({"measured", log_cycles, log_cpu, rp::okabe_ito::kBlue, rp::LineStyle::kSolid, 2,
+                        rp::Marker::kCircle});
+    const std::size_t from = 1;
+    std::vector<double> linear, nlogn;
+    for (double lx : log_cycles) {
+      const double ratio = std::pow(10.0, lx - log_cycles[from]);
+      linear.push_back(log_cpu[from] + std::log10(ratio));
+      nlogn.push_back(log_cpu[from] + std::log10(ratio * lx / log_cycles[from]));
+    }
+    p.series.push_back({"linear (from 10^3)", log_cycles, linear, rp::kGrey, rp::LineStyle::kDotted});
+    p.series.push_back(
+        {"n log n (from 10^3)", log_cycles, nlogn, rp::okabe_ito::kOrange, rp::LineStyle::kDashed});
+    p.lines.push_back({true, 1.0, "goal: 10 s at 10^5 cycles", rp::okabe_ito::kVermillion});
+    rp::Figure f;
+    f.title = "Calibration at population scale";
+    f.panels = {p};
+    f.footnote = "tools/bench/population.hpp's population, CPU time of one run per repetition (median)";
+    f.width = 1200;
+    f.height = 800;
+    md << plot(f, place, "calibration_growth.png");
+  }
+  md << "\n";
   return md.str();
 }
 
@@ -368,7 +423,7 @@ std::string hop_section(const fs::path& in, json& figures) {
 }
 
 // tools/bench/scale.sh: per number of patients, every patient's pipeline latency and the CPU of all.
-std::string scale_section(const fs::path& in, json& figures) {
+std::string scale_section(const fs::path& in, json& figures, const PlotPlace& place) {
   std::map<int, std::vector<json>> runs;  // patients -> one JSON per repetition
   for (const auto& e : fs::directory_iterator(in)) {
     const std::string f = e.path().filename().string();
@@ -393,6 +448,7 @@ std::string scale_section(const fs::path& in, json& figures) {
         "average "
         "| held |\n"
      << "|---:|---:|---:|---:|---:|---:|---|---|\n";
+  std::vector<double> plot_n, plot_worst, plot_middle, plot_cpu;  // medians over the repetitions
   for (const auto& [n, js] : runs) {
     std::vector<double> worst, middle, cpu;
     double late = 0, lost = 0;
@@ -418,12 +474,39 @@ std::string scale_section(const fs::path& in, json& figures) {
       cpu.push_back(j.value("cpu_percent_of_a_core", NAN));
       loads += (loads.empty() ? "" : "; ") + j.value("load_average", std::string("?"));
     }
+    plot_n.push_back(n);
+    plot_worst.push_back(spread_of(worst).median / 1000.0);
+    plot_middle.push_back(spread_of(middle).median / 1000.0);
+    plot_cpu.push_back(spread_of(cpu).median);
     md << "| " << n << " | " << spread_text(spread_of(worst)) << " | " << spread_text(spread_of(middle))
        << " | " << num(late, 0) << " | " << num(lost, 0) << " | " << spread_text(spread_of(cpu)) << " | "
        << loads << " | " << (held ? "yes" : "**no**") << " |\n";
     figures["scale"][std::to_string(n)] = js;
   }
-  md << "\n";
+  rp::Panel latency;
+  latency.title = "Latency, arm sample to setpoint";
+  latency.x.label = "patients";
+  latency.y.label = "latency (ms)";
+  latency.x.include_zero = latency.y.include_zero = true;
+  latency.series.push_back({"worst patient's p99", plot_n, plot_worst, rp::okabe_ito::kVermillion,
+                            rp::LineStyle::kSolid, 2, rp::Marker::kCircle});
+  latency.series.push_back({"median patient's p50", plot_n, plot_middle, rp::okabe_ito::kBlue,
+                            rp::LineStyle::kSolid, 2, rp::Marker::kSquare});
+  latency.lines.push_back({true, 2.0, "goal: p99 < 2 ms", rp::kGrey});
+  rp::Panel cpu;
+  cpu.title = "CPU of all the processes";
+  cpu.x.label = "patients";
+  cpu.y.label = "CPU (% of a core)";
+  cpu.x.include_zero = cpu.y.include_zero = true;
+  cpu.series.push_back({"measured", plot_n, plot_cpu, rp::okabe_ito::kBluishGreen, rp::LineStyle::kSolid, 2,
+                        rp::Marker::kCircle});
+  cpu.lines.push_back({true, 100.0 * std::thread::hardware_concurrency(), "all the cores", rp::kGrey});
+  rp::Figure f;
+  f.title = "Patients on one computer";
+  f.cols = 2;
+  f.panels = {latency, cpu};
+  f.footnote = "tools/bench/scale.sh: medians over the repetitions; the goal is 100 patients";
+  md << plot(f, place, "scale.png");
   return md.str();
 }
 
@@ -449,9 +532,11 @@ int main(int argc, char** argv) {
           "by a test.\n\n";
     md << machine_section(in_dir, figures);
     const fs::path core = fs::path(in_dir) / "core.json";
-    if (fs::exists(core)) md << core_section(read_json(core), figures);
+    // The plots go beside the page, in bench/ (docs/bench/ for docs/BENCHMARKS.md).
+    const PlotPlace place{fs::path(out_md).parent_path() / "bench", "bench"};
+    if (fs::exists(core)) md << core_section(read_json(core), figures, place);
     md << cpu_section(in_dir, figures);
-    md << scale_section(in_dir, figures);
+    md << scale_section(in_dir, figures, place);
     md << memory_section(in_dir, figures);
     md << hop_section(in_dir, figures);
     // What the figures mean is written by people, beside the program (tools/bench/findings.md).
