@@ -79,7 +79,8 @@ std::uint64_t as_count(const std::map<std::string, std::string>& values, const s
 
 // The actuator tracked for the last `periods` periods without a stop after `stops_before`; or each such stop
 // was the deadline's reaction to the machine not running even a thread above the rig's priority for a sample
-// period (10 ms in all in the 200 ms before the stop: StallProbe), and the rig tracks again once re-armed.
+// period (10 ms in all on one CPU in the 200 ms before the stop: StallProbe), and the rig tracks again once
+// re-armed.
 void expect_tracked_all_along(ConsoleRig& rig, const StallProbe& probe, std::uint64_t stops_before,
                               std::size_t periods) {
   const std::vector<Safety> stops = stops_after(rig.safety().all(), stops_before);
@@ -98,7 +99,8 @@ void expect_tracked_all_along(ConsoleRig& rig, const StallProbe& probe, std::uin
                 static_cast<double>(stall.count()) / 1000.0);
     EXPECT_TRUE(is_stream_cause(stop.cause()) && probe.realtime() && stall >= 10ms)
         << "a stop that the machine does not explain: " << stop.cause_name() << ": " << stop.detail()
-        << "; the real-time probe was stalled for " << stall.count() << " us in the 200 ms before it\n"
+        << "; the real-time probe of the CPU stalled most lost " << stall.count()
+        << " us in the 200 ms before it\n"
         << rig.children().logs();
   }
   EXPECT_TRUE(rig.wait_tracking(100)) << "tracking again once re-armed";
