@@ -93,7 +93,7 @@ class StallProbe final {
     const bool fifo = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param) == 0;
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      realtime_ = (started_count_ == 0 || realtime_) && pinned && fifo;
+      realtime_ = realtime_ && pinned && fifo;
       ++started_count_;
     }
     started_.notify_all();
@@ -122,7 +122,7 @@ class StallProbe final {
   mutable std::mutex mutex_;
   std::condition_variable started_;
   unsigned started_count_ = 0;
-  bool realtime_ = false;
+  bool realtime_ = true;  // until a thread could not be pinned or made real-time (read once all started)
   std::atomic<bool> stop_{false};
   std::vector<Stall> stalls_;
   std::vector<std::thread> threads_;

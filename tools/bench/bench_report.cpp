@@ -474,13 +474,14 @@ std::string scale_section(const fs::path& in, json& figures, const PlotPlace& pl
       cpu.push_back(j.value("cpu_percent_of_a_core", NAN));
       loads += (loads.empty() ? "" : "; ") + j.value("load_average", std::string("?"));
     }
+    const Spread worst_p99 = spread_of(worst), middle_p50 = spread_of(middle), cpu_all = spread_of(cpu);
     plot_n.push_back(n);
-    plot_worst.push_back(spread_of(worst).median / 1000.0);
-    plot_middle.push_back(spread_of(middle).median / 1000.0);
-    plot_cpu.push_back(spread_of(cpu).median);
-    md << "| " << n << " | " << spread_text(spread_of(worst)) << " | " << spread_text(spread_of(middle))
-       << " | " << num(late, 0) << " | " << num(lost, 0) << " | " << spread_text(spread_of(cpu)) << " | "
-       << loads << " | " << (held ? "yes" : "**no**") << " |\n";
+    plot_worst.push_back(worst_p99.median / 1000.0);
+    plot_middle.push_back(middle_p50.median / 1000.0);
+    plot_cpu.push_back(cpu_all.median);
+    md << "| " << n << " | " << spread_text(worst_p99) << " | " << spread_text(middle_p50) << " | "
+       << num(late, 0) << " | " << num(lost, 0) << " | " << spread_text(cpu_all) << " | " << loads << " | "
+       << (held ? "yes" : "**no**") << " |\n";
     figures["scale"][std::to_string(n)] = js;
   }
   rp::Panel latency;
