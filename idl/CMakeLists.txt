@@ -10,6 +10,9 @@ set(rehab_idl_files
   builtin_interfaces/msg/Duration.idl
   std_msgs/msg/Header.idl
   sensor_msgs/msg/JointState.idl
+  geometry_msgs/msg/Quaternion.idl
+  geometry_msgs/msg/Vector3.idl
+  sensor_msgs/msg/Imu.idl
   trajectory_msgs/msg/JointTrajectoryPoint.idl
   trajectory_msgs/msg/JointTrajectory.idl
   diagnostic_msgs/msg/KeyValue.idl

@@ -817,6 +817,29 @@ TEST(BagDefinitions, JointStateAsRosbag2JoinsItsDependencies) {
   EXPECT_EQ(message_definition("geometry_msgs/msg/Twist"), "");
 }
 
+// sensor_msgs/Imu as `ros2 bag record` embeds it, comments left out: fixed-size arrays keep their size
+// ("float64[9]", the .msg spelling of IDL's `double x[9]`), and the three dependencies follow in sorted
+// order.
+TEST(BagDefinitions, ImuKeepsItsFixedSizeCovarianceArrays) {
+  const std::string bar(80, '=');
+  EXPECT_EQ(
+      message_definition("sensor_msgs/msg/Imu"),
+      "std_msgs/Header header\ngeometry_msgs/Quaternion orientation\nfloat64[9] orientation_covariance\n"
+      "geometry_msgs/Vector3 angular_velocity\nfloat64[9] angular_velocity_covariance\n"
+      "geometry_msgs/Vector3 linear_acceleration\nfloat64[9] linear_acceleration_covariance\n"
+      "\n" +
+          bar +
+          "\nMSG: geometry_msgs/Quaternion\nfloat64 x\nfloat64 y\nfloat64 z\nfloat64 w\n"
+          "\n" +
+          bar +
+          "\nMSG: geometry_msgs/Vector3\nfloat64 x\nfloat64 y\nfloat64 z\n"
+          "\n" +
+          bar +
+          "\nMSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+          "\n" +
+          bar + "\nMSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n");
+}
+
 TEST(BagDefinitions, EveryRigTypeHasOneAndEachDependencyOnce) {
   for (const char* type : {"sensor_msgs/msg/JointState", "trajectory_msgs/msg/JointTrajectory",
                            "diagnostic_msgs/msg/DiagnosticArray", "rehab_msgs/msg/LifecycleCommand",

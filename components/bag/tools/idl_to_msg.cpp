@@ -1,8 +1,9 @@
 // Build-time generator: the ROS 2 .msg text of every struct in idl/*.idl (the one place the rig's types are
 // defined), as a C++ table for the MCAP writer's embedded message definitions (docs/FORMATS.md "Bags").
 // It reads the subset of IDL that rosidl emits and idl/ uses: nested modules, structs of plain members
-// (primitives, strings, sequence<T>, other structs) and `<Struct>_Constants` modules of consts; anything
-// else is an error naming the file and the token, so a new construct cannot be dropped silently.
+// (primitives, strings, sequence<T>, fixed-size arrays T name[N], other structs) and `<Struct>_Constants`
+// modules of consts; anything else is an error naming the file and the token, so a new construct cannot be
+// dropped silently.
 //
 //   rehab_idl_to_msg <out.cpp> <idl root> sensor_msgs/msg/JointState.idl std_msgs/msg/Header.idl ...
 #include <cctype>
@@ -53,7 +54,7 @@ std::vector<std::string> tokenize(const std::string& text, const std::string& fi
         ++j;
       out.push_back(text.substr(i, j - i));
       i = j;
-    } else if (std::string("{};<>=,@()").find(c) != std::string::npos) {
+    } else if (std::string("{};<>=,@()[]").find(c) != std::string::npos) {
       out.emplace_back(1, c);
       ++i;
     } else {
@@ -139,9 +140,18 @@ class Parser final {
       fail("annotations are not supported (found @" + (pos_ + 1 < t_.size() ? t_[pos_ + 1] : "") + ")");
     const std::string type = msg_type(m);
     const std::string name = take();
-    if (peek() == "[") fail("arrays of fixed size are not supported (member " + name + ")");
+    std::string array;
+    if (peek() == "[") {  // double orientation_covariance[9] -> float64[9] orientation_covariance
+      take();
+      const std::string size = take();
+      if (size.empty() || size.find_first_not_of("0123456789") != std::string::npos || size == "0")
+        fail("array size '" + size + "' of member " + name + " is not a positive integer");
+      expect("]");
+      if (peek() == "[") fail("multi-dimensional arrays are not supported (member " + name + ")");
+      array = "[" + size + "]";
+    }
     expect(";");
-    return type + " " + name;
+    return type + array + " " + name;
   }
 
   // An IDL type at the current position as its .msg spelling; records a struct type as a dependency.
