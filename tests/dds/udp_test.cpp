@@ -27,6 +27,7 @@
 #include <random>
 #include <set>
 #include <thread>
+#include <tuple>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "diagnostics.hpp"
@@ -862,7 +863,10 @@ TEST(DdsUdp, ActuatorBridgeDrivesTheReferenceCia402LegOverCannelloni) {
   };
 
   // (1) Tracking: the measured state converges on the setpoint.
-  auto [sim1, bridge1] = start_pair("1", {"--trace", trace.string()});
+  // Plain names, not a structured binding: lambdas below capture them (C++17 clang cannot capture bindings).
+  Child* sim1 = nullptr;
+  Child* bridge1 = nullptr;
+  std::tie(sim1, bridge1) = start_pair("1", {"--trace", trace.string()});
   ASSERT_TRUE(
       children.wait_until([&] { return !peer.states.items().empty() && peer.setpoints.matched() >= 1; }, 30s,
                           "the bridge's first joint state"))
@@ -945,7 +949,9 @@ TEST(DdsUdp, ActuatorBridgeDrivesTheReferenceCia402LegOverCannelloni) {
   // the drive is in Fault.
   const std::size_t before = peer.safety.items().size();
   const fs::path bridge_trace = dir / "bridge.log";  // the bridge's own trace, candump format
-  auto [sim2, bridge2] =
+  Child* sim2 = nullptr;
+  Child* bridge2 = nullptr;
+  std::tie(sim2, bridge2) =
       start_pair("2", {"--fault", "knee:0x2310@1.0"}, {"--param", "can.trace=" + bridge_trace.string()});
   auto latest_safety = [&]() -> std::optional<Safety> {
     const auto all = peer.safety.items();
