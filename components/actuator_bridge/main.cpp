@@ -407,6 +407,11 @@ class ActuatorBridge final : public Component {
     if (clamped_ > 0) d.raise(1, "setpoints clamped to the soft position limits");
     if (limited_ > 0) d.raise(1, "setpoints limited by the envelope (steps, overspeed)");
     if (malformed_ > 0) d.raise(1, "malformed setpoints (names, sizes, non-finite)");
+    // The readers each stream's writer has matched: a session starts the bridge only once the recorder is
+    // among them, so its first state and safety messages are sent to the recorder, not left to the writer's
+    // history (docs/RELIABILITY.md "The recorder loses nothing").
+    d.add("safety_subscribers", std::to_string(safety_writer_->matched()));
+    d.add("state_subscribers", std::to_string(state_ ? state_->matched() : 0));
     const std::uint64_t failures = (state_ ? state_->failures() : 0) + safety_writer_->failures();
     d.add("write_failures", failures);
     if (failures > 0) d.raise(2, "writes failed");
