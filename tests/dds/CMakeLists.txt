@@ -24,13 +24,14 @@ add_dependencies(rehab_rig_tools_tests rehab rehab-sensor-bridge rehab-mapper re
 # alone, as the pipeline test: it plays a bag at x4 into a recorder and asserts nothing lost, which a recorder
 # starved by the other tests' processes was seen to miss (22 samples the middleware reported lost).
 find_package(SQLite3 REQUIRED)
-# TIMEOUT 360: the recorder start-order test's 50 rounds take 2-3.5 minutes on a loaded 2-core machine.
-rehab_add_test(rehab_bag_dds_tests integration TIMEOUT 360 RUN_SERIAL SOURCES bag_test.cpp
+# TIMEOUT 600: the recorder start-order test's 50 rounds take 2-3.5 minutes on a loaded 2-core machine, the
+# demo's session layout test's 50 rounds (seven processes each) about 6.5 minutes.
+rehab_add_test(rehab_bag_dds_tests integration TIMEOUT 600 RUN_SERIAL SOURCES bag_test.cpp
                LIBS rehab::bag rehab::components_runtime rehab::calibration rehab::io SQLite::SQLite3
                     nlohmann_json::nlohmann_json)
 target_compile_definitions(rehab_bag_dds_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper)
+add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper rehab-calibration rehab-actuator-bridge)
 
 # The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge, and
 # the bridge with the reference drive rehab-drive-sim (domains 50-69).

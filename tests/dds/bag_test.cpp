@@ -20,6 +20,7 @@
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "diagnostics.hpp"
 #include "harness.hpp"
+#include "model_fixture.hpp"
 #include "rehab/bag/rig_bag.hpp"
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/components/dds.hpp"
@@ -151,7 +152,9 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
   };
   const fs::path live = dir / "live";
   Child& mapper =
-      children.start("mapper", {kBin + "/rehab-mapper", "--domain", dom, "--model", model_file.string()});
+      // Diagnostics at 10 Hz (1 Hz by default) from the components a round waits on: the waits end sooner.
+      children.start("mapper", {kBin + "/rehab-mapper", "--domain", dom, "--model", model_file.string(),
+                                "--param", "diagnostics.period_s=0.1"});
   Child& record1 = children.start("record1", record_args(live));
   Child& bridge =
       children.start("sensor_bridge", {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file,
@@ -299,11 +302,12 @@ TEST(DdsBag, RecordPlayRecordAndEvaluateTheBag) {
 // first and however close together (docs/RELIABILITY.md "The recorder loses nothing"). Discovery is not
 // symmetric: a writer that waits for a subscriber (`rehab play --min-subscribers 1`, as the sensor bridge's
 // replay.min_subscribers) may match the recorder's reader, and start, before the recorder has matched it
-// back; a volatile reader dropped those first samples for good (the demo recorded sessions again, up to five
-// times). The writer is `rehab play` of a crafted 4 s session (400 arm samples and 400 setpoints, seq 0..399,
-// at x4: 1 s, more samples than a writer's 200-sample history, so a repair that came too late would show as
-// samples missing), the recorder stops at --count 800. 50 rounds in five orders and timings; each bag's
-// sequence audit must run from seq 0 to 399 on both topics with nothing missing.
+// back; the recorder's transient-local reader has them repaired from the writer's history (a volatile one
+// only those written after the writer matched it: the demo's loss, the next test). The writer is `rehab play`
+// of a crafted 4 s session (400 arm samples and 400 setpoints, seq 0..399, at x4: 1 s, more samples than a
+// writer's 200-sample history, so a repair that came too late would show as samples missing), the recorder
+// stops at --count 800. 50 rounds in five orders and timings; each bag's sequence audit must run from seq 0
+// to 399 on both topics with nothing missing.
 TEST(DdsBag, RecorderStartedInAnyOrderRecordsTheSessionWhole) {
   const int domain = 35 + static_cast<int>(getpid() % 5);  // 35-39, see harness.hpp
   const std::string dom = std::to_string(domain);
@@ -419,6 +423,178 @@ TEST(DdsBag, RecorderStartedInAnyOrderRecordsTheSessionWhole) {
   if (!HasFailure()) fs::remove_all(dir);
 }
 
+// The demo's session layout, whole from every stream's first sample (docs/RELIABILITY.md "The recorder loses
+// nothing"). What `tools/rig demo` met, and the start-order test above did not reproduce: seven participants,
+// among them a calibration component that stays up through the training sessions with readers of the arm
+// and leg streams. A replay that waits for 2 arm subscribers besides the console (the mapper and the
+// recorder) is then satisfied by the calibration component and the recorder while the sensor bridge has not
+// matched the mapper yet: the mapper's reader is volatile, so the samples written before that match are
+// never sent to it, and the session's setpoints begin late (seq 35 in the demo; the recorder, transient
+// local, has the arm stream whole). And an actuator bridge started before the recorder may have written
+// more than its 200-sample history before the recorder matches it (the bag's actuator states then start
+// late, Fast DDS reports the rest lost: `rehab record` exit 4). The layout here is the demo's, with both
+// fixed as the demo does now: the recorder first (its readers made), then a fresh actuator bridge, the mapper
+// reconfigured (its setpoint writer made anew) and matched by both, then the replay waiting for every reader
+// of its streams, the calibration component's included. 50 rounds; every round's record must exit 0 with
+// the arm, leg and setpoint streams from seq 0 to the trial's last and the actuator's streams from seq 0,
+// nothing missing.
+TEST(DdsBag, DemoSessionLayoutRecordsEveryStreamFromItsFirstSample) {
+  const int domain = 45 + static_cast<int>(getpid() % 5);  // 45-49, see harness.hpp
+  const std::string dom = std::to_string(domain);
+  const fs::path dir = fs::temp_directory_path() / ("rehab_bag_dds_layout_" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path model_file = seven_walk_model(dir / "model.yaml");
+  const std::string trial_file = bandai(8);
+  const std::size_t n = io::load_trial(trial_file, io::LoadOptions{}).size();
+
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
+  Collector<diagnostic_msgs::msg::DiagnosticArray> diag;
+  Reader<diagnostic_msgs::msg::DiagnosticArray, diagnostic_msgs::msg::DiagnosticArrayPubSubType> diag_reader(
+      participant, topics::kDiagnostics,
+      [&](diagnostic_msgs::msg::DiagnosticArray&& a) { diag.add(std::move(a)); });
+  Writer<rehab_msgs::msg::LifecycleCommand, rehab_msgs::msg::LifecycleCommandPubSubType> command(
+      participant, topics::kLifecycleCommand);
+  auto send = [&](const std::string& node, std::uint8_t transition) {
+    rehab_msgs::msg::LifecycleCommand c;
+    c.node(node);
+    c.transition(transition);
+    ASSERT_TRUE(command.write(c));
+  };
+  // The values of `key` in the diagnostics of `node` published after the first `from` messages, in order (a
+  // value from before a round's processes were started says nothing about them).
+  auto fresh = [&](std::size_t from, const std::string& node, const std::string& key) {
+    std::vector<std::string> values;
+    const auto items = diag.items();
+    for (std::size_t i = from; i < items.size(); ++i)
+      for (const auto& st : items[i].status())
+        if (st.name() == "rehab/" + node)
+          for (const auto& kv : st.values())
+            if (kv.key() == key) values.push_back(kv.value());
+    return values;
+  };
+  auto last = [](const std::vector<std::string>& v) { return v.empty() ? std::string() : v.back(); };
+
+  // 50 rounds of 6-10 s (a 2.1 s replay at x4, the recorder's 1 s idle stop, process start-up, discovery and
+  // the waits) on a loaded 2-core machine; the watchdog stays below the ctest timeout.
+  ChildSet children(dir, 580s);
+  // Up for the whole test, as in the demo: the calibration component (arm and leg readers, not collecting)
+  // and the mapper, reconfigured at each round.
+  children.start("calibration", {kBin + "/rehab-calibration", "--domain", dom, "--model",
+                                 (dir / "calibrated.yaml").string()});
+  // Diagnostics at 10 Hz (1 Hz by default) from the components a round waits on: the waits end sooner.
+  children.start("mapper", {kBin + "/rehab-mapper", "--domain", dom, "--model", model_file.string(),
+                            "--param", "diagnostics.period_s=0.1"});
+  ASSERT_TRUE(children.wait_until([&] { return command.matched() >= 2; }, 30s,
+                                  "the calibration's and mapper's command readers"));
+  ASSERT_TRUE(children.wait_until([&] { return last(fresh(0, "mapper", "state")) == "active"; }, 30s,
+                                  "the mapper's activation"));
+  const std::size_t resident = children.all().size();
+  namespace C = rehab_msgs::msg::LifecycleCommand_Constants;
+  std::vector<std::string> failures;
+  const auto test_start = SteadyClock::now();
+  for (int round = 0; round < 50 && !HasFailure(); ++round) {
+    const std::string r = std::to_string(round);
+    const fs::path out = dir / ("r" + r);
+    if (round > 0) {  // a new session starts the mapper from rest: a new setpoint writer
+      const std::size_t from = diag.size();
+      send("mapper", C::DEACTIVATE);
+      send("mapper", C::CLEANUP);
+      send("mapper", C::CONFIGURE);
+      send("mapper", C::ACTIVATE);
+      ASSERT_TRUE(children.wait_until(
+          [&] {
+            const auto states = fresh(from, "mapper", "state");  // published at every transition
+            return std::find(states.begin(), states.end(), "unconfigured") != states.end() &&
+                   last(states) == "active";
+          },
+          30s, "round " + r + ": the mapper reconfigured"));
+    }
+    Child& record = children.start(
+        "record_" + r, {kBin + "/rehab", "record", "-o", out.string(), "--domain", dom, "--idle", "1",
+                        "--duration", "60", "rt/rehab/arm/joint_states", "rt/rehab/leg/joint_states",
+                        "rt/rehab/leg/setpoints", "rt/rehab/leg/restored_cycle",
+                        "rt/rehab/actuator/joint_states", "rt/rehab/actuator/safety", "rt/diagnostics"});
+    ASSERT_TRUE(children.wait_until([&] { return record.log().find("Recording") != std::string::npos; }, 20s,
+                                    "round " + r + ": the recorder's readers"));
+    // The actuator bridge publishes from its configuration on and waits for nobody: it is configured only
+    // once its safety writer has matched the recorder, activated once its state writer has too.
+    std::size_t from = diag.size();
+    Child& actuator =
+        children.start("actuator_" + r, {kBin + "/rehab-actuator-bridge", "--domain", dom, "--param",
+                                         "lifecycle.autostart=false", "--param", "diagnostics.period_s=0.1"});
+    auto at_least = [&](const std::string& node, const std::string& key, int count) {
+      const std::string v = last(fresh(from, node, key));
+      return !v.empty() && std::atoi(v.c_str()) >= count;
+    };
+    ASSERT_TRUE(children.wait_until([&] { return at_least("actuator_bridge", "safety_subscribers", 1); }, 30s,
+                                    "round " + r + ": the recorder's match of the actuator's safety writer"));
+    send("actuator_bridge", C::CONFIGURE);
+    ASSERT_TRUE(children.wait_until(
+        [&] {
+          return last(fresh(from, "actuator_bridge", "state")) == "inactive" &&
+                 at_least("actuator_bridge", "state_subscribers", 1);
+        },
+        30s, "round " + r + ": the recorder's match of the actuator's state writer"));
+    send("actuator_bridge", C::ACTIVATE);
+    from = diag.size();
+    // The setpoints' readers: the actuator bridge and the recorder, as the demo's `--expect
+    // setpoint_subscribers`.
+    ASSERT_TRUE(children.wait_until(
+        [&] {
+          return at_least("mapper", "setpoint_subscribers", 2) &&
+                 last(fresh(from, "actuator_bridge", "state")) == "active";
+        },
+        30s, "round " + r + ": the setpoint subscribers"));
+    // Every reader of the streams counted: arm = mapper, recorder, calibration; leg = recorder, calibration.
+    Child& replay = children.start(
+        "replay_" + r, {kBin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file, "--speed", "4",
+                        "--param", "replay.exit_when_done=true", "--param", "replay.publish_leg=true",
+                        "--param", "replay.min_subscribers=3", "--param", "replay.min_leg_subscribers=2",
+                        "--param", "replay.wait_timeout_s=30"});
+    const auto record_rc = record.wait_for_exit(40s);
+    const auto replay_rc = replay.wait_for_exit(20s);
+    actuator.signal(SIGINT);
+    const auto actuator_rc = actuator.wait_for_exit(20s);
+    ASSERT_TRUE(record_rc && replay_rc && actuator_rc) << "round " << r << ": a process did not end\n"
+                                                       << children.logs();
+    std::ifstream audit_file(out / "audit.yaml");
+    const std::string audit((std::istreambuf_iterator<char>(audit_file)), std::istreambuf_iterator<char>());
+    // The audit block of `topic` (up to the next "- topic:").
+    auto block = [&](const std::string& topic) {
+      const std::size_t at = audit.find("- topic: " + topic + "\n");
+      if (at == std::string::npos) return std::string();
+      return audit.substr(at, audit.find("- topic:", at + 1) - at);
+    };
+    std::string wrong;
+    const std::string whole = "first_seq: 0\n  last_seq: " + std::to_string(n - 1) + "\n  missing: 0\n";
+    for (const char* topic : {"/rehab/arm/joint_states", "/rehab/leg/joint_states", "/rehab/leg/setpoints"})
+      if (block(topic).find(whole) == std::string::npos) wrong += std::string(" ") + topic;
+    for (const char* topic : {"/rehab/actuator/joint_states", "/rehab/actuator/safety"}) {
+      const std::string b = block(topic);
+      if (b.find("first_seq: 0\n") == std::string::npos || b.find("  missing: 0\n") == std::string::npos)
+        wrong += std::string(" ") + topic;
+    }
+    if (*record_rc != 0 || *replay_rc != 0 || !wrong.empty() ||
+        audit.find("lost: false") == std::string::npos)
+      failures.push_back("round " + r + ": record exit " + std::to_string(*record_rc) + ", replay exit " +
+                         std::to_string(*replay_rc) + ", not whole:" + wrong + "\n" + record.log() +
+                         replay.log());
+    // Ended: no longer children that wait_until must watch.
+    children.all().resize(resident);
+  }
+  const double total = std::chrono::duration<double>(SteadyClock::now() - test_start).count();
+  std::printf(
+      "[ figures  ] 50 rounds of the demo's session layout in %.1f s (%.2f s a round); rounds not "
+      "whole: %zu\n",
+      total, total / 50, failures.size());
+  for (const std::string& f : failures) ADD_FAILURE() << f;
+  send("", C::SHUTDOWN);
+  for (auto& c : children.all()) EXPECT_EQ(c->wait_for_exit(20s), 0) << c->name() << "\n" << c->log();
+  if (!HasFailure()) fs::remove_all(dir);
+}
+
 void corrupt(const fs::path& db, const std::string& statement) {
   sqlite3* h = nullptr;
   ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
@@ -427,7 +603,7 @@ void corrupt(const fs::path& db, const std::string& statement) {
 }
 
 TEST(DdsBag, RefusalsCtrlCAndBadBags) {
-  const int domain = 40 + static_cast<int>(getpid() % 10);  // 40-49, see harness.hpp
+  const int domain = 40 + static_cast<int>(getpid() % 5);  // 40-44, see harness.hpp
   const std::string dom = std::to_string(domain);
   const fs::path dir = fs::temp_directory_path() / ("rehab_bag_dds_fail_" + std::to_string(getpid()));
   fs::remove_all(dir);

@@ -11,7 +11,7 @@
 //   9        tools/rig demo
 //   10-29    pipeline_test.cpp        (10 + pid % 20)
 //   30-49    bag_test.cpp             (record/play 30 + pid % 5, recorder start orders 35 + pid % 5,
-//                                     refusals 40 + pid % 10)
+//                                     refusals 40 + pid % 5, the demo's session layout 45 + pid % 5)
 //   50-69    udp_test.cpp             (sensor 50 + pid % 10, drive 60 + pid % 5, drive sim 65 + pid % 5)
 //   70-74    cyclone_interop_test.cpp (70 + pid % 5)
 //   75-79    components/console/test (75 the protocol, 76 the faults, 77 the browser, 78 security; fixed)
