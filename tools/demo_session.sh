@@ -121,6 +121,14 @@ for f in "$bandai"/*.bvh; do
 done
 echo "  ${#calibration_trials[@]} walks; held out: $(for f in "${held_out[@]}"; do basename "$f" .bvh; done | tr '\n' ' ')"
 start calibration "$bin/rehab-calibration" "${dds[@]}" --model "$out/model.yaml"
+calibration_pid=$!
+# calibration_readers: 1 while the calibration component runs, else 0. It reads the arm and leg streams for
+# as long as it runs, also through the training sessions (it stays up to publish the model each new mapper
+# configuration takes), so every replay's subscriber counts must include it: without it, a count of 3 arm
+# subscribers (mapper, recorder, console) was met by the calibration, the recorder and the console while the
+# sensor bridge had not matched the mapper yet, and the mapper's volatile reader never got the samples
+# written before that match (docs/RELIABILITY.md "The recorder loses nothing": setpoints from seq 35).
+calibration_readers() { if kill -0 "$calibration_pid" 2>/dev/null; then echo 1; else echo 0; fi; }
 "$rehab" lifecycle set calibration session_start "${dds[@]}" --expect session=collecting --timeout 30 >/dev/null
 for f in "${calibration_trials[@]}"; do
   printf '  replaying %s\n' "$(basename "$f")"
@@ -141,12 +149,14 @@ mkdir -p "$out/sessions"
 # latches one, and the progress page counts those.
 start mapper "$bin/rehab-mapper" "${dds[@]}"
 "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=1 --timeout 30 >/dev/null
-# whole BAG: the recorder's audit (its log) says the arm and leg streams and the setpoints start at the
-# first sample (its exit status says it then missed none).
+# whole BAG: the recorder's audit (its log) says every sample stream starts at its first sample, seq 0 (the
+# arm and leg streams, the setpoints, the actuator's state and safety streams: each writer numbers its
+# samples from its start), with none missing or lost after it ("ok"); rehab record's exit status says the
+# same of every topic.
 whole() {
   local log="$out/logs/record_$(basename "$1").log" topic
-  for topic in arm/joint_states leg/joint_states leg/setpoints; do
-    grep -q "/rehab/$topic: [0-9]* received, seq 0\.\." "$log" || return 1
+  for topic in arm/joint_states leg/joint_states leg/setpoints actuator/joint_states actuator/safety; do
+    grep -q "/rehab/$topic: [0-9]* received, seq 0\.\..*  ok\$" "$log" || return 1
   done
 }
 bags=()
@@ -154,60 +164,78 @@ configured=1  # the mapper's configurations so far, each with the model received
 for walk in "${held_out[@]}"; do
   name="$(basename "$walk" .bvh)"
   bag="$out/sessions/${name#dataset-2_}"
-  recorded=0
-  for attempt in 1 2 3 4 5; do
-    rm -rf "$bag"
-    printf '  session %s%s\n' "$(basename "$bag")" "$([ "$attempt" = 1 ] || echo " (attempt $attempt)")"
-    if [ "${#bags[@]}" -gt 0 ] || [ "$attempt" -gt 1 ]; then
-      # A new session starts the mapper from rest: cleanup drops its OnlineMapper, configure builds a new
-      # one from the model the calibration component still publishes. (A running mapper takes the restarted
-      # stamps as a new trial but hands over from where the leg was left, which the offline replay of the
-      # session cannot know.)
-      "$rehab" lifecycle set mapper deactivate "${dds[@]}" --expect state=inactive >/dev/null
-      "$rehab" lifecycle set mapper cleanup "${dds[@]}" --expect state=unconfigured >/dev/null
-      "$rehab" lifecycle set mapper configure "${dds[@]}" >/dev/null
-      configured=$((configured + 1))
-      "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=$configured --timeout 30 >/dev/null
-      "$rehab" lifecycle set mapper activate "${dds[@]}" --expect state=active >/dev/null
-    fi
-    start "actuator_bridge_$(basename "$bag")" "$bin/rehab-actuator-bridge" "${dds[@]}"
-    actuator_pid=$!
-    # The recorder stops by itself 2 s after the last arm sample (--idle watches the arm stream): the last
-    # setpoints and actuator states are in by then. It reads the streams transient local
-    # (docs/RELIABILITY.md "The recorder loses nothing"): a writer that starts before the recorder has
-    # matched it back repairs what it sent meanwhile, so the session is recorded whole from its first sample;
-    # rehab record exits 4 if anything was lost (its sequence audit), and the demo with it.
-    start "record_$(basename "$bag")" "$rehab" record "${dds[@]}" -o "$bag" --idle 2 \
-      rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
-      rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
-    record_pid=$!
-    # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder before any
-    # arm sample is replayed.
-    "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=$((2 + $(console_readers))) \
-      --timeout 30 >/dev/null
-    # Arm subscribers: the mapper and the recorder (and the console); the leg stream (ground truth): the
-    # recorder (and the console).
-    replay "$walk" --speed "$speed" --param replay.publish_leg=true \
-      --param replay.min_subscribers=$((2 + $(console_readers))) \
-      --param replay.min_leg_subscribers=$((1 + $(console_readers)))
-    record_rc=0
-    wait "$record_pid" || record_rc=$?
-    kill -INT "$actuator_pid" 2>/dev/null || true
-    wait "$actuator_pid" || true
-    # What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, the hold at the
-    # stream's end, the ramp-out when the bridge is switched off; a protective stop only on a real fault.
-    actuator_log="$out/logs/actuator_bridge_$(basename "$bag").log"
-    grep -o 'safety .*' "$actuator_log" | sed 's/^/      /' || true
-    if grep -q '(stop: ' "$actuator_log"; then
-      echo "  demo: warning: a protective stop in this session ($actuator_log): the stream broke off" >&2
-    fi
-    if [ "$record_rc" = 0 ] && whole "$bag"; then recorded=1; break; fi
-    # Still seen with the transient-local recorder (docs/RELIABILITY.md "The recorder loses nothing": a
-    # stream's start not repaired, not understood yet). A real session gets no second try; the demo says so
-    # loudly and records the session again.
-    echo "  demo: WARNING: $bag was not recorded whole (rehab record exit $record_rc; logs/record_$(basename "$bag").log): recording the session again" >&2
+  printf '  session %s\n' "$(basename "$bag")"
+  if [ "${#bags[@]}" -gt 0 ]; then
+    # A new session starts the mapper from rest: cleanup drops its OnlineMapper, configure builds a new
+    # one from the model the calibration component still publishes. (A running mapper takes the restarted
+    # stamps as a new trial but hands over from where the leg was left, which the offline replay of the
+    # session cannot know.)
+    "$rehab" lifecycle set mapper deactivate "${dds[@]}" --expect state=inactive >/dev/null
+    "$rehab" lifecycle set mapper cleanup "${dds[@]}" --expect state=unconfigured >/dev/null
+    "$rehab" lifecycle set mapper configure "${dds[@]}" >/dev/null
+    configured=$((configured + 1))
+    "$rehab" lifecycle get mapper "${dds[@]}" --expect models_received=$configured --timeout 30 >/dev/null
+    "$rehab" lifecycle set mapper activate "${dds[@]}" --expect state=active >/dev/null
+  fi
+  # The recorder first, then the session's writers, each writing its first sample only once it has matched
+  # the recorder (docs/RELIABILITY.md "The recorder loses nothing"). The recorder stops by itself 2 s after
+  # the last arm sample (--idle watches the arm stream): the last setpoints and actuator states are in by
+  # then. It reads the streams transient local, but a writer's history is no substitute for the match: a
+  # writer that had written before it matched the recorder left its first samples to that history, and
+  # Fast DDS did not always send them (the bag's actuator states began at seq 131, or at 67 with the
+  # recorder started first; rehab record exit 4).
+  start "record_$(basename "$bag")" "$rehab" record "${dds[@]}" -o "$bag" --idle 2 \
+    rt/rehab/arm/joint_states rt/rehab/leg/joint_states rt/rehab/leg/setpoints rt/rehab/leg/restored_cycle \
+    rt/rehab/actuator/joint_states rt/rehab/actuator/safety rt/diagnostics
+  record_pid=$!
+  record_log="$out/logs/record_$(basename "$bag").log"
+  for _ in $(seq 300); do
+    grep -q '^Recording ' "$record_log" && break
+    kill -0 "$record_pid" 2>/dev/null || break
+    sleep 0.1
   done
-  [ "$recorded" = 1 ] || { echo "demo: $bag: not recorded whole in 5 attempts (logs/record_*.log)" >&2; exit 1; }
+  grep -q '^Recording ' "$record_log" || { echo "demo: rehab record did not start ($record_log)" >&2; exit 1; }
+  # The actuator bridge publishes its safety state from its configuration and its joint states from its
+  # activation, and waits for nobody: configured once its safety writer has matched the recorder (and the
+  # console), activated once its state writer has too.
+  start "actuator_bridge_$(basename "$bag")" "$bin/rehab-actuator-bridge" "${dds[@]}" \
+    --param lifecycle.autostart=false
+  actuator_pid=$!
+  "$rehab" lifecycle get actuator_bridge "${dds[@]}" --expect safety_subscribers=$((1 + $(console_readers))) \
+    --timeout 30 >/dev/null
+  "$rehab" lifecycle set actuator_bridge configure "${dds[@]}" --expect state=inactive >/dev/null
+  "$rehab" lifecycle get actuator_bridge "${dds[@]}" --expect state_subscribers=$((1 + $(console_readers))) \
+    --timeout 30 >/dev/null
+  "$rehab" lifecycle set actuator_bridge activate "${dds[@]}" --expect state=active >/dev/null
+  # Nothing may be missed: the mapper's setpoints go to the actuator bridge and the recorder (and the
+  # console) before any arm sample is replayed.
+  "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=$((2 + $(console_readers))) \
+    --timeout 30 >/dev/null
+  # Every reader of the streams counted, or the replay may start before it has matched the one left out:
+  # arm: the mapper, the recorder, the calibration component (and the console); leg (ground truth): the
+  # recorder, the calibration component (and the console).
+  replay "$walk" --speed "$speed" --param replay.publish_leg=true \
+    --param replay.min_subscribers=$((2 + $(calibration_readers) + $(console_readers))) \
+    --param replay.min_leg_subscribers=$((1 + $(calibration_readers) + $(console_readers)))
+  record_rc=0
+  wait "$record_pid" || record_rc=$?
+  kill -INT "$actuator_pid" 2>/dev/null || true
+  wait "$actuator_pid" || true
+  # What the actuator's safety state machine did (docs/SAFETY.md): a soft start, tracking, the hold at the
+  # stream's end, the ramp-out when the bridge is switched off; a protective stop only on a real fault.
+  actuator_log="$out/logs/actuator_bridge_$(basename "$bag").log"
+  grep -o 'safety .*' "$actuator_log" | sed 's/^/      /' || true
+  if grep -q '(stop: ' "$actuator_log"; then
+    echo "  demo: warning: a protective stop in this session ($actuator_log): the stream broke off" >&2
+  fi
+  # One attempt, as a patient's session has: a bag not whole is the demo's failure, with the audit that says
+  # what is missing, never recorded again.
+  if [ "$record_rc" != 0 ] || ! whole "$bag"; then
+    echo "demo: $bag was not recorded whole (rehab record exit $record_rc):" >&2
+    grep -E '^  /rehab/' "$record_log" | sed 's/^/  /' >&2 || true
+    echo "demo: the recorder's log: $record_log; the bag's audit: $bag/audit.yaml" >&2
+    exit 1
+  fi
   bags+=("$bag")
 done
 # The calibration component is done once the last session's mapper has its model.
