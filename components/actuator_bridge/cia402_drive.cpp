@@ -1,10 +1,19 @@
 #include "cia402_drive.hpp"
 
+#include <pthread.h>
+#include <sched.h>
+#include <sys/prctl.h>
+#include <time.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <future>
 #include <iostream>
 #include <thread>
 
+#include "rehab/canopen/canopen_frames.hpp"
 #include "rehab/canopen/transport_spec.hpp"
 #include "rehab/core/error.hpp"
 
@@ -67,6 +76,7 @@ Cia402Drive::Cia402Drive(const safety::JointLimitSet& limits, const cia402::Driv
     : limits_(limits),
       drives_(drives),
       options_((check_cia402_drive_options(options), std::move(options))),
+      bus_(bus),
       master_(bus, canopen::CanopenMaster::Config{127, options_.master_heartbeat_period_s,
                                                   options_.sdo_timeout_s}),
       profiles_{cia402::MasterProfile(drives.master), cia402::MasterProfile(drives.master)} {
@@ -75,6 +85,8 @@ Cia402Drive::Cia402Drive(const safety::JointLimitSet& limits, const cia402::Driv
     (void)cia402::software_position_limits(drives_.joints[j], limits_[j]);
   fault_.reserve(512);
 }
+
+Cia402Drive::~Cia402Drive() { stop_sync_thread(); }
 
 double Cia402Drive::now() const {
   if (options_.now_s) return options_.now_s();
@@ -183,6 +195,7 @@ bool Cia402Drive::await_enabled(double timeout_s, double dt_s) {
 }
 
 void Cia402Drive::release(int periods, double dt_s) {
+  stop_sync_thread();  // step() sends the last RPDOs and SYNCs itself, in order
   if (!started_) return;
   safety_ = safety::SafetyState::kInactive;
   for (int k = 0; k < periods; ++k) {
@@ -270,9 +283,127 @@ void Cia402Drive::step(double) {
     keys_[j].target_out_of_range = out_of_range;
   }
   if (reset_requested_ && !any_in_fault) reset_requested_ = false;  // every drive is out of Fault
-  const can::Status s = master_.cycle(t);
+  can::Status s;
+  if (sync_thread_running()) {
+    // The SYNC thread sends these RPDOs, then the SYNC, at its next deadline; the heartbeat stays here, so
+    // a stalled control loop is a silent bridge to the drives (0x1016).
+    hand_over_rpdos();
+    const std::uint64_t thread_status = sync_status_.load();
+    s = can::Status{static_cast<can::StatusCode>(thread_status >> 32),
+                    static_cast<int>(thread_status & 0xFFFFFFFFu)};
+    const can::Status h = master_.heartbeat(t);
+    if (s.ok()) s = h;
+  } else {
+    s = master_.cycle(t);
+  }
   if (!s.ok()) last_bus_error_ = s;
   update_fault(s.code);
+}
+
+void Cia402Drive::hand_over_rpdos() {
+  std::lock_guard<std::mutex> lock(handover_mutex_);
+  handover_.count = 0;
+  for (std::size_t j = 0; j < kActuatedJoints; ++j)
+    for (int n = 1; n <= 4; ++n)
+      if (const can::CanFrame* f = master_.rpdo_frame(drives_.joints[j].node_id, n))
+        handover_.frames[handover_.count++] = *f;
+  handover_.fresh = true;
+}
+
+void Cia402Drive::start_sync_thread(std::chrono::steady_clock::time_point first_sync, double period_s,
+                                    int fifo_priority) {
+  require(started_, "cia402: the SYNC thread starts after start()");
+  require(!sync_thread_running(), "cia402: the SYNC thread is already running");
+  require(std::isfinite(period_s) && period_s > 0, "cia402: the SYNC period must be > 0");
+  require(fifo_priority >= 0 && fifo_priority <= 99,
+          "cia402.sync_priority: " + std::to_string(fifo_priority) + " is outside 0..99 (0: no SCHED_FIFO)");
+  const auto period =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(period_s));
+  hand_over_rpdos();  // what the last step() packed: the first SYNC has RPDOs before it
+  sync_stop_ = false;
+  sync_status_ = 0;
+  std::promise<std::string> scheduled;
+  std::future<std::string> report = scheduled.get_future();
+  sync_thread_ = std::thread([this, first_sync, period, fifo_priority, &scheduled] {
+    std::string how = "normal scheduling (cia402.sync_priority 0)";
+    if (fifo_priority > 0) {
+      sched_param p{};
+      p.sched_priority = fifo_priority;
+      const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
+      how = rc == 0 ? "SCHED_FIFO priority " + std::to_string(fifo_priority)
+                    : "SCHED_FIFO priority " + std::to_string(fifo_priority) + " not permitted (" +
+                          std::strerror(rc) +
+                          "): normal scheduling, so the SYNC period follows the machine's load (grant "
+                          "CAP_SYS_NICE or an RLIMIT_RTPRIO, docs/DRIVES.md)";
+    }
+    // The kernel's default timer slack (50 us) would be added to every wake-up.
+    (void)prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
+    scheduled.set_value(how);
+    sync_loop(first_sync, period);
+  });
+  sync_report_ = report.get();
+}
+
+void Cia402Drive::stop_sync_thread() {
+  if (!sync_thread_.joinable()) return;
+  sync_stop_ = true;
+  sync_thread_.join();
+}
+
+void Cia402Drive::sync_loop(std::chrono::steady_clock::time_point first, std::chrono::nanoseconds period) {
+  using std::chrono::nanoseconds;
+  using std::chrono::steady_clock;
+  // steady_clock is CLOCK_MONOTONIC (libstdc++ on Linux): its epoch is the timespec's.
+  auto to_timespec = [](steady_clock::time_point t) {
+    const auto ns = std::chrono::duration_cast<nanoseconds>(t.time_since_epoch()).count();
+    timespec ts{};
+    ts.tv_sec = static_cast<time_t>(ns / 1000000000);
+    ts.tv_nsec = static_cast<long>(ns % 1000000000);
+    return ts;
+  };
+  const can::CanFrame sync = canopen::sync_frame();
+  Handover mine;                         // the last RPDOs taken: resent while step() packs none
+  int stale = kMaxStaleSyncPeriods + 1;  // nothing sent until a hand-over came
+  steady_clock::time_point deadline = first;
+  while (!sync_stop_.load()) {
+    const timespec ts = to_timespec(deadline);
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+    if (sync_stop_.load()) break;
+    {
+      std::unique_lock<std::mutex> lock(handover_mutex_, std::try_to_lock);
+      if (lock.owns_lock() && handover_.fresh) {
+        mine = handover_;
+        handover_.fresh = false;
+        stale = 0;
+      } else {
+        ++stale;
+      }
+    }
+    if (stale <= kMaxStaleSyncPeriods) {
+      if (stale > 0) stale_periods_.fetch_add(1);
+      can::Status first_error;
+      for (std::size_t k = 0; k < mine.count; ++k) {
+        const can::Status s = bus_.send(mine.frames[k]);
+        if (!s.ok() && first_error.ok()) first_error = s;
+      }
+      const can::Status s = bus_.send(sync);
+      if (s.ok()) thread_syncs_.fetch_add(1);
+      if (!s.ok() && first_error.ok()) first_error = s;
+      sync_status_ = (std::uint64_t{static_cast<std::uint8_t>(first_error.code)} << 32) |
+                     static_cast<std::uint32_t>(first_error.sys_errno);
+    } else {
+      withheld_periods_.fetch_add(1);
+    }
+    // The next deadline on the grid; one already past by more than a period is skipped (no burst of SYNCs).
+    deadline += period;
+    const steady_clock::time_point now = steady_clock::now();
+    if (now - deadline > period) {
+      const auto behind = (now - deadline) / period;
+      deadline += behind * period;
+      sync_overruns_.fetch_add(static_cast<std::uint64_t>(behind));
+    }
+  }
 }
 
 void Cia402Drive::update_fault(can::StatusCode bus_status) {

@@ -22,13 +22,29 @@
 // outside the drive's count range, a CAN send error. A fault in the drive is reset (the rising edge of
 // controlword bit 7) only after request_fault_reset(), i.e. by `rehab rearm`: the first re-arm resets the
 // drive (and is refused while the drive is still in Fault), a second one is accepted once the cause is gone.
+//
+// The SYNC on its own clock (start_sync_thread, what the bridge does once the drives are enabled): a thread
+// sleeps to absolute deadlines on CLOCK_MONOTONIC (clock_nanosleep TIMER_ABSTIME, so no drift and no
+// relative-sleep error piles up) and at each one sends the RPDOs the last step() packed, then the SYNC;
+// nothing it does can block (the hand-over is a try_lock, a failed one resends the previous RPDOs), and it
+// runs SCHED_FIFO when that is permitted. step() then only packs the RPDOs and sends the bridge's heartbeat:
+// a control loop that stalls stops the heartbeat (the drives' 0x1016 reacts, as before), and after
+// kMaxStaleSyncPeriods SYNC periods with no new RPDOs the thread sends nothing more until step() runs again
+// (the drives then step on their own clock and hold, as when the bridge stops).
+//
+//   drive.start_sync_thread(next_tick + period / 2, period, 40);   // SYNC half a period after each step
+//   drive.sync_thread_report();   // "SCHED_FIFO priority 40" or why not ("... not permitted (EPERM) ...")
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 
 #include "actuator_backend.hpp"
 #include "rehab/canopen/can_trace.hpp"
@@ -63,6 +79,10 @@ struct Cia402DriveOptions {
   std::function<void(const std::string&)> log;  // start-up lines (identity, name); empty: std::cerr
 };
 
+// SYNC periods the SYNC thread goes on with the previous RPDOs when step() has packed none since; after
+// that it sends nothing until step() runs again (the drive's own free run takes over, after 3 periods).
+inline constexpr int kMaxStaleSyncPeriods = 3;
+
 // Throws InputError naming the field for timeouts <= 0 or a heartbeat timeout not above the heartbeat.
 void check_cia402_drive_options(const Cia402DriveOptions& options);
 
@@ -86,6 +106,9 @@ class Cia402Drive final : public ActuatorBackend {
   // must outlive the backend.
   Cia402Drive(const safety::JointLimitSet& limits, const cia402::DriveSet& drives, can::CanTransport& bus,
               Cia402DriveOptions options);
+  ~Cia402Drive() override;
+  Cia402Drive(const Cia402Drive&) = delete;
+  Cia402Drive& operator=(const Cia402Drive&) = delete;
 
   // Boot-up, identity, SDO configuration (read back), PDOs, NMT start, then the first TPDOs (the measured
   // posture). Throws InputError naming the joint, node and object on any failure.
@@ -99,6 +122,26 @@ class Cia402Drive final : public ActuatorBackend {
   // values (no heartbeat consumer, no PDOs), so an inactive bridge that sends nothing faults no drive. The
   // next activation makes a new backend and starts it again.
   void release(int periods, double dt_s);
+
+  // The SYNC on its own thread (above): the first at `first_sync`, then every period_s; SCHED_FIFO at
+  // fifo_priority (1..99; 0: normal scheduling) when permitted. After start() only; InputError for a
+  // period <= 0 or a priority outside 0..99, or when already running. The bus must take send() from two
+  // threads (every transport here does; a trace file's writes then happen on the SYNC thread too).
+  void start_sync_thread(std::chrono::steady_clock::time_point first_sync, double period_s,
+                         int fifo_priority);
+  // Joins the thread (within one period); step() sends RPDOs and SYNC itself again. release() calls it.
+  void stop_sync_thread();
+  bool sync_thread_running() const { return sync_thread_.joinable(); }
+  // How the SYNC thread is scheduled: "SCHED_FIFO priority N", or why not.
+  const std::string& sync_thread_report() const { return sync_report_; }
+  // SYNCs sent in all (by step() and by the SYNC thread).
+  std::size_t syncs_sent() const { return master_.syncs_sent() + thread_syncs_.load(); }
+  // SYNC thread: periods sent with the previous period's RPDOs (step() late, or the hand-over busy).
+  std::uint64_t stale_sync_periods() const { return stale_periods_.load(); }
+  // SYNC thread: periods with nothing sent (no new RPDOs for more than kMaxStaleSyncPeriods).
+  std::uint64_t withheld_sync_periods() const { return withheld_periods_.load(); }
+  // SYNC thread: deadlines it woke past by more than a period (skipped, never sent in a burst).
+  std::uint64_t sync_overruns() const { return sync_overruns_.load(); }
 
   // What the safety state machine wants of the drives this period (cia402::wanted_for).
   void set_safety(safety::SafetyState state) { safety_ = state; }
@@ -133,10 +176,13 @@ class Cia402Drive final : public ActuatorBackend {
   void take_tpdos(std::size_t joint);
   void update_fault(can::StatusCode bus_status);
   double now() const;
+  void sync_loop(std::chrono::steady_clock::time_point first, std::chrono::nanoseconds period);
+  void hand_over_rpdos();  // step(): the packed RPDOs to the SYNC thread
 
   safety::JointLimitSet limits_;
   cia402::DriveSet drives_;
   Cia402DriveOptions options_;
+  can::CanTransport& bus_;
   canopen::CanopenMaster master_;
   std::array<cia402::MasterProfile, kActuatedJoints> profiles_;
   std::array<canopen::DeviceIdentity, kActuatedJoints> identities_{};
@@ -151,6 +197,22 @@ class Cia402Drive final : public ActuatorBackend {
   bool reset_requested_ = false;
   bool started_ = false;
   std::string fault_;
+
+  // The SYNC thread and what step() hands it (under handover_mutex_, which the thread only try_locks).
+  struct Handover {
+    std::array<can::CanFrame, 2 * 4 * kActuatedJoints> frames{};
+    std::size_t count = 0;
+    bool fresh = false;  // packed by a step() since the thread last took it
+  };
+  std::mutex handover_mutex_;
+  Handover handover_;
+  std::thread sync_thread_;
+  std::atomic<bool> sync_stop_{false};
+  std::string sync_report_;
+  std::atomic<std::size_t> thread_syncs_{0};
+  std::atomic<std::uint64_t> stale_periods_{0}, withheld_periods_{0}, sync_overruns_{0};
+  // The SYNC thread's last send status (code << 32 | errno), folded into fault() by step().
+  std::atomic<std::uint64_t> sync_status_{0};
 };
 
 }  // namespace rehab::components

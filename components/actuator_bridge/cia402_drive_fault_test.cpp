@@ -184,5 +184,85 @@ TEST(Cia402Backend, ATorqueSpikeShowsInTheMeasuredJointTorque) {
   EXPECT_LE(peak, 64.0 + 0.1) << "the knee drive's 0x6072 limit: 1000 per mille of 0.64 N m x 100";
 }
 
+// The SYNC thread and a control loop that stops: the last RPDOs go out with kMaxStaleSyncPeriods more
+// SYNCs, then nothing, until step() runs again (the drive holds on its own clock, as when the bridge stops).
+TEST(Cia402Backend, TheSyncThreadWithholdsTheSyncWhenTheControlStepStops) {
+  Rig r;
+  r.start_and_enable();
+  r.backend->step(0.01);
+  r.backend->start_sync_thread(std::chrono::steady_clock::now() + std::chrono::milliseconds(2), 0.01, 0);
+  for (int k = 0; k < 5; ++k) {
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const std::size_t at_last_step = r.backend->syncs_sent();
+  // No step() for 15 periods: at most the one SYNC with the last RPDOs plus kMaxStaleSyncPeriods stale.
+  for (int k = 0; k < 150 && r.backend->withheld_sync_periods() < 3; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const std::size_t stalled = r.backend->syncs_sent() - at_last_step;
+  EXPECT_LE(stalled, static_cast<std::size_t>(1 + kMaxStaleSyncPeriods));
+  EXPECT_GE(stalled, static_cast<std::size_t>(kMaxStaleSyncPeriods));
+  EXPECT_GE(r.backend->withheld_sync_periods(), 3u);
+  EXPECT_GE(r.backend->stale_sync_periods(), static_cast<std::uint64_t>(kMaxStaleSyncPeriods));
+  // A step again: the SYNCs resume.
+  const std::size_t before = r.backend->syncs_sent();
+  for (int k = 0; k < 5; ++k) {
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_GE(r.backend->syncs_sent() - before, 3u);
+  r.backend->stop_sync_thread();
+}
+
+// A drive silent while the SYNC runs on its own thread: the heartbeat is still watched by step(), the
+// fault within 3 periods of its timeout as without the thread.
+TEST(Cia402Backend, DriveHeartbeatLostWithTheSyncThreadIsAFaultWithinThreePeriodsOfItsTimeout) {
+  Cia402DriveOptions o;
+  o.drive_heartbeat_ms = 10;
+  o.drive_heartbeat_timeout_s = 0.03;
+  Rig r(o);
+  r.start_and_enable();
+  r.backend->step(0.01);
+  r.backend->start_sync_thread(std::chrono::steady_clock::now() + std::chrono::milliseconds(5), 0.01, 0);
+  r.leg.silence_heartbeat(kKnee);
+  int periods = 0;
+  while (r.backend->fault().empty() && periods < 100) {
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ++periods;
+  }
+  EXPECT_NE(r.backend->fault().find("knee drive (node 3): heartbeat lost"), std::string::npos)
+      << r.backend->fault();
+  // Periods, not time: lost after 3 (30 ms), seen at the next step; one more for the last heartbeat's age.
+  EXPECT_LE(periods, 3 + 2);
+  r.backend->stop_sync_thread();
+}
+
+// The SYNC thread's send failing (a bus-off controller, ENOBUFS): a CAN fault at the next step, cleared
+// when the sends succeed again.
+TEST(Cia402Backend, ASyncThreadSendFailureIsACanFaultWhileItLasts) {
+  Cia402DriveOptions o;
+  o.master_heartbeat_period_s = 60;  // the bridge's heartbeat not due: the failure seen is the thread's
+  o.master_heartbeat_timeout_ms = 0;
+  Rig r(o);
+  r.start_and_enable();
+  r.backend->step(0.01);
+  r.backend->start_sync_thread(std::chrono::steady_clock::now() + std::chrono::milliseconds(2), 0.01, 0);
+  r.bridge_bus.fail = true;
+  for (int k = 0; k < 50 && r.backend->fault().find("CAN: ") == std::string::npos; ++k) {
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_NE(r.backend->fault().find("CAN: "), std::string::npos) << r.backend->fault();
+  r.bridge_bus.fail = false;
+  for (int k = 0; k < 50 && r.backend->fault().find("CAN: ") != std::string::npos; ++k) {
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(r.backend->fault().find("CAN: "), std::string::npos) << r.backend->fault();
+  r.backend->stop_sync_thread();
+}
+
 }  // namespace
 }  // namespace rehab::components

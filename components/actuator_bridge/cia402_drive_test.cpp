@@ -150,5 +150,87 @@ TEST(Cia402Backend, NothingIsSentBeforeStart) {
   EXPECT_EQ(drive.fault(), "");
 }
 
+// The SYNC on its own thread (cia402_drive.hpp): the RPDOs the last step() packed, then the SYNC, at each
+// deadline. On the bus, by hand from CiA 301: RPDO1 of node n is COB-ID 0x200 + n (controlword, target
+// position: 6 bytes), RPDO2 0x300 + n (velocity offset: 4 bytes), the SYNC 0x080 with no data (no counter).
+TEST(Cia402Backend, TheSyncThreadSendsEachPeriodsRpdosThenTheSync) {
+  Rig r;
+  r.start_and_enable();
+  auto observer = r.bus.connect("observer", 8192);
+  const std::size_t syncs_before = r.backend->syncs_sent();
+  r.backend->step(0.01);  // packs this period's RPDOs (the drive's position: holding)
+  r.backend->start_sync_thread(std::chrono::steady_clock::now() + std::chrono::milliseconds(5), 0.01, 0);
+  EXPECT_TRUE(r.backend->sync_thread_running());
+  EXPECT_EQ(r.backend->sync_thread_report(), "normal scheduling (cia402.sync_priority 0)");
+  auto next = std::chrono::steady_clock::now() + std::chrono::milliseconds(10);
+  for (int k = 0; k < 30; ++k) {
+    r.backend->step(0.01);
+    std::this_thread::sleep_until(next);
+    next += std::chrono::milliseconds(10);
+  }
+  r.backend->stop_sync_thread();
+  EXPECT_FALSE(r.backend->sync_thread_running());
+  // Every SYNC follows the four RPDOs of its period, in the order 0x202, 0x302, 0x203, 0x303.
+  std::vector<can::CanFrame> sent;
+  while (const auto f = observer->receive(0.0))
+    if (f->id == 0x080 || (f->id >= 0x200 && f->id < 0x400)) sent.push_back(*f);
+  std::size_t syncs = 0;
+  for (std::size_t k = 0; k < sent.size(); ++k) {
+    if (sent[k].id != 0x080) continue;
+    ++syncs;
+    EXPECT_EQ(sent[k].len, 0u);
+    ASSERT_GE(k, 4u);
+    EXPECT_EQ(sent[k - 4].id, 0x202u);
+    EXPECT_EQ(sent[k - 4].len, 6u);
+    EXPECT_EQ(sent[k - 3].id, 0x302u);
+    EXPECT_EQ(sent[k - 3].len, 4u);
+    EXPECT_EQ(sent[k - 2].id, 0x203u);
+    EXPECT_EQ(sent[k - 1].id, 0x303u);
+  }
+  EXPECT_GE(syncs, 20u) << "about one per step over 30 steps";
+  EXPECT_EQ(syncs, r.backend->syncs_sent() - syncs_before) << "step() sent none while the thread ran";
+  EXPECT_EQ(r.backend->withheld_sync_periods(), 0u);
+  EXPECT_EQ(r.backend->fault(), "");
+  EXPECT_EQ(r.backend->io(kHip).state, DriveState::kOperationEnabled) << "the drives took the SYNCs";
+  // Stopped, step() sends RPDOs and SYNC itself again.
+  r.backend->step(0.01);
+  EXPECT_EQ(r.backend->syncs_sent() - syncs_before, syncs + 1);
+}
+
+TEST(Cia402Backend, TheSyncThreadsArgumentsAreChecked) {
+  Rig r;
+  // Before start(): nothing configured to send.
+  EXPECT_THROW(r.backend->start_sync_thread(std::chrono::steady_clock::now(), 0.01, 0), InputError);
+  r.start_and_enable();
+  const auto t = std::chrono::steady_clock::now();
+  EXPECT_THROW(r.backend->start_sync_thread(t, 0.0, 0), InputError);
+  EXPECT_THROW(r.backend->start_sync_thread(t, -0.01, 0), InputError);
+  EXPECT_THROW(r.backend->start_sync_thread(t, 0.01, -1), InputError);
+  try {
+    r.backend->start_sync_thread(t, 0.01, 100);
+    ADD_FAILURE() << "priority 100 taken";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("cia402.sync_priority: 100 is outside 0..99"), std::string::npos)
+        << e.what();
+  }
+  r.backend->start_sync_thread(t, 0.01, 0);
+  EXPECT_THROW(r.backend->start_sync_thread(t, 0.01, 0), InputError) << "already running";
+  r.backend->release(3, 0.01);  // stops the thread
+  EXPECT_FALSE(r.backend->sync_thread_running());
+}
+
+TEST(Cia402Backend, TheSyncThreadSaysHowItIsScheduled) {
+  Rig r;
+  r.start_and_enable();
+  r.backend->start_sync_thread(std::chrono::steady_clock::now(), 0.01, 10);
+  const std::string how = r.backend->sync_thread_report();
+  // Either granted (root, CAP_SYS_NICE, an RLIMIT_RTPRIO of 10 or more) or refused with the reason and
+  // what to do: never silent.
+  EXPECT_TRUE(how == "SCHED_FIFO priority 10" || (how.find("SCHED_FIFO priority 10 not permitted (") == 0 &&
+                                                  how.find("CAP_SYS_NICE") != std::string::npos))
+      << how;
+  r.backend->stop_sync_thread();
+}
+
 }  // namespace
 }  // namespace rehab::components

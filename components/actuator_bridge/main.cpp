@@ -263,6 +263,13 @@ class ActuatorBridge final : public Component {
     resisting_leg_->reset();
     next_step_ = Clock::now();
     periods_ = 0;
+    // The drives' SYNC on its own absolute-deadline clock, half a period after each control step: the
+    // step's RPDOs are ready before it even when the step wakes late by up to half a period (docs/DRIVES.md).
+    if (cia402_) {
+      cia402_->start_sync_thread(next_step_ + control_period() / 2, 1.0 / rate_hz_, cia402_sync_priority_);
+      std::cerr << "rehab-actuator-bridge: CiA 402 SYNC thread at " << rate_hz_
+                << " Hz, half a period after the control step: " << cia402_->sync_thread_report() << "\n";
+    }
     after_event();
   }
 
@@ -392,7 +399,11 @@ class ActuatorBridge final : public Component {
         d.add(joint + "_drive_state", std::string(cia402::to_string(cia402_->io(j).state)));
         d.add(joint + "_drive_tpdos", static_cast<std::uint64_t>(cia402_->io(j).tpdos));
       }
-      d.add("can_syncs_sent", static_cast<std::uint64_t>(cia402_->master().syncs_sent()));
+      d.add("can_syncs_sent", static_cast<std::uint64_t>(cia402_->syncs_sent()));
+      d.add("can_sync_thread", cia402_->sync_thread_report());
+      d.add("can_sync_stale_periods", cia402_->stale_sync_periods());
+      d.add("can_sync_withheld_periods", cia402_->withheld_sync_periods());
+      d.add("can_sync_overruns", cia402_->sync_overruns());
       if (!cia402_->fault().empty()) d.raise(2, "drive: " + cia402_->fault());
     }
     if (backend_) {
@@ -458,6 +469,7 @@ class ActuatorBridge final : public Component {
     cia402_options_.drive_heartbeat_timeout_s =
         p.get_double("cia402.drive_heartbeat_timeout_s", 0.03, 0.001, 10.0);
     cia402_enable_timeout_s_ = p.get_double("cia402.enable_timeout_s", 1.0, 0.01, 60.0);
+    cia402_sync_priority_ = static_cast<int>(p.get_int("cia402.sync_priority", 40, 0, 99));
     if (backend_name_ != "cia402") return;
     if (drives_file_.empty()) {
       const std::size_t slash = limits_file_.find_last_of('/');
@@ -629,6 +641,7 @@ class ActuatorBridge final : public Component {
   cia402::DriveSet drives_{};
   Cia402DriveOptions cia402_options_;
   double cia402_enable_timeout_s_ = 1.0;
+  int cia402_sync_priority_ = 40;  // the SYNC thread's SCHED_FIFO priority (0: normal scheduling)
   std::unique_ptr<CanBus> can_bus_;
   Cia402Drive* cia402_ = nullptr;
   bool cia402_reset_pending_ = false;  // a re-arm while inactive: the drives' fault reset on activation

@@ -198,6 +198,14 @@ const TpdoSample* CanopenMaster::tpdo(std::uint8_t node, int n) const {
   return nullptr;
 }
 
+const CanFrame* CanopenMaster::rpdo_frame(std::uint8_t node, int n) const {
+  if (n < 1 || n > 4) return nullptr;
+  for (const Drive& d : drives_)
+    if (d.setup.node == node && d.rpdo_configured[static_cast<std::size_t>(n - 1)])
+      return &d.rpdo_frames[static_cast<std::size_t>(n - 1)];
+  return nullptr;
+}
+
 can::Status CanopenMaster::set_rpdo(std::uint8_t node, int n, const std::uint32_t* values) {
   Drive* d = drive(node);
   if (d == nullptr || n < 1 || n > 4 || !d->rpdo_configured[static_cast<std::size_t>(n - 1)])

@@ -111,6 +111,16 @@ TEST_F(MasterTest, CycleSendsRpdosThenSyncAndTheTpdosComeBack) {
   ASSERT_TRUE(master.set_rpdo(kNode, 2, rpdo2).ok());
   EXPECT_EQ(master.set_rpdo(kNode, 3, rpdo2).code, can::StatusCode::kInvalidFrame)
       << "RPDO3 is not configured";
+  // What set_rpdo packed, as a SYNC thread copies it (cia402_drive.hpp): the bytes of the sniffer's order
+  // below, worked by hand (controlword 0x000F LE: 0F 00; -1000 = 0xFFFFFC18 LE: 18 FC FF FF).
+  ASSERT_NE(master.rpdo_frame(kNode, 1), nullptr);
+  EXPECT_EQ(*master.rpdo_frame(kNode, 1), make_frame(0x205, {0x0F, 0x00, 0x18, 0xFC, 0xFF, 0xFF}));
+  ASSERT_NE(master.rpdo_frame(kNode, 2), nullptr);
+  EXPECT_EQ(*master.rpdo_frame(kNode, 2), make_frame(0x305, {0xF9, 0xFF, 0xFF, 0xFF}));
+  EXPECT_EQ(master.rpdo_frame(kNode, 3), nullptr) << "RPDO3 is not configured";
+  EXPECT_EQ(master.rpdo_frame(kNode, 0), nullptr);
+  EXPECT_EQ(master.rpdo_frame(kNode, 5), nullptr);
+  EXPECT_EQ(master.rpdo_frame(static_cast<std::uint8_t>(kNode + 1), 1), nullptr) << "not a configured node";
   ASSERT_TRUE(master.cycle(test::steady_seconds()).ok());
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   master.poll(test::steady_seconds());

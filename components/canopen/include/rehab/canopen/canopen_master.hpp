@@ -108,6 +108,9 @@ class CanopenMaster final {
   can::Status heartbeat(double now);
 
   const TpdoSample* tpdo(std::uint8_t node, int n) const;
+  // The RPDO n of `node` as set_rpdo last packed it (what cycle() sends); nullptr if not configured. A
+  // SYNC producer on its own thread (components/actuator_bridge/cia402_drive.hpp) copies it from here.
+  const CanFrame* rpdo_frame(std::uint8_t node, int n) const;
   const NodeStatus& node_status(std::uint8_t node) const { return nodes_[node & 0x7F]; }
   std::size_t unknown_frames() const { return unknown_frames_; }
   std::size_t syncs_sent() const { return syncs_; }
