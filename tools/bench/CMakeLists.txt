@@ -12,8 +12,22 @@ target_compile_definitions(rehab-dds-pingpong
 target_link_libraries(rehab-dds-pingpong PRIVATE rehab_latency_stats rehab::components_runtime rehab::io
                                                  CLI11::CLI11 rehab_warnings)
 
+# The CiA 402 drives' benchmark (cia402_sync.sh): setpoints to rehab-actuator-bridge, figures from the
+# reference drive's CAN trace (SYNC jitter, setpoint -> RPDO, the stop after a silent drive).
+add_library(rehab_cia402_trace_stats STATIC cia402_trace_stats.cpp)
+target_include_directories(rehab_cia402_trace_stats PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rehab_cia402_trace_stats PUBLIC rehab_latency_stats rehab::core PRIVATE rehab_warnings)
+add_executable(rehab-bench-cia402 cia402_bench.cpp ${PROJECT_SOURCE_DIR}/tools/rehab/dds_cli.cpp)
+target_include_directories(rehab-bench-cia402 PRIVATE ${PROJECT_SOURCE_DIR}/tools/rehab)
+target_compile_definitions(rehab-bench-cia402
+                           PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
+target_link_libraries(rehab-bench-cia402 PRIVATE rehab_cia402_trace_stats rehab::cia402
+                                                 rehab::components_runtime CLI11::CLI11 rehab_warnings)
+
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_latency_stats_tests unit SOURCES test/latency_stats_test.cpp LIBS rehab_latency_stats)
+  rehab_add_test(rehab_cia402_trace_stats_tests unit SOURCES test/cia402_trace_stats_test.cpp
+    LIBS rehab_cia402_trace_stats)
 endif()
 
 # The core's costs with Google Benchmark (Debian's libbenchmark-dev): mapper per sample and per cycle end,
