@@ -69,6 +69,9 @@ void check_cia402_drive_options(const Cia402DriveOptions& o) {
               o.master_heartbeat_timeout_ms * 1e-3 > o.master_heartbeat_period_s,
           "cia402: the drives' consumer time for the bridge (0x1016) must be longer than its heartbeat");
   require(std::isfinite(o.sdo_timeout_s) && o.sdo_timeout_s > 0, "cia402: sdo_timeout_s must be > 0");
+  require(o.tpdo_timeout_periods >= 0 && o.tpdo_timeout_periods <= 1000,
+          "cia402.tpdo_timeout_periods: " + std::to_string(o.tpdo_timeout_periods) +
+              " is outside 0..1000 (0: off)");
 }
 
 Cia402Drive::Cia402Drive(const safety::JointLimitSet& limits, const cia402::DriveSet& drives,
@@ -237,14 +240,34 @@ void Cia402Drive::take_tpdos(std::size_t j) {
   }
 }
 
+void Cia402Drive::take_inputs(double t) {
+  master_.poll(t);
+  for (std::size_t j = 0; j < kActuatedJoints; ++j) {
+    take_tpdos(j);
+    // The watchdog counts from the first TPDO1 on (none is due before the drive is started and mapped).
+    if (options_.tpdo_timeout_periods > 0 && io_[j].tpdos > 0) {
+      tpdo_missed_[j] = io_[j].tpdos == tpdos_seen_[j] ? tpdo_missed_[j] + 1 : 0;
+      tpdo_lost_[j] = tpdo_missed_[j] >= options_.tpdo_timeout_periods;
+    }
+    tpdos_seen_[j] = io_[j].tpdos;
+  }
+}
+
+void Cia402Drive::refresh() {
+  if (!started_) return;
+  take_inputs(now());
+  inputs_taken_ = true;
+  update_fault(bus_status_);
+}
+
 void Cia402Drive::step(double) {
   if (!started_) return;
   const double t = now();
-  master_.poll(t);
+  if (!inputs_taken_) take_inputs(t);
+  inputs_taken_ = false;
   const cia402::Wanted base = cia402::wanted_for(safety_, false);
   bool any_in_fault = false;
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
-    take_tpdos(j);
     Cia402JointIo& io = io_[j];
     const DriveState shown = cia402::decode_state(io.statusword);
     const bool in_fault = shown == DriveState::kFault || shown == DriveState::kFaultReactionActive;
@@ -418,6 +441,7 @@ void Cia402Drive::update_fault(can::StatusCode bus_status) {
     keys[j].emcys = n.emcys;
     keys[j].emcy_latched = emcy_latched_[j];
     keys[j].target_out_of_range = keys_[j].target_out_of_range;
+    keys[j].tpdo_lost = tpdo_lost_[j];
     changed = changed || !(keys[j] == keys_[j]);
   }
   keys_ = keys;
@@ -445,6 +469,9 @@ void Cia402Drive::update_fault(can::StatusCode bus_status) {
       add(part);
     }
     if (k.target_out_of_range) add(who + ": the command leaves the drive's 32-bit count range");
+    if (k.tpdo_lost)
+      add(who + ": silent: no TPDO1 for " + std::to_string(options_.tpdo_timeout_periods) +
+          " periods (cia402.tpdo_timeout_periods)");
   }
   if (bus_status_ != can::StatusCode::kOk) add("CAN: " + can::describe(last_bus_error_));
 }

@@ -75,6 +75,10 @@ struct Cia402DriveOptions {
   std::uint16_t master_heartbeat_timeout_ms = 150;  // each drive's 0x1016:1 for the bridge (0: not watched)
   double drive_heartbeat_timeout_s = 0.15;          // the bridge latches drive_fault after this silence
   double sdo_timeout_s = 0.5;
+  // A drive whose TPDO1 (its answer to every SYNC) has not come for this many steps in a row is silent:
+  // drive_fault, within this many periods (the heartbeat timeout is seconds, 3 periods only at 100 Hz and
+  // 30 ms). 0: off, the heartbeat alone (a drive simulator stalled on a loaded computer trips a short one).
+  int tpdo_timeout_periods = 0;
   std::function<double()> now_s;                // steady-clock seconds; empty: std::chrono::steady_clock
   std::function<void(const std::string&)> log;  // start-up lines (identity, name); empty: std::cerr
 };
@@ -148,6 +152,11 @@ class Cia402Drive final : public ActuatorBackend {
   // rehab rearm: drives in Fault get the fault reset edge (once per request).
   void request_fault_reset() { reset_requested_ = true; }
 
+  // The drives' frames now (TPDOs, heartbeats, EMCY, the TPDO watchdog) and fault() from them: before the
+  // safety decision of a period, so that a fault found now stops the drives in this period's RPDOs. The
+  // next step() uses them (it polls itself when refresh() was not called). Real time: no throw.
+  void refresh();
+
   void command(const safety::LimitedCommand& command, DriveFlags flags) override;
   void step(double dt_s) override;
   const JointStates& state() const override { return measured_; }
@@ -167,13 +176,16 @@ class Cia402Drive final : public ActuatorBackend {
     std::size_t emcys = 0;
     bool emcy_latched = false;
     bool target_out_of_range = false;
+    bool tpdo_lost = false;
     bool operator==(const FaultKey& o) const {
       return heartbeat_lost == o.heartbeat_lost && master_fault == o.master_fault && emcys == o.emcys &&
-             emcy_latched == o.emcy_latched && target_out_of_range == o.target_out_of_range;
+             emcy_latched == o.emcy_latched && target_out_of_range == o.target_out_of_range &&
+             tpdo_lost == o.tpdo_lost;
     }
   };
   void configure_joint(std::size_t joint);
   void take_tpdos(std::size_t joint);
+  void take_inputs(double now);  // poll, TPDOs, the TPDO watchdog
   void update_fault(can::StatusCode bus_status);
   double now() const;
   void sync_loop(std::chrono::steady_clock::time_point first, std::chrono::nanoseconds period);
@@ -196,6 +208,10 @@ class Cia402Drive final : public ActuatorBackend {
   safety::SafetyState safety_ = safety::SafetyState::kInactive;
   bool reset_requested_ = false;
   bool started_ = false;
+  bool inputs_taken_ = false;  // refresh() took this period's inputs: step() does not poll again
+  std::array<std::size_t, kActuatedJoints> tpdos_seen_{};
+  std::array<int, kActuatedJoints> tpdo_missed_{};
+  std::array<bool, kActuatedJoints> tpdo_lost_{};
   std::string fault_;
 
   // The SYNC thread and what step() hands it (under handover_mutex_, which the thread only try_locks).

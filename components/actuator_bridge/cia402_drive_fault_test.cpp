@@ -264,5 +264,60 @@ TEST(Cia402Backend, ASyncThreadSendFailureIsACanFaultWhileItLasts) {
   r.backend->stop_sync_thread();
 }
 
+// The TPDO watchdog (cia402.tpdo_timeout_periods): a drive that stops answering the SYNC is silent after
+// that many steps without its TPDO1, whatever its heartbeat time, and refresh() shows it before the step.
+TEST(Cia402Backend, ADriveWithoutTpdosForTwoPeriodsIsSilentAndRefreshShowsItBeforeTheStep) {
+  Cia402DriveOptions o;
+  o.tpdo_timeout_periods = 2;
+  o.drive_heartbeat_ms = 10;
+  o.drive_heartbeat_timeout_s = 0.3;  // the heartbeat alone would take 30 periods
+  Rig r(o);
+  r.start_and_enable();
+  auto one_period = [&] {
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  };
+  for (int k = 0; k < 5; ++k) {
+    r.backend->refresh();
+    one_period();
+  }
+  EXPECT_EQ(r.backend->fault(), "") << "a drive that answers every SYNC is not silent";
+  r.leg.silence_heartbeat(kKnee);
+  int periods = 0;
+  for (; periods < 20; ++periods) {
+    r.backend->refresh();
+    if (!r.backend->fault().empty()) break;
+    one_period();
+  }
+  // The SYNC of the period before the silence may still be answered (missed 0), the next two not (missed 1,
+  // 2): seen at the second or third refresh.
+  EXPECT_GE(periods, 1);
+  EXPECT_LE(periods, 3);
+  EXPECT_NE(r.backend->fault().find("knee drive (node 3): silent: no TPDO1 for 2 periods"), std::string::npos)
+      << r.backend->fault();
+  EXPECT_EQ(r.backend->fault().find("hip drive"), std::string::npos) << r.backend->fault();
+  EXPECT_EQ(r.backend->fault().find("heartbeat lost"), std::string::npos) << "before the heartbeat's 300 ms";
+}
+
+TEST(Cia402Backend, TheTpdoWatchdogIsOffByDefaultAndItsRangeChecked) {
+  Cia402DriveOptions o;
+  o.drive_heartbeat_ms = 10;
+  o.drive_heartbeat_timeout_s = 0.3;
+  Rig r(o);
+  r.start_and_enable();
+  r.leg.silence_heartbeat(kKnee);
+  for (int k = 0; k < 5; ++k) {
+    r.backend->refresh();
+    r.backend->step(0.01);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(r.backend->fault(), "") << "off: 5 periods without TPDOs are not yet the 300 ms heartbeat";
+  Cia402DriveOptions bad;
+  bad.tpdo_timeout_periods = -1;
+  EXPECT_THROW(check_cia402_drive_options(bad), InputError);
+  bad.tpdo_timeout_periods = 1001;
+  EXPECT_THROW(check_cia402_drive_options(bad), InputError);
+}
+
 }  // namespace
 }  // namespace rehab::components

@@ -470,6 +470,8 @@ class ActuatorBridge final : public Component {
         p.get_double("cia402.drive_heartbeat_timeout_s", 0.03, 0.001, 10.0);
     cia402_enable_timeout_s_ = p.get_double("cia402.enable_timeout_s", 1.0, 0.01, 60.0);
     cia402_sync_priority_ = static_cast<int>(p.get_int("cia402.sync_priority", 40, 0, 99));
+    cia402_options_.tpdo_timeout_periods =
+        static_cast<int>(p.get_int("cia402.tpdo_timeout_periods", 0, 0, 1000));
     if (backend_name_ != "cia402") return;
     if (drives_file_.empty()) {
       const std::size_t slash = limits_file_.find_last_of('/');
@@ -507,8 +509,23 @@ class ActuatorBridge final : public Component {
     backend_.reset();
   }
 
+  // A drive fault from the backend to the supervisor (latched there), when it changed.
+  void take_drive_fault() {
+    const std::string fault = backend_->fault();
+    if (fault != drive_fault_) {
+      drive_fault_ = fault;
+      supervisor_.on_drive_fault(!fault.empty(), fault);
+    }
+  }
+
   // One control period: decide, limit, command, publish.
   void control_step(Clock::time_point now) {
+    // CiA 402: the drives' frames before the decision, so that a drive found silent or in Fault now is
+    // stopped in this period's RPDOs, not the next one's.
+    if (cia402_) {
+      cia402_->refresh();
+      take_drive_fault();
+    }
     const safety::Decision d = supervisor_.decide(steady_seconds(now), envelope_->state());
     if (d.motion == safety::Decision::Motion::kTrack) envelope_->track(d.target);
     if (d.motion == safety::Decision::Motion::kBrake) envelope_->brake();
@@ -523,11 +540,7 @@ class ActuatorBridge final : public Component {
     if (cia402_) cia402_->set_safety(s);  // the CiA 402 power state machine follows the safety state
     backend_->command(envelope_->command(), DriveFlags{!following, supervisor_.latched()});
     backend_->step(1.0 / rate_hz_);
-    const std::string fault = backend_->fault();
-    if (fault != drive_fault_) {
-      drive_fault_ = fault;
-      supervisor_.on_drive_fault(!fault.empty(), fault);
-    }
+    take_drive_fault();
     check_resisting_leg(steady_seconds(now));
     ++periods_;
     publish_state();

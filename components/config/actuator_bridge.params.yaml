@@ -62,5 +62,7 @@ actuator_bridge:
       drive_heartbeat_ms: 10      # each drive's 0x1017
       drive_heartbeat_timeout_s: 0.03  # a drive silent this long: drive_fault (3 control periods)
       enable_timeout_s: 1.0       # activation: both drives in Operation enabled within this, else it fails
+      tpdo_timeout_periods: 0     # a drive with no TPDO1 for this many periods: drive_fault (0: off, the
+                                  # heartbeat alone; 2 stops within 3 periods at any rate, docs/DRIVES.md)
       sync_priority: 40           # the SYNC thread's SCHED_FIFO priority, 1..99 (0: normal scheduling); not
                                   # permitted (no CAP_SYS_NICE / RLIMIT_RTPRIO): logged, normal scheduling
