@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -272,6 +273,104 @@ std::string cpu_section(const fs::path& in, json& figures) {
       figures["components"][std::to_string(rate)] = runs;
     }
   md << "\n";
+  return md.str();
+}
+
+// A goal's verdict: "met", or "NOT met" and why (the reason the figures give, written beside the goal).
+std::string verdict(bool met, const std::string& why_not) { return met ? "met" : "**NOT met**: " + why_not; }
+
+// cia402-<rate>-<run>.json of tools/bench/cia402_sync.sh: the CiA 402 drives over cannelloni on loopback.
+std::string cia402_section(const fs::path& in, json& figures) {
+  std::map<int, std::vector<json>> by_rate;
+  for (const auto& e : fs::directory_iterator(in)) {
+    const std::string f = e.path().filename().string();
+    // cia402-100-1.json, not its parts (cia402-100-1.trace.json, .silence.json) nor cia402-drives-100.yaml
+    int rate = 0, run = 0;
+    char tail[8] = {};
+    if (std::sscanf(f.c_str(), "cia402-%d-%d.%7s", &rate, &run, tail) == 3 && std::string(tail) == "json") {
+      json j = read_json(e.path());
+      by_rate[j.value("rate_hz", 0)].push_back(j);
+    }
+  }
+  if (by_rate.empty()) return "";
+  std::ostringstream md;
+  md << "## CiA 402 drives: SYNC jitter, setpoint -> RPDO, a silent drive, CPU\n\n"
+     << "`tools/bench/cia402_sync.sh`: rehab-actuator-bridge (backend cia402) and the reference drive "
+        "(rehab-drive-sim --protocol cia402) over cannelloni on 127.0.0.1, setpoints from rehab-bench-cia402 "
+        "(a "
+        "0.1 deg/s ramp the envelope passes unchanged). From the drive's own pcap, stamped when the drive "
+        "took "
+        "each frame (the drive simulator at SCHED_FIFO 30 as root, standing for a drive's hardware): the "
+        "SYNC "
+        "period's jitter |interval - period|; setpoint (when the bench's probe, a second reader of the "
+        "bridge's "
+        "writer, took it) -> the hip's RPDO1 carrying its target in counts; with the knee drive silenced "
+        "(--silence knee@6), its last frame -> the first RPDO1 no longer enable operation, in control "
+        "periods. "
+        "The bridge's user + system CPU from /proc per control period, on backend cia402 and on backend sim "
+        "with the same setpoints in the same session. The steady state only: 4 s of the stream left out "
+        "(discovery, the soft start). Figures: min / median / max over the repetitions; verdicts on the "
+        "median.\n\n"
+     << "| rate (Hz) | SYNCs | SYNC jitter p50 (us) | SYNC jitter p99 (us) | SYNC jitter max (us) | "
+        "setpoint -> RPDO p50 (ms) | setpoint -> RPDO p99 (ms) | silent drive -> stop, heartbeat (periods) | "
+        "silent drive -> stop, TPDO watchdog 2 (periods) | bridge CPU per period, cia402 (us) | bridge CPU "
+        "per period, sim (us) |\n"
+     << "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::ostringstream verdicts;
+  for (const auto& [rate, runs] : by_rate) {
+    std::vector<double> syncs, j50, j99, jmax, l50, l99, stop, stop_hb, cpu_c, cpu_s;
+    for (const json& j : runs) {
+      syncs.push_back(j.value("syncs", NAN));
+      j50.push_back(j.value("sync_jitter_p50_us", NAN));
+      j99.push_back(j.value("sync_jitter_p99_us", NAN));
+      jmax.push_back(j.value("sync_jitter_max_us", NAN));
+      const json& l = j.at("setpoint_to_rpdo");
+      l50.push_back(l.at("p50_us").is_number() ? l.at("p50_us").get<double>() / 1e3 : NAN);
+      l99.push_back(l.at("p99_us").is_number() ? l.at("p99_us").get<double>() / 1e3 : NAN);
+      stop.push_back(j.contains("silence_to_stop_periods") && j.at("silence_to_stop_periods").is_number()
+                         ? j.at("silence_to_stop_periods").get<double>()
+                         : NAN);
+      stop_hb.push_back(j.contains("silence_to_stop_periods_heartbeat") &&
+                                j.at("silence_to_stop_periods_heartbeat").is_number()
+                            ? j.at("silence_to_stop_periods_heartbeat").get<double>()
+                            : NAN);
+      cpu_c.push_back(j.value("bridge_cpu_us_per_period_cia402", NAN));
+      cpu_s.push_back(j.value("bridge_cpu_us_per_period_sim", NAN));
+    }
+    md << "| " << rate << " | " << spread_text(spread_of(syncs), 0) << " | " << spread_text(spread_of(j50), 0)
+       << " | " << spread_text(spread_of(j99), 0) << " | " << spread_text(spread_of(jmax), 0) << " | "
+       << spread_text(spread_of(l50), 2) << " | " << spread_text(spread_of(l99), 2) << " | "
+       << spread_text(spread_of(stop_hb), 1) << " | " << spread_text(spread_of(stop), 1) << " | "
+       << spread_text(spread_of(cpu_c), 0) << " | " << spread_text(spread_of(cpu_s), 0) << " |\n";
+    const double jitter = spread_of(j99).median, latency = spread_of(l99).median,
+                 periods = spread_of(stop).median, cia = spread_of(cpu_c).median,
+                 sim = spread_of(cpu_s).median;
+    verdicts << "- " << rate << " Hz: SYNC jitter p99 <= 500 us: "
+             << verdict(jitter <= 500.0, num(jitter, 0) +
+                                             " us: late wake-ups of the SYNC thread or of the drive "
+                                             "simulator on this virtual machine (docs/DRIVES.md)")
+             << "; setpoint -> RPDO p99 <= 1 ms: "
+             << verdict(latency <= 1.0, num(latency, 2) +
+                                            " ms: a setpoint waits for the bridge's next control step (up to "
+                                            "one period), and the step's RPDOs go out with the SYNC half a "
+                                            "period later")
+             << "; silent drive -> stop <= 3 periods, with cia402.tpdo_timeout_periods=2: "
+             << verdict(periods <= 3.0, std::isfinite(periods)
+                                            ? num(periods, 1) +
+                                                  " periods: two SYNCs unanswered, found at the step half a "
+                                                  "period after the second, the stop at the next SYNC"
+                                            : std::string("no figure (the bridge was not following at the "
+                                                          "silence, or did not stop)"))
+             << " (with the defaults, the drive heartbeat alone: " << num(spread_of(stop_hb).median, 1)
+             << " periods, a 30 ms timeout plus up to one heartbeat period)"
+             << "; bridge CPU per period cia402 <= sim: "
+             << verdict(cia <= sim, num(cia, 0) + " us against " + num(sim, 0) +
+                                        " us: the CAN frames per period (4 RPDOs, the SYNC, 4 TPDOs and the "
+                                        "heartbeats, one datagram each) and the SYNC thread's wake-up")
+             << "\n";
+    figures["cia402"][std::to_string(rate)] = runs;
+  }
+  md << "\n" << verdicts.str() << "\n";
   return md.str();
 }
 
@@ -540,6 +639,7 @@ int main(int argc, char** argv) {
     md << scale_section(in_dir, figures, place);
     md << memory_section(in_dir, figures);
     md << hop_section(in_dir, figures);
+    md << cia402_section(in_dir, figures);
     // What the figures mean is written by people, beside the program (tools/bench/findings.md).
     std::ifstream findings(std::string(REHAB_BENCH_FINDINGS));
     if (findings) md << findings.rdbuf();

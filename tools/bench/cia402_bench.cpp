@@ -1,9 +1,10 @@
 // rehab-bench-cia402: the CiA 402 drives' benchmark (tools/bench/cia402_sync.sh, docs/BENCHMARKS.md "CiA 402
 // drives"), two roles:
-//   setpoints  streams leg setpoints to rehab-actuator-bridge (a slow ramp from hip 10, knee 30 deg at 0.1
-//              deg/s: inside every envelope limit, so the bridge's command is the setpoint and its RPDO1
-//              target is the setpoint in counts) and logs when its own reader of the same topic took
-//              each one (the bridge reads the same writer on this computer) with the hip target in counts;
+//   setpoints  streams leg setpoints to rehab-actuator-bridge (a slow ramp from hip 10, knee 30 deg at
+//              --ramp-deg-s, 0.1 by default: inside every envelope limit, so the bridge's command is the
+//              setpoint and its RPDO1 target is the setpoint in counts) and logs when its own reader of the
+//              same topic took each one (the bridge reads the same writer on this computer) with the hip
+//              target in counts;
 //   analyze    from the reference drive's pcap trace (rehab-drive-sim --trace: stamps taken when the drive
 //              took each frame) and that log: the SYNC period's jitter, setpoint -> RPDO1 on the bus, and
 //              with --silence-node the stop after a silenced drive, in control periods; one JSON object.
@@ -44,15 +45,17 @@ double wall_s() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-// The ramp (degrees) at time t: 0.1 deg/s, so that a setpoint that comes a period late or two in one period
-// (DDS on a loaded machine) stays within the envelope's acceleration and jerk even at 1 kHz (0.1 deg/s in
-// 1 ms is a jerk of 1e5 deg/s^3, the hip's limit 5e5), and the envelope passes it unchanged; every
-// setpoint's target differs from the last by 36 counts at 1 kHz (364 at 100 Hz): matched one to one.
-std::array<double, 2> ramp_deg(double t) { return {10.0 + 0.1 * t, 30.0 + 0.1 * t}; }
+// The ramp (degrees) at time t, from hip 10, knee 30 deg at `deg_s`: slow, so that a setpoint that comes a
+// period late or two in one period (DDS on a loaded machine) stays within the envelope's acceleration and
+// jerk and the envelope passes it unchanged. The jerk of a setpoint missing for a period is about
+// deg_s / h^2: at 1 kHz 0.1 deg/s is 1e5 deg/s^3 and alternating arrivals (0, 2, 0, 2 a period) went past
+// the hip's 5e5, so cia402_sync.sh gives 0.01 there (3.6 counts a period, still one target per setpoint
+// within the 1-count match) and 0.1 at 100 Hz (364 counts a period).
+std::array<double, 2> ramp_deg(double t, double deg_s) { return {10.0 + deg_s * t, 30.0 + deg_s * t}; }
 
 struct SetpointOptions {
   rehab::cli::DdsOptions dds;
-  double rate_hz = 100.0, seconds = 20.0, wait_s = 30.0;
+  double rate_hz = 100.0, seconds = 20.0, wait_s = 30.0, ramp_deg_s = 0.1;
   std::string drives_file, log_path, side = "left";
 };
 
@@ -94,7 +97,7 @@ int run_setpoints(const SetpointOptions& o) {
   const auto total = static_cast<std::uint64_t>(std::llround(o.rate_hz * o.seconds));
   std::uint64_t refused = 0;
   for (std::uint64_t i = 0; i < total && !stop.stopped(); ++i) {
-    const auto deg = ramp_deg(static_cast<double>(i) / o.rate_hz);
+    const auto deg = ramp_deg(static_cast<double>(i) / o.rate_hz, o.ramp_deg_s);
     JointState m;
     const auto stamp = rc::to_stamp(static_cast<double>(i) / o.rate_hz);
     if (stamp) m.header().stamp(*stamp);
@@ -219,6 +222,8 @@ int main(int argc, char** argv) {
   sp.dds.add_to(*setpoints);
   setpoints->add_option("--rate", sp.rate_hz, "setpoints per second")->check(CLI::Range(1.0, 10000.0));
   setpoints->add_option("--seconds", sp.seconds, "how long")->check(CLI::Range(0.1, 3600.0));
+  setpoints->add_option("--ramp-deg-s", sp.ramp_deg_s, "the ramp's speed (deg/s)")
+      ->check(CLI::Range(0.0, 10.0));
   setpoints->add_option("--wait", sp.wait_s, "seconds to wait for the bridge")->check(CLI::Range(0.1, 600.0));
   setpoints->add_option("--drives", sp.drives_file, "drives.yaml (the hip's units)")->required();
   setpoints->add_option("--log", sp.log_path, "CSV: wall_s,hip_rad,hip_counts per setpoint seen")->required();
