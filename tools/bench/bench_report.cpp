@@ -298,7 +298,8 @@ std::string cia402_section(const fs::path& in, json& figures) {
      << "`tools/bench/cia402_sync.sh`: rehab-actuator-bridge (backend cia402) and the reference drive "
         "(rehab-drive-sim --protocol cia402) over cannelloni on 127.0.0.1, setpoints from rehab-bench-cia402 "
         "(a "
-        "0.1 deg/s ramp the envelope passes unchanged). From the drive's own pcap, stamped when the drive "
+        "ramp the envelope passes unchanged: 0.1 deg/s at 100 Hz, 0.01 at 1 kHz; the bridge and the "
+        "setpoints at SCHED_FIFO 10 as root). From the drive's own pcap, stamped when the drive "
         "took "
         "each frame (the drive simulator at SCHED_FIFO 30 as root, standing for a drive's hardware): the "
         "SYNC "
@@ -347,13 +348,17 @@ std::string cia402_section(const fs::path& in, json& figures) {
                  sim = spread_of(cpu_s).median;
     verdicts << "- " << rate << " Hz: SYNC jitter p99 <= 500 us: "
              << verdict(jitter <= 500.0, num(jitter, 0) +
-                                             " us: late wake-ups of the SYNC thread or of the drive "
-                                             "simulator on this virtual machine (docs/DRIVES.md)")
+                                             " us: late wake-ups of the drive simulator's receive loop, "
+                                             "whose stamps these are, and of the SYNC thread on this "
+                                             "virtual machine (the findings below split the two)")
              << "; setpoint -> RPDO p99 <= 1 ms: "
-             << verdict(latency <= 1.0, num(latency, 2) +
-                                            " ms: a setpoint waits for the bridge's next control step (up to "
-                                            "one period), and the step's RPDOs go out with the SYNC half a "
-                                            "period later")
+             << verdict(latency <= 1.0,
+                        std::isfinite(latency)
+                            ? num(latency, 2) +
+                                  " ms: a setpoint waits for the bridge's next control step (up to one "
+                                  "period), and the step's RPDOs go out with the SYNC half a period later"
+                            : std::string("no figure: no setpoint reached the bus unchanged (the bridge "
+                                          "stopped before: its log in the bench's output)"))
              << "; silent drive -> stop <= 3 periods, with cia402.tpdo_timeout_periods=2: "
              << verdict(periods <= 3.0, std::isfinite(periods)
                                             ? num(periods, 1) +
