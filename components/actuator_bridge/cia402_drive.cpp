@@ -21,6 +21,26 @@ namespace rehab::components {
 namespace {
 
 using cia402::DriveState;
+
+// The start-up and release loops' periods on absolute deadlines (a relative sleep after each step would
+// stretch every period by the step and the oversleep).
+class PeriodSchedule final {
+ public:
+  explicit PeriodSchedule(double period_s)
+      : period_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+            std::chrono::duration<double>(period_s))),
+        next_(std::chrono::steady_clock::now()) {}
+  void sleep_to_next() {
+    next_ += period_;
+    const auto now = std::chrono::steady_clock::now();
+    if (next_ < now) next_ = now;  // late: the next period from now, no burst
+    std::this_thread::sleep_until(next_);
+  }
+
+ private:
+  std::chrono::steady_clock::duration period_;
+  std::chrono::steady_clock::time_point next_;
+};
 using cia402::MasterFault;
 
 std::string hex(std::uint32_t v, int digits) {
@@ -165,6 +185,7 @@ void Cia402Drive::start() {
   started_ = true;
   // The first TPDOs: the measured posture (the drives disabled: controlword 0, target ignored).
   const double deadline = now() + options_.boot_timeout_s;
+  PeriodSchedule schedule(drives_.interpolation_period_ms * 1e-3);
   while (io_[0].tpdos == 0 || io_[1].tpdos == 0) {
     step(drives_.interpolation_period_ms * 1e-3);
     if (now() > deadline)
@@ -172,7 +193,7 @@ void Cia402Drive::start() {
           joint_label(io_[0].tpdos == 0 ? 0 : 1, drives_.joints[io_[0].tpdos == 0 ? 0 : 1].node_id) +
           ": no TPDO1 (statusword, position actual) within " + std::to_string(options_.boot_timeout_s) +
           " s of NMT start");
-    std::this_thread::sleep_for(std::chrono::duration<double>(drives_.interpolation_period_ms * 1e-3));
+    schedule.sleep_to_next();
   }
   for (std::size_t j = 0; j < kActuatedJoints; ++j) {
     command_deg_[j] = measured_[j].position_deg;
@@ -185,13 +206,14 @@ bool Cia402Drive::await_enabled(double timeout_s, double dt_s) {
   safety_ = safety::SafetyState::kHolding;
   const double deadline = now() + timeout_s;
   bool enabled = false;
+  PeriodSchedule schedule(dt_s);
   while (!enabled && now() <= deadline) {
     for (std::size_t j = 0; j < kActuatedJoints; ++j) command_deg_[j] = measured_[j].position_deg;
     command_deg_s_ = {0.0, 0.0};
     step(dt_s);
     enabled = io_[0].state == DriveState::kOperationEnabled && io_[1].state == DriveState::kOperationEnabled;
     if (!fault_.empty() && !reset_requested_) break;
-    if (!enabled) std::this_thread::sleep_for(std::chrono::duration<double>(dt_s));
+    if (!enabled) schedule.sleep_to_next();
   }
   if (!enabled) safety_ = before;
   return enabled;
@@ -201,9 +223,10 @@ void Cia402Drive::release(int periods, double dt_s) {
   stop_sync_thread();  // step() sends the last RPDOs and SYNCs itself, in order
   if (!started_) return;
   safety_ = safety::SafetyState::kInactive;
+  PeriodSchedule schedule(dt_s);
   for (int k = 0; k < periods; ++k) {
     step(dt_s);
-    std::this_thread::sleep_for(std::chrono::duration<double>(dt_s));
+    schedule.sleep_to_next();
   }
   try {
     for (std::size_t j = 0; j < kActuatedJoints; ++j)
@@ -318,6 +341,7 @@ void Cia402Drive::step(double) {
     if (s.ok()) s = h;
   } else {
     s = master_.cycle(t);
+    last_step_sync_ = std::chrono::steady_clock::now();
   }
   if (!s.ok()) last_bus_error_ = s;
   update_fault(s.code);

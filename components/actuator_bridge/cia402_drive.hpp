@@ -138,6 +138,9 @@ class Cia402Drive final : public ActuatorBackend {
   bool sync_thread_running() const { return sync_thread_.joinable(); }
   // How the SYNC thread is scheduled: "SCHED_FIFO priority N", or why not.
   const std::string& sync_thread_report() const { return sync_report_; }
+  // When step() last sent a SYNC itself (start-up, before the thread): the thread's first SYNC one period
+  // after it keeps the drives' SYNC period unbroken.
+  std::chrono::steady_clock::time_point last_step_sync() const { return last_step_sync_; }
   // SYNCs sent in all (by step() and by the SYNC thread).
   std::size_t syncs_sent() const { return master_.syncs_sent() + thread_syncs_.load(); }
   // SYNC thread: periods sent with the previous period's RPDOs (step() late, or the hand-over busy).
@@ -208,6 +211,7 @@ class Cia402Drive final : public ActuatorBackend {
   safety::SafetyState safety_ = safety::SafetyState::kInactive;
   bool reset_requested_ = false;
   bool started_ = false;
+  std::chrono::steady_clock::time_point last_step_sync_{};
   bool inputs_taken_ = false;  // refresh() took this period's inputs: step() does not poll again
   std::array<std::size_t, kActuatedJoints> tpdos_seen_{};
   std::array<int, kActuatedJoints> tpdo_missed_{};

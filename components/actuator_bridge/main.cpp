@@ -19,6 +19,7 @@
 // no longer holds against; the motion then restarts with a soft start from where the joint stands.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -266,7 +267,12 @@ class ActuatorBridge final : public Component {
     // The drives' SYNC on its own absolute-deadline clock, half a period after each control step: the
     // step's RPDOs are ready before it even when the step wakes late by up to half a period (docs/DRIVES.md).
     if (cia402_) {
-      cia402_->start_sync_thread(next_step_ + control_period() / 2, 1.0 / rate_hz_, cia402_sync_priority_);
+      // The first SYNC a period after the enable climb's last one (the drives' period unbroken), the
+      // control step half a period before it.
+      const Clock::time_point first_sync =
+          std::max(cia402_->last_step_sync() + control_period(), next_step_ + control_period() / 2);
+      next_step_ = first_sync - control_period() / 2;
+      cia402_->start_sync_thread(first_sync, 1.0 / rate_hz_, cia402_sync_priority_);
       std::cerr << "rehab-actuator-bridge: CiA 402 SYNC thread at " << rate_hz_
                 << " Hz, half a period after the control step: " << cia402_->sync_thread_report() << "\n";
     }
