@@ -19,6 +19,7 @@
 // no longer holds against; the motion then restarts with a soft start from where the joint stands.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iostream>
@@ -263,6 +264,18 @@ class ActuatorBridge final : public Component {
     resisting_leg_->reset();
     next_step_ = Clock::now();
     periods_ = 0;
+    // The drives' SYNC on its own absolute-deadline clock, half a period after each control step: the
+    // step's RPDOs are ready before it even when the step wakes late by up to half a period (docs/DRIVES.md).
+    if (cia402_) {
+      // The first SYNC a period after the enable climb's last one (the drives' period unbroken), the
+      // control step half a period before it.
+      const Clock::time_point first_sync =
+          std::max(cia402_->last_step_sync() + control_period(), next_step_ + control_period() / 2);
+      next_step_ = first_sync - control_period() / 2;
+      cia402_->start_sync_thread(first_sync, 1.0 / rate_hz_, cia402_sync_priority_);
+      std::cerr << "rehab-actuator-bridge: CiA 402 SYNC thread at " << rate_hz_
+                << " Hz, half a period after the control step: " << cia402_->sync_thread_report() << "\n";
+    }
     after_event();
   }
 
@@ -392,7 +405,11 @@ class ActuatorBridge final : public Component {
         d.add(joint + "_drive_state", std::string(cia402::to_string(cia402_->io(j).state)));
         d.add(joint + "_drive_tpdos", static_cast<std::uint64_t>(cia402_->io(j).tpdos));
       }
-      d.add("can_syncs_sent", static_cast<std::uint64_t>(cia402_->master().syncs_sent()));
+      d.add("can_syncs_sent", static_cast<std::uint64_t>(cia402_->syncs_sent()));
+      d.add("can_sync_thread", cia402_->sync_thread_report());
+      d.add("can_sync_stale_periods", cia402_->stale_sync_periods());
+      d.add("can_sync_withheld_periods", cia402_->withheld_sync_periods());
+      d.add("can_sync_overruns", cia402_->sync_overruns());
       if (!cia402_->fault().empty()) d.raise(2, "drive: " + cia402_->fault());
     }
     if (backend_) {
@@ -463,6 +480,9 @@ class ActuatorBridge final : public Component {
     cia402_options_.drive_heartbeat_timeout_s =
         p.get_double("cia402.drive_heartbeat_timeout_s", 0.03, 0.001, 10.0);
     cia402_enable_timeout_s_ = p.get_double("cia402.enable_timeout_s", 1.0, 0.01, 60.0);
+    cia402_sync_priority_ = static_cast<int>(p.get_int("cia402.sync_priority", 40, 0, 99));
+    cia402_options_.tpdo_timeout_periods =
+        static_cast<int>(p.get_int("cia402.tpdo_timeout_periods", 0, 0, 1000));
     if (backend_name_ != "cia402") return;
     if (drives_file_.empty()) {
       const std::size_t slash = limits_file_.find_last_of('/');
@@ -500,8 +520,23 @@ class ActuatorBridge final : public Component {
     backend_.reset();
   }
 
+  // A drive fault from the backend to the supervisor (latched there), when it changed.
+  void take_drive_fault() {
+    const std::string fault = backend_->fault();
+    if (fault != drive_fault_) {
+      drive_fault_ = fault;
+      supervisor_.on_drive_fault(!fault.empty(), fault);
+    }
+  }
+
   // One control period: decide, limit, command, publish.
   void control_step(Clock::time_point now) {
+    // CiA 402: the drives' frames before the decision, so that a drive found silent or in Fault now is
+    // stopped in this period's RPDOs, not the next one's.
+    if (cia402_) {
+      cia402_->refresh();
+      take_drive_fault();
+    }
     const safety::Decision d = supervisor_.decide(steady_seconds(now), envelope_->state());
     if (d.motion == safety::Decision::Motion::kTrack) envelope_->track(d.target);
     if (d.motion == safety::Decision::Motion::kBrake) envelope_->brake();
@@ -516,11 +551,7 @@ class ActuatorBridge final : public Component {
     if (cia402_) cia402_->set_safety(s);  // the CiA 402 power state machine follows the safety state
     backend_->command(envelope_->command(), DriveFlags{!following, supervisor_.latched()});
     backend_->step(1.0 / rate_hz_);
-    const std::string fault = backend_->fault();
-    if (fault != drive_fault_) {
-      drive_fault_ = fault;
-      supervisor_.on_drive_fault(!fault.empty(), fault);
-    }
+    take_drive_fault();
     check_resisting_leg(steady_seconds(now));
     ++periods_;
     publish_state();
@@ -634,6 +665,7 @@ class ActuatorBridge final : public Component {
   cia402::DriveSet drives_{};
   Cia402DriveOptions cia402_options_;
   double cia402_enable_timeout_s_ = 1.0;
+  int cia402_sync_priority_ = 40;  // the SYNC thread's SCHED_FIFO priority (0: normal scheduling)
   std::unique_ptr<CanBus> can_bus_;
   Cia402Drive* cia402_ = nullptr;
   bool cia402_reset_pending_ = false;  // a re-arm while inactive: the drives' fault reset on activation
