@@ -36,3 +36,15 @@ if(REHAB_BUILD_TESTS)
     LIBS rehab::io_broad ${HDF5_C_LIBRARIES})
   target_include_directories(rehab_io_broad_tests SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
 endif()
+
+# The qmt toolbox's full-body MAT layout (data/imu/qmt) for `rehab imu import-qmt`: its own library, so only
+# what reads MAT files links libmatio (libmatio-dev, tools/rig).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+add_library(rehab_io_qmt src/qmt_mat.cpp)
+add_library(rehab::io_qmt ALIAS rehab_io_qmt)
+target_include_directories(rehab_io_qmt PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rehab_io_qmt PUBLIC rehab::core Eigen3::Eigen PRIVATE PkgConfig::MATIO rehab_warnings)
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_io_qmt_tests unit SOURCES test/qmt_mat_test.cpp LIBS rehab::io_qmt PkgConfig::MATIO)
+endif()
