@@ -34,11 +34,12 @@ std::string where(const std::string& path, const std::string& variable) {
 }
 
 // A real double matrix rows x cols (cols fixed), column-major as MATLAB stores it. Returns the rows.
-std::size_t check_matrix(const matvar_t* v, std::size_t cols, const std::string& path, const std::string& name) {
+std::size_t check_matrix(const matvar_t* v, std::size_t cols, const std::string& path,
+                         const std::string& name) {
   require(v->class_type == MAT_C_DOUBLE && v->isComplex == 0 && v->data != nullptr,
           where(path, name) + ": must be a real double matrix");
-  require(v->rank == 2, where(path, name) + ": must be 2-dimensional, has " + std::to_string(v->rank) +
-                            " dimensions");
+  require(v->rank == 2,
+          where(path, name) + ": must be 2-dimensional, has " + std::to_string(v->rank) + " dimensions");
   require(v->dims[1] == cols, where(path, name) + ": must be N x " + std::to_string(cols) + ", is " +
                                   std::to_string(v->dims[0]) + " x " + std::to_string(v->dims[1]));
   require(v->nbytes == v->dims[0] * v->dims[1] * sizeof(double),
@@ -55,10 +56,22 @@ std::string row_label(std::size_t row) { return "row " + std::to_string(row + 1)
 }  // namespace
 
 const std::vector<std::string>& qmt_segment_names() {
-  static const std::vector<std::string> names = {
-      "foot_left",  "lower_leg_left",  "upper_leg_left", "foot_right",    "lower_leg_right", "upper_leg_right",
-      "hip",        "lower_back",      "upper_back",     "head",          "hand_left",       "forearm_left",
-      "upper_arm_left", "hand_right",  "forearm_right",  "upper_arm_right"};
+  static const std::vector<std::string> names = {"foot_left",
+                                                 "lower_leg_left",
+                                                 "upper_leg_left",
+                                                 "foot_right",
+                                                 "lower_leg_right",
+                                                 "upper_leg_right",
+                                                 "hip",
+                                                 "lower_back",
+                                                 "upper_back",
+                                                 "head",
+                                                 "hand_left",
+                                                 "forearm_left",
+                                                 "upper_arm_left",
+                                                 "hand_right",
+                                                 "forearm_right",
+                                                 "upper_arm_right"};
   return names;
 }
 
@@ -111,8 +124,8 @@ QmtRecording read_qmt_mat(const std::string& path, const std::vector<std::string
       const matvar_t* v = Mat_VarGetStructFieldByName(s.get(), f, 0);
       require(v != nullptr, where(path, label) + " is missing");
       const std::size_t rows = check_matrix(v, cols, path, label);
-      require(rows == n, where(path, label) + ": has " + std::to_string(rows) + " rows, t has " +
-                             std::to_string(n));
+      require(rows == n,
+              where(path, label) + ": has " + std::to_string(rows) + " rows, t has " + std::to_string(n));
       return v;
     };
     const matvar_t* acc = field("acc", 3);
@@ -124,8 +137,10 @@ QmtRecording read_qmt_mat(const std::string& path, const std::vector<std::string
     for (std::size_t k = 0; k < n; ++k) {
       seg.acc_m_s2[k] = {at(acc, k, 0), at(acc, k, 1), at(acc, k, 2)};
       seg.gyr_rad_s[k] = {at(gyr, k, 0), at(gyr, k, 1), at(gyr, k, 2)};
-      require(seg.acc_m_s2[k].allFinite(), where(path, name + ".acc") + ": " + row_label(k) + " is not finite");
-      require(seg.gyr_rad_s[k].allFinite(), where(path, name + ".gyr") + ": " + row_label(k) + " is not finite");
+      require(seg.acc_m_s2[k].allFinite(),
+              where(path, name + ".acc") + ": " + row_label(k) + " is not finite");
+      require(seg.gyr_rad_s[k].allFinite(),
+              where(path, name + ".gyr") + ": " + row_label(k) + " is not finite");
       const Eigen::Quaterniond q(at(quat, k, 0), at(quat, k, 1), at(quat, k, 2), at(quat, k, 3));
       require(q.coeffs().allFinite(), where(path, name + ".quat") + ": " + row_label(k) + " is not finite");
       // Stored in single precision by many loggers and renormalised by none: 1 % is a corrupt value.

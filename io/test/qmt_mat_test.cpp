@@ -47,8 +47,8 @@ void write_file(const std::string& path, Layout l) {
     for (std::size_t k = 0; k < l.n; ++k) l.t.push_back(40.0 + 0.01 * static_cast<double>(k));
   }
   std::vector<double> acc(l.n * l.acc_cols, 0.0), gyr(l.n * 3, 0.01), quat(l.quat_rows * 4, 0.0);
-  for (std::size_t k = 0; k < l.n; ++k) acc[k + 2 * l.n] = 9.81;          // column z
-  for (std::size_t k = 0; k < l.quat_rows; ++k) quat[k] = 1.0;             // column w
+  for (std::size_t k = 0; k < l.n; ++k) acc[k + 2 * l.n] = 9.81;  // column z
+  for (std::size_t k = 0; k < l.quat_rows; ++k) quat[k] = 1.0;    // column w
   if (l.edit) l.edit(acc, gyr, quat);
   mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, MAT_FT_MAT5);
   ASSERT_NE(mat, nullptr);
@@ -137,7 +137,8 @@ TEST(QmtMat, BadFilesNameTheFileAndTheVariable) {
   EXPECT_NE(error_of(text).find("not a MATLAB MAT file"), std::string::npos) << error_of(text);
 
   const std::string p = temp_path("bad.mat");
-  auto expect = [&](const Layout& l, const std::string& needle, const std::vector<std::string>& seg = {"hip"}) {
+  auto expect = [&](const Layout& l, const std::string& needle,
+                    const std::vector<std::string>& seg = {"hip"}) {
     write_file(p, l);
     const std::string e = error_of(p, seg);
     EXPECT_EQ(e.rfind("'" + p + "': variable '", 0), 0u) << e;
@@ -163,7 +164,7 @@ TEST(QmtMat, BadFilesNameTheFileAndTheVariable) {
   zero_quat.edit = [](auto&, auto&, auto& quat) { quat[4] = 0.0; };
   expect(zero_quat, "'hip.quat': row 5 has norm 0");
   Layout gap;
-  gap.t = {0.0, 0.01, 0.02, 0.03, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10,
+  gap.t = {0.0,  0.01, 0.02, 0.03, 0.05, 0.06, 0.07, 0.08, 0.09, 0.10,
            0.11, 0.12, 0.13, 0.14, 0.15, 0.16, 0.17, 0.18, 0.19, 0.20};
   expect(gap, "'t': row 5 steps by 0.02");
   Layout backwards = gap;

@@ -5,15 +5,15 @@
 # the seeds and committed findings, then explores a fixed number of runs from a fixed seed. The random
 # exploration that finds new bugs is `tools/rig fuzz` (docs/RELIABILITY.md "Fuzzing").
 add_library(rehab_fuzz_bodies STATIC fuzz_bodies.cpp trial_fuzz.cpp config_fuzz.cpp bag_fuzz.cpp mvn_fuzz.cpp
-                              can_fuzz.cpp)
+                              can_fuzz.cpp imu_bag_fuzz.cpp)
 target_include_directories(rehab_fuzz_bodies PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
                                              PRIVATE ${PROJECT_SOURCE_DIR}/components/udp/test)
 target_link_libraries(rehab_fuzz_bodies PUBLIC rehab::io rehab_params rehab_launch_file rehab_bag_store
-                                               rehab_udp_datagram rehab::mvn rehab_canopen PRIVATE rehab_warnings)
+                                               rehab_udp_datagram rehab::mvn rehab_canopen rehab::imu_arm PRIVATE rehab_warnings)
 target_compile_definitions(rehab_fuzz_bodies PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 
 set(REHAB_FUZZ_BODIES c3d bvh asf_amc csv model_yaml params_yaml launch_yaml bag_metadata bag_database
-                      bag_mcap udp_datagram mvn_datagram can_frames)
+                      bag_mcap udp_datagram mvn_datagram can_frames imu_bag)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_fuzz_regression_tests unit SOURCES fuzz_regression_test.cpp LIBS rehab_fuzz_bodies)
@@ -34,6 +34,7 @@ if(REHAB_FUZZ)
   set(REHAB_FUZZ_CI_RUNS_launch_yaml 3000)
   set(REHAB_FUZZ_CI_RUNS_bag_database 1000)
   set(REHAB_FUZZ_CI_RUNS_model_yaml 300)
+  set(REHAB_FUZZ_CI_RUNS_imu_bag 500)  # reindex + read + filters per input: like bag_database
   set(fuzz_dir ${PROJECT_BINARY_DIR}/fuzz)
   # The seeds are made from data/ at build time (small cuts of the real files), never committed.
   add_executable(rehab_fuzz_seeds make_seeds.cpp)

@@ -8,5 +8,7 @@
 namespace rehab::fuzz {
 
 void write_sample_bag(const std::string& dir, bool mcap);
+// The seed of the imu_bag body: six sensor_msgs/msg/Imu topics, 60 samples (imu_bag_fuzz.cpp).
+void write_sample_imu_bag(const std::string& dir);
 
 }  // namespace rehab::fuzz

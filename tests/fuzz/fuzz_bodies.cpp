@@ -22,6 +22,7 @@ const std::vector<FuzzBody>& fuzz_bodies() {
       {"udp_datagram", fuzz_udp_datagram},
       {"mvn_datagram", fuzz_mvn_datagram},
       {"can_frames", fuzz_can_frames},
+      {"imu_bag", fuzz_imu_bag},
   };
   return bodies;
 }

@@ -44,6 +44,8 @@ std::string fuzz_udp_datagram(std::string_view bytes);
 std::string fuzz_mvn_datagram(std::string_view bytes);
 // The cannelloni datagram and the CANopen decoders, SDO server and client, slave (can_fuzz.cpp).
 std::string fuzz_can_frames(std::string_view bytes);
+// An IMU bag's database through the bag reader, the Imu CDR decoder and the joint angles (imu_bag_fuzz.cpp).
+std::string fuzz_imu_bag(std::string_view bytes);
 
 // The scratch folder `what` of a body that writes its input to a file (the bag reader takes a folder, the
 // launch parser looks executables up in one): $REHAB_FUZZ_SCRATCH/what when that is set

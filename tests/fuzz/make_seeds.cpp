@@ -164,6 +164,8 @@ int main(int argc, char** argv) {
     const std::string mcap = read_file(bag / "mcap" / "mcap_0.mcap");
     write_file(out / "bag_mcap" / "session.mcap", mcap);
     write_file(out / "bag_mcap" / "session-truncated.mcap", mcap.substr(0, mcap.size() * 2 / 3));
+    rehab::fuzz::write_sample_imu_bag((bag / "imu").string());
+    write_file(out / "imu_bag" / "six-imus-60-samples.db3", read_file(bag / "imu" / "imu_0.db3"));
     fs::remove_all(bag);
 
     namespace udp = rehab::components::udp;

@@ -5,6 +5,8 @@
 //   rehab imu calibrate out/imu_bag -o out/imu_cal.yaml
 //   rehab imu angles out/imu_bag --calibration out/imu_cal.yaml -o out/angles.csv
 //   rehab evaluate --model out/model.yaml out/angles.csv
+//   rehab imu import-qmt data/imu/qmt/full_body_example_data.mat -o out/qmt_bag   # the real qmt recording
+//   rehab imu calibrate out/qmt_bag -o out/qmt_cal.yaml --from-walk              # no procedure in it
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -28,6 +30,7 @@
 #include "rehab/io/bvh_motion.hpp"
 #include "rehab/io/load.hpp"
 #include "rehab/io/model_yaml.hpp"
+#include "rehab/io/qmt_mat.hpp"
 #include "rehab/version.hpp"
 
 namespace rehab::cli {
@@ -137,6 +140,7 @@ void write_calibration(const std::string& out, const imu::SensorCalibration& cal
   os << "rate_hz: " << std::setprecision(12) << cal.rate_hz << "\n";
   os << "static_pose_s: [0, " << static_cast<double>(cal.static_end) / cal.rate_hz << "]\n";
   os << "walk_start_s: " << static_cast<double>(cal.walk_start) / cal.rate_hz << "\n";
+  os << "walk_end_s: " << static_cast<double>(cal.walk_end) / cal.rate_hz << "\n";
   os << "sensors:\n";
   for (imu::ImuSegment s : imu::kImuSegments) {
     const imu::SensorAxes& a = cal.sensor[imu::index(s)];
@@ -296,23 +300,44 @@ void add_imu_commands(CLI::App& imu) {
     auto input = std::make_shared<std::string>();
     auto out = std::make_shared<std::string>();
     auto side = std::make_shared<std::string>("right-arm-left-leg");
+    auto from_walk = std::make_shared<bool>(false);
+    auto min_walk_s = std::make_shared<double>(10.0);
     cmd->add_option("bag", *input, "IMU bag (sensor_msgs/msg/Imu topics)")->required();
     cmd->add_option("-o,--output", *out, "Calibration file (YAML)")->required();
     cmd->add_option("--side", *side, "right-arm-left-leg (default) or left-arm-right-leg");
+    cmd->add_flag("--from-walk", *from_walk,
+                  "A recording without the procedure: quiet standing at the start, then walking; needs the "
+                  "sensors' own orientations in one world (9D sensors, e.g. rehab imu import-qmt)");
+    cmd->add_option("--min-walk-s", *min_walk_s, "--from-walk: the shortest walking stretch (default 10 s)");
+    auto max_gyro_rms = std::make_shared<double>(imu::CalibrationLimits{}.max_static_gyro_rms_dps);
+    cmd->add_option("--max-static-gyro-rms-dps", *max_gyro_rms,
+                    "The largest gyroscope spread (deg/s RMS) still counted as standing still (default 1: a "
+                    "consumer MEMS IMU's noise is about 0.1)");
     cmd->callback([=] {
       check_output_file(*out, "-o");
       const Side s = side_option(*side);
       const BagStream bag = read_imu_bag(*input, s);
       imu::SensorCalibration cal;
+      imu::CalibrationLimits limits;
+      limits.max_static_gyro_rms_dps = *max_gyro_rms;
       try {
-        cal = imu::calibrate_sensors(bag.stream, {});
+        if (*from_walk) {
+          imu::WalkCalibrationLimits walk;
+          walk.min_walk_s = *min_walk_s;
+          cal = imu::calibrate_sensors_from_walk(bag.stream, limits, walk);
+        } else {
+          cal = imu::calibrate_sensors(bag.stream, limits);
+        }
       } catch (const InputError& e) {
         throw InputError(*input + ": " + e.what());
       }
       ensure_parent_dir(*out);
       write_calibration(*out, cal, *input, bag, s);
-      std::cout << *out << ": N-pose 0.." << static_cast<double>(cal.static_end) / cal.rate_hz
-                << " s, walking from " << static_cast<double>(cal.walk_start) / cal.rate_hz << " s\n";
+      std::cout << *out << ": " << (*from_walk ? "standing" : "N-pose") << " 0.."
+                << static_cast<double>(cal.static_end) / cal.rate_hz << " s, walking "
+                << static_cast<double>(cal.walk_start) / cal.rate_hz << ".."
+                << static_cast<double>(cal.walk_end) / cal.rate_hz << " s";
+      std::cout << "\n";
       for (imu::ImuSegment seg : imu::kImuSegments) {
         const imu::SensorAxes& a = cal.sensor[imu::index(seg)];
         std::cout << "  " << std::left << std::setw(10) << imu::segment_name(seg) << std::fixed
@@ -338,6 +363,9 @@ void add_imu_commands(CLI::App& imu) {
         "--walk-only", *walk_only,
         "Leave out the calibration procedure: the CSV starts where walking does (the thigh turning), "
         "its start_time_s the walk's start in the bag");
+    auto from_s = std::make_shared<double>(-1.0);
+    cmd->add_option("--from-s", *from_s,
+                    "The CSV starts this many seconds into the bag (instead of --walk-only's first step)");
     cmd->add_option("--max-age-h", *max_age_h,
                     "A calibration recorded more than this many hours before the bag is stale (default 12)");
     cmd->callback([=] {
@@ -366,6 +394,12 @@ void add_imu_commands(CLI::App& imu) {
       const auto q = imu::sensor_orientations(bag.stream, axes, imu::fusion_factory());
       const auto angles = imu::imu_joint_angles(q, axes, static_end - 1);
       std::size_t first = 0;
+      require(!(*walk_only && *from_s >= 0.0), "--walk-only and --from-s: give one of them");
+      if (*from_s >= 0.0) {
+        first = static_cast<std::size_t>(std::llround(*from_s * bag.stream.rate_hz));
+        require(first + 2 < angles.size(), "--from-s " + std::to_string(*from_s) + ": beyond " + *input +
+                                               "'s " + std::to_string(angles.size()) + " samples");
+      }
       if (*walk_only) {
         first = imu::find_walk_start(bag.stream, axes, static_end, {});
         require(first + 2 < angles.size(),
@@ -392,6 +426,73 @@ void add_imu_commands(CLI::App& imu) {
            {"calibration_sha256", io::sha256_file(*cal_path)},
            {"orientation", "driver's where given, else the fusion filter (imu/, docs/IMU.md)"}});
       std::cout << *out << ": " << angles.size() << " samples at " << bag.stream.rate_hz << " Hz\n";
+    });
+  }
+  {
+    auto* cmd = imu.add_subcommand(
+        "import-qmt",
+        "IMU bag from a MAT file in the qmt full-body layout (data/imu/qmt): the six segments of --side, "
+        "each with its own orientation (docs/IMU.md)");
+    auto input = std::make_shared<std::string>();
+    auto out = std::make_shared<std::string>();
+    auto side = std::make_shared<std::string>("right-arm-left-leg");
+    auto own = std::make_shared<bool>(false);
+    auto start_ns = std::make_shared<std::int64_t>(-1);
+    cmd->add_option("mat", *input, "MAT file (t and per segment acc, gyr, quat)")->required();
+    cmd->add_option("-o,--output", *out, "Bag folder to write (must not exist)")->required();
+    cmd->add_option("--side", *side, "right-arm-left-leg (default) or left-arm-right-leg");
+    // Default: no orientation (orientation_covariance[0] = -1), the rig's fusion filter computes it. The
+    // example's own quaternions do not turn its accelerometers' gravity onto any axis of one world
+    // (docs/IMU.md "The real qmt recording"), so they are carried only when asked for.
+    cmd->add_flag("--sensor-orientation", *own,
+                  "Carry the file's own quaternions as the messages' orientation (default: -1 covariance, "
+                  "the rig's fusion filter)");
+    cmd->add_option("--start-ns", *start_ns,
+                    "Timestamp of the first sample, ns since the epoch (default: now)");
+    cmd->callback([=] {
+      check_output_folder(*out, "-o");
+      require(!std::filesystem::exists(*out), *out + ": exists; the bag is written to a new folder");
+      const Side s = side_option(*side);
+      const bool right_arm = s == Side::kRightArmLeftLeg;
+      // The qmt segment each of the rig's six sensors is read from.
+      imu::SegmentArray<std::string> source;
+      source[imu::index(imu::ImuSegment::kThorax)] = "upper_back";
+      source[imu::index(imu::ImuSegment::kUpperArm)] = right_arm ? "upper_arm_right" : "upper_arm_left";
+      source[imu::index(imu::ImuSegment::kForearm)] = right_arm ? "forearm_right" : "forearm_left";
+      source[imu::index(imu::ImuSegment::kPelvis)] = "hip";
+      source[imu::index(imu::ImuSegment::kThigh)] = right_arm ? "upper_leg_left" : "upper_leg_right";
+      source[imu::index(imu::ImuSegment::kShank)] = right_arm ? "lower_leg_left" : "lower_leg_right";
+      const io::QmtRecording rec = io::read_qmt_mat(*input, {source.begin(), source.end()});
+      const std::int64_t t0 = *start_ns >= 0 ? *start_ns
+                                             : std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                   std::chrono::system_clock::now().time_since_epoch())
+                                                   .count();
+      bag::BagWriter w(*out);
+      imu::SegmentArray<std::int64_t> ids;
+      for (imu::ImuSegment seg : imu::kImuSegments) {
+        ids[imu::index(seg)] =
+            w.add_topic({imu::imu_topic(seg, s), "sensor_msgs/msg/Imu", "cdr", "", 0, 0, ""});
+      }
+      for (std::size_t k = 0; k < rec.time_s.size(); ++k) {
+        const std::int64_t t =
+            t0 + static_cast<std::int64_t>(std::llround((rec.time_s[k] - rec.time_s.front()) * 1e9));
+        for (imu::ImuSegment seg : imu::kImuSegments) {
+          const io::QmtSegment& q = rec.segments.at(source[imu::index(seg)]);
+          imu::ImuMessage m;
+          m.stamp_sec = static_cast<std::int32_t>(t / 1000000000);
+          m.stamp_nanosec = static_cast<std::uint32_t>(t % 1000000000);
+          m.frame_id = source[imu::index(seg)];
+          m.orientation = q.orientation[k];
+          m.orientation_covariance[0] = *own ? 0.0 : -1.0;  // REP 145: -1 = no orientation
+          m.angular_velocity = q.gyr_rad_s[k];
+          m.linear_acceleration = q.acc_m_s2[k];
+          w.write(ids[imu::index(seg)], t, imu::encode_imu_cdr(m));
+        }
+      }
+      w.close();
+      std::cout << *out << ": " << rec.time_s.size() << " samples of 6 IMUs at " << rec.rate_hz << " Hz from "
+                << *input << (*own ? " (the file's own orientation)" : " (no orientation: the rig's fusion)")
+                << "\n";
     });
   }
 }

@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -76,6 +77,50 @@ void set_lateral(ImuSegment s, const Axis& axis, const Eigen::Vector3d& flexion_
   out->axis_planarity = axis.planarity;
   out->axis_off_orthogonal_deg = off;
   out->movement_samples = axis.samples;
+}
+
+// The thigh's and shank's L signs: the axes are the principal ones of each segment's rate, whose sign is
+// not seen in the rates alone, so it comes from the one-sidedness of the knee over
+// [cal.walk_start, cal.walk_end): it flexes, it does not hyperextend by tens of degrees.
+SegmentArray<SensorAxes> leg_signs_from_the_knee(const ImuStream& stream, const SensorCalibration& cal,
+                                                 const OrientationSourceFactory& filters) {
+  const auto orientation = sensor_orientations(stream, cal.sensor, filters);
+  // With a wrong sign a segment's forward tilt reads as backward once the headings are aligned, and the
+  // knee, measured in the thigh's own calibrated frame, reads tens of degrees of hyperextension in part of
+  // the cycle. Of the four sign pairs keep the one whose knee hyperextends least (its 5th percentile is
+  // highest). (The angles of joint_flexion_deg cannot tell: they take the knee's hinge from the bend.)
+  auto low_knee = [&](const SegmentArray<SensorAxes>& axes) {
+    const SegmentArray<Eigen::Quaterniond> c = heading_alignment(orientation[cal.static_end - 1], axes);
+    const std::size_t t = index(ImuSegment::kThigh);
+    const std::size_t sh = index(ImuSegment::kShank);
+    std::vector<double> knee;
+    for (std::size_t k = cal.walk_start; k < cal.walk_end; ++k) {
+      const Eigen::Quaterniond qt = c[t] * orientation[k][t];
+      const Eigen::Quaterniond qs = c[sh] * orientation[k][sh];
+      const SegmentAxes thigh = segment_axes(qt * axes[t].proximal, qt * axes[t].lateral);
+      const double v = -flexion_in_deg(thigh, -(qs * axes[sh].proximal));
+      if (std::isfinite(v)) knee.push_back(v);
+    }
+    if (knee.empty()) return -1e9;
+    const auto at = knee.begin() + static_cast<std::ptrdiff_t>(knee.size() / 20);
+    std::nth_element(knee.begin(), at, knee.end());
+    return *at;
+  };
+  SegmentArray<SensorAxes> best = cal.sensor;
+  double best_low = -1e9;
+  for (double thigh_sign : {1.0, -1.0}) {
+    for (double shank_sign : {1.0, -1.0}) {
+      SegmentArray<SensorAxes> c = cal.sensor;
+      c[index(ImuSegment::kThigh)].lateral *= thigh_sign;
+      c[index(ImuSegment::kShank)].lateral *= shank_sign;
+      const double low = low_knee(c);
+      if (low > best_low) {
+        best_low = low;
+        best = c;
+      }
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -213,43 +258,175 @@ SensorCalibration calibrate_sensors(const ImuStream& stream, const CalibrationLi
     }
     set_lateral(seg, principal_axis(rates), Eigen::Vector3d::Zero(), limits, &cal.sensor[index(seg)]);
   }
-  const auto orientation = sensor_orientations(stream, cal.sensor, filters);
-  // With a wrong sign a segment's forward tilt reads as backward once the headings are aligned, and the
-  // knee, measured in the thigh's own calibrated frame, reads tens of degrees of hyperextension in part of
-  // the cycle. Of the four sign pairs keep the one whose knee hyperextends least (its 5th percentile is
-  // highest). (The angles of joint_flexion_deg cannot tell: they take the knee's hinge from the bend.)
-  auto low_knee = [&](const SegmentArray<SensorAxes>& axes) {
-    const SegmentArray<Eigen::Quaterniond> c = heading_alignment(orientation[cal.static_end - 1], axes);
-    const std::size_t t = index(ImuSegment::kThigh);
-    const std::size_t sh = index(ImuSegment::kShank);
-    std::vector<double> knee;
-    for (std::size_t k = cal.walk_start; k < count; ++k) {
-      const Eigen::Quaterniond qt = c[t] * orientation[k][t];
-      const Eigen::Quaterniond qs = c[sh] * orientation[k][sh];
-      const SegmentAxes thigh = segment_axes(qt * axes[t].proximal, qt * axes[t].lateral);
-      const double v = -flexion_in_deg(thigh, -(qs * axes[sh].proximal));
-      if (std::isfinite(v)) knee.push_back(v);
-    }
-    if (knee.empty()) return -1e9;
-    const auto at = knee.begin() + static_cast<std::ptrdiff_t>(knee.size() / 20);
-    std::nth_element(knee.begin(), at, knee.end());
-    return *at;
+  cal.walk_end = count;
+  cal.sensor = leg_signs_from_the_knee(stream, cal, filters);
+  return cal;
+}
+
+std::pair<std::size_t, std::size_t> find_longest_walk(const ImuStream& stream,
+                                                      const SegmentArray<SensorAxes>& axes, std::size_t from,
+                                                      const CalibrationLimits& limits,
+                                                      const WalkCalibrationLimits& walk) {
+  const std::size_t n = stream.samples.size();
+  const auto max_gap = static_cast<std::size_t>(walk.max_stride_gap_s * stream.rate_hz);
+  std::pair<std::size_t, std::size_t> best{n, n};
+  std::size_t first = n, last = n;  // the current stretch: first and last fast sample
+  auto close = [&] {
+    if (first < n && (best.first == n || last + 1 - first > best.second - best.first))
+      best = {first, last + 1};
   };
-  SegmentArray<SensorAxes> best = cal.sensor;
-  double best_low = -1e9;
-  for (double thigh_sign : {1.0, -1.0}) {
-    for (double shank_sign : {1.0, -1.0}) {
-      SegmentArray<SensorAxes> c = cal.sensor;
-      c[index(ImuSegment::kThigh)].lateral *= thigh_sign;
-      c[index(ImuSegment::kShank)].lateral *= shank_sign;
-      const double low = low_knee(c);
-      if (low > best_low) {
-        best_low = low;
-        best = c;
-      }
+  for (std::size_t k = from; k < n; ++k) {
+    if (corrected_gyro(stream, k, ImuSegment::kThigh, axes).norm() <= limits.moving_rad_s) continue;
+    if (first < n && k - last > max_gap) {
+      close();
+      first = n;
     }
+    if (first == n) first = k;
+    last = k;
   }
-  cal.sensor = best;
+  close();
+  return best;
+}
+
+SensorCalibration calibrate_sensors_from_walk(const ImuStream& stream, const CalibrationLimits& limits,
+                                              const WalkCalibrationLimits& walk,
+                                              const OrientationSourceFactory& filters) {
+  SensorCalibration cal;
+  cal.rate_hz = stream.rate_hz;
+  cal.static_end = find_static_pose_end(stream, limits);
+  // The standing stretch: bias, gravity -> P, as in the N-pose.
+  for (ImuSegment seg : kImuSegments) {
+    const std::size_t s = index(seg);
+    Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
+    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
+    for (std::size_t k = 0; k < cal.static_end; ++k) {
+      gyro += stream.samples[k][s].gyr_rad_s;
+      acc += stream.samples[k][s].acc_m_s2;
+    }
+    const auto n = static_cast<double>(cal.static_end);
+    gyro /= n;
+    acc /= n;
+    double spread = 0.0;
+    for (std::size_t k = 0; k < cal.static_end; ++k)
+      spread += (stream.samples[k][s].gyr_rad_s - gyro).squaredNorm();
+    SensorAxes& a = cal.sensor[s];
+    a.gyro_bias_rad_s = gyro;
+    a.static_gyro_rms_dps = std::sqrt(spread / n) * kRadToDeg;
+    a.gravity_error_m_s2 = std::abs(acc.norm() - kGravity);
+    require(a.static_gyro_rms_dps <= limits.max_static_gyro_rms_dps,
+            sensor_label(seg) + ": not still while standing (gyro spread " + fmt(a.static_gyro_rms_dps) +
+                " deg/s, limit " + fmt(limits.max_static_gyro_rms_dps) + ")");
+    require(a.gravity_error_m_s2 <= limits.max_gravity_error_m_s2,
+            sensor_label(seg) + ": its accelerometer reads " + fmt(acc.norm()) + " m/s^2 at rest (g is " +
+                fmt(kGravity) + "): a faulty or uncalibrated sensor, or a wrong unit");
+    a.proximal = acc.normalized();
+    a.lateral = a.proximal.unitOrthogonal();
+  }
+  const std::pair<std::size_t, std::size_t> walk_span =
+      find_longest_walk(stream, cal.sensor, cal.static_end, limits, walk);
+  const std::size_t walk_start = walk_span.first;
+  const std::size_t walk_end = walk_span.second;
+  const std::size_t walked = walk_end - walk_start;
+  require(walk_start < walk_end && static_cast<double>(walked) >= walk.min_walk_s * stream.rate_hz,
+          "imu calibration: no stretch of walking of at least " + fmt(walk.min_walk_s) +
+              " s after the standing (the longest: " + fmt(static_cast<double>(walked) / stream.rate_hz) +
+              " s; walking = the thigh turning faster than " + fmt(limits.moving_rad_s) +
+              " rad/s at least every " + fmt(walk.max_stride_gap_s) + " s)");
+  cal.walk_start = walk_start;
+  cal.walk_end = walk_end;
+
+  // Limb segments: the principal axis of each one's rate over the walk (the fast samples).
+  // The arm also turns about its long axis in walking (measured on the qmt example: the upper arm's
+  // principal axis 72 deg off orthogonal to P), so its rate is taken orthogonal to P: the swing.
+  for (ImuSegment seg :
+       {ImuSegment::kUpperArm, ImuSegment::kForearm, ImuSegment::kThigh, ImuSegment::kShank}) {
+    const bool arm = seg == ImuSegment::kUpperArm || seg == ImuSegment::kForearm;
+    const Eigen::Vector3d& p = cal.sensor[index(seg)].proximal;
+    std::vector<Eigen::Vector3d> rates;
+    for (std::size_t k = walk_start; k < walk_end; ++k) {
+      Eigen::Vector3d w = corrected_gyro(stream, k, seg, cal.sensor);
+      if (arm) w -= w.dot(p) * p;
+      if (w.norm() > 0.5 * limits.moving_rad_s) rates.push_back(w);
+    }
+    set_lateral(seg, principal_axis(rates), Eigen::Vector3d::Zero(), limits, &cal.sensor[index(seg)]);
+  }
+  cal.sensor = leg_signs_from_the_knee(stream, cal, filters);
+
+  // Thorax and pelvis barely flex in walking, so their rates do not give L; their linear acceleration does:
+  // the body speeds up and slows down at every step, more along its forward axis A than sideways. A is the
+  // principal axis of the free acceleration orthogonal to P over the walk; L = P x A.
+  const auto q = sensor_orientations(stream, cal.sensor, filters);
+  auto free_acc = [&](std::size_t k, ImuSegment seg) -> Eigen::Vector3d {
+    const Eigen::Vector3d f = stream.samples[k][index(seg)].acc_m_s2 -
+                              q[k][index(seg)].conjugate() * Eigen::Vector3d(0, 0, kGravity);
+    const Eigen::Vector3d& p = cal.sensor[index(seg)].proximal;
+    return f - f.dot(p) * p;
+  };
+  for (ImuSegment seg : {ImuSegment::kThorax, ImuSegment::kPelvis}) {
+    std::vector<Eigen::Vector3d> acc;
+    for (std::size_t k = walk_start; k < walk_end; ++k) acc.push_back(free_acc(k, seg));
+    const Axis forward = principal_axis(acc);
+    SensorAxes& a = cal.sensor[index(seg)];
+    require(forward.planarity <= walk.max_trunk_acc_planarity,
+            sensor_label(seg) + ": its acceleration in walking has no main horizontal direction (ratio " +
+                fmt(forward.planarity) + ", limit " + fmt(walk.max_trunk_acc_planarity) +
+                "): the forward axis cannot be found");
+    a.lateral = a.proximal.cross(forward.direction).normalized();
+    a.axis_planarity = forward.planarity;
+    a.axis_off_orthogonal_deg = 0.0;  // orthogonal to P by construction
+    a.movement_samples = forward.samples;
+  }
+  // Signs. The pelvis: the hip flexes more than it extends in walking (ANGLES.md: about -10..+30 deg), so
+  // the sign whose mean hip angle is higher. The thorax: its forward acceleration goes with the pelvis's.
+  // The forearm: with the elbow bent it points forward in the thorax's frame. The upper arm: the elbow
+  // flexes (the forearm forward of the upper arm in the upper arm's frame).
+  auto median_flexion = [&](const SegmentArray<SensorAxes>& axes, ImuSegment parent, ImuSegment child) {
+    std::vector<double> v;
+    const SegmentArray<Eigen::Quaterniond> c = heading_alignment(q[cal.static_end - 1], axes);
+    for (std::size_t k = walk_start; k < walk_end; k += 2) {
+      const Eigen::Quaterniond qp = c[index(parent)] * q[k][index(parent)];
+      const Eigen::Quaterniond qc = c[index(child)] * q[k][index(child)];
+      const SegmentAxes frame =
+          segment_axes(qp * axes[index(parent)].proximal, qp * axes[index(parent)].lateral);
+      const double f = flexion_in_deg(frame, -(qc * axes[index(child)].proximal));
+      if (std::isfinite(f)) v.push_back(f);
+    }
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  auto flip_if = [&](ImuSegment seg, bool flip) {
+    if (flip) cal.sensor[index(seg)].lateral *= -1.0;
+  };
+  {
+    SegmentArray<SensorAxes> other = cal.sensor;
+    other[index(ImuSegment::kPelvis)].lateral *= -1.0;
+    flip_if(ImuSegment::kPelvis, median_flexion(other, ImuSegment::kPelvis, ImuSegment::kThigh) <
+                                     median_flexion(cal.sensor, ImuSegment::kPelvis, ImuSegment::kThigh));
+  }
+  {
+    const Eigen::Vector3d at =
+        cal.sensor[index(ImuSegment::kThorax)].lateral.cross(cal.sensor[index(ImuSegment::kThorax)].proximal);
+    const Eigen::Vector3d ap =
+        cal.sensor[index(ImuSegment::kPelvis)].lateral.cross(cal.sensor[index(ImuSegment::kPelvis)].proximal);
+    double together = 0.0;
+    for (std::size_t k = walk_start; k < walk_end; ++k)
+      together += free_acc(k, ImuSegment::kThorax).dot(at) * free_acc(k, ImuSegment::kPelvis).dot(ap);
+    flip_if(ImuSegment::kThorax, together < 0.0);
+  }
+  {
+    SegmentArray<SensorAxes> other = cal.sensor;
+    other[index(ImuSegment::kForearm)].lateral *= -1.0;
+    flip_if(ImuSegment::kForearm, median_flexion(other, ImuSegment::kThorax, ImuSegment::kForearm) >
+                                      median_flexion(cal.sensor, ImuSegment::kThorax, ImuSegment::kForearm));
+  }
+  {
+    SegmentArray<SensorAxes> other = cal.sensor;
+    other[index(ImuSegment::kUpperArm)].lateral *= -1.0;
+    flip_if(ImuSegment::kUpperArm,
+            median_flexion(other, ImuSegment::kUpperArm, ImuSegment::kForearm) <
+                median_flexion(cal.sensor, ImuSegment::kUpperArm, ImuSegment::kForearm));
+  }
   return cal;
 }
 

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "rehab/core/error.hpp"
@@ -98,6 +99,60 @@ TEST(SensorCalibration, ElbowMovementNotAboutOneAxisIsRefused) {
   }
   const std::string e = error_of(rec.stream);
   EXPECT_NE(e.find("sensor 'forearm'"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace rehab::imu
+
+namespace rehab::imu {
+namespace {
+
+// A recording without the procedure: the synthetic N-pose (3 s standing), then straight into the 2 s blend
+// and the walk (the procedure between cut out: both ends of the cut are the N-pose at rest). The bundled
+// walk is ~7 s, so the walk limit is lowered to 4 s here.
+SyntheticRecording standing_then_walking() {
+  SynthOptions o;
+  o.seed = 7;
+  SyntheticRecording rec = synthesize(skeleton_motion(io::read_bvh_motion(kWalk, {})), o);
+  const auto standing = static_cast<std::ptrdiff_t>(o.static_s * o.rate_hz);
+  const auto blend =
+      static_cast<std::ptrdiff_t>(rec.walk_start) - static_cast<std::ptrdiff_t>(o.transition_s * o.rate_hz);
+  rec.stream.samples.erase(rec.stream.samples.begin() + standing, rec.stream.samples.begin() + blend);
+  rec.true_orientation.erase(rec.true_orientation.begin() + standing, rec.true_orientation.begin() + blend);
+  return rec;
+}
+
+TEST(SensorCalibrationFromWalk, FindsEveryAxisFromStandingAndWalking) {
+  const SyntheticRecording rec = standing_then_walking();
+  WalkCalibrationLimits walk;
+  walk.min_walk_s = 4.0;
+  const SensorCalibration cal = calibrate_sensors_from_walk(rec.stream, {}, walk);
+  EXPECT_GE(cal.walk_start, cal.static_end);
+  for (std::size_t s = 0; s < kImuSegmentCount; ++s) {
+    const Eigen::Quaterniond q = rec.true_orientation[cal.static_end - 1][s];
+    const Eigen::Vector3d p = q.inverse() * Eigen::Vector3d::UnitZ();
+    const Eigen::Vector3d l = q.inverse() * rec.n_pose_left;
+    const double p_err = std::acos(std::min(1.0, p.dot(cal.sensor[s].proximal))) * 180.0 / M_PI;
+    const double l_err = std::acos(std::min(1.0, l.dot(cal.sensor[s].lateral))) * 180.0 / M_PI;
+    std::printf("%-10s P off %.1f deg, L off %.1f deg\n", std::string(segment_name(kImuSegments[s])).c_str(),
+                p_err, l_err);
+    EXPECT_LT(p_err, 2.0) << segment_name(kImuSegments[s]);
+    // Every sign right (a wrong one is 180 deg off). The axes: within 30 deg, except the upper arm's, whose
+    // swing in this walk is small beside its turning about other axes (measured 48 deg off: docs/IMU.md says
+    // the --from-walk shoulder is not to be trusted).
+    EXPECT_LT(l_err, kImuSegments[s] == ImuSegment::kUpperArm ? 90.0 : 30.0) << segment_name(kImuSegments[s]);
+  }
+}
+
+TEST(SensorCalibrationFromWalk, RefusesARecordingWithoutEnoughWalking) {
+  const SyntheticRecording rec = standing_then_walking();
+  try {
+    calibrate_sensors_from_walk(rec.stream, {}, {});  // 10 s of walking by default: the walk is ~7 s
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no stretch of walking of at least 10 s"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -30,8 +30,8 @@ struct QmtSegment {
 
 struct QmtRecording {
   std::string path;
-  double rate_hz = 0.0;         // from the median step of `t`
-  std::vector<double> time_s;   // `t` as stored (the example's starts at 40 s)
+  double rate_hz = 0.0;                        // from the median step of `t`
+  std::vector<double> time_s;                  // `t` as stored (the example's starts at 40 s)
   std::map<std::string, QmtSegment> segments;  // the ones asked for, by their variable name
 };
 

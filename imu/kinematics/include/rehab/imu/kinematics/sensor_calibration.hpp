@@ -6,6 +6,8 @@
 // is refused.
 //
 //   rehab::imu::SensorCalibration cal = rehab::imu::calibrate_sensors(stream, {});   // throws InputError
+//   // A recording without the procedure (quiet standing, then walking), sensors with their own orientation:
+//   rehab::imu::SensorCalibration w = rehab::imu::calibrate_sensors_from_walk(stream, {}, {});
 //   Eigen::Quaterniond q = cal.sensor[index(rehab::imu::ImuSegment::kForearm)].sensor_to_segment();
 //
 // Which movement gives L (the sign from the movement's known direction):
@@ -20,6 +22,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "rehab/imu/kinematics/imu_types.hpp"
@@ -59,7 +62,17 @@ struct SensorCalibration {
   double rate_hz = 0.0;
   std::size_t static_end = 0;  // samples [0, static_end) are the N-pose
   std::size_t walk_start = 0;  // first sample of walking (the thigh moving)
+  std::size_t walk_end = 0;    // one past the walking the leg axes came from (the stream's end by default)
   SegmentArray<SensorAxes> sensor;
+};
+
+// What calibrate_sensors_from_walk needs beyond CalibrationLimits.
+struct WalkCalibrationLimits {
+  double min_walk_s = 10.0;       // the longest walking stretch must be at least this long
+  double max_stride_gap_s = 1.5;  // walking: the thigh turns fast at least this often
+  // Thorax and pelvis: sqrt(l2 / l1) of their horizontal acceleration in walking must be below this (a
+  // forward direction stands out).
+  double max_trunk_acc_planarity = 0.9;
 };
 
 // The N-pose at the start of `stream`: samples [0, end) where no sensor turns faster than the limit.
@@ -74,5 +87,29 @@ std::size_t find_walk_start(const ImuStream& stream, const SegmentArray<SensorAx
 // Throws InputError naming the sensor and the residual when a step fails or a residual is implausible.
 SensorCalibration calibrate_sensors(const ImuStream& stream, const CalibrationLimits& limits,
                                     const OrientationSourceFactory& filters = fusion_factory());
+
+// The longest stretch [first, second) of walking from `from` on: the thigh (its bias removed) turns faster
+// than limits.moving_rad_s at least every max_stride_gap_s. {size, size} when there is none.
+std::pair<std::size_t, std::size_t> find_longest_walk(const ImuStream& stream,
+                                                      const SegmentArray<SensorAxes>& axes, std::size_t from,
+                                                      const CalibrationLimits& limits,
+                                                      const WalkCalibrationLimits& walk);
+
+// Calibration of a recording without the functional movements (the qmt example: quiet standing, then
+// walking, no magnetometer needed):
+//   - the standing stretch at the start (find_static_pose_end): gyro bias and P, as in the N-pose;
+//   - the longest walking stretch (find_longest_walk): L of the thigh, shank, upper arm and forearm as the
+//     principal axis of each one's angular rate (leg and arm swing about their flexion axes);
+//   - thorax and pelvis, which barely flex in walking: their forward axis A from their acceleration (the
+//     body speeds up and slows down along it at every step), L = P x A;
+//   - the signs: thigh and shank from the knee (as calibrate_sensors); the pelvis so that the hip flexes
+//     more than it extends; the thorax so that its forward acceleration goes with the pelvis's; the forearm
+//     so that, the elbow bent, it points forward in the thorax's frame; the upper arm so that the elbow
+//     flexes.
+// Refused (InputError naming the sensor and the figure) besides calibrate_sensors' checks: no walking
+// stretch of walk.min_walk_s, a trunk acceleration without a main direction.
+SensorCalibration calibrate_sensors_from_walk(const ImuStream& stream, const CalibrationLimits& limits,
+                                              const WalkCalibrationLimits& walk,
+                                              const OrientationSourceFactory& filters = fusion_factory());
 
 }  // namespace rehab::imu
