@@ -17,4 +17,8 @@ add_dependencies(rehab_imu_benchmark_cli_tests rehab)
 if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
   rehab_add_test(rehab_imu_cli_tests integration SOURCES imu_cli_test.cpp LIBS rehab::io TIMEOUT 300)
   add_dependencies(rehab_imu_cli_tests rehab)
+  # The real qmt recording through import-qmt, calibrate --from-walk, angles: plausible gait, cycles found.
+  rehab_add_test(rehab_imu_qmt_tests integration SOURCES imu_qmt_test.cpp LIBS rehab::io rehab::calibration
+                 TIMEOUT 300)
+  add_dependencies(rehab_imu_qmt_tests rehab)
 endif()

@@ -128,9 +128,10 @@ namespace {
 
 const std::string kQmt = std::string(REHAB_DATA_DIR) + "/imu/qmt/full_body_example_data.mat";
 
-// The real qmt recording (data/imu/qmt): imported into an IMU bag of the six sensors, and the calibration
-// from walking refusing it with the sensor and the residual named (docs/IMU.md "The real qmt recording").
-TEST_F(ImuCli, TheQmtRecordingIsImportedAndItsCalibrationRefusedWithTheResidualNamed) {
+// The real qmt recording (data/imu/qmt): imported into an IMU bag of the six sensors; at the default
+// stillness limit the calibration refuses it, naming the sensor and the figure (the whole trip, with the
+// limit raised, is tests/imu_qmt_test.cpp; docs/IMU.md "The real qmt recording").
+TEST_F(ImuCli, TheQmtRecordingIsImportedAndTheDefaultStillnessLimitRefusesItsUpperArm) {
   Result r = run("imu import-qmt " + kQmt + " -o " + p("qmt") + " --start-ns 1700000000000000000");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("10000 samples of 6 IMUs at 100 Hz"), std::string::npos) << r.out;
@@ -138,10 +139,6 @@ TEST_F(ImuCli, TheQmtRecordingIsImportedAndItsCalibrationRefusedWithTheResidualN
   EXPECT_EQ(r.code, 2) << r.out;  // the upper arm's sensor is noisier than 1 deg/s RMS while standing
   EXPECT_NE(r.out.find("sensor 'upper_arm': not still while standing (gyro spread 2.4 deg/s"),
             std::string::npos)
-      << r.out;
-  r = run("imu calibrate " + p("qmt") + " -o " + p("cal.yaml") + " --from-walk --max-static-gyro-rms-dps 3");
-  EXPECT_EQ(r.code, 2) << r.out;
-  EXPECT_NE(r.out.find("sensor 'thigh': the movement's axis is 76.2 deg off orthogonal"), std::string::npos)
       << r.out;
   EXPECT_FALSE(fs::exists(p("cal.yaml")));
 }

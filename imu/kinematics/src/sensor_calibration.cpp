@@ -336,15 +336,20 @@ SensorCalibration calibrate_sensors_from_walk(const ImuStream& stream, const Cal
   cal.walk_end = walk_end;
 
   // Limb segments: the principal axis of each one's rate over the walk (the fast samples).
-  // The arm also turns about its long axis in walking (measured on the qmt example: the upper arm's
-  // principal axis 72 deg off orthogonal to P), so its rate is taken orthogonal to P: the swing.
-  for (ImuSegment seg :
-       {ImuSegment::kUpperArm, ImuSegment::kForearm, ImuSegment::kThigh, ImuSegment::kShank}) {
+  // Real sensors on soft tissue wobble at every heel strike: on the qmt example the thigh's rate about its
+  // long axis jumps by +/-10 rad/s for a few samples each step, more than the swing's +/-5 rad/s at about
+  // 1 Hz, and its raw principal axis came out 76 deg off orthogonal to P. A centred moving average of
+  // walk.swing_window_s keeps the swing and removes the wobble. The arm also turns about its long axis, so
+  // its rate is taken orthogonal to P: the swing.
+  const auto half = static_cast<std::size_t>(0.5 * walk.swing_window_s * stream.rate_hz);
+  for (ImuSegment seg : {ImuSegment::kUpperArm, ImuSegment::kForearm, ImuSegment::kThigh, ImuSegment::kShank}) {
     const bool arm = seg == ImuSegment::kUpperArm || seg == ImuSegment::kForearm;
     const Eigen::Vector3d& p = cal.sensor[index(seg)].proximal;
     std::vector<Eigen::Vector3d> rates;
-    for (std::size_t k = walk_start; k < walk_end; ++k) {
-      Eigen::Vector3d w = corrected_gyro(stream, k, seg, cal.sensor);
+    for (std::size_t k = walk_start + half; k + half < walk_end; ++k) {
+      Eigen::Vector3d w = Eigen::Vector3d::Zero();
+      for (std::size_t j = k - half; j <= k + half; ++j) w += corrected_gyro(stream, j, seg, cal.sensor);
+      w /= static_cast<double>(2 * half + 1);
       if (arm) w -= w.dot(p) * p;
       if (w.norm() > 0.5 * limits.moving_rad_s) rates.push_back(w);
     }

@@ -70,6 +70,7 @@ struct SensorCalibration {
 struct WalkCalibrationLimits {
   double min_walk_s = 10.0;       // the longest walking stretch must be at least this long
   double max_stride_gap_s = 1.5;  // walking: the thigh turns fast at least this often
+  double swing_window_s = 0.25;   // the limbs' rates are averaged over this before their axis is found
   // Thorax and pelvis: sqrt(l2 / l1) of their horizontal acceleration in walking must be below this (a
   // forward direction stands out).
   double max_trunk_acc_planarity = 0.9;
