@@ -25,6 +25,7 @@
 #include "rehab/imu/kinematics/from_bvh.hpp"
 #include "rehab/imu/kinematics/imu_angles.hpp"
 #include "rehab/imu/kinematics/imu_msg_cdr.hpp"
+#include "rehab/imu/kinematics/loop_motion.hpp"
 #include "rehab/imu/kinematics/sensor_calibration.hpp"
 #include "rehab/imu/kinematics/synth.hpp"
 #include "rehab/io/bvh_motion.hpp"
@@ -231,6 +232,10 @@ void add_imu_commands(CLI::App& imu) {
     cmd->add_option("--rate", *rate, "IMU rate in Hz (default 100)");
     cmd->add_option("--start-ns", *start_ns,
                     "Timestamp of the first sample, ns since the epoch (default: now)");
+    auto loop_to = std::make_shared<double>(0.0);
+    cmd->add_option("--loop-to", *loop_to,
+                    "Loop the walk to at least this many seconds (loop_motion: copies joined at the most "
+                    "similar pair of frames)");
     cmd->callback([=] {
       check_output_folder(*out, "-o");
       require(!std::filesystem::exists(*out), *out + ": exists; the bag is written to a new folder");
@@ -241,8 +246,9 @@ void add_imu_commands(CLI::App& imu) {
       imu::SynthOptions o;
       o.seed = *seed;
       o.rate_hz = *rate;
-      const imu::SyntheticRecording rec =
-          imu::synthesize(imu::skeleton_motion(io::read_bvh_motion(*input, load)), o);
+      imu::SkeletonMotion walk = imu::skeleton_motion(io::read_bvh_motion(*input, load));
+      if (*loop_to > 0.0) walk = imu::loop_motion(walk, *loop_to).motion;
+      const imu::SyntheticRecording rec = imu::synthesize(walk, o);
       const std::int64_t t0 = *start_ns >= 0 ? *start_ns
                                              : std::chrono::duration_cast<std::chrono::nanoseconds>(
                                                    std::chrono::system_clock::now().time_since_epoch())
@@ -493,6 +499,73 @@ void add_imu_commands(CLI::App& imu) {
       std::cout << *out << ": " << rec.time_s.size() << " samples of 6 IMUs at " << rec.rate_hz << " Hz from "
                 << *input << (*own ? " (the file's own orientation)" : " (no orientation: the rig's fusion)")
                 << "\n";
+    });
+  }
+  {
+    auto* cmd = imu.add_subcommand(
+        "drift",
+        "The long-run drift of the IMU angles: a BVH walk looped to --duration, synthetic sensors after the "
+        "calibration procedure, calibrated, angles by the fusion filter against the walk's own "
+        "(docs/IMU.md)");
+    auto input = std::make_shared<std::string>();
+    auto duration = std::make_shared<double>(600.0);
+    auto seed = std::make_shared<std::uint64_t>(1);
+    auto window = std::make_shared<double>(60.0);
+    cmd->add_option("bvh", *input, "BVH walk")->required()->check(CLI::ExistingFile);
+    cmd->add_option("--duration", *duration, "Seconds of walking (default 600)");
+    cmd->add_option("--seed", *seed, "Random seed of the mountings and sensor errors (default 1)");
+    cmd->add_option("--window", *window, "The first and last window compared, seconds (default 60)");
+    cmd->callback([=] {
+      require(*window > 0.0 && *window * 2.0 <= *duration,
+              "--window: must be > 0 and at most half of --duration");
+      const imu::LoopedMotion looped =
+          imu::loop_motion(imu::skeleton_motion(io::read_bvh_motion(*input, {})), *duration);
+      imu::SynthOptions o;
+      o.seed = *seed;
+      const imu::SyntheticRecording rec = imu::synthesize(looped.motion, o);
+      imu::SensorCalibration cal;
+      try {
+        cal = imu::calibrate_sensors(rec.stream, {});
+      } catch (const InputError& e) {
+        throw InputError(*input + ": " + e.what());
+      }
+      const auto q = imu::sensor_orientations(rec.stream, cal.sensor, imu::fusion_factory());
+      const auto angles = imu::imu_joint_angles(q, cal.sensor, cal.static_end - 1);
+      const std::size_t begin = rec.walk_start;
+      const std::size_t end = angles.size();
+      const auto w = static_cast<std::size_t>(*window * o.rate_hz);
+      struct Stats {
+        double sum = 0.0, sq = 0.0;
+        std::size_t n = 0;
+        void add(double e) {
+          if (!std::isfinite(e)) return;
+          sum += e;
+          sq += e * e;
+          ++n;
+        }
+        double mean() const { return n ? sum / static_cast<double>(n) : NAN; }
+        double rmse() const { return n ? std::sqrt(sq / static_cast<double>(n)) : NAN; }
+      };
+      std::cout << *input << ": " << std::fixed << std::setprecision(1)
+                << static_cast<double>(end - begin) / o.rate_hz << " s of walking (the walk's frames "
+                << looped.seam_begin << ".." << looped.seam_end << " looped " << looped.copies
+                << " times, seam mismatch " << std::setprecision(2) << looped.seam_mismatch_deg
+                << " deg), seed " << *seed << "\n";
+      std::cout << "joint     RMSE all   first " << std::setprecision(0) << *window
+                << " s: mean  RMSE   last " << *window << " s: mean  RMSE   mean change\n";
+      for (std::size_t c = 0; c < kChannelCount; ++c) {
+        Stats all, first, last;
+        for (std::size_t k = begin; k < end; ++k) {
+          const double e = angles[k][c] - rec.truth_deg[k][c];
+          all.add(e);
+          if (k < begin + w) first.add(e);
+          if (k + w >= end) last.add(e);
+        }
+        std::cout << std::left << std::setw(9) << kChannelNames[c] << std::right << std::setprecision(2)
+                  << std::setw(9) << all.rmse() << std::setw(19) << first.mean() << std::setw(7)
+                  << first.rmse() << std::setw(18) << last.mean() << std::setw(7) << last.rmse()
+                  << std::setw(14) << last.mean() - first.mean() << "\n";
+      }
     });
   }
 }
