@@ -16,7 +16,8 @@ set(REHAB_FUZZ_BODIES c3d bvh asf_amc csv model_yaml params_yaml launch_yaml bag
                       bag_mcap udp_datagram mvn_datagram can_frames imu_bag)
 
 if(REHAB_BUILD_TESTS)
-  rehab_add_test(rehab_fuzz_regression_tests unit SOURCES fuzz_regression_test.cpp LIBS rehab_fuzz_bodies)
+  rehab_add_test(rehab_fuzz_regression_tests unit SOURCES fuzz_regression_test.cpp imu_bag_fuzz_test.cpp
+                 LIBS rehab_fuzz_bodies)
   target_compile_definitions(rehab_fuzz_regression_tests
                              PRIVATE REHAB_FUZZ_REGRESSIONS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 endif()
