@@ -515,6 +515,9 @@ void add_imu_commands(CLI::App& imu) {
     cmd->add_option("--duration", *duration, "Seconds of walking (default 600)");
     cmd->add_option("--seed", *seed, "Random seed of the mountings and sensor errors (default 1)");
     cmd->add_option("--window", *window, "The first and last window compared, seconds (default 60)");
+    auto bias_walk = std::make_shared<double>(imu::ImuErrorModel{}.gyro_bias_walk_dps_per_rts);
+    cmd->add_option("--gyro-bias-walk", *bias_walk,
+                    "The gyroscopes' bias random walk, deg/s per sqrt(s) (default 0.004, BMI160-class)");
     cmd->callback([=] {
       require(*window > 0.0 && *window * 2.0 <= *duration,
               "--window: must be > 0 and at most half of --duration");
@@ -522,6 +525,7 @@ void add_imu_commands(CLI::App& imu) {
           imu::loop_motion(imu::skeleton_motion(io::read_bvh_motion(*input, {})), *duration);
       imu::SynthOptions o;
       o.seed = *seed;
+      o.errors.gyro_bias_walk_dps_per_rts = *bias_walk;
       const imu::SyntheticRecording rec = imu::synthesize(looped.motion, o);
       imu::SensorCalibration cal;
       try {
