@@ -342,7 +342,8 @@ SensorCalibration calibrate_sensors_from_walk(const ImuStream& stream, const Cal
   // walk.swing_window_s keeps the swing and removes the wobble. The arm also turns about its long axis, so
   // its rate is taken orthogonal to P: the swing.
   const auto half = static_cast<std::size_t>(0.5 * walk.swing_window_s * stream.rate_hz);
-  for (ImuSegment seg : {ImuSegment::kUpperArm, ImuSegment::kForearm, ImuSegment::kThigh, ImuSegment::kShank}) {
+  for (ImuSegment seg :
+       {ImuSegment::kUpperArm, ImuSegment::kForearm, ImuSegment::kThigh, ImuSegment::kShank}) {
     const bool arm = seg == ImuSegment::kUpperArm || seg == ImuSegment::kForearm;
     const Eigen::Vector3d& p = cal.sensor[index(seg)].proximal;
     std::vector<Eigen::Vector3d> rates;
