@@ -155,3 +155,27 @@ TEST_F(ImuCli, ImportQmtRefusesABadFileNamingIt) {
 }
 
 }  // namespace
+
+namespace {
+
+// `imu drift` prints the four joints' figures; a window longer than half the run is refused.
+TEST_F(ImuCli, DriftPrintsEveryJointAndRefusesABadWindow) {
+  Result r = run("imu drift " + kWalk + " --duration 30 --window 10");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("30.0 s of walking"), std::string::npos) << r.out;
+  for (const char* joint : {"shoulder", "elbow", "hip", "knee"})
+    EXPECT_NE(r.out.find(std::string("\n") + joint), std::string::npos) << joint << "\n" << r.out;
+  r = run("imu drift " + kWalk + " --duration 30 --window 20");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--window: must be > 0 and at most half of --duration"), std::string::npos) << r.out;
+}
+
+// `imu synth --loop-to` makes the walk at least that long (the procedure before it).
+TEST_F(ImuCli, SynthLoopToLengthensTheWalk) {
+  const Result r = run("imu synth " + kWalk + " -o " + p("bag") + " --loop-to 40 --truth " + p("truth.csv"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const rehab::Trial truth = rehab::io::load_trial(p("truth.csv"), {});
+  EXPECT_GE(static_cast<double>(truth.size()) / 100.0, 40.0);
+}
+
+}  // namespace
