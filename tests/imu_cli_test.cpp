@@ -123,3 +123,59 @@ TEST_F(ImuCli, BagOfAnotherKindIsRefusedNamingTheTopic) {
 }
 
 }  // namespace
+
+namespace {
+
+const std::string kQmt = std::string(REHAB_DATA_DIR) + "/imu/qmt/full_body_example_data.mat";
+
+// The real qmt recording (data/imu/qmt): imported into an IMU bag of the six sensors; at the default
+// stillness limit the calibration refuses it, naming the sensor and the figure (the whole trip, with the
+// limit raised, is tests/imu_qmt_test.cpp; docs/IMU.md "The real qmt recording").
+TEST_F(ImuCli, TheQmtRecordingIsImportedAndTheDefaultStillnessLimitRefusesItsUpperArm) {
+  Result r = run("imu import-qmt " + kQmt + " -o " + p("qmt") + " --start-ns 1700000000000000000");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("10000 samples of 6 IMUs at 100 Hz"), std::string::npos) << r.out;
+  r = run("imu calibrate " + p("qmt") + " -o " + p("cal.yaml") + " --from-walk");
+  EXPECT_EQ(r.code, 2) << r.out;  // the upper arm's sensor is noisier than 1 deg/s RMS while standing
+  EXPECT_NE(r.out.find("sensor 'upper_arm': not still while standing (gyro spread 2.4 deg/s"),
+            std::string::npos)
+      << r.out;
+  EXPECT_FALSE(fs::exists(p("cal.yaml")));
+}
+
+TEST_F(ImuCli, ImportQmtRefusesABadFileNamingIt) {
+  std::FILE* f = std::fopen(p("bad.mat").c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  std::fputs("not a MAT file\n", f);
+  std::fclose(f);
+  const Result r = run("imu import-qmt " + p("bad.mat") + " -o " + p("bag"));
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("'" + p("bad.mat") + "': not a MATLAB MAT file"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(p("bag")));
+}
+
+}  // namespace
+
+namespace {
+
+// `imu drift` prints the four joints' figures; a window longer than half the run is refused.
+TEST_F(ImuCli, DriftPrintsEveryJointAndRefusesABadWindow) {
+  Result r = run("imu drift " + kWalk + " --duration 30 --window 10");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("30.0 s of walking"), std::string::npos) << r.out;
+  for (const char* joint : {"shoulder", "elbow", "hip", "knee"})
+    EXPECT_NE(r.out.find(std::string("\n") + joint), std::string::npos) << joint << "\n" << r.out;
+  r = run("imu drift " + kWalk + " --duration 30 --window 20");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--window: must be > 0 and at most half of --duration"), std::string::npos) << r.out;
+}
+
+// `imu synth --loop-to` makes the walk at least that long (the procedure before it).
+TEST_F(ImuCli, SynthLoopToLengthensTheWalk) {
+  const Result r = run("imu synth " + kWalk + " -o " + p("bag") + " --loop-to 40 --truth " + p("truth.csv"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const rehab::Trial truth = rehab::io::load_trial(p("truth.csv"), {});
+  EXPECT_GE(static_cast<double>(truth.size()) / 100.0, 40.0);
+}
+
+}  // namespace
