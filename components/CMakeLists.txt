@@ -81,6 +81,17 @@ target_include_directories(rehab_sample_validator PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(rehab_sample_validator PUBLIC rehab_udp_datagram rehab::components_runtime rehab::core
                       PRIVATE rehab_warnings)
 
+# The IMU calibration file's reader (rehab imu angles and the sensor bridge's imu source): one reader.
+add_library(rehab_imu_calibration_file STATIC sensor_bridge/imu_calibration_file.cpp)
+target_include_directories(rehab_imu_calibration_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
+target_link_libraries(rehab_imu_calibration_file PUBLIC rehab::core rehab::imu_arm PRIVATE yaml-cpp rehab_warnings)
+
+# The imu source's pure parts (source.kind imu): time alignment of the segments, its parameters.
+add_library(rehab_imu_source STATIC sensor_bridge/imu_time_aligner.cpp sensor_bridge/imu_source_params.cpp)
+target_include_directories(rehab_imu_source PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
+target_link_libraries(rehab_imu_source PUBLIC rehab::components_runtime rehab::imu_arm rehab::core
+                      PRIVATE rehab_warnings)
+
 function(rehab_add_component name)
   add_executable(rehab-${name} ${ARGN})
   target_link_libraries(rehab-${name} PRIVATE rehab::components_runtime rehab_warnings)
@@ -89,8 +100,9 @@ endfunction()
 add_subdirectory(bag)
 add_subdirectory(mvn)
 
-rehab_add_component(sensor-bridge sensor_bridge/main.cpp)
-target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket)
+rehab_add_component(sensor-bridge sensor_bridge/main.cpp sensor_bridge/imu_source.cpp)
+target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket rehab_imu_source
+                                                  rehab_imu_calibration_file)
 rehab_add_component(mapper mapper/main.cpp)
 target_link_libraries(rehab-mapper PRIVATE rehab::io rehab::safety)
 target_compile_definitions(rehab-mapper PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
@@ -139,6 +151,7 @@ if(REHAB_BUILD_TESTS)
             actuator_bridge/actuator_sim_test.cpp actuator_bridge/udp_drive_test.cpp drive_sim/drive_sim_test.cpp
             udp/test/udp_datagram_test.cpp udp/test/udp_socket_test.cpp sensor_bridge/sample_validator_test.cpp
     LIBS rehab::components_runtime rehab_actuator_sim rehab_drive_sim rehab_sample_validator rehab_udp_socket)
+  rehab_add_test(rehab_imu_source_tests unit SOURCES sensor_bridge/imu_source_test.cpp LIBS rehab_imu_source)
   target_compile_definitions(rehab_components_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
 endif()

@@ -197,6 +197,31 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
+    <!-- Wearable IMUs (sensor_msgs/msg/Imu, the sensor bridge's source.kind imu, rehab play of IMU bags):
+         best effort and volatile, as a ROS 2 IMU driver's SensorDataQoS publisher, so that such a driver's
+         writer matches the bridge's reader (a best-effort reader matches any writer). A lost sample is
+         not repaired: the bridge drops that instant's set, counted (docs/IMU.md). -->
+    <data_writer profile_name="rehab_imu_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="rehab_imu_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
     <data_writer profile_name="rehab_setpoint_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>

@@ -13,7 +13,8 @@ sensor_bridge:
     diagnostics:
       period_s: 1.0
     source:
-      kind: file                            # file (replay.*) or udp (live datagrams, docs/UDP.md) (--source)
+      kind: file                            # file (replay.*), udp (live datagrams, docs/UDP.md) or imu (IMU
+                                            # topics, imu.*, docs/IMU.md) (--source)
     replay:
       file: ""                              # required: --file; .c3d .bvh .amc .csv (docs/FORMATS.md)
       speed: 1.0                            # times real time (--speed)
@@ -33,6 +34,19 @@ sensor_bridge:
       port: 7311                            # 0: any free port (shown as udp_port on diagnostics)
       receive_buffer_bytes: 1048576         # SO_RCVBUF asked for (the kernel may cap it: WARN, see UDP.md)
       max_queued_datagrams: 1000            # received, not yet handled; more are dropped (counted)
+    imu:                                    # source.kind imu (docs/IMU.md)
+      calibration: ""                       # required: the file of rehab imu calibrate (same replay.side)
+      max_calibration_age_h: 12.0           # refused when recorded longer ago than this (0: no limit)
+      sync_tolerance_s: 0.004               # a sample set's stamps may spread this much (half a period at 100 Hz)
+      max_lag_s: 0.1                        # a segment this far behind the newest stamp: its set is dropped
+      max_pending_samples: 1000             # samples waiting on a silent segment; more: the oldest set is dropped
+      topics:                               # ROS topic per segment; "": /rehab/imu/<side_>segment/data_raw
+        thorax: ""                          #   (/rehab/imu/thorax/data_raw, /rehab/imu/right_forearm/data_raw ...,
+        upper_arm: ""                       #   as rehab imu synth writes); e.g. /imu/thorax for a driver
+        forearm: ""
+        pelvis: ""                          # the leg's three with replay.publish_leg (calibration sessions)
+        thigh: ""
+        shank: ""
     validate:                               # plausible ranges (deg); a value outside travels as NaN, counted
       shoulder: {min_deg: -180.0, max_deg: 180.0}
       elbow: {min_deg: -90.0, max_deg: 180.0}

@@ -2,10 +2,13 @@
 //   file  replays a recorded trial (any importer format: .c3d .bvh .amc .csv) in real time or at --speed
 //         times real time, optionally --loop'ed;
 //   udp   receives live samples from a motion-capture / IMU computer as datagrams (docs/UDP.md) and
-//         publishes each valid one as it arrives, at the source's rate.
+//         publishes each valid one as it arrives, at the source's rate;
+//   imu   subscribes to wearable IMUs (sensor_msgs/msg/Imu, one topic per segment: a ROS 2 driver or
+//         `rehab play` of an IMU bag) and computes the joint angles online (imu_source.hpp, docs/IMU.md).
 //
 //   rehab-sensor-bridge --file data/bandai-namco-2/dataset-2_walk_normal_008.bvh --speed 4
 //   rehab-sensor-bridge --source udp --param udp.bind_address=0.0.0.0 --param udp.port=7311
+//   rehab-sensor-bridge --source imu --param imu.calibration=out/imu_cal.yaml
 //
 // Publishes rt/rehab/arm/joint_states (driving arm: shoulder, elbow) and, with replay.publish_leg
 // (calibration sessions), rt/rehab/leg/joint_states (driven leg: hip, knee): one sensor_msgs/JointState per
@@ -27,6 +30,8 @@
 #include <set>
 #include <thread>
 
+#include "imu_source.hpp"
+#include "imu_source_params.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/components/node.hpp"
 #include "rehab/components/udp_datagram.hpp"
@@ -52,8 +57,8 @@ class SensorBridge final : public Component {
  public:
   SensorBridge(Node& node, Params& p) : node_(node) {
     source_ = p.get_string("source.kind", "file");
-    require(source_ == "file" || source_ == "udp",
-            "parameter 'source.kind': '" + source_ + "' is not file or udp");
+    require(source_ == "file" || source_ == "udp" || source_ == "imu",
+            "parameter 'source.kind': '" + source_ + "' is not file, udp or imu");
     file_ = p.get_string("replay.file", "");
     speed_ = p.get_double("replay.speed", 1.0, 1e-3, 1000.0);
     loop_ = p.get_bool("replay.loop", false);
@@ -79,17 +84,21 @@ class SensorBridge final : public Component {
     receive_buffer_bytes_ =
         static_cast<int>(p.get_int("udp.receive_buffer_bytes", 1 << 20, 0, std::int64_t{1} << 28));
     max_queued_ = static_cast<std::uint64_t>(p.get_int("udp.max_queued_datagrams", 1000, 1, 1000000));
+    // Read (declared) whatever the source, checked in full for source.kind imu only.
+    ImuSourceParams imu_params = read_imu_source_params(p, load_.side, publish_leg_, source_ == "imu");
+    if (source_ == "imu")
+      imu_ = std::make_unique<ImuSource>(node, std::move(imu_params), load_.side, publish_leg_);
     ranges_ = read_channel_ranges(p);
     limits_ = read_validator_limits(p);
     if (source_ == "file")
       require(!file_.empty(), "no trial to replay: give --file FILE (parameter replay.file)");
     else
-      require(file_.empty(), "parameter replay.file ('" + file_ +
-                                 "') is set but source.kind is udp: give one source, not both");
+      require(file_.empty(), "parameter replay.file ('" + file_ + "') is set but source.kind is " + source_ +
+                                 ": give one source, not both");
     require(
         !publish_healthy_ || source_ == "file",
-        "parameter replay.publish_healthy: the UDP sample datagram (docs/UDP.md) carries no healthy pair; "
-        "stream it from a file (source.kind file)");
+        "parameter replay.publish_healthy: the UDP sample datagram (docs/UDP.md) and the IMU set carry no "
+        "healthy pair; stream it from a file (source.kind file)");
   }
 
   ~SensorBridge() override { stop_receiver(); }
@@ -108,7 +117,7 @@ class SensorBridge final : public Component {
                 file_ + ": the healthy pair (replay.publish_healthy) has " + std::to_string(healthy.size()) +
                     " samples, the driving pair " + std::to_string(trial.size()));
       }
-    } else {
+    } else if (source_ == "udp") {
       try {
         socket = std::make_unique<UdpSocket>(
             UdpSocket::bind(udp_address_, udp_port_, kReceiveTimeoutS, receive_buffer_bytes_));
@@ -149,6 +158,10 @@ class SensorBridge final : public Component {
                   << "-byte receive buffer (udp.receive_buffer_bytes), got " << granted_buffer_bytes_
                   << " (raise net.core.rmem_max): a burst may be lost in the kernel\n";
       start_receiver();
+    } else if (imu_) {
+      // Last: the calibration may be refused (InputError naming the file and field: exit 2).
+      imu_->configure([this](const SourceSample& s) { offer(s); },
+                      [this](std::int64_t origin_ns) { forced_origin_ = origin_ns; });
     } else {
       std::cerr << "rehab-sensor-bridge: " << file_ << ": " << trial_.size() << " samples at "
                 << trial_.rate_hz << " Hz (" << trial_.duration_s() << " s), x" << speed_
@@ -163,6 +176,7 @@ class SensorBridge final : public Component {
 
   void on_cleanup() override {
     stop_receiver();
+    if (imu_) imu_->cleanup();
     socket_.reset();
     if (arm_ && arm_->matched() > 0 && !arm_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-sensor-bridge: warning: not every arm sample was acknowledged before cleanup\n";
@@ -177,7 +191,8 @@ class SensorBridge final : public Component {
   }
 
   Clock::time_point on_tick(Clock::time_point now) override {
-    if (source_ == "udp") return Clock::time_point::max();  // datagrams are published as they arrive
+    // Datagrams and IMU samples are published as they arrive.
+    if (source_ == "udp" || source_ == "imu") return Clock::time_point::max();
     if (!started_) {
       // Wait for the expected subscribers so that nothing is replayed into the void; with the leg stream,
       // on both streams: a calibration session or a recorder must not miss the first leg samples.
@@ -225,6 +240,8 @@ class SensorBridge final : public Component {
       d.add("file", file_);
       d.add("samples_in_trial", static_cast<std::uint64_t>(trial_.size()));
       d.add("loops_completed", static_cast<std::uint64_t>(loops_));
+    } else if (imu_) {
+      imu_->diagnose(d);
     } else {
       d.add("udp_address", socket_ ? socket_->describe() : udp_address_ + ":" + std::to_string(udp_port_));
       d.add("udp_port", static_cast<std::uint64_t>(socket_ ? bound_port_ : udp_port_));
@@ -407,7 +424,8 @@ class SensorBridge final : public Component {
     if (!has_origin_ || restarts != origin_restarts_) {
       has_origin_ = true;
       origin_restarts_ = restarts;
-      origin_ns_ = s.time_ns;
+      // The imu source's stamps count from its first sample set, before the N-pose's end it publishes from.
+      origin_ns_ = forced_origin_ ? *forced_origin_ : s.time_ns;
     }
     const std::optional<std::int64_t> since_origin = elapsed_ns(s.time_ns, origin_ns_);
     const auto stamp = since_origin ? stamp_from_ns(*since_origin) : std::nullopt;
@@ -473,6 +491,7 @@ class SensorBridge final : public Component {
   bool has_origin_ = false;
   std::uint64_t origin_restarts_ = 0;  // the validator's source_restarts when the origin was taken
   std::int64_t origin_ns_ = 0;
+  std::optional<std::int64_t> forced_origin_;  // the imu source's first set
   bool started_ = false;
   bool waited_out_ = false;
   bool done_ = false;
@@ -482,6 +501,7 @@ class SensorBridge final : public Component {
   Clock::time_point activated_at_, anchor_wall_;
   double anchor_t_ = 0.0;
 
+  std::unique_ptr<ImuSource> imu_;
   std::unique_ptr<UdpSocket> socket_;
   std::thread receiver_;
   std::atomic<bool> stop_{false};
@@ -499,10 +519,13 @@ int main(int argc, char** argv) {
   using namespace rehab::components;
   const NodeSpec spec{
       "sensor_bridge",
-      "rehab-sensor-bridge: the rig's arm (and leg) sample stream, replayed from a file or received over UDP",
+      "rehab-sensor-bridge: the rig's arm (and leg) sample stream, replayed from a file, received over UDP "
+      "or "
+      "computed from wearable IMUs",
       {{"--file", "replay.file", "trial to replay (.c3d .bvh .amc .csv)", false},
        {"--speed", "replay.speed", "replay speed, times real time", false},
        {"--loop", "replay.loop", "start over at the end", true},
-       {"--source", "source.kind", "file (replay.file) or udp (live datagrams, docs/UDP.md)", false}}};
+       {"--source", "source.kind",
+        "file (replay.file), udp (live datagrams, docs/UDP.md) or imu (IMU topics, docs/IMU.md)", false}}};
   return run_component<SensorBridge>(argc, argv, spec);
 }

@@ -6,6 +6,7 @@ add_library(rehab_imu_arm
   src/synth.cpp
   src/sensor_calibration.cpp
   src/imu_angles.cpp
+  src/imu_angles_online.cpp
   src/imu_msg_cdr.cpp
 )
 add_library(rehab::imu_arm ALIAS rehab_imu_arm)
@@ -16,6 +17,7 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_imu_arm_tests unit
     SOURCES test/orientation_source_test.cpp test/synth_test.cpp test/sensor_calibration_test.cpp
             test/imu_angles_test.cpp test/imu_msg_cdr_test.cpp
+            test/imu_angles_online_test.cpp
     LIBS rehab::imu_arm rehab::io)
   # Every bundled BVH walk: synthesise, calibrate, angles; prints the accuracy table (docs/IMU.md).
   rehab_add_test(rehab_imu_arm_accuracy integration

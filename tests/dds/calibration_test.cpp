@@ -92,7 +92,7 @@ struct Observer {
 
 TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
   // 210-220, see harness.hpp.
-  const int domain = 80 + static_cast<int>(getpid() % 10);
+  const int domain = 80 + static_cast<int>(getpid() % 5);  // 80-84, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_calib_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
 
@@ -316,8 +316,8 @@ TEST(DdsCalibration, SessionPublishesCalibrateModelAndLateMapperUsesIt) {
 }
 
 TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleBoundary) {
-  // 80-89, see harness.hpp (the tests of this file run one after the other).
-  const int domain = 80 + static_cast<int>(getpid() % 10);
+  // 80-84, see harness.hpp (the tests of this file run one after the other).
+  const int domain = 80 + static_cast<int>(getpid() % 5);
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_self_test_" + std::to_string(getpid()));
   fs::create_directories(dir);
 
@@ -569,7 +569,7 @@ TEST(DdsCalibration, SelfSessionFitsTheHealthyPairAndTheMapperSwapsToItAtACycleB
 // Self-session parameters that cannot work are refused at start, naming the parameter: no component runs
 // half-configured.
 TEST(DdsCalibration, SelfSessionParametersThatCannotWorkAreRefusedAtStart) {
-  const int domain = 80 + static_cast<int>(getpid() % 10);  // 80-89, see harness.hpp
+  const int domain = 80 + static_cast<int>(getpid() % 5);  // 80-84, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_self_params_" + std::to_string(getpid()));
   fs::create_directories(dir);
   const std::string bin = REHAB_BIN_DIR;

@@ -5,6 +5,7 @@
 //   rehab record -o out/session --idle 3 /rehab/arm/joint_states /rehab/leg/joint_states /rehab/leg/setpoints
 //   rehab record -o out/s2 --storage mcap --compression lz4 /rehab/arm/joint_states
 //   rehab play out/session --rate 2 --min-subscribers 1
+//   rehab play out/imu_bag --min-subscribers 1      # an IMU bag: sensor_msgs/msg/Imu on its own topics
 //   rehab bag info out/session
 //   rehab bag info out/killed/killed_0.mcap --recover   # the intact messages of a damaged MCAP file
 //   rehab bag reindex out/killed       # metadata.yaml again, from the .db3 or .mcap (a killed recorder)
@@ -287,7 +288,15 @@ struct PlayedTopic {
   const rc::RigTopic* rig;
   const bag::CdrType* type;
   std::unique_ptr<bag::CdrPublisher> publisher;
+  // An IMU topic (sensor_msgs/msg/Imu) is no rig topic: played on its own name with the IMU profiles
+  // (a ROS 2 driver's SensorDataQoS), its spec owned here.
+  std::shared_ptr<const rc::TopicSpec> own_spec;
+  const rc::TopicSpec& spec() const { return own_spec ? *own_spec : *rig->spec; }
 };
+
+// IMU bags (rehab imu synth, ros2 bag record of a driver): one sensor_msgs/msg/Imu topic per segment, on
+// any name, for the sensor bridge's source.kind imu (docs/IMU.md).
+constexpr const char* kImuType = "sensor_msgs/msg/Imu";
 
 std::vector<PlayedTopic> playable_topics(const bag::BagReader& reader,
                                          const std::vector<std::string>& wanted) {
@@ -298,6 +307,14 @@ std::vector<PlayedTopic> playable_topics(const bag::BagReader& reader,
           return bag::ros_topic_name(w) == t.name;
         }))
       continue;
+    if (t.type == kImuType) {
+      const bag::CdrType* imu_type = bag::find_cdr_type(t.type);
+      require(imu_type != nullptr, db + ": topic " + t.name + ": sensor_msgs/msg/Imu is not a known type");
+      auto spec = std::make_shared<const rc::TopicSpec>(
+          rc::TopicSpec{bag::dds_topic_name(t.name), "rehab_imu_writer", "rehab_imu_reader"});
+      out.push_back({&t, nullptr, imu_type, nullptr, spec});
+      continue;
+    }
     const rc::RigTopic* rig = bag::find_rig_topic(t.name);
     require(rig != nullptr, db + ": topic " + t.name + " is not a rehab-rig topic (" + rig_topic_names() +
                                 "); choose the topics to play with --topics");
@@ -306,7 +323,7 @@ std::vector<PlayedTopic> playable_topics(const bag::BagReader& reader,
     const bag::CdrType* type = bag::find_cdr_type(t.type);
     require(type != nullptr, db + ": topic " + t.name + " has unknown type " + t.type +
                                  " (known: " + bag::known_cdr_type_names() + ")");
-    out.push_back({&t, rig, type, nullptr});
+    out.push_back({&t, rig, type, nullptr, nullptr});
   }
   for (const std::string& w : wanted)
     require(reader.topic(bag::ros_topic_name(w)) != nullptr, db + ": holds no topic " + w);
@@ -340,7 +357,10 @@ void run_play(const PlayOptions& o) {
   // wire is now, so that a rig of today never takes them for radians; a bag that does not say is refused.
   // Converted once before the first is sent (only then: a radians bag plays its own bytes).
   std::vector<std::vector<std::uint8_t>> converted;
-  const bool in_degrees = bag::angle_unit_to_play(reader.info()) == "deg";
+  // IMU messages hold no joint angle: a bag of IMU topics only needs no angle unit.
+  const bool has_angles =
+      std::any_of(topics.begin(), topics.end(), [](const PlayedTopic& t) { return !t.own_spec; });
+  const bool in_degrees = has_angles && bag::angle_unit_to_play(reader.info()) == "deg";
   if (in_degrees) {
     converted.reserve(plan.size());
     for (const auto& [m, t] : plan)
@@ -360,7 +380,7 @@ void run_play(const PlayOptions& o) {
   StopOnSignal stop;
   participant = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, o.dds.settings(),
                                                   "rehab/play");
-  for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, *t.rig->spec);
+  for (PlayedTopic& t : topics) t.publisher = t.type->advertise(*participant, t.spec());
   std::cout << "Playing " << plan.size() << " messages of " << topics.size() << " topics from " << o.bag
             << " at x" << o.rate << " on domain " << o.dds.domain << "\n"
             << std::flush;
@@ -494,7 +514,8 @@ void add_bag_commands(CLI::App& app) {
     if (status != 0) throw CLI::RuntimeError(status);
   });
 
-  auto* play = app.add_subcommand("play", "Republish a bag's rig topics with the recorded timing");
+  auto* play = app.add_subcommand(
+      "play", "Republish a bag's rig topics (and IMU topics, sensor_msgs/msg/Imu) with the recorded timing");
   auto po = std::make_shared<PlayOptions>();
   po->dds.add_to(*play);
   play->add_option(

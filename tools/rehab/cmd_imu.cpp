@@ -18,10 +18,12 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "imu_calibration_file.hpp"
 #include "rehab/bag/bag.hpp"
 #include "rehab/core/error.hpp"
 #include "rehab/imu/kinematics/from_bvh.hpp"
 #include "rehab/imu/kinematics/imu_angles.hpp"
+#include "rehab/imu/kinematics/imu_angles_online.hpp"
 #include "rehab/imu/kinematics/imu_msg_cdr.hpp"
 #include "rehab/imu/kinematics/sensor_calibration.hpp"
 #include "rehab/imu/kinematics/synth.hpp"
@@ -34,8 +36,8 @@ namespace rehab::cli {
 
 namespace {
 
-constexpr const char* kCalibrationFormat = "rehab-imu-calibration";
-constexpr int kCalibrationVersion = 1;
+constexpr const char* kCalibrationFormat = rehab::components::kImuCalibrationFormat;
+constexpr int kCalibrationVersion = rehab::components::kImuCalibrationVersion;
 
 Side side_option(const std::string& text) {
   const std::optional<Side> side = parse_side(text);
@@ -106,20 +108,6 @@ std::string vec(const Eigen::Vector3d& v) {
   return os.str();
 }
 
-Eigen::Vector3d read_vec(const YAML::Node& n, const std::string& where) {
-  require(n && n.IsSequence() && n.size() == 3, where + ": must be a list of 3 numbers");
-  Eigen::Vector3d v;
-  for (std::size_t i = 0; i < 3; ++i) {
-    try {
-      v[static_cast<Eigen::Index>(i)] = n[i].as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(where + ": element " + std::to_string(i + 1) + " is not a number");
-    }
-  }
-  require(v.allFinite(), where + ": not finite");
-  return v;
-}
-
 void write_calibration(const std::string& out, const imu::SensorCalibration& cal, const std::string& bag_path,
                        const BagStream& bag, Side side) {
   std::ofstream os(out);
@@ -154,56 +142,6 @@ void write_calibration(const std::string& out, const imu::SensorCalibration& cal
        << ", movement_samples: " << a.movement_samples << "}\n";
   }
   require(static_cast<bool>(os), out + ": write failed");
-}
-
-struct LoadedCalibration {
-  imu::SegmentArray<imu::SensorAxes> axes;
-  Side side = Side::kRightArmLeftLeg;
-  std::int64_t recording_start_ns = 0;
-  std::string sha256;
-};
-
-LoadedCalibration read_calibration(const std::string& path) {
-  require(std::filesystem::exists(path),
-          path + ": no such calibration file (make one with rehab imu calibrate)");
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw InputError(path + ": not YAML: " + e.what());
-  }
-  require(root.IsMap() && root["format"] && root["format"].as<std::string>("") == kCalibrationFormat,
-          path + ": format: not a " + std::string(kCalibrationFormat) + " file");
-  require(root["version"] && root["version"].as<int>(-1) == kCalibrationVersion,
-          path + ": version: must be " + std::to_string(kCalibrationVersion));
-  LoadedCalibration c;
-  const std::optional<Side> side = parse_side(root["side"] ? root["side"].as<std::string>("") : "");
-  require(side.has_value(), path + ": side: missing or not right-arm-left-leg / left-arm-right-leg");
-  c.side = *side;
-  const YAML::Node prov = root["provenance"];
-  require(prov && prov["recording_start_ns"], path + ": provenance.recording_start_ns: missing");
-  try {
-    c.recording_start_ns = prov["recording_start_ns"].as<std::int64_t>();
-  } catch (const YAML::Exception&) {
-    throw InputError(path + ": provenance.recording_start_ns: not an integer");
-  }
-  c.sha256 = prov["recording_sha256"] ? prov["recording_sha256"].as<std::string>("") : "";
-  const YAML::Node sensors = root["sensors"];
-  require(sensors && sensors.IsMap(), path + ": sensors: missing");
-  for (imu::ImuSegment s : imu::kImuSegments) {
-    const std::string name(imu::segment_name(s));
-    const YAML::Node n = sensors[name];
-    require(n && n.IsMap(), path + ": sensors." + name + ": missing");
-    imu::SensorAxes& a = c.axes[imu::index(s)];
-    a.gyro_bias_rad_s = read_vec(n["gyro_bias_rad_s"], path + ": sensors." + name + ".gyro_bias_rad_s");
-    a.proximal = read_vec(n["proximal_in_sensor"], path + ": sensors." + name + ".proximal_in_sensor");
-    a.lateral = read_vec(n["lateral_in_sensor"], path + ": sensors." + name + ".lateral_in_sensor");
-    require(std::abs(a.proximal.norm() - 1.0) < 1e-6 && std::abs(a.lateral.norm() - 1.0) < 1e-6 &&
-                std::abs(a.proximal.dot(a.lateral)) < 1e-6,
-            path + ": sensors." + name +
-                ": proximal_in_sensor and lateral_in_sensor must be orthogonal unit vectors");
-  }
-  return c;
 }
 
 }  // namespace
@@ -342,32 +280,34 @@ void add_imu_commands(CLI::App& imu) {
                     "A calibration recorded more than this many hours before the bag is stale (default 12)");
     cmd->callback([=] {
       check_output_file(*out, "-o");
-      const LoadedCalibration cal = read_calibration(*cal_path);
+      const rehab::components::ImuCalibrationFile cal = rehab::components::read_imu_calibration(*cal_path);
       const BagStream bag = read_imu_bag(*input, cal.side);
-      const double age_h = static_cast<double>(bag.start_ns - cal.recording_start_ns) / 3.6e12;
-      require(age_h >= -1e-9, *cal_path + ": stale: its recording starts " + std::to_string(-age_h) +
-                                  " h after " + *input + " (a calibration applies to later recordings only)");
-      require(age_h <= *max_age_h, *cal_path + ": stale: recorded " + std::to_string(age_h) + " h before " +
-                                       *input + " (limit --max-age-h " + std::to_string(*max_age_h) +
-                                       "): the sensors may have moved; calibrate again");
-      // The bag's own N-pose: the gyro biases now, and where the headings are aligned.
-      imu::SegmentArray<imu::SensorAxes> axes = cal.axes;
-      std::size_t static_end = 0;
-      try {
-        static_end = imu::find_static_pose_end(bag.stream, {});
-      } catch (const InputError& e) {
-        throw InputError(*input + ": " + e.what());
+      rehab::components::check_calibration_age(cal, *cal_path, bag.start_ns, *max_age_h,
+                                               *input + " (limit --max-age-h)");
+      // The sensors' rate is the calibration's (the sensor bridge's imu source takes it from there too):
+      // the bag's own must agree with it.
+      require(std::abs(bag.stream.rate_hz - cal.rate_hz) <= 0.01 * cal.rate_hz,
+              *input + ": recorded at " + std::to_string(bag.stream.rate_hz) + " Hz, but " + *cal_path +
+                  " (rate_hz) was calibrated at " + std::to_string(cal.rate_hz) + " Hz");
+      // Sample by sample, as the sensor bridge computes them live (imu_angles_online.hpp): the bag's own
+      // N-pose gives the gyro biases now and where the headings are aligned.
+      imu::OnlineImuAngles online(cal.axes, cal.rate_hz);
+      std::vector<imu::OnlineImuAngles::Angles> emitted;
+      emitted.reserve(bag.stream.samples.size());
+      for (const auto& x : bag.stream.samples) {
+        online.push(x, emitted);
+        if (online.npose_refusals() > 0) break;
       }
-      for (std::size_t s = 0; s < imu::kImuSegmentCount; ++s) {
-        Eigen::Vector3d b = Eigen::Vector3d::Zero();
-        for (std::size_t k = 0; k < static_end; ++k) b += bag.stream.samples[k][s].gyr_rad_s;
-        axes[s].gyro_bias_rad_s = b / static_cast<double>(static_end);
-      }
-      const auto q = imu::sensor_orientations(bag.stream, axes, imu::fusion_factory());
-      const auto angles = imu::imu_joint_angles(q, axes, static_end - 1);
+      online.finish(emitted);
+      if (online.npose_refusals() > 0) throw InputError(*input + ": " + online.last_refusal());
+      require(online.phase() == imu::OnlineImuAngles::Phase::kTracking &&
+                  emitted.size() == bag.stream.samples.size(),
+              *input + ": no N-pose at the start");
+      std::vector<std::array<double, 4>> angles(emitted.size());
+      for (std::size_t k = 0; k < emitted.size(); ++k) angles[k] = emitted[k].deg;
       std::size_t first = 0;
       if (*walk_only) {
-        first = imu::find_walk_start(bag.stream, axes, static_end, {});
+        first = imu::find_walk_start(bag.stream, online.axes(), online.static_end(), {});
         require(first + 2 < angles.size(),
                 *input +
                     ": --walk-only: no walking after the N-pose (the thigh never turns "
@@ -377,10 +317,10 @@ void add_imu_commands(CLI::App& imu) {
       trial.name = *input;
       trial.source_format = "imu";
       trial.side = cal.side;
-      trial.rate_hz = bag.stream.rate_hz;
-      trial.start_time_s = static_cast<double>(first) / bag.stream.rate_hz;
+      trial.rate_hz = cal.rate_hz;
+      trial.start_time_s = static_cast<double>(first) / cal.rate_hz;
       for (std::size_t k = first; k < angles.size(); ++k) {
-        trial.time_s.push_back(static_cast<double>(k - first) / bag.stream.rate_hz);
+        trial.time_s.push_back(static_cast<double>(k - first) / cal.rate_hz);
         for (std::size_t c = 0; c < kChannelCount; ++c) trial.angles_deg[c].push_back(angles[k][c]);
       }
       ensure_parent_dir(*out);

@@ -22,7 +22,7 @@ if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
                                        ${CMAKE_CURRENT_LIST_DIR}/cmd_discovery_server.cpp
                                        ${CMAKE_CURRENT_LIST_DIR}/cmd_imu.cpp)
   target_link_libraries(rehab_cli_lib PRIVATE rehab::components_runtime rehab::bag rehab::safety rehab::security
-                                              rehab::imu_arm yaml-cpp)
+                                              rehab::imu_arm rehab_imu_calibration_file yaml-cpp)
   target_compile_definitions(rehab_cli_lib PRIVATE REHAB_HAVE_DDS
                              REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 endif()

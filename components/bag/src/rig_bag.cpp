@@ -8,6 +8,7 @@
 
 #include "rehab/components/messages.hpp"
 #include "rehab/core/units.hpp"
+#include "sensor_msgs/msg/ImuPubSubTypes.h"
 
 namespace rehab::bag {
 
@@ -72,6 +73,9 @@ const std::vector<CdrType>& cdr_types() {
   static const std::vector<CdrType> types = [] {
     CdrTypeTable table;
     for_each_rig_type(table);
+    // No rig topic's type, but bags hold it: the wearable IMUs of rehab imu synth and of ROS 2 drivers,
+    // which rehab play publishes for the sensor bridge's source.kind imu (docs/IMU.md).
+    table.add<sensor_msgs::msg::Imu, sensor_msgs::msg::ImuPubSubType>("sensor_msgs/msg/Imu");
     return table.types;
   }();
   return types;

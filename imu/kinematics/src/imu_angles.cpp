@@ -6,6 +6,7 @@
 
 #include "rehab/core/error.hpp"
 #include "rehab/core/kinematics.hpp"
+#include "rehab/imu/kinematics/imu_angles_online.hpp"
 
 namespace rehab::imu {
 
@@ -14,44 +15,13 @@ std::vector<SegmentArray<Eigen::Quaterniond>> sensor_orientations(const ImuStrea
                                                                   const OrientationSourceFactory& filters,
                                                                   const RestPhaseOptions& rest) {
   require(stream.rate_hz > 0.0, "imu angles: the stream's rate must be > 0");
-  const double dt = 1.0 / stream.rate_hz;
-  SegmentArray<std::unique_ptr<OrientationSource>> source;
-  for (auto& f : source) f = filters();
+  // One sample at a time, by the same tracker the online path runs (imu_angles_online.hpp).
   SegmentArray<Eigen::Vector3d> bias;
   for (std::size_t s = 0; s < kImuSegmentCount; ++s) bias[s] = axes[s].gyro_bias_rad_s;
-  const auto window = std::max<std::size_t>(2, static_cast<std::size_t>(rest.window_s * stream.rate_hz));
-  std::vector<SegmentArray<Eigen::Quaterniond>> out(stream.samples.size());
-  for (std::size_t k = 0; k < stream.samples.size(); ++k) {
-    if (rest.enabled && k + 1 >= window) {
-      // Whole body still over the window ending at k: every sensor's spread about its mean is small.
-      bool still = true;
-      SegmentArray<Eigen::Vector3d> mean;
-      for (std::size_t s = 0; s < kImuSegmentCount && still; ++s) {
-        mean[s].setZero();
-        for (std::size_t j = k + 1 - window; j <= k; ++j) mean[s] += stream.samples[j][s].gyr_rad_s;
-        mean[s] /= static_cast<double>(window);
-        for (std::size_t j = k + 1 - window; j <= k && still; ++j) {
-          const Eigen::Vector3d d = stream.samples[j][s].gyr_rad_s - mean[s];
-          still = d.allFinite() && d.norm() <= rest.threshold_rad_s;
-        }
-      }
-      // The bias is the mean of the window's first half: a movement starting inside the window starts
-      // slowly (its rate still under the threshold) and must not be taken for bias.
-      if (still) {
-        for (std::size_t s = 0; s < kImuSegmentCount; ++s) {
-          Eigen::Vector3d early = Eigen::Vector3d::Zero();
-          for (std::size_t j = k + 1 - window; j < k + 1 - window / 2; ++j)
-            early += stream.samples[j][s].gyr_rad_s;
-          bias[s] = early / static_cast<double>(window - window / 2);
-        }
-      }
-    }
-    for (std::size_t s = 0; s < kImuSegmentCount; ++s) {
-      const ImuSample& x = stream.samples[k][s];
-      out[k][s] = x.orientation ? x.orientation->normalized()
-                                : source[s]->update(x.gyr_rad_s - bias[s], x.acc_m_s2, dt);
-    }
-  }
+  OrientationTracker tracker(bias, stream.rate_hz, filters, rest);
+  std::vector<SegmentArray<Eigen::Quaterniond>> out;
+  out.reserve(stream.samples.size());
+  for (const SegmentArray<ImuSample>& x : stream.samples) out.push_back(tracker.update(x));
   return out;
 }
 
