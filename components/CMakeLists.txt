@@ -86,10 +86,11 @@ add_library(rehab_imu_calibration_file STATIC sensor_bridge/imu_calibration_file
 target_include_directories(rehab_imu_calibration_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
 target_link_libraries(rehab_imu_calibration_file PUBLIC rehab::core rehab::imu_arm PRIVATE yaml-cpp rehab_warnings)
 
-# The imu source's pure parts (source.kind imu): time alignment of the segments, its parameters.
-add_library(rehab_imu_source STATIC sensor_bridge/imu_time_aligner.cpp sensor_bridge/imu_source_params.cpp)
+# The imu and mvn sources' pure parts: time alignment of the segments, their parameters, MVN angles.
+add_library(rehab_imu_source STATIC sensor_bridge/imu_time_aligner.cpp sensor_bridge/imu_source_params.cpp
+                                    sensor_bridge/mvn_angles.cpp)
 target_include_directories(rehab_imu_source PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/sensor_bridge)
-target_link_libraries(rehab_imu_source PUBLIC rehab::components_runtime rehab::imu_arm rehab::core
+target_link_libraries(rehab_imu_source PUBLIC rehab::components_runtime rehab::imu_arm rehab::mvn rehab::core
                       PRIVATE rehab_warnings)
 
 function(rehab_add_component name)
@@ -100,7 +101,7 @@ endfunction()
 add_subdirectory(bag)
 add_subdirectory(mvn)
 
-rehab_add_component(sensor-bridge sensor_bridge/main.cpp sensor_bridge/imu_source.cpp)
+rehab_add_component(sensor-bridge sensor_bridge/main.cpp sensor_bridge/imu_source.cpp sensor_bridge/mvn_source.cpp)
 target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket rehab_imu_source
                                                   rehab_imu_calibration_file)
 rehab_add_component(mapper mapper/main.cpp)

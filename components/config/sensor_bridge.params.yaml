@@ -13,8 +13,8 @@ sensor_bridge:
     diagnostics:
       period_s: 1.0
     source:
-      kind: file                            # file (replay.*), udp (live datagrams, docs/UDP.md) or imu (IMU
-                                            # topics, imu.*, docs/IMU.md) (--source)
+      kind: file                            # file (replay.*), udp (live datagrams, docs/UDP.md), imu (IMU
+                                            # topics, imu.*) or mvn (Xsens MVN, mvn.*, docs/IMU.md) (--source)
     replay:
       file: ""                              # required: --file; .c3d .bvh .amc .csv (docs/FORMATS.md)
       speed: 1.0                            # times real time (--speed)
@@ -47,6 +47,13 @@ sensor_bridge:
         pelvis: ""                          # the leg's three with replay.publish_leg (calibration sessions)
         thigh: ""
         shank: ""
+    mvn:                                    # source.kind mvn: the Xsens MVN Network Streamer (docs/IMU.md)
+      bind_address: 127.0.0.1               # 0.0.0.0: every interface (the MVN computer on the LAN)
+      port: 9763                            # MVN's default streaming port; 0: any free port (mvn_port on diagnostics)
+      receive_buffer_bytes: 1048576         # SO_RCVBUF asked for
+      angles: segments                      # segments: type 02 quaternions, the rig's angle definitions;
+                                            # joints: type 20, MVN's own joint angles (shoulder from its clavicle)
+      character: 0                          # the avatar (character id) to follow
     validate:                               # plausible ranges (deg); a value outside travels as NaN, counted
       shoulder: {min_deg: -180.0, max_deg: 180.0}
       elbow: {min_deg: -90.0, max_deg: 180.0}

@@ -59,4 +59,20 @@ ImuSourceParams read_imu_source_params(Params& p, Side side, bool publish_leg, b
   return out;
 }
 
+MvnSourceParams read_mvn_source_params(Params& p, bool in_use) {
+  MvnSourceParams out;
+  out.bind_address = p.get_string("mvn.bind_address", "127.0.0.1");
+  out.port = static_cast<std::uint16_t>(p.get_int("mvn.port", 9763, 0, 65535));
+  out.receive_buffer_bytes =
+      static_cast<int>(p.get_int("mvn.receive_buffer_bytes", 1 << 20, 0, std::int64_t{1} << 28));
+  const std::string angles = p.get_string("mvn.angles", "segments");
+  require(!in_use || angles == "segments" || angles == "joints",
+          "parameter 'mvn.angles': '" + angles + "' is not segments (type 02) or joints (type 20)");
+  out.joint_angles = angles == "joints";
+  out.character = static_cast<std::uint8_t>(p.get_int("mvn.character", 0, 0, 255));
+  require(!in_use || !out.bind_address.empty(),
+          "parameter 'mvn.bind_address': empty (127.0.0.1, 0.0.0.0 ...)");
+  return out;
+}
+
 }  // namespace rehab::components

@@ -15,6 +15,7 @@
 //                                 /rehab/imu/<side_>segment/data_raw, as rehab imu synth writes
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "imu_time_aligner.hpp"
@@ -34,6 +35,21 @@ struct ImuSourceParams {
 
 // `in_use` false (another source.kind): every name is still read (declared), imu.calibration not required.
 ImuSourceParams read_imu_source_params(Params& p, Side side, bool publish_leg, bool in_use = true);
+
+// source.kind mvn (`mvn.*`): the Xsens MVN network stream, UDP.
+//   mvn.bind_address, mvn.port   where MVN's Network Streamer sends (its default port 9763; 0: any free port)
+//   mvn.receive_buffer_bytes     SO_RCVBUF asked for
+//   mvn.angles                   segments (type 02 quaternions, the rig's definitions) or joints (type 20,
+//                                MVN's own joint angles)
+//   mvn.character                the avatar (character id) to follow
+struct MvnSourceParams {
+  std::string bind_address = "127.0.0.1";
+  std::uint16_t port = 9763;
+  int receive_buffer_bytes = 1 << 20;
+  bool joint_angles = false;  // mvn.angles: joints
+  std::uint8_t character = 0;
+};
+MvnSourceParams read_mvn_source_params(Params& p, bool in_use = true);
 
 // "" when `name` is a usable ROS 2 topic name (absolute, [A-Za-z0-9_] tokens separated by single '/',
 // no token starting with a digit), else why not.

@@ -3,10 +3,13 @@
 // refused with the parameter's name.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
 #include <string>
 
 #include "imu_source_params.hpp"
 #include "imu_time_aligner.hpp"
+#include "mvn_angles.hpp"
 #include "rehab/core/error.hpp"
 
 namespace rehab::components {
@@ -192,6 +195,122 @@ TEST(RosTopicName, Rules) {
   EXPECT_NE(ros_topic_name_problem("/"), "");
   EXPECT_NE(ros_topic_name_problem("/a/"), "");
   EXPECT_NE(ros_topic_name_problem("/a b"), "");
+}
+
+// ---- MVN samples -> the rig's angles (mvn_angles.hpp) ----
+
+// A rotation about MVN's y (left) axis: positive turns z (up) towards x (forward)... and -z (down) back.
+Eigen::Quaterniond about_left(double deg) {
+  return Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitY()));
+}
+
+mvn::MvnSample pose_sample(const std::map<std::uint32_t, Eigen::Quaterniond>& q) {
+  mvn::MvnSample s;
+  for (const auto& [id, o] : q) {
+    mvn::SegmentPose p;
+    p.segment_id = id;
+    p.orientation = o;
+    s.poses.push_back(p);
+  }
+  return s;
+}
+
+TEST(MvnAngles, TheNPoseIsZeroEverywhere) {
+  // Right arm (T8 5, upper arm 9, forearm 10), left leg (pelvis 1, thigh 20, shank 21): MVN's N-pose has
+  // every segment frame aligned with the world.
+  const auto a = mvn_segment_angles(pose_sample({{5, {1, 0, 0, 0}},
+                                                 {9, {1, 0, 0, 0}},
+                                                 {10, {1, 0, 0, 0}},
+                                                 {1, {1, 0, 0, 0}},
+                                                 {20, {1, 0, 0, 0}},
+                                                 {21, {1, 0, 0, 0}}}),
+                                    Side::kRightArmLeftLeg);
+  ASSERT_TRUE(a.has_value());
+  for (double v : *a) EXPECT_NEAR(v, 0.0, 1e-12);
+}
+
+TEST(MvnAngles, ForearmAndThighForwardAreElbowHipAndKneeAtNinetyDegrees) {
+  // A -90 deg turn about y takes -z (a segment hanging down) to +x (forward): the forearm points forward
+  // (elbow 90, the upper arm still down: shoulder 0), the thigh points forward (hip 90) with the shank still
+  // hanging (knee 90).
+  const auto a = mvn_segment_angles(pose_sample({{5, {1, 0, 0, 0}},
+                                                 {9, {1, 0, 0, 0}},
+                                                 {10, about_left(-90)},
+                                                 {1, {1, 0, 0, 0}},
+                                                 {20, about_left(-90)},
+                                                 {21, {1, 0, 0, 0}}}),
+                                    Side::kRightArmLeftLeg);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_NEAR((*a)[0], 0.0, 1e-9);
+  EXPECT_NEAR((*a)[1], 90.0, 1e-9);
+  EXPECT_NEAR((*a)[2], 90.0, 1e-9);
+  EXPECT_NEAR((*a)[3], 90.0, 1e-9);
+  // The upper arm forward: shoulder flexion 90. The whole body turned about z changes nothing.
+  const Eigen::Quaterniond turn(Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitZ()));
+  const auto b = mvn_segment_angles(pose_sample({{5, turn},
+                                                 {9, turn * about_left(-90)},
+                                                 {10, turn * about_left(-90)},
+                                                 {1, turn},
+                                                 {20, turn},
+                                                 {21, turn}}),
+                                    Side::kRightArmLeftLeg);
+  ASSERT_TRUE(b.has_value());
+  EXPECT_NEAR((*b)[0], 90.0, 1e-9);
+  EXPECT_NEAR((*b)[1], 0.0, 1e-6);
+}
+
+TEST(MvnAngles, ASampleWithoutOneOfTheSixSegmentsGivesNothing) {
+  // The left arm's segments (13, 14) are not the driving arm of right-arm-left-leg.
+  EXPECT_FALSE(mvn_segment_angles(pose_sample({{5, {1, 0, 0, 0}},
+                                               {13, {1, 0, 0, 0}},
+                                               {14, {1, 0, 0, 0}},
+                                               {1, {1, 0, 0, 0}},
+                                               {20, {1, 0, 0, 0}},
+                                               {21, {1, 0, 0, 0}}}),
+                                  Side::kRightArmLeftLeg)
+                   .has_value());
+}
+
+TEST(MvnAngles, JointAnglesAreTheZRotationOfShoulderElbowHipKnee) {
+  mvn::MvnSample s;
+  s.type = mvn::MessageType::kJointAngles;
+  auto joint = [&](std::uint32_t parent, std::uint32_t child, double z) {
+    mvn::JointAngle j;
+    j.parent_connection = 256 * parent + 3;  // the point id (low byte) does not matter
+    j.child_connection = 256 * child;
+    j.rotation_deg = {1.0, 2.0, z};
+    s.joints.push_back(j);
+  };
+  // Left arm, right leg: jLeftShoulder 12 -> 13, jLeftElbow 13 -> 14, jRightHip 1 -> 16, jRightKnee 16 -> 17.
+  joint(12, 13, 25.0);
+  joint(13, 14, 60.0);
+  joint(1, 16, 15.0);
+  joint(16, 17, 40.0);
+  joint(9, 10, 99.0);  // the right elbow: not the driving arm here
+  const auto a = mvn_joint_angles(s, Side::kLeftArmRightLeg);
+  ASSERT_TRUE(a.has_value());
+  EXPECT_EQ(*a, (std::array<double, 4>{25.0, 60.0, 15.0, 40.0}));
+  EXPECT_FALSE(mvn_joint_angles(s, Side::kRightArmLeftLeg).has_value());  // no jRightShoulder, jLeftHip
+}
+
+TEST(MvnSourceParams, DefaultsAndBadValues) {
+  Params p = params("    mvn:\n      port: 0\n");
+  const MvnSourceParams m = read_mvn_source_params(p);
+  EXPECT_EQ(m.port, 0);
+  EXPECT_FALSE(m.joint_angles);
+  EXPECT_EQ(m.bind_address, "127.0.0.1");
+  Params bad = params("    mvn:\n      angles: euler\n");
+  try {
+    (void)read_mvn_source_params(bad);
+    ADD_FAILURE() << "mvn.angles euler accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("'mvn.angles': 'euler' is not segments"), std::string::npos)
+        << e.what();
+  }
+  Params port = params("    mvn:\n      port: 70000\n");
+  EXPECT_THROW((void)read_mvn_source_params(port), InputError);
+  Params unused = params("    mvn:\n      angles: euler\n");
+  EXPECT_NO_THROW((void)read_mvn_source_params(unused, false));  // another source.kind: declared only
 }
 
 }  // namespace

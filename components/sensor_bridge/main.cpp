@@ -4,11 +4,13 @@
 //   udp   receives live samples from a motion-capture / IMU computer as datagrams (docs/UDP.md) and
 //         publishes each valid one as it arrives, at the source's rate;
 //   imu   subscribes to wearable IMUs (sensor_msgs/msg/Imu, one topic per segment: a ROS 2 driver or
-//         `rehab play` of an IMU bag) and computes the joint angles online (imu_source.hpp, docs/IMU.md).
+//         `rehab play` of an IMU bag) and computes the joint angles online (imu_source.hpp, docs/IMU.md);
+//   mvn   receives the Xsens MVN real-time stream over UDP (mvn_source.hpp, docs/IMU.md).
 //
 //   rehab-sensor-bridge --file data/bandai-namco-2/dataset-2_walk_normal_008.bvh --speed 4
 //   rehab-sensor-bridge --source udp --param udp.bind_address=0.0.0.0 --param udp.port=7311
 //   rehab-sensor-bridge --source imu --param imu.calibration=out/imu_cal.yaml
+//   rehab-sensor-bridge --source mvn --param mvn.bind_address=0.0.0.0 --param mvn.port=9763
 //
 // Publishes rt/rehab/arm/joint_states (driving arm: shoulder, elbow) and, with replay.publish_leg
 // (calibration sessions), rt/rehab/leg/joint_states (driven leg: hip, knee): one sensor_msgs/JointState per
@@ -32,6 +34,7 @@
 
 #include "imu_source.hpp"
 #include "imu_source_params.hpp"
+#include "mvn_source.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/components/node.hpp"
 #include "rehab/components/udp_datagram.hpp"
@@ -57,8 +60,8 @@ class SensorBridge final : public Component {
  public:
   SensorBridge(Node& node, Params& p) : node_(node) {
     source_ = p.get_string("source.kind", "file");
-    require(source_ == "file" || source_ == "udp" || source_ == "imu",
-            "parameter 'source.kind': '" + source_ + "' is not file, udp or imu");
+    require(source_ == "file" || source_ == "udp" || source_ == "imu" || source_ == "mvn",
+            "parameter 'source.kind': '" + source_ + "' is not file, udp, imu or mvn");
     file_ = p.get_string("replay.file", "");
     speed_ = p.get_double("replay.speed", 1.0, 1e-3, 1000.0);
     loop_ = p.get_bool("replay.loop", false);
@@ -88,6 +91,9 @@ class SensorBridge final : public Component {
     ImuSourceParams imu_params = read_imu_source_params(p, load_.side, publish_leg_, source_ == "imu");
     if (source_ == "imu")
       imu_ = std::make_unique<ImuSource>(node, std::move(imu_params), load_.side, publish_leg_);
+    MvnSourceParams mvn_params = read_mvn_source_params(p, source_ == "mvn");
+    if (source_ == "mvn")
+      mvn_ = std::make_unique<MvnSource>(node, std::move(mvn_params), load_.side, publish_leg_);
     ranges_ = read_channel_ranges(p);
     limits_ = read_validator_limits(p);
     if (source_ == "file")
@@ -162,6 +168,8 @@ class SensorBridge final : public Component {
       // Last: the calibration may be refused (InputError naming the file and field: exit 2).
       imu_->configure([this](const SourceSample& s) { offer(s); },
                       [this](std::int64_t origin_ns) { forced_origin_ = origin_ns; });
+    } else if (mvn_) {
+      mvn_->configure([this](const SourceSample& s) { offer(s); });
     } else {
       std::cerr << "rehab-sensor-bridge: " << file_ << ": " << trial_.size() << " samples at "
                 << trial_.rate_hz << " Hz (" << trial_.duration_s() << " s), x" << speed_
@@ -177,6 +185,7 @@ class SensorBridge final : public Component {
   void on_cleanup() override {
     stop_receiver();
     if (imu_) imu_->cleanup();
+    if (mvn_) mvn_->cleanup();
     socket_.reset();
     if (arm_ && arm_->matched() > 0 && !arm_->wait_for_acknowledgments(2.0))
       std::cerr << "rehab-sensor-bridge: warning: not every arm sample was acknowledged before cleanup\n";
@@ -191,8 +200,8 @@ class SensorBridge final : public Component {
   }
 
   Clock::time_point on_tick(Clock::time_point now) override {
-    // Datagrams and IMU samples are published as they arrive.
-    if (source_ == "udp" || source_ == "imu") return Clock::time_point::max();
+    // Datagrams and IMU samples (udp, imu, mvn) are published as they arrive.
+    if (source_ != "file") return Clock::time_point::max();
     if (!started_) {
       // Wait for the expected subscribers so that nothing is replayed into the void; with the leg stream,
       // on both streams: a calibration session or a recorder must not miss the first leg samples.
@@ -242,6 +251,8 @@ class SensorBridge final : public Component {
       d.add("loops_completed", static_cast<std::uint64_t>(loops_));
     } else if (imu_) {
       imu_->diagnose(d);
+    } else if (mvn_) {
+      mvn_->diagnose(d);
     } else {
       d.add("udp_address", socket_ ? socket_->describe() : udp_address_ + ":" + std::to_string(udp_port_));
       d.add("udp_port", static_cast<std::uint64_t>(socket_ ? bound_port_ : udp_port_));
@@ -502,6 +513,7 @@ class SensorBridge final : public Component {
   double anchor_t_ = 0.0;
 
   std::unique_ptr<ImuSource> imu_;
+  std::unique_ptr<MvnSource> mvn_;
   std::unique_ptr<UdpSocket> socket_;
   std::thread receiver_;
   std::atomic<bool> stop_{false};
@@ -526,6 +538,8 @@ int main(int argc, char** argv) {
        {"--speed", "replay.speed", "replay speed, times real time", false},
        {"--loop", "replay.loop", "start over at the end", true},
        {"--source", "source.kind",
-        "file (replay.file), udp (live datagrams, docs/UDP.md) or imu (IMU topics, docs/IMU.md)", false}}};
+        "file (replay.file), udp (live datagrams, docs/UDP.md), imu (IMU topics) or mvn (Xsens MVN stream, "
+        "docs/IMU.md)",
+        false}}};
   return run_component<SensorBridge>(argc, argv, spec);
 }
