@@ -43,9 +43,9 @@ add_dependencies(rehab_dds_udp_tests rehab-sensor-bridge rehab-actuator-bridge r
 # (the CiA 402 test among them runs the two over cannelloni on 127.0.0.1, domain 6)
 
 # Wearable IMUs: rehab imu synth|calibrate|angles, then rehab play of the IMU bag into the sensor bridge's
-# imu source, the live angles against the offline ones (domains 85-89).
+# imu source, the live angles against the offline ones; the mvn source fed hand-built datagrams (domains 85-89).
 rehab_add_test(rehab_dds_imu_tests integration TIMEOUT 300 SOURCES imu_test.cpp
-               LIBS rehab::components_runtime rehab::io)
+               LIBS rehab::components_runtime rehab::io rehab_udp_socket)
 target_compile_definitions(rehab_dds_imu_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
 add_dependencies(rehab_dds_imu_tests rehab rehab-sensor-bridge)

@@ -5,7 +5,12 @@
 //       offline CSV's angle at its stamp bit for bit (both run OnlineImuAngles on the same samples), from
 //       the N-pose's end to the bag's end, and no sample set is dropped;
 //   (2) the calibration the bridge is given: missing, malformed (a field), of the other side, or stale,
-//       each refused at configure with exit 2 and a message naming the file and the field.
+//       each refused at configure with exit 2 and a message naming the file and the field;
+//   (3) the Xsens MVN stream: rehab-sensor-bridge with source.kind mvn (port 0: the bridge says which on
+//       diagnostics) gets type 02 datagrams built by hand from the protocol (loopback only): the N-pose
+//       gives 0 everywhere, forearm and thigh forward 90 deg at elbow, hip and knee, a sample in two parts
+//       is reassembled; a short datagram, a bad magic and an out-of-order sample are counted by reason and
+//       not published.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,12 +19,14 @@
 #include <map>
 #include <regex>
 #include <sstream>
+#include <thread>
 
 #include "diagnostic_msgs/msg/DiagnosticArrayPubSubTypes.h"
 #include "diagnostics.hpp"
 #include "harness.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/messages.hpp"
+#include "rehab/components/udp_socket.hpp"
 #include "rehab/io/formats.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
 
@@ -216,6 +223,142 @@ TEST(DdsImu, ABadCalibrationIsRefusedAtConfigureNamingTheFileAndField) {
     const std::string log = read_text(dir / ("bridge_" + c.name + ".log"));
     EXPECT_EQ(status.value_or(-1), 2) << c.name << ": " << log;
     EXPECT_NE(log.find(c.want), std::string::npos) << c.name << ": " << log;
+  }
+}
+
+// ---- the Xsens MVN stream ----
+
+using Bytes = std::vector<std::uint8_t>;
+
+// The 24-byte header (big-endian): "MXTP02", uint32 sample counter, uint8 datagram counter (bit 7: last
+// part), uint8 item count, uint32 time code (ms), uint8 character id, uint8 body segments (23), props 0,
+// finger segments 0, 2 reserved, uint16 payload size (items * 32 for type 02).
+Bytes mvn_header(std::uint32_t sample, std::uint8_t datagram_counter, std::uint8_t items,
+                 std::uint32_t time_ms) {
+  const std::uint16_t payload = static_cast<std::uint16_t>(items * 32);
+  return {'M',
+          'X',
+          'T',
+          'P',
+          '0',
+          '2',
+          static_cast<std::uint8_t>(sample >> 24),
+          static_cast<std::uint8_t>(sample >> 16),
+          static_cast<std::uint8_t>(sample >> 8),
+          static_cast<std::uint8_t>(sample),
+          datagram_counter,
+          items,
+          static_cast<std::uint8_t>(time_ms >> 24),
+          static_cast<std::uint8_t>(time_ms >> 16),
+          static_cast<std::uint8_t>(time_ms >> 8),
+          static_cast<std::uint8_t>(time_ms),
+          0,
+          23,
+          0,
+          0,
+          0,
+          0,
+          static_cast<std::uint8_t>(payload >> 8),
+          static_cast<std::uint8_t>(payload)};
+}
+
+// Quaternions q1..q4 (re, i, j, k) as float32 big-endian, worked by hand (IEEE 754 single):
+//   1.0f        = 0x3F800000 (sign 0, exponent 127, mantissa 0)
+//   0.70710677f = 0x3F3504F3 (cos 45 deg: exponent 126, mantissa 0x3504F3), -0.70710677f = 0xBF3504F3
+const Bytes kIdentity = {0x3F, 0x80, 0x00, 0x00, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+// -90 deg about y (MVN's left): w = cos(-45 deg), j = sin(-45 deg); takes a hanging segment (-z) forward.
+const Bytes kForward = {0x3F, 0x35, 0x04, 0xF3, 0, 0, 0, 0, 0xBF, 0x35, 0x04, 0xF3, 0, 0, 0, 0};
+
+// One type 02 item: int32 segment id, position x y z (float32, 0: the rig reads no position), quaternion.
+Bytes mvn_item(std::uint8_t segment, const Bytes& quaternion) {
+  Bytes b(32, 0);
+  b[3] = segment;
+  for (std::size_t i = 0; i < 16 && i < quaternion.size(); ++i) b[16 + i] = quaternion[i];
+  return b;
+}
+
+Bytes cat(std::initializer_list<Bytes> parts) {
+  Bytes b;
+  for (const Bytes& p : parts)
+    for (std::uint8_t x : p) b.push_back(x);
+  return b;
+}
+
+TEST(DdsImu, TheMvnSourcePublishesHandBuiltDatagramsAndCountsTheBadOnes) {
+  const int domain = 85 + static_cast<int>(getpid() % 5);
+  // The header of the first datagram, byte by byte: "MXTP02", sample 7, last part (0x80), 6 items, time
+  // code 1000 ms (0x3E8), character 0, 23 segments, payload 6 * 32 = 192 (0xC0).
+  const Bytes first_header = {0x4D, 0x58, 0x54, 0x50, 0x30, 0x32, 0x00, 0x00, 0x00, 0x07, 0x80, 0x06,
+                              0x00, 0x00, 0x03, 0xE8, 0x00, 0x17, 0x00, 0x00, 0x00, 0x00, 0x00, 0xC0};
+  ASSERT_EQ(mvn_header(7, 0x80, 6, 1000), first_header);
+  // Right arm, left leg (replay.side default): T8 5, right upper arm 9, forearm 10, pelvis 1, left upper
+  // leg 20, lower leg 21 (MVN's segment ids, components/mvn).
+  const Bytes n_pose =
+      cat({first_header, mvn_item(5, kIdentity), mvn_item(9, kIdentity), mvn_item(10, kIdentity),
+           mvn_item(1, kIdentity), mvn_item(20, kIdentity), mvn_item(21, kIdentity)});
+  ASSERT_EQ(n_pose.size(), 24u + 192u);
+  const Bytes flexed =
+      cat({mvn_header(8, 0x80, 6, 1010), mvn_item(5, kIdentity), mvn_item(9, kIdentity),
+           mvn_item(10, kForward), mvn_item(1, kIdentity), mvn_item(20, kForward), mvn_item(21, kIdentity)});
+  const Bytes too_short = {0x4D, 0x58, 0x54, 0x50, 0x30, 0x32, 0, 0, 0, 9};
+  Bytes bad_magic = n_pose;
+  bad_magic[3] = 'Q';  // "MXTQ02"
+  const Bytes behind = cat({mvn_header(5, 0x80, 6, 970), mvn_item(5, kIdentity), mvn_item(9, kIdentity),
+                            mvn_item(10, kIdentity), mvn_item(1, kIdentity), mvn_item(20, kIdentity),
+                            mvn_item(21, kIdentity)});
+  // Sample 9 in two parts: part 0 (0x00) with three items, part 1, the last (0x81), with the other three.
+  const Bytes part0 = cat({mvn_header(9, 0x00, 3, 1020), mvn_item(5, kIdentity), mvn_item(9, kIdentity),
+                           mvn_item(10, kIdentity)});
+  const Bytes part1 = cat({mvn_header(9, 0x81, 3, 1020), mvn_item(1, kIdentity), mvn_item(20, kIdentity),
+                           mvn_item(21, kIdentity)});
+
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
+  Collector<JS> arm, leg;
+  Collector<Diag> diagnostics;
+  Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
+  Reader<JS, JSP> leg_reader(participant, topics::kLegJointStates, [&](JS&& m) { leg.add(std::move(m)); });
+  Reader<Diag, DiagP> diag_reader(participant, topics::kDiagnostics,
+                                  [&](Diag&& m) { diagnostics.add(std::move(m)); });
+  const fs::path dir = offline().dir / "mvn";
+  fs::create_directories(dir);
+  ChildSet children(dir, 60s);
+  children.start("sensor_bridge",
+                 {kBridge, "--domain", std::to_string(domain), "--source", "mvn", "--param", "mvn.port=0",
+                  "--param", "replay.publish_leg=true", "--param", "diagnostics.period_s=0.2"});
+  auto diag = [&](const std::string& key) { return latest(diagnostics, "sensor_bridge")[key]; };
+  ASSERT_TRUE(children.wait_until(
+      [&] { return arm_reader.matched() >= 1 && leg_reader.matched() >= 1 && diag("mvn_port") != ""; }, 30s,
+      "the bridge's writers and its MVN port"));
+  const int port = std::stoi(diag("mvn_port"));
+  ASSERT_GT(port, 0);
+  UdpSocket mvn = UdpSocket::sender("127.0.0.1", static_cast<std::uint16_t>(port));
+  for (const Bytes* d : std::initializer_list<const Bytes*>{&n_pose, &too_short, &flexed, &bad_magic, &behind,
+                                                            &part0, &part1}) {
+    ASSERT_TRUE(mvn.send(*d));
+    std::this_thread::sleep_for(20ms);  // in order on loopback
+  }
+  ASSERT_TRUE(children.wait_until(
+      [&] { return arm.size() >= 3 && leg.size() >= 3 && diag("mvn_samples_published") == "3"; }, 20s,
+      "three samples published"));
+  ASSERT_TRUE(children.wait_until([&] { return diag("mvn_datagrams_received") == "7"; }, 10s,
+                                  "every datagram counted"));
+  EXPECT_EQ(diag("mvn_dropped_too_short"), "1");
+  EXPECT_EQ(diag("mvn_dropped_bad_magic"), "1");
+  EXPECT_EQ(diag("mvn_dropped_out_of_order"), "1");
+  EXPECT_EQ(diag("mvn_dropped_incomplete"), "0");
+  const std::vector<JS> a = in_degrees(arm.items());
+  const std::vector<JS> l = in_degrees(leg.items());
+  ASSERT_EQ(a.size(), 3u);
+  // float32 quaternions: the angles are 0 and 90 deg to float precision.
+  const std::array<std::array<double, 4>, 3> want = {{{0, 0, 0, 0}, {0, 90, 90, 90}, {0, 0, 0, 0}}};
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(a[i].header().frame_id(), "seq=" + std::to_string(i));
+    EXPECT_EQ(a[i].header().stamp().nanosec(), 10'000'000u * i);  // MVN's time code: 1000, 1010, 1020 ms
+    EXPECT_NEAR(a[i].position()[0], want[i][0], 1e-4) << i;
+    EXPECT_NEAR(a[i].position()[1], want[i][1], 1e-4) << i;
+    EXPECT_NEAR(l[i].position()[0], want[i][2], 1e-4) << i;
+    EXPECT_NEAR(l[i].position()[1], want[i][3], 1e-4) << i;
   }
 }
 
