@@ -101,7 +101,8 @@ endfunction()
 add_subdirectory(bag)
 add_subdirectory(mvn)
 
-rehab_add_component(sensor-bridge sensor_bridge/main.cpp sensor_bridge/imu_source.cpp sensor_bridge/mvn_source.cpp)
+rehab_add_component(sensor-bridge sensor_bridge/main.cpp sensor_bridge/file_source.cpp sensor_bridge/udp_source.cpp
+                    sensor_bridge/imu_source.cpp sensor_bridge/mvn_source.cpp)
 target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket rehab_imu_source
                                                   rehab_imu_calibration_file)
 rehab_add_component(mapper mapper/main.cpp)

@@ -24,7 +24,7 @@ ImuSource::ImuSource(Node& node, ImuSourceParams params, Side side, bool publish
 
 ImuSource::~ImuSource() { cleanup(); }
 
-void ImuSource::configure(Offer offer, Origin origin) {
+void ImuSource::configure(SourceSink& sink) {
   const std::string& path = params_.calibration;
   ImuCalibrationFile cal = read_imu_calibration(path);
   require(cal.side == side_, path + ": side: " + std::string(to_string(cal.side)) +
@@ -39,8 +39,7 @@ void ImuSource::configure(Offer offer, Origin origin) {
   }
   auto aligner = std::make_unique<ImuTimeAligner>(params_.segments, params_.aligner);
   auto angles = std::make_unique<imu::OnlineImuAngles>(cal.axes, cal.rate_hz);
-  offer_ = std::move(offer);
-  origin_ = std::move(origin);
+  sink_ = &sink;
   calibration_ = cal;
   aligner_ = std::move(aligner);
   angles_ = std::move(angles);
@@ -82,7 +81,7 @@ void ImuSource::on_message(std::size_t segment, const sensor_msgs::msg::Imu& m) 
   for (ImuTimeAligner::Set& set : sets_) {
     if (!has_origin_) {
       has_origin_ = true;
-      origin_(set.stamp_ns);  // the stamps count from the stream's first set, N-pose included
+      sink_->set_origin(set.stamp_ns);  // the stamps count from the stream's first set, N-pose included
     }
     // Without the leg, its segments stand in their calibrated N-pose: still, upright, facing +x.
     for (std::size_t s = params_.segments; s < imu::kImuSegmentCount; ++s) {
@@ -102,7 +101,7 @@ void ImuSource::on_message(std::size_t segment, const sensor_msgs::msg::Imu& m) 
       s.angles_deg = {a.deg[0], a.deg[1], a.deg[2], a.deg[3]};
       s.has_leg = publish_leg_;
       ++published_;
-      offer_(s);
+      sink_->offer(s);
     }
     // Stamps before the next sample to come out are not needed again (out, or dropped with a refused
     // N-pose); the N-pose's are held until it ends.

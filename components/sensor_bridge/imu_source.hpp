@@ -4,7 +4,7 @@
 // samples (validated, stamped and published there as the file and udp sources' are).
 //
 //   rehab::components::ImuSource imu(node, read_imu_source_params(params, side, publish_leg), side, leg);
-//   imu.configure([&](SourceSample s) { offer(s); }, [&](std::int64_t t0) { origin = t0; });  // InputError
+//   imu.configure(sink);   // the calibration checked (InputError naming file and field), topics subscribed
 //   imu.diagnose(d);
 //
 // Per segment the driver's orientation is used where its message gives one (orientation_covariance[0] !=
@@ -30,6 +30,7 @@
 #include "rehab/imu/kinematics/imu_angles_online.hpp"
 #include "sample_validator.hpp"
 #include "sensor_msgs/msg/ImuPubSubTypes.h"
+#include "source.hpp"
 
 namespace rehab::components {
 
@@ -41,19 +42,16 @@ inline constexpr const char* kImuReaderProfile = "rehab_imu_reader";
 // The ImuSample of a message (the driver's orientation when it gives one).
 imu::ImuSample imu_sample_of(const sensor_msgs::msg::Imu& m);
 
-class ImuSource final {
+class ImuSource final : public SampleSource {
  public:
-  using Offer = std::function<void(const SourceSample&)>;
-  using Origin = std::function<void(std::int64_t)>;
-
   ImuSource(Node& node, ImuSourceParams params, Side side, bool publish_leg);
-  ~ImuSource();
+  ~ImuSource() override;
 
   // Reads and checks the calibration (InputError naming the file and field: missing, bad, stale, of the
-  // other side), then subscribes. `offer` and `origin` run on the node's thread.
-  void configure(Offer offer, Origin origin);
-  void cleanup();
-  void diagnose(Diagnosis& d) const;
+  // other side), then subscribes; the samples go to `sink` on the node's thread.
+  void configure(SourceSink& sink) override;
+  void cleanup() override;
+  void diagnose(Diagnosis& d) const override;
 
  private:
   void on_message(std::size_t segment, const sensor_msgs::msg::Imu& m);
@@ -63,8 +61,7 @@ class ImuSource final {
   ImuSourceParams params_;
   Side side_;
   bool publish_leg_;
-  Offer offer_;
-  Origin origin_;
+  SourceSink* sink_ = nullptr;
   std::optional<ImuCalibrationFile> calibration_;
   std::unique_ptr<ImuTimeAligner> aligner_;
   std::unique_ptr<imu::OnlineImuAngles> angles_;

@@ -18,14 +18,14 @@ MvnSource::MvnSource(Node& node, MvnSourceParams params, Side side, bool publish
 
 MvnSource::~MvnSource() { cleanup(); }
 
-void MvnSource::configure(Offer offer) {
+void MvnSource::configure(SourceSink& sink) {
   try {
     socket_ = std::make_unique<UdpSocket>(
         UdpSocket::bind(params_.bind_address, params_.port, kReceiveTimeoutS, params_.receive_buffer_bytes));
   } catch (const InputError& e) {
     throw InputError(std::string("parameters mvn.bind_address, mvn.port: ") + e.what());
   }
-  offer_ = std::move(offer);
+  sink_ = &sink;
   decoder_ = mvn::MvnDecoder();
   bound_port_ = socket_->local_port();
   granted_buffer_bytes_ = socket_->receive_buffer_bytes();
@@ -101,7 +101,7 @@ void MvnSource::on_datagram(const std::vector<std::uint8_t>& bytes) {
   s.angles_deg = *angles;
   s.has_leg = publish_leg_;
   ++published_;
-  offer_(s);
+  sink_->offer(s);
 }
 
 void MvnSource::diagnose(Diagnosis& d) const {

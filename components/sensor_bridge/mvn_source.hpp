@@ -5,7 +5,7 @@
 // angles (mvn_angles.hpp) and handed to the bridge as a sample (validated, stamped, published there).
 //
 //   rehab::components::MvnSource mvn(node, read_mvn_source_params(params), side, publish_leg);
-//   mvn.configure([&](const SourceSample& s) { offer(s); });   // binds: InputError naming the parameters
+//   mvn.configure(sink);   // binds: InputError naming the parameters
 //   mvn.diagnose(d);                                            // mvn_dropped_<reason>, ...
 //
 // A sample's seq is MVN's sample counter, its time MVN's time code (ms).
@@ -26,18 +26,18 @@
 #include "rehab/components/udp_socket.hpp"
 #include "rehab/mvn/mvn_decoder.hpp"
 #include "sample_validator.hpp"
+#include "source.hpp"
 
 namespace rehab::components {
 
-class MvnSource final {
+class MvnSource final : public SampleSource {
  public:
-  using Offer = std::function<void(const SourceSample&)>;
   MvnSource(Node& node, MvnSourceParams params, Side side, bool publish_leg);
-  ~MvnSource();
+  ~MvnSource() override;
 
-  void configure(Offer offer);
-  void cleanup();
-  void diagnose(Diagnosis& d) const;
+  void configure(SourceSink& sink) override;
+  void cleanup() override;
+  void diagnose(Diagnosis& d) const override;
 
  private:
   void on_datagram(const std::vector<std::uint8_t>& bytes);
@@ -46,7 +46,7 @@ class MvnSource final {
   MvnSourceParams params_;
   Side side_;
   bool publish_leg_;
-  Offer offer_;
+  SourceSink* sink_ = nullptr;
   std::unique_ptr<UdpSocket> socket_;
   std::uint16_t bound_port_ = 0;
   int granted_buffer_bytes_ = 0;

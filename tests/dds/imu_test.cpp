@@ -4,6 +4,7 @@
 //       replay.publish_leg) fed by `rehab play` of the same bag: every joint state published equals the
 //       offline CSV's angle at its stamp bit for bit (both run OnlineImuAngles on the same samples), from
 //       the N-pose's end to the bag's end, and no sample set is dropped;
+//       the arm alone (a training session) follows the offline angles within a bound (measured);
 //   (2) the calibration the bridge is given: missing, malformed (a field), of the other side, or stale,
 //       each refused at configure with exit 2 and a message naming the file and the field;
 //   (3) the Xsens MVN stream: rehab-sensor-bridge with source.kind mvn (port 0: the bridge says which on
@@ -13,6 +14,7 @@
 //       not published.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -172,6 +174,64 @@ TEST(DdsImu, TheBridgesLiveAnglesFromAPlayedImuBagEqualRehabImuAnglesBitForBit) 
   EXPECT_EQ(compared, want.size() - first);
   std::printf("compared %zu live samples (from sample %zu) with rehab imu angles: bit for bit\n", compared,
               first);
+}
+
+// A training session: the arm only (no replay.publish_leg), only the arm's three topics played. The leg's
+// sensors then stand still in the bridge, so a whole-body rest phase (imu_angles_online.hpp) can be found
+// where offline the walking legs prevent one: the angles are not bit-equal to the CSV of all six sensors;
+// measured here, bounded.
+TEST(DdsImu, TheArmAloneFollowsTheOfflineAnglesClosely) {
+  const int domain = 85 + static_cast<int>(getpid() % 5);
+  const Offline& o = offline();
+  io::LoadOptions keep;
+  keep.rate_hz = 0.0;
+  const Trial want = io::read_canonical_csv(o.csv.string(), keep);
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Participant participant(domain, "rehab_loopback", ParticipantSettings{}, "rehab/test");
+  Collector<JS> arm;
+  Collector<Diag> diagnostics;
+  Reader<JS, JSP> arm_reader(participant, topics::kArmJointStates, [&](JS&& m) { arm.add(std::move(m)); });
+  Reader<Diag, DiagP> diag_reader(participant, topics::kDiagnostics,
+                                  [&](Diag&& m) { diagnostics.add(std::move(m)); });
+  const fs::path dir = o.dir / "arm_only";
+  fs::create_directories(dir);
+  ChildSet children(dir, 200s);
+  children.start("sensor_bridge",
+                 {kBridge, "--domain", std::to_string(domain), "--source", "imu", "--param",
+                  "imu.calibration=" + o.calibration.string(), "--param", "diagnostics.period_s=0.2"});
+  auto diag = [&](const std::string& key) { return latest(diagnostics, "sensor_bridge")[key]; };
+  ASSERT_TRUE(children.wait_until([&] { return arm_reader.matched() >= 1 && diag("imu_phase") == "n_pose"; },
+                                  30s, "the bridge's writer and its imu source"));
+  EXPECT_EQ(diag("imu_topic_shank"), "");  // not subscribed
+  Child& play = children.start(
+      "play", {kRehab, "play", o.bag.string(), "--domain", std::to_string(domain), "--rate", "2",
+               "--min-subscribers", "1", "--wait-timeout", "30", "--topics", "/rehab/imu/thorax/data_raw",
+               "/rehab/imu/right_upper_arm/data_raw", "/rehab/imu/right_forearm/data_raw"});
+  ASSERT_EQ(play.wait_for_exit(std::chrono::milliseconds(150000)).value_or(-1), 0)
+      << read_text(dir / "play.log");
+  children.forget_last();
+  ASSERT_TRUE(children.wait_until(
+      [&] { return diag("imu_sets_complete") == std::to_string(want.size()) && arm.size() >= 2000; }, 20s,
+      "every arm set"));
+  double worst_shoulder = 0.0, worst_elbow = 0.0;
+  std::size_t compared = 0;
+  for (const JS& a : arm.items()) {
+    if (is_end_of_stream(a)) continue;
+    const std::int64_t ns =
+        static_cast<std::int64_t>(a.header().stamp().sec()) * 1'000'000'000 + a.header().stamp().nanosec();
+    const auto k = static_cast<std::size_t>(ns / 10'000'000);
+    ASSERT_LT(k, want.size());
+    worst_shoulder =
+        std::max(worst_shoulder, std::abs(wire_to_deg(a.position()[0]) - want.angle(Channel::kShoulder)[k]));
+    worst_elbow =
+        std::max(worst_elbow, std::abs(wire_to_deg(a.position()[1]) - want.angle(Channel::kElbow)[k]));
+    ++compared;
+  }
+  std::printf("arm only: %zu samples, max |live - offline| shoulder %.3f deg, elbow %.3f deg\n", compared,
+              worst_shoulder, worst_elbow);
+  EXPECT_GT(compared, 2000u);
+  EXPECT_LT(worst_shoulder, 3.0);
+  EXPECT_LT(worst_elbow, 3.0);
 }
 
 TEST(DdsImu, ABadCalibrationIsRefusedAtConfigureNamingTheFileAndField) {
