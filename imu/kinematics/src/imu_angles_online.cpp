@@ -99,6 +99,9 @@ OnlineImuAngles::OnlineImuAngles(const SegmentArray<SensorAxes>& calibrated, dou
   require(std::isfinite(rate_hz) && rate_hz > 0.0, "imu angles: the sensors' rate must be > 0");
   min_samples_ = static_cast<std::size_t>(std::ceil(options_.limits.min_static_s * rate_hz));
   ref_n_ = std::max<std::size_t>(1, static_cast<std::size_t>(0.25 * rate_hz));
+  require(std::isfinite(options_.max_npose_s) && options_.max_npose_s >= options_.limits.min_static_s,
+          "imu angles: max_npose_s must be at least min_static_s");
+  max_held_ = std::max(min_samples_, static_cast<std::size_t>(options_.max_npose_s * rate_hz));
 }
 
 bool OnlineImuAngles::still(const SegmentArray<ImuSample>& x) const {
@@ -185,6 +188,8 @@ void OnlineImuAngles::push(const SegmentArray<ImuSample>& x, std::vector<Angles>
     held_from_ = pushed_;
     return;
   }
+  // Still all along for max_npose_s: ended here, as a recording that ends still is at finish().
+  if (held_.size() >= max_held_) (void)end_npose(held_.size(), out);
 }
 
 void OnlineImuAngles::finish(std::vector<Angles>& out) {

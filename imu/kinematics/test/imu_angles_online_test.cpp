@@ -151,6 +151,24 @@ TEST(OnlineImuAngles, ARecordingThatNeverMovesEndsItsNPoseAtFinish) {
   EXPECT_EQ(short_one.npose_refusals(), 1u);
 }
 
+TEST(OnlineImuAngles, ANPoseHeldLongerThanTheLimitIsTakenAsEndedThereSoNothingGrowsWithoutBound) {
+  const ImuStream& full = recording().stream;
+  OnlineAnglesOptions o;
+  o.max_npose_s = 2.0;  // the recording's N-pose lasts about 3 s
+  OnlineImuAngles online(calibration().sensor, full.rate_hz, fusion_factory(), o);
+  std::vector<OnlineImuAngles::Angles> out;
+  for (std::size_t k = 0; k < 200; ++k) online.push(full.samples[k], out);
+  ASSERT_EQ(online.phase(), OnlineImuAngles::Phase::kTracking);
+  EXPECT_EQ(out.size(), 200u);
+  // The bias from the pose's first 2 s, less the last 0.1 s.
+  EXPECT_EQ(online.static_end(), 190u);
+  online.push(full.samples[200], out);
+  EXPECT_EQ(out.size(), 201u);
+  OnlineAnglesOptions bad;
+  bad.max_npose_s = 0.5;  // below min_static_s
+  EXPECT_THROW(OnlineImuAngles(calibration().sensor, full.rate_hz, fusion_factory(), bad), InputError);
+}
+
 TEST(OnlineImuAngles, TheDriversOrientationIsUsedWhereGivenAndTheFusionWhereNot) {
   const SyntheticRecording& rec = recording();
   ImuStream stream = rec.stream;

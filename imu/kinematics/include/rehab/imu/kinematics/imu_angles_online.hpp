@@ -15,7 +15,8 @@
 //             samples go through the orientation filters, each sensor's heading is aligned at the N-pose's
 //             end (alignment_sample()), and the angles of every held sample come out at once.
 //             A pose shorter than min_static_s is refused (npose_refusals(), last_refusal()) and the
-//             search starts again with the next sample.
+//             search starts again with the next sample; one still for max_npose_s is taken as ended
+//             there (the held samples are bounded).
 //   tracking  one sample in, its angles out.
 //
 // The angles are joint_flexion_deg's definitions (core/kinematics.hpp) on the pose pose_from_segments
@@ -71,6 +72,9 @@ std::array<double, 4> imu_joint_angles_at(const SegmentArray<Eigen::Quaterniond>
 struct OnlineAnglesOptions {
   RestPhaseOptions rest;
   CalibrationLimits limits;
+  // A still pose held this long is taken as ended here: the held samples stay bounded (sensors lying on a
+  // table for an hour are not buffered), and tracking starts.
+  double max_npose_s = 60.0;
 };
 
 class OnlineImuAngles final {
@@ -114,7 +118,7 @@ class OnlineImuAngles final {
   double rate_hz_;
   OrientationSourceFactory filters_;
   OnlineAnglesOptions options_;
-  std::size_t min_samples_, ref_n_;
+  std::size_t min_samples_, ref_n_, max_held_;
 
   Phase phase_ = Phase::kNPose;
   std::size_t pushed_ = 0;
