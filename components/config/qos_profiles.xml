@@ -197,20 +197,37 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
-    <!-- Wearable IMUs (sensor_msgs/msg/Imu, the sensor bridge's source.kind imu, rehab play of IMU bags):
-         best effort and volatile, as a ROS 2 IMU driver's SensorDataQoS publisher, so that such a driver's
-         writer matches the bridge's reader (a best-effort reader matches any writer). A lost sample is
-         not repaired: the bridge drops that instant's set, counted (docs/IMU.md). -->
+    <!-- Wearable IMUs (sensor_msgs/msg/Imu, the sensor bridge's source.kind imu, rehab play of IMU bags).
+         The bridge's reader (rehab_imu_reader) is best effort and volatile, as a ROS 2 IMU driver's
+         SensorDataQoS, so that such a driver's writer matches it (a best-effort reader matches any writer);
+         a lost sample is not repaired: the bridge drops that instant's set, counted (docs/IMU.md).
+         rehab play's writer is reliable (it matches best-effort and reliable readers alike), so that a bag
+         played into a bridge with imu.reliable (rehab_imu_reliable_reader) loses nothing. -->
     <data_writer profile_name="rehab_imu_writer">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+        <resourceLimitsQos><allocated_samples>100</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
-        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_writer>
+    <data_reader profile_name="rehab_imu_reliable_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+        <resourceLimitsQos><allocated_samples>100</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
       </qos>
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
-    </data_writer>
+    </data_reader>
     <data_reader profile_name="rehab_imu_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>

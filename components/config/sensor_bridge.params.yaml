@@ -40,6 +40,8 @@ sensor_bridge:
       sync_tolerance_s: 0.004               # a sample set's stamps may spread this much (half a period at 100 Hz)
       max_lag_s: 0.1                        # a segment this far behind the newest stamp: its set is dropped
       max_pending_samples: 1000             # samples waiting on a silent segment; more: the oldest set is dropped
+      reliable: false                       # false: best-effort readers (a ROS 2 driver's SensorDataQoS);
+                                            # true: reliable (rehab play of a bag: nothing lost)
       topics:                               # ROS topic per segment; "": /rehab/imu/<side_>segment/data_raw
         thorax: ""                          #   (/rehab/imu/thorax/data_raw, /rehab/imu/right_forearm/data_raw ...,
         upper_arm: ""                       #   as rehab imu synth writes); e.g. /imu/thorax for a driver

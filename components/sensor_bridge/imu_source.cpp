@@ -48,7 +48,8 @@ void ImuSource::configure(SourceSink& sink) {
   has_origin_ = false;
   alive_ = std::make_shared<bool>(true);
   for (std::size_t s = 0; s < params_.segments; ++s) {
-    const TopicSpec spec{"rt" + params_.topics[s], kImuWriterProfile, kImuReaderProfile};
+    const TopicSpec spec{"rt" + params_.topics[s], kImuWriterProfile,
+                         params_.reliable ? kImuReliableReaderProfile : kImuReaderProfile};
     std::weak_ptr<bool> alive = alive_;
     readers_.push_back(
         std::make_unique<ImuReader>(node_.participant(), spec, [this, s, alive](sensor_msgs::msg::Imu&& m) {

@@ -38,6 +38,8 @@ namespace rehab::components {
 // SensorDataQoS publisher (a best-effort reader matches every writer).
 inline constexpr const char* kImuWriterProfile = "rehab_imu_writer";
 inline constexpr const char* kImuReaderProfile = "rehab_imu_reader";
+// imu.reliable: for a reliable writer (rehab play's), nothing lost.
+inline constexpr const char* kImuReliableReaderProfile = "rehab_imu_reliable_reader";
 
 // The ImuSample of a message (the driver's orientation when it gives one).
 imu::ImuSample imu_sample_of(const sensor_msgs::msg::Imu& m);

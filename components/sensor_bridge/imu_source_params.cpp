@@ -40,6 +40,7 @@ ImuSourceParams read_imu_source_params(Params& p, Side side, bool publish_leg, b
   out.aligner.tolerance_ns = static_cast<std::int64_t>(std::llround(tolerance_s * 1e9));
   out.aligner.max_lag_ns = static_cast<std::int64_t>(std::llround(lag_s * 1e9));
   out.aligner.max_pending = static_cast<std::size_t>(p.get_int("imu.max_pending_samples", 1000, 1, 100000));
+  out.reliable = p.get_bool("imu.reliable", false);
   out.segments = publish_leg ? imu::kImuSegmentCount : 3;
   for (std::size_t s = 0; s < imu::kImuSegmentCount; ++s) {
     const imu::ImuSegment seg = imu::kImuSegments[s];

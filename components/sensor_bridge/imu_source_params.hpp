@@ -10,6 +10,8 @@
 //   imu.max_calibration_age_h     the calibration is stale this many hours after it was recorded (0: never)
 //   imu.sync_tolerance_s          a sample set's stamps may spread this much (imu_time_aligner.hpp)
 //   imu.max_lag_s                 a segment this far behind the newest stamp: the set is dropped (counted)
+//   imu.reliable                  false: best-effort readers (a ROS 2 driver's SensorDataQoS); true:
+//                                 reliable ones (rehab play of a bag, a driver publishing reliable)
 //   imu.topics.<segment>          ROS topic of each segment (thorax, upper_arm, forearm; with
 //                                 replay.publish_leg pelvis, thigh, shank); "": imu::imu_topic's convention,
 //                                 /rehab/imu/<side_>segment/data_raw, as rehab imu synth writes
@@ -29,7 +31,8 @@ struct ImuSourceParams {
   std::string calibration;
   double max_calibration_age_h = 12.0;
   AlignerLimits aligner;
-  std::size_t segments = 3;               // the first 3 (arm) or all 6 (with the leg)
+  bool reliable = false;     // imu.reliable: rehab_imu_reliable_reader instead of rehab_imu_reader
+  std::size_t segments = 3;  // the first 3 (arm) or all 6 (with the leg)
   imu::SegmentArray<std::string> topics;  // ROS names, [0, segments) used
 };
 

@@ -146,6 +146,7 @@ TEST(ImuSourceParams, DefaultsAreTheRigsTopicNamingAndTheArmOnly) {
   EXPECT_EQ(r.topics[2], "/rehab/imu/right_forearm/data_raw");
   EXPECT_EQ(r.aligner.tolerance_ns, 4 * kMs);
   EXPECT_EQ(r.aligner.max_lag_ns, 100 * kMs);
+  EXPECT_FALSE(r.reliable);  // best effort: a ROS 2 driver's SensorDataQoS
   Params q = params("    imu:\n      calibration: c\n      topics:\n        thorax: /imu/thorax\n");
   const ImuSourceParams l = read_imu_source_params(q, Side::kLeftArmRightLeg, true);
   EXPECT_EQ(l.segments, 6u);

@@ -1,10 +1,10 @@
 // Wearable IMUs into the rig with the real programs on loopback (docs/IMU.md), domains 85-89:
 //   (1) the offline chain, `rehab imu synth` of a bundled BVH walk into a bag, `rehab imu calibrate` on it,
 //       `rehab imu angles` into a CSV; then live, rehab-sensor-bridge with source.kind imu (the leg too:
-//       replay.publish_leg) fed by `rehab play` of the same bag: every joint state published equals the
-//       offline CSV's angle at its stamp bit for bit (both run OnlineImuAngles on the same samples), from
-//       the N-pose's end to the bag's end, and no sample set is dropped;
-//       the arm alone (a training session) follows the offline angles within a bound (measured);
+//       replay.publish_leg, imu.reliable: nothing lost) fed by `rehab play` of the same bag: every joint
+//       state published equals the offline CSV's angle at its stamp bit for bit (both run OnlineImuAngles on
+//       the same samples), from the N-pose's end to the bag's end, and no sample set is dropped; the arm
+//       alone (a training session) follows the offline angles within a bound (measured);
 //   (2) the calibration the bridge is given: missing, malformed (a field), of the other side, or stale,
 //       each refused at configure with exit 2 and a message naming the file and the field;
 //   (3) the Xsens MVN stream: rehab-sensor-bridge with source.kind mvn (port 0: the bridge says which on
@@ -112,9 +112,10 @@ TEST(DdsImu, TheBridgesLiveAnglesFromAPlayedImuBagEqualRehabImuAnglesBitForBit) 
   const fs::path dir = o.dir / "live";
   fs::create_directories(dir);
   ChildSet children(dir, 200s);
-  children.start("sensor_bridge", {kBridge, "--domain", std::to_string(domain), "--source", "imu", "--param",
-                                   "imu.calibration=" + o.calibration.string(), "--param",
-                                   "replay.publish_leg=true", "--param", "diagnostics.period_s=0.2"});
+  children.start("sensor_bridge",
+                 {kBridge, "--domain", std::to_string(domain), "--source", "imu", "--param",
+                  "imu.calibration=" + o.calibration.string(), "--param", "replay.publish_leg=true",
+                  "--param", "diagnostics.period_s=0.2", "--param", "imu.reliable=true"});
   auto diag = [&](const std::string& key) { return latest(diagnostics, "sensor_bridge")[key]; };
   ASSERT_TRUE(children.wait_until(
       [&] { return arm_reader.matched() >= 1 && leg_reader.matched() >= 1 && diag("imu_phase") == "n_pose"; },
@@ -132,7 +133,13 @@ TEST(DdsImu, TheBridgesLiveAnglesFromAPlayedImuBagEqualRehabImuAnglesBitForBit) 
                                                           std::stoull(diag("imu_sets_dropped_lagging")) >=
                                                       want.size() - 1;
       },
-      20s, "the bridge's count of every sample set"));
+      20s, "the bridge's count of every sample set"))
+      << [&] {
+           std::string all;
+           for (const auto& [k, v] : latest(diagnostics, "sensor_bridge"))
+             if (k.rfind("imu_", 0) == 0) all += k + "=" + v + " ";
+           return all;
+         }();
   // The last set waits for nothing (every segment has it): all of them complete, none dropped.
   EXPECT_EQ(diag("imu_sets_dropped_missing"), "0") << read_text(dir / "sensor_bridge.log");
   EXPECT_EQ(diag("imu_sets_dropped_lagging"), "0");
@@ -210,9 +217,17 @@ TEST(DdsImu, TheArmAloneFollowsTheOfflineAnglesClosely) {
   ASSERT_EQ(play.wait_for_exit(std::chrono::milliseconds(150000)).value_or(-1), 0)
       << read_text(dir / "play.log");
   children.forget_last();
-  ASSERT_TRUE(children.wait_until(
-      [&] { return diag("imu_sets_complete") == std::to_string(want.size()) && arm.size() >= 2000; }, 20s,
-      "every arm set"));
+  // Best effort, as from a driver: a message lost under load drops its set (counted), and the last sets may
+  // wait on one for ever; every set but a few is accounted for.
+  auto accounted = [&] {
+    if (diag("imu_sets_complete").empty()) return std::uint64_t{0};
+    return static_cast<std::uint64_t>(std::stoull(diag("imu_sets_complete")) +
+                                      std::stoull(diag("imu_sets_dropped_missing")) +
+                                      std::stoull(diag("imu_sets_dropped_lagging")));
+  };
+  ASSERT_TRUE(children.wait_until([&] { return accounted() + 5 >= want.size(); }, 20s, "every arm set"));
+  std::this_thread::sleep_for(1s);  // the last samples published reach the reader
+  const std::string dropped = diag("imu_sets_dropped_missing") + " + " + diag("imu_sets_dropped_lagging");
   double worst_shoulder = 0.0, worst_elbow = 0.0;
   std::size_t compared = 0;
   for (const JS& a : arm.items()) {
@@ -227,9 +242,10 @@ TEST(DdsImu, TheArmAloneFollowsTheOfflineAnglesClosely) {
         std::max(worst_elbow, std::abs(wire_to_deg(a.position()[1]) - want.angle(Channel::kElbow)[k]));
     ++compared;
   }
-  std::printf("arm only: %zu samples, max |live - offline| shoulder %.3f deg, elbow %.3f deg\n", compared,
-              worst_shoulder, worst_elbow);
-  EXPECT_GT(compared, 2000u);
+  std::printf(
+      "arm only: %zu samples (sets dropped %s), max |live - offline| shoulder %.3f deg, elbow %.3f deg\n",
+      compared, dropped.c_str(), worst_shoulder, worst_elbow);
+  EXPECT_GT(compared, 2900u);
   EXPECT_LT(worst_shoulder, 3.0);
   EXPECT_LT(worst_elbow, 3.0);
 }
