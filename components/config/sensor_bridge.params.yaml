@@ -13,7 +13,8 @@ sensor_bridge:
     diagnostics:
       period_s: 1.0
     source:
-      kind: file                            # file (replay.*) or udp (live datagrams, docs/UDP.md) (--source)
+      kind: file                            # file (replay.*), udp (live datagrams, docs/UDP.md), imu (IMU
+                                            # topics, imu.*) or mvn (Xsens MVN, mvn.*, docs/IMU.md) (--source)
     replay:
       file: ""                              # required: --file; .c3d .bvh .amc .csv (docs/FORMATS.md)
       speed: 1.0                            # times real time (--speed)
@@ -33,6 +34,28 @@ sensor_bridge:
       port: 7311                            # 0: any free port (shown as udp_port on diagnostics)
       receive_buffer_bytes: 1048576         # SO_RCVBUF asked for (the kernel may cap it: WARN, see UDP.md)
       max_queued_datagrams: 1000            # received, not yet handled; more are dropped (counted)
+    imu:                                    # source.kind imu (docs/IMU.md)
+      calibration: ""                       # required: the file of rehab imu calibrate (same replay.side)
+      max_calibration_age_h: 12.0           # refused when recorded longer ago than this (0: no limit)
+      sync_tolerance_s: 0.004               # a sample set's stamps may spread this much (half a period at 100 Hz)
+      max_lag_s: 0.1                        # a segment this far behind the newest stamp: its set is dropped
+      max_pending_samples: 1000             # samples waiting on a silent segment; more: the oldest set is dropped
+      reliable: false                       # false: best-effort readers (a ROS 2 driver's SensorDataQoS);
+                                            # true: reliable (rehab play of a bag: nothing lost)
+      topics:                               # ROS topic per segment; "": /rehab/imu/<side_>segment/data_raw
+        thorax: ""                          #   (/rehab/imu/thorax/data_raw, /rehab/imu/right_forearm/data_raw ...,
+        upper_arm: ""                       #   as rehab imu synth writes); e.g. /imu/thorax for a driver
+        forearm: ""
+        pelvis: ""                          # the leg's three with replay.publish_leg (calibration sessions)
+        thigh: ""
+        shank: ""
+    mvn:                                    # source.kind mvn: the Xsens MVN Network Streamer (docs/IMU.md)
+      bind_address: 127.0.0.1               # 0.0.0.0: every interface (the MVN computer on the LAN)
+      port: 9763                            # MVN's default streaming port; 0: any free port (mvn_port on diagnostics)
+      receive_buffer_bytes: 1048576         # SO_RCVBUF asked for
+      angles: segments                      # segments: type 02 quaternions, the rig's angle definitions;
+                                            # joints: type 20, MVN's own joint angles (shoulder from its clavicle)
+      character: 0                          # the avatar (character id) to follow
     validate:                               # plausible ranges (deg); a value outside travels as NaN, counted
       shoulder: {min_deg: -180.0, max_deg: 180.0}
       elbow: {min_deg: -90.0, max_deg: 180.0}
