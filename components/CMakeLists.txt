@@ -81,24 +81,30 @@ target_include_directories(rehab_sample_validator PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(rehab_sample_validator PUBLIC rehab_udp_datagram rehab::components_runtime rehab::core
                       PRIVATE rehab_warnings)
 
-function(rehab_add_component name)
-  add_executable(rehab-${name} ${ARGN})
-  target_link_libraries(rehab-${name} PRIVATE rehab::components_runtime rehab_warnings)
+# Each component is a library (rehab_<name>_component: the class and its ComponentEntry, <name>_component.hpp)
+# and a thin program over it (rehab-<name>, main.cpp); rehab-rig (rig/) runs any set of them in one process.
+function(rehab_add_component name folder)
+  string(REPLACE "-" "_" lib ${name})
+  add_library(rehab_${lib}_component STATIC ${folder}/${lib}_component.cpp)
+  target_include_directories(rehab_${lib}_component PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/${folder})
+  target_link_libraries(rehab_${lib}_component PUBLIC rehab::components_runtime PRIVATE rehab_warnings)
+  add_executable(rehab-${name} ${folder}/main.cpp)
+  target_link_libraries(rehab-${name} PRIVATE rehab_${lib}_component rehab_warnings)
 endfunction()
 
 add_subdirectory(bag)
 add_subdirectory(mvn)
 
-rehab_add_component(sensor-bridge sensor_bridge/main.cpp)
-target_link_libraries(rehab-sensor-bridge PRIVATE rehab::io rehab_sample_validator rehab_udp_socket)
-rehab_add_component(mapper mapper/main.cpp)
-target_link_libraries(rehab-mapper PRIVATE rehab::io rehab::safety)
-target_compile_definitions(rehab-mapper PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
-rehab_add_component(calibration calibration/main.cpp)
-target_link_libraries(rehab-calibration PRIVATE rehab::calibration rehab::io)
-target_include_directories(rehab-calibration PRIVATE ${PROJECT_BINARY_DIR}/generated)
-rehab_add_component(actuator-bridge actuator_bridge/main.cpp)
-target_link_libraries(rehab-actuator-bridge PRIVATE rehab_actuator_sim rehab_udp_socket rehab_cia402_drive)
+rehab_add_component(sensor-bridge sensor_bridge)
+target_link_libraries(rehab_sensor_bridge_component PRIVATE rehab::io rehab_sample_validator rehab_udp_socket)
+rehab_add_component(mapper mapper)
+target_link_libraries(rehab_mapper_component PRIVATE rehab::io rehab::safety)
+target_compile_definitions(rehab_mapper_component PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+rehab_add_component(calibration calibration)
+target_link_libraries(rehab_calibration_component PRIVATE rehab::calibration rehab::io)
+target_include_directories(rehab_calibration_component PRIVATE ${PROJECT_BINARY_DIR}/generated)
+rehab_add_component(actuator-bridge actuator_bridge)
+target_link_libraries(rehab_actuator_bridge_component PRIVATE rehab_actuator_sim rehab_udp_socket rehab_cia402_drive)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_safety_tests unit
@@ -146,3 +152,18 @@ endif()
 # The operator console (docs/CONSOLE.md): its wire formats, pure and unit-tested; its web server (websocketpp
 # with standalone asio, libwebsocketpp-dev + libasio-dev); the component rehab-console.
 add_subdirectory(console)
+
+# rehab-rig (docs/COMPONENTS.md "Composition"): any set of the components above in one process; the plan of
+# its command line is pure (rig_plan.cpp) and unit-tested.
+add_library(rehab_rig_plan STATIC rig/rig_plan.cpp)
+target_include_directories(rehab_rig_plan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/rig)
+target_link_libraries(rehab_rig_plan PUBLIC rehab::components_runtime PRIVATE rehab_warnings)
+add_executable(rehab-rig rig/rig_main.cpp)
+target_link_libraries(rehab-rig PRIVATE rehab_rig_plan rehab_sensor_bridge_component rehab_mapper_component
+                                        rehab_actuator_bridge_component rehab_calibration_component
+                                        rehab_console_component CLI11::CLI11 rehab_cli_usage rehab_warnings)
+target_compile_definitions(rehab-rig PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+target_include_directories(rehab-rig PRIVATE ${PROJECT_BINARY_DIR}/generated)
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_rig_plan_tests unit SOURCES rig/rig_plan_test.cpp LIBS rehab_rig_plan)
+endif()

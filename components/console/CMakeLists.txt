@@ -20,10 +20,14 @@ target_compile_definitions(rehab_console_web PRIVATE ASIO_STANDALONE)
 target_link_libraries(rehab_console_web PUBLIC rehab_console_protocol rehab::core Threads::Threads
                       PRIVATE rehab_warnings)
 
-rehab_add_component(console main.cpp)
-target_link_libraries(rehab-console PRIVATE rehab_console_web rehab_console_protocol rehab::bag rehab::io)
-target_include_directories(rehab-console PRIVATE ${PROJECT_BINARY_DIR}/generated)
-target_compile_definitions(rehab-console PRIVATE REHAB_CONSOLE_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/web")
+add_library(rehab_console_component STATIC console_component.cpp)
+target_include_directories(rehab_console_component PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                           PRIVATE ${PROJECT_BINARY_DIR}/generated)
+target_link_libraries(rehab_console_component PUBLIC rehab::components_runtime
+                      PRIVATE rehab_console_web rehab_console_protocol rehab::bag rehab::io rehab_warnings)
+target_compile_definitions(rehab_console_component PRIVATE REHAB_CONSOLE_WEB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/web")
+add_executable(rehab-console main.cpp)
+target_link_libraries(rehab-console PRIVATE rehab_console_component rehab_warnings)
 
 if(REHAB_BUILD_TESTS)
   add_subdirectory(test)

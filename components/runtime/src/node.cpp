@@ -52,9 +52,12 @@ std::string host_name() {
 
 Node::Node(Options options) : options_(std::move(options)), hostname_(host_name()) {
   // SIGINT/SIGTERM are blocked in every thread (DDS threads inherit the mask) and taken by signal_loop.
-  sigset_t set = shutdown_signals();
-  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) throw std::runtime_error("cannot block SIGINT/SIGTERM");
-  signal_thread_ = std::thread([this] { signal_loop(); });
+  if (options_.handle_signals) {
+    sigset_t set = shutdown_signals();
+    if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0)
+      throw std::runtime_error("cannot block SIGINT/SIGTERM");
+    signal_thread_ = std::thread([this] { signal_loop(); });
+  }
   try {
     participant_ = std::make_unique<Participant>(options_.domain_id, options_.participant_profile,
                                                  options_.participant_settings, "rehab/" + options_.name);
@@ -67,9 +70,7 @@ Node::Node(Options options) : options_(std::move(options)), hostname_(host_name(
     commands_.reset();
     diagnostics_.reset();
     participant_.reset();
-    stopping_ = true;
-    pthread_kill(signal_thread_.native_handle(), SIGTERM);
-    signal_thread_.join();
+    stop_signal_thread();
     throw;
   }
 }
@@ -78,6 +79,11 @@ Node::~Node() {
   commands_.reset();
   diagnostics_.reset();
   participant_.reset();
+  stop_signal_thread();
+}
+
+void Node::stop_signal_thread() {
+  if (!signal_thread_.joinable()) return;
   stopping_ = true;
   pthread_kill(signal_thread_.native_handle(), SIGTERM);
   signal_thread_.join();
@@ -318,6 +324,40 @@ int Node::run(Component& component) {
   return 0;
 }
 
+Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd) {
+  Params params = Params::from_yaml_file(cmd.params_file, spec.name);
+  for (const auto& [name, value] : cmd.flag_values) {
+    const auto flag = std::find_if(spec.flags.begin(), spec.flags.end(),
+                                   [&](const ParamFlag& f) { return f.param == name; });
+    params.set(name, value, flag != spec.flags.end() ? flag->flag : "--param");
+  }
+  if (!cmd.secure_dir.empty()) params.set("dds.secure_dir", cmd.secure_dir, "--secure");
+  for (const std::string& o : cmd.overrides) params.set_override(o);
+  return params;
+}
+
+Node::Options node_options(const NodeSpec& spec, const NodeCommandLine& cmd, Params& params) {
+  Node::Options opt;
+  opt.name = spec.name;
+  // As in ROS 2, ROS_DOMAIN_ID picks the domain; an explicit --domain or --param dds.domain_id wins.
+  opt.domain_id = static_cast<int>(params.get_int("dds.domain_id", 0, 0, 232));
+  const bool domain_param_given =
+      std::any_of(cmd.overrides.begin(), cmd.overrides.end(),
+                  [](const std::string& o) { return o.compare(0, 14, "dds.domain_id=") == 0; });
+  if (const std::optional<int> env = ros_domain_id(); env && !domain_param_given) opt.domain_id = *env;
+  if (cmd.domain >= 0) opt.domain_id = cmd.domain;
+  opt.participant_profile = params.get_string("dds.participant_profile", "rehab_loopback");
+  parse_network_settings(params.get_string("dds.interfaces", ""), "parameter dds.interfaces",
+                         params.get_string("dds.discovery_servers", ""), "parameter dds.discovery_servers",
+                         opt.participant_settings);
+  opt.participant_settings.secure_dir = params.get_string("dds.secure_dir", "");
+  opt.participant_settings.identity = params.get_string("dds.identity", "");
+  if (opt.participant_settings.identity.empty()) opt.participant_settings.identity = spec.name;
+  opt.autostart = params.get_bool("lifecycle.autostart", false);
+  opt.diagnostics_period_s = params.get_double("diagnostics.period_s", 1.0, 0.05, 60.0);
+  return opt;
+}
+
 std::string config_path(const std::string& file_name) {
   return std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/" + file_name;
 }
@@ -356,32 +396,16 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
     return rehab::cli::exit_on_parse_error(app, e, std::vector<std::string>(argv + 1, argv + argc));
   }
   try {
-    Params params = Params::from_yaml_file(params_file, spec.name);
+    NodeCommandLine cmd;
+    cmd.params_file = params_file;
     for (std::size_t i = 0; i < spec.flags.size(); ++i)
       if (flag_options[i]->count() > 0)
-        params.set(spec.flags[i].param, spec.flags[i].is_switch ? "true" : flag_storage[i],
-                   spec.flags[i].flag);
-    if (!secure_dir.empty()) params.set("dds.secure_dir", secure_dir, "--secure");
-    for (const std::string& o : overrides) params.set_override(o);
-
-    Node::Options opt;
-    opt.name = spec.name;
-    // As in ROS 2, ROS_DOMAIN_ID picks the domain; an explicit --domain or --param dds.domain_id wins.
-    opt.domain_id = static_cast<int>(params.get_int("dds.domain_id", 0, 0, 232));
-    const bool domain_param_given = std::any_of(overrides.begin(), overrides.end(), [](const std::string& o) {
-      return o.compare(0, 14, "dds.domain_id=") == 0;
-    });
-    if (const std::optional<int> env = ros_domain_id(); env && !domain_param_given) opt.domain_id = *env;
-    if (domain >= 0) opt.domain_id = domain;
-    opt.participant_profile = params.get_string("dds.participant_profile", "rehab_loopback");
-    parse_network_settings(params.get_string("dds.interfaces", ""), "parameter dds.interfaces",
-                           params.get_string("dds.discovery_servers", ""), "parameter dds.discovery_servers",
-                           opt.participant_settings);
-    opt.participant_settings.secure_dir = params.get_string("dds.secure_dir", "");
-    opt.participant_settings.identity = params.get_string("dds.identity", "");
-    if (opt.participant_settings.identity.empty()) opt.participant_settings.identity = spec.name;
-    opt.autostart = params.get_bool("lifecycle.autostart", false);
-    opt.diagnostics_period_s = params.get_double("diagnostics.period_s", 1.0, 0.05, 60.0);
+        cmd.flag_values.emplace_back(spec.flags[i].param, spec.flags[i].is_switch ? "true" : flag_storage[i]);
+    cmd.overrides = overrides;
+    cmd.domain = domain;
+    cmd.secure_dir = secure_dir;
+    Params params = node_params(spec, cmd);
+    const Node::Options opt = node_options(spec, cmd, params);
 
     load_profiles(qos_file);
     Node node(opt);

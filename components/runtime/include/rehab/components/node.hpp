@@ -101,6 +101,25 @@ using ComponentFactory = std::function<std::unique_ptr<Component>(Node&, Params&
 
 int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory& factory);
 
+// A component as a library object: what its own process's main() passes to run_node, and what the one-process
+// rig (rehab-rig) builds beside the others (each component's <name>_component.hpp returns one).
+struct ComponentEntry {
+  NodeSpec spec;
+  ComponentFactory factory;
+};
+
+// What run_node makes of the parsed command line: the node's params (the params file, the shortcut flags,
+// --secure, --param overrides, in that order) and its options (domain: --domain, else ROS_DOMAIN_ID unless
+// --param dds.domain_id= is given, else the parameter). rehab-rig builds each of its nodes the same way.
+struct NodeCommandLine {
+  std::string params_file;
+  std::vector<std::pair<std::string, std::string>> flag_values;  // parameter name, value (shortcut flags)
+  std::vector<std::string> overrides;                            // NAME=VALUE
+  int domain = -1;                                               // --domain; -1: not given
+  std::string secure_dir;                                        // --secure; empty: not given
+};
+Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd);
+
 // A file of the components' config folder (components/config: params, QoS profiles, joint limits).
 std::string config_path(const std::string& file_name);
 
@@ -120,6 +139,9 @@ class Node final {
         participant_settings;  // dds.interfaces, dds.discovery_servers, dds.secure_dir, dds.identity
     bool autostart = false;
     double diagnostics_period_s = 1.0;
+    // SIGINT/SIGTERM blocked in every thread and taken by the node's own signal thread (a shutdown request).
+    // False in a process of several nodes (rehab-rig): the process takes them once and asks every node.
+    bool handle_signals = true;
   };
   explicit Node(Options options);
   ~Node();
@@ -153,6 +175,7 @@ class Node final {
   void on_command(const rehab_msgs::msg::LifecycleCommand& cmd);
   void publish_diagnostics();
   void signal_loop();
+  void stop_signal_thread();
 
   Options options_;
   Lifecycle lifecycle_;
@@ -185,5 +208,7 @@ class Node final {
   std::atomic<bool> stopping_{false};
   std::atomic<int> signals_{0};
 };
+
+Node::Options node_options(const NodeSpec& spec, const NodeCommandLine& cmd, Params& params);
 
 }  // namespace rehab::components
