@@ -8,7 +8,7 @@ rehab_add_test(rehab_dds_tests integration TIMEOUT 240 RUN_SERIAL SOURCES pipeli
                     rehab_udp_socket)
 target_compile_definitions(rehab_dds_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-add_dependencies(rehab_dds_tests rehab-sensor-bridge rehab-mapper rehab-actuator-bridge rehab-calibration)
+add_dependencies(rehab_dds_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge rehab-calibration rehab-rig)
 
 # The harness's hold on the processes the DDS tests start (harness.hpp: killed and reaped on every way out,
 # a failed assertion, an exception, the test process killed); no DDS.
@@ -59,7 +59,7 @@ rehab_add_test(rehab_fault_tests fault TIMEOUT 180 RUN_SERIAL SOURCES safety_fau
                LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
 target_compile_definitions(rehab_fault_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-add_dependencies(rehab_fault_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge)
+add_dependencies(rehab_fault_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge rehab-rig)
 
 # DDS-Security (label security, docs/DEPLOYMENT.md "Secure rig"; domains 98-100, and network namespaces
 # rr-sec-* of the capture test): keys made with `rehab keys`, the components with --secure.

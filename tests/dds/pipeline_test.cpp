@@ -47,8 +47,11 @@ namespace {
 
 using namespace dds_test;
 
+// How the three components run: a process each, or the three in one rehab-rig process (composition).
+enum class Deployment { kProcesses, kComposed };
+
 // The whole pipeline with every participant on `profile`.
-void replay_map_actuate(const std::string& profile) {
+void replay_map_actuate(const std::string& profile, Deployment deployment = Deployment::kProcesses) {
   const auto t_start = SteadyClock::now();
   const int domain = 10 + static_cast<int>(getpid() % 20);  // 10-29, see harness.hpp
   const fs::path dir = fs::temp_directory_path() / ("rehab_dds_test_" + std::to_string(getpid()));
@@ -111,12 +114,42 @@ void replay_map_actuate(const std::string& profile) {
   const std::string dom = std::to_string(domain);
   ChildSet children(dir, 180s);
   const std::string on_profile = "dds.participant_profile=" + profile;
-  children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string(), "--param",
-                            on_profile});
-  children.start("actuator_bridge", {bin + "/rehab-actuator-bridge", "--domain", dom, "--param", on_profile});
-  children.start("sensor_bridge", {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file,
-                                   "--speed", "4", "--param", "lifecycle.autostart=false", "--param",
-                                   "replay.min_subscribers=2", "--param", on_profile});
+  if (deployment == Deployment::kProcesses) {
+    children.start("mapper", {bin + "/rehab-mapper", "--domain", dom, "--model", model_file.string(),
+                              "--param", on_profile});
+    children.start("actuator_bridge",
+                   {bin + "/rehab-actuator-bridge", "--domain", dom, "--param", on_profile});
+    children.start("sensor_bridge", {bin + "/rehab-sensor-bridge", "--domain", dom, "--file", trial_file,
+                                     "--speed", "4", "--param", "lifecycle.autostart=false", "--param",
+                                     "replay.min_subscribers=2", "--param", on_profile});
+  } else {
+    // The same parameters, each for its component: one process, three nodes.
+    children.start("rig", {bin + "/rehab-rig",
+                           "--domain",
+                           dom,
+                           "--component",
+                           "mapper",
+                           "--component",
+                           "actuator_bridge",
+                           "--component",
+                           "sensor_bridge",
+                           "--param",
+                           "mapper:model.file=" + model_file.string(),
+                           "--param",
+                           "mapper:" + on_profile,
+                           "--param",
+                           "actuator_bridge:" + on_profile,
+                           "--param",
+                           "sensor_bridge:replay.file=" + trial_file,
+                           "--param",
+                           "sensor_bridge:replay.speed=4",
+                           "--param",
+                           "sensor_bridge:lifecycle.autostart=false",
+                           "--param",
+                           "sensor_bridge:replay.min_subscribers=2",
+                           "--param",
+                           "sensor_bridge:" + on_profile});
+  }
   auto logs = [&] { return children.logs(); };
   auto wait_until = [&](const std::function<bool()>& ready, std::chrono::milliseconds timeout,
                         const char* what) { return children.wait_until(ready, timeout, what); };
@@ -226,6 +259,32 @@ void replay_map_actuate(const std::string& profile) {
       EXPECT_EQ(last->state(), SC::HOLDING) << last->state_name() << "\n" << logs();
     }
   }
+  if (deployment == Deployment::kComposed) {
+    // The tools see the composed nodes as they see separate processes: each by its name.
+    for (const char* node : {"mapper", "actuator_bridge", "sensor_bridge"}) {
+      Child get(std::string("get_") + node,
+                {bin + "/rehab", "lifecycle", "get", node, "--domain", dom, "--expect", "state=active",
+                 "--timeout", "20"},
+                dir / (std::string("get_") + node + ".log"));
+      const auto rc = get.wait_for_exit(30s);
+      ASSERT_TRUE(rc.has_value()) << get.log();
+      EXPECT_EQ(*rc, 0) << node << ": " << get.log();
+    }
+    std::string info;
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      Child topic(
+          "topic_info_" + std::to_string(attempt),
+          {bin + "/rehab", "topic", "info", "/rehab/leg/setpoints", "--domain", dom, "--spin-time", "2"},
+          dir / ("topic_info_" + std::to_string(attempt) + ".log"));
+      const auto rc = topic.wait_for_exit(20s);
+      ASSERT_TRUE(rc.has_value()) << topic.log();
+      info = topic.log();
+      if (info.find("Publisher count: 1\n") != std::string::npos) break;
+    }
+    EXPECT_NE(info.find("Publisher count: 1\n"), std::string::npos)
+        << "the mapper's writer, seen from outside\n"
+        << info;
+  }
   send("", rehab_msgs::msg::LifecycleCommand_Constants::SHUTDOWN);
   for (auto& c : children.all()) {
     const auto s = c->wait_for_exit(15s);
@@ -290,6 +349,12 @@ TEST(DdsPipeline, ReplayMapActuateLosesNothingAndEqualsRunOnline) { replay_map_a
 
 // The same over shared memory (rehab_local): the profile for one computer's components.
 TEST(DdsPipeline, SharedMemoryProfileLosesNothingAndEqualsRunOnline) { replay_map_actuate("rehab_local"); }
+
+// The three in one rehab-rig process (docs/COMPONENTS.md "Composition"): between them Fast DDS delivers
+// intra-process, to the test's participant over loopback as before; the same samples, setpoints and stops.
+TEST(DdsPipeline, ComposedRigLosesNothingAndEqualsRunOnline) {
+  replay_map_actuate("rehab_loopback", Deployment::kComposed);
+}
 
 }  // namespace
 }  // namespace rehab::components

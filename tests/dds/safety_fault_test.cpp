@@ -173,6 +173,15 @@ class Rig {
     return children_.start(name,
                            realtime({kBin + "/rehab-mapper", "--domain", dom(), "--model", model.string()}));
   }
+  // The mapper and the actuator bridge in one rehab-rig process (docs/COMPONENTS.md "Composition"), with
+  // the parameters the separate processes get above.
+  Child& composed_mapper_and_actuator(const fs::path& model) {
+    return children_.start(
+        "rig", realtime({kBin + "/rehab-rig", "--domain", dom(), "--component", "actuator_bridge",
+                         "--component", "mapper", "--param", "actuator_bridge:soft_start.ramp_in_s=0.5",
+                         "--param", "actuator_bridge:sim.initial.knee_deg=5", "--param",
+                         "mapper:model.file=" + model.string()}));
+  }
   Child& sensor() {
     return children_.start("sensor_bridge", realtime({kBin + "/rehab-sensor-bridge", "--domain", dom(),
                                                       "--file", bandai(8), "--loop"}));
@@ -404,6 +413,35 @@ TEST(SafetyFault, FrozenMapperStopsAndStaysStoppedWhenItThaws) {
   EnvelopeFigures f;
   expect_within_envelope(rig.safety(), rig.joints(), f);
   print("SIGSTOP mapper", f);
+}
+
+// The composed rig (mapper and actuator bridge in one process): the mapper's part starved mid-session (its
+// arm stream stopped without an end of stream: the sensor bridge frozen with SIGSTOP), so no setpoint comes
+// while the process runs on. The actuator's setpoint deadline still latches the stop, within 30 ms, and it
+// stays stopped when the stream comes back until a re-arm, after which it tracks again within the envelope.
+TEST(SafetyFault, ComposedRigStarvedMapperStopsAndStaysStoppedUntilRearm) {
+  Rig rig(95, "composed");
+  const fs::path model = rig.model();
+  Child& composed = rig.composed_mapper_and_actuator(model);
+  Child& sensor = rig.sensor();
+  (void)rig.wait_tracking(150, 60s);
+  ASSERT_FALSE(HasFailure()) << rig.children().logs();
+  sensor.signal(SIGSTOP);
+  const auto stop = expect_stream_stop(rig, "composed rig, arm stream stopped");
+  sensor.signal(SIGCONT);
+  ASSERT_TRUE(stop) << rig.children().logs();
+  EXPECT_FALSE(composed.wait_for_exit(0ms).has_value()) << "the composed process runs on";
+  std::this_thread::sleep_for(2s);  // the thawed stream's backlog and live samples arrive: no motion
+  EXPECT_EQ(rig.latest()->state(), SC::STOPPED);
+  const auto rearmed = rig.cli("rearm", {"rearm", "--domain", rig.dom()});
+  ASSERT_EQ(rearmed.first, 0) << rearmed.second;
+  ASSERT_TRUE(rig.wait_tracking(50, 30s, stop->stops()));
+  std::size_t still = 0;
+  expect_still_while(rig.safety(), SC::STOPPED, still);
+  EXPECT_GT(still, 100u) << "standstill for the 2 s before the re-arm";
+  EnvelopeFigures f;
+  expect_within_envelope(rig.safety(), rig.joints(), f);
+  print("composed rig, arm stream stopped", f);
 }
 
 // A setpoint stream written to breach every limit, straight onto the bridge's topic: steps, overspeed,
