@@ -10,7 +10,7 @@ target_compile_definitions(rehab-dds-pingpong
                            PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
                                    REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_link_libraries(rehab-dds-pingpong PRIVATE rehab_latency_stats rehab::components_runtime rehab::io
-                                                 CLI11::CLI11 rehab_warnings)
+                                                 rehab_mapper_component CLI11::CLI11 rehab_warnings)
 
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_latency_stats_tests unit SOURCES test/latency_stats_test.cpp LIBS rehab_latency_stats)

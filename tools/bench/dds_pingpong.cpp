@@ -25,6 +25,14 @@
 //   rehab-actuator-bridge --domain 42 &
 //   rehab-dds-pingpong --role actuator --domain 42 --count 2000 --rate 100 --json out/actuator.json
 //
+// In one process (docs/COMPONENTS.md "Composition"): `inprocess` is ping and echo on two participants of
+// the probe's own process (Fast DDS's intra-process delivery, no transport): the raw in-process hop.
+// `--compose-mapper MODEL` with `pipeline` runs the mapper component itself inside the probe's process (the
+// same library object as rehab-mapper and rehab-rig, its own Node and participant "rehab/mapper"), so the
+// pipeline's two hops are in-process, as in a composed rig:
+//   rehab-dds-pingpong --role inprocess --domain 42 --count 2000 --rate 100 --json out/inprocess.json
+//   rehab-dds-pingpong --role pipeline --compose-mapper out/model.yaml --domain 42 --json out/composed.json
+//
 // Exit codes: 0 done; 2 bad usage; 3 DDS error; 4 no peer matched within --wait (nothing measured).
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -41,6 +49,7 @@
 
 #include "dds_cli.hpp"
 #include "latency_stats.hpp"
+#include "mapper_component.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/messages.hpp"
 #include "rehab/io/load.hpp"
@@ -68,6 +77,42 @@ struct Options {
   std::string json_path;
   std::string label;
   std::string walk = std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_008.bvh";
+  std::string compose_mapper;  // pipeline: a model file; the mapper component runs in this process
+};
+
+// The mapper component on a Node of this process (its own participant), run on a thread of its own until
+// this object goes: what rehab-rig runs, beside the probe.
+class ComposedMapper final {
+ public:
+  explicit ComposedMapper(const Options& o) {
+    const rc::ComponentEntry entry = rc::mapper_component();
+    rc::NodeCommandLine cmd;
+    cmd.params_file = rc::config_path("mapper.params.yaml");
+    cmd.overrides = {"model.file=" + o.compose_mapper,
+                     "dds.participant_profile=" + o.dds.participant_profile};
+    cmd.domain = o.dds.domain;
+    rc::Params params = rc::node_params(entry.spec, cmd);
+    rc::Node::Options opt = rc::node_options(entry.spec, cmd, params);
+    opt.handle_signals = false;  // the probe's StopOnSignal takes them
+    node_ = std::make_unique<rc::Node>(opt);
+    component_ = entry.factory(*node_, params);
+    params.check_all_declared();
+    thread_ = std::thread([this] { exit_code_ = node_->run(*component_); });
+  }
+  ~ComposedMapper() {
+    node_->request(rehab::components::Transition::kShutdown, "probe done");
+    thread_.join();
+    component_.reset();
+    node_.reset();
+  }
+  ComposedMapper(const ComposedMapper&) = delete;
+  ComposedMapper& operator=(const ComposedMapper&) = delete;
+
+ private:
+  std::unique_ptr<rc::Node> node_;
+  std::unique_ptr<rc::Component> component_;
+  std::thread thread_;
+  int exit_code_ = 0;
 };
 
 bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab::cli::StopOnSignal& stop) {
@@ -78,6 +123,20 @@ bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab:
   }
   return w.matched() > 0 && r.matched() > 0;
 }
+
+// The echo's participant, writer and reader: in an echo process, or beside the ping in one (inprocess).
+struct Echo {
+  explicit Echo(const Options& o)
+      : participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/echo"),
+        pong(participant, kPong),
+        ping(participant, kPing, [this](JointState&& m) {
+          if (!pong.write(m)) failures.fetch_add(1);
+        }) {}
+  rc::Participant participant;
+  Writer pong;
+  std::atomic<std::uint64_t> failures{0};
+  Reader ping;
+};
 
 int run_echo(const Options& o) {
   rehab::cli::StopOnSignal stop;
@@ -199,8 +258,15 @@ void fill_arm(const rehab::Trial& walk, JointState& msg, int i) {
   if (const auto stamp = rc::to_stamp(t)) msg.header().stamp(*stamp);
 }
 
+int run_inprocess(const Options& o) {
+  const Echo echo(o);
+  return run_ping(o);
+}
+
 int run_pipeline(const Options& o) {
   const rehab::Trial walk = rehab::io::load_trial(o.walk, rehab::io::LoadOptions{});
+  std::unique_ptr<ComposedMapper> mapper;
+  if (!o.compose_mapper.empty()) mapper = std::make_unique<ComposedMapper>(o);
   return measure(o, rc::topics::kArmJointStates, rc::topics::kLegSetpoints, "rehab-mapper", 1.0,
                  [&](JointState& msg, int i) { fill_arm(walk, msg, i); });
 }
@@ -299,10 +365,14 @@ int main(int argc, char** argv) {
   o.dds.identity = "bench";  // with --secure: the keys' benchmark identity (its own topics only)
   o.dds.add_to(app);
   app.add_option("--role", o.role,
-                 "echo (answers), ping (measures a raw hop), pipeline (via rehab-mapper) or actuator "
-                 "(via rehab-mapper and rehab-actuator-bridge)")
+                 "echo (answers), ping (measures a raw hop), inprocess (a raw hop within this process), "
+                 "pipeline (via rehab-mapper, or --compose-mapper) or actuator (via rehab-mapper and "
+                 "rehab-actuator-bridge)")
       ->required()
-      ->check(CLI::IsMember({"echo", "ping", "pipeline", "actuator"}));
+      ->check(CLI::IsMember({"echo", "ping", "inprocess", "pipeline", "actuator"}));
+  app.add_option("--compose-mapper", o.compose_mapper,
+                 "pipeline: run the mapper component in this process with this model file")
+      ->check(CLI::ExistingFile);
   app.add_option("--walk", o.walk, "pipeline: the walk whose arm is streamed")->check(CLI::ExistingFile);
   app.add_option("--count", o.count, "ping: measured samples")->check(CLI::Range(1, 10000000));
   app.add_option("--warmup", o.warmup, "ping: samples sent first and not measured")
@@ -323,6 +393,11 @@ int main(int argc, char** argv) {
     rc::load_profiles(o.dds.qos_profiles);
     if (o.role == "echo") return run_echo(o);
     if (o.role == "actuator") return run_actuator(o);
+    if (o.role == "inprocess") return run_inprocess(o);
+    if (!o.compose_mapper.empty() && o.role != "pipeline") {
+      std::cerr << "rehab-dds-pingpong: --compose-mapper is for --role pipeline only\n";
+      return 2;
+    }
     return o.role == "ping" ? run_ping(o) : run_pipeline(o);
   } catch (const rc::DdsError& e) {
     std::cerr << "rehab-dds-pingpong: DDS error: " << e.what() << "\n";

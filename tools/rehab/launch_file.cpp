@@ -140,6 +140,115 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
   return out;
 }
 
+// The host of a node entry (`host` field) checked against the file's hosts: nullptr in a one-host file.
+const HostEntry* host_of(const YAML::Node& n, const std::string& where, const LaunchFile& out,
+                         const std::map<std::string, const HostEntry*>& host_by_name,
+                         std::string& host_name) {
+  if (n["host"]) {
+    host_name = scalar(n["host"], where + ".host");
+    if (out.hosts.empty())
+      throw InputError(where + ".host: '" + host_name + "' but the file has no 'hosts' map naming it");
+    const auto it = host_by_name.find(host_name);
+    if (it == host_by_name.end()) {
+      std::string known;
+      for (const HostEntry& h : out.hosts) known += (known.empty() ? "" : ", ") + h.name;
+      throw InputError(where + ".host: '" + host_name + "' is not in hosts (" + known + ")");
+    }
+    return it->second;
+  }
+  if (!out.hosts.empty())
+    throw InputError(where + ": missing field 'host' (the file has hosts: every node names its host)");
+  return nullptr;
+}
+
+// A `container:` entry: the components it lists in one rehab-rig process (docs/COMPONENTS.md
+// "Composition"), each with its own params file and parameters, checked as a component's own entry is;
+// every component name is a node name of the file (two nodes of one name would take the same commands).
+//   - name: rig
+//     container:
+//       - {name: mapper, parameters: {model: {file: out/model.yaml}}}
+//       - {name: actuator_bridge, params: components/config/actuator_bridge.params.yaml}
+template <class NetworkArgs>
+NodeEntry parse_container(const YAML::Node& n, const std::string& where, std::set<std::string>& names,
+                          const fs::path& bin_dir, const std::optional<std::string>& domain,
+                          const std::optional<std::string>& qos, const LaunchFile& out,
+                          const std::map<std::string, const HostEntry*>& host_by_name,
+                          const NetworkArgs& network_args) {
+  check_fields(n, {"name", "container", "host", "respawn"}, where);
+  NodeEntry e;
+  e.name = n["name"] ? scalar(n["name"], where + ".name") : "rig";
+  if (e.name.empty()) throw InputError(where + ".name: must not be empty");
+  if (!names.insert(e.name).second)
+    throw InputError(where + ".name: '" + e.name + "' is the name of an earlier node too");
+  const HostEntry* host = host_of(n, where, out, host_by_name, e.host);
+  const fs::path exe_path = bin_dir / "rehab-rig";
+  if (access(exe_path.c_str(), X_OK) != 0)
+    throw InputError(where + ".container: '" + exe_path.string() + "' (rehab-rig) is not an executable file");
+  e.executable = exe_path.string();
+  const YAML::Node list = n["container"];
+  if (!list.IsSequence() || list.size() == 0)
+    throw InputError(where + ".container: must be a non-empty list of components ({name: mapper, ...})");
+  if (domain) e.args.insert(e.args.end(), {"--domain", *domain});
+  if (qos) e.args.insert(e.args.end(), {"--qos-profiles", *qos});
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    const YAML::Node c = list[k];
+    const std::string at = where + ".container[" + std::to_string(k) + "]";
+    if (!c.IsMap()) throw InputError(at + ": must be a map (name, params, parameters)");
+    check_fields(c, {"name", "params", "parameters"}, at);
+    if (!c["name"])
+      throw InputError(at + ": missing field 'name' (sensor_bridge, mapper, actuator_bridge, ...)");
+    const std::string name = scalar(c["name"], at + ".name");
+    std::string program = "rehab-" + name;
+    for (char& ch : program)
+      if (ch == '_') ch = '-';
+    const auto component = component_of(program);
+    if (!component || component->first != name)
+      throw InputError(
+          at + ".name: '" + name +
+          "' is not a component of the rig (sensor_bridge, mapper, actuator_bridge, calibration, "
+          "console)");
+    if (!names.insert(name).second)
+      throw InputError(at + ".name: '" + name + "' is the name of an earlier node too");
+    std::set<std::string> known;
+    for (const std::string& p : components::Params::from_yaml_file(component->second.string(), name).names())
+      known.insert(p);
+    e.args.insert(e.args.end(), {"--component", name});
+    if (c["params"]) {
+      const std::string params = scalar(c["params"], at + ".params");
+      if (!fs::is_regular_file(params)) throw InputError(at + ".params: '" + params + "' is not a file");
+      try {
+        check_names_known(components::Params::from_yaml_file(params, name).names(), known, program,
+                          component->second, params);
+      } catch (const InputError& err) {
+        throw InputError(at + ".params: " + err.what());
+      }
+      e.args.insert(e.args.end(), {"--params-file", name + "=" + params});
+    }
+    if (host) {
+      const std::vector<std::string> a = network_args(*host);  // "--param", "NAME=VALUE" pairs
+      for (std::size_t i = 0; i + 1 < a.size(); i += 2)
+        e.args.insert(e.args.end(), {"--param", name + ":" + a[i + 1]});
+    }
+    if (c["parameters"]) {
+      if (!c["parameters"].IsMap()) throw InputError(at + ".parameters: must be a map of name: value");
+      std::vector<std::string> assignments;
+      flatten(c["parameters"], "", at + ".parameters", assignments);
+      std::vector<std::string> set_names;
+      for (const std::string& a : assignments) {
+        e.args.insert(e.args.end(), {"--param", name + ":" + a});
+        set_names.push_back(a.substr(0, a.find('=')));
+      }
+      check_names_known(set_names, known, program, component->second, at + ".parameters");
+    }
+  }
+  if (n["respawn"]) {
+    const std::string r = scalar(n["respawn"], where + ".respawn");
+    if (r != "true" && r != "false") throw InputError(where + ".respawn: '" + r + "' is not true or false");
+    e.respawn = r == "true";
+  }
+  return e;
+}
+
 LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
                              std::optional<int> domain_override, const fs::path& bin_dir) {
   if (!root.IsMap()) throw InputError(path + ": must be a map with a 'nodes' list");
@@ -205,9 +314,16 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     const YAML::Node n = nodes[i];
     const std::string where = path + ": nodes[" + std::to_string(i) + "]";
     if (!n.IsMap()) throw InputError(where + ": must be a map (name, executable, ...)");
-    check_fields(n, {"name", "executable", "params", "parameters", "args", "host", "respawn"}, where);
+    if (n["container"]) {
+      listed.push_back(
+          parse_container(n, where, names, bin_dir, domain, qos, out, host_by_name, network_args));
+      continue;
+    }
+    check_fields(n, {"name", "executable", "params", "parameters", "args", "host", "respawn", "container"},
+                 where);
     NodeEntry e;
-    if (!n["executable"]) throw InputError(where + ": missing field 'executable'");
+    if (!n["executable"])
+      throw InputError(where + ": missing field 'executable' (or 'container': components in one process)");
     const std::string exe = scalar(n["executable"], where + ".executable");
     e.name = n["name"] ? scalar(n["name"], where + ".name") : fs::path(exe).filename().string();
     if (e.name.empty()) throw InputError(where + ".name: must not be empty");

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -20,7 +21,7 @@ fs::path bin_dir() {
   static const fs::path dir = [] {
     const fs::path d = fs::temp_directory_path() / ("rehab-launch-file-test-" + std::to_string(::getpid()));
     fs::create_directories(d);
-    for (const char* name : {"rehab-mapper", "rehab-actuator-bridge", "rehab-sensor-bridge"}) {
+    for (const char* name : {"rehab-mapper", "rehab-actuator-bridge", "rehab-sensor-bridge", "rehab-rig"}) {
       std::ofstream(d / name) << "#!/bin/sh\n";
       fs::permissions(d / name, fs::perms::owner_all);
     }
@@ -209,6 +210,65 @@ TEST(LaunchFile, ParameterNamesAreTheComponentsOwn) {
       error_of("nodes: [{executable: rehab-mapper, params: " + std::string(REHAB_COMPONENTS_CONFIG_DIR) +
                "/mapper.params.yaml, parameters: {dds: {interfaces: 10.0.0.2}}}]\n"),
       "(accepted)");
+}
+
+// A container entry: one rehab-rig process, each component with its own params file and parameters, in
+// order, the file's domain for all; with hosts, each component gets its host's network parameters.
+TEST(LaunchFile, AContainerIsOneRehabRigWithEachComponentsOwnArguments) {
+  const LaunchFile file = parse_launch_text(
+      "domain: 7\n"
+      "nodes:\n"
+      "  - name: rig\n"
+      "    container:\n"
+      "      - {name: mapper, parameters: {model: {file: out/model.yaml}}}\n"
+      "      - {name: actuator_bridge}\n"
+      "  - {executable: rehab-sensor-bridge, parameters: {replay: {loop: true}}}\n",
+      "x.launch.yaml", std::nullopt, bin_dir());
+  ASSERT_EQ(file.nodes.size(), 2u);
+  EXPECT_EQ(file.nodes[0].name, "rig");
+  EXPECT_EQ(file.nodes[0].executable, (bin_dir() / "rehab-rig").string());
+  EXPECT_EQ(file.nodes[0].args,
+            (std::vector<std::string>{"--domain", "7", "--component", "mapper", "--param",
+                                      "mapper:model.file=out/model.yaml", "--component", "actuator_bridge"}));
+  EXPECT_FALSE(file.nodes[0].respawn);
+
+  const LaunchFile hosts =
+      parse_launch_text(kHosts + "nodes: [{name: rig, host: sensor, container: [{name: mapper}]}]\n",
+                        "h.launch.yaml", std::nullopt, bin_dir());
+  ASSERT_EQ(hosts.nodes.size(), 1u);
+  EXPECT_EQ(hosts.nodes[0].host, "sensor");
+  const std::vector<std::string>& a = hosts.nodes[0].args;
+  EXPECT_NE(std::find(a.begin(), a.end(), "mapper:dds.participant_profile=rehab_lan"), a.end());
+  EXPECT_NE(std::find(a.begin(), a.end(), "mapper:dds.interfaces=10.0.0.1"), a.end());
+}
+
+TEST(LaunchFile, ContainerFaultsNameTheField) {
+  EXPECT_NE(error_of("nodes: [{name: rig, container: []}]\n").find("nodes[0].container: must be a non-empty"),
+            std::string::npos);
+  EXPECT_NE(error_of("nodes: [{name: rig, container: [{name: mappr}]}]\n")
+                .find("nodes[0].container[0].name: 'mappr' is not a component"),
+            std::string::npos);
+  EXPECT_NE(error_of("nodes: [{name: rig, container: [{params: x.yaml}]}]\n")
+                .find("nodes[0].container[0]: missing field 'name'"),
+            std::string::npos);
+  EXPECT_NE(error_of("nodes: [{name: rig, container: [{name: mapper, args: [--model, m]}]}]\n")
+                .find("nodes[0].container[0]: unknown field 'args'"),
+            std::string::npos);
+  EXPECT_NE(error_of("nodes: [{name: rig, executable: rehab-mapper, container: [{name: mapper}]}]\n")
+                .find("nodes[0]: unknown field 'executable'"),
+            std::string::npos);
+  EXPECT_NE(error_of("nodes: [{name: rig, container: [{name: mapper, parameters: {modle: {file: x}}}]}]\n")
+                .find("'modle.file' is not a parameter of rehab-mapper"),
+            std::string::npos);
+  // A composed component is a node of the file: the same node twice would take the same commands.
+  EXPECT_NE(
+      error_of(
+          "nodes: [{name: rig, container: [{name: mapper}]}, {executable: rehab-mapper, name: mapper}]\n")
+          .find("nodes[1].name: 'mapper' is the name of an earlier node too"),
+      std::string::npos);
+  EXPECT_NE(error_of("nodes: [{name: rig, container: [{name: mapper}, {name: mapper}]}]\n")
+                .find("nodes[0].container[1].name: 'mapper' is the name of an earlier node too"),
+            std::string::npos);
 }
 
 }  // namespace
