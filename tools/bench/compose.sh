@@ -6,7 +6,8 @@
 #            (/proc/PID/task/*/status): voluntary ones are wake-ups (a thread slept and was woken),
 #            involuntary ones preemptions. compose-cpu-<deployment>-<rate>-<run>.json.
 #   latency  rehab-dds-pingpong on loopback: the raw hop between two processes (ping/echo) and within one
-#            process (inprocess), and the pipeline's arm sample -> setpoint through a rehab-mapper process and
+#            process (inprocess: two participants, as rehab-rig's nodes have; inprocess-shared: one), and
+#            the pipeline's arm sample -> setpoint through a rehab-mapper process and
 #            through the mapper component in the probe's process (--compose-mapper: both hops in-process).
 #            compose-hop-<label>-<run>.json.
 #
@@ -115,6 +116,8 @@ for run in $(seq 1 "$repeat"); do
   stop_all
   "$bin/rehab-dds-pingpong" --role inprocess --domain "$domain" --count "$count" --rate 100 --label inprocess \
     --json "$out/compose-hop-inprocess-$run.json" >/dev/null
+  "$bin/rehab-dds-pingpong" --role inprocess --shared-participant --domain "$domain" --count "$count" --rate 100 \
+    --label inprocess-shared --json "$out/compose-hop-inprocess-shared-$run.json" >/dev/null
   "$bin/rehab-mapper" --domain "$domain" --model "$out/compose-model.yaml" >/dev/null 2>"$out/compose-hop-mapper-$run.log" &
   pids+=($!)
   "$bin/rehab-dds-pingpong" --role pipeline --domain "$domain" --count "$count" --rate 100 \

@@ -27,6 +27,7 @@
 //
 // In one process (docs/COMPONENTS.md "Composition"): `inprocess` is ping and echo on two participants of
 // the probe's own process (Fast DDS's intra-process delivery, no transport): the raw in-process hop.
+// `--shared-participant` puts both on one participant (what one participant per process would cost).
 // `--compose-mapper MODEL` with `pipeline` runs the mapper component itself inside the probe's process (the
 // same library object as rehab-mapper and rehab-rig, its own Node and participant "rehab/mapper"), so the
 // pipeline's two hops are in-process, as in a composed rig:
@@ -77,7 +78,8 @@ struct Options {
   std::string json_path;
   std::string label;
   std::string walk = std::string(REHAB_DATA_DIR) + "/bandai-namco-2/dataset-2_walk_normal_008.bvh";
-  std::string compose_mapper;  // pipeline: a model file; the mapper component runs in this process
+  std::string compose_mapper;       // pipeline: a model file; the mapper component runs in this process
+  bool shared_participant = false;  // inprocess: ping and echo on one participant
 };
 
 // The mapper component on a Node of this process (its own participant), run on a thread of its own until
@@ -124,15 +126,13 @@ bool wait_matched(const Writer& w, const Reader& r, double seconds, const rehab:
   return w.matched() > 0 && r.matched() > 0;
 }
 
-// The echo's participant, writer and reader: in an echo process, or beside the ping in one (inprocess).
+// The echo's writer and reader on `participant`: beside the ping in one process (inprocess), on a participant
+// of its own or on the ping's (--shared-participant).
 struct Echo {
-  explicit Echo(const Options& o)
-      : participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/echo"),
-        pong(participant, kPong),
-        ping(participant, kPing, [this](JointState&& m) {
+  explicit Echo(rc::Participant& participant)
+      : pong(participant, kPong), ping(participant, kPing, [this](JointState&& m) {
           if (!pong.write(m)) failures.fetch_add(1);
         }) {}
-  rc::Participant participant;
   Writer pong;
   std::atomic<std::uint64_t> failures{0};
   Reader ping;
@@ -177,10 +177,16 @@ std::uint64_t stream(const Options& o, Writer& out, int total, const rehab::cli:
 
 // The measuring side of both kinds: `out_spec` written once per period with seq = 0, 1, ...; `in_spec`'s
 // sample of the same seq closes that sample's round trip. `fill(msg, i)` sets sample i's content.
+// `shared`: the participant to measure on (inprocess --shared-participant); null: one of its own.
 int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec& in_spec, const char* peer,
-            double latency_share, const std::function<void(JointState&, int)>& fill) {
+            double latency_share, const std::function<void(JointState&, int)>& fill,
+            rc::Participant* shared = nullptr) {
   rehab::cli::StopOnSignal stop;
-  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/ping");
+  std::unique_ptr<rc::Participant> own;
+  if (shared == nullptr)
+    own = std::make_unique<rc::Participant>(o.dds.domain, o.dds.participant_profile, o.dds.settings(),
+                                            "rehab/bench/ping");
+  rc::Participant& participant = shared != nullptr ? *shared : *own;
   const int total = o.warmup + o.count;
   std::vector<SteadyClock::time_point> sent_at(static_cast<std::size_t>(total));
   std::vector<double> latencies_us;
@@ -235,15 +241,18 @@ int measure(const Options& o, const rc::TopicSpec& out_spec, const rc::TopicSpec
   return refused == 0 ? 0 : 3;
 }
 
-int run_ping(const Options& o) {
-  return measure(o, kPing, kPong, "echo (--role echo)", 0.5, [](JointState& msg, int i) {
-    if (msg.name().empty()) {
-      msg.name({"left_hip", "left_knee"});
-      msg.position({0.2, 0.3});
-      msg.velocity({0.0, 0.0});
-    }
-    msg.position()[0] = 0.2 + 1e-5 * i;
-  });
+int run_ping(const Options& o, rc::Participant* shared = nullptr) {
+  return measure(
+      o, kPing, kPong, "echo (--role echo)", 0.5,
+      [](JointState& msg, int i) {
+        if (msg.name().empty()) {
+          msg.name({"left_hip", "left_knee"});
+          msg.position({0.2, 0.3});
+          msg.velocity({0.0, 0.0});
+        }
+        msg.position()[0] = 0.2 + 1e-5 * i;
+      },
+      shared);
 }
 
 // Sample i of the walk's arm as the sensor bridge streams it (names, trial-time stamps), looped as long as
@@ -259,7 +268,14 @@ void fill_arm(const rehab::Trial& walk, JointState& msg, int i) {
 }
 
 int run_inprocess(const Options& o) {
-  const Echo echo(o);
+  if (o.shared_participant) {
+    rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(),
+                                "rehab/bench/ping");
+    const Echo echo(participant);
+    return run_ping(o, &participant);
+  }
+  rc::Participant participant(o.dds.domain, o.dds.participant_profile, o.dds.settings(), "rehab/bench/echo");
+  const Echo echo(participant);
   return run_ping(o);
 }
 
@@ -384,6 +400,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 86400.0));
   app.add_option("--json", o.json_path, "ping: write the figures as JSON to this file");
   app.add_option("--label", o.label, "ping: the name of this measurement in the output");
+  app.add_flag("--shared-participant", o.shared_participant,
+               "inprocess: ping and echo on one participant (default: one each)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
