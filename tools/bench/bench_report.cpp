@@ -1,10 +1,10 @@
 // rehab-bench-report: docs/BENCHMARKS.md and one JSON of every raw figure, from what tools/rig bench ran
 // (the files of --in): core.json (Google Benchmark's JSON of rehab-bench-core), hop-<label>-<run>.json
-// (rehab-dds-pingpong, tools/bench/hop_cost.sh), packages.txt (dpkg-query of the libraries measured). The
-// plots beside the tables (the calibration's growth, log-log; the patients one computer holds) are PNG files
-// in bench/ beside the page, drawn with the report's plotting module (tools/report, OpenCV).
-// Every figure of a repeated run is shown as min / median / max over the repetitions; nothing is asserted:
-// the goals stand beside the figures for the reader.
+// (rehab-dds-pingpong, tools/bench/hop_cost.sh), compose-*.json (tools/bench/compose.sh), packages.txt
+// (dpkg-query of the libraries measured). The plots beside the tables (the calibration's growth, log-log; the
+// patients one computer holds) are PNG files in bench/ beside the page, drawn with the report's plotting
+// module (tools/report, OpenCV). Every figure of a repeated run is shown as min / median / max over the
+// repetitions; nothing is asserted: the goals stand beside the figures for the reader.
 //
 //   rehab-bench-report --in out/bench --out docs/BENCHMARKS.md --json out/bench/figures.json
 #include <sys/utsname.h>
@@ -275,6 +275,101 @@ std::string cpu_section(const fs::path& in, json& figures) {
   return md.str();
 }
 
+// compose-cpu-<deployment>-<rate>-<run>.json and compose-hop-<label>-<run>.json of tools/bench/compose.sh:
+// the composed rig beside the separate processes, measured in one run; the goals judged from the medians.
+std::string compose_section(const fs::path& in, json& figures) {
+  std::map<std::pair<std::string, int>, std::vector<json>> cpu;  // (deployment, rate) -> runs
+  std::map<std::string, std::vector<json>> hops;                 // label -> runs
+  for (const auto& e : fs::directory_iterator(in)) {
+    const std::string f = e.path().filename().string();
+    if (e.path().extension() != ".json") continue;
+    if (f.rfind("compose-cpu-", 0) == 0) {
+      json j = read_json(e.path());
+      cpu[{j.value("deployment", std::string()), j.value("rate_hz", 0)}].push_back(j);
+    } else if (f.rfind("compose-hop-", 0) == 0) {
+      json j = read_json(e.path());
+      hops[j.value("label", std::string())].push_back(j);
+    }
+  }
+  if (cpu.empty() && hops.empty()) return "";
+  std::ostringstream md;
+  md << "## Composition: the rig in one process\n\n"
+     << "`tools/bench/compose.sh`: in one run, the sensor bridge (a bundled walk in a loop, speed 1: 100 "
+        "samples/s; speed 10: 1,000), the mapper and the actuator bridge (simulated joints, its control tick "
+        "at 100 Hz) as three processes and as one `rehab-rig` process (each component its own node and "
+        "participant; Fast DDS's intra-process delivery between them). User + system CPU per sample of each "
+        "process (/proc/PID/stat) over the window after a 5 s warm-up; its threads' voluntary context "
+        "switches (wake-ups: a thread slept and was woken) and involuntary ones (preemptions) per sample "
+        "(/proc/PID/task/*/status). Goal: <= 30 us of CPU per 100 Hz period per component in the composed "
+        "rig (the rig's process / 3). Figures: min / median / max over the repetitions.\n\n"
+     << "| deployment | samples/s | process | CPU per sample (us) | per component (us) | wake-ups per sample "
+        "| preemptions per sample | threads |\n"
+     << "|---|---:|---|---:|---:|---:|---:|---:|\n";
+  std::map<int, double> composed_per_component;  // rate -> median
+  for (const auto& [key, runs] : cpu) {
+    const auto& [deployment, rate] = key;
+    std::map<std::string, std::vector<json>> by_process;
+    for (const json& j : runs)
+      for (const auto& [name, p] : j.at("processes").items()) by_process[name].push_back(p);
+    for (const auto& [name, ps] : by_process) {
+      std::vector<double> us, per, wake, pre, th;
+      const double components = name == "rig" ? 3.0 : 1.0;
+      for (const json& p : ps) {
+        us.push_back(p.value("cpu_us_per_sample", NAN));
+        per.push_back(p.value("cpu_us_per_sample", NAN) / components);
+        wake.push_back(p.value("wakeups_per_sample", NAN));
+        pre.push_back(p.value("preemptions_per_sample", NAN));
+        th.push_back(p.value("threads", NAN));
+      }
+      if (name == "rig") composed_per_component[rate] = spread_of(per).median;
+      md << "| " << deployment << " | " << rate << " | " << name << " | " << spread_text(spread_of(us), 0)
+         << " | " << spread_text(spread_of(per), 0) << " | " << spread_text(spread_of(wake), 2) << " | "
+         << spread_text(spread_of(pre), 2) << " | " << num(spread_of(th).median, 0) << " |\n";
+    }
+    figures["composition"]["cpu"][deployment + "-" + std::to_string(rate)] = runs;
+  }
+  md << "\n";
+  if (composed_per_component.count(100))
+    md << "Goal <= 30 us per 100 Hz period per component, composed: " << num(composed_per_component[100], 0)
+       << " us: " << (composed_per_component[100] <= 30.0 ? "**met**" : "**not met**") << ".\n\n";
+  if (!hops.empty()) {
+    md << "Latency (`rehab-dds-pingpong` on loopback, 100 Hz): a raw hop between two processes (ping/echo, "
+          "one way), within one process (`inprocess`: two participants, as `rehab-rig`'s nodes have; "
+          "`inprocess-shared`: one participant), and the pipeline's arm sample -> setpoint round trip "
+          "through a `rehab-mapper` process or through the mapper component in the probe's process "
+          "(`pipeline-composed`: both hops in-process, the end to end of a composed rig's mapper part).\n\n"
+       << "| measurement | p50 (us) | p99 (us) | max (us) | late > 2 ms | lost "
+          "|\n|---|---:|---:|---:|---:|---:|\n";
+    std::map<std::string, double> p50;
+    for (const auto& [label, runs] : hops) {
+      std::vector<double> a, b, c, late, lost;
+      for (const json& j : runs) {
+        const json& l = j.contains("one_way") ? j.at("one_way") : j.at("round_trip");
+        a.push_back(l.value("p50_us", NAN));
+        b.push_back(l.value("p99_us", NAN));
+        c.push_back(l.value("max_us", NAN));
+        late.push_back(l.value("late", NAN));
+        lost.push_back(l.value("lost", NAN));
+      }
+      p50[label] = spread_of(a).median;
+      md << "| " << label << " | " << spread_text(spread_of(a)) << " | " << spread_text(spread_of(b)) << " | "
+         << spread_text(spread_of(c)) << " | " << spread_text(spread_of(late), 0) << " | "
+         << spread_text(spread_of(lost), 0) << " |\n";
+      figures["composition"]["latency"][label] = runs;
+    }
+    md << "\n";
+    if (p50.count("pipeline-composed") && p50.count("inprocess")) {
+      const double e2e = p50["pipeline-composed"], hop = p50["inprocess"];
+      md << "Goal: end-to-end p50 within 1.10x the raw in-process hop: " << num(e2e) << " us against "
+         << num(hop) << " us, " << num(e2e / hop, 2)
+         << "x: " << (e2e <= 1.10 * hop ? "**met**" : "**not met**")
+         << " (the path is two hops and the mapper's work: against two raw hops, " << num(e2e / (2 * hop), 2)
+         << "x).\n\n";
+    }
+  }
+  return md.str();
+}
+
 // memory.json of tools/bench/memory_soak.sh: each component's resident set early and late in a long session.
 std::string memory_section(const fs::path& in, json& figures) {
   const fs::path file = in / "memory.json";
@@ -537,6 +632,7 @@ int main(int argc, char** argv) {
     const PlotPlace place{fs::path(out_md).parent_path() / "bench", "bench"};
     if (fs::exists(core)) md << core_section(read_json(core), figures, place);
     md << cpu_section(in_dir, figures);
+    md << compose_section(in_dir, figures);
     md << scale_section(in_dir, figures, place);
     md << memory_section(in_dir, figures);
     md << hop_section(in_dir, figures);
