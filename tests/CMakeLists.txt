@@ -6,7 +6,7 @@ if(NOT DEFINED REHAB_BUILD_DDS OR REHAB_BUILD_DDS)
   target_link_libraries(rehab_cli_tests PRIVATE rehab::safety)
   target_compile_definitions(rehab_cli_tests PRIVATE REHAB_HAVE_DDS
                              REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config")
-  add_dependencies(rehab_cli_tests rehab-mapper)
+  add_dependencies(rehab_cli_tests rehab-mapper rehab-rig)
 endif()
 
 # `rehab imu benchmark` end to end on the bundled BROAD trial (docs/IMU.md).

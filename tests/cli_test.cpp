@@ -802,6 +802,65 @@ TEST(RehabCliSafety, TheMapperRefusesAModelThatDrivesTheHipBeyondItsLimit) {
 }
 
 }  // namespace
+
+// rehab-rig (docs/COMPONENTS.md "Composition") as a process: bad input exits 2 naming the component and
+// what is wrong; a component that cannot start shuts the others down; SIGINT ends every node cleanly (0).
+const std::string kRigBin = std::string(REHAB_BIN_DIR) + "/rehab-rig";
+
+// rehab-rig with `args` in `dir`, SIGINT after `seconds` (--preserve-status: its own exit status then).
+CliRun rig(const TempDir& dir, const std::vector<std::string>& args, int seconds) {
+  const std::string err_file = dir / ".rig_stderr";
+  std::string cmd = "cd " + shell_quote(dir.path()) + " && timeout --preserve-status -s INT " +
+                    std::to_string(seconds) + " " + shell_quote(kRigBin) + " --domain 96";
+  for (const std::string& a : args) cmd += " " + shell_quote(a);
+  cmd += " 2>" + shell_quote(err_file) + " >/dev/null";
+  CliRun r;
+  const int status = std::system(cmd.c_str());
+  r.exit_code = (status != -1 && WIFEXITED(status)) ? WEXITSTATUS(status) : -1;
+  r.err = read_bytes(err_file);
+  return r;
+}
+
+TEST(RehabRig, BadInputExitsTwoNamingTheComponent) {
+  TempDir dir;
+  CliRun r = rig(dir, {"--component", "sensor_bridge", "--component", "mapper"}, 20);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "sensor_bridge: no trial to replay")) << r;
+  EXPECT_TRUE(contains(r.err, "replay.file")) << r;
+  r = rig(dir, {"--component", "mapper", "--param", "mapper:bogus=1"}, 20);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "mapper: unknown parameter(s): bogus")) << r;
+  r = rig(dir, {"--component", "mapper", "--param", "model.file=x.yaml"}, 20);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "--param 'model.file=x.yaml': must be COMPONENT:NAME=VALUE")) << r;
+  r = rig(dir, {"--component", "mapper", "--component", "mapper"}, 20);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "given twice")) << r;
+}
+
+TEST(RehabRig, AComponentThatCannotStartStopsTheOthers) {
+  TempDir dir;
+  // The mapper's model file is missing: its autostart fails (2), the actuator bridge is shut down with it.
+  const CliRun r = rig(dir,
+                       {"--component", "actuator_bridge", "--component", "mapper", "--param",
+                        "mapper:model.file=missing.yaml"},
+                       60);
+  EXPECT_EQ(r.exit_code, 2) << r;
+  EXPECT_TRUE(contains(r.err, "missing.yaml")) << r;
+  EXPECT_TRUE(contains(r.err, "mapper ended with exit code 2; shutting the others down")) << r;
+  EXPECT_TRUE(contains(r.err, "rehab-actuator-bridge: active -> finalized")) << r;
+}
+
+TEST(RehabRig, SigintShutsEveryNodeDownCleanly) {
+  TempDir dir;
+  const CliRun r = rig(dir,
+                       {"--component", "actuator_bridge", "--component", "calibration", "--param",
+                        "calibration:model.file=model.yaml"},
+                       4);
+  EXPECT_EQ(r.exit_code, 0) << r;
+  EXPECT_TRUE(contains(r.err, "rehab-actuator-bridge: active -> finalized (SIGINT)")) << r;
+  EXPECT_TRUE(contains(r.err, "rehab-calibration: active -> finalized (SIGINT)")) << r;
+}
 #endif  // REHAB_HAVE_DDS
 
 // --- self calibration (issue 15): --mirror and --compare ---------------------------------------------------

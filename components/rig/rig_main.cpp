@@ -99,14 +99,22 @@ int run_rig(const RigOptions& options, const std::string& qos_file) {
   } destroy{nodes};
   for (const PlannedNode& p : plan) {
     const ComponentEntry& entry = entry_of(p.name);
-    Params params = node_params(entry.spec, p.command_line);
-    Node::Options opt = node_options(entry.spec, p.command_line, params);
-    opt.handle_signals = false;
     RunningNode r;
     r.name = p.name;
-    r.node = std::make_unique<Node>(opt);
-    r.component = entry.factory(*r.node, params);
-    params.check_all_declared();
+    Node::Options opt;
+    // A mistake names the component it is in (its own program's messages name the parameter or file).
+    try {
+      Params params = node_params(entry.spec, p.command_line);
+      opt = node_options(entry.spec, p.command_line, params);
+      opt.handle_signals = false;
+      r.node = std::make_unique<Node>(opt);
+      r.component = entry.factory(*r.node, params);
+      params.check_all_declared();
+    } catch (const InputError& e) {
+      throw InputError(p.name + ": " + e.what());
+    } catch (const DdsError& e) {
+      throw DdsError(p.name + ": " + e.what());
+    }
     std::cerr << "rehab-rig: " << p.name << ": domain " << opt.domain_id << ", profile "
               << opt.participant_profile << describe(opt.participant_settings) << ", params "
               << p.command_line.params_file
