@@ -1,6 +1,7 @@
 // The operator console's wire formats (docs/CONSOLE.md), as pure functions of their inputs: no sockets, no
-// DDS, no clock. rehab-console (components/console/console_component.cpp) moves the bytes; everything it says to a
-// Foxglove client or to the operator page is made here, and everything it takes from them is parsed here.
+// DDS, no clock. rehab-console (components/console/console_component.cpp) moves the bytes; everything it says
+// to a Foxglove client or to the operator page is made here, and everything it takes from them is parsed
+// here.
 //
 //   using namespace rehab::console;
 //   std::string info = foxglove_server_info("rehab-console", "session-1");           // JSON text frame
