@@ -10,7 +10,7 @@ target_compile_definitions(rehab-dds-pingpong
                            PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
                                    REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 target_link_libraries(rehab-dds-pingpong PRIVATE rehab_latency_stats rehab::components_runtime rehab::io
-                                                 CLI11::CLI11 rehab_warnings)
+                                                 rehab_mapper_component CLI11::CLI11 rehab_warnings)
 
 # The CiA 402 drives' benchmark (cia402_sync.sh): setpoints to rehab-actuator-bridge, figures from the
 # reference drive's CAN trace (SYNC jitter, setpoint -> RPDO, the stop after a silent drive).
