@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdint>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -247,11 +248,13 @@ const char* kChartPixels = R"js((() => {
 std::string base64_decode(const std::string& in) {
   static const std::string chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
-  int value = 0, bits = -8;
+  // Unsigned: the accumulator keeps shifting left past 32 bits on a long input; only its low bits are read.
+  std::uint32_t value = 0;
+  int bits = -8;
   for (char c : in) {
     const std::size_t k = chars.find(c);
     if (k == std::string::npos) break;  // '=' padding
-    value = (value << 6) + static_cast<int>(k);
+    value = (value << 6) | static_cast<std::uint32_t>(k);
     bits += 6;
     if (bits >= 0) {
       out.push_back(static_cast<char>((value >> bits) & 0xFF));
