@@ -20,7 +20,11 @@
 #      why) and `rehab report --compare`'s page of the three models on that walk, into OUT_DIR/self/;
 #   5. a training session on CiA 402 drives (issue 22): the held-out normal walk drives the reference CiA 402
 #      drive (rehab-drive-sim --protocol cia402) over CANopen, CAN over UDP on loopback, its every frame in
-#      OUT_DIR/cia402/session.pcap.
+#      OUT_DIR/cia402/session.pcap;
+#   6. a training session from wearable IMUs (issue 23): the same walk as synthetic IMUs (the calibration
+#      procedure, then the walk), calibrated, its angles offline against the walk's own, then live: `rehab play`
+#      of the arm's sensor_msgs/msg/Imu topics into the sensor bridge's imu source, the mapper, the actuator;
+#      into OUT_DIR/imu/.
 #
 # All along, rehab-console (docs/CONSOLE.md) serves the live session on http://127.0.0.1:8765/ (another free
 # port if 8765 is taken), with a random operator token in the printed link; the demo does not depend on it.
@@ -324,8 +328,83 @@ if grep -q '(stop: ' "$cia_log"; then
 fi
 echo "  CAN trace: $out/cia402/session.pcap ($(stat -c %s "$out/cia402/session.pcap" 2>/dev/null || echo 0) bytes)"
 
+
 echo
-echo "Outputs in $out: model.yaml, sessions/ (the recorded bags), session.json, logs/, self/ (step 4), cia402/ (step 5)"
+echo "=== 6. A training session from wearable IMUs (issue 23) ==="
+# The held-out normal walk as three synthetic IMUs on the driving arm and three on the leg (rehab imu synth,
+# docs/IMU.md: random mountings up to 30 deg, a consumer MEMS IMU's noise and biases), the calibration
+# procedure a therapist runs (the N-pose, elbow flexions, arm swings) before the walk. Calibrated from that
+# procedure (rehab imu calibrate); its angles offline (rehab imu angles) against the walk's own; then live:
+# `rehab play` publishes the arm's three sensor_msgs/msg/Imu topics as a ROS 2 IMU driver would, and the sensor
+# bridge's imu source (the rig's fusion, the calibration file) feeds the mapper and the actuator.
+mkdir -p "$out/imu"
+imu_walk="$cia_walk"
+imu_topics=(/rehab/imu/thorax/data_raw /rehab/imu/right_upper_arm/data_raw /rehab/imu/right_forearm/data_raw)
+"$rehab" imu synth "$imu_walk" -o "$out/imu/bag" --truth "$out/imu/truth.csv" >"$out/logs/imu_synth.log"
+"$rehab" imu calibrate "$out/imu/bag" -o "$out/imu/calibration.yaml" >"$out/logs/imu_calibrate.log"
+"$rehab" imu angles "$out/imu/bag" --calibration "$out/imu/calibration.yaml" -o "$out/imu/angles.csv" \
+  --walk-only >"$out/logs/imu_angles.log"
+# arm_rmse IMU_CSV TRUTH_CSV: shoulder and elbow RMSE of the IMU angles against the walk's own, rows matched by
+# each file's start_time_s (both at the bag's rate).
+arm_rmse() {
+  awk 'BEGIN { FS = "," }
+    FNR == 1 { file++ }
+    /^# start_time_s:/ { sub(/^# start_time_s: */, ""); start[file] = $0 + 0; next }
+    /^# rate_hz:/ { sub(/^# rate_hz: */, ""); rate = $0 + 0; next }
+    /^#/ || /^time_s/ || NF == 0 { next }
+    { n[file]++; sh[file, n[file]] = $2; el[file, n[file]] = $3 }
+    END {
+      d = (start[1] - start[2]) * rate
+      off = (d >= 0) ? int(d + 0.5) : -int(-d + 0.5)
+      for (k = 1; k <= n[1]; k++) {
+        j = k + off
+        if (j < 1 || j > n[2] || (sh[1, k] sh[2, j] el[1, k] el[2, j]) ~ /nan/) continue
+        ds = sh[1, k] - sh[2, j]; de = el[1, k] - el[2, j]; ss += ds * ds; se += de * de; m++
+      }
+      if (m == 0) { print "no samples in common"; exit 1 }
+      printf "shoulder RMSE %.2f deg, elbow RMSE %.2f deg over %d samples of the walk\n", sqrt(ss / m), sqrt(se / m), m
+    }' "$1" "$2"
+}
+echo "  IMU angles against the walk's own (offline; the live bridge computes the same): $(arm_rmse "$out/imu/angles.csv" "$out/imu/truth.csv")"
+if [ "${REHAB_DEMO_SECURE:-0}" = 1 ]; then
+  # The rig's permissions (rehab keys init) grant no identity the IMU topics yet: not run secure.
+  echo "  live IMU session: left out with --secure (the rig's DDS permissions have no IMU topics yet)"
+else
+  start mapper_imu "$bin/rehab-mapper" "${dds[@]}" --model "$out/model.yaml"
+  start actuator_bridge_imu "$bin/rehab-actuator-bridge" "${dds[@]}"
+  actuator_pid=$!
+  start sensor_bridge_imu "$bin/rehab-sensor-bridge" "${dds[@]}" --source imu \
+    --param imu.calibration="$out/imu/calibration.yaml" --param imu.reliable=true
+  "$rehab" lifecycle get actuator_bridge "${dds[@]}" --expect state=active --timeout 30 >/dev/null
+  "$rehab" lifecycle get mapper "${dds[@]}" --expect setpoint_subscribers=1 --timeout 30 >/dev/null
+  imu_seconds="$("$rehab" bag info "$out/imu/bag" | sed -n 's/^Duration: *\([0-9.]*\) s$/\1/p')"
+  printf '  session %s from IMUs (%s s of IMU data: the calibration procedure, then the walk)\n' \
+    "$(basename "$imu_walk" .bvh)" "$imu_seconds"
+  "$rehab" play "$out/imu/bag" "${dds[@]}" --topics "${imu_topics[@]}" --min-subscribers 1 --wait-timeout 30 \
+    >"$out/logs/imu_play.log" 2>&1 &
+  play_pid=$!
+  # The session ends as an operator ends it: a driver streams as long as it runs, so the sensor bridge is
+  # deactivated while the IMUs still stream, and its end_of_stream brakes the actuator to a hold.
+  sleep "$(awk -v d="$imu_seconds" 'BEGIN { print (d > 3 ? d - 1.5 : 1) }')"
+  "$rehab" lifecycle set sensor_bridge deactivate "${dds[@]}" --expect state=inactive >/dev/null
+  wait "$play_pid"
+  "$rehab" lifecycle get sensor_bridge "${dds[@]}" --timeout 10 >"$out/imu/sensor_bridge.txt" || true
+  kill -INT "$actuator_pid" 2>/dev/null || true
+  wait "$actuator_pid" || true
+  stop_all
+  imu_actuator_log="$out/logs/actuator_bridge_imu.log"
+  grep -o 'safety .*' "$imu_actuator_log" | sed 's/^/      /' || true
+  if grep -q '(stop: ' "$imu_actuator_log"; then
+    echo "  demo: warning: a protective stop in the IMU session ($imu_actuator_log)" >&2
+  fi
+  printf '  live: %s arm samples from the IMUs, %s sample sets complete, %s dropped (%s)\n' \
+    "$(sed -n 's/^  imu_samples_published: //p' "$out/imu/sensor_bridge.txt")" \
+    "$(sed -n 's/^  imu_sets_complete: //p' "$out/imu/sensor_bridge.txt")" \
+    "$(awk '/^  imu_(missing|lagging)_/ { n += $2 } END { print n + 0 }' "$out/imu/sensor_bridge.txt")" \
+    "$out/imu/sensor_bridge.txt"
+fi
+echo
+echo "Outputs in $out: model.yaml, sessions/ (the recorded bags), session.json, logs/, self/ (step 4), cia402/ (step 5), imu/ (step 6)"
 echo "Report (the modes ranked, figures and Tables I-III, open in a browser): $out/index.html"
 echo "Progress over the sessions (played error, cycles, stops, clamps): $out/progress/index.html"
 echo "Self calibration (which model the rig plays, and why): $out/self/report/index.html"

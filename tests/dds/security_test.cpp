@@ -485,3 +485,9 @@ TEST(Security, CapturedPacketsCarryNoPlaintext) {
 
 }  // namespace
 }  // namespace rehab::components
+
+// Under LeakSanitizer (`tools/rig test --sanitize`): full stacks on every allocation in this binary, so that
+// the suppression of Fast DDS's PKI-DH leaks (tools/sanitizer/lsan.supp) also matches what OpenSSL, which has
+// no frame pointers, allocated for it. Never called in an ordinary build.
+extern "C" const char* __lsan_default_options();
+extern "C" const char* __lsan_default_options() { return "fast_unwind_on_malloc=0"; }
