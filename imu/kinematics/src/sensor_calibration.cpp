@@ -170,13 +170,16 @@ std::size_t find_walk_start(const ImuStream& stream, const SegmentArray<SensorAx
   return stream.samples.size();
 }
 
-SensorCalibration calibrate_sensors(const ImuStream& stream, const CalibrationLimits& limits,
-                                    const OrientationSourceFactory& filters) {
+namespace {
+
+// The still stretch at the start (the N-pose, or standing before a walk): each sensor's gyro bias and
+// gravity -> P, with their residuals checked; L is any axis orthogonal to P until the movement gives it.
+// `still_where` names the stretch in the refusal ("in the N-pose", "while standing").
+SensorCalibration calibrate_still_stretch(const ImuStream& stream, const CalibrationLimits& limits,
+                                          const std::string& still_where) {
   SensorCalibration cal;
   cal.rate_hz = stream.rate_hz;
   cal.static_end = find_static_pose_end(stream, limits);
-
-  // N-pose: bias, gravity -> P, their residuals.
   for (ImuSegment seg : kImuSegments) {
     const std::size_t s = index(seg);
     Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
@@ -196,15 +199,23 @@ SensorCalibration calibrate_sensors(const ImuStream& stream, const CalibrationLi
     a.static_gyro_rms_dps = std::sqrt(spread / n) * kRadToDeg;
     a.gravity_error_m_s2 = std::abs(acc.norm() - kGravity);
     require(a.static_gyro_rms_dps <= limits.max_static_gyro_rms_dps,
-            sensor_label(seg) + ": not still in the N-pose (gyro spread " + fmt(a.static_gyro_rms_dps) +
+            sensor_label(seg) + ": not still " + still_where + " (gyro spread " + fmt(a.static_gyro_rms_dps) +
                 " deg/s, limit " + fmt(limits.max_static_gyro_rms_dps) + ")");
     require(a.gravity_error_m_s2 <= limits.max_gravity_error_m_s2,
             sensor_label(seg) + ": its accelerometer reads " + fmt(acc.norm()) + " m/s^2 at rest (g is " +
                 fmt(kGravity) + "): a faulty or uncalibrated sensor, or a wrong unit");
     a.proximal = acc.normalized();
-    // Any axis orthogonal to P until the sensor's movement gives L (below, for every sensor).
     a.lateral = a.proximal.unitOrthogonal();
   }
+  return cal;
+}
+
+}  // namespace
+
+SensorCalibration calibrate_sensors(const ImuStream& stream, const CalibrationLimits& limits,
+                                    const OrientationSourceFactory& filters) {
+  // N-pose: bias, gravity -> P, their residuals.
+  SensorCalibration cal = calibrate_still_stretch(stream, limits, "in the N-pose");
 
   // Walking starts where the thigh first turns fast after the N-pose.
   const std::size_t count = stream.samples.size();
@@ -291,37 +302,8 @@ std::pair<std::size_t, std::size_t> find_longest_walk(const ImuStream& stream,
 SensorCalibration calibrate_sensors_from_walk(const ImuStream& stream, const CalibrationLimits& limits,
                                               const WalkCalibrationLimits& walk,
                                               const OrientationSourceFactory& filters) {
-  SensorCalibration cal;
-  cal.rate_hz = stream.rate_hz;
-  cal.static_end = find_static_pose_end(stream, limits);
   // The standing stretch: bias, gravity -> P, as in the N-pose.
-  for (ImuSegment seg : kImuSegments) {
-    const std::size_t s = index(seg);
-    Eigen::Vector3d gyro = Eigen::Vector3d::Zero();
-    Eigen::Vector3d acc = Eigen::Vector3d::Zero();
-    for (std::size_t k = 0; k < cal.static_end; ++k) {
-      gyro += stream.samples[k][s].gyr_rad_s;
-      acc += stream.samples[k][s].acc_m_s2;
-    }
-    const auto n = static_cast<double>(cal.static_end);
-    gyro /= n;
-    acc /= n;
-    double spread = 0.0;
-    for (std::size_t k = 0; k < cal.static_end; ++k)
-      spread += (stream.samples[k][s].gyr_rad_s - gyro).squaredNorm();
-    SensorAxes& a = cal.sensor[s];
-    a.gyro_bias_rad_s = gyro;
-    a.static_gyro_rms_dps = std::sqrt(spread / n) * kRadToDeg;
-    a.gravity_error_m_s2 = std::abs(acc.norm() - kGravity);
-    require(a.static_gyro_rms_dps <= limits.max_static_gyro_rms_dps,
-            sensor_label(seg) + ": not still while standing (gyro spread " + fmt(a.static_gyro_rms_dps) +
-                " deg/s, limit " + fmt(limits.max_static_gyro_rms_dps) + ")");
-    require(a.gravity_error_m_s2 <= limits.max_gravity_error_m_s2,
-            sensor_label(seg) + ": its accelerometer reads " + fmt(acc.norm()) + " m/s^2 at rest (g is " +
-                fmt(kGravity) + "): a faulty or uncalibrated sensor, or a wrong unit");
-    a.proximal = acc.normalized();
-    a.lateral = a.proximal.unitOrthogonal();
-  }
+  SensorCalibration cal = calibrate_still_stretch(stream, limits, "while standing");
   const std::pair<std::size_t, std::size_t> walk_span =
       find_longest_walk(stream, cal.sensor, cal.static_end, limits, walk);
   const std::size_t walk_start = walk_span.first;
