@@ -11,27 +11,8 @@
 #include <new>
 #include <sstream>
 
+#include "../../core/test/largest_allocation.hpp"
 #include "fuzz_bodies.hpp"
-
-namespace {
-std::atomic<std::size_t> g_largest_allocation{0};
-
-void* tracked_allocation(std::size_t n) {
-  std::size_t seen = g_largest_allocation.load();
-  while (n > seen && !g_largest_allocation.compare_exchange_weak(seen, n)) {
-  }
-  void* p = std::malloc(n == 0 ? 1 : n);
-  if (p == nullptr) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-void* operator new(std::size_t n) { return tracked_allocation(n); }
-void* operator new[](std::size_t n) { return tracked_allocation(n); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace rehab::fuzz {
 namespace {
