@@ -326,10 +326,11 @@ int Node::run(Component& component) {
 
 Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd) {
   Params params = Params::from_yaml_file(cmd.params_file, spec.name);
-  for (const auto& [name, value] : cmd.flag_values) {
+  for (const auto& entry : cmd.flag_values) {
+    const std::string& name = entry.first;  // not a structured binding: the lambda captures it (C++17)
     const auto flag = std::find_if(spec.flags.begin(), spec.flags.end(),
                                    [&](const ParamFlag& f) { return f.param == name; });
-    params.set(name, value, flag != spec.flags.end() ? flag->flag : "--param");
+    params.set(name, entry.second, flag != spec.flags.end() ? flag->flag : "--param");
   }
   if (!cmd.secure_dir.empty()) params.set("dds.secure_dir", cmd.secure_dir, "--secure");
   for (const std::string& o : cmd.overrides) params.set_override(o);
