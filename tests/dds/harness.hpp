@@ -16,7 +16,8 @@
 //   70-74    cyclone_interop_test.cpp (70 + pid % 5)
 //   75-79    components/console/test (75 the protocol, 76 the faults, 77 the browser, 78 security; fixed)
 //   80-84    calibration_test.cpp     (80 + pid % 5)
-//   85-89    imu_test.cpp             (85 + pid % 5)
+//   85-89    imu_test.cpp             (fixed per test: 85 live angles, 86 the arm alone, 87 bad
+//                                     calibrations, 88 the MVN source; 89 free)
 //   90-94    rig_tools_test.cpp       (fixed per test)
 //   95       safety_fault_test.cpp    (every test: they run alone, RUN_SERIAL)
 //   96       cli_test.cpp RehabCliSafety (rehab-mapper refusing a model file)

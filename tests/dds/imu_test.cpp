@@ -92,7 +92,7 @@ const Offline& offline() {
 }
 
 TEST(DdsImu, TheBridgesLiveAnglesFromAPlayedImuBagEqualRehabImuAnglesBitForBit) {
-  const int domain = 85 + static_cast<int>(getpid() % 5);  // 85-89, see harness.hpp
+  const int domain = 85;  // fixed per test: ctest runs this binary's tests side by side (harness.hpp)
   const Offline& o = offline();
   ASSERT_TRUE(fs::exists(o.csv));
   io::LoadOptions keep;
@@ -188,7 +188,7 @@ TEST(DdsImu, TheBridgesLiveAnglesFromAPlayedImuBagEqualRehabImuAnglesBitForBit) 
 // where offline the walking legs prevent one: the angles are not bit-equal to the CSV of all six sensors;
 // measured here, bounded.
 TEST(DdsImu, TheArmAloneFollowsTheOfflineAnglesClosely) {
-  const int domain = 85 + static_cast<int>(getpid() % 5);
+  const int domain = 86;  // fixed per test: ctest runs this binary's tests side by side (harness.hpp)
   const Offline& o = offline();
   io::LoadOptions keep;
   keep.rate_hz = 0.0;
@@ -251,7 +251,7 @@ TEST(DdsImu, TheArmAloneFollowsTheOfflineAnglesClosely) {
 }
 
 TEST(DdsImu, ABadCalibrationIsRefusedAtConfigureNamingTheFileAndField) {
-  const int domain = 85 + static_cast<int>(getpid() % 5);
+  const int domain = 87;  // fixed per test: ctest runs this binary's tests side by side (harness.hpp)
   const Offline& o = offline();
   ASSERT_TRUE(fs::exists(o.calibration));
   const std::string good = read_text(o.calibration);
@@ -361,7 +361,7 @@ Bytes cat(std::initializer_list<Bytes> parts) {
 }
 
 TEST(DdsImu, TheMvnSourcePublishesHandBuiltDatagramsAndCountsTheBadOnes) {
-  const int domain = 85 + static_cast<int>(getpid() % 5);
+  const int domain = 88;  // fixed per test: ctest runs this binary's tests side by side (harness.hpp)
   // The header of the first datagram, byte by byte: "MXTP02", sample 7, last part (0x80), 6 items, time
   // code 1000 ms (0x3E8), character 0, 23 segments, payload 6 * 32 = 192 (0xC0).
   const Bytes first_header = {0x4D, 0x58, 0x54, 0x50, 0x30, 0x32, 0x00, 0x00, 0x00, 0x07, 0x80, 0x06,
