@@ -34,8 +34,11 @@ target_compile_definitions(rehab_bag_dds_tests PRIVATE
 add_dependencies(rehab_bag_dds_tests rehab rehab-sensor-bridge rehab-mapper rehab-calibration rehab-actuator-bridge)
 
 # The UDP edges: sensor datagrams into the sensor bridge, drive datagrams out of the actuator bridge, and
-# the bridge with the reference drive rehab-drive-sim (domains 50-69).
-rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 SOURCES udp_test.cpp
+# the bridge with the reference drive rehab-drive-sim (domains 50-69). RUN_SERIAL: the CiA 402 test hung
+# without output until its timeout in 2 of 5 whole-suite runs on 25 Dec 2026, each time beside the DdsImu,
+# Cyclone interop and Security tests, and never alone (cause not found; docs/RELIABILITY.md); its ports are
+# free ones taken by bind-and-release, which a test beside it can take in between.
+rehab_add_test(rehab_dds_udp_tests integration TIMEOUT 180 RUN_SERIAL SOURCES udp_test.cpp
                LIBS rehab::components_runtime rehab::io rehab_udp_datagram rehab_udp_socket
                     rehab_sample_validator rehab_actuator_sim rehab::safety)
 target_compile_definitions(rehab_dds_udp_tests PRIVATE
