@@ -33,7 +33,8 @@ target_link_libraries(rehab_udp_socket PUBLIC rehab::core PRIVATE rehab_warnings
 
 # The motion envelope and the joint limits file (docs/SAFETY.md): pure, unit-tested, no DDS.
 add_library(rehab_safety STATIC safety/src/joint_limits.cpp safety/src/motion_envelope.cpp
-                               safety/src/safety_supervisor.cpp safety/src/interaction_monitors.cpp)
+                               safety/src/safety_supervisor.cpp safety/src/interaction_monitors.cpp
+                               safety/src/setpoint_playout.cpp)
 add_library(rehab::safety ALIAS rehab_safety)
 target_include_directories(rehab_safety PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/safety/include)
 target_link_libraries(rehab_safety PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
@@ -125,6 +126,7 @@ if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_safety_tests unit
     SOURCES safety/test/joint_limits_test.cpp safety/test/motion_envelope_test.cpp
             safety/test/safety_supervisor_test.cpp safety/test/interaction_monitors_test.cpp
+            safety/test/setpoint_playout_test.cpp
     LIBS rehab::safety)
   target_compile_definitions(rehab_safety_tests
                              PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")

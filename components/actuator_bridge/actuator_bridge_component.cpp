@@ -3,7 +3,10 @@
 //   SafetySupervisor::decide   track the setpoint (soft start first) or brake (hold, stop, ramp-out)
 //   MotionEnvelope::track/brake the limited command: position, velocity, acceleration, jerk
 //   ActuatorBackend::command   the simulated joints (actuator_sim.hpp) or a UDP drive (udp_drive.hpp)
-// and publishes rt/rehab/actuator/joint_states (measured position and velocity, rad and rad/s) and
+// The setpoints are played by their own stamps, control.setpoint_delay_s behind the stream and interpolated
+// to the control instants (setpoint_playout.hpp), so that arrival jitter never turns into steps; the
+// deadline and every stop still count from their arrival.
+// It publishes rt/rehab/actuator/joint_states (measured position and velocity, rad and rad/s) and
 // rt/rehab/actuator/safety (state, latched cause, the envelope's command), at control.rate_hz while active
 // and at once on every stop, E-stop or re-arm.
 //
@@ -40,6 +43,7 @@
 #include "rehab/core/trial.hpp"
 #include "rehab/safety/interaction_monitors.hpp"
 #include "rehab/safety/safety_supervisor.hpp"
+#include "rehab/safety/setpoint_playout.hpp"
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "rehab_msgs/msg/LifecycleCommandPubSubTypes.h"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
@@ -125,6 +129,13 @@ class ActuatorBridge final : public Component {
     const std::string leg = *parsed == Side::kRightArmLeftLeg ? "left_" : "right_";
     names_ = {leg + "hip_flexion", leg + "knee_flexion"};
     rate_hz_ = p.get_double("control.rate_hz", 100.0, 1.0, 10000.0);
+    safety::PlayoutConfig playout;
+    playout.delay_s = p.get_double("control.setpoint_delay_s", 0.02, 0.0, 1.0);
+    const std::string interpolation = p.get_string("control.setpoint_interpolation", "linear");
+    require(interpolation == "linear" || interpolation == "cubic",
+            "parameter control.setpoint_interpolation: '" + interpolation + "' is not linear or cubic");
+    if (interpolation == "cubic") playout.interpolation = safety::PlayoutInterpolation::kCubic;
+    if (playout.delay_s > 0.0) playout_.emplace(playout);
     limits_file_ = p.get_string("limits_file", "");
     if (limits_file_.empty()) limits_file_ = config_path("joint_limits.yaml");
     limits_ = safety::load_joint_limits(limits_file_);
@@ -263,6 +274,7 @@ class ActuatorBridge final : public Component {
                                limits_file_ + ": the joints cannot be commanded");
     }
     supervisor_.activate(steady_seconds(Clock::now()));
+    if (playout_) playout_->reset();
     resisting_leg_->reset();
     next_step_ = Clock::now();
     periods_ = 0;
@@ -366,6 +378,20 @@ class ActuatorBridge final : public Component {
     d.add("setpoints_clamped", clamped_);
     d.add("setpoints_limited", limited_);
     d.add("control_overruns", overruns_);
+    if (playout_) {
+      const safety::PlayoutCounts& c = playout_->counts();
+      d.add("setpoint_delay_s", std::to_string(playout_->config().delay_s));
+      d.add("setpoint_interpolation",
+            std::string(playout_->config().interpolation == safety::PlayoutInterpolation::kCubic ? "cubic"
+                                                                                                 : "linear"));
+      d.add("setpoint_lag_s", std::to_string(playout_->last_lag_s()));
+      d.add("setpoint_underflows", c.underflows);
+      d.add("setpoints_late", c.late);
+      d.add("setpoint_timeline_restarts", c.restarts);
+      d.add("setpoints_dropped", c.dropped);
+    } else {
+      d.add("setpoint_delay_s", std::string("0 (the latest setpoint, held)"));
+    }
     d.add("backend", backend_name_);
     d.add("limits_file", limits_file_);
     if (drive_) {
@@ -453,7 +479,15 @@ class ActuatorBridge final : public Component {
     }
     if (c.kind == SetpointKind::kMalformed && malformed_++ == 0)
       std::cerr << "rehab-actuator-bridge: " << c.problem << "\n";
-    supervisor_.on_setpoint(steady_seconds(Clock::now()), c.kind, c.position, c.problem);
+    const double arrival_s = steady_seconds(Clock::now());
+    if (playout_) {
+      // Only a stream being followed is played; a hold, an end or a bad setpoint starts a new timeline.
+      if (c.kind == SetpointKind::kValid)
+        playout_->push(arrival_s, to_seconds(m.header().stamp()), c.position);
+      else
+        playout_->reset();
+    }
+    supervisor_.on_setpoint(arrival_s, c.kind, c.position, c.problem);
     after_event();
   }
 
@@ -539,6 +573,8 @@ class ActuatorBridge final : public Component {
       cia402_->refresh();
       take_drive_fault();
     }
+    if (playout_)
+      if (const auto target = playout_->at(steady_seconds(now))) supervisor_.follow(*target);
     const safety::Decision d = supervisor_.decide(steady_seconds(now), envelope_->state());
     if (d.motion == safety::Decision::Motion::kTrack) envelope_->track(d.target);
     if (d.motion == safety::Decision::Motion::kBrake) envelope_->brake();
@@ -659,6 +695,7 @@ class ActuatorBridge final : public Component {
   UdpDrive* drive_ = nullptr;                   // the backend, when it is the UDP drive (its own counters)
   std::unique_ptr<ActuatorBackend> backend_;    // the backend: ActuatorSim or UdpDrive
   std::unique_ptr<safety::MotionEnvelope> envelope_;
+  std::optional<safety::SetpointPlayout> playout_;  // control.setpoint_delay_s > 0
   std::unique_ptr<SafetyWriter> safety_writer_;
   std::unique_ptr<JointStateWriter> state_;
   std::unique_ptr<JointStateReader> setpoints_;

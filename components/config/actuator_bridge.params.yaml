@@ -15,10 +15,17 @@ actuator_bridge:
     side: right-arm-left-leg      # the driven leg is the other side's
     control:
       rate_hz: 100.0              # control tick: envelope step, simulation step / drive datagram, state rate
+      setpoint_delay_s: 0.02      # setpoints played by their stamps this far behind the fastest transit,
+                                  # interpolated to the tick: arrival jitter up to delay minus one setpoint
+                                  # period never becomes a step (docs/SAFETY.md). 0: the latest arrived, held
+      setpoint_interpolation: linear  # linear: through every setpoint (control rate = setpoint rate); cubic:
+                                  # the B-spline, for a control rate above the setpoint rate (1 kHz control,
+                                  # 100 Hz setpoints: delay two setpoint periods + jitter, 0.03)
     limits_file: ""               # the motion envelope (empty: components/config/joint_limits.yaml)
     protective_stop:
       setpoint_deadline_s: 0.03   # no setpoint message for this long (steady clock): latched stop
-      max_limited_in_row: 50      # setpoints in a row the envelope had to change while tracking: latched stop
+      max_limited_in_row: 50      # control periods in a row the envelope had to change while tracking: latched
+                                  # stop (50 is 0.5 s at 100 Hz: set 500 at 1 kHz for the same time)
       following_error: true       # measured vs commanded beyond interaction_limits (limits_file) for too long
       interaction_torque: false   # |measured torque| beyond interaction_limits, on backends that measure it.
                                   # Off: the simulated joints' torque is the whole drive torque (I a, up to

@@ -135,6 +135,12 @@ void SafetySupervisor::on_setpoint(double now_s, SetpointKind kind, const JointV
   }
 }
 
+void SafetySupervisor::follow(const JointVector& target) {
+  if (state_ != SafetyState::kRampingIn && state_ != SafetyState::kTracking) return;
+  if (std::all_of(target.begin(), target.end(), [](double x) { return std::isfinite(x); }))
+    setpoint_ = target;
+}
+
 void SafetySupervisor::stream_lost(double now_s, StopCause cause, const std::string& detail) {
   if (!(deadline_armed_ && moving_state())) return;
   deadline_latency_s_ = now_s - (last_message_s_ + config_.setpoint_deadline_s);

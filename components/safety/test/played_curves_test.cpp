@@ -3,13 +3,18 @@
 // This is the test behind the limits' values (docs/SAFETY.md): they must not touch normal walking.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
+#include <random>
 
 #include "rehab/calibration/calibrate.hpp"
 #include "rehab/core/evaluation.hpp"
 #include "rehab/io/load.hpp"
 #include "rehab/safety/motion_envelope.hpp"
+#include "rehab/safety/safety_supervisor.hpp"
+#include "rehab/safety/setpoint_playout.hpp"
 
 namespace rehab::safety {
 namespace {
@@ -20,15 +25,33 @@ namespace fs = std::filesystem;
 // still be joining the moving curve (the bridge's soft start covers this stretch).
 constexpr std::size_t kJoinPeriods = 100;
 
-TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
-  const JointLimitSet limits =
-      load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
+// The 32 bundled walks at 100 Hz and their calibration, made once for the tests below.
+struct Walks {
+  JointLimitSet limits{};
   std::vector<Trial> trials;
-  for (const auto& e : fs::directory_iterator(std::string(REHAB_DATA_DIR) + "/bandai-namco-2"))
-    if (e.path().extension() == ".bvh")
-      trials.push_back(io::load_trial(e.path().string(), io::LoadOptions{}));
+  std::shared_ptr<const Model> model;
+};
+
+const Walks& walks() {
+  static const Walks w = [] {
+    Walks x;
+    x.limits = load_joint_limits(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/joint_limits.yaml");
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(std::string(REHAB_DATA_DIR) + "/bandai-namco-2"))
+      if (e.path().extension() == ".bvh") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    for (const fs::path& f : files) x.trials.push_back(io::load_trial(f.string(), io::LoadOptions{}));
+    x.model = std::make_shared<const Model>(calibration::calibrate(x.trials, MethodParams{}).model);
+    return x;
+  }();
+  return w;
+}
+
+TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
+  const JointLimitSet& limits = walks().limits;
+  const std::vector<Trial>& trials = walks().trials;
   ASSERT_EQ(trials.size(), 32u);
-  const auto model = std::make_shared<const Model>(calibration::calibrate(trials, MethodParams{}).model);
+  const auto& model = walks().model;
   for (const MapperMode mode : all_mapper_modes()) {
     std::size_t compared = 0, changed = 0;
     for (const Trial& t : trials) {
@@ -80,6 +103,113 @@ TEST(PlayedCurves, TheBundledWalksPassTheRigsEnvelopeUnchangedInEveryMode) {
         break;
       case MapperMode::kWholeCyclePhase:  // always by phase: above
         break;
+    }
+  }
+}
+
+// What the actuator bridge does with those setpoints (actuator_bridge_component.cpp, each control period:
+// playout, supervisor, envelope) when they arrive in step with its control tick: within +-0.5 ms of it.
+struct BridgeRun {
+  std::uint64_t stops = 0;
+  std::string cause;
+  std::size_t limited = 0;  // tracking periods the envelope had to change
+  PlayoutCounts playout;
+};
+
+BridgeRun run_bridge(const std::vector<LegSetpoint>& setpoints, const JointLimitSet& limits,
+                     double control_hz, std::optional<PlayoutConfig> playout_config, std::uint32_t seed) {
+  constexpr double kSetpointPeriod = 0.01, kTransit = 0.0001;
+  const double h = 1.0 / control_hz;
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> jitter(-0.0005, 0.0005);
+  std::vector<double> arrival(setpoints.size());
+  for (std::size_t i = 0; i < setpoints.size(); ++i)
+    arrival[i] = 100.0 + static_cast<double>(i) * kSetpointPeriod + kTransit + jitter(random);
+  for (std::size_t i = 1; i < arrival.size(); ++i)
+    arrival[i] = std::max(arrival[i], arrival[i - 1]);  // in order
+  // Repeated clamping counts control periods: 50 is the bridge's half second at 100 Hz, 500 at 1 kHz.
+  SafetySupervisor sup(SupervisorConfig{0.03, 2.0, static_cast<int>(std::lround(0.5 * control_hz))});
+  MotionEnvelope env(limits, h);
+  SetpointPlayout playout(playout_config.value_or(PlayoutConfig{}));
+  BridgeRun run;
+  std::size_t next = 0;
+  bool started = false;
+  for (long tick = 0;; ++tick) {
+    const double now = 100.0 + static_cast<double>(tick) * h;
+    if (next == setpoints.size() && now > arrival.back()) break;
+    for (; next < setpoints.size() && arrival[next] <= now; ++next) {
+      const LegSetpoint& s = setpoints[next];
+      if (!started) {
+        if (!s.valid) continue;
+        EXPECT_TRUE(env.reset({s.hip_deg, s.knee_deg}));
+        sup.activate(arrival[next]);
+        started = true;
+      }
+      const JointVector q{s.hip_deg, s.knee_deg};
+      const double stamp = static_cast<double>(next) * kSetpointPeriod;
+      if (s.valid) playout.push(arrival[next], stamp, q);
+      if (!s.valid) playout.reset();
+      sup.on_setpoint(arrival[next], s.valid ? SetpointKind::kValid : SetpointKind::kEmpty, q);
+    }
+    if (!started) continue;
+    if (playout_config)
+      if (const auto target = playout.at(now)) sup.follow(*target);
+    const Decision d = sup.decide(now, env.state());
+    if (d.motion == Decision::Motion::kTrack) env.track(d.target);
+    if (d.motion == Decision::Motion::kBrake) env.brake();
+    if (sup.state() == SafetyState::kTracking)
+      run.limited +=
+          std::any_of(env.limited().begin(), env.limited().end(), [](std::uint8_t f) { return f; });
+    sup.after_step(env);
+  }
+  run.stops = sup.stops();
+  run.cause = std::string(to_string(sup.cause())) + ": " + sup.detail();
+  run.playout = playout.counts();
+  return run;
+}
+
+// The defect of docs/SAFETY.md "Setpoints played by their stamps", found in the demo: taken by the tick
+// (zero-order hold), the same setpoints stop sessions by repeated clamping; played by their stamps, none.
+// At 1 kHz control the playout is the cubic, with two setpoint periods and 10 ms of delay. The one
+// exception is whole-cycle-phase at 1 kHz: 4 % of its setpoints are outside the envelope (above), and a joint
+// knocked off its track at 1 kHz chatters at the jerk limit instead of rejoining it, so those sessions stop
+// by repeated clamping (counted and shown, not asserted; docs/SAFETY.md).
+TEST(PlayedCurves, SetpointsArrivingInStepWithTheTickArePlayedWithoutAStop) {
+  const Walks& w = walks();
+  ASSERT_EQ(w.trials.size(), 32u);
+  for (const MapperMode mode : all_mapper_modes()) {
+    std::uint64_t held_stops = 0, stops_1khz = 0;
+    std::size_t limited_100 = 0, limited_1khz = 0, held_limited = 0;
+    for (std::size_t k = 0; k < w.trials.size(); ++k) {
+      const TrialRun r = run_online(w.model, mode, w.trials[k]);
+      const auto seed = static_cast<std::uint32_t>(k + 1);
+      const BridgeRun at_100 = run_bridge(r.setpoints, w.limits, 100.0, PlayoutConfig{}, seed);
+      const BridgeRun at_1khz = run_bridge(r.setpoints, w.limits, 1000.0,
+                                           PlayoutConfig{0.03, 1.0, 2.0, PlayoutInterpolation::kCubic}, seed);
+      const BridgeRun held = run_bridge(r.setpoints, w.limits, 100.0, std::nullopt, seed);
+      const std::string what = std::string(to_string(mode)) + " " + w.trials[k].name;
+      EXPECT_EQ(at_100.stops, 0u) << what << " at 100 Hz: " << at_100.cause;
+      if (mode != MapperMode::kWholeCyclePhase) {
+        EXPECT_EQ(at_1khz.stops, 0u) << what << " at 1 kHz: " << at_1khz.cause;
+      }
+      for (const BridgeRun* run : {&at_100, &at_1khz}) {
+        EXPECT_EQ(run->playout.underflows, 0u) << what;
+        EXPECT_EQ(run->playout.late, 0u) << what;
+      }
+      limited_100 += at_100.limited;
+      limited_1khz += at_1khz.limited;
+      stops_1khz += at_1khz.stops;
+      held_stops += held.stops;
+      held_limited += held.limited;
+    }
+    std::printf(
+        "[ figures  ] %s, 32 walks: played by stamps, 100 Hz: %zu limited periods, no stop; 1 kHz (cubic): "
+        "%zu limited periods, %llu stops; taken by the 100 Hz tick: %zu limited periods, %llu stops\n",
+        std::string(to_string(mode)).c_str(), limited_100, limited_1khz,
+        static_cast<unsigned long long>(stops_1khz), held_limited,
+        static_cast<unsigned long long>(held_stops));
+    if (mode == w.model->params.mode) {
+      EXPECT_GT(held_stops, 0u) << "the zero-order hold no longer shows the defect: can the test still fail?";
     }
   }
 }

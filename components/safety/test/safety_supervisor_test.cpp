@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "rehab/core/error.hpp"
 #include "test_limits.hpp"
 
@@ -94,6 +96,34 @@ TEST(SafetySupervisor, AnEmptySetpointHoldsAndTheNextOneRampsInAgain) {
   EXPECT_EQ(r.period().motion, Motion::kBrake);
   r.period_with({20.0, 20.0});
   EXPECT_EQ(r.sup.state(), SafetyState::kRampingIn);
+}
+
+// follow() is the setpoint playout's target (setpoint_playout.hpp): it steers ramping-in and tracking, and
+// is no setpoint message: it neither starts a motion nor keeps the deadline from expiring.
+TEST(SafetySupervisor, FollowSteersRampingInAndTrackingOnlyAndIsNoSetpointMessage) {
+  Rig r;
+  r.sup.activate(r.now);
+  r.sup.follow({5.0, 5.0});
+  EXPECT_EQ(r.period().motion, Motion::kBrake) << "holding: a played target starts nothing";
+  EXPECT_EQ(r.sup.state(), SafetyState::kHolding);
+  r.period_with({10.0, 20.0});
+  ASSERT_EQ(r.sup.state(), SafetyState::kRampingIn);
+  r.sup.follow({0.0, 0.0});  // the ramp blends toward the played target, not toward the message's
+  EXPECT_NEAR(r.period().target[kKnee], 0.0, 1e-12);
+  r.run_until(SafetyState::kTracking, 100, {10.0, 20.0});
+  r.sup.follow({3.0, 4.0});
+  Decision d = r.period();
+  EXPECT_EQ(d.motion, Motion::kTrack);
+  EXPECT_EQ(d.target, (JointVector{3.0, 4.0}));
+  r.sup.follow({std::nan(""), 4.0});
+  EXPECT_EQ(r.period().target, (JointVector{3.0, 4.0})) << "a non-finite target is never taken";
+  for (int k = 0; k < 4; ++k) {
+    r.sup.follow({3.0, 4.0});
+    r.period();
+  }
+  EXPECT_EQ(r.sup.cause(), StopCause::kSetpointDeadline) << "played targets do not feed the deadline";
+  r.sup.follow({9.0, 9.0});
+  EXPECT_EQ(r.period().motion, Motion::kBrake);
 }
 
 TEST(SafetySupervisor, AMissedDeadlineLatchesAStopThatBrakesToStandstill) {

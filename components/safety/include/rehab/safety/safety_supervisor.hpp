@@ -95,6 +95,10 @@ class SafetySupervisor final {
 
   void on_setpoint(double now_s, SetpointKind kind, const JointVector& setpoint,
                    const std::string& detail = "");
+  // The target to move toward now, from the setpoint playout (setpoint_playout.hpp): it replaces the latest
+  // valid setpoint while ramping in or tracking, and changes nothing else (the deadline and the states are
+  // the arrivals', on_setpoint). Ignored in every other state, and for a non-finite target.
+  void follow(const JointVector& target);
   // DDS status of the setpoint stream: a missed deadline latches a stop; liveliness lost latches one and
   // persists until it is regained.
   void on_dds_deadline_missed(double now_s, const std::string& detail);
