@@ -39,11 +39,20 @@ double interpolate(const std::vector<double>& x, double u) {
   return catmull_rom(p0, x[i], x[i + 1], p3, s);
 }
 
+// The most samples a resampled trial may have: 10^8 is 11 days at 100 Hz. A file's rate is its own word, and
+// a damaged one (a C3D frame rate of 1e-38 Hz) must be an error here, not a size no memory can hold.
+constexpr double kMaxOutputSamples = 1e8;
+
 // Number of new samples on [0, last time]: the grid never runs past the last recorded sample.
-std::size_t output_size(std::size_t input_size, double input_rate, double output_rate) {
-  const double duration = static_cast<double>(input_size - 1) / input_rate;
+std::size_t output_size(const Trial& trial, double output_rate) {
+  const double duration = static_cast<double>(trial.size() - 1) / trial.rate_hz;
   // The small slack keeps a grid point that falls on the last sample up to rounding (3 s * 100 Hz).
-  return static_cast<std::size_t>(std::floor(duration * output_rate * (1.0 + 1e-12) + 1e-9)) + 1;
+  const double n = std::floor(duration * output_rate * (1.0 + 1e-12) + 1e-9) + 1.0;
+  require(n <= kMaxOutputSamples,
+          (trial.name.empty() ? "unnamed trial" : trial.name) + ": resampling " + std::to_string(trial.size()) +
+              " samples at " + std::to_string(trial.rate_hz) + " Hz to " + std::to_string(output_rate) +
+              " Hz would give more than 10^8 samples: is the file's sample rate right?");
+  return static_cast<std::size_t>(n);
 }
 
 }  // namespace
@@ -57,7 +66,7 @@ Trial resample(const Trial& trial, double rate_hz) {
 
   Trial out = trial;  // name, side, format, start time and events carry over unchanged
   out.rate_hz = rate_hz;
-  const std::size_t n = output_size(trial.size(), trial.rate_hz, rate_hz);
+  const std::size_t n = output_size(trial, rate_hz);
   out.time_s.resize(n);
   for (std::size_t j = 0; j < n; ++j) out.time_s[j] = static_cast<double>(j) / rate_hz;
 

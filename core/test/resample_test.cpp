@@ -177,6 +177,18 @@ TEST(Resample, RejectsBadRateNamingTrial) {
   }
 }
 
+// Found by fuzzing (tests/fuzz/regressions/c3d/): a C3D frame rate of about 1e-38 Hz asked for 1e40 samples.
+TEST(Resample, RefusesAGridOfMoreThanAHundredMillionSamplesNamingTrial) {
+  const Trial in = sine_trial(10, 1e-6);  // 9 samples a million seconds apart
+  try {
+    resample(in, 100.0);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sine.bvh"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("10^8 samples"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Resample, RejectsInvalidTrial) {
   Trial in = sine_trial(10, 30.0);
   in.angle(Channel::kHip).pop_back();
