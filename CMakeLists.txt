@@ -52,7 +52,7 @@ if(REHAB_BUILD_TESTS)
     if(NOT ARG_TIMEOUT)
       set(ARG_TIMEOUT 600)  # seconds per test case; a bounded test passes TIMEOUT lower
     endif()
-    add_executable(${name} ${ARG_SOURCES})
+    add_executable(${name} ${ARG_SOURCES} ${PROJECT_SOURCE_DIR}/tests/support/line_buffered_output.cpp)
     target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main rehab_warnings)
     target_compile_definitions(${name} PRIVATE REHAB_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
                                                REHAB_BIN_DIR="${PROJECT_BINARY_DIR}/bin")

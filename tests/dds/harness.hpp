@@ -31,10 +31,12 @@
 // share).
 #pragma once
 
+#include <execinfo.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -231,8 +233,37 @@ class Child final {
   int status_ = 0;
 };
 
+// Every thread's stack to stderr, for a test that hangs: each thread of this process is sent SIGUSR2, whose
+// handler writes its backtrace (addresses; `addr2line -e BINARY` names them, symbols of shared libraries
+// are named already). For diagnosis only, on the way to abort(): a thread stopped inside malloc may not
+// answer, which delays nothing (each gets 100 ms).
+inline void dump_thread_stacks() {
+  void* warm[1];
+  backtrace(warm, 1);  // loads the unwinder here, not inside a handler
+  struct sigaction sa {};
+  sa.sa_handler = [](int) {
+    void* frames[64];
+    const int n = backtrace(frames, 64);
+    char head[64];
+    const int len = std::snprintf(head, sizeof head, "--- thread %ld ---\n", static_cast<long>(gettid()));
+    [[maybe_unused]] const ssize_t w = len > 0 ? write(2, head, static_cast<std::size_t>(len)) : 0;
+    backtrace_symbols_fd(frames, n, 2);
+  };
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGUSR2, &sa, nullptr);
+  const pid_t self = gettid();
+  std::error_code ec;
+  for (const auto& task : fs::directory_iterator("/proc/self/task", ec)) {
+    const pid_t tid = static_cast<pid_t>(std::strtol(task.path().filename().c_str(), nullptr, 10));
+    if (tid <= 0 || tid == self) continue;
+    syscall(SYS_tgkill, getpid(), tid, SIGUSR2);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+}
+
 // Last resort for a test that hangs in spite of its bounded waits: kills every live child of the test
-// process (LiveChildren: the ones registered with watch() and any other), then aborts.
+// process (LiveChildren: the ones registered with watch() and any other), prints every thread's stack, then
+// aborts.
 class Watchdog final {
  public:
   explicit Watchdog(std::chrono::seconds limit)
@@ -240,8 +271,9 @@ class Watchdog final {
           std::unique_lock<std::mutex> lock(mutex_);
           if (cv_.wait_for(lock, limit, [this] { return done_; })) return;
           LiveChildren::instance().kill_all();
-          std::fprintf(stderr, "watchdog: test exceeded %lld s; children killed (%zu watched)\n",
+          std::fprintf(stderr, "watchdog: test exceeded %lld s; children killed (%zu watched); the stacks:\n",
                        static_cast<long long>(limit.count()), watched_);
+          dump_thread_stacks();
           std::abort();
         }) {}
   ~Watchdog() {

@@ -134,5 +134,19 @@ TEST(Harness, AChildThatExitsIsReapedWithItsStatus) {
   fs::remove_all(dir);
 }
 
+// A test that hangs outside every bounded wait (the CiA 402 test, twice: docs/RELIABILITY.md) is aborted by
+// its watchdog, which first prints every thread's stack: a hang then says where it was.
+TEST(HarnessDeathTest, AHungTestIsAbortedByItsWatchdogWithEveryThreadsStack) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_DEATH(
+      {
+        std::thread stuck([] { pause(); });  // a thread blocked for good, as in a hang
+        stuck.detach();
+        Watchdog watchdog(1s);
+        std::this_thread::sleep_for(30s);
+      },
+      "watchdog: test exceeded 1 s.*--- thread [0-9]+ ---");
+}
+
 }  // namespace
 }  // namespace rehab::components::dds_test

@@ -822,8 +822,10 @@ TEST(DdsUdp, ActuatorBridgeDrivesTheReferenceCia402LegOverCannelloni) {
   const fs::path limits_file = write_test_limits(dir);
   const std::string drives_file = std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/drives.yaml";
   const fs::path trace = dir / "drive.pcap";
-  ActuatorPeer peer(domain);
+  // The watchdog first: it then spans the peer's DDS participant too, from its creation to its deletion
+  // (the test hung to its CTest timeout twice, in no bounded wait of its own: docs/RELIABILITY.md).
   ChildSet children(dir, 150s);
+  ActuatorPeer peer(domain);
   const std::string bin = REHAB_BIN_DIR;
   auto forget = [&](Child& c) {
     auto& all = children.all();
