@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
@@ -53,6 +54,46 @@ double cpu_seconds(pid_t pid) {
   }
   return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
+
+#if defined(__SANITIZE_ADDRESS__)  // g++
+#define REHAB_TEST_UNDER_ASAN 1
+#elif defined(__has_feature)  // clang
+#if __has_feature(address_sanitizer)
+#define REHAB_TEST_UNDER_ASAN 1
+#endif
+#endif
+#ifndef REHAB_TEST_UNDER_ASAN
+#define REHAB_TEST_UNDER_ASAN 0
+#endif
+
+// While it lives, the processes this test starts run without ASan's quarantine (ASAN_OPTIONS, which
+// children inherit); nothing in a build without AddressSanitizer.
+class QuarantineOffForChildren final {
+ public:
+  QuarantineOffForChildren() {
+#if REHAB_TEST_UNDER_ASAN
+    const char* old = std::getenv("ASAN_OPTIONS");
+    had_ = old != nullptr;
+    if (had_) old_ = old;
+    const std::string options = (had_ && !old_.empty() ? old_ + ":" : std::string()) + "quarantine_size_mb=0";
+    setenv("ASAN_OPTIONS", options.c_str(), 1);
+    active_ = true;
+#endif
+  }
+  ~QuarantineOffForChildren() {
+    if (!active_) return;
+    if (had_)
+      setenv("ASAN_OPTIONS", old_.c_str(), 1);
+    else
+      unsetenv("ASAN_OPTIONS");
+  }
+  QuarantineOffForChildren(const QuarantineOffForChildren&) = delete;
+  QuarantineOffForChildren& operator=(const QuarantineOffForChildren&) = delete;
+
+ private:
+  bool active_ = false, had_ = false;
+  std::string old_;
+};
 
 std::chrono::system_clock::time_point wall_time(const builtin_interfaces::msg::Time& stamp) {
   return std::chrono::system_clock::time_point(
@@ -153,8 +194,16 @@ TEST(ConsoleFault, AClientThatNeverReadsCostsTheRigNothing) {
   const fs::path model = rig.model();
   rig.actuator();
   rig.mapper(model);
-  const int port =
-      rig.console("console", {"--param", "client_queue_frames=32", "--param", "client_buffer_bytes=16384"});
+  int port = 0;
+  {
+    // Under AddressSanitizer the console's RSS is mostly ASan's quarantine (freed blocks held back, up to
+    // 256 MB, to catch a use after free), which the frames dropped for the stalled clients fill: this one
+    // console runs without it, so that the bound below is the console's memory. Every other console test
+    // keeps the quarantine.
+    const QuarantineOffForChildren no_quarantine;
+    port =
+        rig.console("console", {"--param", "client_queue_frames=32", "--param", "client_buffer_bytes=16384"});
+  }
   ASSERT_GT(port, 0);
   const pid_t console_pid = rig.console_child()->pid();
   const StallProbe probe;
