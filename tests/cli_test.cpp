@@ -808,9 +808,12 @@ TEST(RehabCliSafety, TheMapperRefusesAModelThatDrivesTheHipBeyondItsLimit) {
 const std::string kRigBin = std::string(REHAB_BIN_DIR) + "/rehab-rig";
 
 // rehab-rig with `args` in `dir`, SIGINT after `seconds` (--preserve-status: its own exit status then).
+// --foreground: the one SIGINT, to rehab-rig alone. Without it timeout sends the signal to the process and
+// then to its own process group, rehab-rig included: on a busy machine rehab-rig took the first before the
+// second came, and a second signal while shutting down is its immediate exit (130), as it should be.
 CliRun rig(const TempDir& dir, const std::vector<std::string>& args, int seconds) {
   const std::string err_file = dir / ".rig_stderr";
-  std::string cmd = "cd " + shell_quote(dir.path()) + " && timeout --preserve-status -s INT " +
+  std::string cmd = "cd " + shell_quote(dir.path()) + " && timeout --foreground --preserve-status -s INT " +
                     std::to_string(seconds) + " " + shell_quote(kRigBin) + " --domain 96";
   for (const std::string& a : args) cmd += " " + shell_quote(a);
   cmd += " 2>" + shell_quote(err_file) + " >/dev/null";
