@@ -28,6 +28,7 @@
 #include "rehab_msgs/msg/ActuatorSafetyPubSubTypes.h"
 #include "safety_watch.hpp"
 #include "sensor_msgs/msg/JointStatePubSubTypes.h"
+#include "stall_probe.hpp"
 
 namespace rehab::components {
 namespace {
@@ -266,6 +267,7 @@ void expect_commands_within_limits_and_still_when_stopped(const std::vector<Safe
 TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
   if (geteuid() != 0) GTEST_SKIP() << "needs root: the test makes network namespaces";
   NetRig rig("multicast", false);
+  const StallProbe probe;
   Child& recorder = rig.record("bag");
   rig.start_session();
   ASSERT_FALSE(HasFailure());
@@ -316,8 +318,32 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
   const std::uint64_t restart_stop = rig.latest()->stops();
   rig.launch("control", "launch_control_again");
   ASSERT_TRUE(
-      rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the restart"));
-  EXPECT_EQ(rig.latest()->stops(), restart_stop) << "the restart needed no re-arm and latched no stop";
+      rig.children().wait_until([&] { return rig.tracked_for(100) || rig.latest()->stops() > restart_stop; },
+                                30s, "tracking after the restart"));
+  if (rig.latest()->stops() > restart_stop) {
+    // A stop is the test's failure unless the machine stalled just before it (stall_probe.hpp): then the
+    // rig is re-armed and must track again (seen once in a loaded suite run: a DDS deadline stop 2 s after
+    // the restart, beside other tests' builds).
+    const Safety late = *rig.latest();
+    const auto stamp =
+        std::chrono::system_clock::time_point(std::chrono::duration_cast<std::chrono::system_clock::duration>(
+            std::chrono::seconds(late.header().stamp().sec()) +
+            std::chrono::nanoseconds(late.header().stamp().nanosec())));
+    std::printf("[ figures  ] a stop after the restart (%s: %s); the machine stalled %.1f ms before it\n",
+                late.cause_name().c_str(), late.detail().c_str(),
+                static_cast<double>(probe.stalled_within(stamp, StallProbe::kStopWindow).count()) / 1000.0);
+    ASSERT_TRUE(is_stream_cause(late.cause()) && probe.explains_stop_at(stamp))
+        << "a stop after the restart that the machine does not explain: " << late.cause_name() << ": "
+        << late.detail() << "\n"
+        << rig.children().logs();
+    ASSERT_TRUE(rig.wait_state(SC::STOPPED, 5s, "standstill after the stop"));
+    const auto again = rig.tool("sensor", "rearm_after_restart", {"rearm", "--timeout", "10"});
+    ASSERT_EQ(again.first, 0) << again.second << rig.children().logs();
+    ASSERT_TRUE(
+        rig.children().wait_until([&] { return rig.tracked_for(100); }, 30s, "tracking after the re-arm"));
+  } else {
+    EXPECT_EQ(rig.latest()->stops(), restart_stop) << "the restart needed no re-arm and latched no stop";
+  }
 
   std::size_t still = 0;
   expect_commands_within_limits_and_still_when_stopped(rig.per_period(), fault_stop, still);

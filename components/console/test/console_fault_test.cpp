@@ -95,56 +95,9 @@ class QuarantineOffForChildren final {
   std::string old_;
 };
 
-std::chrono::system_clock::time_point wall_time(const builtin_interfaces::msg::Time& stamp) {
-  return std::chrono::system_clock::time_point(
-      std::chrono::duration_cast<std::chrono::system_clock::duration>(
-          std::chrono::seconds(stamp.sec()) + std::chrono::nanoseconds(stamp.nanosec())));
-}
-
-// The first message of each protective stop latched after `stops_before` stops.
-std::vector<Safety> stops_after(const std::vector<Safety>& all, std::uint64_t stops_before) {
-  std::vector<Safety> out;
-  std::uint64_t seen = stops_before;
-  for (const Safety& m : all)
-    if (m.stops() > seen) {
-      seen = m.stops();
-      out.push_back(m);
-    }
-  return out;
-}
-
 std::uint64_t as_count(const std::map<std::string, std::string>& values, const std::string& key) {
   const auto it = values.find(key);
   return it == values.end() ? 0 : std::strtoull(it->second.c_str(), nullptr, 10);
-}
-
-// The actuator tracked for the last `periods` periods without a stop after `stops_before`; or each such stop
-// was the deadline's reaction to the machine not running even a thread above the rig's priority for a sample
-// period (10 ms in all on one CPU in the 200 ms before the stop: StallProbe), and the rig tracks again once
-// re-armed.
-void expect_tracked_all_along(ConsoleRig& rig, const StallProbe& probe, std::uint64_t stops_before,
-                              std::size_t periods) {
-  const std::vector<Safety> stops = stops_after(rig.safety().all(), stops_before);
-  std::printf(
-      "[ figures  ] the machine's longest stall: %.1f ms (real-time probe: %s); stops in the test: %zu\n",
-      static_cast<double>(probe.longest().count()) / 1000.0, probe.realtime() ? "yes" : "no", stops.size());
-  if (stops.empty()) {
-    EXPECT_TRUE(rig.safety().tracked_for(periods))
-        << "the actuator tracked all along: " << rig.safety().latest()->detail();
-    return;
-  }
-  for (const Safety& stop : stops) {
-    const auto stall = probe.stalled_within(wall_time(stop.header().stamp()), 200ms);
-    std::printf("[ figures  ] a stop (%s: %s) after the machine stalled for %.1f ms in the 200 ms before\n",
-                stop.cause_name().c_str(), stop.detail().c_str(),
-                static_cast<double>(stall.count()) / 1000.0);
-    EXPECT_TRUE(is_stream_cause(stop.cause()) && probe.realtime() && stall >= 10ms)
-        << "a stop that the machine does not explain: " << stop.cause_name() << ": " << stop.detail()
-        << "; the real-time probe of the CPU stalled most lost " << stall.count()
-        << " us in the 200 ms before it\n"
-        << rig.children().logs();
-  }
-  EXPECT_TRUE(rig.wait_tracking(100)) << "tracking again once re-armed";
 }
 
 TEST(ConsoleFault, KillNineOfTheConsoleMidSessionChangesNothingForTheRig) {

@@ -187,6 +187,7 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
   EXPECT_EQ(rig.diagnostics_of("mapper")["state"], "active");  // nothing was sent
 
   // The E-stop needs no token, and latches the actuator: its own message says so.
+  const StallProbe probe;  // a stop after the re-arm is the test's failure unless the machine stalled
   const std::uint64_t estops_before = rig.safety().latest()->estop_commands();
   page.send(R"({"op":"command","id":4,"action":"estop"})");
   ASSERT_TRUE(rig.children().wait_until(
@@ -214,7 +215,12 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
       10s, "the re-arm taken by the actuator bridge"));
   ASSERT_TRUE(rig.children().wait_until([&] { return page.ops("result").size() >= 5; }, 5s, "re-arm result"));
   EXPECT_EQ(page.ops("result")[4]["ok"], true);
-  EXPECT_TRUE(rig.children().wait_until([&] { return rig.safety().tracked_for(50); }, 10s, "tracking again"));
+  // Tracking again, unless the machine stalled (a stream stop the stall probe explains): then re-armed.
+  const std::uint64_t stops_after_rearm = rig.safety().latest()->stops();
+  rig.children().wait_until(
+      [&] { return rig.safety().tracked_for(50) || rig.safety().latest()->stops() > stops_after_rearm; }, 10s,
+      "tracking again");
+  expect_tracked_all_along(rig, probe, stops_after_rearm, 50);
 
   // ---- Every sample to the Foxglove client ----------------------------------------------------------------
   std::this_thread::sleep_for(2s);
