@@ -7,6 +7,7 @@ add_library(rehab_imu_arm
   src/sensor_calibration.cpp
   src/imu_angles.cpp
   src/imu_angles_online.cpp
+  src/heading_drift.cpp
   src/imu_msg_cdr.cpp
   src/loop_motion.cpp
 )
@@ -19,7 +20,7 @@ if(REHAB_BUILD_TESTS)
     SOURCES test/orientation_source_test.cpp test/synth_test.cpp test/sensor_calibration_test.cpp
             test/imu_angles_test.cpp test/imu_msg_cdr_test.cpp
             test/loop_motion_test.cpp
-            test/imu_angles_online_test.cpp
+            test/imu_angles_online_test.cpp test/heading_drift_test.cpp
     LIBS rehab::imu_arm rehab::io)
   # Every bundled BVH walk: synthesise, calibrate, angles; prints the accuracy table (docs/IMU.md).
   rehab_add_test(rehab_imu_arm_accuracy integration

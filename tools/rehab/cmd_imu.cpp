@@ -445,8 +445,8 @@ void add_imu_commands(CLI::App& imu) {
     auto* cmd = imu.add_subcommand(
         "drift",
         "The long-run drift of the IMU angles: a BVH walk looped to --duration, synthetic sensors after the "
-        "calibration procedure, calibrated, angles by the fusion filter against the walk's own "
-        "(docs/IMU.md)");
+        "calibration procedure, calibrated, angles as the sensor bridge computes them live "
+        "(OnlineImuAngles) against the walk's own (docs/IMU.md)");
     auto input = std::make_shared<std::string>();
     auto duration = std::make_shared<double>(600.0);
     auto seed = std::make_shared<std::uint64_t>(1);
@@ -458,6 +458,9 @@ void add_imu_commands(CLI::App& imu) {
     auto bias_walk = std::make_shared<double>(imu::ImuErrorModel{}.gyro_bias_walk_dps_per_rts);
     cmd->add_option("--gyro-bias-walk", *bias_walk,
                     "The gyroscopes' bias random walk, deg/s per sqrt(s) (default 0.004, BMI160-class)");
+    auto no_heading = std::make_shared<bool>(false);
+    cmd->add_flag("--no-heading-correction", *no_heading,
+                  "Without the steady-walking heading correction (heading_drift.hpp), to compare");
     cmd->callback([=] {
       require(*window > 0.0 && *window * 2.0 <= *duration,
               "--window: must be > 0 and at most half of --duration");
@@ -473,8 +476,17 @@ void add_imu_commands(CLI::App& imu) {
       } catch (const InputError& e) {
         throw InputError(*input + ": " + e.what());
       }
-      const auto q = imu::sensor_orientations(rec.stream, cal.sensor, imu::fusion_factory());
-      const auto angles = imu::imu_joint_angles(q, cal.sensor, cal.static_end - 1);
+      imu::OnlineAnglesOptions online_options;
+      online_options.heading.enabled = !*no_heading;
+      imu::OnlineImuAngles online(cal.sensor, o.rate_hz, imu::fusion_factory(), online_options);
+      std::vector<imu::OnlineImuAngles::Angles> emitted;
+      for (const auto& x : rec.stream.samples) online.push(x, emitted);
+      online.finish(emitted);
+      require(online.phase() == imu::OnlineImuAngles::Phase::kTracking,
+              *input + ": the synthetic recording's N-pose was not found");
+      std::vector<std::array<double, 4>> angles(rec.stream.samples.size());
+      for (auto& a : angles) a.fill(NAN);
+      for (const auto& a : emitted) angles.at(a.sample) = a.deg;
       const std::size_t begin = rec.walk_start;
       const std::size_t end = angles.size();
       const auto w = static_cast<std::size_t>(*window * o.rate_hz);

@@ -101,6 +101,7 @@ OnlineImuAngles::OnlineImuAngles(const SegmentArray<SensorAxes>& calibrated, dou
   ref_n_ = std::max<std::size_t>(1, static_cast<std::size_t>(0.25 * rate_hz));
   require(std::isfinite(options_.max_npose_s) && options_.max_npose_s >= options_.limits.min_static_s,
           "imu angles: max_npose_s must be at least min_static_s");
+  check_heading_drift_options(options_.heading);
   max_held_ = std::max(min_samples_, static_cast<std::size_t>(options_.max_npose_s * rate_hz));
 }
 
@@ -157,6 +158,7 @@ bool OnlineImuAngles::end_npose(std::size_t end, std::vector<Angles>& out) {
   }
   held_.clear();
   held_.shrink_to_fit();
+  drift_.emplace(options_.heading, rate_hz_);
   phase_ = Phase::kTracking;
   return true;
 }
@@ -167,6 +169,7 @@ void OnlineImuAngles::push(const SegmentArray<ImuSample>& x, std::vector<Angles>
     const SegmentArray<Eigen::Quaterniond> q = tracker_->update(x);
     SegmentArray<Eigen::Quaterniond> aligned;
     for (std::size_t s = 0; s < kImuSegmentCount; ++s) aligned[s] = heading_[s] * q[s];
+    drift_->correct(aligned, axes_);
     out.push_back({k, imu_joint_angles_at(aligned, axes_)});
     return;
   }

@@ -17,7 +17,7 @@
 //             A pose shorter than min_static_s is refused (npose_refusals(), last_refusal()) and the
 //             search starts again with the next sample; one still for max_npose_s is taken as ended
 //             there (the held samples are bounded).
-//   tracking  one sample in, its angles out.
+//   tracking  one sample in, its angles out; the headings kept from drifting apart (heading_drift.hpp).
 //
 // The angles are joint_flexion_deg's definitions (core/kinematics.hpp) on the pose pose_from_segments
 // builds, per sample: the lateral axes the batch function averages over a whole trial (the thorax's, the
@@ -35,6 +35,7 @@
 #include <string>
 #include <vector>
 
+#include "rehab/imu/kinematics/heading_drift.hpp"
 #include "rehab/imu/kinematics/imu_angles.hpp"
 #include "rehab/imu/kinematics/imu_types.hpp"
 #include "rehab/imu/kinematics/orientation_source.hpp"
@@ -75,6 +76,9 @@ struct OnlineAnglesOptions {
   // A still pose held this long is taken as ended here: the held samples stay bounded (sensors lying on a
   // table for an hour are not buffered), and tracking starts.
   double max_npose_s = 60.0;
+  // The sensors' relative headings kept from drifting in steady walking (heading_drift.hpp), from the
+  // N-pose's end on.
+  HeadingDriftOptions heading;
 };
 
 class OnlineImuAngles final {
@@ -107,6 +111,8 @@ class OnlineImuAngles final {
   const std::string& last_refusal() const { return last_refusal_; }
   // Per segment: the last sample's orientation came from the rig's fusion (not the driver's).
   bool fused(ImuSegment segment) const { return tracker_ && tracker_->fused(segment); }
+  // The heading drift corrector, once tracking.
+  const HeadingDriftCorrector* heading_drift() const { return drift_ ? &*drift_ : nullptr; }
 
  private:
   bool still(const SegmentArray<ImuSample>& x) const;
@@ -128,6 +134,7 @@ class OnlineImuAngles final {
   std::size_t scanned_ = 0;  // held samples judged still
   std::size_t static_end_ = 0, alignment_ = 0;
   std::optional<OrientationTracker> tracker_;
+  std::optional<HeadingDriftCorrector> drift_;
   SegmentArray<Eigen::Quaterniond> heading_;
   std::uint64_t refusals_ = 0;
   std::string last_refusal_;
