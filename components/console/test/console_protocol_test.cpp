@@ -205,6 +205,14 @@ TEST(ConsoleProtocol, ReplayedSessionEverySampleToFoxgloveFramesAndCommandsToThe
       },
       5s, "the page's status showing the latch"));
 
+  // At standstill, as the page shows it to the operator: a re-arm while still stopping is refused, rightly
+  // (seen once in a loaded clone run, where the re-arm came before the leg had stopped).
+  ASSERT_TRUE(rig.children().wait_until(
+      [&] {
+        const auto l = rig.safety().latest();
+        return l && l->state() == SC::STOPPED;
+      },
+      5s, "the leg at standstill after the E-stop"));
   // The re-arm with the token is sent; the bridge's own checks release the latch (setpoints flow).
   page.send(json{{"op", "command"}, {"id", 5}, {"action", "rearm"}, {"token", kToken}}.dump());
   ASSERT_TRUE(rig.children().wait_until(
