@@ -49,8 +49,8 @@ std::size_t output_size(const Trial& trial, double output_rate) {
   // The small slack keeps a grid point that falls on the last sample up to rounding (3 s * 100 Hz).
   const double n = std::floor(duration * output_rate * (1.0 + 1e-12) + 1e-9) + 1.0;
   require(n <= kMaxOutputSamples,
-          (trial.name.empty() ? "unnamed trial" : trial.name) + ": resampling " + std::to_string(trial.size()) +
-              " samples at " + std::to_string(trial.rate_hz) + " Hz to " + std::to_string(output_rate) +
+          message_prefix(trial) + "resampling " + std::to_string(trial.size()) + " samples at " +
+              std::to_string(trial.rate_hz) + " Hz to " + std::to_string(output_rate) +
               " Hz would give more than 10^8 samples: is the file's sample rate right?");
   return static_cast<std::size_t>(n);
 }
@@ -58,9 +58,9 @@ std::size_t output_size(const Trial& trial, double output_rate) {
 }  // namespace
 
 Trial resample(const Trial& trial, double rate_hz) {
-  require(std::isfinite(rate_hz) && rate_hz > 0.0,
-          (trial.name.empty() ? "unnamed trial" : trial.name) +
-              ": resample rate_hz must be a finite number > 0, got " + std::to_string(rate_hz));
+  require(
+      std::isfinite(rate_hz) && rate_hz > 0.0,
+      message_prefix(trial) + "resample rate_hz must be a finite number > 0, got " + std::to_string(rate_hz));
   validate(trial);
   if (same_rate(trial.rate_hz, rate_hz)) return trial;
 

@@ -21,21 +21,18 @@ std::string format_number(double value) {
   return out.str();
 }
 
-// Messages start with the trial's name (its file path when loaded), so a CLI error points at the file.
-std::string prefix(const Trial& trial) { return (trial.name.empty() ? "unnamed trial" : trial.name) + ": "; }
-
 void check_rate(const Trial& trial) {
   require(std::isfinite(trial.rate_hz) && trial.rate_hz > 0.0,
-          prefix(trial) + "rate_hz must be a finite number > 0, got " + format_number(trial.rate_hz));
+          message_prefix(trial) + "rate_hz must be a finite number > 0, got " + format_number(trial.rate_hz));
 }
 
 void check_length(const Trial& trial, std::size_t min_samples) {
-  require(trial.size() >= min_samples, prefix(trial) + "time_s has " + std::to_string(trial.size()) +
+  require(trial.size() >= min_samples, message_prefix(trial) + "time_s has " + std::to_string(trial.size()) +
                                            " samples, at least " + std::to_string(min_samples) +
                                            " are needed");
   for (std::size_t c = 0; c < kChannelCount; ++c) {
     const std::size_t length = trial.angles_deg[c].size();
-    require(length == trial.size(), prefix(trial) + "channel '" + kChannelNames[c] + "' has " +
+    require(length == trial.size(), message_prefix(trial) + "channel '" + kChannelNames[c] + "' has " +
                                         std::to_string(length) + " samples but time_s has " +
                                         std::to_string(trial.size()));
   }
@@ -55,7 +52,8 @@ void check_time_grid(const Trial& trial) {
     if (finite && increasing && std::abs(t - expected) <= tolerance) continue;
     // The message is made only for the sample that fails: validation runs over every sample of every trial
     // of a calibration, and formatting numbers for each of them cost as much as the calibration's own work.
-    const std::string where = prefix(trial) + "time_s[" + std::to_string(i) + "] = " + format_number(t);
+    const std::string where =
+        message_prefix(trial) + "time_s[" + std::to_string(i) + "] = " + format_number(t);
     if (!finite) throw InputError(where + " is not a finite number");
     if (!increasing) throw InputError(where + " does not increase strictly");
     throw InputError(where + (i == 0 ? " must be 0 (time is trial-relative)"
@@ -70,8 +68,8 @@ void check_values(const Trial& trial) {
     for (std::size_t i = 0; i < values.size(); ++i) {
       // NaN is a gap and allowed; only an infinity is a broken value.
       if (std::isinf(values[i]))
-        throw InputError(prefix(trial) + "channel '" + kChannelNames[c] + "' sample " + std::to_string(i) +
-                         " is infinite");
+        throw InputError(message_prefix(trial) + "channel '" + kChannelNames[c] + "' sample " +
+                         std::to_string(i) + " is infinite");
     }
   }
 }
@@ -79,8 +77,8 @@ void check_values(const Trial& trial) {
 void check_events(const Trial& trial, const std::vector<double>& events, const char* field) {
   for (std::size_t i = 0; i < events.size(); ++i) {
     if (!std::isfinite(events[i]))
-      throw InputError(prefix(trial) + field + "[" + std::to_string(i) + "] = " + format_number(events[i]) +
-                       " is not a finite number");
+      throw InputError(message_prefix(trial) + field + "[" + std::to_string(i) +
+                       "] = " + format_number(events[i]) + " is not a finite number");
   }
 }
 
@@ -109,7 +107,11 @@ void validate(const Trial& trial, std::size_t min_samples) {
   check_events(trial, trial.foot_strikes_s, "foot_strikes_s");
   check_events(trial, trial.foot_offs_s, "foot_offs_s");
   require(std::isfinite(trial.start_time_s),
-          prefix(trial) + "start_time_s = " + format_number(trial.start_time_s) + " is not finite");
+          message_prefix(trial) + "start_time_s = " + format_number(trial.start_time_s) + " is not finite");
+}
+
+std::string message_prefix(const Trial& trial) {
+  return (trial.name.empty() ? "unnamed trial" : trial.name) + ": ";
 }
 
 }  // namespace rehab

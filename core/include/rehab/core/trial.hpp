@@ -50,4 +50,8 @@ struct Trial {
 // (non-uniform or non-monotonic time, ragged channels, non-positive rate, infinite values, too few samples).
 void validate(const Trial& trial, std::size_t min_samples = 2);
 
+// "NAME: " (its file path when loaded; "unnamed trial: " without one): how every message about a trial
+// starts, so that a CLI error points at the file.
+std::string message_prefix(const Trial& trial);
+
 }  // namespace rehab
