@@ -325,10 +325,7 @@ TEST(Multihost, MulticastLinkDownLatchesTheStopAndOnlyRearmResumes) {
     // rig is re-armed and must track again (seen once in a loaded suite run: a DDS deadline stop 2 s after
     // the restart, beside other tests' builds).
     const Safety late = *rig.latest();
-    const auto stamp =
-        std::chrono::system_clock::time_point(std::chrono::duration_cast<std::chrono::system_clock::duration>(
-            std::chrono::seconds(late.header().stamp().sec()) +
-            std::chrono::nanoseconds(late.header().stamp().nanosec())));
+    const auto stamp = stamp_wall_time(late.header().stamp());
     std::printf("[ figures  ] a stop after the restart (%s: %s); the machine stalled %.1f ms before it\n",
                 late.cause_name().c_str(), late.detail().c_str(),
                 static_cast<double>(probe.stalled_within(stamp, StallProbe::kStopWindow).count()) / 1000.0);

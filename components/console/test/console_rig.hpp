@@ -191,31 +191,13 @@ class ConsoleRig {
       diag_reader_;
 };
 
-inline std::chrono::system_clock::time_point wall_time(const builtin_interfaces::msg::Time& stamp) {
-  return std::chrono::system_clock::time_point(
-      std::chrono::duration_cast<std::chrono::system_clock::duration>(
-          std::chrono::seconds(stamp.sec()) + std::chrono::nanoseconds(stamp.nanosec())));
-}
-
-// The first message of each protective stop latched after `stops_before` stops.
-inline std::vector<Safety> stops_after(const std::vector<Safety>& all, std::uint64_t stops_before) {
-  std::vector<Safety> out;
-  std::uint64_t seen = stops_before;
-  for (const Safety& m : all)
-    if (m.stops() > seen) {
-      seen = m.stops();
-      out.push_back(m);
-    }
-  return out;
-}
-
 // The actuator tracked for the last `periods` periods without a stop after `stops_before`; or each such stop
 // was the deadline's reaction to the machine not running even a thread above the rig's priority for a sample
 // period (10 ms in all on one CPU in the 200 ms before the stop: StallProbe), and the rig tracks again once
 // re-armed.
 inline void expect_tracked_all_along(ConsoleRig& rig, const StallProbe& probe, std::uint64_t stops_before,
                                      std::size_t periods) {
-  const std::vector<Safety> stops = stops_after(rig.safety().all(), stops_before);
+  const std::vector<Safety> stops = stops_since(rig.safety().all(), stops_before);
   std::printf(
       "[ figures  ] the machine's longest stall: %.1f ms (real-time probe: %s); stops in the test: %zu\n",
       static_cast<double>(probe.longest().count()) / 1000.0, probe.realtime() ? "yes" : "no", stops.size());
@@ -225,11 +207,12 @@ inline void expect_tracked_all_along(ConsoleRig& rig, const StallProbe& probe, s
     return;
   }
   for (const Safety& stop : stops) {
-    const auto stall = probe.stalled_within(wall_time(stop.header().stamp()), std::chrono::milliseconds(200));
+    const auto at = stamp_wall_time(stop.header().stamp());
+    const auto stall = probe.stalled_within(at, StallProbe::kStopWindow);
     std::printf("[ figures  ] a stop (%s: %s) after the machine stalled for %.1f ms in the 200 ms before\n",
                 stop.cause_name().c_str(), stop.detail().c_str(),
                 static_cast<double>(stall.count()) / 1000.0);
-    EXPECT_TRUE(is_stream_cause(stop.cause()) && probe.realtime() && stall >= std::chrono::milliseconds(10))
+    EXPECT_TRUE(is_stream_cause(stop.cause()) && probe.explains_stop_at(at))
         << "a stop that the machine does not explain: " << stop.cause_name() << ": " << stop.detail()
         << "; the real-time probe of the CPU stalled most lost " << stall.count()
         << " us in the 200 ms before it\n"

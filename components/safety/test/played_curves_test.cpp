@@ -147,8 +147,10 @@ BridgeRun run_bridge(const std::vector<LegSetpoint>& setpoints, const JointLimit
       }
       const JointVector q{s.hip_deg, s.knee_deg};
       const double stamp = static_cast<double>(next) * kSetpointPeriod;
-      if (s.valid) playout.push(arrival[next], stamp, q);
-      if (!s.valid) playout.reset();
+      if (s.valid)
+        playout.push(arrival[next], stamp, q);
+      else
+        playout.reset();
       sup.on_setpoint(arrival[next], s.valid ? SetpointKind::kValid : SetpointKind::kEmpty, q);
     }
     if (!started) continue;
