@@ -2,9 +2,10 @@
 find_package(fastrtps 2.9 REQUIRED)
 
 # The params-file parser on its own (no DDS): the runtime links it, and so does its fuzz target (tests/fuzz).
-add_library(rehab_params STATIC runtime/src/params.cpp)
+# With it, the checked YAML field reads of the rig's own files (the launch file, the clinic file).
+add_library(rehab_params STATIC runtime/src/params.cpp runtime/src/yaml_fields.cpp)
 target_include_directories(rehab_params PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/runtime/include)
-target_link_libraries(rehab_params PUBLIC rehab::core PRIVATE yaml-cpp rehab_warnings)
+target_link_libraries(rehab_params PUBLIC rehab::core yaml-cpp PRIVATE rehab_warnings)
 
 # Shared runtime: XML profiles, params, lifecycle, diagnostics, signals.
 add_library(rehab_components_runtime STATIC
@@ -173,7 +174,7 @@ add_subdirectory(console)
 
 # rehab-rig (docs/COMPONENTS.md "Composition"): any set of the components above in one process; the plan of
 # its command line is pure (rig_plan.cpp) and unit-tested.
-add_library(rehab_rig_plan STATIC rig/rig_plan.cpp)
+add_library(rehab_rig_plan STATIC rig/rig_plan.cpp rig/node_set.cpp)
 target_include_directories(rehab_rig_plan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/rig)
 target_link_libraries(rehab_rig_plan PUBLIC rehab::components_runtime PRIVATE rehab_warnings)
 add_executable(rehab-rig rig/rig_main.cpp)
@@ -184,4 +185,18 @@ target_compile_definitions(rehab-rig PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAK
 target_include_directories(rehab-rig PRIVATE ${PROJECT_BINARY_DIR}/generated)
 if(REHAB_BUILD_TESTS)
   rehab_add_test(rehab_rig_plan_tests unit SOURCES rig/rig_plan_test.cpp LIBS rehab_rig_plan)
+endif()
+
+# rehab-clinic (docs/COMPONENTS.md "A clinic server"): a mapper per patient of the clinic file, each on its
+# patient's domain, in one process; the clinic file's parser is pure (clinic_file.cpp) and unit-tested.
+add_library(rehab_clinic_file STATIC clinic/clinic_file.cpp)
+target_include_directories(rehab_clinic_file PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/clinic)
+target_link_libraries(rehab_clinic_file PUBLIC rehab::components_runtime PRIVATE rehab_warnings)
+add_executable(rehab-clinic clinic/clinic_main.cpp)
+target_link_libraries(rehab-clinic PRIVATE rehab_clinic_file rehab_rig_plan rehab_mapper_component CLI11::CLI11
+                                           rehab_cli_usage rehab_warnings)
+target_compile_definitions(rehab-clinic PRIVATE REHAB_COMPONENTS_CONFIG_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config")
+target_include_directories(rehab-clinic PRIVATE ${PROJECT_BINARY_DIR}/generated)
+if(REHAB_BUILD_TESTS)
+  rehab_add_test(rehab_clinic_file_tests unit SOURCES clinic/clinic_file_test.cpp LIBS rehab_clinic_file)
 endif()

@@ -104,7 +104,7 @@ class Mapper final : public Component {
     models_.reset();
     arm_.reset();  // first: no new samples queued
     if (setpoints_ && setpoints_->matched() > 0 && !setpoints_->wait_for_acknowledgments(2.0))
-      std::cerr << "rehab-mapper: warning: not every setpoint was acknowledged before cleanup\n";
+      std::cerr << node_.log_name() << ": warning: not every setpoint was acknowledged before cleanup\n";
     setpoints_.reset();
     cycles_.reset();
     mapper_.reset();
@@ -177,8 +177,8 @@ class Mapper final : public Component {
                   std::string(right_arm ? "right_" : "left_") + "elbow_flexion"};
     leg_names_ = {std::string(right_arm ? "left_" : "right_") + "hip_flexion",
                   std::string(right_arm ? "left_" : "right_") + "knee_flexion"};
-    std::cerr << "rehab-mapper: model " << name << " (" << to_string(model_->side) << ", " << model_->rate_hz
-              << " Hz), mode " << to_string(mode_) << "\n";
+    std::cerr << node_.log_name() << ": model " << name << " (" << to_string(model_->side) << ", "
+              << model_->rate_hz << " Hz), mode " << to_string(mode_) << "\n";
   }
 
   void on_model(const rehab_msgs::msg::CalibrationModel& m) {
@@ -194,12 +194,12 @@ class Mapper final : public Component {
       } else {
         pending_ = std::move(model);  // taken when the current cycle closes (a newer one replaces it)
         pending_name_ = name;
-        std::cerr << "rehab-mapper: model " << name << " pending until the next cycle boundary\n";
+        std::cerr << node_.log_name() << ": model " << name << " pending until the next cycle boundary\n";
       }
     } catch (const std::exception& e) {
       ++models_rejected_;
       model_error_ = std::string("model rejected: ") + e.what();
-      std::cerr << "rehab-mapper: " << model_error_ << "; keeping the current model\n";
+      std::cerr << node_.log_name() << ": " << model_error_ << "; keeping the current model\n";
     }
   }
 
@@ -246,7 +246,7 @@ class Mapper final : public Component {
     const auto seq = parse_seq_frame_id(m.header().frame_id());
     if (m.name() != arm_names_ || m.position().size() != 2 || !seq) {
       if (rejected_++ == 0)
-        std::cerr << "rehab-mapper: rejecting arm samples: expected names [" << arm_names_[0] << ", "
+        std::cerr << node_.log_name() << ": rejecting arm samples: expected names [" << arm_names_[0] << ", "
                   << arm_names_[1] << "], 2 positions and frame_id seq=<n>\n";
       return;
     }

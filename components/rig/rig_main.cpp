@@ -18,22 +18,15 @@
 // shuts the others down and the process exits with its code: a composed rig is one process, up or down,
 // as the launch file expects of a process. A node finalized by a lifecycle shutdown command ends alone;
 // the process exits 0 when the last one has.
-#include <pthread.h>
-#include <signal.h>
-
 #include <CLI/CLI.hpp>
-#include <atomic>
-#include <cstdlib>
 #include <iostream>
-#include <memory>
-#include <mutex>
-#include <thread>
 #include <vector>
 
 #include "actuator_bridge_component.hpp"
 #include "calibration_component.hpp"
 #include "console_component.hpp"
 #include "mapper_component.hpp"
+#include "node_set.hpp"
 #include "rehab/cli/usage.hpp"
 #include "rehab/components/dds.hpp"
 #include "rehab/components/node.hpp"
@@ -58,110 +51,13 @@ const ComponentEntry& entry_of(const std::string& name) {
   throw InputError("no component '" + name + "'");  // plan_rig checked it: not reached
 }
 
-sigset_t shutdown_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
-}
-
-struct RunningNode {
-  std::string name;
-  std::unique_ptr<Node> node;
-  std::unique_ptr<Component> component;
-  std::thread thread;
-  int exit_code = 0;
-};
-
 int run_rig(const RigOptions& options, const std::string& qos_file) {
   std::vector<std::string> names;
   for (const ComponentEntry& e : known_components()) names.push_back(e.spec.name);
-  const std::vector<PlannedNode> plan = plan_rig(options, names, REHAB_COMPONENTS_CONFIG_DIR);
-
-  // Blocked before any thread exists (DDS's and the nodes' inherit the mask): taken by the loop below only.
-  const sigset_t signals = shutdown_signals();
-  if (pthread_sigmask(SIG_BLOCK, &signals, nullptr) != 0) throw std::runtime_error("cannot block signals");
-
-  load_profiles(qos_file);
-  std::vector<RunningNode> nodes;
-  nodes.reserve(plan.size());
-  // Destroyed in reverse order of creation (components before their nodes), whatever way this returns.
-  struct DestroyInReverse {
-    std::vector<RunningNode>& nodes;
-    ~DestroyInReverse() {
-      for (auto it = nodes.rbegin(); it != nodes.rend(); ++it) {
-        if (it->thread.joinable()) it->thread.join();
-        it->component.reset();
-        it->node.reset();
-      }
-    }
-  } destroy{nodes};
-  for (const PlannedNode& p : plan) {
-    const ComponentEntry& entry = entry_of(p.name);
-    RunningNode r;
-    r.name = p.name;
-    Node::Options opt;
-    // A mistake names the component it is in (its own program's messages name the parameter or file).
-    try {
-      Params params = node_params(entry.spec, p.command_line);
-      opt = node_options(entry.spec, p.command_line, params);
-      opt.handle_signals = false;
-      r.node = std::make_unique<Node>(opt);
-      r.component = entry.factory(*r.node, params);
-      params.check_all_declared();
-    } catch (const InputError& e) {
-      throw InputError(p.name + ": " + e.what());
-    } catch (const DdsError& e) {
-      throw DdsError(p.name + ": " + e.what());
-    }
-    std::cerr << "rehab-rig: " << p.name << ": domain " << opt.domain_id << ", profile "
-              << opt.participant_profile << describe(opt.participant_settings) << ", params "
-              << p.command_line.params_file
-              << (opt.autostart ? ", autostart" : ", waiting for lifecycle commands") << "\n";
-    nodes.push_back(std::move(r));
-  }
-
-  std::mutex done_mutex;
-  std::size_t running = nodes.size();
-  int first_failure = 0;
-  std::atomic<bool> stopping{false};
-  const auto shutdown_all = [&](const std::string& reason) {
-    for (RunningNode& n : nodes) n.node->request(Transition::kShutdown, reason);
-  };
-  pthread_t main_thread = pthread_self();
-  for (RunningNode& n : nodes) {
-    n.thread = std::thread([&, self = &n] {
-      int rc = 3;
-      try {
-        rc = self->node->run(*self->component);
-      } catch (const std::exception& e) {
-        std::cerr << "rehab-rig: " << self->name << ": internal error: " << e.what() << "\n";
-      }
-      self->exit_code = rc;
-      std::lock_guard<std::mutex> lock(done_mutex);
-      if (rc != 0 && first_failure == 0) {
-        first_failure = rc;
-        std::cerr << "rehab-rig: " << self->name << " ended with exit code " << rc
-                  << "; shutting the others down\n";
-        shutdown_all(self->name + " failed");
-      }
-      if (--running == 0) {
-        stopping = true;
-        pthread_kill(main_thread, SIGTERM);  // wakes the signal loop below: every node has ended
-      }
-    });
-  }
-  int signals_taken = 0;
-  for (;;) {
-    int sig = 0;
-    if (sigwait(&signals, &sig) != 0) continue;
-    if (stopping) break;
-    if (++signals_taken > 1) std::_Exit(128 + sig);  // a second signal while shutting down
-    shutdown_all(sig == SIGINT ? "SIGINT" : "SIGTERM");
-  }
-  for (RunningNode& n : nodes) n.thread.join();
-  return first_failure;
+  std::vector<NodeToStart> nodes;
+  for (PlannedNode& p : plan_rig(options, names, REHAB_COMPONENTS_CONFIG_DIR))
+    nodes.push_back({p.name, entry_of(p.name), std::move(p.command_line), ""});
+  return run_node_set("rehab-rig", nodes, OnNodeFailure::kShutDownAll, qos_file);
 }
 
 }  // namespace

@@ -88,10 +88,10 @@ add_dependencies(rehab_security_tests rehab rehab-sensor-bridge rehab-mapper reh
 add_executable(rehab-test-lossy-link lossy_link.cpp)
 target_link_libraries(rehab-test-lossy-link PRIVATE rehab_warnings)
 set_target_properties(rehab-test-lossy-link PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
-rehab_add_test(rehab_netns_tests netns TIMEOUT 180 RUN_SERIAL SOURCES multihost_test.cpp
+rehab_add_test(rehab_netns_tests netns TIMEOUT 180 RUN_SERIAL SOURCES multihost_test.cpp clinic_test.cpp
                LIBS rehab::components_runtime rehab::calibration rehab::io rehab::safety)
 target_compile_definitions(rehab_netns_tests PRIVATE
                            REHAB_COMPONENTS_CONFIG_DIR="${PROJECT_SOURCE_DIR}/components/config"
                            REHAB_LOSSY_LINK="$<TARGET_FILE:rehab-test-lossy-link>")
 add_dependencies(rehab_netns_tests rehab rehab-sensor-bridge rehab-mapper rehab-actuator-bridge
-                 rehab-test-lossy-link)
+                 rehab-test-lossy-link rehab-clinic)

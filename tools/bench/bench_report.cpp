@@ -621,91 +621,122 @@ std::string hop_section(const fs::path& in, json& figures) {
   return md.str();
 }
 
-// tools/bench/scale.sh: per number of patients, every patient's pipeline latency and the CPU of all.
+// tools/bench/scale.sh: per deployment (the mappers as processes, or one rehab-clinic) and number of
+// patients, every patient's pipeline latency, the CPU of all the processes and of the mappers alone.
 std::string scale_section(const fs::path& in, json& figures, const PlotPlace& place) {
-  std::map<int, std::vector<json>> runs;  // patients -> one JSON per repetition
+  // deployment -> patients -> one JSON per repetition
+  std::map<std::string, std::map<int, std::vector<json>>> runs;
   for (const auto& e : fs::directory_iterator(in)) {
     const std::string f = e.path().filename().string();
     if (f.rfind("scale-", 0) == 0 && e.path().extension() == ".json") {
       json j = read_json(e.path());
-      runs[j.value("patients", 0)].push_back(j);
+      runs[j.value("deployment", std::string("processes"))][j.value("patients", 0)].push_back(j);
     }
   }
   if (runs.empty()) return "";
   std::ostringstream md;
   md << "## Scale: patients on one computer\n\n"
      << "`tools/bench/scale.sh`: N patients at once on this computer, each on its own DDS domain, each a "
-        "real `rehab-mapper` and `rehab-actuator-bridge` and, in the sensor bridge's place, "
-        "`rehab-dds-pingpong --role pipeline` publishing a walk's arm at 100 Hz and timing each sample until "
-        "its setpoint arrives (as the actuator bridge receives it). N grows until a patient's p99 reaches "
-        "2 ms or a sample is lost. Goal: >= 100 patients with p99 < 2 ms and nothing lost. The worst "
-        "patient's p99 and the median patient's p50 per repetition, then min / median / max over the "
-        "repetitions; CPU: all the processes, user + system, in % of one core (the machine has "
-     << std::thread::hardware_concurrency() << "), and the load average at the end of each repetition "
-     << "(the machine is shared: other work is in it).\n\n"
-     << "| patients | worst p99 (us) | median p50 (us) | late > 2 ms | lost | CPU (% of a core) | load "
-        "average "
-        "| held |\n"
-     << "|---:|---:|---:|---:|---:|---:|---|---|\n";
-  std::vector<double> plot_n, plot_worst, plot_middle, plot_cpu;  // medians over the repetitions
-  for (const auto& [n, js] : runs) {
-    std::vector<double> worst, middle, cpu;
-    double late = 0, lost = 0;
-    bool held = true;
-    std::string loads;
-    for (const json& j : js) {
-      std::vector<double> p99, p50;
-      for (const json& r : j.at("patient_runs")) {
-        const json& t = r.at("round_trip");
-        // A percentile is null when nothing arrived.
-        const auto at = [&](const char* k) {
-          return t.contains(k) && t[k].is_number() ? t[k].get<double>() : NAN;
-        };
-        p99.push_back(at("p99_us"));
-        p50.push_back(at("p50_us"));
-        late += t.value("late", 0.0);
-        lost += t.value("lost", 0.0);
-        held = held && t.value("lost", 0.0) == 0 && at("p99_us") < 2000;
+        "real `rehab-actuator-bridge` and, in the sensor bridge's place, `rehab-dds-pingpong --role "
+        "pipeline` publishing a walk's arm at 100 Hz and timing each sample until its setpoint arrives (as "
+        "the actuator bridge receives it); the patients' mappers either as N `rehab-mapper` processes "
+        "(`processes`) or as one `rehab-clinic` mapping the N patients (`clinic`, `--deployment clinic`; "
+        "docs/COMPONENTS.md \"A clinic server\"). N grows until the computer is saturated. Goal: >= 100 "
+        "patients with p99 < 2 ms and nothing lost. The worst patient's p99 and the median patient's p50 "
+        "per repetition, then min / median / max over the repetitions; CPU: user + system in % of one core "
+        "(the machine has "
+     << std::thread::hardware_concurrency()
+     << "), of all the processes and of the mappers alone (the N mapper processes or the one clinic "
+        "server), with the mappers' threads; the load average at the end of each repetition (the machine "
+        "is shared: other work is in it).\n\n"
+     << "| deployment | patients | worst p99 (us) | median p50 (us) | late > 2 ms | lost | CPU, all (% of a "
+        "core) | CPU, mappers (% of a core) | mappers' threads | load average | held |\n"
+     << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n";
+  struct Curve {
+    std::vector<double> n, worst, middle, cpu, mappers_cpu;  // medians over the repetitions
+  };
+  std::map<std::string, Curve> curves;
+  std::map<std::string, int> most_held;  // deployment -> the largest N that held the goal
+  for (const auto& [deployment, by_n] : runs) {
+    Curve& c = curves[deployment];
+    most_held[deployment] = 0;
+    for (const auto& [n, js] : by_n) {
+      std::vector<double> worst, middle, cpu, mappers_cpu, threads;
+      double late = 0, lost = 0;
+      bool held = true;
+      std::string loads;
+      for (const json& j : js) {
+        std::vector<double> p99, p50;
+        for (const json& r : j.at("patient_runs")) {
+          const json& t = r.at("round_trip");
+          // A percentile is null when nothing arrived.
+          const auto at = [&](const char* k) {
+            return t.contains(k) && t[k].is_number() ? t[k].get<double>() : NAN;
+          };
+          p99.push_back(at("p99_us"));
+          p50.push_back(at("p50_us"));
+          late += t.value("late", 0.0);
+          lost += t.value("lost", 0.0);
+          held = held && t.value("lost", 0.0) == 0 && at("p99_us") < 2000;
+        }
+        held = held && j.value("probes_failed", 1) == 0 && static_cast<int>(p99.size()) == n;
+        worst.push_back(p99.empty() ? NAN : *std::max_element(p99.begin(), p99.end()));
+        middle.push_back(spread_of(p50).median);
+        cpu.push_back(j.value("cpu_percent_of_a_core", NAN));
+        mappers_cpu.push_back(j.value("mappers_cpu_percent_of_a_core", NAN));
+        threads.push_back(j.value("mapper_threads", NAN));
+        loads += (loads.empty() ? "" : "; ") + j.value("load_average", std::string("?"));
       }
-      held = held && j.value("probes_failed", 1) == 0 && static_cast<int>(p99.size()) == n;
-      worst.push_back(p99.empty() ? NAN : *std::max_element(p99.begin(), p99.end()));
-      middle.push_back(spread_of(p50).median);
-      cpu.push_back(j.value("cpu_percent_of_a_core", NAN));
-      loads += (loads.empty() ? "" : "; ") + j.value("load_average", std::string("?"));
+      const Spread worst_p99 = spread_of(worst), middle_p50 = spread_of(middle), cpu_all = spread_of(cpu),
+                   cpu_mappers = spread_of(mappers_cpu), mapper_threads = spread_of(threads);
+      c.n.push_back(n);
+      c.worst.push_back(worst_p99.median / 1000.0);
+      c.middle.push_back(middle_p50.median / 1000.0);
+      c.cpu.push_back(cpu_all.median);
+      c.mappers_cpu.push_back(cpu_mappers.median);
+      if (held) most_held[deployment] = std::max(most_held[deployment], n);
+      md << "| " << deployment << " | " << n << " | " << spread_text(worst_p99) << " | "
+         << spread_text(middle_p50) << " | " << num(late, 0) << " | " << num(lost, 0) << " | "
+         << spread_text(cpu_all) << " | " << spread_text(cpu_mappers) << " | "
+         << num(mapper_threads.median, 0) << " | " << loads << " | " << (held ? "yes" : "**no**") << " |\n";
+      figures["scale"][deployment][std::to_string(n)] = js;
     }
-    const Spread worst_p99 = spread_of(worst), middle_p50 = spread_of(middle), cpu_all = spread_of(cpu);
-    plot_n.push_back(n);
-    plot_worst.push_back(worst_p99.median / 1000.0);
-    plot_middle.push_back(middle_p50.median / 1000.0);
-    plot_cpu.push_back(cpu_all.median);
-    md << "| " << n << " | " << spread_text(worst_p99) << " | " << spread_text(middle_p50) << " | "
-       << num(late, 0) << " | " << num(lost, 0) << " | " << spread_text(cpu_all) << " | " << loads << " | "
-       << (held ? "yes" : "**no**") << " |\n";
-    figures["scale"][std::to_string(n)] = js;
   }
+  md << "\n";
+  for (const auto& [deployment, n] : most_held)
+    md << "Goal >= 100 patients, " << deployment << ": held up to " << n
+       << " patients: " << (n >= 100 ? "**met**" : "**not met**") << ".\n";
+  md << "\n";
   rp::Panel latency;
   latency.title = "Latency, arm sample to setpoint";
   latency.x.label = "patients";
   latency.y.label = "latency (ms)";
   latency.x.include_zero = latency.y.include_zero = true;
-  latency.series.push_back({"worst patient's p99", plot_n, plot_worst, rp::okabe_ito::kVermillion,
-                            rp::LineStyle::kSolid, 2, rp::Marker::kCircle});
-  latency.series.push_back({"median patient's p50", plot_n, plot_middle, rp::okabe_ito::kBlue,
-                            rp::LineStyle::kSolid, 2, rp::Marker::kSquare});
-  latency.lines.push_back({true, 2.0, "goal: p99 < 2 ms", rp::kGrey});
   rp::Panel cpu;
-  cpu.title = "CPU of all the processes";
+  cpu.title = "CPU";
   cpu.x.label = "patients";
   cpu.y.label = "CPU (% of a core)";
   cpu.x.include_zero = cpu.y.include_zero = true;
-  cpu.series.push_back({"measured", plot_n, plot_cpu, rp::okabe_ito::kBluishGreen, rp::LineStyle::kSolid, 2,
-                        rp::Marker::kCircle});
+  for (const auto& [deployment, c] : curves) {
+    const rp::LineStyle style = deployment == "clinic" ? rp::LineStyle::kDashed : rp::LineStyle::kSolid;
+    latency.series.push_back({"worst patient's p99, " + deployment, c.n, c.worst, rp::okabe_ito::kVermillion,
+                              style, 2, rp::Marker::kCircle});
+    latency.series.push_back({"median patient's p50, " + deployment, c.n, c.middle, rp::okabe_ito::kBlue,
+                              style, 2, rp::Marker::kSquare});
+    cpu.series.push_back({"all the processes, " + deployment, c.n, c.cpu, rp::okabe_ito::kBluishGreen, style,
+                          2, rp::Marker::kCircle});
+    cpu.series.push_back({"the mappers, " + deployment, c.n, c.mappers_cpu, rp::okabe_ito::kReddishPurple,
+                          style, 2, rp::Marker::kSquare});
+  }
+  latency.lines.push_back({true, 2.0, "goal: p99 < 2 ms", rp::kGrey});
   cpu.lines.push_back({true, 100.0 * std::thread::hardware_concurrency(), "all the cores", rp::kGrey});
   rp::Figure f;
   f.title = "Patients on one computer";
   f.cols = 2;
   f.panels = {latency, cpu};
-  f.footnote = "tools/bench/scale.sh: medians over the repetitions; the goal is 100 patients";
+  f.footnote =
+      "tools/bench/scale.sh: medians over the repetitions; solid: mapper processes, dashed: one "
+      "rehab-clinic; the goal is 100 patients";
   md << plot(f, place, "scale.png");
   return md.str();
 }

@@ -11,11 +11,16 @@
 # until the domains run out. Whether N held the goal (every patient's p99 < 2 ms,
 # nothing lost) is the report's verdict per N; it does not stop the run, since on a shared machine another
 # program's stall can break a p99 at any N.
-# Per N and repetition, scale-N-RUN.json: every patient's latency summary, and the CPU of all the processes
-# over the measured window (user + system from /proc, % of one core; the window starts 3 s after the
-# processes, past discovery) beside the load average.
+# --deployment clinic: the N mapper processes are one rehab-clinic mapping the N patients (a clinic file of
+# N patients, one per domain; docs/COMPONENTS.md "A clinic server"); the rest is the same, so the two curves
+# differ only in how the mappers run.
+# Per N and repetition, scale-N-RUN.json (scale-clinic-N-RUN.json): every patient's latency summary, and the
+# CPU of all the processes and of the mappers alone (the N rehab-mapper or the one rehab-clinic) over the
+# measured window (user + system from /proc, % of one core; the window starts 3 s after the processes, past
+# discovery), the mappers' threads, beside the load average.
 #
 #   tools/bench/scale.sh --bin build/bin --out out/bench [--seconds 10] [--repeat 2] [--max 46]
+#                        [--deployment processes|clinic]
 #   tools/bench/scale.sh --bin build/bin --out out/bench --quick     # N = 1, 2, 4 for 3 s: a smoke run
 set -euo pipefail
 
@@ -27,6 +32,7 @@ repeat=2
 max=46
 steps=(1 2 4 6 8 12 16 20 24 32 40 46)
 quick=false
+deployment=processes
 while [ $# -gt 0 ]; do
   case "$1" in
     --bin) bin=$2; shift 2 ;;
@@ -35,12 +41,18 @@ while [ $# -gt 0 ]; do
     --repeat) repeat=$2; shift 2 ;;
     --max) max=$2; shift 2 ;;
     --quick) seconds=3; repeat=1; steps=(1 2 4); quick=true; shift ;;
+    --deployment) deployment=$2; shift 2 ;;
     *) echo "scale.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
+case "$deployment" in
+  processes) prefix=scale ;;
+  clinic) prefix=scale-clinic ;;
+  *) echo "scale.sh: --deployment $deployment: must be processes or clinic" >&2; exit 2 ;;
+esac
 domains=($(seq 45 69) $(seq 80 100))
 [ "$max" -le ${#domains[@]} ] || { echo "scale.sh: --max $max: only ${#domains[@]} free domains" >&2; exit 2; }
-for b in rehab rehab-mapper rehab-actuator-bridge rehab-dds-pingpong; do
+for b in rehab rehab-mapper rehab-clinic rehab-actuator-bridge rehab-dds-pingpong; do
   [ -x "$bin/$b" ] || { echo "scale.sh: no $bin/$b (build first)" >&2; exit 2; }
 done
 bin=$(cd "$bin" && pwd)
@@ -58,14 +70,29 @@ for n in "${steps[@]}"; do
   [ "$n" -le "$max" ] || break
   held=true saturated=false
   for run in $(seq 1 "$repeat"); do
-    log="$out/scale-$n-$run"
+    log="$out/$prefix-$n-$run"
+    mappers=()
     for i in $(seq 0 $((n - 1))); do
       d=${domains[$i]}
       "$bin/rehab-actuator-bridge" --domain "$d" >/dev/null 2>"$log.p$i.bridge.log" &
       pids+=($!)
-      "$bin/rehab-mapper" --domain "$d" --model "$out/scale-model.yaml" >/dev/null 2>"$log.p$i.mapper.log" &
-      pids+=($!)
+      if [ "$deployment" = processes ]; then
+        "$bin/rehab-mapper" --domain "$d" --model "$out/scale-model.yaml" >/dev/null 2>"$log.p$i.mapper.log" &
+        pids+=($!)
+        mappers+=($!)
+      fi
     done
+    if [ "$deployment" = clinic ]; then
+      {
+        echo "patients:"
+        for i in $(seq 0 $((n - 1))); do
+          echo "  - {id: patient-$i, domain: ${domains[$i]}, parameters: {model: {file: $out/scale-model.yaml}}}"
+        done
+      } >"$log.clinic.yaml"
+      "$bin/rehab-clinic" --patients "$log.clinic.yaml" >/dev/null 2>"$log.clinic.log" &
+      pids+=($!)
+      mappers+=($!)
+    fi
     components=("${pids[@]}")
     probes=()
     for i in $(seq 0 $((n - 1))); do
@@ -76,15 +103,23 @@ for n in "${steps[@]}"; do
     # The measured window: from 3 s after the start (discovery, the probes' 0.5 s warm-up) to near the end.
     sleep 3
     before=$(cpu_ticks "${components[@]}" "${probes[@]}")
+    mappers_before=$(cpu_ticks "${mappers[@]}")
     window_start=$SECONDS
     sleep "$seconds"
     # On a saturated computer this script itself runs late: a probe may have sent its last sample and ended
     # before the window closes. The CPU figure is then unknown (left out of the JSON) and the step saturated.
-    cpu="" overrun=false
-    if after=$(cpu_ticks "${components[@]}" "${probes[@]}" 2>/dev/null); then
+    cpu="" mappers_cpu="" overrun=false
+    if after=$(cpu_ticks "${components[@]}" "${probes[@]}" 2>/dev/null) &&
+      mappers_after=$(cpu_ticks "${mappers[@]}" 2>/dev/null); then
       window=$((SECONDS - window_start))
       cpu=$(awk -v b="$before" -v a="$after" -v hz="$ticks" -v w="$window" \
         'BEGIN { printf "%.1f", 100 * (a - b) / hz / (w > 0 ? w : 1) }')
+      mappers_cpu=$(awk -v b="$mappers_before" -v a="$mappers_after" -v hz="$ticks" -v w="$window" \
+        'BEGIN { printf "%.1f", 100 * (a - b) / hz / (w > 0 ? w : 1) }')
+      mapper_threads=0
+      for p in "${mappers[@]}"; do
+        mapper_threads=$((mapper_threads + $(ls "/proc/$p/task" 2>/dev/null | wc -l)))
+      done
     else
       overrun=true
       echo "scale.sh: $n patients, run $run: a process ended before the measured window did (the computer is saturated)" >&2
@@ -93,9 +128,13 @@ for n in "${steps[@]}"; do
     for p in "${probes[@]}"; do wait "$p" || failed=$((failed + 1)); done
     load=$(cut -d' ' -f1-3 /proc/loadavg)
     {
-      printf '{"patients":%d,"run":%d,"rate_hz":100,"seconds":%d,"probes_failed":%d,"load_average":"%s",' \
-        "$n" "$run" "$seconds" "$failed" "$load"
-      if [ -n "$cpu" ]; then printf '"cpu_percent_of_a_core":%s,' "$cpu"; fi
+      printf '{"deployment":"%s","patients":%d,"run":%d,"rate_hz":100,"seconds":%d,"probes_failed":%d,' \
+        "$deployment" "$n" "$run" "$seconds" "$failed"
+      printf '"load_average":"%s",' "$load"
+      if [ -n "$cpu" ]; then
+        printf '"cpu_percent_of_a_core":%s,"mappers_cpu_percent_of_a_core":%s,"mapper_threads":%d,' \
+          "$cpu" "$mappers_cpu" "$mapper_threads"
+      fi
       printf '"window_overrun":%s,' "$overrun"
       printf '"patient_runs":['
       sep=""
@@ -122,9 +161,9 @@ for n in "${steps[@]}"; do
       saturated=true
     fi
   done
-  echo "scale.sh: $n patients: $([ "$held" = true ] && echo 'p99 < 2 ms, nothing lost' || echo 'goal missed')$(
+  echo "scale.sh: $deployment, $n patients: $([ "$held" = true ] && echo 'p99 < 2 ms, nothing lost' || echo 'goal missed')$(
     [ "$saturated" = true ] && echo ', saturated')"
   if [ "$saturated" = true ]; then misses=$((misses + 1)); else misses=0; fi
   [ "$misses" -lt 2 ] || [ "$quick" = true ] || break
 done
-echo "scale.sh: figures in $out/scale-*.json"
+echo "scale.sh: figures in $out/$prefix-*.json"

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "rehab/components/params.hpp"
+#include "rehab/components/yaml_fields.hpp"
 #include "rehab/core/error.hpp"
 
 #ifndef REHAB_COMPONENTS_CONFIG_DIR
@@ -22,6 +23,10 @@ namespace rehab::cli {
 namespace {
 
 namespace fs = std::filesystem;
+using components::check_fields;
+using components::flatten_parameters;
+using components::yaml_integer;
+using components::yaml_scalar;
 
 fs::path own_bin_dir() {
   std::error_code ec;
@@ -29,45 +34,8 @@ fs::path own_bin_dir() {
   return ec ? fs::current_path() : self.parent_path();
 }
 
-std::string scalar(const YAML::Node& n, const std::string& where) {
-  if (!n.IsScalar()) throw InputError(where + ": must be a single value");
-  return n.as<std::string>();
-}
-
-void flatten(const YAML::Node& n, const std::string& prefix, const std::string& where,
-             std::vector<std::string>& out) {
-  if (n.IsMap()) {
-    for (const auto& kv : n) {
-      const std::string key = scalar(kv.first, where);
-      flatten(kv.second, prefix.empty() ? key : prefix + "." + key, where + "." + key, out);
-    }
-    return;
-  }
-  if (!n.IsScalar()) throw InputError(where + ": a parameter value must be a single value");
-  out.push_back(prefix + "=" + n.as<std::string>());
-}
-
-void check_fields(const YAML::Node& map, const std::set<std::string>& known, const std::string& where) {
-  std::string list;
-  for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
-  for (const auto& kv : map) {
-    const std::string key = scalar(kv.first, where + ": a field name");
-    if (!known.count(key)) throw InputError(where + ": unknown field '" + key + "' (known: " + list + ")");
-  }
-}
-
-int integer(const YAML::Node& n, const std::string& where, long min, long max) {
-  const std::string text = scalar(n, where);
-  char* end = nullptr;
-  const long v = std::strtol(text.c_str(), &end, 10);
-  if (text.empty() || *end != '\0' || v < min || v > max)
-    throw InputError(where + ": '" + text + "' is not a whole number " + std::to_string(min) + "-" +
-                     std::to_string(max));
-  return static_cast<int>(v);
-}
-
 std::string ipv4(const YAML::Node& n, const std::string& where) {
-  const std::string text = scalar(n, where);
+  const std::string text = yaml_scalar(n, where);
   in_addr parsed{};
   if (inet_pton(AF_INET, text.c_str(), &parsed) != 1)
     throw InputError(where + ": '" + text + "' is not an IPv4 address");
@@ -103,7 +71,7 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
   std::set<std::string> addresses;
   for (const auto& kv : hosts) {
     HostEntry h;
-    h.name = scalar(kv.first, path + ": hosts: a host name");
+    h.name = yaml_scalar(kv.first, path + ": hosts: a host name");
     const std::string where = path + ": hosts." + h.name;
     if (h.name.empty() || h.name.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
                                                    "0123456789_-") != std::string::npos)
@@ -118,7 +86,7 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
       throw InputError(where + ".address: " + h.address + " is the address of an earlier host too");
     h.interface = h.address;
     if (n["interface"])
-      h.interface = scalar(n["interface"], where + ".interface") == "any"
+      h.interface = yaml_scalar(n["interface"], where + ".interface") == "any"
                         ? "any"
                         : ipv4(n["interface"], where + ".interface");
     if (n["discovery_server"]) {
@@ -126,7 +94,7 @@ std::vector<HostEntry> parse_hosts(const YAML::Node& hosts, const std::string& p
         throw InputError(where +
                          ".discovery_server: the file's discovery mode is multicast (set discovery: "
                          "{mode: server} to use discovery servers)");
-      h.discovery_server = integer(n["discovery_server"], where + ".discovery_server", 0, 255);
+      h.discovery_server = yaml_integer(n["discovery_server"], where + ".discovery_server", 0, 255);
       if (!ids.insert(*h.discovery_server).second)
         throw InputError(where + ".discovery_server: id " + std::to_string(*h.discovery_server) +
                          " is an earlier host's server id too");
@@ -145,7 +113,7 @@ const HostEntry* host_of(const YAML::Node& n, const std::string& where, const La
                          const std::map<std::string, const HostEntry*>& host_by_name,
                          std::string& host_name) {
   if (n["host"]) {
-    host_name = scalar(n["host"], where + ".host");
+    host_name = yaml_scalar(n["host"], where + ".host");
     if (out.hosts.empty())
       throw InputError(where + ".host: '" + host_name + "' but the file has no 'hosts' map naming it");
     const auto it = host_by_name.find(host_name);
@@ -176,7 +144,7 @@ NodeEntry parse_container(const YAML::Node& n, const std::string& where, std::se
                           const NetworkArgs& network_args) {
   check_fields(n, {"name", "container", "host", "respawn"}, where);
   NodeEntry e;
-  e.name = n["name"] ? scalar(n["name"], where + ".name") : "rig";
+  e.name = n["name"] ? yaml_scalar(n["name"], where + ".name") : "rig";
   if (e.name.empty()) throw InputError(where + ".name: must not be empty");
   if (!names.insert(e.name).second)
     throw InputError(where + ".name: '" + e.name + "' is the name of an earlier node too");
@@ -197,7 +165,7 @@ NodeEntry parse_container(const YAML::Node& n, const std::string& where, std::se
     check_fields(c, {"name", "params", "parameters"}, at);
     if (!c["name"])
       throw InputError(at + ": missing field 'name' (sensor_bridge, mapper, actuator_bridge, ...)");
-    const std::string name = scalar(c["name"], at + ".name");
+    const std::string name = yaml_scalar(c["name"], at + ".name");
     std::string program = "rehab-" + name;
     for (char& ch : program)
       if (ch == '_') ch = '-';
@@ -214,7 +182,7 @@ NodeEntry parse_container(const YAML::Node& n, const std::string& where, std::se
       known.insert(p);
     e.args.insert(e.args.end(), {"--component", name});
     if (c["params"]) {
-      const std::string params = scalar(c["params"], at + ".params");
+      const std::string params = yaml_scalar(c["params"], at + ".params");
       if (!fs::is_regular_file(params)) throw InputError(at + ".params: '" + params + "' is not a file");
       try {
         check_names_known(components::Params::from_yaml_file(params, name).names(), known, program,
@@ -232,7 +200,7 @@ NodeEntry parse_container(const YAML::Node& n, const std::string& where, std::se
     if (c["parameters"]) {
       if (!c["parameters"].IsMap()) throw InputError(at + ".parameters: must be a map of name: value");
       std::vector<std::string> assignments;
-      flatten(c["parameters"], "", at + ".parameters", assignments);
+      flatten_parameters(c["parameters"], "", at + ".parameters", assignments);
       std::vector<std::string> set_names;
       for (const std::string& a : assignments) {
         e.args.insert(e.args.end(), {"--param", name + ":" + a});
@@ -242,7 +210,7 @@ NodeEntry parse_container(const YAML::Node& n, const std::string& where, std::se
     }
   }
   if (n["respawn"]) {
-    const std::string r = scalar(n["respawn"], where + ".respawn");
+    const std::string r = yaml_scalar(n["respawn"], where + ".respawn");
     if (r != "true" && r != "false") throw InputError(where + ".respawn: '" + r + "' is not true or false");
     e.respawn = r == "true";
   }
@@ -256,7 +224,7 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
   std::optional<std::string> domain =
       domain_override ? std::optional<std::string>(std::to_string(*domain_override)) : std::nullopt;
   if (!domain && root["domain"]) {
-    const std::string d = scalar(root["domain"], path + ": domain");
+    const std::string d = yaml_scalar(root["domain"], path + ": domain");
     char* end = nullptr;
     const long v = std::strtol(d.c_str(), &end, 10);
     if (d.empty() || *end != '\0' || v < 0 || v > 232)
@@ -264,7 +232,7 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     domain = d;
   }
   std::optional<std::string> qos;
-  if (root["qos_profiles"]) qos = scalar(root["qos_profiles"], path + ": qos_profiles");
+  if (root["qos_profiles"]) qos = yaml_scalar(root["qos_profiles"], path + ": qos_profiles");
   if (qos && !fs::is_regular_file(*qos))
     throw InputError(path + ": qos_profiles: '" + *qos + "' is not a file");
 
@@ -274,10 +242,10 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     const YAML::Node d = root["discovery"];
     if (!d.IsMap()) throw InputError(path + ": discovery: must be a map (mode, port)");
     check_fields(d, {"mode", "port"}, path + ": discovery");
-    if (d["mode"]) out.discovery = scalar(d["mode"], path + ": discovery.mode");
+    if (d["mode"]) out.discovery = yaml_scalar(d["mode"], path + ": discovery.mode");
     if (out.discovery != "multicast" && out.discovery != "server")
       throw InputError(path + ": discovery.mode: '" + out.discovery + "' is neither multicast nor server");
-    if (d["port"]) out.discovery_port = integer(d["port"], path + ": discovery.port", 1, 65535);
+    if (d["port"]) out.discovery_port = yaml_integer(d["port"], path + ": discovery.port", 1, 65535);
   }
   const bool server_mode = out.discovery == "server";
   if (root["hosts"]) out.hosts = parse_hosts(root["hosts"], path, server_mode);
@@ -324,14 +292,14 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     NodeEntry e;
     if (!n["executable"])
       throw InputError(where + ": missing field 'executable' (or 'container': components in one process)");
-    const std::string exe = scalar(n["executable"], where + ".executable");
-    e.name = n["name"] ? scalar(n["name"], where + ".name") : fs::path(exe).filename().string();
+    const std::string exe = yaml_scalar(n["executable"], where + ".executable");
+    e.name = n["name"] ? yaml_scalar(n["name"], where + ".name") : fs::path(exe).filename().string();
     if (e.name.empty()) throw InputError(where + ".name: must not be empty");
     if (!names.insert(e.name).second)
       throw InputError(where + ".name: '" + e.name + "' is the name of an earlier node too");
     const HostEntry* host = nullptr;
     if (n["host"]) {
-      e.host = scalar(n["host"], where + ".host");
+      e.host = yaml_scalar(n["host"], where + ".host");
       if (out.hosts.empty())
         throw InputError(where + ".host: '" + e.host + "' but the file has no 'hosts' map naming it");
       if (!host_by_name.count(e.host)) {
@@ -357,7 +325,7 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
            components::Params::from_yaml_file(component->second.string(), component->first).names())
         known.insert(name);
     if (n["params"]) {
-      const std::string params = scalar(n["params"], where + ".params");
+      const std::string params = yaml_scalar(n["params"], where + ".params");
       if (!fs::is_regular_file(params)) throw InputError(where + ".params: '" + params + "' is not a file");
       if (component) {
         try {
@@ -378,7 +346,7 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     if (n["parameters"]) {
       if (!n["parameters"].IsMap()) throw InputError(where + ".parameters: must be a map of name: value");
       std::vector<std::string> assignments;
-      flatten(n["parameters"], "", where + ".parameters", assignments);
+      flatten_parameters(n["parameters"], "", where + ".parameters", assignments);
       std::vector<std::string> set_names;
       for (const std::string& a : assignments) {
         e.args.insert(e.args.end(), {"--param", a});
@@ -391,10 +359,10 @@ LaunchFile parse_launch_root(const YAML::Node& root, const std::string& path,
     if (n["args"]) {
       if (!n["args"].IsSequence()) throw InputError(where + ".args: must be a list of strings");
       for (std::size_t k = 0; k < n["args"].size(); ++k)
-        e.args.push_back(scalar(n["args"][k], where + ".args[" + std::to_string(k) + "]"));
+        e.args.push_back(yaml_scalar(n["args"][k], where + ".args[" + std::to_string(k) + "]"));
     }
     if (n["respawn"]) {
-      const std::string r = scalar(n["respawn"], where + ".respawn");
+      const std::string r = yaml_scalar(n["respawn"], where + ".respawn");
       if (r != "true" && r != "false") throw InputError(where + ".respawn: '" + r + "' is not true or false");
       e.respawn = r == "true";
     }

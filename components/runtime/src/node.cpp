@@ -50,7 +50,10 @@ std::string host_name() {
 
 }  // namespace
 
-Node::Node(Options options) : options_(std::move(options)), hostname_(host_name()) {
+Node::Node(Options options)
+    : options_(std::move(options)),
+      hostname_(host_name()),
+      log_name_(options_.log_name.empty() ? program_name(options_.name) : options_.log_name) {
   // SIGINT/SIGTERM are blocked in every thread (DDS threads inherit the mask) and taken by signal_loop.
   if (options_.handle_signals) {
     sigset_t set = shutdown_signals();
@@ -153,7 +156,7 @@ void Node::on_command(const rehab_msgs::msg::LifecycleCommand& cmd) {
     try {
       taken = component_ != nullptr && component_->on_command(cmd.transition());
     } catch (const std::exception& e) {
-      std::cerr << program_name(options_.name) << ": error: command " << static_cast<int>(cmd.transition())
+      std::cerr << log_name_ << ": error: command " << static_cast<int>(cmd.transition())
                 << " failed: " << e.what() << "\n";
       taken = true;
     }
@@ -161,7 +164,7 @@ void Node::on_command(const rehab_msgs::msg::LifecycleCommand& cmd) {
     // A session command broadcast to every node is not an error for the nodes without sessions.
     if (cmd.node().empty() && cmd.transition() >= 10) return;
     ++commands_ignored_;
-    std::cerr << program_name(options_.name) << ": ignoring lifecycle command with unknown transition id "
+    std::cerr << log_name_ << ": ignoring lifecycle command with unknown transition id "
               << static_cast<int>(cmd.transition()) << "\n";
     return;
   }
@@ -201,15 +204,15 @@ void Node::transition(Transition t, const std::string& reason) {
   });
   if (!out.allowed) {
     ++commands_ignored_;
-    std::cerr << program_name(options_.name) << ": " << to_string(t) << " (" << reason
-              << ") is not allowed in state " << to_string(from) << "; ignored\n";
+    std::cerr << log_name_ << ": " << to_string(t) << " (" << reason << ") is not allowed in state "
+              << to_string(from) << "; ignored\n";
     return;
   }
   if (!out.succeeded) {
-    std::cerr << program_name(options_.name) << ": error: " << last_error_ << "\n";
+    std::cerr << log_name_ << ": error: " << last_error_ << "\n";
   } else {
-    std::cerr << program_name(options_.name) << ": " << to_string(from) << " -> " << to_string(out.to) << " ("
-              << reason << ")\n";
+    std::cerr << log_name_ << ": " << to_string(from) << " -> " << to_string(out.to) << " (" << reason
+              << ")\n";
   }
   if (out.to == LifecycleState::kActive && from != LifecycleState::kActive) next_tick_ = Clock::now();
   if (out.to != LifecycleState::kActive) next_tick_ = Clock::time_point::max();
@@ -305,7 +308,7 @@ int Node::run(Component& component) {
         next_tick_ = component.on_tick(now);
       } catch (const std::exception& e) {
         last_error_ = std::string("tick failed: ") + e.what();
-        std::cerr << program_name(options_.name) << ": error: " << last_error_ << "; deactivating\n";
+        std::cerr << log_name_ << ": error: " << last_error_ << "; deactivating\n";
         transition(Transition::kDeactivate, "tick error");
       }
     }
@@ -333,7 +336,7 @@ Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd) {
     params.set(name, entry.second, flag != spec.flags.end() ? flag->flag : "--param");
   }
   if (!cmd.secure_dir.empty()) params.set("dds.secure_dir", cmd.secure_dir, "--secure");
-  for (const std::string& o : cmd.overrides) params.set_override(o);
+  for (const std::string& o : cmd.overrides) params.set_override(o, cmd.overrides_source);
   return params;
 }
 

@@ -68,11 +68,11 @@ Params Params::from_yaml_text(const std::string& text, const std::string& source
   return p;
 }
 
-void Params::set_override(const std::string& assignment) {
+void Params::set_override(const std::string& assignment, const std::string& source) {
   const auto eq = assignment.find('=');
   require(eq != std::string::npos && eq > 0,
-          "--param '" + assignment + "': expected NAME=VALUE, e.g. --param replay.speed=4");
-  set(assignment.substr(0, eq), assignment.substr(eq + 1), "--param");
+          source + " '" + assignment + "': expected NAME=VALUE, e.g. --param replay.speed=4");
+  set(assignment.substr(0, eq), assignment.substr(eq + 1), source);
 }
 
 void Params::set(const std::string& name, const std::string& value, const std::string& source) {

@@ -115,8 +115,9 @@ struct NodeCommandLine {
   std::string params_file;
   std::vector<std::pair<std::string, std::string>> flag_values;  // parameter name, value (shortcut flags)
   std::vector<std::string> overrides;                            // NAME=VALUE
-  int domain = -1;                                               // --domain; -1: not given
-  std::string secure_dir;                                        // --secure; empty: not given
+  std::string overrides_source = "--param";  // where the overrides came from, as messages name it
+  int domain = -1;                           // --domain; -1: not given
+  std::string secure_dir;                    // --secure; empty: not given
 };
 Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd);
 
@@ -142,6 +143,9 @@ class Node final {
     // SIGINT/SIGTERM blocked in every thread and taken by the node's own signal thread (a shutdown request).
     // False in a process of several nodes (rehab-rig): the process takes them once and asks every node.
     bool handle_signals = true;
+    // What the node's lines on stderr begin with; empty: its program's name (rehab-mapper). In a process of
+    // several nodes of one name (rehab-clinic: a mapper per patient) it says which one.
+    std::string log_name;
   };
   explicit Node(Options options);
   ~Node();
@@ -167,6 +171,8 @@ class Node final {
 
   Participant& participant() { return *participant_; }
   const std::string& name() const { return options_.name; }
+  // What the node's and its component's lines on stderr begin with ("rehab-mapper").
+  const std::string& log_name() const { return log_name_; }
   LifecycleState state() const { return lifecycle_.state(); }
   bool active() const { return lifecycle_.state() == LifecycleState::kActive; }
 
@@ -203,6 +209,7 @@ class Node final {
   std::uint64_t commands_received_ = 0;  // addressed to this node (or to every node)
   std::uint64_t commands_ignored_ = 0;
   std::string hostname_;
+  std::string log_name_;
 
   std::thread signal_thread_;
   std::atomic<bool> stopping_{false};

@@ -31,8 +31,9 @@ class Params final {
   static Params from_yaml_file(const std::string& path, const std::string& node);
   static Params from_yaml_text(const std::string& text, const std::string& source, const std::string& node);
 
-  // "name=value"; the value may be empty. Later settings of a name win.
-  void set_override(const std::string& assignment);
+  // "name=value"; the value may be empty. Later settings of a name win. `source`: where the assignment
+  // came from, as a mistake's message names it.
+  void set_override(const std::string& assignment, const std::string& source = "--param");
   void set(const std::string& name, const std::string& value, const std::string& source);
 
   bool has(const std::string& name) const { return values_.count(name) != 0; }
