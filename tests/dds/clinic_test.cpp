@@ -8,6 +8,9 @@
 //   - A lifecycle shutdown on one patient's domain ends that patient's mapper alone: the other's stays
 //     active (as `rehab lifecycle get` sees it); the server exits when the last has ended, with the first
 //     failure's code (2).
+//   - Secure rigs, each with its own keys (`rehab keys init` per rig): the server's mapper of each patient
+//     authenticates with that patient's rig's identity and maps it; the other rig's operator on the same
+//     domain never matches it.
 // Processes run only inside the namespaces (the profiles are UDP only, no shared memory), so the domains
 // are the namespaces' own.
 #include <gtest/gtest.h>
@@ -53,6 +56,7 @@ struct Patient {
   std::atomic<int> setpoint_ends{0};
   std::unique_ptr<Reader<JS, JSP>> setpoint_reader;
   std::unique_ptr<Writer<Command, CommandType>> command;
+  std::string keys;  // the rig's keys (secure rigs only)
 
   // The model from bandai walks `first`..`first + 6`; the walk `trial` replayed.
   Patient(std::string name, int dom, int first, int walk, const fs::path& dir)
@@ -65,9 +69,24 @@ struct Patient {
     trial = io::load_trial(trial_file, io::LoadOptions{});
     reference = run_online(model, model->params.mode, as_received(trial));
   }
+  // The rig's own keys, made as `rehab keys` makes them for a rig: its CA, and the identities this test runs.
+  void make_keys(const fs::path& dir) {
+    keys = (dir / ("keys-" + id)).string();
+    std::vector<std::vector<std::string>> runs{{"keys", "init", keys, "--name", id}};
+    for (const char* identity : {"sensor_bridge", "mapper", "operator"})
+      runs.push_back({"keys", "issue", keys, identity});
+    for (auto& args : runs) {
+      args.insert(args.begin(), kBin + "/rehab");
+      Child c("keys_" + id, args, dir / ("keys_" + id + ".log"));
+      ASSERT_EQ(c.wait_for_exit(30s).value_or(-1), 0) << c.log();
+    }
+  }
+  // This test's participant on the patient's domain, from the sensor host (as the rig's operator when the
+  // rig is secure).
   void join(const RigNetwork& net) {
     RigNetwork::Inside on_sensor(net, "sensor");
     ParticipantSettings settings;
+    if (!keys.empty()) settings = ParticipantSettings::secured(keys, "operator");
     settings.interfaces = {kSensorHost};
     participant = std::make_unique<Participant>(domain, "rehab_lan", settings, "rehab/clinic_test");
     setpoint_reader = std::make_unique<Reader<JS, JSP>>(*participant, topics::kLegSetpoints, [this](JS&& m) {
@@ -111,6 +130,43 @@ struct Patient {
   }
 };
 
+// The patients' rigs' sensor bridges on the sensor host, started and activated once each patient's mapper
+// and this test's reader have met them; returns when every walk has been mapped to its end.
+void map_every_walk(const RigNetwork& net, ChildSet& children, const std::vector<Patient*>& patients) {
+  for (Patient* p : patients) {
+    p->join(net);
+    std::vector<std::string> args{kBin + "/rehab-sensor-bridge",
+                                  "--domain",
+                                  std::to_string(p->domain),
+                                  "--file",
+                                  p->trial_file,
+                                  "--speed",
+                                  "4",
+                                  "--param",
+                                  "lifecycle.autostart=false",
+                                  "--param",
+                                  "dds.participant_profile=rehab_lan",
+                                  "--param",
+                                  "dds.interfaces=" + kSensorHost};
+    if (!p->keys.empty()) args.insert(args.end(), {"--secure", p->keys});
+    children.start("sensor_bridge_" + p->id, RigNetwork::exec("sensor", args));
+  }
+  for (Patient* p : patients) {
+    ASSERT_TRUE(
+        children.wait_until([&] { return p->command->matched() >= 2 && p->setpoint_reader->matched() >= 1; },
+                            40s, "patient " + p->id + "'s mapper and sensor bridge"));
+    p->send("sensor_bridge", LC::CONFIGURE);
+    p->send("sensor_bridge", LC::ACTIVATE);
+  }
+  for (Patient* p : patients)
+    ASSERT_TRUE(children.wait_until(
+        [&] { return p->setpoint_ends.load() >= 1; },
+        std::chrono::milliseconds(static_cast<long>(p->trial.duration_s() / 4.0 * 1000.0)) + 40s,
+        "patient " + p->id + "'s whole walk mapped"))
+        << "patient " << p->id << ": " << p->setpoints.size() << " of " << p->trial.size() << " setpoints";
+  std::this_thread::sleep_for(300ms);  // anything extra would arrive now (and fail the counts after)
+}
+
 TEST(Clinic, EachPatientIsMappedOnItsOwnDomainAndOnePatientsFailureOrShutdownEndsOnlyItsMapper) {
   RigNetwork net(/*multicast=*/true);
   const fs::path dir = fs::temp_directory_path() / ("rehab_clinic_test_" + std::to_string(getpid()));
@@ -145,29 +201,8 @@ TEST(Clinic, EachPatientIsMappedOnItsOwnDomainAndOnePatientsFailureOrShutdownEnd
       << "the error names the missing model file\n"
       << clinic.log();
 
-  for (Patient* p : {&a, &b}) {
-    p->join(net);
-    children.start(
-        "sensor_bridge_" + p->id,
-        RigNetwork::exec("sensor",
-                         {kBin + "/rehab-sensor-bridge", "--domain", std::to_string(p->domain), "--file",
-                          p->trial_file, "--speed", "4", "--param", "lifecycle.autostart=false", "--param",
-                          "dds.participant_profile=rehab_lan", "--param", "dds.interfaces=" + kSensorHost}));
-  }
-  for (Patient* p : {&a, &b}) {
-    ASSERT_TRUE(
-        children.wait_until([&] { return p->command->matched() >= 2 && p->setpoint_reader->matched() >= 1; },
-                            40s, "patient " + p->id + "'s mapper and sensor bridge"));
-    p->send("sensor_bridge", LC::CONFIGURE);
-    p->send("sensor_bridge", LC::ACTIVATE);
-  }
-  for (Patient* p : {&a, &b})
-    ASSERT_TRUE(children.wait_until(
-        [&] { return p->setpoint_ends.load() >= 1; },
-        std::chrono::milliseconds(static_cast<long>(p->trial.duration_s() / 4.0 * 1000.0)) + 40s,
-        "patient " + p->id + "'s whole walk mapped"))
-        << "patient " << p->id << ": " << p->setpoints.size() << " of " << p->trial.size() << " setpoints";
-  std::this_thread::sleep_for(300ms);  // anything extra would arrive now (and fail the counts below)
+  map_every_walk(net, children, {&a, &b});
+  if (::testing::Test::HasFatalFailure()) return;
   a.expect_setpoints_equal_the_offline_run();
   b.expect_setpoints_equal_the_offline_run();
 
@@ -196,6 +231,64 @@ TEST(Clinic, EachPatientIsMappedOnItsOwnDomainAndOnePatientsFailureOrShutdownEnd
     ASSERT_TRUE(rc.has_value()) << c->name() << " did not exit after SHUTDOWN\n" << children.logs();
     EXPECT_EQ(*rc, c->name() == "clinic" ? 2 : 0) << c->name() << "\n" << children.logs();
   }
+  if (!::testing::Test::HasFailure()) fs::remove_all(dir);
+}
+
+TEST(Clinic, SecureRigsEachMeetOnlyTheirOwnPatientsMapper) {
+  RigNetwork net(/*multicast=*/true);
+  const fs::path dir = fs::temp_directory_path() / ("rehab_clinic_secure_test_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  load_profiles(std::string(REHAB_COMPONENTS_CONFIG_DIR) + "/qos_profiles.xml");
+  Patient a("bed-1", 7, 1, 8, dir), b("bed-2", 8, 2, 1, dir);
+  a.make_keys(dir);
+  b.make_keys(dir);
+  if (::testing::Test::HasFatalFailure()) return;
+  const fs::path clinic_file = dir / "clinic.yaml";
+  std::ofstream(clinic_file) << "parameters:\n"
+                             << "  dds: {participant_profile: rehab_lan, interfaces: " << kControlHost
+                             << "}\n"
+                             << "patients:\n"
+                             << "  - {id: bed-1, domain: 7, secure: " << a.keys
+                             << ", parameters: {model: {file: " << a.model_file.string()
+                             << ", topic: false}}}\n"
+                             << "  - {id: bed-2, domain: 8, secure: " << b.keys
+                             << ", parameters: {model: {file: " << b.model_file.string()
+                             << ", topic: false}}}\n";
+  ChildSet children(dir, 150s);
+  Child& clinic = children.start(
+      "clinic", RigNetwork::exec("control", {kBin + "/rehab-clinic", "--patients", clinic_file.string()}));
+  // bed-2's operator on bed-1's domain: another rig's valid identity, not bed-1's CA's.
+  std::unique_ptr<Participant> stranger;
+  std::atomic<int> seen_by_stranger{0};
+  std::unique_ptr<Reader<JS, JSP>> stranger_reader;
+  {
+    RigNetwork::Inside on_sensor(net, "sensor");
+    ParticipantSettings settings = ParticipantSettings::secured(b.keys, "operator");
+    settings.interfaces = {kSensorHost};
+    stranger = std::make_unique<Participant>(a.domain, "rehab_lan", settings, "rehab/stranger");
+    stranger_reader = std::make_unique<Reader<JS, JSP>>(*stranger, topics::kLegSetpoints,
+                                                        [&](JS&&) { ++seen_by_stranger; });
+  }
+  map_every_walk(net, children, {&a, &b});
+  if (::testing::Test::HasFatalFailure()) return;
+  a.expect_setpoints_equal_the_offline_run();
+  b.expect_setpoints_equal_the_offline_run();
+  EXPECT_EQ(stranger_reader->matched(), 0) << "another rig's operator met bed-1's mapper";
+  EXPECT_EQ(seen_by_stranger.load(), 0) << "another rig's operator read bed-1's setpoints";
+  EXPECT_NE(clinic.log().find("patient bed-1: domain 7, profile rehab_lan, interfaces " + kControlHost +
+                              ", secure as mapper"),
+            std::string::npos)
+      << clinic.log();
+
+  b.send("", LC::SHUTDOWN);
+  a.send("", LC::SHUTDOWN);
+  for (auto& c : children.all()) {
+    const auto rc = c->wait_for_exit(20s);
+    ASSERT_TRUE(rc.has_value()) << c->name() << " did not exit after SHUTDOWN\n" << children.logs();
+    EXPECT_EQ(*rc, 0) << c->name() << "\n" << children.logs();
+  }
+  stranger_reader.reset();
+  stranger.reset();
   if (!::testing::Test::HasFailure()) fs::remove_all(dir);
 }
 
