@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return rehab::cli::exit_on_parse_error(app, e, std::vector<std::string>(argv + 1, argv + argc));
   }
-  try {
+  return exit_code_of("rehab-clinic", [&] {
     const ClinicFile clinic = parse_clinic_file(clinic_file, REHAB_COMPONENTS_CONFIG_DIR);
     std::vector<NodeToStart> nodes;
     for (const ClinicPatient& p : clinic.patients)
@@ -55,14 +55,5 @@ int main(int argc, char** argv) {
     std::cerr << "rehab-clinic: " << nodes.size() << " patient" << (nodes.size() == 1 ? "" : "s") << " from "
               << clinic_file << "\n";
     return run_node_set("rehab-clinic", nodes, OnNodeFailure::kOthersRunOn, qos_file);
-  } catch (const rehab::InputError& e) {
-    std::cerr << "rehab-clinic: error: " << e.what() << "\n";
-    return 2;
-  } catch (const DdsError& e) {
-    std::cerr << "rehab-clinic: DDS error: " << e.what() << "\n";
-    return 3;
-  } catch (const std::exception& e) {
-    std::cerr << "rehab-clinic: internal error: " << e.what() << "\n";
-    return 3;
-  }
+  });
 }

@@ -17,14 +17,6 @@
 namespace rehab::components {
 namespace {
 
-sigset_t shutdown_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
-}
-
 struct RunningNode {
   std::string label;
   std::unique_ptr<Node> node;

@@ -90,16 +90,5 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return rehab::cli::exit_on_parse_error(app, e, std::vector<std::string>(argv + 1, argv + argc));
   }
-  try {
-    return run_rig(options, qos_file);
-  } catch (const rehab::InputError& e) {
-    std::cerr << "rehab-rig: error: " << e.what() << "\n";
-    return 2;
-  } catch (const DdsError& e) {
-    std::cerr << "rehab-rig: DDS error: " << e.what() << "\n";
-    return 3;
-  } catch (const std::exception& e) {
-    std::cerr << "rehab-rig: internal error: " << e.what() << "\n";
-    return 3;
-  }
+  return exit_code_of("rehab-rig", [&] { return run_rig(options, qos_file); });
 }

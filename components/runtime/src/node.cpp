@@ -27,14 +27,6 @@ void Diagnosis::raise(std::uint8_t new_level, const std::string& why) {
 
 namespace {
 
-sigset_t shutdown_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
-}
-
 std::string program_name(const std::string& node) {
   std::string p = "rehab-" + node;
   for (char& c : p)
@@ -49,6 +41,29 @@ std::string host_name() {
 }
 
 }  // namespace
+
+sigset_t shutdown_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  return set;
+}
+
+int exit_code_of(const std::string& program, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const InputError& e) {
+    std::cerr << program << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const DdsError& e) {
+    std::cerr << program << ": DDS error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << program << ": internal error: " << e.what() << "\n";
+    return 3;
+  }
+}
 
 Node::Node(Options options)
     : options_(std::move(options)),
@@ -399,7 +414,7 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
   } catch (const CLI::ParseError& e) {
     return rehab::cli::exit_on_parse_error(app, e, std::vector<std::string>(argv + 1, argv + argc));
   }
-  try {
+  return exit_code_of(prog, [&] {
     NodeCommandLine cmd;
     cmd.params_file = params_file;
     for (std::size_t i = 0; i < spec.flags.size(); ++i)
@@ -421,16 +436,7 @@ int run_node(int argc, char** argv, const NodeSpec& spec, const ComponentFactory
     const int rc = node.run(*component);
     component.reset();
     return rc;
-  } catch (const InputError& e) {
-    std::cerr << prog << ": error: " << e.what() << "\n";
-    return 2;
-  } catch (const DdsError& e) {
-    std::cerr << prog << ": DDS error: " << e.what() << "\n";
-    return 3;
-  } catch (const std::exception& e) {
-    std::cerr << prog << ": internal error: " << e.what() << "\n";
-    return 3;
-  }
+  });
 }
 
 }  // namespace rehab::components

@@ -19,6 +19,8 @@
 // CLI11's own codes (>= 100) for command-line syntax.
 #pragma once
 
+#include <signal.h>
+
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -217,5 +219,13 @@ class Node final {
 };
 
 Node::Options node_options(const NodeSpec& spec, const NodeCommandLine& cmd, Params& params);
+
+// What a program of the component set (a component's own, rehab-rig, rehab-clinic) returns for `body`: its
+// exit code; for what it threw, said on stderr as "<program>: error: ...", an InputError 2 (a user's
+// mistake), a DdsError 3 ("DDS error"), anything else 3 ("internal error").
+int exit_code_of(const std::string& program, const std::function<int()>& body);
+
+// SIGINT and SIGTERM: what a node, or a process of several, takes as a request to shut down.
+sigset_t shutdown_signals();
 
 }  // namespace rehab::components
