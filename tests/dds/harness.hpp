@@ -33,6 +33,7 @@
 
 #include <execinfo.h>
 #include <fcntl.h>
+#include <sched.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -209,6 +210,13 @@ class Child final {
   // `report_fd` (close-on-exec: a successful exec closes it and the parent reads nothing).
   [[noreturn]] static void exec_child(char* const* argv, const char* log, int report_fd, pid_t parent) {
     setpgid(0, 0);
+    // The ordinary policy, whatever the spawning thread's: a tool started from a test thread at real-time
+    // priority (RealtimeScope) would otherwise run at the components' SCHED_FIFO priority too, and its start
+    // and exit (a participant made and torn down) would take the cores from the rig for tens of milliseconds,
+    // unseen by the stall probe (seen: a DDS-deadline stop right after a `rehab rearm`). A child that should
+    // be real-time says so (realtime(): chrt).
+    sched_param ordinary{};
+    sched_setscheduler(0, SCHED_OTHER, &ordinary);
     sigset_t none;
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, nullptr);
