@@ -195,6 +195,9 @@ TEST(Cia402Backend, TheSyncThreadWithholdsTheSyncWhenTheControlStepStops) {
     r.backend->step(0.01);
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
+  r.backend->step(0.01);
+  // Read at once after the last step, not a period later: the SYNC thread would have sent the SYNC with
+  // those RPDOs, and perhaps the first stale one, before the count (seen: 2 counted of the 3 stale).
   const std::size_t at_last_step = r.backend->syncs_sent();
   // No step() for 15 periods: at most the one SYNC with the last RPDOs plus kMaxStaleSyncPeriods stale.
   for (int k = 0; k < 150 && r.backend->withheld_sync_periods() < 3; ++k)

@@ -89,7 +89,11 @@ struct Patient {
     if (!keys.empty()) settings = ParticipantSettings::secured(keys, "operator");
     settings.interfaces = {kSensorHost};
     participant = std::make_unique<Participant>(domain, "rehab_lan", settings, "rehab/clinic_test");
-    setpoint_reader = std::make_unique<Reader<JS, JSP>>(*participant, topics::kLegSetpoints, [this](JS&& m) {
+    // Read as `rehab record` reads (transient local): the mapper's writer may meet this reader only after
+    // its first setpoints, and repairs them then; a volatile reader would have lost them for good.
+    TopicSpec spec = topics::kLegSetpoints;
+    spec.reader_profile = "rehab_recorder_reader";
+    setpoint_reader = std::make_unique<Reader<JS, JSP>>(*participant, spec, [this](JS&& m) {
       if (is_end_of_stream(m))
         ++setpoint_ends;
       else
@@ -144,6 +148,8 @@ void map_every_walk(const RigNetwork& net, ChildSet& children, const std::vector
                                   "4",
                                   "--param",
                                   "lifecycle.autostart=false",
+                                  "--param",
+                                  "replay.min_subscribers=1",  // the mapper: the walk's first sample on
                                   "--param",
                                   "dds.participant_profile=rehab_lan",
                                   "--param",
