@@ -712,21 +712,26 @@ std::string scale_section(const fs::path& in, json& figures, const PlotPlace& pl
   latency.x.label = "patients";
   latency.y.label = "latency (ms)";
   latency.x.include_zero = latency.y.include_zero = true;
+  latency.y.max = 20.0;  // the goal's neighbourhood; a saturated computer's seconds go off the top
   rp::Panel cpu;
   cpu.title = "CPU";
   cpu.x.label = "patients";
   cpu.y.label = "CPU (% of a core)";
   cpu.x.include_zero = cpu.y.include_zero = true;
   for (const auto& [deployment, c] : curves) {
-    const rp::LineStyle style = deployment == "clinic" ? rp::LineStyle::kDashed : rp::LineStyle::kSolid;
-    latency.series.push_back({"worst patient's p99, " + deployment, c.n, c.worst, rp::okabe_ito::kVermillion,
-                              style, 2, rp::Marker::kCircle});
-    latency.series.push_back({"median patient's p50, " + deployment, c.n, c.middle, rp::okabe_ito::kBlue,
-                              style, 2, rp::Marker::kSquare});
-    cpu.series.push_back({"all the processes, " + deployment, c.n, c.cpu, rp::okabe_ito::kBluishGreen, style,
-                          2, rp::Marker::kCircle});
-    cpu.series.push_back({"the mappers, " + deployment, c.n, c.mappers_cpu, rp::okabe_ito::kReddishPurple,
-                          style, 2, rp::Marker::kSquare});
+    // Told apart by line and by marker (a legend's short swatch hides a dash).
+    const bool clinic = deployment == "clinic";
+    const rp::LineStyle style = clinic ? rp::LineStyle::kDashed : rp::LineStyle::kSolid;
+    const rp::Marker first = clinic ? rp::Marker::kTriangle : rp::Marker::kCircle;
+    const rp::Marker second = clinic ? rp::Marker::kDiamond : rp::Marker::kSquare;
+    latency.series.push_back(
+        {"worst patient's p99, " + deployment, c.n, c.worst, rp::okabe_ito::kVermillion, style, 2, first});
+    latency.series.push_back(
+        {"median patient's p50, " + deployment, c.n, c.middle, rp::okabe_ito::kBlue, style, 2, second});
+    cpu.series.push_back(
+        {"all the processes, " + deployment, c.n, c.cpu, rp::okabe_ito::kBluishGreen, style, 2, first});
+    cpu.series.push_back(
+        {"the mappers, " + deployment, c.n, c.mappers_cpu, rp::okabe_ito::kReddishPurple, style, 2, second});
   }
   latency.lines.push_back({true, 2.0, "goal: p99 < 2 ms", rp::kGrey});
   cpu.lines.push_back({true, 100.0 * std::thread::hardware_concurrency(), "all the cores", rp::kGrey});
@@ -736,7 +741,7 @@ std::string scale_section(const fs::path& in, json& figures, const PlotPlace& pl
   f.panels = {latency, cpu};
   f.footnote =
       "tools/bench/scale.sh: medians over the repetitions; solid: mapper processes, dashed: one "
-      "rehab-clinic; the goal is 100 patients";
+      "rehab-clinic; latencies above 20 ms off the top; the goal is 100 patients";
   md << plot(f, place, "scale.png");
   return md.str();
 }
