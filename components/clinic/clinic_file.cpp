@@ -80,10 +80,12 @@ ClinicFile parse_clinic_text(const std::string& text, const std::string& path,
       if (patient.mapper.secure_dir.empty()) throw InputError(where + ".secure: the folder name is empty");
     }
     patient.mapper.overrides = shared;
-    patient.mapper.overrides_source = path + " (patient " + patient.id + ")";
+    patient.mapper.override_sources.assign(shared.size(), path + " (parameters)");
     if (p["parameters"]) {
       const std::vector<std::string> own = parameters_of(p["parameters"], where + ".parameters");
       patient.mapper.overrides.insert(patient.mapper.overrides.end(), own.begin(), own.end());
+      patient.mapper.override_sources.resize(patient.mapper.overrides.size(),
+                                             path + " (patient " + patient.id + ")");
     }
     out.patients.push_back(std::move(patient));
   }

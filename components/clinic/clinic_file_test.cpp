@@ -61,8 +61,12 @@ TEST(ClinicFile, EachPatientGetsItsDomainParamsFileSharedThenOwnParametersAndKey
             (std::vector<std::string>{"dds.participant_profile=rehab_lan", "dds.interfaces=10.0.0.2",
                                       "model.file=out/bed-2/model.yaml", "dds.interfaces=10.0.1.2"}));
   for (const ClinicPatient& p : c.patients) EXPECT_TRUE(p.mapper.flag_values.empty());
-  // A mistake in a parameter's value names the clinic file and the patient (Params' messages).
-  EXPECT_EQ(a.mapper.overrides_source, "c.yaml (patient bed-1)");
+  // A mistake in a parameter's value names the clinic file and where in it (Params' messages): the shared
+  // parameters or the patient's own.
+  EXPECT_EQ(a.mapper.override_sources, (std::vector<std::string>{"c.yaml (parameters)", "c.yaml (parameters)",
+                                                                 "c.yaml (patient bed-1)"}));
+  EXPECT_EQ(b.mapper.override_sources.size(), b.mapper.overrides.size());
+  EXPECT_EQ(b.mapper.override_sources.back(), "c.yaml (patient Bed_2.b)");
 }
 
 TEST(ClinicFile, TheWholeDomainRangeIsTakenAndNothingBeyond) {
@@ -91,6 +95,8 @@ TEST(ClinicFile, MissingOrMalformedFieldsAreNamed) {
             "c.yaml: patients[0].id: missing (a single value is needed)");
   EXPECT_EQ(error_of("patients: [{id: a}]"),
             "c.yaml: patients[0].domain: missing (a single value is needed)");
+  EXPECT_EQ(error_of("patients: [{id: a, domain: }]"),
+            "c.yaml: patients[0].domain: empty (a single value is needed)");
   EXPECT_EQ(error_of("patients: [{id: 'bed 1', domain: 1}]"),
             "c.yaml: patients[0].id: 'bed 1' must be 1-64 letters, digits, '.', '_' or '-'");
   EXPECT_EQ(

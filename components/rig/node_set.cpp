@@ -71,12 +71,14 @@ int run_node_set(const std::string& program, const std::vector<NodeToStart>& to_
     nodes.push_back(std::move(r));
   }
 
+  // Under done_mutex: which nodes still exist, the count, the first failure.
   std::mutex done_mutex;
   std::size_t running = nodes.size();
   int first_failure = 0;
   std::atomic<bool> stopping{false};
-  const auto shutdown_all = [&](const std::string& reason) {
-    for (RunningNode& n : nodes) n.node->request(Transition::kShutdown, reason);
+  const auto shutdown_all = [&](const std::string& reason) {  // with done_mutex held
+    for (RunningNode& n : nodes)
+      if (n.node) n.node->request(Transition::kShutdown, reason);
   };
   pthread_t main_thread = pthread_self();
   for (RunningNode& n : nodes) {
@@ -88,16 +90,21 @@ int run_node_set(const std::string& program, const std::vector<NodeToStart>& to_
         std::cerr << program << ": " << self->label << ": internal error: " << e.what() << "\n";
       }
       std::lock_guard<std::mutex> lock(done_mutex);
+      // Gone at once, whether it shut down or failed (a run that threw left its component as it was): its
+      // participant leaves the domain, as a process of its own would, and nothing of it lingers beside the
+      // nodes that run on.
+      self->component.reset();
+      self->node.reset();
       if (rc != 0) {
-        if (first_failure == 0) first_failure = rc;
-        if (on_failure == OnNodeFailure::kShutDownAll) {
+        if (on_failure == OnNodeFailure::kOthersRunOn) {
+          std::cerr << program << ": " << self->label << " ended with exit code " << rc
+                    << "; the others run on\n";
+        } else if (first_failure == 0) {
           std::cerr << program << ": " << self->label << " ended with exit code " << rc
                     << "; shutting the others down\n";
           shutdown_all(self->label + " failed");
-        } else {
-          std::cerr << program << ": " << self->label << " ended with exit code " << rc
-                    << "; the others run on\n";
         }
+        if (first_failure == 0) first_failure = rc;
       }
       if (--running == 0) {
         stopping = true;
@@ -111,6 +118,7 @@ int run_node_set(const std::string& program, const std::vector<NodeToStart>& to_
     if (sigwait(&signals, &sig) != 0) continue;
     if (stopping) break;
     if (++signals_taken > 1) std::_Exit(128 + sig);  // a second signal while shutting down
+    std::lock_guard<std::mutex> lock(done_mutex);
     shutdown_all(sig == SIGINT ? "SIGINT" : "SIGTERM");
   }
   for (RunningNode& n : nodes) n.thread.join();

@@ -12,7 +12,8 @@
 // of its own until it is finalized. SIGINT/SIGTERM are taken once by the calling thread and ask every node
 // to shut down (a second signal exits at once). A node that ends with an error code (2 bad input at
 // configure or activate, 3 a fault) shuts the others down (kShutDownAll: a composed rig is one process, up
-// or down) or leaves them running (kOthersRunOn: one patient's failure is not another's). Returns when the
+// or down) or leaves them running (kOthersRunOn: one patient's failure is not another's). A node that has
+// ended is destroyed at once (its participant leaves the domain, as a process that exits). Returns when the
 // last node has ended: 0, or the first failing node's code.
 #pragma once
 

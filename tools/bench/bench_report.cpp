@@ -656,10 +656,12 @@ std::string scale_section(const fs::path& in, json& figures, const PlotPlace& pl
     std::vector<double> n, worst, middle, cpu, mappers_cpu;  // medians over the repetitions
   };
   std::map<std::string, Curve> curves;
-  std::map<std::string, int> most_held;  // deployment -> the largest N that held the goal
+  // deployment -> the largest N up to which every N held the goal (a later N that held by luck not counted)
+  std::map<std::string, int> most_held;
   for (const auto& [deployment, by_n] : runs) {
     Curve& c = curves[deployment];
     most_held[deployment] = 0;
+    bool all_held_so_far = true;
     for (const auto& [n, js] : by_n) {
       std::vector<double> worst, middle, cpu, mappers_cpu, threads;
       double late = 0, lost = 0;
@@ -694,7 +696,8 @@ std::string scale_section(const fs::path& in, json& figures, const PlotPlace& pl
       c.middle.push_back(middle_p50.median / 1000.0);
       c.cpu.push_back(cpu_all.median);
       c.mappers_cpu.push_back(cpu_mappers.median);
-      if (held) most_held[deployment] = std::max(most_held[deployment], n);
+      all_held_so_far = all_held_so_far && held;
+      if (all_held_so_far) most_held[deployment] = n;
       md << "| " << deployment << " | " << n << " | " << spread_text(worst_p99) << " | "
          << spread_text(middle_p50) << " | " << num(late, 0) << " | " << num(lost, 0) << " | "
          << spread_text(cpu_all) << " | " << spread_text(cpu_mappers) << " | "

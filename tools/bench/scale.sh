@@ -86,12 +86,15 @@ for n in "${steps[@]}"; do
       {
         echo "patients:"
         for i in $(seq 0 $((n - 1))); do
-          echo "  - {id: patient-$i, domain: ${domains[$i]}, parameters: {model: {file: $out/scale-model.yaml}}}"
+          echo "  - {id: patient-$i, domain: ${domains[$i]}, parameters: {model: {file: '$out/scale-model.yaml'}}}"
         done
       } >"$log.clinic.yaml"
       "$bin/rehab-clinic" --patients "$log.clinic.yaml" >/dev/null 2>"$log.clinic.log" &
       pids+=($!)
       mappers+=($!)
+      sleep 1
+      kill -0 "${mappers[0]}" 2>/dev/null ||
+        { echo "scale.sh: rehab-clinic did not start: $log.clinic.log" >&2; cat "$log.clinic.log" >&2; exit 1; }
     fi
     components=("${pids[@]}")
     probes=()
@@ -118,7 +121,8 @@ for n in "${steps[@]}"; do
         'BEGIN { printf "%.1f", 100 * (a - b) / hz / (w > 0 ? w : 1) }')
       mapper_threads=0
       for p in "${mappers[@]}"; do
-        mapper_threads=$((mapper_threads + $(ls "/proc/$p/task" 2>/dev/null | wc -l)))
+        tasks=(/proc/"$p"/task/*)  # a process gone meanwhile leaves the pattern itself: not counted
+        if [ -e "${tasks[0]}" ]; then mapper_threads=$((mapper_threads + ${#tasks[@]})); fi
       done
     else
       overrun=true

@@ -351,7 +351,9 @@ Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd) {
     params.set(name, entry.second, flag != spec.flags.end() ? flag->flag : "--param");
   }
   if (!cmd.secure_dir.empty()) params.set("dds.secure_dir", cmd.secure_dir, "--secure");
-  for (const std::string& o : cmd.overrides) params.set_override(o, cmd.overrides_source);
+  for (std::size_t i = 0; i < cmd.overrides.size(); ++i)
+    params.set_override(cmd.overrides[i],
+                        i < cmd.override_sources.size() ? cmd.override_sources[i] : std::string("--param"));
   return params;
 }
 

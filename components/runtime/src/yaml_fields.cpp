@@ -7,7 +7,8 @@
 namespace rehab::components {
 
 std::string yaml_scalar(const YAML::Node& n, const std::string& where) {
-  if (!n.IsDefined() || n.IsNull()) throw InputError(where + ": missing (a single value is needed)");
+  if (!n.IsDefined()) throw InputError(where + ": missing (a single value is needed)");
+  if (n.IsNull()) throw InputError(where + ": empty (a single value is needed)");
   if (!n.IsScalar()) throw InputError(where + ": must be a single value");
   return n.as<std::string>();
 }

@@ -117,9 +117,10 @@ struct NodeCommandLine {
   std::string params_file;
   std::vector<std::pair<std::string, std::string>> flag_values;  // parameter name, value (shortcut flags)
   std::vector<std::string> overrides;                            // NAME=VALUE
-  std::string overrides_source = "--param";  // where the overrides came from, as messages name it
-  int domain = -1;                           // --domain; -1: not given
-  std::string secure_dir;                    // --secure; empty: not given
+  // Where each override came from, as a mistake's message names it; past its end: "--param".
+  std::vector<std::string> override_sources;
+  int domain = -1;         // --domain; -1: not given
+  std::string secure_dir;  // --secure; empty: not given
 };
 Params node_params(const NodeSpec& spec, const NodeCommandLine& cmd);
 

@@ -18,7 +18,7 @@
 
 namespace rehab::components {
 
-// The single value of `n` as text; a map, a list or a missing field is an InputError.
+// The single value of `n` as text; a map, a list, an empty or a missing field is an InputError.
 std::string yaml_scalar(const YAML::Node& n, const std::string& where);
 
 // `n` a whole number min..max; anything else (text, a fraction, out of range) is an InputError.
