@@ -302,6 +302,22 @@
       <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
     </data_reader>
 
+    <!-- The recorder's reader of rt/diagnostics (rehab record): every node writes there, 1-10 times a second,
+         into one instance, so the diagnostics reader's 10 samples are a fraction of a second of them and a
+         recorder held up that long under load lost one (seen: 1 of 102 with five nodes at 10 Hz). 200 are
+         seconds of them. Volatile, as the diagnostics writers are (a transient local reader would not match
+         them). -->
+    <data_reader profile_name="rehab_recorder_diag_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>200</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+      <historyMemoryPolicy>PREALLOCATED_WITH_REALLOC</historyMemoryPolicy>
+    </data_reader>
+
     <data_writer profile_name="rehab_latched_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

@@ -122,6 +122,8 @@ rc::TopicSpec recorder_spec(const rc::TopicSpec& spec) {
   rc::TopicSpec out = spec;
   if (spec.writer_profile == "rehab_stream_writer" || spec.writer_profile == "rehab_setpoint_writer")
     out.reader_profile = kRecorderReaderProfile;
+  else if (spec.writer_profile == "rehab_diag_writer")
+    out.reader_profile = kRecorderDiagnosticsReaderProfile;
   return out;
 }
 

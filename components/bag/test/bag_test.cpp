@@ -468,7 +468,8 @@ TEST(Bag, TopicNames) {
 }
 
 // The recorder reads the streams and the setpoints transient local (it loses nothing of a session it was
-// started before, docs/RELIABILITY.md), every other topic with the topic's own reader profile.
+// started before, docs/RELIABILITY.md), the diagnostics with a deeper history, every other topic with the
+// topic's own reader profile.
 TEST(Bag, RecorderReadsTheStreamsTransientLocal) {
   namespace t = components::topics;
   for (const components::TopicSpec* s : {&t::kArmJointStates, &t::kLegJointStates, &t::kHealthyJointStates,
@@ -478,9 +479,10 @@ TEST(Bag, RecorderReadsTheStreamsTransientLocal) {
     EXPECT_EQ(r.name, s->name);
     EXPECT_EQ(r.writer_profile, s->writer_profile);
   }
-  for (const components::TopicSpec* s :
-       {&t::kRestoredCycle, &t::kCalibrationModel, &t::kLifecycleCommand, &t::kDiagnostics})
+  for (const components::TopicSpec* s : {&t::kRestoredCycle, &t::kCalibrationModel, &t::kLifecycleCommand})
     EXPECT_EQ(recorder_spec(*s).reader_profile, s->reader_profile) << s->name;
+  // rt/diagnostics: volatile as its writers, with a deeper history than a node's own reader.
+  EXPECT_EQ(recorder_spec(t::kDiagnostics).reader_profile, kRecorderDiagnosticsReaderProfile);
   // Every rig topic is in one list or the other.
   std::size_t streams = 0;
   for (const components::RigTopic& rt : components::rig_topics())

@@ -119,8 +119,11 @@ std::string dds_topic_name(const std::string& ros_name);  // "/x/y" -> "rt/x/y"
 // The recorder's reader profile of the sample streams and the setpoints (components/config/qos_profiles.xml):
 // transient local, so a writer repairs what it sent before the recorder had matched it back.
 inline constexpr const char* kRecorderReaderProfile = "rehab_recorder_reader";
+// The recorder's reader of rt/diagnostics: a deeper history (qos_profiles.xml says why).
+inline constexpr const char* kRecorderDiagnosticsReaderProfile = "rehab_recorder_diag_reader";
 // `spec` as `rehab record` reads it: the topics whose writers keep a history (rehab_stream_writer,
-// rehab_setpoint_writer) with kRecorderReaderProfile; every other topic with its own reader profile.
+// rehab_setpoint_writer) with kRecorderReaderProfile, rt/diagnostics with kRecorderDiagnosticsReaderProfile;
+// every other topic with its own reader profile.
 components::TopicSpec recorder_spec(const components::TopicSpec& spec);
 
 // The QoS a writer of `spec` offers (its XML profile), as rosbag2's offered_qos_profiles YAML.
